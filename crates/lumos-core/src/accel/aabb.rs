@@ -1,0 +1,87 @@
+//! Axis-aligned bounding boxes and the robust slab test (PBR book 3rd ed. §3.9.2).
+
+use crate::math::{gamma, Vec3};
+
+/// An axis-aligned box; the empty box has min = +∞, max = −∞.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Aabb {
+    /// Lower corner.
+    pub min: Vec3,
+    /// Upper corner.
+    pub max: Vec3,
+}
+
+impl Default for Aabb {
+    fn default() -> Self {
+        Aabb::EMPTY
+    }
+}
+
+impl Aabb {
+    /// The empty box.
+    pub const EMPTY: Aabb = Aabb { min: Vec3::splat(f32::INFINITY), max: Vec3::splat(f32::NEG_INFINITY) };
+    /// The box around one point.
+    pub fn from_point(p: Vec3) -> Aabb {
+        Aabb { min: p, max: p }
+    }
+    /// Union with a point.
+    #[inline]
+    pub fn grow(self, p: Vec3) -> Aabb {
+        Aabb { min: self.min.min(p), max: self.max.max(p) }
+    }
+    /// Union with a box.
+    #[inline]
+    pub fn union(self, o: Aabb) -> Aabb {
+        Aabb { min: self.min.min(o.min), max: self.max.max(o.max) }
+    }
+    /// Centre.
+    #[inline]
+    pub fn centroid(&self) -> Vec3 {
+        (self.min + self.max) * 0.5
+    }
+    /// Extent per axis.
+    #[inline]
+    pub fn diagonal(&self) -> Vec3 {
+        self.max - self.min
+    }
+    /// Surface area (0 for the empty box).
+    #[inline]
+    pub fn surface_area(&self) -> f32 {
+        let d = self.diagonal();
+        if d.x < 0.0 || d.y < 0.0 || d.z < 0.0 {
+            return 0.0;
+        }
+        2.0 * (d.x * d.y + d.y * d.z + d.z * d.x)
+    }
+    /// True for the empty box.
+    pub fn is_empty(&self) -> bool {
+        self.min.x > self.max.x
+    }
+    /// Slab test against a ray given by origin, reciprocal direction and interval (0, t_max);
+    /// returns the entry distance. Exit distances are enlarged by 1 + 2γ(3) so that rounding
+    /// never misses a box that the ray touches.
+    #[inline]
+    pub fn hit(&self, o: Vec3, inv_d: Vec3, t_max: f32) -> Option<f32> {
+        let mut t0 = 0.0f32;
+        let mut t1 = t_max;
+        for a in 0..3 {
+            let mut near = (self.min[a] - o[a]) * inv_d[a];
+            let mut far = (self.max[a] - o[a]) * inv_d[a];
+            if near > far {
+                std::mem::swap(&mut near, &mut far);
+            }
+            far *= 1.0 + 2.0 * gamma(3);
+            // NaN (0·∞ for a ray in a slab's plane) must not shrink the interval.
+            if near > t0 {
+                t0 = near;
+            }
+            if far < t1 {
+                t1 = far;
+            }
+            if t0 > t1 {
+                return None;
+            }
+        }
+        Some(t0)
+    }
+}

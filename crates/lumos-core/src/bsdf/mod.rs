@@ -1,0 +1,73 @@
+//! Materials: the surface scattering models and their emission.
+//!
+//! Conventions (docs/GLOSSARY.md): directions are in the local shading frame (+z = shading
+//! normal turned toward the viewer), `wo` points to the viewer, `wi` to the light; evaluation
+//! returns f·|cos θ_i|.
+
+mod phong;
+
+pub use phong::{Phong, PhongTerms};
+
+use crate::color::Color;
+use crate::math::Vec3;
+use crate::texture::Texture;
+
+/// The scattering part of a material.
+#[derive(Clone, Copy, Debug)]
+pub enum Bsdf {
+    /// The Phong model (also `diffuse`, which is Phong with kd only).
+    Phong(Phong),
+    /// Perfect specular reflection tinted by `reflectance` (scatters in `whitted` and `path`).
+    Mirror {
+        /// Reflectance.
+        reflectance: Texture,
+    },
+    /// Smooth dielectric with exact Fresnel (scatters in `whitted` and `path`).
+    Dielectric {
+        /// Index of refraction inside.
+        ior: f32,
+        /// Transmittance tint.
+        tint: Texture,
+    },
+    /// A black surface (used by `emitter` and area lights).
+    Black,
+}
+
+/// A material: a BSDF plus optional emission.
+#[derive(Clone, Copy, Debug)]
+pub struct Material {
+    /// How the surface scatters light.
+    pub bsdf: Bsdf,
+    /// Emitted radiance, if any.
+    pub emission: Option<Texture>,
+    /// Emit to both sides (otherwise only where the geometric normal points).
+    pub two_sided: bool,
+}
+
+impl Material {
+    /// Radiance emitted at `uv` toward `wo` (world space) from a surface with true normal `ng`.
+    #[inline]
+    pub fn emitted(&self, uv: [f32; 2], ng: Vec3, wo: Vec3) -> Color {
+        match &self.emission {
+            Some(e) if self.two_sided || ng.dot(wo) > 0.0 => e.eval(uv),
+            _ => Color::BLACK,
+        }
+    }
+
+    /// The ambient reflectance K_A at `uv` (zero for everything but Phong).
+    pub fn ambient(&self, uv: [f32; 2]) -> Color {
+        match &self.bsdf {
+            Bsdf::Phong(p) => p.ka.eval(uv),
+            _ => Color::BLACK,
+        }
+    }
+
+    /// The diffuse and specular terms of f·cos θ_i for the local illumination model; specular
+    /// and refractive materials scatter nothing here (SCENE.md: `local`).
+    pub fn local_terms(&self, uv: [f32; 2], wo: Vec3, wi: Vec3) -> PhongTerms {
+        match &self.bsdf {
+            Bsdf::Phong(p) => p.eval_terms(uv, wo, wi),
+            _ => PhongTerms::default(),
+        }
+    }
+}

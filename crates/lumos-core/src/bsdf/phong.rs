@@ -1,0 +1,107 @@
+//! The Phong model of the lighting notes: `{"type": "phong", "ka": 0.1, "kd": [0.6,0.1,0.1], "ks": 0.3, "shininess": 32}`.
+//!
+//! Under a light of intensity I arriving from L, the notes' combined equation gives the reflected
+//! radiance K_D·max(N·L, 0)·I + K_S·max(V·R, 0)^n·I, specular only where N·L > 0. The BRDF that
+//! reproduces it under a light delivering irradiance π·I (SCENE.md, "Units") is
+//!   f = K_D/π + K_S·(V·R)^n / (π·cos θ_i)                       (classic)
+//!   f = K_D/π + K_S·(n+2)/(2π)·(V·R)^n                          (`normalized`: energy conserving)
+//! `kr` (mirror) and `kt` (refraction) lobes are used by `whitted` and `path`.
+
+use crate::color::Color;
+use crate::math::{Vec3, INV_PI};
+use crate::texture::Texture;
+
+/// Phong material parameters.
+#[derive(Clone, Copy, Debug)]
+pub struct Phong {
+    /// Ambient reflectance K_A.
+    pub ka: Texture,
+    /// Diffuse reflectance K_D.
+    pub kd: Texture,
+    /// Specular reflectance K_S.
+    pub ks: Texture,
+    /// Phong exponent n.
+    pub shininess: f32,
+    /// Weight of perfect mirror reflection.
+    pub kr: Texture,
+    /// Weight of refraction.
+    pub kt: Texture,
+    /// Index of refraction for `kt`.
+    pub ior: f32,
+    /// Use the energy-conserving modified Phong lobe.
+    pub normalized: bool,
+}
+
+/// f·cos θ_i split into the diffuse and specular terms of the combined equation.
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct PhongTerms {
+    /// K_D/π · cos θ_i.
+    pub diffuse: Color,
+    /// The specular lobe times cos θ_i.
+    pub specular: Color,
+}
+
+impl Phong {
+    /// f·cos θ_i for local-frame directions (+z the shading normal, `wo` toward the viewer,
+    /// `wi` toward the light), both terms zero unless both directions are above the surface.
+    pub fn eval_terms(&self, uv: [f32; 2], wo: Vec3, wi: Vec3) -> PhongTerms {
+        let cos_i = wi.z;
+        if cos_i <= 0.0 || wo.z <= 0.0 {
+            return PhongTerms::default();
+        }
+        let diffuse = self.kd.eval(uv) * (INV_PI * cos_i);
+        // R = reflection of L about N; in the local frame that negates x and y.
+        let v_dot_r = wo.x * -wi.x + wo.y * -wi.y + wo.z * wi.z;
+        let specular = if v_dot_r > 0.0 {
+            let ks = self.ks.eval(uv);
+            let lobe = v_dot_r.powf(self.shininess);
+            if self.normalized {
+                ks * ((self.shininess + 2.0) * 0.5 * INV_PI * lobe * cos_i)
+            } else {
+                ks * (INV_PI * lobe)
+            }
+        } else {
+            Color::BLACK
+        };
+        PhongTerms { diffuse, specular }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::math::vec3;
+
+    fn material(normalized: bool) -> Phong {
+        Phong {
+            ka: Texture::Constant(Color::BLACK),
+            kd: Texture::Constant(Color::grey(0.6)),
+            ks: Texture::Constant(Color::grey(0.3)),
+            shininess: 8.0,
+            kr: Texture::Constant(Color::BLACK),
+            kt: Texture::Constant(Color::BLACK),
+            ior: 1.5,
+            normalized,
+        }
+    }
+
+    #[test]
+    fn classic_terms_reproduce_the_combined_equation() {
+        // θ_i = 60°, viewer at 45° on the other side of the normal in the same plane:
+        // V·R = cos(60° − 45°). Radiance under irradiance π·I: kd·cos60·I + ks·(V·R)^8·I.
+        let wi = vec3(60f32.to_radians().sin(), 0.0, 60f32.to_radians().cos());
+        let wo = vec3(-45f32.to_radians().sin(), 0.0, 45f32.to_radians().cos());
+        let t = material(false).eval_terms([0.0; 2], wo, wi);
+        let pi = std::f32::consts::PI;
+        assert!((t.diffuse.r * pi - 0.6 * 0.5).abs() < 1e-6);
+        assert!((t.specular.r * pi - 0.3 * 15f32.to_radians().cos().powf(8.0)).abs() < 1e-6);
+        let n = material(true).eval_terms([0.0; 2], wo, wi);
+        assert!((n.specular.r * pi - 0.3 * 5.0 * 15f32.to_radians().cos().powf(8.0) * 0.5).abs() < 1e-6);
+    }
+
+    #[test]
+    fn no_light_from_below() {
+        let t = material(false).eval_terms([0.0; 2], vec3(0.0, 0.0, 1.0), vec3(0.0, 0.6, -0.8));
+        assert_eq!(t, PhongTerms::default());
+    }
+}

@@ -1,0 +1,192 @@
+//! The film: pixel filtering and the accumulation of samples into an image with layers
+//! (the beauty image and the per-term AOVs).
+//!
+//! `"film": {"width": 640, "height": 480, "filter": "gaussian"}`. The box filter puts each sample
+//! in the pixel it was drawn in with weight 1; the Gaussian (radius 1.5 px, σ = 0.5 px, as pbrt's
+//! default, minus its value at the radius) splats it onto the pixels within its radius, and each
+//! pixel is the weighted mean. Tiles carry a border for the splats; they are merged in tile order
+//! so that the image does not depend on thread scheduling.
+
+use crate::color::Color;
+
+/// Reconstruction filter.
+#[derive(Clone, Copy, Debug, PartialEq, Default)]
+pub enum Filter {
+    /// Weight 1 within the pixel the sample was drawn in.
+    #[default]
+    Box,
+    /// Truncated Gaussian of radius 1.5 pixels and standard deviation 0.5 pixels.
+    Gaussian,
+}
+
+const GAUSSIAN_RADIUS: f32 = 1.5;
+const GAUSSIAN_SIGMA: f32 = 0.5;
+
+impl Filter {
+    /// Radius in pixels beyond the sample's own pixel that a splat may reach.
+    pub fn border(&self) -> usize {
+        match self {
+            Filter::Box => 0,
+            Filter::Gaussian => GAUSSIAN_RADIUS.ceil() as usize,
+        }
+    }
+
+    /// Weight at offset (dx, dy) pixels from the sample.
+    #[inline]
+    pub fn weight(&self, dx: f32, dy: f32) -> f32 {
+        match self {
+            Filter::Box => 1.0,
+            Filter::Gaussian => {
+                let g = |d: f32| {
+                    let edge = (-GAUSSIAN_RADIUS * GAUSSIAN_RADIUS / (2.0 * GAUSSIAN_SIGMA * GAUSSIAN_SIGMA)).exp();
+                    if d.abs() >= GAUSSIAN_RADIUS { 0.0 } else { ((-d * d / (2.0 * GAUSSIAN_SIGMA * GAUSSIAN_SIGMA)).exp() - edge).max(0.0) }
+                };
+                g(dx) * g(dy)
+            }
+        }
+    }
+}
+
+/// A rectangle of pixels `[x0, x1) × [y0, y1)` being rendered, with accumulators for
+/// `layers` colour layers over the rectangle grown by the filter border.
+#[derive(Clone, Debug)]
+pub struct Tile {
+    /// Left edge (inclusive).
+    pub x0: usize,
+    /// Top edge (inclusive).
+    pub y0: usize,
+    /// Right edge (exclusive).
+    pub x1: usize,
+    /// Bottom edge (exclusive).
+    pub y1: usize,
+    border: usize,
+    layers: usize,
+    stride: usize,
+    sums: Vec<Color>,
+    weights: Vec<f32>,
+}
+
+impl Tile {
+    /// An empty tile.
+    pub fn new(x0: usize, y0: usize, x1: usize, y1: usize, filter: Filter, layers: usize) -> Tile {
+        let border = filter.border();
+        let stride = x1 - x0 + 2 * border;
+        let rows = y1 - y0 + 2 * border;
+        Tile { x0, y0, x1, y1, border, layers, stride, sums: vec![Color::BLACK; stride * rows * layers], weights: vec![0.0; stride * rows] }
+    }
+
+    /// Adds a sample at film position (`px`, `py`) in pixels (inside pixel (x, y)) carrying one colour per layer.
+    #[inline]
+    pub fn add_sample(&mut self, filter: Filter, x: usize, y: usize, px: f32, py: f32, values: &[Color]) {
+        let b = self.border as isize;
+        for dy in -b..=b {
+            for dx in -b..=b {
+                let (tx, ty) = (x as isize + dx, y as isize + dy);
+                let w = filter.weight(tx as f32 + 0.5 - px, ty as f32 + 0.5 - py);
+                if w == 0.0 {
+                    continue;
+                }
+                let lx = (tx - self.x0 as isize + b) as usize;
+                let ly = (ty - self.y0 as isize + b) as usize;
+                let i = ly * self.stride + lx;
+                self.weights[i] += w;
+                for (l, v) in values.iter().enumerate().take(self.layers) {
+                    self.sums[i * self.layers + l] += *v * w;
+                }
+            }
+        }
+    }
+}
+
+/// The full-resolution accumulation buffer.
+#[derive(Clone, Debug)]
+pub struct Film {
+    /// Width in pixels.
+    pub width: usize,
+    /// Height in pixels.
+    pub height: usize,
+    /// Reconstruction filter.
+    pub filter: Filter,
+    layers: usize,
+    sums: Vec<Color>,
+    weights: Vec<f32>,
+}
+
+impl Film {
+    /// An empty film with `layers` colour layers.
+    pub fn new(width: usize, height: usize, filter: Filter, layers: usize) -> Film {
+        Film { width, height, filter, layers, sums: vec![Color::BLACK; width * height * layers], weights: vec![0.0; width * height] }
+    }
+
+    /// An empty tile of this film.
+    pub fn tile(&self, x0: usize, y0: usize, x1: usize, y1: usize) -> Tile {
+        Tile::new(x0, y0, x1, y1, self.filter, self.layers)
+    }
+
+    /// Adds a finished tile (splats outside the image are dropped).
+    pub fn merge(&mut self, tile: &Tile) {
+        let b = tile.border as isize;
+        let rows = (tile.y1 - tile.y0) as isize + 2 * b;
+        for ly in 0..rows {
+            let y = tile.y0 as isize + ly - b;
+            if y < 0 || y >= self.height as isize {
+                continue;
+            }
+            for lx in 0..tile.stride as isize {
+                let x = tile.x0 as isize + lx - b;
+                if x < 0 || x >= self.width as isize {
+                    continue;
+                }
+                let src = ly as usize * tile.stride + lx as usize;
+                let dst = y as usize * self.width + x as usize;
+                self.weights[dst] += tile.weights[src];
+                for l in 0..self.layers {
+                    self.sums[dst * self.layers + l] += tile.sums[src * self.layers + l];
+                }
+            }
+        }
+    }
+
+    /// The developed layer `layer`: each pixel's weighted mean, row-major, top row first.
+    pub fn layer(&self, layer: usize) -> Vec<Color> {
+        (0..self.width * self.height)
+            .map(|i| {
+                let w = self.weights[i];
+                if w > 0.0 { self.sums[i * self.layers + layer] / w } else { Color::BLACK }
+            })
+            .collect()
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn box_filter_averages_within_the_pixel() {
+        let mut film = Film::new(2, 1, Filter::Box, 1);
+        let mut t = film.tile(0, 0, 2, 1);
+        t.add_sample(Filter::Box, 0, 0, 0.2, 0.5, &[Color::grey(1.0)]);
+        t.add_sample(Filter::Box, 0, 0, 0.8, 0.5, &[Color::grey(3.0)]);
+        t.add_sample(Filter::Box, 1, 0, 1.5, 0.5, &[Color::grey(5.0)]);
+        film.merge(&t);
+        let l = film.layer(0);
+        assert_eq!((l[0].r, l[1].r), (2.0, 5.0));
+    }
+
+    #[test]
+    fn gaussian_preserves_a_constant_image() {
+        let mut film = Film::new(4, 4, Filter::Gaussian, 1);
+        for (x0, x1) in [(0, 2), (2, 4)] {
+            let mut t = film.tile(x0, 0, x1, 4);
+            for y in 0..4 {
+                for x in x0..x1 {
+                    t.add_sample(Filter::Gaussian, x, y, x as f32 + 0.3, y as f32 + 0.6, &[Color::grey(0.7)]);
+                }
+            }
+            film.merge(&t);
+        }
+        assert!(film.layer(0).iter().all(|c| (c.r - 0.7).abs() < 1e-6));
+        assert_eq!(Filter::Gaussian.weight(1.5, 0.0), 0.0);
+    }
+}

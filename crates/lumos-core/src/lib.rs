@@ -1,0 +1,24 @@
+//! lumos-core: the lumos renderer as a library — geometry, the BVH, sampling, materials,
+//! lights, cameras, the film and the integrators. No serde and no file I/O: scenes are built
+//! through [`scene::SceneBuilder`] (the `lumos-scene` crate does it from JSON).
+//!
+//! One sample ray, end to end: [`render::render`] takes a tile, a pixel and a sample index →
+//! [`sampler::Sampler`] seeded from (seed, pixel, index) → [`camera::Camera::generate_ray`] →
+//! [`integrator::Integrator::li`] → [`scene::Scene::intersect`] → the film tile → merged in order.
+
+pub mod accel;
+pub mod bsdf;
+pub mod camera;
+pub mod color;
+pub mod film;
+pub mod integrator;
+pub mod light;
+pub mod math;
+pub mod render;
+pub mod sampler;
+pub mod sampling;
+pub mod scene;
+pub mod shape;
+pub mod texture;
+
+pub use color::{Color, Rgb};

@@ -1,0 +1,108 @@
+//! Punctual lights: directional, point and spot, with the classic intensity I_L.
+//!
+//! `{"type": "spot", "position": [0,4,0], "direction": [0,-1,0], "cutoff": 30, "falloff_start": 20}`
+//! A light of intensity I delivers irradiance π·I at normal incidence (SCENE.md, "Units"), so a
+//! white Lambertian surface facing it shows radiance I (directional) or I/d² (point).
+//! Spot factor at angle α from the axis: 0 outside the cutoff, else
+//! smoothstep(cos cutoff, cos falloff_start, cos α) · (cos α)^exponent.
+
+use crate::color::Color;
+use crate::math::Vec3;
+
+/// A light travelling in one direction from infinitely far away.
+#[derive(Clone, Copy, Debug)]
+pub struct Directional {
+    /// Unit direction toward the light (the opposite of the way it travels).
+    pub to_light: Vec3,
+    /// Intensity I_L.
+    pub intensity: Color,
+}
+
+/// A point light, optionally a spot.
+#[derive(Clone, Copy, Debug)]
+pub struct Point {
+    /// Position.
+    pub position: Vec3,
+    /// Intensity I_L.
+    pub intensity: Color,
+    /// (kc, kl, kq): the intensity is divided by kc + kl·d + kq·d².
+    pub attenuation: [f32; 3],
+    /// The cone of a spot light, if any.
+    pub spot: Option<Spot>,
+}
+
+/// The cone of a spot light.
+#[derive(Clone, Copy, Debug)]
+pub struct Spot {
+    /// Unit axis, the way the light shines.
+    pub axis: Vec3,
+    /// cos of the outer half-angle.
+    pub cos_cutoff: f32,
+    /// cos of the inner half-angle (≥ cos_cutoff).
+    pub cos_falloff_start: f32,
+    /// Exponent of the (cos α)^e factor.
+    pub exponent: f32,
+}
+
+/// Hermite smoothstep; a step at `e0` when the edges coincide.
+#[inline]
+pub fn smoothstep(e0: f32, e1: f32, x: f32) -> f32 {
+    if e1 <= e0 {
+        return if x >= e0 { 1.0 } else { 0.0 };
+    }
+    let t = ((x - e0) / (e1 - e0)).clamp(0.0, 1.0);
+    t * t * (3.0 - 2.0 * t)
+}
+
+impl Spot {
+    /// The spot factor for a unit direction `w` leaving the light.
+    #[inline]
+    pub fn factor(&self, w: Vec3) -> f32 {
+        let cos_a = self.axis.dot(w);
+        if cos_a < self.cos_cutoff {
+            return 0.0;
+        }
+        let edge = smoothstep(self.cos_cutoff, self.cos_falloff_start, cos_a);
+        if self.exponent == 0.0 { edge } else { edge * cos_a.max(0.0).powf(self.exponent) }
+    }
+}
+
+impl Point {
+    /// Intensity arriving at distance `d` in unit direction `w` from the light.
+    #[inline]
+    pub fn intensity_at(&self, d: f32, w: Vec3) -> Color {
+        let [kc, kl, kq] = self.attenuation;
+        let spot = self.spot.map_or(1.0, |s| s.factor(w));
+        self.intensity * (spot / (kc + kl * d + kq * d * d))
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::math::vec3;
+
+    #[test]
+    fn spot_factor_follows_its_formula_across_the_cone() {
+        let s = Spot { axis: vec3(0.0, -1.0, 0.0), cos_cutoff: 30f32.to_radians().cos(), cos_falloff_start: 20f32.to_radians().cos(), exponent: 2.0 };
+        for deg in 0..40 {
+            let a = (deg as f32).to_radians();
+            let w = vec3(a.sin(), -a.cos(), 0.0);
+            let expected = if deg > 30 {
+                0.0
+            } else if deg <= 20 {
+                a.cos().powi(2)
+            } else {
+                let t = (a.cos() - s.cos_cutoff) / (s.cos_falloff_start - s.cos_cutoff);
+                t * t * (3.0 - 2.0 * t) * a.cos().powi(2)
+            };
+            assert!((s.factor(w) - expected).abs() < 1e-5, "{deg}°: {} vs {expected}", s.factor(w));
+        }
+    }
+
+    #[test]
+    fn attenuation_divides() {
+        let p = Point { position: Vec3::ZERO, intensity: Color::grey(8.0), attenuation: [1.0, 0.5, 0.25], spot: None };
+        assert_eq!(p.intensity_at(2.0, vec3(1.0, 0.0, 0.0)).r, 8.0 / 3.0);
+    }
+}

@@ -1,0 +1,140 @@
+//! The pixel loop: tiles rendered in parallel on rayon, samples seeded by (seed, pixel, index),
+//! progress reporting and cancellation. The image is the same bit for bit for any thread count:
+//! every sample depends only on its seed, and tiles are merged in a fixed order.
+
+use crate::color::Color;
+use crate::film::{Film, Filter};
+use crate::integrator::{Integrator, RadianceSample};
+use crate::sampler::Sampler;
+use crate::scene::Scene;
+use std::sync::atomic::{AtomicBool, AtomicU64, Ordering};
+use std::time::Instant;
+
+/// Tile edge in pixels.
+const TILE: usize = 16;
+
+/// What to render.
+#[derive(Clone, Copy, Debug)]
+pub struct RenderSettings {
+    /// Image width in pixels.
+    pub width: usize,
+    /// Image height in pixels.
+    pub height: usize,
+    /// Pixel filter.
+    pub filter: Filter,
+    /// Samples per pixel.
+    pub spp: u32,
+    /// Seed of the sampler.
+    pub seed: u64,
+    /// Also accumulate the per-term images.
+    pub terms: bool,
+}
+
+/// Counters of a finished render.
+#[derive(Clone, Copy, Debug, Default)]
+pub struct RenderStats {
+    /// Camera samples taken.
+    pub samples: u64,
+    /// Rays traced.
+    pub rays: u64,
+    /// Samples dropped because their radiance was NaN or infinite.
+    pub nonfinite: u64,
+    /// Wall-clock seconds.
+    pub seconds: f64,
+}
+
+/// A rendered image with its layers.
+#[derive(Clone, Debug)]
+pub struct RenderOutput {
+    /// Width in pixels.
+    pub width: usize,
+    /// Height in pixels.
+    pub height: usize,
+    /// The image, row-major, top row first.
+    pub beauty: Vec<Color>,
+    /// The per-term images ([`crate::integrator::TERM_NAMES`] order), when requested.
+    pub terms: Option<Vec<Vec<Color>>>,
+    /// Counters.
+    pub stats: RenderStats,
+}
+
+/// Why a render stopped without an image.
+#[derive(Debug, Clone, PartialEq, Eq)]
+pub enum RenderError {
+    /// The cancel flag was raised.
+    Cancelled,
+}
+
+impl std::fmt::Display for RenderError {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        match self {
+            RenderError::Cancelled => write!(f, "render cancelled"),
+        }
+    }
+}
+
+impl std::error::Error for RenderError {}
+
+/// Renders on the current rayon pool. `progress(done, total)` is called with pixel-sample counts
+/// as tiles finish; raising `cancel` stops the render at the next tile.
+pub fn render(scene: &Scene, integrator: &dyn Integrator, settings: &RenderSettings, progress: &(dyn Fn(u64, u64) + Sync), cancel: &AtomicBool) -> Result<RenderOutput, RenderError> {
+    use rayon::prelude::*;
+    let start = Instant::now();
+    let RenderSettings { width, height, filter, spp, seed, terms } = *settings;
+    let layers = if terms { 5 } else { 1 };
+    let mut film = Film::new(width, height, filter, layers);
+    let tiles: Vec<(usize, usize)> = (0..height.div_ceil(TILE)).flat_map(|ty| (0..width.div_ceil(TILE)).map(move |tx| (tx * TILE, ty * TILE))).collect();
+    let total = (width * height) as u64 * spp as u64;
+    let done = AtomicU64::new(0);
+    let rays = AtomicU64::new(0);
+    let nonfinite = AtomicU64::new(0);
+    let film_ref = &film;
+    let rendered: Vec<Option<crate::film::Tile>> = tiles
+        .par_iter()
+        .map(|&(x0, y0)| {
+            if cancel.load(Ordering::Relaxed) {
+                return None;
+            }
+            let (x1, y1) = ((x0 + TILE).min(width), (y0 + TILE).min(height));
+            let mut tile = film_ref.tile(x0, y0, x1, y1);
+            let (mut tile_rays, mut tile_bad) = (0u64, 0u64);
+            let mut values = [Color::BLACK; 5];
+            for y in y0..y1 {
+                for x in x0..x1 {
+                    for i in 0..spp {
+                        let mut sampler = Sampler::new(seed, x as u32, y as u32, i, spp);
+                        let [fx, fy] = sampler.pixel_2d();
+                        let (px, py) = (x as f32 + fx, y as f32 + fy);
+                        let lens = sampler.next_2d();
+                        let ray = scene.camera.generate_ray([px / width as f32, py / height as f32], lens);
+                        let mut sample = RadianceSample::default();
+                        let l = integrator.li(&ray, scene, &mut sampler, &mut sample);
+                        tile_rays += sample.rays;
+                        if !l.is_finite() || sample.terms.iter().any(|t| !t.is_finite()) {
+                            tile_bad += 1;
+                            continue;
+                        }
+                        values[0] = l;
+                        values[1..].copy_from_slice(&sample.terms);
+                        tile.add_sample(filter, x, y, px, py, &values[..layers]);
+                    }
+                }
+            }
+            rays.fetch_add(tile_rays, Ordering::Relaxed);
+            nonfinite.fetch_add(tile_bad, Ordering::Relaxed);
+            let n = done.fetch_add(((x1 - x0) * (y1 - y0)) as u64 * spp as u64, Ordering::Relaxed);
+            progress(n + ((x1 - x0) * (y1 - y0)) as u64 * spp as u64, total);
+            Some(tile)
+        })
+        .collect();
+    if cancel.load(Ordering::Relaxed) || rendered.iter().any(Option::is_none) {
+        return Err(RenderError::Cancelled);
+    }
+    for tile in rendered.iter().flatten() {
+        film.merge(tile);
+    }
+    let beauty = film.layer(0);
+    let terms = terms.then(|| (1..5).map(|l| film.layer(l)).collect());
+    let stats = RenderStats { samples: total - nonfinite.load(Ordering::Relaxed), rays: rays.load(Ordering::Relaxed), nonfinite: nonfinite.load(Ordering::Relaxed), seconds: start.elapsed().as_secs_f64() };
+    Ok(RenderOutput { width, height, beauty, terms, stats })
+}

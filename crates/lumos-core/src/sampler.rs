@@ -1,0 +1,130 @@
+//! The deterministic sampler: every random number is a hash of (seed, pixel, sample index,
+//! dimension), so an image never depends on which thread rendered which tile.
+//!
+//! Pixel positions are stratified (jittered) over a ⌈√spp⌉-wide grid whose cells are visited in
+//! a per-pixel random permutation; every other dimension is an independent uniform number.
+
+/// A counter-based random stream for one (pixel, sample) pair.
+#[derive(Clone, Debug)]
+pub struct Sampler {
+    key: u64,
+    pixel_key: u64,
+    dimension: u64,
+    index: u32,
+    count: u32,
+}
+
+/// SplitMix64's finaliser: a bijective 64-bit mixer with full avalanche.
+#[inline]
+pub fn mix64(mut z: u64) -> u64 {
+    z = (z ^ (z >> 30)).wrapping_mul(0xbf58_476d_1ce4_e5b9);
+    z = (z ^ (z >> 27)).wrapping_mul(0x94d0_49bb_1331_11eb);
+    z ^ (z >> 31)
+}
+
+/// Kensler's hashed permutation of `i` within `[0, n)` (Kensler 2013, "Correlated multi-jittered sampling").
+fn permute(mut i: u32, n: u32, p: u32) -> u32 {
+    let mut w = n - 1;
+    w |= w >> 1;
+    w |= w >> 2;
+    w |= w >> 4;
+    w |= w >> 8;
+    w |= w >> 16;
+    loop {
+        i ^= p;
+        i = i.wrapping_mul(0xe170893d);
+        i ^= p >> 16;
+        i ^= (i & w) >> 4;
+        i ^= p >> 8;
+        i = i.wrapping_mul(0x0929eb3f);
+        i ^= p >> 23;
+        i ^= (i & w) >> 1;
+        i = i.wrapping_mul(1 | (p >> 27));
+        i = i.wrapping_mul(0x6935fa69);
+        i ^= (i & w) >> 11;
+        i = i.wrapping_mul(0x74dcb303);
+        i ^= (i & w) >> 2;
+        i = i.wrapping_mul(0x9e501cc3);
+        i ^= (i & w) >> 2;
+        i = i.wrapping_mul(0xc860a3df);
+        i &= w;
+        i ^= i >> 5;
+        if i < n {
+            break;
+        }
+    }
+    (i + p) % n
+}
+
+impl Sampler {
+    /// The stream of sample `index` (of `count`) in pixel `(x, y)` of a render with `seed`.
+    pub fn new(seed: u64, x: u32, y: u32, index: u32, count: u32) -> Sampler {
+        let pixel_key = mix64(mix64(seed ^ 0x9e37_79b9_7f4a_7c15) ^ (((y as u64) << 32) | x as u64));
+        let key = mix64(pixel_key ^ (index as u64).wrapping_mul(0xd1b5_4a32_d192_ed03));
+        Sampler { key, pixel_key, dimension: 0, index, count: count.max(1) }
+    }
+
+    /// The next uniform number in [0, 1).
+    #[inline]
+    pub fn next_1d(&mut self) -> f32 {
+        self.dimension += 1;
+        let bits = mix64(self.key ^ self.dimension.wrapping_mul(0x9e37_79b9_7f4a_7c15));
+        (bits >> 40) as f32 * (1.0 / (1u64 << 24) as f32)
+    }
+
+    /// The next pair of uniform numbers.
+    #[inline]
+    pub fn next_2d(&mut self) -> [f32; 2] {
+        [self.next_1d(), self.next_1d()]
+    }
+
+    /// The position within the pixel, in [0,1)²: jittered in a stratum chosen by this sample's index.
+    pub fn pixel_2d(&mut self) -> [f32; 2] {
+        let nx = (self.count as f32).sqrt().ceil() as u32;
+        let ny = self.count.div_ceil(nx);
+        let cells = nx * ny;
+        let cell = permute(self.index % cells, cells, (self.pixel_key >> 32) as u32);
+        let [jx, jy] = self.next_2d();
+        let fx = ((cell % nx) as f32 + jx) / nx as f32;
+        let fy = ((cell / nx) as f32 + jy) / ny as f32;
+        [fx.min(1.0 - f32::EPSILON / 2.0), fy.min(1.0 - f32::EPSILON / 2.0)]
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn permutation_is_a_bijection() {
+        for n in [1u32, 2, 7, 16, 100] {
+            let mut seen = vec![false; n as usize];
+            for i in 0..n {
+                let j = permute(i, n, 12345) as usize;
+                assert!(!seen[j]);
+                seen[j] = true;
+            }
+        }
+    }
+
+    #[test]
+    fn strata_are_each_hit_once() {
+        // 16 samples on a 4×4 grid: every stratum exactly once.
+        let mut hits = [0; 16];
+        for i in 0..16 {
+            let [x, y] = Sampler::new(7, 3, 5, i, 16).pixel_2d();
+            hits[(y * 4.0) as usize * 4 + (x * 4.0) as usize] += 1;
+        }
+        assert!(hits.iter().all(|&h| h == 1), "{hits:?}");
+    }
+
+    #[test]
+    fn uniform_numbers_have_the_right_mean() {
+        // Mean of 100k U(0,1): standard error 0.00091; 5σ bound.
+        let mut s = Sampler::new(1, 0, 0, 0, 1);
+        let n = 100_000;
+        let mean: f64 = (0..n).map(|_| s.next_1d() as f64).sum::<f64>() / n as f64;
+        assert!((mean - 0.5).abs() < 5.0 * (1.0f64 / 12.0 / n as f64).sqrt());
+        assert_eq!(Sampler::new(1, 2, 3, 4, 8).next_1d(), Sampler::new(1, 2, 3, 4, 8).next_1d());
+    }
+}

@@ -1,0 +1,148 @@
+//! Warps from the unit square to the domains the renderer samples, each with its pdf.
+//!
+//! Measures: `*_pdf` of a direction is per unit solid angle; of a point on a disc, per unit area.
+//! References: PBR book 3rd ed. §13.6 (disc, hemisphere, cone), §14.2.2 (sphere solid angle).
+
+use crate::math::{vec3, Vec3, INV_PI, PI};
+
+/// Concentric map of the square onto the unit disc (Shirley & Chiu 1997); uniform in area.
+pub fn square_to_disc_concentric(u: [f32; 2]) -> [f32; 2] {
+    let (ox, oy) = (2.0 * u[0] - 1.0, 2.0 * u[1] - 1.0);
+    if ox == 0.0 && oy == 0.0 {
+        return [0.0, 0.0];
+    }
+    let (r, theta) = if ox.abs() > oy.abs() {
+        (ox, (PI / 4.0) * (oy / ox))
+    } else {
+        (oy, PI / 2.0 - (PI / 4.0) * (ox / oy))
+    };
+    [r * theta.cos(), r * theta.sin()]
+}
+
+/// Cosine-weighted direction on the +z hemisphere; pdf = cos θ / π.
+pub fn square_to_cosine_hemisphere(u: [f32; 2]) -> Vec3 {
+    let [x, y] = square_to_disc_concentric(u);
+    let z = (1.0 - x * x - y * y).max(0.0).sqrt();
+    vec3(x, y, z)
+}
+
+/// Pdf of [`square_to_cosine_hemisphere`], per solid angle.
+pub fn cosine_hemisphere_pdf(w: Vec3) -> f32 {
+    w.z.max(0.0) * INV_PI
+}
+
+/// Uniform direction on the unit sphere; pdf = 1/(4π).
+pub fn square_to_uniform_sphere(u: [f32; 2]) -> Vec3 {
+    let z = 1.0 - 2.0 * u[0];
+    let r = (1.0 - z * z).max(0.0).sqrt();
+    let phi = 2.0 * PI * u[1];
+    vec3(r * phi.cos(), r * phi.sin(), z)
+}
+
+/// Uniform direction in the cone of directions within `acos(cos_max)` of +z;
+/// pdf = 1 / (2π (1 − cos_max)).
+pub fn square_to_uniform_cone(u: [f32; 2], cos_max: f32) -> Vec3 {
+    let cos_theta = (1.0 - u[0]) + u[0] * cos_max;
+    let sin_theta = (1.0 - cos_theta * cos_theta).max(0.0).sqrt();
+    let phi = 2.0 * PI * u[1];
+    vec3(sin_theta * phi.cos(), sin_theta * phi.sin(), cos_theta)
+}
+
+/// Pdf of [`square_to_uniform_cone`], per solid angle.
+pub fn uniform_cone_pdf(cos_max: f32) -> f32 {
+    1.0 / (2.0 * PI * (1.0 - cos_max))
+}
+
+/// Uniform barycentric coordinates (b0, b1) on a triangle (Heitz 2019's low-distortion map).
+pub fn square_to_triangle(u: [f32; 2]) -> [f32; 2] {
+    let (b0, b1);
+    if u[0] < u[1] {
+        b0 = u[0] / 2.0;
+        b1 = u[1] - b0;
+    } else {
+        b1 = u[1] / 2.0;
+        b0 = u[0] - b1;
+    }
+    [b0, b1]
+}
+
+/// A discrete distribution over `n` items with weights, sampled by CDF inversion.
+#[derive(Clone, Debug)]
+pub struct Distribution1d {
+    cdf: Vec<f32>,
+    total: f32,
+}
+
+impl Distribution1d {
+    /// Builds from non-negative weights; `None` when they sum to zero or contain a non-finite value.
+    pub fn new(weights: &[f32]) -> Option<Distribution1d> {
+        let mut cdf = Vec::with_capacity(weights.len());
+        let mut acc = 0.0f64;
+        for &w in weights {
+            if !(w.is_finite() && w >= 0.0) {
+                return None;
+            }
+            acc += w as f64;
+            cdf.push(acc as f32);
+        }
+        (acc > 0.0).then(|| Distribution1d { cdf, total: acc as f32 })
+    }
+    /// Sum of the weights.
+    pub fn total(&self) -> f32 {
+        self.total
+    }
+    /// Number of items.
+    pub fn len(&self) -> usize {
+        self.cdf.len()
+    }
+    /// True when there are no items (never, for a built distribution).
+    pub fn is_empty(&self) -> bool {
+        self.cdf.is_empty()
+    }
+    /// Picks an item for `u` in [0,1); returns (index, probability, `u` remapped to [0,1) within the item).
+    pub fn sample(&self, u: f32) -> (usize, f32, f32) {
+        let target = u * self.total;
+        let i = self.cdf.partition_point(|&c| c <= target).min(self.cdf.len() - 1);
+        let lo = if i == 0 { 0.0 } else { self.cdf[i - 1] };
+        let w = self.cdf[i] - lo;
+        let remapped = if w > 0.0 { ((target - lo) / w).clamp(0.0, 1.0 - f32::EPSILON / 2.0) } else { 0.0 };
+        (i, w / self.total, remapped)
+    }
+    /// Probability of item `i`.
+    pub fn probability(&self, i: usize) -> f32 {
+        let lo = if i == 0 { 0.0 } else { self.cdf[i - 1] };
+        (self.cdf[i] - lo) / self.total
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn warps_land_in_their_domains() {
+        for i in 0..64 {
+            for j in 0..64 {
+                let u = [(i as f32 + 0.5) / 64.0, (j as f32 + 0.5) / 64.0];
+                let [x, y] = square_to_disc_concentric(u);
+                assert!(x * x + y * y <= 1.0 + 1e-6);
+                let w = square_to_cosine_hemisphere(u);
+                assert!(w.z >= 0.0 && (w.length() - 1.0).abs() < 1e-5);
+                assert!((square_to_uniform_sphere(u).length() - 1.0).abs() < 1e-5);
+                assert!(square_to_uniform_cone(u, 0.9).z >= 0.9 - 1e-6);
+                let [b0, b1] = square_to_triangle(u);
+                assert!(b0 >= 0.0 && b1 >= 0.0 && b0 + b1 <= 1.0 + 1e-6);
+            }
+        }
+    }
+
+    #[test]
+    fn distribution_probabilities_match_weights() {
+        let d = Distribution1d::new(&[1.0, 0.0, 3.0]).unwrap();
+        assert_eq!(d.sample(0.1).0, 0);
+        assert_eq!(d.sample(0.5).0, 2);
+        assert!((d.probability(2) - 0.75).abs() < 1e-7);
+        assert_eq!(d.probability(1), 0.0);
+        assert!(Distribution1d::new(&[0.0]).is_none());
+    }
+}

@@ -1,0 +1,158 @@
+//! The built runtime scene: primitives with their materials, meshes, lights, camera and BVH.
+//!
+//! Built once by [`SceneBuilder`] from the scene description (the `lumos-scene` crate), then
+//! shared read-only by all render threads. An object is a run of primitives with one material;
+//! every object whose material emits becomes an [`AreaLight`].
+
+use crate::accel::{Aabb, Bvh};
+use crate::bsdf::Material;
+use crate::camera::Camera;
+use crate::color::Color;
+use crate::light::{AreaLight, Light};
+use crate::math::Ray;
+use crate::shape::{Mesh, Shape, SurfaceGeometry};
+use std::sync::atomic::{AtomicUsize, Ordering};
+
+/// Number of BVH builds in this process (lets tests check that parameter edits don't rebuild).
+pub static BVH_BUILD_COUNT: AtomicUsize = AtomicUsize::new(0);
+
+/// Collects the parts of a scene.
+#[derive(Default)]
+pub struct SceneBuilder {
+    meshes: Vec<Mesh>,
+    shapes: Vec<Shape>,
+    primitive_material: Vec<u32>,
+    materials: Vec<Material>,
+    lights: Vec<Light>,
+    objects: Vec<(u32, u32, u32)>,
+    background: Color,
+}
+
+impl SceneBuilder {
+    /// An empty scene.
+    pub fn new() -> SceneBuilder {
+        SceneBuilder::default()
+    }
+    /// Adds a material; returns its index.
+    pub fn add_material(&mut self, m: Material) -> u32 {
+        self.materials.push(m);
+        (self.materials.len() - 1) as u32
+    }
+    /// Adds an object made of one shape.
+    pub fn add_shape(&mut self, shape: Shape, material: u32) {
+        let start = self.shapes.len() as u32;
+        self.shapes.push(shape);
+        self.primitive_material.push(material);
+        self.objects.push((start, start + 1, material));
+    }
+    /// Adds an object made of all triangles of `mesh`.
+    pub fn add_mesh(&mut self, mesh: Mesh, material: u32) {
+        let id = self.meshes.len() as u32;
+        let start = self.shapes.len() as u32;
+        self.shapes.extend((0..mesh.indices.len() as u32).map(|index| Shape::Triangle { mesh: id, index }));
+        self.primitive_material.resize(self.shapes.len(), material);
+        self.objects.push((start, self.shapes.len() as u32, material));
+        self.meshes.push(mesh);
+    }
+    /// Adds a light that is not an object (ambient, directional, point, spot).
+    pub fn add_light(&mut self, light: Light) {
+        self.lights.push(light);
+    }
+    /// Sets the colour of rays that escape.
+    pub fn set_background(&mut self, c: Color) {
+        self.background = c;
+    }
+    /// Builds the BVH (in parallel, on the current rayon pool) and the area lights.
+    pub fn build(self, camera: Camera) -> Scene {
+        use rayon::prelude::*;
+        let SceneBuilder { meshes, shapes, primitive_material, materials, mut lights, objects, background } = self;
+        for &(start, end, material) in &objects {
+            let m = &materials[material as usize];
+            if let Some(emission) = m.emission.filter(|e| !e.is_black()) {
+                if let Some(light) = AreaLight::new((start..end).collect(), &shapes, &meshes, emission, m.two_sided) {
+                    lights.push(Light::Area(light));
+                }
+            }
+        }
+        let bounds: Vec<Aabb> = shapes.par_iter().map(|s| s.bounds(&meshes)).collect();
+        let bvh = Bvh::build(&bounds);
+        BVH_BUILD_COUNT.fetch_add(1, Ordering::Relaxed);
+        let ambient = lights.iter().fold(Color::BLACK, |a, l| if let Light::Ambient(c) = l { a + *c } else { a });
+        Scene { meshes, shapes, primitive_material, materials, lights, camera, background, ambient, bvh }
+    }
+}
+
+/// The runtime scene.
+pub struct Scene {
+    /// Triangle meshes.
+    pub meshes: Vec<Mesh>,
+    /// All primitives.
+    pub shapes: Vec<Shape>,
+    /// Material index of each primitive.
+    pub primitive_material: Vec<u32>,
+    /// Materials.
+    pub materials: Vec<Material>,
+    /// Lights, area lights of emissive objects included.
+    pub lights: Vec<Light>,
+    /// The camera.
+    pub camera: Camera,
+    /// Radiance of rays that escape.
+    pub background: Color,
+    /// Sum of the ambient lights' intensities I_A.
+    pub ambient: Color,
+    bvh: Bvh,
+}
+
+/// The closest surface hit by a ray.
+#[derive(Clone, Copy, Debug)]
+pub struct Intersection {
+    /// Ray parameter.
+    pub t: f32,
+    /// Surface point.
+    pub geometry: SurfaceGeometry,
+    /// Primitive index.
+    pub primitive: u32,
+    /// Material index.
+    pub material: u32,
+}
+
+impl Scene {
+    /// The closest hit along `ray` within (0, t_max).
+    pub fn intersect(&self, ray: &Ray) -> Option<Intersection> {
+        let mut r = *ray;
+        let mut best: Option<(u32, [f32; 2])> = None;
+        self.bvh.traverse(&mut r, false, |p, r| match self.shapes[p as usize].intersect(r, &self.meshes) {
+            Some((t, params)) => {
+                r.t_max = t;
+                best = Some((p, params));
+                true
+            }
+            None => false,
+        });
+        let (p, params) = best?;
+        let t = r.t_max;
+        let geometry = self.shapes[p as usize].geometry(ray, t, params, &self.meshes);
+        Some(Intersection { t, geometry, primitive: p, material: self.primitive_material[p as usize] })
+    }
+
+    /// True when something blocks `ray` within (0, t_max).
+    pub fn occluded(&self, ray: &Ray) -> bool {
+        let mut r = *ray;
+        self.bvh.traverse(&mut r, true, |p, r| self.shapes[p as usize].intersect(r, &self.meshes).is_some())
+    }
+
+    /// The material of a hit.
+    pub fn material(&self, hit: &Intersection) -> &Material {
+        &self.materials[hit.material as usize]
+    }
+
+    /// Bounds of the whole scene.
+    pub fn bounds(&self) -> Aabb {
+        self.bvh.bounds()
+    }
+
+    /// Number of BVH nodes.
+    pub fn bvh_node_count(&self) -> usize {
+        self.bvh.node_count()
+    }
+}

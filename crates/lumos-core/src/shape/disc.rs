@@ -1,0 +1,121 @@
+//! Disc: `{"shape": "disc", "center": [0, 2, 0], "normal": [0, -1, 0], "radius": 0.5}`.
+//!
+//! Texture coordinates are polar: (r / radius, φ / 2π). The hit point is projected back onto
+//! the plane and given an error bound (PBR book 3rd ed. §3.9); sampling is uniform by area
+//! through the concentric map.
+
+use super::{AreaSample, SurfaceGeometry};
+use crate::accel::Aabb;
+use crate::math::{gamma, Frame, Ray, Vec3, PI};
+use crate::sampling::square_to_disc_concentric;
+
+/// A disc in world space.
+#[derive(Clone, Copy, Debug)]
+pub struct Disc {
+    /// Centre.
+    pub center: Vec3,
+    /// Radius (> 0).
+    pub radius: f32,
+    frame: Frame,
+}
+
+impl Disc {
+    /// A disc; `normal` need not be unit length. `None` for a zero normal or radius.
+    pub fn new(center: Vec3, normal: Vec3, radius: f32) -> Option<Disc> {
+        let len = normal.length();
+        (len > 0.0 && len.is_finite() && radius > 0.0).then(|| Disc { center, radius, frame: Frame::from_normal(normal / len) })
+    }
+
+    /// Unit normal.
+    pub fn normal(&self) -> Vec3 {
+        self.frame.n
+    }
+
+    /// Surface area.
+    pub fn area(&self) -> f32 {
+        PI * self.radius * self.radius
+    }
+
+    /// Bounds (tight per axis: the disc's extent along axis a is r·sqrt(1 − n_a²)).
+    pub fn bounds(&self) -> Aabb {
+        let n = self.frame.n;
+        let e = disc_extent(n) * self.radius;
+        Aabb { min: self.center - e, max: self.center + e }
+    }
+
+    /// Nearest hit in (0, t_max).
+    pub fn intersect(&self, ray: &Ray) -> Option<f32> {
+        let n = self.frame.n;
+        let denom = n.dot(ray.d);
+        if denom == 0.0 {
+            return None;
+        }
+        let t = n.dot(self.center - ray.o) / denom;
+        if !(t > 0.0 && t < ray.t_max) {
+            return None;
+        }
+        ((ray.at(t) - self.center).length_squared() <= self.radius * self.radius).then_some(t)
+    }
+
+    /// Surface geometry at the hit `ray(t)`.
+    pub fn geometry(&self, ray: &Ray, t: f32) -> SurfaceGeometry {
+        self.geometry_at(ray.at(t))
+    }
+
+    fn geometry_at(&self, p: Vec3) -> SurfaceGeometry {
+        let n = self.frame.n;
+        let mut q = p - self.center;
+        q -= n * q.dot(n);
+        let p = self.center + q;
+        let p_error = (self.center.abs() + q.abs()) * gamma(5);
+        let local = self.frame.to_local(q);
+        let mut phi = local.y.atan2(local.x);
+        if phi < 0.0 {
+            phi += 2.0 * PI;
+        }
+        SurfaceGeometry { p, p_error, ng: n, ns: n, uv: [(q.length() / self.radius).min(1.0), phi / (2.0 * PI)] }
+    }
+
+    /// A point sampled uniformly by area.
+    pub fn sample_area(&self, u: [f32; 2]) -> AreaSample {
+        let [x, y] = square_to_disc_concentric(u);
+        let p = self.center + self.frame.s * (x * self.radius) + self.frame.t * (y * self.radius);
+        AreaSample { geometry: self.geometry_at(p), pdf_area: 1.0 / self.area() }
+    }
+}
+
+/// Half-extent of a unit disc with normal `n` along each axis: sqrt(1 − n_a²).
+fn disc_extent(n: Vec3) -> Vec3 {
+    let f = |a: f32| (1.0 - a * a).max(0.0).sqrt();
+    crate::math::vec3(f(n.x), f(n.y), f(n.z))
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::math::{offset_ray_origin, vec3};
+    use crate::sampler::Sampler;
+    use crate::sampling::square_to_uniform_sphere;
+
+    #[test]
+    fn hits_inside_radius_only() {
+        let d = Disc::new(vec3(0.0, 2.0, 0.0), vec3(0.0, -3.0, 0.0), 0.5).unwrap();
+        let t = d.intersect(&Ray::new(vec3(0.3, 0.0, 0.3), vec3(0.0, 1.0, 0.0))).unwrap();
+        assert_eq!(t, 2.0);
+        assert!(d.intersect(&Ray::new(vec3(0.4, 0.0, 0.4), vec3(0.0, 1.0, 0.0))).is_none());
+        let b = d.bounds();
+        assert!((b.max.x - 0.5).abs() < 1e-6 && (b.max.y - 2.0).abs() < 1e-6);
+    }
+
+    #[test]
+    fn samples_lie_on_the_disc_and_spawned_rays_escape() {
+        let d = Disc::new(vec3(10.0, 20.0, -30.0), vec3(1.0, 2.0, 3.0), 2.0).unwrap();
+        let mut s = Sampler::new(2, 0, 0, 0, 1);
+        for _ in 0..20_000 {
+            let g = d.sample_area(s.next_2d()).geometry;
+            assert!((g.p - d.center).length() <= 2.0 + 1e-4);
+            let w = square_to_uniform_sphere(s.next_2d());
+            assert!(d.intersect(&Ray::new(offset_ray_origin(g.p, g.p_error, g.ng, w), w)).is_none());
+        }
+    }
+}

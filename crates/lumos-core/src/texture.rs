@@ -1,0 +1,66 @@
+//! Textures for colour parameters: constants and the procedural checkerboard.
+//!
+//! `{"checker": {"even": [1,1,1], "odd": [0.1,0.1,0.1], "scale": 8}}`: the colour is `even`
+//! where floor(u·su) + floor(v·sv) is even, `odd` elsewhere (u, v the shape's texture coordinates).
+
+use crate::color::Color;
+
+/// A colour-valued function of texture coordinates.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub enum Texture {
+    /// The same colour everywhere.
+    Constant(Color),
+    /// A checkerboard.
+    Checker {
+        /// Colour of even squares.
+        even: Color,
+        /// Colour of odd squares.
+        odd: Color,
+        /// Squares per unit of (u, v).
+        scale: [f32; 2],
+    },
+}
+
+impl Texture {
+    /// The colour at texture coordinates `uv`.
+    #[inline]
+    pub fn eval(&self, uv: [f32; 2]) -> Color {
+        match *self {
+            Texture::Constant(c) => c,
+            Texture::Checker { even, odd, scale } => {
+                let i = (uv[0] * scale[0]).floor() as i64 + (uv[1] * scale[1]).floor() as i64;
+                if i.rem_euclid(2) == 0 { even } else { odd }
+            }
+        }
+    }
+
+    /// True when the texture is black everywhere.
+    pub fn is_black(&self) -> bool {
+        match self {
+            Texture::Constant(c) => c.is_black(),
+            Texture::Checker { even, odd, .. } => even.is_black() && odd.is_black(),
+        }
+    }
+
+    /// The largest value of any channel anywhere (for power estimates).
+    pub fn max_value(&self) -> Color {
+        match *self {
+            Texture::Constant(c) => c,
+            Texture::Checker { even, odd, .. } => Color::new(even.r.max(odd.r), even.g.max(odd.g), even.b.max(odd.b)),
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn checker_parity() {
+        let t = Texture::Checker { even: Color::WHITE, odd: Color::BLACK, scale: [4.0, 4.0] };
+        assert_eq!(t.eval([0.1, 0.1]), Color::WHITE);
+        assert_eq!(t.eval([0.3, 0.1]), Color::BLACK);
+        assert_eq!(t.eval([0.3, 0.3]), Color::WHITE);
+        assert_eq!(t.eval([-0.1, 0.1]), Color::BLACK);
+    }
+}
