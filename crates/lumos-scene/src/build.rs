@@ -1,0 +1,505 @@
+//! From the description to the runtime scene: validation of every value (with its JSON path),
+//! transforms applied, materials resolved, meshes loaded, the camera fitted to the film.
+
+use crate::desc::*;
+use crate::error::{Result, SceneError};
+use crate::obj;
+use lumos_core::bsdf::{Bsdf, Material, Phong};
+use lumos_core::camera::{Camera, CameraFrame, Projection};
+use lumos_core::film::Filter;
+use lumos_core::light::{Directional, Light, Point, Spot};
+use lumos_core::math::{vec3, Transform, Vec3};
+use lumos_core::scene::{Scene, SceneBuilder};
+use lumos_core::shape::{Disc, Mesh, Quad, Shape, Sphere};
+use lumos_core::texture::Texture;
+use lumos_core::Color;
+use std::collections::BTreeMap;
+use std::path::Path;
+
+/// Largest accepted film edge, in pixels.
+const MAX_FILM: u64 = 1 << 16;
+
+/// Settings given on the command line (or from Python) that replace the scene's.
+#[derive(Clone, Debug, Default)]
+pub struct Overrides {
+    /// Film width.
+    pub width: Option<u64>,
+    /// Film height.
+    pub height: Option<u64>,
+    /// Samples per pixel.
+    pub spp: Option<u64>,
+    /// Seed.
+    pub seed: Option<u64>,
+    /// Maximum depth.
+    pub max_depth: Option<i64>,
+    /// Integrator.
+    pub integrator: Option<IntegratorDesc>,
+}
+
+/// The validated render settings of a scene.
+#[derive(Clone, Debug, PartialEq)]
+pub struct RenderConfig {
+    /// Width in pixels.
+    pub width: usize,
+    /// Height in pixels.
+    pub height: usize,
+    /// Pixel filter.
+    pub filter: Filter,
+    /// Samples per pixel.
+    pub spp: u32,
+    /// Seed.
+    pub seed: u64,
+    /// Integrator.
+    pub integrator: IntegratorDesc,
+    /// Maximum depth (`None`: the integrator's default).
+    pub max_depth: Option<i64>,
+    /// Samples per area light per shading point.
+    pub light_samples: u32,
+}
+
+/// A scene ready to render.
+pub struct LoadedScene {
+    /// The runtime scene.
+    pub scene: Scene,
+    /// Its render settings.
+    pub config: RenderConfig,
+}
+
+/// Default samples per pixel when the scene says nothing.
+pub const DEFAULT_SPP: u64 = 16;
+
+fn err<T>(path: impl Into<String>, message: impl Into<String>) -> Result<T> {
+    Err(SceneError::at(path, message))
+}
+
+fn finite(v: f64, path: &str) -> Result<f32> {
+    let f = v as f32;
+    if f.is_finite() { Ok(f) } else { err(path, format!("expected a finite number, found {v}")) }
+}
+
+fn vector(a: [f64; 3], path: &str) -> Result<Vec3> {
+    Ok(vec3(finite(a[0], path)?, finite(a[1], path)?, finite(a[2], path)?))
+}
+
+fn nonzero(a: [f64; 3], path: &str) -> Result<Vec3> {
+    let v = vector(a, path)?;
+    if v.length_squared() > 0.0 { Ok(v) } else { err(path, "expected a non-zero vector") }
+}
+
+fn positive(v: f64, path: &str) -> Result<f32> {
+    let f = finite(v, path)?;
+    if f > 0.0 { Ok(f) } else { err(path, format!("expected a number > 0, found {v}")) }
+}
+
+fn non_negative(v: f64, path: &str) -> Result<f32> {
+    let f = finite(v, path)?;
+    if f >= 0.0 { Ok(f) } else { err(path, format!("expected a number >= 0, found {v}")) }
+}
+
+fn color(c: &ColorDesc, path: &str) -> Result<Color> {
+    let [r, g, b] = c.0;
+    Ok(Color::new(non_negative(r, path)?, non_negative(g, path)?, non_negative(b, path)?))
+}
+
+fn scale2(s: &Option<ScaleDesc>, default: f32, path: &str) -> Result<[f32; 2]> {
+    match s.as_ref().map(|s| s.0.as_slice()) {
+        None => Ok([default; 2]),
+        Some([s]) => positive(*s, path).map(|s| [s; 2]),
+        Some([a, b]) => Ok([positive(*a, path)?, positive(*b, path)?]),
+        Some(v) => err(path, format!("expected a number or [su, sv], found {} numbers", v.len())),
+    }
+}
+
+fn texture(t: &TextureDesc, path: &str) -> Result<Texture> {
+    match t {
+        TextureDesc::Color(c) => Ok(Texture::Constant(color(c, path)?)),
+        TextureDesc::Checker(c) => Ok(Texture::Checker {
+            even: color(&c.even, &format!("{path}.checker.even"))?,
+            odd: color(&c.odd, &format!("{path}.checker.odd"))?,
+            scale: scale2(&c.scale, 2.0, &format!("{path}.checker.scale"))?,
+        }),
+        TextureDesc::Image { .. } => err(format!("{path}.image"), "image textures are not implemented yet (issue #7); use a colour or a checker"),
+    }
+}
+
+fn texture_or(t: &Option<TextureDesc>, default: f32, path: &str) -> Result<Texture> {
+    t.as_ref().map_or(Ok(Texture::Constant(Color::grey(default))), |t| texture(t, path))
+}
+
+fn emission(t: &Option<TextureDesc>, path: &str) -> Result<Option<Texture>> {
+    t.as_ref().map(|t| texture(t, path)).transpose()
+}
+
+/// Builds a material from its description.
+pub fn material(m: &MaterialDesc, path: &str) -> Result<Material> {
+    let p = |k: &str| format!("{path}.{k}");
+    let black = Texture::Constant(Color::BLACK);
+    Ok(match m {
+        MaterialDesc::Phong(d) => Material {
+            bsdf: Bsdf::Phong(Phong {
+                ka: texture_or(&d.ka, 0.0, &p("ka"))?,
+                kd: texture_or(&d.kd, 0.5, &p("kd"))?,
+                ks: texture_or(&d.ks, 0.0, &p("ks"))?,
+                shininess: d.shininess.map_or(Ok(1.0), |n| non_negative(n, &p("shininess")))?,
+                kr: texture_or(&d.kr, 0.0, &p("kr"))?,
+                kt: texture_or(&d.kt, 0.0, &p("kt"))?,
+                ior: d.ior.map_or(Ok(1.5), |v| positive(v, &p("ior")))?,
+                normalized: d.normalized.unwrap_or(false),
+            }),
+            emission: emission(&d.emission, &p("emission"))?,
+            two_sided: d.two_sided.unwrap_or(false),
+        },
+        MaterialDesc::Diffuse(d) => Material {
+            bsdf: Bsdf::Phong(Phong { ka: black, kd: texture_or(&d.reflectance, 0.5, &p("reflectance"))?, ks: black, shininess: 1.0, kr: black, kt: black, ior: 1.5, normalized: false }),
+            emission: emission(&d.emission, &p("emission"))?,
+            two_sided: d.two_sided.unwrap_or(false),
+        },
+        MaterialDesc::Mirror(d) => Material {
+            bsdf: Bsdf::Mirror { reflectance: texture_or(&d.reflectance, 1.0, &p("reflectance"))? },
+            emission: emission(&d.emission, &p("emission"))?,
+            two_sided: d.two_sided.unwrap_or(false),
+        },
+        MaterialDesc::Dielectric(d) => Material {
+            bsdf: Bsdf::Dielectric { ior: d.ior.map_or(Ok(1.5), |v| positive(v, &p("ior")))?, tint: texture_or(&d.tint, 1.0, &p("tint"))? },
+            emission: emission(&d.emission, &p("emission"))?,
+            two_sided: d.two_sided.unwrap_or(false),
+        },
+        MaterialDesc::Emitter(d) => Material { bsdf: Bsdf::Black, emission: Some(texture(&d.radiance, &p("radiance"))?), two_sided: d.two_sided.unwrap_or(false) },
+    })
+}
+
+fn transform(t: &Option<TransformDesc>, path: &str) -> Result<Transform> {
+    let Some(t) = t else { return Ok(Transform::IDENTITY) };
+    let p = |k: &str| format!("{path}.{k}");
+    if let Some(m) = t.matrix {
+        if t.scale.is_some() || t.rotate.is_some() || t.translate.is_some() {
+            return err(path, "use either `matrix` or `scale`/`rotate`/`translate`, not both");
+        }
+        if m.iter().flatten().any(|v| !v.is_finite()) {
+            return err(p("matrix"), "expected finite numbers");
+        }
+        return Transform::from_matrix(m).ok_or_else(|| SceneError::at(p("matrix"), "expected an invertible affine matrix (last row 0 0 0 1)"));
+    }
+    let mut out = Transform::IDENTITY;
+    if let Some(s) = &t.scale {
+        let s3 = match s.0.as_slice() {
+            [s] => [*s; 3],
+            [a, b, c] => [*a, *b, *c],
+            v => return err(p("scale"), format!("expected a number or [sx, sy, sz], found {} numbers", v.len())),
+        };
+        for v in s3 {
+            finite(v, &p("scale"))?;
+        }
+        out = Transform::scale(s3).ok_or_else(|| SceneError::at(p("scale"), "expected non-zero scale factors"))?;
+    }
+    if let Some(r) = &t.rotate {
+        vector(r.axis, &p("rotate.axis"))?;
+        finite(r.angle, &p("rotate.angle"))?;
+        out = Transform::rotate(r.axis, r.angle).ok_or_else(|| SceneError::at(p("rotate.axis"), "expected a non-zero axis"))? * out;
+    }
+    if let Some(tr) = t.translate {
+        vector(tr, &p("translate"))?;
+        out = Transform::translate(tr) * out;
+    }
+    Ok(out)
+}
+
+fn similarity(t: &Transform, path: &str, shape: &str) -> Result<f32> {
+    t.similarity_scale().map(|s| s as f32).ok_or_else(|| {
+        SceneError::at(format!("{path}.transform"), format!("a {shape} can only be rotated, translated and uniformly scaled (use a mesh for an ellipse)"))
+    })
+}
+
+/// Box with four vertices per face (per-face texture coordinates), wound counter-clockwise seen from outside.
+fn box_mesh(min: Vec3, max: Vec3) -> Mesh {
+    let c = |i: usize| vec3(if i & 1 != 0 { max.x } else { min.x }, if i & 2 != 0 { max.y } else { min.y }, if i & 4 != 0 { max.z } else { min.z });
+    // Faces as corner indices (bit 0 = x, 1 = y, 2 = z), counter-clockwise from outside.
+    const FACES: [[usize; 4]; 6] = [[1, 3, 7, 5], [0, 4, 6, 2], [2, 6, 7, 3], [0, 1, 5, 4], [4, 5, 7, 6], [0, 2, 3, 1]];
+    let mut mesh = Mesh::default();
+    for f in FACES {
+        let base = mesh.positions.len() as u32;
+        mesh.positions.extend(f.iter().map(|&i| c(i)));
+        mesh.uvs.extend([[0.0, 0.0], [1.0, 0.0], [1.0, 1.0], [0.0, 1.0]]);
+        mesh.indices.push([base, base + 1, base + 2]);
+        mesh.indices.push([base, base + 2, base + 3]);
+    }
+    mesh
+}
+
+fn transform_mesh(mut mesh: Mesh, t: &Transform) -> Mesh {
+    for p in &mut mesh.positions {
+        *p = t.point(*p);
+    }
+    for n in &mut mesh.normals {
+        *n = t.normal(*n).normalize();
+    }
+    if t.swaps_handedness() {
+        for tri in &mut mesh.indices {
+            tri.swap(1, 2);
+        }
+    }
+    mesh
+}
+
+fn inline_mesh(d: &MeshDesc, path: &str) -> Result<Mesh> {
+    let p = |k: &str| format!("{path}.{k}");
+    let (Some(pos), Some(idx)) = (&d.positions, &d.indices) else {
+        return err(path, "a mesh needs `file`, or `positions` and `indices`");
+    };
+    if pos.len() % 3 != 0 || pos.is_empty() {
+        return err(p("positions"), format!("expected a non-empty flat list of x, y, z triples, found {} numbers", pos.len()));
+    }
+    if idx.len() % 3 != 0 || idx.is_empty() {
+        return err(p("indices"), format!("expected a non-empty flat list of vertex index triples, found {} numbers", idx.len()));
+    }
+    let nv = pos.len() / 3;
+    let to_vecs = |v: &[f64], key: &str| -> Result<Vec<Vec3>> { v.chunks(3).map(|c| vector([c[0], c[1], c[2]], &p(key))).collect() };
+    let positions = to_vecs(pos, "positions")?;
+    if let Some(bad) = idx.iter().find(|&&i| i as usize >= nv) {
+        return err(p("indices"), format!("index {bad} is out of range: the mesh has {nv} vertices"));
+    }
+    let indices = idx.chunks(3).map(|c| [c[0] as u32, c[1] as u32, c[2] as u32]).collect();
+    let normals = match &d.normals {
+        Some(n) if n.len() != pos.len() => return err(p("normals"), format!("expected {} numbers (one normal per vertex), found {}", pos.len(), n.len())),
+        Some(n) => to_vecs(n, "normals")?,
+        None => Vec::new(),
+    };
+    let uvs = match &d.uvs {
+        Some(u) if u.len() != 2 * nv => return err(p("uvs"), format!("expected {} numbers (one uv pair per vertex), found {}", 2 * nv, u.len())),
+        Some(u) => u.chunks(2).map(|c| Ok([finite(c[0], &p("uvs"))?, finite(c[1], &p("uvs"))?])).collect::<Result<_>>()?,
+        None => Vec::new(),
+    };
+    Ok(Mesh { positions, normals, uvs, indices })
+}
+
+struct Builder<'a> {
+    sb: SceneBuilder,
+    named: BTreeMap<&'a str, u32>,
+    base_dir: &'a Path,
+}
+
+impl<'a> Builder<'a> {
+    fn material_ref(&mut self, m: &Option<MaterialRef>, path: &str) -> Result<Option<u32>> {
+        match m {
+            None => Ok(None),
+            Some(MaterialRef::Name(n)) => match self.named.get(n.as_str()) {
+                Some(&i) => Ok(Some(i)),
+                None => {
+                    let known: Vec<&str> = self.named.keys().copied().collect();
+                    err(format!("{path}.material"), format!("unknown material `{n}`; defined materials: {}", if known.is_empty() { "none".to_string() } else { known.join(", ") }))
+                }
+            },
+            Some(MaterialRef::Inline(d)) => {
+                let m = material(d, &format!("{path}.material"))?;
+                Ok(Some(self.sb.add_material(m)))
+            }
+        }
+    }
+
+    fn object(&mut self, o: &ObjectDesc, path: &str, forced_material: Option<u32>) -> Result<()> {
+        let t = transform(&o.transform, &format!("{path}.transform"))?;
+        let material = match forced_material {
+            Some(m) => Some(m),
+            None => self.material_ref(&o.material, path)?,
+        };
+        let p = |k: &str| format!("{path}.{k}");
+        let need = |m: Option<u32>| m.ok_or_else(|| SceneError::at(path, "missing `material`: a material name or an inline material object"));
+        match &o.shape {
+            ShapeDesc::Sphere(s) => {
+                let scale = similarity(&t, path, "sphere")?;
+                let sphere = Sphere { center: t.point(vector(s.center, &p("center"))?), radius: positive(s.radius, &p("radius"))? * scale };
+                self.sb.add_shape(Shape::Sphere(sphere), need(material)?);
+            }
+            ShapeDesc::Quad(q) => {
+                let (o, u, v) = (vector(q.origin, &p("origin"))?, vector(q.edge_u, &p("edge_u"))?, vector(q.edge_v, &p("edge_v"))?);
+                let quad = Quad::new(t.point(o), t.vector(u), t.vector(v)).ok_or_else(|| SceneError::at(p("edge_v"), "expected edges that span a parallelogram (non-zero, not parallel)"))?;
+                self.sb.add_shape(Shape::Quad(quad), need(material)?);
+            }
+            ShapeDesc::Disc(d) => {
+                let scale = similarity(&t, path, "disc")?;
+                let (c, n, r) = (vector(d.center, &p("center"))?, nonzero(d.normal, &p("normal"))?, positive(d.radius, &p("radius"))?);
+                let disc = Disc::new(t.point(c), t.normal(n), r * scale).ok_or_else(|| SceneError::at(p("normal"), "expected a non-zero normal"))?;
+                self.sb.add_shape(Shape::Disc(disc), need(material)?);
+            }
+            ShapeDesc::Box(b) => {
+                let (lo, hi) = (vector(b.min, &p("min"))?, vector(b.max, &p("max"))?);
+                if !(lo.x < hi.x && lo.y < hi.y && lo.z < hi.z) {
+                    return err(p("max"), "expected every component of `max` to be greater than `min`'s");
+                }
+                self.sb.add_mesh(transform_mesh(box_mesh(lo, hi), &t), need(material)?);
+            }
+            ShapeDesc::Mesh(m) => match &m.file {
+                Some(file) => {
+                    if m.positions.is_some() || m.indices.is_some() || m.normals.is_some() || m.uvs.is_some() {
+                        return err(path, "a mesh has either `file` or inline `positions`/`indices`, not both");
+                    }
+                    for (mesh, own) in obj::load(&self.base_dir.join(file), &p("file"))? {
+                        let mat = match (material, own) {
+                            (Some(m), _) => m,
+                            (None, Some(own)) => self.sb.add_material(own),
+                            (None, None) => self.sb.add_material(material_default()),
+                        };
+                        self.sb.add_mesh(transform_mesh(mesh, &t), mat);
+                    }
+                }
+                None => self.sb.add_mesh(transform_mesh(inline_mesh(m, path)?, &t), need(material)?),
+            },
+        }
+        Ok(())
+    }
+
+    fn light(&mut self, l: &LightDesc, path: &str) -> Result<()> {
+        let p = |k: &str| format!("{path}.{k}");
+        let light = match l {
+            LightDesc::Ambient(a) => Light::Ambient(color(&a.intensity, &p("intensity"))?),
+            LightDesc::Directional(d) => Light::Directional(Directional { to_light: -nonzero(d.direction, &p("direction"))?.normalize(), intensity: color(&d.intensity, &p("intensity"))? }),
+            LightDesc::Point(d) => Light::Point(Point { position: vector(d.position, &p("position"))?, intensity: color(&d.intensity, &p("intensity"))?, attenuation: attenuation(d.attenuation, &p("attenuation"))?, spot: None }),
+            LightDesc::Spot(d) => {
+                let position = vector(d.position, &p("position"))?;
+                let axis = match (d.direction, d.target) {
+                    (Some(dir), None) => nonzero(dir, &p("direction"))?,
+                    (None, Some(t)) => {
+                        let a = vector(t, &p("target"))? - position;
+                        if a.length_squared() == 0.0 {
+                            return err(p("target"), "expected a target different from `position`");
+                        }
+                        a
+                    }
+                    _ => return err(path, "a spot light needs exactly one of `direction` or `target`"),
+                };
+                let cutoff = finite(d.cutoff, &p("cutoff"))?;
+                if !(cutoff > 0.0 && cutoff < 180.0) {
+                    return err(p("cutoff"), format!("expected an angle in (0, 180) degrees, found {}", d.cutoff));
+                }
+                let falloff = d.falloff_start.map_or(Ok(cutoff), |v| non_negative(v, &p("falloff_start")))?;
+                if falloff > cutoff {
+                    return err(p("falloff_start"), format!("expected an angle <= cutoff ({cutoff}), found {falloff}"));
+                }
+                let spot = Spot { axis: axis.normalize(), cos_cutoff: cutoff.to_radians().cos(), cos_falloff_start: falloff.to_radians().cos(), exponent: d.exponent.map_or(Ok(0.0), |e| non_negative(e, &p("exponent")))? };
+                Light::Point(Point { position, intensity: color(&d.intensity, &p("intensity"))?, attenuation: attenuation(d.attenuation, &p("attenuation"))?, spot: Some(spot) })
+            }
+            LightDesc::Area(a) => {
+                if a.shape.material.is_some() {
+                    return err(p("shape.material"), "an area light's shape has no material; its emission is the light's `radiance`");
+                }
+                if matches!(a.shape.shape, ShapeDesc::Box(_) | ShapeDesc::Mesh(_)) {
+                    return err(p("shape.shape"), "an area light's shape is a `quad`, `disc` or `sphere` (give a mesh an emissive material instead)");
+                }
+                let m = Material { bsdf: Bsdf::Black, emission: Some(texture(&a.radiance, &p("radiance"))?), two_sided: a.two_sided.unwrap_or(false) };
+                let id = self.sb.add_material(m);
+                return self.object(&a.shape, &p("shape"), Some(id));
+            }
+        };
+        self.sb.add_light(light);
+        Ok(())
+    }
+}
+
+fn material_default() -> Material {
+    material(&MaterialDesc::Diffuse(DiffuseDesc { reflectance: None, emission: None, two_sided: None }), "").expect("the default material is valid")
+}
+
+fn attenuation(a: Option<[f64; 3]>, path: &str) -> Result<[f32; 3]> {
+    let Some(a) = a else { return Ok([0.0, 0.0, 1.0]) };
+    let v = [non_negative(a[0], path)?, non_negative(a[1], path)?, non_negative(a[2], path)?];
+    if v == [0.0; 3] { err(path, "expected [kc, kl, kq] not all zero") } else { Ok(v) }
+}
+
+fn camera(c: &CameraDesc, width: usize, height: usize) -> Result<Camera> {
+    let aspect = width as f32 / height as f32;
+    let (position, look_at, up) = match c {
+        CameraDesc::Perspective(p) => (p.position, p.look_at, p.up),
+        CameraDesc::Orthographic(o) => (o.position, o.look_at, o.up),
+    };
+    let (pos, at) = (vector(position, "camera.position")?, vector(look_at, "camera.look_at")?);
+    let up_v = up.map_or(Ok(vec3(0.0, 1.0, 0.0)), |u| nonzero(u, "camera.up"))?;
+    if pos == at {
+        return err("camera.look_at", "expected a point different from `position`");
+    }
+    let frame = CameraFrame::look_at(pos, at, up_v).ok_or_else(|| SceneError::at(if up.is_some() { "camera.up" } else { "camera" }, "expected `up` not parallel to the view direction (look_at − position)"))?;
+    let projection = match c {
+        CameraDesc::Perspective(p) => {
+            let fov = finite(p.fov, "camera.fov")?;
+            if !(fov > 0.0 && fov < 180.0) {
+                return err("camera.fov", format!("expected a vertical field of view in (0, 180) degrees, found {}", p.fov));
+            }
+            let half_height = (fov.to_radians() / 2.0).tan();
+            Projection::Perspective {
+                half_width: half_height * aspect,
+                half_height,
+                aperture_radius: p.aperture_radius.map_or(Ok(0.0), |a| non_negative(a, "camera.aperture_radius"))?,
+                focus_distance: p.focus_distance.map_or(Ok((at - pos).length()), |f| positive(f, "camera.focus_distance"))?,
+            }
+        }
+        CameraDesc::Orthographic(o) => {
+            let h = positive(o.height, "camera.height")? / 2.0;
+            Projection::Orthographic { half_width: h * aspect, half_height: h }
+        }
+    };
+    Ok(Camera { frame, projection })
+}
+
+fn film_size(v: u64, path: &str) -> Result<usize> {
+    if v == 0 || v > MAX_FILM {
+        err(path, format!("expected a number of pixels in 1..={MAX_FILM}, found {v}"))
+    } else {
+        Ok(v as usize)
+    }
+}
+
+/// Validates the render settings of `desc` with `overrides` applied.
+pub fn render_config(desc: &SceneDesc, o: &Overrides) -> Result<RenderConfig> {
+    let r = &desc.render;
+    let width = film_size(o.width.unwrap_or(desc.film.width), if o.width.is_some() { "--width" } else { "film.width" })?;
+    let height = film_size(o.height.unwrap_or(desc.film.height), if o.height.is_some() { "--height" } else { "film.height" })?;
+    let spp = o.spp.or(r.spp).unwrap_or(DEFAULT_SPP);
+    if spp == 0 || spp > 1 << 24 {
+        return err(if o.spp.is_some() { "--spp" } else { "render.spp" }, format!("expected samples per pixel in 1..={}, found {spp}", 1 << 24));
+    }
+    let max_depth = o.max_depth.or(r.max_depth);
+    if let Some(d) = max_depth {
+        if d < -1 {
+            return err(if o.max_depth.is_some() { "--max-depth" } else { "render.max_depth" }, format!("expected a depth >= 0, or -1 for unbounded, found {d}"));
+        }
+    }
+    let light_samples = r.light_samples.unwrap_or(1);
+    if light_samples == 0 || light_samples > 1 << 16 {
+        return err("render.light_samples", format!("expected a number in 1..=65536, found {light_samples}"));
+    }
+    Ok(RenderConfig {
+        width,
+        height,
+        filter: match desc.film.filter {
+            FilterDesc::Box => Filter::Box,
+            FilterDesc::Gaussian => Filter::Gaussian,
+        },
+        spp: spp as u32,
+        seed: o.seed.or(r.seed).unwrap_or(0),
+        integrator: o.integrator.or(r.integrator).unwrap_or(IntegratorDesc::Path),
+        max_depth,
+        light_samples: light_samples as u32,
+    })
+}
+
+/// Builds the runtime scene from a description; `base_dir` resolves mesh files.
+pub fn build(desc: &SceneDesc, base_dir: &Path, overrides: &Overrides) -> Result<LoadedScene> {
+    let config = render_config(desc, overrides)?;
+    let camera = camera(&desc.camera, config.width, config.height)?;
+    let mut b = Builder { sb: SceneBuilder::new(), named: BTreeMap::new(), base_dir };
+    for (name, m) in &desc.materials {
+        let id = b.sb.add_material(material(m, &format!("materials.{name}"))?);
+        b.named.insert(name.as_str(), id);
+    }
+    match &desc.background {
+        None => {}
+        Some(TextureDesc::Color(c)) => b.sb.set_background(color(c, "background")?),
+        Some(_) => return err("background", "expected a colour; image backgrounds arrive with the `path` integrator (issue #4)"),
+    }
+    for (i, l) in desc.lights.iter().enumerate() {
+        b.light(l, &format!("lights[{i}]"))?;
+    }
+    for (i, o) in desc.objects.iter().enumerate() {
+        b.object(o, &format!("objects[{i}]"), None)?;
+    }
+    Ok(LoadedScene { scene: b.sb.build(camera), config })
+}

@@ -1,0 +1,25 @@
+//! The built-in scenes: JSON files under `scenes/` embedded in the binary, among them the
+//! figures of the lighting notes and the Cornell box.
+
+/// (name, JSON text) of every built-in scene, in the order `lumos scenes` lists them.
+pub const SCENES: &[(&str, &str)] = &[
+    ("cornell-box", include_str!("../../../scenes/cornell-box.json")),
+    ("ambient-only", include_str!("../../../scenes/ambient-only.json")),
+    ("directional-ambient", include_str!("../../../scenes/directional-ambient.json")),
+    ("point-light", include_str!("../../../scenes/point-light.json")),
+    ("spotlight", include_str!("../../../scenes/spotlight.json")),
+    ("lambert-spheres", include_str!("../../../scenes/lambert-spheres.json")),
+    ("phong-grid", include_str!("../../../scenes/phong-grid.json")),
+    ("phong-terms", include_str!("../../../scenes/phong-terms.json")),
+    ("area-light", include_str!("../../../scenes/area-light.json")),
+];
+
+/// The JSON text of built-in scene `name`.
+pub fn get(name: &str) -> Option<&'static str> {
+    SCENES.iter().find(|(n, _)| *n == name).map(|(_, s)| *s)
+}
+
+/// The names of the built-in scenes.
+pub fn names() -> impl Iterator<Item = &'static str> {
+    SCENES.iter().map(|(n, _)| *n)
+}

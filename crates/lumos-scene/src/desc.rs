@@ -1,0 +1,681 @@
+//! The scene description: plain data mirroring the JSON format one to one (SCENE.md).
+//!
+//! Tagged enums are dispatched by hand ([`tagged`]) rather than by serde's internally tagged
+//! enums, because those buffer their content and lose the JSON path of an error inside them;
+//! this way `objects[3].radius` is reported, not just `objects[3]`.
+
+use serde::de::{self, Deserializer, MapAccess, SeqAccess, Visitor};
+use serde::Deserialize;
+use serde_json::{Map, Value};
+use std::collections::BTreeMap;
+use std::fmt;
+
+/// Separates a nested JSON path from the message inside a serde error (see [`join_nested`]).
+pub(crate) const PATH_MARK: char = '\u{1f}';
+
+/// A whole scene file.
+#[derive(Debug, Clone, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct SceneDesc {
+    /// Image size and filter.
+    pub film: FilmDesc,
+    /// The camera.
+    pub camera: CameraDesc,
+    /// Render settings.
+    #[serde(default)]
+    pub render: RenderDesc,
+    /// Radiance of escaping rays.
+    #[serde(default)]
+    pub background: Option<TextureDesc>,
+    /// Named materials.
+    #[serde(default)]
+    pub materials: BTreeMap<String, MaterialDesc>,
+    /// Lights.
+    #[serde(default)]
+    pub lights: Vec<LightDesc>,
+    /// Objects.
+    #[serde(default)]
+    pub objects: Vec<ObjectDesc>,
+}
+
+/// `film`.
+#[derive(Debug, Clone, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct FilmDesc {
+    /// Width in pixels.
+    pub width: u64,
+    /// Height in pixels.
+    pub height: u64,
+    /// Pixel filter.
+    #[serde(default)]
+    pub filter: FilterDesc,
+}
+
+/// `film.filter`.
+#[derive(Debug, Clone, Copy, Default, Deserialize, PartialEq, Eq)]
+#[serde(rename_all = "snake_case")]
+pub enum FilterDesc {
+    /// Box filter.
+    #[default]
+    Box,
+    /// Gaussian filter.
+    Gaussian,
+}
+
+/// `render`.
+#[derive(Debug, Clone, Default, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct RenderDesc {
+    /// Integrator name.
+    pub integrator: Option<IntegratorDesc>,
+    /// Samples per pixel.
+    pub spp: Option<u64>,
+    /// Maximum recursion / scattering depth.
+    pub max_depth: Option<i64>,
+    /// Sampler seed.
+    pub seed: Option<u64>,
+    /// Samples per area light per shading point.
+    pub light_samples: Option<u64>,
+}
+
+/// `render.integrator`.
+#[derive(Debug, Clone, Copy, Deserialize, PartialEq, Eq)]
+#[serde(rename_all = "snake_case")]
+pub enum IntegratorDesc {
+    /// Direct illumination by the local equation.
+    Local,
+    /// Whitted ray tracing.
+    Whitted,
+    /// Path tracing.
+    Path,
+}
+
+/// `camera`.
+#[derive(Debug, Clone)]
+pub enum CameraDesc {
+    /// `"type": "perspective"`.
+    Perspective(PerspectiveDesc),
+    /// `"type": "orthographic"`.
+    Orthographic(OrthographicDesc),
+}
+
+/// A perspective camera.
+#[derive(Debug, Clone, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct PerspectiveDesc {
+    /// Eye.
+    pub position: [f64; 3],
+    /// Target.
+    pub look_at: [f64; 3],
+    /// Up vector.
+    pub up: Option<[f64; 3]>,
+    /// Full vertical field of view, degrees.
+    pub fov: f64,
+    /// Thin-lens radius.
+    pub aperture_radius: Option<f64>,
+    /// Distance in focus.
+    pub focus_distance: Option<f64>,
+}
+
+/// An orthographic camera.
+#[derive(Debug, Clone, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct OrthographicDesc {
+    /// Eye.
+    pub position: [f64; 3],
+    /// Target.
+    pub look_at: [f64; 3],
+    /// Up vector.
+    pub up: Option<[f64; 3]>,
+    /// Visible height in scene units.
+    pub height: f64,
+}
+
+/// A colour: a grey number or `[r, g, b]`.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct ColorDesc(pub [f64; 3]);
+
+/// A colour-valued parameter: a colour or a texture.
+#[derive(Debug, Clone, PartialEq)]
+pub enum TextureDesc {
+    /// A constant colour.
+    Color(ColorDesc),
+    /// `{"checker": {...}}`.
+    Checker(CheckerDesc),
+    /// `{"image": "file.png", "scale": [su, sv]}` (image textures arrive with issue #7).
+    Image {
+        /// File name.
+        image: String,
+    },
+}
+
+/// `{"checker": {"even": c1, "odd": c2, "scale": s}}`.
+#[derive(Debug, Clone, PartialEq, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct CheckerDesc {
+    /// Colour of even squares.
+    pub even: ColorDesc,
+    /// Colour of odd squares.
+    pub odd: ColorDesc,
+    /// Squares per unit of texture coordinates.
+    #[serde(default)]
+    pub scale: Option<ScaleDesc>,
+}
+
+/// A uniform or per-axis scale.
+#[derive(Debug, Clone, PartialEq)]
+pub struct ScaleDesc(pub Vec<f64>);
+
+/// A material reference: a name in `materials` or an inline material.
+#[derive(Debug, Clone)]
+pub enum MaterialRef {
+    /// A name.
+    Name(String),
+    /// An inline material.
+    Inline(Box<MaterialDesc>),
+}
+
+/// A material.
+#[derive(Debug, Clone)]
+pub enum MaterialDesc {
+    /// `phong`.
+    Phong(PhongDesc),
+    /// `diffuse`.
+    Diffuse(DiffuseDesc),
+    /// `mirror`.
+    Mirror(MirrorDesc),
+    /// `dielectric`.
+    Dielectric(DielectricDesc),
+    /// `emitter`.
+    Emitter(EmitterDesc),
+}
+
+/// `phong`.
+#[derive(Debug, Clone, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct PhongDesc {
+    /// K_A.
+    pub ka: Option<TextureDesc>,
+    /// K_D.
+    pub kd: Option<TextureDesc>,
+    /// K_S.
+    pub ks: Option<TextureDesc>,
+    /// n.
+    pub shininess: Option<f64>,
+    /// Emitted radiance.
+    pub emission: Option<TextureDesc>,
+    /// Mirror weight.
+    pub kr: Option<TextureDesc>,
+    /// Refraction weight.
+    pub kt: Option<TextureDesc>,
+    /// Index of refraction for `kt`.
+    pub ior: Option<f64>,
+    /// Energy-conserving lobe.
+    pub normalized: Option<bool>,
+    /// Emit on both sides.
+    pub two_sided: Option<bool>,
+}
+
+/// `diffuse`.
+#[derive(Debug, Clone, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct DiffuseDesc {
+    /// Albedo.
+    pub reflectance: Option<TextureDesc>,
+    /// Emitted radiance.
+    pub emission: Option<TextureDesc>,
+    /// Emit on both sides.
+    pub two_sided: Option<bool>,
+}
+
+/// `mirror`.
+#[derive(Debug, Clone, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct MirrorDesc {
+    /// Reflectance.
+    pub reflectance: Option<TextureDesc>,
+    /// Emitted radiance.
+    pub emission: Option<TextureDesc>,
+    /// Emit on both sides.
+    pub two_sided: Option<bool>,
+}
+
+/// `dielectric`.
+#[derive(Debug, Clone, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct DielectricDesc {
+    /// Index of refraction.
+    pub ior: Option<f64>,
+    /// Transmittance.
+    pub tint: Option<TextureDesc>,
+    /// Emitted radiance.
+    pub emission: Option<TextureDesc>,
+    /// Emit on both sides.
+    pub two_sided: Option<bool>,
+}
+
+/// `emitter`.
+#[derive(Debug, Clone, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct EmitterDesc {
+    /// Emitted radiance.
+    pub radiance: TextureDesc,
+    /// Emit on both sides.
+    pub two_sided: Option<bool>,
+}
+
+/// An object: a shape with material, transform and name.
+#[derive(Debug, Clone)]
+pub struct ObjectDesc {
+    /// The geometry.
+    pub shape: ShapeDesc,
+    /// Material (absent only for area-light shapes and file meshes).
+    pub material: Option<MaterialRef>,
+    /// Transform.
+    pub transform: Option<TransformDesc>,
+    /// Name, for messages and APIs.
+    pub name: Option<String>,
+}
+
+/// The shape of an object.
+#[derive(Debug, Clone)]
+pub enum ShapeDesc {
+    /// `sphere`.
+    Sphere(SphereDesc),
+    /// `quad`.
+    Quad(QuadDesc),
+    /// `disc`.
+    Disc(DiscDesc),
+    /// `box`.
+    Box(BoxDesc),
+    /// `mesh`.
+    Mesh(MeshDesc),
+}
+
+/// `sphere`.
+#[derive(Debug, Clone, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct SphereDesc {
+    /// Centre.
+    pub center: [f64; 3],
+    /// Radius.
+    pub radius: f64,
+}
+
+/// `quad`.
+#[derive(Debug, Clone, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct QuadDesc {
+    /// Corner.
+    pub origin: [f64; 3],
+    /// First edge.
+    pub edge_u: [f64; 3],
+    /// Second edge.
+    pub edge_v: [f64; 3],
+}
+
+/// `disc`.
+#[derive(Debug, Clone, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct DiscDesc {
+    /// Centre.
+    pub center: [f64; 3],
+    /// Normal.
+    pub normal: [f64; 3],
+    /// Radius.
+    pub radius: f64,
+}
+
+/// `box`.
+#[derive(Debug, Clone, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct BoxDesc {
+    /// Lower corner.
+    pub min: [f64; 3],
+    /// Upper corner.
+    pub max: [f64; 3],
+}
+
+/// `mesh`.
+#[derive(Debug, Clone, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct MeshDesc {
+    /// Mesh file, relative to the scene file.
+    pub file: Option<String>,
+    /// Flat xyz positions.
+    pub positions: Option<Vec<f64>>,
+    /// Flat triangle indices.
+    pub indices: Option<Vec<u64>>,
+    /// Flat xyz normals.
+    pub normals: Option<Vec<f64>>,
+    /// Flat uv pairs.
+    pub uvs: Option<Vec<f64>>,
+}
+
+/// `transform`.
+#[derive(Debug, Clone, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct TransformDesc {
+    /// Row-major 4×4 matrix.
+    pub matrix: Option<[[f64; 4]; 4]>,
+    /// Scale.
+    pub scale: Option<ScaleDesc>,
+    /// Rotation.
+    pub rotate: Option<RotateDesc>,
+    /// Translation.
+    pub translate: Option<[f64; 3]>,
+}
+
+/// `transform.rotate`.
+#[derive(Debug, Clone, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct RotateDesc {
+    /// Axis.
+    pub axis: [f64; 3],
+    /// Angle in degrees.
+    pub angle: f64,
+}
+
+/// A light.
+#[derive(Debug, Clone)]
+pub enum LightDesc {
+    /// `ambient`.
+    Ambient(AmbientDesc),
+    /// `directional`.
+    Directional(DirectionalDesc),
+    /// `point`.
+    Point(PointDesc),
+    /// `spot`.
+    Spot(SpotDesc),
+    /// `area`.
+    Area(AreaDesc),
+}
+
+/// `ambient`.
+#[derive(Debug, Clone, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct AmbientDesc {
+    /// I_A.
+    pub intensity: ColorDesc,
+}
+
+/// `directional`.
+#[derive(Debug, Clone, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct DirectionalDesc {
+    /// The way the light travels.
+    pub direction: [f64; 3],
+    /// I_L.
+    pub intensity: ColorDesc,
+}
+
+/// `point`.
+#[derive(Debug, Clone, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct PointDesc {
+    /// Position.
+    pub position: [f64; 3],
+    /// I_L.
+    pub intensity: ColorDesc,
+    /// (kc, kl, kq).
+    pub attenuation: Option<[f64; 3]>,
+}
+
+/// `spot`.
+#[derive(Debug, Clone, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct SpotDesc {
+    /// Position.
+    pub position: [f64; 3],
+    /// I_L.
+    pub intensity: ColorDesc,
+    /// (kc, kl, kq).
+    pub attenuation: Option<[f64; 3]>,
+    /// Axis direction.
+    pub direction: Option<[f64; 3]>,
+    /// A point on the axis.
+    pub target: Option<[f64; 3]>,
+    /// Outer half-angle, degrees.
+    pub cutoff: f64,
+    /// Inner half-angle, degrees.
+    pub falloff_start: Option<f64>,
+    /// Exponent of (cos α)^e.
+    pub exponent: Option<f64>,
+}
+
+/// `area`.
+#[derive(Debug, Clone, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct AreaDesc {
+    /// The emitting shape (quad, disc or sphere) without material.
+    pub shape: ObjectDesc,
+    /// Emitted radiance.
+    pub radiance: TextureDesc,
+    /// Emit on both sides.
+    pub two_sided: Option<bool>,
+}
+
+/// Joins a nested error's path to the path where its value sits.
+pub(crate) fn join_nested(outer: &str, message: &str) -> (String, String) {
+    let outer = if outer == "." { "" } else { outer };
+    if let Some(rest) = message.strip_prefix(PATH_MARK) {
+        if let Some((inner, msg)) = rest.split_once(PATH_MARK) {
+            let joined = match (outer.is_empty(), inner.is_empty() || inner == ".") {
+                (_, true) => outer.to_string(),
+                (true, false) => inner.to_string(),
+                (false, false) if inner.starts_with('[') => format!("{outer}{inner}"),
+                _ => format!("{outer}.{inner}"),
+            };
+            return (joined, msg.to_string());
+        }
+    }
+    (outer.to_string(), message.to_string())
+}
+
+/// Deserializes `T` from a JSON value, carrying the JSON path of a failure inside the message so
+/// that an enclosing deserializer can prefix it.
+pub(crate) fn from_value_nested<T: serde::de::DeserializeOwned, E: de::Error>(value: Value) -> Result<T, E> {
+    serde_path_to_error::deserialize::<_, T>(value).map_err(|e| {
+        let (path, msg) = join_nested(&e.path().to_string(), &e.inner().to_string());
+        E::custom(format!("{PATH_MARK}{path}{PATH_MARK}{msg}"))
+    })
+}
+
+/// Same as [`from_value_nested`] but for a member `key` of the current object.
+fn member<T: serde::de::DeserializeOwned, E: de::Error>(map: &mut Map<String, Value>, key: &str) -> Result<Option<T>, E> {
+    match map.remove(key) {
+        None => Ok(None),
+        Some(v) => from_value_nested::<T, E>(v).map(Some).map_err(|e: E| {
+            let (path, msg) = join_nested(key, &e.to_string());
+            E::custom(format!("{PATH_MARK}{path}{PATH_MARK}{msg}"))
+        }),
+    }
+}
+
+/// Reads an object with a type tag: removes `tag` and hands the rest to `dispatch`.
+fn tagged<'de, D: Deserializer<'de>, T>(d: D, tag: &str, variants: &'static [&'static str], dispatch: impl FnOnce(&str, &mut Map<String, Value>) -> Result<T, D::Error>) -> Result<T, D::Error> {
+    let value = Value::deserialize(d)?;
+    let Value::Object(mut map) = value else {
+        return Err(de::Error::custom(format!("expected an object with a `{tag}` key, found {}", kind(&value))));
+    };
+    let name = match map.remove(tag) {
+        Some(Value::String(s)) => s,
+        Some(other) => return Err(de::Error::custom(format!("{PATH_MARK}{tag}{PATH_MARK}expected a string naming one of {}, found {}", list(variants), kind(&other)))),
+        None => return Err(de::Error::custom(format!("missing `{tag}`: expected one of {}", list(variants)))),
+    };
+    if !variants.contains(&name.as_str()) {
+        return Err(de::Error::custom(format!("{PATH_MARK}{tag}{PATH_MARK}unknown {tag} `{name}`, expected one of {}", list(variants))));
+    }
+    dispatch(&name, &mut map)
+}
+
+fn rest<T: serde::de::DeserializeOwned, E: de::Error>(map: &mut Map<String, Value>) -> Result<T, E> {
+    from_value_nested(Value::Object(std::mem::take(map)))
+}
+
+fn list(variants: &[&str]) -> String {
+    variants.iter().map(|v| format!("`{v}`")).collect::<Vec<_>>().join(", ")
+}
+
+fn kind(v: &Value) -> &'static str {
+    match v {
+        Value::Null => "null",
+        Value::Bool(_) => "a boolean",
+        Value::Number(_) => "a number",
+        Value::String(_) => "a string",
+        Value::Array(_) => "an array",
+        Value::Object(_) => "an object",
+    }
+}
+
+impl<'de> Deserialize<'de> for CameraDesc {
+    fn deserialize<D: Deserializer<'de>>(d: D) -> Result<Self, D::Error> {
+        tagged(d, "type", &["perspective", "orthographic"], |name, map| match name {
+            "perspective" => rest(map).map(CameraDesc::Perspective),
+            _ => rest(map).map(CameraDesc::Orthographic),
+        })
+    }
+}
+
+impl<'de> Deserialize<'de> for MaterialDesc {
+    fn deserialize<D: Deserializer<'de>>(d: D) -> Result<Self, D::Error> {
+        tagged(d, "type", &["phong", "diffuse", "mirror", "dielectric", "emitter", "pbr"], |name, map| match name {
+            "phong" => rest(map).map(MaterialDesc::Phong),
+            "diffuse" => rest(map).map(MaterialDesc::Diffuse),
+            "mirror" => rest(map).map(MaterialDesc::Mirror),
+            "dielectric" => rest(map).map(MaterialDesc::Dielectric),
+            "emitter" => rest(map).map(MaterialDesc::Emitter),
+            _ => Err(de::Error::custom(format!("{PATH_MARK}type{PATH_MARK}material type `pbr` is not implemented yet (issue #7)"))),
+        })
+    }
+}
+
+impl<'de> Deserialize<'de> for MaterialRef {
+    fn deserialize<D: Deserializer<'de>>(d: D) -> Result<Self, D::Error> {
+        match Value::deserialize(d)? {
+            Value::String(s) => Ok(MaterialRef::Name(s)),
+            v @ Value::Object(_) => MaterialDesc::deserialize(v).map(|m| MaterialRef::Inline(Box::new(m))).map_err(|e| de::Error::custom(e.to_string())),
+            v => Err(de::Error::custom(format!("expected a material name or an inline material object, found {}", kind(&v)))),
+        }
+    }
+}
+
+impl<'de> Deserialize<'de> for ObjectDesc {
+    fn deserialize<D: Deserializer<'de>>(d: D) -> Result<Self, D::Error> {
+        tagged(d, "shape", &["sphere", "quad", "disc", "box", "mesh"], |name, map| {
+            let material = member(map, "material")?;
+            let transform = member(map, "transform")?;
+            let name_key = member(map, "name")?;
+            let shape = match name {
+                "sphere" => ShapeDesc::Sphere(rest(map)?),
+                "quad" => ShapeDesc::Quad(rest(map)?),
+                "disc" => ShapeDesc::Disc(rest(map)?),
+                "box" => ShapeDesc::Box(rest(map)?),
+                _ => ShapeDesc::Mesh(rest(map)?),
+            };
+            Ok(ObjectDesc { shape, material, transform, name: name_key })
+        })
+    }
+}
+
+impl<'de> Deserialize<'de> for LightDesc {
+    fn deserialize<D: Deserializer<'de>>(d: D) -> Result<Self, D::Error> {
+        tagged(d, "type", &["ambient", "directional", "point", "spot", "area"], |name, map| match name {
+            "ambient" => rest(map).map(LightDesc::Ambient),
+            "directional" => rest(map).map(LightDesc::Directional),
+            "point" => rest(map).map(LightDesc::Point),
+            "spot" => rest(map).map(LightDesc::Spot),
+            _ => rest(map).map(LightDesc::Area),
+        })
+    }
+}
+
+struct ColorVisitor;
+
+impl<'de> Visitor<'de> for ColorVisitor {
+    type Value = ColorDesc;
+    fn expecting(&self, f: &mut fmt::Formatter) -> fmt::Result {
+        f.write_str("a colour: a number or an [r, g, b] array of three numbers")
+    }
+    fn visit_f64<E: de::Error>(self, v: f64) -> Result<ColorDesc, E> {
+        Ok(ColorDesc([v; 3]))
+    }
+    fn visit_u64<E: de::Error>(self, v: u64) -> Result<ColorDesc, E> {
+        Ok(ColorDesc([v as f64; 3]))
+    }
+    fn visit_i64<E: de::Error>(self, v: i64) -> Result<ColorDesc, E> {
+        Ok(ColorDesc([v as f64; 3]))
+    }
+    fn visit_seq<A: SeqAccess<'de>>(self, mut seq: A) -> Result<ColorDesc, A::Error> {
+        let mut c = [0.0; 3];
+        let mut n = 0;
+        while let Some(v) = seq.next_element::<f64>()? {
+            if n < 3 {
+                c[n] = v;
+            }
+            n += 1;
+        }
+        if n != 3 {
+            return Err(de::Error::custom(format!("expected a colour [r, g, b] of 3 numbers, found an array of {n}")));
+        }
+        Ok(ColorDesc(c))
+    }
+}
+
+impl<'de> Deserialize<'de> for ColorDesc {
+    fn deserialize<D: Deserializer<'de>>(d: D) -> Result<Self, D::Error> {
+        d.deserialize_any(ColorVisitor)
+    }
+}
+
+#[derive(Deserialize)]
+#[serde(deny_unknown_fields)]
+struct TextureObject {
+    checker: Option<CheckerDesc>,
+    image: Option<String>,
+    scale: Option<ScaleDesc>,
+}
+
+impl<'de> Deserialize<'de> for TextureDesc {
+    fn deserialize<D: Deserializer<'de>>(d: D) -> Result<Self, D::Error> {
+        struct V;
+        impl<'de> Visitor<'de> for V {
+            type Value = TextureDesc;
+            fn expecting(&self, f: &mut fmt::Formatter) -> fmt::Result {
+                f.write_str("a colour (a number or [r, g, b]) or a texture ({\"checker\": ...} or {\"image\": ...})")
+            }
+            fn visit_f64<E: de::Error>(self, v: f64) -> Result<TextureDesc, E> {
+                ColorVisitor.visit_f64(v).map(TextureDesc::Color)
+            }
+            fn visit_u64<E: de::Error>(self, v: u64) -> Result<TextureDesc, E> {
+                ColorVisitor.visit_u64(v).map(TextureDesc::Color)
+            }
+            fn visit_i64<E: de::Error>(self, v: i64) -> Result<TextureDesc, E> {
+                ColorVisitor.visit_i64(v).map(TextureDesc::Color)
+            }
+            fn visit_seq<A: SeqAccess<'de>>(self, seq: A) -> Result<TextureDesc, A::Error> {
+                ColorVisitor.visit_seq(seq).map(TextureDesc::Color)
+            }
+            fn visit_map<A: MapAccess<'de>>(self, map: A) -> Result<TextureDesc, A::Error> {
+                let t = TextureObject::deserialize(de::value::MapAccessDeserializer::new(map))?;
+                match (t.checker, t.image) {
+                    (Some(c), None) if t.scale.is_none() => Ok(TextureDesc::Checker(c)),
+                    (Some(_), None) => Err(de::Error::custom("`scale` of a checker goes inside `checker`")),
+                    (None, Some(image)) => Ok(TextureDesc::Image { image }),
+                    _ => Err(de::Error::custom("expected exactly one of `checker` or `image` in a texture")),
+                }
+            }
+        }
+        d.deserialize_any(V)
+    }
+}
+
+impl<'de> Deserialize<'de> for ScaleDesc {
+    fn deserialize<D: Deserializer<'de>>(d: D) -> Result<Self, D::Error> {
+        match Value::deserialize(d)? {
+            Value::Number(n) => Ok(ScaleDesc(vec![n.as_f64().unwrap_or(f64::NAN)])),
+            Value::Array(a) => a.iter().map(|v| v.as_f64().ok_or_else(|| de::Error::custom("expected a number or an array of numbers"))).collect::<Result<_, _>>().map(ScaleDesc),
+            v => Err(de::Error::custom(format!("expected a number or an array of numbers, found {}", kind(&v)))),
+        }
+    }
+}

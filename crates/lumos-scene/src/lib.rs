@@ -1,0 +1,59 @@
+//! lumos-scene: the JSON scene format of SCENE.md — its data model ([`desc`]), validation and
+//! building into a [`lumos_core::scene::Scene`] ([`build`]), mesh loading ([`obj`]), the built-in
+//! scenes ([`builtin`]) and image files ([`image_io`]). Every error names where it happened:
+//! `file:line:column`, the JSON path, and what was expected ([`SceneError`]).
+
+pub mod build;
+pub mod builtin;
+pub mod desc;
+mod error;
+pub mod image_io;
+pub mod locate;
+pub mod obj;
+
+pub use build::{build, LoadedScene, Overrides, RenderConfig};
+pub use desc::SceneDesc;
+pub use error::{Result, SceneError};
+
+use std::path::{Path, PathBuf};
+
+/// Parses a scene from JSON text (syntax errors carry line and column; schema errors a JSON
+/// path, located back in `source`).
+pub fn parse(source: &str, file: Option<&Path>) -> Result<SceneDesc> {
+    let file_buf = file.map(Path::to_path_buf);
+    let value: serde_json::Value = serde_json::from_str(source).map_err(|e| SceneError {
+        file: file_buf.clone(),
+        position: Some((e.line(), e.column())),
+        path: String::new(),
+        message: format!("invalid JSON: {}", strip_position(&e.to_string())),
+    })?;
+    from_value(value).map_err(|e| e.locate_in(file_buf, Some(source)))
+}
+
+/// Reads a scene description from a JSON value (e.g. a Python dict).
+pub fn from_value(value: serde_json::Value) -> Result<SceneDesc> {
+    serde_path_to_error::deserialize::<_, SceneDesc>(value).map_err(|e| {
+        let (path, message) = desc::join_nested(&e.path().to_string(), &e.inner().to_string());
+        SceneError::at(path, message)
+    })
+}
+
+fn strip_position(msg: &str) -> String {
+    match msg.rfind(" at line ") {
+        Some(i) => msg[..i].to_string(),
+        None => msg.to_string(),
+    }
+}
+
+/// Loads and builds a scene file.
+pub fn load_file(path: &Path, overrides: &Overrides) -> Result<LoadedScene> {
+    let source = std::fs::read_to_string(path).map_err(|e| SceneError { file: Some(path.to_path_buf()), position: None, path: String::new(), message: format!("cannot read the scene file: {e}") })?;
+    let base = path.parent().map_or_else(|| PathBuf::from("."), Path::to_path_buf);
+    load_str(&source, Some(path), &base, overrides)
+}
+
+/// Parses and builds a scene from JSON text; mesh files resolve against `base_dir`.
+pub fn load_str(source: &str, file: Option<&Path>, base_dir: &Path, overrides: &Overrides) -> Result<LoadedScene> {
+    let desc = parse(source, file)?;
+    build(&desc, base_dir, overrides).map_err(|e| e.locate_in(file.map(Path::to_path_buf), Some(source)))
+}

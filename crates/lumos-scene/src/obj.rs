@@ -1,0 +1,76 @@
+//! Wavefront OBJ meshes through `tobj`: positions, normals, texture coordinates, polygons
+//! triangulated, one mesh per object/group with its MTL material mapped to `phong`
+//! (Ka → ka, Kd → kd, Ks → ks, Ns → shininess, Ke → emission; the full MTL `illum` table comes
+//! with issue #7).
+
+use crate::error::{Result, SceneError};
+use lumos_core::bsdf::{Bsdf, Material, Phong};
+use lumos_core::math::vec3;
+use lumos_core::shape::Mesh;
+use lumos_core::texture::Texture;
+use lumos_core::Color;
+use std::path::Path;
+
+fn rgb(c: Option<[f32; 3]>, default: f32) -> Texture {
+    Texture::Constant(c.map_or(Color::grey(default), Color::from_array))
+}
+
+fn mtl_material(m: &tobj::Material) -> Material {
+    let ke = m.unknown_param.get("Ke").and_then(|s| {
+        let v: Vec<f32> = s.split_whitespace().filter_map(|x| x.parse().ok()).collect();
+        (v.len() == 3).then(|| Color::new(v[0], v[1], v[2]))
+    });
+    Material {
+        bsdf: Bsdf::Phong(Phong {
+            ka: rgb(m.ambient, 0.0),
+            kd: rgb(m.diffuse, 0.5),
+            ks: rgb(m.specular, 0.0),
+            shininess: m.shininess.unwrap_or(1.0).max(0.0),
+            kr: Texture::Constant(Color::BLACK),
+            kt: Texture::Constant(Color::BLACK),
+            ior: m.optical_density.unwrap_or(1.5),
+            normalized: false,
+        }),
+        emission: ke.filter(|c| !c.is_black()).map(Texture::Constant),
+        two_sided: false,
+    }
+}
+
+/// Loads `file`; `json_path` names the key in the scene for error messages.
+pub fn load(file: &Path, json_path: &str) -> Result<Vec<(Mesh, Option<Material>)>> {
+    if !file.is_file() {
+        return Err(SceneError::at(json_path, format!("mesh file `{}` does not exist", file.display())));
+    }
+    match file.extension().and_then(|e| e.to_str()).map(str::to_ascii_lowercase).as_deref() {
+        Some("obj") => {}
+        Some("ply") | Some("gltf") | Some("glb") => return Err(SceneError::at(json_path, format!("`{}`: PLY and glTF meshes are not implemented yet (issue #7); use .obj", file.display()))),
+        _ => return Err(SceneError::at(json_path, format!("`{}`: unsupported mesh format (expected .obj)", file.display()))),
+    }
+    let options = tobj::LoadOptions { single_index: true, triangulate: true, ignore_points: true, ignore_lines: true };
+    let (models, materials) = tobj::load_obj(file, &options).map_err(|e| SceneError::at(json_path, format!("cannot load `{}`: {e}", file.display())))?;
+    let materials = materials.unwrap_or_default();
+    let mut out = Vec::new();
+    for model in models {
+        let m = &model.mesh;
+        let nv = m.positions.len() / 3;
+        if m.indices.is_empty() {
+            continue;
+        }
+        if m.indices.iter().any(|&i| i as usize >= nv) {
+            return Err(SceneError::at(json_path, format!("`{}`: object `{}` has a face index out of range", file.display(), model.name)));
+        }
+        let positions: Vec<_> = m.positions.chunks(3).map(|c| vec3(c[0], c[1], c[2])).collect();
+        if positions.iter().any(|p| !p.is_finite()) {
+            return Err(SceneError::at(json_path, format!("`{}`: object `{}` has a non-finite vertex", file.display(), model.name)));
+        }
+        let normals = if m.normals.len() == m.positions.len() { m.normals.chunks(3).map(|c| vec3(c[0], c[1], c[2])).collect() } else { Vec::new() };
+        let uvs = if m.texcoords.len() == 2 * nv { m.texcoords.chunks(2).map(|c| [c[0], c[1]]).collect() } else { Vec::new() };
+        let indices = m.indices.chunks(3).map(|c| [c[0], c[1], c[2]]).collect();
+        let own = m.material_id.and_then(|i| materials.get(i)).map(mtl_material);
+        out.push((Mesh { positions, normals, uvs, indices }, own));
+    }
+    if out.is_empty() {
+        return Err(SceneError::at(json_path, format!("`{}` contains no triangles", file.display())));
+    }
+    Ok(out)
+}
