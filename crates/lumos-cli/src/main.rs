@@ -1,0 +1,259 @@
+//! `lumos`: render a scene file or a built-in scene to an image.
+//!
+//! ```text
+//! lumos render [SCENE] [-o OUT] [--integrator local|whitted|path] [--spp N] [--max-depth N]
+//!              [--seed N] [--threads N] [--width W] [--height H] [--exposure E] [--aov ...] [--quiet]
+//! lumos check SCENE
+//! lumos scenes
+//! ```
+//! Exit codes: 0 success, 1 render or output failure, 2 invalid scene or usage.
+
+use clap::{Parser, Subcommand, ValueEnum};
+use lumos_core::integrator::{Integrator, Local, TERM_NAMES};
+use lumos_core::render::{render, RenderOutput, RenderSettings};
+use lumos_core::Color;
+use lumos_scene::desc::IntegratorDesc;
+use lumos_scene::image_io::{write_image, Image, ImageFormat};
+use lumos_scene::{builtin, LoadedScene, Overrides, SceneError};
+use std::io::IsTerminal;
+use std::path::{Path, PathBuf};
+use std::process::ExitCode;
+use std::sync::atomic::AtomicBool;
+
+/// The scene `lumos render` renders without an argument.
+const DEFAULT_SCENE: &str = "cornell-box";
+
+#[derive(Parser)]
+#[command(name = "lumos", version, about = "lumos: the lighting models of the classic lecture notes, from Phong to path tracing")]
+struct Cli {
+    #[command(subcommand)]
+    command: Command,
+}
+
+#[derive(Clone, Copy, ValueEnum)]
+enum IntegratorArg {
+    Local,
+    Whitted,
+    Path,
+}
+
+#[derive(Subcommand)]
+enum Command {
+    /// Render a scene file or a built-in scene (default: the Cornell box).
+    Render(RenderArgs),
+    /// Validate a scene without rendering.
+    Check {
+        /// Scene file or built-in scene name.
+        scene: String,
+    },
+    /// List the built-in scenes.
+    Scenes,
+}
+
+#[derive(clap::Args)]
+struct RenderArgs {
+    /// Scene file (.json) or built-in scene name; default: cornell-box.
+    scene: Option<String>,
+    /// Output image (.png, .exr, .pfm, .hdr); default: <scene name>.png.
+    #[arg(short, long)]
+    output: Option<PathBuf>,
+    /// Integrator, overriding the scene's.
+    #[arg(long, value_enum)]
+    integrator: Option<IntegratorArg>,
+    /// Samples per pixel.
+    #[arg(long)]
+    spp: Option<u64>,
+    /// Maximum recursion depth (whitted) or number of scattering events (path); -1: unbounded.
+    #[arg(long, allow_negative_numbers = true)]
+    max_depth: Option<i64>,
+    /// Sampler seed.
+    #[arg(long)]
+    seed: Option<u64>,
+    /// Worker threads (default: all cores).
+    #[arg(long)]
+    threads: Option<usize>,
+    /// Film width in pixels.
+    #[arg(long)]
+    width: Option<u64>,
+    /// Film height in pixels.
+    #[arg(long)]
+    height: Option<u64>,
+    /// Exposure in stops applied to 8-bit output (PNG).
+    #[arg(long, default_value_t = 0.0, allow_negative_numbers = true)]
+    exposure: f32,
+    /// Also write per-term images: any of emission, ambient, diffuse, specular (comma-separated), as <out>.<term>.<ext>.
+    #[arg(long, value_delimiter = ',')]
+    aov: Vec<String>,
+    /// Print nothing but errors.
+    #[arg(short, long)]
+    quiet: bool,
+}
+
+enum Failure {
+    Usage(String),
+    Scene(SceneError),
+    Runtime(String),
+}
+
+fn main() -> ExitCode {
+    let cli = Cli::parse();
+    let result = match cli.command {
+        Command::Render(args) => run_render(args),
+        Command::Check { scene } => run_check(&scene),
+        Command::Scenes => {
+            for name in builtin::names() {
+                println!("{name}");
+            }
+            Ok(())
+        }
+    };
+    match result {
+        Ok(()) => ExitCode::SUCCESS,
+        Err(Failure::Usage(m)) => {
+            eprintln!("error: {m}");
+            ExitCode::from(2)
+        }
+        Err(Failure::Scene(e)) => {
+            eprintln!("error: {e}");
+            ExitCode::from(2)
+        }
+        Err(Failure::Runtime(m)) => {
+            eprintln!("error: {m}");
+            ExitCode::from(1)
+        }
+    }
+}
+
+/// Loads a scene file, or a built-in scene when no such file exists.
+fn load(scene: &str, overrides: &Overrides) -> Result<(String, LoadedScene), Failure> {
+    let path = Path::new(scene);
+    if path.exists() || scene.ends_with(".json") {
+        let name = path.file_stem().map_or("image".into(), |s| s.to_string_lossy().into_owned());
+        return lumos_scene::load_file(path, overrides).map(|s| (name, s)).map_err(Failure::Scene);
+    }
+    match builtin::get(scene) {
+        Some(src) => {
+            let file = PathBuf::from(format!("<built-in {scene}>"));
+            lumos_scene::load_str(src, Some(&file), Path::new("."), overrides).map(|s| (scene.to_string(), s)).map_err(Failure::Scene)
+        }
+        None => Err(Failure::Usage(format!("`{scene}` is neither a scene file nor a built-in scene (see `lumos scenes`)"))),
+    }
+}
+
+fn run_check(scene: &str) -> Result<(), Failure> {
+    let (name, loaded) = load(scene, &Overrides::default())?;
+    let c = &loaded.config;
+    println!("{name}: ok ({}×{}, {} primitives, {} lights, {} spp, integrator {:?})", c.width, c.height, loaded.scene.shapes.len(), loaded.scene.lights.len(), c.spp, c.integrator);
+    Ok(())
+}
+
+fn integrator_for(kind: IntegratorDesc, light_samples: u32) -> Result<Box<dyn Integrator>, Failure> {
+    match kind {
+        IntegratorDesc::Local => Ok(Box::new(Local { light_samples })),
+        IntegratorDesc::Whitted => Err(Failure::Usage("integrator `whitted` is not implemented yet (issue #3); use --integrator local".into())),
+        IntegratorDesc::Path => Err(Failure::Usage("integrator `path` is not implemented yet (issue #4); use --integrator local".into())),
+    }
+}
+
+fn run_render(args: RenderArgs) -> Result<(), Failure> {
+    for a in &args.aov {
+        if !TERM_NAMES.contains(&a.as_str()) {
+            return Err(Failure::Usage(format!("unknown AOV `{a}`; expected any of {}", TERM_NAMES.join(", "))));
+        }
+    }
+    if !args.exposure.is_finite() {
+        return Err(Failure::Usage("--exposure must be a finite number of stops".into()));
+    }
+    if args.threads == Some(0) {
+        return Err(Failure::Usage("--threads must be at least 1".into()));
+    }
+    let mut builder = rayon::ThreadPoolBuilder::new();
+    if let Some(n) = args.threads {
+        builder = builder.num_threads(n);
+    }
+    let pool = builder.build().map_err(|e| Failure::Runtime(format!("cannot start worker threads: {e}")))?;
+    pool.install(|| render_in_pool(args))
+}
+
+fn render_in_pool(args: RenderArgs) -> Result<(), Failure> {
+    let default_scene = args.scene.is_none();
+    let scene_arg = args.scene.clone().unwrap_or_else(|| DEFAULT_SCENE.to_string());
+    let mut overrides = Overrides {
+        width: args.width,
+        height: args.height,
+        spp: args.spp,
+        seed: args.seed,
+        max_depth: args.max_depth,
+        integrator: args.integrator.map(|i| match i {
+            IntegratorArg::Local => IntegratorDesc::Local,
+            IntegratorArg::Whitted => IntegratorDesc::Whitted,
+            IntegratorArg::Path => IntegratorDesc::Path,
+        }),
+    };
+    if default_scene && overrides.integrator.is_none() {
+        // The Cornell box asks for `path`, which arrives with issue #4.
+        eprintln!("note: the default scene is rendered with `local` until the `path` integrator exists (issue #4)");
+        overrides.integrator = Some(IntegratorDesc::Local);
+    }
+    let output = args.output.clone().unwrap_or_else(|| PathBuf::from(format!("{}.png", if default_scene { DEFAULT_SCENE } else { "" })));
+    let (name, loaded) = load(&scene_arg, &overrides)?;
+    let output = if args.output.is_none() && !default_scene { PathBuf::from(format!("{name}.png")) } else { output };
+    ImageFormat::from_path(&output).map_err(|e| Failure::Usage(e.to_string()))?;
+    let config = &loaded.config;
+    let integrator = integrator_for(config.integrator, config.light_samples)?;
+    let settings = RenderSettings { width: config.width, height: config.height, filter: config.filter, spp: config.spp, seed: config.seed, terms: !args.aov.is_empty() };
+    let bar = (!args.quiet && std::io::stderr().is_terminal()).then(|| {
+        let bar = indicatif::ProgressBar::new((config.width * config.height) as u64 * config.spp as u64);
+        bar.set_style(indicatif::ProgressStyle::with_template("{spinner} [{elapsed_precise}] {wide_bar} {percent}% ETA {eta} ({per_sec} samples)").expect("valid template"));
+        bar
+    });
+    let progress = |done: u64, _total: u64| {
+        if let Some(b) = &bar {
+            b.set_position(done);
+        }
+    };
+    let cancel = AtomicBool::new(false);
+    let out = render(&loaded.scene, integrator.as_ref(), &settings, &progress, &cancel).map_err(|e| Failure::Runtime(e.to_string()))?;
+    if let Some(b) = &bar {
+        b.finish_and_clear();
+    }
+    write_outputs(&output, &out, &args.aov, args.exposure)?;
+    if !args.quiet {
+        let s = &out.stats;
+        let dropped = if s.nonfinite > 0 { format!(", {} NaN/inf samples dropped", s.nonfinite) } else { String::new() };
+        eprintln!(
+            "{}: {}×{}, {} spp, {:?}, {:.2} s, {:.2} M samples/s, {:.2} M rays/s{dropped}",
+            output.display(),
+            out.width,
+            out.height,
+            config.spp,
+            config.integrator,
+            s.seconds,
+            s.samples as f64 / s.seconds / 1e6,
+            s.rays as f64 / s.seconds / 1e6
+        );
+    }
+    Ok(())
+}
+
+fn to_image(width: usize, height: usize, pixels: &[Color]) -> Image {
+    Image { width, height, data: pixels.iter().flat_map(|c| c.to_array()).collect() }
+}
+
+/// `out.png` + term `diffuse` → `out.diffuse.png`.
+fn term_path(output: &Path, term: &str) -> PathBuf {
+    let stem = output.file_stem().map_or_else(|| "image".into(), |s| s.to_string_lossy().into_owned());
+    let ext = output.extension().map_or_else(String::new, |e| e.to_string_lossy().into_owned());
+    output.with_file_name(format!("{stem}.{term}.{ext}"))
+}
+
+fn write_outputs(output: &Path, out: &RenderOutput, aovs: &[String], exposure: f32) -> Result<(), Failure> {
+    write_image(output, &to_image(out.width, out.height, &out.beauty), exposure).map_err(|e| Failure::Runtime(e.to_string()))?;
+    if let Some(terms) = &out.terms {
+        for a in aovs {
+            let i = TERM_NAMES.iter().position(|t| t == a).expect("validated AOV name");
+            write_image(&term_path(output, a), &to_image(out.width, out.height, &terms[i]), exposure).map_err(|e| Failure::Runtime(e.to_string()))?;
+        }
+    }
+    Ok(())
+}
