@@ -143,7 +143,7 @@ fn load(scene: &str, overrides: &Overrides) -> Result<(String, LoadedScene), Fai
 fn run_check(scene: &str) -> Result<(), Failure> {
     let (name, loaded) = load(scene, &Overrides::default())?;
     let c = &loaded.config;
-    println!("{name}: ok ({}×{}, {} primitives, {} lights, {} spp, integrator {:?})", c.width, c.height, loaded.scene.shapes.len(), loaded.scene.lights.len(), c.spp, c.integrator);
+    println!("{name}: ok ({}×{}, {} primitives, {} lights, {} spp, integrator {})", c.width, c.height, loaded.scene.shapes.len(), loaded.scene.lights.len(), c.spp, c.integrator.name());
     Ok(())
 }
 
@@ -196,7 +196,9 @@ fn render_in_pool(args: RenderArgs) -> Result<(), Failure> {
         overrides.integrator = Some(IntegratorDesc::Local);
     }
     let output = args.output.clone().unwrap_or_else(|| PathBuf::from(format!("{}.png", if default_scene { DEFAULT_SCENE } else { "" })));
+    let load_start = std::time::Instant::now();
     let (name, loaded) = load(&scene_arg, &overrides)?;
+    let load_seconds = load_start.elapsed().as_secs_f64();
     let output = if args.output.is_none() && !default_scene { PathBuf::from(format!("{name}.png")) } else { output };
     ImageFormat::from_path(&output).map_err(|e| Failure::Usage(e.to_string()))?;
     let config = &loaded.config;
@@ -222,12 +224,14 @@ fn render_in_pool(args: RenderArgs) -> Result<(), Failure> {
         let s = &out.stats;
         let dropped = if s.nonfinite > 0 { format!(", {} NaN/inf samples dropped", s.nonfinite) } else { String::new() };
         eprintln!(
-            "{}: {}×{}, {} spp, {:?}, {:.2} s, {:.2} M samples/s, {:.2} M rays/s{dropped}",
+            "{}: {}×{}, {} spp, {}, scene {:.2} s ({} primitives), render {:.2} s, {:.2} M samples/s, {:.2} M rays/s{dropped}",
             output.display(),
             out.width,
             out.height,
             config.spp,
-            config.integrator,
+            config.integrator.name(),
+            load_seconds,
+            loaded.scene.shapes.len(),
             s.seconds,
             s.samples as f64 / s.seconds / 1e6,
             s.rays as f64 / s.seconds / 1e6

@@ -90,6 +90,17 @@ pub enum IntegratorDesc {
     Path,
 }
 
+impl IntegratorDesc {
+    /// The name used in scene files and on the command line.
+    pub fn name(self) -> &'static str {
+        match self {
+            IntegratorDesc::Local => "local",
+            IntegratorDesc::Whitted => "whitted",
+            IntegratorDesc::Path => "path",
+        }
+    }
+}
+
 /// `camera`.
 #[derive(Debug, Clone)]
 pub enum CameraDesc {
@@ -466,10 +477,18 @@ pub(crate) fn join_nested(outer: &str, message: &str) -> (String, String) {
                 (false, false) if inner.starts_with('[') => format!("{outer}{inner}"),
                 _ => format!("{outer}.{inner}"),
             };
-            return (joined, msg.to_string());
+            return (joined, plain_types(msg));
         }
     }
-    (outer.to_string(), message.to_string())
+    (outer.to_string(), plain_types(message))
+}
+
+/// serde names Rust types ("expected f64"); users of a JSON format expect JSON words.
+fn plain_types(msg: &str) -> String {
+    msg.replace("expected f64", "expected a number")
+        .replace("expected u64", "expected a non-negative integer")
+        .replace("expected i64", "expected an integer")
+        .replace("expected a boolean", "expected true or false")
 }
 
 /// Deserializes `T` from a JSON value, carrying the JSON path of a failure inside the message so

@@ -1,0 +1,174 @@
+//! The `lumos` binary end to end: built-in scenes, outputs, AOV files, and the table of broken
+//! scenes, each of which must exit with status 2, name the file, line:column and JSON path, and
+//! leave no output file.
+
+use std::path::{Path, PathBuf};
+use std::process::{Command, Output};
+
+fn lumos(args: &[&str], dir: &Path) -> Output {
+    Command::new(env!("CARGO_BIN_EXE_lumos")).args(args).current_dir(dir).output().expect("lumos runs")
+}
+
+fn temp_dir(name: &str) -> PathBuf {
+    let d = std::env::temp_dir().join(format!("lumos-cli-test-{}-{name}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&d);
+    std::fs::create_dir_all(&d).unwrap();
+    d
+}
+
+/// Reads a PFM written by lumos (bottom row first) into top-row-first RGB floats.
+fn read_pfm(path: &Path) -> (usize, usize, Vec<f32>) {
+    let bytes = std::fs::read(path).unwrap();
+    let mut lines = 0;
+    let mut i = 0;
+    while lines < 3 {
+        if bytes[i] == b'\n' {
+            lines += 1;
+        }
+        i += 1;
+    }
+    let header = String::from_utf8_lossy(&bytes[..i]).to_string();
+    let dims: Vec<usize> = header.lines().nth(1).unwrap().split_whitespace().map(|v| v.parse().unwrap()).collect();
+    let (w, h) = (dims[0], dims[1]);
+    let floats: Vec<f32> = bytes[i..].chunks(4).map(|c| f32::from_le_bytes([c[0], c[1], c[2], c[3]])).collect();
+    let mut top_first = Vec::with_capacity(floats.len());
+    for row in (0..h).rev() {
+        top_first.extend_from_slice(&floats[row * w * 3..(row + 1) * w * 3]);
+    }
+    (w, h, top_first)
+}
+
+#[test]
+fn every_builtin_scene_loads_and_renders_at_one_spp() {
+    let dir = temp_dir("builtins");
+    let list = lumos(&["scenes"], &dir);
+    let names = String::from_utf8(list.stdout).unwrap();
+    assert!(names.lines().count() >= 9);
+    for name in names.lines() {
+        let out = format!("{name}.pfm");
+        let r = lumos(&["render", name, "--spp", "1", "--integrator", "local", "--width", "64", "--height", "48", "-o", &out, "--quiet"], &dir);
+        assert!(r.status.success(), "{name}: {}", String::from_utf8_lossy(&r.stderr));
+        let (w, h, px) = read_pfm(&dir.join(&out));
+        assert_eq!((w, h), (64, 48));
+        assert!(px.iter().all(|v| v.is_finite() && *v >= 0.0), "{name}: finite, non-negative pixels");
+        assert!(px.iter().any(|v| *v > 0.0), "{name}: not black");
+    }
+}
+
+#[test]
+fn default_render_writes_the_cornell_box() {
+    let dir = temp_dir("default");
+    let r = lumos(&["render", "--spp", "1", "--width", "32", "--height", "32"], &dir);
+    assert!(r.status.success(), "{}", String::from_utf8_lossy(&r.stderr));
+    let png = dir.join("cornell-box.png");
+    assert!(png.is_file());
+    let stderr = String::from_utf8_lossy(&r.stderr);
+    assert!(stderr.contains("local") && stderr.contains("samples/s") && stderr.contains("rays/s"), "{stderr}");
+    assert!(std::fs::read_dir(&dir).unwrap().all(|e| !e.unwrap().file_name().to_string_lossy().contains(".tmp")), "no temporary left behind");
+}
+
+#[test]
+fn aov_files_sum_to_the_beauty_image() {
+    let dir = temp_dir("aov");
+    let r = lumos(&["render", "phong-terms", "--spp", "2", "--width", "48", "--height", "36", "-o", "t.pfm", "--aov", "emission,ambient,diffuse,specular", "--quiet"], &dir);
+    assert!(r.status.success(), "{}", String::from_utf8_lossy(&r.stderr));
+    let (_, _, beauty) = read_pfm(&dir.join("t.pfm"));
+    let terms: Vec<Vec<f32>> = ["emission", "ambient", "diffuse", "specular"].iter().map(|t| read_pfm(&dir.join(format!("t.{t}.pfm"))).2).collect();
+    for i in 0..beauty.len() {
+        let sum: f32 = terms.iter().map(|t| t[i]).sum();
+        assert!((sum - beauty[i]).abs() <= 1e-5 * beauty[i].max(1.0), "value {i}: {sum} vs {}", beauty[i]);
+    }
+    for (name, t) in ["ambient", "diffuse", "specular"].iter().zip(&terms[1..]) {
+        assert!(t.iter().any(|v| *v > 0.0), "{name} term is present in phong-terms");
+    }
+}
+
+#[test]
+fn unbuilt_integrators_are_refused() {
+    let dir = temp_dir("refuse");
+    for (integrator, issue) in [("whitted", "#3"), ("path", "#4")] {
+        let r = lumos(&["render", "point-light", "--integrator", integrator, "-o", "x.png"], &dir);
+        assert_eq!(r.status.code(), Some(2));
+        let e = String::from_utf8_lossy(&r.stderr);
+        assert!(e.contains(integrator) && e.contains(issue) && e.contains("not implemented"), "{e}");
+        assert!(!dir.join("x.png").exists());
+    }
+}
+
+#[test]
+fn threads_flag_gives_identical_images() {
+    let dir = temp_dir("threads");
+    for t in ["1", "2"] {
+        let r = lumos(&["render", "area-light", "--spp", "2", "--width", "40", "--height", "30", "--threads", t, "-o", &format!("t{t}.pfm"), "--quiet"], &dir);
+        assert!(r.status.success());
+    }
+    assert_eq!(std::fs::read(dir.join("t1.pfm")).unwrap(), std::fs::read(dir.join("t2.pfm")).unwrap());
+}
+
+const GOOD: &str = r#"{
+  "film": {"width": 8, "height": 6},
+  "camera": {"type": "perspective", "position": [0, 1, 5], "look_at": [0, 1, 0], "fov": 40},
+  "render": {"integrator": "local", "spp": 1},
+  "materials": {"red": {"type": "phong", "kd": [0.6, 0.1, 0.1]}},
+  "lights": [{"type": "point", "position": [2, 4, 2], "intensity": 10}],
+  "objects": [
+    {"shape": "sphere", "center": [0, 1, 0], "radius": 1, "material": "red"}
+  ]
+}"#;
+
+/// (case, text replaced, replacement, substrings the error must contain).
+const BROKEN: &[(&str, &str, &str, &[&str])] = &[
+    ("invalid JSON", r#""fov": 40}"#, r#""fov": 40,}"#, &["bad.json:3:", "invalid JSON"]),
+    ("unknown key", r#""radius": 1"#, r#""radiu": 1"#, &["bad.json:8:", "objects[0]", "unknown field `radiu`"]),
+    ("wrong type", r#""radius": 1"#, r#""radius": "big""#, &["bad.json:8:", "objects[0].radius", "invalid type"]),
+    ("colour of the wrong length", "[0.6, 0.1, 0.1]", "[0.6, 0.1]", &["bad.json:5:", "materials.red.kd", "3 numbers"]),
+    ("negative radius", r#""radius": 1"#, r#""radius": -1"#, &["bad.json:8:", "objects[0].radius", "> 0"]),
+    ("zero film size", r#""width": 8"#, r#""width": 0"#, &["bad.json:2:", "film.width", "1..="]),
+    ("unknown material type", r#""type": "phong""#, r#""type": "plastic""#, &["bad.json:5:", "materials.red.type", "unknown type `plastic`"]),
+    ("unknown light type", r#""type": "point""#, r#""type": "laser""#, &["bad.json:6:", "lights[0].type", "unknown type `laser`"]),
+    ("dangling material name", r#""material": "red""#, r#""material": "blue""#, &["bad.json:8:", "objects[0].material", "unknown material `blue`", "red"]),
+    ("missing mesh file", r#"{"shape": "sphere", "center": [0, 1, 0], "radius": 1, "material": "red"}"#, r#"{"shape": "mesh", "file": "nowhere.obj", "material": "red"}"#, &["bad.json:8:", "objects[0].file", "does not exist"]),
+    ("NaN", r#""intensity": 10"#, r#""intensity": NaN"#, &["bad.json:6:", "invalid JSON"]),
+    ("infinite number", r#""intensity": 10"#, r#""intensity": 1e999"#, &["bad.json:6:", "invalid JSON", "out of range"]),
+    ("number too large for f32", r#""intensity": 10"#, r#""intensity": 1e39"#, &["bad.json:6:", "lights[0].intensity", "finite"]),
+    ("degenerate camera: look_at = position", r#""look_at": [0, 1, 0]"#, r#""look_at": [0, 1, 5]"#, &["bad.json:3:", "camera.look_at"]),
+    ("degenerate camera: up parallel to view", r#""fov": 40"#, r#""fov": 40, "up": [0, 0, -2]"#, &["bad.json:3:", "camera.up", "parallel"]),
+    ("fov out of range", r#""fov": 40"#, r#""fov": 180"#, &["bad.json:3:", "camera.fov"]),
+    ("missing required key", r#""radius": 1, "#, "", &["bad.json:8:", "objects[0]", "missing field `radius`"]),
+    ("missing film", r#""film": {"width": 8, "height": 6},"#, "", &["bad.json", "missing field `film`"]),
+    ("spot without direction", r#"{"type": "point", "position": [2, 4, 2], "intensity": 10}"#, r#"{"type": "spot", "position": [2, 4, 2], "intensity": 10, "cutoff": 30}"#, &["bad.json:6:", "lights[0]", "exactly one of `direction` or `target`"]),
+    ("singular transform", r#""material": "red"}"#, r#""material": "red", "transform": {"scale": [1, 0, 1]}}"#, &["bad.json:8:", "objects[0].transform.scale", "non-zero"]),
+];
+
+#[test]
+fn broken_scenes_are_refused_with_located_messages_and_no_output() {
+    let dir = temp_dir("broken");
+    std::fs::write(dir.join("good.json"), GOOD).unwrap();
+    let ok = lumos(&["render", "good.json", "-o", "good.png", "--quiet"], &dir);
+    assert!(ok.status.success(), "the unbroken scene renders: {}", String::from_utf8_lossy(&ok.stderr));
+    for (case, from, to, expected) in BROKEN {
+        assert!(GOOD.contains(from), "{case}: pattern present");
+        std::fs::write(dir.join("bad.json"), GOOD.replacen(from, to, 1)).unwrap();
+        for cmd in [&["render", "bad.json", "-o", "bad.png"][..], &["check", "bad.json"][..]] {
+            let r = lumos(cmd, &dir);
+            let stderr = String::from_utf8_lossy(&r.stderr);
+            assert_eq!(r.status.code(), Some(2), "{case}: exit status 2; stderr: {stderr}");
+            for e in *expected {
+                assert!(stderr.contains(e), "{case}: expected `{e}` in: {stderr}");
+            }
+            assert!(!stderr.contains("panicked") && !stderr.contains("RUST_BACKTRACE"), "{case}: no panic");
+            assert!(!dir.join("bad.png").exists(), "{case}: no output file");
+        }
+    }
+}
+
+#[test]
+fn unwritable_output_fails_without_a_file() {
+    let dir = temp_dir("unwritable");
+    let r = lumos(&["render", "point-light", "--spp", "1", "--width", "8", "--height", "8", "-o", "missing-dir/x.png"], &dir);
+    assert_eq!(r.status.code(), Some(1));
+    assert!(String::from_utf8_lossy(&r.stderr).contains("missing-dir/x.png"));
+    let r = lumos(&["render", "point-light", "-o", "x.tga"], &dir);
+    assert_eq!(r.status.code(), Some(2));
+    assert!(!dir.join("x.tga").exists());
+}
