@@ -1,0 +1,93 @@
+#!/usr/bin/env python3
+"""lumos benchmarks (issue #2): BVH/scene build time, samples/s, rays/s and peak memory of the
+`local` integrator on the Cornell box and on a generated 1M-triangle mesh.
+
+Run from the repository root:  python3 bench/run.py  (writes docs/benchmarks.md)
+Each figure is the median of --repeat runs of the release binary on this machine.
+"""
+import argparse, json, math, os, platform, re, statistics, subprocess, sys, tempfile, time
+
+ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
+LUMOS = os.path.join(ROOT, "target", "release", "lumos")
+SUMMARY = re.compile(r"scene ([\d.]+) s \((\d+) primitives\), render ([\d.]+) s, ([\d.]+) M samples/s, ([\d.]+) M rays/s")
+
+
+def write_sphere_obj(path, n_tri):
+    """A UV sphere with about n_tri triangles (2·rings·segments)."""
+    rings = int(math.sqrt(n_tri / 4))
+    segs = 2 * rings
+    with open(path, "w") as f:
+        for i in range(rings + 1):
+            th = math.pi * i / rings
+            st, ct = math.sin(th), math.cos(th)
+            f.write("".join(f"v {st*math.cos(2*math.pi*j/segs):.6f} {ct:.6f} {st*math.sin(2*math.pi*j/segs):.6f}\n" for j in range(segs + 1)))
+        lines = []
+        for i in range(rings):
+            for j in range(segs):
+                a = i * (segs + 1) + j + 1
+                b = a + segs + 1
+                lines.append(f"f {a} {b} {a+1}\nf {a+1} {b} {b+1}\n")
+        f.write("".join(lines))
+    return 2 * rings * segs
+
+
+def run(args):
+    # A fresh wrapper process per run, so that the peak resident set is lumos's alone.
+    wrapper = "import resource,subprocess,sys; r=subprocess.run(sys.argv[1:]); print('PEAK_KIB', resource.getrusage(resource.RUSAGE_CHILDREN).ru_maxrss, file=sys.stderr); sys.exit(r.returncode)"
+    p = subprocess.run([sys.executable, "-c", wrapper, LUMOS, "render", *args], capture_output=True, text=True)
+    if p.returncode != 0:
+        sys.exit(p.stderr)
+    m = SUMMARY.search(p.stderr)
+    if not m:
+        sys.exit("cannot parse: " + p.stderr)
+    peak = int(re.search(r"PEAK_KIB (\d+)", p.stderr)[1])
+    return dict(build=float(m[1]), prims=int(m[2]), render=float(m[3]), msps=float(m[4]), mrps=float(m[5]), peak_kib=peak)
+
+
+def main():
+    ap = argparse.ArgumentParser()
+    ap.add_argument("--repeat", type=int, default=3)
+    ap.add_argument("--threads", type=int, default=2)
+    ap.add_argument("--out", default=os.path.join(ROOT, "docs", "benchmarks.md"))
+    a = ap.parse_args()
+    subprocess.run(["cargo", "build", "--release", "-p", "lumos-cli"], cwd=ROOT, check=True)
+    tmp = tempfile.mkdtemp(prefix="lumos-bench-")
+    tris = write_sphere_obj(os.path.join(tmp, "sphere.obj"), 1_000_000)
+    scene = {
+        "film": {"width": 512, "height": 512},
+        "camera": {"type": "perspective", "position": [0, 0.5, 3], "look_at": [0, 0, 0], "fov": 45},
+        "render": {"integrator": "local", "spp": 16},
+        "lights": [{"type": "ambient", "intensity": 0.1}, {"type": "point", "position": [2, 3, 3], "intensity": 15},
+                   {"type": "area", "radiance": 5, "shape": {"shape": "quad", "origin": [-1, 2, -1], "edge_u": [2, 0, 0], "edge_v": [0, 0, 2]}}],
+        "objects": [{"shape": "mesh", "file": "sphere.obj", "material": {"type": "phong", "kd": [0.6, 0.5, 0.4], "ks": 0.3, "shininess": 40}},
+                    {"shape": "quad", "origin": [-5, -1, 5], "edge_u": [10, 0, 0], "edge_v": [0, 0, -10], "material": {"type": "diffuse", "reflectance": 0.5}}],
+    }
+    with open(os.path.join(tmp, "mesh.json"), "w") as f:
+        json.dump(scene, f)
+    cases = [
+        ("Cornell box (256², 64 spp, local)", ["cornell-box", "--integrator", "local"]),
+        (f"UV sphere, {tris:,} triangles (512², 16 spp, local)", [os.path.join(tmp, "mesh.json")]),
+    ]
+    rows = []
+    for name, args in cases:
+        runs = []
+        for _ in range(a.repeat):
+            runs.append(run([*args, "--threads", str(a.threads), "-o", os.path.join(tmp, "out.exr")]))
+        med = {k: statistics.median(r[k] for r in runs) for k in ("build", "render", "msps", "mrps")}
+        rows.append((name, runs[0]["prims"], med, max(r["peak_kib"] for r in runs)))
+    cpu = next((l.split(":", 1)[1].strip() for l in open("/proc/cpuinfo") if l.startswith("model name")), platform.processor())
+    with open(a.out, "w") as f:
+        f.write("# Benchmarks\n\n")
+        f.write("Rerun with `python3 bench/run.py` (release build, 2 threads, median of 3 runs). ")
+        f.write("Machine: " + cpu + f", {os.cpu_count()} cores. Date: {time.strftime('%Y-%m-%d')}.\n\n")
+        f.write("## `local` integrator (issue #2)\n\n")
+        f.write("Scene build = parsing, mesh loading and the parallel SAH BVH build. Peak memory is the maximum resident set of the lumos process.\n\n")
+        f.write("| scene | primitives | scene build (s) | render (s) | M samples/s | M rays/s | peak memory (MiB) |\n|---|---:|---:|---:|---:|---:|---:|\n")
+        for name, prims, med, peak in rows:
+            f.write(f"| {name} | {prims:,} | {med['build']:.3f} | {med['render']:.3f} | {med['msps']:.2f} | {med['mrps']:.2f} | {peak/1024:.0f} |\n")
+        f.write("\nNo peer is measured for `local` yet: the side-by-side comparisons arrive with issues #3 (POV-Ray), #4 and #5 (Mitsuba 3, pbrt-v4, Embree).\n")
+    print(open(a.out).read())
+
+
+if __name__ == "__main__":
+    main()
