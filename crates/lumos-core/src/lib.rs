@@ -6,6 +6,9 @@
 //! [`sampler::Sampler`] seeded from (seed, pixel, index) → [`camera::Camera::generate_ray`] →
 //! [`integrator::Integrator::li`] → [`scene::Scene::intersect`] → the film tile → merged in order.
 
+// `!(x > 0.0)` is how this crate says "not positive, or NaN": the point of those tests.
+#![allow(clippy::neg_cmp_op_on_partial_ord)]
+
 pub mod accel;
 pub mod bsdf;
 pub mod camera;

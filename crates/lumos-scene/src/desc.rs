@@ -4,6 +4,9 @@
 //! enums, because those buffer their content and lose the JSON path of an error inside them;
 //! this way `objects[3].radius` is reported, not just `objects[3]`.
 
+// Descriptions are plain data read once; variant sizes do not matter.
+#![allow(clippy::large_enum_variant)]
+
 use serde::de::{self, Deserializer, MapAccess, SeqAccess, Visitor};
 use serde::Deserialize;
 use serde_json::{Map, Value};

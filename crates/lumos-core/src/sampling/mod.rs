@@ -85,7 +85,7 @@ impl Distribution1d {
             acc += w as f64;
             cdf.push(acc as f32);
         }
-        (acc > 0.0).then(|| Distribution1d { cdf, total: acc as f32 })
+        (acc > 0.0).then_some(Distribution1d { cdf, total: acc as f32 })
     }
     /// Sum of the weights.
     pub fn total(&self) -> f32 {
