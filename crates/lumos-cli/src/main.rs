@@ -9,7 +9,7 @@
 //! Exit codes: 0 success, 1 render or output failure, 2 invalid scene or usage.
 
 use clap::{Parser, Subcommand, ValueEnum};
-use lumos_core::integrator::{Integrator, Local, TERM_NAMES};
+use lumos_core::integrator::TERM_NAMES;
 use lumos_core::render::{render, RenderOutput, RenderSettings};
 use lumos_core::Color;
 use lumos_scene::desc::IntegratorDesc;
@@ -81,7 +81,7 @@ struct RenderArgs {
     /// Exposure in stops applied to 8-bit output (PNG).
     #[arg(long, default_value_t = 0.0, allow_negative_numbers = true)]
     exposure: f32,
-    /// Also write per-term images: any of emission, ambient, diffuse, specular (comma-separated), as <out>.<term>.<ext>.
+    /// Also write per-term images: any of emission, ambient, diffuse, specular, indirect (comma-separated), as <out>.<term>.<ext>.
     #[arg(long, value_delimiter = ',')]
     aov: Vec<String>,
     /// Print nothing but errors.
@@ -147,14 +147,6 @@ fn run_check(scene: &str) -> Result<(), Failure> {
     Ok(())
 }
 
-fn integrator_for(kind: IntegratorDesc, light_samples: u32) -> Result<Box<dyn Integrator>, Failure> {
-    match kind {
-        IntegratorDesc::Local => Ok(Box::new(Local { light_samples })),
-        IntegratorDesc::Whitted => Err(Failure::Usage("integrator `whitted` is not implemented yet (issue #3); use --integrator local".into())),
-        IntegratorDesc::Path => Err(Failure::Usage("integrator `path` is not implemented yet (issue #4); use --integrator local".into())),
-    }
-}
-
 fn run_render(args: RenderArgs) -> Result<(), Failure> {
     for a in &args.aov {
         if !TERM_NAMES.contains(&a.as_str()) {
@@ -202,7 +194,7 @@ fn render_in_pool(args: RenderArgs) -> Result<(), Failure> {
     let output = if args.output.is_none() && !default_scene { PathBuf::from(format!("{name}.png")) } else { output };
     ImageFormat::from_path(&output).map_err(|e| Failure::Usage(e.to_string()))?;
     let config = &loaded.config;
-    let integrator = integrator_for(config.integrator, config.light_samples)?;
+    let integrator = lumos_scene::build::integrator(config).map_err(Failure::Usage)?;
     let settings = RenderSettings { width: config.width, height: config.height, filter: config.filter, spp: config.spp, seed: config.seed, terms: !args.aov.is_empty() };
     let bar = (!args.quiet && std::io::stderr().is_terminal()).then(|| {
         let bar = indicatif::ProgressBar::new((config.width * config.height) as u64 * config.spp as u64);

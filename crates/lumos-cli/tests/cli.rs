@@ -86,7 +86,7 @@ fn aov_files_sum_to_the_beauty_image() {
 #[test]
 fn unbuilt_integrators_are_refused() {
     let dir = temp_dir("refuse");
-    for (integrator, issue) in [("whitted", "#3"), ("path", "#4")] {
+    for (integrator, issue) in [("path", "#4")] {
         let r = lumos(&["render", "point-light", "--integrator", integrator, "-o", "x.png"], &dir);
         assert_eq!(r.status.code(), Some(2));
         let e = String::from_utf8_lossy(&r.stderr);

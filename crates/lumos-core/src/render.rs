@@ -4,7 +4,7 @@
 
 use crate::color::Color;
 use crate::film::{Film, Filter};
-use crate::integrator::{Integrator, RadianceSample};
+use crate::integrator::{Integrator, RadianceSample, TERM_NAMES};
 use crate::sampler::Sampler;
 use crate::scene::Scene;
 use std::sync::atomic::{AtomicBool, AtomicU64, Ordering};
@@ -81,7 +81,7 @@ pub fn render(scene: &Scene, integrator: &dyn Integrator, settings: &RenderSetti
     use rayon::prelude::*;
     let start = Instant::now();
     let RenderSettings { width, height, filter, spp, seed, terms } = *settings;
-    let layers = if terms { 5 } else { 1 };
+    let layers = if terms { 1 + TERM_NAMES.len() } else { 1 };
     let mut film = Film::new(width, height, filter, layers);
     let tiles: Vec<(usize, usize)> = (0..height.div_ceil(TILE)).flat_map(|ty| (0..width.div_ceil(TILE)).map(move |tx| (tx * TILE, ty * TILE))).collect();
     let total = (width * height) as u64 * spp as u64;
@@ -98,7 +98,7 @@ pub fn render(scene: &Scene, integrator: &dyn Integrator, settings: &RenderSetti
             let (x1, y1) = ((x0 + TILE).min(width), (y0 + TILE).min(height));
             let mut tile = film_ref.tile(x0, y0, x1, y1);
             let (mut tile_rays, mut tile_bad) = (0u64, 0u64);
-            let mut values = [Color::BLACK; 5];
+            let mut values = [Color::BLACK; 1 + TERM_NAMES.len()];
             for y in y0..y1 {
                 for x in x0..x1 {
                     for i in 0..spp {
@@ -134,7 +134,7 @@ pub fn render(scene: &Scene, integrator: &dyn Integrator, settings: &RenderSetti
         film.merge(tile);
     }
     let beauty = film.layer(0);
-    let terms = terms.then(|| (1..5).map(|l| film.layer(l)).collect());
+    let terms = terms.then(|| (1..layers).map(|l| film.layer(l)).collect());
     let stats = RenderStats { samples: total - nonfinite.load(Ordering::Relaxed), rays: rays.load(Ordering::Relaxed), nonfinite: nonfinite.load(Ordering::Relaxed), seconds: start.elapsed().as_secs_f64() };
     Ok(RenderOutput { width, height, beauty, terms, stats })
 }

@@ -91,6 +91,38 @@ impl Sampler {
     }
 }
 
+/// `n` 2D samples stratified over the unit square: a ⌈√n⌉-wide grid whose cells are drawn
+/// without replacement in a random order, each jittered. Unbiased for any `n`.
+#[derive(Clone, Copy, Debug)]
+pub struct Strata {
+    nx: u32,
+    ny: u32,
+    key: u32,
+}
+
+impl Strata {
+    /// Sample `k` (< n) of the set, drawing its jitter from `sampler`.
+    #[inline]
+    pub fn get(&self, k: u32, sampler: &mut Sampler) -> [f32; 2] {
+        let cells = self.nx * self.ny;
+        let cell = permute(k % cells, cells, self.key);
+        let [jx, jy] = sampler.next_2d();
+        let fx = ((cell % self.nx) as f32 + jx) / self.nx as f32;
+        let fy = ((cell / self.nx) as f32 + jy) / self.ny as f32;
+        [fx.min(1.0 - f32::EPSILON / 2.0), fy.min(1.0 - f32::EPSILON / 2.0)]
+    }
+}
+
+impl Sampler {
+    /// A set of `n` stratified 2D samples (one dimension of this stream picks the cell order).
+    pub fn strata(&mut self, n: u32) -> Strata {
+        let n = n.max(1);
+        let nx = (n as f32).sqrt().ceil() as u32;
+        let key = (self.next_1d() * (1u64 << 24) as f32) as u32;
+        Strata { nx, ny: n.div_ceil(nx), key: mix64(key as u64 ^ self.key) as u32 }
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -114,6 +146,19 @@ mod tests {
         for i in 0..16 {
             let [x, y] = Sampler::new(7, 3, 5, i, 16).pixel_2d();
             hits[(y * 4.0) as usize * 4 + (x * 4.0) as usize] += 1;
+        }
+        assert!(hits.iter().all(|&h| h == 1), "{hits:?}");
+    }
+
+    #[test]
+    fn strata_cover_distinct_cells() {
+        // 9 light samples on a 3×3 grid: every cell once, whatever the draw.
+        let mut s = Sampler::new(4, 1, 1, 0, 1);
+        let strata = s.strata(9);
+        let mut hits = [0; 9];
+        for k in 0..9 {
+            let [x, y] = strata.get(k, &mut s);
+            hits[(y * 3.0) as usize * 3 + (x * 3.0) as usize] += 1;
         }
         assert!(hits.iter().all(|&h| h == 1), "{hits:?}");
     }

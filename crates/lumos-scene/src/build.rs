@@ -7,6 +7,7 @@ use crate::obj;
 use lumos_core::bsdf::{Bsdf, Material, Phong};
 use lumos_core::camera::{Camera, CameraFrame, Projection};
 use lumos_core::film::Filter;
+use lumos_core::integrator::{Integrator, Local, Whitted, UNBOUNDED_DEPTH};
 use lumos_core::light::{Directional, Light, Point, Spot};
 use lumos_core::math::{vec3, Transform, Vec3};
 use lumos_core::scene::{Scene, SceneBuilder};
@@ -462,7 +463,7 @@ pub fn render_config(desc: &SceneDesc, o: &Overrides) -> Result<RenderConfig> {
             return err(if o.max_depth.is_some() { "--max-depth" } else { "render.max_depth" }, format!("expected a depth >= 0, or -1 for unbounded, found {d}"));
         }
     }
-    let light_samples = r.light_samples.unwrap_or(1);
+    let light_samples = r.light_samples.unwrap_or(lumos_core::integrator::DEFAULT_LIGHT_SAMPLES as u64);
     if light_samples == 0 || light_samples > 1 << 16 {
         return err("render.light_samples", format!("expected a number in 1..=65536, found {light_samples}"));
     }
@@ -479,6 +480,23 @@ pub fn render_config(desc: &SceneDesc, o: &Overrides) -> Result<RenderConfig> {
         max_depth,
         light_samples: light_samples as u32,
     })
+}
+
+/// The integrator a render configuration asks for; an error message for one not built yet.
+pub fn integrator(config: &RenderConfig) -> std::result::Result<Box<dyn Integrator>, String> {
+    let light_samples = config.light_samples;
+    match config.integrator {
+        IntegratorDesc::Local => Ok(Box::new(Local { light_samples })),
+        IntegratorDesc::Whitted => {
+            let max_depth = match config.max_depth {
+                None => Whitted::default().max_depth,
+                Some(-1) => UNBOUNDED_DEPTH,
+                Some(d) => (d as u64).min(UNBOUNDED_DEPTH as u64) as u32,
+            };
+            Ok(Box::new(Whitted { max_depth, light_samples }))
+        }
+        IntegratorDesc::Path => Err("integrator `path` is not implemented yet (issue #4); use --integrator local or whitted".into()),
+    }
 }
 
 /// Builds the runtime scene from a description; `base_dir` resolves mesh files.

@@ -258,7 +258,7 @@ fn terms_sum_to_the_beauty_image() {
     let lights = json!([{"type": "ambient", "intensity": 0.3}, {"type": "point", "position": [2, 3, 2], "intensity": 5}, {"type": "area", "radiance": 4, "shape": {"shape": "quad", "origin": [-0.5, 3, -0.5], "edge_u": [1, 0, 0], "edge_v": [0, 0, 1]}}]);
     let out = render_value(&lit_scene(lights), 9, true);
     let terms = out.terms.as_ref().unwrap();
-    let mut nonzero = [false; 4];
+    let mut nonzero = [false; 5];
     for i in 0..out.beauty.len() {
         let sum = terms.iter().fold(Color::BLACK, |a, t| a + t[i]);
         assert!((sum - out.beauty[i]).map(f32::abs).max_channel() <= 1e-5 * out.beauty[i].max_channel().max(1.0), "pixel {i}");
@@ -266,7 +266,7 @@ fn terms_sum_to_the_beauty_image() {
             nonzero[k] |= t[i].max_channel() > 0.0;
         }
     }
-    assert_eq!(nonzero, [true; 4], "every term contributes somewhere");
+    assert_eq!(nonzero, [true, true, true, true, false], "every local term contributes somewhere; `indirect` is zero for local");
 }
 
 #[test]

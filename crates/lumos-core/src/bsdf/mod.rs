@@ -4,8 +4,10 @@
 //! normal turned toward the viewer), `wo` points to the viewer, `wi` to the light; evaluation
 //! returns f·|cos θ_i|.
 
+mod fresnel;
 mod phong;
 
+pub use fresnel::{fresnel_dielectric, refract};
 pub use phong::{Phong, PhongTerms};
 
 use crate::color::Color;

@@ -3,23 +3,32 @@
 //! Contract: `li` returns the radiance along `ray` and, for the terms of the local equation,
 //! adds each term to `sample.terms` so that the terms sum to the returned radiance.
 
+pub mod direct;
 mod local;
+mod whitted;
 
 pub use local::Local;
+pub use whitted::{Whitted, UNBOUNDED_DEPTH};
 
 use crate::color::Color;
 use crate::math::Ray;
 use crate::sampler::Sampler;
 use crate::scene::Scene;
 
-/// Names of the per-term images (AOVs), in the order of [`RadianceSample::terms`].
-pub const TERM_NAMES: [&str; 4] = ["emission", "ambient", "diffuse", "specular"];
+/// Names of the per-term images (AOVs), in the order of [`RadianceSample::terms`]: the terms of
+/// the local equation at the first hit (emission includes the background), and `indirect`, the
+/// light reaching the first hit by reflection and refraction (zero for `local`).
+pub const TERM_NAMES: [&str; 5] = ["emission", "ambient", "diffuse", "specular", "indirect"];
+
+/// Default number of samples per area light per shading point (`render.light_samples`): enough
+/// for a smooth penumbra at 16 spp.
+pub const DEFAULT_LIGHT_SAMPLES: u32 = 16;
 
 /// What one camera sample produced besides its radiance.
 #[derive(Clone, Copy, Debug, Default)]
 pub struct RadianceSample {
-    /// Emission (incl. background), ambient, diffuse and specular terms.
-    pub terms: [Color; 4],
+    /// The terms of [`TERM_NAMES`], summing to the radiance.
+    pub terms: [Color; 5],
     /// Rays traced for this sample.
     pub rays: u64,
 }

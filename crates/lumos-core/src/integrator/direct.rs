@@ -1,0 +1,102 @@
+//! Direct illumination shared by `local` and `whitted`: the diffuse and specular terms of the
+//! combined equation summed over all lights, optionally with shadow rays.
+//!
+//! Punctual lights add π·I_i·f·cos θ_i (irradiance π·I, SCENE.md "Units"); area lights add
+//! L_e·f·cos θ_i / pdf averaged over `light_samples` stratified points (the same sample
+//! sequence with and without shadows, so `whitted` equals `local` wherever nothing occludes).
+//! Shadow rays leave the surface outside its error bound and stop short of the light by a
+//! relative 10⁻⁴ (pbrt's ShadowEpsilon), so neither end can shadow itself.
+
+use crate::bsdf::{Material, PhongTerms};
+use crate::color::Color;
+use crate::light::Light;
+use crate::math::{offset_ray_origin, Frame, Ray, Vec3, PI};
+use crate::sampler::Sampler;
+use crate::scene::Scene;
+use crate::shape::SurfaceGeometry;
+
+/// Fraction of a shadow ray's length left unexamined at the light's end.
+const SHADOW_EPSILON: f32 = 1e-4;
+
+/// A surface point ready to be shaded.
+pub struct ShadingPoint<'a> {
+    /// Geometry of the hit.
+    pub geometry: &'a SurfaceGeometry,
+    /// Its material.
+    pub material: &'a Material,
+    /// Shading frame, +z the shading normal turned toward the viewer.
+    pub frame: Frame,
+    /// Direction to the viewer, world space.
+    pub wo_world: Vec3,
+    /// Direction to the viewer, local frame.
+    pub wo: Vec3,
+}
+
+impl<'a> ShadingPoint<'a> {
+    /// The shading point for a ray that hit `geometry` (two-sided: the normal faces the viewer).
+    pub fn new(ray: &Ray, geometry: &'a SurfaceGeometry, material: &'a Material) -> ShadingPoint<'a> {
+        let wo_world = -ray.d.normalize();
+        let frame = Frame::from_normal(geometry.ns.face_forward(wo_world));
+        ShadingPoint { geometry, material, frame, wo_world, wo: frame.to_local(wo_world) }
+    }
+}
+
+/// The diffuse and specular radiance from all lights at `sp`; with `shadows`, each light sample
+/// counts only if a shadow ray reaches it. `rays` counts the shadow rays traced.
+pub fn direct_lighting(scene: &Scene, sp: &ShadingPoint, sampler: &mut Sampler, light_samples: u32, shadows: bool, rays: &mut u64) -> PhongTerms {
+    let g = sp.geometry;
+    let mut total = PhongTerms::default();
+    // Adds one light sample toward `target` (None: a directional light at infinity).
+    let mut add = |wi: Vec3, weight: Color, target: Option<(Vec3, Option<&SurfaceGeometry>)>, rays: &mut u64| {
+        let t = sp.material.local_terms(g.uv, sp.wo, sp.frame.to_local(wi));
+        if t.diffuse.is_black() && t.specular.is_black() {
+            return;
+        }
+        if shadows {
+            let origin = offset_ray_origin(g.p, g.p_error, g.ng, wi);
+            let ray = match target {
+                None => Ray::new(origin, wi),
+                Some((p, light_geometry)) => {
+                    // Pull the light's end off its own surface too.
+                    let end = light_geometry.map_or(p, |lg| offset_ray_origin(lg.p, lg.p_error, lg.ng, origin - lg.p));
+                    Ray { o: origin, d: end - origin, t_max: 1.0 - SHADOW_EPSILON }
+                }
+            };
+            *rays += 1;
+            if scene.occluded(&ray) {
+                return;
+            }
+        }
+        total.diffuse += t.diffuse * weight;
+        total.specular += t.specular * weight;
+    };
+    for light in &scene.lights {
+        match light {
+            Light::Ambient(_) => {}
+            Light::Directional(d) => add(d.to_light, d.intensity * PI, None, rays),
+            Light::Point(p) => {
+                let to = p.position - g.p;
+                let dist = to.length();
+                if dist > 0.0 {
+                    let wi = to / dist;
+                    add(wi, p.intensity_at(dist, -wi) * PI, Some((p.position, None)), rays);
+                }
+            }
+            Light::Area(a) => {
+                let n = light_samples.max(1);
+                let strata = sampler.strata(n);
+                for k in 0..n {
+                    let u = strata.get(k, sampler);
+                    let u_select = sampler.next_1d();
+                    if let Some(s) = a.sample(g.p, u_select, u, &scene.shapes, &scene.meshes) {
+                        let wi = (s.geometry.p - g.p).normalize();
+                        if wi.is_finite() {
+                            add(wi, s.radiance / (s.pdf * n as f32), Some((s.geometry.p, Some(&s.geometry))), rays);
+                        }
+                    }
+                }
+            }
+        }
+    }
+    total
+}

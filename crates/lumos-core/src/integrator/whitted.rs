@@ -1,0 +1,131 @@
+//! `whitted`: Whitted ray tracing (Whitted 1980) — `local` plus shadows and recursive perfect
+//! reflection and refraction (SCENE.md, "Integrators"). `"render": {"integrator": "whitted", "max_depth": 5}`.
+//!
+//! At each hit: I_E + K_A·I_A (never shadowed) + the lights' diffuse and specular terms, each
+//! light sample counted only if its shadow ray is unoccluded (area lights: `light_samples`
+//! stratified points, hence soft shadows), plus
+//!   - `phong`: kr·L(reflected) + kt·L(refracted with `ior`, no Fresnel — the classic model;
+//!     under total internal reflection the kt share is reflected instead),
+//!   - `mirror`: reflectance·L(reflected),
+//!   - `dielectric`: F·L(reflected) + (1 − F)·tint·L(refracted)·(η_wo/η_refracted)², F the exact
+//!     unpolarized Fresnel reflectance, TIR reflecting everything; the (η_wo/η_refracted)² factor
+//!     is the change of radiance across the boundary (PBR book 3rd ed. §8.2.3), so a ray that
+//!     enters and leaves glass gets back exactly its factor.
+//! Inside and outside come from the true orientation of the surface (normals point out).
+//! Both branches are always traced; recursion stops at `max_depth` bounces or when a branch's
+//! weight drops below 10⁻⁴.
+
+use super::direct::{direct_lighting, ShadingPoint};
+use super::{Integrator, RadianceSample};
+use crate::bsdf::{fresnel_dielectric, refract, Bsdf};
+use crate::color::Color;
+use crate::math::{offset_ray_origin, Ray, Vec3};
+use crate::sampler::Sampler;
+use crate::scene::{Intersection, Scene};
+
+/// Branches whose weight on the pixel falls below this are not traced.
+const MIN_WEIGHT: f32 = 1e-4;
+/// Bounce limit for `max_depth = -1` (unbounded), where perfect mirrors could recurse forever.
+pub const UNBOUNDED_DEPTH: u32 = 256;
+
+/// The Whitted integrator.
+#[derive(Clone, Copy, Debug)]
+pub struct Whitted {
+    /// Maximum number of reflection/refraction bounces.
+    pub max_depth: u32,
+    /// Samples per area light per shading point.
+    pub light_samples: u32,
+}
+
+impl Default for Whitted {
+    fn default() -> Self {
+        Whitted { max_depth: 5, light_samples: super::DEFAULT_LIGHT_SAMPLES }
+    }
+}
+
+impl Integrator for Whitted {
+    fn li(&self, ray: &Ray, scene: &Scene, sampler: &mut Sampler, sample: &mut RadianceSample) -> Color {
+        let mut terms = [Color::BLACK; 5];
+        self.trace(ray, scene, sampler, 0, Color::WHITE, &mut terms, &mut sample.rays);
+        let mut total = Color::BLACK;
+        for (acc, t) in sample.terms.iter_mut().zip(terms) {
+            *acc += t;
+            total += t;
+        }
+        total
+    }
+}
+
+impl Whitted {
+    /// Radiance along `ray` split into the five terms; `weight` is the branch's factor on the pixel.
+    fn trace(&self, ray: &Ray, scene: &Scene, sampler: &mut Sampler, depth: u32, weight: Color, terms: &mut [Color; 5], rays: &mut u64) {
+        *rays += 1;
+        let Some(hit) = scene.intersect(ray) else {
+            terms[0] += scene.background;
+            return;
+        };
+        let material = scene.material(&hit);
+        let g = &hit.geometry;
+        let sp = ShadingPoint::new(ray, g, material);
+        terms[0] += material.emitted(g.uv, g.ng, sp.wo_world);
+        terms[1] += material.ambient(g.uv) * scene.ambient;
+        let direct = direct_lighting(scene, &sp, sampler, self.light_samples, true, rays);
+        terms[2] += direct.diffuse;
+        terms[3] += direct.specular;
+        if depth >= self.max_depth {
+            return;
+        }
+        let n = sp.frame.n;
+        let reflected = sp.wo_world.reflect(n);
+        let mut secondary = Color::BLACK;
+        let mut branch = |dir: Vec3, factor: Color, sampler: &mut Sampler, rays: &mut u64| {
+            let w = weight * factor;
+            if w.max_channel() < MIN_WEIGHT || !dir.is_finite() {
+                return;
+            }
+            let next = Ray::new(offset_ray_origin(g.p, g.p_error, g.ng, dir), dir);
+            let mut sub = [Color::BLACK; 5];
+            self.trace(&next, scene, sampler, depth + 1, w, &mut sub, rays);
+            secondary += sub.iter().fold(Color::BLACK, |a, t| a + *t) * factor;
+        };
+        match &material.bsdf {
+            Bsdf::Phong(p) => {
+                let kr = p.kr.eval(g.uv);
+                let kt = p.kt.eval(g.uv);
+                if !kr.is_black() {
+                    branch(reflected, kr, sampler, rays);
+                }
+                if !kt.is_black() {
+                    match refraction(&hit, &sp, p.ior) {
+                        Some((dir, _)) => branch(dir, kt, sampler, rays),
+                        None => branch(reflected, kt, sampler, rays),
+                    }
+                }
+            }
+            Bsdf::Mirror { reflectance } => branch(reflected, reflectance.eval(g.uv), sampler, rays),
+            Bsdf::Dielectric { ior, tint } => {
+                let cos_o = sp.wo_world.dot(n).max(0.0);
+                let entering = sp.wo_world.dot(g.ng) > 0.0;
+                let eta = if entering { *ior } else { 1.0 / *ior };
+                let f = fresnel_dielectric(cos_o, eta);
+                branch(reflected, Color::grey(f), sampler, rays);
+                if f < 1.0 {
+                    if let Some((dir, radiance_scale)) = refraction(&hit, &sp, *ior) {
+                        branch(dir, tint.eval(g.uv) * ((1.0 - f) * radiance_scale), sampler, rays);
+                    }
+                }
+            }
+            Bsdf::Black => {}
+        }
+        terms[4] += secondary;
+    }
+}
+
+/// The refracted direction at a hit and the radiance factor (η_wo/η_t)² of crossing the
+/// boundary; `None` under total internal reflection.
+fn refraction(hit: &Intersection, sp: &ShadingPoint, ior: f32) -> Option<(Vec3, f32)> {
+    let entering = sp.wo_world.dot(hit.geometry.ng) > 0.0;
+    let eta = if entering { ior } else { 1.0 / ior };
+    let dir = refract(sp.wo_world, sp.frame.n, eta)?;
+    Some((dir.normalize(), 1.0 / (eta * eta)))
+}
