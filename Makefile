@@ -14,7 +14,8 @@ lint:
 gallery: build
 	mkdir -p docs/gallery
 	for s in $$(./target/release/lumos scenes); do \
-	  ./target/release/lumos render $$s --integrator local -o docs/gallery/$$s.png --quiet || exit 1; \
+	  flags=""; [ $$s = cornell-box ] && flags="--integrator local"; \
+	  ./target/release/lumos render $$s $$flags -o docs/gallery/$$s.png --quiet || exit 1; \
 	done
 
 bench:

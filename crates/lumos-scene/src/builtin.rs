@@ -12,6 +12,11 @@ pub const SCENES: &[(&str, &str)] = &[
     ("phong-grid", include_str!("../../../scenes/phong-grid.json")),
     ("phong-terms", include_str!("../../../scenes/phong-terms.json")),
     ("area-light", include_str!("../../../scenes/area-light.json")),
+    ("shadows", include_str!("../../../scenes/shadows.json")),
+    ("soft-shadows", include_str!("../../../scenes/soft-shadows.json")),
+    ("whitted", include_str!("../../../scenes/whitted.json")),
+    ("refraction", include_str!("../../../scenes/refraction.json")),
+    ("mirrors", include_str!("../../../scenes/mirrors.json")),
 ];
 
 /// The JSON text of built-in scene `name`.
