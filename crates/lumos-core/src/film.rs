@@ -78,6 +78,14 @@ impl Tile {
     /// Adds a sample at film position (`px`, `py`) in pixels (inside pixel (x, y)) carrying one colour per layer.
     #[inline]
     pub fn add_sample(&mut self, filter: Filter, x: usize, y: usize, px: f32, py: f32, values: &[Color]) {
+        if filter == Filter::Box {
+            let i = (y - self.y0) * self.stride + (x - self.x0);
+            self.weights[i] += 1.0;
+            for (sum, v) in self.sums[i * self.layers..(i + 1) * self.layers].iter_mut().zip(values) {
+                *sum += *v;
+            }
+            return;
+        }
         let b = self.border as isize;
         for dy in -b..=b {
             for dx in -b..=b {

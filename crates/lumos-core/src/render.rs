@@ -5,7 +5,7 @@
 use crate::color::Color;
 use crate::film::{Film, Filter};
 use crate::integrator::{Integrator, RadianceSample, TERM_NAMES};
-use crate::sampler::Sampler;
+use crate::sampler::PixelSampler;
 use crate::scene::Scene;
 use std::sync::atomic::{AtomicBool, AtomicU64, Ordering};
 use std::time::Instant;
@@ -101,9 +101,9 @@ pub fn render(scene: &Scene, integrator: &dyn Integrator, settings: &RenderSetti
             let mut values = [Color::BLACK; 1 + TERM_NAMES.len()];
             for y in y0..y1 {
                 for x in x0..x1 {
+                    let pixel = PixelSampler::new(seed, x as u32, y as u32, spp);
                     for i in 0..spp {
-                        let mut sampler = Sampler::new(seed, x as u32, y as u32, i, spp);
-                        let [fx, fy] = sampler.pixel_2d();
+                        let (mut sampler, [fx, fy]) = pixel.sample(i);
                         let (px, py) = (x as f32 + fx, y as f32 + fy);
                         let lens = sampler.next_2d();
                         let ray = scene.camera.generate_ray([px / width as f32, py / height as f32], lens);

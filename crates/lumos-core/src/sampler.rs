@@ -8,10 +8,7 @@
 #[derive(Clone, Debug)]
 pub struct Sampler {
     key: u64,
-    pixel_key: u64,
     dimension: u64,
-    index: u32,
-    count: u32,
 }
 
 /// SplitMix64's finaliser: a bijective 64-bit mixer with full avalanche.
@@ -56,12 +53,56 @@ fn permute(mut i: u32, n: u32, p: u32) -> u32 {
     (i + p) % n
 }
 
-impl Sampler {
-    /// The stream of sample `index` (of `count`) in pixel `(x, y)` of a render with `seed`.
-    pub fn new(seed: u64, x: u32, y: u32, index: u32, count: u32) -> Sampler {
+/// The samples of one pixel: the per-pixel hash and the stratification grid, computed once.
+#[derive(Clone, Copy, Debug)]
+pub struct PixelSampler {
+    pixel_key: u64,
+    nx: u32,
+    ny: u32,
+    cells: u32,
+    offset: u32,
+    count: u32,
+}
+
+impl PixelSampler {
+    /// The `count` samples of pixel `(x, y)` of a render with `seed`.
+    pub fn new(seed: u64, x: u32, y: u32, count: u32) -> PixelSampler {
+        let count = count.max(1);
         let pixel_key = mix64(mix64(seed ^ 0x9e37_79b9_7f4a_7c15) ^ (((y as u64) << 32) | x as u64));
-        let key = mix64(pixel_key ^ (index as u64).wrapping_mul(0xd1b5_4a32_d192_ed03));
-        Sampler { key, pixel_key, dimension: 0, index, count: count.max(1) }
+        let nx = (count as f64).sqrt().ceil() as u32;
+        let ny = count.div_ceil(nx);
+        let cells = nx * ny;
+        PixelSampler { pixel_key, nx, ny, cells, offset: ((pixel_key >> 32) % cells as u64) as u32, count }
+    }
+
+    /// The stream of sample `index`, and its position within the pixel in [0,1)²: jittered in
+    /// cell (index + offset) mod cells of a ⌈√spp⌉-wide grid, with a per-pixel random offset.
+    /// Each sample's cell is uniform (unbiased for any spp) and a pixel's samples occupy
+    /// distinct cells (stratified).
+    #[inline]
+    pub fn sample(&self, index: u32) -> (Sampler, [f32; 2]) {
+        let key = mix64(self.pixel_key ^ (index as u64).wrapping_mul(0xd1b5_4a32_d192_ed03));
+        let mut sampler = Sampler { key, dimension: 0 };
+        let mut cell = index % self.cells + self.offset;
+        if cell >= self.cells {
+            cell -= self.cells;
+        }
+        let [jx, jy] = sampler.next_2d();
+        let fx = ((cell % self.nx) as f32 + jx) / self.nx as f32;
+        let fy = ((cell / self.nx) as f32 + jy) / self.ny as f32;
+        (sampler, [fx.min(1.0 - f32::EPSILON / 2.0), fy.min(1.0 - f32::EPSILON / 2.0)])
+    }
+
+    /// Samples per pixel.
+    pub fn count(&self) -> u32 {
+        self.count
+    }
+}
+
+impl Sampler {
+    /// A stream of sample `index` in pixel `(x, y)` (the pixel position drawn, as a render does).
+    pub fn new(seed: u64, x: u32, y: u32, index: u32, count: u32) -> Sampler {
+        PixelSampler::new(seed, x, y, count).sample(index).0
     }
 
     /// The next uniform number in [0, 1).
@@ -69,25 +110,13 @@ impl Sampler {
     pub fn next_1d(&mut self) -> f32 {
         self.dimension += 1;
         let bits = mix64(self.key ^ self.dimension.wrapping_mul(0x9e37_79b9_7f4a_7c15));
-        (bits >> 40) as f32 * (1.0 / (1u64 << 24) as f32)
+        ((bits >> 40) as i32) as f32 * (1.0 / (1u64 << 24) as f32)
     }
 
     /// The next pair of uniform numbers.
     #[inline]
     pub fn next_2d(&mut self) -> [f32; 2] {
         [self.next_1d(), self.next_1d()]
-    }
-
-    /// The position within the pixel, in [0,1)²: jittered in a stratum chosen by this sample's index.
-    pub fn pixel_2d(&mut self) -> [f32; 2] {
-        let nx = (self.count as f32).sqrt().ceil() as u32;
-        let ny = self.count.div_ceil(nx);
-        let cells = nx * ny;
-        let cell = permute(self.index % cells, cells, (self.pixel_key >> 32) as u32);
-        let [jx, jy] = self.next_2d();
-        let fx = ((cell % nx) as f32 + jx) / nx as f32;
-        let fy = ((cell / nx) as f32 + jy) / ny as f32;
-        [fx.min(1.0 - f32::EPSILON / 2.0), fy.min(1.0 - f32::EPSILON / 2.0)]
     }
 }
 
@@ -143,8 +172,9 @@ mod tests {
     fn strata_are_each_hit_once() {
         // 16 samples on a 4×4 grid: every stratum exactly once.
         let mut hits = [0; 16];
+        let pixel = PixelSampler::new(7, 3, 5, 16);
         for i in 0..16 {
-            let [x, y] = Sampler::new(7, 3, 5, i, 16).pixel_2d();
+            let [x, y] = pixel.sample(i).1;
             hits[(y * 4.0) as usize * 4 + (x * 4.0) as usize] += 1;
         }
         assert!(hits.iter().all(|&h| h == 1), "{hits:?}");

@@ -131,8 +131,10 @@ impl Scene {
         });
         let (p, params) = best?;
         let t = r.t_max;
-        let geometry = self.shapes[p as usize].geometry(ray, t, params, &self.meshes);
-        Some(Intersection { t, geometry, primitive: p, material: self.primitive_material[p as usize] })
+        let material = self.primitive_material[p as usize];
+        let with_uv = self.materials[material as usize].uses_uv();
+        let geometry = self.shapes[p as usize].geometry(ray, t, params, &self.meshes, with_uv);
+        Some(Intersection { t, geometry, primitive: p, material })
     }
 
     /// True when something blocks `ray` within (0, t_max).

@@ -59,29 +59,15 @@ impl Aabb {
     }
     /// Slab test against a ray given by origin, reciprocal direction and interval (0, t_max);
     /// returns the entry distance. Exit distances are enlarged by 1 + 2γ(3) so that rounding
-    /// never misses a box that the ray touches.
-    #[inline]
+    /// never misses a box that the ray touches. Branch-free: `f32::min`/`max` ignore the NaN of
+    /// 0·∞ (a ray in a slab's plane), which then leaves the interval unchanged.
+    #[inline(always)]
     pub fn hit(&self, o: Vec3, inv_d: Vec3, t_max: f32) -> Option<f32> {
-        let mut t0 = 0.0f32;
-        let mut t1 = t_max;
-        for a in 0..3 {
-            let mut near = (self.min[a] - o[a]) * inv_d[a];
-            let mut far = (self.max[a] - o[a]) * inv_d[a];
-            if near > far {
-                std::mem::swap(&mut near, &mut far);
-            }
-            far *= 1.0 + 2.0 * gamma(3);
-            // NaN (0·∞ for a ray in a slab's plane) must not shrink the interval.
-            if near > t0 {
-                t0 = near;
-            }
-            if far < t1 {
-                t1 = far;
-            }
-            if t0 > t1 {
-                return None;
-            }
-        }
-        Some(t0)
+        let n = (self.min - o).mul_elem(inv_d);
+        let f = (self.max - o).mul_elem(inv_d);
+        let scale = 1.0 + 2.0 * gamma(3);
+        let t0 = n.x.min(f.x).max(n.y.min(f.y)).max(n.z.min(f.z)).max(0.0);
+        let t1 = (n.x.max(f.x).min(n.y.max(f.y)).min(n.z.max(f.z)) * scale).min(t_max);
+        (t0 <= t1).then_some(t0)
     }
 }

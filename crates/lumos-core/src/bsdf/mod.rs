@@ -56,6 +56,18 @@ impl Material {
         }
     }
 
+    /// True when some parameter varies with texture coordinates.
+    pub fn uses_uv(&self) -> bool {
+        let varies = |t: &Texture| !matches!(t, Texture::Constant(_));
+        let bsdf = match &self.bsdf {
+            Bsdf::Phong(p) => [p.ka, p.kd, p.ks, p.kr, p.kt].iter().any(varies),
+            Bsdf::Mirror { reflectance } => varies(reflectance),
+            Bsdf::Dielectric { tint, .. } => varies(tint),
+            Bsdf::Black => false,
+        };
+        bsdf || self.emission.as_ref().is_some_and(varies)
+    }
+
     /// The ambient reflectance K_A at `uv` (zero for everything but Phong).
     pub fn ambient(&self, uv: [f32; 2]) -> Color {
         match &self.bsdf {

@@ -41,45 +41,51 @@ impl<'a> ShadingPoint<'a> {
     }
 }
 
+/// Adds one light sample arriving from `wi` with `weight` (π·I or L_e/pdf) to `total`;
+/// `target` is the light's point (with its surface for area lights), `None` for a directional
+/// light at infinity. With `shadows`, the sample counts only if a shadow ray reaches the light.
+#[inline(always)]
+#[allow(clippy::too_many_arguments)]
+fn add_light_sample(scene: &Scene, sp: &ShadingPoint, wi: Vec3, weight: Color, target: Option<(Vec3, Option<&SurfaceGeometry>)>, shadows: bool, total: &mut PhongTerms, rays: &mut u64) {
+    let g = sp.geometry;
+    let t = sp.material.local_terms(g.uv, sp.wo, sp.frame.to_local(wi));
+    if t.diffuse.is_black() && t.specular.is_black() {
+        return;
+    }
+    if shadows {
+        let origin = offset_ray_origin(g.p, g.p_error, g.ng, wi);
+        let ray = match target {
+            None => Ray::new(origin, wi),
+            Some((p, light_geometry)) => {
+                // Pull the light's end off its own surface too.
+                let end = light_geometry.map_or(p, |lg| offset_ray_origin(lg.p, lg.p_error, lg.ng, origin - lg.p));
+                Ray { o: origin, d: end - origin, t_max: 1.0 - SHADOW_EPSILON }
+            }
+        };
+        *rays += 1;
+        if scene.occluded(&ray) {
+            return;
+        }
+    }
+    total.diffuse += t.diffuse * weight;
+    total.specular += t.specular * weight;
+}
+
 /// The diffuse and specular radiance from all lights at `sp`; with `shadows`, each light sample
 /// counts only if a shadow ray reaches it. `rays` counts the shadow rays traced.
 pub fn direct_lighting(scene: &Scene, sp: &ShadingPoint, sampler: &mut Sampler, light_samples: u32, shadows: bool, rays: &mut u64) -> PhongTerms {
     let g = sp.geometry;
     let mut total = PhongTerms::default();
-    // Adds one light sample toward `target` (None: a directional light at infinity).
-    let mut add = |wi: Vec3, weight: Color, target: Option<(Vec3, Option<&SurfaceGeometry>)>, rays: &mut u64| {
-        let t = sp.material.local_terms(g.uv, sp.wo, sp.frame.to_local(wi));
-        if t.diffuse.is_black() && t.specular.is_black() {
-            return;
-        }
-        if shadows {
-            let origin = offset_ray_origin(g.p, g.p_error, g.ng, wi);
-            let ray = match target {
-                None => Ray::new(origin, wi),
-                Some((p, light_geometry)) => {
-                    // Pull the light's end off its own surface too.
-                    let end = light_geometry.map_or(p, |lg| offset_ray_origin(lg.p, lg.p_error, lg.ng, origin - lg.p));
-                    Ray { o: origin, d: end - origin, t_max: 1.0 - SHADOW_EPSILON }
-                }
-            };
-            *rays += 1;
-            if scene.occluded(&ray) {
-                return;
-            }
-        }
-        total.diffuse += t.diffuse * weight;
-        total.specular += t.specular * weight;
-    };
     for light in &scene.lights {
         match light {
             Light::Ambient(_) => {}
-            Light::Directional(d) => add(d.to_light, d.intensity * PI, None, rays),
+            Light::Directional(d) => add_light_sample(scene, sp, d.to_light, d.intensity * PI, None, shadows, &mut total, rays),
             Light::Point(p) => {
                 let to = p.position - g.p;
                 let dist = to.length();
                 if dist > 0.0 {
                     let wi = to / dist;
-                    add(wi, p.intensity_at(dist, -wi) * PI, Some((p.position, None)), rays);
+                    add_light_sample(scene, sp, wi, p.intensity_at(dist, -wi) * PI, Some((p.position, None)), shadows, &mut total, rays);
                 }
             }
             Light::Area(a) => {
@@ -91,7 +97,7 @@ pub fn direct_lighting(scene: &Scene, sp: &ShadingPoint, sampler: &mut Sampler, 
                     if let Some(s) = a.sample(g.p, u_select, u, &scene.shapes, &scene.meshes) {
                         let wi = (s.geometry.p - g.p).normalize();
                         if wi.is_finite() {
-                            add(wi, s.radiance / (s.pdf * n as f32), Some((s.geometry.p, Some(&s.geometry))), rays);
+                            add_light_sample(scene, sp, wi, s.radiance / (s.pdf * n as f32), Some((s.geometry.p, Some(&s.geometry))), shadows, &mut total, rays);
                         }
                     }
                 }

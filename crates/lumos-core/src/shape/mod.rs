@@ -92,10 +92,11 @@ impl Shape {
         }
     }
 
-    /// Surface geometry of a hit found by [`Shape::intersect`].
-    pub fn geometry(&self, ray: &Ray, t: f32, params: [f32; 2], meshes: &[Mesh]) -> SurfaceGeometry {
+    /// Surface geometry of a hit found by [`Shape::intersect`]; spheres skip their texture
+    /// coordinates unless `with_uv`.
+    pub fn geometry(&self, ray: &Ray, t: f32, params: [f32; 2], meshes: &[Mesh], with_uv: bool) -> SurfaceGeometry {
         match self {
-            Shape::Sphere(s) => s.geometry(ray, t),
+            Shape::Sphere(s) => s.geometry(ray, t, with_uv),
             Shape::Quad(q) => q.geometry(params[0], params[1]),
             Shape::Disc(d) => d.geometry(ray, t),
             Shape::Triangle { mesh, index } => meshes[*mesh as usize].geometry(*index, params[0], params[1]),

@@ -62,19 +62,23 @@ impl Sphere {
         }
     }
 
-    /// Surface geometry at the hit `ray(t)`.
-    pub fn geometry(&self, ray: &Ray, t: f32) -> SurfaceGeometry {
-        self.geometry_at(ray.at(t))
+    /// Surface geometry at the hit `ray(t)`; texture coordinates (two inverse trigonometric
+    /// functions) only `with_uv`.
+    pub fn geometry(&self, ray: &Ray, t: f32, with_uv: bool) -> SurfaceGeometry {
+        self.geometry_at(ray.at(t), with_uv)
     }
 
     /// Surface geometry at a point on (or next to) the sphere, reprojected onto the surface.
-    fn geometry_at(&self, p: Vec3) -> SurfaceGeometry {
+    fn geometry_at(&self, p: Vec3, with_uv: bool) -> SurfaceGeometry {
         let local = p - self.center;
         let len = local.length();
         let local = if len > 0.0 { local * (self.radius / len) } else { vec3(0.0, self.radius, 0.0) };
         let n = local / self.radius;
         let p = self.center + local;
         let p_error = (local.abs() + self.center.abs()) * gamma(5);
+        if !with_uv {
+            return SurfaceGeometry { p, p_error, ng: n, ns: n, uv: [0.0; 2] };
+        }
         let mut phi = n.z.atan2(n.x);
         if phi < 0.0 {
             phi += 2.0 * PI;
@@ -85,7 +89,7 @@ impl Sphere {
 
     /// A point sampled uniformly by area; pdf per unit area = 1/area.
     pub fn sample_area(&self, u: [f32; 2]) -> AreaSample {
-        let geometry = self.geometry_at(self.center + square_to_uniform_sphere(u) * self.radius);
+        let geometry = self.geometry_at(self.center + square_to_uniform_sphere(u) * self.radius, true);
         AreaSample { geometry, pdf_area: 1.0 / self.area() }
     }
 
@@ -109,7 +113,7 @@ impl Sphere {
         // The point where the sampled direction meets the sphere (the near side).
         let ray = Ray::new(reference, w);
         let t = self.intersect(&ray).unwrap_or_else(|| w.dot(to_center));
-        Some((self.geometry_at(ray.at(t)), uniform_cone_pdf(cos_max)))
+        Some((self.geometry_at(ray.at(t), true), uniform_cone_pdf(cos_max)))
     }
 
     /// Pdf per solid angle of [`Sphere::sample_solid_angle`] for a direction that hits the sphere
