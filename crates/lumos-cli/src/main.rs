@@ -10,7 +10,7 @@
 
 use clap::{Parser, Subcommand, ValueEnum};
 use lumos_core::integrator::TERM_NAMES;
-use lumos_core::render::{render, RenderOutput, RenderSettings};
+use lumos_core::render::{render, RenderOutput};
 use lumos_core::Color;
 use lumos_scene::desc::IntegratorDesc;
 use lumos_scene::image_io::{write_image, Image, ImageFormat};
@@ -195,7 +195,7 @@ fn render_in_pool(args: RenderArgs) -> Result<(), Failure> {
     ImageFormat::from_path(&output).map_err(|e| Failure::Usage(e.to_string()))?;
     let config = &loaded.config;
     let integrator = lumos_scene::build::integrator(config).map_err(Failure::Usage)?;
-    let settings = RenderSettings { width: config.width, height: config.height, filter: config.filter, spp: config.spp, seed: config.seed, terms: !args.aov.is_empty() };
+    let settings = config.settings(!args.aov.is_empty());
     let bar = (!args.quiet && std::io::stderr().is_terminal()).then(|| {
         let bar = indicatif::ProgressBar::new((config.width * config.height) as u64 * config.spp as u64);
         bar.set_style(indicatif::ProgressStyle::with_template("{spinner} [{elapsed_precise}] {wide_bar} {percent}% ETA {eta} ({per_sec} samples)").expect("valid template"));

@@ -58,6 +58,13 @@ pub struct RenderConfig {
     pub light_samples: u32,
 }
 
+impl RenderConfig {
+    /// The pixel-loop settings of this configuration; `terms` also accumulates the per-term images.
+    pub fn settings(&self, terms: bool) -> lumos_core::render::RenderSettings {
+        lumos_core::render::RenderSettings { width: self.width, height: self.height, filter: self.filter, spp: self.spp, seed: self.seed, terms }
+    }
+}
+
 /// A scene ready to render.
 pub struct LoadedScene {
     /// The runtime scene.

@@ -7,8 +7,8 @@
 //! probability of a false failure below 3·10⁻⁷ per pixel, even without the gain of stratification).
 //! Monte Carlo cases (area lights) use K independent seeds and 5 standard errors of their mean.
 
-use lumos_core::integrator::{Local, RadianceSample};
-use lumos_core::render::{render, RenderOutput, RenderSettings};
+use lumos_core::integrator::Local;
+use lumos_core::render::{render, RenderOutput};
 use lumos_core::Color;
 use lumos_scene::{load_str, Overrides};
 use serde_json::{json, Value};
@@ -20,8 +20,7 @@ const PI: f64 = std::f64::consts::PI;
 fn render_value(scene: &Value, seed: u64, terms: bool) -> RenderOutput {
     let loaded = load_str(&scene.to_string(), None, Path::new("."), &Overrides { seed: Some(seed), ..Default::default() }).unwrap_or_else(|e| panic!("{e}"));
     let c = &loaded.config;
-    let settings = RenderSettings { width: c.width, height: c.height, filter: c.filter, spp: c.spp, seed: c.seed, terms };
-    let _ = RadianceSample::default();
+    let settings = c.settings(terms);
     render(&loaded.scene, &Local { light_samples: c.light_samples }, &settings, &|_, _| {}, &AtomicBool::new(false)).unwrap()
 }
 

@@ -2,7 +2,7 @@
 //! checker textures, and the rules for shapes under transforms.
 
 use lumos_core::integrator::Local;
-use lumos_core::render::{render, RenderOutput, RenderSettings};
+use lumos_core::render::{render, RenderOutput};
 use lumos_scene::{load_file, load_str, Overrides};
 use serde_json::{json, Value};
 use std::path::Path;
@@ -10,7 +10,7 @@ use std::sync::atomic::AtomicBool;
 
 fn render_loaded(loaded: &lumos_scene::LoadedScene) -> RenderOutput {
     let c = &loaded.config;
-    let settings = RenderSettings { width: c.width, height: c.height, filter: c.filter, spp: c.spp, seed: c.seed, terms: false };
+    let settings = c.settings(false);
     render(&loaded.scene, &Local::default(), &settings, &|_, _| {}, &AtomicBool::new(false)).unwrap()
 }
 

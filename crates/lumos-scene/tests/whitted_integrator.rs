@@ -5,7 +5,7 @@
 //! Monte Carlo cases use K independent seeds and allow 5 standard errors of their mean (a false
 //! failure has probability below 10⁻⁵ per assertion).
 
-use lumos_core::render::{render, RenderOutput, RenderSettings};
+use lumos_core::render::{render, RenderOutput};
 use lumos_scene::{build::integrator, load_str, Overrides};
 use serde_json::{json, Value};
 use std::path::Path;
@@ -16,7 +16,7 @@ fn render_with(scene: &Value, integrator_name: &str, seed: u64) -> RenderOutput 
     scene["render"]["integrator"] = json!(integrator_name);
     let loaded = load_str(&scene.to_string(), None, Path::new("."), &Overrides { seed: Some(seed), ..Default::default() }).unwrap_or_else(|e| panic!("{e}"));
     let c = &loaded.config;
-    let settings = RenderSettings { width: c.width, height: c.height, filter: c.filter, spp: c.spp, seed: c.seed, terms: false };
+    let settings = c.settings(false);
     let out = render(&loaded.scene, integrator(c).unwrap().as_ref(), &settings, &|_, _| {}, &AtomicBool::new(false)).unwrap();
     assert_eq!(out.stats.nonfinite, 0, "no NaN or infinite sample");
     out
