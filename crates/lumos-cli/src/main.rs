@@ -143,7 +143,16 @@ fn load(scene: &str, overrides: &Overrides) -> Result<(String, LoadedScene), Fai
 fn run_check(scene: &str) -> Result<(), Failure> {
     let (name, loaded) = load(scene, &Overrides::default())?;
     let c = &loaded.config;
-    println!("{name}: ok ({}×{}, {} primitives, {} lights, {} spp, integrator {})", c.width, c.height, loaded.scene.shapes.len(), loaded.scene.lights.len(), c.spp, c.integrator.name());
+    println!(
+        "{name}: ok ({}×{}, {} primitives, {} BVH nodes, {} lights, {} spp, integrator {})",
+        c.width,
+        c.height,
+        loaded.scene.shapes.len(),
+        loaded.scene.bvh_node_count(),
+        loaded.scene.lights.len(),
+        c.spp,
+        c.integrator.name()
+    );
     Ok(())
 }
 

@@ -21,6 +21,13 @@ pub enum Texture {
     },
 }
 
+/// ⌊x⌋ as an integer without a libm call (x86-64 has no SSE4.1 `roundss` in its baseline).
+#[inline(always)]
+fn fast_floor(x: f32) -> i64 {
+    let i = x as i64;
+    if (i as f32) > x { i - 1 } else { i }
+}
+
 impl Texture {
     /// The colour at texture coordinates `uv`.
     #[inline]
@@ -28,8 +35,8 @@ impl Texture {
         match *self {
             Texture::Constant(c) => c,
             Texture::Checker { even, odd, scale } => {
-                let i = (uv[0] * scale[0]).floor() as i64 + (uv[1] * scale[1]).floor() as i64;
-                if i.rem_euclid(2) == 0 { even } else { odd }
+                let i = fast_floor(uv[0] * scale[0]) + fast_floor(uv[1] * scale[1]);
+                if i & 1 == 0 { even } else { odd }
             }
         }
     }

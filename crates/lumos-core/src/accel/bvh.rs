@@ -73,54 +73,74 @@ impl Bvh {
         self.nodes.first().map_or(Aabb::EMPTY, |n| Aabb { min: Vec3::from_array(n.min), max: Vec3::from_array(n.max) })
     }
 
-    /// Visits the primitives whose boxes the ray enters, nearest boxes first. `test(prim, ray)`
+    /// Visits the primitives whose boxes the ray enters, nearer boxes first. `test(prim, ray)`
     /// intersects one primitive, shortening `ray.t_max` on a hit and returning true; with
-    /// `any_hit` the traversal stops at the first hit (shadow rays). Returns whether anything was hit.
+    /// `any_hit` the traversal stops at the first hit (shadow rays). Returns whether anything was
+    /// hit. Both children's boxes are tested at their parent, so only entered nodes are visited.
     #[inline]
     pub fn traverse(&self, ray: &mut Ray, any_hit: bool, mut test: impl FnMut(u32, &mut Ray) -> bool) -> bool {
-        if self.nodes.is_empty() {
+        let Some(root) = self.nodes.first() else { return false };
+        let inv_d = vec3(1.0 / ray.d.x, 1.0 / ray.d.y, 1.0 / ray.d.z);
+        if node_box(root).hit(ray.o, inv_d, ray.t_max).is_none() {
             return false;
         }
-        let inv_d = vec3(1.0 / ray.d.x, 1.0 / ray.d.y, 1.0 / ray.d.z);
-        let dir_neg = [inv_d.x < 0.0, inv_d.y < 0.0, inv_d.z < 0.0];
         let mut stack = [0u32; 64];
         let mut sp = 0usize;
         let mut current = 0usize;
         let mut hit = false;
         loop {
             let node = &self.nodes[current];
-            let aabb = Aabb { min: Vec3::from_array(node.min), max: Vec3::from_array(node.max) };
-            if aabb.hit(ray.o, inv_d, ray.t_max).is_some() {
-                if node.count > 0 {
-                    let first = node.offset as usize;
-                    for &prim in &self.primitives[first..first + node.count as usize] {
-                        if test(prim, ray) {
-                            hit = true;
-                            if any_hit {
-                                return true;
-                            }
+            if node.count > 0 {
+                let first = node.offset as usize;
+                for &prim in &self.primitives[first..first + node.count as usize] {
+                    if test(prim, ray) {
+                        hit = true;
+                        if any_hit {
+                            return true;
                         }
                     }
-                } else if dir_neg[node.axis as usize] {
-                    // Visit the second child (the one on the far side along +axis) first.
-                    stack[sp] = (current + 1) as u32;
-                    sp += 1;
-                    current = node.offset as usize;
-                    continue;
-                } else {
-                    stack[sp] = node.offset;
-                    sp += 1;
-                    current += 1;
-                    continue;
+                }
+            } else {
+                let (a, b) = (current + 1, node.offset as usize);
+                let ta = node_box(&self.nodes[a]).hit(ray.o, inv_d, ray.t_max);
+                let tb = node_box(&self.nodes[b]).hit(ray.o, inv_d, ray.t_max);
+                match (ta, tb) {
+                    (Some(ta), Some(tb)) => {
+                        let (near, far) = if ta <= tb { (a, b) } else { (b, a) };
+                        stack[sp] = far as u32;
+                        sp += 1;
+                        current = near;
+                        continue;
+                    }
+                    (Some(_), None) => {
+                        current = a;
+                        continue;
+                    }
+                    (None, Some(_)) => {
+                        current = b;
+                        continue;
+                    }
+                    (None, None) => {}
                 }
             }
-            if sp == 0 {
-                return hit;
+            // Pop, skipping nodes that a closer hit found since has put out of reach.
+            loop {
+                if sp == 0 {
+                    return hit;
+                }
+                sp -= 1;
+                current = stack[sp] as usize;
+                if !hit || node_box(&self.nodes[current]).hit(ray.o, inv_d, ray.t_max).is_some() {
+                    break;
+                }
             }
-            sp -= 1;
-            current = stack[sp] as usize;
         }
     }
+}
+
+#[inline(always)]
+fn node_box(n: &BvhNode) -> Aabb {
+    Aabb { min: Vec3::from_array(n.min), max: Vec3::from_array(n.max) }
 }
 
 fn build_recursive(input: &BuildInput, prims: &mut [u32], first: usize) -> BuildNode {

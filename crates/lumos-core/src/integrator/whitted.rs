@@ -11,6 +11,7 @@
 //!     unpolarized Fresnel reflectance, TIR reflecting everything; the (η_wo/η_refracted)² factor
 //!     is the change of radiance across the boundary (PBR book 3rd ed. §8.2.3), so a ray that
 //!     enters and leaves glass gets back exactly its factor.
+//!
 //! Inside and outside come from the true orientation of the surface (normals point out).
 //! Both branches are always traced; recursion stops at `max_depth` bounces or when a branch's
 //! weight drops below 10⁻⁴.
