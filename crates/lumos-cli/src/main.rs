@@ -179,7 +179,7 @@ fn run_render(args: RenderArgs) -> Result<(), Failure> {
 fn render_in_pool(args: RenderArgs) -> Result<(), Failure> {
     let default_scene = args.scene.is_none();
     let scene_arg = args.scene.clone().unwrap_or_else(|| DEFAULT_SCENE.to_string());
-    let mut overrides = Overrides {
+    let overrides = Overrides {
         width: args.width,
         height: args.height,
         spp: args.spp,
@@ -191,11 +191,6 @@ fn render_in_pool(args: RenderArgs) -> Result<(), Failure> {
             IntegratorArg::Path => IntegratorDesc::Path,
         }),
     };
-    if default_scene && overrides.integrator.is_none() {
-        // The Cornell box asks for `path`, which arrives with issue #4.
-        eprintln!("note: the default scene is rendered with `local` until the `path` integrator exists (issue #4)");
-        overrides.integrator = Some(IntegratorDesc::Local);
-    }
     let output = args.output.clone().unwrap_or_else(|| PathBuf::from(format!("{}.png", if default_scene { DEFAULT_SCENE } else { "" })));
     let load_start = std::time::Instant::now();
     let (name, loaded) = load(&scene_arg, &overrides)?;
@@ -204,6 +199,9 @@ fn render_in_pool(args: RenderArgs) -> Result<(), Failure> {
     ImageFormat::from_path(&output).map_err(|e| Failure::Usage(e.to_string()))?;
     let config = &loaded.config;
     let integrator = lumos_scene::build::integrator(config).map_err(Failure::Usage)?;
+    if config.integrator == IntegratorDesc::Path && !loaded.scene.ambient.is_black() && !args.quiet {
+        eprintln!("note: `path` ignores ambient lights; it computes the indirect light they stand for");
+    }
     let settings = config.settings(!args.aov.is_empty());
     let bar = (!args.quiet && std::io::stderr().is_terminal()).then(|| {
         let bar = indicatif::ProgressBar::new((config.width * config.height) as u64 * config.spp as u64);

@@ -63,7 +63,7 @@ fn default_render_writes_the_cornell_box() {
     let png = dir.join("cornell-box.png");
     assert!(png.is_file());
     let stderr = String::from_utf8_lossy(&r.stderr);
-    assert!(stderr.contains("local") && stderr.contains("samples/s") && stderr.contains("rays/s"), "{stderr}");
+    assert!(stderr.contains("path") && stderr.contains("samples/s") && stderr.contains("rays/s"), "{stderr}");
     assert!(std::fs::read_dir(&dir).unwrap().all(|e| !e.unwrap().file_name().to_string_lossy().contains(".tmp")), "no temporary left behind");
 }
 
@@ -84,15 +84,14 @@ fn aov_files_sum_to_the_beauty_image() {
 }
 
 #[test]
-fn unbuilt_integrators_are_refused() {
-    let dir = temp_dir("refuse");
-    for (integrator, issue) in [("path", "#4")] {
-        let r = lumos(&["render", "point-light", "--integrator", integrator, "-o", "x.png"], &dir);
-        assert_eq!(r.status.code(), Some(2));
-        let e = String::from_utf8_lossy(&r.stderr);
-        assert!(e.contains(integrator) && e.contains(issue) && e.contains("not implemented"), "{e}");
-        assert!(!dir.join("x.png").exists());
-    }
+fn path_notes_once_that_it_ignores_ambient_lights() {
+    let dir = temp_dir("ambient-note");
+    let r = lumos(&["render", "directional-ambient", "--integrator", "path", "--spp", "1", "--width", "16", "--height", "12", "-o", "x.png"], &dir);
+    assert!(r.status.success(), "{}", String::from_utf8_lossy(&r.stderr));
+    let e = String::from_utf8_lossy(&r.stderr);
+    assert_eq!(e.matches("ignores ambient").count(), 1, "{e}");
+    let r = lumos(&["render", "point-light", "--integrator", "path", "--spp", "1", "--width", "16", "--height", "12", "-o", "y.png"], &dir);
+    assert!(!String::from_utf8_lossy(&r.stderr).contains("ambient"), "no note without ambient lights");
 }
 
 #[test]

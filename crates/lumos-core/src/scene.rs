@@ -9,7 +9,8 @@ use crate::bsdf::Material;
 use crate::camera::Camera;
 use crate::color::Color;
 use crate::light::{AreaLight, Light};
-use crate::math::Ray;
+use crate::math::{Ray, PI};
+use crate::sampling::Distribution1d;
 use crate::shape::{Mesh, Shape, SurfaceGeometry};
 use std::sync::atomic::{AtomicUsize, Ordering};
 
@@ -66,10 +67,12 @@ impl SceneBuilder {
     pub fn build(self, camera: Camera) -> Scene {
         use rayon::prelude::*;
         let SceneBuilder { meshes, shapes, primitive_material, materials, mut lights, objects, background } = self;
+        let mut primitive_light = vec![NO_LIGHT; shapes.len()];
         for &(start, end, material) in &objects {
             let m = &materials[material as usize];
             if let Some(emission) = m.emission.filter(|e| !e.is_black()) {
                 if let Some(light) = AreaLight::new((start..end).collect(), &shapes, &meshes, emission, m.two_sided) {
+                    primitive_light[start as usize..end as usize].fill(lights.len() as u32);
                     lights.push(Light::Area(light));
                 }
             }
@@ -78,7 +81,13 @@ impl SceneBuilder {
         let bvh = Bvh::build(&bounds);
         BVH_BUILD_COUNT.fetch_add(1, Ordering::Relaxed);
         let ambient = lights.iter().fold(Color::BLACK, |a, l| if let Light::Ambient(c) = l { a + *c } else { a });
-        Scene { meshes, shapes, primitive_material, materials, lights, camera, background, ambient, bvh }
+        // Light selection for path tracing: in proportion to power, the background last.
+        let scene_bounds = bvh.bounds();
+        let radius = if scene_bounds.is_empty() { 1.0 } else { (0.5 * scene_bounds.diagonal().length()).max(1e-3) };
+        let mut powers: Vec<f32> = lights.iter().map(|l| l.power(radius)).collect();
+        powers.push(background.average() * PI * PI * radius * radius);
+        let light_selection = Distribution1d::new(&powers);
+        Scene { meshes, shapes, primitive_material, primitive_light, materials, lights, camera, background, ambient, light_selection, bvh }
     }
 }
 
@@ -100,8 +109,16 @@ pub struct Scene {
     pub background: Color,
     /// Sum of the ambient lights' intensities I_A.
     pub ambient: Color,
+    /// Index in `lights` of each primitive's area light, or [`NO_LIGHT`].
+    pub primitive_light: Vec<u32>,
+    /// Choice of a light in proportion to power: entries `0..lights.len()` are the lights, the
+    /// last the background; `None` when nothing emits.
+    pub light_selection: Option<Distribution1d>,
     bvh: Bvh,
 }
+
+/// Marks a primitive that is not part of an area light.
+pub const NO_LIGHT: u32 = u32::MAX;
 
 /// The closest surface hit by a ray.
 #[derive(Clone, Copy, Debug)]

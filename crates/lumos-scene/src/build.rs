@@ -7,7 +7,7 @@ use crate::obj;
 use lumos_core::bsdf::{Bsdf, Material, Phong};
 use lumos_core::camera::{Camera, CameraFrame, Projection};
 use lumos_core::film::Filter;
-use lumos_core::integrator::{Integrator, Local, Whitted, UNBOUNDED_DEPTH};
+use lumos_core::integrator::{Integrator, Local, Path as PathTracer, Whitted, UNBOUNDED_DEPTH};
 use lumos_core::light::{Directional, Light, Point, Spot};
 use lumos_core::math::{vec3, Transform, Vec3};
 use lumos_core::scene::{Scene, SceneBuilder};
@@ -489,7 +489,7 @@ pub fn render_config(desc: &SceneDesc, o: &Overrides) -> Result<RenderConfig> {
     })
 }
 
-/// The integrator a render configuration asks for; an error message for one not built yet.
+/// The integrator a render configuration asks for.
 pub fn integrator(config: &RenderConfig) -> std::result::Result<Box<dyn Integrator>, String> {
     let light_samples = config.light_samples;
     match config.integrator {
@@ -502,7 +502,11 @@ pub fn integrator(config: &RenderConfig) -> std::result::Result<Box<dyn Integrat
             };
             Ok(Box::new(Whitted { max_depth, light_samples }))
         }
-        IntegratorDesc::Path => Err("integrator `path` is not implemented yet (issue #4); use --integrator local or whitted".into()),
+        IntegratorDesc::Path => Ok(Box::new(PathTracer { max_depth: match config.max_depth {
+            None => PathTracer::default().max_depth,
+            Some(-1) => None,
+            Some(d) => Some(d as u32),
+        } })),
     }
 }
 

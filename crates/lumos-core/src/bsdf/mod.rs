@@ -6,9 +6,11 @@
 
 mod fresnel;
 mod phong;
+mod scatter;
 
 pub use fresnel::{fresnel_dielectric, refract};
 pub use phong::{Phong, PhongTerms};
+pub use scatter::BsdfSample;
 
 use crate::color::Color;
 use crate::math::Vec3;

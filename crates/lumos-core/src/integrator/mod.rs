@@ -5,9 +5,11 @@
 
 pub mod direct;
 mod local;
+mod path;
 mod whitted;
 
 pub use local::Local;
+pub use path::Path;
 pub use whitted::{Whitted, UNBOUNDED_DEPTH};
 
 use crate::color::Color;

@@ -46,10 +46,11 @@ impl Default for Whitted {
 
 impl Integrator for Whitted {
     fn li(&self, ray: &Ray, scene: &Scene, sampler: &mut Sampler, sample: &mut RadianceSample) -> Color {
-        let mut terms = [Color::BLACK; 5];
-        self.trace(ray, scene, sampler, 0, Color::WHITE, &mut terms, &mut sample.rays);
+        let mut own = RadianceSample::default();
+        self.trace(ray, scene, sampler, 0, Color::WHITE, &mut own);
+        sample.rays += own.rays;
         let mut total = Color::BLACK;
-        for (acc, t) in sample.terms.iter_mut().zip(terms) {
+        for (acc, t) in sample.terms.iter_mut().zip(own.terms) {
             *acc += t;
             total += t;
         }
@@ -58,9 +59,11 @@ impl Integrator for Whitted {
 }
 
 impl Whitted {
-    /// Radiance along `ray` split into the five terms; `weight` is the branch's factor on the pixel.
-    fn trace(&self, ray: &Ray, scene: &Scene, sampler: &mut Sampler, depth: u32, weight: Color, terms: &mut [Color; 5], rays: &mut u64) {
-        *rays += 1;
+    /// Radiance along `ray` split into the five terms of `out` (which also counts the rays);
+    /// `weight` is the branch's factor on the pixel.
+    fn trace(&self, ray: &Ray, scene: &Scene, sampler: &mut Sampler, depth: u32, weight: Color, out: &mut RadianceSample) {
+        out.rays += 1;
+        let terms = &mut out.terms;
         let Some(hit) = scene.intersect(ray) else {
             terms[0] += scene.background;
             return;
@@ -70,7 +73,7 @@ impl Whitted {
         let sp = ShadingPoint::new(ray, g, material);
         terms[0] += material.emitted(g.uv, g.ng, sp.wo_world);
         terms[1] += material.ambient(g.uv) * scene.ambient;
-        let direct = direct_lighting(scene, &sp, sampler, self.light_samples, true, rays);
+        let direct = direct_lighting(scene, &sp, sampler, self.light_samples, true, &mut out.rays);
         terms[2] += direct.diffuse;
         terms[3] += direct.specular;
         if depth >= self.max_depth {
@@ -85,10 +88,12 @@ impl Whitted {
                 return;
             }
             let next = Ray::new(offset_ray_origin(g.p, g.p_error, g.ng, dir), dir);
-            let mut sub = [Color::BLACK; 5];
-            self.trace(&next, scene, sampler, depth + 1, w, &mut sub, rays);
-            secondary += sub.iter().fold(Color::BLACK, |a, t| a + *t) * factor;
+            let mut sub = RadianceSample::default();
+            self.trace(&next, scene, sampler, depth + 1, w, &mut sub);
+            *rays += sub.rays;
+            secondary += sub.terms.iter().fold(Color::BLACK, |a, t| a + *t) * factor;
         };
+        let rays = &mut out.rays;
         match &material.bsdf {
             Bsdf::Phong(p) => {
                 let kr = p.kr.eval(g.uv);
@@ -118,7 +123,7 @@ impl Whitted {
             }
             Bsdf::Black => {}
         }
-        terms[4] += secondary;
+        out.terms[4] += secondary;
     }
 }
 

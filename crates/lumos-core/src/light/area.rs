@@ -81,6 +81,19 @@ impl AreaLight {
         Some(AreaLightSample { geometry, radiance: self.emission.eval(geometry.uv), pdf })
     }
 
+    /// Pdf per unit solid angle with which [`AreaLight::sample`] picks the point `g` of primitive
+    /// `shape` (one of this light's) as seen from `reference`.
+    pub fn pdf(&self, reference: Vec3, shape: &Shape, g: &SurfaceGeometry) -> f32 {
+        if let (Shape::Sphere(s), None) = (shape, &self.by_area) {
+            return s.pdf_solid_angle(reference, g.p, g.ng);
+        }
+        // Primitive chosen with probability area_k / area, then uniformly: 1/area per unit area.
+        let to = g.p - reference;
+        let d2 = to.length_squared();
+        let cos = g.ng.dot(to).abs() / d2.sqrt();
+        if cos > 0.0 { d2 / (cos * self.area) } else { 0.0 }
+    }
+
     /// Emitted power (W), for a uniform emission: π · area · radiance (× 2 if two-sided).
     pub fn power(&self) -> Color {
         self.emission.max_value() * (std::f32::consts::PI * self.area * if self.two_sided { 2.0 } else { 1.0 })

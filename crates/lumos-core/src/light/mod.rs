@@ -7,6 +7,7 @@ pub use area::{AreaLight, AreaLightSample};
 pub use punctual::{smoothstep, Directional, Point, Spot};
 
 use crate::color::Color;
+use crate::math::PI;
 
 /// A light source of the scene.
 #[derive(Clone, Debug)]
@@ -19,4 +20,21 @@ pub enum Light {
     Point(Point),
     /// An emissive object.
     Area(AreaLight),
+}
+
+impl Light {
+    /// Emitted power in the renderer's units (mean over channels), for choosing lights in
+    /// proportion to it; `scene_radius` bounds the scene (a directional light's flux crosses a
+    /// disc of that radius). A light of intensity I radiates π·I per steradian (SCENE.md, "Units").
+    pub fn power(&self, scene_radius: f32) -> f32 {
+        match self {
+            Light::Ambient(_) => 0.0,
+            Light::Directional(d) => d.intensity.average() * PI * PI * scene_radius * scene_radius,
+            Light::Point(p) => {
+                let solid_angle = p.spot.map_or(4.0 * PI, |s| 2.0 * PI * (1.0 - 0.5 * (s.cos_cutoff + s.cos_falloff_start)));
+                p.intensity.average() * PI * solid_angle
+            }
+            Light::Area(a) => a.power().average(),
+        }
+    }
 }

@@ -1,0 +1,159 @@
+//! Scattering for Monte Carlo transport (`path`): `eval`, `pdf` and `sample` of every material,
+//! in the local shading frame (+z the shading normal turned toward `wo`).
+//!
+//! Contract (Nori/Mitsuba style): `eval` returns f·|cos θ_i| of the non-delta lobes; `pdf` is per
+//! unit solid angle over those lobes, including the probability of choosing them; `sample`
+//! returns a direction with `weight` = f·|cos θ_i| / pdf, and for a delta lobe (mirror, glass,
+//! `kr`, `kt`) the discrete probability as `pdf` and `delta` set. `None`: the path ends.
+//!
+//! `phong` chooses its lobe in proportion to the mean of kd, ks, kr and kt: diffuse (cosine
+//! sampling), the Phong lobe (cos^n α around the mirror direction R, pdf (n+1)/(2π)·cos^n α),
+//! mirror (`kr`) or refraction (`kt`). The two non-delta lobes form one mixture, so `weight`
+//! divides by the mixture pdf. Refraction scales radiance by 1/η² (PBR book 3rd ed. §8.2.3).
+
+use super::{fresnel_dielectric, refract, Bsdf, Material, Phong};
+use crate::color::Color;
+use crate::math::{vec3, Frame, Vec3, INV_PI, PI};
+use crate::sampling::{cosine_hemisphere_pdf, square_to_cosine_hemisphere};
+
+/// A sampled incident direction.
+#[derive(Clone, Copy, Debug)]
+pub struct BsdfSample {
+    /// Incident direction (local frame).
+    pub wi: Vec3,
+    /// f·|cos θ_i| / pdf.
+    pub weight: Color,
+    /// Pdf per solid angle (non-delta) or the discrete probability of the delta lobe.
+    pub pdf: f32,
+    /// A delta lobe was sampled (no MIS with light sampling).
+    pub delta: bool,
+}
+
+/// Mirror direction of `wo` about +z.
+#[inline]
+fn reflect_z(wo: Vec3) -> Vec3 {
+    vec3(-wo.x, -wo.y, wo.z)
+}
+
+struct Lobes {
+    diffuse: f32,
+    specular: f32,
+    mirror: f32,
+    transmit: f32,
+}
+
+impl Phong {
+    fn lobes(&self, uv: [f32; 2]) -> Lobes {
+        let (d, s, r, t) = (self.kd.eval(uv).average(), self.ks.eval(uv).average(), self.kr.eval(uv).average(), self.kt.eval(uv).average());
+        let total = d + s + r + t;
+        if total <= 0.0 {
+            return Lobes { diffuse: 0.0, specular: 0.0, mirror: 0.0, transmit: 0.0 };
+        }
+        Lobes { diffuse: d / total, specular: s / total, mirror: r / total, transmit: t / total }
+    }
+
+    /// Pdf of the Phong lobe around R for `wi`.
+    fn lobe_pdf(&self, wo: Vec3, wi: Vec3) -> f32 {
+        let cos_a = reflect_z(wo).dot(wi);
+        if cos_a <= 0.0 { 0.0 } else { (self.shininess + 1.0) * 0.5 * INV_PI * cos_a.powf(self.shininess) }
+    }
+
+    fn mixture_pdf(&self, lobes: &Lobes, wo: Vec3, wi: Vec3) -> f32 {
+        let mut pdf = 0.0;
+        if lobes.diffuse > 0.0 {
+            pdf += lobes.diffuse * cosine_hemisphere_pdf(wi);
+        }
+        if lobes.specular > 0.0 {
+            pdf += lobes.specular * self.lobe_pdf(wo, wi);
+        }
+        pdf
+    }
+
+    fn eval_sum(&self, uv: [f32; 2], wo: Vec3, wi: Vec3) -> Color {
+        let t = self.eval_terms(uv, wo, wi);
+        t.diffuse + t.specular
+    }
+}
+
+impl Material {
+    /// True when every lobe is a delta (light sampling is useless there).
+    pub fn is_delta(&self) -> bool {
+        match &self.bsdf {
+            Bsdf::Phong(p) => p.kd.is_black() && p.ks.is_black(),
+            Bsdf::Mirror { .. } | Bsdf::Dielectric { .. } => true,
+            Bsdf::Black => true,
+        }
+    }
+
+    /// f·|cos θ_i| of the non-delta lobes.
+    pub fn eval(&self, uv: [f32; 2], wo: Vec3, wi: Vec3) -> Color {
+        match &self.bsdf {
+            Bsdf::Phong(p) => p.eval_sum(uv, wo, wi),
+            _ => Color::BLACK,
+        }
+    }
+
+    /// Pdf per solid angle with which [`Material::sample`] returns `wi` through a non-delta lobe.
+    pub fn pdf(&self, uv: [f32; 2], wo: Vec3, wi: Vec3) -> f32 {
+        match &self.bsdf {
+            Bsdf::Phong(p) if wi.z > 0.0 && wo.z > 0.0 => p.mixture_pdf(&p.lobes(uv), wo, wi),
+            _ => 0.0,
+        }
+    }
+
+    /// Samples an incident direction for outgoing `wo`; `entering` tells a dielectric whether
+    /// `wo` is outside (the true normal's side). `u_lobe` picks the lobe, `u` the direction.
+    pub fn sample(&self, uv: [f32; 2], wo: Vec3, entering: bool, u_lobe: f32, u: [f32; 2]) -> Option<BsdfSample> {
+        if wo.z <= 0.0 {
+            return None;
+        }
+        match &self.bsdf {
+            Bsdf::Phong(p) => {
+                let lobes = p.lobes(uv);
+                let mut x = u_lobe;
+                if x < lobes.diffuse + lobes.specular {
+                    let wi = if x < lobes.diffuse {
+                        square_to_cosine_hemisphere(u)
+                    } else {
+                        // cos α = u^(1/(n+1)) around R.
+                        let cos_a = u[0].powf(1.0 / (p.shininess + 1.0));
+                        let sin_a = (1.0 - cos_a * cos_a).max(0.0).sqrt();
+                        let phi = 2.0 * PI * u[1];
+                        Frame::from_normal(reflect_z(wo)).to_world(vec3(sin_a * phi.cos(), sin_a * phi.sin(), cos_a))
+                    };
+                    if wi.z <= 0.0 {
+                        return None;
+                    }
+                    let pdf = p.mixture_pdf(&lobes, wo, wi);
+                    let f = p.eval_sum(uv, wo, wi);
+                    return (pdf > 0.0).then(|| BsdfSample { wi, weight: f / pdf, pdf, delta: false });
+                }
+                x -= lobes.diffuse + lobes.specular;
+                if x < lobes.mirror {
+                    return Some(BsdfSample { wi: reflect_z(wo), weight: p.kr.eval(uv) / lobes.mirror, pdf: lobes.mirror, delta: true });
+                }
+                if lobes.transmit <= 0.0 {
+                    return None;
+                }
+                let kt = p.kt.eval(uv) / lobes.transmit;
+                let eta = if entering { p.ior } else { 1.0 / p.ior };
+                Some(match refract(wo, vec3(0.0, 0.0, 1.0), eta) {
+                    Some(wt) => BsdfSample { wi: wt.normalize(), weight: kt / (eta * eta), pdf: lobes.transmit, delta: true },
+                    // Total internal reflection sends the kt share back, as `whitted` does.
+                    None => BsdfSample { wi: reflect_z(wo), weight: kt, pdf: lobes.transmit, delta: true },
+                })
+            }
+            Bsdf::Mirror { reflectance } => Some(BsdfSample { wi: reflect_z(wo), weight: reflectance.eval(uv), pdf: 1.0, delta: true }),
+            Bsdf::Dielectric { ior, tint } => {
+                let eta = if entering { *ior } else { 1.0 / *ior };
+                let f = fresnel_dielectric(wo.z, eta);
+                if u_lobe < f {
+                    return Some(BsdfSample { wi: reflect_z(wo), weight: Color::WHITE, pdf: f, delta: true });
+                }
+                let wt = refract(wo, vec3(0.0, 0.0, 1.0), eta)?;
+                Some(BsdfSample { wi: wt.normalize(), weight: tint.eval(uv) / (eta * eta), pdf: 1.0 - f, delta: true })
+            }
+            Bsdf::Black => None,
+        }
+    }
+}

@@ -1,0 +1,188 @@
+//! `path`: an unbiased Monte Carlo solution of the rendering equation (Kajiya 1986) by path
+//! tracing with next-event estimation and multiple importance sampling (Veach 1997; PBR book
+//! 3rd ed. §14.5). `"render": {"integrator": "path", "max_depth": 8}`.
+//!
+//! At every non-delta hit one light is chosen in proportion to power (the background counts as a
+//! light) and sampled with a shadow ray; the BSDF is sampled to continue the path. Light found
+//! by BSDF sampling (emitters, background) and light sampled directly are combined with the
+//! power heuristic; delta lights (point, spot, directional) and delta BSDF lobes take all of their
+//! own strategy. Punctual lights deliver irradiance π·I (SCENE.md "Units"). `max_depth` counts
+//! scattering events: 0 shows emitters only, 1 direct lighting; Mitsuba's `max_depth` counts path
+//! segments, one more. After three bounces Russian roulette ends paths with probability
+//! 1 − max(β), at most 0.95, unbiasedly. Ambient lights are ignored.
+
+use super::direct::ShadingPoint;
+use super::{Integrator, RadianceSample};
+use crate::color::Color;
+use crate::light::Light;
+use crate::math::{offset_ray_origin, Ray, Vec3, PI};
+use crate::sampler::Sampler;
+use crate::sampling::square_to_uniform_sphere;
+use crate::scene::{Scene, NO_LIGHT};
+
+/// Bounces after which Russian roulette starts.
+const ROULETTE_DEPTH: u32 = 3;
+
+/// The path tracer.
+#[derive(Clone, Copy, Debug)]
+pub struct Path {
+    /// Maximum number of scattering events (`None`: unbounded, ended by Russian roulette).
+    pub max_depth: Option<u32>,
+}
+
+impl Default for Path {
+    fn default() -> Self {
+        Path { max_depth: Some(8) }
+    }
+}
+
+/// Power heuristic with β = 2 for a sample of pdf `a` against a competing strategy of pdf `b`.
+#[inline]
+fn power_heuristic(a: f32, b: f32) -> f32 {
+    let (a2, b2) = (a * a, b * b);
+    if a2 + b2 > 0.0 { a2 / (a2 + b2) } else { 0.0 }
+}
+
+/// Where the previous bounce left from, for MIS when the path meets light.
+struct Previous {
+    p: Vec3,
+    pdf: f32,
+    delta: bool,
+}
+
+impl Integrator for Path {
+    fn li(&self, camera_ray: &Ray, scene: &Scene, sampler: &mut Sampler, sample: &mut RadianceSample) -> Color {
+        let mut radiance = Color::BLACK;
+        let mut beta = Color::WHITE;
+        let mut ray = *camera_ray;
+        let mut previous: Option<Previous> = None;
+        let mut depth = 0u32;
+        loop {
+            sample.rays += 1;
+            let Some(hit) = scene.intersect(&ray) else {
+                // The background, weighted against its sampling by next-event estimation.
+                if !scene.background.is_black() {
+                    let w = match &previous {
+                        Some(pr) if !pr.delta => power_heuristic(pr.pdf, environment_pdf(scene)),
+                        _ => 1.0,
+                    };
+                    add(&mut radiance, sample, depth, beta * scene.background * w);
+                }
+                break;
+            };
+            let g = &hit.geometry;
+            let material = scene.material(&hit);
+            let sp = ShadingPoint::new(&ray, g, material);
+            let emitted = material.emitted(g.uv, g.ng, sp.wo_world);
+            if !emitted.is_black() {
+                let w = match &previous {
+                    Some(pr) if !pr.delta => {
+                        let light = scene.primitive_light[hit.primitive as usize];
+                        let pdf_light = match (light, &scene.light_selection) {
+                            (NO_LIGHT, _) | (_, None) => 0.0,
+                            (l, Some(sel)) => match &scene.lights[l as usize] {
+                                Light::Area(a) => sel.probability(l as usize) * a.pdf(pr.p, &scene.shapes[hit.primitive as usize], g),
+                                _ => 0.0,
+                            },
+                        };
+                        power_heuristic(pr.pdf, pdf_light)
+                    }
+                    _ => 1.0,
+                };
+                add(&mut radiance, sample, depth, beta * emitted * w);
+            }
+            if self.max_depth.is_some_and(|d| depth >= d) {
+                break;
+            }
+            // Next-event estimation (the dimensions are drawn whether used or not).
+            let (u_light, u_select, u_point) = (sampler.next_1d(), sampler.next_1d(), sampler.next_2d());
+            if !material.is_delta() {
+                let direct = sample_light(scene, &sp, u_light, u_select, u_point, &mut sample.rays);
+                add(&mut radiance, sample, depth + 1, beta * direct);
+            }
+            // Continue the path by sampling the BSDF.
+            let entering = sp.wo_world.dot(g.ng) > 0.0;
+            let (u_lobe, u_dir) = (sampler.next_1d(), sampler.next_2d());
+            let Some(s) = material.sample(g.uv, sp.wo, entering, u_lobe, u_dir) else { break };
+            beta *= s.weight;
+            let wi = sp.frame.to_world(s.wi);
+            if beta.is_black() || !beta.is_finite() || !wi.is_finite() {
+                break;
+            }
+            previous = Some(Previous { p: g.p, pdf: s.pdf, delta: s.delta });
+            ray = Ray::new(offset_ray_origin(g.p, g.p_error, g.ng, wi), wi);
+            depth += 1;
+            if depth >= ROULETTE_DEPTH {
+                let q = (1.0 - beta.max_channel()).clamp(0.0, 0.95);
+                if sampler.next_1d() < q {
+                    break;
+                }
+                beta = beta / (1.0 - q);
+            }
+        }
+        radiance
+    }
+}
+
+/// Adds a contribution: at depth 0 (seen directly) to the emission term, else to `indirect`.
+#[inline]
+fn add(radiance: &mut Color, sample: &mut RadianceSample, depth: u32, c: Color) {
+    *radiance += c;
+    sample.terms[if depth == 0 { 0 } else { 4 }] += c;
+}
+
+/// Pdf per solid angle of next-event estimation choosing and sampling the background.
+fn environment_pdf(scene: &Scene) -> f32 {
+    scene.light_selection.as_ref().map_or(0.0, |sel| sel.probability(scene.lights.len()) / (4.0 * PI))
+}
+
+/// One light sample, MIS-weighted against BSDF sampling where both can find the light:
+/// f·cos θ·L / pdf, or 0 when the light is hidden.
+fn sample_light(scene: &Scene, sp: &ShadingPoint, u_light: f32, u_select: f32, u_point: [f32; 2], rays: &mut u64) -> Color {
+    let Some(selection) = &scene.light_selection else { return Color::BLACK };
+    let (index, p_select, _) = selection.sample(u_light);
+    let g = sp.geometry;
+    // (direction, radiance × π-or-1 / pdf, pdf for MIS or None for a delta light, shadow ray end)
+    let (wi, li, pdf, end): (Vec3, Color, Option<f32>, Option<Vec3>) = if index == scene.lights.len() {
+        let wi = square_to_uniform_sphere(u_point);
+        let pdf = p_select / (4.0 * PI);
+        (wi, scene.background / pdf, Some(pdf), None)
+    } else {
+        match &scene.lights[index] {
+            Light::Ambient(_) => return Color::BLACK,
+            Light::Directional(d) => (d.to_light, d.intensity * (PI / p_select), None, None),
+            Light::Point(p) => {
+                let to = p.position - g.p;
+                let dist = to.length();
+                if !(dist > 0.0) {
+                    return Color::BLACK;
+                }
+                let wi = to / dist;
+                (wi, p.intensity_at(dist, -wi) * (PI / p_select), None, Some(p.position))
+            }
+            Light::Area(a) => {
+                let Some(s) = a.sample(g.p, u_select, u_point, &scene.shapes, &scene.meshes) else { return Color::BLACK };
+                let wi = (s.geometry.p - g.p).normalize();
+                let pdf = s.pdf * p_select;
+                let end = offset_ray_origin(s.geometry.p, s.geometry.p_error, s.geometry.ng, g.p - s.geometry.p);
+                (wi, s.radiance / pdf, Some(pdf), Some(end))
+            }
+        }
+    };
+    let wi_local = sp.frame.to_local(wi);
+    let f = sp.material.eval(g.uv, sp.wo, wi_local);
+    if f.is_black() || !wi.is_finite() {
+        return Color::BLACK;
+    }
+    let origin = offset_ray_origin(g.p, g.p_error, g.ng, wi);
+    let shadow = match end {
+        None => Ray::new(origin, wi),
+        Some(e) => Ray { o: origin, d: e - origin, t_max: 1.0 - 1e-4 },
+    };
+    *rays += 1;
+    if scene.occluded(&shadow) {
+        return Color::BLACK;
+    }
+    let w = pdf.map_or(1.0, |p| power_heuristic(p, sp.material.pdf(g.uv, sp.wo, wi_local)));
+    f * li * w
+}

@@ -1,0 +1,145 @@
+//! The `path` integrator: furnaces with closed forms, agreement with `local` where the physics
+//! is the same, and the Cornell box against Mitsuba 3's converged reference.
+//!
+//! Monte Carlo cases run K independent seeds and compare the mean with a Student t bound
+//! (stated per test); the reference test uses a Šidák correction over its blocks.
+
+use lumos_core::render::{render, RenderOutput};
+use lumos_scene::image_io::read_image;
+use lumos_scene::{build::integrator, load_file, load_str, Overrides};
+use serde_json::{json, Value};
+use std::path::{Path, PathBuf};
+use std::sync::atomic::AtomicBool;
+
+fn render_loaded(loaded: &lumos_scene::LoadedScene) -> RenderOutput {
+    let c = &loaded.config;
+    let out = render(&loaded.scene, integrator(c).unwrap().as_ref(), &c.settings(false), &|_, _| {}, &AtomicBool::new(false)).unwrap();
+    assert_eq!(out.stats.nonfinite, 0);
+    out
+}
+
+fn render_value(scene: &Value, seed: u64) -> RenderOutput {
+    render_loaded(&load_str(&scene.to_string(), None, Path::new("."), &Overrides { seed: Some(seed), ..Default::default() }).unwrap_or_else(|e| panic!("{e}")))
+}
+
+/// Mean pixel value (red) over K seeds and its standard error.
+fn seeded_mean(scene: &Value, k: u64) -> (f64, f64) {
+    let means: Vec<f64> = (0..k)
+        .map(|s| {
+            let o = render_value(scene, 500 + s);
+            o.beauty.iter().map(|c| c.r as f64).sum::<f64>() / o.beauty.len() as f64
+        })
+        .collect();
+    let mean = means.iter().sum::<f64>() / k as f64;
+    (mean, (means.iter().map(|m| (m - mean).powi(2)).sum::<f64>() / ((k - 1) * k) as f64).sqrt())
+}
+
+#[test]
+fn inside_an_emitting_sphere_radiance_is_le_over_one_minus_albedo() {
+    // Every point sees the sphere: L = Le + a·L, so L = Le/(1 − a), at any depth of recursion
+    // (max_depth −1: unbounded, Russian roulette). 8 seeds; |mean − L| < 5 SE (t, 7 dof:
+    // two-sided p ≈ 0.002).
+    let (le, a) = (1.0, 0.6);
+    let scene = json!({
+        "film": {"width": 8, "height": 8},
+        "camera": {"type": "perspective", "position": [0.1, 0.2, 0.3], "look_at": [0, 0, -1], "fov": 90},
+        "render": {"integrator": "path", "spp": 16, "max_depth": -1},
+        "objects": [{"shape": "sphere", "center": [0, 0, 0], "radius": 1, "material": {"type": "diffuse", "reflectance": a, "emission": le, "two_sided": true}}]
+    });
+    let (mean, se) = seeded_mean(&scene, 8);
+    let expected = le / (1.0 - a);
+    assert!((mean - expected).abs() < 5.0 * se + 1e-3, "{mean} ± {se}, expected {expected}");
+    assert!(se < 0.02 * expected, "se {se}");
+}
+
+#[test]
+fn a_convex_object_under_a_uniform_background_reflects_albedo_times_background() {
+    // A diffuse sphere (albedo a) under a uniform environment Le sees only the environment:
+    // L = a·Le on the sphere, Le around it. Tests environment sampling with MIS.
+    let (le, a) = (0.8, 0.5);
+    let scene = json!({
+        "film": {"width": 4, "height": 4},
+        "camera": {"type": "orthographic", "position": [0, 0, 5], "look_at": [0, 0, 0], "height": 0.5},
+        "render": {"integrator": "path", "spp": 32},
+        "background": le,
+        "objects": [{"shape": "sphere", "center": [0, 0, 0], "radius": 1, "material": {"type": "diffuse", "reflectance": a}}]
+    });
+    let (mean, se) = seeded_mean(&scene, 8);
+    assert!((mean - a * le).abs() < 5.0 * se + 1e-4, "{mean} ± {se}, expected {}", a * le);
+    assert!(se < 0.01, "se {se}");
+}
+
+#[test]
+fn path_equals_local_under_one_point_light_with_nothing_to_interreflect() {
+    // One light, one convex object, black background: the only light is direct, and next-event
+    // estimation of a single point light is exact, so the images agree up to rounding.
+    let scene = json!({
+        "film": {"width": 32, "height": 24},
+        "camera": {"type": "perspective", "position": [0, 0.5, 4], "look_at": [0, 0, 0], "fov": 40},
+        "render": {"spp": 2},
+        "lights": [{"type": "point", "position": [2, 3, 2], "intensity": 8}],
+        "objects": [{"shape": "sphere", "center": [0, 0, 0], "radius": 1, "material": {"type": "phong", "kd": [0.6, 0.4, 0.2], "ks": 0.3, "shininess": 20}}]
+    });
+    let mut local = scene.clone();
+    local["render"]["integrator"] = json!("local");
+    let mut path = scene;
+    path["render"]["integrator"] = json!("path");
+    let (l, p) = (render_value(&local, 3), render_value(&path, 3));
+    for (a, b) in l.beauty.iter().zip(&p.beauty) {
+        assert!((*a - *b).map(f32::abs).max_channel() <= 1e-5 * a.max_channel().max(1.0), "{a:?} vs {b:?}");
+    }
+    assert!(l.beauty.iter().any(|c| c.r > 0.1));
+}
+
+fn reference_dir() -> PathBuf {
+    std::env::var_os("LUMOS_REFERENCE_DIR").map(PathBuf::from).unwrap_or_else(|| Path::new(env!("CARGO_MANIFEST_DIR")).join("../../../shared/reference"))
+}
+
+#[test]
+fn cornell_box_matches_mitsuba_3() {
+    // The shared reference: Mitsuba 3.9.1, path tracer, max_depth 8 in Mitsuba's counting (path
+    // segments) = 7 scattering events in lumos's, 16384 spp. lumos renders K = 16 batches of
+    // 16 spp. Each 16×16-pixel block's mean is t-tested against the reference block mean (t with
+    // 15 dof from the batches; the reference's own noise, 1/16 of a 1024-spp render's variance,
+    // is added to the block variance). 256 blocks × 3 channels at α = 0.01 with Šidák's
+    // correction: per-test α = 1.3e-5, |t| < 7.0. The image mean per channel: α = 0.01/3, |t| < 3.3.
+    let dir = reference_dir();
+    let scene_file = dir.join("cornell-box.json");
+    assert!(scene_file.is_file(), "the shared reference is missing: {} (set LUMOS_REFERENCE_DIR)", scene_file.display());
+    let reference = read_image(&dir.join("cornell-box-mitsuba.pfm")).unwrap();
+    let variance_1024 = read_image(&dir.join("cornell-box-mitsuba-var1024.pfm")).unwrap();
+    let (k, block) = (16usize, 16usize);
+    let batches: Vec<RenderOutput> = (0..k as u64)
+        .map(|s| {
+            let o = Overrides { spp: Some(16), seed: Some(1000 + s), max_depth: Some(7), ..Default::default() };
+            render_loaded(&load_file(&scene_file, &o).unwrap_or_else(|e| panic!("{e}")))
+        })
+        .collect();
+    let (w, h) = (reference.width, reference.height);
+    assert_eq!((batches[0].width, batches[0].height), (w, h));
+    let mut worst = 0.0f64;
+    for by in 0..h / block {
+        for bx in 0..w / block {
+            for ch in 0..3 {
+                let pixels = || (0..block).flat_map(move |y| (0..block).map(move |x| (by * block + y) * w + bx * block + x));
+                let n = (block * block) as f64;
+                let reference_mean = pixels().map(|i| reference.data[3 * i + ch] as f64).sum::<f64>() / n;
+                let reference_var = pixels().map(|i| variance_1024.data[3 * i + ch] as f64).sum::<f64>() / (n * n) / 16.0;
+                let means: Vec<f64> = batches.iter().map(|b| pixels().map(|i| b.beauty[i].to_array()[ch] as f64).sum::<f64>() / n).collect();
+                let mean = means.iter().sum::<f64>() / k as f64;
+                let var_of_mean = means.iter().map(|m| (m - mean).powi(2)).sum::<f64>() / ((k - 1) * k) as f64;
+                let t = (mean - reference_mean) / (var_of_mean + reference_var).sqrt().max(1e-9);
+                worst = worst.max(t.abs());
+                assert!(t.abs() < 7.0, "block ({bx},{by}) channel {ch}: lumos {mean} vs Mitsuba {reference_mean}, t = {t}");
+            }
+        }
+    }
+    for ch in 0..3 {
+        let reference_mean = (0..w * h).map(|i| reference.data[3 * i + ch] as f64).sum::<f64>() / (w * h) as f64;
+        let means: Vec<f64> = batches.iter().map(|b| b.beauty.iter().map(|c| c.to_array()[ch] as f64).sum::<f64>() / (w * h) as f64).collect();
+        let mean = means.iter().sum::<f64>() / k as f64;
+        let se = (means.iter().map(|m| (m - mean).powi(2)).sum::<f64>() / ((k - 1) * k) as f64).sqrt();
+        assert!(((mean - reference_mean) / se).abs() < 3.3, "channel {ch}: image mean {mean} ± {se} vs Mitsuba {reference_mean}");
+    }
+    eprintln!("Cornell box vs Mitsuba 3: largest block |t| = {worst:.2}");
+}
