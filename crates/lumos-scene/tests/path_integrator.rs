@@ -35,6 +35,32 @@ fn seeded_mean(scene: &Value, k: u64) -> (f64, f64) {
 }
 
 #[test]
+fn lossless_spheres_vanish_in_a_white_furnace() {
+    // Under a uniform background of radiance 1, a sphere that loses no energy is invisible: a
+    // white Lambertian sphere, a perfect mirror, clear glass (Fresnel reflection + refraction,
+    // the η² factors cancelling in and out), each filling an orthographic view. The normalized
+    // Phong lobe conserves energy exactly only at normal incidence (at oblique incidence part of
+    // the lobe falls below the horizon), so it is looked at straight on. 8 seeds, < 5 SE.
+    let cases = [
+        ("diffuse", json!({"type": "diffuse", "reflectance": 1}), 1.0),
+        ("mirror", json!({"type": "mirror"}), 1.0),
+        ("glass", json!({"type": "dielectric", "ior": 1.5}), 1.0),
+        ("normalized phong kd + ks = 1", json!({"type": "phong", "kd": 0.4, "ks": 0.6, "shininess": 30, "normalized": true}), 0.02),
+    ];
+    for (name, material, view) in cases {
+        let scene = json!({
+            "film": {"width": 8, "height": 8},
+            "camera": {"type": "orthographic", "position": [0, 0, 5], "look_at": [0, 0, 0], "height": view},
+            "render": {"integrator": "path", "spp": 16, "max_depth": -1},
+            "background": 1,
+            "objects": [{"shape": "sphere", "center": [0, 0, 0], "radius": 1, "material": material}]
+        });
+        let (mean, se) = seeded_mean(&scene, 8);
+        assert!((mean - 1.0).abs() < 5.0 * se + 1e-4, "{name}: {mean} ± {se}");
+    }
+}
+
+#[test]
 fn inside_an_emitting_sphere_radiance_is_le_over_one_minus_albedo() {
     // Every point sees the sphere: L = Le + a·L, so L = Le/(1 − a), at any depth of recursion
     // (max_depth −1: unbounded, Russian roulette). 8 seeds; |mean − L| < 5 SE (t, 7 dof:
@@ -50,6 +76,14 @@ fn inside_an_emitting_sphere_radiance_is_le_over_one_minus_albedo() {
     let expected = le / (1.0 - a);
     assert!((mean - expected).abs() < 5.0 * se + 1e-3, "{mean} ± {se}, expected {expected}");
     assert!(se < 0.02 * expected, "se {se}");
+    // At max_depth k the series stops after k scatterings: Le·(1 − a^(k+1))/(1 − a).
+    for k in [0i64, 1, 3] {
+        let mut s = scene.clone();
+        s["render"]["max_depth"] = json!(k);
+        let (mean, se) = seeded_mean(&s, 8);
+        let expected = le * (1.0 - a.powi(k as i32 + 1)) / (1.0 - a);
+        assert!((mean - expected).abs() < 5.0 * se + 1e-4, "depth {k}: {mean} ± {se}, expected {expected}");
+    }
 }
 
 #[test]
@@ -69,26 +103,37 @@ fn a_convex_object_under_a_uniform_background_reflects_albedo_times_background()
     assert!(se < 0.01, "se {se}");
 }
 
-#[test]
-fn path_equals_local_under_one_point_light_with_nothing_to_interreflect() {
-    // One light, one convex object, black background: the only light is direct, and next-event
-    // estimation of a single point light is exact, so the images agree up to rounding.
-    let scene = json!({
+fn one_light_scene(light: Value, integrator_name: &str, spp: u64) -> Value {
+    json!({
         "film": {"width": 32, "height": 24},
         "camera": {"type": "perspective", "position": [0, 0.5, 4], "look_at": [0, 0, 0], "fov": 40},
-        "render": {"spp": 2},
-        "lights": [{"type": "point", "position": [2, 3, 2], "intensity": 8}],
+        "render": {"spp": spp, "integrator": integrator_name, "light_samples": 1},
+        "lights": [light],
         "objects": [{"shape": "sphere", "center": [0, 0, 0], "radius": 1, "material": {"type": "phong", "kd": [0.6, 0.4, 0.2], "ks": 0.3, "shininess": 20}}]
-    });
-    let mut local = scene.clone();
-    local["render"]["integrator"] = json!("local");
-    let mut path = scene;
-    path["render"]["integrator"] = json!("path");
-    let (l, p) = (render_value(&local, 3), render_value(&path, 3));
-    for (a, b) in l.beauty.iter().zip(&p.beauty) {
-        assert!((*a - *b).map(f32::abs).max_channel() <= 1e-5 * a.max_channel().max(1.0), "{a:?} vs {b:?}");
+    })
+}
+
+#[test]
+fn path_equals_local_under_one_light_with_nothing_to_interreflect() {
+    // One light, one convex object, black background: the only light is direct. Next-event
+    // estimation of a single punctual light is exact, so those images agree up to rounding.
+    for light in [
+        json!({"type": "point", "position": [2, 3, 2], "intensity": 8}),
+        json!({"type": "directional", "direction": [-1, -2, -1], "intensity": 1.5}),
+        json!({"type": "spot", "position": [1, 3, 2], "target": [0, 0, 0], "intensity": 9, "cutoff": 25, "falloff_start": 15, "exponent": 1}),
+    ] {
+        let (l, p) = (render_value(&one_light_scene(light.clone(), "local", 2), 3), render_value(&one_light_scene(light.clone(), "path", 2), 3));
+        for (a, b) in l.beauty.iter().zip(&p.beauty) {
+            assert!((*a - *b).map(f32::abs).max_channel() <= 1e-5 * a.max_channel().max(1.0), "{light}: {a:?} vs {b:?}");
+        }
+        assert!(l.beauty.iter().any(|c| c.r > 0.05), "{light} lights the sphere");
     }
-    assert!(l.beauty.iter().any(|c| c.r > 0.1));
+    // An area light: both estimate the same integral (path with MIS), so the image means agree
+    // within 5 standard errors of their difference (8 seeds each).
+    let light = json!({"type": "area", "radiance": 6, "shape": {"shape": "quad", "origin": [0.5, 2.5, 0.5], "edge_u": [1, 0, 0], "edge_v": [0, 0, 1]}});
+    let (ml, sl) = seeded_mean(&one_light_scene(light.clone(), "local", 8), 8);
+    let (mp, spath) = seeded_mean(&one_light_scene(light, "path", 8), 8);
+    assert!((ml - mp).abs() < 5.0 * (sl * sl + spath * spath).sqrt(), "local {ml} ± {sl} vs path {mp} ± {spath}");
 }
 
 fn reference_dir() -> PathBuf {
@@ -134,12 +179,29 @@ fn cornell_box_matches_mitsuba_3() {
             }
         }
     }
+    // Per pixel the batch means are too skewed at these sample counts for a t-test (dark pixels
+    // with rare bright paths give mostly low means with low variance estimates); the count of
+    // |t| > 3 is reported, the blocks above carry the test.
+    let mut beyond = 0usize;
+    for i in 0..w * h {
+        for ch in 0..3 {
+            let values: Vec<f64> = batches.iter().map(|b| b.beauty[i].to_array()[ch] as f64).collect();
+            let mean = values.iter().sum::<f64>() / k as f64;
+            let var = values.iter().map(|v| (v - mean).powi(2)).sum::<f64>() / (k - 1) as f64;
+            let denom = (var / k as f64 + variance_1024.data[3 * i + ch] as f64 / 16.0).sqrt();
+            if denom > 0.0 && ((mean - reference.data[3 * i + ch] as f64) / denom).abs() > 3.0 {
+                beyond += 1;
+            }
+        }
+    }
+    eprintln!("per-pixel values beyond |t| = 3: {beyond} of {} (Student t(15): {:.0})", 3 * w * h, 0.009 * (3 * w * h) as f64);
     for ch in 0..3 {
         let reference_mean = (0..w * h).map(|i| reference.data[3 * i + ch] as f64).sum::<f64>() / (w * h) as f64;
         let means: Vec<f64> = batches.iter().map(|b| b.beauty.iter().map(|c| c.to_array()[ch] as f64).sum::<f64>() / (w * h) as f64).collect();
         let mean = means.iter().sum::<f64>() / k as f64;
         let se = (means.iter().map(|m| (m - mean).powi(2)).sum::<f64>() / ((k - 1) * k) as f64).sqrt();
         assert!(((mean - reference_mean) / se).abs() < 3.3, "channel {ch}: image mean {mean} ± {se} vs Mitsuba {reference_mean}");
+        assert!((mean - reference_mean).abs() < 0.005 * reference_mean, "channel {ch}: image mean within 0.5 %");
     }
     eprintln!("Cornell box vs Mitsuba 3: largest block |t| = {worst:.2}");
 }
