@@ -14,7 +14,7 @@ lint:
 gallery: build
 	mkdir -p docs/gallery
 	for s in $$(./target/release/lumos scenes); do \
-	  flags=""; [ $$s = cornell-box ] && flags="--integrator local"; \
+	  flags=""; \
 	  ./target/release/lumos render $$s $$flags -o docs/gallery/$$s.png --quiet || exit 1; \
 	done
 
