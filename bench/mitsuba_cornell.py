@@ -9,6 +9,10 @@ converged Mitsuba reference (/work/shared/reference/cornell-box-mitsuba.pfm: Mit
 16384 spp, linear RGB), and the lumos/Mitsuba speed ratio. It warns when the Mitsuba image
 mean is not within 1% of the reference mean (then the Mitsuba scene is not the same scene).
 
+The cores may be shared with other work: "CPU use" (CPU time / render time, in cores) shows
+how much of the requested threads each side got, and the per-CPU-second samples/s ratio
+printed below the table is the figure that is stable from run to run.
+
 Depth: Mitsuba's path `max_depth` counts path vertices including the camera ray's hit (8 in the
 reference); lumos counts scattering events, so Mitsuba 8 == lumos `--max-depth 7`.
 
@@ -278,16 +282,16 @@ def main():
 
     f3 = lambda x: f"{x:.3f}"
     print(f"\n### Cornell box, {w}x{h}, {a.spp} spp, {a.threads} threads, path (Mitsuba max_depth {a.mitsuba_depth})\n")
-    print("| renderer | variant | scene load (s) | render (s) | wall time (s) | samples/s | RMSE vs reference | image mean |")
-    print("|---|---|---|---|---|---|---|---|")
+    print("| renderer | variant | scene load (s) | render (s) | wall time (s) | samples/s | CPU use (cores) | RMSE vs reference | image mean |")
+    print("|---|---|---|---|---|---|---|---|---|")
     if "warmup" in ms:
         print(f"| Mitsuba {mi.__version__} (JIT warm-up: 1st render, {a.warmup_spp} spp) | {ms['variant']} | – | "
-              f"{f3(ms['warmup'])} | – | – | – | – |")
+              f"{f3(ms['warmup'])} | – | – | – | – | – |")
     print(f"| Mitsuba {mi.__version__} | {ms['variant']} | {f3(ms['load'])} | {f3(ms['render'])} | {f3(ms['wall'])} | "
-          f"{ms['sps'] / 1e6:.2f} M | {ms['rmse']:.5f} | {ms['mean']:.5f} |")
+          f"{ms['sps'] / 1e6:.2f} M | {ms['cpu_util']:.2f} | {ms['rmse']:.5f} | {ms['mean']:.5f} |")
     print(f"| lumos | {lu['variant']} | – | {f3(lu['render'])} | {f3(lu['wall'])} | {lu['sps'] / 1e6:.2f} M | "
-          f"{lu['rmse']:.5f} | {lu['mean']:.5f} |")
-    print(f"| reference | Mitsuba 3.9.1, 16384 spp | | | | | 0 | {ref_mean:.5f} |")
+          f"{lu['cpu_util']:.2f} | {lu['rmse']:.5f} | {lu['mean']:.5f} |")
+    print(f"| reference | Mitsuba 3.9.1, 16384 spp | | | | | | 0 | {ref_mean:.5f} |")
     print(f"\nlumos/Mitsuba speed (samples/s): **{lu['sps'] / ms['sps']:.2f}x**"
           f" (wall time ratio Mitsuba/lumos: {ms['wall'] / lu['wall']:.2f}x)")
     if "warmup" in ms:
@@ -297,12 +301,17 @@ def main():
     if "render_kernels" in ms:
         n, hit, t = ms["render_kernels"]
         print(f"Mitsuba timed render: {n} kernels, {hit} from the kernel cache, codegen+compile {t:.3f} s.")
+    cpu_m, cpu_l = ms["render"] * ms["cpu_util"], lu["render"] * lu["cpu_util"]
+    print(f"Equal-quality speed (1/(RMSE^2 x CPU time), lumos/Mitsuba): {ms['rmse'] ** 2 * cpu_m / (lu['rmse'] ** 2 * cpu_l):.2f}x"
+          " (RMSE includes the reference's own noise).")
     if os.path.exists(REF_VAR):
         var = read_pfm(REF_VAR)
         print(f"Expected RMSE from noise alone at {a.spp} spp: {np.sqrt(var.mean() * 1024 / a.spp):.5f}"
               f" (from {os.path.basename(REF_VAR)}).")
-    print(f"CPU use during render (cores): Mitsuba {ms['cpu_util']:.2f} (dr.thread_count() = {ms['threads']}),"
-          f" lumos {lu['cpu_util']:.2f}.")
+    print(f"CPU use = CPU time / render time (Mitsuba: dr.thread_count() = {ms['threads']}); below {a.threads} means"
+          f" the cores were shared with other work. Per CPU-second: Mitsuba {ms['sps'] / ms['cpu_util'] / 1e6:.2f} M,"
+          f" lumos {lu['sps'] / lu['cpu_util'] / 1e6:.2f} M samples/s"
+          f" (ratio {lu['sps'] / lu['cpu_util'] / (ms['sps'] / ms['cpu_util']):.2f}x).")
     dev = abs(ms["mean"] / ref_mean - 1)
     if dev > MEAN_TOL:
         print(f"\nWARNING: Mitsuba image mean {ms['mean']:.5f} differs from the reference mean {ref_mean:.5f} by "

@@ -8,8 +8,8 @@ use crate::accel::{Aabb, Bvh};
 use crate::bsdf::Material;
 use crate::camera::Camera;
 use crate::color::Color;
-use crate::light::{AreaLight, Light};
-use crate::math::{Ray, PI};
+use crate::light::{AreaLight, Environment, Light};
+use crate::math::{Ray, Vec3, PI};
 use crate::sampling::Distribution1d;
 use crate::shape::{Mesh, Shape, SurfaceGeometry};
 use std::sync::atomic::{AtomicUsize, Ordering};
@@ -27,6 +27,7 @@ pub struct SceneBuilder {
     lights: Vec<Light>,
     objects: Vec<(u32, u32, u32)>,
     background: Color,
+    environment: Option<Environment>,
 }
 
 impl SceneBuilder {
@@ -63,10 +64,15 @@ impl SceneBuilder {
     pub fn set_background(&mut self, c: Color) {
         self.background = c;
     }
+    /// Sets an environment map seen (and, in `path`, lit by) rays that escape; it replaces the
+    /// background colour.
+    pub fn set_environment(&mut self, env: Environment) {
+        self.environment = Some(env);
+    }
     /// Builds the BVH (in parallel, on the current rayon pool) and the area lights.
     pub fn build(self, camera: Camera) -> Scene {
         use rayon::prelude::*;
-        let SceneBuilder { meshes, shapes, primitive_material, materials, mut lights, objects, background } = self;
+        let SceneBuilder { meshes, shapes, primitive_material, materials, mut lights, objects, background, environment } = self;
         let mut primitive_light = vec![NO_LIGHT; shapes.len()];
         for &(start, end, material) in &objects {
             let m = &materials[material as usize];
@@ -85,9 +91,10 @@ impl SceneBuilder {
         let scene_bounds = bvh.bounds();
         let radius = if scene_bounds.is_empty() { 1.0 } else { (0.5 * scene_bounds.diagonal().length()).max(1e-3) };
         let mut powers: Vec<f32> = lights.iter().map(|l| l.power(radius)).collect();
-        powers.push(background.average() * PI * PI * radius * radius);
+        let sky = environment.as_ref().map_or(background, Environment::average);
+        powers.push(sky.average() * PI * PI * radius * radius);
         let light_selection = Distribution1d::new(&powers);
-        Scene { meshes, shapes, primitive_material, primitive_light, materials, lights, camera, background, ambient, light_selection, bvh }
+        Scene { meshes, shapes, primitive_material, primitive_light, materials, lights, camera, background, environment, ambient, light_selection, bvh }
     }
 }
 
@@ -105,8 +112,10 @@ pub struct Scene {
     pub lights: Vec<Light>,
     /// The camera.
     pub camera: Camera,
-    /// Radiance of rays that escape.
+    /// Radiance of rays that escape (when there is no environment map).
     pub background: Color,
+    /// The environment map, if any.
+    pub environment: Option<Environment>,
     /// Sum of the ambient lights' intensities I_A.
     pub ambient: Color,
     /// Index in `lights` of each primitive's area light, or [`NO_LIGHT`].
@@ -158,6 +167,20 @@ impl Scene {
     pub fn occluded(&self, ray: &Ray) -> bool {
         let mut r = *ray;
         self.bvh.traverse(&mut r, true, |p, r| self.shapes[p as usize].intersect(r, &self.meshes).is_some())
+    }
+
+    /// Radiance arriving along a ray that escapes in direction `d`.
+    #[inline]
+    pub fn escaped(&self, d: Vec3) -> Color {
+        match &self.environment {
+            Some(env) => env.eval(d),
+            None => self.background,
+        }
+    }
+
+    /// True when escaping rays carry light.
+    pub fn has_sky(&self) -> bool {
+        self.environment.is_some() || !self.background.is_black()
     }
 
     /// The material of a hit.

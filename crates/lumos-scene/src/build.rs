@@ -3,12 +3,13 @@
 
 use crate::desc::*;
 use crate::error::{Result, SceneError};
+use crate::image_io::read_image;
 use crate::obj;
 use lumos_core::bsdf::{Bsdf, Material, Phong};
 use lumos_core::camera::{Camera, CameraFrame, Projection};
 use lumos_core::film::Filter;
 use lumos_core::integrator::{Integrator, Local, Path as PathTracer, Whitted, UNBOUNDED_DEPTH};
-use lumos_core::light::{Directional, Light, Point, Spot};
+use lumos_core::light::{Directional, Environment, Light, Point, Spot};
 use lumos_core::math::{vec3, Transform, Vec3};
 use lumos_core::scene::{Scene, SceneBuilder};
 use lumos_core::shape::{Disc, Mesh, Quad, Shape, Sphere};
@@ -455,6 +456,18 @@ fn film_size(v: u64, path: &str) -> Result<usize> {
     }
 }
 
+fn environment(e: &EnvironmentDesc, base_dir: &Path) -> Result<Environment> {
+    let file = base_dir.join(&e.image);
+    if !file.is_file() {
+        return err("background.image", format!("environment image `{}` does not exist", file.display()));
+    }
+    let image = read_image(&file).map_err(|x| SceneError::at("background.image", x.to_string()))?;
+    let rotate = e.rotate.map_or(Ok(0.0), |r| finite(r, "background.rotate"))?;
+    let pixels = image.data.chunks(3).map(|c| Color::new(c[0], c[1], c[2])).collect();
+    Environment::new(image.width, image.height, pixels, rotate)
+        .ok_or_else(|| SceneError::at("background.image", format!("`{}`: expected finite, non-negative radiance that is not black everywhere", file.display())))
+}
+
 /// Validates the render settings of `desc` with `overrides` applied.
 pub fn render_config(desc: &SceneDesc, o: &Overrides) -> Result<RenderConfig> {
     let r = &desc.render;
@@ -521,8 +534,8 @@ pub fn build(desc: &SceneDesc, base_dir: &Path, overrides: &Overrides) -> Result
     }
     match &desc.background {
         None => {}
-        Some(TextureDesc::Color(c)) => b.sb.set_background(color(c, "background")?),
-        Some(_) => return err("background", "expected a colour; image backgrounds arrive with the `path` integrator (issue #4)"),
+        Some(BackgroundDesc::Color(c)) => b.sb.set_background(color(c, "background")?),
+        Some(BackgroundDesc::Image(e)) => b.sb.set_environment(environment(e, base_dir)?),
     }
     for (i, l) in desc.lights.iter().enumerate() {
         b.light(l, &format!("lights[{i}]"))?;

@@ -29,7 +29,7 @@ pub struct SceneDesc {
     pub render: RenderDesc,
     /// Radiance of escaping rays.
     #[serde(default)]
-    pub background: Option<TextureDesc>,
+    pub background: Option<BackgroundDesc>,
     /// Named materials.
     #[serde(default)]
     pub materials: BTreeMap<String, MaterialDesc>,
@@ -143,6 +143,25 @@ pub struct OrthographicDesc {
     pub up: Option<[f64; 3]>,
     /// Visible height in scene units.
     pub height: f64,
+}
+
+/// `background`: a colour, or an equirectangular environment image.
+#[derive(Debug, Clone, PartialEq)]
+pub enum BackgroundDesc {
+    /// A uniform colour.
+    Color(ColorDesc),
+    /// `{"image": "sky.exr", "rotate": deg}`.
+    Image(EnvironmentDesc),
+}
+
+/// An environment image.
+#[derive(Debug, Clone, PartialEq, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct EnvironmentDesc {
+    /// Image file, relative to the scene file (.exr, .hdr, .pfm linear; .png sRGB).
+    pub image: String,
+    /// Rotation about +y, degrees.
+    pub rotate: Option<f64>,
 }
 
 /// A colour: a grey number or `[r, g, b]`.
@@ -689,6 +708,15 @@ impl<'de> Deserialize<'de> for TextureDesc {
             }
         }
         d.deserialize_any(V)
+    }
+}
+
+impl<'de> Deserialize<'de> for BackgroundDesc {
+    fn deserialize<D: Deserializer<'de>>(d: D) -> Result<Self, D::Error> {
+        match Value::deserialize(d)? {
+            v @ Value::Object(_) => from_value_nested::<EnvironmentDesc, D::Error>(v).map(BackgroundDesc::Image),
+            v => from_value_nested::<ColorDesc, D::Error>(v).map(BackgroundDesc::Color),
+        }
     }
 }
 

@@ -114,6 +114,54 @@ fn one_light_scene(light: Value, integrator_name: &str, spp: u64) -> Value {
 }
 
 #[test]
+fn an_environment_map_lights_a_floor_with_its_cosine_weighted_integral() {
+    // A Lambertian floor (kd) under an equirectangular map L(u, v) with a bright spot: the floor
+    // shows kd/π·E, E = ∫ L cos θ dω over the upper hemisphere. With texels constant in (φ, θ),
+    // E = Σ L_texel·Δφ·(sin²θ₁ − sin²θ₀)/2 exactly over the rows above the horizon (h even).
+    let (w, h) = (16usize, 8usize);
+    let mut image = lumos_scene::image_io::Image::new(w, h);
+    for y in 0..h {
+        for x in 0..w {
+            let v = if (x, y) == (5, 1) { 200.0 } else { 0.2 + 0.1 * x as f32 / w as f32 + 0.3 * y as f32 / h as f32 };
+            image.set(x, y, [v, 0.5 * v, 0.25 * v]);
+        }
+    }
+    let dir = std::env::temp_dir().join(format!("lumos-env-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    lumos_scene::image_io::write_image(&dir.join("sky.pfm"), &image, 0.0).unwrap();
+    let kd = 0.7;
+    let scene = json!({
+        "film": {"width": 4, "height": 4},
+        "camera": {"type": "orthographic", "position": [0, 5, 0], "look_at": [0, 0, 0], "up": [0, 0, -1], "height": 0.5},
+        "render": {"integrator": "path", "spp": 64, "max_depth": 1},
+        "background": {"image": "sky.pfm", "rotate": 40},
+        "objects": [{"shape": "quad", "origin": [-2, 0, 2], "edge_u": [4, 0, 0], "edge_v": [0, 0, -4], "material": {"type": "diffuse", "reflectance": kd}}]
+    });
+    std::fs::write(dir.join("scene.json"), scene.to_string()).unwrap();
+    let mut e = 0.0f64;
+    let pi = std::f64::consts::PI;
+    for y in 0..h / 2 {
+        let (t0, t1) = (pi * y as f64 / h as f64, pi * (y + 1) as f64 / h as f64);
+        for x in 0..w {
+            e += image.get(x, y)[0] as f64 * (2.0 * pi / w as f64) * (t1.sin().powi(2) - t0.sin().powi(2)) / 2.0;
+        }
+    }
+    let expected = kd * e / pi;
+    let k = 8;
+    let means: Vec<f64> = (0..k)
+        .map(|s| {
+            let o = Overrides { seed: Some(40 + s), ..Default::default() };
+            let out = render_loaded(&load_file(&dir.join("scene.json"), &o).unwrap_or_else(|e| panic!("{e}")));
+            out.beauty.iter().map(|c| c.r as f64).sum::<f64>() / out.beauty.len() as f64
+        })
+        .collect();
+    let mean = means.iter().sum::<f64>() / k as f64;
+    let se = (means.iter().map(|m| (m - mean).powi(2)).sum::<f64>() / ((k - 1) * k) as f64).sqrt();
+    assert!((mean - expected).abs() < 5.0 * se + 1e-4 * expected, "{mean} ± {se}, expected {expected}");
+    assert!(se < 0.02 * expected, "importance sampling keeps the noise low: se {se}");
+}
+
+#[test]
 fn path_equals_local_under_one_light_with_nothing_to_interreflect() {
     // One light, one convex object, black background: the only light is direct. Next-event
     // estimation of a single punctual light is exact, so those images agree up to rounding.

@@ -31,8 +31,9 @@ impl Integrator for Local {
     fn li(&self, ray: &Ray, scene: &Scene, sampler: &mut Sampler, sample: &mut RadianceSample) -> Color {
         sample.rays += 1;
         let Some(hit) = scene.intersect(ray) else {
-            sample.terms[0] += scene.background;
-            return scene.background;
+            let sky = scene.escaped(ray.d);
+            sample.terms[0] += sky;
+            return sky;
         };
         let material = scene.material(&hit);
         let sp = ShadingPoint::new(ray, &hit.geometry, material);

@@ -60,13 +60,13 @@ impl Integrator for Path {
         loop {
             sample.rays += 1;
             let Some(hit) = scene.intersect(&ray) else {
-                // The background, weighted against its sampling by next-event estimation.
-                if !scene.background.is_black() {
+                // The sky, weighted against its sampling by next-event estimation.
+                if scene.has_sky() {
                     let w = match &previous {
-                        Some(pr) if !pr.delta => power_heuristic(pr.pdf, environment_pdf(scene)),
+                        Some(pr) if !pr.delta => power_heuristic(pr.pdf, environment_pdf(scene, ray.d)),
                         _ => 1.0,
                     };
-                    add(&mut radiance, sample, depth, beta * scene.background * w);
+                    add(&mut radiance, sample, depth, beta * scene.escaped(ray.d) * w);
                 }
                 break;
             };
@@ -131,9 +131,15 @@ fn add(radiance: &mut Color, sample: &mut RadianceSample, depth: u32, c: Color) 
     sample.terms[if depth == 0 { 0 } else { 4 }] += c;
 }
 
-/// Pdf per solid angle of next-event estimation choosing and sampling the background.
-fn environment_pdf(scene: &Scene) -> f32 {
-    scene.light_selection.as_ref().map_or(0.0, |sel| sel.probability(scene.lights.len()) / (4.0 * PI))
+/// Pdf per solid angle of next-event estimation choosing the sky and sampling direction `d`:
+/// an environment map by its importance, a uniform background uniformly over the sphere.
+fn environment_pdf(scene: &Scene, d: Vec3) -> f32 {
+    let Some(sel) = &scene.light_selection else { return 0.0 };
+    let p = sel.probability(scene.lights.len());
+    match &scene.environment {
+        Some(env) => p * env.pdf(d),
+        None => p / (4.0 * PI),
+    }
 }
 
 /// One light sample, MIS-weighted against BSDF sampling where both can find the light:
@@ -144,9 +150,18 @@ fn sample_light(scene: &Scene, sp: &ShadingPoint, u_light: f32, u_select: f32, u
     let g = sp.geometry;
     // (direction, radiance × π-or-1 / pdf, pdf for MIS or None for a delta light, shadow ray end)
     let (wi, li, pdf, end): (Vec3, Color, Option<f32>, Option<Vec3>) = if index == scene.lights.len() {
-        let wi = square_to_uniform_sphere(u_point);
-        let pdf = p_select / (4.0 * PI);
-        (wi, scene.background / pdf, Some(pdf), None)
+        match &scene.environment {
+            Some(env) => {
+                let Some(e) = env.sample(u_point) else { return Color::BLACK };
+                let pdf = p_select * e.pdf;
+                (e.direction, e.radiance / pdf, Some(pdf), None)
+            }
+            None => {
+                let wi = square_to_uniform_sphere(u_point);
+                let pdf = p_select / (4.0 * PI);
+                (wi, scene.background / pdf, Some(pdf), None)
+            }
+        }
     } else {
         match &scene.lights[index] {
             Light::Ambient(_) => return Color::BLACK,

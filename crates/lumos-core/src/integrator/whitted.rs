@@ -65,7 +65,7 @@ impl Whitted {
         out.rays += 1;
         let terms = &mut out.terms;
         let Some(hit) = scene.intersect(ray) else {
-            terms[0] += scene.background;
+            terms[0] += scene.escaped(ray.d);
             return;
         };
         let material = scene.material(&hit);

@@ -1,9 +1,11 @@
 //! Light sources: ambient, directional, point, spot and area (emissive surfaces).
 
 mod area;
+mod environment;
 mod punctual;
 
 pub use area::{AreaLight, AreaLightSample};
+pub use environment::{Environment, EnvironmentSample};
 pub use punctual::{smoothstep, Directional, Point, Spot};
 
 use crate::color::Color;
