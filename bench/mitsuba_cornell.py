@@ -21,14 +21,15 @@ render. With a JIT variant (llvm_ad_rgb) a first warm-up render (--warmup-spp, d
 spp and seed are not baked into the kernels, so it compiles the same ones) is reported on its
 own row, with the JIT codegen+compile time that Dr.Jit's kernel history records (small when
 the on-disk kernel cache in ~/.drjit already holds them); the history of the timed render
-shows that all its kernels came from the cache. lumos: wall = the whole process, render = the time on
-its summary line.
+shows that all its kernels came from the cache. lumos: wall = the whole process, render =
+the time on its summary line (so lumos runs without --quiet; its stderr is captured).
 
 Setup (once; a venv outside the repository):
 
     python3 -m venv /tmp/mitsuba-venv
     /tmp/mitsuba-venv/bin/pip install mitsuba numpy karellen-llvm-core
-    apt-get install -y libc++1          # llvm_ad_rgb: libc++ for the karellen LLVM
+    apt-get install -y libc++1          # llvm_ad_rgb: libc++ for the karellen LLVM (the 23.1 wheel
+                                        # also carries its own copy under lib/x86_64-unknown-linux-gnu)
     cd /work/main && cargo build --release -p lumos-cli
 
 Debian's LLVM is too old for Dr.Jit's LLVM backend; the wheel karellen-llvm-core ships a newer

@@ -245,3 +245,21 @@ fn chi2_survival_function_is_right() {
     assert!((gamma_q(5.0, 18.307_04 / 2.0) - 0.05).abs() < 1e-5);
     assert!((gamma_q(50.0, 124.342 / 2.0) - 0.05).abs() < 1e-4);
 }
+
+#[test]
+fn environment_sampling_matches_pdf() {
+    use lumos_core::light::Environment;
+    // A small map with a hot spot, a gradient and a black row; bins are coarser than texels.
+    let (w, h) = (10usize, 6usize);
+    let pixels: Vec<Color> = (0..w * h).map(|i| if i == 2 * w + 3 { Color::grey(30.0) } else if i / w == 4 { Color::BLACK } else { Color::grey(0.2 + (i % w) as f32 * 0.1) }).collect();
+    let env = Environment::new(w, h, pixels, 25.0).unwrap();
+    let mut counts = vec![0.0; THETA_BINS * PHI_BINS];
+    let mut s = Sampler::new(11, 0, 0, 0, 1);
+    for _ in 0..SAMPLES {
+        if let Some(e) = env.sample(s.next_2d()) {
+            counts[bin_of(e.direction)] += 1.0;
+        }
+    }
+    let (p, chi2, dof) = chi2_p_value(&counts, |d| env.pdf(d) as f64);
+    assert!(p > ALPHA, "χ² = {chi2:.1} with {dof} dof, p = {p:.2e}");
+}
