@@ -17,6 +17,10 @@ pub const SCENES: &[(&str, &str)] = &[
     ("whitted", include_str!("../../../scenes/whitted.json")),
     ("refraction", include_str!("../../../scenes/refraction.json")),
     ("mirrors", include_str!("../../../scenes/mirrors.json")),
+    ("color-bleeding", include_str!("../../../scenes/color-bleeding.json")),
+    ("caustic", include_str!("../../../scenes/caustic.json")),
+    ("veach-mis", include_str!("../../../scenes/veach-mis.json")),
+    ("furnace", include_str!("../../../scenes/furnace.json")),
 ];
 
 /// The JSON text of built-in scene `name`.
