@@ -49,6 +49,7 @@ def main():
     ap.add_argument("--repeat", type=int, default=3)
     ap.add_argument("--threads", type=int, default=2)
     ap.add_argument("--out", default=os.path.join(ROOT, "docs", "benchmarks.md"))
+    ap.add_argument("--mitsuba", action="store_true", help="also run bench/mitsuba_cornell.py (Mitsuba 3 side by side; see its docstring for the setup) and append its table")
     a = ap.parse_args()
     subprocess.run(["cargo", "build", "--release", "-p", "lumos-cli"], cwd=ROOT, check=True)
     tmp = tempfile.mkdtemp(prefix="lumos-bench-")
@@ -109,6 +110,11 @@ def main():
             f.write("\nTarget of issue #3: ≥ 3×. Install the peer with `apt-get install povray`.\n")
         else:
             f.write("POV-Ray is not installed (`apt-get install povray`); no figure.\n")
+    if a.mitsuba:
+        p = subprocess.run([sys.executable, os.path.join(ROOT, "bench", "mitsuba_cornell.py"), "--spp", "1024"], capture_output=True, text=True)
+        with open(a.out, "a") as f:
+            f.write("\n## `path` vs Mitsuba 3 (issue #4)\n\nRerun with `python3 bench/run.py --mitsuba` (or `python3 bench/mitsuba_cornell.py`; setup in its docstring). Target of issue #4: lumos no slower than Mitsuba 3 `llvm_ad_rgb` at equal spp with equal or lower RMSE.\n\n")
+            f.write(p.stdout[p.stdout.find("| renderer"):] if "| renderer" in p.stdout else "Mitsuba run failed:\n\n```\n" + p.stderr[-2000:] + "\n```\n")
     print(open(a.out).read())
 
 
