@@ -52,16 +52,16 @@ impl Phong {
         let diffuse = self.kd.eval(uv) * (INV_PI * cos_i);
         // R = reflection of L about N; in the local frame that negates x and y.
         let v_dot_r = wo.x * -wi.x + wo.y * -wi.y + wo.z * wi.z;
-        let specular = if v_dot_r > 0.0 {
-            let ks = self.ks.eval(uv);
+        let ks = if v_dot_r > 0.0 { self.ks.eval(uv) } else { Color::BLACK };
+        let specular = if ks.is_black() {
+            Color::BLACK
+        } else {
             let lobe = v_dot_r.powf(self.shininess);
             if self.normalized {
                 ks * ((self.shininess + 2.0) * 0.5 * INV_PI * lobe * cos_i)
             } else {
                 ks * (INV_PI * lobe)
             }
-        } else {
-            Color::BLACK
         };
         PhongTerms { diffuse, specular }
     }

@@ -72,21 +72,23 @@ pub fn next_float_down(v: f32) -> f32 {
 #[inline]
 pub fn offset_ray_origin(p: Vec3, p_error: Vec3, n: Vec3, w: Vec3) -> Vec3 {
     let d = n.abs().dot(p_error);
-    let mut offset = n * d;
-    if w.dot(n) < 0.0 {
-        offset = -offset;
-    }
+    let offset = if w.dot(n) < 0.0 { n * -d } else { n * d };
     let po = p + offset;
-    let round = |v: f32, o: f32| {
-        if o > 0.0 {
-            next_float_up(v)
-        } else if o < 0.0 {
-            next_float_down(v)
-        } else {
-            v
+    // One ulp further in the offset's direction: the bit pattern moves up for a positive
+    // value moving up or a negative one moving down, and down otherwise (and ±0 steps to the
+    // smallest subnormal of the offset's sign).
+    #[inline(always)]
+    fn away(v: f32, o: f32) -> f32 {
+        if o == 0.0 {
+            return v;
         }
-    };
-    vec3(round(po.x, offset.x), round(po.y, offset.y), round(po.z, offset.z))
+        if v == 0.0 {
+            return f32::from_bits(1).copysign(o);
+        }
+        let bits = v.to_bits();
+        f32::from_bits(if (v > 0.0) == (o > 0.0) { bits + 1 } else { bits - 1 })
+    }
+    vec3(away(po.x, offset.x), away(po.y, offset.y), away(po.z, offset.z))
 }
 
 #[cfg(test)]
