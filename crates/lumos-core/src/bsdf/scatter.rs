@@ -44,6 +44,12 @@ struct Lobes {
 
 impl Phong {
     fn lobes(&self, uv: [f32; 2]) -> Lobes {
+        let black = |t: &crate::texture::Texture| matches!(t, crate::texture::Texture::Constant(c) if c.is_black());
+        if black(&self.ks) && black(&self.kr) && black(&self.kt) {
+            // Lambertian: the common case, without three texture lookups.
+            let on = !self.kd.is_black();
+            return Lobes { diffuse: if on { 1.0 } else { 0.0 }, specular: 0.0, mirror: 0.0, transmit: 0.0 };
+        }
         let (d, s, r, t) = (self.kd.eval(uv).average(), self.ks.eval(uv).average(), self.kr.eval(uv).average(), self.kt.eval(uv).average());
         let total = d + s + r + t;
         if total <= 0.0 {

@@ -82,7 +82,7 @@ impl Shape {
     }
 
     /// Nearest hit in (0, t_max): the distance and two shape parameters for [`Shape::geometry`].
-    #[inline]
+    #[inline(always)]
     pub fn intersect(&self, ray: &Ray, meshes: &[Mesh]) -> Option<(f32, [f32; 2])> {
         match self {
             Shape::Sphere(s) => s.intersect(ray).map(|t| (t, [0.0; 2])),
