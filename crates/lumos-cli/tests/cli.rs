@@ -39,14 +39,14 @@ fn read_pfm(path: &Path) -> (usize, usize, Vec<f32>) {
 }
 
 #[test]
-fn every_builtin_scene_loads_and_renders_at_one_spp() {
+fn every_builtin_scene_loads_and_renders_at_one_spp_with_its_own_integrator() {
     let dir = temp_dir("builtins");
     let list = lumos(&["scenes"], &dir);
     let names = String::from_utf8(list.stdout).unwrap();
     assert!(names.lines().count() >= 9);
     for name in names.lines() {
         let out = format!("{name}.pfm");
-        let r = lumos(&["render", name, "--spp", "1", "--integrator", "local", "--width", "64", "--height", "48", "-o", &out, "--quiet"], &dir);
+        let r = lumos(&["render", name, "--spp", "1", "--width", "64", "--height", "48", "-o", &out, "--quiet"], &dir);
         assert!(r.status.success(), "{name}: {}", String::from_utf8_lossy(&r.stderr));
         let (w, h, px) = read_pfm(&dir.join(&out));
         assert_eq!((w, h), (64, 48));
