@@ -84,6 +84,9 @@ struct RenderArgs {
     /// Also write per-term images: any of emission, ambient, diffuse, specular, indirect (comma-separated), as <out>.<term>.<ext>.
     #[arg(long, value_delimiter = ',')]
     aov: Vec<String>,
+    /// Clamp each sample's radiance to this maximum (removes fireflies; biased, off by default).
+    #[arg(long)]
+    clamp: Option<f32>,
     /// Print nothing but errors.
     #[arg(short, long)]
     quiet: bool,
@@ -165,6 +168,9 @@ fn run_render(args: RenderArgs) -> Result<(), Failure> {
     if !args.exposure.is_finite() {
         return Err(Failure::Usage("--exposure must be a finite number of stops".into()));
     }
+    if args.clamp.is_some_and(|c| !(c > 0.0 && c.is_finite())) {
+        return Err(Failure::Usage("--clamp must be a positive radiance".into()));
+    }
     if args.threads == Some(0) {
         return Err(Failure::Usage("--threads must be at least 1".into()));
     }
@@ -202,7 +208,7 @@ fn render_in_pool(args: RenderArgs) -> Result<(), Failure> {
     if config.integrator == IntegratorDesc::Path && !loaded.scene.ambient.is_black() && !args.quiet {
         eprintln!("note: `path` ignores ambient lights; it computes the indirect light they stand for");
     }
-    let settings = config.settings(!args.aov.is_empty());
+    let settings = lumos_core::render::RenderSettings { clamp: args.clamp, ..config.settings(!args.aov.is_empty()) };
     let bar = (!args.quiet && std::io::stderr().is_terminal()).then(|| {
         let bar = indicatif::ProgressBar::new((config.width * config.height) as u64 * config.spp as u64);
         bar.set_style(indicatif::ProgressStyle::with_template("{spinner} [{elapsed_precise}] {wide_bar} {percent}% ETA {eta} ({per_sec} samples)").expect("valid template"));

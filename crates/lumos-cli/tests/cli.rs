@@ -171,3 +171,16 @@ fn unwritable_output_fails_without_a_file() {
     assert_eq!(r.status.code(), Some(2));
     assert!(!dir.join("x.tga").exists());
 }
+
+#[test]
+fn clamp_bounds_every_sample() {
+    // The caustic scene's fireflies exceed 1 by far; clamped at 0.5 no pixel (a mean of clamped
+    // samples) can exceed 0.5.
+    let dir = temp_dir("clamp");
+    let r = lumos(&["render", "caustic", "--spp", "4", "--width", "64", "--height", "48", "--clamp", "0.5", "-o", "c.pfm", "--quiet"], &dir);
+    assert!(r.status.success(), "{}", String::from_utf8_lossy(&r.stderr));
+    let (_, _, px) = read_pfm(&dir.join("c.pfm"));
+    assert!(px.iter().all(|v| *v <= 0.5 + 1e-6));
+    assert!(px.iter().any(|v| *v > 0.25));
+    assert_eq!(lumos(&["render", "caustic", "--clamp", "-1"], &dir).status.code(), Some(2));
+}

@@ -28,6 +28,9 @@ pub struct RenderSettings {
     pub seed: u64,
     /// Also accumulate the per-term images.
     pub terms: bool,
+    /// Scale down any sample whose largest channel exceeds this (firefly clamping: biased,
+    /// off by default).
+    pub clamp: Option<f32>,
 }
 
 /// Counters of a finished render.
@@ -80,7 +83,7 @@ impl std::error::Error for RenderError {}
 pub fn render(scene: &Scene, integrator: &dyn Integrator, settings: &RenderSettings, progress: &(dyn Fn(u64, u64) + Sync), cancel: &AtomicBool) -> Result<RenderOutput, RenderError> {
     use rayon::prelude::*;
     let start = Instant::now();
-    let RenderSettings { width, height, filter, spp, seed, terms } = *settings;
+    let RenderSettings { width, height, filter, spp, seed, terms, clamp } = *settings;
     let layers = if terms { 1 + TERM_NAMES.len() } else { 1 };
     let mut film = Film::new(width, height, filter, layers);
     let tiles: Vec<(usize, usize)> = (0..height.div_ceil(TILE)).flat_map(|ty| (0..width.div_ceil(TILE)).map(move |tx| (tx * TILE, ty * TILE))).collect();
@@ -116,6 +119,13 @@ pub fn render(scene: &Scene, integrator: &dyn Integrator, settings: &RenderSetti
                         }
                         values[0] = l;
                         values[1..].copy_from_slice(&sample.terms);
+                        if let Some(limit) = clamp {
+                            let m = l.max_channel();
+                            if m > limit {
+                                // The terms shrink with the sample, so they still sum to it.
+                                values.iter_mut().for_each(|v| *v *= limit / m);
+                            }
+                        }
                         tile.add_sample(filter, x, y, px, py, &values[..layers]);
                     }
                 }

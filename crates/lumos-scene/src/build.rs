@@ -62,7 +62,7 @@ pub struct RenderConfig {
 impl RenderConfig {
     /// The pixel-loop settings of this configuration; `terms` also accumulates the per-term images.
     pub fn settings(&self, terms: bool) -> lumos_core::render::RenderSettings {
-        lumos_core::render::RenderSettings { width: self.width, height: self.height, filter: self.filter, spp: self.spp, seed: self.seed, terms }
+        lumos_core::render::RenderSettings { width: self.width, height: self.height, filter: self.filter, spp: self.spp, seed: self.seed, terms, clamp: None }
     }
 }
 
