@@ -7,21 +7,17 @@
 //! probability of a false failure below 3·10⁻⁷ per pixel, even without the gain of stratification).
 //! Monte Carlo cases (area lights) use K independent seeds and 5 standard errors of their mean.
 
-use lumos_core::integrator::Local;
-use lumos_core::render::{render, RenderOutput};
+mod common;
+
+use common::{render_json, seeded_mean};
+use lumos_core::render::RenderOutput;
 use lumos_core::Color;
-use lumos_scene::{load_str, Overrides};
 use serde_json::{json, Value};
-use std::path::Path;
-use std::sync::atomic::AtomicBool;
 
 const PI: f64 = std::f64::consts::PI;
 
 fn render_value(scene: &Value, seed: u64, terms: bool) -> RenderOutput {
-    let loaded = load_str(&scene.to_string(), None, Path::new("."), &Overrides { seed: Some(seed), ..Default::default() }).unwrap_or_else(|e| panic!("{e}"));
-    let c = &loaded.config;
-    let settings = c.settings(terms);
-    render(&loaded.scene, &Local { light_samples: c.light_samples }, &settings, &|_, _| {}, &AtomicBool::new(false)).unwrap()
+    render_json(scene, seed, terms)
 }
 
 /// A floor quad (y = 0, normal +y, 8×8 around the origin) seen from straight above by an
@@ -192,10 +188,7 @@ fn rectangle_light_irradiance_matches_the_form_factor() {
             "lights": [{"type": "area", "radiance": le, "shape": {"shape": "quad", "origin": [-w / 2.0, c, -l / 2.0], "edge_u": [w, 0, 0], "edge_v": [0, 0, l]}}],
             "objects": [{"shape": "quad", "origin": [-4, 0, 4], "edge_u": [8, 0, 0], "edge_v": [0, 0, -8], "material": {"type": "diffuse", "reflectance": kd}}]
         });
-        let k = 8;
-        let means: Vec<f64> = (0..k).map(|s| render_value(&scene, 100 + s, false).beauty.iter().map(|c| c.r as f64).sum::<f64>() / 4.0).collect();
-        let mean = means.iter().sum::<f64>() / k as f64;
-        let se = (means.iter().map(|m| (m - mean).powi(2)).sum::<f64>() / ((k - 1) * k) as f64).sqrt();
+        let (mean, se) = seeded_mean(&scene, 8, 100);
         let expected = kd * le * f;
         assert!((mean - expected).abs() < 5.0 * se + 1e-4 * expected, "got {mean} ± {se}, expected {expected}");
         assert!(se < 0.01 * expected, "estimator too noisy for a meaningful test: se {se}");
@@ -214,10 +207,7 @@ fn sphere_light_is_sampled_by_solid_angle() {
         "lights": [{"type": "area", "radiance": le, "shape": {"shape": "sphere", "center": [0, h, 0], "radius": r}}],
         "objects": [{"shape": "quad", "origin": [-4, 0, 4], "edge_u": [8, 0, 0], "edge_v": [0, 0, -8], "material": {"type": "diffuse", "reflectance": kd}}]
     });
-    let k = 8;
-    let means: Vec<f64> = (0..k).map(|s| render_value(&scene, 200 + s, false).beauty.iter().map(|c| c.r as f64).sum::<f64>() / 4.0).collect();
-    let mean = means.iter().sum::<f64>() / k as f64;
-    let se = (means.iter().map(|m| (m - mean).powi(2)).sum::<f64>() / ((k - 1) * k) as f64).sqrt();
+    let (mean, se) = seeded_mean(&scene, 8, 200);
     let expected = kd * le * (r / h).powi(2);
     assert!((mean - expected).abs() < 5.0 * se + 1e-4 * expected, "got {mean} ± {se}, expected {expected}");
 }

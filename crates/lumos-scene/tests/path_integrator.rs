@@ -4,35 +4,14 @@
 //! Monte Carlo cases run K independent seeds and compare the mean with a Student t bound
 //! (stated per test); the reference test uses a Šidák correction over its blocks.
 
-use lumos_core::render::{render, RenderOutput};
+mod common;
+
+use common::{mean_and_se, render_loaded, seeded_mean};
+use lumos_core::render::RenderOutput;
 use lumos_scene::image_io::read_image;
-use lumos_scene::{build::integrator, load_file, load_str, Overrides};
+use lumos_scene::{load_file, Overrides};
 use serde_json::{json, Value};
 use std::path::{Path, PathBuf};
-use std::sync::atomic::AtomicBool;
-
-fn render_loaded(loaded: &lumos_scene::LoadedScene) -> RenderOutput {
-    let c = &loaded.config;
-    let out = render(&loaded.scene, integrator(c).unwrap().as_ref(), &c.settings(false), &|_, _| {}, &AtomicBool::new(false)).unwrap();
-    assert_eq!(out.stats.nonfinite, 0);
-    out
-}
-
-fn render_value(scene: &Value, seed: u64) -> RenderOutput {
-    render_loaded(&load_str(&scene.to_string(), None, Path::new("."), &Overrides { seed: Some(seed), ..Default::default() }).unwrap_or_else(|e| panic!("{e}")))
-}
-
-/// Mean pixel value (red) over K seeds and its standard error.
-fn seeded_mean(scene: &Value, k: u64) -> (f64, f64) {
-    let means: Vec<f64> = (0..k)
-        .map(|s| {
-            let o = render_value(scene, 500 + s);
-            o.beauty.iter().map(|c| c.r as f64).sum::<f64>() / o.beauty.len() as f64
-        })
-        .collect();
-    let mean = means.iter().sum::<f64>() / k as f64;
-    (mean, (means.iter().map(|m| (m - mean).powi(2)).sum::<f64>() / ((k - 1) * k) as f64).sqrt())
-}
 
 #[test]
 fn lossless_spheres_vanish_in_a_white_furnace() {
@@ -55,7 +34,7 @@ fn lossless_spheres_vanish_in_a_white_furnace() {
             "background": 1,
             "objects": [{"shape": "sphere", "center": [0, 0, 0], "radius": 1, "material": material}]
         });
-        let (mean, se) = seeded_mean(&scene, 8);
+        let (mean, se) = seeded_mean(&scene, 8, 500);
         assert!((mean - 1.0).abs() < 5.0 * se + 1e-4, "{name}: {mean} ± {se}");
     }
 }
@@ -72,7 +51,7 @@ fn inside_an_emitting_sphere_radiance_is_le_over_one_minus_albedo() {
         "render": {"integrator": "path", "spp": 16, "max_depth": -1},
         "objects": [{"shape": "sphere", "center": [0, 0, 0], "radius": 1, "material": {"type": "diffuse", "reflectance": a, "emission": le, "two_sided": true}}]
     });
-    let (mean, se) = seeded_mean(&scene, 8);
+    let (mean, se) = seeded_mean(&scene, 8, 500);
     let expected = le / (1.0 - a);
     assert!((mean - expected).abs() < 5.0 * se + 1e-3, "{mean} ± {se}, expected {expected}");
     assert!(se < 0.02 * expected, "se {se}");
@@ -80,7 +59,7 @@ fn inside_an_emitting_sphere_radiance_is_le_over_one_minus_albedo() {
     for k in [0i64, 1, 3] {
         let mut s = scene.clone();
         s["render"]["max_depth"] = json!(k);
-        let (mean, se) = seeded_mean(&s, 8);
+        let (mean, se) = seeded_mean(&s, 8, 500);
         let expected = le * (1.0 - a.powi(k as i32 + 1)) / (1.0 - a);
         assert!((mean - expected).abs() < 5.0 * se + 1e-4, "depth {k}: {mean} ± {se}, expected {expected}");
     }
@@ -98,7 +77,7 @@ fn a_convex_object_under_a_uniform_background_reflects_albedo_times_background()
         "background": le,
         "objects": [{"shape": "sphere", "center": [0, 0, 0], "radius": 1, "material": {"type": "diffuse", "reflectance": a}}]
     });
-    let (mean, se) = seeded_mean(&scene, 8);
+    let (mean, se) = seeded_mean(&scene, 8, 500);
     assert!((mean - a * le).abs() < 5.0 * se + 1e-4, "{mean} ± {se}, expected {}", a * le);
     assert!(se < 0.01, "se {se}");
 }
@@ -151,12 +130,11 @@ fn an_environment_map_lights_a_floor_with_its_cosine_weighted_integral() {
     let means: Vec<f64> = (0..k)
         .map(|s| {
             let o = Overrides { seed: Some(40 + s), ..Default::default() };
-            let out = render_loaded(&load_file(&dir.join("scene.json"), &o).unwrap_or_else(|e| panic!("{e}")));
+            let out = render_loaded(&load_file(&dir.join("scene.json"), &o).unwrap_or_else(|e| panic!("{e}")), false);
             out.beauty.iter().map(|c| c.r as f64).sum::<f64>() / out.beauty.len() as f64
         })
         .collect();
-    let mean = means.iter().sum::<f64>() / k as f64;
-    let se = (means.iter().map(|m| (m - mean).powi(2)).sum::<f64>() / ((k - 1) * k) as f64).sqrt();
+    let (mean, se) = mean_and_se(&means);
     assert!((mean - expected).abs() < 5.0 * se + 1e-4 * expected, "{mean} ± {se}, expected {expected}");
     assert!(se < 0.02 * expected, "importance sampling keeps the noise low: se {se}");
 }
@@ -170,7 +148,7 @@ fn path_equals_local_under_one_light_with_nothing_to_interreflect() {
         json!({"type": "directional", "direction": [-1, -2, -1], "intensity": 1.5}),
         json!({"type": "spot", "position": [1, 3, 2], "target": [0, 0, 0], "intensity": 9, "cutoff": 25, "falloff_start": 15, "exponent": 1}),
     ] {
-        let (l, p) = (render_value(&one_light_scene(light.clone(), "local", 2), 3), render_value(&one_light_scene(light.clone(), "path", 2), 3));
+        let (l, p) = (common::render_json(&one_light_scene(light.clone(), "local", 2), 3, false), common::render_json(&one_light_scene(light.clone(), "path", 2), 3, false));
         for (a, b) in l.beauty.iter().zip(&p.beauty) {
             assert!((*a - *b).map(f32::abs).max_channel() <= 1e-5 * a.max_channel().max(1.0), "{light}: {a:?} vs {b:?}");
         }
@@ -179,8 +157,8 @@ fn path_equals_local_under_one_light_with_nothing_to_interreflect() {
     // An area light: both estimate the same integral (path with MIS), so the image means agree
     // within 5 standard errors of their difference (8 seeds each).
     let light = json!({"type": "area", "radiance": 6, "shape": {"shape": "quad", "origin": [0.5, 2.5, 0.5], "edge_u": [1, 0, 0], "edge_v": [0, 0, 1]}});
-    let (ml, sl) = seeded_mean(&one_light_scene(light.clone(), "local", 8), 8);
-    let (mp, spath) = seeded_mean(&one_light_scene(light, "path", 8), 8);
+    let (ml, sl) = seeded_mean(&one_light_scene(light.clone(), "local", 8), 8, 500);
+    let (mp, spath) = seeded_mean(&one_light_scene(light, "path", 8), 8, 500);
     assert!((ml - mp).abs() < 5.0 * (sl * sl + spath * spath).sqrt(), "local {ml} ± {sl} vs path {mp} ± {spath}");
 }
 
@@ -205,7 +183,7 @@ fn cornell_box_matches_mitsuba_3() {
     let batches: Vec<RenderOutput> = (0..k as u64)
         .map(|s| {
             let o = Overrides { spp: Some(16), seed: Some(1000 + s), max_depth: Some(7), ..Default::default() };
-            render_loaded(&load_file(&scene_file, &o).unwrap_or_else(|e| panic!("{e}")))
+            render_loaded(&load_file(&scene_file, &o).unwrap_or_else(|e| panic!("{e}")), false)
         })
         .collect();
     let (w, h) = (reference.width, reference.height);
@@ -246,8 +224,7 @@ fn cornell_box_matches_mitsuba_3() {
     for ch in 0..3 {
         let reference_mean = (0..w * h).map(|i| reference.data[3 * i + ch] as f64).sum::<f64>() / (w * h) as f64;
         let means: Vec<f64> = batches.iter().map(|b| b.beauty.iter().map(|c| c.to_array()[ch] as f64).sum::<f64>() / (w * h) as f64).collect();
-        let mean = means.iter().sum::<f64>() / k as f64;
-        let se = (means.iter().map(|m| (m - mean).powi(2)).sum::<f64>() / ((k - 1) * k) as f64).sqrt();
+        let (mean, se) = mean_and_se(&means);
         assert!(((mean - reference_mean) / se).abs() < 3.3, "channel {ch}: image mean {mean} ± {se} vs Mitsuba {reference_mean}");
         assert!((mean - reference_mean).abs() < 0.005 * reference_mean, "channel {ch}: image mean within 0.5 %");
     }

@@ -1,21 +1,20 @@
 //! Scene features end to end, each against a value computed by hand: OBJ/MTL meshes, transforms,
 //! checker textures, and the rules for shapes under transforms.
 
-use lumos_core::integrator::Local;
-use lumos_core::render::{render, RenderOutput};
+mod common;
+
+use common::{render_json, render_loaded as render_with};
+use lumos_core::render::RenderOutput;
 use lumos_scene::{load_file, load_str, Overrides};
 use serde_json::{json, Value};
 use std::path::Path;
-use std::sync::atomic::AtomicBool;
 
 fn render_loaded(loaded: &lumos_scene::LoadedScene) -> RenderOutput {
-    let c = &loaded.config;
-    let settings = c.settings(false);
-    render(&loaded.scene, &Local::default(), &settings, &|_, _| {}, &AtomicBool::new(false)).unwrap()
+    render_with(loaded, false)
 }
 
 fn render_value(scene: &Value) -> RenderOutput {
-    render_loaded(&load_str(&scene.to_string(), None, Path::new("."), &Overrides::default()).unwrap_or_else(|e| panic!("{e}")))
+    render_json(scene, 0, false)
 }
 
 /// Orthographic view from above of whatever lies around the origin, lit by a directional light at 60° from +y.

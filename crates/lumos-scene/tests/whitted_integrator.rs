@@ -5,21 +5,21 @@
 //! Monte Carlo cases use K independent seeds and allow 5 standard errors of their mean (a false
 //! failure has probability below 10⁻⁵ per assertion).
 
-use lumos_core::render::{render, RenderOutput};
-use lumos_scene::{build::integrator, load_str, Overrides};
+mod common;
+
+use common::{render_json, seeded_mean};
+use lumos_core::render::RenderOutput;
 use serde_json::{json, Value};
-use std::path::Path;
-use std::sync::atomic::AtomicBool;
 
 fn render_with(scene: &Value, integrator_name: &str, seed: u64) -> RenderOutput {
     let mut scene = scene.clone();
     scene["render"]["integrator"] = json!(integrator_name);
-    let loaded = load_str(&scene.to_string(), None, Path::new("."), &Overrides { seed: Some(seed), ..Default::default() }).unwrap_or_else(|e| panic!("{e}"));
-    let c = &loaded.config;
-    let settings = c.settings(false);
-    let out = render(&loaded.scene, integrator(c).unwrap().as_ref(), &settings, &|_, _| {}, &AtomicBool::new(false)).unwrap();
-    assert_eq!(out.stats.nonfinite, 0, "no NaN or infinite sample");
-    out
+    render_json(&scene, seed, false)
+}
+
+fn with_integrator(mut scene: Value, name: &str) -> Value {
+    scene["render"]["integrator"] = json!(name);
+    scene
 }
 
 fn floor() -> Value {
@@ -29,19 +29,6 @@ fn floor() -> Value {
 /// Orthographic camera at height `y` above floor point (x, z), looking straight down.
 fn down_camera(x: f64, y: f64, z: f64, view: f64) -> Value {
     json!({"type": "orthographic", "position": [x, y, z], "look_at": [x, 0, z], "up": [0, 0, -1], "height": view})
-}
-
-/// Mean over K seeds of the mean pixel value (red), and its standard error.
-fn seeded_mean(scene: &Value, k: u64) -> (f64, f64) {
-    let means: Vec<f64> = (0..k)
-        .map(|s| {
-            let o = render_with(scene, "whitted", 1000 + s);
-            o.beauty.iter().map(|c| c.r as f64).sum::<f64>() / o.beauty.len() as f64
-        })
-        .collect();
-    let mean = means.iter().sum::<f64>() / k as f64;
-    let se = (means.iter().map(|m| (m - mean).powi(2)).sum::<f64>() / ((k - 1) * k) as f64).sqrt();
-    (mean, se)
 }
 
 #[test]
@@ -125,7 +112,7 @@ fn penumbra_of_a_disc_light_past_a_straight_edge_matches_the_integral() {
     let full = kd * le * radius * radius / (height * height + radius * radius);
     for xp in [-0.3, -0.12, 0.0, 0.1, 0.25, 0.4] {
         let expected = kd / std::f64::consts::PI * penumbra_irradiance(xp, radius, height, occluder, le);
-        let (mean, se) = seeded_mean(&scene_at(xp), 6);
+        let (mean, se) = seeded_mean(&with_integrator(scene_at(xp), "whitted"), 6, 1000);
         assert!((mean - expected).abs() < 5.0 * se + 1e-4 * full, "x = {xp}: {mean} ± {se}, expected {expected}");
         assert!(se < 0.02 * full, "x = {xp}: too noisy to test ({se})");
     }
