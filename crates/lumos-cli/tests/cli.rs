@@ -184,3 +184,26 @@ fn clamp_bounds_every_sample() {
     assert!(px.iter().any(|v| *v > 0.25));
     assert_eq!(lumos(&["render", "caustic", "--clamp", "-1"], &dir).status.code(), Some(2));
 }
+
+#[test]
+fn the_scenes_in_the_docs_are_valid() {
+    // Every complete scene (a ```json block with a film) in the README and the format reference.
+    let dir = temp_dir("docs");
+    let root = Path::new(env!("CARGO_MANIFEST_DIR")).join("../..");
+    let mut checked = 0;
+    for doc in ["README.md", "docs/scene-format.md"] {
+        let text = std::fs::read_to_string(root.join(doc)).unwrap();
+        for (i, block) in text.split("```json").skip(1).enumerate() {
+            let json = block.split("```").next().unwrap();
+            if !json.trim_start().starts_with('{') || !json.contains("\"film\"") {
+                continue;
+            }
+            let file = dir.join(format!("doc{checked}.json"));
+            std::fs::write(&file, json).unwrap();
+            let r = lumos(&["check", file.to_str().unwrap()], &dir);
+            assert!(r.status.success(), "{doc} block {i}: {}", String::from_utf8_lossy(&r.stderr));
+            checked += 1;
+        }
+    }
+    assert!(checked >= 2, "found {checked} scenes");
+}
