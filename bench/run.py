@@ -96,7 +96,7 @@ def main():
         f.write("Rerun with `python3 bench/run.py` (release build, 2 threads, median of 3 runs). ")
         f.write("Machine: " + cpu + f", {os.cpu_count()} cores. Date: {time.strftime('%Y-%m-%d')}.\n\n")
         f.write("## Scene build and render throughput (issues #2, #3)\n\n")
-        f.write("Scene build = parsing, mesh loading and the parallel SAH BVH build. Peak memory is the maximum resident set of the lumos process.\n\n")
+        f.write("Scene build = parsing, mesh loading and the parallel SAH BVH build. `local` and `whitted` take the default 16 light samples per area light per shading point; rays/s counts camera rays for `local`. Peak memory is the maximum resident set of the lumos process.\n\n")
         f.write("| scene | primitives | scene build (s) | render (s) | M samples/s | M rays/s | peak memory (MiB) |\n|---|---:|---:|---:|---:|---:|---:|\n")
         for name, prims, med, peak in rows:
             f.write(f"| {name} | {prims:,} | {med['build']:.3f} | {med['render']:.3f} | {med['msps']:.2f} | {med['mrps']:.2f} | {peak/1024:.0f} |\n")
