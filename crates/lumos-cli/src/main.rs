@@ -204,7 +204,7 @@ fn render_in_pool(args: RenderArgs) -> Result<(), Failure> {
     let output = if args.output.is_none() && !default_scene { PathBuf::from(format!("{name}.png")) } else { output };
     ImageFormat::from_path(&output).map_err(|e| Failure::Usage(e.to_string()))?;
     let config = &loaded.config;
-    let integrator = lumos_scene::build::integrator(config).map_err(Failure::Usage)?;
+    let integrator = lumos_scene::build::integrator(config);
     if config.integrator == IntegratorDesc::Path && !loaded.scene.ambient.is_black() && !args.quiet {
         eprintln!("note: `path` ignores ambient lights; it computes the indirect light they stand for");
     }

@@ -16,26 +16,10 @@ fn temp_dir(name: &str) -> PathBuf {
     d
 }
 
-/// Reads a PFM written by lumos (bottom row first) into top-row-first RGB floats.
+/// Reads an image written by lumos (PFM: bottom row first on disk) as top-row-first RGB floats.
 fn read_pfm(path: &Path) -> (usize, usize, Vec<f32>) {
-    let bytes = std::fs::read(path).unwrap();
-    let mut lines = 0;
-    let mut i = 0;
-    while lines < 3 {
-        if bytes[i] == b'\n' {
-            lines += 1;
-        }
-        i += 1;
-    }
-    let header = String::from_utf8_lossy(&bytes[..i]).to_string();
-    let dims: Vec<usize> = header.lines().nth(1).unwrap().split_whitespace().map(|v| v.parse().unwrap()).collect();
-    let (w, h) = (dims[0], dims[1]);
-    let floats: Vec<f32> = bytes[i..].chunks(4).map(|c| f32::from_le_bytes([c[0], c[1], c[2], c[3]])).collect();
-    let mut top_first = Vec::with_capacity(floats.len());
-    for row in (0..h).rev() {
-        top_first.extend_from_slice(&floats[row * w * 3..(row + 1) * w * 3]);
-    }
-    (w, h, top_first)
+    let image = lumos_scene::image_io::read_image(path).unwrap_or_else(|e| panic!("{e}"));
+    (image.width, image.height, image.data)
 }
 
 #[test]

@@ -94,7 +94,8 @@ impl SceneBuilder {
         let sky = environment.as_ref().map_or(background, Environment::average);
         powers.push(sky.average() * PI * PI * radius * radius);
         let light_selection = Distribution1d::new(&powers);
-        Scene { meshes, shapes, primitive_material, primitive_light, materials, lights, camera, background, environment, ambient, light_selection, bvh }
+        let material_uses_uv = materials.iter().map(Material::uses_uv).collect();
+        Scene { meshes, shapes, primitive_material, primitive_light, material_uses_uv, materials, lights, camera, background, environment, ambient, light_selection, bvh }
     }
 }
 
@@ -118,6 +119,8 @@ pub struct Scene {
     pub environment: Option<Environment>,
     /// Sum of the ambient lights' intensities I_A.
     pub ambient: Color,
+    /// Whether each material varies with texture coordinates (else hits skip computing them).
+    material_uses_uv: Vec<bool>,
     /// Index in `lights` of each primitive's area light, or [`NO_LIGHT`].
     pub primitive_light: Vec<u32>,
     /// Choice of a light in proportion to power: entries `0..lights.len()` are the lights, the
@@ -158,8 +161,7 @@ impl Scene {
         let (p, params) = best?;
         let t = r.t_max;
         let material = self.primitive_material[p as usize];
-        let with_uv = self.materials[material as usize].uses_uv();
-        let geometry = self.shapes[p as usize].geometry(ray, t, params, &self.meshes, with_uv);
+        let geometry = self.shapes[p as usize].geometry(ray, t, params, &self.meshes, self.material_uses_uv[material as usize]);
         Some(Intersection { t, geometry, primitive: p, material })
     }
 

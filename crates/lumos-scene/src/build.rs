@@ -503,23 +503,25 @@ pub fn render_config(desc: &SceneDesc, o: &Overrides) -> Result<RenderConfig> {
 }
 
 /// The integrator a render configuration asks for.
-pub fn integrator(config: &RenderConfig) -> std::result::Result<Box<dyn Integrator>, String> {
+pub fn integrator(config: &RenderConfig) -> Box<dyn Integrator> {
     let light_samples = config.light_samples;
     match config.integrator {
-        IntegratorDesc::Local => Ok(Box::new(Local { light_samples })),
+        IntegratorDesc::Local => Box::new(Local { light_samples }),
         IntegratorDesc::Whitted => {
             let max_depth = match config.max_depth {
                 None => Whitted::default().max_depth,
                 Some(-1) => UNBOUNDED_DEPTH,
                 Some(d) => (d as u64).min(UNBOUNDED_DEPTH as u64) as u32,
             };
-            Ok(Box::new(Whitted { max_depth, light_samples }))
+            Box::new(Whitted { max_depth, light_samples })
         }
-        IntegratorDesc::Path => Ok(Box::new(PathTracer { max_depth: match config.max_depth {
-            None => PathTracer::default().max_depth,
-            Some(-1) => None,
-            Some(d) => Some(d as u32),
-        } })),
+        IntegratorDesc::Path => Box::new(PathTracer {
+            max_depth: match config.max_depth {
+                None => PathTracer::default().max_depth,
+                Some(-1) => None,
+                Some(d) => Some(d as u32),
+            },
+        }),
     }
 }
 

@@ -9,16 +9,12 @@
 
 mod common;
 
-use common::{render_json, seeded_mean};
+use common::{render_json as render_value, seeded_mean};
 use lumos_core::render::RenderOutput;
 use lumos_core::Color;
 use serde_json::{json, Value};
 
 const PI: f64 = std::f64::consts::PI;
-
-fn render_value(scene: &Value, seed: u64, terms: bool) -> RenderOutput {
-    render_json(scene, seed, terms)
-}
 
 /// A floor quad (y = 0, normal +y, 8×8 around the origin) seen from straight above by an
 /// orthographic camera whose view is `view` units wide, with `lights` and the floor `material`.

@@ -41,29 +41,42 @@ impl<'a> ShadingPoint<'a> {
     }
 }
 
-/// Adds one light sample arriving from `wi` with `weight` (π·I or L_e/pdf) to `total`;
-/// `target` is the light's point (with its surface for area lights), `None` for a directional
-/// light at infinity. With `shadows`, the sample counts only if a shadow ray reaches the light.
+/// Where a shadow ray ends.
+#[derive(Clone, Copy)]
+pub enum ShadowTarget<'a> {
+    /// A directional light: the ray goes to infinity.
+    Infinity,
+    /// A punctual light's position.
+    Point(Vec3),
+    /// A point sampled on a light's surface (the end is pulled off that surface too).
+    Surface(&'a SurfaceGeometry),
+}
+
+/// The shadow ray from surface point `g` in direction `wi` to `target`.
+#[inline]
+pub fn shadow_ray(g: &SurfaceGeometry, wi: Vec3, target: ShadowTarget) -> Ray {
+    let origin = offset_ray_origin(g.p, g.p_error, g.ng, wi);
+    let end = match target {
+        ShadowTarget::Infinity => return Ray::new(origin, wi),
+        ShadowTarget::Point(p) => p,
+        ShadowTarget::Surface(lg) => offset_ray_origin(lg.p, lg.p_error, lg.ng, origin - lg.p),
+    };
+    Ray { o: origin, d: end - origin, t_max: 1.0 - SHADOW_EPSILON }
+}
+
+/// Adds one light sample arriving from `wi` with `weight` (π·I or L_e/pdf) to `total`. With
+/// `shadows`, the sample counts only if a shadow ray reaches `target`.
 #[inline(always)]
 #[allow(clippy::too_many_arguments)]
-fn add_light_sample(scene: &Scene, sp: &ShadingPoint, wi: Vec3, weight: Color, target: Option<(Vec3, Option<&SurfaceGeometry>)>, shadows: bool, total: &mut PhongTerms, rays: &mut u64) {
+fn add_light_sample(scene: &Scene, sp: &ShadingPoint, wi: Vec3, weight: Color, target: ShadowTarget, shadows: bool, total: &mut PhongTerms, rays: &mut u64) {
     let g = sp.geometry;
     let t = sp.material.local_terms(g.uv, sp.wo, sp.frame.to_local(wi));
     if t.diffuse.is_black() && t.specular.is_black() {
         return;
     }
     if shadows {
-        let origin = offset_ray_origin(g.p, g.p_error, g.ng, wi);
-        let ray = match target {
-            None => Ray::new(origin, wi),
-            Some((p, light_geometry)) => {
-                // Pull the light's end off its own surface too.
-                let end = light_geometry.map_or(p, |lg| offset_ray_origin(lg.p, lg.p_error, lg.ng, origin - lg.p));
-                Ray { o: origin, d: end - origin, t_max: 1.0 - SHADOW_EPSILON }
-            }
-        };
         *rays += 1;
-        if scene.occluded(&ray) {
+        if scene.occluded(&shadow_ray(g, wi, target)) {
             return;
         }
     }
@@ -79,13 +92,10 @@ pub fn direct_lighting(scene: &Scene, sp: &ShadingPoint, sampler: &mut Sampler, 
     for light in &scene.lights {
         match light {
             Light::Ambient(_) => {}
-            Light::Directional(d) => add_light_sample(scene, sp, d.to_light, d.intensity * PI, None, shadows, &mut total, rays),
+            Light::Directional(d) => add_light_sample(scene, sp, d.to_light, d.intensity * PI, ShadowTarget::Infinity, shadows, &mut total, rays),
             Light::Point(p) => {
-                let to = p.position - g.p;
-                let dist = to.length();
-                if dist > 0.0 {
-                    let wi = to / dist;
-                    add_light_sample(scene, sp, wi, p.intensity_at(dist, -wi) * PI, Some((p.position, None)), shadows, &mut total, rays);
+                if let Some((wi, intensity)) = p.arriving(g.p) {
+                    add_light_sample(scene, sp, wi, intensity * PI, ShadowTarget::Point(p.position), shadows, &mut total, rays);
                 }
             }
             Light::Area(a) => {
@@ -97,7 +107,7 @@ pub fn direct_lighting(scene: &Scene, sp: &ShadingPoint, sampler: &mut Sampler, 
                     if let Some(s) = a.sample(g.p, u_select, u, &scene.shapes, &scene.meshes) {
                         let wi = (s.geometry.p - g.p).normalize();
                         if wi.is_finite() {
-                            add_light_sample(scene, sp, wi, s.radiance / (s.pdf * n as f32), Some((s.geometry.p, Some(&s.geometry))), shadows, &mut total, rays);
+                            add_light_sample(scene, sp, wi, s.radiance / (s.pdf * n as f32), ShadowTarget::Surface(&s.geometry), shadows, &mut total, rays);
                         }
                     }
                 }

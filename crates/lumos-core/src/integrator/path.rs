@@ -11,7 +11,7 @@
 //! segments, one more. After three bounces Russian roulette ends paths with probability
 //! 1 − max(β), at most 0.95, unbiasedly. Ambient lights are ignored.
 
-use super::direct::ShadingPoint;
+use super::direct::{shadow_ray, ShadingPoint, ShadowTarget};
 use super::{Integrator, RadianceSample};
 use crate::color::Color;
 use crate::light::Light;
@@ -149,38 +149,33 @@ fn sample_light(scene: &Scene, sp: &ShadingPoint, u_light: f32, u_select: f32, u
     let (index, p_select, _) = selection.sample(u_light);
     let g = sp.geometry;
     // (direction, radiance × π-or-1 / pdf, pdf for MIS or None for a delta light, shadow ray end)
-    let (wi, li, pdf, end): (Vec3, Color, Option<f32>, Option<Vec3>) = if index == scene.lights.len() {
+    let light_point;
+    let (wi, li, pdf, target): (Vec3, Color, Option<f32>, ShadowTarget) = if index == scene.lights.len() {
         match &scene.environment {
             Some(env) => {
                 let Some(e) = env.sample(u_point) else { return Color::BLACK };
                 let pdf = p_select * e.pdf;
-                (e.direction, e.radiance / pdf, Some(pdf), None)
+                (e.direction, e.radiance / pdf, Some(pdf), ShadowTarget::Infinity)
             }
             None => {
                 let wi = square_to_uniform_sphere(u_point);
                 let pdf = p_select / (4.0 * PI);
-                (wi, scene.background / pdf, Some(pdf), None)
+                (wi, scene.background / pdf, Some(pdf), ShadowTarget::Infinity)
             }
         }
     } else {
         match &scene.lights[index] {
             Light::Ambient(_) => return Color::BLACK,
-            Light::Directional(d) => (d.to_light, d.intensity * (PI / p_select), None, None),
+            Light::Directional(d) => (d.to_light, d.intensity * (PI / p_select), None, ShadowTarget::Infinity),
             Light::Point(p) => {
-                let to = p.position - g.p;
-                let dist = to.length();
-                if !(dist > 0.0) {
-                    return Color::BLACK;
-                }
-                let wi = to / dist;
-                (wi, p.intensity_at(dist, -wi) * (PI / p_select), None, Some(p.position))
+                let Some((wi, intensity)) = p.arriving(g.p) else { return Color::BLACK };
+                (wi, intensity * (PI / p_select), None, ShadowTarget::Point(p.position))
             }
             Light::Area(a) => {
                 let Some(s) = a.sample(g.p, u_select, u_point, &scene.shapes, &scene.meshes) else { return Color::BLACK };
-                let wi = (s.geometry.p - g.p).normalize();
                 let pdf = s.pdf * p_select;
-                let end = offset_ray_origin(s.geometry.p, s.geometry.p_error, s.geometry.ng, g.p - s.geometry.p);
-                (wi, s.radiance / pdf, Some(pdf), Some(end))
+                light_point = s.geometry;
+                ((s.geometry.p - g.p).normalize(), s.radiance / pdf, Some(pdf), ShadowTarget::Surface(&light_point))
             }
         }
     };
@@ -189,13 +184,8 @@ fn sample_light(scene: &Scene, sp: &ShadingPoint, u_light: f32, u_select: f32, u
     if f.is_black() || !wi.is_finite() {
         return Color::BLACK;
     }
-    let origin = offset_ray_origin(g.p, g.p_error, g.ng, wi);
-    let shadow = match end {
-        None => Ray::new(origin, wi),
-        Some(e) => Ray { o: origin, d: e - origin, t_max: 1.0 - 1e-4 },
-    };
     *rays += 1;
-    if scene.occluded(&shadow) {
+    if scene.occluded(&shadow_ray(g, wi, target)) {
         return Color::BLACK;
     }
     let w = pdf.map_or(1.0, |p| power_heuristic(p, sp.material.pdf(g.uv, sp.wo, wi_local)));

@@ -68,6 +68,18 @@ impl Spot {
 }
 
 impl Point {
+    /// The unit direction from `p` to the light and the intensity arriving at `p`; `None` at the
+    /// light's own position.
+    #[inline]
+    pub fn arriving(&self, p: Vec3) -> Option<(Vec3, Color)> {
+        let to = self.position - p;
+        let dist = to.length();
+        (dist > 0.0).then(|| {
+            let wi = to / dist;
+            (wi, self.intensity_at(dist, -wi))
+        })
+    }
+
     /// Intensity arriving at distance `d` in unit direction `w` from the light.
     #[inline]
     pub fn intensity_at(&self, d: f32, w: Vec3) -> Color {

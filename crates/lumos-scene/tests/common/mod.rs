@@ -11,7 +11,7 @@ use std::sync::atomic::AtomicBool;
 /// Renders a loaded scene with its own integrator; no sample may be NaN or infinite.
 pub fn render_loaded(loaded: &LoadedScene, terms: bool) -> RenderOutput {
     let c = &loaded.config;
-    let out = render(&loaded.scene, integrator(c).unwrap().as_ref(), &c.settings(terms), &|_, _| {}, &AtomicBool::new(false)).unwrap();
+    let out = render(&loaded.scene, integrator(c).as_ref(), &c.settings(terms), &|_, _| {}, &AtomicBool::new(false)).unwrap();
     assert_eq!(out.stats.nonfinite, 0, "no NaN or infinite sample");
     out
 }
