@@ -1,45 +1,47 @@
-//! Bounding volume hierarchy: binned SAH build (Wald 2007, "On fast construction of SAH-based
-//! bounding volume hierarchies"; PBR book 3rd ed. §4.3), parallel over subtrees with rayon,
-//! flattened depth-first into 32-byte nodes and traversed front to back with a fixed stack.
+//! The bounding volume hierarchy over all primitives: a binary SAH tree ([`super::build`])
+//! collapsed into a 4-wide BVH whose nodes hold their children's boxes in SoA form, tested four
+//! at a time by the SIMD kernel of [`super::simd`], and visited nearest first.
+//!
+//! A child reference is a `u32`: a node index, or for a leaf `LEAF | first << 3 | count`, the
+//! run `first..first + count` of [`Bvh::primitives`]. Leaves live in their parent's slots, so a
+//! traversal step tests four boxes and visits only what the ray enters.
 
+use super::build::{build_recursive, BuildInput, BuildNode, MAX_DEPTH, MAX_LEAF};
+use super::simd::{hit4, BoxRay, Boxes4, TraversalStack};
 use super::Aabb;
-use crate::math::{vec3, Ray, Vec3};
+use crate::math::{Ray, Vec3};
 
-const BINS: usize = 16;
-const MAX_LEAF: usize = 4;
-/// Cost of a traversal step relative to one primitive test, in the SAH.
-const TRAVERSAL_COST: f32 = 0.5;
-/// Subtrees with more primitives than this are built on separate rayon tasks.
-const PARALLEL_THRESHOLD: usize = 4096;
+/// Children per node.
+pub const WIDTH: usize = 4;
+/// Marks a leaf reference.
+const LEAF: u32 = 1 << 31;
+/// Reference of an empty slot (its box is empty, so it is never entered).
+const EMPTY: u32 = u32::MAX;
+/// Entries of the traversal stack: at most WIDTH − 1 per level of the binary tree.
+const STACK: usize = (WIDTH - 1) * MAX_DEPTH;
 
-/// A flattened node: an interior node's first child follows it, its second is at `offset`;
-/// a leaf holds primitives `offset..offset + count` of [`Bvh::primitives`].
+/// A wide node: the boxes of up to four children and their references (112 bytes).
 #[derive(Clone, Copy, Debug)]
-#[repr(C)]
+#[repr(C, align(16))]
 pub struct BvhNode {
-    min: [f32; 3],
-    offset: u32,
-    max: [f32; 3],
-    count: u16,
-    axis: u16,
+    boxes: Boxes4,
+    children: [u32; WIDTH],
 }
 
 /// The hierarchy over primitives given by their bounds.
-#[derive(Clone, Debug, Default)]
+#[derive(Clone, Debug)]
 pub struct Bvh {
     nodes: Vec<BvhNode>,
     /// Primitive indices in leaf order.
     primitives: Vec<u32>,
+    root: u32,
+    bounds: Aabb,
 }
 
-enum BuildNode {
-    Leaf { bounds: Aabb, first: usize, count: usize },
-    Interior { bounds: Aabb, axis: usize, children: Box<[BuildNode; 2]> },
-}
-
-struct BuildInput<'a> {
-    bounds: &'a [Aabb],
-    centroids: &'a [Vec3],
+impl Default for Bvh {
+    fn default() -> Self {
+        Bvh { nodes: Vec::new(), primitives: Vec::new(), root: EMPTY, bounds: Aabb::EMPTY }
+    }
 }
 
 impl Bvh {
@@ -49,18 +51,24 @@ impl Bvh {
         if bounds.is_empty() {
             return Bvh::default();
         }
+        assert!(bounds.len() < (1 << 28), "at most 2^28 primitives");
         let centroids: Vec<Vec3> = bounds.par_iter().map(|b| b.centroid()).collect();
         let mut primitives: Vec<u32> = (0..bounds.len() as u32).collect();
         let input = BuildInput { bounds, centroids: &centroids };
-        let root = build_recursive(&input, &mut primitives, 0);
-        let mut nodes = Vec::with_capacity(2 * bounds.len() / MAX_LEAF + 1);
-        flatten(&root, &mut nodes);
-        Bvh { nodes, primitives }
+        let root = build_recursive(&input, &mut primitives, 0, 0);
+        let mut nodes = Vec::with_capacity(bounds.len() / 2 + 1);
+        let root_ref = collapse(&root, &mut nodes);
+        Bvh { nodes, primitives, root: root_ref, bounds: root.bounds() }
     }
 
-    /// Number of nodes.
+    /// Number of wide nodes.
     pub fn node_count(&self) -> usize {
         self.nodes.len()
+    }
+
+    /// Bytes of nodes and primitive indices.
+    pub fn memory_bytes(&self) -> usize {
+        self.nodes.len() * std::mem::size_of::<BvhNode>() + self.primitives.len() * 4
     }
 
     /// Primitive indices in leaf order.
@@ -70,29 +78,49 @@ impl Bvh {
 
     /// Bounds of everything.
     pub fn bounds(&self) -> Aabb {
-        self.nodes.first().map_or(Aabb::EMPTY, |n| Aabb { min: Vec3::from_array(n.min), max: Vec3::from_array(n.max) })
+        self.bounds
     }
 
-    /// Visits the primitives whose boxes the ray enters, nearer boxes first. `test(prim, ray)`
-    /// intersects one primitive, shortening `ray.t_max` on a hit and returning true; with
-    /// `any_hit` the traversal stops at the first hit (shadow rays). Returns whether anything was
-    /// hit. Both children's boxes are tested at their parent, so only entered nodes are visited.
+    /// Visits the primitives in the leaves whose boxes the ray enters, nearer boxes first.
+    /// `test(prim, ray)` intersects one primitive, shortening `ray.t_max` on a hit and returning
+    /// true; with `any_hit` the traversal stops at the first hit (shadow rays). Returns whether
+    /// anything was hit. A subtree whose entry distance a closer hit has passed is skipped.
     #[inline]
     pub fn traverse(&self, ray: &mut Ray, any_hit: bool, mut test: impl FnMut(u32, &mut Ray) -> bool) -> bool {
-        let Some(root) = self.nodes.first() else { return false };
-        let inv_d = vec3(1.0 / ray.d.x, 1.0 / ray.d.y, 1.0 / ray.d.z);
-        if node_box(root).hit(ray.o, inv_d, ray.t_max).is_none() {
+        if self.root == EMPTY {
             return false;
         }
-        let mut stack = [0u32; 64];
-        let mut sp = 0usize;
-        let mut current = 0usize;
+        let box_ray = BoxRay::new(ray.o.to_array(), ray.d.to_array());
+        let mut stack = TraversalStack::<STACK>::new();
+        let mut current = self.root;
         let mut hit = false;
         loop {
-            let node = &self.nodes[current];
-            if node.count > 0 {
-                let first = node.offset as usize;
-                for &prim in &self.primitives[first..first + node.count as usize] {
+            if current & LEAF == 0 {
+                let node = &self.nodes[current as usize];
+                let (mask, entry) = hit4(&node.boxes, &box_ray, ray.t_max);
+                if mask != 0 {
+                    let first = mask.trailing_zeros() as usize;
+                    let rest = mask & (mask - 1);
+                    if rest == 0 {
+                        current = node.children[first];
+                        continue;
+                    }
+                    // Two or more children entered: push all, farthest first, and pop the nearest.
+                    let mut m = mask;
+                    let mut run = 0;
+                    while m != 0 {
+                        let lane = m.trailing_zeros() as usize;
+                        m &= m - 1;
+                        stack.push_sorted((node.children[lane], entry[lane]), run);
+                        run += 1;
+                    }
+                    current = stack.pop().map_or(EMPTY, |e| e.0);
+                    continue;
+                }
+            } else {
+                let first = ((current & !LEAF) >> 3) as usize;
+                let count = (current & 7) as usize;
+                for &prim in &self.primitives[first..first + count] {
                     if test(prim, ray) {
                         hit = true;
                         if any_hit {
@@ -100,37 +128,12 @@ impl Bvh {
                         }
                     }
                 }
-            } else {
-                let (a, b) = (current + 1, node.offset as usize);
-                let ta = node_box(&self.nodes[a]).hit(ray.o, inv_d, ray.t_max);
-                let tb = node_box(&self.nodes[b]).hit(ray.o, inv_d, ray.t_max);
-                match (ta, tb) {
-                    (Some(ta), Some(tb)) => {
-                        let (near, far) = if ta <= tb { (a, b) } else { (b, a) };
-                        stack[sp] = far as u32;
-                        sp += 1;
-                        current = near;
-                        continue;
-                    }
-                    (Some(_), None) => {
-                        current = a;
-                        continue;
-                    }
-                    (None, Some(_)) => {
-                        current = b;
-                        continue;
-                    }
-                    (None, None) => {}
-                }
             }
-            // Pop, skipping nodes that a closer hit found since has put out of reach.
+            // Pop, skipping subtrees that a closer hit has since put out of reach.
             loop {
-                if sp == 0 {
-                    return hit;
-                }
-                sp -= 1;
-                current = stack[sp] as usize;
-                if !hit || node_box(&self.nodes[current]).hit(ray.o, inv_d, ray.t_max).is_some() {
+                let Some((next, t)) = stack.pop() else { return hit };
+                if t <= ray.t_max {
+                    current = next;
                     break;
                 }
             }
@@ -138,113 +141,39 @@ impl Bvh {
     }
 }
 
-#[inline(always)]
-fn node_box(n: &BvhNode) -> Aabb {
-    Aabb { min: Vec3::from_array(n.min), max: Vec3::from_array(n.max) }
-}
-
-fn build_recursive(input: &BuildInput, prims: &mut [u32], first: usize) -> BuildNode {
-    let bounds = prims.iter().fold(Aabb::EMPTY, |b, &p| b.union(input.bounds[p as usize]));
-    let n = prims.len();
-    if n == 1 {
-        return BuildNode::Leaf { bounds, first, count: 1 };
-    }
-    let centroid_bounds = prims.iter().fold(Aabb::EMPTY, |b, &p| b.grow(input.centroids[p as usize]));
-    let split = find_split(input, prims, &bounds, &centroid_bounds);
-    let mid = match split {
-        Some((axis, bin, cost)) if n > MAX_LEAF || cost < n as f32 => {
-            let (lo, extent) = (centroid_bounds.min[axis], centroid_bounds.diagonal()[axis]);
-            let mid = partition(prims, |p| bin_index(input.centroids[p as usize][axis], lo, extent) <= bin);
-            if mid == 0 || mid == n { n / 2 } else { mid }
-        }
-        _ if n <= MAX_LEAF => return BuildNode::Leaf { bounds, first, count: n },
-        // All centroids coincide: split by index, the only way left to bound leaf size.
-        _ => n / 2,
+/// Appends the wide nodes of the binary subtree `node` to `nodes` (parents before children);
+/// returns its reference. An interior node takes as children the four subtrees found by
+/// repeatedly opening the largest (by surface area) interior child.
+fn collapse(node: &BuildNode, nodes: &mut Vec<BvhNode>) -> u32 {
+    let BuildNode::Interior { children, .. } = node else {
+        let BuildNode::Leaf { first, count, .. } = node else { unreachable!() };
+        debug_assert!(*count <= MAX_LEAF);
+        return LEAF | (*first as u32) << 3 | *count as u32;
     };
-    let axis = split.map_or(centroid_bounds.diagonal().max_dimension(), |s| s.0);
-    let (left, right) = prims.split_at_mut(mid);
-    let (a, b) = if n > PARALLEL_THRESHOLD {
-        rayon::join(|| build_recursive(input, left, first), || build_recursive(input, right, first + mid))
-    } else {
-        (build_recursive(input, left, first), build_recursive(input, right, first + mid))
-    };
-    BuildNode::Interior { bounds, axis, children: Box::new([a, b]) }
-}
-
-#[inline]
-fn bin_index(c: f32, lo: f32, extent: f32) -> usize {
-    (((c - lo) / extent * BINS as f32) as usize).min(BINS - 1)
-}
-
-/// The cheapest SAH split over all three axes: (axis, last bin of the left side, cost relative
-/// to one primitive test). `None` when the centroids do not spread on any axis.
-fn find_split(input: &BuildInput, prims: &[u32], bounds: &Aabb, centroid_bounds: &Aabb) -> Option<(usize, usize, f32)> {
-    let extent = centroid_bounds.diagonal();
-    let mut best: Option<(usize, usize, f32)> = None;
-    let parent_area = bounds.surface_area().max(f32::MIN_POSITIVE);
-    for axis in 0..3 {
-        if extent[axis] <= 0.0 {
-            continue;
-        }
-        let mut counts = [0usize; BINS];
-        let mut boxes = [Aabb::EMPTY; BINS];
-        for &p in prims {
-            let b = bin_index(input.centroids[p as usize][axis], centroid_bounds.min[axis], extent[axis]);
-            counts[b] += 1;
-            boxes[b] = boxes[b].union(input.bounds[p as usize]);
-        }
-        // Sweep from the right to get suffix areas, then from the left.
-        let mut right_area = [0.0f32; BINS];
-        let mut right_count = [0usize; BINS];
-        let (mut acc, mut cnt) = (Aabb::EMPTY, 0);
-        for i in (1..BINS).rev() {
-            acc = acc.union(boxes[i]);
-            cnt += counts[i];
-            right_area[i] = acc.surface_area();
-            right_count[i] = cnt;
-        }
-        let (mut acc, mut cnt) = (Aabb::EMPTY, 0);
-        for i in 0..BINS - 1 {
-            acc = acc.union(boxes[i]);
-            cnt += counts[i];
-            if cnt == 0 || right_count[i + 1] == 0 {
-                continue;
-            }
-            let cost = TRAVERSAL_COST + (cnt as f32 * acc.surface_area() + right_count[i + 1] as f32 * right_area[i + 1]) / parent_area;
-            if best.is_none_or(|b| cost < b.2) {
-                best = Some((axis, i, cost));
-            }
-        }
+    let mut slots: Vec<&BuildNode> = vec![&children[0], &children[1]];
+    while slots.len() < WIDTH {
+        let widest = slots
+            .iter()
+            .enumerate()
+            .filter(|(_, n)| matches!(n, BuildNode::Interior { .. }))
+            .max_by(|a, b| a.1.bounds().surface_area().total_cmp(&b.1.bounds().surface_area()))
+            .map(|(i, _)| i);
+        let Some(i) = widest else { break };
+        let BuildNode::Interior { children, .. } = slots.swap_remove(i) else { unreachable!() };
+        slots.extend([&children[0], &children[1]]);
     }
-    best
-}
-
-/// Moves the elements satisfying `pred` to the front; returns their count.
-fn partition(v: &mut [u32], pred: impl Fn(u32) -> bool) -> usize {
-    let mut i = 0;
-    for j in 0..v.len() {
-        if pred(v[j]) {
-            v.swap(i, j);
-            i += 1;
-        }
-    }
-    i
-}
-
-fn flatten(node: &BuildNode, nodes: &mut Vec<BvhNode>) -> usize {
     let index = nodes.len();
-    match node {
-        BuildNode::Leaf { bounds, first, count } => {
-            nodes.push(BvhNode { min: bounds.min.to_array(), max: bounds.max.to_array(), offset: *first as u32, count: *count as u16, axis: 0 });
+    nodes.push(BvhNode { boxes: [[f32::INFINITY; 4], [f32::INFINITY; 4], [f32::INFINITY; 4], [f32::NEG_INFINITY; 4], [f32::NEG_INFINITY; 4], [f32::NEG_INFINITY; 4]], children: [EMPTY; WIDTH] });
+    for (lane, child) in slots.iter().enumerate() {
+        let b = child.bounds();
+        for a in 0..3 {
+            nodes[index].boxes[a][lane] = b.min[a];
+            nodes[index].boxes[a + 3][lane] = b.max[a];
         }
-        BuildNode::Interior { bounds, axis, children } => {
-            nodes.push(BvhNode { min: bounds.min.to_array(), max: bounds.max.to_array(), offset: 0, count: 0, axis: *axis as u16 });
-            flatten(&children[0], nodes);
-            let second = flatten(&children[1], nodes);
-            nodes[index].offset = second as u32;
-        }
+        let r = collapse(child, nodes);
+        nodes[index].children[lane] = r;
     }
-    index
+    index as u32
 }
 
 #[cfg(test)]
@@ -252,6 +181,7 @@ mod tests {
     use super::*;
     use crate::sampler::Sampler;
     use crate::sampling::square_to_uniform_sphere;
+    use crate::math::vec3;
     use crate::shape::intersect_triangle;
 
     fn random_soup(n: usize, seed: u64) -> Vec<[Vec3; 3]> {
@@ -300,7 +230,8 @@ mod tests {
     fn identical_centroids_still_bound_leaf_size() {
         let b = Aabb { min: Vec3::ZERO, max: Vec3::splat(1.0) };
         let bvh = Bvh::build(&vec![b; 1000]);
-        assert!(bvh.node_count() >= 2 * 1000 / MAX_LEAF - 1);
-        assert!(bvh.nodes.iter().all(|n| (n.count as usize) <= MAX_LEAF));
+        let leaves: Vec<u32> = bvh.nodes.iter().flat_map(|n| n.children).filter(|&c| c != EMPTY && c & LEAF != 0).collect();
+        assert!(leaves.iter().all(|&c| (1..=MAX_LEAF as u32).contains(&(c & 7))));
+        assert_eq!(leaves.iter().map(|&c| c & 7).sum::<u32>(), 1000, "every primitive in one leaf");
     }
 }
