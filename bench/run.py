@@ -104,7 +104,7 @@ def main():
         f.write("\n## `whitted` vs POV-Ray 3.7 (issue #3)\n\n")
         if pov_rows:
             lt, pt = pov_rows[0]
-            f.write("The built-in `whitted` scene (640×480, 16 spp, depth 5: a mirror sphere, a glass sphere with Fresnel reflection and refraction, a checkerboard, two shadowing point lights) and its POV-Ray equivalent `bench/whitted.pov` (same objects, lights, depth and resolution; `+A0.0 +AM1 +R4` = 16 samples in every pixel), whole-process wall time, both on 2 threads.\n\n")
+            f.write("The built-in `whitted` scene (640×480, 16 spp, depth 5: a mirror sphere, a glass sphere with Fresnel reflection and refraction, a checkerboard, two shadowing point lights) and its POV-Ray equivalent `bench/whitted.pov` (same objects, lights, depth, branch cut-off — `adc_bailout 0.0001` = lumos's 10⁻⁴ — and resolution; `+A0.0 +AM1 +R4` = 16 samples in every pixel), whole-process wall time, both on 2 threads.\n\n")
             f.write("| renderer | wall time (s) | speed vs POV-Ray |\n|---|---:|---:|\n")
             f.write(f"| lumos | {lt:.2f} | {pt/lt:.2f}× |\n| POV-Ray 3.7 (`+WT2`) | {pt:.2f} | 1.00× |\n")
             f.write("\nTarget of issue #3: ≥ 3×. Install the peer with `apt-get install povray`.\n")

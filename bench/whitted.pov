@@ -1,9 +1,11 @@
 // POV-Ray 3.7 equivalent of lumos's built-in `whitted` scene (scenes/whitted.json), for the
 // side-by-side benchmark in bench/run.py. POV-Ray is left-handed, so z is negated; the work
 // matches (same objects, lights, recursion depth, resolution and samples per pixel), the exact
-// lighting needn't.
+// lighting needn't. Recursion stops alike: max_trace_level 6 (POV-Ray counts the camera ray as
+// level 1) is lumos's max_depth 5, and adc_bailout 0.0001 is lumos's cut of branches whose
+// weight falls below 1e-4 (POV-Ray's default, 1/255, would trace fewer rays than lumos does).
 #version 3.7;
-global_settings { max_trace_level 6 assumed_gamma 1.0 ambient_light rgb 0.15 }
+global_settings { max_trace_level 6 adc_bailout 0.0001 assumed_gamma 1.0 ambient_light rgb 0.15 }
 background { rgb <0.35, 0.55, 0.9> }
 camera {
   perspective

@@ -37,22 +37,25 @@ impl Sphere {
         let f = ray.o - self.center;
         let a = ray.d.length_squared();
         let b = -f.dot(ray.d);
+        let r2 = self.radius * self.radius;
         // Δ/4a computed as r² − |f + (b/a)·d|², which keeps its precision for distant spheres.
-        let l = f + ray.d * (b / a);
-        let disc = self.radius * self.radius - l.length_squared();
+        let inv_a = 1.0 / a;
+        let l = f + ray.d * (b * inv_a);
+        let disc = r2 - l.length_squared();
         if disc < 0.0 {
             return None;
         }
+        let f2 = f.length_squared();
         let q = b + (a * disc).sqrt().copysign(b);
-        let (mut t0, mut t1) = (q / a, if q != 0.0 { f.length_squared() - self.radius * self.radius } else { 0.0 } / q);
-        if q == 0.0 {
-            t0 = 0.0;
-            t1 = 0.0;
-        }
+        let (mut t0, mut t1) = if q == 0.0 { (0.0, 0.0) } else { (q * inv_a, (f2 - r2) / q) };
         if t0 > t1 {
             std::mem::swap(&mut t0, &mut t1);
         }
-        let eps = gamma(8) * (f.length() + self.radius) / a.sqrt();
+        // Both roots behind the origin or past t_max: no need for the error bound.
+        if t1 <= 0.0 || t0 >= ray.t_max {
+            return None;
+        }
+        let eps = gamma(8) * (f2.sqrt() + self.radius) * inv_a.sqrt();
         if t0 > eps && t0 < ray.t_max {
             Some(t0)
         } else if t1 > eps && t1 < ray.t_max {
