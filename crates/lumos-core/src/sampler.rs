@@ -4,6 +4,13 @@
 //! Pixel positions are stratified (jittered) over a ⌈√spp⌉-wide grid whose cells are visited in
 //! a per-pixel random permutation; every other dimension is an independent uniform number.
 
+/// `x` clamped below 1 (a jittered cell coordinate that rounded up to 1), as one comparison.
+#[inline(always)]
+fn below_one(x: f32) -> f32 {
+    const LAST: f32 = 1.0 - f32::EPSILON / 2.0;
+    if x < LAST { x } else { LAST }
+}
+
 /// A counter-based random stream for one (pixel, sample) pair.
 #[derive(Clone, Debug)]
 pub struct Sampler {
@@ -90,7 +97,7 @@ impl PixelSampler {
         let [jx, jy] = sampler.next_2d();
         let fx = ((cell % self.nx) as f32 + jx) / self.nx as f32;
         let fy = ((cell / self.nx) as f32 + jy) / self.ny as f32;
-        (sampler, [fx.min(1.0 - f32::EPSILON / 2.0), fy.min(1.0 - f32::EPSILON / 2.0)])
+        (sampler, [below_one(fx), below_one(fy)])
     }
 
     /// Samples per pixel.
@@ -138,7 +145,7 @@ impl Strata {
         let [jx, jy] = sampler.next_2d();
         let fx = ((cell % self.nx) as f32 + jx) / self.nx as f32;
         let fy = ((cell / self.nx) as f32 + jy) / self.ny as f32;
-        [fx.min(1.0 - f32::EPSILON / 2.0), fy.min(1.0 - f32::EPSILON / 2.0)]
+        [below_one(fx), below_one(fy)]
     }
 }
 

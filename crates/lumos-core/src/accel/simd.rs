@@ -90,8 +90,22 @@ impl BoxRay {
     /// Prepares origin `o` and direction `d`.
     #[inline]
     pub fn new(o: [f32; 3], d: [f32; 3]) -> BoxRay {
-        let inv_d = [1.0 / d[0], 1.0 / d[1], 1.0 / d[2]];
+        let inv_d = reciprocal3(d);
         BoxRay { o, inv_d, negative: inv_d.map(f32::is_sign_negative) }
+    }
+}
+
+/// `[1/d₀, 1/d₁, 1/d₂]`: one `divps` where SSE2 is available, three divisions elsewhere (IEEE
+/// division is exact per lane, so both give the same bits).
+#[inline(always)]
+fn reciprocal3(d: [f32; 3]) -> [f32; 3] {
+    #[cfg(all(target_arch = "x86_64", target_feature = "sse2"))]
+    {
+        sse::reciprocal3(d)
+    }
+    #[cfg(not(all(target_arch = "x86_64", target_feature = "sse2")))]
+    {
+        [1.0 / d[0], 1.0 / d[1], 1.0 / d[2]]
     }
 }
 
@@ -144,6 +158,18 @@ mod sse {
     fn load(v: &[f32; 4]) -> __m128 {
         // SAFETY: the module is compiled only where SSE2 is enabled.
         unsafe { _mm_set_ps(v[3], v[2], v[1], v[0]) }
+    }
+
+    /// Lane-wise reciprocal of three values (the fourth lane divides 1 by 1).
+    #[inline(always)]
+    pub(super) fn reciprocal3(d: [f32; 3]) -> [f32; 3] {
+        // SAFETY: the module is compiled only where SSE2 is enabled; the transmute is between
+        // types of the same size for which every bit pattern is valid.
+        unsafe {
+            let r = _mm_div_ps(_mm_set1_ps(1.0), _mm_set_ps(1.0, d[2], d[1], d[0]));
+            let r: [f32; 4] = std::mem::transmute::<__m128, [f32; 4]>(r);
+            [r[0], r[1], r[2]]
+        }
     }
 
     /// SSE2 slab test of four boxes.
@@ -212,6 +238,7 @@ mod tests {
                 _ => u() * 2.0 - 1.0,
             });
             let ray = BoxRay::new(o, d);
+            assert_eq!(ray.inv_d.map(f32::to_bits), d.map(|x| (1.0 / x).to_bits()), "reciprocals, case {i}");
             let t_max = if i % 3 == 0 { f32::INFINITY } else { u() * 5.0 };
             let (m, e) = hit4(&boxes, &ray, t_max);
             let (ms, es) = hit4_scalar(&boxes, &ray, t_max);

@@ -43,9 +43,16 @@ struct Lobes {
 }
 
 impl Phong {
-    fn lobes(&self, uv: [f32; 2]) -> Lobes {
+    /// True when only the diffuse lobe can scatter (the `diffuse` material): ks, kr and kt are
+    /// constant black.
+    #[inline]
+    fn is_lambertian(&self) -> bool {
         let black = |t: &crate::texture::Texture| matches!(t, crate::texture::Texture::Constant(c) if c.is_black());
-        if black(&self.ks) && black(&self.kr) && black(&self.kt) {
+        black(&self.ks) && black(&self.kr) && black(&self.kt)
+    }
+
+    fn lobes(&self, uv: [f32; 2]) -> Lobes {
+        if self.is_lambertian() {
             // Lambertian: the common case, without three texture lookups.
             let on = !self.kd.is_black();
             return Lobes { diffuse: if on { 1.0 } else { 0.0 }, specular: 0.0, mirror: 0.0, transmit: 0.0 };
@@ -99,6 +106,28 @@ impl Material {
         }
     }
 
+    /// [`Material::eval`] and [`Material::pdf`] together (one lobe choice, one texture lookup).
+    pub fn eval_pdf(&self, uv: [f32; 2], wo: Vec3, wi: Vec3) -> (Color, f32) {
+        match &self.bsdf {
+            Bsdf::Phong(p) if p.is_lambertian() => {
+                if wi.z <= 0.0 || wo.z <= 0.0 {
+                    return (Color::BLACK, 0.0);
+                }
+                let kd = p.kd.eval(uv);
+                if kd.is_black() {
+                    return (Color::BLACK, 0.0);
+                }
+                (kd * (INV_PI * wi.z), cosine_hemisphere_pdf(wi))
+            }
+            Bsdf::Phong(p) => {
+                let f = p.eval_sum(uv, wo, wi);
+                let pdf = if wi.z > 0.0 && wo.z > 0.0 { p.mixture_pdf(&p.lobes(uv), wo, wi) } else { 0.0 };
+                (f, pdf)
+            }
+            _ => (Color::BLACK, 0.0),
+        }
+    }
+
     /// Pdf per solid angle with which [`Material::sample`] returns `wi` through a non-delta lobe.
     pub fn pdf(&self, uv: [f32; 2], wo: Vec3, wi: Vec3) -> f32 {
         match &self.bsdf {
@@ -114,6 +143,13 @@ impl Material {
             return None;
         }
         match &self.bsdf {
+            Bsdf::Phong(p) if p.is_lambertian() => {
+                // f·cos θ / pdf = (kd/π·cos θ) / (cos θ/π) = kd.
+                let kd = p.kd.eval(uv);
+                let wi = square_to_cosine_hemisphere(u);
+                let pdf = cosine_hemisphere_pdf(wi);
+                (pdf > 0.0 && !kd.is_black()).then_some(BsdfSample { wi, weight: kd, pdf, delta: false })
+            }
             Bsdf::Phong(p) => {
                 let lobes = p.lobes(uv);
                 let mut x = u_lobe;

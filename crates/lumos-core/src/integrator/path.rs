@@ -180,7 +180,7 @@ fn sample_light(scene: &Scene, sp: &ShadingPoint, u_light: f32, u_select: f32, u
         }
     };
     let wi_local = sp.frame.to_local(wi);
-    let f = sp.material.eval(g.uv, sp.wo, wi_local);
+    let (f, bsdf_pdf) = sp.material.eval_pdf(g.uv, sp.wo, wi_local);
     if f.is_black() || !wi.is_finite() {
         return Color::BLACK;
     }
@@ -188,6 +188,6 @@ fn sample_light(scene: &Scene, sp: &ShadingPoint, u_light: f32, u_select: f32, u
     if scene.occluded(&shadow_ray(g, wi, target)) {
         return Color::BLACK;
     }
-    let w = pdf.map_or(1.0, |p| power_heuristic(p, sp.material.pdf(g.uv, sp.wo, wi_local)));
+    let w = pdf.map_or(1.0, |p| power_heuristic(p, bsdf_pdf));
     f * li * w
 }

@@ -59,71 +59,71 @@ impl Integrator for Whitted {
 }
 
 impl Whitted {
-    /// Radiance along `ray` split into the five terms of `out` (which also counts the rays);
-    /// `weight` is the branch's factor on the pixel.
+    /// Adds `weight` × the radiance along `ray` to the terms of `out` (which also counts the
+    /// rays): what the camera ray's own hit gives to the first four terms, everything found by
+    /// secondary rays (depth > 0) to `indirect`.
     fn trace(&self, ray: &Ray, scene: &Scene, sampler: &mut Sampler, depth: u32, weight: Color, out: &mut RadianceSample) {
         out.rays += 1;
-        let terms = &mut out.terms;
         let Some(hit) = scene.intersect(ray) else {
-            terms[0] += scene.escaped(ray.d);
+            out.terms[if depth == 0 { 0 } else { 4 }] += weight * scene.escaped(ray.d);
             return;
         };
         let material = scene.material(&hit);
         let g = &hit.geometry;
         let sp = ShadingPoint::new(ray, g, material);
-        terms[0] += material.emitted(g.uv, g.ng, sp.wo_world);
-        terms[1] += material.ambient(g.uv) * scene.ambient;
+        let emission = material.emitted(g.uv, g.ng, sp.wo_world);
+        let ambient = material.ambient(g.uv) * scene.ambient;
         let direct = direct_lighting(scene, &sp, sampler, self.light_samples, true, &mut out.rays);
-        terms[2] += direct.diffuse;
-        terms[3] += direct.specular;
+        if depth == 0 {
+            out.terms[0] += emission;
+            out.terms[1] += ambient;
+            out.terms[2] += direct.diffuse;
+            out.terms[3] += direct.specular;
+        } else {
+            out.terms[4] += weight * (emission + ambient + direct.diffuse + direct.specular);
+        }
         if depth >= self.max_depth {
             return;
         }
         let n = sp.frame.n;
         let reflected = sp.wo_world.reflect(n);
-        let mut secondary = Color::BLACK;
-        let mut branch = |dir: Vec3, factor: Color, sampler: &mut Sampler, rays: &mut u64| {
+        let branch = |dir: Vec3, factor: Color, sampler: &mut Sampler, out: &mut RadianceSample| {
             let w = weight * factor;
             if w.max_channel() < MIN_WEIGHT || !dir.is_finite() {
                 return;
             }
             let next = Ray::new(offset_ray_origin(g.p, g.p_error, g.ng, dir), dir);
-            let mut sub = RadianceSample::default();
-            self.trace(&next, scene, sampler, depth + 1, w, &mut sub);
-            *rays += sub.rays;
-            secondary += sub.terms.iter().fold(Color::BLACK, |a, t| a + *t) * factor;
+            self.trace(&next, scene, sampler, depth + 1, w, out);
         };
-        let rays = &mut out.rays;
         match &material.bsdf {
             Bsdf::Phong(p) => {
                 let kr = p.kr.eval(g.uv);
                 let kt = p.kt.eval(g.uv);
                 if !kr.is_black() {
-                    branch(reflected, kr, sampler, rays);
+                    branch(reflected, kr, sampler, out);
                 }
                 if !kt.is_black() {
                     match refraction(&hit, &sp, p.ior) {
-                        Some((dir, _)) => branch(dir, kt, sampler, rays),
-                        None => branch(reflected, kt, sampler, rays),
+                        Some((dir, _)) => branch(dir, kt, sampler, out),
+                        None => branch(reflected, kt, sampler, out),
                     }
                 }
             }
-            Bsdf::Mirror { reflectance } => branch(reflected, reflectance.eval(g.uv), sampler, rays),
+            Bsdf::Mirror { reflectance } => branch(reflected, reflectance.eval(g.uv), sampler, out),
             Bsdf::Dielectric { ior, tint } => {
                 let cos_o = sp.wo_world.dot(n).max(0.0);
                 let entering = sp.wo_world.dot(g.ng) > 0.0;
                 let eta = if entering { *ior } else { 1.0 / *ior };
                 let f = fresnel_dielectric(cos_o, eta);
-                branch(reflected, Color::grey(f), sampler, rays);
+                branch(reflected, Color::grey(f), sampler, out);
                 if f < 1.0 {
                     if let Some((dir, radiance_scale)) = refraction(&hit, &sp, *ior) {
-                        branch(dir, tint.eval(g.uv) * ((1.0 - f) * radiance_scale), sampler, rays);
+                        branch(dir, tint.eval(g.uv) * ((1.0 - f) * radiance_scale), sampler, out);
                     }
                 }
             }
             Bsdf::Black => {}
         }
-        out.terms[4] += secondary;
     }
 }
 
