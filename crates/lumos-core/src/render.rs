@@ -94,6 +94,8 @@ pub fn render(scene: &Scene, integrator: &dyn Integrator, settings: &RenderSetti
     let film_ref = &film;
     let rendered: Vec<Option<crate::film::Tile>> = tiles
         .par_iter()
+        // One tile per task, so that no thread waits at the end for another's long run of tiles.
+        .with_max_len(1)
         .map(|&(x0, y0)| {
             if cancel.load(Ordering::Relaxed) {
                 return None;
