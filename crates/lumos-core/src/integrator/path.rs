@@ -146,7 +146,7 @@ fn environment_pdf(scene: &Scene, d: Vec3) -> f32 {
 /// f·cos θ·L / pdf, or 0 when the light is hidden.
 fn sample_light(scene: &Scene, sp: &ShadingPoint, u_light: f32, u_select: f32, u_point: [f32; 2], rays: &mut u64) -> Color {
     let Some(selection) = &scene.light_selection else { return Color::BLACK };
-    let (index, p_select, _) = selection.sample(u_light);
+    let (index, p_select) = selection.sample_discrete(u_light);
     let g = sp.geometry;
     // (direction, radiance × π-or-1 / pdf, pdf for MIS or None for a delta light, shadow ray end)
     let light_point;

@@ -52,10 +52,7 @@ impl AreaLight {
     /// Samples a point of the light as seen from `reference`; `None` when the sample carries no light.
     pub fn sample(&self, reference: Vec3, u_select: f32, u: [f32; 2], shapes: &[Shape], meshes: &[Mesh]) -> Option<AreaLightSample> {
         let (index, prob) = match &self.by_area {
-            Some(d) => {
-                let (i, p, _) = d.sample(u_select);
-                (i, p)
-            }
+            Some(d) => d.sample_discrete(u_select),
             None => (0, 1.0),
         };
         let shape = &shapes[self.primitives[index] as usize];

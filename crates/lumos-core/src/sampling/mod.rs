@@ -108,6 +108,15 @@ impl Distribution1d {
         let remapped = if w > 0.0 { ((target - lo) / w).clamp(0.0, 1.0 - f32::EPSILON / 2.0) } else { 0.0 };
         (i, w / self.total, remapped)
     }
+    /// An index chosen with probability ∝ weight, and that probability: [`Distribution1d::sample`]
+    /// without the remapped number (no division).
+    #[inline]
+    pub fn sample_discrete(&self, u: f32) -> (usize, f32) {
+        let target = u * self.total;
+        let i = self.cdf.partition_point(|&c| c <= target).min(self.cdf.len() - 1);
+        let lo = if i == 0 { 0.0 } else { self.cdf[i - 1] };
+        (i, (self.cdf[i] - lo) / self.total)
+    }
     /// Probability of item `i`.
     pub fn probability(&self, i: usize) -> f32 {
         let lo = if i == 0 { 0.0 } else { self.cdf[i - 1] };
