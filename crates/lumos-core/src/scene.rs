@@ -147,6 +147,7 @@ pub struct Intersection {
 
 impl Scene {
     /// The closest hit along `ray` within (0, t_max).
+    #[inline]
     pub fn intersect(&self, ray: &Ray) -> Option<Intersection> {
         let mut r = *ray;
         let mut best: Option<(u32, [f32; 2])> = None;
@@ -166,6 +167,7 @@ impl Scene {
     }
 
     /// True when something blocks `ray` within (0, t_max).
+    #[inline]
     pub fn occluded(&self, ray: &Ray) -> bool {
         let mut r = *ray;
         self.bvh.traverse(&mut r, true, |p, r| self.shapes[p as usize].intersect(r, &self.meshes).is_some())

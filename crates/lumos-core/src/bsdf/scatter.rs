@@ -138,6 +138,7 @@ impl Material {
 
     /// Samples an incident direction for outgoing `wo`; `entering` tells a dielectric whether
     /// `wo` is outside (the true normal's side). `u_lobe` picks the lobe, `u` the direction.
+    #[inline]
     pub fn sample(&self, uv: [f32; 2], wo: Vec3, entering: bool, u_lobe: f32, u: [f32; 2]) -> Option<BsdfSample> {
         if wo.z <= 0.0 {
             return None;

@@ -94,6 +94,7 @@ impl Shape {
 
     /// Surface geometry of a hit found by [`Shape::intersect`]; spheres skip their texture
     /// coordinates unless `with_uv`.
+    #[inline]
     pub fn geometry(&self, ray: &Ray, t: f32, params: [f32; 2], meshes: &[Mesh], with_uv: bool) -> SurfaceGeometry {
         match self {
             Shape::Sphere(s) => s.geometry(ray, t, with_uv),
@@ -104,6 +105,7 @@ impl Shape {
     }
 
     /// A point sampled uniformly by area.
+    #[inline]
     pub fn sample_area(&self, u: [f32; 2], meshes: &[Mesh]) -> AreaSample {
         match self {
             Shape::Sphere(s) => s.sample_area(u),

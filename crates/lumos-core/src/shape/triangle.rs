@@ -93,7 +93,7 @@ impl Mesh {
 }
 
 /// Watertight ray/triangle test; `None` on a miss or a degenerate triangle.
-#[inline]
+#[inline(always)]
 pub fn intersect_triangle([p0, p1, p2]: [Vec3; 3], ray: &Ray) -> Option<TriangleHit> {
     // Translate to the ray origin, permute so the ray's largest axis is z, then shear to +z.
     let (mut p0t, mut p1t, mut p2t) = (p0 - ray.o, p1 - ray.o, p2 - ray.o);
