@@ -132,6 +132,17 @@ pub struct Scene {
 /// Marks a primitive that is not part of an area light.
 pub const NO_LIGHT: u32 = u32::MAX;
 
+/// The closest primitive hit by a ray, before its surface geometry is computed.
+#[derive(Clone, Copy, Debug)]
+pub struct Hit {
+    /// Ray parameter.
+    pub t: f32,
+    /// Primitive index.
+    pub primitive: u32,
+    /// The two shape parameters of the hit (barycentrics b1, b2 for triangles).
+    pub params: [f32; 2],
+}
+
 /// The closest surface hit by a ray.
 #[derive(Clone, Copy, Debug)]
 pub struct Intersection {
@@ -146,9 +157,10 @@ pub struct Intersection {
 }
 
 impl Scene {
-    /// The closest hit along `ray` within (0, t_max).
+    /// The closest hit along `ray` within (0, t_max), without its surface geometry: the cheap
+    /// part of [`Scene::intersect`] (what a ray-casting benchmark or a visibility query needs).
     #[inline]
-    pub fn intersect(&self, ray: &Ray) -> Option<Intersection> {
+    pub fn hit(&self, ray: &Ray) -> Option<Hit> {
         let mut r = *ray;
         let mut best: Option<(u32, [f32; 2])> = None;
         self.bvh.traverse(&mut r, false, |p, r| match self.shapes[p as usize].intersect(r, &self.meshes) {
@@ -159,8 +171,13 @@ impl Scene {
             }
             None => false,
         });
-        let (p, params) = best?;
-        let t = r.t_max;
+        best.map(|(primitive, params)| Hit { t: r.t_max, primitive, params })
+    }
+
+    /// The closest hit along `ray` within (0, t_max), with its surface geometry.
+    #[inline]
+    pub fn intersect(&self, ray: &Ray) -> Option<Intersection> {
+        let Hit { t, primitive: p, params } = self.hit(ray)?;
         let material = self.primitive_material[p as usize];
         let geometry = self.shapes[p as usize].geometry(ray, t, params, &self.meshes, self.material_uses_uv[material as usize]);
         Some(Intersection { t, geometry, primitive: p, material })
