@@ -214,6 +214,11 @@ impl Scene {
         self.bvh.bounds()
     }
 
+    /// Bytes of the BVH (nodes and primitive indices).
+    pub fn bvh_memory_bytes(&self) -> usize {
+        self.bvh.memory_bytes()
+    }
+
     /// Number of BVH nodes.
     pub fn bvh_node_count(&self) -> usize {
         self.bvh.node_count()

@@ -1,0 +1,96 @@
+#!/usr/bin/env python3
+"""Ray casting side by side: the lumos BVH and Embree 3 on the same mesh and the same rays (issue #5).
+
+Writes a ~1M-triangle bumpy sphere and 4M incoherent + 4M coherent rays once (`lumos-raycast
+gen`, files in --data, default /tmp/lumos-raycast), then on --threads threads:
+  - lumos: `lumos-raycast trace` (scene build = BVH build; closest hit without surface geometry),
+  - Embree 3.13 (Debian's libembree-dev) through its C API: bench/embree_raycast.cpp, with
+    rtcIntersect1 and with rtcIntersect8/16 packets,
+and compares every ray's hit with the fastest Embree run's: same triangle, or t within 1e-4
+relative. Prints a Markdown section (build time, Mrays/s, ratios, agreement, memory per
+triangle); bench/run.py includes it in docs/benchmarks.md.
+
+Run from the repository root: python3 bench/raycast.py   (needs g++ and libembree-dev;
+builds the release lumos-raycast itself).
+"""
+import argparse, json, os, shutil, statistics, struct, subprocess, sys
+
+ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
+RAYCAST = os.path.join(ROOT, "target", "release", "lumos-raycast")
+
+
+def run_json(cmd):
+    out = subprocess.run(cmd, check=True, capture_output=True, text=True).stdout
+    return json.loads(out.strip().splitlines()[-1])
+
+
+def read_hits(path):
+    with open(path, "rb") as f:
+        data = f.read()
+    return list(struct.iter_unpack("<fI", data))
+
+
+def agreement(a, b):
+    """Fraction of rays on which two hit lists agree: both miss, the same triangle, or t within 1e-4 relative."""
+    same = 0
+    for (ta, pa), (tb, pb) in zip(a, b):
+        if pa == pb or (pa != 0xFFFFFFFF and pb != 0xFFFFFFFF and abs(ta - tb) <= 1e-4 * max(abs(ta), abs(tb))):
+            same += 1
+    return same / len(a)
+
+
+def section(threads, data, repeat):
+    """The Markdown section, or an explanation of what is missing."""
+    if not (shutil.which("g++") and os.path.exists("/usr/include/embree3/rtcore.h")):
+        return "## Ray casting vs Embree (issue #5)\n\nEmbree is not installed (`apt-get install libembree-dev`); no figure.\n"
+    subprocess.run(["cargo", "build", "--release", "--quiet", "-p", "lumos-bench"], cwd=ROOT, check=True)
+    embree = os.path.join(data, "embree_raycast")
+    subprocess.run(["g++", "-O2", "-std=c++17", os.path.join(ROOT, "bench", "embree_raycast.cpp"), "-o", embree, "-lembree3", "-lpthread"], check=True)
+    if not os.path.exists(os.path.join(data, "coherent.rays")):
+        run_json([RAYCAST, "gen", data])
+    rows, agree = [], []
+    for kind in ("incoherent", "coherent"):
+        rays = os.path.join(data, kind + ".rays")
+        sides = [("lumos (4-wide BVH, SSE2)", lambda out: [RAYCAST, "trace", data, rays, out, str(threads)])]
+        for p in (1, 8, 16):
+            name = "Embree 3 rtcIntersect%d" % p
+            sides.append((name, lambda out, p=p: [embree, data, rays, out, str(threads), str(p)]))
+        results = {}
+        for name, cmd in sides:
+            out = os.path.join(data, "%s.%d.hits" % (kind, len(results)))
+            runs = [run_json(cmd(out)) for _ in range(repeat)]
+            results[name] = (statistics.median(r["build_s"] for r in runs), statistics.median(r["mrays_per_s"] for r in runs), runs[-1], out)
+        best_embree = max((n for n in results if n.startswith("Embree")), key=lambda n: results[n][1])
+        lumos = results["lumos (4-wide BVH, SSE2)"]
+        a = agreement(read_hits(lumos[3]), read_hits(results[best_embree][3]))
+        agree.append((kind, best_embree, a))
+        for name, (build, mrays, last, _) in results.items():
+            rows.append((kind, name, build, mrays, mrays / results[best_embree][1], lumos[0] / build if name != "lumos (4-wide BVH, SSE2)" else None))
+        mem = lumos[2]
+    tris = mem["triangles"]
+    s = ["## Ray casting vs Embree (issue #5)\n",
+         "Rerun with `python3 bench/raycast.py` (also part of `python3 bench/run.py`). A bumpy UV sphere of %s triangles; 4M incoherent rays (origins uniform in [−1.5, 1.5]³, uniform directions) and 4M coherent pinhole-camera rays in 4×4-pixel tiles; the same ray files for every side; closest hit, %d threads, median of %d runs. lumos traces with `Scene::hit` (no surface geometry), Embree with `rtcIntersect1` or packets of 8/16 (`RTCRayHit8/16`); both build with their defaults.\n" % (format(tris, ","), threads, repeat),
+         "| rays | tracer | build (s) | M rays/s | vs fastest Embree | lumos build / this build |",
+         "|---|---|---:|---:|---:|---:|"]
+    for kind, name, build, mrays, ratio, build_ratio in rows:
+        s.append("| %s | %s | %.3f | %.2f | %.2f× | %s |" % (kind, name, build, mrays, ratio, "%.2f×" % build_ratio if build_ratio else "–"))
+    s.append("")
+    for kind, name, a in agree:
+        s.append("Hit agreement of lumos with %s, %s rays: %.4f%% (same triangle, or t within 1e-4 relative; target ≥ 99.99%%)." % (name, kind, 100 * a))
+    s.append("\nlumos memory: BVH nodes and leaf indices %.1f bytes/triangle, indexed mesh %.1f bytes/triangle (%.1f in all; the per-primitive shape and material tables come on top)." % (mem["bvh_bytes"] / tris, mem["mesh_bytes"] / tris, (mem["bvh_bytes"] + mem["mesh_bytes"]) / tris))
+    s.append("Targets of issue #5 against the faster Embree: throughput ≥ 0.8× on both ray sets, build time ≤ 1.5×.\n")
+    return "\n".join(s)
+
+
+def main():
+    ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
+    ap.add_argument("--threads", type=int, default=2)
+    ap.add_argument("--repeat", type=int, default=3)
+    ap.add_argument("--data", default="/tmp/lumos-raycast")
+    a = ap.parse_args()
+    os.makedirs(a.data, exist_ok=True)
+    print(section(a.threads, a.data, a.repeat))
+
+
+if __name__ == "__main__":
+    sys.exit(main())
