@@ -6,8 +6,9 @@
 //!   - `DIR/incoherent.rays`: RAYS rays (default 4M) with origins uniform in [−1.5, 1.5]³ and
 //!     directions uniform on the sphere;
 //!   - `DIR/coherent.rays`: pinhole camera rays of a √RAYS² image, in 4×4-pixel tiles (so 8 or 16
-//!     consecutive rays form a coherent packet);
-//!   a ray file is "LRAY", u32 count, then per ray f32 ox oy oz dx dy dz (t in (0, ∞)).
+//!     consecutive rays form a coherent packet).
+//!
+//! A ray file is "LRAY", u32 count, then per ray f32 ox oy oz dx dy dz (t in (0, ∞)).
 //!
 //! `lumos-raycast trace DIR RAYS OUT THREADS` builds the lumos BVH over the mesh, traces the
 //! rays closest-hit on THREADS threads, writes per ray f32 t (∞ on a miss) and u32 triangle

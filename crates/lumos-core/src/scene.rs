@@ -11,7 +11,7 @@ use crate::color::Color;
 use crate::light::{AreaLight, Environment, Light};
 use crate::math::{Ray, Vec3, PI};
 use crate::sampling::Distribution1d;
-use crate::shape::{Mesh, Shape, SurfaceGeometry};
+use crate::shape::{intersect_triangle, Mesh, Shape, SurfaceGeometry};
 use std::sync::atomic::{AtomicUsize, Ordering};
 
 /// Number of BVH builds in this process (lets tests check that parameter edits don't rebuild).
@@ -86,6 +86,14 @@ impl SceneBuilder {
         let bounds: Vec<Aabb> = shapes.par_iter().map(|s| s.bounds(&meshes)).collect();
         let bvh = Bvh::build(&bounds);
         BVH_BUILD_COUNT.fetch_add(1, Ordering::Relaxed);
+        let leaves = bvh
+            .primitives()
+            .par_iter()
+            .map(|&p| match shapes[p as usize] {
+                Shape::Triangle { mesh, index } => LeafPrimitive { vertices: meshes[mesh as usize].vertices(index), primitive: p },
+                _ => LeafPrimitive { vertices: [Vec3::ZERO; 3], primitive: p | NOT_TRIANGLE },
+            })
+            .collect();
         let ambient = lights.iter().fold(Color::BLACK, |a, l| if let Light::Ambient(c) = l { a + *c } else { a });
         // Light selection for path tracing: in proportion to power, the background last.
         let scene_bounds = bvh.bounds();
@@ -95,7 +103,7 @@ impl SceneBuilder {
         powers.push(sky.average() * PI * PI * radius * radius);
         let light_selection = Distribution1d::new(&powers);
         let material_uses_uv = materials.iter().map(Material::uses_uv).collect();
-        Scene { meshes, shapes, primitive_material, primitive_light, material_uses_uv, materials, lights, camera, background, environment, ambient, light_selection, bvh }
+        Scene { meshes, shapes, primitive_material, primitive_light, material_uses_uv, materials, lights, camera, background, environment, ambient, light_selection, bvh, leaves }
     }
 }
 
@@ -127,6 +135,35 @@ pub struct Scene {
     /// last the background; `None` when nothing emits.
     pub light_selection: Option<Distribution1d>,
     bvh: Bvh,
+    /// The primitives in the BVH's leaf order, triangles with their vertices inline (one
+    /// contiguous read per triangle test instead of primitive → shape → mesh indices → vertices).
+    leaves: Vec<LeafPrimitive>,
+}
+
+/// A primitive as the BVH's leaves see it.
+#[derive(Clone, Copy, Debug)]
+struct LeafPrimitive {
+    /// A triangle's vertices (unused for other shapes).
+    vertices: [Vec3; 3],
+    /// Primitive index, with [`NOT_TRIANGLE`] set for the shapes tested through [`Shape`].
+    primitive: u32,
+}
+
+/// Marks a [`LeafPrimitive`] that is not a triangle.
+const NOT_TRIANGLE: u32 = 1 << 31;
+
+impl Scene {
+    /// Intersects the primitive at leaf position `k`: (primitive, t, shape parameters).
+    #[inline(always)]
+    fn intersect_leaf(&self, k: usize, ray: &Ray) -> Option<(u32, f32, [f32; 2])> {
+        let leaf = &self.leaves[k];
+        if leaf.primitive & NOT_TRIANGLE == 0 {
+            intersect_triangle(leaf.vertices, ray).map(|h| (leaf.primitive, h.t, [h.b1, h.b2]))
+        } else {
+            let p = leaf.primitive & !NOT_TRIANGLE;
+            self.shapes[p as usize].intersect(ray, &self.meshes).map(|(t, params)| (p, t, params))
+        }
+    }
 }
 
 /// Marks a primitive that is not part of an area light.
@@ -163,8 +200,8 @@ impl Scene {
     pub fn hit(&self, ray: &Ray) -> Option<Hit> {
         let mut r = *ray;
         let mut best: Option<(u32, [f32; 2])> = None;
-        self.bvh.traverse(&mut r, false, |p, r| match self.shapes[p as usize].intersect(r, &self.meshes) {
-            Some((t, params)) => {
+        self.bvh.traverse(&mut r, false, |k, r| match self.intersect_leaf(k, r) {
+            Some((p, t, params)) => {
                 r.t_max = t;
                 best = Some((p, params));
                 true
@@ -187,7 +224,7 @@ impl Scene {
     #[inline]
     pub fn occluded(&self, ray: &Ray) -> bool {
         let mut r = *ray;
-        self.bvh.traverse(&mut r, true, |p, r| self.shapes[p as usize].intersect(r, &self.meshes).is_some())
+        self.bvh.traverse(&mut r, true, |k, r| self.intersect_leaf(k, r).is_some())
     }
 
     /// Radiance arriving along a ray that escapes in direction `d`.
@@ -222,5 +259,57 @@ impl Scene {
     /// Number of BVH nodes.
     pub fn bvh_node_count(&self) -> usize {
         self.bvh.node_count()
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::bsdf::Bsdf;
+    use crate::camera::{CameraFrame, Projection};
+    use crate::math::vec3;
+    use crate::sampler::Sampler;
+    use crate::sampling::square_to_uniform_sphere;
+    use crate::shape::{Disc, Quad, Sphere};
+
+    /// The leaf-ordered primitive data (triangle vertices inline, other shapes through `shapes`)
+    /// gives the same closest hits and occlusion as testing every primitive.
+    #[test]
+    fn hits_through_the_leaves_equal_brute_force_on_mixed_primitives() {
+        let mut s = Sampler::new(11, 0, 0, 0, 1);
+        let mut b = SceneBuilder::new();
+        let m = b.add_material(Material { bsdf: Bsdf::Black, emission: None, two_sided: false });
+        let mut positions = Vec::new();
+        let mut indices = Vec::new();
+        for i in 0..300u32 {
+            let c = vec3(s.next_1d(), s.next_1d(), s.next_1d()) * 6.0 - Vec3::splat(3.0);
+            for _ in 0..3 {
+                positions.push(c + vec3(s.next_1d(), s.next_1d(), s.next_1d()) - Vec3::splat(0.5));
+            }
+            indices.push([3 * i, 3 * i + 1, 3 * i + 2]);
+        }
+        b.add_mesh(Mesh { positions, indices, ..Default::default() }, m);
+        for k in 0..20 {
+            let c = vec3(s.next_1d(), s.next_1d(), s.next_1d()) * 6.0 - Vec3::splat(3.0);
+            let shape = match k % 3 {
+                0 => Shape::Sphere(Sphere { center: c, radius: 0.3 }),
+                1 => Shape::Quad(Quad::new(c, vec3(0.5, 0.1, 0.0), vec3(0.0, 0.2, 0.6)).unwrap()),
+                _ => Shape::Disc(Disc::new(c, vec3(0.3, 1.0, 0.2), 0.4).unwrap()),
+            };
+            b.add_shape(shape, m);
+        }
+        let frame = CameraFrame::look_at(vec3(0.0, 0.0, 5.0), Vec3::ZERO, vec3(0.0, 1.0, 0.0)).unwrap();
+        let scene = b.build(Camera { frame, projection: Projection::Orthographic { half_width: 1.0, half_height: 1.0 } });
+        let mut hits = 0;
+        for _ in 0..3000 {
+            let o = vec3(s.next_1d(), s.next_1d(), s.next_1d()) * 8.0 - Vec3::splat(4.0);
+            let ray = Ray::new(o, square_to_uniform_sphere(s.next_2d()));
+            let brute = (0..scene.shapes.len()).filter_map(|p| scene.shapes[p].intersect(&ray, &scene.meshes).map(|h| (h.0, p as u32))).min_by(|a, b| a.0.total_cmp(&b.0));
+            let hit = scene.hit(&ray);
+            assert_eq!(hit.map(|h| (h.t, h.primitive)), brute);
+            assert_eq!(scene.occluded(&ray), brute.is_some());
+            hits += brute.is_some() as u32;
+        }
+        assert!(hits > 300, "the rays hit often enough to test ({hits})");
     }
 }

@@ -82,11 +82,12 @@ impl Bvh {
     }
 
     /// Visits the primitives in the leaves whose boxes the ray enters, nearer boxes first.
-    /// `test(prim, ray)` intersects one primitive, shortening `ray.t_max` on a hit and returning
+    /// `test(k, ray)` intersects the primitive at position `k` of [`Bvh::primitives`] (the leaf
+    /// order, so that per-primitive data stored in that order is read contiguously), shortening `ray.t_max` on a hit and returning
     /// true; with `any_hit` the traversal stops at the first hit (shadow rays). Returns whether
     /// anything was hit. A subtree whose entry distance a closer hit has passed is skipped.
     #[inline]
-    pub fn traverse(&self, ray: &mut Ray, any_hit: bool, mut test: impl FnMut(u32, &mut Ray) -> bool) -> bool {
+    pub fn traverse(&self, ray: &mut Ray, any_hit: bool, mut test: impl FnMut(usize, &mut Ray) -> bool) -> bool {
         if self.root == EMPTY {
             return false;
         }
@@ -120,8 +121,8 @@ impl Bvh {
             } else {
                 let first = ((current & !LEAF) >> 3) as usize;
                 let count = (current & 7) as usize;
-                for &prim in &self.primitives[first..first + count] {
-                    if test(prim, ray) {
+                for k in first..first + count {
+                    if test(k, ray) {
                         hit = true;
                         if any_hit {
                             return true;
@@ -211,17 +212,18 @@ mod tests {
                 let brute = tris.iter().enumerate().filter_map(|(i, t)| intersect_triangle(*t, &Ray::new(o, d)).map(|h| (h.t, i))).min_by(|a, b| a.0.total_cmp(&b.0));
                 let mut ray = Ray::new(o, d);
                 let mut found = None;
-                bvh.traverse(&mut ray, false, |p, r| match intersect_triangle(tris[p as usize], r) {
+                let order = bvh.primitives();
+                bvh.traverse(&mut ray, false, |k, r| match intersect_triangle(tris[order[k] as usize], r) {
                     Some(h) => {
                         r.t_max = h.t;
-                        found = Some((h.t, p as usize));
+                        found = Some((h.t, order[k] as usize));
                         true
                     }
                     None => false,
                 });
                 assert_eq!(found.map(|f| f.0), brute.map(|b| b.0), "n={n}");
                 let mut shadow = Ray::new(o, d);
-                assert_eq!(bvh.traverse(&mut shadow, true, |p, r| intersect_triangle(tris[p as usize], r).is_some()), brute.is_some());
+                assert_eq!(bvh.traverse(&mut shadow, true, |k, r| intersect_triangle(tris[order[k] as usize], r).is_some()), brute.is_some());
             }
         }
     }

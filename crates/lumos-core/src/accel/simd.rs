@@ -217,6 +217,7 @@ mod tests {
         let mut entered = 0;
         for i in 0..200_000 {
             let mut boxes: Boxes4 = [[0.0; 4]; 6];
+            #[allow(clippy::needless_range_loop)]
             for lane in 0..4 {
                 for a in 0..3 {
                     let (x, y) = ((u() * 4.0 - 2.0).round() * 0.5, (u() * 4.0 - 2.0).round() * 0.5);
