@@ -1,6 +1,6 @@
 //! Axis-aligned bounding boxes and the robust slab test (PBR book 3rd ed. §3.9.2).
 
-use crate::math::{gamma, Vec3};
+use crate::math::{gamma, vec3, Vec3};
 
 /// An axis-aligned box; the empty box has min = +∞, max = −∞.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -27,12 +27,25 @@ impl Aabb {
     /// Union with a point.
     #[inline]
     pub fn grow(self, p: Vec3) -> Aabb {
-        Aabb { min: self.min.min(p), max: self.max.max(p) }
+        self.union(Aabb { min: p, max: p })
     }
-    /// Union with a box.
+    /// Union with a box. Boxes hold no NaN, so plain comparisons (single `minss`/`maxss`) do
+    /// what `f32::min`/`max` would, without their NaN handling.
     #[inline]
     pub fn union(self, o: Aabb) -> Aabb {
-        Aabb { min: self.min.min(o.min), max: self.max.max(o.max) }
+        #[inline(always)]
+        fn lo(a: f32, b: f32) -> f32 {
+            if a < b { a } else { b }
+        }
+        #[inline(always)]
+        fn hi(a: f32, b: f32) -> f32 {
+            if a > b { a } else { b }
+        }
+        let (a, b) = (self.min, o.min);
+        let min = vec3(lo(a.x, b.x), lo(a.y, b.y), lo(a.z, b.z));
+        let (a, b) = (self.max, o.max);
+        let max = vec3(hi(a.x, b.x), hi(a.y, b.y), hi(a.z, b.z));
+        Aabb { min, max }
     }
     /// Centre.
     #[inline]

@@ -34,27 +34,34 @@ impl BuildNode {
     }
 }
 
-/// Primitive bounds and their centroids.
-pub(super) struct BuildInput<'a> {
-    pub bounds: &'a [Aabb],
-    pub centroids: &'a [Vec3],
+/// A primitive as the build sees it. The records are partitioned in place, so every pass
+/// over a node's primitives reads one contiguous run (no gathers through an index array).
+#[derive(Clone, Copy, Debug)]
+pub(super) struct BuildPrimitive {
+    pub bounds: Aabb,
+    pub centroid: Vec3,
+    pub index: u32,
+}
+
+impl BuildPrimitive {
+    pub(super) fn new(index: u32, bounds: Aabb) -> BuildPrimitive {
+        BuildPrimitive { bounds, centroid: bounds.centroid(), index }
+    }
 }
 
 /// Builds the subtree over `prims`, which start at position `first` of the leaf order, at
 /// `depth` below the root.
-pub(super) fn build_recursive(input: &BuildInput, prims: &mut [u32], first: usize, depth: usize) -> BuildNode {
-    let bounds = prims.iter().fold(Aabb::EMPTY, |b, &p| b.union(input.bounds[p as usize]));
+pub(super) fn build_recursive(prims: &mut [BuildPrimitive], first: usize, depth: usize) -> BuildNode {
+    let (bounds, centroid_bounds) = prims.iter().fold((Aabb::EMPTY, Aabb::EMPTY), |(b, c), p| (b.union(p.bounds), c.grow(p.centroid)));
     let n = prims.len();
     if n == 1 {
         return BuildNode::Leaf { bounds, first, count: 1 };
     }
-    let centroid_bounds = prims.iter().fold(Aabb::EMPTY, |b, &p| b.grow(input.centroids[p as usize]));
     // Past MAX_SAH_DEPTH, median splits bound the depth (and so the traversal stack).
-    let split = if depth < MAX_SAH_DEPTH { find_split(input, prims, &bounds, &centroid_bounds) } else { None };
+    let split = if depth < MAX_SAH_DEPTH { find_split(prims, &bounds, &centroid_bounds) } else { None };
     let mid = match split {
-        Some((axis, bin, cost)) if n > MAX_LEAF || cost < n as f32 => {
-            let (lo, extent) = (centroid_bounds.min[axis], centroid_bounds.diagonal()[axis]);
-            let mid = partition(prims, |p| bin_index(input.centroids[p as usize][axis], lo, extent) <= bin);
+        Some((axis, binning, bin, cost)) if n > MAX_LEAF || cost < n as f32 => {
+            let mid = partition(prims, |p| binning.bin(p.centroid[axis]) <= bin);
             if mid == 0 || mid == n { n / 2 } else { mid }
         }
         _ if n <= MAX_LEAF => return BuildNode::Leaf { bounds, first, count: n },
@@ -63,38 +70,56 @@ pub(super) fn build_recursive(input: &BuildInput, prims: &mut [u32], first: usiz
     };
     let (left, right) = prims.split_at_mut(mid);
     let (a, b) = if n > PARALLEL_THRESHOLD {
-        rayon::join(|| build_recursive(input, left, first, depth + 1), || build_recursive(input, right, first + mid, depth + 1))
+        rayon::join(|| build_recursive(left, first, depth + 1), || build_recursive(right, first + mid, depth + 1))
     } else {
-        (build_recursive(input, left, first, depth + 1), build_recursive(input, right, first + mid, depth + 1))
+        (build_recursive(left, first, depth + 1), build_recursive(right, first + mid, depth + 1))
     };
     BuildNode::Interior { bounds, children: Box::new([a, b]) }
 }
 
-#[inline]
-fn bin_index(c: f32, lo: f32, extent: f32) -> usize {
-    (((c - lo) / extent * BINS as f32) as usize).min(BINS - 1)
+/// Maps centroid coordinates on one axis to bins: bin = ⌊(c − lo)·scale⌋, clamped.
+#[derive(Clone, Copy)]
+struct Binning {
+    lo: f32,
+    scale: f32,
+}
+
+impl Binning {
+    fn new(lo: f32, extent: f32) -> Binning {
+        Binning { lo, scale: if extent > 0.0 { BINS as f32 / extent } else { 0.0 } }
+    }
+    #[inline(always)]
+    fn bin(&self, c: f32) -> usize {
+        (((c - self.lo) * self.scale) as usize).min(BINS - 1)
+    }
 }
 
 /// The cheapest SAH split over all three axes: (axis, last bin of the left side, cost relative
-/// to one primitive test). `None` when the centroids do not spread on any axis.
-fn find_split(input: &BuildInput, prims: &[u32], bounds: &Aabb, centroid_bounds: &Aabb) -> Option<(usize, usize, f32)> {
+/// to one primitive test). `None` when the centroids do not spread on any axis. One pass over
+/// the primitives bins all three axes.
+fn find_split(prims: &[BuildPrimitive], bounds: &Aabb, centroid_bounds: &Aabb) -> Option<(usize, Binning, usize, f32)> {
     let extent = centroid_bounds.diagonal();
-    let mut best: Option<(usize, usize, f32)> = None;
+    let binning = [0, 1, 2].map(|a| Binning::new(centroid_bounds.min[a], extent[a]));
+    let mut counts = [[0u32; BINS]; 3];
+    let mut boxes = [[Aabb::EMPTY; BINS]; 3];
+    for p in prims {
+        let (c, b) = (p.centroid, p.bounds);
+        for axis in 0..3 {
+            let i = binning[axis].bin(c[axis]);
+            counts[axis][i] += 1;
+            boxes[axis][i] = boxes[axis][i].union(b);
+        }
+    }
+    let mut best: Option<(usize, Binning, usize, f32)> = None;
     let parent_area = bounds.surface_area().max(f32::MIN_POSITIVE);
     for axis in 0..3 {
         if extent[axis] <= 0.0 {
             continue;
         }
-        let mut counts = [0usize; BINS];
-        let mut boxes = [Aabb::EMPTY; BINS];
-        for &p in prims {
-            let b = bin_index(input.centroids[p as usize][axis], centroid_bounds.min[axis], extent[axis]);
-            counts[b] += 1;
-            boxes[b] = boxes[b].union(input.bounds[p as usize]);
-        }
+        let (counts, boxes) = (&counts[axis], &boxes[axis]);
         // Sweep from the right to get suffix areas, then from the left.
         let mut right_area = [0.0f32; BINS];
-        let mut right_count = [0usize; BINS];
+        let mut right_count = [0u32; BINS];
         let (mut acc, mut cnt) = (Aabb::EMPTY, 0);
         for i in (1..BINS).rev() {
             acc = acc.union(boxes[i]);
@@ -110,8 +135,8 @@ fn find_split(input: &BuildInput, prims: &[u32], bounds: &Aabb, centroid_bounds:
                 continue;
             }
             let cost = TRAVERSAL_COST + (cnt as f32 * acc.surface_area() + right_count[i + 1] as f32 * right_area[i + 1]) / parent_area;
-            if best.is_none_or(|b| cost < b.2) {
-                best = Some((axis, i, cost));
+            if best.is_none_or(|b| cost < b.3) {
+                best = Some((axis, binning[axis], i, cost));
             }
         }
     }
@@ -119,10 +144,10 @@ fn find_split(input: &BuildInput, prims: &[u32], bounds: &Aabb, centroid_bounds:
 }
 
 /// Moves the elements satisfying `pred` to the front; returns their count.
-fn partition(v: &mut [u32], pred: impl Fn(u32) -> bool) -> usize {
+fn partition(v: &mut [BuildPrimitive], pred: impl Fn(&BuildPrimitive) -> bool) -> usize {
     let mut i = 0;
     for j in 0..v.len() {
-        if pred(v[j]) {
+        if pred(&v[j]) {
             v.swap(i, j);
             i += 1;
         }

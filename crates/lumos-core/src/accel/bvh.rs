@@ -6,10 +6,10 @@
 //! run `first..first + count` of [`Bvh::primitives`]. Leaves live in their parent's slots, so a
 //! traversal step tests four boxes and visits only what the ray enters.
 
-use super::build::{build_recursive, BuildInput, BuildNode, MAX_DEPTH, MAX_LEAF};
+use super::build::{build_recursive, BuildNode, BuildPrimitive, MAX_DEPTH, MAX_LEAF};
 use super::simd::{hit4, BoxRay, Boxes4, TraversalStack};
 use super::Aabb;
-use crate::math::{Ray, Vec3};
+use crate::math::Ray;
 
 /// Children per node.
 pub const WIDTH: usize = 4;
@@ -52,10 +52,9 @@ impl Bvh {
             return Bvh::default();
         }
         assert!(bounds.len() < (1 << 28), "at most 2^28 primitives");
-        let centroids: Vec<Vec3> = bounds.par_iter().map(|b| b.centroid()).collect();
-        let mut primitives: Vec<u32> = (0..bounds.len() as u32).collect();
-        let input = BuildInput { bounds, centroids: &centroids };
-        let root = build_recursive(&input, &mut primitives, 0, 0);
+        let mut records: Vec<BuildPrimitive> = bounds.par_iter().enumerate().map(|(i, &b)| BuildPrimitive::new(i as u32, b)).collect();
+        let root = build_recursive(&mut records, 0, 0);
+        let primitives: Vec<u32> = records.par_iter().map(|r| r.index).collect();
         let mut nodes = Vec::with_capacity(bounds.len() / 2 + 1);
         let root_ref = collapse(&root, &mut nodes);
         Bvh { nodes, primitives, root: root_ref, bounds: root.bounds() }
