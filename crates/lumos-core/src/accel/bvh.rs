@@ -181,7 +181,7 @@ mod tests {
     use super::*;
     use crate::sampler::Sampler;
     use crate::sampling::square_to_uniform_sphere;
-    use crate::math::vec3;
+    use crate::math::{vec3, Vec3};
     use crate::shape::intersect_triangle;
 
     fn random_soup(n: usize, seed: u64) -> Vec<[Vec3; 3]> {
