@@ -49,6 +49,7 @@ def main():
     ap.add_argument("--repeat", type=int, default=3)
     ap.add_argument("--threads", type=int, default=2)
     ap.add_argument("--out", default=os.path.join(ROOT, "docs", "benchmarks.md"))
+    ap.add_argument("--raycast-data", default="/tmp/lumos-raycast", help="where the ray-casting mesh and ray files go (written once)")
     ap.add_argument("--mitsuba", action="store_true", help="also run bench/mitsuba_cornell.py (Mitsuba 3 side by side; see its docstring for the setup) and append its table")
     a = ap.parse_args()
     subprocess.run(["cargo", "build", "--release", "-p", "lumos-cli"], cwd=ROOT, check=True)
@@ -110,6 +111,14 @@ def main():
             f.write("\nTarget of issue #3: ≥ 3×. Install the peer with `apt-get install povray`.\n")
         else:
             f.write("POV-Ray is not installed (`apt-get install povray`); no figure.\n")
+    # Ray casting side by side with Embree (issue #5).
+    sys.path.insert(0, os.path.join(ROOT, "bench"))
+    import raycast
+    os.makedirs(a.raycast_data, exist_ok=True)
+    with open(a.out, "a") as f:
+        f.write("\n" + raycast.section(a.threads, a.raycast_data, a.repeat))
+    with open(os.path.join(ROOT, "bench", "profile.md")) as src, open(a.out, "a") as f:
+        f.write("\n" + src.read())
     if a.mitsuba:
         p = subprocess.run([sys.executable, os.path.join(ROOT, "bench", "mitsuba_cornell.py"), "--spp", "1024"], capture_output=True, text=True)
         with open(a.out, "a") as f:

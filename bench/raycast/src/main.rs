@@ -208,9 +208,10 @@ fn trace(dir: &Path, rays_path: &Path, out: &Path, threads: usize) -> Result<()>
     writer(out)?.write_all(&bytes).map_err(|e| e.to_string())?;
     let hits = prim.iter().filter(|&&p| p != u32::MAX).count();
     println!(
-        "{{\"build_s\": {build_s:.4}, \"trace_s\": {trace_s:.4}, \"mrays_per_s\": {:.3}, \"hits\": {hits}, \"triangles\": {triangles}, \"bvh_bytes\": {}, \"mesh_bytes\": {mesh_bytes}}}",
+        "{{\"build_s\": {build_s:.4}, \"trace_s\": {trace_s:.4}, \"mrays_per_s\": {:.3}, \"hits\": {hits}, \"triangles\": {triangles}, \"bvh_bytes\": {}, \"mesh_bytes\": {mesh_bytes}, \"table_bytes\": {}}}",
         rays.len() as f64 / trace_s / 1e6,
-        scene.bvh_memory_bytes()
+        scene.bvh_memory_bytes(),
+        scene.primitive_table_bytes()
     );
     Ok(())
 }

@@ -251,9 +251,15 @@ impl Scene {
         self.bvh.bounds()
     }
 
-    /// Bytes of the BVH (nodes and primitive indices).
+    /// Bytes of the acceleration structure: BVH nodes, leaf-order indices and the leaf-ordered
+    /// primitive copies (triangle vertices).
     pub fn bvh_memory_bytes(&self) -> usize {
-        self.bvh.memory_bytes()
+        self.bvh.memory_bytes() + self.leaves.len() * std::mem::size_of::<LeafPrimitive>()
+    }
+
+    /// Bytes of the per-primitive tables: shapes, materials and area-light indices.
+    pub fn primitive_table_bytes(&self) -> usize {
+        self.shapes.len() * (std::mem::size_of::<Shape>() + 8)
     }
 
     /// Number of BVH nodes.

@@ -50,7 +50,7 @@ impl AreaLight {
     }
 
     /// Samples a point of the light as seen from `reference`; `None` when the sample carries no light.
-    #[inline]
+    #[inline(always)]
     pub fn sample(&self, reference: Vec3, u_select: f32, u: [f32; 2], shapes: &[Shape], meshes: &[Mesh]) -> Option<AreaLightSample> {
         let (index, prob) = match &self.by_area {
             Some(d) => d.sample_discrete(u_select),
