@@ -212,7 +212,7 @@ impl Scene {
     }
 
     /// The closest hit along `ray` within (0, t_max), with its surface geometry.
-    #[inline]
+    #[inline(always)]
     pub fn intersect(&self, ray: &Ray) -> Option<Intersection> {
         let Hit { t, primitive: p, params } = self.hit(ray)?;
         let material = self.primitive_material[p as usize];
