@@ -92,6 +92,7 @@ pub fn render(scene: &Scene, integrator: &dyn Integrator, settings: &RenderSetti
     let rays = AtomicU64::new(0);
     let nonfinite = AtomicU64::new(0);
     let film_ref = &film;
+    let (inv_width, inv_height) = (1.0 / width as f32, 1.0 / height as f32);
     let rendered: Vec<Option<crate::film::Tile>> = tiles
         .par_iter()
         // One tile per task, so that no thread waits at the end for another's long run of tiles.
@@ -111,7 +112,7 @@ pub fn render(scene: &Scene, integrator: &dyn Integrator, settings: &RenderSetti
                         let (mut sampler, [fx, fy]) = pixel.sample(i);
                         let (px, py) = (x as f32 + fx, y as f32 + fy);
                         let lens = sampler.next_2d();
-                        let ray = scene.camera.generate_ray([px / width as f32, py / height as f32], lens);
+                        let ray = scene.camera.generate_ray([px * inv_width, py * inv_height], lens);
                         let mut sample = RadianceSample::default();
                         let l = integrator.li(&ray, scene, &mut sampler, &mut sample);
                         tile_rays += sample.rays;

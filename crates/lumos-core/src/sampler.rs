@@ -65,7 +65,8 @@ fn permute(mut i: u32, n: u32, p: u32) -> u32 {
 pub struct PixelSampler {
     pixel_key: u64,
     nx: u32,
-    ny: u32,
+    inv_nx: f32,
+    inv_ny: f32,
     cells: u32,
     offset: u32,
     count: u32,
@@ -79,7 +80,7 @@ impl PixelSampler {
         let nx = (count as f64).sqrt().ceil() as u32;
         let ny = count.div_ceil(nx);
         let cells = nx * ny;
-        PixelSampler { pixel_key, nx, ny, cells, offset: ((pixel_key >> 32) % cells as u64) as u32, count }
+        PixelSampler { pixel_key, nx, inv_nx: 1.0 / nx as f32, inv_ny: 1.0 / ny as f32, cells, offset: ((pixel_key >> 32) % cells as u64) as u32, count }
     }
 
     /// The stream of sample `index`, and its position within the pixel in [0,1)²: jittered in
@@ -95,8 +96,9 @@ impl PixelSampler {
             cell -= self.cells;
         }
         let [jx, jy] = sampler.next_2d();
-        let fx = ((cell % self.nx) as f32 + jx) / self.nx as f32;
-        let fy = ((cell / self.nx) as f32 + jy) / self.ny as f32;
+        let (row, column) = (cell / self.nx, cell % self.nx);
+        let fx = (column as f32 + jx) * self.inv_nx;
+        let fy = (row as f32 + jy) * self.inv_ny;
         (sampler, [below_one(fx), below_one(fy)])
     }
 
@@ -133,6 +135,8 @@ impl Sampler {
 pub struct Strata {
     nx: u32,
     ny: u32,
+    inv_nx: f32,
+    inv_ny: f32,
     key: u32,
 }
 
@@ -143,8 +147,8 @@ impl Strata {
         let cells = self.nx * self.ny;
         let cell = permute(k % cells, cells, self.key);
         let [jx, jy] = sampler.next_2d();
-        let fx = ((cell % self.nx) as f32 + jx) / self.nx as f32;
-        let fy = ((cell / self.nx) as f32 + jy) / self.ny as f32;
+        let fx = ((cell % self.nx) as f32 + jx) * self.inv_nx;
+        let fy = ((cell / self.nx) as f32 + jy) * self.inv_ny;
         [below_one(fx), below_one(fy)]
     }
 }
@@ -155,7 +159,8 @@ impl Sampler {
         let n = n.max(1);
         let nx = (n as f32).sqrt().ceil() as u32;
         let key = (self.next_1d() * (1u64 << 24) as f32) as u32;
-        Strata { nx, ny: n.div_ceil(nx), key: mix64(key as u64 ^ self.key) as u32 }
+        let ny = n.div_ceil(nx);
+        Strata { nx, ny, inv_nx: 1.0 / nx as f32, inv_ny: 1.0 / ny as f32, key: mix64(key as u64 ^ self.key) as u32 }
     }
 }
 
