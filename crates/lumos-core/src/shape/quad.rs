@@ -18,8 +18,10 @@ pub struct Quad {
     /// Second edge.
     pub edge_v: Vec3,
     normal: Vec3,
-    /// (u × v) / |u × v|², so that s and t come out of two dot products.
-    w: Vec3,
+    /// With w = (u × v)/|u × v|²: s = w·(p × v) = p·(v × w) and t = w·(u × p) = p·(w × u), so
+    /// the hit's (s, t) are two dot products with these precomputed vectors.
+    to_s: Vec3,
+    to_t: Vec3,
     area: f32,
 }
 
@@ -28,7 +30,8 @@ impl Quad {
     pub fn new(origin: Vec3, edge_u: Vec3, edge_v: Vec3) -> Option<Quad> {
         let c = edge_u.cross(edge_v);
         let area = c.length();
-        (area > 0.0 && area.is_finite()).then(|| Quad { origin, edge_u, edge_v, normal: c / area, w: c / (area * area), area })
+        let w = c / (area * area);
+        (area > 0.0 && area.is_finite()).then(|| Quad { origin, edge_u, edge_v, normal: c / area, to_s: edge_v.cross(w), to_t: w.cross(edge_u), area })
     }
 
     /// Unit normal, normalize(u × v).
@@ -58,8 +61,7 @@ impl Quad {
             return None;
         }
         let rel = ray.at(t) - self.origin;
-        let s = self.w.dot(rel.cross(self.edge_v));
-        let tt = self.w.dot(self.edge_u.cross(rel));
+        let (s, tt) = (rel.dot(self.to_s), rel.dot(self.to_t));
         ((0.0..=1.0).contains(&s) && (0.0..=1.0).contains(&tt)).then_some((t, s, tt))
     }
 
