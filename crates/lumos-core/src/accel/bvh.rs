@@ -105,7 +105,15 @@ impl Bvh {
                         current = node.children[first];
                         continue;
                     }
-                    // Two or more children entered: push all, farthest first, and pop the nearest.
+                    let second = rest.trailing_zeros() as usize;
+                    if rest & (rest - 1) == 0 {
+                        // Two children entered (the common case): visit the nearer, push the other.
+                        let (near, far) = if entry[first] <= entry[second] { (first, second) } else { (second, first) };
+                        stack.push((node.children[far], entry[far]));
+                        current = node.children[near];
+                        continue;
+                    }
+                    // Three or four: push all, farthest first, and pop the nearest.
                     let mut m = mask;
                     let mut run = 0;
                     while m != 0 {
