@@ -281,6 +281,32 @@ pub fn linear_from_srgb(x: f32) -> f32 {
     l as f32
 }
 
+/// [`png_byte`] for a whole image: the 255 linear values at which the 8-bit code steps up,
+/// computed once, so each pixel value costs a binary search instead of a power function.
+pub struct PngQuantizer {
+    scale: f64,
+    thresholds: [f64; 255],
+}
+
+impl PngQuantizer {
+    /// The quantizer for `exposure` stops.
+    pub fn new(exposure: f32) -> PngQuantizer {
+        // Code b is reached where round(255·srgb(v)) = b begins: srgb(v) = (b − ½)/255.
+        let thresholds = std::array::from_fn(|i| {
+            let x = (i as f64 + 0.5) / 255.0;
+            if x <= 0.04045 { x / 12.92 } else { ((x + 0.055) / 1.055).powf(2.4) }
+        });
+        PngQuantizer { scale: f64::from(exposure).exp2(), thresholds }
+    }
+
+    /// The 8-bit sRGB code of a linear value (0 for NaN), as [`png_byte`] gives it.
+    #[inline]
+    pub fn byte(&self, linear: f32) -> u8 {
+        let v = f64::from(linear) * self.scale;
+        self.thresholds.partition_point(|&t| t <= v) as u8
+    }
+}
+
 /// The 8-bit value the PNG writer stores for a linear value: `linear *
 /// 2^exposure`, NaN → 0, clamped to `[0, 1]`, sRGB-encoded, rounded.
 pub fn png_byte(linear: f32, exposure: f32) -> u8 {

@@ -8,7 +8,8 @@ pub(super) fn encode_png(path: &Path, image: &Image, exposure: f32) -> Result<Ve
     let (Ok(w), Ok(h)) = (u32::try_from(image.width), u32::try_from(image.height)) else {
         return Err(invalid(path, "image is too large for PNG"));
     };
-    let bytes: Vec<u8> = image.data.iter().map(|&v| png_byte(v, exposure)).collect();
+    let quantizer = PngQuantizer::new(exposure);
+    let bytes: Vec<u8> = image.data.iter().map(|&v| quantizer.byte(v)).collect();
     let mut out = Vec::new();
     image::codecs::png::PngEncoder::new(&mut out)
         .write_image(&bytes, w, h, image::ExtendedColorType::Rgb8)

@@ -249,6 +249,25 @@ fn srgb_curve_known_points() {
 }
 
 #[test]
+fn png_quantizer_equals_png_byte() {
+    // Random values over the whole range (and past it), several exposures, the special values.
+    let mut x = 0x2545_f491_4f6c_dd1du64;
+    for exposure in [0.0f32, 1.0, -1.0, 2.5, -3.25] {
+        let q = PngQuantizer::new(exposure);
+        for _ in 0..200_000 {
+            x ^= x << 13;
+            x ^= x >> 7;
+            x ^= x << 17;
+            let v = (x >> 40) as f32 / (1u64 << 24) as f32 * 1.2 - 0.05;
+            assert_eq!(q.byte(v), png_byte(v, exposure), "v = {v}, exposure = {exposure}");
+        }
+        for v in [0.0, -0.0, -1.0, 1.0, 2.0, f32::NAN, f32::INFINITY, f32::NEG_INFINITY, 1e-9, 0.0031308] {
+            assert_eq!(q.byte(v), png_byte(v, exposure), "v = {v}");
+        }
+    }
+}
+
+#[test]
 fn png_byte_known_values() {
     assert_eq!(png_byte(0.5, 0.0), 188);
     assert_eq!(png_byte(0.25, 1.0), 188);
