@@ -116,7 +116,9 @@ pub fn render(scene: &Scene, integrator: &dyn Integrator, settings: &RenderSetti
                         let mut sample = RadianceSample::default();
                         let l = integrator.li(&ray, scene, &mut sampler, &mut sample);
                         tile_rays += sample.rays;
-                        if !l.is_finite() || sample.terms.iter().any(|t| !t.is_finite()) {
+                        // The terms sum to `l`, so a non-finite term makes `l` non-finite; they
+                        // need their own check only when they are written.
+                        if !l.is_finite() || (terms && sample.terms.iter().any(|t| !t.is_finite())) {
                             tile_bad += 1;
                             continue;
                         }
