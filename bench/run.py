@@ -113,10 +113,11 @@ def main():
             f.write("POV-Ray is not installed (`apt-get install povray`); no figure.\n")
     # Ray casting side by side with Embree (issue #5).
     sys.path.insert(0, os.path.join(ROOT, "bench"))
-    import raycast
+    import raycast, scaling
     os.makedirs(a.raycast_data, exist_ok=True)
     with open(a.out, "a") as f:
         f.write("\n" + raycast.section(a.threads, a.raycast_data, a.repeat))
+        f.write("\n" + scaling.section(a.threads, a.raycast_data))
     with open(os.path.join(ROOT, "bench", "profile.md")) as src, open(a.out, "a") as f:
         f.write("\n" + src.read())
     if a.mitsuba:
