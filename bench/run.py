@@ -1,5 +1,5 @@
 #!/usr/bin/env python3
-"""lumos benchmarks (issue #2): BVH/scene build time, samples/s, rays/s and peak memory of the
+"""lumos benchmarks (issues #2-#5): BVH/scene build time, samples/s, rays/s and peak memory of the
 `local` integrator on the Cornell box and on a generated 1M-triangle mesh.
 
 Run from the repository root:  python3 bench/run.py  (writes docs/benchmarks.md)
