@@ -299,8 +299,8 @@ mod tests {
             let c = vec3(s.next_1d(), s.next_1d(), s.next_1d()) * 6.0 - Vec3::splat(3.0);
             let shape = match k % 3 {
                 0 => Shape::Sphere(Sphere { center: c, radius: 0.3 }),
-                1 => Shape::Quad(Quad::new(c, vec3(0.5, 0.1, 0.0), vec3(0.0, 0.2, 0.6)).unwrap()),
-                _ => Shape::Disc(Disc::new(c, vec3(0.3, 1.0, 0.2), 0.4).unwrap()),
+                1 => Shape::Quad(Box::new(Quad::new(c, vec3(0.5, 0.1, 0.0), vec3(0.0, 0.2, 0.6)).unwrap())),
+                _ => Shape::Disc(Box::new(Disc::new(c, vec3(0.3, 1.0, 0.2), 0.4).unwrap())),
             };
             b.add_shape(shape, m);
         }

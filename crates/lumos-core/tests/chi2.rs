@@ -189,8 +189,8 @@ fn light_sampling_matches_pdf() {
     let tri_mesh = Mesh { positions: vec![vec3(-1.0, -1.0, 0.8), vec3(1.5, -0.5, 0.6), vec3(0.0, 1.2, 1.1), vec3(-1.5, 1.0, 0.4)], indices: vec![[0, 1, 2], [0, 2, 3]], ..Default::default() };
     let meshes = vec![tri_mesh];
     let cases: Vec<(&str, Vec<Shape>)> = vec![
-        ("quad", vec![Shape::Quad(Quad::new(vec3(-1.0, -0.5, 1.0), vec3(2.0, 0.0, 0.3), vec3(0.0, 1.5, 0.0)).unwrap())]),
-        ("disc", vec![Shape::Disc(Disc::new(vec3(0.3, 0.2, 0.8), vec3(0.2, 0.1, -1.0), 0.9).unwrap())]),
+        ("quad", vec![Shape::Quad(Box::new(Quad::new(vec3(-1.0, -0.5, 1.0), vec3(2.0, 0.0, 0.3), vec3(0.0, 1.5, 0.0)).unwrap()))]),
+        ("disc", vec![Shape::Disc(Box::new(Disc::new(vec3(0.3, 0.2, 0.8), vec3(0.2, 0.1, -1.0), 0.9).unwrap()))]),
         ("sphere outside", vec![Shape::Sphere(Sphere { center: vec3(0.5, 0.3, 1.5), radius: 0.8 })]),
         ("sphere inside", vec![Shape::Sphere(Sphere { center: vec3(0.1, -0.2, 0.3), radius: 1.0 })]),
         ("two triangles", vec![Shape::Triangle { mesh: 0, index: 0 }, Shape::Triangle { mesh: 0, index: 1 }]),

@@ -322,13 +322,13 @@ impl<'a> Builder<'a> {
             ShapeDesc::Quad(q) => {
                 let (o, u, v) = (vector(q.origin, &p("origin"))?, vector(q.edge_u, &p("edge_u"))?, vector(q.edge_v, &p("edge_v"))?);
                 let quad = Quad::new(t.point(o), t.vector(u), t.vector(v)).ok_or_else(|| SceneError::at(p("edge_v"), "expected edges that span a parallelogram (non-zero, not parallel)"))?;
-                self.sb.add_shape(Shape::Quad(quad), need(material)?);
+                self.sb.add_shape(Shape::Quad(Box::new(quad)), need(material)?);
             }
             ShapeDesc::Disc(d) => {
                 let scale = similarity(&t, path, "disc")?;
                 let (c, n, r) = (vector(d.center, &p("center"))?, nonzero(d.normal, &p("normal"))?, positive(d.radius, &p("radius"))?);
                 let disc = Disc::new(t.point(c), t.normal(n), r * scale).ok_or_else(|| SceneError::at(p("normal"), "expected a non-zero normal"))?;
-                self.sb.add_shape(Shape::Disc(disc), need(material)?);
+                self.sb.add_shape(Shape::Disc(Box::new(disc)), need(material)?);
             }
             ShapeDesc::Box(b) => {
                 let (lo, hi) = (vector(b.min, &p("min"))?, vector(b.max, &p("max"))?);

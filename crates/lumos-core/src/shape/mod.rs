@@ -42,15 +42,16 @@ pub struct AreaSample {
     pub pdf_area: f32,
 }
 
-/// One geometric primitive.
-#[derive(Clone, Copy, Debug)]
+/// One geometric primitive. The large shapes are boxed so that the table of primitives stays
+/// at 20 bytes an entry, which a million-triangle mesh pays a million times.
+#[derive(Clone, Debug)]
 pub enum Shape {
     /// A sphere.
     Sphere(Sphere),
     /// A parallelogram.
-    Quad(Quad),
+    Quad(Box<Quad>),
     /// A disc.
-    Disc(Disc),
+    Disc(Box<Disc>),
     /// Triangle `index` of mesh `mesh`.
     Triangle {
         /// Mesh index in the scene.
