@@ -80,6 +80,7 @@ impl Material {
 
     /// The diffuse and specular terms of f·cos θ_i for the local illumination model; specular
     /// and refractive materials scatter nothing here (SCENE.md: `local`).
+    #[inline(always)]
     pub fn local_terms(&self, uv: [f32; 2], wo: Vec3, wi: Vec3) -> PhongTerms {
         match &self.bsdf {
             Bsdf::Phong(p) => p.eval_terms(uv, wo, wi),

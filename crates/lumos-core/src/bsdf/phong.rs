@@ -44,7 +44,7 @@ pub struct PhongTerms {
 impl Phong {
     /// f·cos θ_i for local-frame directions (+z the shading normal, `wo` toward the viewer,
     /// `wi` toward the light), both terms zero unless both directions are above the surface.
-    #[inline]
+    #[inline(always)]
     pub fn eval_terms(&self, uv: [f32; 2], wo: Vec3, wi: Vec3) -> PhongTerms {
         let cos_i = wi.z;
         if cos_i <= 0.0 || wo.z <= 0.0 {
