@@ -80,7 +80,7 @@ impl std::error::Error for RenderError {}
 
 /// Renders on the current rayon pool. `progress(done, total)` is called with pixel-sample counts
 /// as tiles finish; raising `cancel` stops the render at the next tile.
-pub fn render(scene: &Scene, integrator: &dyn Integrator, settings: &RenderSettings, progress: &(dyn Fn(u64, u64) + Sync), cancel: &AtomicBool) -> Result<RenderOutput, RenderError> {
+pub fn render<I: Integrator + ?Sized>(scene: &Scene, integrator: &I, settings: &RenderSettings, progress: &(dyn Fn(u64, u64) + Sync), cancel: &AtomicBool) -> Result<RenderOutput, RenderError> {
     use rayon::prelude::*;
     let start = Instant::now();
     let RenderSettings { width, height, filter, spp, seed, terms, clamp } = *settings;
