@@ -2,6 +2,8 @@
 """Scaling of the lumos core (issue #5): time per ray and memory per triangle against mesh size,
 and time per path-traced sample against the number of emissive triangles.
 
+Also the render loop's speed-up from 1 to --threads threads.
+
 1. Meshes of 10k, 100k, 1M and 10M triangles (the bumpy sphere of `lumos-raycast gen`), 1M
    incoherent rays each, closest hit on --threads threads: ns per ray (it should grow like
    log n) and bytes per triangle of the acceleration structure and the tables.
@@ -67,7 +69,7 @@ def section(threads, data):
         r = run_json([RAYCAST, "trace", d, os.path.join(d, "incoherent.rays"), os.path.join(d, "hits"), str(threads)])
         tris = r["triangles"]
         s.append("| %s | %.3f | %.0f | %.2f | %.1f | %.1f |" % (format(tris, ","), r["build_s"], threads * 1e3 / r["mrays_per_s"], r["mrays_per_s"], r["bvh_bytes"] / tris, (r["bvh_bytes"] + r["mesh_bytes"] + r["table_bytes"]) / tris))
-    s.append("\nns per ray = threads / throughput (the time one thread spends on a ray). 10M triangles fit in memory here; the growth from row to row is the log n of the BVH depth plus cache misses.\n")
+    s.append("\nns per ray = threads / throughput (the time one thread spends on a ray). From 10k to 10M triangles log n grows 1.75×, the time per ray more (about 3.3×): past the caches (the structure takes about 82 bytes a triangle) each level of the tree is a cache miss — what compressed nodes and 4-triangle leaves (issue #5, next) are for.\n")
     s += ["| emissive triangles | render (s) | M samples/s | µs per sample (per thread) |", "|---:|---:|---:|---:|"]
     with tempfile.TemporaryDirectory() as tmp:
         for n in (10, 100, 1_000, 10_000, 100_000):
@@ -78,6 +80,15 @@ def section(threads, data):
             render, msps = float(m.group(1)), float(m.group(2))
             s.append("| %s | %.3f | %.2f | %.2f |" % (format(real, ","), render, msps, threads / msps))
     s.append("\nThe ceiling keeps its area and power as it is split into more triangles (256², 64 spp, `path`, depth 4). Light selection is one CDF lookup (binary search) per sample, then one more for the triangle within the light.\n")
+    s += ["", "| scene | 1 thread (M samples/s) | %d threads (M samples/s) | speed-up |" % threads, "|---|---:|---:|---:|"]
+    with tempfile.TemporaryDirectory() as tmp:
+        for name, args in (("Cornell box, `path`, 64 spp", ["cornell-box", "--spp", "64"]), ("`whitted` scene, 16 spp", ["whitted"])):
+            rates = []
+            for t in (1, threads):
+                p = subprocess.run([LUMOS, "render", *args, "-o", os.path.join(tmp, "out.pfm"), "--threads", str(t)], capture_output=True, text=True, check=True)
+                rates.append(float(SUMMARY.search(p.stderr).group(2)))
+            s.append("| %s | %.2f | %.2f | %.2f× |" % (name, rates[0], rates[1], rates[1] / rates[0]))
+    s.append("\nThread scaling of the render loop (one 16×16 tile per rayon task; target of issue #5: ≥ 1.85× from 1 to 2 threads).\n")
     return "\n".join(s)
 
 
