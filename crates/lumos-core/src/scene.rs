@@ -84,10 +84,10 @@ impl SceneBuilder {
             }
         }
         let bounds: Vec<Aabb> = shapes.par_iter().map(|s| s.bounds(&meshes)).collect();
-        let bvh = Bvh::build(&bounds);
+        let mut bvh = Bvh::build(&bounds);
         BVH_BUILD_COUNT.fetch_add(1, Ordering::Relaxed);
         let leaves = bvh
-            .primitives()
+            .take_primitives()
             .par_iter()
             .map(|&p| match shapes[p as usize] {
                 Shape::Triangle { mesh, index } => LeafPrimitive { vertices: meshes[mesh as usize].vertices(index), primitive: p },

@@ -75,6 +75,12 @@ impl Bvh {
         &self.primitives
     }
 
+    /// Moves the leaf order out, for a caller that keeps its own copy of the primitives in that
+    /// order (the traversal itself never reads it); [`Bvh::primitives`] is empty afterwards.
+    pub fn take_primitives(&mut self) -> Vec<u32> {
+        std::mem::take(&mut self.primitives)
+    }
+
     /// Bounds of everything.
     pub fn bounds(&self) -> Aabb {
         self.bounds
