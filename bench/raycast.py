@@ -77,7 +77,7 @@ def section(threads, data, repeat):
     s.append("")
     for kind, name, a in agree:
         s.append("Hit agreement of lumos with %s, %s rays: %.4f%% (same triangle, or t within 1e-4 relative; target ≥ 99.99%%)." % (name, kind, 100 * a))
-    s.append("\nlumos memory per triangle: BVH (nodes, leaf indices, leaf-ordered vertices) %.1f bytes, indexed mesh %.1f bytes, per-primitive tables (shape, material, light) %.1f bytes: %.1f in all (target of issue #5: ≤ 64 for BVH + triangle data)." % (mem["bvh_bytes"] / tris, mem["mesh_bytes"] / tris, mem["table_bytes"] / tris, (mem["bvh_bytes"] + mem["mesh_bytes"] + mem["table_bytes"]) / tris))
+    s.append("\nlumos memory per triangle: BVH (nodes, and the leaf-ordered primitives: vertices and index) %.1f bytes, indexed mesh %.1f bytes, per-primitive tables (shape, material, light) %.1f bytes: %.1f in all (target of issue #5: ≤ 64 for BVH + triangle data)." % (mem["bvh_bytes"] / tris, mem["mesh_bytes"] / tris, mem["table_bytes"] / tris, (mem["bvh_bytes"] + mem["mesh_bytes"] + mem["table_bytes"]) / tris))
     s.append("Targets of issue #5 against the faster Embree: throughput ≥ 0.8× on both ray sets, build time ≤ 1.5×.\n")
     return "\n".join(s)
 
