@@ -82,15 +82,16 @@ pub(super) fn build_recursive(prims: &mut [BuildPrimitive], first: usize, depth:
 struct Binning {
     lo: f32,
     scale: f32,
+    last: usize,
 }
 
 impl Binning {
-    fn new(lo: f32, extent: f32) -> Binning {
-        Binning { lo, scale: if extent > 0.0 { BINS as f32 / extent } else { 0.0 } }
+    fn new(lo: f32, extent: f32, bins: usize) -> Binning {
+        Binning { lo, scale: if extent > 0.0 { bins as f32 / extent } else { 0.0 }, last: bins - 1 }
     }
     #[inline(always)]
     fn bin(&self, c: f32) -> usize {
-        (((c - self.lo) * self.scale) as usize).min(BINS - 1)
+        (((c - self.lo) * self.scale) as usize).min(self.last)
     }
 }
 
@@ -99,7 +100,10 @@ impl Binning {
 /// the primitives bins all three axes.
 fn find_split(prims: &[BuildPrimitive], bounds: &Aabb, centroid_bounds: &Aabb) -> Option<(usize, Binning, usize, f32)> {
     let extent = centroid_bounds.diagonal();
-    let binning = [0, 1, 2].map(|a| Binning::new(centroid_bounds.min[a], extent[a]));
+    // A small node gets as many bins as primitives: the sweeps below cost per bin, and most
+    // nodes of a big tree are small.
+    let nb = prims.len().clamp(2, BINS);
+    let binning = [0, 1, 2].map(|a| Binning::new(centroid_bounds.min[a], extent[a], nb));
     let mut counts = [[0u32; BINS]; 3];
     let mut boxes = [[Aabb::EMPTY; BINS]; 3];
     for p in prims {
@@ -121,14 +125,14 @@ fn find_split(prims: &[BuildPrimitive], bounds: &Aabb, centroid_bounds: &Aabb) -
         let mut right_area = [0.0f32; BINS];
         let mut right_count = [0u32; BINS];
         let (mut acc, mut cnt) = (Aabb::EMPTY, 0);
-        for i in (1..BINS).rev() {
+        for i in (1..nb).rev() {
             acc = acc.union(boxes[i]);
             cnt += counts[i];
             right_area[i] = acc.surface_area();
             right_count[i] = cnt;
         }
         let (mut acc, mut cnt) = (Aabb::EMPTY, 0);
-        for i in 0..BINS - 1 {
+        for i in 0..nb - 1 {
             acc = acc.union(boxes[i]);
             cnt += counts[i];
             if cnt == 0 || right_count[i + 1] == 0 {
