@@ -82,16 +82,20 @@ pub(super) fn build_recursive(prims: &mut [BuildPrimitive], first: usize, depth:
 struct Binning {
     lo: f32,
     scale: f32,
-    last: usize,
+    last: f32,
 }
 
 impl Binning {
     fn new(lo: f32, extent: f32, bins: usize) -> Binning {
-        Binning { lo, scale: if extent > 0.0 { bins as f32 / extent } else { 0.0 }, last: bins - 1 }
+        Binning { lo, scale: if extent > 0.0 { bins as f32 / extent } else { 0.0 }, last: (bins - 1) as f32 }
     }
     #[inline(always)]
     fn bin(&self, c: f32) -> usize {
-        (((c - self.lo) * self.scale) as usize).min(self.last)
+        // Clamped as a float (a NaN goes to the last bin too, for find_split and partition
+        // alike) so that the cast needs no saturation fixups.
+        let x = (c - self.lo) * self.scale;
+        let x = if x < self.last { x } else { self.last };
+        (x as i32).max(0) as usize
     }
 }
 
