@@ -9,6 +9,13 @@ fn lumos(args: &[&str], dir: &Path) -> Output {
     Command::new(env!("CARGO_BIN_EXE_lumos")).args(args).current_dir(dir).output().expect("lumos runs")
 }
 
+/// Runs lumos and asserts that it succeeded (its stderr in the failure message).
+fn lumos_ok(args: &[&str], dir: &Path) -> Output {
+    let r = lumos(args, dir);
+    assert!(r.status.success(), "{}", String::from_utf8_lossy(&r.stderr));
+    r
+}
+
 fn temp_dir(name: &str) -> PathBuf {
     let d = std::env::temp_dir().join(format!("lumos-cli-test-{}-{name}", std::process::id()));
     let _ = std::fs::remove_dir_all(&d);
@@ -42,8 +49,7 @@ fn every_builtin_scene_loads_and_renders_at_one_spp_with_its_own_integrator() {
 #[test]
 fn default_render_writes_the_cornell_box() {
     let dir = temp_dir("default");
-    let r = lumos(&["render", "--spp", "1", "--width", "32", "--height", "32"], &dir);
-    assert!(r.status.success(), "{}", String::from_utf8_lossy(&r.stderr));
+    let r = lumos_ok(&["render", "--spp", "1", "--width", "32", "--height", "32"], &dir);
     let png = dir.join("cornell-box.png");
     assert!(png.is_file());
     let stderr = String::from_utf8_lossy(&r.stderr);
@@ -54,8 +60,7 @@ fn default_render_writes_the_cornell_box() {
 #[test]
 fn aov_files_sum_to_the_beauty_image() {
     let dir = temp_dir("aov");
-    let r = lumos(&["render", "phong-terms", "--spp", "2", "--width", "48", "--height", "36", "-o", "t.pfm", "--aov", "emission,ambient,diffuse,specular", "--quiet"], &dir);
-    assert!(r.status.success(), "{}", String::from_utf8_lossy(&r.stderr));
+    lumos_ok(&["render", "phong-terms", "--spp", "2", "--width", "48", "--height", "36", "-o", "t.pfm", "--aov", "emission,ambient,diffuse,specular", "--quiet"], &dir);
     let (_, _, beauty) = read_pfm(&dir.join("t.pfm"));
     let terms: Vec<Vec<f32>> = ["emission", "ambient", "diffuse", "specular"].iter().map(|t| read_pfm(&dir.join(format!("t.{t}.pfm"))).2).collect();
     for i in 0..beauty.len() {
@@ -70,8 +75,7 @@ fn aov_files_sum_to_the_beauty_image() {
 #[test]
 fn path_notes_once_that_it_ignores_ambient_lights() {
     let dir = temp_dir("ambient-note");
-    let r = lumos(&["render", "directional-ambient", "--integrator", "path", "--spp", "1", "--width", "16", "--height", "12", "-o", "x.png"], &dir);
-    assert!(r.status.success(), "{}", String::from_utf8_lossy(&r.stderr));
+    let r = lumos_ok(&["render", "directional-ambient", "--integrator", "path", "--spp", "1", "--width", "16", "--height", "12", "-o", "x.png"], &dir);
     let e = String::from_utf8_lossy(&r.stderr);
     assert_eq!(e.matches("ignores ambient").count(), 1, "{e}");
     let r = lumos(&["render", "point-light", "--integrator", "path", "--spp", "1", "--width", "16", "--height", "12", "-o", "y.png"], &dir);
@@ -161,8 +165,7 @@ fn clamp_bounds_every_sample() {
     // The caustic scene's fireflies exceed 1 by far; clamped at 0.5 no pixel (a mean of clamped
     // samples) can exceed 0.5.
     let dir = temp_dir("clamp");
-    let r = lumos(&["render", "caustic", "--spp", "4", "--width", "64", "--height", "48", "--clamp", "0.5", "-o", "c.pfm", "--quiet"], &dir);
-    assert!(r.status.success(), "{}", String::from_utf8_lossy(&r.stderr));
+    lumos_ok(&["render", "caustic", "--spp", "4", "--width", "64", "--height", "48", "--clamp", "0.5", "-o", "c.pfm", "--quiet"], &dir);
     let (_, _, px) = read_pfm(&dir.join("c.pfm"));
     assert!(px.iter().all(|v| *v <= 0.5 + 1e-6));
     assert!(px.iter().any(|v| *v > 0.25));

@@ -123,12 +123,14 @@ pub fn render<I: Integrator + ?Sized>(scene: &Scene, integrator: &I, settings: &
                             continue;
                         }
                         values[0] = l;
-                        values[1..].copy_from_slice(&sample.terms);
+                        if terms {
+                            values[1..].copy_from_slice(&sample.terms);
+                        }
                         if let Some(limit) = clamp {
                             let m = l.max_channel();
                             if m > limit {
                                 // The terms shrink with the sample, so they still sum to it.
-                                values.iter_mut().for_each(|v| *v *= limit / m);
+                                values[..layers].iter_mut().for_each(|v| *v *= limit / m);
                             }
                         }
                         tile.add_sample(filter, x, y, px, py, &values[..layers]);

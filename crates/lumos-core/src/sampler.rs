@@ -60,14 +60,38 @@ fn permute(mut i: u32, n: u32, p: u32) -> u32 {
     (i + p) % n
 }
 
+/// The ⌈√n⌉-wide grid of cells that stratifies n 2D samples over the unit square.
+#[derive(Clone, Copy, Debug)]
+struct Grid {
+    nx: u32,
+    cells: u32,
+    inv_nx: f32,
+    inv_ny: f32,
+}
+
+impl Grid {
+    fn new(n: u32) -> Grid {
+        let nx = (n as f64).sqrt().ceil() as u32;
+        let ny = n.div_ceil(nx);
+        Grid { nx, cells: nx * ny, inv_nx: 1.0 / nx as f32, inv_ny: 1.0 / ny as f32 }
+    }
+
+    /// A point of cell `cell` (< cells), jittered by the next two numbers of `sampler`.
+    #[inline(always)]
+    fn jitter(&self, cell: u32, sampler: &mut Sampler) -> [f32; 2] {
+        let [jx, jy] = sampler.next_2d();
+        let (row, column) = (cell / self.nx, cell % self.nx);
+        let fx = (column as f32 + jx) * self.inv_nx;
+        let fy = (row as f32 + jy) * self.inv_ny;
+        [below_one(fx), below_one(fy)]
+    }
+}
+
 /// The samples of one pixel: the per-pixel hash and the stratification grid, computed once.
 #[derive(Clone, Copy, Debug)]
 pub struct PixelSampler {
     pixel_key: u64,
-    nx: u32,
-    inv_nx: f32,
-    inv_ny: f32,
-    cells: u32,
+    grid: Grid,
     offset: u32,
     count: u32,
 }
@@ -77,10 +101,8 @@ impl PixelSampler {
     pub fn new(seed: u64, x: u32, y: u32, count: u32) -> PixelSampler {
         let count = count.max(1);
         let pixel_key = mix64(mix64(seed ^ 0x9e37_79b9_7f4a_7c15) ^ (((y as u64) << 32) | x as u64));
-        let nx = (count as f64).sqrt().ceil() as u32;
-        let ny = count.div_ceil(nx);
-        let cells = nx * ny;
-        PixelSampler { pixel_key, nx, inv_nx: 1.0 / nx as f32, inv_ny: 1.0 / ny as f32, cells, offset: ((pixel_key >> 32) % cells as u64) as u32, count }
+        let grid = Grid::new(count);
+        PixelSampler { pixel_key, grid, offset: ((pixel_key >> 32) % grid.cells as u64) as u32, count }
     }
 
     /// The stream of sample `index`, and its position within the pixel in [0,1)²: jittered in
@@ -91,15 +113,13 @@ impl PixelSampler {
     pub fn sample(&self, index: u32) -> (Sampler, [f32; 2]) {
         let key = mix64(self.pixel_key ^ (index as u64).wrapping_mul(0xd1b5_4a32_d192_ed03));
         let mut sampler = Sampler { key, dimension: 0 };
-        let mut cell = index % self.cells + self.offset;
-        if cell >= self.cells {
-            cell -= self.cells;
+        let cells = self.grid.cells;
+        let mut cell = index % cells + self.offset;
+        if cell >= cells {
+            cell -= cells;
         }
-        let [jx, jy] = sampler.next_2d();
-        let (row, column) = (cell / self.nx, cell % self.nx);
-        let fx = (column as f32 + jx) * self.inv_nx;
-        let fy = (row as f32 + jy) * self.inv_ny;
-        (sampler, [below_one(fx), below_one(fy)])
+        let position = self.grid.jitter(cell, &mut sampler);
+        (sampler, position)
     }
 
     /// Samples per pixel.
@@ -133,10 +153,7 @@ impl Sampler {
 /// without replacement in a random order, each jittered. Unbiased for any `n`.
 #[derive(Clone, Copy, Debug)]
 pub struct Strata {
-    nx: u32,
-    ny: u32,
-    inv_nx: f32,
-    inv_ny: f32,
+    grid: Grid,
     key: u32,
 }
 
@@ -144,23 +161,16 @@ impl Strata {
     /// Sample `k` (< n) of the set, drawing its jitter from `sampler`.
     #[inline]
     pub fn get(&self, k: u32, sampler: &mut Sampler) -> [f32; 2] {
-        let cells = self.nx * self.ny;
-        let cell = permute(k % cells, cells, self.key);
-        let [jx, jy] = sampler.next_2d();
-        let fx = ((cell % self.nx) as f32 + jx) * self.inv_nx;
-        let fy = ((cell / self.nx) as f32 + jy) * self.inv_ny;
-        [below_one(fx), below_one(fy)]
+        let cells = self.grid.cells;
+        self.grid.jitter(permute(k % cells, cells, self.key), sampler)
     }
 }
 
 impl Sampler {
     /// A set of `n` stratified 2D samples (one dimension of this stream picks the cell order).
     pub fn strata(&mut self, n: u32) -> Strata {
-        let n = n.max(1);
-        let nx = (n as f32).sqrt().ceil() as u32;
         let key = (self.next_1d() * (1u64 << 24) as f32) as u32;
-        let ny = n.div_ceil(nx);
-        Strata { nx, ny, inv_nx: 1.0 / nx as f32, inv_ny: 1.0 / ny as f32, key: mix64(key as u64 ^ self.key) as u32 }
+        Strata { grid: Grid::new(n.max(1)), key: mix64(key as u64 ^ self.key) as u32 }
     }
 }
 

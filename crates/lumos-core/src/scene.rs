@@ -152,20 +152,6 @@ struct LeafPrimitive {
 /// Marks a [`LeafPrimitive`] that is not a triangle.
 const NOT_TRIANGLE: u32 = 1 << 31;
 
-impl Scene {
-    /// Intersects the primitive at leaf position `k`: (primitive, t, shape parameters).
-    #[inline(always)]
-    fn intersect_leaf(&self, k: usize, ray: &Ray) -> Option<(u32, f32, [f32; 2])> {
-        let leaf = &self.leaves[k];
-        if leaf.primitive & NOT_TRIANGLE == 0 {
-            intersect_triangle(leaf.vertices, ray).map(|h| (leaf.primitive, h.t, [h.b1, h.b2]))
-        } else {
-            let p = leaf.primitive & !NOT_TRIANGLE;
-            self.shapes[p as usize].intersect(ray, &self.meshes).map(|(t, params)| (p, t, params))
-        }
-    }
-}
-
 /// Marks a primitive that is not part of an area light.
 pub const NO_LIGHT: u32 = u32::MAX;
 
@@ -194,6 +180,18 @@ pub struct Intersection {
 }
 
 impl Scene {
+    /// Intersects the primitive at leaf position `k`: (primitive, t, shape parameters).
+    #[inline(always)]
+    fn intersect_leaf(&self, k: usize, ray: &Ray) -> Option<(u32, f32, [f32; 2])> {
+        let leaf = &self.leaves[k];
+        if leaf.primitive & NOT_TRIANGLE == 0 {
+            intersect_triangle(leaf.vertices, ray).map(|h| (leaf.primitive, h.t, [h.b1, h.b2]))
+        } else {
+            let p = leaf.primitive & !NOT_TRIANGLE;
+            self.shapes[p as usize].intersect(ray, &self.meshes).map(|(t, params)| (p, t, params))
+        }
+    }
+
     /// The closest hit along `ray` within (0, t_max), without its surface geometry: the cheap
     /// part of [`Scene::intersect`] (what a ray-casting benchmark or a visibility query needs).
     #[inline]
@@ -251,15 +249,15 @@ impl Scene {
         self.bvh.bounds()
     }
 
-    /// Bytes of the acceleration structure: BVH nodes, leaf-order indices and the leaf-ordered
-    /// primitive copies (triangle vertices).
+    /// Bytes of the acceleration structure: BVH nodes and the leaf-ordered primitives (triangle
+    /// vertices and primitive indices).
     pub fn bvh_memory_bytes(&self) -> usize {
         self.bvh.memory_bytes() + self.leaves.len() * std::mem::size_of::<LeafPrimitive>()
     }
 
     /// Bytes of the per-primitive tables: shapes, materials and area-light indices.
     pub fn primitive_table_bytes(&self) -> usize {
-        self.shapes.len() * (std::mem::size_of::<Shape>() + 8)
+        self.shapes.len() * std::mem::size_of::<Shape>() + (self.primitive_material.len() + self.primitive_light.len()) * std::mem::size_of::<u32>()
     }
 
     /// Number of BVH nodes.

@@ -1,6 +1,6 @@
-//! Axis-aligned bounding boxes and the robust slab test (PBR book 3rd ed. §3.9.2).
+//! Axis-aligned bounding boxes (the ray/box test is the wide BVH's kernel, `simd.rs`).
 
-use crate::math::{gamma, vec3, Vec3};
+use crate::math::{vec3, Vec3};
 
 /// An axis-aligned box; the empty box has min = +∞, max = −∞.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -69,34 +69,5 @@ impl Aabb {
     /// True for the empty box.
     pub fn is_empty(&self) -> bool {
         self.min.x > self.max.x
-    }
-    /// Slab test against a ray given by origin, reciprocal direction and interval (0, t_max);
-    /// returns the entry distance. Exit distances are enlarged by 1 + 2γ(3) so that rounding
-    /// never misses a box that the ray touches.
-    ///
-    /// Branch-free, with comparisons that compile to single `minss`/`maxss` instructions
-    /// (`f32::min`/`max` cost several, for their NaN rule). NaN appears only as 0·∞, for a ray
-    /// lying in a slab's plane; every comparison is ordered so that a NaN leaves the interval as
-    /// it was.
-    #[inline(always)]
-    pub fn hit(&self, o: Vec3, inv_d: Vec3, t_max: f32) -> Option<f32> {
-        #[inline(always)]
-        fn lo(a: f32, b: f32) -> f32 {
-            if a < b { a } else { b }
-        }
-        #[inline(always)]
-        fn hi(a: f32, b: f32) -> f32 {
-            if a > b { a } else { b }
-        }
-        let scale = 1.0 + 2.0 * gamma(3);
-        let (mut t0, mut t1) = (0.0f32, t_max);
-        for a in 0..3 {
-            let n = (self.min[a] - o[a]) * inv_d[a];
-            let f = (self.max[a] - o[a]) * inv_d[a];
-            // A NaN `near`/`far` fails these comparisons and keeps t0/t1.
-            t0 = hi(lo(n, f), t0);
-            t1 = lo(hi(n, f) * scale, t1);
-        }
-        (t0 <= t1).then_some(t0)
     }
 }

@@ -65,7 +65,7 @@ impl Bvh {
         self.nodes.len()
     }
 
-    /// Bytes of nodes and primitive indices.
+    /// Bytes of nodes and primitive indices (those that [`Bvh::take_primitives`] left).
     pub fn memory_bytes(&self) -> usize {
         self.nodes.len() * std::mem::size_of::<BvhNode>() + self.primitives.len() * 4
     }
@@ -87,8 +87,8 @@ impl Bvh {
     }
 
     /// Visits the primitives in the leaves whose boxes the ray enters, nearer boxes first.
-    /// `test(k, ray)` intersects the primitive at position `k` of [`Bvh::primitives`] (the leaf
-    /// order, so that per-primitive data stored in that order is read contiguously), shortening `ray.t_max` on a hit and returning
+    /// `test(k, ray)` intersects the primitive at position `k` of the leaf order (so that data
+    /// stored in that order is read contiguously), shortening `ray.t_max` on a hit and returning
     /// true; with `any_hit` the traversal stops at the first hit (shadow rays). Returns whether
     /// anything was hit. A subtree whose entry distance a closer hit has passed is skipped.
     #[inline]
@@ -128,7 +128,7 @@ impl Bvh {
                         stack.push_sorted((node.children[lane], entry[lane]), run);
                         run += 1;
                     }
-                    current = stack.pop().map_or(EMPTY, |e| e.0);
+                    current = stack.pop().expect("three or more entries were just pushed").0;
                     continue;
                 }
             } else {

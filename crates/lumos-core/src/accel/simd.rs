@@ -49,9 +49,9 @@ impl<const N: usize> TraversalStack<N> {
     pub fn push_sorted(&mut self, item: (u32, f32), run: usize) {
         let base = self.len - run;
         let mut i = self.len;
-        self.push(item);
+        self.len += 1;
         while i > base {
-            // SAFETY: i − 1 < len: written by `push`.
+            // SAFETY: i − 1 < the old len: an entry written by `push` or `push_sorted`.
             let below = unsafe { self.items[i - 1].assume_init() };
             if below.1 >= item.1 {
                 break;
@@ -177,29 +177,26 @@ mod sse {
     pub(super) fn hit4(boxes: &Boxes4, ray: &BoxRay, t_max: f32) -> (u32, [f32; 4]) {
         // SAFETY: the module is compiled only where SSE2 is enabled; the transmute is between
         // types of the same size for which every bit pattern is valid.
-        unsafe { hit4_sse2(boxes, ray, t_max) }
-    }
-
-    #[inline(always)]
-    unsafe fn hit4_sse2(boxes: &Boxes4, ray: &BoxRay, t_max: f32) -> (u32, [f32; 4]) {
-        let mut t0 = _mm_setzero_ps();
-        let mut t1 = _mm_set1_ps(t_max);
-        let scale = _mm_set1_ps(EXIT_SCALE);
-        for a in 0..3 {
-            let o = _mm_set1_ps(ray.o[a]);
-            let inv = _mm_set1_ps(ray.inv_d[a]);
-            let lo = _mm_mul_ps(_mm_sub_ps(load(&boxes[a]), o), inv);
-            let hi = _mm_mul_ps(_mm_sub_ps(load(&boxes[a + 3]), o), inv);
-            // Select by the direction's sign (the same for all lanes: a well-predicted branch).
-            let (n, f) = if ray.negative[a] { (hi, lo) } else { (lo, hi) };
-            let f = _mm_mul_ps(f, scale);
-            // maxps/minps return the second operand when either is NaN.
-            t0 = _mm_max_ps(n, t0);
-            t1 = _mm_min_ps(f, t1);
+        unsafe {
+            let mut t0 = _mm_setzero_ps();
+            let mut t1 = _mm_set1_ps(t_max);
+            let scale = _mm_set1_ps(EXIT_SCALE);
+            for a in 0..3 {
+                let o = _mm_set1_ps(ray.o[a]);
+                let inv = _mm_set1_ps(ray.inv_d[a]);
+                let lo = _mm_mul_ps(_mm_sub_ps(load(&boxes[a]), o), inv);
+                let hi = _mm_mul_ps(_mm_sub_ps(load(&boxes[a + 3]), o), inv);
+                // Select by the direction's sign (the same for all lanes: a well-predicted branch).
+                let (n, f) = if ray.negative[a] { (hi, lo) } else { (lo, hi) };
+                let f = _mm_mul_ps(f, scale);
+                // maxps/minps return the second operand when either is NaN.
+                t0 = _mm_max_ps(n, t0);
+                t1 = _mm_min_ps(f, t1);
+            }
+            let mask = _mm_movemask_ps(_mm_cmple_ps(t0, t1)) as u32;
+            let entry: [f32; 4] = std::mem::transmute::<__m128, [f32; 4]>(t0);
+            (mask, entry)
         }
-        let mask = _mm_movemask_ps(_mm_cmple_ps(t0, t1)) as u32;
-        let entry: [f32; 4] = std::mem::transmute::<__m128, [f32; 4]>(t0);
-        (mask, entry)
     }
 }
 

@@ -119,12 +119,7 @@ impl Material {
                 }
                 (kd * (INV_PI * wi.z), cosine_hemisphere_pdf(wi))
             }
-            Bsdf::Phong(p) => {
-                let f = p.eval_sum(uv, wo, wi);
-                let pdf = if wi.z > 0.0 && wo.z > 0.0 { p.mixture_pdf(&p.lobes(uv), wo, wi) } else { 0.0 };
-                (f, pdf)
-            }
-            _ => (Color::BLACK, 0.0),
+            _ => (self.eval(uv, wo, wi), self.pdf(uv, wo, wi)),
         }
     }
 

@@ -44,26 +44,27 @@ pub const fn gamma(n: i32) -> f32 {
     (n as f32 * e) / (1.0 - n as f32 * e)
 }
 
+/// `v` moved one ulp toward +∞ (`up`) or −∞; ±0 steps to the smallest subnormal of that sign.
+/// The bit pattern moves up for a positive value moving up or a negative one moving down.
+#[inline(always)]
+fn ulp_step(v: f32, up: bool) -> f32 {
+    if v == 0.0 {
+        return f32::from_bits(1).copysign(if up { 1.0 } else { -1.0 });
+    }
+    let bits = v.to_bits();
+    f32::from_bits(if (v > 0.0) == up { bits + 1 } else { bits - 1 })
+}
+
 /// The next representable float above `v`.
 #[inline]
 pub fn next_float_up(v: f32) -> f32 {
-    if v.is_infinite() && v > 0.0 {
-        return v;
-    }
-    let v = if v == -0.0 { 0.0 } else { v };
-    let bits = v.to_bits();
-    f32::from_bits(if v >= 0.0 { bits + 1 } else { bits - 1 })
+    if v == f32::INFINITY { v } else { ulp_step(v, true) }
 }
 
 /// The next representable float below `v`.
 #[inline]
 pub fn next_float_down(v: f32) -> f32 {
-    if v.is_infinite() && v < 0.0 {
-        return v;
-    }
-    let v = if v == 0.0 { -0.0 } else { v };
-    let bits = v.to_bits();
-    f32::from_bits(if v > 0.0 { bits - 1 } else { bits + 1 })
+    if v == f32::NEG_INFINITY { v } else { ulp_step(v, false) }
 }
 
 /// Origin of a ray leaving the surface point `p` (with absolute error bound `p_error`, geometric
@@ -74,20 +75,8 @@ pub fn offset_ray_origin(p: Vec3, p_error: Vec3, n: Vec3, w: Vec3) -> Vec3 {
     let d = n.abs().dot(p_error);
     let offset = if w.dot(n) < 0.0 { n * -d } else { n * d };
     let po = p + offset;
-    // One ulp further in the offset's direction: the bit pattern moves up for a positive
-    // value moving up or a negative one moving down, and down otherwise (and ±0 steps to the
-    // smallest subnormal of the offset's sign).
-    #[inline(always)]
-    fn away(v: f32, o: f32) -> f32 {
-        if o == 0.0 {
-            return v;
-        }
-        if v == 0.0 {
-            return f32::from_bits(1).copysign(o);
-        }
-        let bits = v.to_bits();
-        f32::from_bits(if (v > 0.0) == (o > 0.0) { bits + 1 } else { bits - 1 })
-    }
+    // One ulp further in the offset's direction (p is finite, so no infinity to keep).
+    let away = |v: f32, o: f32| if o == 0.0 { v } else { ulp_step(v, o > 0.0) };
     vec3(away(po.x, offset.x), away(po.y, offset.y), away(po.z, offset.z))
 }
 

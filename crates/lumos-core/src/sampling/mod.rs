@@ -99,11 +99,21 @@ impl Distribution1d {
     pub fn is_empty(&self) -> bool {
         self.cdf.is_empty()
     }
-    /// Picks an item for `u` in [0,1); returns (index, probability, `u` remapped to [0,1) within the item).
-    pub fn sample(&self, u: f32) -> (usize, f32, f32) {
+    /// The item whose CDF interval holds `u`·total: (index, `u`·total, the interval's start).
+    #[inline]
+    fn locate(&self, u: f32) -> (usize, f32, f32) {
         let target = u * self.total;
         let i = self.cdf.partition_point(|&c| c <= target).min(self.cdf.len() - 1);
-        let lo = if i == 0 { 0.0 } else { self.cdf[i - 1] };
+        (i, target, self.start(i))
+    }
+    /// Where item `i`'s CDF interval starts.
+    #[inline]
+    fn start(&self, i: usize) -> f32 {
+        if i == 0 { 0.0 } else { self.cdf[i - 1] }
+    }
+    /// Picks an item for `u` in [0,1); returns (index, probability, `u` remapped to [0,1) within the item).
+    pub fn sample(&self, u: f32) -> (usize, f32, f32) {
+        let (i, target, lo) = self.locate(u);
         let w = self.cdf[i] - lo;
         let remapped = if w > 0.0 { ((target - lo) / w).clamp(0.0, 1.0 - f32::EPSILON / 2.0) } else { 0.0 };
         (i, w / self.total, remapped)
@@ -112,15 +122,12 @@ impl Distribution1d {
     /// without the remapped number (no division).
     #[inline]
     pub fn sample_discrete(&self, u: f32) -> (usize, f32) {
-        let target = u * self.total;
-        let i = self.cdf.partition_point(|&c| c <= target).min(self.cdf.len() - 1);
-        let lo = if i == 0 { 0.0 } else { self.cdf[i - 1] };
+        let (i, _, lo) = self.locate(u);
         (i, (self.cdf[i] - lo) / self.total)
     }
     /// Probability of item `i`.
     pub fn probability(&self, i: usize) -> f32 {
-        let lo = if i == 0 { 0.0 } else { self.cdf[i - 1] };
-        (self.cdf[i] - lo) / self.total
+        (self.cdf[i] - self.start(i)) / self.total
     }
 }
 

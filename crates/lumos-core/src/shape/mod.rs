@@ -43,7 +43,7 @@ pub struct AreaSample {
 }
 
 /// One geometric primitive. The large shapes are boxed so that the table of primitives stays
-/// at 20 bytes an entry, which a million-triangle mesh pays a million times.
+/// at 24 bytes an entry, which a million-triangle mesh pays a million times.
 #[derive(Clone, Debug)]
 pub enum Shape {
     /// A sphere.

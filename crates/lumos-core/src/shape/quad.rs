@@ -30,8 +30,10 @@ impl Quad {
     pub fn new(origin: Vec3, edge_u: Vec3, edge_v: Vec3) -> Option<Quad> {
         let c = edge_u.cross(edge_v);
         let area = c.length();
-        let w = c / (area * area);
-        (area > 0.0 && area.is_finite()).then(|| Quad { origin, edge_u, edge_v, normal: c / area, to_s: edge_v.cross(w), to_t: w.cross(edge_u), area })
+        (area > 0.0 && area.is_finite()).then(|| {
+            let w = c / (area * area);
+            Quad { origin, edge_u, edge_v, normal: c / area, to_s: edge_v.cross(w), to_t: w.cross(edge_u), area }
+        })
     }
 
     /// Unit normal, normalize(u × v).

@@ -260,25 +260,31 @@ impl ImageFormat {
 /// The exact piecewise sRGB encoding curve: `12.92 x` below `0.0031308`,
 /// otherwise `1.055 x^(1/2.4) - 0.055`. Not clamped.
 pub fn srgb_from_linear(x: f32) -> f32 {
-    let x = f64::from(x);
-    let s = if x < 0.0031308 {
+    encode_srgb(f64::from(x)) as f32
+}
+
+/// The sRGB encoding curve in f64 (shared by [`srgb_from_linear`] and [`png_byte`]).
+fn encode_srgb(x: f64) -> f64 {
+    if x < 0.0031308 {
         12.92 * x
     } else {
         1.055 * x.powf(1.0 / 2.4) - 0.055
-    };
-    s as f32
+    }
+}
+
+/// The sRGB decoding curve in f64 (shared by [`linear_from_srgb`] and [`PngQuantizer`]).
+fn decode_srgb(x: f64) -> f64 {
+    if x <= 0.04045 {
+        x / 12.92
+    } else {
+        ((x + 0.055) / 1.055).powf(2.4)
+    }
 }
 
 /// The inverse of [`srgb_from_linear`]: `x / 12.92` up to `0.04045`,
 /// otherwise `((x + 0.055) / 1.055)^2.4`. Not clamped.
 pub fn linear_from_srgb(x: f32) -> f32 {
-    let x = f64::from(x);
-    let l = if x <= 0.04045 {
-        x / 12.92
-    } else {
-        ((x + 0.055) / 1.055).powf(2.4)
-    };
-    l as f32
+    decode_srgb(f64::from(x)) as f32
 }
 
 /// [`png_byte`] for a whole image: the 255 linear values at which the 8-bit code steps up,
@@ -292,10 +298,7 @@ impl PngQuantizer {
     /// The quantizer for `exposure` stops.
     pub fn new(exposure: f32) -> PngQuantizer {
         // Code b is reached where round(255·srgb(v)) = b begins: srgb(v) = (b − ½)/255.
-        let thresholds = std::array::from_fn(|i| {
-            let x = (i as f64 + 0.5) / 255.0;
-            if x <= 0.04045 { x / 12.92 } else { ((x + 0.055) / 1.055).powf(2.4) }
-        });
+        let thresholds = std::array::from_fn(|i| decode_srgb((i as f64 + 0.5) / 255.0));
         PngQuantizer { scale: f64::from(exposure).exp2(), thresholds }
     }
 
@@ -317,12 +320,7 @@ pub fn png_byte(linear: f32, exposure: f32) -> u8 {
     if v >= 1.0 {
         return 255;
     }
-    let s = if v < 0.0031308 {
-        12.92 * v
-    } else {
-        1.055 * v.powf(1.0 / 2.4) - 0.055
-    };
-    (s * 255.0).round().clamp(0.0, 255.0) as u8
+    (encode_srgb(v) * 255.0).round().clamp(0.0, 255.0) as u8
 }
 
 // ---------------------------------------------------------------------------
