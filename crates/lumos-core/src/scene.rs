@@ -4,14 +4,14 @@
 //! shared read-only by all render threads. An object is a run of primitives with one material;
 //! every object whose material emits becomes an [`AreaLight`].
 
-use crate::accel::{Aabb, Bvh};
+use crate::accel::{intersect4, Aabb, Bvh, TriangleBlock, EMPTY_LANE, NOT_TRIANGLE};
 use crate::bsdf::Material;
 use crate::camera::Camera;
 use crate::color::Color;
 use crate::light::{AreaLight, Environment, Light};
 use crate::math::{Ray, Vec3, PI};
 use crate::sampling::Distribution1d;
-use crate::shape::{intersect_triangle, Mesh, Shape, SurfaceGeometry};
+use crate::shape::{Mesh, Shape, SurfaceGeometry, TriangleRay};
 use std::sync::atomic::{AtomicUsize, Ordering};
 
 /// Number of BVH builds in this process (lets tests check that parameter edits don't rebuild).
@@ -86,12 +86,19 @@ impl SceneBuilder {
         let bounds: Vec<Aabb> = shapes.par_iter().map(|s| s.bounds(&meshes)).collect();
         let mut bvh = Bvh::build(&bounds);
         BVH_BUILD_COUNT.fetch_add(1, Ordering::Relaxed);
-        let leaves = bvh
+        let blocks = bvh
             .take_primitives()
-            .par_iter()
-            .map(|&p| match shapes[p as usize] {
-                Shape::Triangle { mesh, index } => LeafPrimitive { vertices: meshes[mesh as usize].vertices(index), primitive: p },
-                _ => LeafPrimitive { vertices: [Vec3::ZERO; 3], primitive: p | NOT_TRIANGLE },
+            .par_chunks(4)
+            .map(|lanes| {
+                let lanes: Vec<(u32, Option<[[f32; 3]; 3]>)> = lanes
+                    .iter()
+                    .filter(|&&p| p != EMPTY_LANE)
+                    .map(|&p| match shapes[p as usize] {
+                        Shape::Triangle { mesh, index } => (p, Some(meshes[mesh as usize].vertices(index).map(Vec3::to_array))),
+                        _ => (p, None),
+                    })
+                    .collect();
+                TriangleBlock::new(&lanes)
             })
             .collect();
         let ambient = lights.iter().fold(Color::BLACK, |a, l| if let Light::Ambient(c) = l { a + *c } else { a });
@@ -103,7 +110,7 @@ impl SceneBuilder {
         powers.push(sky.average() * PI * PI * radius * radius);
         let light_selection = Distribution1d::new(&powers);
         let material_uses_uv = materials.iter().map(Material::uses_uv).collect();
-        Scene { meshes, shapes, primitive_material, primitive_light, material_uses_uv, materials, lights, camera, background, environment, ambient, light_selection, bvh, leaves }
+        Scene { meshes, shapes, primitive_material, primitive_light, material_uses_uv, materials, lights, camera, background, environment, ambient, light_selection, bvh, blocks }
     }
 }
 
@@ -135,22 +142,11 @@ pub struct Scene {
     /// last the background; `None` when nothing emits.
     pub light_selection: Option<Distribution1d>,
     bvh: Bvh,
-    /// The primitives in the BVH's leaf order, triangles with their vertices inline (one
-    /// contiguous read per triangle test instead of primitive → shape → mesh indices → vertices).
-    leaves: Vec<LeafPrimitive>,
+    /// The primitives in the BVH's leaf order, four to a block, triangles with their vertices
+    /// inline (one contiguous read per four triangle tests instead of primitive → shape → mesh
+    /// indices → vertices); other shapes are tested through `shapes`.
+    blocks: Vec<TriangleBlock>,
 }
-
-/// A primitive as the BVH's leaves see it.
-#[derive(Clone, Copy, Debug)]
-struct LeafPrimitive {
-    /// A triangle's vertices (unused for other shapes).
-    vertices: [Vec3; 3],
-    /// Primitive index, with [`NOT_TRIANGLE`] set for the shapes tested through [`Shape`].
-    primitive: u32,
-}
-
-/// Marks a [`LeafPrimitive`] that is not a triangle.
-const NOT_TRIANGLE: u32 = 1 << 31;
 
 /// Marks a primitive that is not part of an area light.
 pub const NO_LIGHT: u32 = u32::MAX;
@@ -180,16 +176,37 @@ pub struct Intersection {
 }
 
 impl Scene {
-    /// Intersects the primitive at leaf position `k`: (primitive, t, shape parameters).
+    /// Intersects the primitives of leaf block `k` on (0, ray.t_max): the nearest hit as
+    /// (primitive, t, shape parameters), or with `any_hit` the first found.
     #[inline(always)]
-    fn intersect_leaf(&self, k: usize, ray: &Ray) -> Option<(u32, f32, [f32; 2])> {
-        let leaf = &self.leaves[k];
-        if leaf.primitive & NOT_TRIANGLE == 0 {
-            intersect_triangle(leaf.vertices, ray).map(|h| (leaf.primitive, h.t, [h.b1, h.b2]))
-        } else {
-            let p = leaf.primitive & !NOT_TRIANGLE;
-            self.shapes[p as usize].intersect(ray, &self.meshes).map(|(t, params)| (p, t, params))
+    fn intersect_block(&self, k: usize, ray: &Ray, triangle_ray: &TriangleRay, any_hit: bool) -> Option<(u32, f32, [f32; 2])> {
+        let block = &self.blocks[k];
+        let hits = intersect4(block, triangle_ray, ray.t_max);
+        let mut best = hits.nearest().map(|lane| (block.primitive[lane], hits.t[lane], [hits.b1[lane], hits.b2[lane]]));
+        let mut others = block.flagged_lanes();
+        if others == 0 || (any_hit && best.is_some()) {
+            return best;
         }
+        let mut r = *ray;
+        if let Some((_, t, _)) = best {
+            r.t_max = t;
+        }
+        while others != 0 {
+            let lane = others.trailing_zeros() as usize;
+            others &= others - 1;
+            if block.primitive[lane] == EMPTY_LANE {
+                continue;
+            }
+            let p = block.primitive[lane] & !NOT_TRIANGLE;
+            if let Some((t, params)) = self.shapes[p as usize].intersect(&r, &self.meshes) {
+                r.t_max = t;
+                best = Some((p, t, params));
+                if any_hit {
+                    break;
+                }
+            }
+        }
+        best
     }
 
     /// The closest hit along `ray` within (0, t_max), without its surface geometry: the cheap
@@ -197,8 +214,9 @@ impl Scene {
     #[inline]
     pub fn hit(&self, ray: &Ray) -> Option<Hit> {
         let mut r = *ray;
+        let triangle_ray = TriangleRay::new(ray);
         let mut best: Option<(u32, [f32; 2])> = None;
-        self.bvh.traverse(&mut r, false, |k, r| match self.intersect_leaf(k, r) {
+        self.bvh.traverse(&mut r, false, |k, r| match self.intersect_block(k, r, &triangle_ray, false) {
             Some((p, t, params)) => {
                 r.t_max = t;
                 best = Some((p, params));
@@ -222,7 +240,8 @@ impl Scene {
     #[inline]
     pub fn occluded(&self, ray: &Ray) -> bool {
         let mut r = *ray;
-        self.bvh.traverse(&mut r, true, |k, r| self.intersect_leaf(k, r).is_some())
+        let triangle_ray = TriangleRay::new(ray);
+        self.bvh.traverse(&mut r, true, |k, r| self.intersect_block(k, r, &triangle_ray, true).is_some())
     }
 
     /// Radiance arriving along a ray that escapes in direction `d`.
@@ -249,10 +268,10 @@ impl Scene {
         self.bvh.bounds()
     }
 
-    /// Bytes of the acceleration structure: BVH nodes and the leaf-ordered primitives (triangle
-    /// vertices and primitive indices).
+    /// Bytes of the acceleration structure: BVH nodes and the leaf blocks (triangle vertices and
+    /// primitive indices).
     pub fn bvh_memory_bytes(&self) -> usize {
-        self.bvh.memory_bytes() + self.leaves.len() * std::mem::size_of::<LeafPrimitive>()
+        self.bvh.memory_bytes() + self.blocks.len() * std::mem::size_of::<TriangleBlock>()
     }
 
     /// Bytes of the per-primitive tables: shapes, materials and area-light indices.

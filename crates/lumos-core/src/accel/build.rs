@@ -6,10 +6,19 @@ use super::Aabb;
 use crate::math::Vec3;
 
 const BINS: usize = 16;
+/// Primitives tested at once by the leaf kernel: the SAH counts a leaf's cost in blocks of this
+/// many ([`super::triangle4`]).
+pub const BLOCK: usize = 4;
 /// Most primitives in a leaf.
-pub const MAX_LEAF: usize = 4;
-/// Cost of a traversal step relative to one primitive test, in the SAH.
+pub const MAX_LEAF: usize = 16;
+/// Cost of a traversal step relative to one block test, in the SAH.
 const TRAVERSAL_COST: f32 = 0.5;
+
+/// Blocks needed for `n` primitives.
+#[inline(always)]
+pub fn blocks(n: usize) -> usize {
+    n.div_ceil(BLOCK)
+}
 /// Subtrees with more primitives than this are built on separate rayon tasks.
 const PARALLEL_THRESHOLD: usize = 4096;
 /// Depth past which splits are by index (median), so that no tree is deeper than
@@ -60,7 +69,7 @@ pub(super) fn build_recursive(prims: &mut [BuildPrimitive], first: usize, depth:
     // Past MAX_SAH_DEPTH, median splits bound the depth (and so the traversal stack).
     let split = if depth < MAX_SAH_DEPTH { find_split(prims, &bounds, &centroid_bounds) } else { None };
     let mid = match split {
-        Some((axis, binning, bin, cost)) if n > MAX_LEAF || cost < n as f32 => {
+        Some((axis, binning, bin, cost)) if n > MAX_LEAF || cost < blocks(n) as f32 => {
             let mid = partition(prims, |p| binning.bin(p.centroid[axis]) <= bin);
             if mid == 0 || mid == n { n / 2 } else { mid }
         }
@@ -100,7 +109,7 @@ impl Binning {
 }
 
 /// The cheapest SAH split over all three axes: (axis, last bin of the left side, cost relative
-/// to one primitive test). `None` when the centroids do not spread on any axis. One pass over
+/// to one block test). `None` when the centroids do not spread on any axis. One pass over
 /// the primitives bins all three axes.
 fn find_split(prims: &[BuildPrimitive], bounds: &Aabb, centroid_bounds: &Aabb) -> Option<(usize, Binning, usize, f32)> {
     let extent = centroid_bounds.diagonal();
@@ -142,7 +151,7 @@ fn find_split(prims: &[BuildPrimitive], bounds: &Aabb, centroid_bounds: &Aabb) -
             if cnt == 0 || right_count[i + 1] == 0 {
                 continue;
             }
-            let cost = TRAVERSAL_COST + (cnt as f32 * acc.surface_area() + right_count[i + 1] as f32 * right_area[i + 1]) / parent_area;
+            let cost = TRAVERSAL_COST + (blocks(cnt as usize) as f32 * acc.surface_area() + blocks(right_count[i + 1] as usize) as f32 * right_area[i + 1]) / parent_area;
             if best.is_none_or(|b| cost < b.3) {
                 best = Some((axis, binning[axis], i, cost));
             }

@@ -3,10 +3,13 @@
 //! at a time by the SIMD kernel of [`super::simd`], and visited nearest first.
 //!
 //! A child reference is a `u32`: a node index, or for a leaf `LEAF | first << 3 | count`, the
-//! run `first..first + count` of [`Bvh::primitives`]. Leaves live in their parent's slots, so a
-//! traversal step tests four boxes and visits only what the ray enters.
+//! run of blocks `first..first + count`, block `k` being entries `4k..4k + 4` of
+//! [`Bvh::primitives`] (a leaf's primitives padded with [`EMPTY_LANE`] to whole blocks, which
+//! the leaf kernel of [`super::triangle4`] tests four at a time). Leaves live in their parent's
+//! slots, so a traversal step tests four boxes and visits only what the ray enters.
 
-use super::build::{build_recursive, BuildNode, BuildPrimitive, MAX_DEPTH, MAX_LEAF};
+use super::build::{blocks, build_recursive, BuildNode, BuildPrimitive, BLOCK, MAX_DEPTH, MAX_LEAF};
+use super::triangle4::EMPTY_LANE;
 use super::simd::{hit4, BoxRay, Boxes4, TraversalStack};
 use super::Aabb;
 use crate::math::Ray;
@@ -32,7 +35,7 @@ pub struct BvhNode {
 #[derive(Clone, Debug)]
 pub struct Bvh {
     nodes: Vec<BvhNode>,
-    /// Primitive indices in leaf order.
+    /// Primitive indices in leaf order, each leaf padded with [`EMPTY_LANE`] to whole blocks.
     primitives: Vec<u32>,
     root: u32,
     bounds: Aabb,
@@ -54,9 +57,10 @@ impl Bvh {
         assert!(bounds.len() < (1 << 28), "at most 2^28 primitives");
         let mut records: Vec<BuildPrimitive> = bounds.par_iter().enumerate().map(|(i, &b)| BuildPrimitive::new(i as u32, b)).collect();
         let root = build_recursive(&mut records, 0, 0);
-        let primitives: Vec<u32> = records.par_iter().map(|r| r.index).collect();
-        let mut nodes = Vec::with_capacity(bounds.len() / 2 + 1);
-        let root_ref = collapse(&root, &mut nodes);
+        let order: Vec<u32> = records.par_iter().map(|r| r.index).collect();
+        let mut nodes = Vec::with_capacity(bounds.len() / 8 + 1);
+        let mut primitives = Vec::with_capacity(bounds.len() + bounds.len() / 4 + BLOCK);
+        let root_ref = collapse(&root, &order, &mut nodes, &mut primitives);
         Bvh { nodes, primitives, root: root_ref, bounds: root.bounds() }
     }
 
@@ -70,7 +74,7 @@ impl Bvh {
         self.nodes.len() * std::mem::size_of::<BvhNode>() + self.primitives.len() * 4
     }
 
-    /// Primitive indices in leaf order.
+    /// Primitive indices in leaf order, in blocks of four ([`EMPTY_LANE`] in spare lanes).
     pub fn primitives(&self) -> &[u32] {
         &self.primitives
     }
@@ -87,9 +91,9 @@ impl Bvh {
     }
 
     /// Visits the primitives in the leaves whose boxes the ray enters, nearer boxes first.
-    /// `test(k, ray)` intersects the primitive at position `k` of the leaf order (so that data
-    /// stored in that order is read contiguously), shortening `ray.t_max` on a hit and returning
-    /// true; with `any_hit` the traversal stops at the first hit (shadow rays). Returns whether
+    /// `test(k, ray)` intersects block `k` of the leaf order (primitives `4k..4k + 4` of
+    /// [`Bvh::primitives`], so that data stored in that order is read contiguously), shortening
+    /// `ray.t_max` on a hit and returning true; with `any_hit` the traversal stops at the first hit (shadow rays). Returns whether
     /// anything was hit. A subtree whose entry distance a closer hit has passed is skipped.
     #[inline]
     pub fn traverse(&self, ray: &mut Ray, any_hit: bool, mut test: impl FnMut(usize, &mut Ray) -> bool) -> bool {
@@ -155,14 +159,18 @@ impl Bvh {
     }
 }
 
-/// Appends the wide nodes of the binary subtree `node` to `nodes` (parents before children);
+/// Appends the wide nodes of the binary subtree `node` to `nodes` (parents before children) and
+/// its leaves' primitives (`order` holds the build's leaf order) to `primitives` in whole blocks;
 /// returns its reference. An interior node takes as children the four subtrees found by
 /// repeatedly opening the largest (by surface area) interior child.
-fn collapse(node: &BuildNode, nodes: &mut Vec<BvhNode>) -> u32 {
+fn collapse(node: &BuildNode, order: &[u32], nodes: &mut Vec<BvhNode>, primitives: &mut Vec<u32>) -> u32 {
     let BuildNode::Interior { children, .. } = node else {
         let BuildNode::Leaf { first, count, .. } = node else { unreachable!() };
         debug_assert!(*count <= MAX_LEAF);
-        return LEAF | (*first as u32) << 3 | *count as u32;
+        let first_block = primitives.len() / BLOCK;
+        primitives.extend_from_slice(&order[*first..*first + *count]);
+        primitives.resize((first_block + blocks(*count)) * BLOCK, EMPTY_LANE);
+        return LEAF | (first_block as u32) << 3 | blocks(*count) as u32;
     };
     let mut slots: Vec<&BuildNode> = vec![&children[0], &children[1]];
     while slots.len() < WIDTH {
@@ -184,7 +192,7 @@ fn collapse(node: &BuildNode, nodes: &mut Vec<BvhNode>) -> u32 {
             nodes[index].boxes[a][lane] = b.min[a];
             nodes[index].boxes[a + 3][lane] = b.max[a];
         }
-        let r = collapse(child, nodes);
+        let r = collapse(child, order, nodes, primitives);
         nodes[index].children[lane] = r;
     }
     index as u32
@@ -215,7 +223,7 @@ mod tests {
             let tris = random_soup(n, seed);
             let bounds: Vec<Aabb> = tris.iter().map(|t| Aabb::from_point(t[0]).grow(t[1]).grow(t[2])).collect();
             let bvh = Bvh::build(&bounds);
-            let mut sorted = bvh.primitives().to_vec();
+            let mut sorted: Vec<u32> = bvh.primitives().iter().copied().filter(|&p| p != EMPTY_LANE).collect();
             sorted.sort_unstable();
             assert!(sorted.iter().enumerate().all(|(i, &p)| i as u32 == p), "every primitive appears once");
             let mut s = Sampler::new(seed + 100, 0, 0, 0, 1);
@@ -226,17 +234,21 @@ mod tests {
                 let mut ray = Ray::new(o, d);
                 let mut found = None;
                 let order = bvh.primitives();
-                bvh.traverse(&mut ray, false, |k, r| match intersect_triangle(tris[order[k] as usize], r) {
-                    Some(h) => {
-                        r.t_max = h.t;
-                        found = Some((h.t, order[k] as usize));
-                        true
+                bvh.traverse(&mut ray, false, |k, r| {
+                    let mut hit = false;
+                    for &p in order[4 * k..4 * k + 4].iter().filter(|&&p| p != EMPTY_LANE) {
+                        if let Some(h) = intersect_triangle(tris[p as usize], r) {
+                            r.t_max = h.t;
+                            found = Some((h.t, p as usize));
+                            hit = true;
+                        }
                     }
-                    None => false,
+                    hit
                 });
                 assert_eq!(found.map(|f| f.0), brute.map(|b| b.0), "n={n}");
                 let mut shadow = Ray::new(o, d);
-                assert_eq!(bvh.traverse(&mut shadow, true, |k, r| intersect_triangle(tris[order[k] as usize], r).is_some()), brute.is_some());
+                let any = |k: usize, r: &mut Ray| order[4 * k..4 * k + 4].iter().any(|&p| p != EMPTY_LANE && intersect_triangle(tris[p as usize], r).is_some());
+                assert_eq!(bvh.traverse(&mut shadow, true, any), brute.is_some());
             }
         }
     }
@@ -246,7 +258,8 @@ mod tests {
         let b = Aabb { min: Vec3::ZERO, max: Vec3::splat(1.0) };
         let bvh = Bvh::build(&vec![b; 1000]);
         let leaves: Vec<u32> = bvh.nodes.iter().flat_map(|n| n.children).filter(|&c| c != EMPTY && c & LEAF != 0).collect();
-        assert!(leaves.iter().all(|&c| (1..=MAX_LEAF as u32).contains(&(c & 7))));
-        assert_eq!(leaves.iter().map(|&c| c & 7).sum::<u32>(), 1000, "every primitive in one leaf");
+        assert!(leaves.iter().all(|&c| (1..=blocks(MAX_LEAF) as u32).contains(&(c & 7))));
+        assert_eq!(bvh.primitives().iter().filter(|&&p| p != EMPTY_LANE).count(), 1000, "every primitive in one leaf");
+        assert_eq!(leaves.iter().map(|&c| c & 7).sum::<u32>() as usize, bvh.primitives().len() / BLOCK, "the leaves cover every block");
     }
 }

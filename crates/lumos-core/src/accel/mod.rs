@@ -1,11 +1,13 @@
 //! Acceleration structures: boxes, the SAH build and the wide bounding volume hierarchy over
-//! all primitives with its SIMD box-test kernel.
+//! all primitives with its SIMD kernels: four boxes, and four triangles, at a time.
 
 mod aabb;
 mod build;
 mod bvh;
 mod simd;
+mod triangle4;
 
 pub use aabb::Aabb;
 pub use bvh::{Bvh, BvhNode};
 pub use simd::{hit4, hit4_scalar, BoxRay, Boxes4};
+pub use triangle4::{intersect4, intersect4_scalar, Hits4, TriangleBlock, EMPTY_LANE, NOT_TRIANGLE};

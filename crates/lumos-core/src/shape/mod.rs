@@ -12,7 +12,7 @@ mod triangle;
 pub use disc::Disc;
 pub use quad::Quad;
 pub use sphere::Sphere;
-pub use triangle::{intersect_triangle, Mesh, TriangleHit};
+pub use triangle::{edge_functions_f64, intersect_triangle, Mesh, TriangleHit, TriangleRay};
 
 use crate::accel::Aabb;
 use crate::math::{Ray, Vec3};

@@ -94,65 +94,100 @@ impl Mesh {
 
 /// Watertight ray/triangle test; `None` on a miss or a degenerate triangle.
 #[inline(always)]
-pub fn intersect_triangle([p0, p1, p2]: [Vec3; 3], ray: &Ray) -> Option<TriangleHit> {
-    // Translate to the ray origin, permute so the ray's largest axis is z, then shear to +z.
-    let (mut p0t, mut p1t, mut p2t) = (p0 - ray.o, p1 - ray.o, p2 - ray.o);
-    let kz = ray.d.abs().max_dimension();
-    let kx = if kz == 2 { 0 } else { kz + 1 };
-    let ky = if kx == 2 { 0 } else { kx + 1 };
-    let d = ray.d.permute(kx, ky, kz);
-    p0t = p0t.permute(kx, ky, kz);
-    p1t = p1t.permute(kx, ky, kz);
-    p2t = p2t.permute(kx, ky, kz);
-    let sz = 1.0 / d.z;
-    let sx = -d.x * sz;
-    let sy = -d.y * sz;
-    p0t.x += sx * p0t.z;
-    p0t.y += sy * p0t.z;
-    p1t.x += sx * p1t.z;
-    p1t.y += sy * p1t.z;
-    p2t.x += sx * p2t.z;
-    p2t.y += sy * p2t.z;
-    // Edge functions, in f64 when an f32 result is exactly zero (edge hits stay watertight).
-    let mut e0 = p1t.x * p2t.y - p1t.y * p2t.x;
-    let mut e1 = p2t.x * p0t.y - p2t.y * p0t.x;
-    let mut e2 = p0t.x * p1t.y - p0t.y * p1t.x;
-    if e0 == 0.0 || e1 == 0.0 || e2 == 0.0 {
-        e0 = (p1t.x as f64 * p2t.y as f64 - p1t.y as f64 * p2t.x as f64) as f32;
-        e1 = (p2t.x as f64 * p0t.y as f64 - p2t.y as f64 * p0t.x as f64) as f32;
-        e2 = (p0t.x as f64 * p1t.y as f64 - p0t.y as f64 * p1t.x as f64) as f32;
+pub fn intersect_triangle(vertices: [Vec3; 3], ray: &Ray) -> Option<TriangleHit> {
+    TriangleRay::new(ray).intersect(vertices.map(Vec3::to_array), ray.t_max)
+}
+
+/// A ray prepared for watertight triangle tests: the permutation that makes the direction's
+/// largest axis z, and the shear that maps the direction to +z. Preparing once per ray lets a
+/// leaf test many triangles (four at a time in [`crate::accel`]'s SIMD kernel) without redoing it.
+#[derive(Clone, Copy, Debug)]
+pub struct TriangleRay {
+    /// Origin (unpermuted).
+    pub o: [f32; 3],
+    /// Axes that become x, y and z.
+    pub k: [usize; 3],
+    /// Shear: x += s[0]·z, y += s[1]·z, then z *= s[2].
+    pub s: [f32; 3],
+}
+
+impl TriangleRay {
+    /// Prepares `ray`.
+    #[inline(always)]
+    pub fn new(ray: &Ray) -> TriangleRay {
+        let kz = ray.d.abs().max_dimension();
+        let kx = if kz == 2 { 0 } else { kz + 1 };
+        let ky = if kx == 2 { 0 } else { kx + 1 };
+        let d = ray.d.permute(kx, ky, kz);
+        let sz = 1.0 / d.z;
+        TriangleRay { o: ray.o.to_array(), k: [kx, ky, kz], s: [-d.x * sz, -d.y * sz, sz] }
     }
-    if (e0 < 0.0 || e1 < 0.0 || e2 < 0.0) && (e0 > 0.0 || e1 > 0.0 || e2 > 0.0) {
-        return None;
+
+    /// The watertight test (Woop, Benthin & Wald 2013) of the triangle with vertices `p` on
+    /// (0, t_max); `None` on a miss or a degenerate triangle.
+    #[inline(always)]
+    pub fn intersect(&self, p: [[f32; 3]; 3], t_max: f32) -> Option<TriangleHit> {
+        let [kx, ky, kz] = self.k;
+        let [sx, sy, sz] = self.s;
+        // Translate to the ray origin, permute, shear to +z.
+        let (mut x, mut y, mut z) = ([0.0f32; 3], [0.0f32; 3], [0.0f32; 3]);
+        for i in 0..3 {
+            z[i] = p[i][kz] - self.o[kz];
+            x[i] = (p[i][kx] - self.o[kx]) + sx * z[i];
+            y[i] = (p[i][ky] - self.o[ky]) + sy * z[i];
+        }
+        // Edge functions, in f64 when an f32 result is exactly zero (edge hits stay watertight).
+        let mut e0 = x[1] * y[2] - y[1] * x[2];
+        let mut e1 = x[2] * y[0] - y[2] * x[0];
+        let mut e2 = x[0] * y[1] - y[0] * x[1];
+        if e0 == 0.0 || e1 == 0.0 || e2 == 0.0 {
+            [e0, e1, e2] = edge_functions_f64(x, y);
+        }
+        if (e0 < 0.0 || e1 < 0.0 || e2 < 0.0) && (e0 > 0.0 || e1 > 0.0 || e2 > 0.0) {
+            return None;
+        }
+        let det = e0 + e1 + e2;
+        if det == 0.0 || det.is_nan() {
+            return None;
+        }
+        for zi in &mut z {
+            *zi *= sz;
+        }
+        let t_scaled = e0 * z[0] + e1 * z[1] + e2 * z[2];
+        if det < 0.0 && (t_scaled >= 0.0 || t_scaled < t_max * det) {
+            return None;
+        }
+        if det > 0.0 && (t_scaled <= 0.0 || t_scaled > t_max * det) {
+            return None;
+        }
+        let inv_det = 1.0 / det;
+        let (b1, b2) = (e1 * inv_det, e2 * inv_det);
+        let t = t_scaled * inv_det;
+        // Conservative check that t is positive despite rounding (PBR book 3rd ed. §3.9.2).
+        let max_zt = vec3(z[0], z[1], z[2]).abs().max_component();
+        let max_xt = vec3(x[0], x[1], x[2]).abs().max_component();
+        let max_yt = vec3(y[0], y[1], y[2]).abs().max_component();
+        let max_e = vec3(e0, e1, e2).abs().max_component();
+        (t > t_error_bound(max_xt, max_yt, max_zt, max_e, inv_det)).then_some(TriangleHit { t, b1, b2 })
     }
-    let det = e0 + e1 + e2;
-    if det == 0.0 || det.is_nan() {
-        return None;
-    }
-    p0t.z *= sz;
-    p1t.z *= sz;
-    p2t.z *= sz;
-    let t_scaled = e0 * p0t.z + e1 * p1t.z + e2 * p2t.z;
-    if det < 0.0 && (t_scaled >= 0.0 || t_scaled < ray.t_max * det) {
-        return None;
-    }
-    if det > 0.0 && (t_scaled <= 0.0 || t_scaled > ray.t_max * det) {
-        return None;
-    }
-    let inv_det = 1.0 / det;
-    let (b1, b2) = (e1 * inv_det, e2 * inv_det);
-    let t = t_scaled * inv_det;
-    // Conservative check that t is positive despite rounding (PBR book 3rd ed. §3.9.2).
-    let max_zt = vec3(p0t.z, p1t.z, p2t.z).abs().max_component();
+}
+
+/// The edge functions of the sheared vertices (x, y) computed in f64 and rounded.
+#[inline(never)]
+pub fn edge_functions_f64(x: [f32; 3], y: [f32; 3]) -> [f32; 3] {
+    let (x, y) = (x.map(f64::from), y.map(f64::from));
+    [(x[1] * y[2] - y[1] * x[2]) as f32, (x[2] * y[0] - y[2] * x[0]) as f32, (x[0] * y[1] - y[0] * x[1]) as f32]
+}
+
+/// The bound on the rounding error of t (PBR book 3rd ed. §3.9.2), from the largest magnitudes
+/// of the sheared coordinates and edge functions; a hit needs t above it.
+#[inline(always)]
+pub fn t_error_bound(max_xt: f32, max_yt: f32, max_zt: f32, max_e: f32, inv_det: f32) -> f32 {
     let delta_z = gamma(3) * max_zt;
-    let max_xt = vec3(p0t.x, p1t.x, p2t.x).abs().max_component();
-    let max_yt = vec3(p0t.y, p1t.y, p2t.y).abs().max_component();
     let delta_x = gamma(5) * (max_xt + max_zt);
     let delta_y = gamma(5) * (max_yt + max_zt);
     let delta_e = 2.0 * (gamma(2) * max_xt * max_yt + delta_y * max_xt + delta_x * max_yt);
-    let max_e = vec3(e0, e1, e2).abs().max_component();
-    let delta_t = 3.0 * (gamma(3) * max_e * max_zt + delta_e * max_zt + delta_z * max_e) * inv_det.abs();
-    (t > delta_t).then_some(TriangleHit { t, b1, b2 })
+    3.0 * (gamma(3) * max_e * max_zt + delta_e * max_zt + delta_z * max_e) * inv_det.abs()
 }
 
 #[cfg(test)]
