@@ -191,6 +191,10 @@ mod sse {
             let negative = _mm_or_ps(_mm_or_ps(_mm_cmplt_ps(e0, zero), _mm_cmplt_ps(e1, zero)), _mm_cmplt_ps(e2, zero));
             let positive = _mm_or_ps(_mm_or_ps(_mm_cmpgt_ps(e0, zero), _mm_cmpgt_ps(e1, zero)), _mm_cmpgt_ps(e2, zero));
             let mut fail = _mm_and_ps(negative, positive);
+            // Most block tests miss every lane here: skip the rest (a division among it).
+            if _mm_movemask_ps(fail) as u32 & triangles == triangles {
+                return Hits4 { mask: 0, t: [0.0; 4], b1: [0.0; 4], b2: [0.0; 4] };
+            }
             let det = _mm_add_ps(_mm_add_ps(e0, e1), e2);
             fail = _mm_or_ps(fail, _mm_or_ps(_mm_cmpeq_ps(det, zero), _mm_cmpunord_ps(det, det)));
             for zi in &mut z {
