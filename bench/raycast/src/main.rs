@@ -16,6 +16,7 @@
 //!
 //! bench/raycast.py drives both sides and compares their hits.
 
+use lumos_core::accel::BoxKernel;
 use lumos_core::bsdf::{Bsdf, Material};
 use lumos_core::camera::{Camera, CameraFrame, Projection};
 use lumos_core::math::{vec3, Ray, Vec3};
@@ -186,6 +187,19 @@ fn trace(dir: &Path, rays_path: &Path, out: &Path, threads: usize) -> Result<()>
         b.build(camera)
     });
     let build_s = t0.elapsed().as_secs_f64();
+    let mut scene = scene;
+    // LUMOS_BOX_KERNEL=scalar|sse2|avx2 picks the box kernel (default: the fastest detected).
+    if let Ok(k) = std::env::var("LUMOS_BOX_KERNEL") {
+        let kernel = match k.as_str() {
+            "scalar" => BoxKernel::Scalar,
+            "sse2" => BoxKernel::Sse2,
+            "avx2" => BoxKernel::Avx2,
+            _ => return Err(format!("LUMOS_BOX_KERNEL: unknown kernel {k:?} (scalar, sse2, avx2)")),
+        };
+        if !scene.set_box_kernel(kernel) {
+            return Err(format!("LUMOS_BOX_KERNEL: this CPU does not run {k}"));
+        }
+    }
     let mut t = vec![f32::INFINITY; rays.len()];
     let mut prim = vec![u32::MAX; rays.len()];
     let t1 = Instant::now();

@@ -4,7 +4,7 @@
 //! shared read-only by all render threads. An object is a run of primitives with one material;
 //! every object whose material emits becomes an [`AreaLight`].
 
-use crate::accel::{intersect4, Aabb, Bvh, TriangleBlock, EMPTY_LANE, NOT_TRIANGLE};
+use crate::accel::{intersect4, Aabb, BoxKernel, Bvh, TriangleBlock, EMPTY_LANE, NOT_TRIANGLE};
 use crate::bsdf::Material;
 use crate::camera::Camera;
 use crate::color::Color;
@@ -277,6 +277,17 @@ impl Scene {
     /// Bytes of the per-primitive tables: shapes, materials and area-light indices.
     pub fn primitive_table_bytes(&self) -> usize {
         self.shapes.len() * std::mem::size_of::<Shape>() + (self.primitive_material.len() + self.primitive_light.len()) * std::mem::size_of::<u32>()
+    }
+
+    /// The box kernel of the BVH traversal.
+    pub fn box_kernel(&self) -> BoxKernel {
+        self.bvh.kernel()
+    }
+
+    /// Makes the BVH traversal use `kernel` (every kernel gives the same hits; for tests and
+    /// benchmarks); false, changing nothing, when this CPU does not run it.
+    pub fn set_box_kernel(&mut self, kernel: BoxKernel) -> bool {
+        self.bvh.set_kernel(kernel)
     }
 
     /// Number of BVH nodes.

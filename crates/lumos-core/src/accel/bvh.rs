@@ -1,21 +1,22 @@
 //! The bounding volume hierarchy over all primitives: a binary SAH tree ([`super::build`])
-//! collapsed into a 4-wide BVH whose nodes hold their children's boxes in SoA form, tested four
-//! at a time by the SIMD kernel of [`super::simd`], and visited nearest first.
+//! collapsed into an 8-wide BVH whose nodes hold their children's boxes in SoA form, tested
+//! eight at a time by the SIMD kernels of [`super::simd`] (AVX2 where the CPU has it, else two
+//! SSE2 halves), and visited nearest first.
 //!
 //! A child reference is a `u32`: a node index, or for a leaf `LEAF | first << 3 | count`, the
 //! run of blocks `first..first + count`, block `k` being entries `4k..4k + 4` of
 //! [`Bvh::primitives`] (a leaf's primitives padded with [`EMPTY_LANE`] to whole blocks, which
 //! the leaf kernel of [`super::triangle4`] tests four at a time). Leaves live in their parent's
-//! slots, so a traversal step tests four boxes and visits only what the ray enters.
+//! slots, so a traversal step tests eight boxes and visits only what the ray enters.
 
 use super::build::{blocks, build_recursive, BuildNode, BuildPrimitive, BLOCK, MAX_DEPTH, MAX_LEAF};
 use super::triangle4::EMPTY_LANE;
-use super::simd::{hit4, BoxRay, Boxes4, TraversalStack};
+use super::simd::{BoxKernel, BoxRay, Boxes8, HitBoxes, ScalarBoxes, TraversalStack, LANES};
 use super::Aabb;
 use crate::math::Ray;
 
 /// Children per node.
-pub const WIDTH: usize = 4;
+pub const WIDTH: usize = LANES;
 /// Marks a leaf reference.
 const LEAF: u32 = 1 << 31;
 /// Reference of an empty slot (its box is empty, so it is never entered).
@@ -23,11 +24,12 @@ const EMPTY: u32 = u32::MAX;
 /// Entries of the traversal stack: at most WIDTH − 1 per level of the binary tree.
 const STACK: usize = (WIDTH - 1) * MAX_DEPTH;
 
-/// A wide node: the boxes of up to four children and their references (112 bytes).
+/// A wide node: the boxes of up to eight children and their references (224 bytes, 32-byte
+/// aligned so that each row of eight floats is one aligned AVX load).
 #[derive(Clone, Copy, Debug)]
-#[repr(C, align(16))]
+#[repr(C, align(32))]
 pub struct BvhNode {
-    boxes: Boxes4,
+    boxes: Boxes8,
     children: [u32; WIDTH],
 }
 
@@ -39,11 +41,12 @@ pub struct Bvh {
     primitives: Vec<u32>,
     root: u32,
     bounds: Aabb,
+    kernel: BoxKernel,
 }
 
 impl Default for Bvh {
     fn default() -> Self {
-        Bvh { nodes: Vec::new(), primitives: Vec::new(), root: EMPTY, bounds: Aabb::EMPTY }
+        Bvh { nodes: Vec::new(), primitives: Vec::new(), root: EMPTY, bounds: Aabb::EMPTY, kernel: BoxKernel::detect() }
     }
 }
 
@@ -61,7 +64,22 @@ impl Bvh {
         let mut nodes = Vec::with_capacity(bounds.len() / 8 + 1);
         let mut primitives = Vec::with_capacity(bounds.len() + bounds.len() / 4 + BLOCK);
         let root_ref = collapse(&root, &order, &mut nodes, &mut primitives);
-        Bvh { nodes, primitives, root: root_ref, bounds: root.bounds() }
+        Bvh { nodes, primitives, root: root_ref, bounds: root.bounds(), kernel: BoxKernel::detect() }
+    }
+
+    /// The box kernel the traversal uses (the fastest this CPU runs, unless set).
+    pub fn kernel(&self) -> BoxKernel {
+        self.kernel
+    }
+
+    /// Makes the traversal use `kernel` (all give the same hits; for tests and benchmarks).
+    /// Returns false, changing nothing, when the CPU does not run it.
+    pub fn set_kernel(&mut self, kernel: BoxKernel) -> bool {
+        let ok = kernel.is_supported();
+        if ok {
+            self.kernel = kernel;
+        }
+        ok
     }
 
     /// Number of wide nodes.
@@ -96,10 +114,36 @@ impl Bvh {
     /// `ray.t_max` on a hit and returning true; with `any_hit` the traversal stops at the first hit (shadow rays). Returns whether
     /// anything was hit. A subtree whose entry distance a closer hit has passed is skipped.
     #[inline]
-    pub fn traverse(&self, ray: &mut Ray, any_hit: bool, mut test: impl FnMut(usize, &mut Ray) -> bool) -> bool {
+    pub fn traverse(&self, ray: &mut Ray, any_hit: bool, test: impl FnMut(usize, &mut Ray) -> bool) -> bool {
         if self.root == EMPTY {
             return false;
         }
+        match self.kernel {
+            #[cfg(target_arch = "x86_64")]
+            BoxKernel::Avx2 => {
+                #[allow(unsafe_code)]
+                // SAFETY: `kernel` is Avx2 only where `is_supported` found AVX2 on this CPU.
+                unsafe {
+                    self.traverse_avx2(ray, any_hit, test)
+                }
+            }
+            #[cfg(all(target_arch = "x86_64", target_feature = "sse2"))]
+            BoxKernel::Sse2 => self.traverse_with::<super::simd::Sse2Boxes>(ray, any_hit, test),
+            _ => self.traverse_with::<ScalarBoxes>(ray, any_hit, test),
+        }
+    }
+
+    /// [`Bvh::traverse`] with the AVX2 box kernel, compiled with AVX2 enabled (so that the
+    /// kernel's intrinsics inline into the loop); the caller checks that the CPU has AVX2.
+    #[cfg(target_arch = "x86_64")]
+    #[target_feature(enable = "avx2")]
+    fn traverse_avx2(&self, ray: &mut Ray, any_hit: bool, test: impl FnMut(usize, &mut Ray) -> bool) -> bool {
+        self.traverse_with::<super::simd::Avx2Boxes>(ray, any_hit, test)
+    }
+
+    /// [`Bvh::traverse`] with the box kernel `K`.
+    #[inline(always)]
+    fn traverse_with<K: HitBoxes>(&self, ray: &mut Ray, any_hit: bool, mut test: impl FnMut(usize, &mut Ray) -> bool) -> bool {
         let box_ray = BoxRay::new(ray.o.to_array(), ray.d.to_array());
         let mut stack = TraversalStack::<STACK>::new();
         let mut current = self.root;
@@ -107,7 +151,7 @@ impl Bvh {
         loop {
             if current & LEAF == 0 {
                 let node = &self.nodes[current as usize];
-                let (mask, entry) = hit4(&node.boxes, &box_ray, ray.t_max);
+                let (mask, entry) = K::hit8(&node.boxes, &box_ray, ray.t_max);
                 if mask != 0 {
                     let first = mask.trailing_zeros() as usize;
                     let rest = mask & (mask - 1);
@@ -123,7 +167,7 @@ impl Bvh {
                         current = node.children[near];
                         continue;
                     }
-                    // Three or four: push all, farthest first, and pop the nearest.
+                    // Three or more: push all, farthest first, and pop the nearest.
                     let mut m = mask;
                     let mut run = 0;
                     while m != 0 {
@@ -161,7 +205,7 @@ impl Bvh {
 
 /// Appends the wide nodes of the binary subtree `node` to `nodes` (parents before children) and
 /// its leaves' primitives (`order` holds the build's leaf order) to `primitives` in whole blocks;
-/// returns its reference. An interior node takes as children the four subtrees found by
+/// returns its reference. An interior node takes as children the eight subtrees found by
 /// repeatedly opening the largest (by surface area) interior child.
 fn collapse(node: &BuildNode, order: &[u32], nodes: &mut Vec<BvhNode>, primitives: &mut Vec<u32>) -> u32 {
     let BuildNode::Interior { children, .. } = node else {
@@ -185,7 +229,8 @@ fn collapse(node: &BuildNode, order: &[u32], nodes: &mut Vec<BvhNode>, primitive
         slots.extend([&children[0], &children[1]]);
     }
     let index = nodes.len();
-    nodes.push(BvhNode { boxes: [[f32::INFINITY; 4], [f32::INFINITY; 4], [f32::INFINITY; 4], [f32::NEG_INFINITY; 4], [f32::NEG_INFINITY; 4], [f32::NEG_INFINITY; 4]], children: [EMPTY; WIDTH] });
+    let (inf, ninf) = ([f32::INFINITY; WIDTH], [f32::NEG_INFINITY; WIDTH]);
+    nodes.push(BvhNode { boxes: [inf, inf, inf, ninf, ninf, ninf], children: [EMPTY; WIDTH] });
     for (lane, child) in slots.iter().enumerate() {
         let b = child.bounds();
         for a in 0..3 {

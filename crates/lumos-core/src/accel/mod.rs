@@ -1,5 +1,5 @@
 //! Acceleration structures: boxes, the SAH build and the wide bounding volume hierarchy over
-//! all primitives with its SIMD kernels: four boxes, and four triangles, at a time.
+//! all primitives with its SIMD kernels: eight boxes, and four triangles, at a time.
 
 mod aabb;
 mod build;
@@ -9,5 +9,5 @@ mod triangle4;
 
 pub use aabb::Aabb;
 pub use bvh::{Bvh, BvhNode};
-pub use simd::{hit4, hit4_scalar, BoxRay, Boxes4};
+pub use simd::{hit8_scalar, BoxKernel, BoxRay, Boxes8, LANES};
 pub use triangle4::{intersect4, intersect4_scalar, Hits4, TriangleBlock, EMPTY_LANE, NOT_TRIANGLE};

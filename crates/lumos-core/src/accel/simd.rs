@@ -1,14 +1,17 @@
-//! The box-test kernel of the wide BVH: one ray against the four child boxes of a node at once.
+//! The box-test kernels of the wide BVH: one ray against the eight child boxes of a node at once.
 //!
-//! Two implementations that return the same bits: SSE2 (`std::arch`, part of the x86-64
-//! baseline, so every x86-64 CPU runs it without detection) and a scalar fallback for other
-//! targets, also used by the tests as the reference. Both do the same IEEE operations in the
-//! same order (no fused multiply-add), and the scalar `min`/`max` are written as the comparisons
-//! that `minps`/`maxps` perform (`a < b ? a : b`), so NaN propagates identically.
+//! Three implementations that return the same bits: AVX2 (all eight lanes in one pass, chosen at
+//! run time where the CPU has it), SSE2 (two passes of four lanes; part of the x86-64 baseline,
+//! so every x86-64 CPU runs it) and a scalar fallback for other targets, also used by the tests
+//! as the reference. All do the same IEEE operations in the same order (no fused multiply-add),
+//! and the scalar `min`/`max` are written as the comparisons that `minps`/`maxps` perform
+//! (`a < b ? a : b`), so NaN propagates identically.
 //!
-//! This module is the one place where lumos uses `unsafe`: SSE2 intrinsics (sound because the
-//! module compiles only where the target guarantees SSE2), reinterpreting an `__m128` as
-//! `[f32; 4]`, and the traversal stack's uninitialised storage.
+//! `unsafe` here (with the leaf kernel of [`super::triangle4`], the only places where lumos uses
+//! it): SSE2 and AVX intrinsics (sound because SSE2 code compiles only where the target
+//! guarantees SSE2, and AVX2 code runs only in functions compiled for AVX2, called after a CPU
+//! check),
+//! reinterpreting vectors as float arrays, and the traversal stack's uninitialised storage.
 #![allow(unsafe_code)]
 
 use crate::math::gamma;
@@ -69,9 +72,53 @@ impl<const N: usize> Default for TraversalStack<N> {
     }
 }
 
-/// Child boxes of a wide node in SoA form: `[min_x, min_y, min_z, max_x, max_y, max_z]`, four
+/// Children per wide node.
+pub const LANES: usize = 8;
+
+/// Child boxes of a wide node in SoA form: `[min_x, min_y, min_z, max_x, max_y, max_z]`, eight
 /// lanes each. An empty slot has min = +∞ and max = −∞, which no ray enters.
-pub type Boxes4 = [[f32; 4]; 6];
+pub type Boxes8 = [[f32; LANES]; 6];
+
+/// The box kernels: which instructions test the eight boxes of a node. The choice is made once
+/// per BVH ([`BoxKernel::detect`]); all give the same bits.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum BoxKernel {
+    /// Plain Rust, lane by lane (the reference).
+    Scalar,
+    /// SSE2, four lanes at a time (the x86-64 baseline).
+    Sse2,
+    /// AVX2, all eight lanes at once (detected at run time).
+    Avx2,
+}
+
+impl BoxKernel {
+    /// The fastest kernel this CPU runs.
+    pub fn detect() -> BoxKernel {
+        #[cfg(target_arch = "x86_64")]
+        {
+            if std::arch::is_x86_feature_detected!("avx2") {
+                return BoxKernel::Avx2;
+            }
+            #[cfg(target_feature = "sse2")]
+            return BoxKernel::Sse2;
+        }
+        #[allow(unreachable_code)]
+        BoxKernel::Scalar
+    }
+
+    /// Whether this CPU runs the kernel.
+    pub fn is_supported(self) -> bool {
+        match self {
+            BoxKernel::Scalar => true,
+            #[cfg(all(target_arch = "x86_64", target_feature = "sse2"))]
+            BoxKernel::Sse2 => true,
+            #[cfg(target_arch = "x86_64")]
+            BoxKernel::Avx2 => std::arch::is_x86_feature_detected!("avx2"),
+            #[allow(unreachable_patterns)]
+            _ => false,
+        }
+    }
+}
 
 /// A ray prepared for box tests: origin, reciprocal direction, and which axes it travels down
 /// (there the box's max plane is the near one, which is also what keeps an empty slot, min = +∞
@@ -113,26 +160,56 @@ fn reciprocal3(d: [f32; 3]) -> [f32; 3] {
 /// touches (PBR book 3rd ed. §3.9.2).
 const EXIT_SCALE: f32 = 1.0 + 2.0 * gamma(3);
 
-/// Slab test of `ray` on (0, t_max) against the four boxes: a bit mask of the boxes entered
-/// (bit i for lane i) and the entry distances.
-#[inline(always)]
-pub fn hit4(boxes: &Boxes4, ray: &BoxRay, t_max: f32) -> (u32, [f32; 4]) {
-    #[cfg(all(target_arch = "x86_64", target_feature = "sse2"))]
-    {
-        sse::hit4(boxes, ray, t_max)
-    }
-    #[cfg(not(all(target_arch = "x86_64", target_feature = "sse2")))]
-    {
-        hit4_scalar(boxes, ray, t_max)
+/// Slab test of `ray` on (0, t_max) against the eight boxes with the kernel `K`: a bit mask of
+/// the boxes entered (bit i for lane i) and the entry distances.
+pub trait HitBoxes {
+    /// The test.
+    fn hit8(boxes: &Boxes8, ray: &BoxRay, t_max: f32) -> (u32, [f32; LANES]);
+}
+
+/// [`BoxKernel::Scalar`].
+pub struct ScalarBoxes;
+impl HitBoxes for ScalarBoxes {
+    #[inline(always)]
+    fn hit8(boxes: &Boxes8, ray: &BoxRay, t_max: f32) -> (u32, [f32; LANES]) {
+        hit8_scalar(boxes, ray, t_max)
     }
 }
 
-/// The scalar kernel: the same operations as the SSE one, lane by lane.
+/// [`BoxKernel::Sse2`]: two halves of four lanes.
+#[cfg(all(target_arch = "x86_64", target_feature = "sse2"))]
+pub struct Sse2Boxes;
+#[cfg(all(target_arch = "x86_64", target_feature = "sse2"))]
+impl HitBoxes for Sse2Boxes {
+    #[inline(always)]
+    fn hit8(boxes: &Boxes8, ray: &BoxRay, t_max: f32) -> (u32, [f32; LANES]) {
+        let mut entry = [0.0; LANES];
+        let (lo, e0) = sse::hit4(boxes, 0, ray, t_max);
+        let (hi, e1) = sse::hit4(boxes, 4, ray, t_max);
+        entry[..4].copy_from_slice(&e0);
+        entry[4..].copy_from_slice(&e1);
+        (lo | hi << 4, entry)
+    }
+}
+
+/// [`BoxKernel::Avx2`]: eight lanes at once. Only for code that has checked
+/// [`BoxKernel::is_supported`] and runs with AVX2 enabled (see `Bvh::traverse`).
+#[cfg(target_arch = "x86_64")]
+pub struct Avx2Boxes;
+#[cfg(target_arch = "x86_64")]
+impl HitBoxes for Avx2Boxes {
+    #[inline(always)]
+    fn hit8(boxes: &Boxes8, ray: &BoxRay, t_max: f32) -> (u32, [f32; LANES]) {
+        avx::hit8(boxes, ray, t_max)
+    }
+}
+
+/// The scalar kernel: the same operations as the SIMD ones, lane by lane.
 #[inline(always)]
-pub fn hit4_scalar(boxes: &Boxes4, ray: &BoxRay, t_max: f32) -> (u32, [f32; 4]) {
+pub fn hit8_scalar(boxes: &Boxes8, ray: &BoxRay, t_max: f32) -> (u32, [f32; LANES]) {
     let mut mask = 0;
-    let mut entry = [0.0f32; 4];
-    for lane in 0..4 {
+    let mut entry = [0.0f32; LANES];
+    for lane in 0..LANES {
         let (mut t0, mut t1) = (0.0f32, t_max);
         for a in 0..3 {
             let lo = (boxes[a][lane] - ray.o[a]) * ray.inv_d[a];
@@ -151,14 +228,8 @@ pub fn hit4_scalar(boxes: &Boxes4, ray: &BoxRay, t_max: f32) -> (u32, [f32; 4]) 
 
 #[cfg(all(target_arch = "x86_64", target_feature = "sse2"))]
 mod sse {
-    use super::{BoxRay, Boxes4, EXIT_SCALE};
+    use super::{BoxRay, Boxes8, EXIT_SCALE};
     use std::arch::x86_64::*;
-
-    #[inline(always)]
-    fn load(v: &[f32; 4]) -> __m128 {
-        // SAFETY: the module is compiled only where SSE2 is enabled.
-        unsafe { _mm_set_ps(v[3], v[2], v[1], v[0]) }
-    }
 
     /// Lane-wise reciprocal of three values (the fourth lane divides 1 by 1).
     #[inline(always)]
@@ -172,20 +243,23 @@ mod sse {
         }
     }
 
-    /// SSE2 slab test of four boxes.
+    /// SSE2 slab test of the four boxes in lanes `half..half + 4`.
     #[inline(always)]
-    pub(super) fn hit4(boxes: &Boxes4, ray: &BoxRay, t_max: f32) -> (u32, [f32; 4]) {
-        // SAFETY: the module is compiled only where SSE2 is enabled; the transmute is between
-        // types of the same size for which every bit pattern is valid.
+    pub(super) fn hit4(boxes: &Boxes8, half: usize, ray: &BoxRay, t_max: f32) -> (u32, [f32; 4]) {
+        debug_assert!(half == 0 || half == 4);
+        // SAFETY: the module is compiled only where SSE2 is enabled; the loads read four floats
+        // inside a row (half ≤ 4 of 8); the transmute is between types of the same size for
+        // which every bit pattern is valid.
         unsafe {
+            let load = |a: usize| _mm_loadu_ps(boxes[a][half..half + 4].as_ptr());
             let mut t0 = _mm_setzero_ps();
             let mut t1 = _mm_set1_ps(t_max);
             let scale = _mm_set1_ps(EXIT_SCALE);
             for a in 0..3 {
                 let o = _mm_set1_ps(ray.o[a]);
                 let inv = _mm_set1_ps(ray.inv_d[a]);
-                let lo = _mm_mul_ps(_mm_sub_ps(load(&boxes[a]), o), inv);
-                let hi = _mm_mul_ps(_mm_sub_ps(load(&boxes[a + 3]), o), inv);
+                let lo = _mm_mul_ps(_mm_sub_ps(load(a), o), inv);
+                let hi = _mm_mul_ps(_mm_sub_ps(load(a + 3), o), inv);
                 // Select by the direction's sign (the same for all lanes: a well-predicted branch).
                 let (n, f) = if ray.negative[a] { (hi, lo) } else { (lo, hi) };
                 let f = _mm_mul_ps(f, scale);
@@ -195,6 +269,39 @@ mod sse {
             }
             let mask = _mm_movemask_ps(_mm_cmple_ps(t0, t1)) as u32;
             let entry: [f32; 4] = std::mem::transmute::<__m128, [f32; 4]>(t0);
+            (mask, entry)
+        }
+    }
+}
+
+#[cfg(target_arch = "x86_64")]
+mod avx {
+    use super::{BoxRay, Boxes8, EXIT_SCALE, LANES};
+    use std::arch::x86_64::*;
+
+    /// AVX slab test of eight boxes, the operations of the SSE2 kernel on eight lanes.
+    #[inline(always)]
+    pub(super) fn hit8(boxes: &Boxes8, ray: &BoxRay, t_max: f32) -> (u32, [f32; LANES]) {
+        // SAFETY: reached only through `Avx2Boxes`, which `Bvh::traverse` uses after checking
+        // that the CPU has AVX2, in a function compiled for AVX2; the loads read whole rows of eight
+        // floats; the transmute is between types of the same size for which every bit pattern
+        // is valid.
+        unsafe {
+            let mut t0 = _mm256_setzero_ps();
+            let mut t1 = _mm256_set1_ps(t_max);
+            let scale = _mm256_set1_ps(EXIT_SCALE);
+            for a in 0..3 {
+                let o = _mm256_set1_ps(ray.o[a]);
+                let inv = _mm256_set1_ps(ray.inv_d[a]);
+                let lo = _mm256_mul_ps(_mm256_sub_ps(_mm256_loadu_ps(boxes[a].as_ptr()), o), inv);
+                let hi = _mm256_mul_ps(_mm256_sub_ps(_mm256_loadu_ps(boxes[a + 3].as_ptr()), o), inv);
+                let (n, f) = if ray.negative[a] { (hi, lo) } else { (lo, hi) };
+                let f = _mm256_mul_ps(f, scale);
+                t0 = _mm256_max_ps(n, t0);
+                t1 = _mm256_min_ps(f, t1);
+            }
+            let mask = _mm256_movemask_ps(_mm256_cmp_ps::<_CMP_LE_OQ>(t0, t1)) as u32;
+            let entry: [f32; LANES] = std::mem::transmute::<__m256, [f32; LANES]>(t0);
             (mask, entry)
         }
     }
@@ -213,9 +320,9 @@ mod tests {
         let mut u = move || s.next_1d();
         let mut entered = 0;
         for i in 0..200_000 {
-            let mut boxes: Boxes4 = [[0.0; 4]; 6];
+            let mut boxes: Boxes8 = [[0.0; LANES]; 6];
             #[allow(clippy::needless_range_loop)]
-            for lane in 0..4 {
+            for lane in 0..LANES {
                 for a in 0..3 {
                     let (x, y) = ((u() * 4.0 - 2.0).round() * 0.5, (u() * 4.0 - 2.0).round() * 0.5);
                     boxes[a][lane] = x.min(y);
@@ -238,17 +345,37 @@ mod tests {
             let ray = BoxRay::new(o, d);
             assert_eq!(ray.inv_d.map(f32::to_bits), d.map(|x| (1.0 / x).to_bits()), "reciprocals, case {i}");
             let t_max = if i % 3 == 0 { f32::INFINITY } else { u() * 5.0 };
-            let (m, e) = hit4(&boxes, &ray, t_max);
-            let (ms, es) = hit4_scalar(&boxes, &ray, t_max);
-            assert_eq!(m, ms, "mask, case {i}");
-            for lane in 0..4 {
-                if m & (1 << lane) != 0 {
-                    assert_eq!(e[lane].to_bits(), es[lane].to_bits(), "entry, case {i}");
+            let (ms, es) = hit8_scalar(&boxes, &ray, t_max);
+            for (m, e) in kernels(&boxes, &ray, t_max) {
+                assert_eq!(m, ms, "mask, case {i}");
+                for lane in 0..LANES {
+                    if m & (1 << lane) != 0 {
+                        assert_eq!(e[lane].to_bits(), es[lane].to_bits(), "entry, case {i}");
+                    }
                 }
             }
-            entered += m.count_ones();
+            entered += ms.count_ones();
         }
-        assert!(entered > 20_000, "the cases exercise hits ({entered})");
+        assert!(entered > 40_000, "the cases exercise hits ({entered})");
+    }
+
+    #[cfg(target_arch = "x86_64")]
+    #[target_feature(enable = "avx2")]
+    fn avx2_hit8(boxes: &Boxes8, ray: &BoxRay, t_max: f32) -> (u32, [f32; LANES]) {
+        Avx2Boxes::hit8(boxes, ray, t_max)
+    }
+
+    /// The results of every SIMD kernel this CPU runs.
+    fn kernels(boxes: &Boxes8, ray: &BoxRay, t_max: f32) -> Vec<(u32, [f32; LANES])> {
+        let mut out = Vec::new();
+        #[cfg(all(target_arch = "x86_64", target_feature = "sse2"))]
+        out.push(Sse2Boxes::hit8(boxes, ray, t_max));
+        #[cfg(target_arch = "x86_64")]
+        if BoxKernel::Avx2.is_supported() {
+            // SAFETY: checked just above.
+            out.push(unsafe { avx2_hit8(boxes, ray, t_max) });
+        }
+        out
     }
 
     #[test]
@@ -264,21 +391,22 @@ mod tests {
 
     #[test]
     fn empty_slots_are_never_entered() {
-        let boxes: Boxes4 = [[f32::INFINITY; 4], [f32::INFINITY; 4], [f32::INFINITY; 4], [f32::NEG_INFINITY; 4], [f32::NEG_INFINITY; 4], [f32::NEG_INFINITY; 4]];
+        let (inf, ninf) = ([f32::INFINITY; LANES], [f32::NEG_INFINITY; LANES]);
+        let boxes: Boxes8 = [inf, inf, inf, ninf, ninf, ninf];
         for d in [[1.0, 0.0, 0.0], [-0.0, 0.0, 1.0], [0.3, -0.5, 0.8], [0.0, 0.0, 0.0]] {
             let ray = BoxRay::new([0.0; 3], d);
-            assert_eq!(hit4(&boxes, &ray, f32::INFINITY).0, 0);
-            assert_eq!(hit4_scalar(&boxes, &ray, f32::INFINITY).0, 0);
+            assert_eq!(hit8_scalar(&boxes, &ray, f32::INFINITY).0, 0);
+            assert!(kernels(&boxes, &ray, f32::INFINITY).iter().all(|k| k.0 == 0));
         }
     }
 
     #[test]
     fn box_behind_or_beyond_t_max_is_missed() {
-        let b = |lo: f32, hi: f32| -> Boxes4 { [[lo; 4], [-1.0; 4], [-1.0; 4], [hi; 4], [1.0; 4], [1.0; 4]] };
+        let b = |lo: f32, hi: f32| -> Boxes8 { [[lo; LANES], [-1.0; LANES], [-1.0; LANES], [hi; LANES], [1.0; LANES], [1.0; LANES]] };
         let ray = BoxRay::new([0.0; 3], [1.0, 0.0, 0.0]);
-        assert_eq!(hit4(&b(2.0, 3.0), &ray, 10.0), (0b1111, [2.0; 4]));
-        assert_eq!(hit4(&b(2.0, 3.0), &ray, 1.5).0, 0);
-        assert_eq!(hit4(&b(-3.0, -2.0), &ray, 10.0).0, 0);
-        assert_eq!(hit4(&b(-1.0, 1.0), &ray, 10.0), (0b1111, [0.0; 4]));
+        assert_eq!(hit8_scalar(&b(2.0, 3.0), &ray, 10.0), (0xFF, [2.0; LANES]));
+        assert_eq!(hit8_scalar(&b(2.0, 3.0), &ray, 1.5).0, 0);
+        assert_eq!(hit8_scalar(&b(-3.0, -2.0), &ray, 10.0).0, 0);
+        assert_eq!(hit8_scalar(&b(-1.0, 1.0), &ray, 10.0), (0xFF, [0.0; LANES]));
     }
 }
