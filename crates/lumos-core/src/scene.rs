@@ -4,7 +4,7 @@
 //! shared read-only by all render threads. An object is a run of primitives with one material;
 //! every object whose material emits becomes an [`AreaLight`].
 
-use crate::accel::{intersect4, Aabb, BoxKernel, Bvh, TriangleBlock, EMPTY_LANE, NOT_TRIANGLE};
+use crate::accel::{intersect4, Aabb, BoxKernel, Bvh, LeafTest, TriangleBlock, EMPTY_LANE, NOT_TRIANGLE};
 use crate::bsdf::Material;
 use crate::camera::Camera;
 use crate::color::Color;
@@ -148,6 +148,36 @@ pub struct Scene {
     blocks: Vec<TriangleBlock>,
 }
 
+/// The leaf test of [`Scene::hit`]: keeps the nearest hit's primitive and shape parameters.
+struct Closest<'a> {
+    scene: &'a Scene,
+    triangle_ray: TriangleRay,
+    best: Option<(u32, [f32; 2])>,
+}
+
+impl LeafTest for &mut Closest<'_> {
+    #[inline(always)]
+    fn test(&mut self, k: usize, ray: &mut Ray) -> bool {
+        let Some((p, t, params)) = self.scene.intersect_block(k, ray, &self.triangle_ray, false) else { return false };
+        ray.t_max = t;
+        self.best = Some((p, params));
+        true
+    }
+}
+
+/// The leaf test of [`Scene::occluded`]: any hit.
+struct Any<'a> {
+    scene: &'a Scene,
+    triangle_ray: TriangleRay,
+}
+
+impl LeafTest for Any<'_> {
+    #[inline(always)]
+    fn test(&mut self, k: usize, ray: &mut Ray) -> bool {
+        self.scene.intersect_block(k, ray, &self.triangle_ray, true).is_some()
+    }
+}
+
 /// Marks a primitive that is not part of an area light.
 pub const NO_LIGHT: u32 = u32::MAX;
 
@@ -214,17 +244,9 @@ impl Scene {
     #[inline]
     pub fn hit(&self, ray: &Ray) -> Option<Hit> {
         let mut r = *ray;
-        let triangle_ray = TriangleRay::new(ray);
-        let mut best: Option<(u32, [f32; 2])> = None;
-        self.bvh.traverse(&mut r, false, |k, r| match self.intersect_block(k, r, &triangle_ray, false) {
-            Some((p, t, params)) => {
-                r.t_max = t;
-                best = Some((p, params));
-                true
-            }
-            None => false,
-        });
-        best.map(|(primitive, params)| Hit { t: r.t_max, primitive, params })
+        let mut leaves = Closest { scene: self, triangle_ray: TriangleRay::new(ray), best: None };
+        self.bvh.traverse(&mut r, false, &mut leaves);
+        leaves.best.map(|(primitive, params)| Hit { t: r.t_max, primitive, params })
     }
 
     /// The closest hit along `ray` within (0, t_max), with its surface geometry.
@@ -240,8 +262,7 @@ impl Scene {
     #[inline]
     pub fn occluded(&self, ray: &Ray) -> bool {
         let mut r = *ray;
-        let triangle_ray = TriangleRay::new(ray);
-        self.bvh.traverse(&mut r, true, |k, r| self.intersect_block(k, r, &triangle_ray, true).is_some())
+        self.bvh.traverse(&mut r, true, Any { scene: self, triangle_ray: TriangleRay::new(ray) })
     }
 
     /// Radiance arriving along a ray that escapes in direction `d`.
@@ -307,7 +328,8 @@ mod tests {
     use crate::shape::{Disc, Quad, Sphere};
 
     /// The leaf-ordered primitive data (triangle vertices inline, other shapes through `shapes`)
-    /// gives the same closest hits and occlusion as testing every primitive.
+    /// gives the same closest hits and occlusion as testing every primitive, with every box
+    /// kernel this CPU runs.
     #[test]
     fn hits_through_the_leaves_equal_brute_force_on_mixed_primitives() {
         let mut s = Sampler::new(11, 0, 0, 0, 1);
@@ -333,15 +355,19 @@ mod tests {
             b.add_shape(shape, m);
         }
         let frame = CameraFrame::look_at(vec3(0.0, 0.0, 5.0), Vec3::ZERO, vec3(0.0, 1.0, 0.0)).unwrap();
-        let scene = b.build(Camera { frame, projection: Projection::Orthographic { half_width: 1.0, half_height: 1.0 } });
+        let mut scene = b.build(Camera { frame, projection: Projection::Orthographic { half_width: 1.0, half_height: 1.0 } });
         let mut hits = 0;
+        let kernels: Vec<BoxKernel> = [BoxKernel::Scalar, BoxKernel::Sse2, BoxKernel::Avx2].into_iter().filter(|k| k.is_supported()).collect();
         for _ in 0..3000 {
             let o = vec3(s.next_1d(), s.next_1d(), s.next_1d()) * 8.0 - Vec3::splat(4.0);
             let ray = Ray::new(o, square_to_uniform_sphere(s.next_2d()));
             let brute = (0..scene.shapes.len()).filter_map(|p| scene.shapes[p].intersect(&ray, &scene.meshes).map(|h| (h.0, p as u32))).min_by(|a, b| a.0.total_cmp(&b.0));
-            let hit = scene.hit(&ray);
-            assert_eq!(hit.map(|h| (h.t, h.primitive)), brute);
-            assert_eq!(scene.occluded(&ray), brute.is_some());
+            for &kernel in &kernels {
+                assert!(scene.set_box_kernel(kernel));
+                let hit = scene.hit(&ray);
+                assert_eq!(hit.map(|h| (h.t, h.primitive)), brute, "{kernel:?}");
+                assert_eq!(scene.occluded(&ray), brute.is_some(), "{kernel:?}");
+            }
             hits += brute.is_some() as u32;
         }
         assert!(hits > 300, "the rays hit often enough to test ({hits})");

@@ -24,6 +24,22 @@ const EMPTY: u32 = u32::MAX;
 /// Entries of the traversal stack: at most WIDTH − 1 per level of the binary tree.
 const STACK: usize = (WIDTH - 1) * MAX_DEPTH;
 
+/// What the traversal calls on each leaf block the ray reaches: `test(k, ray)` intersects block
+/// `k`, shortening `ray.t_max` on a hit and returning true. A closure is one; a renderer's
+/// implementation marks `test` `#[inline(always)]` so that it joins the traversal loop (a
+/// closure's body may stay a call, which costs on every leaf).
+pub trait LeafTest {
+    /// Tests block `k`.
+    fn test(&mut self, k: usize, ray: &mut Ray) -> bool;
+}
+
+impl<F: FnMut(usize, &mut Ray) -> bool> LeafTest for F {
+    #[inline(always)]
+    fn test(&mut self, k: usize, ray: &mut Ray) -> bool {
+        self(k, ray)
+    }
+}
+
 /// A wide node: the boxes of up to eight children and their references (224 bytes, 32-byte
 /// aligned so that each row of eight floats is one aligned AVX load).
 #[derive(Clone, Copy, Debug)]
@@ -114,7 +130,7 @@ impl Bvh {
     /// `ray.t_max` on a hit and returning true; with `any_hit` the traversal stops at the first hit (shadow rays). Returns whether
     /// anything was hit. A subtree whose entry distance a closer hit has passed is skipped.
     #[inline]
-    pub fn traverse(&self, ray: &mut Ray, any_hit: bool, test: impl FnMut(usize, &mut Ray) -> bool) -> bool {
+    pub fn traverse(&self, ray: &mut Ray, any_hit: bool, test: impl LeafTest) -> bool {
         if self.root == EMPTY {
             return false;
         }
@@ -137,13 +153,13 @@ impl Bvh {
     /// kernel's intrinsics inline into the loop); the caller checks that the CPU has AVX2.
     #[cfg(target_arch = "x86_64")]
     #[target_feature(enable = "avx2")]
-    fn traverse_avx2(&self, ray: &mut Ray, any_hit: bool, test: impl FnMut(usize, &mut Ray) -> bool) -> bool {
+    fn traverse_avx2(&self, ray: &mut Ray, any_hit: bool, test: impl LeafTest) -> bool {
         self.traverse_with::<super::simd::Avx2Boxes>(ray, any_hit, test)
     }
 
     /// [`Bvh::traverse`] with the box kernel `K`.
     #[inline(always)]
-    fn traverse_with<K: HitBoxes>(&self, ray: &mut Ray, any_hit: bool, mut test: impl FnMut(usize, &mut Ray) -> bool) -> bool {
+    fn traverse_with<K: HitBoxes>(&self, ray: &mut Ray, any_hit: bool, mut test: impl LeafTest) -> bool {
         let box_ray = BoxRay::new(ray.o.to_array(), ray.d.to_array());
         let mut stack = TraversalStack::<STACK>::new();
         let mut current = self.root;
@@ -183,7 +199,7 @@ impl Bvh {
                 let first = ((current & !LEAF) >> 3) as usize;
                 let count = (current & 7) as usize;
                 for k in first..first + count {
-                    if test(k, ray) {
+                    if test.test(k, ray) {
                         hit = true;
                         if any_hit {
                             return true;
@@ -279,7 +295,7 @@ mod tests {
                 let mut ray = Ray::new(o, d);
                 let mut found = None;
                 let order = bvh.primitives();
-                bvh.traverse(&mut ray, false, |k, r| {
+                bvh.traverse(&mut ray, false, |k: usize, r: &mut Ray| {
                     let mut hit = false;
                     for &p in order[4 * k..4 * k + 4].iter().filter(|&&p| p != EMPTY_LANE) {
                         if let Some(h) = intersect_triangle(tris[p as usize], r) {

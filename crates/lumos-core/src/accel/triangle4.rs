@@ -244,7 +244,7 @@ mod tests {
         let (mut hits, mut exact_zero_cases) = (0, 0);
         for i in 0..100_000 {
             let grid = i % 2 == 0;
-            let mut coord = |u: &mut dyn FnMut() -> f32| if grid { (u() * 4.0 - 2.0).round() * 0.5 } else { u() * 4.0 - 2.0 };
+            let coord = |u: &mut dyn FnMut() -> f32| if grid { (u() * 4.0 - 2.0).round() * 0.5 } else { u() * 4.0 - 2.0 };
             let mut lanes = Vec::new();
             let n = 1 + (u() * 4.0) as usize % 4;
             for lane in 0..n {
