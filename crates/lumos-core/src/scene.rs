@@ -163,6 +163,10 @@ impl LeafTest for &mut Closest<'_> {
         self.best = Some((p, params));
         true
     }
+    #[inline(always)]
+    fn prefetch(&mut self, k: usize) {
+        crate::accel::prefetch(&self.scene.blocks[k], 3);
+    }
 }
 
 /// The leaf test of [`Scene::occluded`]: any hit.
@@ -175,6 +179,10 @@ impl LeafTest for Any<'_> {
     #[inline(always)]
     fn test(&mut self, k: usize, ray: &mut Ray) -> bool {
         self.scene.intersect_block(k, ray, &self.triangle_ray, true).is_some()
+    }
+    #[inline(always)]
+    fn prefetch(&mut self, k: usize) {
+        crate::accel::prefetch(&self.scene.blocks[k], 3);
     }
 }
 

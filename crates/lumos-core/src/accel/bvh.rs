@@ -31,6 +31,9 @@ const STACK: usize = (WIDTH - 1) * MAX_DEPTH;
 pub trait LeafTest {
     /// Tests block `k`.
     fn test(&mut self, k: usize, ray: &mut Ray) -> bool;
+    /// Starts loading block `k`, which the traversal may test soon (a hint; by default nothing).
+    #[inline(always)]
+    fn prefetch(&mut self, _k: usize) {}
 }
 
 impl<F: FnMut(usize, &mut Ray) -> bool> LeafTest for F {
@@ -157,6 +160,16 @@ impl Bvh {
         self.traverse_with::<super::simd::Avx2Boxes>(ray, any_hit, test)
     }
 
+    /// Starts loading what visiting `child` will read (its node, or its leaf's first block).
+    #[inline(always)]
+    fn prefetch(&self, child: u32, test: &mut impl LeafTest) {
+        if child & LEAF == 0 {
+            super::simd::prefetch(&self.nodes[child as usize], 4);
+        } else {
+            test.prefetch(((child & !LEAF) >> 3) as usize);
+        }
+    }
+
     /// [`Bvh::traverse`] with the box kernel `K`.
     #[inline(always)]
     fn traverse_with<K: HitBoxes>(&self, ray: &mut Ray, any_hit: bool, mut test: impl LeafTest) -> bool {
@@ -179,6 +192,7 @@ impl Bvh {
                     if rest & (rest - 1) == 0 {
                         // Two children entered (the common case): visit the nearer, push the other.
                         let (near, far) = if entry[first] <= entry[second] { (first, second) } else { (second, first) };
+                        self.prefetch(node.children[far], &mut test);
                         stack.push((node.children[far], entry[far]));
                         current = node.children[near];
                         continue;
@@ -189,6 +203,7 @@ impl Bvh {
                     while m != 0 {
                         let lane = m.trailing_zeros() as usize;
                         m &= m - 1;
+                        self.prefetch(node.children[lane], &mut test);
                         stack.push_sorted((node.children[lane], entry[lane]), run);
                         run += 1;
                     }

@@ -9,5 +9,5 @@ mod triangle4;
 
 pub use aabb::Aabb;
 pub use bvh::{Bvh, BvhNode, LeafTest};
-pub use simd::{hit8_scalar, BoxKernel, BoxRay, Boxes8, LANES};
+pub use simd::{hit8_scalar, prefetch, BoxKernel, BoxRay, Boxes8, LANES};
 pub use triangle4::{intersect4, intersect4_scalar, Hits4, TriangleBlock, EMPTY_LANE, NOT_TRIANGLE};

@@ -204,6 +204,18 @@ impl HitBoxes for Avx2Boxes {
     }
 }
 
+/// Asks the CPU to start loading the `lines` cache lines at `p` (a hint: no effect on results).
+#[inline(always)]
+pub fn prefetch<T>(p: &T, lines: usize) {
+    #[cfg(all(target_arch = "x86_64", target_feature = "sse"))]
+    for i in 0..lines {
+        // SAFETY: a prefetch never faults and reads nothing architecturally, whatever the address.
+        unsafe { std::arch::x86_64::_mm_prefetch::<{ std::arch::x86_64::_MM_HINT_T0 }>((p as *const T as *const i8).wrapping_add(64 * i)) };
+    }
+    #[cfg(not(all(target_arch = "x86_64", target_feature = "sse")))]
+    let _ = (p, lines);
+}
+
 /// The scalar kernel: the same operations as the SIMD ones, lane by lane.
 #[inline(always)]
 pub fn hit8_scalar(boxes: &Boxes8, ray: &BoxRay, t_max: f32) -> (u32, [f32; LANES]) {
