@@ -67,7 +67,14 @@ pub(super) fn build_recursive(prims: &mut [BuildPrimitive], first: usize, depth:
         return BuildNode::Leaf { bounds, first, count: 1 };
     }
     // Past MAX_SAH_DEPTH, median splits bound the depth (and so the traversal stack).
-    let split = if depth < MAX_SAH_DEPTH { find_split(prims, &bounds, &centroid_bounds) } else { None };
+    let split = match n {
+        _ if depth >= MAX_SAH_DEPTH => None,
+        // Bin arrays sized to the node: most nodes of a big tree are small, and the arrays are
+        // initialised on every call.
+        0..=4 => find_split::<4>(prims, &bounds, &centroid_bounds),
+        5..=8 => find_split::<8>(prims, &bounds, &centroid_bounds),
+        _ => find_split::<BINS>(prims, &bounds, &centroid_bounds),
+    };
     let mid = match split {
         Some((axis, binning, bin, cost)) if n > MAX_LEAF || cost < blocks(n) as f32 => {
             let mid = partition(prims, |p| binning.bin(p.centroid[axis]) <= bin);
@@ -111,14 +118,14 @@ impl Binning {
 /// The cheapest SAH split over all three axes: (axis, last bin of the left side, cost relative
 /// to one block test). `None` when the centroids do not spread on any axis. One pass over
 /// the primitives bins all three axes.
-fn find_split(prims: &[BuildPrimitive], bounds: &Aabb, centroid_bounds: &Aabb) -> Option<(usize, Binning, usize, f32)> {
+fn find_split<const B: usize>(prims: &[BuildPrimitive], bounds: &Aabb, centroid_bounds: &Aabb) -> Option<(usize, Binning, usize, f32)> {
     let extent = centroid_bounds.diagonal();
     // A small node gets as many bins as primitives: the sweeps below cost per bin, and most
     // nodes of a big tree are small.
-    let nb = prims.len().clamp(2, BINS);
+    let nb = prims.len().clamp(2, B);
     let binning = [0, 1, 2].map(|a| Binning::new(centroid_bounds.min[a], extent[a], nb));
-    let mut counts = [[0u32; BINS]; 3];
-    let mut boxes = [[Aabb::EMPTY; BINS]; 3];
+    let mut counts = [[0u32; B]; 3];
+    let mut boxes = [[Aabb::EMPTY; B]; 3];
     for p in prims {
         let (c, b) = (p.centroid, p.bounds);
         for axis in 0..3 {
@@ -135,8 +142,8 @@ fn find_split(prims: &[BuildPrimitive], bounds: &Aabb, centroid_bounds: &Aabb) -
         }
         let (counts, boxes) = (&counts[axis], &boxes[axis]);
         // Sweep from the right to get suffix areas, then from the left.
-        let mut right_area = [0.0f32; BINS];
-        let mut right_count = [0u32; BINS];
+        let mut right_area = [0.0f32; B];
+        let mut right_count = [0u32; B];
         let (mut acc, mut cnt) = (Aabb::EMPTY, 0);
         for i in (1..nb).rev() {
             acc = acc.union(boxes[i]);
