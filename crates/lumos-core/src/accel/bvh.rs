@@ -234,19 +234,38 @@ impl Bvh {
     }
 }
 
-/// Appends the wide nodes of the binary subtree `node` to `nodes` (parents before children) and
-/// its leaves' primitives (`order` holds the build's leaf order) to `primitives` in whole blocks;
-/// returns its reference. An interior node takes as children the eight subtrees found by
-/// repeatedly opening the largest (by surface area) interior child.
+/// Appends the wide nodes of the binary subtree `node` to `nodes` and its leaves' primitives
+/// (`order` holds the build's leaf order) to `primitives` in whole blocks; returns its
+/// reference. An interior node takes as children the eight subtrees found by repeatedly opening
+/// the largest (by surface area) interior child. A node's interior children get consecutive
+/// nodes and its leaves consecutive blocks, so that what one visit reads next lies together.
 fn collapse(node: &BuildNode, order: &[u32], nodes: &mut Vec<BvhNode>, primitives: &mut Vec<u32>) -> u32 {
-    let BuildNode::Interior { children, .. } = node else {
-        let BuildNode::Leaf { first, count, .. } = node else { unreachable!() };
-        debug_assert!(*count <= MAX_LEAF);
-        let first_block = primitives.len() / BLOCK;
-        primitives.extend_from_slice(&order[*first..*first + *count]);
-        primitives.resize((first_block + blocks(*count)) * BLOCK, EMPTY_LANE);
-        return LEAF | (first_block as u32) << 3 | blocks(*count) as u32;
-    };
+    match node {
+        BuildNode::Leaf { first, count, .. } => emit_leaf(*first, *count, order, primitives),
+        BuildNode::Interior { .. } => {
+            let index = nodes.len();
+            nodes.push(EMPTY_NODE);
+            fill_node(index, node, order, nodes, primitives);
+            index as u32
+        }
+    }
+}
+
+/// A node with every slot empty.
+const EMPTY_NODE: BvhNode = BvhNode { boxes: [[f32::INFINITY; WIDTH], [f32::INFINITY; WIDTH], [f32::INFINITY; WIDTH], [f32::NEG_INFINITY; WIDTH], [f32::NEG_INFINITY; WIDTH], [f32::NEG_INFINITY; WIDTH]], children: [EMPTY; WIDTH] };
+
+/// Appends the blocks of the leaf over `order[first..first + count]`; returns its reference.
+fn emit_leaf(first: usize, count: usize, order: &[u32], primitives: &mut Vec<u32>) -> u32 {
+    debug_assert!(count <= MAX_LEAF);
+    let first_block = primitives.len() / BLOCK;
+    primitives.extend_from_slice(&order[first..first + count]);
+    primitives.resize((first_block + blocks(count)) * BLOCK, EMPTY_LANE);
+    LEAF | (first_block as u32) << 3 | blocks(count) as u32
+}
+
+/// Fills node `index` from the binary interior node `node`, then its subtrees.
+fn fill_node(index: usize, node: &BuildNode, order: &[u32], nodes: &mut Vec<BvhNode>, primitives: &mut Vec<u32>) {
+    let BuildNode::Interior { children, .. } = node else { unreachable!() };
     let mut slots: Vec<&BuildNode> = vec![&children[0], &children[1]];
     while slots.len() < WIDTH {
         let widest = slots
@@ -259,19 +278,27 @@ fn collapse(node: &BuildNode, order: &[u32], nodes: &mut Vec<BvhNode>, primitive
         let BuildNode::Interior { children, .. } = slots.swap_remove(i) else { unreachable!() };
         slots.extend([&children[0], &children[1]]);
     }
-    let index = nodes.len();
-    let (inf, ninf) = ([f32::INFINITY; WIDTH], [f32::NEG_INFINITY; WIDTH]);
-    nodes.push(BvhNode { boxes: [inf, inf, inf, ninf, ninf, ninf], children: [EMPTY; WIDTH] });
+    let mut next = nodes.len();
+    nodes.extend(slots.iter().filter(|c| matches!(c, BuildNode::Interior { .. })).map(|_| EMPTY_NODE));
+    let mut interior = Vec::with_capacity(WIDTH);
     for (lane, child) in slots.iter().enumerate() {
         let b = child.bounds();
         for a in 0..3 {
             nodes[index].boxes[a][lane] = b.min[a];
             nodes[index].boxes[a + 3][lane] = b.max[a];
         }
-        let r = collapse(child, order, nodes, primitives);
-        nodes[index].children[lane] = r;
+        nodes[index].children[lane] = match child {
+            BuildNode::Leaf { first, count, .. } => emit_leaf(*first, *count, order, primitives),
+            BuildNode::Interior { .. } => {
+                interior.push((next, *child));
+                next += 1;
+                (next - 1) as u32
+            }
+        };
     }
-    index as u32
+    for (i, child) in interior {
+        fill_node(i, child, order, nodes, primitives);
+    }
 }
 
 #[cfg(test)]
