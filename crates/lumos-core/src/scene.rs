@@ -84,7 +84,8 @@ impl SceneBuilder {
             }
         }
         let bounds: Vec<Aabb> = shapes.par_iter().map(|s| s.bounds(&meshes)).collect();
-        let mut bvh = Bvh::build(&bounds);
+        let scalar: Vec<bool> = shapes.par_iter().map(|s| !matches!(s, Shape::Triangle { .. })).collect();
+        let mut bvh = Bvh::build_mixed(&bounds, &scalar);
         BVH_BUILD_COUNT.fetch_add(1, Ordering::Relaxed);
         let blocks = bvh
             .take_primitives()
@@ -158,7 +159,13 @@ struct Closest<'a> {
 impl LeafTest for &mut Closest<'_> {
     #[inline(always)]
     fn test(&mut self, k: usize, ray: &mut Ray) -> bool {
-        let Some((p, t, params)) = self.scene.intersect_block(k, ray, &self.triangle_ray, false) else { return false };
+        let Some(best) = self.scene.intersect_block(k, ray, &self.triangle_ray, false) else { return false };
+        self.best = Some(best);
+        true
+    }
+    #[inline(always)]
+    fn test_scalar(&mut self, p: u32, ray: &mut Ray) -> bool {
+        let Some((t, params)) = self.scene.shapes[p as usize].intersect(ray, &self.scene.meshes) else { return false };
         ray.t_max = t;
         self.best = Some((p, params));
         true
@@ -179,6 +186,10 @@ impl LeafTest for Any<'_> {
     #[inline(always)]
     fn test(&mut self, k: usize, ray: &mut Ray) -> bool {
         self.scene.intersect_block(k, ray, &self.triangle_ray, true).is_some()
+    }
+    #[inline(always)]
+    fn test_scalar(&mut self, p: u32, ray: &mut Ray) -> bool {
+        self.scene.shapes[p as usize].intersect(ray, &self.scene.meshes).is_some()
     }
     #[inline(always)]
     fn prefetch(&mut self, k: usize) {
@@ -214,31 +225,38 @@ pub struct Intersection {
 }
 
 impl Scene {
-    /// Intersects the primitives of leaf block `k` on (0, ray.t_max): the nearest hit as
-    /// (primitive, t, shape parameters), or with `any_hit` the first found.
+    /// `ray` prepared for triangle tests (skipped, division and all, in scenes without
+    /// triangles, whose blocks never read it).
     #[inline(always)]
-    fn intersect_block(&self, k: usize, ray: &Ray, triangle_ray: &TriangleRay, any_hit: bool) -> Option<(u32, f32, [f32; 2])> {
+    fn triangle_ray(&self, ray: &Ray) -> TriangleRay {
+        if self.meshes.is_empty() { TriangleRay::default() } else { TriangleRay::new(ray) }
+    }
+
+    /// Intersects the primitives of leaf block `k` on (0, ray.t_max): the nearest hit as
+    /// (primitive, shape parameters), or with `any_hit` the first found, its t left in
+    /// `ray.t_max`.
+    #[inline(always)]
+    fn intersect_block(&self, k: usize, ray: &mut Ray, triangle_ray: &TriangleRay, any_hit: bool) -> Option<(u32, [f32; 2])> {
         let block = &self.blocks[k];
-        let hits = intersect4(block, triangle_ray, ray.t_max);
-        let mut best = hits.nearest().map(|lane| (block.primitive[lane], hits.t[lane], [hits.b1[lane], hits.b2[lane]]));
-        let mut others = block.flagged_lanes();
-        if others == 0 || (any_hit && best.is_some()) {
-            return best;
-        }
-        let mut r = *ray;
-        if let Some((_, t, _)) = best {
-            r.t_max = t;
+        let mut others = block.scalar_lanes();
+        let mut best = None;
+        if !block.all_flagged() {
+            let hits = intersect4(block, triangle_ray, ray.t_max);
+            if let Some(lane) = hits.nearest() {
+                ray.t_max = hits.t[lane];
+                best = Some((block.primitive[lane], [hits.b1[lane], hits.b2[lane]]));
+                if any_hit {
+                    return best;
+                }
+            }
         }
         while others != 0 {
             let lane = others.trailing_zeros() as usize;
             others &= others - 1;
-            if block.primitive[lane] == EMPTY_LANE {
-                continue;
-            }
             let p = block.primitive[lane] & !NOT_TRIANGLE;
-            if let Some((t, params)) = self.shapes[p as usize].intersect(&r, &self.meshes) {
-                r.t_max = t;
-                best = Some((p, t, params));
+            if let Some((t, params)) = self.shapes[p as usize].intersect(ray, &self.meshes) {
+                ray.t_max = t;
+                best = Some((p, params));
                 if any_hit {
                     break;
                 }
@@ -249,10 +267,10 @@ impl Scene {
 
     /// The closest hit along `ray` within (0, t_max), without its surface geometry: the cheap
     /// part of [`Scene::intersect`] (what a ray-casting benchmark or a visibility query needs).
-    #[inline]
+    #[inline(always)]
     pub fn hit(&self, ray: &Ray) -> Option<Hit> {
         let mut r = *ray;
-        let mut leaves = Closest { scene: self, triangle_ray: TriangleRay::new(ray), best: None };
+        let mut leaves = Closest { scene: self, triangle_ray: self.triangle_ray(ray), best: None };
         self.bvh.traverse(&mut r, false, &mut leaves);
         leaves.best.map(|(primitive, params)| Hit { t: r.t_max, primitive, params })
     }
@@ -267,10 +285,10 @@ impl Scene {
     }
 
     /// True when something blocks `ray` within (0, t_max).
-    #[inline]
+    #[inline(always)]
     pub fn occluded(&self, ray: &Ray) -> bool {
         let mut r = *ray;
-        self.bvh.traverse(&mut r, true, Any { scene: self, triangle_ray: TriangleRay::new(ray) })
+        self.bvh.traverse(&mut r, true, Any { scene: self, triangle_ray: self.triangle_ray(ray) })
     }
 
     /// Radiance arriving along a ray that escapes in direction `d`.

@@ -11,6 +11,8 @@ const BINS: usize = 16;
 pub const BLOCK: usize = 4;
 /// Most primitives in a leaf.
 pub const MAX_LEAF: usize = 16;
+/// Most primitives in a leaf of [`SCALAR`] primitives only (its count has three bits).
+pub const MAX_SCALAR_LEAF: usize = 7;
 /// Cost of a traversal step relative to one block test, in the SAH.
 const TRAVERSAL_COST: f32 = 0.5;
 
@@ -18,6 +20,29 @@ const TRAVERSAL_COST: f32 = 0.5;
 #[inline(always)]
 pub fn blocks(n: usize) -> usize {
     n.div_ceil(BLOCK)
+}
+
+/// Marks, in a [`BuildPrimitive`]'s index, a primitive that the leaf tests alone (a shape other
+/// than a triangle): the SAH counts it as one test, not a quarter block.
+pub const SCALAR: u32 = 1 << 31;
+
+/// Primitive counts packed in one integer: triangles in the low 32 bits, [`SCALAR`] primitives
+/// in the high ones.
+#[inline(always)]
+fn count_of(index: u32) -> u64 {
+    if index & SCALAR == 0 { 1 } else { 1 << 32 }
+}
+
+/// Whether `n` primitives counted in `c` may form a leaf.
+#[inline(always)]
+fn leaf_allowed(n: usize, c: u64) -> bool {
+    n <= MAX_LEAF && (c & 0xFFFF_FFFF != 0 || n <= MAX_SCALAR_LEAF)
+}
+
+/// The SAH cost, in block tests, of a leaf holding the primitives counted in `c`.
+#[inline(always)]
+fn leaf_cost(c: u64) -> f32 {
+    (blocks((c & 0xFFFF_FFFF) as usize) + (c >> 32) as usize) as f32
 }
 /// Subtrees with more primitives than this are built on separate rayon tasks.
 const PARALLEL_THRESHOLD: usize = 4096;
@@ -67,6 +92,7 @@ pub(super) fn build_recursive(prims: &mut [BuildPrimitive], first: usize, depth:
         return BuildNode::Leaf { bounds, first, count: 1 };
     }
     // Past MAX_SAH_DEPTH, median splits bound the depth (and so the traversal stack).
+    let count = prims.iter().fold(0u64, |c, p| c + count_of(p.index));
     let split = match n {
         _ if depth >= MAX_SAH_DEPTH => None,
         // Bin arrays sized to the node: most nodes of a big tree are small, and the arrays are
@@ -76,11 +102,11 @@ pub(super) fn build_recursive(prims: &mut [BuildPrimitive], first: usize, depth:
         _ => find_split::<BINS>(prims, &bounds, &centroid_bounds),
     };
     let mid = match split {
-        Some((axis, binning, bin, cost)) if n > MAX_LEAF || cost < blocks(n) as f32 => {
+        Some((axis, binning, bin, cost)) if !leaf_allowed(n, count) || cost < leaf_cost(count) => {
             let mid = partition(prims, |p| binning.bin(p.centroid[axis]) <= bin);
             if mid == 0 || mid == n { n / 2 } else { mid }
         }
-        _ if n <= MAX_LEAF => return BuildNode::Leaf { bounds, first, count: n },
+        _ if leaf_allowed(n, count) => return BuildNode::Leaf { bounds, first, count: n },
         // All centroids coincide, or the tree is deep: split by index.
         _ => n / 2,
     };
@@ -124,13 +150,13 @@ fn find_split<const B: usize>(prims: &[BuildPrimitive], bounds: &Aabb, centroid_
     // nodes of a big tree are small.
     let nb = prims.len().clamp(2, B);
     let binning = [0, 1, 2].map(|a| Binning::new(centroid_bounds.min[a], extent[a], nb));
-    let mut counts = [[0u32; B]; 3];
+    let mut counts = [[0u64; B]; 3];
     let mut boxes = [[Aabb::EMPTY; B]; 3];
     for p in prims {
         let (c, b) = (p.centroid, p.bounds);
         for axis in 0..3 {
             let i = binning[axis].bin(c[axis]);
-            counts[axis][i] += 1;
+            counts[axis][i] += count_of(p.index);
             boxes[axis][i] = boxes[axis][i].union(b);
         }
     }
@@ -143,7 +169,7 @@ fn find_split<const B: usize>(prims: &[BuildPrimitive], bounds: &Aabb, centroid_
         let (counts, boxes) = (&counts[axis], &boxes[axis]);
         // Sweep from the right to get suffix areas, then from the left.
         let mut right_area = [0.0f32; B];
-        let mut right_count = [0u32; B];
+        let mut right_count = [0u64; B];
         let (mut acc, mut cnt) = (Aabb::EMPTY, 0);
         for i in (1..nb).rev() {
             acc = acc.union(boxes[i]);
@@ -158,7 +184,7 @@ fn find_split<const B: usize>(prims: &[BuildPrimitive], bounds: &Aabb, centroid_
             if cnt == 0 || right_count[i + 1] == 0 {
                 continue;
             }
-            let cost = TRAVERSAL_COST + (blocks(cnt as usize) as f32 * acc.surface_area() + blocks(right_count[i + 1] as usize) as f32 * right_area[i + 1]) / parent_area;
+            let cost = TRAVERSAL_COST + (leaf_cost(cnt) * acc.surface_area() + leaf_cost(right_count[i + 1]) * right_area[i + 1]) / parent_area;
             if best.is_none_or(|b| cost < b.3) {
                 best = Some((axis, binning[axis], i, cost));
             }

@@ -6,12 +6,14 @@
 //! A child reference is a `u32`: a node index, or for a leaf `LEAF | first << 3 | count`, the
 //! run of blocks `first..first + count`, block `k` being entries `4k..4k + 4` of
 //! [`Bvh::primitives`] (a leaf's primitives padded with [`EMPTY_LANE`] to whole blocks, which
-//! the leaf kernel of [`super::triangle4`] tests four at a time). Leaves live in their parent's
+//! the leaf kernel of [`super::triangle4`] tests four at a time), or for a leaf of primitives
+//! tested one at a time (other shapes than triangles) `LEAF | SCALAR_LEAF | first << 3 |
+//! count`, the run `first..first + count` of [`Bvh::scalar_primitives`]. Leaves live in their parent's
 //! slots, so a traversal step tests eight boxes and visits only what the ray enters.
 
-use super::build::{blocks, build_recursive, BuildNode, BuildPrimitive, BLOCK, MAX_DEPTH, MAX_LEAF};
+use super::build::{blocks, build_recursive, BuildNode, BuildPrimitive, BLOCK, MAX_DEPTH, MAX_LEAF, MAX_SCALAR_LEAF, SCALAR};
 use super::triangle4::EMPTY_LANE;
-use super::simd::{BoxKernel, BoxRay, Boxes8, HitBoxes, ScalarBoxes, TraversalStack, LANES};
+use super::simd::{BaselineBoxes, BoxKernel, BoxRay, Boxes8, HitBoxes, TraversalStack, LANES};
 use super::Aabb;
 use crate::math::Ray;
 
@@ -19,6 +21,10 @@ use crate::math::Ray;
 pub const WIDTH: usize = LANES;
 /// Marks a leaf reference.
 const LEAF: u32 = 1 << 31;
+/// Marks, in a leaf reference, a leaf of primitives tested one at a time.
+const SCALAR_LEAF: u32 = 1 << 30;
+/// Hierarchies with fewer nodes use the (inlined) SSE2 traversal even where AVX2 is available.
+const AVX2_MIN_NODES: usize = 64;
 /// Reference of an empty slot (its box is empty, so it is never entered).
 const EMPTY: u32 = u32::MAX;
 /// Entries of the traversal stack: at most WIDTH − 1 per level of the binary tree.
@@ -34,6 +40,11 @@ pub trait LeafTest {
     /// Starts loading block `k`, which the traversal may test soon (a hint; by default nothing).
     #[inline(always)]
     fn prefetch(&mut self, _k: usize) {}
+    /// Tests primitive `p` of a leaf tested one at a time, like `test`. The default is for
+    /// hierarchies built with [`Bvh::build`], which have no such leaves.
+    fn test_scalar(&mut self, p: u32, _ray: &mut Ray) -> bool {
+        unreachable!("primitive {p} in a scalar leaf of a hierarchy without scalar primitives")
+    }
 }
 
 impl<F: FnMut(usize, &mut Ray) -> bool> LeafTest for F {
@@ -58,6 +69,8 @@ pub struct Bvh {
     nodes: Vec<BvhNode>,
     /// Primitive indices in leaf order, each leaf padded with [`EMPTY_LANE`] to whole blocks.
     primitives: Vec<u32>,
+    /// Primitive indices of the leaves tested one at a time, in leaf order.
+    scalar_primitives: Vec<u32>,
     root: u32,
     bounds: Aabb,
     kernel: BoxKernel,
@@ -65,25 +78,38 @@ pub struct Bvh {
 
 impl Default for Bvh {
     fn default() -> Self {
-        Bvh { nodes: Vec::new(), primitives: Vec::new(), root: EMPTY, bounds: Aabb::EMPTY, kernel: BoxKernel::detect() }
+        Bvh { nodes: Vec::new(), primitives: Vec::new(), scalar_primitives: Vec::new(), root: EMPTY, bounds: Aabb::EMPTY, kernel: BoxKernel::detect() }
     }
 }
 
 impl Bvh {
-    /// Builds over the primitives `0..bounds.len()`.
+    /// Builds over the primitives `0..bounds.len()`, all tested four at a time (triangles).
     pub fn build(bounds: &[Aabb]) -> Bvh {
+        Bvh::build_mixed(bounds, &[])
+    }
+
+    /// Builds over the primitives `0..bounds.len()`; those with `scalar[i]` true (when `scalar`
+    /// is not empty) are tested one at a time, which the SAH takes into account.
+    pub fn build_mixed(bounds: &[Aabb], scalar: &[bool]) -> Bvh {
         use rayon::prelude::*;
         if bounds.is_empty() {
             return Bvh::default();
         }
         assert!(bounds.len() < (1 << 28), "at most 2^28 primitives");
-        let mut records: Vec<BuildPrimitive> = bounds.par_iter().enumerate().map(|(i, &b)| BuildPrimitive::new(i as u32, b)).collect();
+        let mut records: Vec<BuildPrimitive> = bounds.par_iter().enumerate().map(|(i, &b)| BuildPrimitive::new(i as u32 | if scalar.get(i) == Some(&true) { SCALAR } else { 0 }, b)).collect();
         let root = build_recursive(&mut records, 0, 0);
         let order: Vec<u32> = records.par_iter().map(|r| r.index).collect();
         let mut nodes = Vec::with_capacity(bounds.len() / 8 + 1);
-        let mut primitives = Vec::with_capacity(bounds.len() + bounds.len() / 4 + BLOCK);
-        let root_ref = collapse(&root, &order, &mut nodes, &mut primitives);
-        Bvh { nodes, primitives, root: root_ref, bounds: root.bounds(), kernel: BoxKernel::detect() }
+        let mut leaves = Leaves { order: &order, primitives: Vec::with_capacity(bounds.len() + bounds.len() / 4 + BLOCK), scalar: Vec::new() };
+        let root_ref = collapse(&root, &mut nodes, &mut leaves);
+        let Leaves { primitives, scalar: scalar_primitives, .. } = leaves;
+        // The AVX2 traversal is a function of its own (compiled for AVX2, it cannot inline into
+        // its callers): worth its call only where traversals are long.
+        let kernel = match BoxKernel::detect() {
+            BoxKernel::Avx2 if nodes.len() < AVX2_MIN_NODES => BoxKernel::Sse2,
+            k => k,
+        };
+        Bvh { nodes, primitives, scalar_primitives, root: root_ref, bounds: root.bounds(), kernel }
     }
 
     /// The box kernel the traversal uses (the fastest this CPU runs, unless set).
@@ -108,12 +134,17 @@ impl Bvh {
 
     /// Bytes of nodes and primitive indices (those that [`Bvh::take_primitives`] left).
     pub fn memory_bytes(&self) -> usize {
-        self.nodes.len() * std::mem::size_of::<BvhNode>() + self.primitives.len() * 4
+        self.nodes.len() * std::mem::size_of::<BvhNode>() + (self.primitives.len() + self.scalar_primitives.len()) * 4
     }
 
     /// Primitive indices in leaf order, in blocks of four ([`EMPTY_LANE`] in spare lanes).
     pub fn primitives(&self) -> &[u32] {
         &self.primitives
+    }
+
+    /// Primitive indices of the leaves tested one at a time, in leaf order.
+    pub fn scalar_primitives(&self) -> &[u32] {
+        &self.scalar_primitives
     }
 
     /// Moves the leaf order out, for a caller that keeps its own copy of the primitives in that
@@ -146,9 +177,7 @@ impl Bvh {
                     self.traverse_avx2(ray, any_hit, test)
                 }
             }
-            #[cfg(all(target_arch = "x86_64", target_feature = "sse2"))]
-            BoxKernel::Sse2 => self.traverse_with::<super::simd::Sse2Boxes>(ray, any_hit, test),
-            _ => self.traverse_with::<ScalarBoxes>(ray, any_hit, test),
+            _ => self.traverse_with::<BaselineBoxes>(ray, any_hit, test),
         }
     }
 
@@ -165,7 +194,7 @@ impl Bvh {
     fn prefetch(&self, child: u32, test: &mut impl LeafTest) {
         if child & LEAF == 0 {
             super::simd::prefetch(&self.nodes[child as usize], 4);
-        } else {
+        } else if child & SCALAR_LEAF == 0 {
             test.prefetch(((child & !LEAF) >> 3) as usize);
         }
     }
@@ -180,7 +209,7 @@ impl Bvh {
         loop {
             if current & LEAF == 0 {
                 let node = &self.nodes[current as usize];
-                let (mask, entry) = K::hit8(&node.boxes, &box_ray, ray.t_max);
+                let (mask, entry) = K::hit8(&node.boxes, &box_ray, ray.t_max, node.children[WIDTH / 2] == EMPTY);
                 if mask != 0 {
                     let first = mask.trailing_zeros() as usize;
                     let rest = mask & (mask - 1);
@@ -209,6 +238,17 @@ impl Bvh {
                     }
                     current = stack.pop().expect("three or more entries were just pushed").0;
                     continue;
+                }
+            } else if current & SCALAR_LEAF != 0 {
+                let first = ((current & !(LEAF | SCALAR_LEAF)) >> 3) as usize;
+                let count = (current & 7) as usize;
+                for &p in &self.scalar_primitives[first..first + count] {
+                    if test.test_scalar(p, ray) {
+                        hit = true;
+                        if any_hit {
+                            return true;
+                        }
+                    }
                 }
             } else {
                 let first = ((current & !LEAF) >> 3) as usize;
@@ -239,32 +279,52 @@ impl Bvh {
 /// reference. An interior node takes as children the eight subtrees found by repeatedly opening
 /// the largest (by surface area) interior child. A node's interior children get consecutive
 /// nodes and its leaves consecutive blocks, so that what one visit reads next lies together.
-fn collapse(node: &BuildNode, order: &[u32], nodes: &mut Vec<BvhNode>, primitives: &mut Vec<u32>) -> u32 {
+fn collapse(node: &BuildNode, nodes: &mut Vec<BvhNode>, leaves: &mut Leaves) -> u32 {
     match node {
-        BuildNode::Leaf { first, count, .. } => emit_leaf(*first, *count, order, primitives),
+        BuildNode::Leaf { first, count, .. } => leaves.emit(*first, *count),
         BuildNode::Interior { .. } => {
             let index = nodes.len();
             nodes.push(EMPTY_NODE);
-            fill_node(index, node, order, nodes, primitives);
+            fill_node(index, node, nodes, leaves);
             index as u32
         }
+    }
+}
+
+/// The leaves' primitives as the collapse writes them out.
+struct Leaves<'a> {
+    /// The build's leaf order, [`SCALAR`] flags included.
+    order: &'a [u32],
+    /// Blocks of four.
+    primitives: Vec<u32>,
+    /// Runs tested one at a time.
+    scalar: Vec<u32>,
+}
+
+impl Leaves<'_> {
+    /// Appends the leaf over `order[first..first + count]`; returns its reference: a run of
+    /// scalar primitives when every one is [`SCALAR`], else whole blocks.
+    fn emit(&mut self, first: usize, count: usize) -> u32 {
+        debug_assert!(count <= MAX_LEAF);
+        let run = &self.order[first..first + count];
+        if run.iter().all(|&p| p & SCALAR != 0) {
+            debug_assert!(count <= MAX_SCALAR_LEAF);
+            let start = self.scalar.len() as u32;
+            self.scalar.extend(run.iter().map(|&p| p & !SCALAR));
+            return LEAF | SCALAR_LEAF | start << 3 | count as u32;
+        }
+        let first_block = self.primitives.len() / BLOCK;
+        self.primitives.extend(run.iter().map(|&p| p & !SCALAR));
+        self.primitives.resize((first_block + blocks(count)) * BLOCK, EMPTY_LANE);
+        LEAF | (first_block as u32) << 3 | blocks(count) as u32
     }
 }
 
 /// A node with every slot empty.
 const EMPTY_NODE: BvhNode = BvhNode { boxes: [[f32::INFINITY; WIDTH], [f32::INFINITY; WIDTH], [f32::INFINITY; WIDTH], [f32::NEG_INFINITY; WIDTH], [f32::NEG_INFINITY; WIDTH], [f32::NEG_INFINITY; WIDTH]], children: [EMPTY; WIDTH] };
 
-/// Appends the blocks of the leaf over `order[first..first + count]`; returns its reference.
-fn emit_leaf(first: usize, count: usize, order: &[u32], primitives: &mut Vec<u32>) -> u32 {
-    debug_assert!(count <= MAX_LEAF);
-    let first_block = primitives.len() / BLOCK;
-    primitives.extend_from_slice(&order[first..first + count]);
-    primitives.resize((first_block + blocks(count)) * BLOCK, EMPTY_LANE);
-    LEAF | (first_block as u32) << 3 | blocks(count) as u32
-}
-
 /// Fills node `index` from the binary interior node `node`, then its subtrees.
-fn fill_node(index: usize, node: &BuildNode, order: &[u32], nodes: &mut Vec<BvhNode>, primitives: &mut Vec<u32>) {
+fn fill_node(index: usize, node: &BuildNode, nodes: &mut Vec<BvhNode>, leaves: &mut Leaves) {
     let BuildNode::Interior { children, .. } = node else { unreachable!() };
     let mut slots: Vec<&BuildNode> = vec![&children[0], &children[1]];
     while slots.len() < WIDTH {
@@ -288,7 +348,7 @@ fn fill_node(index: usize, node: &BuildNode, order: &[u32], nodes: &mut Vec<BvhN
             nodes[index].boxes[a + 3][lane] = b.max[a];
         }
         nodes[index].children[lane] = match child {
-            BuildNode::Leaf { first, count, .. } => emit_leaf(*first, *count, order, primitives),
+            BuildNode::Leaf { first, count, .. } => leaves.emit(*first, *count),
             BuildNode::Interior { .. } => {
                 interior.push((next, *child));
                 next += 1;
@@ -297,7 +357,7 @@ fn fill_node(index: usize, node: &BuildNode, order: &[u32], nodes: &mut Vec<BvhN
         };
     }
     for (i, child) in interior {
-        fill_node(i, child, order, nodes, primitives);
+        fill_node(i, child, nodes, leaves);
     }
 }
 

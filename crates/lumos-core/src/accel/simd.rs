@@ -109,7 +109,9 @@ impl BoxKernel {
     /// Whether this CPU runs the kernel.
     pub fn is_supported(self) -> bool {
         match self {
-            BoxKernel::Scalar => true,
+            // Where SSE2 is the baseline, it replaces the scalar kernel in the traversal (the
+            // tests still compare the two kernels directly).
+            BoxKernel::Scalar => cfg!(not(all(target_arch = "x86_64", target_feature = "sse2"))),
             #[cfg(all(target_arch = "x86_64", target_feature = "sse2"))]
             BoxKernel::Sse2 => true,
             #[cfg(target_arch = "x86_64")]
@@ -163,15 +165,23 @@ const EXIT_SCALE: f32 = 1.0 + 2.0 * gamma(3);
 /// Slab test of `ray` on (0, t_max) against the eight boxes with the kernel `K`: a bit mask of
 /// the boxes entered (bit i for lane i) and the entry distances.
 pub trait HitBoxes {
-    /// The test.
-    fn hit8(boxes: &Boxes8, ray: &BoxRay, t_max: f32) -> (u32, [f32; LANES]);
+    /// The test; `lower_only` says that lanes 4–7 are empty slots (a kernel may then skip them).
+    fn hit8(boxes: &Boxes8, ray: &BoxRay, t_max: f32, lower_only: bool) -> (u32, [f32; LANES]);
 }
 
-/// [`BoxKernel::Scalar`].
+/// The kernel every CPU of the target runs: SSE2 on x86-64, scalar elsewhere.
+#[cfg(all(target_arch = "x86_64", target_feature = "sse2"))]
+pub type BaselineBoxes = Sse2Boxes;
+/// The kernel every CPU of the target runs: SSE2 on x86-64, scalar elsewhere.
+#[cfg(not(all(target_arch = "x86_64", target_feature = "sse2")))]
+pub type BaselineBoxes = ScalarBoxes;
+
+/// [`BoxKernel::Scalar`] (the traversal's kernel where SSE2 is not the baseline).
+#[cfg_attr(all(target_arch = "x86_64", target_feature = "sse2"), allow(dead_code))]
 pub struct ScalarBoxes;
 impl HitBoxes for ScalarBoxes {
     #[inline(always)]
-    fn hit8(boxes: &Boxes8, ray: &BoxRay, t_max: f32) -> (u32, [f32; LANES]) {
+    fn hit8(boxes: &Boxes8, ray: &BoxRay, t_max: f32, _lower_only: bool) -> (u32, [f32; LANES]) {
         hit8_scalar(boxes, ray, t_max)
     }
 }
@@ -182,11 +192,15 @@ pub struct Sse2Boxes;
 #[cfg(all(target_arch = "x86_64", target_feature = "sse2"))]
 impl HitBoxes for Sse2Boxes {
     #[inline(always)]
-    fn hit8(boxes: &Boxes8, ray: &BoxRay, t_max: f32) -> (u32, [f32; LANES]) {
+    fn hit8(boxes: &Boxes8, ray: &BoxRay, t_max: f32, lower_only: bool) -> (u32, [f32; LANES]) {
         let mut entry = [0.0; LANES];
         let (lo, e0) = sse::hit4(boxes, 0, ray, t_max);
-        let (hi, e1) = sse::hit4(boxes, 4, ray, t_max);
         entry[..4].copy_from_slice(&e0);
+        if lower_only {
+            // Small hierarchies' nodes: the upper lanes are empty, which no ray enters.
+            return (lo, entry);
+        }
+        let (hi, e1) = sse::hit4(boxes, 4, ray, t_max);
         entry[4..].copy_from_slice(&e1);
         (lo | hi << 4, entry)
     }
@@ -199,7 +213,7 @@ pub struct Avx2Boxes;
 #[cfg(target_arch = "x86_64")]
 impl HitBoxes for Avx2Boxes {
     #[inline(always)]
-    fn hit8(boxes: &Boxes8, ray: &BoxRay, t_max: f32) -> (u32, [f32; LANES]) {
+    fn hit8(boxes: &Boxes8, ray: &BoxRay, t_max: f32, _lower_only: bool) -> (u32, [f32; LANES]) {
         avx::hit8(boxes, ray, t_max)
     }
 }
@@ -374,14 +388,14 @@ mod tests {
     #[cfg(target_arch = "x86_64")]
     #[target_feature(enable = "avx2")]
     fn avx2_hit8(boxes: &Boxes8, ray: &BoxRay, t_max: f32) -> (u32, [f32; LANES]) {
-        Avx2Boxes::hit8(boxes, ray, t_max)
+        Avx2Boxes::hit8(boxes, ray, t_max, false)
     }
 
     /// The results of every SIMD kernel this CPU runs.
     fn kernels(boxes: &Boxes8, ray: &BoxRay, t_max: f32) -> Vec<(u32, [f32; LANES])> {
         let mut out = Vec::new();
         #[cfg(all(target_arch = "x86_64", target_feature = "sse2"))]
-        out.push(Sse2Boxes::hit8(boxes, ray, t_max));
+        out.push(Sse2Boxes::hit8(boxes, ray, t_max, false));
         #[cfg(target_arch = "x86_64")]
         if BoxKernel::Avx2.is_supported() {
             // SAFETY: checked just above.

@@ -101,7 +101,7 @@ pub fn intersect_triangle(vertices: [Vec3; 3], ray: &Ray) -> Option<TriangleHit>
 /// A ray prepared for watertight triangle tests: the permutation that makes the direction's
 /// largest axis z, and the shear that maps the direction to +z. Preparing once per ray lets a
 /// leaf test many triangles (four at a time in [`crate::accel`]'s SIMD kernel) without redoing it.
-#[derive(Clone, Copy, Debug)]
+#[derive(Clone, Copy, Debug, Default)]
 pub struct TriangleRay {
     /// Origin (unpermuted).
     pub o: [f32; 3],
