@@ -6,6 +6,8 @@ gen`, files in --data, default /tmp/lumos-raycast), then on --threads threads:
   - lumos: `lumos-raycast trace` (scene build = BVH build; closest hit without surface geometry),
   - Embree 3.13 (Debian's libembree-dev) through its C API: bench/embree_raycast.cpp, with
     rtcIntersect1 and with rtcIntersect8/16 packets,
+  - Embree 4 through PyPI's embreex (bench/embreex_raycast.py; skipped when its venv,
+    $EMBREEX_PYTHON or /tmp/embreex-venv/bin/python, is missing),
 and compares every ray's hit with the fastest Embree run's: same triangle, or t within 1e-4
 relative. Prints a Markdown section (build time, Mrays/s, ratios, agreement, memory per
 triangle); bench/run.py includes it in docs/benchmarks.md.
@@ -17,6 +19,9 @@ import argparse, json, os, shutil, statistics, struct, subprocess, sys
 
 ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
 RAYCAST = os.path.join(ROOT, "target", "release", "lumos-raycast")
+LUMOS = "lumos (8-wide BVH, AVX2 where the CPU has it; 4-triangle SSE2 leaves)"
+# Embree 4 through PyPI's embreex, in a venv of its own (bench/embreex_raycast.py has the setup).
+EMBREEX_PYTHON = os.environ.get("EMBREEX_PYTHON", "/tmp/embreex-venv/bin/python")
 
 
 def run_json(cmd):
@@ -45,31 +50,34 @@ def section(threads, data, repeat):
         return "## Ray casting vs Embree (issue #5)\n\nEmbree is not installed (`apt-get install libembree-dev`); no figure.\n"
     subprocess.run(["cargo", "build", "--release", "--quiet", "-p", "lumos-bench"], cwd=ROOT, check=True)
     embree = os.path.join(data, "embree_raycast")
+    embreex = EMBREEX_PYTHON if os.path.exists(EMBREEX_PYTHON) else None
     subprocess.run(["g++", "-O2", "-std=c++17", os.path.join(ROOT, "bench", "embree_raycast.cpp"), "-o", embree, "-lembree3", "-lpthread"], check=True)
     if not os.path.exists(os.path.join(data, "coherent.rays")):
         run_json([RAYCAST, "gen", data])
     rows, agree = [], []
     for kind in ("incoherent", "coherent"):
         rays = os.path.join(data, kind + ".rays")
-        sides = [("lumos (4-wide BVH, SSE2)", lambda out: [RAYCAST, "trace", data, rays, out, str(threads)])]
+        sides = [(LUMOS, lambda out: [RAYCAST, "trace", data, rays, out, str(threads)])]
         for p in (1, 8, 16):
             name = "Embree 3 rtcIntersect%d" % p
             sides.append((name, lambda out, p=p: [embree, data, rays, out, str(threads), str(p)]))
+        if embreex:
+            sides.append(("Embree 4 (embreex, one rtcIntersect1 call per ray)", lambda out: [embreex, os.path.join(ROOT, "bench", "embreex_raycast.py"), data, rays, out, str(threads)]))
         results = {}
         for name, cmd in sides:
             out = os.path.join(data, "%s.%d.hits" % (kind, len(results)))
             runs = [run_json(cmd(out)) for _ in range(repeat)]
             results[name] = (statistics.median(r["build_s"] for r in runs), statistics.median(r["mrays_per_s"] for r in runs), runs[-1], out)
         best_embree = max((n for n in results if n.startswith("Embree")), key=lambda n: results[n][1])
-        lumos = results["lumos (4-wide BVH, SSE2)"]
+        lumos = results[LUMOS]
         a = agreement(read_hits(lumos[3]), read_hits(results[best_embree][3]))
         agree.append((kind, best_embree, a))
         for name, (build, mrays, last, _) in results.items():
-            rows.append((kind, name, build, mrays, mrays / results[best_embree][1], lumos[0] / build if name != "lumos (4-wide BVH, SSE2)" else None))
+            rows.append((kind, name, build, mrays, mrays / results[best_embree][1], lumos[0] / build if name != LUMOS else None))
         mem = lumos[2]
     tris = mem["triangles"]
     s = ["## Ray casting vs Embree (issue #5)\n",
-         "Rerun with `python3 bench/raycast.py` (also part of `python3 bench/run.py`). A bumpy UV sphere of %s triangles; 4M incoherent rays (origins uniform in [−1.5, 1.5]³, uniform directions) and 4M coherent pinhole-camera rays in 4×4-pixel tiles; the same ray files for every side; closest hit, %d threads, median of %d runs. lumos traces with `Scene::hit` (no surface geometry), Embree with `rtcIntersect1` or packets of 8/16 (`RTCRayHit8/16`); both build with their defaults.\n" % (format(tris, ","), threads, repeat),
+         "Rerun with `python3 bench/raycast.py` (also part of `python3 bench/run.py`). A bumpy UV sphere of %s triangles; 4M incoherent rays (origins uniform in [−1.5, 1.5]³, uniform directions) and 4M coherent pinhole-camera rays in 4×4-pixel tiles; the same ray files for every side; closest hit, %d threads, median of %d runs. lumos traces with `Scene::hit` (no surface geometry), Embree 3 with `rtcIntersect1` or packets of 8/16 (`RTCRayHit8/16`), Embree 4 through embreex (numpy arrays in, one `rtcIntersect1` per ray, Python threads over shares of the rays; its build time includes the scene's lazy commit); all build with their defaults.\n" % (format(tris, ","), threads, repeat),
          "| rays | tracer | build (s) | M rays/s | vs fastest Embree | lumos build / this build |",
          "|---|---|---:|---:|---:|---:|"]
     for kind, name, build, mrays, ratio, build_ratio in rows:
@@ -77,7 +85,7 @@ def section(threads, data, repeat):
     s.append("")
     for kind, name, a in agree:
         s.append("Hit agreement of lumos with %s, %s rays: %.4f%% (same triangle, or t within 1e-4 relative; target ≥ 99.99%%)." % (name, kind, 100 * a))
-    s.append("\nlumos memory per triangle: BVH (nodes, and the leaf-ordered primitives: vertices and index) %.1f bytes, indexed mesh %.1f bytes, per-primitive tables (shape, material, light) %.1f bytes: %.1f in all (target of issue #5: ≤ 64 for BVH + triangle data)." % (mem["bvh_bytes"] / tris, mem["mesh_bytes"] / tris, mem["table_bytes"] / tris, (mem["bvh_bytes"] + mem["mesh_bytes"] + mem["table_bytes"]) / tris))
+    s.append("\nlumos memory per triangle: BVH + triangle data (the nodes, and the leaf blocks with each triangle's vertices and index, the data traversal reads) %.1f bytes (target of issue #5: ≤ 64); besides, the indexed mesh the scene keeps for shading %.1f bytes and the per-primitive tables (shape, material, light) %.1f bytes: %.1f in all." % (mem["bvh_bytes"] / tris, mem["mesh_bytes"] / tris, mem["table_bytes"] / tris, (mem["bvh_bytes"] + mem["mesh_bytes"] + mem["table_bytes"]) / tris))
     s.append("Targets of issue #5 against the faster Embree: throughput ≥ 0.8× on both ray sets, build time ≤ 1.5×.\n")
     return "\n".join(s)
 
