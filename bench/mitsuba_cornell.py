@@ -86,7 +86,7 @@ def ensure_env(a):
         if os.path.exists(venv_py) and os.path.realpath(sys.prefix) != os.path.realpath(a.venv) \
                 and not os.environ.get("_MITSUBA_CORNELL_REEXEC"):
             os.environ["_MITSUBA_CORNELL_REEXEC"] = "1"
-            os.execv(venv_py, [venv_py, os.path.abspath(__file__), *sys.argv[1:]])
+            os.execv(venv_py, [venv_py, os.path.abspath(sys.argv[0]), *sys.argv[1:]])
         sys.exit(f"mitsuba/numpy not importable (python {sys.executable}, venv {a.venv}); "
                  "see the setup commands in this script's docstring")
 
@@ -179,6 +179,9 @@ def mitsuba_scene(mi, scene, spp, max_depth, threads):
             if set(obj.get("transform", {})) - {"matrix"}:
                 sys.exit("only matrix transforms are translated")
             shape = {"type": "cube", "to_world": T(matmul(M, S))}
+        elif obj["shape"] == "mesh" and "file" in obj and obj["file"].endswith(".obj"):
+            # lumos shades a mesh without normals flat: so must Mitsuba.
+            shape = {"type": "obj", "filename": obj["file"], "face_normals": True}
         else:
             sys.exit(f"shape {obj['shape']} not translated")
         shape["bsdf"] = {"type": "diffuse", "reflectance": rgb(m.get("reflectance", 0.5))}
