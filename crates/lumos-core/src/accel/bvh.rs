@@ -23,7 +23,8 @@ pub const WIDTH: usize = LANES;
 const LEAF: u32 = 1 << 31;
 /// Marks, in a leaf reference, a leaf of primitives tested one at a time.
 const SCALAR_LEAF: u32 = 1 << 30;
-/// Hierarchies with fewer nodes use the (inlined) SSE2 traversal even where AVX2 is available.
+/// Hierarchies with fewer nodes use the (inlined) SSE2 traversal even where AVX2 is available,
+/// and prefetch nothing.
 const AVX2_MIN_NODES: usize = 64;
 /// Reference of an empty slot (its box is empty, so it is never entered).
 const EMPTY: u32 = u32::MAX;
@@ -192,7 +193,9 @@ impl Bvh {
     /// Starts loading what visiting `child` will read (its node, or its leaf's first block).
     #[inline(always)]
     fn prefetch(&self, child: u32, test: &mut impl LeafTest) {
-        if child & LEAF == 0 {
+        if self.nodes.len() < AVX2_MIN_NODES {
+            // A small hierarchy stays in the cache.
+        } else if child & LEAF == 0 {
             super::simd::prefetch(&self.nodes[child as usize], 4);
         } else if child & SCALAR_LEAF == 0 {
             test.prefetch(((child & !LEAF) >> 3) as usize);
