@@ -49,9 +49,9 @@ impl TriangleBlock {
                 Some((p, Some(v))) => {
                     debug_assert!(p & NOT_TRIANGLE == 0, "primitive indices below 2^31");
                     block.primitive[lane] = p;
-                    for (i, vertex) in v.iter().enumerate() {
-                        for a in 0..3 {
-                            block.v[i][a][lane] = vertex[a];
+                    for (rows, vertex) in block.v.iter_mut().zip(v) {
+                        for (row, c) in rows.iter_mut().zip(vertex) {
+                            row[lane] = c;
                         }
                     }
                 }
