@@ -50,7 +50,7 @@ def main():
     ap.add_argument("--threads", type=int, default=2)
     ap.add_argument("--out", default=os.path.join(ROOT, "docs", "benchmarks.md"))
     ap.add_argument("--raycast-data", default="/tmp/lumos-raycast", help="where the ray-casting mesh and ray files go (written once)")
-    ap.add_argument("--mitsuba", action="store_true", help="also run bench/mitsuba_cornell.py (Mitsuba 3 side by side; see its docstring for the setup) and append its table")
+    ap.add_argument("--mitsuba", action="store_true", help="also run bench/mitsuba_cornell.py and bench/mitsuba_mesh.py (Mitsuba 3 side by side; see their docstrings for the setup) and append their tables")
     a = ap.parse_args()
     subprocess.run(["cargo", "build", "--release", "-p", "lumos-cli"], cwd=ROOT, check=True)
     tmp = tempfile.mkdtemp(prefix="lumos-bench-")
@@ -125,6 +125,11 @@ def main():
         with open(a.out, "a") as f:
             f.write("\n## `path` vs Mitsuba 3 (issue #4)\n\nRerun with `python3 bench/run.py --mitsuba` (or `python3 bench/mitsuba_cornell.py`; setup in its docstring). Target of issue #4: lumos no slower than Mitsuba 3 `llvm_ad_rgb` at equal spp with equal or lower RMSE.\n\n")
             f.write(p.stdout[p.stdout.find("| renderer"):] if "| renderer" in p.stdout else "Mitsuba run failed:\n\n```\n" + p.stderr[-2000:] + "\n```\n")
+            f.write("\nTargets of issue #5: lumos ≥ 2× faster than Mitsuba 3 `llvm_ad_rgb` on the Cornell box and ≥ 1.5× on the mesh scene below, at equal or lower RMSE.\n")
+        p = subprocess.run([sys.executable, os.path.join(ROOT, "bench", "mitsuba_mesh.py")], capture_output=True, text=True)
+        with open(a.out, "a") as f:
+            f.write("\n## A 1M-triangle mesh, `path` vs Mitsuba 3 (issue #5)\n\nRerun with `python3 bench/run.py --mitsuba` (or `python3 bench/mitsuba_mesh.py`; the scene, its OBJ and Mitsuba's converged reference are written once to /tmp/lumos-mesh-scene).\n")
+            f.write(p.stdout[p.stdout.find("\n### "):] if "| renderer" in p.stdout else "Mitsuba run failed:\n\n```\n" + p.stderr[-2000:] + "\n```\n")
     print(open(a.out).read())
 
 
