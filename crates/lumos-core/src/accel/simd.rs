@@ -241,11 +241,13 @@ pub fn hit8_scalar(boxes: &Boxes8, ray: &BoxRay, t_max: f32) -> (u32, [f32; LANE
             let lo = (boxes[a][lane] - ray.o[a]) * ray.inv_d[a];
             let hi = (boxes[a + 3][lane] - ray.o[a]) * ray.inv_d[a];
             let (n, f) = if ray.negative[a] { (hi, lo) } else { (lo, hi) };
-            let f = f * EXIT_SCALE;
             // maxps(n, t0) and minps(f, t1): a NaN in n or f keeps t0 or t1.
             t0 = if n > t0 { n } else { t0 };
             t1 = if f < t1 { f } else { t1 };
         }
+        // Rounding is monotone, so scaling the smallest exit equals taking the smallest scaled
+        // exit (t_max is scaled too: a little more permissive, still conservative).
+        let t1 = t1 * EXIT_SCALE;
         entry[lane] = t0;
         mask |= ((t0 <= t1) as u32) << lane;
     }
@@ -288,11 +290,11 @@ mod sse {
                 let hi = _mm_mul_ps(_mm_sub_ps(load(a + 3), o), inv);
                 // Select by the direction's sign (the same for all lanes: a well-predicted branch).
                 let (n, f) = if ray.negative[a] { (hi, lo) } else { (lo, hi) };
-                let f = _mm_mul_ps(f, scale);
                 // maxps/minps return the second operand when either is NaN.
                 t0 = _mm_max_ps(n, t0);
                 t1 = _mm_min_ps(f, t1);
             }
+            let t1 = _mm_mul_ps(t1, scale);
             let mask = _mm_movemask_ps(_mm_cmple_ps(t0, t1)) as u32;
             let entry: [f32; 4] = std::mem::transmute::<__m128, [f32; 4]>(t0);
             (mask, entry)
@@ -322,10 +324,10 @@ mod avx {
                 let lo = _mm256_mul_ps(_mm256_sub_ps(_mm256_loadu_ps(boxes[a].as_ptr()), o), inv);
                 let hi = _mm256_mul_ps(_mm256_sub_ps(_mm256_loadu_ps(boxes[a + 3].as_ptr()), o), inv);
                 let (n, f) = if ray.negative[a] { (hi, lo) } else { (lo, hi) };
-                let f = _mm256_mul_ps(f, scale);
                 t0 = _mm256_max_ps(n, t0);
                 t1 = _mm256_min_ps(f, t1);
             }
+            let t1 = _mm256_mul_ps(t1, scale);
             let mask = _mm256_movemask_ps(_mm256_cmp_ps::<_CMP_LE_OQ>(t0, t1)) as u32;
             let entry: [f32; LANES] = std::mem::transmute::<__m256, [f32; LANES]>(t0);
             (mask, entry)
