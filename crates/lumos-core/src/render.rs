@@ -79,7 +79,8 @@ impl std::fmt::Display for RenderError {
 impl std::error::Error for RenderError {}
 
 /// Renders on the current rayon pool. `progress(done, total)` is called with pixel-sample counts
-/// as tiles finish; raising `cancel` stops the render at the next tile.
+/// as tiles finish; raising `cancel` stops the render at the next pixel of every running tile
+/// and returns [`RenderError::Cancelled`].
 pub fn render<I: Integrator + ?Sized>(scene: &Scene, integrator: &I, settings: &RenderSettings, progress: &(dyn Fn(u64, u64) + Sync), cancel: &AtomicBool) -> Result<RenderOutput, RenderError> {
     use rayon::prelude::*;
     let start = Instant::now();
@@ -107,6 +108,11 @@ pub fn render<I: Integrator + ?Sized>(scene: &Scene, integrator: &I, settings: &
             let mut values = [Color::BLACK; 1 + TERM_NAMES.len()];
             for y in y0..y1 {
                 for x in x0..x1 {
+                    // Checked per pixel too, so that a render with many samples per pixel stops
+                    // within one pixel's samples (an uncontended relaxed load: free beside them).
+                    if cancel.load(Ordering::Relaxed) {
+                        return None;
+                    }
                     let pixel = PixelSampler::new(seed, x as u32, y as u32, spp);
                     for i in 0..spp {
                         let (mut sampler, [fx, fy]) = pixel.sample(i);
@@ -154,4 +160,51 @@ pub fn render<I: Integrator + ?Sized>(scene: &Scene, integrator: &I, settings: &
     let terms = terms.then(|| (1..layers).map(|l| film.layer(l)).collect());
     let stats = RenderStats { samples: total - nonfinite.load(Ordering::Relaxed), rays: rays.load(Ordering::Relaxed), nonfinite: nonfinite.load(Ordering::Relaxed), seconds: start.elapsed().as_secs_f64() };
     Ok(RenderOutput { width, height, beauty, terms, stats })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::bsdf::{Bsdf, Material};
+    use crate::camera::{Camera, CameraFrame, Projection};
+    use crate::math::{vec3, Ray};
+    use crate::sampler::Sampler;
+    use crate::scene::SceneBuilder;
+    use crate::shape::{Shape, Sphere};
+    use std::sync::atomic::AtomicUsize;
+
+    /// Counts its samples and raises the cancel flag at sample `stop_at`.
+    struct CancelAt<'a> {
+        stop_at: usize,
+        calls: AtomicUsize,
+        cancel: &'a AtomicBool,
+    }
+
+    impl Integrator for CancelAt<'_> {
+        fn li(&self, _: &Ray, _: &Scene, _: &mut Sampler, _: &mut RadianceSample) -> Color {
+            if self.calls.fetch_add(1, Ordering::Relaxed) + 1 == self.stop_at {
+                self.cancel.store(true, Ordering::Relaxed);
+            }
+            Color::WHITE
+        }
+    }
+
+    /// A raised flag stops the render after the current pixel's samples, not the current tile's.
+    #[test]
+    fn cancel_stops_within_a_pixel() {
+        let mut b = SceneBuilder::new();
+        let m = b.add_material(Material { bsdf: Bsdf::Black, emission: None, two_sided: false });
+        b.add_shape(Shape::Sphere(Sphere { center: vec3(0.0, 0.0, 0.0), radius: 1.0 }), m);
+        let frame = CameraFrame::look_at(vec3(0.0, 0.0, 5.0), vec3(0.0, 0.0, 0.0), vec3(0.0, 1.0, 0.0)).unwrap();
+        let scene = b.build(Camera { frame, projection: Projection::Orthographic { half_width: 1.0, half_height: 1.0 } });
+        let cancel = AtomicBool::new(false);
+        let spp = 8;
+        let integrator = CancelAt { stop_at: 3 * spp as usize + 2, calls: AtomicUsize::new(0), cancel: &cancel };
+        let settings = RenderSettings { width: 32, height: 32, filter: Filter::Box, spp, seed: 0, terms: false, clamp: None };
+        let pool = rayon::ThreadPoolBuilder::new().num_threads(1).build().unwrap();
+        let result = pool.install(|| render(&scene, &integrator, &settings, &|_, _| {}, &cancel));
+        assert_eq!(result.unwrap_err(), RenderError::Cancelled);
+        // Raised during the 4th pixel: its 8 samples finish, nothing after them runs.
+        assert_eq!(integrator.calls.load(Ordering::Relaxed), 4 * spp as usize);
+    }
 }

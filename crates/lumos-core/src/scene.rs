@@ -14,6 +14,8 @@ use crate::sampling::Distribution1d;
 use crate::shape::{intersect_triangle, Mesh, Shape, SurfaceGeometry};
 use std::sync::atomic::{AtomicUsize, Ordering};
 
+mod edit;
+
 /// Number of BVH builds in this process (lets tests check that parameter edits don't rebuild).
 pub static BVH_BUILD_COUNT: AtomicUsize = AtomicUsize::new(0);
 
