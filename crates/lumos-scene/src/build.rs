@@ -4,7 +4,7 @@
 use crate::desc::*;
 use crate::error::{Result, SceneError};
 use crate::image_io::read_image;
-use crate::obj;
+use crate::obj::{self, MeshCache};
 use lumos_core::bsdf::{Bsdf, Material, Phong};
 use lumos_core::camera::{Camera, CameraFrame, Projection};
 use lumos_core::film::Filter;
@@ -285,6 +285,8 @@ struct Builder<'a> {
     sb: SceneBuilder,
     named: BTreeMap<&'a str, u32>,
     base_dir: &'a Path,
+    /// Meshes read before, when the scene is built again after an edit.
+    cache: Option<&'a mut MeshCache>,
 }
 
 impl<'a> Builder<'a> {
@@ -342,7 +344,12 @@ impl<'a> Builder<'a> {
                     if m.positions.is_some() || m.indices.is_some() || m.normals.is_some() || m.uvs.is_some() {
                         return err(path, "a mesh has either `file` or inline `positions`/`indices`, not both");
                     }
-                    for (mesh, own) in obj::load(&self.base_dir.join(file), &p("file"))? {
+                    let file = self.base_dir.join(file);
+                    let meshes = match self.cache.as_deref_mut() {
+                        Some(cache) => cache.load(&file, &p("file"))?,
+                        None => obj::load(&file, &p("file"))?,
+                    };
+                    for (mesh, own) in meshes {
                         let mat = match (material, own) {
                             (Some(m), _) => m,
                             (None, Some(own)) => self.sb.add_material(own),
@@ -525,11 +532,37 @@ pub fn integrator(config: &RenderConfig) -> Box<dyn Integrator> {
     }
 }
 
-/// Builds the runtime scene from a description; `base_dir` resolves mesh files.
-pub fn build(desc: &SceneDesc, base_dir: &Path, overrides: &Overrides) -> Result<LoadedScene> {
+/// A validated description with every part collected, before the BVH is built: what
+/// [`prepare`] returns. [`Prepared::build`] builds it; [`Prepared::rebuild_into`] builds it into
+/// a scene already built, keeping that scene's BVH when the geometry is the same (a parameter
+/// edit: lights, materials, camera, background, render settings).
+pub struct Prepared {
+    builder: SceneBuilder,
+    camera: Camera,
+    config: RenderConfig,
+}
+
+impl Prepared {
+    /// Builds the scene (the BVH included).
+    pub fn build(self) -> LoadedScene {
+        LoadedScene { scene: self.builder.build(self.camera), config: self.config }
+    }
+
+    /// Makes `loaded` the scene [`Prepared::build`] would give, keeping its BVH when every
+    /// primitive is unchanged ([`SceneBuilder::rebuild_into`]); returns whether it was kept.
+    pub fn rebuild_into(self, loaded: &mut LoadedScene) -> bool {
+        loaded.config = self.config;
+        self.builder.rebuild_into(self.camera, &mut loaded.scene)
+    }
+}
+
+/// Validates a description and collects its parts (meshes loaded, transforms applied) without
+/// building the BVH; `base_dir` resolves mesh files, read through `cache` when one is given
+/// (so that preparing an edited description again does not read them again).
+pub fn prepare(desc: &SceneDesc, base_dir: &Path, overrides: &Overrides, cache: Option<&mut MeshCache>) -> Result<Prepared> {
     let config = render_config(desc, overrides)?;
     let camera = camera(&desc.camera, config.width, config.height)?;
-    let mut b = Builder { sb: SceneBuilder::new(), named: BTreeMap::new(), base_dir };
+    let mut b = Builder { sb: SceneBuilder::new(), named: BTreeMap::new(), base_dir, cache };
     for (name, m) in &desc.materials {
         let id = b.sb.add_material(material(m, &format!("materials.{name}"))?);
         b.named.insert(name.as_str(), id);
@@ -545,5 +578,10 @@ pub fn build(desc: &SceneDesc, base_dir: &Path, overrides: &Overrides) -> Result
     for (i, o) in desc.objects.iter().enumerate() {
         b.object(o, &format!("objects[{i}]"), None)?;
     }
-    Ok(LoadedScene { scene: b.sb.build(camera), config })
+    Ok(Prepared { builder: b.sb, camera, config })
+}
+
+/// Builds the runtime scene from a description; `base_dir` resolves mesh files.
+pub fn build(desc: &SceneDesc, base_dir: &Path, overrides: &Overrides) -> Result<LoadedScene> {
+    prepare(desc, base_dir, overrides, None).map(Prepared::build)
 }

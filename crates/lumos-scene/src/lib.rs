@@ -11,7 +11,7 @@ pub mod image_io;
 pub mod locate;
 pub mod obj;
 
-pub use build::{build, LoadedScene, Overrides, RenderConfig};
+pub use build::{build, prepare, LoadedScene, Overrides, Prepared, RenderConfig};
 pub use desc::SceneDesc;
 pub use error::{Result, SceneError};
 

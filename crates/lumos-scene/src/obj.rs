@@ -9,7 +9,47 @@ use lumos_core::math::vec3;
 use lumos_core::shape::Mesh;
 use lumos_core::texture::Texture;
 use lumos_core::Color;
-use std::path::Path;
+use std::collections::HashMap;
+use std::path::{Path, PathBuf};
+use std::time::SystemTime;
+
+/// What [`load`] returns: each OBJ object/group as a mesh, with its MTL material if it has one.
+pub type LoadedMeshes = Vec<(Mesh, Option<Material>)>;
+
+/// Mesh files read before, kept so that a scene built again after a parameter edit does not
+/// read and parse them again. A file whose size or modification time changed is read again.
+/// It holds a copy of every mesh it loaded (untransformed), so it costs that memory.
+#[derive(Default)]
+pub struct MeshCache {
+    files: HashMap<PathBuf, (Option<SystemTime>, u64, LoadedMeshes)>,
+}
+
+impl MeshCache {
+    /// [`load`], from the cache when `file` is unchanged since it was read.
+    pub fn load(&mut self, file: &Path, json_path: &str) -> Result<LoadedMeshes> {
+        let stamp = std::fs::metadata(file).ok().map(|m| (m.modified().ok(), m.len()));
+        if let (Some((modified, len)), Some((m, l, meshes))) = (stamp, self.files.get(file)) {
+            if (modified, len) == (*m, *l) {
+                return Ok(meshes.clone());
+            }
+        }
+        let meshes = load(file, json_path)?;
+        if let Some((modified, len)) = stamp {
+            self.files.insert(file.to_path_buf(), (modified, len, meshes.clone()));
+        }
+        Ok(meshes)
+    }
+
+    /// Number of files held.
+    pub fn len(&self) -> usize {
+        self.files.len()
+    }
+
+    /// True when no file is held.
+    pub fn is_empty(&self) -> bool {
+        self.files.is_empty()
+    }
+}
 
 fn rgb(c: Option<[f32; 3]>, default: f32) -> Texture {
     Texture::Constant(c.map_or(Color::grey(default), Color::from_array))
@@ -37,7 +77,7 @@ fn mtl_material(m: &tobj::Material) -> Material {
 }
 
 /// Loads `file`; `json_path` names the key in the scene for error messages.
-pub fn load(file: &Path, json_path: &str) -> Result<Vec<(Mesh, Option<Material>)>> {
+pub fn load(file: &Path, json_path: &str) -> Result<LoadedMeshes> {
     if !file.is_file() {
         return Err(SceneError::at(json_path, format!("mesh file `{}` does not exist", file.display())));
     }

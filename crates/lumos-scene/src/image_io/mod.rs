@@ -337,6 +337,26 @@ pub fn png_byte(linear: f32, exposure: f32) -> u8 {
 /// `width * height * 3` are refused.
 pub fn write_image(path: &Path, image: &Image, exposure: f32) -> Result<(), ImageError> {
     let format = ImageFormat::detect(path, Operation::Write)?;
+    check_size(path, image)?;
+    let bytes = match format {
+        ImageFormat::Pfm => encode_pfm(image),
+        ImageFormat::Hdr => encode_hdr(image),
+        ImageFormat::Exr => encode_exr(path, image)?,
+        ImageFormat::Png => encode_png(path, image, exposure)?,
+    };
+    write_atomically(path, &bytes)
+}
+
+/// The bytes of the PNG file [`write_image`] writes for `image` with `exposure` (to show an
+/// image in a notebook without a file). Errors name the file `<memory>.png`.
+pub fn png_bytes(image: &Image, exposure: f32) -> Result<Vec<u8>, ImageError> {
+    let path = Path::new("<memory>.png");
+    check_size(path, image)?;
+    encode_png(path, image, exposure)
+}
+
+/// Refuses zero-size images and images whose `data` length is not `width * height * 3`.
+fn check_size(path: &Path, image: &Image) -> Result<(), ImageError> {
     if image.width == 0 || image.height == 0 {
         return Err(invalid(
             path,
@@ -359,13 +379,7 @@ pub fn write_image(path: &Path, image: &Image, exposure: f32) -> Result<(), Imag
             ),
         ));
     }
-    let bytes = match format {
-        ImageFormat::Pfm => encode_pfm(image),
-        ImageFormat::Hdr => encode_hdr(image),
-        ImageFormat::Exr => encode_exr(path, image)?,
-        ImageFormat::Png => encode_png(path, image, exposure)?,
-    };
-    write_atomically(path, &bytes)
+    Ok(())
 }
 
 /// Reads a `.pfm`, `.exr`, `.hdr` or `.png` file (chosen by extension).
