@@ -92,40 +92,9 @@ fn threads_flag_gives_identical_images() {
     assert_eq!(std::fs::read(dir.join("t1.pfm")).unwrap(), std::fs::read(dir.join("t2.pfm")).unwrap());
 }
 
-const GOOD: &str = r#"{
-  "film": {"width": 8, "height": 6},
-  "camera": {"type": "perspective", "position": [0, 1, 5], "look_at": [0, 1, 0], "fov": 40},
-  "render": {"integrator": "local", "spp": 1},
-  "materials": {"red": {"type": "phong", "kd": [0.6, 0.1, 0.1]}},
-  "lights": [{"type": "point", "position": [2, 4, 2], "intensity": 10}],
-  "objects": [
-    {"shape": "sphere", "center": [0, 1, 0], "radius": 1, "material": "red"}
-  ]
-}"#;
-
-/// (case, text replaced, replacement, substrings the error must contain).
-const BROKEN: &[(&str, &str, &str, &[&str])] = &[
-    ("invalid JSON", r#""fov": 40}"#, r#""fov": 40,}"#, &["bad.json:3:", "invalid JSON"]),
-    ("unknown key", r#""radius": 1"#, r#""radiu": 1"#, &["bad.json:8:", "objects[0]", "unknown field `radiu`"]),
-    ("wrong type", r#""radius": 1"#, r#""radius": "big""#, &["bad.json:8:", "objects[0].radius", "invalid type"]),
-    ("colour of the wrong length", "[0.6, 0.1, 0.1]", "[0.6, 0.1]", &["bad.json:5:", "materials.red.kd", "3 numbers"]),
-    ("negative radius", r#""radius": 1"#, r#""radius": -1"#, &["bad.json:8:", "objects[0].radius", "> 0"]),
-    ("zero film size", r#""width": 8"#, r#""width": 0"#, &["bad.json:2:", "film.width", "1..="]),
-    ("unknown material type", r#""type": "phong""#, r#""type": "plastic""#, &["bad.json:5:", "materials.red.type", "unknown type `plastic`"]),
-    ("unknown light type", r#""type": "point""#, r#""type": "laser""#, &["bad.json:6:", "lights[0].type", "unknown type `laser`"]),
-    ("dangling material name", r#""material": "red""#, r#""material": "blue""#, &["bad.json:8:", "objects[0].material", "unknown material `blue`", "red"]),
-    ("missing mesh file", r#"{"shape": "sphere", "center": [0, 1, 0], "radius": 1, "material": "red"}"#, r#"{"shape": "mesh", "file": "nowhere.obj", "material": "red"}"#, &["bad.json:8:", "objects[0].file", "does not exist"]),
-    ("NaN", r#""intensity": 10"#, r#""intensity": NaN"#, &["bad.json:6:", "invalid JSON"]),
-    ("infinite number", r#""intensity": 10"#, r#""intensity": 1e999"#, &["bad.json:6:", "invalid JSON", "out of range"]),
-    ("number too large for f32", r#""intensity": 10"#, r#""intensity": 1e39"#, &["bad.json:6:", "lights[0].intensity", "finite"]),
-    ("degenerate camera: look_at = position", r#""look_at": [0, 1, 0]"#, r#""look_at": [0, 1, 5]"#, &["bad.json:3:", "camera.look_at"]),
-    ("degenerate camera: up parallel to view", r#""fov": 40"#, r#""fov": 40, "up": [0, 0, -2]"#, &["bad.json:3:", "camera.up", "parallel"]),
-    ("fov out of range", r#""fov": 40"#, r#""fov": 180"#, &["bad.json:3:", "camera.fov"]),
-    ("missing required key", r#""radius": 1, "#, "", &["bad.json:8:", "objects[0]", "missing field `radius`"]),
-    ("missing film", r#""film": {"width": 8, "height": 6},"#, "", &["bad.json", "missing field `film`"]),
-    ("spot without direction", r#"{"type": "point", "position": [2, 4, 2], "intensity": 10}"#, r#"{"type": "spot", "position": [2, 4, 2], "intensity": 10, "cutoff": 30}"#, &["bad.json:6:", "lights[0]", "exactly one of `direction` or `target`"]),
-    ("singular transform", r#""material": "red"}"#, r#""material": "red", "transform": {"scale": [1, 0, 1]}}"#, &["bad.json:8:", "objects[0].transform.scale", "non-zero"]),
-];
+/// A valid scene, and the table of its broken variants (shared with the Python tests).
+const GOOD: &str = include_str!("../../../tests/scenes/good.json");
+const BROKEN: &str = include_str!("../../../tests/scenes/broken.json");
 
 #[test]
 fn broken_scenes_are_refused_with_located_messages_and_no_output() {
@@ -133,15 +102,22 @@ fn broken_scenes_are_refused_with_located_messages_and_no_output() {
     std::fs::write(dir.join("good.json"), GOOD).unwrap();
     let ok = lumos(&["render", "good.json", "-o", "good.png", "--quiet"], &dir);
     assert!(ok.status.success(), "the unbroken scene renders: {}", String::from_utf8_lossy(&ok.stderr));
-    for (case, from, to, expected) in BROKEN {
-        assert!(GOOD.contains(from), "{case}: pattern present");
-        std::fs::write(dir.join("bad.json"), GOOD.replacen(from, to, 1)).unwrap();
+    let table: serde_json::Value = serde_json::from_str(BROKEN).unwrap();
+    let text = |v: &serde_json::Value| v.as_str().unwrap().to_string();
+    let cases = table["cases"].as_array().unwrap();
+    assert!(cases.len() >= 20, "the whole table");
+    for row in cases {
+        let (case, from, to, path) = (text(&row["case"]), text(&row["from"]), text(&row["to"]), text(&row["path"]));
+        let expected: Vec<String> = row["expected"].as_array().unwrap().iter().map(text).collect();
+        assert!(GOOD.contains(&from), "{case}: pattern present");
+        assert!(expected.iter().any(|e| e.contains(&path)), "{case}: the table's path `{path}` is among the expected strings");
+        std::fs::write(dir.join("bad.json"), GOOD.replacen(&from, &to, 1)).unwrap();
         for cmd in [&["render", "bad.json", "-o", "bad.png"][..], &["check", "bad.json"][..]] {
             let r = lumos(cmd, &dir);
             let stderr = String::from_utf8_lossy(&r.stderr);
             assert_eq!(r.status.code(), Some(2), "{case}: exit status 2; stderr: {stderr}");
-            for e in *expected {
-                assert!(stderr.contains(e), "{case}: expected `{e}` in: {stderr}");
+            for e in &expected {
+                assert!(stderr.contains(e.as_str()), "{case}: expected `{e}` in: {stderr}");
             }
             assert!(!stderr.contains("panicked") && !stderr.contains("RUST_BACKTRACE"), "{case}: no panic");
             assert!(!dir.join("bad.png").exists(), "{case}: no output file");
