@@ -1,0 +1,177 @@
+//! Rendering from Python: the CLI's render, with the GIL released.
+//!
+//! The render settings come from the description with the call's overrides applied, as the CLI
+//! applies its flags (`lumos_scene::build::render_config`), and the render is
+//! `lumos_core::render::render` with the integrator the CLI picks: the image is the CLI's, bit
+//! for bit. It runs on a worker thread while the calling thread, without the GIL, waits for it
+//! and every [`POLL`] attaches to Python to run signal handlers (Ctrl-C raises
+//! KeyboardInterrupt), look at the `cancel` event and report progress. Any of these stopping the
+//! render raises the cancel flag, which the render loop checks per pixel, so it stops within a
+//! pixel's samples on every thread; the exception is raised once the worker has returned.
+
+use crate::errors::{scene_error, RenderCancelled};
+use crate::image::array_from_colors;
+use crate::scene::NativeScene;
+use lumos_core::integrator::TERM_NAMES;
+use lumos_core::render::{render, RenderOutput};
+use lumos_scene::build::render_config;
+use lumos_scene::desc::IntegratorDesc;
+use lumos_scene::Overrides;
+use pyo3::exceptions::{PyRuntimeError, PyValueError};
+use pyo3::prelude::*;
+use pyo3::types::PyDict;
+use std::sync::atomic::{AtomicBool, AtomicU64, Ordering};
+use std::sync::mpsc;
+use std::time::Duration;
+
+/// How often a waiting render looks at Python (signals, the cancel event, progress).
+const POLL: Duration = Duration::from_millis(50);
+
+/// A non-negative integer argument, or a ValueError naming it.
+fn unsigned(name: &str, value: Option<i64>, expected: &str) -> PyResult<Option<u64>> {
+    value.map(|v| u64::try_from(v).map_err(|_| PyValueError::new_err(format!("{name}: expected {expected}, found {v}")))).transpose()
+}
+
+/// The text of a panic payload.
+fn panic_message(payload: &(dyn std::any::Any + Send)) -> String {
+    payload.downcast_ref::<&str>().map(|s| s.to_string()).or_else(|| payload.downcast_ref::<String>().cloned()).unwrap_or_else(|| "unknown panic".into())
+}
+
+/// What the waiting thread does at each poll: run signal handlers, look at the cancel event,
+/// report progress. An error stops the render and is raised.
+fn poll(py: Python<'_>, cancel: Option<&Py<PyAny>>, progress: Option<&Py<PyAny>>, done: u64, total: u64) -> PyResult<()> {
+    py.check_signals()?;
+    if let Some(c) = cancel {
+        if c.bind(py).call_method0("is_set")?.is_truthy()? {
+            return Err(RenderCancelled::new_err("render cancelled"));
+        }
+    }
+    if let Some(p) = progress {
+        p.bind(py).call1((done, total))?;
+    }
+    Ok(())
+}
+
+/// Renders `scene` with its settings, `spp`, `integrator`, `seed` and `max_depth` replacing
+/// the scene's as the CLI's flags do, on `threads` threads (None: all cores). Returns
+/// (image, {aov: image}, stats). `progress(done, total)` is called with pixel-sample counts;
+/// `cancel` is an object with `is_set()` (a threading.Event) that stops the render.
+#[pyfunction]
+#[pyo3(signature = (scene, spp = None, integrator = None, seed = None, max_depth = None, threads = None, aovs = Vec::new(), progress = None, cancel = None))]
+#[allow(clippy::too_many_arguments)]
+pub fn render_scene<'py>(
+    py: Python<'py>,
+    scene: PyRef<'py, NativeScene>,
+    spp: Option<i64>,
+    integrator: Option<&str>,
+    seed: Option<i64>,
+    max_depth: Option<i64>,
+    threads: Option<i64>,
+    aovs: Vec<String>,
+    progress: Option<Py<PyAny>>,
+    cancel: Option<Py<PyAny>>,
+) -> PyResult<(Bound<'py, PyAny>, Bound<'py, PyDict>, Bound<'py, PyDict>)> {
+    // The arguments, checked as the CLI checks its flags.
+    let integrator_desc = match integrator {
+        None => None,
+        Some("local") => Some(IntegratorDesc::Local),
+        Some("whitted") => Some(IntegratorDesc::Whitted),
+        Some("path") => Some(IntegratorDesc::Path),
+        Some(other) => return Err(PyValueError::new_err(format!("integrator: expected 'local', 'whitted' or 'path', found {other:?}"))),
+    };
+    for a in &aovs {
+        if !TERM_NAMES.contains(&a.as_str()) {
+            return Err(PyValueError::new_err(format!("aovs: unknown AOV {a:?}; expected any of {}", TERM_NAMES.join(", "))));
+        }
+    }
+    let threads = match unsigned("threads", threads, "at least 1 thread")? {
+        Some(0) => return Err(PyValueError::new_err("threads: expected at least 1 thread, found 0")),
+        t => t.map(|t| t as usize),
+    };
+    let overrides = Overrides {
+        spp: unsigned("spp", spp, "a number of samples per pixel >= 1")?,
+        seed: unsigned("seed", seed, "a seed >= 0")?,
+        max_depth,
+        integrator: integrator_desc,
+        ..Overrides::default()
+    };
+    let config = render_config(&scene.desc, &overrides).map_err(|e| {
+        // Overrides are named as the CLI names its flags (`--max-depth`); here they are arguments.
+        match e.path.strip_prefix("--") {
+            Some(flag) => PyValueError::new_err(format!("{}: {}", flag.replace('-', "_"), e.message)),
+            None => scene_error(py, &e),
+        }
+    })?;
+    let pool = threads.map(|n| rayon::ThreadPoolBuilder::new().num_threads(n).build().map_err(|e| PyRuntimeError::new_err(format!("cannot start {n} worker threads: {e}")))).transpose()?;
+    let integrator = lumos_scene::build::integrator(&config);
+    let settings = config.settings(!aovs.is_empty());
+    let total = (settings.width * settings.height) as u64 * settings.spp as u64;
+    let native: &NativeScene = &scene;
+    let scene = &native.loaded.scene;
+    let cancel_flag = AtomicBool::new(false);
+    let done = AtomicU64::new(0);
+
+    // Render on a worker thread; wait here without the GIL, attaching to Python at each poll.
+    let (result, stopped) = py.detach(|| {
+        let (sender, receiver) = mpsc::channel();
+        std::thread::scope(|s| {
+            let (done, cancel_flag, settings, pool, integrator) = (&done, &cancel_flag, &settings, &pool, &integrator);
+            s.spawn(move || {
+                let report = |d: u64, _: u64| {
+                    done.fetch_max(d, Ordering::Relaxed);
+                };
+                let run = || render(scene, integrator.as_ref(), settings, &report, cancel_flag);
+                let result = std::panic::catch_unwind(std::panic::AssertUnwindSafe(|| match pool {
+                    Some(pool) => pool.install(run),
+                    None => run(),
+                }));
+                // The receiver outlives this thread (the scope joins it first).
+                let _ = sender.send(result);
+            });
+            let mut stopped: Option<PyErr> = None;
+            let mut reported = u64::MAX;
+            loop {
+                match receiver.recv_timeout(POLL) {
+                    Ok(result) => break (Some(result), stopped),
+                    Err(mpsc::RecvTimeoutError::Disconnected) => break (None, stopped),
+                    Err(mpsc::RecvTimeoutError::Timeout) if stopped.is_none() => {
+                        let d = done.load(Ordering::Relaxed);
+                        let report_progress = progress.as_ref().filter(|_| d != reported);
+                        reported = d;
+                        if let Err(e) = Python::attach(|py| poll(py, cancel.as_ref(), report_progress, d, total)) {
+                            cancel_flag.store(true, Ordering::Relaxed);
+                            stopped = Some(e);
+                        }
+                    }
+                    Err(mpsc::RecvTimeoutError::Timeout) => {}
+                }
+            }
+        })
+    });
+    if let Some(e) = stopped {
+        return Err(e);
+    }
+    let out: RenderOutput = match result {
+        Some(Ok(Ok(out))) => out,
+        Some(Ok(Err(e))) => return Err(RenderCancelled::new_err(e.to_string())),
+        Some(Err(panic)) => return Err(PyRuntimeError::new_err(format!("render failed: {}", panic_message(panic.as_ref())))),
+        None => return Err(PyRuntimeError::new_err("render failed: the worker thread stopped without a result")),
+    };
+    if let Some(p) = &progress {
+        p.bind(py).call1((total, total))?;
+    }
+    let image = array_from_colors(py, out.width, out.height, &out.beauty)?.into_any();
+    let layers = PyDict::new(py);
+    if let Some(terms) = &out.terms {
+        for a in &aovs {
+            let i = TERM_NAMES.iter().position(|t| t == a).expect("validated AOV name");
+            layers.set_item(a, array_from_colors(py, out.width, out.height, &terms[i])?)?;
+        }
+    }
+    let stats = PyDict::new(py);
+    stats.set_item("seconds", out.stats.seconds)?;
+    stats.set_item("samples", out.stats.samples)?;
+    stats.set_item("rays", out.stats.rays)?;
+    stats.set_item("nonfinite", out.stats.nonfinite)?;
+    Ok((image, layers, stats))
+}

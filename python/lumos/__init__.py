@@ -1,0 +1,37 @@
+"""lumos from Python: scenes as dicts, renders as numpy arrays, images in Jupyter.
+
+::
+
+    import lumos
+
+    scene = lumos.load_dict(lumos.builtin("cornell-box"))   # or lumos.load("scene.json")
+    scene.lights[0].intensity = 5.0                          # an edit: no BVH rebuild
+    image = lumos.render(scene, spp=64)                      # float32 (H, W, 3), linear
+    lumos.write("cornell.exr", image)
+    image                                                    # shows itself in Jupyter
+
+A scene's description is the JSON schema of the scene files (SCENE.md) as dicts and lists;
+the renders are the CLI's, bit for bit. See docs/python.md for a tour.
+"""
+
+from ._lumos import RenderCancelled, SceneError, __version__
+from ._image import Image, read, show, tonemap, write
+from ._render import AOV_NAMES, render
+from ._scene import Scene, builtin, builtins, load, load_dict
+
+__all__ = [
+    "AOV_NAMES",
+    "Image",
+    "RenderCancelled",
+    "Scene",
+    "SceneError",
+    "builtin",
+    "builtins",
+    "load",
+    "load_dict",
+    "read",
+    "render",
+    "show",
+    "tonemap",
+    "write",
+]

@@ -1,0 +1,106 @@
+"""Rendering: lumos.render, the CLI's render from Python."""
+
+from __future__ import annotations
+
+import sys
+import time
+import warnings
+from collections.abc import Mapping
+from typing import Any, Callable, Dict, Iterable, Optional, Union
+
+from . import _lumos
+from ._image import Image
+from ._scene import Scene, load_dict
+
+__all__ = ["render", "AOV_NAMES"]
+
+#: The per-term images a render can return: the terms of the local equation at the first hit
+#: (emission with the background, ambient, diffuse, specular) and indirect light; they sum to
+#: the image.
+AOV_NAMES = tuple(_lumos.aov_names())
+
+
+class _ProgressBar:
+    """A progress line on stderr, at most ten updates a second."""
+
+    def __init__(self) -> None:
+        self.start = time.monotonic()
+        self.shown = -1.0
+
+    def __call__(self, done: int, total: int) -> None:
+        now = time.monotonic()
+        if done < total and now - self.shown < 0.1:
+            return
+        self.shown = now
+        fraction = done / total if total else 1.0
+        bar = "#" * int(30 * fraction)
+        sys.stderr.write(f"\rlumos: [{bar:<30}] {100 * fraction:5.1f}%  {now - self.start:.1f} s")
+        if done >= total:
+            sys.stderr.write("\n")
+        sys.stderr.flush()
+
+
+def _aov_list(aovs: Union[bool, str, Iterable[str], None]) -> list:
+    if aovs is True or aovs == "all":
+        return list(AOV_NAMES)
+    if not aovs:
+        return []
+    if isinstance(aovs, str):
+        return [a.strip() for a in aovs.split(",") if a.strip()]
+    return [str(a) for a in aovs]
+
+
+def render(
+    scene: Union[Scene, Mapping],
+    spp: Optional[int] = None,
+    integrator: Optional[str] = None,
+    seed: Optional[int] = None,
+    max_depth: Optional[int] = None,
+    threads: Optional[int] = None,
+    aovs: Union[bool, str, Iterable[str]] = (),
+    progress: Union[bool, Callable[[int, int], Any]] = False,
+    cancel: Any = None,
+) -> Union[Image, Dict[str, Image]]:
+    """Renders a scene: the image of ``lumos render`` with the same scene, seed and spp, bit for bit.
+
+    Returns the image as a float32 numpy array of shape (height, width, 3) — linear radiance,
+    top row first, a :class:`lumos.Image` that shows itself in Jupyter. ``spp``,
+    ``integrator`` (``'local'``, ``'whitted'`` or ``'path'``), ``seed`` and ``max_depth`` (-1:
+    unbounded) replace the scene's for this render, as the CLI's flags do. ``threads``: worker
+    threads (default: all cores); the image does not depend on it. ``aovs``: names from
+    :data:`AOV_NAMES` (or ``True`` for all) — the result is then a dict of images, ``"image"``
+    and one per name, the terms summing to the image. ``progress``: True for a progress line on
+    stderr, or a callable ``progress(done, total)`` (pixel samples). ``cancel``: an object with
+    ``is_set()``, such as a ``threading.Event``, that stops the render (RenderCancelled).
+
+    The GIL is released while rendering, so other Python threads run. Ctrl-C
+    (KeyboardInterrupt) stops the render within a fraction of a second and raises. ``scene``
+    may also be a dict, loaded with :func:`lumos.load_dict`.
+    """
+    if isinstance(scene, Mapping):
+        scene = load_dict(scene)
+    elif not isinstance(scene, Scene):
+        raise TypeError(f"render() expects a lumos.Scene or a dict, not {type(scene).__name__}")
+    names = _aov_list(aovs)
+    if progress is True:
+        callback: Optional[Callable[[int, int], Any]] = _ProgressBar()
+    elif callable(progress):
+        callback = progress
+    elif not progress:
+        callback = None
+    else:
+        raise TypeError("progress: expected True, False or a callable progress(done, total)")
+    info = scene._native.info()
+    if (integrator or info["integrator"]) == "path" and info["ambient"]:
+        warnings.warn("`path` ignores ambient lights; it computes the indirect light they stand for", stacklevel=2)
+    image, layers, stats = _lumos.render_scene(
+        scene._native, spp=spp, integrator=integrator, seed=seed, max_depth=max_depth,
+        threads=threads, aovs=names, progress=callback, cancel=cancel,
+    )
+    result = image.view(Image)
+    result.stats = stats
+    if not names:
+        return result
+    out = {"image": result}
+    out.update((name, layers[name].view(Image)) for name in names)
+    return out
