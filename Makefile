@@ -1,11 +1,25 @@
-# lumos: `make test` installs nothing beyond the Rust toolchain (rustup's cargo) and runs every test.
-.PHONY: test build gallery bench lint
+# lumos: `make test` runs every test: the Rust workspace with cargo, then the Python package,
+# built with maturin into a virtual environment (.venv) with pip. It needs cargo and python3.
+.PHONY: test test-python build gallery bench lint
+
+PYTHON ?= python3
+VENV ?= .venv
 
 build:
 	cargo build --release
 
 test:
 	cargo test --workspace --locked
+	$(MAKE) test-python
+
+# `pip install .` builds the extension (crates/lumos-py) with maturin; the tests compare renders
+# with the CLI that `cargo test` built (target/debug/lumos; LUMOS_CLI=path to use another).
+test-python: $(VENV)/bin/python
+	$(VENV)/bin/python -m pip install --quiet --disable-pip-version-check . pytest
+	$(VENV)/bin/python -m pytest tests/python -q
+
+$(VENV)/bin/python:
+	$(PYTHON) -m venv $(VENV)
 
 lint:
 	cargo clippy --workspace --all-targets -- -D warnings

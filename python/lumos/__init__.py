@@ -19,6 +19,9 @@ from ._image import Image, read, show, tonemap, write
 from ._render import AOV_NAMES, render
 from ._scene import Scene, builtin, builtins, load, load_dict
 
+# The public classes present themselves as lumos.X (reprs, pickling, help()).
+Image.__module__ = Scene.__module__ = "lumos"
+
 __all__ = [
     "AOV_NAMES",
     "Image",

@@ -40,19 +40,21 @@ def _json_loads(text: str) -> Any:
     return json.loads(text, parse_float=_lumos.parse_float, parse_int=_lumos.parse_int)
 
 
-def _plain(value: Any) -> Any:
+def _plain(value: Any, depth: int = 0) -> Any:
     """A deep copy of ``value`` with scene nodes and numpy values turned into plain Python."""
+    if depth > 130:
+        return value  # Nested too deeply for a scene (maybe it contains itself): the loader says so.
     if isinstance(value, _Node):
         return copy.deepcopy(value._value())
     if isinstance(value, Mapping):
-        return {k: _plain(v) for k, v in value.items()}
+        return {k: _plain(v, depth + 1) for k, v in value.items()}
     if isinstance(value, (list, tuple)):
-        return [_plain(v) for v in value]
+        return [_plain(v, depth + 1) for v in value]
     if isinstance(value, (str, int, float, bool)) or value is None:
         return value
     tolist = getattr(value, "tolist", None)
     if callable(tolist):
-        return _plain(tolist())
+        return _plain(tolist(), depth + 1)
     return value  # Refused, with its path, by the loader.
 
 

@@ -110,7 +110,6 @@ fn broken_scenes_are_refused_with_located_messages_and_no_output() {
         let (case, from, to, path) = (text(&row["case"]), text(&row["from"]), text(&row["to"]), text(&row["path"]));
         let expected: Vec<String> = row["expected"].as_array().unwrap().iter().map(text).collect();
         assert!(GOOD.contains(&from), "{case}: pattern present");
-        assert!(expected.iter().any(|e| e.contains(&path)), "{case}: the table's path `{path}` is among the expected strings");
         std::fs::write(dir.join("bad.json"), GOOD.replacen(&from, &to, 1)).unwrap();
         for cmd in [&["render", "bad.json", "-o", "bad.png"][..], &["check", "bad.json"][..]] {
             let r = lumos(cmd, &dir);
@@ -119,6 +118,7 @@ fn broken_scenes_are_refused_with_located_messages_and_no_output() {
             for e in &expected {
                 assert!(stderr.contains(e.as_str()), "{case}: expected `{e}` in: {stderr}");
             }
+            assert!(stderr.contains(&format!(": {path}: ")) || path.is_empty(), "{case}: the JSON path `{path}` in: {stderr}");
             assert!(!stderr.contains("panicked") && !stderr.contains("RUST_BACKTRACE"), "{case}: no panic");
             assert!(!dir.join("bad.png").exists(), "{case}: no output file");
         }

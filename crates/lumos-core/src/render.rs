@@ -13,6 +13,9 @@ use std::time::Instant;
 /// Tile edge in pixels.
 const TILE: usize = 16;
 
+/// Samples between two looks at the cancel flag within a pixel.
+const CANCEL_CHECK: u32 = 64;
+
 /// What to render.
 #[derive(Clone, Copy, Debug)]
 pub struct RenderSettings {
@@ -79,8 +82,8 @@ impl std::fmt::Display for RenderError {
 impl std::error::Error for RenderError {}
 
 /// Renders on the current rayon pool. `progress(done, total)` is called with pixel-sample counts
-/// as tiles finish; raising `cancel` stops the render at the next pixel of every running tile
-/// and returns [`RenderError::Cancelled`].
+/// as tiles finish; raising `cancel` stops the render within [`CANCEL_CHECK`] samples on every
+/// thread and returns [`RenderError::Cancelled`].
 pub fn render<I: Integrator + ?Sized>(scene: &Scene, integrator: &I, settings: &RenderSettings, progress: &(dyn Fn(u64, u64) + Sync), cancel: &AtomicBool) -> Result<RenderOutput, RenderError> {
     use rayon::prelude::*;
     let start = Instant::now();
@@ -108,13 +111,14 @@ pub fn render<I: Integrator + ?Sized>(scene: &Scene, integrator: &I, settings: &
             let mut values = [Color::BLACK; 1 + TERM_NAMES.len()];
             for y in y0..y1 {
                 for x in x0..x1 {
-                    // Checked per pixel too, so that a render with many samples per pixel stops
-                    // within one pixel's samples (an uncontended relaxed load: free beside them).
-                    if cancel.load(Ordering::Relaxed) {
-                        return None;
-                    }
                     let pixel = PixelSampler::new(seed, x as u32, y as u32, spp);
                     for i in 0..spp {
+                        // Checked every CANCEL_CHECK samples too, so that a render stops within
+                        // that many samples per thread whatever its spp (an uncontended relaxed
+                        // load: free beside the samples).
+                        if i % CANCEL_CHECK == 0 && cancel.load(Ordering::Relaxed) {
+                            return None;
+                        }
                         let (mut sampler, [fx, fy]) = pixel.sample(i);
                         let (px, py) = (x as f32 + fx, y as f32 + fy);
                         let lens = sampler.next_2d();
@@ -189,22 +193,23 @@ mod tests {
         }
     }
 
-    /// A raised flag stops the render after the current pixel's samples, not the current tile's.
+    /// A raised flag stops the render within 64 samples, not at the end of the pixel or tile.
     #[test]
-    fn cancel_stops_within_a_pixel() {
+    fn cancel_stops_within_a_few_samples() {
         let mut b = SceneBuilder::new();
         let m = b.add_material(Material { bsdf: Bsdf::Black, emission: None, two_sided: false });
         b.add_shape(Shape::Sphere(Sphere { center: vec3(0.0, 0.0, 0.0), radius: 1.0 }), m);
         let frame = CameraFrame::look_at(vec3(0.0, 0.0, 5.0), vec3(0.0, 0.0, 0.0), vec3(0.0, 1.0, 0.0)).unwrap();
         let scene = b.build(Camera { frame, projection: Projection::Orthographic { half_width: 1.0, half_height: 1.0 } });
         let cancel = AtomicBool::new(false);
-        let spp = 8;
-        let integrator = CancelAt { stop_at: 3 * spp as usize + 2, calls: AtomicUsize::new(0), cancel: &cancel };
+        let spp = 200;
+        // Raised by the 70th sample of the 4th pixel.
+        let integrator = CancelAt { stop_at: 3 * spp as usize + 70, calls: AtomicUsize::new(0), cancel: &cancel };
         let settings = RenderSettings { width: 32, height: 32, filter: Filter::Box, spp, seed: 0, terms: false, clamp: None };
         let pool = rayon::ThreadPoolBuilder::new().num_threads(1).build().unwrap();
         let result = pool.install(|| render(&scene, &integrator, &settings, &|_, _| {}, &cancel));
         assert_eq!(result.unwrap_err(), RenderError::Cancelled);
-        // Raised during the 4th pixel: its 8 samples finish, nothing after them runs.
-        assert_eq!(integrator.calls.load(Ordering::Relaxed), 4 * spp as usize);
+        // Samples 70..128 of that pixel still run; the look at sample 128 stops it.
+        assert_eq!(integrator.calls.load(Ordering::Relaxed), 3 * spp as usize + 2 * CANCEL_CHECK as usize);
     }
 }

@@ -1,0 +1,206 @@
+"""lumos from Python: scenes as dicts, renders as numpy arrays, images in Jupyter.
+
+::
+
+    import lumos
+
+    scene = lumos.load_dict(lumos.builtin("cornell-box"))   # or lumos.load("scene.json")
+    scene.lights[0].intensity = 5.0                          # an edit: no BVH rebuild
+    image = lumos.render(scene, spp=64)                      # float32 (H, W, 3), linear
+    lumos.write("cornell.exr", image)
+    image                                                    # shows itself in Jupyter
+
+A scene's description is the JSON schema of the scene files (SCENE.md) as dicts and lists;
+the renders are the CLI's, bit for bit. See docs/python.md for a tour.
+"""
+
+import os
+from collections.abc import Mapping
+from contextlib import AbstractContextManager
+from typing import Any, Callable, Dict, Iterable, Optional, Protocol, Union, overload
+
+import numpy as np
+
+__version__: str
+
+#: The per-term images a render can return (emission, ambient, diffuse, specular, indirect).
+AOV_NAMES: tuple[str, ...]
+
+_Path = Union[str, "os.PathLike[str]"]
+
+class _Cancel(Protocol):
+    """What stops a render when set: a threading.Event, or anything with is_set()."""
+    def is_set(self) -> bool: ...
+
+class SceneError(ValueError):
+    """A scene that cannot be loaded or edited. str(e) is the message the CLI prints, e.g.
+    `scene.json:14:27: objects[3].radius: expected a number > 0, found -1`, or for a dict
+    `<dict>: objects[3].radius: ...`. Attributes: `path` (the JSON path, '' for the whole
+    scene), `file` (the file or label, or None), `line` and `column` (1-based, or None),
+    `message` (what was expected and found).
+    """
+
+    path: str
+    file: Optional[str]
+    line: Optional[int]
+    column: Optional[int]
+    message: str
+
+class RenderCancelled(RuntimeError):
+    """A render stopped because its `cancel` event was set."""
+
+class Scene:
+    """A scene ready to render: its description and the scene built from it.
+
+    Make one with :func:`load`, :func:`load_dict` or ``load_dict(builtin(name))``; render it
+    with :func:`lumos.render`. Read the description with :meth:`get` or attributes
+    (``scene.camera.fov``, ``scene.lights[0].intensity``, ``scene.materials["red"].kd``) and
+    edit it with :meth:`set`, :meth:`delete`, attribute assignment or :meth:`edit`. Edits of
+    lights, materials, the camera, the background, the film size or the render settings keep
+    the BVH; edits of objects' geometry (or of an area light's shape) build it again. Either
+    way the scene then renders exactly as the edited description loaded afresh.
+    """
+
+    def get(self, path: Union[str, tuple], default: Any = ...) -> Any:
+        """The value at ``path`` (e.g. ``"lights[0].intensity"``), as a copy; ``default`` (if
+        given) when there is no such value, else KeyError.
+        """
+    def set(self, path: Union[str, tuple, Mapping[str, Any]], value: Any = ...) -> None:
+        """Sets the value at ``path`` and rebuilds what it changed:
+        ``scene.set("lights[0].intensity", 5.0)``. Several at once (one rebuild):
+        ``scene.set({"lights[0].intensity": 5.0, "camera.fov": 30})``. Missing keys are
+        created; the whole description is then validated, and an invalid edit raises
+        SceneError naming the JSON path and leaves the scene unchanged.
+        """
+    def delete(self, path: Union[str, tuple]) -> None:
+        """Removes the value at ``path`` (a key or a list item, e.g. ``"lights[1]"``)."""
+    def edit(self) -> AbstractContextManager[dict]:
+        """Edits the description as a dict, rebuilt once at the end of the block::
+
+            with scene.edit() as d:
+                d["lights"][0]["intensity"] = 5.0
+                d["camera"]["fov"] = 30
+
+        An invalid result raises SceneError and, like an exception inside the block, leaves
+        the scene unchanged.
+        """
+    def to_dict(self) -> dict:
+        """The description (the JSON schema as dicts and lists), as a copy."""
+    def copy(self) -> Scene:
+        """An independent scene from the same description (built again)."""
+    @property
+    def info(self) -> dict:
+        """Facts about the built scene: width, height, spp, seed, integrator, max_depth,
+        primitives, lights (area lights included), bvh_nodes.
+        """
+    # The description's top-level keys, read and written as attributes (scene.camera.fov = 30).
+    film: Any
+    camera: Any
+    render: Any
+    background: Any
+    materials: Any
+    lights: Any
+    objects: Any
+
+class Image(np.ndarray):
+    """A rendered image: a float32 numpy array of shape (height, width, 3), linear RGB, top row
+    first, which Jupyter shows as a picture tone mapped as the PNG writer does (``exposure``
+    stops, the sRGB curve, 8 bits). Everything numpy does works on it; ``stats`` holds the
+    render's counters (seconds, samples, rays, nonfinite) when it came from :func:`lumos.render`.
+    """
+
+    exposure: float
+    stats: Optional[dict]
+    def __new__(cls, data: Any, exposure: float = 0.0) -> Image: ...
+    def _repr_png_(self) -> Optional[bytes]:
+        """The PNG Jupyter shows (None for arrays that are not images)."""
+    def tonemap(self, exposure: Optional[float] = None) -> np.ndarray:
+        """The 8-bit sRGB values a PNG of this image holds: uint8 (height, width, 3)."""
+
+def load(path: _Path, **overrides: Any) -> Scene:
+    """Loads a scene file (or, as the CLI does, a built-in scene by name).
+
+    ``overrides`` are the CLI's flags — ``width``, ``height``, ``spp``, ``seed``,
+    ``max_depth``, ``integrator`` — and are written into the description (``film.width``,
+    ``render.spp``, ...). Errors raise SceneError with the CLI's message:
+    ``scene.json:14:27: objects[3].radius: expected a number > 0, found -1``.
+    """
+
+def load_dict(d: Mapping[str, Any], base_dir: Optional[_Path] = None) -> Scene:
+    """Loads a scene from a dict in the schema of the JSON files (SCENE.md): the same
+    validation, the same messages, raised as SceneError, named ``<dict>: lights[0].intensity:
+    ...``. Values may be numpy scalars or arrays. ``base_dir`` resolves mesh and image files
+    (default: the current directory). The dict is copied: later changes to it do nothing.
+    """
+
+def builtin(name: str) -> dict:
+    """A built-in scene (the lecture figures, the Cornell box) as a dict to modify and load with
+    :func:`load_dict`. :func:`builtins` lists the names.
+    """
+
+def builtins() -> list[str]:
+    """The names of the built-in scenes, as ``lumos scenes`` lists them."""
+
+@overload
+def render(
+    scene: Union[Scene, Mapping[str, Any]],
+    spp: Optional[int] = None,
+    integrator: Optional[str] = None,
+    seed: Optional[int] = None,
+    max_depth: Optional[int] = None,
+    threads: Optional[int] = None,
+    aovs: tuple[()] = (),
+    progress: Union[bool, Callable[[int, int], Any]] = False,
+    cancel: Optional[_Cancel] = None,
+) -> Image:
+    """Renders a scene: the image of ``lumos render`` with the same scene, seed and spp, bit for bit.
+
+    Returns the image as a float32 numpy array of shape (height, width, 3) — linear radiance,
+    top row first, a :class:`lumos.Image` that shows itself in Jupyter. ``spp``,
+    ``integrator`` (``'local'``, ``'whitted'`` or ``'path'``), ``seed`` and ``max_depth`` (-1:
+    unbounded) replace the scene's for this render, as the CLI's flags do. ``threads``: worker
+    threads (default: all cores); the image does not depend on it. ``aovs``: names from
+    :data:`AOV_NAMES` (or ``True`` for all) — the result is then a dict of images, ``"image"``
+    and one per name, the terms summing to the image. ``progress``: True for a progress line on
+    stderr, or a callable ``progress(done, total)`` (pixel samples). ``cancel``: an object with
+    ``is_set()``, such as a ``threading.Event``, that stops the render (RenderCancelled).
+
+    The GIL is released while rendering, so other Python threads run. Ctrl-C
+    (KeyboardInterrupt) stops the render within a fraction of a second and raises. ``scene``
+    may also be a dict, loaded with :func:`lumos.load_dict`.
+    """
+@overload
+def render(
+    scene: Union[Scene, Mapping[str, Any]],
+    spp: Optional[int] = None,
+    integrator: Optional[str] = None,
+    seed: Optional[int] = None,
+    max_depth: Optional[int] = None,
+    threads: Optional[int] = None,
+    *,
+    aovs: Union[bool, str, Iterable[str]],
+    progress: Union[bool, Callable[[int, int], Any]] = False,
+    cancel: Optional[_Cancel] = None,
+) -> Dict[str, Image]: ...
+
+def write(path: _Path, image: Any, exposure: Optional[float] = None) -> None:
+    """Writes an image file, the format by the extension: ``.exr`` and ``.pfm`` (float32, exact),
+    ``.hdr`` (RGBE), ``.png`` (8-bit sRGB after ``exposure`` stops; default: the image's own
+    ``exposure``, else 0). ``image`` is linear RGB, (H, W, 3) or (H, W). The write is atomic:
+    a failed write leaves no partial file.
+    """
+
+def read(path: _Path) -> Image:
+    """Reads an image file (.exr, .pfm, .hdr, .png) as linear RGB: an :class:`Image`,
+    float32 (height, width, 3), top row first (PNG decoded from sRGB).
+    """
+
+def show(image: Any, exposure: float = 0.0) -> Image:
+    """``image`` as a :class:`Image` that Jupyter shows with ``exposure`` stops (the last
+    expression of a cell is shown; elsewhere ``IPython.display.display(lumos.show(img))``).
+    """
+
+def tonemap(image: Any, exposure: float = 0.0) -> np.ndarray:
+    """The 8-bit sRGB values the PNG writer stores for ``image`` (linear RGB, (H, W, 3) or
+    (H, W)): value·2^exposure, clamped to [0, 1], the sRGB curve, rounded; uint8 (H, W, 3).
+    """

@@ -1,0 +1,99 @@
+"""The native part of the lumos package; use it through `lumos` (python/lumos/)."""
+
+import os
+from typing import Any, Callable, Optional, Union
+
+import numpy as np
+
+__version__: str
+
+_Path = Union[str, "os.PathLike[str]"]
+
+class SceneError(ValueError):
+    """A scene that cannot be loaded or edited. str(e) is the message the CLI prints, e.g.
+    `scene.json:14:27: objects[3].radius: expected a number > 0, found -1`, or for a dict
+    `<dict>: objects[3].radius: ...`. Attributes: `path` (the JSON path, '' for the whole
+    scene), `file` (the file or label, or None), `line` and `column` (1-based, or None),
+    `message` (what was expected and found).
+    """
+
+    path: str
+    file: Optional[str]
+    line: Optional[int]
+    column: Optional[int]
+    message: str
+
+class RenderCancelled(RuntimeError):
+    """A render stopped because its `cancel` event was set."""
+
+class NativeScene:
+    """A built scene and the description it was built from."""
+
+    def __init__(self, desc: Any, label: str, base_dir: _Path, source: Optional[str] = None, unlocated: list[str] = ...) -> None: ...
+    def update(self, desc: Any) -> bool:
+        """Replaces the description with an edited one and rebuilds what it changed: the BVH only
+        when the geometry changed. Returns True when the BVH was kept. On an error the scene is
+        unchanged.
+        """
+    def info(self) -> dict[str, Any]:
+        """Facts about the built scene: film size, render settings, counts."""
+
+def render_scene(
+    scene: NativeScene,
+    spp: Optional[int] = None,
+    integrator: Optional[str] = None,
+    seed: Optional[int] = None,
+    max_depth: Optional[int] = None,
+    threads: Optional[int] = None,
+    aovs: list[str] = ...,
+    progress: Optional[Callable[[int, int], Any]] = None,
+    cancel: Any = None,
+) -> tuple[np.ndarray, dict[str, np.ndarray], dict[str, Any]]:
+    """Renders `scene` with its settings, `spp`, `integrator`, `seed` and `max_depth` replacing
+    the scene's as the CLI's flags do, on `threads` threads (None: all cores). Returns
+    (image, {aov: image}, stats). `progress(done, total)` is called with pixel-sample counts;
+    `cancel` is an object with `is_set()` (a threading.Event) that stops the render.
+    """
+
+def check_json(text: str, label: str) -> None:
+    """Validates JSON text as a scene (syntax and schema) with errors located in it and labelled
+    `label`; raises `lumos.SceneError`.
+    """
+
+def parse_float(s: str) -> float:
+    """The float serde_json (and so the CLI) reads from the JSON number text `s` (a `parse_float`
+    for `json.loads`).
+    """
+
+def parse_int(s: str) -> Union[int, float]:
+    """The number serde_json reads from the JSON integer text `s` (a `parse_int` for `json.loads`):
+    an int when it fits 64 bits, otherwise a float, and `-0` as the float -0.0.
+    """
+
+def read_image(path: _Path) -> np.ndarray:
+    """Reads an image file (.exr, .pfm, .hdr, .png; PNG decoded from sRGB to linear) as a float32
+    array of shape (H, W, 3), top row first.
+    """
+
+def write_image(path: _Path, image: np.ndarray, exposure: float) -> None:
+    """Writes a C-contiguous float32 (H, W, 3) array atomically, the format by the extension;
+    `exposure` (stops) applies to PNG only.
+    """
+
+def png_bytes(image: np.ndarray, exposure: float) -> bytes:
+    """The bytes of the PNG file `write_image` would write for the array."""
+
+def srgb8(image: np.ndarray, exposure: float) -> np.ndarray:
+    """The 8-bit sRGB values the PNG writer stores for the array, as a uint8 (H, W, 3) array."""
+
+def builtin_names() -> list[str]:
+    """The names of the built-in scenes, in the order `lumos scenes` lists them."""
+
+def builtin_text(name: str) -> Optional[str]:
+    """The JSON text of built-in scene `name`, or None when there is no such scene."""
+
+def bvh_build_count() -> int:
+    """How many BVHs this process has built (lets tests check that parameter edits don't)."""
+
+def aov_names() -> list[str]:
+    """The names of the per-term images (AOVs) a render can return."""
