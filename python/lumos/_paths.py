@@ -52,7 +52,7 @@ def parse(path: Union[str, Iterable[Segment]]) -> Path:
     return tuple(segments)
 
 
-def format(segments: Iterable[Segment]) -> str:
+def text(segments: Iterable[Segment]) -> str:
     """The text form of a path, as errors write it: ``lights[0].intensity``."""
     out = ""
     for s in segments:

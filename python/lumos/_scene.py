@@ -40,6 +40,13 @@ def _json_loads(text: str) -> Any:
     return json.loads(text, parse_float=_lumos.parse_float, parse_int=_lumos.parse_int)
 
 
+def _scene_error(label: str, message: str) -> Exception:
+    """A SceneError about the whole scene (no JSON path), as the loader raises them."""
+    e = _lumos.SceneError(f"{label}: {message}")
+    e.path, e.file, e.line, e.column, e.message = "", label, None, None, message
+    return e
+
+
 def _plain(value: Any, depth: int = 0) -> Any:
     """A deep copy of ``value`` with scene nodes and numpy values turned into plain Python."""
     if depth > 130:
@@ -106,7 +113,7 @@ class Scene:
                 else:
                     raise KeyError(s)
             except (KeyError, IndexError):
-                raise KeyError(f"{_paths.format(segments[: i + 1])}: no such value in the scene description") from None
+                raise KeyError(f"{_paths.text(segments[: i + 1])}: no such value in the scene description") from None
         return value
 
     def to_dict(self) -> dict:
@@ -122,6 +129,10 @@ class Scene:
         """Facts about the built scene: width, height, spp, seed, integrator, max_depth,
         primitives, lights (area lights included), bvh_nodes."""
         return {k: v for k, v in self._native.info().items() if k not in ("ambient", "base_dir")}
+
+    def __reduce__(self) -> tuple:
+        # Pickled (and deep-copied) as its description, built again on loading.
+        return (Scene._create, (self._desc, self._label, self._base_dir))
 
     def __repr__(self) -> str:
         i = self._native.info()
@@ -161,19 +172,19 @@ class Scene:
                     parent[s] = child
                 parent = child
             last = segments[-1]
-            where = _paths.format(segments)
+            where = _paths.text(segments)
             if value is _DELETE:
                 self._child(parent, last, segments, create=False)
                 del parent[last]
             elif isinstance(parent, list):
                 if not isinstance(last, int):
-                    raise KeyError(f"{where}: {_paths.format(segments[:-1]) or 'the scene'} is a list; index it with a number")
+                    raise KeyError(f"{where}: {_paths.text(segments[:-1]) or 'the scene'} is a list; index it with a number")
                 if not -len(parent) <= last < len(parent):
                     raise KeyError(f"{where}: no such item (the list has {len(parent)}); add items with append()")
                 parent[last] = value
             else:
                 if not isinstance(last, str):
-                    raise KeyError(f"{where}: {_paths.format(segments[:-1]) or 'the scene'} is an object; index it with a key")
+                    raise KeyError(f"{where}: {_paths.text(segments[:-1]) or 'the scene'} is an object; index it with a key")
                 parent[last] = value
         self._native.update(root)
         self._desc = root
@@ -183,14 +194,14 @@ class Scene:
         if isinstance(parent, dict) and isinstance(s, str):
             if s not in parent:
                 if not create:
-                    raise KeyError(f"{_paths.format(where)}: no such value in the scene description")
+                    raise KeyError(f"{_paths.text(where)}: no such value in the scene description")
                 parent[s] = {}
             return parent[s]
         if isinstance(parent, list) and isinstance(s, int):
             if not -len(parent) <= s < len(parent):
-                raise KeyError(f"{_paths.format(where)}: no such item (the list has {len(parent)})")
+                raise KeyError(f"{_paths.text(where)}: no such item (the list has {len(parent)})")
             return parent[s]
-        raise KeyError(f"{_paths.format(where)}: no such value in the scene description (the value above it is a {type(parent).__name__})")
+        raise KeyError(f"{_paths.text(where)}: no such value in the scene description (the value above it is a {type(parent).__name__})")
 
     @contextlib.contextmanager
     def edit(self) -> Iterator[dict]:
@@ -253,7 +264,7 @@ class _Node:
         if name.startswith("_"):
             raise AttributeError(name)
         if not isinstance(self._value(), dict):
-            raise AttributeError(f"{_paths.format(self._path)} is a list: index it with a number")
+            raise AttributeError(f"{_paths.text(self._path)} is a list: index it with a number")
         try:
             return _node(self._scene, self._path + (name,))
         except KeyError as e:
@@ -278,7 +289,7 @@ class _Node:
         """Appends an item to a list (``scene.lights.append({...})``)."""
         items = self._value()
         if not isinstance(items, list):
-            raise TypeError(f"{_paths.format(self._path)} is not a list")
+            raise TypeError(f"{_paths.text(self._path)} is not a list")
         self._scene.set(self._path, items + [_plain(value)])
 
     def __len__(self) -> int:
@@ -305,7 +316,7 @@ class _Node:
 
     def __call__(self, *args: Any, **kwargs: Any) -> Any:
         hint = "; render with lumos.render(scene)" if self._path == ("render",) else ""
-        raise TypeError(f"scene.{_paths.format(self._path)} is part of the scene description, not a method{hint}")
+        raise TypeError(f"scene.{_paths.text(self._path)} is part of the scene description, not a method{hint}")
 
     def __repr__(self) -> str:
         return repr(self._value())
@@ -330,10 +341,12 @@ def load(path: Union[str, "os.PathLike[str]"], **overrides: Any) -> Scene:
         text, label, base_dir = _lumos.builtin_text(name), f"<built-in {name}>", os.getcwd()
     else:
         try:
-            with open(name, encoding="utf-8") as f:
-                text = f.read()
+            with open(name, "rb") as f:
+                text = f.read().decode("utf-8")
         except FileNotFoundError:
             raise FileNotFoundError(f"{name}: no such scene file (nor a built-in scene: see lumos.builtins())") from None
+        except UnicodeDecodeError as e:
+            raise _scene_error(name, f"cannot read the scene file: it is not UTF-8 text ({e.reason} at byte {e.start})") from None
         label, base_dir = name, os.path.dirname(os.path.abspath(name))
     _lumos.check_json(text, label)
     desc = _json_loads(text)

@@ -180,3 +180,15 @@ def test_edits_do_not_touch_the_callers_dict():
     d["lights"][0]["intensity"] = 1000
     assert scene.lights[0].intensity == 1
     assert lumos.builtin("point-light")["lights"][0]["intensity"] == 11
+
+
+def test_a_scene_pickles_as_its_description():
+    import pickle
+
+    scene = lumos.load("point-light", width=16, height=12, spp=1)
+    scene.lights[0].intensity = 5
+    again = pickle.loads(pickle.dumps(scene))
+    assert again.to_dict() == scene.to_dict() and again is not scene
+    assert_same_bits(lumos.render(again), lumos.render(scene))
+    again.lights[0].intensity = 6
+    assert scene.lights[0].intensity == 5, "independent"

@@ -108,6 +108,10 @@ def test_load_refuses_what_is_not_a_scene(tmp_path):
         lumos.load_dict([1, 2])
     with pytest.raises(ValueError, match="no built-in scene 'cornel-box'; the built-ins are cornell-box, "):
         lumos.builtin("cornel-box")
+    (tmp_path / "latin1.json").write_bytes('{"film": "\xe9"}'.encode("latin-1"))
+    with pytest.raises(lumos.SceneError) as raised:
+        lumos.load(tmp_path / "latin1.json")
+    assert raised.value.path == "" and "cannot read the scene file: it is not UTF-8 text" in str(raised.value)
 
 
 def test_an_invalid_override_names_its_path_without_a_misleading_position(tmp_path):
