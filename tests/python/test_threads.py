@@ -29,9 +29,9 @@ def cornell():
 
 def test_ctrl_c_stops_a_render_within_a_second_and_leaves_the_process_usable(cornell):
     timer = threading.Timer(0.3, _thread.interrupt_main)
-    timer.start()
-    start = time.monotonic()
     with pytest.raises(KeyboardInterrupt):
+        timer.start()
+        start = time.monotonic()
         lumos.render(cornell, spp=LONG_SPP)
     stopped = time.monotonic() - start - 0.3
     timer.join()
@@ -46,8 +46,8 @@ def test_sigint_from_outside_interrupts_a_render(tmp_path):
         f"""
         import lumos
         scene = lumos.load("cornell-box", width=64, height=64)
-        print("rendering", flush=True)
         try:
+            print("rendering", flush=True)
             lumos.render(scene, spp={LONG_SPP})
             print("finished")
         except KeyboardInterrupt:
@@ -103,18 +103,19 @@ def test_two_threads_render_one_scene_at_once():
 
 
 def test_a_render_in_a_thread_stops_when_its_cancel_event_is_set(cornell):
-    cancel = threading.Event()
+    cancel, started = threading.Event(), threading.Event()
     outcome = {}
 
     def work():
         try:
-            lumos.render(cornell, spp=LONG_SPP, cancel=cancel)
+            # Progress is first reported at the first poll, once the render runs.
+            lumos.render(cornell, spp=LONG_SPP, cancel=cancel, progress=lambda done, total: started.set())
         except lumos.RenderCancelled as e:
             outcome["error"] = e
 
     worker = threading.Thread(target=work)
     worker.start()
-    time.sleep(0.3)
+    assert started.wait(timeout=30)
     # Editing a scene while it renders is refused (and changes nothing).
     with pytest.raises(RuntimeError, match="rendering in another thread"):
         cornell.set("camera.fov", 20)

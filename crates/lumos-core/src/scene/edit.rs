@@ -7,6 +7,9 @@
 //! the same as in the built scene (see [`same_geometry`]), swaps in everything else — materials,
 //! lights with the area lights and the light-selection CDF derived again, camera, background —
 //! and keeps the BVH. The result is the scene [`SceneBuilder::build`] would give, bit for bit.
+//!
+//! The shading parts are derived here by the same steps as in `build` (area lights, light
+//! selection, ambient intensity), written as functions that `build` can call too.
 
 use super::{Scene, SceneBuilder, NO_LIGHT};
 use crate::accel::Aabb;
@@ -70,7 +73,7 @@ fn same_geometry(shapes: &[Shape], meshes: &[Mesh], scene: &Scene) -> bool {
 
 /// Appends an [`AreaLight`] to `lights` for every object whose material emits, as
 /// [`SceneBuilder::build`] does; returns each primitive's light index (or [`NO_LIGHT`]).
-fn add_area_lights(objects: &[(u32, u32, u32)], shapes: &[Shape], meshes: &[Mesh], materials: &[Material], lights: &mut Vec<Light>) -> Vec<u32> {
+pub(super) fn add_area_lights(objects: &[(u32, u32, u32)], shapes: &[Shape], meshes: &[Mesh], materials: &[Material], lights: &mut Vec<Light>) -> Vec<u32> {
     let mut primitive_light = vec![NO_LIGHT; shapes.len()];
     for &(start, end, material) in objects {
         let m = &materials[material as usize];
@@ -85,12 +88,12 @@ fn add_area_lights(objects: &[(u32, u32, u32)], shapes: &[Shape], meshes: &[Mesh
 }
 
 /// The radius that bounds a scene of these bounds, as [`SceneBuilder::build`] takes it.
-fn scene_radius(bounds: Aabb) -> f32 {
+pub(super) fn scene_radius(bounds: Aabb) -> f32 {
     if bounds.is_empty() { 1.0 } else { (0.5 * bounds.diagonal().length()).max(1e-3) }
 }
 
 /// The light-selection CDF of [`SceneBuilder::build`]: in proportion to power, the sky last.
-fn select_lights_by_power(lights: &[Light], environment: Option<&Environment>, background: Color, radius: f32) -> Option<Distribution1d> {
+pub(super) fn select_lights_by_power(lights: &[Light], environment: Option<&Environment>, background: Color, radius: f32) -> Option<Distribution1d> {
     let mut powers: Vec<f32> = lights.iter().map(|l| l.power(radius)).collect();
     let sky = environment.map_or(background, Environment::average);
     powers.push(sky.average() * PI * PI * radius * radius);
@@ -98,7 +101,7 @@ fn select_lights_by_power(lights: &[Light], environment: Option<&Environment>, b
 }
 
 /// The summed intensity I_A of the ambient lights.
-fn ambient_intensity(lights: &[Light]) -> Color {
+pub(super) fn ambient_intensity(lights: &[Light]) -> Color {
     lights.iter().fold(Color::BLACK, |a, l| if let Light::Ambient(c) = l { a + *c } else { a })
 }
 
