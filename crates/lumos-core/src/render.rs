@@ -13,6 +13,9 @@ use std::time::Instant;
 /// Tile edge in pixels.
 const TILE: usize = 16;
 
+/// Samples between two looks at the cancel flag within a pixel.
+const CANCEL_CHECK: u32 = 64;
+
 /// What to render.
 #[derive(Clone, Copy, Debug)]
 pub struct RenderSettings {
@@ -79,7 +82,8 @@ impl std::fmt::Display for RenderError {
 impl std::error::Error for RenderError {}
 
 /// Renders on the current rayon pool. `progress(done, total)` is called with pixel-sample counts
-/// as tiles finish; raising `cancel` stops the render at the next tile.
+/// as tiles finish; raising `cancel` stops the render within [`CANCEL_CHECK`] samples on every
+/// thread and returns [`RenderError::Cancelled`].
 pub fn render<I: Integrator + ?Sized>(scene: &Scene, integrator: &I, settings: &RenderSettings, progress: &(dyn Fn(u64, u64) + Sync), cancel: &AtomicBool) -> Result<RenderOutput, RenderError> {
     use rayon::prelude::*;
     let start = Instant::now();
@@ -109,6 +113,12 @@ pub fn render<I: Integrator + ?Sized>(scene: &Scene, integrator: &I, settings: &
                 for x in x0..x1 {
                     let pixel = PixelSampler::new(seed, x as u32, y as u32, spp);
                     for i in 0..spp {
+                        // Checked every CANCEL_CHECK samples too, so that a render stops within
+                        // that many samples per thread whatever its spp (an uncontended relaxed
+                        // load: free beside the samples).
+                        if i % CANCEL_CHECK == 0 && cancel.load(Ordering::Relaxed) {
+                            return None;
+                        }
                         let (mut sampler, [fx, fy]) = pixel.sample(i);
                         let (px, py) = (x as f32 + fx, y as f32 + fy);
                         let lens = sampler.next_2d();
@@ -154,4 +164,52 @@ pub fn render<I: Integrator + ?Sized>(scene: &Scene, integrator: &I, settings: &
     let terms = terms.then(|| (1..layers).map(|l| film.layer(l)).collect());
     let stats = RenderStats { samples: total - nonfinite.load(Ordering::Relaxed), rays: rays.load(Ordering::Relaxed), nonfinite: nonfinite.load(Ordering::Relaxed), seconds: start.elapsed().as_secs_f64() };
     Ok(RenderOutput { width, height, beauty, terms, stats })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::bsdf::{Bsdf, Material};
+    use crate::camera::{Camera, CameraFrame, Projection};
+    use crate::math::{vec3, Ray};
+    use crate::sampler::Sampler;
+    use crate::scene::SceneBuilder;
+    use crate::shape::{Shape, Sphere};
+    use std::sync::atomic::AtomicUsize;
+
+    /// Counts its samples and raises the cancel flag at sample `stop_at`.
+    struct CancelAt<'a> {
+        stop_at: usize,
+        calls: AtomicUsize,
+        cancel: &'a AtomicBool,
+    }
+
+    impl Integrator for CancelAt<'_> {
+        fn li(&self, _: &Ray, _: &Scene, _: &mut Sampler, _: &mut RadianceSample) -> Color {
+            if self.calls.fetch_add(1, Ordering::Relaxed) + 1 == self.stop_at {
+                self.cancel.store(true, Ordering::Relaxed);
+            }
+            Color::WHITE
+        }
+    }
+
+    /// A raised flag stops the render within 64 samples, not at the end of the pixel or tile.
+    #[test]
+    fn cancel_stops_within_a_few_samples() {
+        let mut b = SceneBuilder::new();
+        let m = b.add_material(Material { bsdf: Bsdf::Black, emission: None, two_sided: false });
+        b.add_shape(Shape::Sphere(Sphere { center: vec3(0.0, 0.0, 0.0), radius: 1.0 }), m);
+        let frame = CameraFrame::look_at(vec3(0.0, 0.0, 5.0), vec3(0.0, 0.0, 0.0), vec3(0.0, 1.0, 0.0)).unwrap();
+        let scene = b.build(Camera { frame, projection: Projection::Orthographic { half_width: 1.0, half_height: 1.0 } });
+        let cancel = AtomicBool::new(false);
+        let spp = 200;
+        // Raised by the 70th sample of the 4th pixel.
+        let integrator = CancelAt { stop_at: 3 * spp as usize + 70, calls: AtomicUsize::new(0), cancel: &cancel };
+        let settings = RenderSettings { width: 32, height: 32, filter: Filter::Box, spp, seed: 0, terms: false, clamp: None };
+        let pool = rayon::ThreadPoolBuilder::new().num_threads(1).build().unwrap();
+        let result = pool.install(|| render(&scene, &integrator, &settings, &|_, _| {}, &cancel));
+        assert_eq!(result.unwrap_err(), RenderError::Cancelled);
+        // Samples 70..128 of that pixel still run; the look at sample 128 stops it.
+        assert_eq!(integrator.calls.load(Ordering::Relaxed), 3 * spp as usize + 2 * CANCEL_CHECK as usize);
+    }
 }
