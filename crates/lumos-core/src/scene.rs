@@ -8,8 +8,8 @@ use crate::accel::{intersect4, Aabb, BoxKernel, Bvh, LeafTest, TriangleBlock, EM
 use crate::bsdf::Material;
 use crate::camera::Camera;
 use crate::color::Color;
-use crate::light::{AreaLight, Environment, Light};
-use crate::math::{Ray, Vec3, PI};
+use crate::light::{Environment, Light};
+use crate::math::{Ray, Vec3};
 use crate::sampling::Distribution1d;
 use crate::shape::{Mesh, Shape, SurfaceGeometry, TriangleRay};
 use std::sync::atomic::{AtomicUsize, Ordering};
@@ -75,16 +75,7 @@ impl SceneBuilder {
     pub fn build(self, camera: Camera) -> Scene {
         use rayon::prelude::*;
         let SceneBuilder { meshes, shapes, primitive_material, materials, mut lights, objects, background, environment } = self;
-        let mut primitive_light = vec![NO_LIGHT; shapes.len()];
-        for &(start, end, material) in &objects {
-            let m = &materials[material as usize];
-            if let Some(emission) = m.emission.filter(|e| !e.is_black()) {
-                if let Some(light) = AreaLight::new((start..end).collect(), &shapes, &meshes, emission, m.two_sided) {
-                    primitive_light[start as usize..end as usize].fill(lights.len() as u32);
-                    lights.push(Light::Area(light));
-                }
-            }
-        }
+        let primitive_light = edit::add_area_lights(&objects, &shapes, &meshes, &materials, &mut lights);
         let bounds: Vec<Aabb> = shapes.par_iter().map(|s| s.bounds(&meshes)).collect();
         let scalar: Vec<bool> = shapes.par_iter().map(|s| !matches!(s, Shape::Triangle { .. })).collect();
         let mut bvh = Bvh::build_mixed(&bounds, &scalar);
@@ -104,14 +95,8 @@ impl SceneBuilder {
                 TriangleBlock::new(&lanes)
             })
             .collect();
-        let ambient = lights.iter().fold(Color::BLACK, |a, l| if let Light::Ambient(c) = l { a + *c } else { a });
-        // Light selection for path tracing: in proportion to power, the background last.
-        let scene_bounds = bvh.bounds();
-        let radius = if scene_bounds.is_empty() { 1.0 } else { (0.5 * scene_bounds.diagonal().length()).max(1e-3) };
-        let mut powers: Vec<f32> = lights.iter().map(|l| l.power(radius)).collect();
-        let sky = environment.as_ref().map_or(background, Environment::average);
-        powers.push(sky.average() * PI * PI * radius * radius);
-        let light_selection = Distribution1d::new(&powers);
+        let ambient = edit::ambient_intensity(&lights);
+        let light_selection = edit::select_lights_by_power(&lights, environment.as_ref(), background, edit::scene_radius(bvh.bounds()));
         let material_uses_uv = materials.iter().map(Material::uses_uv).collect();
         Scene { meshes, shapes, primitive_material, primitive_light, material_uses_uv, materials, lights, camera, background, environment, ambient, light_selection, bvh, blocks }
     }

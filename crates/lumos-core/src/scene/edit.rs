@@ -35,7 +35,7 @@ impl SceneBuilder {
         let radius = scene_radius(scene.bounds());
         let SceneBuilder { meshes: new_meshes, shapes: new_shapes, primitive_material: new_primitive_material, materials: new_materials, lights: mut new_lights, objects, background: new_background, environment: new_environment } = self;
         // Every field is named, so that a field added to `Scene` cannot be forgotten here.
-        let Scene { meshes, shapes, primitive_material, materials, lights, camera: scene_camera, background, environment, ambient, material_uses_uv, primitive_light, light_selection, bvh: _, leaves: _ } = scene;
+        let Scene { meshes, shapes, primitive_material, materials, lights, camera: scene_camera, background, environment, ambient, material_uses_uv, primitive_light, light_selection, bvh: _, blocks: _ } = scene;
         let new_primitive_light = add_area_lights(&objects, &new_shapes, &new_meshes, &new_materials, &mut new_lights);
         *light_selection = select_lights_by_power(&new_lights, new_environment.as_ref(), new_background, radius);
         *ambient = ambient_intensity(&new_lights);
