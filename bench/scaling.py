@@ -62,14 +62,17 @@ def section(threads, data):
          "Rerun with `python3 bench/scaling.py` (also part of `python3 bench/run.py`); %d threads.\n" % threads,
          "| triangles | BVH build (s) | ns per incoherent ray | M rays/s | acceleration structure (bytes/triangle) | all per-triangle data (bytes/triangle) |",
          "|---:|---:|---:|---:|---:|---:|"]
+    ns, per_tri = [], []
     for n in (10_000, 100_000, 1_000_000, 10_000_000):
         d = os.path.join(data, "mesh-%d" % n)
         if not os.path.exists(os.path.join(d, "incoherent.rays")):
             run_json([RAYCAST, "gen", d, str(n), "1000000"])
         r = run_json([RAYCAST, "trace", d, os.path.join(d, "incoherent.rays"), os.path.join(d, "hits"), str(threads)])
         tris = r["triangles"]
+        ns.append(threads * 1e3 / r["mrays_per_s"])
+        per_tri.append(r["bvh_bytes"] / tris)
         s.append("| %s | %.3f | %.0f | %.2f | %.1f | %.1f |" % (format(tris, ","), r["build_s"], threads * 1e3 / r["mrays_per_s"], r["mrays_per_s"], r["bvh_bytes"] / tris, (r["bvh_bytes"] + r["mesh_bytes"] + r["table_bytes"]) / tris))
-    s.append("\nns per ray = threads / throughput (the time one thread spends on a ray). From 10k to 10M triangles log n grows 1.75×, the time per ray more (about 3.3×): past the caches (the structure takes about 82 bytes a triangle) each level of the tree is a cache miss — what compressed nodes and 4-triangle leaves (issue #5, next) are for.\n")
+    s.append("\nns per ray = threads / throughput (the time one thread spends on a ray). From 10k to 10M triangles log n grows 1.75×, the time per ray %.1f×: past the caches (nodes and leaf blocks take about %.0f bytes a triangle, %.0f MB at 10M triangles) more of the levels of the tree are cache misses — what compressed nodes (issue #5, next) are for.\n" % (ns[-1] / ns[0], per_tri[-1], per_tri[-1] * 1e7 / 1e6))
     s += ["| emissive triangles | render (s) | M samples/s | µs per sample (per thread) |", "|---:|---:|---:|---:|"]
     with tempfile.TemporaryDirectory() as tmp:
         for n in (10, 100, 1_000, 10_000, 100_000):
