@@ -386,3 +386,56 @@ mod tests {
         assert!(hits > 300, "the rays hit often enough to test ({hits})");
     }
 }
+
+#[cfg(test)]
+mod kernel_tests {
+    use super::*;
+    use crate::bsdf::{Bsdf, Phong};
+    use crate::camera::{CameraFrame, Projection};
+    use crate::integrator::{Integrator, Path};
+    use crate::math::vec3;
+    use crate::render::{render, RenderSettings};
+    use crate::sampler::Sampler;
+    use crate::shape::{Quad, Sphere};
+    use crate::texture::Texture;
+    use std::sync::atomic::AtomicBool;
+
+    /// A path-traced image of a scene with a few thousand triangles (a BVH of hundreds of nodes),
+    /// spheres and an emissive quad has the same bits with every box kernel this CPU runs.
+    #[test]
+    fn renders_are_the_same_with_every_box_kernel() {
+        let grey = |x: f32| Texture::Constant(Color::grey(x));
+        let diffuse = |kd: f32, emission: Option<f32>| Material { bsdf: Bsdf::Phong(Phong { ka: grey(0.0), kd: grey(kd), ks: grey(0.0), shininess: 1.0, kr: grey(0.0), kt: grey(0.0), ior: 1.5, normalized: false }), emission: emission.map(grey), two_sided: false };
+        let mut b = SceneBuilder::new();
+        let m = b.add_material(diffuse(0.7, None));
+        let e = b.add_material(diffuse(0.0, Some(5.0)));
+        let mut s = Sampler::new(3, 0, 0, 0, 1);
+        let (mut positions, mut indices) = (Vec::new(), Vec::new());
+        for i in 0..4000u32 {
+            let c = vec3(s.next_1d() * 4.0 - 2.0, s.next_1d() * 2.0, s.next_1d() * 4.0 - 2.0);
+            for _ in 0..3 {
+                positions.push(c + (vec3(s.next_1d(), s.next_1d(), s.next_1d()) - Vec3::splat(0.5)) * 0.3);
+            }
+            indices.push([3 * i, 3 * i + 1, 3 * i + 2]);
+        }
+        b.add_mesh(Mesh { positions, indices, ..Default::default() }, m);
+        b.add_shape(Shape::Sphere(Sphere { center: vec3(0.5, 1.0, 0.5), radius: 0.4 }), m);
+        b.add_shape(Shape::Quad(Box::new(Quad::new(vec3(-3.0, 0.0, 3.0), vec3(6.0, 0.0, 0.0), vec3(0.0, 0.0, -6.0)).unwrap())), m);
+        b.add_shape(Shape::Quad(Box::new(Quad::new(vec3(-0.5, 3.0, -0.5), vec3(1.0, 0.0, 0.0), vec3(0.0, 0.0, 1.0)).unwrap())), e);
+        let frame = CameraFrame::look_at(vec3(0.0, 2.0, 6.0), vec3(0.0, 0.8, 0.0), vec3(0.0, 1.0, 0.0)).unwrap();
+        let mut scene = b.build(Camera { frame, projection: Projection::Perspective { half_width: 0.5, half_height: 0.5, aperture_radius: 0.0, focus_distance: 6.0 } });
+        assert!(scene.bvh_node_count() >= 64, "a hierarchy the AVX2 walk serves by default ({} nodes)", scene.bvh_node_count());
+        let settings = RenderSettings { width: 32, height: 32, filter: crate::film::Filter::Box, spp: 4, seed: 1, terms: false, clamp: None };
+        let mut images = Vec::new();
+        for kernel in [BoxKernel::Scalar, BoxKernel::Sse2, BoxKernel::Avx2] {
+            if scene.set_box_kernel(kernel) {
+                let out = render(&scene, &Path::default() as &dyn Integrator, &settings, &|_, _| {}, &AtomicBool::new(false)).unwrap();
+                images.push((kernel, out.beauty.iter().map(|c| c.to_array().map(f32::to_bits)).collect::<Vec<_>>()));
+            }
+        }
+        assert!(images.iter().any(|(_, img)| img.iter().any(|p| p.iter().any(|&b| b != 0))), "the image is not black");
+        for (kernel, img) in &images[1..] {
+            assert!(img == &images[0].1, "{kernel:?} renders as {:?}", images[0].0);
+        }
+    }
+}

@@ -428,4 +428,27 @@ mod tests {
         assert_eq!(bvh.primitives().iter().filter(|&&p| p != EMPTY_LANE).count(), 1000, "every primitive in one leaf");
         assert_eq!(leaves.iter().map(|&c| c & 7).sum::<u32>() as usize, bvh.primitives().len() / BLOCK, "the leaves cover every block");
     }
+
+    /// Shapes tested one at a time go to runs of at most MAX_SCALAR_LEAF, triangles to blocks;
+    /// every primitive appears once, also where both kinds share identical boxes.
+    #[test]
+    fn scalar_primitives_get_short_runs_and_triangles_blocks() {
+        let b = Aabb { min: Vec3::ZERO, max: Vec3::splat(1.0) };
+        let scalar: Vec<bool> = (0..1000).map(|i| i % 3 != 0).collect();
+        let bvh = Bvh::build_mixed(&vec![b; 1000], &scalar);
+        let leaves: Vec<u32> = bvh.nodes.iter().flat_map(|n| n.children).filter(|&c| c != EMPTY && c & LEAF != 0).collect();
+        for &c in &leaves {
+            let first = ((c & !(LEAF | SCALAR_LEAF)) >> 3) as usize;
+            if c & SCALAR_LEAF != 0 {
+                assert!((1..=MAX_SCALAR_LEAF as u32).contains(&(c & 7)));
+                assert!(bvh.scalar_primitives()[first..first + (c & 7) as usize].iter().all(|&p| scalar[p as usize]), "scalar runs hold only scalar primitives");
+            } else {
+                let lanes = &bvh.primitives()[BLOCK * first..BLOCK * (first + (c & 7) as usize)];
+                assert!(lanes.iter().any(|&p| p != EMPTY_LANE && !scalar[p as usize]), "a block leaf holds a triangle");
+            }
+        }
+        let mut all: Vec<u32> = bvh.primitives().iter().copied().filter(|&p| p != EMPTY_LANE).chain(bvh.scalar_primitives().iter().copied()).collect();
+        all.sort_unstable();
+        assert!(all.iter().enumerate().all(|(i, &p)| i as u32 == p) && all.len() == 1000, "every primitive once");
+    }
 }
