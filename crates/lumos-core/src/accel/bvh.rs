@@ -160,10 +160,12 @@ impl Bvh {
     }
 
     /// Visits the primitives in the leaves whose boxes the ray enters, nearer boxes first.
-    /// `test(k, ray)` intersects block `k` of the leaf order (primitives `4k..4k + 4` of
-    /// [`Bvh::primitives`], so that data stored in that order is read contiguously), shortening
-    /// `ray.t_max` on a hit and returning true; with `any_hit` the traversal stops at the first hit (shadow rays). Returns whether
-    /// anything was hit. A subtree whose entry distance a closer hit has passed is skipped.
+    /// `test.test(k, ray)` intersects block `k` of the leaf order (primitives `4k..4k + 4` of
+    /// [`Bvh::primitives`], so that data stored in that order is read contiguously) and
+    /// `test.test_scalar(p, ray)` primitive `p` of a scalar leaf, each shortening `ray.t_max` on
+    /// a hit and returning true; with `any_hit` the traversal stops at the first hit (shadow
+    /// rays). Returns whether anything was hit. A subtree whose entry distance a closer hit has
+    /// passed is skipped.
     #[inline]
     pub fn traverse(&self, ray: &mut Ray, any_hit: bool, test: impl LeafTest) -> bool {
         if self.root == EMPTY {
