@@ -84,15 +84,17 @@ impl SceneBuilder {
             .take_primitives()
             .par_chunks(4)
             .map(|lanes| {
-                let lanes: Vec<(u32, Option<[[f32; 3]; 3]>)> = lanes
-                    .iter()
-                    .filter(|&&p| p != EMPTY_LANE)
-                    .map(|&p| match shapes[p as usize] {
+                // Spare lanes (EMPTY_LANE) come last in a block.
+                let mut entries = [(0, None); 4];
+                let mut n = 0;
+                for &p in lanes.iter().filter(|&&p| p != EMPTY_LANE) {
+                    entries[n] = match shapes[p as usize] {
                         Shape::Triangle { mesh, index } => (p, Some(meshes[mesh as usize].vertices(index).map(Vec3::to_array))),
                         _ => (p, None),
-                    })
-                    .collect();
-                TriangleBlock::new(&lanes)
+                    };
+                    n += 1;
+                }
+                TriangleBlock::new(&entries[..n])
             })
             .collect();
         let ambient = edit::ambient_intensity(&lights);
