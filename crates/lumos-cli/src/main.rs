@@ -150,7 +150,7 @@ fn run_check(scene: &str) -> Result<(), Failure> {
         "{name}: ok ({}×{}, {} primitives, {} BVH nodes, {} lights, {} spp, integrator {})",
         c.width,
         c.height,
-        loaded.scene.shapes.len(),
+        loaded.scene.primitive_count(),
         loaded.scene.bvh_node_count(),
         loaded.scene.lights.len(),
         c.spp,
@@ -236,7 +236,7 @@ fn render_in_pool(args: RenderArgs) -> Result<(), Failure> {
             config.spp,
             config.integrator.name(),
             load_seconds,
-            loaded.scene.shapes.len(),
+            loaded.scene.primitive_count(),
             s.seconds,
             s.samples as f64 / s.seconds / 1e6,
             s.rays as f64 / s.seconds / 1e6

@@ -19,15 +19,41 @@ mod edit;
 /// Number of BVH builds in this process (lets tests check that parameter edits don't rebuild).
 pub static BVH_BUILD_COUNT: AtomicUsize = AtomicUsize::new(0);
 
+/// What an object is made of.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum ObjectKind {
+    /// One shape, `Scene::shapes[i]`.
+    Shape(u32),
+    /// Every triangle of `Scene::meshes[i]`, in order.
+    Mesh(u32),
+}
+
+/// An object: the primitives `start..end`, with one material, and its area light if the
+/// material emits. Objects partition the primitive indices in order, so a primitive's object is
+/// found by binary search: nothing is stored per triangle but the mesh itself.
+#[derive(Clone, Copy, Debug)]
+pub struct Object {
+    /// First primitive.
+    pub start: u32,
+    /// One past the last primitive.
+    pub end: u32,
+    /// What the primitives are.
+    pub kind: ObjectKind,
+    /// Material index.
+    pub material: u32,
+    /// Index in `Scene::lights` of the object's area light, or [`NO_LIGHT`].
+    pub light: u32,
+}
+
 /// Collects the parts of a scene.
 #[derive(Default)]
 pub struct SceneBuilder {
     meshes: Vec<Mesh>,
     shapes: Vec<Shape>,
-    primitive_material: Vec<u32>,
     materials: Vec<Material>,
     lights: Vec<Light>,
-    objects: Vec<(u32, u32, u32)>,
+    objects: Vec<Object>,
+    primitives: u32,
     background: Color,
     environment: Option<Environment>,
 }
@@ -42,21 +68,20 @@ impl SceneBuilder {
         self.materials.push(m);
         (self.materials.len() - 1) as u32
     }
-    /// Adds an object made of one shape.
+    /// Adds an object made of one shape (a triangle of a mesh goes in with [`Self::add_mesh`]).
     pub fn add_shape(&mut self, shape: Shape, material: u32) {
-        let start = self.shapes.len() as u32;
+        let start = self.primitives;
+        self.objects.push(Object { start, end: start + 1, kind: ObjectKind::Shape(self.shapes.len() as u32), material, light: NO_LIGHT });
         self.shapes.push(shape);
-        self.primitive_material.push(material);
-        self.objects.push((start, start + 1, material));
+        self.primitives += 1;
     }
     /// Adds an object made of all triangles of `mesh`.
     pub fn add_mesh(&mut self, mesh: Mesh, material: u32) {
-        let id = self.meshes.len() as u32;
-        let start = self.shapes.len() as u32;
-        self.shapes.extend((0..mesh.indices.len() as u32).map(|index| Shape::Triangle { mesh: id, index }));
-        self.primitive_material.resize(self.shapes.len(), material);
-        self.objects.push((start, self.shapes.len() as u32, material));
+        let start = self.primitives;
+        let end = start.checked_add(mesh.indices.len() as u32).expect("fewer than 2^32 primitives");
+        self.objects.push(Object { start, end, kind: ObjectKind::Mesh(self.meshes.len() as u32), material, light: NO_LIGHT });
         self.meshes.push(mesh);
+        self.primitives = end;
     }
     /// Adds a light that is not an object (ambient, directional, point, spot).
     pub fn add_light(&mut self, light: Light) {
@@ -74,12 +99,31 @@ impl SceneBuilder {
     /// Builds the BVH (in parallel, on the current rayon pool) and the area lights.
     pub fn build(self, camera: Camera) -> Scene {
         use rayon::prelude::*;
-        let SceneBuilder { meshes, shapes, primitive_material, materials, mut lights, objects, background, environment } = self;
-        let primitive_light = edit::add_area_lights(&objects, &shapes, &meshes, &materials, &mut lights);
-        let bounds: Vec<Aabb> = shapes.par_iter().map(|s| s.bounds(&meshes)).collect();
-        let scalar: Vec<bool> = shapes.par_iter().map(|s| !matches!(s, Shape::Triangle { .. })).collect();
+        let SceneBuilder { meshes, shapes, materials, mut lights, mut objects, primitives, background, environment } = self;
+        edit::add_area_lights(&mut objects, &shapes, &meshes, &materials, &mut lights);
+        // Bounds and kinds in primitive order, object by object.
+        let mut bounds = Vec::with_capacity(primitives as usize);
+        let mut scalar = Vec::with_capacity(primitives as usize);
+        for o in &objects {
+            match o.kind {
+                ObjectKind::Shape(i) => bounds.push(shapes[i as usize].bounds(&meshes)),
+                ObjectKind::Mesh(m) => {
+                    let mesh = &meshes[m as usize];
+                    bounds.par_extend((0..mesh.indices.len() as u32).into_par_iter().map(|t| mesh.triangle_bounds(t)));
+                }
+            }
+            scalar.resize(bounds.len(), matches!(o.kind, ObjectKind::Shape(_)));
+        }
         let mut bvh = Bvh::build_mixed(&bounds, &scalar);
         BVH_BUILD_COUNT.fetch_add(1, Ordering::Relaxed);
+        drop((bounds, scalar));
+        let object_of = |p: u32| &objects[objects.partition_point(|o| o.end <= p)];
+        // Leaves name other shapes by their index in `shapes` (`shape_primitive` maps back).
+        let shape_index = |p: u32| match object_of(p).kind {
+            ObjectKind::Shape(i) => i,
+            ObjectKind::Mesh(_) => unreachable!("a triangle in a scalar leaf"),
+        };
+        bvh.map_scalar_primitives(shape_index);
         let blocks = bvh
             .take_primitives()
             .par_chunks(4)
@@ -88,19 +132,21 @@ impl SceneBuilder {
                 let mut entries = [(0, None); 4];
                 let mut n = 0;
                 for &p in lanes.iter().filter(|&&p| p != EMPTY_LANE) {
-                    entries[n] = match shapes[p as usize] {
-                        Shape::Triangle { mesh, index } => (p, Some(meshes[mesh as usize].vertices(index).map(Vec3::to_array))),
-                        _ => (p, None),
+                    let o = object_of(p);
+                    entries[n] = match o.kind {
+                        ObjectKind::Mesh(m) => (p, Some(meshes[m as usize].vertices(p - o.start).map(Vec3::to_array))),
+                        ObjectKind::Shape(i) => (i, None),
                     };
                     n += 1;
                 }
                 TriangleBlock::new(&entries[..n])
             })
             .collect();
+        let shape_primitive = objects.iter().filter(|o| matches!(o.kind, ObjectKind::Shape(_))).map(|o| o.start).collect();
         let ambient = edit::ambient_intensity(&lights);
         let light_selection = edit::select_lights_by_power(&lights, environment.as_ref(), background, edit::scene_radius(bvh.bounds()));
         let material_uses_uv = materials.iter().map(Material::uses_uv).collect();
-        Scene { meshes, shapes, primitive_material, primitive_light, material_uses_uv, materials, lights, camera, background, environment, ambient, light_selection, bvh, blocks }
+        Scene { meshes, shapes, shape_primitive, objects, material_uses_uv, materials, lights, camera, background, environment, ambient, light_selection, bvh, blocks }
     }
 }
 
@@ -108,10 +154,13 @@ impl SceneBuilder {
 pub struct Scene {
     /// Triangle meshes.
     pub meshes: Vec<Mesh>,
-    /// All primitives.
+    /// The shapes of the objects that are not meshes (a mesh's triangles are not stored as
+    /// shapes: see [`Scene::shape`]).
     pub shapes: Vec<Shape>,
-    /// Material index of each primitive.
-    pub primitive_material: Vec<u32>,
+    /// The primitive index of each of `shapes`.
+    shape_primitive: Vec<u32>,
+    /// The objects, in primitive order.
+    pub objects: Vec<Object>,
     /// Materials.
     pub materials: Vec<Material>,
     /// Lights, area lights of emissive objects included.
@@ -126,8 +175,6 @@ pub struct Scene {
     pub ambient: Color,
     /// Whether each material varies with texture coordinates (else hits skip computing them).
     material_uses_uv: Vec<bool>,
-    /// Index in `lights` of each primitive's area light, or [`NO_LIGHT`].
-    pub primitive_light: Vec<u32>,
     /// Choice of a light in proportion to power: entries `0..lights.len()` are the lights, the
     /// last the background; `None` when nothing emits.
     pub light_selection: Option<Distribution1d>,
@@ -153,10 +200,10 @@ impl LeafTest for &mut Closest<'_> {
         true
     }
     #[inline(always)]
-    fn test_scalar(&mut self, p: u32, ray: &mut Ray) -> bool {
-        let Some((t, params)) = self.scene.shapes[p as usize].intersect(ray, &self.scene.meshes) else { return false };
+    fn test_scalar(&mut self, s: u32, ray: &mut Ray) -> bool {
+        let Some((t, params)) = self.scene.shapes[s as usize].intersect(ray, &self.scene.meshes) else { return false };
         ray.t_max = t;
-        self.best = Some((p, params));
+        self.best = Some((self.scene.shape_primitive[s as usize], params));
         true
     }
     #[inline(always)]
@@ -177,8 +224,8 @@ impl LeafTest for Any<'_> {
         self.scene.intersect_block(k, ray, &self.triangle_ray, true).is_some()
     }
     #[inline(always)]
-    fn test_scalar(&mut self, p: u32, ray: &mut Ray) -> bool {
-        self.scene.shapes[p as usize].intersect(ray, &self.scene.meshes).is_some()
+    fn test_scalar(&mut self, s: u32, ray: &mut Ray) -> bool {
+        self.scene.shapes[s as usize].intersect(ray, &self.scene.meshes).is_some()
     }
     #[inline(always)]
     fn prefetch(&mut self, k: usize) {
@@ -186,7 +233,7 @@ impl LeafTest for Any<'_> {
     }
 }
 
-/// Marks a primitive that is not part of an area light.
+/// Marks an object that is not an area light.
 pub const NO_LIGHT: u32 = u32::MAX;
 
 /// The closest primitive hit by a ray, before its surface geometry is computed.
@@ -242,10 +289,10 @@ impl Scene {
         while others != 0 {
             let lane = others.trailing_zeros() as usize;
             others &= others - 1;
-            let p = block.primitive[lane] & !NOT_TRIANGLE;
-            if let Some((t, params)) = self.shapes[p as usize].intersect(ray, &self.meshes) {
+            let s = block.primitive[lane] & !NOT_TRIANGLE;
+            if let Some((t, params)) = self.shapes[s as usize].intersect(ray, &self.meshes) {
                 ray.t_max = t;
-                best = Some((p, params));
+                best = Some((self.shape_primitive[s as usize], params));
                 if any_hit {
                     break;
                 }
@@ -268,8 +315,13 @@ impl Scene {
     #[inline(always)]
     pub fn intersect(&self, ray: &Ray) -> Option<Intersection> {
         let Hit { t, primitive: p, params } = self.hit(ray)?;
-        let material = self.primitive_material[p as usize];
-        let geometry = self.shapes[p as usize].geometry(ray, t, params, &self.meshes, self.material_uses_uv[material as usize]);
+        let object = self.object(p);
+        let material = object.material;
+        let uses_uv = self.material_uses_uv[material as usize];
+        let geometry = match object.kind {
+            ObjectKind::Shape(i) => self.shapes[i as usize].geometry(ray, t, params, &self.meshes, uses_uv),
+            ObjectKind::Mesh(m) => self.meshes[m as usize].geometry(p - object.start, params[0], params[1]),
+        };
         Some(Intersection { t, geometry, primitive: p, material })
     }
 
@@ -310,9 +362,30 @@ impl Scene {
         self.bvh.memory_bytes() + self.blocks.len() * std::mem::size_of::<TriangleBlock>()
     }
 
-    /// Bytes of the per-primitive tables: shapes, materials and area-light indices.
+    /// Bytes of the tables beside the meshes and the BVH: shapes and objects (nothing per
+    /// triangle).
     pub fn primitive_table_bytes(&self) -> usize {
-        self.shapes.len() * std::mem::size_of::<Shape>() + (self.primitive_material.len() + self.primitive_light.len()) * std::mem::size_of::<u32>()
+        self.shapes.len() * (std::mem::size_of::<Shape>() + 4) + self.objects.len() * std::mem::size_of::<Object>()
+    }
+
+    /// Number of primitives (shapes and triangles).
+    pub fn primitive_count(&self) -> usize {
+        self.objects.last().map_or(0, |o| o.end as usize)
+    }
+
+    /// The object of primitive `p` (a binary search over the objects).
+    #[inline]
+    pub fn object(&self, p: u32) -> &Object {
+        &self.objects[self.objects.partition_point(|o| o.end <= p)]
+    }
+
+    /// Primitive `p` as a shape: borrowed from `shapes`, or a mesh's triangle.
+    pub fn shape(&self, p: u32) -> std::borrow::Cow<'_, Shape> {
+        let o = self.object(p);
+        match o.kind {
+            ObjectKind::Shape(i) => std::borrow::Cow::Borrowed(&self.shapes[i as usize]),
+            ObjectKind::Mesh(m) => std::borrow::Cow::Owned(Shape::Triangle { mesh: m, index: p - o.start }),
+        }
     }
 
     /// The box kernel of the BVH traversal.
@@ -376,7 +449,7 @@ mod tests {
         for _ in 0..3000 {
             let o = vec3(s.next_1d(), s.next_1d(), s.next_1d()) * 8.0 - Vec3::splat(4.0);
             let ray = Ray::new(o, square_to_uniform_sphere(s.next_2d()));
-            let brute = (0..scene.shapes.len()).filter_map(|p| scene.shapes[p].intersect(&ray, &scene.meshes).map(|h| (h.0, p as u32))).min_by(|a, b| a.0.total_cmp(&b.0));
+            let brute = (0..scene.primitive_count() as u32).filter_map(|p| scene.shape(p).intersect(&ray, &scene.meshes).map(|h| (h.0, p))).min_by(|a, b| a.0.total_cmp(&b.0));
             for &kernel in &kernels {
                 assert!(scene.set_box_kernel(kernel));
                 let hit = scene.hit(&ray);

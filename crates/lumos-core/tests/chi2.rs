@@ -179,8 +179,7 @@ fn bsdf_sampling_matches_pdf() {
 }
 
 fn light_of(shapes: Vec<Shape>, meshes: &[Mesh]) -> AreaLight {
-    let ids = (0..shapes.len() as u32).collect();
-    AreaLight::new(ids, &shapes, meshes, Texture::Constant(Color::WHITE), true).unwrap()
+    AreaLight::new(shapes, meshes, Texture::Constant(Color::WHITE), true).unwrap()
 }
 
 #[test]
@@ -203,7 +202,7 @@ fn light_sampling_matches_pdf() {
         let mut s = Sampler::new(7, 0, 0, 0, 1);
         for _ in 0..SAMPLES {
             let (us, u) = (s.next_1d(), s.next_2d());
-            let Some(ls) = light.sample(reference, us, u, &shapes, &meshes) else { continue };
+            let Some(ls) = light.sample(reference, us, u, &meshes) else { continue };
             let wi = (ls.geometry.p - reference).normalize();
             counts[bin_of(wi)] += 1.0;
         }

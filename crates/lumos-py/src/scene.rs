@@ -85,7 +85,7 @@ impl NativeScene {
         d.set_item("seed", c.seed)?;
         d.set_item("integrator", c.integrator.name())?;
         d.set_item("max_depth", c.max_depth)?;
-        d.set_item("primitives", s.shapes.len())?;
+        d.set_item("primitives", s.primitive_count())?;
         d.set_item("lights", s.lights.len())?;
         d.set_item("bvh_nodes", s.bvh_node_count())?;
         d.set_item("ambient", !s.ambient.is_black())?;

@@ -148,6 +148,15 @@ impl Bvh {
         &self.scalar_primitives
     }
 
+    /// Replaces every entry `p` of [`Bvh::scalar_primitives`] by `f(p)`, for a caller that
+    /// names those primitives otherwise in its leaf tests (`LeafTest::test_scalar` receives the
+    /// new values).
+    pub fn map_scalar_primitives(&mut self, f: impl Fn(u32) -> u32) {
+        for p in &mut self.scalar_primitives {
+            *p = f(*p);
+        }
+    }
+
     /// Moves the leaf order out, for a caller that keeps its own copy of the primitives in that
     /// order (the traversal itself never reads it); [`Bvh::primitives`] is empty afterwards.
     pub fn take_primitives(&mut self) -> Vec<u32> {

@@ -104,7 +104,7 @@ pub fn direct_lighting(scene: &Scene, sp: &ShadingPoint, sampler: &mut Sampler, 
                 for k in 0..n {
                     let u = strata.get(k, sampler);
                     let u_select = sampler.next_1d();
-                    if let Some(s) = a.sample(g.p, u_select, u, &scene.shapes, &scene.meshes) {
+                    if let Some(s) = a.sample(g.p, u_select, u, &scene.meshes) {
                         let wi = (s.geometry.p - g.p).normalize();
                         if wi.is_finite() {
                             add_light_sample(scene, sp, wi, s.radiance / (s.pdf * n as f32), ShadowTarget::Surface(&s.geometry), shadows, &mut total, rays);

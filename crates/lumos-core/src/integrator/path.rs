@@ -77,11 +77,11 @@ impl Integrator for Path {
             if !emitted.is_black() {
                 let w = match &previous {
                     Some(pr) if !pr.delta => {
-                        let light = scene.primitive_light[hit.primitive as usize];
+                        let light = scene.object(hit.primitive).light;
                         let pdf_light = match (light, &scene.light_selection) {
                             (NO_LIGHT, _) | (_, None) => 0.0,
                             (l, Some(sel)) => match &scene.lights[l as usize] {
-                                Light::Area(a) => sel.probability(l as usize) * a.pdf(pr.p, &scene.shapes[hit.primitive as usize], g),
+                                Light::Area(a) => sel.probability(l as usize) * a.pdf(pr.p, &scene.shape(hit.primitive), g),
                                 _ => 0.0,
                             },
                         };
@@ -172,7 +172,7 @@ fn sample_light(scene: &Scene, sp: &ShadingPoint, u_light: f32, u_select: f32, u
                 (wi, intensity * (PI / p_select), None, ShadowTarget::Point(p.position))
             }
             Light::Area(a) => {
-                let Some(s) = a.sample(g.p, u_select, u_point, &scene.shapes, &scene.meshes) else { return Color::BLACK };
+                let Some(s) = a.sample(g.p, u_select, u_point, &scene.meshes) else { return Color::BLACK };
                 let pdf = s.pdf * p_select;
                 light_point = s.geometry;
                 ((s.geometry.p - g.p).normalize(), s.radiance / pdf, Some(pdf), ShadowTarget::Surface(&light_point))

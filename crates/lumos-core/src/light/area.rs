@@ -14,8 +14,8 @@ use crate::texture::Texture;
 /// An emissive object.
 #[derive(Clone, Debug)]
 pub struct AreaLight {
-    /// The object's primitives (indices into the scene's primitives).
-    pub primitives: Vec<u32>,
+    /// The object's primitives (a mesh's triangles as `Shape::Triangle`).
+    pub shapes: Vec<Shape>,
     /// Primitive choice by area (`None` for a single primitive).
     pub by_area: Option<Distribution1d>,
     /// Total area.
@@ -38,25 +38,25 @@ pub struct AreaLightSample {
 }
 
 impl AreaLight {
-    /// Builds the light over `primitives` of `shapes`.
-    pub fn new(primitives: Vec<u32>, shapes: &[Shape], meshes: &[Mesh], emission: Texture, two_sided: bool) -> Option<AreaLight> {
-        let areas: Vec<f32> = primitives.iter().map(|&p| shapes[p as usize].area(meshes)).collect();
+    /// Builds the light over `shapes` (of `meshes`).
+    pub fn new(shapes: Vec<Shape>, meshes: &[Mesh], emission: Texture, two_sided: bool) -> Option<AreaLight> {
+        let areas: Vec<f32> = shapes.iter().map(|s| s.area(meshes)).collect();
         let area: f32 = areas.iter().sum();
         if !(area > 0.0) {
             return None;
         }
-        let by_area = if primitives.len() > 1 { Some(Distribution1d::new(&areas)?) } else { None };
-        Some(AreaLight { primitives, by_area, area, emission, two_sided })
+        let by_area = if shapes.len() > 1 { Some(Distribution1d::new(&areas)?) } else { None };
+        Some(AreaLight { shapes, by_area, area, emission, two_sided })
     }
 
     /// Samples a point of the light as seen from `reference`; `None` when the sample carries no light.
     #[inline(always)]
-    pub fn sample(&self, reference: Vec3, u_select: f32, u: [f32; 2], shapes: &[Shape], meshes: &[Mesh]) -> Option<AreaLightSample> {
+    pub fn sample(&self, reference: Vec3, u_select: f32, u: [f32; 2], meshes: &[Mesh]) -> Option<AreaLightSample> {
         let (index, prob) = match &self.by_area {
             Some(d) => d.sample_discrete(u_select),
             None => (0, 1.0),
         };
-        let shape = &shapes[self.primitives[index] as usize];
+        let shape = &self.shapes[index];
         let (geometry, pdf) = match shape {
             Shape::Sphere(s) => s.sample_solid_angle(reference, u)?,
             _ => {

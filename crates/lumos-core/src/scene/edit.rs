@@ -11,7 +11,7 @@
 //! The shading parts are derived here by the same steps as in `build` (area lights, light
 //! selection, ambient intensity), written as functions that `build` can call too.
 
-use super::{Scene, SceneBuilder, NO_LIGHT};
+use super::{Object, ObjectKind, Scene, SceneBuilder, NO_LIGHT};
 use crate::accel::Aabb;
 use crate::bsdf::Material;
 use crate::camera::Camera;
@@ -28,63 +28,74 @@ impl SceneBuilder {
     /// Either way `scene` ends up equal to what `build` gives. Returns whether the acceleration
     /// structure was kept.
     pub fn rebuild_into(self, camera: Camera, scene: &mut Scene) -> bool {
-        if !same_geometry(&self.shapes, &self.meshes, scene) {
+        if !same_geometry(&self.objects, &self.shapes, &self.meshes, scene) {
             *scene = self.build(camera);
             return false;
         }
         let radius = scene_radius(scene.bounds());
-        let SceneBuilder { meshes: new_meshes, shapes: new_shapes, primitive_material: new_primitive_material, materials: new_materials, lights: mut new_lights, objects, background: new_background, environment: new_environment } = self;
-        // Every field is named, so that a field added to `Scene` cannot be forgotten here.
-        let Scene { meshes, shapes, primitive_material, materials, lights, camera: scene_camera, background, environment, ambient, material_uses_uv, primitive_light, light_selection, bvh: _, blocks: _ } = scene;
-        let new_primitive_light = add_area_lights(&objects, &new_shapes, &new_meshes, &new_materials, &mut new_lights);
+        let SceneBuilder { meshes: new_meshes, shapes: new_shapes, materials: new_materials, lights: mut new_lights, objects: mut new_objects, primitives: _, background: new_background, environment: new_environment } = self;
+        // Every field is named, so that a field added to `Scene` cannot be forgotten here. The
+        // objects cover the same primitives with the same shapes, so `shape_primitive` holds.
+        let Scene { meshes, shapes, shape_primitive: _, objects, materials, lights, camera: scene_camera, background, environment, ambient, material_uses_uv, light_selection, bvh: _, blocks: _ } = scene;
+        add_area_lights(&mut new_objects, &new_shapes, &new_meshes, &new_materials, &mut new_lights);
         *light_selection = select_lights_by_power(&new_lights, new_environment.as_ref(), new_background, radius);
         *ambient = ambient_intensity(&new_lights);
         *material_uses_uv = new_materials.iter().map(Material::uses_uv).collect();
         *meshes = new_meshes;
         *shapes = new_shapes;
-        *primitive_material = new_primitive_material;
+        *objects = new_objects;
         *materials = new_materials;
         *lights = new_lights;
         *scene_camera = camera;
         *background = new_background;
         *environment = new_environment;
-        *primitive_light = new_primitive_light;
         true
     }
 }
 
-/// True when `shapes` (over `meshes`) are `scene`'s primitives as far as its acceleration
-/// structure can tell: the BVH is built from the primitives' bounds alone, and its leaves keep
-/// the triangles' vertices, so equal bounds (and vertices) mean the same BVH and leaves. Other
-/// shapes are tested through `Scene::shapes`, which the caller replaces.
-fn same_geometry(shapes: &[Shape], meshes: &[Mesh], scene: &Scene) -> bool {
+/// True when the collected objects (over `shapes` and `meshes`) are `scene`'s primitives as far
+/// as its acceleration structure can tell: the same objects over the same primitive ranges, the
+/// BVH built from the primitives' bounds alone, and its leaves keeping the triangles' vertices,
+/// so equal bounds (and vertices) mean the same BVH and leaves. Other shapes are tested through
+/// `Scene::shapes`, which the caller replaces.
+fn same_geometry(objects: &[Object], shapes: &[Shape], meshes: &[Mesh], scene: &Scene) -> bool {
     use rayon::prelude::*;
     let bits = |v: Vec3| [v.x.to_bits(), v.y.to_bits(), v.z.to_bits()];
     let box_bits = |b: Aabb| [bits(b.min), bits(b.max)];
-    shapes.len() == scene.shapes.len()
-        && shapes.par_iter().zip(&scene.shapes).all(|(a, b)| match (a, b) {
-            (Shape::Triangle { mesh: ma, index: ia }, Shape::Triangle { mesh: mb, index: ib }) => {
-                meshes[*ma as usize].vertices(*ia).map(bits) == scene.meshes[*mb as usize].vertices(*ib).map(bits)
-            }
-            (Shape::Triangle { .. }, _) | (_, Shape::Triangle { .. }) => false,
-            _ => box_bits(a.bounds(meshes)) == box_bits(b.bounds(&scene.meshes)),
+    objects.len() == scene.objects.len()
+        && objects.iter().zip(&scene.objects).all(|(a, b)| {
+            (a.start, a.end) == (b.start, b.end)
+                && match (a.kind, b.kind) {
+                    (ObjectKind::Shape(i), ObjectKind::Shape(j)) => {
+                        let (s, t) = (&shapes[i as usize], &scene.shapes[j as usize]);
+                        !matches!(s, Shape::Triangle { .. }) && !matches!(t, Shape::Triangle { .. }) && box_bits(s.bounds(meshes)) == box_bits(t.bounds(&scene.meshes))
+                    }
+                    (ObjectKind::Mesh(m), ObjectKind::Mesh(n)) => {
+                        let (m, n) = (&meshes[m as usize], &scene.meshes[n as usize]);
+                        m.indices.len() == n.indices.len() && (0..m.indices.len() as u32).into_par_iter().all(|t| m.vertices(t).map(bits) == n.vertices(t).map(bits))
+                    }
+                    _ => false,
+                }
         })
 }
 
-/// Appends an [`AreaLight`] to `lights` for every object whose material emits, as
-/// [`SceneBuilder::build`] does; returns each primitive's light index (or [`NO_LIGHT`]).
-pub(super) fn add_area_lights(objects: &[(u32, u32, u32)], shapes: &[Shape], meshes: &[Mesh], materials: &[Material], lights: &mut Vec<Light>) -> Vec<u32> {
-    let mut primitive_light = vec![NO_LIGHT; shapes.len()];
-    for &(start, end, material) in objects {
-        let m = &materials[material as usize];
+/// Makes an [`AreaLight`] (appended to `lights`) of every object whose material emits, as
+/// [`SceneBuilder::build`] does, and records it in the object (else [`NO_LIGHT`]).
+pub(super) fn add_area_lights(objects: &mut [Object], shapes: &[Shape], meshes: &[Mesh], materials: &[Material], lights: &mut Vec<Light>) {
+    for o in objects.iter_mut() {
+        o.light = NO_LIGHT;
+        let m = &materials[o.material as usize];
         if let Some(emission) = m.emission.filter(|e| !e.is_black()) {
-            if let Some(light) = AreaLight::new((start..end).collect(), shapes, meshes, emission, m.two_sided) {
-                primitive_light[start as usize..end as usize].fill(lights.len() as u32);
+            let object_shapes = match o.kind {
+                ObjectKind::Shape(i) => vec![shapes[i as usize].clone()],
+                ObjectKind::Mesh(mesh) => (0..o.end - o.start).map(|index| Shape::Triangle { mesh, index }).collect(),
+            };
+            if let Some(light) = AreaLight::new(object_shapes, meshes, emission, m.two_sided) {
+                o.light = lights.len() as u32;
                 lights.push(Light::Area(light));
             }
         }
     }
-    primitive_light
 }
 
 /// The radius that bounds a scene of these bounds, as [`SceneBuilder::build`] takes it.
@@ -164,7 +175,7 @@ mod tests {
         let (b, camera) = scene(2.5, 0.3, 0.0, 0.8, 1.3);
         assert!(b.rebuild_into(camera, &mut edited));
         assert_eq!(edited.lights.len(), 1);
-        assert!(edited.primitive_light.iter().all(|&l| l == NO_LIGHT));
+        assert!(edited.objects.iter().all(|o| o.light == NO_LIGHT));
         // Moving geometry builds the BVH again.
         let (b, camera) = scene(2.5, 0.3, 9.0, 0.9, 1.3);
         assert!(!b.rebuild_into(camera, &mut edited));
