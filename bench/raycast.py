@@ -85,7 +85,7 @@ def section(threads, data, repeat):
     s.append("")
     for kind, name, a in agree:
         s.append("Hit agreement of lumos with %s, %s rays: %.4f%% (same triangle, or t within 1e-4 relative; target ≥ 99.99%%)." % (name, kind, 100 * a))
-    s.append("\nlumos memory per triangle: BVH + triangle data (the nodes, and the leaf blocks with each triangle's vertices and index, the data traversal reads) %.1f bytes (target of issue #5: ≤ 64); besides, the indexed mesh the scene keeps for shading %.1f bytes and the per-primitive tables (shape, material, light) %.1f bytes: %.1f in all." % (mem["bvh_bytes"] / tris, mem["mesh_bytes"] / tris, mem["table_bytes"] / tris, (mem["bvh_bytes"] + mem["mesh_bytes"] + mem["table_bytes"]) / tris))
+    s.append("\nlumos memory per triangle: BVH + triangle data (the nodes, and the leaf blocks with each triangle's vertices and index, the data traversal reads) %.1f bytes (target of issue #5: ≤ 64); besides, the indexed mesh the scene keeps for shading %.1f bytes and the object and shape tables %.1f bytes (%d bytes for the whole scene: nothing is stored per triangle): %.1f in all." % (mem["bvh_bytes"] / tris, mem["mesh_bytes"] / tris, mem["table_bytes"] / tris, mem["table_bytes"], (mem["bvh_bytes"] + mem["mesh_bytes"] + mem["table_bytes"]) / tris))
     s.append("Targets of issue #5 against the faster Embree: throughput ≥ 0.8× on both ray sets, build time ≤ 1.5×.\n")
     return "\n".join(s)
 
