@@ -45,6 +45,12 @@ pub struct Object {
     pub light: u32,
 }
 
+/// The object of primitive `p` among `objects` (in primitive order): a binary search.
+#[inline]
+fn object_of(objects: &[Object], p: u32) -> &Object {
+    &objects[objects.partition_point(|o| o.end <= p)]
+}
+
 /// Collects the parts of a scene.
 #[derive(Default)]
 pub struct SceneBuilder {
@@ -117,7 +123,7 @@ impl SceneBuilder {
         let mut bvh = Bvh::build_mixed(&bounds, &scalar);
         BVH_BUILD_COUNT.fetch_add(1, Ordering::Relaxed);
         drop((bounds, scalar));
-        let object_of = |p: u32| &objects[objects.partition_point(|o| o.end <= p)];
+        let object_of = |p: u32| object_of(&objects, p);
         // Leaves name other shapes by their index in `shapes` (`shape_primitive` maps back).
         let shape_index = |p: u32| match object_of(p).kind {
             ObjectKind::Shape(i) => i,
@@ -274,9 +280,9 @@ impl Scene {
     #[inline(always)]
     fn intersect_block(&self, k: usize, ray: &mut Ray, triangle_ray: &TriangleRay, any_hit: bool) -> Option<(u32, [f32; 2])> {
         let block = &self.blocks[k];
-        let mut others = block.scalar_lanes();
+        let flagged = block.flagged_lanes();
         let mut best = None;
-        if !block.all_flagged() {
+        if flagged != 0b1111 {
             let hits = intersect4(block, triangle_ray, ray.t_max);
             if let Some(lane) = hits.nearest() {
                 ray.t_max = hits.t[lane];
@@ -286,6 +292,10 @@ impl Scene {
                 }
             }
         }
+        if flagged == 0 {
+            return best;
+        }
+        let mut others = block.scalar_lanes();
         while others != 0 {
             let lane = others.trailing_zeros() as usize;
             others &= others - 1;
@@ -376,7 +386,7 @@ impl Scene {
     /// The object of primitive `p` (a binary search over the objects).
     #[inline]
     pub fn object(&self, p: u32) -> &Object {
-        &self.objects[self.objects.partition_point(|o| o.end <= p)]
+        object_of(&self.objects, p)
     }
 
     /// Primitive `p` as a shape: borrowed from `shapes`, or a mesh's triangle.

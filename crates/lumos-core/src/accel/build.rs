@@ -86,14 +86,13 @@ impl BuildPrimitive {
 /// Builds the subtree over `prims`, which start at position `first` of the leaf order, at
 /// `depth` below the root.
 pub(super) fn build_recursive(prims: &mut [BuildPrimitive], first: usize, depth: usize) -> BuildNode {
-    let (bounds, centroid_bounds) = prims.iter().fold((Aabb::EMPTY, Aabb::EMPTY), |(b, c), p| (b.union(p.bounds), c.grow(p.centroid)));
+    let (bounds, centroid_bounds, count) = prims.iter().fold((Aabb::EMPTY, Aabb::EMPTY, 0u64), |(b, c, n), p| (b.union(p.bounds), c.grow(p.centroid), n + count_of(p.index)));
     let n = prims.len();
     if n == 1 {
         return BuildNode::Leaf { bounds, first, count: 1 };
     }
-    // Past MAX_SAH_DEPTH, median splits bound the depth (and so the traversal stack).
-    let count = prims.iter().fold(0u64, |c, p| c + count_of(p.index));
     let split = match n {
+        // Past MAX_SAH_DEPTH, median splits bound the depth (and so the traversal stack).
         _ if depth >= MAX_SAH_DEPTH => None,
         // Bin arrays sized to the node: most nodes of a big tree are small, and the arrays are
         // initialised on every call.

@@ -289,8 +289,7 @@ impl Bvh {
 }
 
 /// Appends the wide nodes of the binary subtree `node` to `nodes` and its leaves' primitives
-/// (`order` holds the build's leaf order) to `primitives` in whole blocks; returns its
-/// reference. An interior node takes as children the eight subtrees found by repeatedly opening
+/// to `leaves` (blocks of four, or runs of scalar primitives); returns its reference. An interior node takes as children the eight subtrees found by repeatedly opening
 /// the largest (by surface area) interior child. A node's interior children get consecutive
 /// nodes and its leaves consecutive blocks, so that what one visit reads next lies together.
 fn collapse(node: &BuildNode, nodes: &mut Vec<BvhNode>, leaves: &mut Leaves) -> u32 {

@@ -74,12 +74,6 @@ impl TriangleBlock {
         (0..4).fold(0, |m, lane| m | (self.primitive[lane] >> 31) << lane)
     }
 
-    /// Whether no lane holds a triangle (the triangle kernel has nothing to do).
-    #[inline(always)]
-    pub fn all_flagged(&self) -> bool {
-        self.primitive.iter().all(|&p| p & NOT_TRIANGLE != 0)
-    }
-
     /// Bit mask of the lanes holding other shapes (flagged, not empty).
     #[inline(always)]
     pub fn scalar_lanes(&self) -> u32 {
