@@ -200,15 +200,33 @@ fn trace(dir: &Path, rays_path: &Path, out: &Path, threads: usize) -> Result<()>
             return Err(format!("LUMOS_BOX_KERNEL: this CPU does not run {k}"));
         }
     }
+    // LUMOS_TRACE=single traces one ray per `Scene::hit` call; by default `Scene::hit_batch`
+    // keeps several rays of each 1024-ray share in flight.
+    let single = match std::env::var("LUMOS_TRACE").as_deref() {
+        Ok("single") => true,
+        Ok("interleaved") | Err(_) => false,
+        Ok(other) => return Err(format!("LUMOS_TRACE: unknown mode {other:?} (single, interleaved)")),
+    };
     let mut t = vec![f32::INFINITY; rays.len()];
     let mut prim = vec![u32::MAX; rays.len()];
     let t1 = Instant::now();
     pool.install(|| {
         t.par_chunks_mut(1024).zip(prim.par_chunks_mut(1024)).zip(rays.par_chunks(1024)).for_each(|((t, prim), rays)| {
-            for (i, ray) in rays.iter().enumerate() {
-                if let Some(h) = scene.hit(ray) {
-                    t[i] = h.t;
-                    prim[i] = h.primitive;
+            if single {
+                for (i, ray) in rays.iter().enumerate() {
+                    if let Some(h) = scene.hit(ray) {
+                        t[i] = h.t;
+                        prim[i] = h.primitive;
+                    }
+                }
+            } else {
+                let mut hits = [None; 1024];
+                scene.hit_batch(rays, &mut hits[..rays.len()]);
+                for (i, h) in hits[..rays.len()].iter().enumerate() {
+                    if let Some(h) = h {
+                        t[i] = h.t;
+                        prim[i] = h.primitive;
+                    }
                 }
             }
         })

@@ -198,7 +198,7 @@ struct Closest<'a> {
     best: Option<(u32, [f32; 2])>,
 }
 
-impl LeafTest for &mut Closest<'_> {
+impl LeafTest for Closest<'_> {
     #[inline(always)]
     fn test(&mut self, k: usize, ray: &mut Ray) -> bool {
         let Some(best) = self.scene.intersect_block(k, ray, &self.triangle_ray, false) else { return false };
@@ -321,6 +321,26 @@ impl Scene {
         leaves.best.map(|(primitive, params)| Hit { t: r.t_max, primitive, params })
     }
 
+    /// [`Scene::hit`] of each of `rays`, into `hits` (of the same length), several rays in
+    /// flight at once so that one's memory waits overlap the others' work
+    /// ([`Bvh::traverse_interleaved`]); the same results as one call per ray, faster where the
+    /// scene does not fit in the caches.
+    pub fn hit_batch(&self, rays: &[Ray], hits: &mut [Option<Hit>]) {
+        assert_eq!(rays.len(), hits.len(), "one result per ray");
+        self.bvh.traverse_interleaved(
+            rays.len(),
+            false,
+            |i| (rays[i], Closest { scene: self, triangle_ray: self.triangle_ray(&rays[i]), best: None }),
+            |i, ray, _, leaves| hits[i] = leaves.best.map(|(primitive, params)| Hit { t: ray.t_max, primitive, params }),
+        );
+    }
+
+    /// [`Scene::occluded`] of each of `rays`, into `occluded`, interleaved like [`Scene::hit_batch`].
+    pub fn occluded_batch(&self, rays: &[Ray], occluded: &mut [bool]) {
+        assert_eq!(rays.len(), occluded.len(), "one result per ray");
+        self.bvh.traverse_interleaved(rays.len(), true, |i| (rays[i], Any { scene: self, triangle_ray: self.triangle_ray(&rays[i]) }), |i, _, hit, _| occluded[i] = hit);
+    }
+
     /// The closest hit along `ray` within (0, t_max), with its surface geometry.
     #[inline(always)]
     pub fn intersect(&self, ray: &Ray) -> Option<Intersection> {
@@ -424,6 +444,7 @@ mod tests {
     use crate::sampler::Sampler;
     use crate::sampling::square_to_uniform_sphere;
     use crate::shape::{Disc, Quad, Sphere};
+    use crate::accel::IN_FLIGHT;
 
     /// The leaf-ordered primitive data (triangle vertices inline, other shapes through `shapes`)
     /// gives the same closest hits and occlusion as testing every primitive, with every box
@@ -469,6 +490,56 @@ mod tests {
             hits += brute.is_some() as u32;
         }
         assert!(hits > 300, "the rays hit often enough to test ({hits})");
+    }
+
+    /// `hit_batch` and `occluded_batch` (several rays in flight) give exactly the results of one
+    /// `hit` and `occluded` call per ray, for batches smaller than, equal to and larger than
+    /// the number in flight, with every box kernel this CPU runs.
+    #[test]
+    fn interleaved_batches_equal_one_ray_at_a_time() {
+        let mut s = Sampler::new(12, 0, 0, 0, 1);
+        let mut b = SceneBuilder::new();
+        let m = b.add_material(Material { bsdf: Bsdf::Black, emission: None, two_sided: false });
+        let mut positions = Vec::new();
+        let mut indices = Vec::new();
+        for i in 0..20_000u32 {
+            let c = vec3(s.next_1d(), s.next_1d(), s.next_1d()) * 6.0 - Vec3::splat(3.0);
+            for _ in 0..3 {
+                positions.push(c + (vec3(s.next_1d(), s.next_1d(), s.next_1d()) - Vec3::splat(0.5)) * 0.3);
+            }
+            indices.push([3 * i, 3 * i + 1, 3 * i + 2]);
+        }
+        b.add_mesh(Mesh { positions, indices, ..Default::default() }, m);
+        for k in 0..30 {
+            let c = vec3(s.next_1d(), s.next_1d(), s.next_1d()) * 6.0 - Vec3::splat(3.0);
+            b.add_shape(if k % 2 == 0 { Shape::Sphere(Sphere { center: c, radius: 0.2 }) } else { Shape::Disc(Box::new(Disc::new(c, vec3(0.3, 1.0, 0.2), 0.3).unwrap())) }, m);
+        }
+        let frame = CameraFrame::look_at(vec3(0.0, 0.0, 5.0), Vec3::ZERO, vec3(0.0, 1.0, 0.0)).unwrap();
+        let mut scene = b.build(Camera { frame, projection: Projection::Orthographic { half_width: 1.0, half_height: 1.0 } });
+        let rays: Vec<Ray> = (0..2000)
+            .map(|_| {
+                let o = vec3(s.next_1d(), s.next_1d(), s.next_1d()) * 8.0 - Vec3::splat(4.0);
+                let mut ray = Ray::new(o, square_to_uniform_sphere(s.next_2d()));
+                ray.t_max = 1.0 + 8.0 * s.next_1d();
+                ray
+            })
+            .collect();
+        let bits = |h: Option<Hit>| h.map(|h| (h.t.to_bits(), h.primitive, h.params.map(f32::to_bits)));
+        for kernel in [BoxKernel::Scalar, BoxKernel::Sse2, BoxKernel::Avx2].into_iter().filter(|k| k.is_supported()) {
+            assert!(scene.set_box_kernel(kernel));
+            let single: Vec<_> = rays.iter().map(|r| bits(scene.hit(r))).collect();
+            let blocked: Vec<bool> = rays.iter().map(|r| scene.occluded(r)).collect();
+            let found = single.iter().filter(|h| h.is_some()).count();
+            assert!(found > 200 && found < 1800, "hits and misses both occur ({found})");
+            for n in [0, 1, 7, IN_FLIGHT, IN_FLIGHT + 1, 2000] {
+                let mut hits = vec![None; n];
+                scene.hit_batch(&rays[..n], &mut hits);
+                assert!(hits.into_iter().map(bits).eq(single[..n].iter().copied()), "{kernel:?}, {n} rays");
+                let mut occluded = vec![false; n];
+                scene.occluded_batch(&rays[..n], &mut occluded);
+                assert_eq!(occluded, blocked[..n], "{kernel:?}, {n} rays");
+            }
+        }
     }
 }
 

@@ -32,7 +32,7 @@ const EMPTY: u32 = u32::MAX;
 const STACK: usize = (WIDTH - 1) * MAX_DEPTH;
 
 /// What the traversal calls on each leaf block the ray reaches: `test(k, ray)` intersects block
-/// `k`, shortening `ray.t_max` on a hit and returning true. A closure is one; a renderer's
+/// `k`, shortening `ray.t_max` on a hit and returning true. A closure becomes one as [`Blocks`]; a renderer's
 /// implementation marks `test` `#[inline(always)]` so that it joins the traversal loop (a
 /// closure's body may stay a call, which costs on every leaf).
 pub trait LeafTest {
@@ -48,10 +48,28 @@ pub trait LeafTest {
     }
 }
 
-impl<F: FnMut(usize, &mut Ray) -> bool> LeafTest for F {
+impl<L: LeafTest + ?Sized> LeafTest for &mut L {
     #[inline(always)]
     fn test(&mut self, k: usize, ray: &mut Ray) -> bool {
-        self(k, ray)
+        (**self).test(k, ray)
+    }
+    #[inline(always)]
+    fn prefetch(&mut self, k: usize) {
+        (**self).prefetch(k)
+    }
+    #[inline(always)]
+    fn test_scalar(&mut self, p: u32, ray: &mut Ray) -> bool {
+        (**self).test_scalar(p, ray)
+    }
+}
+
+/// A closure as a [`LeafTest`] (of blocks only): `Blocks(|k, ray| ...)`.
+pub struct Blocks<F>(pub F);
+
+impl<F: FnMut(usize, &mut Ray) -> bool> LeafTest for Blocks<F> {
+    #[inline(always)]
+    fn test(&mut self, k: usize, ray: &mut Ray) -> bool {
+        (self.0)(k, ray)
     }
 }
 
@@ -215,77 +233,175 @@ impl Bvh {
 
     /// [`Bvh::traverse`] with the box kernel `K`.
     #[inline(always)]
-    fn traverse_with<K: HitBoxes>(&self, ray: &mut Ray, any_hit: bool, mut test: impl LeafTest) -> bool {
-        let box_ray = BoxRay::new(ray.o.to_array(), ray.d.to_array());
+    fn traverse_with<K: HitBoxes>(&self, ray: &mut Ray, any_hit: bool, test: impl LeafTest) -> bool {
+        let mut flight = Flight { box_ray: BoxRay::new(ray.o.to_array(), ray.d.to_array()), ray: *ray, test, current: self.root, hit: false };
         let mut stack = TraversalStack::<STACK>::new();
-        let mut current = self.root;
-        let mut hit = false;
-        loop {
-            if current & LEAF == 0 {
-                let node = &self.nodes[current as usize];
-                let (mask, entry) = K::hit8(&node.boxes, &box_ray, ray.t_max, node.children[WIDTH / 2] == EMPTY);
-                if mask != 0 {
-                    let first = mask.trailing_zeros() as usize;
-                    let rest = mask & (mask - 1);
-                    if rest == 0 {
-                        current = node.children[first];
-                        continue;
-                    }
-                    let second = rest.trailing_zeros() as usize;
-                    if rest & (rest - 1) == 0 {
-                        // Two children entered (the common case): visit the nearer, push the other.
-                        let (near, far) = if entry[first] <= entry[second] { (first, second) } else { (second, first) };
-                        self.prefetch(node.children[far], &mut test);
-                        stack.push((node.children[far], entry[far]));
-                        current = node.children[near];
-                        continue;
-                    }
-                    // Three or more: push all, farthest first, and pop the nearest.
-                    let mut m = mask;
-                    let mut run = 0;
-                    while m != 0 {
-                        let lane = m.trailing_zeros() as usize;
-                        m &= m - 1;
-                        self.prefetch(node.children[lane], &mut test);
-                        stack.push_sorted((node.children[lane], entry[lane]), run);
-                        run += 1;
-                    }
-                    current = stack.pop().expect("three or more entries were just pushed").0;
-                    continue;
-                }
-            } else if current & SCALAR_LEAF != 0 {
-                let first = ((current & !(LEAF | SCALAR_LEAF)) >> 3) as usize;
-                let count = (current & 7) as usize;
-                for &p in &self.scalar_primitives[first..first + count] {
-                    if test.test_scalar(p, ray) {
-                        hit = true;
-                        if any_hit {
-                            return true;
-                        }
-                    }
-                }
-            } else {
-                let first = ((current & !LEAF) >> 3) as usize;
-                let count = (current & 7) as usize;
-                for k in first..first + count {
-                    if test.test(k, ray) {
-                        hit = true;
-                        if any_hit {
-                            return true;
-                        }
-                    }
+        while self.step::<K, _>(&mut flight, &mut stack, any_hit) {}
+        *ray = flight.ray;
+        flight.hit
+    }
+
+    /// Traverses `count` rays with several in flight at once: `start(i)` gives ray `i` and its
+    /// leaf test, and `finish(i, ray, hit, test)` receives them when its traversal ends (`ray`
+    /// with `t_max` shortened to the nearest hit, as [`Bvh::traverse`] leaves it; rays finish
+    /// out of order). Each ray's visits and results are exactly those of [`Bvh::traverse`]; the
+    /// rays only take turns, one node or leaf at a time, so that while one waits for memory
+    /// (the next node was prefetched when chosen) the others compute. This pays for
+    /// incoherent rays in a scene larger than the caches (1M triangles: +25% single-thread);
+    /// coherent rays, whose nodes are in the cache anyway, trace faster one at a time (−23%:
+    /// switching rays at every visit costs more than it hides; bench/profile.md).
+    pub fn traverse_interleaved<T: LeafTest>(&self, count: usize, any_hit: bool, start: impl FnMut(usize) -> (Ray, T), finish: impl FnMut(usize, Ray, bool, T)) {
+        if self.root == EMPTY {
+            let (mut start, mut finish) = (start, finish);
+            for i in 0..count {
+                let (ray, test) = start(i);
+                finish(i, ray, false, test);
+            }
+            return;
+        }
+        match self.kernel {
+            #[cfg(target_arch = "x86_64")]
+            BoxKernel::Avx2 => {
+                #[allow(unsafe_code)]
+                // SAFETY: `kernel` is Avx2 only where `is_supported` found AVX2 on this CPU.
+                unsafe {
+                    self.interleaved_avx2(count, any_hit, start, finish)
                 }
             }
-            // Pop, skipping subtrees that a closer hit has since put out of reach.
-            loop {
-                let Some((next, t)) = stack.pop() else { return hit };
-                if t <= ray.t_max {
-                    current = next;
-                    break;
+            _ => self.interleaved_with::<BaselineBoxes, T>(count, any_hit, start, finish),
+        }
+    }
+
+    /// [`Bvh::traverse_interleaved`] with the AVX2 box kernel (see [`Bvh::traverse_avx2`]).
+    #[cfg(target_arch = "x86_64")]
+    #[target_feature(enable = "avx2")]
+    fn interleaved_avx2<T: LeafTest>(&self, count: usize, any_hit: bool, start: impl FnMut(usize) -> (Ray, T), finish: impl FnMut(usize, Ray, bool, T)) {
+        self.interleaved_with::<super::simd::Avx2Boxes, T>(count, any_hit, start, finish)
+    }
+
+    /// [`Bvh::traverse_interleaved`] with the box kernel `K`: up to [`IN_FLIGHT`] rays visited
+    /// in turn, a finished ray's place taken by the next.
+    #[inline(always)]
+    fn interleaved_with<K: HitBoxes, T: LeafTest>(&self, count: usize, any_hit: bool, mut start: impl FnMut(usize) -> (Ray, T), mut finish: impl FnMut(usize, Ray, bool, T)) {
+        let mut begin = |i: usize| {
+            let (ray, test) = start(i);
+            (i, Flight { box_ray: BoxRay::new(ray.o.to_array(), ray.d.to_array()), ray, test, current: self.root, hit: false })
+        };
+        let mut slots: [Option<(usize, Flight<T>)>; IN_FLIGHT] = std::array::from_fn(|_| None);
+        let mut stacks: [TraversalStack<STACK>; IN_FLIGHT] = std::array::from_fn(|_| TraversalStack::new());
+        let mut next = 0;
+        for slot in slots.iter_mut().take(count) {
+            *slot = Some(begin(next));
+            next += 1;
+        }
+        let mut active = count.min(IN_FLIGHT);
+        while active > 0 {
+            for (slot, stack) in slots.iter_mut().zip(stacks.iter_mut()) {
+                let Some((i, flight)) = slot else { continue };
+                if self.step::<K, _>(flight, stack, any_hit) {
+                    self.prefetch(flight.current, &mut flight.test);
+                    continue;
+                }
+                let _ = (i, flight);
+                let (i, done) = slot.take().expect("the slot is in flight");
+                finish(i, done.ray, done.hit, done.test);
+                stack.clear();
+                if next < count {
+                    *slot = Some(begin(next));
+                    next += 1;
+                } else {
+                    active -= 1;
                 }
             }
         }
     }
+
+    /// One visit of `flight`'s traversal: its current node (choosing the child to visit next
+    /// and pushing the other entered ones) or leaf, then, after a leaf or a node that the ray
+    /// misses, the nearest pushed subtree still in reach. Returns false when the traversal is
+    /// over (nothing left, or with `any_hit` a hit).
+    #[inline(always)]
+    fn step<K: HitBoxes, T: LeafTest>(&self, flight: &mut Flight<T>, stack: &mut TraversalStack<STACK>, any_hit: bool) -> bool {
+        let current = flight.current;
+        let ray = &mut flight.ray;
+        let test = &mut flight.test;
+        if current & LEAF == 0 {
+            let node = &self.nodes[current as usize];
+            let (mask, entry) = K::hit8(&node.boxes, &flight.box_ray, ray.t_max, node.children[WIDTH / 2] == EMPTY);
+            if mask != 0 {
+                let first = mask.trailing_zeros() as usize;
+                let rest = mask & (mask - 1);
+                if rest == 0 {
+                    flight.current = node.children[first];
+                    return true;
+                }
+                let second = rest.trailing_zeros() as usize;
+                if rest & (rest - 1) == 0 {
+                    // Two children entered (the common case): visit the nearer, push the other.
+                    let (near, far) = if entry[first] <= entry[second] { (first, second) } else { (second, first) };
+                    self.prefetch(node.children[far], test);
+                    stack.push((node.children[far], entry[far]));
+                    flight.current = node.children[near];
+                    return true;
+                }
+                // Three or more: push all, farthest first, and pop the nearest.
+                let mut m = mask;
+                let mut run = 0;
+                while m != 0 {
+                    let lane = m.trailing_zeros() as usize;
+                    m &= m - 1;
+                    self.prefetch(node.children[lane], test);
+                    stack.push_sorted((node.children[lane], entry[lane]), run);
+                    run += 1;
+                }
+                flight.current = stack.pop().expect("three or more entries were just pushed").0;
+                return true;
+            }
+        } else if current & SCALAR_LEAF != 0 {
+            let first = ((current & !(LEAF | SCALAR_LEAF)) >> 3) as usize;
+            let count = (current & 7) as usize;
+            for &p in &self.scalar_primitives[first..first + count] {
+                if test.test_scalar(p, ray) {
+                    flight.hit = true;
+                    if any_hit {
+                        return false;
+                    }
+                }
+            }
+        } else {
+            let first = ((current & !LEAF) >> 3) as usize;
+            let count = (current & 7) as usize;
+            for k in first..first + count {
+                if test.test(k, ray) {
+                    flight.hit = true;
+                    if any_hit {
+                        return false;
+                    }
+                }
+            }
+        }
+        // Pop, skipping subtrees that a closer hit has since put out of reach.
+        loop {
+            let Some((next, t)) = stack.pop() else { return false };
+            if t <= ray.t_max {
+                flight.current = next;
+                return true;
+            }
+        }
+    }
+}
+
+/// Rays an interleaved traversal keeps in flight.
+pub const IN_FLIGHT: usize = 8;
+
+/// A ray's traversal in progress: the ray, its box-test form, its leaf test, the reference to
+/// visit next and whether anything was hit.
+struct Flight<T> {
+    ray: Ray,
+    box_ray: BoxRay,
+    test: T,
+    current: u32,
+    hit: bool,
 }
 
 /// Appends the wide nodes of the binary subtree `node` to `nodes` and its leaves' primitives
@@ -410,7 +526,7 @@ mod tests {
                 let mut ray = Ray::new(o, d);
                 let mut found = None;
                 let order = bvh.primitives();
-                bvh.traverse(&mut ray, false, |k: usize, r: &mut Ray| {
+                bvh.traverse(&mut ray, false, Blocks(|k: usize, r: &mut Ray| {
                     let mut hit = false;
                     for &p in order[4 * k..4 * k + 4].iter().filter(|&&p| p != EMPTY_LANE) {
                         if let Some(h) = intersect_triangle(tris[p as usize], r) {
@@ -420,11 +536,11 @@ mod tests {
                         }
                     }
                     hit
-                });
+                }));
                 assert_eq!(found.map(|f| f.0), brute.map(|b| b.0), "n={n}");
                 let mut shadow = Ray::new(o, d);
                 let any = |k: usize, r: &mut Ray| order[4 * k..4 * k + 4].iter().any(|&p| p != EMPTY_LANE && intersect_triangle(tris[p as usize], r).is_some());
-                assert_eq!(bvh.traverse(&mut shadow, true, any), brute.is_some());
+                assert_eq!(bvh.traverse(&mut shadow, true, Blocks(any)), brute.is_some());
             }
         }
     }

@@ -36,6 +36,11 @@ impl<const N: usize> TraversalStack<N> {
         self.items[self.len].write(item);
         self.len += 1;
     }
+    /// Empties the stack.
+    #[inline(always)]
+    pub fn clear(&mut self) {
+        self.len = 0;
+    }
     /// Pops the top entry.
     #[inline(always)]
     pub fn pop(&mut self) -> Option<(u32, f32)> {
