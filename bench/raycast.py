@@ -19,13 +19,14 @@ import argparse, json, os, shutil, statistics, struct, subprocess, sys
 
 ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
 RAYCAST = os.path.join(ROOT, "target", "release", "lumos-raycast")
-LUMOS = "lumos (8-wide BVH, AVX2 where the CPU has it; 4-triangle SSE2 leaves)"
+LUMOS = "lumos `Scene::hit`, one ray per call (8-wide BVH, AVX2 where the CPU has it; 4-triangle SSE2 leaves)"
+LUMOS_BATCH = "lumos `Scene::hit_batch`, 8 rays in flight, interleaved"
 # Embree 4 through PyPI's embreex, in a venv of its own (bench/embreex_raycast.py has the setup).
 EMBREEX_PYTHON = os.environ.get("EMBREEX_PYTHON", "/tmp/embreex-venv/bin/python")
 
 
-def run_json(cmd):
-    out = subprocess.run(cmd, check=True, capture_output=True, text=True).stdout
+def run_json(cmd, env=None):
+    out = subprocess.run(cmd, check=True, capture_output=True, text=True, env=None if env is None else {**os.environ, **env}).stdout
     return json.loads(out.strip().splitlines()[-1])
 
 
@@ -57,34 +58,36 @@ def section(threads, data, repeat):
     rows, agree = [], []
     for kind in ("incoherent", "coherent"):
         rays = os.path.join(data, kind + ".rays")
-        sides = [(LUMOS, lambda out: [RAYCAST, "trace", data, rays, out, str(threads)])]
+        lumos_cmd = lambda out: [RAYCAST, "trace", data, rays, out, str(threads)]
+        sides = [(LUMOS, lumos_cmd, {"LUMOS_TRACE": "single"}), (LUMOS_BATCH, lumos_cmd, {"LUMOS_TRACE": "interleaved"})]
         for p in (1, 8, 16):
             name = "Embree 3 rtcIntersect%d" % p
-            sides.append((name, lambda out, p=p: [embree, data, rays, out, str(threads), str(p)]))
+            sides.append((name, lambda out, p=p: [embree, data, rays, out, str(threads), str(p)], None))
         if embreex:
-            sides.append(("Embree 4 (embreex, one rtcIntersect1 call per ray)", lambda out: [embreex, os.path.join(ROOT, "bench", "embreex_raycast.py"), data, rays, out, str(threads)]))
+            sides.append(("Embree 4 (embreex, one rtcIntersect1 call per ray)", lambda out: [embreex, os.path.join(ROOT, "bench", "embreex_raycast.py"), data, rays, out, str(threads)], None))
         results = {}
-        for name, cmd in sides:
+        for name, cmd, env in sides:
             out = os.path.join(data, "%s.%d.hits" % (kind, len(results)))
-            runs = [run_json(cmd(out)) for _ in range(repeat)]
+            runs = [run_json(cmd(out), env) for _ in range(repeat)]
             results[name] = (statistics.median(r["build_s"] for r in runs), statistics.median(r["mrays_per_s"] for r in runs), runs[-1], out)
         best_embree = max((n for n in results if n.startswith("Embree")), key=lambda n: results[n][1])
         lumos = results[LUMOS]
         a = agreement(read_hits(lumos[3]), read_hits(results[best_embree][3]))
-        agree.append((kind, best_embree, a))
+        same = read_hits(lumos[3]) == read_hits(results[LUMOS_BATCH][3])
+        agree.append((kind, best_embree, a, same))
         for name, (build, mrays, last, _) in results.items():
-            rows.append((kind, name, build, mrays, mrays / results[best_embree][1], lumos[0] / build if name != LUMOS else None))
+            rows.append((kind, name, build, mrays, mrays / results[best_embree][1], lumos[0] / build if not name.startswith("lumos") else None))
         mem = lumos[2]
     tris = mem["triangles"]
     s = ["## Ray casting vs Embree (issue #5)\n",
-         "Rerun with `python3 bench/raycast.py` (also part of `python3 bench/run.py`). A bumpy UV sphere of %s triangles; 4M incoherent rays (origins uniform in [−1.5, 1.5]³, uniform directions) and 4M coherent pinhole-camera rays in 4×4-pixel tiles; the same ray files for every side; closest hit, %d threads, median of %d runs. lumos traces with `Scene::hit` (no surface geometry), Embree 3 with `rtcIntersect1` or packets of 8/16 (`RTCRayHit8/16`), Embree 4 through embreex (numpy arrays in, one `rtcIntersect1` per ray, Python threads over shares of the rays; its build time includes the scene's lazy commit); all build with their defaults.\n" % (format(tris, ","), threads, repeat),
+         "Rerun with `python3 bench/raycast.py` (also part of `python3 bench/run.py`). A bumpy UV sphere of %s triangles; 4M incoherent rays (origins uniform in [−1.5, 1.5]³, uniform directions) and 4M coherent pinhole-camera rays in 4×4-pixel tiles; the same ray files for every side; closest hit, %d threads, median of %d runs. lumos traces with `Scene::hit` (no surface geometry), one ray per call, or with `Scene::hit_batch`, which keeps 8 rays of each 1024-ray share in flight and switches between them at every node or leaf visit, so that one ray's wait for memory overlaps the others' work (the same hits; it pays for incoherent rays, not for coherent ones, whose nodes are in the cache), Embree 3 with `rtcIntersect1` or packets of 8/16 (`RTCRayHit8/16`), Embree 4 through embreex (numpy arrays in, one `rtcIntersect1` per ray, Python threads over shares of the rays; its build time includes the scene's lazy commit); all build with their defaults.\n" % (format(tris, ","), threads, repeat),
          "| rays | tracer | build (s) | M rays/s | vs fastest Embree | lumos build / this build |",
          "|---|---|---:|---:|---:|---:|"]
     for kind, name, build, mrays, ratio, build_ratio in rows:
         s.append("| %s | %s | %.3f | %.2f | %.2f× | %s |" % (kind, name, build, mrays, ratio, "%.2f×" % build_ratio if build_ratio else "–"))
     s.append("")
-    for kind, name, a in agree:
-        s.append("Hit agreement of lumos with %s, %s rays: %.4f%% (same triangle, or t within 1e-4 relative; target ≥ 99.99%%)." % (name, kind, 100 * a))
+    for kind, name, a, same in agree:
+        s.append("Hit agreement of lumos with %s, %s rays: %.4f%% (same triangle, or t within 1e-4 relative; target ≥ 99.99%%); `hit_batch` and `hit` give %s." % (name, kind, 100 * a, "the same hits bit for bit" if same else "DIFFERENT hits"))
     s.append("\nlumos memory per triangle: BVH + triangle data (the nodes, and the leaf blocks with each triangle's vertices and index, the data traversal reads) %.1f bytes (target of issue #5: ≤ 64); besides, the indexed mesh the scene keeps for shading %.1f bytes and the object and shape tables %.1f bytes (%d bytes for the whole scene: nothing is stored per triangle): %.1f in all." % (mem["bvh_bytes"] / tris, mem["mesh_bytes"] / tris, mem["table_bytes"] / tris, mem["table_bytes"], (mem["bvh_bytes"] + mem["mesh_bytes"] + mem["table_bytes"]) / tris))
     s.append("Targets of issue #5 against the faster Embree: throughput ≥ 0.8× on both ray sets, build time ≤ 1.5×.\n")
     return "\n".join(s)

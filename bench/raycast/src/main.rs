@@ -12,7 +12,9 @@
 //!
 //! `lumos-raycast trace DIR RAYS OUT THREADS` builds the lumos BVH over the mesh, traces the
 //! rays closest-hit on THREADS threads, writes per ray f32 t (∞ on a miss) and u32 triangle
-//! index (u32::MAX on a miss) to OUT, and prints one JSON line with the timings.
+//! index (u32::MAX on a miss) to OUT, and prints one JSON line with the timings. By default it
+//! traces with `Scene::hit_batch` (8 rays in flight); `LUMOS_TRACE=single` calls `Scene::hit`
+//! once per ray.
 //!
 //! bench/raycast.py drives both sides and compares their hits.
 
