@@ -8,6 +8,7 @@ pub mod builtin;
 pub mod desc;
 mod error;
 pub mod image_io;
+pub mod gltf;
 pub mod locate;
 pub mod obj;
 

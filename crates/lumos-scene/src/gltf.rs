@@ -1,0 +1,543 @@
+//! glTF 2.0 files (`.gltf` with its buffers, or `.glb`), read with the `gltf` crate into plain
+//! data in world space: the triangles of every mesh instance of the default scene (node
+//! transforms applied), the materials (metallic-roughness, `KHR_materials_emissive_strength`,
+//! `KHR_materials_transmission`, `KHR_materials_ior`, `KHR_texture_transform`), the cameras
+//! and the `KHR_lights_punctual` lights, each placed by its node. Reference: the glTF 2.0
+//! specification (Khronos, 2021), §3.5 (nodes and transforms), §3.7 (meshes), §3.9 (materials),
+//! and the extensions' specifications.
+//!
+//! Conventions (all in glTF's own terms; [`crate::import`] maps them to lumos): positions in
+//! metres, a camera and a light look down their node's −z with +y up, texture coordinates have
+//! v pointing down the image (row 0 at v = 0), colours are linear, light intensities are
+//! photometric (lux for directional lights, candela for point and spot lights).
+
+use crate::error::{Result, SceneError};
+use lumos_core::math::{vec3, Vec3};
+use lumos_core::shape::Mesh;
+use std::path::{Path, PathBuf};
+
+/// A column-major 4×4 matrix, as glTF stores them (`m[column][row]`).
+pub type Matrix = [[f32; 4]; 4];
+
+/// The identity matrix.
+pub const IDENTITY: Matrix = [[1.0, 0.0, 0.0, 0.0], [0.0, 1.0, 0.0, 0.0], [0.0, 0.0, 1.0, 0.0], [0.0, 0.0, 0.0, 1.0]];
+
+/// `a · b` for column-major matrices.
+pub fn multiply(a: &Matrix, b: &Matrix) -> Matrix {
+    let mut m = [[0.0; 4]; 4];
+    for (c, column) in m.iter_mut().enumerate() {
+        for (r, value) in column.iter_mut().enumerate() {
+            *value = (0..4).map(|k| a[k][r] * b[c][k]).sum();
+        }
+    }
+    m
+}
+
+fn transform_point(m: &Matrix, p: [f32; 3]) -> Vec3 {
+    let e = |r: usize| m[0][r] * p[0] + m[1][r] * p[1] + m[2][r] * p[2] + m[3][r];
+    vec3(e(0), e(1), e(2))
+}
+
+fn transform_vector(m: &Matrix, v: [f32; 3]) -> Vec3 {
+    let e = |r: usize| m[0][r] * v[0] + m[1][r] * v[1] + m[2][r] * v[2];
+    vec3(e(0), e(1), e(2))
+}
+
+/// The upper 3×3 block's determinant.
+fn determinant3(m: &Matrix) -> f32 {
+    m[0][0] * (m[1][1] * m[2][2] - m[2][1] * m[1][2]) - m[1][0] * (m[0][1] * m[2][2] - m[2][1] * m[0][2]) + m[2][0] * (m[0][1] * m[1][2] - m[1][1] * m[0][2])
+}
+
+/// The inverse transpose of the upper 3×3 block (for normals), as rows; `None` if singular.
+fn normal_matrix(m: &Matrix) -> Option<[[f32; 3]; 3]> {
+    let det = determinant3(m);
+    if !(det.abs() > 1e-30) || !det.is_finite() {
+        return None;
+    }
+    // Row r of the inverse transpose is the cofactor row r / det (a[i][j] = row i, column j).
+    let a = |r: usize, c: usize| m[c][r];
+    let cof = |r: usize, c: usize| {
+        let (r1, r2) = ((r + 1) % 3, (r + 2) % 3);
+        let (c1, c2) = ((c + 1) % 3, (c + 2) % 3);
+        a(r1, c1) * a(r2, c2) - a(r1, c2) * a(r2, c1)
+    };
+    Some([0, 1, 2].map(|r| [0, 1, 2].map(|c| cof(r, c) / det)))
+}
+
+/// The texture transform of `KHR_texture_transform`: uv' = T(offset) · R(rotation) · S(scale) · uv.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct UvTransform {
+    /// Translation.
+    pub offset: [f32; 2],
+    /// Rotation in radians (counter-clockwise in uv space as the extension defines it).
+    pub rotation: f32,
+    /// Scale.
+    pub scale: [f32; 2],
+}
+
+impl UvTransform {
+    /// No transform.
+    pub const IDENTITY: UvTransform = UvTransform { offset: [0.0, 0.0], rotation: 0.0, scale: [1.0, 1.0] };
+
+    /// The transformed coordinates.
+    pub fn apply(&self, [u, v]: [f32; 2]) -> [f32; 2] {
+        let (s, c) = self.rotation.sin_cos();
+        let (x, y) = (u * self.scale[0], v * self.scale[1]);
+        // The extension's rotation matrix: [cos, sin; −sin, cos].
+        [c * x + s * y + self.offset[0], -s * x + c * y + self.offset[1]]
+    }
+}
+
+/// How a texture repeats outside [0, 1].
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Wrap {
+    /// Repeat (also glTF's mirrored repeat, which lumos does not have).
+    Repeat,
+    /// Clamp to the edge.
+    Clamp,
+}
+
+/// A material's use of a texture.
+#[derive(Clone, Debug, PartialEq)]
+pub struct TextureRef {
+    /// Index into [`GltfFile::images`].
+    pub image: usize,
+    /// Which set of texture coordinates (`TEXCOORD_n`) it reads.
+    pub tex_coord: u32,
+    /// Its `KHR_texture_transform`, if any.
+    pub transform: Option<UvTransform>,
+    /// Wrapping in u (glTF's s) and v (t).
+    pub wrap: [Wrap; 2],
+    /// Whether the sampler asks for nearest-texel magnification.
+    pub nearest: bool,
+}
+
+/// Where an image's bytes are.
+#[derive(Clone, Debug, PartialEq)]
+pub enum ImageSource {
+    /// A file beside the glTF file.
+    File(PathBuf),
+    /// Encoded bytes inside the file (a buffer view or a data URI), with their MIME type.
+    Embedded {
+        /// The encoded image (PNG or JPEG).
+        bytes: Vec<u8>,
+        /// `image/png` or `image/jpeg`.
+        mime: String,
+    },
+}
+
+/// A metallic-roughness material with the extensions lumos reads.
+#[derive(Clone, Debug, PartialEq)]
+pub struct GltfMaterial {
+    /// Its name (or `material<index>`).
+    pub name: String,
+    /// Base colour factor, RGBA (alpha is read but lumos renders every surface opaque).
+    pub base_color: [f32; 4],
+    /// Base colour texture (sRGB), multiplied by the factor.
+    pub base_color_texture: Option<TextureRef>,
+    /// Metalness factor.
+    pub metallic: f32,
+    /// Perceptual roughness factor.
+    pub roughness: f32,
+    /// Metallic-roughness texture (linear; G = roughness, B = metalness), multiplied by the factors.
+    pub metallic_roughness_texture: Option<TextureRef>,
+    /// Tangent-space normal texture and its scale.
+    pub normal_texture: Option<(TextureRef, f32)>,
+    /// Emissive factor × `KHR_materials_emissive_strength`.
+    pub emissive: [f32; 3],
+    /// Emissive texture (sRGB), multiplied by `emissive`.
+    pub emissive_texture: Option<TextureRef>,
+    /// `KHR_materials_transmission` factor (0 without the extension).
+    pub transmission: f32,
+    /// `KHR_materials_ior` (1.5 without the extension).
+    pub ior: f32,
+    /// `doubleSided`.
+    pub double_sided: bool,
+}
+
+impl GltfMaterial {
+    /// The material of a primitive without one (glTF §3.9.6: the default material).
+    pub fn default_material() -> GltfMaterial {
+        GltfMaterial {
+            name: "default".into(),
+            base_color: [1.0; 4],
+            base_color_texture: None,
+            metallic: 1.0,
+            roughness: 1.0,
+            metallic_roughness_texture: None,
+            normal_texture: None,
+            emissive: [0.0; 3],
+            emissive_texture: None,
+            transmission: 0.0,
+            ior: 1.5,
+            double_sided: false,
+        }
+    }
+}
+
+/// The triangles of one primitive of one mesh instance, in world space.
+#[derive(Clone, Debug)]
+pub struct GltfPrimitive {
+    /// `mesh name/primitive index` (for messages and object names).
+    pub name: String,
+    /// Positions, normals (if the primitive has them), `TEXCOORD_0` and `TEXCOORD_1` if present
+    /// (glTF orientation, v down), and triangles, winding as the file means it (swapped where the
+    /// node's transform mirrors).
+    pub mesh: Mesh,
+    /// `TEXCOORD_1`, if present (same length as the positions).
+    pub uvs1: Vec<[f32; 2]>,
+    /// Index into [`GltfFile::materials`], or `None` for the default material.
+    pub material: Option<usize>,
+}
+
+/// A camera placed by its node.
+#[derive(Clone, Debug, PartialEq)]
+pub struct GltfCamera {
+    /// Its name.
+    pub name: String,
+    /// Camera position.
+    pub position: Vec3,
+    /// Unit view direction (the node's −z).
+    pub forward: Vec3,
+    /// Unit up direction (the node's +y).
+    pub up: Vec3,
+    /// The projection.
+    pub projection: GltfProjection,
+}
+
+/// A camera's projection.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub enum GltfProjection {
+    /// Vertical field of view in radians, and the aspect ratio (width / height) if the file gives one.
+    Perspective {
+        /// Vertical field of view (radians).
+        yfov: f32,
+        /// Width / height.
+        aspect: Option<f32>,
+    },
+    /// Half the visible width and height.
+    Orthographic {
+        /// Half width.
+        xmag: f32,
+        /// Half height.
+        ymag: f32,
+    },
+}
+
+/// A `KHR_lights_punctual` light placed by its node.
+#[derive(Clone, Debug, PartialEq)]
+pub struct GltfLight {
+    /// Its name.
+    pub name: String,
+    /// Which kind, with the spot cone angles (radians).
+    pub kind: GltfLightKind,
+    /// Linear RGB colour.
+    pub color: [f32; 3],
+    /// Photometric intensity: lux (directional) or candela (point, spot).
+    pub intensity: f32,
+    /// Range, if given.
+    pub range: Option<f32>,
+    /// Position (ignored for directional lights).
+    pub position: Vec3,
+    /// Unit direction the light shines in (the node's −z; ignored for point lights).
+    pub direction: Vec3,
+}
+
+/// The light kinds of `KHR_lights_punctual`.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub enum GltfLightKind {
+    /// At infinity, shining along `direction`.
+    Directional,
+    /// Shining in all directions from `position`.
+    Point,
+    /// A cone: full intensity inside `inner`, none outside `outer` (half-angles, radians).
+    Spot {
+        /// Inner cone half-angle.
+        inner: f32,
+        /// Outer cone half-angle.
+        outer: f32,
+    },
+}
+
+/// What a glTF file holds, in world space.
+#[derive(Clone, Debug, Default)]
+pub struct GltfFile {
+    /// Every triangle primitive of every mesh instance of the scene.
+    pub primitives: Vec<GltfPrimitive>,
+    /// The materials, by glTF index.
+    pub materials: Vec<GltfMaterial>,
+    /// The images, by glTF index.
+    pub images: Vec<ImageSource>,
+    /// The cameras, in node order.
+    pub cameras: Vec<GltfCamera>,
+    /// The lights, in node order.
+    pub lights: Vec<GltfLight>,
+}
+
+fn error(file: &Path, json_path: &str, message: impl std::fmt::Display) -> SceneError {
+    SceneError::at(json_path, format!("`{}`: {message}", file.display()))
+}
+
+/// Decodes a `data:` URI's base64 payload.
+fn data_uri(uri: &str) -> Option<Vec<u8>> {
+    use base64::Engine;
+    let rest = uri.strip_prefix("data:")?;
+    let (_, payload) = rest.split_once(";base64,")?;
+    base64::engine::general_purpose::STANDARD.decode(payload).ok()
+}
+
+/// Resolves a relative URI (percent-escapes decoded) against the glTF file's folder.
+fn uri_path(base: &Path, uri: &str) -> PathBuf {
+    let mut decoded = Vec::with_capacity(uri.len());
+    let bytes = uri.as_bytes();
+    let mut i = 0;
+    while i < bytes.len() {
+        if bytes[i] == b'%' && i + 2 < bytes.len() {
+            if let Ok(b) = u8::from_str_radix(&uri[i + 1..i + 3], 16) {
+                decoded.push(b);
+                i += 3;
+                continue;
+            }
+        }
+        decoded.push(bytes[i]);
+        i += 1;
+    }
+    base.join(String::from_utf8_lossy(&decoded).as_ref())
+}
+
+/// Reads `file` (`.gltf` or `.glb`); `json_path` names the scene key that refers to it in messages.
+pub fn read(file: &Path, json_path: &str) -> Result<GltfFile> {
+    let bytes = std::fs::read(file).map_err(|e| error(file, json_path, format!("cannot read the file: {e}")))?;
+    let gltf = gltf::Gltf::from_slice(&bytes).map_err(|e| error(file, json_path, format!("not a valid glTF 2.0 file: {e}")))?;
+    let base = file.parent().map_or_else(|| PathBuf::from("."), Path::to_path_buf);
+    // Buffers: the GLB's binary chunk, data URIs or files.
+    let mut buffers = Vec::new();
+    for buffer in gltf.document.buffers() {
+        let data = match buffer.source() {
+            gltf::buffer::Source::Bin => gltf.blob.clone().ok_or_else(|| error(file, json_path, format!("buffers[{}] refers to a binary chunk the file does not have", buffer.index())))?,
+            gltf::buffer::Source::Uri(uri) if uri.starts_with("data:") => data_uri(uri).ok_or_else(|| error(file, json_path, format!("buffers[{}]: a data URI that is not base64", buffer.index())))?,
+            gltf::buffer::Source::Uri(uri) => {
+                let path = uri_path(&base, uri);
+                std::fs::read(&path).map_err(|e| error(file, json_path, format!("buffers[{}]: cannot read `{}`: {e}", buffer.index(), path.display())))?
+            }
+        };
+        if data.len() < buffer.length() {
+            return Err(error(file, json_path, format!("buffers[{}] holds {} bytes, fewer than its byteLength {}", buffer.index(), data.len(), buffer.length())));
+        }
+        buffers.push(data);
+    }
+    // Accessors must lie inside their buffers (the reader would panic otherwise).
+    for accessor in gltf.document.accessors() {
+        let Some(view) = accessor.view() else { continue };
+        let element = accessor.size();
+        let stride = view.stride().unwrap_or(element);
+        let needed = if accessor.count() == 0 { 0 } else { accessor.offset() + stride * (accessor.count() - 1) + element };
+        if view.offset() + view.length() > buffers[view.buffer().index()].len() || needed > view.length() {
+            return Err(error(file, json_path, format!("accessors[{}] reaches past the end of its buffer", accessor.index())));
+        }
+        if accessor.sparse().is_some() {
+            return Err(error(file, json_path, format!("accessors[{}] is sparse, which lumos does not read", accessor.index())));
+        }
+    }
+    let images = gltf
+        .document
+        .images()
+        .map(|image| match image.source() {
+            gltf::image::Source::View { view, mime_type } => {
+                let data = &buffers[view.buffer().index()][view.offset()..view.offset() + view.length()];
+                Ok(ImageSource::Embedded { bytes: data.to_vec(), mime: mime_type.to_string() })
+            }
+            gltf::image::Source::Uri { uri, mime_type } if uri.starts_with("data:") => {
+                let bytes = data_uri(uri).ok_or_else(|| error(file, json_path, format!("images[{}]: a data URI that is not base64", image.index())))?;
+                let mime = mime_type.map(str::to_string).or_else(|| uri.strip_prefix("data:").and_then(|r| r.split_once(';')).map(|(m, _)| m.to_string())).unwrap_or_default();
+                Ok(ImageSource::Embedded { bytes, mime })
+            }
+            gltf::image::Source::Uri { uri, .. } => Ok(ImageSource::File(uri_path(&base, uri))),
+        })
+        .collect::<Result<Vec<_>>>()?;
+    let materials = gltf.document.materials().map(material).collect();
+    let mut out = GltfFile { images, materials, ..Default::default() };
+    let scene = gltf.document.default_scene().or_else(|| gltf.document.scenes().next());
+    if let Some(scene) = scene {
+        for node in scene.nodes() {
+            visit(file, json_path, &node, &IDENTITY, &buffers, &mut out, 0)?;
+        }
+    }
+    Ok(out)
+}
+
+fn texture_ref(info: &gltf::texture::Info) -> Option<TextureRef> {
+    let texture = info.texture();
+    let image = texture.source().index();
+    let sampler = texture.sampler();
+    let wrap = |w: gltf::texture::WrappingMode| if w == gltf::texture::WrappingMode::ClampToEdge { Wrap::Clamp } else { Wrap::Repeat };
+    let transform = info.texture_transform().map(|t| UvTransform { offset: t.offset(), rotation: t.rotation(), scale: t.scale() });
+    let tex_coord = info.texture_transform().and_then(|t| t.tex_coord()).unwrap_or(info.tex_coord());
+    Some(TextureRef { image, tex_coord, transform, wrap: [wrap(sampler.wrap_s()), wrap(sampler.wrap_t())], nearest: sampler.mag_filter() == Some(gltf::texture::MagFilter::Nearest) })
+}
+
+fn material(m: gltf::Material) -> GltfMaterial {
+    let pbr = m.pbr_metallic_roughness();
+    let strength = m.emissive_strength().unwrap_or(1.0);
+    let transmission = m.transmission();
+    GltfMaterial {
+        name: m.name().map_or_else(|| format!("material{}", m.index().unwrap_or(0)), str::to_string),
+        base_color: pbr.base_color_factor(),
+        base_color_texture: pbr.base_color_texture().as_ref().and_then(texture_ref),
+        metallic: pbr.metallic_factor(),
+        roughness: pbr.roughness_factor(),
+        metallic_roughness_texture: pbr.metallic_roughness_texture().as_ref().and_then(texture_ref),
+        normal_texture: m.normal_texture().and_then(|n| {
+            let texture = n.texture();
+            let sampler = texture.sampler();
+            let wrap = |w: gltf::texture::WrappingMode| if w == gltf::texture::WrappingMode::ClampToEdge { Wrap::Clamp } else { Wrap::Repeat };
+            Some((TextureRef { image: texture.source().index(), tex_coord: n.tex_coord(), transform: None, wrap: [wrap(sampler.wrap_s()), wrap(sampler.wrap_t())], nearest: false }, n.scale()))
+        }),
+        emissive: m.emissive_factor().map(|e| e * strength),
+        emissive_texture: m.emissive_texture().as_ref().and_then(texture_ref),
+        transmission: transmission.as_ref().map_or(0.0, |t| t.transmission_factor()),
+        ior: m.ior().unwrap_or(1.5),
+        double_sided: m.double_sided(),
+    }
+}
+
+/// Nodes nest at most this deep (a guard against cycles, which validation also rejects).
+const MAX_NODE_DEPTH: usize = 256;
+
+fn visit(file: &Path, json_path: &str, node: &gltf::Node, parent: &Matrix, buffers: &[Vec<u8>], out: &mut GltfFile, depth: usize) -> Result<()> {
+    if depth > MAX_NODE_DEPTH {
+        return Err(error(file, json_path, format!("nodes nest deeper than {MAX_NODE_DEPTH} levels (a cycle?)")));
+    }
+    let world = multiply(parent, &node.transform().matrix());
+    if world.iter().flatten().any(|x| !x.is_finite()) {
+        return Err(error(file, json_path, format!("nodes[{}] has a non-finite transform", node.index())));
+    }
+    let name = |prefix: &str| node.name().map_or_else(|| format!("{prefix}{}", node.index()), str::to_string);
+    let origin = transform_point(&world, [0.0; 3]);
+    let axis = |v: [f32; 3]| transform_vector(&world, v).normalize();
+    if let Some(mesh) = node.mesh() {
+        for primitive in mesh.primitives() {
+            if let Some(p) = read_primitive(file, json_path, &mesh, &primitive, &world, buffers)? {
+                out.primitives.push(p);
+            }
+        }
+    }
+    if let Some(camera) = node.camera() {
+        let projection = match camera.projection() {
+            gltf::camera::Projection::Perspective(p) => GltfProjection::Perspective { yfov: p.yfov(), aspect: p.aspect_ratio() },
+            gltf::camera::Projection::Orthographic(o) => GltfProjection::Orthographic { xmag: o.xmag(), ymag: o.ymag() },
+        };
+        out.cameras.push(GltfCamera { name: camera.name().map_or_else(|| name("camera"), str::to_string), position: origin, forward: axis([0.0, 0.0, -1.0]), up: axis([0.0, 1.0, 0.0]), projection });
+    }
+    if let Some(light) = node.light() {
+        let kind = match light.kind() {
+            gltf::khr_lights_punctual::Kind::Directional => GltfLightKind::Directional,
+            gltf::khr_lights_punctual::Kind::Point => GltfLightKind::Point,
+            gltf::khr_lights_punctual::Kind::Spot { inner_cone_angle, outer_cone_angle } => GltfLightKind::Spot { inner: inner_cone_angle, outer: outer_cone_angle },
+        };
+        out.lights.push(GltfLight { name: light.name().map_or_else(|| name("light"), str::to_string), kind, color: light.color(), intensity: light.intensity(), range: light.range(), position: origin, direction: axis([0.0, 0.0, -1.0]) });
+    }
+    for child in node.children() {
+        visit(file, json_path, &child, &world, buffers, out, depth + 1)?;
+    }
+    Ok(())
+}
+
+fn read_primitive(file: &Path, json_path: &str, mesh: &gltf::Mesh, primitive: &gltf::Primitive, world: &Matrix, buffers: &[Vec<u8>]) -> Result<Option<GltfPrimitive>> {
+    use gltf::mesh::Mode;
+    let name = format!("{}/{}", mesh.name().map_or_else(|| format!("mesh{}", mesh.index()), str::to_string), primitive.index());
+    let here = format!("meshes[{}].primitives[{}]", mesh.index(), primitive.index());
+    let mode = primitive.mode();
+    if !matches!(mode, Mode::Triangles | Mode::TriangleStrip | Mode::TriangleFan) {
+        // Points and lines have no area: nothing to render.
+        return Ok(None);
+    }
+    let reader = primitive.reader(|b| buffers.get(b.index()).map(Vec::as_slice));
+    let positions: Vec<[f32; 3]> = reader.read_positions().ok_or_else(|| error(file, json_path, format!("{here} has no POSITION attribute")))?.collect();
+    let n = positions.len();
+    let normals: Vec<[f32; 3]> = reader.read_normals().map(|r| r.collect()).unwrap_or_default();
+    let uvs: Vec<[f32; 2]> = reader.read_tex_coords(0).map(|r| r.into_f32().collect()).unwrap_or_default();
+    let uvs1: Vec<[f32; 2]> = reader.read_tex_coords(1).map(|r| r.into_f32().collect()).unwrap_or_default();
+    let corners: Vec<u32> = match reader.read_indices() {
+        Some(i) => i.into_u32().collect(),
+        None => (0..n as u32).collect(),
+    };
+    if let Some(&bad) = corners.iter().find(|&&i| i as usize >= n) {
+        return Err(error(file, json_path, format!("{here}: index {bad} is out of range ({n} vertices)")));
+    }
+    let mut triangles: Vec<[u32; 3]> = match mode {
+        Mode::Triangles => corners.chunks_exact(3).map(|c| [c[0], c[1], c[2]]).collect(),
+        // Strips alternate winding (glTF §3.7.2.1); fans share the first vertex.
+        Mode::TriangleStrip => (2..corners.len()).map(|i| if i % 2 == 0 { [corners[i - 2], corners[i - 1], corners[i]] } else { [corners[i - 1], corners[i - 2], corners[i]] }).collect(),
+        _ => (2..corners.len()).map(|i| [corners[0], corners[i - 1], corners[i]]).collect(),
+    };
+    // Degenerate triangles (repeated indices, as strips use for restarts) cover nothing.
+    triangles.retain(|t| t[0] != t[1] && t[1] != t[2] && t[0] != t[2]);
+    if triangles.is_empty() {
+        return Ok(None);
+    }
+    let mirrored = determinant3(world) < 0.0;
+    if mirrored {
+        // A mirroring transform flips the winding (glTF §3.7.4): keep front faces in front.
+        for t in &mut triangles {
+            t.swap(1, 2);
+        }
+    }
+    let positions: Vec<Vec3> = positions.iter().map(|&p| transform_point(world, p)).collect();
+    if positions.iter().any(|p| !p.is_finite()) {
+        return Err(error(file, json_path, format!("{here} has a non-finite vertex position")));
+    }
+    let normals = match (normals.len() == n, normal_matrix(world)) {
+        (true, Some(nm)) => normals.iter().map(|v| vec3(nm[0][0] * v[0] + nm[0][1] * v[1] + nm[0][2] * v[2], nm[1][0] * v[0] + nm[1][1] * v[1] + nm[1][2] * v[2], nm[2][0] * v[0] + nm[2][1] * v[1] + nm[2][2] * v[2]).normalize()).collect(),
+        _ => Vec::new(),
+    };
+    let normals = if normals.iter().all(|v: &Vec3| v.is_finite()) { normals } else { Vec::new() };
+    let uvs = if uvs.len() == n && uvs.iter().flatten().all(|x| x.is_finite()) { uvs } else { Vec::new() };
+    let uvs1 = if uvs1.len() == n && uvs1.iter().flatten().all(|x| x.is_finite()) { uvs1 } else { Vec::new() };
+    Ok(Some(GltfPrimitive { name, mesh: Mesh { positions, normals, uvs, indices: triangles }, uvs1, material: primitive.material().index() }))
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn matrices_compose_parent_first() {
+        // Parent translates by (1, 0, 0); child scales by 2: a child point (1, 0, 0) lands at (3, 0, 0).
+        let mut t = IDENTITY;
+        t[3][0] = 1.0;
+        let mut s = IDENTITY;
+        for i in 0..3 {
+            s[i][i] = 2.0;
+        }
+        let m = multiply(&t, &s);
+        assert_eq!(transform_point(&m, [1.0, 0.0, 0.0]), vec3(3.0, 0.0, 0.0));
+        assert_eq!(transform_vector(&m, [1.0, 0.0, 0.0]), vec3(2.0, 0.0, 0.0));
+    }
+
+    #[test]
+    fn normals_use_the_inverse_transpose() {
+        // Scaling x by 2 tilts a 45° normal toward +y: n' ∝ (1/2, 1, 0).
+        let mut s = IDENTITY;
+        s[0][0] = 2.0;
+        let nm = normal_matrix(&s).unwrap();
+        let n = [1.0f32, 1.0, 0.0];
+        let out = [0, 1, 2].map(|r| nm[r][0] * n[0] + nm[r][1] * n[1] + nm[r][2] * n[2]);
+        assert!((out[0] - 0.5).abs() < 1e-6 && (out[1] - 1.0).abs() < 1e-6 && out[2].abs() < 1e-6, "{out:?}");
+    }
+
+    #[test]
+    fn texture_transform_follows_the_extension() {
+        // KHR_texture_transform: rotation by π/2 maps (1, 0) to (0, −1) before the offset.
+        let t = UvTransform { offset: [0.5, 0.25], rotation: std::f32::consts::FRAC_PI_2, scale: [2.0, 1.0] };
+        let [u, v] = t.apply([1.0, 0.0]);
+        assert!((u - 0.5).abs() < 1e-6 && (v - (0.25 - 2.0)).abs() < 1e-6, "{u} {v}");
+    }
+
+    #[test]
+    fn data_uris_decode() {
+        assert_eq!(data_uri("data:application/octet-stream;base64,AAECAw==").unwrap(), vec![0, 1, 2, 3]);
+        assert!(data_uri("data:application/octet-stream,plain").is_none());
+        assert_eq!(uri_path(Path::new("/a"), "my%20file.bin"), PathBuf::from("/a/my file.bin"));
+    }
+}
