@@ -305,9 +305,32 @@ fn uri_path(base: &Path, uri: &str) -> PathBuf {
     base.join(String::from_utf8_lossy(&decoded).as_ref())
 }
 
+/// Checks what the `gltf` crate's validation would index without checking (gltf-json 1.4.1
+/// reads each primitive's POSITION accessor before it validates the index, and panics on a bad
+/// one): every POSITION names an existing accessor.
+fn check_positions(bytes: &[u8]) -> std::result::Result<(), String> {
+    let json = if bytes.starts_with(b"glTF") { gltf::Glb::from_slice(bytes).map_err(|e| e.to_string())?.json.into_owned() } else { bytes.to_vec() };
+    let Ok(root) = serde_json::from_slice::<serde_json::Value>(&json) else {
+        // Syntax errors are reported, with their line and column, by the full parse.
+        return Ok(());
+    };
+    let accessors = root.get("accessors").and_then(|a| a.as_array()).map_or(0, Vec::len);
+    for (m, mesh) in root.get("meshes").and_then(|m| m.as_array()).into_iter().flatten().enumerate() {
+        for (p, primitive) in mesh.get("primitives").and_then(|p| p.as_array()).into_iter().flatten().enumerate() {
+            if let Some(position) = primitive.get("attributes").and_then(|a| a.get("POSITION")) {
+                if !position.as_u64().is_some_and(|i| (i as usize) < accessors) {
+                    return Err(format!("meshes[{m}].primitives[{p}].attributes.POSITION: {position} is not an accessor index (the file has {accessors})"));
+                }
+            }
+        }
+    }
+    Ok(())
+}
+
 /// Reads `file` (`.gltf` or `.glb`); `json_path` names the scene key that refers to it in messages.
 pub fn read(file: &Path, json_path: &str) -> Result<GltfFile> {
     let bytes = std::fs::read(file).map_err(|e| error(file, json_path, format!("cannot read the file: {e}")))?;
+    check_positions(&bytes).map_err(|e| error(file, json_path, format!("not a valid glTF 2.0 file: {e}")))?;
     let gltf = gltf::Gltf::from_slice(&bytes).map_err(|e| error(file, json_path, format!("not a valid glTF 2.0 file: {e}")))?;
     let base = file.parent().map_or_else(|| PathBuf::from("."), Path::to_path_buf);
     // Buffers: the GLB's binary chunk, data URIs or files.
