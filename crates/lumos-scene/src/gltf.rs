@@ -51,7 +51,7 @@ fn determinant3(m: &Matrix) -> f32 {
 /// The inverse transpose of the upper 3×3 block (for normals), as rows; `None` if singular.
 fn normal_matrix(m: &Matrix) -> Option<[[f32; 3]; 3]> {
     let det = determinant3(m);
-    if !(det.abs() > 1e-30) || !det.is_finite() {
+    if det.abs() <= 1e-30 || !det.is_finite() {
         return None;
     }
     // Row r of the inverse transpose is the cofactor row r / det (a[i][j] = row i, column j).
@@ -318,7 +318,7 @@ fn check_positions(bytes: &[u8]) -> std::result::Result<(), String> {
     for (m, mesh) in root.get("meshes").and_then(|m| m.as_array()).into_iter().flatten().enumerate() {
         for (p, primitive) in mesh.get("primitives").and_then(|p| p.as_array()).into_iter().flatten().enumerate() {
             if let Some(position) = primitive.get("attributes").and_then(|a| a.get("POSITION")) {
-                if !position.as_u64().is_some_and(|i| (i as usize) < accessors) {
+                if position.as_u64().is_none_or(|i| i as usize >= accessors) {
                     return Err(format!("meshes[{m}].primitives[{p}].attributes.POSITION: {position} is not an accessor index (the file has {accessors})"));
                 }
             }
@@ -410,11 +410,11 @@ fn material(m: gltf::Material) -> GltfMaterial {
         metallic: pbr.metallic_factor(),
         roughness: pbr.roughness_factor(),
         metallic_roughness_texture: pbr.metallic_roughness_texture().as_ref().and_then(texture_ref),
-        normal_texture: m.normal_texture().and_then(|n| {
+        normal_texture: m.normal_texture().map(|n| {
             let texture = n.texture();
             let sampler = texture.sampler();
             let wrap = |w: gltf::texture::WrappingMode| if w == gltf::texture::WrappingMode::ClampToEdge { Wrap::Clamp } else { Wrap::Repeat };
-            Some((TextureRef { image: texture.source().index(), tex_coord: n.tex_coord(), transform: None, wrap: [wrap(sampler.wrap_s()), wrap(sampler.wrap_t())], nearest: false }, n.scale()))
+            (TextureRef { image: texture.source().index(), tex_coord: n.tex_coord(), transform: None, wrap: [wrap(sampler.wrap_s()), wrap(sampler.wrap_t())], nearest: false }, n.scale())
         }),
         emissive: m.emissive_factor().map(|e| e * strength),
         emissive_texture: m.emissive_texture().as_ref().and_then(texture_ref),
@@ -530,8 +530,8 @@ mod tests {
         let mut t = IDENTITY;
         t[3][0] = 1.0;
         let mut s = IDENTITY;
-        for i in 0..3 {
-            s[i][i] = 2.0;
+        for (i, column) in s.iter_mut().take(3).enumerate() {
+            column[i] = 2.0;
         }
         let m = multiply(&t, &s);
         assert_eq!(transform_point(&m, [1.0, 0.0, 0.0]), vec3(3.0, 0.0, 0.0));

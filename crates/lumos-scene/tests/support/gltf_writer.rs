@@ -33,7 +33,7 @@ impl GltfWriter {
     }
 
     fn view(&mut self, bytes: &[u8]) -> usize {
-        while self.bin.len() % 4 != 0 {
+        while !self.bin.len().is_multiple_of(4) {
             self.bin.push(0);
         }
         let offset = self.bin.len();
@@ -126,11 +126,11 @@ impl GltfWriter {
         let mut root = self.root.clone();
         root["buffers"] = json!([{"byteLength": self.bin.len()}]);
         let mut json_chunk = serde_json::to_vec(&root).unwrap();
-        while json_chunk.len() % 4 != 0 {
+        while !json_chunk.len().is_multiple_of(4) {
             json_chunk.push(b' ');
         }
         let mut bin = self.bin.clone();
-        while bin.len() % 4 != 0 {
+        while !bin.len().is_multiple_of(4) {
             bin.push(0);
         }
         let total = 12 + 8 + json_chunk.len() + 8 + bin.len();
