@@ -564,3 +564,85 @@ mod tests {
         assert_eq!(uri_path(Path::new("/a"), "my%20file.bin"), PathBuf::from("/a/my file.bin"));
     }
 }
+
+/// Film width when the file gives no resolution (glTF has none) and the user no `--width`.
+pub const DEFAULT_WIDTH: u32 = 640;
+/// Vertical field of view of the camera made for a file without one (degrees).
+pub const DEFAULT_FOV: f32 = 40.0;
+
+/// The lumos scene of a glTF file, as a JSON value in the SCENE.md format: the film (640
+/// pixels wide, the height from the camera's aspect ratio, 4:3 without one), the file's first
+/// camera (or one looking down −z at the whole scene, framing its bounding sphere in a 40° field
+/// of view, as glTF viewers do), its punctual lights in lumos units, and one `mesh` object
+/// naming the file itself (`file_name`, relative to the scene), so that its geometry and
+/// materials load as a mesh file's do. Without lights or emissive materials, a directional key
+/// light from the camera's upper left (intensity 1) lights the scene; `notes` tells the user
+/// what was converted approximately.
+///
+/// Units (docs/gltf.md): a glTF directional light of E lux and colour c becomes lumos
+/// `intensity` c·E/π, a point or spot light of I candela c·I/π — the glTF viewer convention
+/// shows a white Lambertian surface under E lux with radiance E/π, and a lumos light of
+/// intensity I shows radiance I (SCENE.md, "Units"). Spot cones: `cutoff` = outer cone angle,
+/// `falloff_start` = inner cone angle.
+pub fn scene_json(file: &GltfFile, file_name: &str, notes: &mut Vec<String>) -> serde_json::Value {
+    use serde_json::json;
+    let deg = |r: f32| r.to_degrees();
+    let bounds = file.primitives.iter().flat_map(|p| p.mesh.positions.iter()).fold(lumos_core::accel::Aabb::EMPTY, |b, &p| b.grow(p));
+    // The view (position, look-at point, up), the film and the projection's keys.
+    let (position, look_at, up, aspect, projection) = match file.cameras.first() {
+        Some(c) => match c.projection {
+            GltfProjection::Perspective { yfov, aspect } => (c.position, c.position + c.forward, c.up, aspect.filter(|a| a.is_finite() && *a > 0.0), json!({"type": "perspective", "fov": deg(yfov)})),
+            GltfProjection::Orthographic { xmag, ymag } => (c.position, c.position + c.forward, c.up, (ymag > 0.0 && xmag > 0.0).then(|| xmag / ymag), json!({"type": "orthographic", "height": 2.0 * ymag.abs()})),
+        },
+        None => {
+            let (center, radius) = if bounds.min.x <= bounds.max.x { ((bounds.min + bounds.max) * 0.5, ((bounds.max - bounds.min).length() * 0.5).max(1e-3)) } else { (Vec3::ZERO, 1.0) };
+            let distance = radius / (DEFAULT_FOV.to_radians() * 0.5).sin();
+            notes.push(format!("the file has no camera: one looks down -z at the whole scene from {distance:.3} away"));
+            (center + vec3(0.0, 0.0, distance), center, vec3(0.0, 1.0, 0.0), None, json!({"type": "perspective", "fov": DEFAULT_FOV}))
+        }
+    };
+    let mut camera = projection;
+    camera["position"] = json!(position.to_array());
+    camera["look_at"] = json!(look_at.to_array());
+    camera["up"] = json!(up.to_array());
+    let film = film_of(aspect.unwrap_or(4.0 / 3.0));
+    let mut lights = Vec::new();
+    for l in &file.lights {
+        let intensity = l.color.map(|c| c * l.intensity / std::f32::consts::PI);
+        lights.push(match l.kind {
+            GltfLightKind::Directional => json!({"type": "directional", "direction": l.direction.to_array(), "intensity": intensity}),
+            GltfLightKind::Point => json!({"type": "point", "position": l.position.to_array(), "intensity": intensity}),
+            GltfLightKind::Spot { inner, outer } => {
+                let cutoff = deg(outer).clamp(0.0, 90.0);
+                json!({"type": "spot", "position": l.position.to_array(), "direction": l.direction.to_array(), "intensity": intensity, "cutoff": cutoff, "falloff_start": deg(inner).clamp(0.0, cutoff)})
+            }
+        });
+        if l.range.is_some() {
+            notes.push(format!("light `{}`: its range is ignored (lumos lights fall off as 1/d² without a cut-off)", l.name));
+        }
+    }
+    let emissive = file.materials.iter().any(|m| m.emissive.iter().any(|&e| e > 0.0));
+    if lights.is_empty() && !emissive {
+        // A key light over the viewer's left shoulder.
+        let forward = (look_at - position).normalize();
+        let right = forward.cross(up).normalize();
+        let direction = (forward - up.normalize() * 0.6 + right * 0.4).normalize();
+        let direction = if direction.is_finite() { direction } else { vec3(0.0, -1.0, 0.0) };
+        lights.push(json!({"type": "directional", "direction": direction.to_array(), "intensity": 1.0}));
+        notes.push("the file has no lights: a directional key light of intensity 1 from the upper left lights it".into());
+    }
+    json!({
+        "film": film,
+        "camera": camera,
+        "render": {"integrator": "path", "spp": 64, "max_depth": 8},
+        "background": [0.0, 0.0, 0.0],
+        "lights": lights,
+        "objects": [{"name": file_name, "shape": "mesh", "file": file_name}],
+    })
+}
+
+/// A film `DEFAULT_WIDTH` wide with the given aspect ratio (width / height).
+fn film_of(aspect: f32) -> serde_json::Value {
+    let height = ((DEFAULT_WIDTH as f32 / aspect).round() as u32).clamp(1, 16 * DEFAULT_WIDTH);
+    serde_json::json!({"width": DEFAULT_WIDTH, "height": height})
+}

@@ -180,3 +180,55 @@ fn broken_files_give_located_errors() {
     }
     std::fs::remove_dir_all(dir).ok();
 }
+
+/// The scene made of a glTF file: the camera, the film's aspect and the lights in lumos units
+/// (c·E/π for a directional light of E lux, c·I/π for a point or spot light of I candela;
+/// docs/gltf.md), a valid lumos scene description.
+#[test]
+fn scene_conversion_keeps_the_camera_and_converts_light_units() {
+    let dir = temp_dir("convert");
+    let f = read(&hierarchy().write_glb(&dir, "c"), "mesh").unwrap();
+    let mut notes = Vec::new();
+    let scene = lumos_scene::gltf::scene_json(&f, "c.glb", &mut notes);
+    let pi = std::f64::consts::PI;
+    let near = |v: &serde_json::Value, x: f64| (v.as_f64().unwrap() - x).abs() < 1e-5;
+    assert_eq!(scene["film"]["width"], 640);
+    assert_eq!(scene["film"]["height"], 427, "640 / 1.5 rounded");
+    assert!(near(&scene["camera"]["fov"], 0.8f64.to_degrees()));
+    assert_eq!(scene["camera"]["position"], json!([0.0, 1.0, 5.0]));
+    assert_eq!(scene["camera"]["look_at"], json!([0.0, 1.0, 4.0]));
+    let lights = scene["lights"].as_array().unwrap();
+    for (channel, c) in [1.0, 0.9, 0.8].into_iter().enumerate() {
+        assert!(near(&lights[0]["intensity"][channel], 3.0 * c as f32 as f64 / pi), "{}", lights[0]);
+    }
+    assert!(near(&lights[0]["direction"][1], -1.0));
+    assert!(near(&lights[1]["intensity"][0], 50.0 / pi) && lights[1]["type"] == "point");
+    assert!(near(&lights[2]["cutoff"], 0.5f32.to_degrees() as f64) && near(&lights[2]["falloff_start"], 0.2f32.to_degrees() as f64));
+    assert!(near(&lights[2]["intensity"][2], 20.0 / pi));
+    assert!(notes.iter().any(|n| n.contains("range")), "the point light's range is reported as ignored: {notes:?}");
+    assert_eq!(scene["objects"][0]["file"], "c.glb");
+    assert!(scene["objects"][0].get("material").is_none(), "the file's own materials");
+    lumos_scene::from_value(scene).expect("a valid lumos scene description");
+    std::fs::remove_dir_all(dir).ok();
+}
+
+/// Without a camera, one looks down −z at the bounding sphere's centre from r / sin(20°); without
+/// lights, a key light is added.
+#[test]
+fn a_file_without_camera_or_lights_gets_a_framing_camera_and_a_key_light() {
+    let dir = temp_dir("default-camera");
+    let mut w = GltfWriter::new();
+    let mesh = w.mesh(&[-1.0, -1.0, 0.0, 1.0, -1.0, 0.0, 1.0, 1.0, 0.0], None, None, &[0, 1, 2], None);
+    w.node(json!({"mesh": mesh, "translation": [0.0, 0.0, -2.0]}), true);
+    let f = read(&w.write_gltf(&dir, "d"), "mesh").unwrap();
+    let mut notes = Vec::new();
+    let scene = lumos_scene::gltf::scene_json(&f, "d.gltf", &mut notes);
+    let distance = 2f64.sqrt() / 20f64.to_radians().sin();
+    let z = scene["camera"]["position"][2].as_f64().unwrap();
+    assert!((z - (-2.0 + distance)).abs() < 1e-4, "{z}");
+    assert_eq!(scene["camera"]["look_at"], json!([0.0, 0.0, -2.0]));
+    assert_eq!(scene["lights"].as_array().unwrap().len(), 1);
+    assert_eq!(scene["lights"][0]["type"], "directional");
+    assert_eq!(notes.len(), 2, "{notes:?}");
+    std::fs::remove_dir_all(dir).ok();
+}
