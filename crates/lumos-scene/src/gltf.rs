@@ -520,51 +520,6 @@ fn read_primitive(file: &Path, json_path: &str, mesh: &gltf::Mesh, primitive: &g
     Ok(Some(GltfPrimitive { name, mesh: Mesh { positions, normals, uvs, indices: triangles }, uvs1, material: primitive.material().index() }))
 }
 
-#[cfg(test)]
-mod tests {
-    use super::*;
-
-    #[test]
-    fn matrices_compose_parent_first() {
-        // Parent translates by (1, 0, 0); child scales by 2: a child point (1, 0, 0) lands at (3, 0, 0).
-        let mut t = IDENTITY;
-        t[3][0] = 1.0;
-        let mut s = IDENTITY;
-        for (i, column) in s.iter_mut().take(3).enumerate() {
-            column[i] = 2.0;
-        }
-        let m = multiply(&t, &s);
-        assert_eq!(transform_point(&m, [1.0, 0.0, 0.0]), vec3(3.0, 0.0, 0.0));
-        assert_eq!(transform_vector(&m, [1.0, 0.0, 0.0]), vec3(2.0, 0.0, 0.0));
-    }
-
-    #[test]
-    fn normals_use_the_inverse_transpose() {
-        // Scaling x by 2 tilts a 45° normal toward +y: n' ∝ (1/2, 1, 0).
-        let mut s = IDENTITY;
-        s[0][0] = 2.0;
-        let nm = normal_matrix(&s).unwrap();
-        let n = [1.0f32, 1.0, 0.0];
-        let out = [0, 1, 2].map(|r| nm[r][0] * n[0] + nm[r][1] * n[1] + nm[r][2] * n[2]);
-        assert!((out[0] - 0.5).abs() < 1e-6 && (out[1] - 1.0).abs() < 1e-6 && out[2].abs() < 1e-6, "{out:?}");
-    }
-
-    #[test]
-    fn texture_transform_follows_the_extension() {
-        // KHR_texture_transform: rotation by π/2 maps (1, 0) to (0, −1) before the offset.
-        let t = UvTransform { offset: [0.5, 0.25], rotation: std::f32::consts::FRAC_PI_2, scale: [2.0, 1.0] };
-        let [u, v] = t.apply([1.0, 0.0]);
-        assert!((u - 0.5).abs() < 1e-6 && (v - (0.25 - 2.0)).abs() < 1e-6, "{u} {v}");
-    }
-
-    #[test]
-    fn data_uris_decode() {
-        assert_eq!(data_uri("data:application/octet-stream;base64,AAECAw==").unwrap(), vec![0, 1, 2, 3]);
-        assert!(data_uri("data:application/octet-stream,plain").is_none());
-        assert_eq!(uri_path(Path::new("/a"), "my%20file.bin"), PathBuf::from("/a/my file.bin"));
-    }
-}
-
 /// Film width when the file gives no resolution (glTF has none) and the user no `--width`.
 pub const DEFAULT_WIDTH: u32 = 640;
 /// Vertical field of view of the camera made for a file without one (degrees).
@@ -645,4 +600,49 @@ pub fn scene_json(file: &GltfFile, file_name: &str, notes: &mut Vec<String>) -> 
 fn film_of(aspect: f32) -> serde_json::Value {
     let height = ((DEFAULT_WIDTH as f32 / aspect).round() as u32).clamp(1, 16 * DEFAULT_WIDTH);
     serde_json::json!({"width": DEFAULT_WIDTH, "height": height})
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn matrices_compose_parent_first() {
+        // Parent translates by (1, 0, 0); child scales by 2: a child point (1, 0, 0) lands at (3, 0, 0).
+        let mut t = IDENTITY;
+        t[3][0] = 1.0;
+        let mut s = IDENTITY;
+        for (i, column) in s.iter_mut().take(3).enumerate() {
+            column[i] = 2.0;
+        }
+        let m = multiply(&t, &s);
+        assert_eq!(transform_point(&m, [1.0, 0.0, 0.0]), vec3(3.0, 0.0, 0.0));
+        assert_eq!(transform_vector(&m, [1.0, 0.0, 0.0]), vec3(2.0, 0.0, 0.0));
+    }
+
+    #[test]
+    fn normals_use_the_inverse_transpose() {
+        // Scaling x by 2 tilts a 45° normal toward +y: n' ∝ (1/2, 1, 0).
+        let mut s = IDENTITY;
+        s[0][0] = 2.0;
+        let nm = normal_matrix(&s).unwrap();
+        let n = [1.0f32, 1.0, 0.0];
+        let out = [0, 1, 2].map(|r| nm[r][0] * n[0] + nm[r][1] * n[1] + nm[r][2] * n[2]);
+        assert!((out[0] - 0.5).abs() < 1e-6 && (out[1] - 1.0).abs() < 1e-6 && out[2].abs() < 1e-6, "{out:?}");
+    }
+
+    #[test]
+    fn texture_transform_follows_the_extension() {
+        // KHR_texture_transform: rotation by π/2 maps (1, 0) to (0, −1) before the offset.
+        let t = UvTransform { offset: [0.5, 0.25], rotation: std::f32::consts::FRAC_PI_2, scale: [2.0, 1.0] };
+        let [u, v] = t.apply([1.0, 0.0]);
+        assert!((u - 0.5).abs() < 1e-6 && (v - (0.25 - 2.0)).abs() < 1e-6, "{u} {v}");
+    }
+
+    #[test]
+    fn data_uris_decode() {
+        assert_eq!(data_uri("data:application/octet-stream;base64,AAECAw==").unwrap(), vec![0, 1, 2, 3]);
+        assert!(data_uri("data:application/octet-stream,plain").is_none());
+        assert_eq!(uri_path(Path::new("/a"), "my%20file.bin"), PathBuf::from("/a/my file.bin"));
+    }
 }
