@@ -255,6 +255,36 @@ def render_lumos(a, out):
             "img": read_pfm(out), "cmd": " ".join(cmd)}
 
 
+def equal_rmse(a, target_rmse, ref, lumos_rmse, out):
+    """lumos at the fewest samples per pixel (predicted from RMSE² ∝ 1/spp, then raised by 15%
+    steps) whose RMSE against `ref` is at most `target_rmse` (Mitsuba's at a.spp): the run and its
+    spp. Returns None when even a.spp does not reach it."""
+    import math
+    spp = max(1, math.ceil(a.spp * (lumos_rmse / target_rmse) ** 2))
+    full = a.spp
+    try:
+        while spp <= full:
+            a.spp = spp
+            r = render_lumos(a, out)
+            r["rmse"], r["spp"] = rmse(r["img"], ref), spp
+            if r["rmse"] <= target_rmse:
+                return r
+            spp = math.ceil(spp * 1.15)
+    finally:
+        a.spp = full
+    return None
+
+
+def print_equal_rmse(ms, eq, spp):
+    """The equal-quality line: lumos's render time at Mitsuba's RMSE against Mitsuba's."""
+    if eq is None:
+        print(f"Equal RMSE: lumos needs all {spp} spp to reach Mitsuba's RMSE {ms['rmse']:.5f}; no faster equal-quality run.")
+        return
+    print(f"Equal RMSE: lumos reaches Mitsuba's RMSE ({ms['rmse']:.5f} at {spp} spp) with {eq['spp']} spp "
+          f"(RMSE {eq['rmse']:.5f}) in {eq['render']:.3f} s against Mitsuba's {ms['render']:.3f} s: "
+          f"**{ms['render'] / eq['render']:.2f}x** faster at equal or lower RMSE.")
+
+
 def main():
     a = parse_args()
     if not os.access(LUMOS, os.X_OK):
@@ -277,12 +307,13 @@ def main():
     print("rendering with lumos ...", file=sys.stderr)
     with tempfile.TemporaryDirectory(prefix="lumos-mitsuba-") as tmp:
         lu = render_lumos(a, os.path.join(tmp, "lumos.pfm"))
-
-    ref_mean = float(ref.mean())
-    for r in (ms, lu):
-        r["sps"] = samples / r["render"]
-        r["rmse"] = rmse(r["img"], ref)
-        r["mean"] = float(r["img"].mean())
+        ref_mean = float(ref.mean())
+        for r in (ms, lu):
+            r["sps"] = samples / r["render"]
+            r["rmse"] = rmse(r["img"], ref)
+            r["mean"] = float(r["img"].mean())
+        print("rendering with lumos at Mitsuba's RMSE ...", file=sys.stderr)
+        eq = equal_rmse(a, ms["rmse"], ref, lu["rmse"], os.path.join(tmp, "lumos-eq.pfm"))
 
     f3 = lambda x: f"{x:.3f}"
     print(f"\n### Cornell box, {w}x{h}, {a.spp} spp, {a.threads} threads, path (Mitsuba max_depth {a.mitsuba_depth})\n")
@@ -298,6 +329,7 @@ def main():
     print(f"| reference | Mitsuba 3.9.1, 16384 spp | | | | | | 0 | {ref_mean:.5f} |")
     print(f"\nlumos/Mitsuba speed (samples/s): **{lu['sps'] / ms['sps']:.2f}x**"
           f" (wall time ratio Mitsuba/lumos: {ms['wall'] / lu['wall']:.2f}x)")
+    print_equal_rmse(ms, eq, a.spp)
     if "warmup" in ms:
         n, hit = ms["warmup_kernels"]
         print(f"\nMitsuba JIT warm-up: {n} kernels, codegen+compile {ms['jit_compile']:.3f} s"

@@ -95,11 +95,13 @@ def main():
     with tempfile.TemporaryDirectory(prefix="lumos-mesh-") as tmp:
         mc.SCENE = js
         lu = mc.render_lumos(a, os.path.join(tmp, "lumos.pfm"))
-    samples = SIZE * SIZE * a.spp
-    for r in (ms, lu):
-        r["sps"] = samples / r["render"]
-        r["rmse"] = mc.rmse(r["img"], ref)
-        r["mean"] = float(r["img"].mean())
+        samples = SIZE * SIZE * a.spp
+        for r in (ms, lu):
+            r["sps"] = samples / r["render"]
+            r["rmse"] = mc.rmse(r["img"], ref)
+            r["mean"] = float(r["img"].mean())
+        print("rendering with lumos at Mitsuba's RMSE ...", file=sys.stderr)
+        eq = mc.equal_rmse(a, ms["rmse"], ref, lu["rmse"], os.path.join(tmp, "lumos-eq.pfm"))
     f3 = lambda x: f"{x:.3f}"
     tris = sum(1 for line in open(os.path.join(a.data, "mesh.obj")) if line.startswith("f "))
     print(f"\n### {tris:,}-triangle mesh on a floor under an area light, {SIZE}x{SIZE}, {a.spp} spp, {a.threads} threads, path (Mitsuba max_depth 8)\n")
@@ -113,6 +115,7 @@ def main():
     print(f"\nlumos/Mitsuba speed (samples/s): **{lu['sps'] / ms['sps']:.2f}x**; wall time (load + render) Mitsuba/lumos:"
           f" {ms['wall'] / lu['wall']:.2f}x. lumos's wall time includes parsing the OBJ and building the BVH"
           f" (its render time is the render alone).")
+    mc.print_equal_rmse(ms, eq, a.spp)
     print(f"lumos image mean within {100 * abs(lu['mean'] / float(ref.mean()) - 1):.2f}% of the reference mean,"
           f" Mitsuba within {100 * abs(ms['mean'] / float(ref.mean()) - 1):.2f}%.")
 
