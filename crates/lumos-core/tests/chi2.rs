@@ -168,12 +168,12 @@ fn bsdf_sampling_matches_pdf() {
             let Some(bs) = m.sample([0.0; 2], wo, true, ul, u) else { continue };
             assert!(!bs.delta, "{name}");
             counts[bin_of(bs.wi)] += 1.0;
-            let pdf = m.pdf([0.0; 2], wo, bs.wi);
+            let pdf = m.pdf([0.0; 2], wo, bs.wi, true);
             assert!((pdf - bs.pdf).abs() <= 1e-3 * pdf, "{name}: pdf(sample) {pdf} vs {}", bs.pdf);
-            let expected_weight = m.eval([0.0; 2], wo, bs.wi) / pdf;
+            let expected_weight = m.eval([0.0; 2], wo, bs.wi, true) / pdf;
             assert!((expected_weight - bs.weight).map(f32::abs).max_channel() <= 1e-3 * expected_weight.max_channel().max(1e-6), "{name}: weight");
         }
-        let (p, chi2, dof) = chi2_p_value(&counts, |w| m.pdf([0.0; 2], wo, w) as f64);
+        let (p, chi2, dof) = chi2_p_value(&counts, |w| m.pdf([0.0; 2], wo, w, true) as f64);
         assert!(p > alpha, "{name}: χ² = {chi2:.1} with {dof} dof, p = {p:.2e} < {alpha:.2e}");
     }
 }

@@ -5,10 +5,13 @@
 //! returns f·|cos θ_i|.
 
 mod fresnel;
+pub mod microfacet;
+mod pbr;
 mod phong;
 mod scatter;
 
 pub use fresnel::{fresnel_dielectric, refract};
+pub use pbr::Pbr;
 pub use phong::{Phong, PhongTerms};
 pub use scatter::BsdfSample;
 
@@ -33,6 +36,8 @@ pub enum Bsdf {
         /// Transmittance tint.
         tint: Texture,
     },
+    /// The glTF 2.0 metallic-roughness model with rough transmission (scatters everywhere).
+    Pbr(Pbr),
     /// A black surface (used by `emitter` and area lights).
     Black,
 }
@@ -65,25 +70,30 @@ impl Material {
             Bsdf::Phong(p) => [p.ka, p.kd, p.ks, p.kr, p.kt].iter().any(varies),
             Bsdf::Mirror { reflectance } => varies(reflectance),
             Bsdf::Dielectric { tint, .. } => varies(tint),
+            Bsdf::Pbr(p) => p.uses_uv(),
             Bsdf::Black => false,
         };
         bsdf || self.emission.as_ref().is_some_and(varies)
     }
 
-    /// The ambient reflectance K_A at `uv` (zero for everything but Phong).
+    /// The ambient reflectance K_A at `uv`: Phong's `ka`, `pbr`'s diffuse colour, else zero.
     pub fn ambient(&self, uv: [f32; 2]) -> Color {
         match &self.bsdf {
             Bsdf::Phong(p) => p.ka.eval(uv),
+            Bsdf::Pbr(p) => p.ambient(uv),
             _ => Color::BLACK,
         }
     }
 
     /// The diffuse and specular terms of f·cos θ_i for the local illumination model; specular
-    /// and refractive materials scatter nothing here (SCENE.md: `local`).
+    /// and refractive materials scatter nothing here (SCENE.md: `local`). `pbr` gives its whole
+    /// f·|cos θ_i| (Lambert as `diffuse`, the rest as `specular`); `entering` (wo on the true
+    /// normal's side) picks the side of its transmission.
     #[inline(always)]
-    pub fn local_terms(&self, uv: [f32; 2], wo: Vec3, wi: Vec3) -> PhongTerms {
+    pub fn local_terms(&self, uv: [f32; 2], wo: Vec3, wi: Vec3, entering: bool) -> PhongTerms {
         match &self.bsdf {
             Bsdf::Phong(p) => p.eval_terms(uv, wo, wi),
+            Bsdf::Pbr(p) => p.eval_terms(uv, wo, wi, entering),
             _ => PhongTerms::default(),
         }
     }

@@ -10,6 +10,9 @@
 //! sampling), the Phong lobe (cos^n α around the mirror direction R, pdf (n+1)/(2π)·cos^n α),
 //! mirror (`kr`) or refraction (`kt`). The two non-delta lobes form one mixture, so `weight`
 //! divides by the mixture pdf. Refraction scales radiance by 1/η² (PBR book 3rd ed. §8.2.3).
+//!
+//! `pbr` (bsdf/pbr.rs) is one mixture of non-delta lobes, transmission included. `entering`
+//! tells every method which side of the true normal `wo` is on (only transmission depends on it).
 
 use super::{fresnel_dielectric, refract, Bsdf, Material, Phong};
 use crate::color::Color;
@@ -94,20 +97,22 @@ impl Material {
         match &self.bsdf {
             Bsdf::Phong(p) => p.kd.is_black() && p.ks.is_black(),
             Bsdf::Mirror { .. } | Bsdf::Dielectric { .. } => true,
+            Bsdf::Pbr(_) => false,
             Bsdf::Black => true,
         }
     }
 
     /// f·|cos θ_i| of the non-delta lobes.
-    pub fn eval(&self, uv: [f32; 2], wo: Vec3, wi: Vec3) -> Color {
+    pub fn eval(&self, uv: [f32; 2], wo: Vec3, wi: Vec3, entering: bool) -> Color {
         match &self.bsdf {
             Bsdf::Phong(p) => p.eval_sum(uv, wo, wi),
+            Bsdf::Pbr(p) => p.at(uv, entering).eval(wo, wi),
             _ => Color::BLACK,
         }
     }
 
     /// [`Material::eval`] and [`Material::pdf`] together (one lobe choice, one texture lookup).
-    pub fn eval_pdf(&self, uv: [f32; 2], wo: Vec3, wi: Vec3) -> (Color, f32) {
+    pub fn eval_pdf(&self, uv: [f32; 2], wo: Vec3, wi: Vec3, entering: bool) -> (Color, f32) {
         match &self.bsdf {
             Bsdf::Phong(p) if p.is_lambertian() => {
                 if wi.z <= 0.0 || wo.z <= 0.0 {
@@ -119,20 +124,28 @@ impl Material {
                 }
                 (kd * (INV_PI * wi.z), cosine_hemisphere_pdf(wi))
             }
-            _ => (self.eval(uv, wo, wi), self.pdf(uv, wo, wi)),
+            Bsdf::Pbr(p) => {
+                let p = p.at(uv, entering);
+                (p.eval(wo, wi), p.pdf(&p.lobes(wo), wo, wi))
+            }
+            _ => (self.eval(uv, wo, wi, entering), self.pdf(uv, wo, wi, entering)),
         }
     }
 
     /// Pdf per solid angle with which [`Material::sample`] returns `wi` through a non-delta lobe.
-    pub fn pdf(&self, uv: [f32; 2], wo: Vec3, wi: Vec3) -> f32 {
+    pub fn pdf(&self, uv: [f32; 2], wo: Vec3, wi: Vec3, entering: bool) -> f32 {
         match &self.bsdf {
             Bsdf::Phong(p) if wi.z > 0.0 && wo.z > 0.0 => p.mixture_pdf(&p.lobes(uv), wo, wi),
+            Bsdf::Pbr(p) => {
+                let p = p.at(uv, entering);
+                p.pdf(&p.lobes(wo), wo, wi)
+            }
             _ => 0.0,
         }
     }
 
-    /// Samples an incident direction for outgoing `wo`; `entering` tells a dielectric whether
-    /// `wo` is outside (the true normal's side). `u_lobe` picks the lobe, `u` the direction.
+    /// Samples an incident direction for outgoing `wo`; `entering` tells a dielectric (and
+    /// `pbr`'s transmission) whether `wo` is outside (the true normal's side). `u_lobe` picks the lobe, `u` the direction.
     #[inline]
     pub fn sample(&self, uv: [f32; 2], wo: Vec3, entering: bool, u_lobe: f32, u: [f32; 2]) -> Option<BsdfSample> {
         if wo.z <= 0.0 {
@@ -191,6 +204,7 @@ impl Material {
                 let wt = refract(wo, vec3(0.0, 0.0, 1.0), eta)?;
                 Some(BsdfSample { wi: wt.normalize(), weight: tint.eval(uv) / (eta * eta), pdf: 1.0 - f, delta: true })
             }
+            Bsdf::Pbr(p) => p.at(uv, entering).sample(wo, u_lobe, u),
             Bsdf::Black => None,
         }
     }

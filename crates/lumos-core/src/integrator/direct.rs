@@ -30,6 +30,8 @@ pub struct ShadingPoint<'a> {
     pub wo_world: Vec3,
     /// Direction to the viewer, local frame.
     pub wo: Vec3,
+    /// The viewer is on the side the true normal points to (outside, for dielectrics).
+    pub entering: bool,
 }
 
 impl<'a> ShadingPoint<'a> {
@@ -37,7 +39,7 @@ impl<'a> ShadingPoint<'a> {
     pub fn new(ray: &Ray, geometry: &'a SurfaceGeometry, material: &'a Material) -> ShadingPoint<'a> {
         let wo_world = -ray.d.normalize();
         let frame = Frame::from_normal(geometry.ns.face_forward(wo_world));
-        ShadingPoint { geometry, material, frame, wo_world, wo: frame.to_local(wo_world) }
+        ShadingPoint { geometry, material, frame, wo_world, wo: frame.to_local(wo_world), entering: wo_world.dot(geometry.ng) > 0.0 }
     }
 }
 
@@ -70,7 +72,7 @@ pub fn shadow_ray(g: &SurfaceGeometry, wi: Vec3, target: ShadowTarget) -> Ray {
 #[allow(clippy::too_many_arguments)]
 fn add_light_sample(scene: &Scene, sp: &ShadingPoint, wi: Vec3, weight: Color, target: ShadowTarget, shadows: bool, total: &mut PhongTerms, rays: &mut u64) {
     let g = sp.geometry;
-    let t = sp.material.local_terms(g.uv, sp.wo, sp.frame.to_local(wi));
+    let t = sp.material.local_terms(g.uv, sp.wo, sp.frame.to_local(wi), sp.entering);
     if t.diffuse.is_black() && t.specular.is_black() {
         return;
     }

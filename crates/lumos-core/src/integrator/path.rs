@@ -101,9 +101,8 @@ impl Integrator for Path {
                 add(&mut radiance, sample, depth + 1, beta * direct);
             }
             // Continue the path by sampling the BSDF.
-            let entering = sp.wo_world.dot(g.ng) > 0.0;
             let (u_lobe, u_dir) = (sampler.next_1d(), sampler.next_2d());
-            let Some(s) = material.sample(g.uv, sp.wo, entering, u_lobe, u_dir) else { break };
+            let Some(s) = material.sample(g.uv, sp.wo, sp.entering, u_lobe, u_dir) else { break };
             beta *= s.weight;
             let wi = sp.frame.to_world(s.wi);
             if beta.is_black() || !beta.is_finite() || !wi.is_finite() {
@@ -180,7 +179,7 @@ fn sample_light(scene: &Scene, sp: &ShadingPoint, u_light: f32, u_select: f32, u
         }
     };
     let wi_local = sp.frame.to_local(wi);
-    let (f, bsdf_pdf) = sp.material.eval_pdf(g.uv, sp.wo, wi_local);
+    let (f, bsdf_pdf) = sp.material.eval_pdf(g.uv, sp.wo, wi_local, sp.entering);
     if f.is_black() || !wi.is_finite() {
         return Color::BLACK;
     }

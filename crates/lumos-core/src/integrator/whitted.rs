@@ -122,7 +122,9 @@ impl Whitted {
                     }
                 }
             }
-            Bsdf::Black => {}
+            // `pbr` is lit by the lights only, as three.js's MeshStandardMaterial without an
+            // environment map: no recursive rays.
+            Bsdf::Pbr(_) | Bsdf::Black => {}
         }
     }
 }
