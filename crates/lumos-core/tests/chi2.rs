@@ -5,9 +5,10 @@
 //! midpoint rule inside each bin, 160×160 on the edge of the pdf's support); bins expecting fewer than 5 are merged into one. Each test
 //! passes at significance α = 0.01 with Šidák's correction for the number of tests in the table:
 //! p > 1 − (1 − α)^(1/tests). Every sample is also checked for `weight == eval/pdf` and
-//! `pdf(sample) == sample.pdf`.
+//! `pdf(sample) == sample.pdf`. The `pbr` table covers smooth-ish and rough, metal and
+//! dielectric, glass entering and leaving (with total internal reflection), at several θo.
 
-use lumos_core::bsdf::{Bsdf, Material, Phong};
+use lumos_core::bsdf::{Bsdf, Material, Pbr, Phong};
 use lumos_core::light::AreaLight;
 use lumos_core::math::{vec3, Ray, Vec3};
 use lumos_core::sampler::Sampler;
@@ -154,28 +155,95 @@ fn bsdf_cases() -> Vec<(&'static str, Material, f32)> {
     ]
 }
 
+/// The `pbr` table: (name, material, outgoing θ in degrees, `wo` outside the true normal).
+fn pbr_cases() -> Vec<(&'static str, Material, f32, bool)> {
+    let pbr = |base: [f32; 3], metallic: f32, roughness: f32, transmission: f32| Material {
+        bsdf: Bsdf::Pbr(Pbr { base_color: Texture::Constant(Color::from_array(base)), metallic, roughness, metallic_roughness: None, transmission, ior: 1.5 }),
+        emission: None,
+        two_sided: false,
+    };
+    vec![
+        ("pbr plastic r=0.5", pbr([0.8, 0.8, 0.8], 0.0, 0.5, 0.0), 30.0, true),
+        ("pbr plastic r=0.3 grazing", pbr([0.2, 0.5, 0.8], 0.0, 0.3, 0.0), 80.0, true),
+        ("pbr metal r=0.3", pbr([0.9, 0.6, 0.3], 1.0, 0.3, 0.0), 50.0, true),
+        ("pbr metal r=1", pbr([1.0, 1.0, 1.0], 1.0, 1.0, 0.0), 70.0, true),
+        ("pbr metal r=0.2 oblique", pbr([0.95, 0.95, 0.95], 1.0, 0.2, 0.0), 45.0, true),
+        ("pbr metal r=0.35 normal", pbr([0.95, 0.95, 0.95], 1.0, 0.35, 0.0), 0.0, true),
+        ("pbr half metal r=0.4", pbr([0.7, 0.7, 0.7], 0.5, 0.4, 0.0), 10.0, true),
+        ("pbr glass r=0.4 entering", pbr([1.0, 1.0, 1.0], 0.0, 0.4, 1.0), 40.0, true),
+        ("pbr glass r=0.6 leaving", pbr([0.9, 0.9, 0.9], 0.0, 0.6, 1.0), 30.0, false),
+        ("pbr glass r=0.3 leaving past critical", pbr([1.0, 1.0, 1.0], 0.0, 0.3, 1.0), 60.0, false),
+        ("pbr part glass r=0.5", pbr([0.6, 0.8, 0.6], 0.2, 0.5, 0.5), 65.0, true),
+    ]
+}
+
+/// Chi-square test of `m.sample` against `m.pdf` for `wo` at θ, plus `weight == eval/pdf` and
+/// `pdf(sample) == sample.pdf` on every sample.
+fn check_sampling(name: &str, m: &Material, theta: f32, entering: bool, alpha: f64) {
+    let t = theta.to_radians();
+    let wo = vec3(t.sin(), 0.0, t.cos());
+    let mut counts = vec![0.0; THETA_BINS * PHI_BINS];
+    let mut s = Sampler::new(42, 0, 0, 0, 1);
+    for _ in 0..SAMPLES {
+        let (ul, u) = (s.next_1d(), s.next_2d());
+        let Some(bs) = m.sample([0.0; 2], wo, entering, ul, u) else { continue };
+        assert!(!bs.delta, "{name}");
+        counts[bin_of(bs.wi)] += 1.0;
+        let pdf = m.pdf([0.0; 2], wo, bs.wi, entering);
+        assert!((pdf - bs.pdf).abs() <= 1e-3 * pdf, "{name}: pdf(sample) {pdf} vs {}", bs.pdf);
+        let expected_weight = m.eval([0.0; 2], wo, bs.wi, entering) / pdf;
+        assert!((expected_weight - bs.weight).map(f32::abs).max_channel() <= 1e-3 * expected_weight.max_channel().max(1e-6), "{name}: weight");
+        let (f, p) = m.eval_pdf([0.0; 2], wo, bs.wi, entering);
+        assert!((f - expected_weight * pdf).map(f32::abs).max_channel() <= 1e-5 * f.max_channel().max(1e-6) && (p - pdf).abs() <= 1e-6 * pdf, "{name}: eval_pdf");
+    }
+    let (p, chi2, dof) = chi2_p_value(&counts, |w| m.pdf([0.0; 2], wo, w, entering) as f64);
+    assert!(p > alpha, "{name}: χ² = {chi2:.1} with {dof} dof, p = {p:.2e} < {alpha:.2e}");
+}
+
 #[test]
 fn bsdf_sampling_matches_pdf() {
     let cases = bsdf_cases();
     let alpha = 1.0 - (1.0 - ALPHA).powf(1.0 / cases.len() as f64);
     for (name, m, theta) in cases {
-        let t = theta.to_radians();
-        let wo = vec3(t.sin(), 0.0, t.cos());
-        let mut counts = vec![0.0; THETA_BINS * PHI_BINS];
-        let mut s = Sampler::new(42, 0, 0, 0, 1);
-        for _ in 0..SAMPLES {
-            let (ul, u) = (s.next_1d(), s.next_2d());
-            let Some(bs) = m.sample([0.0; 2], wo, true, ul, u) else { continue };
-            assert!(!bs.delta, "{name}");
-            counts[bin_of(bs.wi)] += 1.0;
-            let pdf = m.pdf([0.0; 2], wo, bs.wi, true);
-            assert!((pdf - bs.pdf).abs() <= 1e-3 * pdf, "{name}: pdf(sample) {pdf} vs {}", bs.pdf);
-            let expected_weight = m.eval([0.0; 2], wo, bs.wi, true) / pdf;
-            assert!((expected_weight - bs.weight).map(f32::abs).max_channel() <= 1e-3 * expected_weight.max_channel().max(1e-6), "{name}: weight");
-        }
-        let (p, chi2, dof) = chi2_p_value(&counts, |w| m.pdf([0.0; 2], wo, w, true) as f64);
-        assert!(p > alpha, "{name}: χ² = {chi2:.1} with {dof} dof, p = {p:.2e} < {alpha:.2e}");
+        check_sampling(name, &m, theta, true, alpha);
     }
+}
+
+#[test]
+fn pbr_sampling_matches_pdf() {
+    let cases = pbr_cases();
+    let alpha = 1.0 - (1.0 - ALPHA).powf(1.0 / cases.len() as f64);
+    for (name, m, theta, entering) in cases {
+        check_sampling(name, &m, theta, entering, alpha);
+    }
+}
+
+#[test]
+fn the_test_rejects_a_subtly_wrong_pbr_pdf() {
+    // The same VNDF samples judged against a pdf that forgets G1(wo) (the classic slip) fail.
+    let m = pbr_cases().swap_remove(3).1;
+    let Bsdf::Pbr(p) = m.bsdf else { unreachable!() };
+    let ggx = lumos_core::bsdf::microfacet::Ggx::from_roughness(p.roughness);
+    let t = 70f32.to_radians();
+    let wo = vec3(t.sin(), 0.0, t.cos());
+    let mut counts = vec![0.0; THETA_BINS * PHI_BINS];
+    let mut s = Sampler::new(5, 0, 0, 0, 1);
+    for _ in 0..SAMPLES {
+        let (ul, u) = (s.next_1d(), s.next_2d());
+        if let Some(bs) = m.sample([0.0; 2], wo, true, ul, u) {
+            counts[bin_of(bs.wi)] += 1.0;
+        }
+    }
+    let wrong = |w: Vec3| -> f64 {
+        let h = (wo + w).normalize();
+        if w.z <= 0.0 || !h.is_finite() {
+            return 0.0;
+        }
+        // D(h)·cos θh / (4 wo·h): normalised, but the distribution of normals, not the visible ones.
+        (ggx.d(h) * h.z / (4.0 * wo.dot(h))) as f64
+    };
+    let (p, _, _) = chi2_p_value(&counts, wrong);
+    assert!(p < 1e-10, "p = {p}");
 }
 
 fn light_of(shapes: Vec<Shape>, meshes: &[Mesh]) -> AreaLight {

@@ -238,16 +238,20 @@ impl PbrPoint {
             let h = self.ggx.sample_visible(wo, u);
             let cos_oh = wo.dot(h);
             let reflected = h * (2.0 * cos_oh) - wo;
-            if u_lobe < lobes.diffuse + lobes.specular {
+            // The glass lobe refracts with probability 1 − F_r(wo·h) (u_lobe rescaled decides).
+            let x = (u_lobe - lobes.diffuse - lobes.specular) / lobes.glass.max(f32::MIN_POSITIVE);
+            if u_lobe < lobes.diffuse + lobes.specular || x < fresnel_dielectric(cos_oh, self.eta) {
+                // A reflection off a steep facet can leave below the surface: no such path.
+                if reflected.z <= 0.0 {
+                    return None;
+                }
                 reflected
             } else {
-                // The glass lobe: reflect with probability F_r(wo·h), else refract.
-                let x = ((u_lobe - lobes.diffuse - lobes.specular) / lobes.glass.max(f32::MIN_POSITIVE)).min(1.0);
-                if x < fresnel_dielectric(cos_oh, self.eta) {
-                    reflected
-                } else {
-                    refract(wo, h, self.eta)?.normalize()
+                let wt = refract(wo, h, self.eta)?.normalize();
+                if wt.z >= 0.0 {
+                    return None;
                 }
+                wt
             }
         };
         if wi.z == 0.0 || !wi.is_finite() {
