@@ -5,7 +5,7 @@ use crate::desc::*;
 use crate::error::{Result, SceneError};
 use crate::image_io::read_image;
 use crate::obj::{self, MeshCache};
-use lumos_core::bsdf::{Bsdf, Material, Phong};
+use lumos_core::bsdf::{Bsdf, Material, Pbr, Phong};
 use lumos_core::camera::{Camera, CameraFrame, Projection};
 use lumos_core::film::Filter;
 use lumos_core::integrator::{Integrator, Local, Path as PathTracer, Whitted, UNBOUNDED_DEPTH};
@@ -105,6 +105,11 @@ fn non_negative(v: f64, path: &str) -> Result<f32> {
     if f >= 0.0 { Ok(f) } else { err(path, format!("expected a number >= 0, found {v}")) }
 }
 
+fn unit_interval(v: f64, path: &str) -> Result<f32> {
+    let f = finite(v, path)?;
+    if (0.0..=1.0).contains(&f) { Ok(f) } else { err(path, format!("expected a number in [0, 1], found {v}")) }
+}
+
 fn color(c: &ColorDesc, path: &str) -> Result<Color> {
     let [r, g, b] = c.0;
     Ok(Color::new(non_negative(r, path)?, non_negative(g, path)?, non_negative(b, path)?))
@@ -174,6 +179,21 @@ pub fn material(m: &MaterialDesc, path: &str) -> Result<Material> {
             two_sided: d.two_sided.unwrap_or(false),
         },
         MaterialDesc::Emitter(d) => Material { bsdf: Bsdf::Black, emission: Some(texture(&d.radiance, &p("radiance"))?), two_sided: d.two_sided.unwrap_or(false) },
+        MaterialDesc::Pbr(d) => {
+            let factor = |v: Option<f64>, default: f32, key: &str| v.map_or(Ok(default), |v| unit_interval(v, &p(key)));
+            Material {
+                bsdf: Bsdf::Pbr(Pbr {
+                    base_color: texture_or(&d.base_color, 0.8, &p("base_color"))?,
+                    metallic: factor(d.metallic, 0.0, "metallic")?,
+                    roughness: factor(d.roughness, 0.5, "roughness")?,
+                    metallic_roughness: d.metallic_roughness.as_ref().map(|t| texture(t, &p("metallic_roughness"))).transpose()?,
+                    transmission: factor(d.transmission, 0.0, "transmission")?,
+                    ior: d.ior.map_or(Ok(1.5), |v| positive(v, &p("ior")))?,
+                }),
+                emission: emission(&d.emission, &p("emission"))?,
+                two_sided: d.two_sided.unwrap_or(false),
+            }
+        }
     })
 }
 

@@ -221,6 +221,8 @@ pub enum MaterialDesc {
     Dielectric(DielectricDesc),
     /// `emitter`.
     Emitter(EmitterDesc),
+    /// `pbr`.
+    Pbr(PbrDesc),
 }
 
 /// `phong`.
@@ -283,6 +285,28 @@ pub struct DielectricDesc {
     pub tint: Option<TextureDesc>,
     /// Emitted radiance.
     pub emission: Option<TextureDesc>,
+    /// Emit on both sides.
+    pub two_sided: Option<bool>,
+}
+
+/// `pbr`: the glTF 2.0 metallic-roughness material (docs/pbr.md).
+#[derive(Debug, Clone, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct PbrDesc {
+    /// Base colour (0.8).
+    pub base_color: Option<TextureDesc>,
+    /// Metallic factor in [0, 1] (0).
+    pub metallic: Option<f64>,
+    /// Perceptual roughness in [0, 1] (0.5); α = roughness².
+    pub roughness: Option<f64>,
+    /// lumos extension: glTF's metallic-roughness texture (G multiplies roughness, B metallic).
+    pub metallic_roughness: Option<TextureDesc>,
+    /// Emitted radiance (0).
+    pub emission: Option<TextureDesc>,
+    /// Transmission factor in [0, 1] (0).
+    pub transmission: Option<f64>,
+    /// Index of refraction of the transmissive part (1.5).
+    pub ior: Option<f64>,
     /// Emit on both sides.
     pub two_sided: Option<bool>,
 }
@@ -586,7 +610,7 @@ impl<'de> Deserialize<'de> for MaterialDesc {
             "mirror" => rest(map).map(MaterialDesc::Mirror),
             "dielectric" => rest(map).map(MaterialDesc::Dielectric),
             "emitter" => rest(map).map(MaterialDesc::Emitter),
-            _ => Err(de::Error::custom(format!("{PATH_MARK}type{PATH_MARK}material type `pbr` is not implemented yet (issue #7)"))),
+            _ => rest(map).map(MaterialDesc::Pbr),
         })
     }
 }
