@@ -21,6 +21,7 @@ pub const SCENES: &[(&str, &str)] = &[
     ("caustic", include_str!("../../../scenes/caustic.json")),
     ("veach-mis", include_str!("../../../scenes/veach-mis.json")),
     ("furnace", include_str!("../../../scenes/furnace.json")),
+    ("pbr-spheres", include_str!("../../../scenes/pbr-spheres.json")),
 ];
 
 /// The JSON text of built-in scene `name`.
