@@ -197,6 +197,7 @@ fn check_sampling(name: &str, m: &Material, theta: f32, entering: bool, alpha: f
         assert!((f - expected_weight * pdf).map(f32::abs).max_channel() <= 1e-5 * f.max_channel().max(1e-6) && (p - pdf).abs() <= 1e-6 * pdf, "{name}: eval_pdf");
     }
     let (p, chi2, dof) = chi2_p_value(&counts, |w| m.pdf([0.0; 2], wo, w, entering) as f64);
+    eprintln!("{name}: χ² = {chi2:.1} with {dof} dof, p = {p:.3}");
     assert!(p > alpha, "{name}: χ² = {chi2:.1} with {dof} dof, p = {p:.2e} < {alpha:.2e}");
 }
 
@@ -222,7 +223,7 @@ fn pbr_sampling_matches_pdf() {
 fn the_test_rejects_a_subtly_wrong_pbr_pdf() {
     // The same VNDF samples judged against a pdf that forgets G1(wo) (the classic slip) fail.
     let m = pbr_cases().swap_remove(3).1;
-    let Bsdf::Pbr(p) = m.bsdf else { unreachable!() };
+    let Bsdf::Pbr(p) = &m.bsdf else { unreachable!() };
     let ggx = lumos_core::bsdf::microfacet::Ggx::from_roughness(p.roughness);
     let t = 70f32.to_radians();
     let wo = vec3(t.sin(), 0.0, t.cos());

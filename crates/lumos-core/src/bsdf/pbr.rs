@@ -194,6 +194,8 @@ impl PbrPoint {
         let cos = wo.z.clamp(0.0, 1.0);
         let diffuse = self.opaque_dielectric() * self.base.average();
         let specular = self.metallic * schlick(self.base, cos).average() + self.opaque_dielectric() * schlick(Color::grey(DIELECTRIC_F0), cos).average();
+        // A black metal seen head-on has a zero estimate but not a zero lobe: keep it sampled.
+        let specular = if self.metallic + self.opaque_dielectric() > 0.0 { specular.max(1e-3) } else { specular };
         let glass = self.glass();
         let total = diffuse + specular + glass;
         if !(total > 0.0) {
