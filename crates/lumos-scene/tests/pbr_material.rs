@@ -1,6 +1,7 @@
 //! The `pbr` material (glTF 2.0 metallic-roughness) in the three integrators: the units of a
-//! light on a flat quad against the BRDF written out here, the ambient term, agreement of
-//! `local`, `whitted` and `path` under one light, and a white furnace with `path`.
+//! light on a flat quad against the BRDF written out here, the ambient term, the
+//! metallic-roughness texture, agreement of `local`, `whitted` and `path` under one light, and a
+//! white furnace with `path`.
 //!
 //! Deterministic cases (directional light, orthographic camera: every pixel sees the same
 //! geometry) are exact up to float rounding (10⁻⁵ relative). Monte Carlo cases run K = 8
@@ -141,5 +142,26 @@ fn a_white_furnace_never_brightens_pbr_spheres() {
         eprintln!("{name}: {mean:.4} ± {se:.4}");
         assert!(mean < 1.0 + 5.0 * se + 1e-4, "{name}: {mean} ± {se} brightens");
         assert!(mean > lower, "{name}: {mean} ± {se} below {lower}");
+    }
+}
+
+#[test]
+fn the_metallic_roughness_texture_scales_the_factors() {
+    // glTF: G multiplies roughness, B multiplies metallic. Each textured material renders exactly
+    // as the plain one with the products as factors.
+    let t = 50f64.to_radians();
+    let light = json!([{"type": "directional", "direction": [-t.sin(), -t.cos(), 0], "intensity": 1.5}]);
+    let pairs = [
+        (json!({"type": "pbr", "base_color": 0.6, "metallic": 1, "roughness": 0.4, "metallic_roughness": [0.7, 1, 0]}), json!({"type": "pbr", "base_color": 0.6, "metallic": 0, "roughness": 0.4})),
+        (json!({"type": "pbr", "base_color": 0.6, "metallic": 1, "roughness": 0.8, "metallic_roughness": [0, 0.5, 1]}), json!({"type": "pbr", "base_color": 0.6, "metallic": 1, "roughness": 0.4})),
+        (json!({"type": "pbr", "base_color": 0.6, "metallic": 0.8, "roughness": 0.6, "metallic_roughness": {"checker": {"even": [0, 0.5, 0.5], "odd": [0, 0.5, 0.5]}}}), json!({"type": "pbr", "base_color": 0.6, "metallic": 0.4, "roughness": 0.3})),
+    ];
+    for (textured, plain) in pairs {
+        let a = render_json(&floor_scene(textured.clone(), light.clone(), "local"), 0, false);
+        let b = render_json(&floor_scene(plain, light.clone(), "local"), 0, false);
+        for (x, y) in a.beauty.iter().zip(&b.beauty) {
+            assert!((*x - *y).map(f32::abs).max_channel() <= 1e-6 * y.max_channel().max(1.0), "{textured}: {x:?} vs {y:?}");
+        }
+        assert!(a.beauty[0].r > 0.01);
     }
 }

@@ -127,7 +127,8 @@ impl Pbr {
 
     /// True when some parameter varies with texture coordinates.
     pub fn uses_uv(&self) -> bool {
-        !matches!(self.base_color, Texture::Constant(_)) || self.metallic_roughness.is_some()
+        let varies = |t: &Texture| !matches!(t, Texture::Constant(_));
+        varies(&self.base_color) || self.metallic_roughness.as_ref().is_some_and(varies)
     }
 
     /// f·|cos θi| split into the Lambert term (`diffuse`) and everything else (`specular`:
@@ -348,6 +349,8 @@ mod tests {
         let p = m.at([0.0; 2], true);
         assert!((p.metallic - 0.25).abs() < 1e-7);
         assert!((p.ggx.alpha - 0.25).abs() < 1e-7, "roughness 0.5 → α 0.25");
+        assert!(!m.uses_uv(), "constant everywhere");
+        m.metallic_roughness = Some(Texture::Checker { even: Color::WHITE, odd: Color::BLACK, scale: [2.0, 2.0] });
         assert!(m.uses_uv());
         let q = pbr(Color::grey(0.5), 0.0, 0.0, 0.0).at([0.0; 2], true);
         assert_eq!(q.ggx.alpha, crate::bsdf::microfacet::MIN_ALPHA, "roughness 0 is clamped");
