@@ -1,6 +1,7 @@
 //! lumos-scene: the JSON scene format of SCENE.md — its data model ([`desc`]), validation and
 //! building into a [`lumos_core::scene::Scene`] ([`build`]), mesh loading ([`obj`]), the built-in
-//! scenes ([`builtin`]) and image files ([`image_io`]). Every error names where it happened:
+//! scenes ([`builtin`]), image files ([`image_io`]) and importers of other scene formats
+//! ([`import`]: Mitsuba 3 XML). Every error names where it happened:
 //! `file:line:column`, the JSON path, and what was expected ([`SceneError`]).
 
 pub mod build;
@@ -8,6 +9,7 @@ pub mod builtin;
 pub mod desc;
 mod error;
 pub mod image_io;
+pub mod import;
 pub mod locate;
 pub mod obj;
 
@@ -45,8 +47,12 @@ fn strip_position(msg: &str) -> String {
     }
 }
 
-/// Loads and builds a scene file.
+/// Loads and builds a scene file: JSON, or any format an importer reads (by extension: `.xml` is
+/// Mitsuba 3), whose errors name the source file, line and column.
 pub fn load_file(path: &Path, overrides: &Overrides) -> Result<LoadedScene> {
+    if let Some(imported) = import::import(path)? {
+        return load_imported(&imported, overrides);
+    }
     let source = std::fs::read_to_string(path).map_err(|e| SceneError { file: Some(path.to_path_buf()), position: None, path: String::new(), message: format!("cannot read the scene file: {e}") })?;
     let base = path.parent().map_or_else(|| PathBuf::from("."), Path::to_path_buf);
     load_str(&source, Some(path), &base, overrides)
@@ -56,4 +62,11 @@ pub fn load_file(path: &Path, overrides: &Overrides) -> Result<LoadedScene> {
 pub fn load_str(source: &str, file: Option<&Path>, base_dir: &Path, overrides: &Overrides) -> Result<LoadedScene> {
     let desc = parse(source, file)?;
     build(&desc, base_dir, overrides).map_err(|e| e.locate_in(file.map(Path::to_path_buf), Some(source)))
+}
+
+/// Validates and builds an imported scene; errors are placed at the source element the failing
+/// part came from ([`import::Imported::locate`]).
+pub fn load_imported(imported: &import::Imported, overrides: &Overrides) -> Result<LoadedScene> {
+    let desc = from_value(imported.scene.clone()).map_err(|e| imported.locate(e))?;
+    build(&desc, &imported.base_dir, overrides).map_err(|e| imported.locate(e))
 }
