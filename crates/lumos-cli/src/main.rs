@@ -4,8 +4,10 @@
 //! lumos render [SCENE] [-o OUT] [--integrator local|whitted|path] [--spp N] [--max-depth N]
 //!              [--seed N] [--threads N] [--width W] [--height H] [--exposure E] [--aov ...] [--quiet]
 //! lumos check SCENE
+//! lumos convert IN OUT.json
 //! lumos scenes
 //! ```
+//! SCENE is a JSON scene file, a Mitsuba 3 XML file (`.xml`) or a built-in scene name.
 //! Exit codes: 0 success, 1 render or output failure, 2 invalid scene or usage.
 
 use clap::{Parser, Subcommand, ValueEnum};
@@ -46,13 +48,23 @@ enum Command {
         /// Scene file or built-in scene name.
         scene: String,
     },
+    /// Write a scene file of any supported format (.json, Mitsuba .xml) as a lumos JSON scene.
+    Convert {
+        /// Input scene file (.json or .xml).
+        input: PathBuf,
+        /// Output JSON file; mesh and image file names are rewritten relative to it.
+        output: PathBuf,
+        /// Print nothing but errors.
+        #[arg(short, long)]
+        quiet: bool,
+    },
     /// List the built-in scenes.
     Scenes,
 }
 
 #[derive(clap::Args)]
 struct RenderArgs {
-    /// Scene file (.json) or built-in scene name; default: cornell-box.
+    /// Scene file (.json, or Mitsuba 3 .xml) or built-in scene name; default: cornell-box.
     scene: Option<String>,
     /// Output image (.png, .exr, .pfm, .hdr); default: <scene name>.png.
     #[arg(short, long)]
@@ -103,6 +115,7 @@ fn main() -> ExitCode {
     let result = match cli.command {
         Command::Render(args) => run_render(args),
         Command::Check { scene } => run_check(&scene),
+        Command::Convert { input, output, quiet } => run_convert(&input, &output, quiet),
         Command::Scenes => {
             for name in builtin::names() {
                 println!("{name}");
@@ -130,7 +143,7 @@ fn main() -> ExitCode {
 /// Loads a scene file, or a built-in scene when no such file exists.
 fn load(scene: &str, overrides: &Overrides) -> Result<(String, LoadedScene), Failure> {
     let path = Path::new(scene);
-    if path.exists() || scene.ends_with(".json") {
+    if path.exists() || scene.ends_with(".json") || lumos_scene::import::is_importable(path) {
         let name = path.file_stem().map_or("image".into(), |s| s.to_string_lossy().into_owned());
         return lumos_scene::load_file(path, overrides).map(|s| (name, s)).map_err(Failure::Scene);
     }
@@ -141,6 +154,43 @@ fn load(scene: &str, overrides: &Overrides) -> Result<(String, LoadedScene), Fai
         }
         None => Err(Failure::Usage(format!("`{scene}` is neither a scene file nor a built-in scene (see `lumos scenes`)"))),
     }
+}
+
+/// `lumos convert IN OUT.json`: the scene as lumos JSON, pretty-printed, written atomically
+/// (a temporary file renamed over OUT), never over IN.
+fn run_convert(input: &Path, output: &Path, quiet: bool) -> Result<(), Failure> {
+    if output.extension().and_then(|e| e.to_str()).map(str::to_ascii_lowercase).as_deref() != Some("json") {
+        return Err(Failure::Usage(format!("{}: the output of `lumos convert` is a JSON scene (.json)", output.display())));
+    }
+    let same = match (input.canonicalize(), output.canonicalize()) {
+        (Ok(a), Ok(b)) => a == b,
+        _ => false,
+    };
+    if same {
+        return Err(Failure::Usage(format!("{}: refusing to overwrite the input scene; give another output file", output.display())));
+    }
+    let out_dir = match output.parent() {
+        Some(d) if !d.as_os_str().is_empty() => d.to_path_buf(),
+        _ => PathBuf::from("."),
+    };
+    if !out_dir.is_dir() {
+        return Err(Failure::Runtime(format!("{}: the output directory does not exist", out_dir.display())));
+    }
+    let value = lumos_scene::import::convert(input, &out_dir).map_err(Failure::Scene)?;
+    let mut text = serde_json::to_string_pretty(&value).map_err(|e| Failure::Runtime(format!("cannot write the scene as JSON: {e}")))?;
+    text.push('\n');
+    let name = output.file_name().map_or_else(|| "scene.json".into(), |n| n.to_string_lossy().into_owned());
+    let temp = out_dir.join(format!(".{name}.{}.tmp", std::process::id()));
+    let written = std::fs::write(&temp, text).and_then(|()| std::fs::rename(&temp, output));
+    if let Err(e) = written {
+        let _ = std::fs::remove_file(&temp);
+        return Err(Failure::Runtime(format!("cannot write {}: {e}", output.display())));
+    }
+    if !quiet {
+        let count = |k: &str| value[k].as_array().map_or(0, Vec::len);
+        eprintln!("{}: {} objects, {} lights, {} materials", output.display(), count("objects"), count("lights"), value["materials"].as_object().map_or(0, |m| m.len()));
+    }
+    Ok(())
 }
 
 fn run_check(scene: &str) -> Result<(), Failure> {

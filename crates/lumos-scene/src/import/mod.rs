@@ -66,6 +66,29 @@ pub fn import(path: &Path) -> Result<Option<Imported>> {
     mitsuba::import(path, &text).map(Some)
 }
 
+/// Reads any supported scene file (`.json`, or a format an importer reads) as a validated lumos
+/// JSON scene value whose file names (meshes, images) are relative to `out_dir`: what
+/// `lumos convert` writes. Errors name the input file, line and column.
+pub fn convert(input: &Path, out_dir: &Path) -> Result<Value> {
+    let (mut value, base_dir) = match import(input)? {
+        Some(imported) => {
+            crate::from_value(imported.scene.clone()).map_err(|e| imported.locate(e))?;
+            (imported.scene, imported.base_dir)
+        }
+        None => {
+            if extension(input).as_deref() != Some("json") {
+                return Err(SceneError { file: Some(input.to_path_buf()), position: None, path: String::new(), message: "unsupported scene format: expected .json or .xml (Mitsuba 3)".into() });
+            }
+            let text = std::fs::read_to_string(input).map_err(|e| SceneError { file: Some(input.to_path_buf()), position: None, path: String::new(), message: format!("cannot read the scene file: {e}") })?;
+            crate::parse(&text, Some(input))?;
+            let value: Value = serde_json::from_str(&text).expect("text that parses as a scene is JSON");
+            (value, input.parent().map_or_else(|| PathBuf::from("."), Path::to_path_buf))
+        }
+    };
+    rebase_files(&mut value, &base_dir, out_dir);
+    Ok(value)
+}
+
 /// `path` made absolute and lexically normalised (`.` and `..` folded), without touching the
 /// file system beyond the current directory.
 fn absolute(path: &Path) -> PathBuf {
