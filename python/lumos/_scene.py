@@ -83,9 +83,9 @@ class Scene:
         raise TypeError("make a Scene with lumos.load(path), lumos.load_dict(d) or lumos.load_dict(lumos.builtin(name))")
 
     @classmethod
-    def _create(cls, desc: Any, label: str, base_dir: str, source: Optional[str] = None, unlocated: tuple = ()) -> "Scene":
+    def _create(cls, desc: Any, label: str, base_dir: str, source: Optional[str] = None, unlocated: tuple = (), origins: list = ()) -> "Scene":
         desc = _plain(desc)
-        native = _lumos.NativeScene(desc, label, base_dir, source, list(unlocated))
+        native = _lumos.NativeScene(desc, label, base_dir, source, list(unlocated), list(origins))
         scene = object.__new__(cls)
         scene._desc, scene._native, scene._label, scene._base_dir = desc, native, label, base_dir
         return scene
@@ -327,7 +327,8 @@ class _Node:
 
 
 def load(path: Union[str, "os.PathLike[str]"], **overrides: Any) -> Scene:
-    """Loads a scene file (or, as the CLI does, a built-in scene by name).
+    """Loads a scene file — lumos JSON, or Mitsuba 3 XML (``.xml``, docs/mitsuba.md) — or, as
+    the CLI does, a built-in scene by name.
 
     ``overrides`` are the CLI's flags — ``width``, ``height``, ``spp``, ``seed``,
     ``max_depth``, ``integrator`` — and are written into the description (``film.width``,
@@ -337,26 +338,36 @@ def load(path: Union[str, "os.PathLike[str]"], **overrides: Any) -> Scene:
     if unknown:
         raise TypeError(f"load() got an unexpected keyword argument {unknown[0]!r}; the overrides are {', '.join(_OVERRIDES)}")
     name = os.fspath(path)
+    origins: list = []
     if not os.path.exists(name) and not name.endswith(".json") and _lumos.builtin_text(name) is not None:
         text, label, base_dir = _lumos.builtin_text(name), f"<built-in {name}>", os.getcwd()
+        _lumos.check_json(text, label)
+        desc = _json_loads(text)
     else:
-        try:
-            with open(name, "rb") as f:
-                text = f.read().decode("utf-8")
-        except FileNotFoundError:
-            raise FileNotFoundError(f"{name}: no such scene file (nor a built-in scene: see lumos.builtins())") from None
-        except UnicodeDecodeError as e:
-            raise _scene_error(name, f"cannot read the scene file: it is not UTF-8 text ({e.reason} at byte {e.start})") from None
-        label, base_dir = name, os.path.dirname(os.path.abspath(name))
-    _lumos.check_json(text, label)
-    desc = _json_loads(text)
+        # Other formats (Mitsuba .xml) are read into the JSON schema by the native importers.
+        imported = _lumos.import_scene(name) if os.path.exists(name) else None
+        if imported is not None:
+            imported_text, base_dir, origins = imported
+            text, label = None, name
+            desc = _json_loads(imported_text)
+        else:
+            try:
+                with open(name, "rb") as f:
+                    text = f.read().decode("utf-8")
+            except FileNotFoundError:
+                raise FileNotFoundError(f"{name}: no such scene file (nor a built-in scene: see lumos.builtins())") from None
+            except UnicodeDecodeError as e:
+                raise _scene_error(name, f"cannot read the scene file: it is not UTF-8 text ({e.reason} at byte {e.start})") from None
+            label, base_dir = name, os.path.dirname(os.path.abspath(name))
+            _lumos.check_json(text, label)
+            desc = _json_loads(text)
     unlocated = []
     for key, value in overrides.items():
         if value is not None:
             section, field = _OVERRIDES[key]
             desc.setdefault(section, {})[field] = value
             unlocated.append(f"{section}.{field}")
-    return Scene._create(desc, label, base_dir, text, tuple(unlocated))
+    return Scene._create(desc, label, base_dir, text, tuple(unlocated), origins)
 
 
 def load_dict(d: Mapping, base_dir: Union[str, "os.PathLike[str]", None] = None) -> Scene:

@@ -149,6 +149,20 @@ pub fn check_json(py: Python<'_>, text: &str, label: &str) -> PyResult<()> {
     lumos_scene::parse(text, Some(Path::new(label))).map(|_| ()).map_err(|e| scene_error(py, &e))
 }
 
+/// Reads a scene file of a foreign format (by extension: `.xml` is Mitsuba 3) as (the lumos JSON
+/// text of the scene, the directory its file names resolve against, the source position of its
+/// parts as (JSON path prefix, line, column)); None for `.json` and other extensions. Errors
+/// raise `lumos.SceneError` with the file, line and column.
+#[pyfunction]
+#[allow(clippy::type_complexity)]
+pub fn import_scene(py: Python<'_>, path: std::path::PathBuf) -> PyResult<Option<(String, String, Vec<(String, usize, usize)>)>> {
+    let imported = py.detach(|| lumos_scene::import::import(&path)).map_err(|e| scene_error(py, &e))?;
+    Ok(imported.map(|i| {
+        let origins = i.locations.iter().map(|(p, (l, c))| (p.clone(), *l, *c)).collect();
+        (i.scene.to_string(), i.base_dir.display().to_string(), origins)
+    }))
+}
+
 /// The float serde_json (and so the CLI) reads from the JSON number text `s` (a `parse_float`
 /// for `json.loads`).
 #[pyfunction]

@@ -29,17 +29,27 @@ pub struct NativeScene {
     cache: MeshCache,
 }
 
+/// Where the parts of an imported scene came from in its source file: (JSON path prefix, line,
+/// column), as `import_scene` returns them.
+type Origins = [(String, usize, usize)];
+
 /// A scene error from `label`'s description, located in `source` (the file's text) unless its
-/// path is one of `unlocated` (values the caller replaced, which the text does not show).
-fn located(e: SceneError, label: &str, source: Option<&str>, unlocated: &[String]) -> SceneError {
+/// path is one of `unlocated` (values the caller replaced, which the text does not show); for an
+/// imported file (no JSON text), at the element of `origins` its path came from.
+fn located(e: SceneError, label: &str, source: Option<&str>, unlocated: &[String], origins: &Origins) -> SceneError {
+    if source.is_none() && !origins.is_empty() && !unlocated.contains(&e.path) {
+        let locations: Vec<(String, (usize, usize))> = origins.iter().map(|(p, l, c)| (p.clone(), (*l, *c))).collect();
+        return lumos_scene::import::locate_at_origin(e, Some(Path::new(label)), &locations);
+    }
     let source = source.filter(|_| !unlocated.contains(&e.path));
     e.locate_in(Some(label.into()), source)
 }
 
 /// Converts, validates and collects a description: everything but building the BVH.
-fn prepare_desc(py: Python<'_>, desc: &Bound<'_, PyAny>, label: &str, base_dir: &Path, source: Option<&str>, unlocated: &[String], cache: &mut MeshCache) -> PyResult<(SceneDesc, lumos_scene::Prepared)> {
+#[allow(clippy::too_many_arguments)]
+fn prepare_desc(py: Python<'_>, desc: &Bound<'_, PyAny>, label: &str, base_dir: &Path, source: Option<&str>, unlocated: &[String], origins: &Origins, cache: &mut MeshCache) -> PyResult<(SceneDesc, lumos_scene::Prepared)> {
     let value = to_value(desc).map_err(|e| e.into_py_err(py, label))?;
-    let fail = |e: SceneError| scene_error(py, &located(e, label, source, unlocated));
+    let fail = |e: SceneError| scene_error(py, &located(e, label, source, unlocated, origins));
     let desc = from_value(value).map_err(fail)?;
     // Mesh files are read and transformed here: without the GIL.
     let prepared = py.detach(|| prepare(&desc, base_dir, &Overrides::default(), Some(cache))).map_err(fail)?;
@@ -50,12 +60,13 @@ fn prepare_desc(py: Python<'_>, desc: &Bound<'_, PyAny>, label: &str, base_dir: 
 impl NativeScene {
     /// Loads a description (a dict in the JSON schema). `label` names the scene in errors,
     /// `base_dir` resolves relative file names, `source` is the JSON text the dict came from
-    /// (errors are then located in it), except for the JSON paths in `unlocated`.
+    /// (errors are then located in it), except for the JSON paths in `unlocated`; `origins` are
+    /// the source positions of an imported file's parts (from `import_scene`).
     #[new]
-    #[pyo3(signature = (desc, label, base_dir, source = None, unlocated = Vec::new()))]
-    fn new(py: Python<'_>, desc: &Bound<'_, PyAny>, label: String, base_dir: PathBuf, source: Option<String>, unlocated: Vec<String>) -> PyResult<NativeScene> {
+    #[pyo3(signature = (desc, label, base_dir, source = None, unlocated = Vec::new(), origins = Vec::new()))]
+    fn new(py: Python<'_>, desc: &Bound<'_, PyAny>, label: String, base_dir: PathBuf, source: Option<String>, unlocated: Vec<String>, origins: Vec<(String, usize, usize)>) -> PyResult<NativeScene> {
         let mut cache = MeshCache::default();
-        let (desc, prepared) = prepare_desc(py, desc, &label, &base_dir, source.as_deref(), &unlocated, &mut cache)?;
+        let (desc, prepared) = prepare_desc(py, desc, &label, &base_dir, source.as_deref(), &unlocated, &origins, &mut cache)?;
         let loaded = py.detach(|| prepared.build());
         Ok(NativeScene { desc, loaded, base_dir, label, cache })
     }
@@ -67,7 +78,7 @@ impl NativeScene {
         let py = slf.py();
         let mut this = slf.try_borrow_mut().map_err(|_| PyRuntimeError::new_err("this scene is rendering in another thread; edit it when the render has finished"))?;
         let this = &mut *this;
-        let (desc, prepared) = prepare_desc(py, desc, &this.label, &this.base_dir, None, &[], &mut this.cache)?;
+        let (desc, prepared) = prepare_desc(py, desc, &this.label, &this.base_dir, None, &[], &[], &mut this.cache)?;
         let loaded = &mut this.loaded;
         let kept = py.detach(|| prepared.rebuild_into(loaded));
         this.desc = desc;

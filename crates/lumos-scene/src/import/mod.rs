@@ -35,16 +35,22 @@ pub struct Imported {
 impl Imported {
     /// Places an error about the value (a JSON path) at the source element it came from: the
     /// longest recorded prefix of its path; the JSON path stays in the message.
-    pub fn locate(&self, mut e: SceneError) -> SceneError {
-        if e.file.is_none() {
-            e.file = self.source.clone();
-        }
-        if e.position.is_none() {
-            let is_prefix = |p: &str| e.path == p || e.path.strip_prefix(p).is_some_and(|rest| rest.starts_with('.') || rest.starts_with('['));
-            e.position = self.locations.iter().filter(|(p, _)| is_prefix(p)).max_by_key(|(p, _)| p.len()).map(|(_, pos)| *pos);
-        }
-        e
+    pub fn locate(&self, e: SceneError) -> SceneError {
+        locate_at_origin(e, self.source.as_deref(), &self.locations)
     }
+}
+
+/// Places an error about an imported value at its source: `file` when it names none, and the
+/// position of the longest prefix of its JSON path among `locations` (see [`Imported::locations`]).
+pub fn locate_at_origin(mut e: SceneError, file: Option<&Path>, locations: &[(String, (usize, usize))]) -> SceneError {
+    if e.file.is_none() {
+        e.file = file.map(Path::to_path_buf);
+    }
+    if e.position.is_none() {
+        let is_prefix = |p: &str| e.path == p || e.path.strip_prefix(p).is_some_and(|rest| rest.starts_with('.') || rest.starts_with('['));
+        e.position = locations.iter().filter(|(p, _)| is_prefix(p)).max_by_key(|(p, _)| p.len()).map(|(_, pos)| *pos);
+    }
+    e
 }
 
 /// True when `path` names a format an importer reads (by extension, case-insensitive).
