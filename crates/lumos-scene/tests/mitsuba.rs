@@ -415,3 +415,30 @@ fn broken_files_name_the_place_and_the_problem() {
         assert!(e.contains(message), "{what}: `{message}` in: {e}");
     }
 }
+
+/// Every prefix of the Cornell box file is refused with a located error, never a panic.
+#[test]
+fn truncated_files_fail_cleanly() {
+    let xml = cornell_xml(&cornell_json());
+    for cut in (0..xml.len() - 12).step_by(5) {
+        match mitsuba::import(Path::new("cut.xml"), &xml[..cut]) {
+            Ok(_) => panic!("a file cut at byte {cut} imported"),
+            Err(e) => assert!(e.position.is_some() && e.to_string().starts_with("cut.xml:"), "cut at {cut}: {e}"),
+        }
+    }
+}
+
+/// `roughconductor` and `roughplastic` become `pbr` materials: the scene loads and renders once
+/// lumos has `pbr`.
+#[test]
+#[ignore = "needs pbr"]
+fn rough_materials_load_as_pbr() {
+    let imported = import(&scene(
+        r#"<shape type="sphere"><bsdf type="roughconductor"><string name="material" value="Au"/><float name="alpha" value="0.2"/></bsdf></shape>
+           <shape type="sphere"><point name="center" x="2" y="0" z="0"/><bsdf type="roughplastic"><rgb name="diffuse_reflectance" value="0.2, 0.4, 0.6"/></bsdf></shape>
+           <emitter type="constant"><rgb name="radiance" value="1"/></emitter>"#,
+    ));
+    let loaded = lumos_scene::load_imported(&imported, &Overrides { width: Some(20), height: Some(10), spp: Some(2), ..Default::default() }).unwrap_or_else(|e| panic!("{e}"));
+    let out = render_loaded(&loaded, false);
+    assert!(out.beauty.iter().any(|c| c.r > 0.0));
+}

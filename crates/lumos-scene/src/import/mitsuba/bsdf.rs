@@ -65,7 +65,8 @@ fn ior(ctx: &Ctx<'_>, p: &Plugin<'_>, name: &str, default: &str) -> Result<f64> 
     let Some(el) = p.prop(name) else { return Ok(named_ior(default).expect("default IOR names are in the table")) };
     let (text, at) = ctx.required(el, "value")?;
     if el.name == "float" {
-        return ctx.number(el, "value");
+        let v = ctx.number(el, "value")?;
+        return if v > 0.0 { Ok(v) } else { Err(ctx.err(at, format!("expected an index of refraction > 0, found {v}"))) };
     }
     named_ior(&text).ok_or_else(|| {
         let names: Vec<&str> = IOR.iter().map(|(n, _)| *n).collect();
