@@ -412,7 +412,7 @@ fn emitter(ctx: &Ctx<'_>, el: &Element, out: &mut Out) -> Result<()> {
         "spot" => {
             let cutoff = p.float(ctx, "cutoff_angle")?.unwrap_or(20.0);
             let beam = p.float(ctx, "beam_width")?.unwrap_or(cutoff * 0.75);
-            if !(cutoff > 0.0 && cutoff < 180.0) || !(0.0..=cutoff).contains(&beam) {
+            if !(cutoff > 0.0 && cutoff < 180.0 && (0.0..=cutoff).contains(&beam)) {
                 return Err(ctx.err(el.offset, format!("expected 0 < cutoff_angle < 180 and 0 <= beam_width <= cutoff_angle, found {cutoff} and {beam}")));
             }
             let direction = normalize(apply_vector(&m, [0.0, 0.0, 1.0])).ok_or_else(|| ctx.err(el.offset, "the spot light's `to_world` is degenerate"))?;
