@@ -395,6 +395,7 @@ fn broken_files_name_the_place_and_the_problem() {
         ("unsupported parameter", format!("{head}<shape type=\"sphere\">\n  <float name=\"bumpiness\" value=\"1\"/></shape></scene>"), ":4:3:", "unsupported parameter `bumpiness` of the `sphere` shape"),
         ("wrong property type", format!("{head}<shape type=\"sphere\">\n  <string name=\"radius\" value=\"1\"/></shape></scene>"), ":4:3:", "must be a <float>"),
         ("spectral data", format!("{head}<emitter type=\"constant\"><spectrum name=\"radiance\" value=\"400:1, 700:2\"/></emitter></scene>"), ":3:", "sampled spectra"),
+        ("ref cycle", format!("{head}<bsdf type=\"twosided\" id=\"a\"><ref id=\"b\"/></bsdf>\n<bsdf type=\"twosided\" id=\"b\"><ref id=\"a\"/></bsdf></scene>"), ":", "a <ref> cycle"),
         ("max_depth 0", format!("{head}<integrator type=\"path\"><integer name=\"max_depth\" value=\"0\"/></integrator></scene>"), ":3:", "max_depth"),
         ("not a scene", "<sceme/>".to_string(), ":1:1:", "expected a Mitsuba `<scene>`"),
         ("no sensor", "<scene>\n</scene>".to_string(), ":1:1:", "no <sensor>"),
@@ -441,4 +442,58 @@ fn rough_materials_load_as_pbr() {
     let loaded = lumos_scene::load_imported(&imported, &Overrides { width: Some(20), height: Some(10), spp: Some(2), ..Default::default() }).unwrap_or_else(|e| panic!("{e}"));
     let out = render_loaded(&loaded, false);
     assert!(out.beauty.iter().any(|c| c.r > 0.0));
+}
+
+/// The header of Mitsuba's own Cornell box (`cbox.xml` of the Mitsuba 3 test scenes): `$` in a
+/// plugin type, `fov_axis` smaller, clip planes and focus distance, a tent filter, pixel formats,
+/// OBJ walls with `<ref>`s and an emitting OBJ light.
+#[test]
+fn mitsubas_own_cornell_box_layout_loads() {
+    let dir = temp_dir("cbox");
+    std::fs::create_dir_all(dir.join("meshes")).unwrap();
+    std::fs::write(dir.join("meshes/cbox_floor.obj"), "v -1 -1 1\nv 1 -1 1\nv 1 -1 -1\nv -1 -1 -1\nf 1 2 3\nf 1 3 4\n").unwrap();
+    std::fs::write(dir.join("meshes/cbox_luminaire.obj"), "v -0.2 0.99 -0.2\nv 0.2 0.99 -0.2\nv 0.2 0.99 0.2\nv -0.2 0.99 0.2\nf 1 2 3\nf 1 3 4\n").unwrap();
+    let xml = r#"<scene version="3.0.0">
+    <default name="spp" value="128"/>
+    <default name="res" value="64"/>
+    <default name="max_depth" value="6"/>
+    <default name="integrator" value="path"/>
+    <integrator type='$integrator'><integer name="max_depth" value="$max_depth"/></integrator>
+    <sensor type="perspective" id="sensor">
+        <string name="fov_axis" value="smaller"/>
+        <float name="near_clip" value="0.001"/>
+        <float name="far_clip" value="100.0"/>
+        <float name="focus_distance" value="1000"/>
+        <float name="fov" value="39.3077"/>
+        <transform name="to_world"><lookat origin="0,  0,  4" target="0,  0,  0" up="0,  1,  0"/></transform>
+        <sampler type="independent"><integer name="sample_count" value="$spp"/></sampler>
+        <film type="hdrfilm">
+            <integer name="width" value="$res"/>
+            <integer name="height" value="$res"/>
+            <rfilter type="tent"/>
+            <string name="pixel_format" value="rgb"/>
+            <string name="component_format" value="float32"/>
+        </film>
+    </sensor>
+    <bsdf type="diffuse" id="white"><rgb name="reflectance" value="0.885809, 0.698859, 0.666422"/></bsdf>
+    <shape type="obj" id="light">
+        <string name="filename" value="meshes/cbox_luminaire.obj"/>
+        <transform name="to_world"><translate x="0" y="-0.01" z="0"/></transform>
+        <ref id="white"/>
+        <emitter type="area"><rgb name="radiance" value="18.387, 13.9873, 6.75357"/></emitter>
+    </shape>
+    <shape type="obj" id="floor"><string name="filename" value="meshes/cbox_floor.obj"/><ref id="white"/></shape>
+</scene>"#;
+    std::fs::write(dir.join("cbox.xml"), xml).unwrap();
+    let imported = lumos_scene::import::import(&dir.join("cbox.xml")).unwrap().unwrap();
+    let s = &imported.scene;
+    assert_eq!(s["render"]["max_depth"], 5);
+    assert_eq!(s["render"]["spp"], 128);
+    assert_eq!(s["film"]["filter"], "gaussian");
+    assert_eq!(s["objects"][1]["material"], "white");
+    assert_eq!(s["objects"][0]["material"]["emission"], serde_json::json!([18.387, 13.9873, 6.75357]));
+    assert_eq!(s["objects"][0]["material"]["reflectance"], serde_json::json!([0.885809, 0.698859, 0.666422]));
+    let loaded = load_file(&dir.join("cbox.xml"), &Overrides { spp: Some(1), ..Default::default() }).unwrap_or_else(|e| panic!("{e}"));
+    assert_eq!(loaded.config.width, 64);
+    assert_eq!(loaded.scene.lights.len(), 1, "the emitting OBJ is an area light");
 }

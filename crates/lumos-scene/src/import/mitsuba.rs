@@ -59,7 +59,7 @@ pub fn import(file: &Path, text: &str) -> Result<Imported> {
     if root.name != "scene" {
         return Err(lines.error(root.offset, format!("expected a Mitsuba `<scene>` root element, found `<{}>`", root.name)));
     }
-    let mut ctx = Ctx { lines: &lines, defaults: HashMap::new(), named: HashMap::new() };
+    let mut ctx = Ctx { lines: &lines, defaults: HashMap::new(), named: HashMap::new(), nesting: Default::default() };
     // `<default>` values and ids first, so that order in the file does not matter.
     for c in &root.children {
         if c.name == "default" {
@@ -225,7 +225,9 @@ fn sensor_camera(ctx: &Ctx<'_>, el: &Element, out: &mut Out) -> Result<()> {
         camera["aperture_radius"] = json!(p.float(ctx, "aperture_radius")?.unwrap_or(0.03));
         camera["focus_distance"] = json!(p.float(ctx, "focus_distance")?.unwrap_or(0.0));
     }
-    p.finish(ctx, &["near_clip", "far_clip", "shutter_open", "shutter_close"])?;
+    // `focus_distance` of a pinhole `perspective` camera changes nothing.
+    let ignored: &[&str] = if p.ty == "perspective" { &["near_clip", "far_clip", "shutter_open", "shutter_close", "focus_distance"] } else { &["near_clip", "far_clip", "shutter_open", "shutter_close"] };
+    p.finish(ctx, ignored)?;
     out.camera = Some(camera);
     out.locations.push(("camera".into(), el.offset));
     Ok(())
@@ -249,13 +251,15 @@ fn film(ctx: &Ctx<'_>, el: &Element, out: &mut Out) -> Result<(u64, u64)> {
         };
         filter = match f.ty.as_str() {
             "box" => "box",
+            // The nearest lumos filter: a tent of radius 1 px has σ = 0.41 px, lumos's Gaussian 0.5 px.
+            "tent" => "gaussian",
             "gaussian" => {
                 if f.float(ctx, "stddev")?.is_some_and(|s| (s - 0.5).abs() > 1e-9) {
                     return Err(ctx.err(c.offset, "a Gaussian `stddev` other than Mitsuba's default 0.5 is not supported"));
                 }
                 "gaussian"
             }
-            other => return Err(ctx.err(c.offset, format!("unsupported rfilter plugin `{other}`: expected box or gaussian"))),
+            other => return Err(ctx.err(c.offset, format!("unsupported rfilter plugin `{other}`: expected box, tent or gaussian"))),
         };
         f.finish(ctx, &[])?;
     }

@@ -166,8 +166,21 @@ fn alpha(ctx: &Ctx<'_>, p: &Plugin<'_>) -> Result<f64> {
     Ok(a)
 }
 
+/// BSDFs nested deeper than this (through `twosided` and `<ref>`) are refused: a reference cycle.
+const MAX_NESTING: usize = 16;
+
 /// A BSDF plugin element as a lumos material value.
 pub fn material(ctx: &Ctx<'_>, el: &Element) -> Result<Value> {
+    if ctx.nesting.get() >= MAX_NESTING {
+        return Err(ctx.err(el.offset, "BSDFs nested too deep: a <ref> cycle?"));
+    }
+    ctx.nesting.set(ctx.nesting.get() + 1);
+    let result = material_inner(ctx, el);
+    ctx.nesting.set(ctx.nesting.get() - 1);
+    result
+}
+
+fn material_inner(ctx: &Ctx<'_>, el: &Element) -> Result<Value> {
     let p = Plugin::new(ctx, el)?;
     let v = match p.ty.as_str() {
         "twosided" => {

@@ -31,6 +31,8 @@ pub struct Ctx<'a> {
     pub defaults: HashMap<String, String>,
     /// Top-level objects with an `id`, by id.
     pub named: HashMap<String, &'a Element>,
+    /// How many BSDFs are being read inside one another (bounds `<ref>` cycles).
+    pub nesting: Cell<usize>,
 }
 
 impl<'a> Ctx<'a> {
