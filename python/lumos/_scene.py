@@ -347,8 +347,8 @@ def load(path: Union[str, "os.PathLike[str]"], **overrides: Any) -> Scene:
         # Other formats (Mitsuba .xml) are read into the JSON schema by the native importers.
         imported = _lumos.import_scene(name) if os.path.exists(name) else None
         if imported is not None:
-            imported_text, base_dir, origins = imported
-            text, label = None, name
+            imported_text, _, origins = imported
+            text, label, base_dir = None, name, os.path.dirname(os.path.abspath(name))
             desc = _json_loads(imported_text)
         else:
             try:

@@ -370,7 +370,7 @@ fn integrator_depths_and_environment() {
     close(&s["background"], &[0.5, 0.6, 0.7]);
     let s = import(&scene(r#"<integrator type="path"><integer name="max_depth" value="-1"/></integrator>"#)).scene;
     assert_eq!(s["render"]["max_depth"], -1);
-    let s = import(&scene(r#"<integrator type="direct"/>"#)).scene;
+    let s = import(&format!("\u{feff}{}", scene(r#"<integrator type="direct"/>"#))).scene;
     assert_eq!((s["render"]["integrator"].as_str(), s["render"]["max_depth"].as_i64()), (Some("whitted"), Some(0)));
 }
 

@@ -54,6 +54,7 @@ struct Out {
 
 /// Reads Mitsuba XML `text` (from `file`, whose directory resolves relative file names).
 pub fn import(file: &Path, text: &str) -> Result<Imported> {
+    let text = text.strip_prefix('\u{feff}').unwrap_or(text);
     let lines = Lines::new(file, text);
     let root = xml::parse(text, &lines)?;
     if root.name != "scene" {

@@ -248,7 +248,7 @@ impl<'a> Plugin<'a> {
     /// A `<boolean>` property.
     pub fn bool(&self, ctx: &Ctx<'a>, name: &str) -> Result<Option<bool>> {
         let Some((v, at, _)) = self.typed(ctx, name, &["boolean"])? else { return Ok(None) };
-        match v.trim() {
+        match v.trim().to_ascii_lowercase().as_str() {
             "true" => Ok(Some(true)),
             "false" => Ok(Some(false)),
             _ => Err(ctx.err(at, format!("expected true or false, found `{v}`"))),
