@@ -238,6 +238,9 @@ fn fov_axis_converts_to_the_vertical_fov() {
         let want = 2.0 * half_tan.atan().to_degrees();
         assert!((s["camera"]["fov"].as_f64().unwrap() - want).abs() < 1e-9, "{axis}: {} vs {want}", s["camera"]["fov"]);
     }
+    let thin = import(r#"<scene><sensor type="thinlens"><float name="aperture_radius" value="0.1"/><float name="focus_distance" value="3"/><string name="fov_axis" value="Y"/><float name="fov" value="30"/></sensor></scene>"#).scene;
+    assert_eq!((thin["camera"]["aperture_radius"].as_f64(), thin["camera"]["focus_distance"].as_f64()), (Some(0.1), Some(3.0)));
+    assert!((thin["camera"]["fov"].as_f64().unwrap() - 30.0).abs() < 1e-12, "fov_axis is case-insensitive");
     // The default axis is x: a 60° horizontal view on a 2:1 film is 2·atan(tan 30°/2) ≈ 32.2° high.
     let s = import(&scene("")).scene;
     assert!((s["camera"]["fov"].as_f64().unwrap() - 32.204_227_3).abs() < 1e-6, "{}", s["camera"]["fov"]);

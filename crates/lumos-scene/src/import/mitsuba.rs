@@ -210,7 +210,7 @@ fn sensor_camera(ctx: &Ctx<'_>, el: &Element, out: &mut Out) -> Result<()> {
         (Some(f), None) => {
             let axis = p.string(ctx, "fov_axis")?;
             let (axis, at) = axis.unwrap_or(("x".into(), el.offset));
-            vertical_fov(f, &axis, aspect).ok_or_else(|| ctx.err(at, format!("unknown `fov_axis` `{axis}`: expected x, y, diagonal, smaller or larger")))?
+            vertical_fov(f, &axis.to_ascii_lowercase(), aspect).ok_or_else(|| ctx.err(at, format!("unknown `fov_axis` `{axis}`: expected x, y, diagonal, smaller or larger")))?
         }
         (None, focal) => {
             let (text, at) = focal.unwrap_or(("50mm".into(), el.offset));
@@ -223,8 +223,11 @@ fn sensor_camera(ctx: &Ctx<'_>, el: &Element, out: &mut Out) -> Result<()> {
     let look_at: [f64; 3] = std::array::from_fn(|i| position[i] + forward[i]);
     let mut camera = json!({ "type": "perspective", "position": position, "look_at": look_at, "up": up, "fov": fov });
     if p.ty == "thinlens" {
-        camera["aperture_radius"] = json!(p.float(ctx, "aperture_radius")?.unwrap_or(0.03));
-        camera["focus_distance"] = json!(p.float(ctx, "focus_distance")?.unwrap_or(0.0));
+        let radius = p.float(ctx, "aperture_radius")?.ok_or_else(|| ctx.err(el.offset, "the `thinlens` sensor needs an `aperture_radius`"))?;
+        // Mitsuba's default focus distance is the far clip plane's (10⁴).
+        let far = p.float(ctx, "far_clip")?.unwrap_or(1e4);
+        camera["aperture_radius"] = json!(radius);
+        camera["focus_distance"] = json!(p.float(ctx, "focus_distance")?.unwrap_or(far));
     }
     // `focus_distance` of a pinhole `perspective` camera changes nothing.
     let ignored: &[&str] = if p.ty == "perspective" { &["near_clip", "far_clip", "shutter_open", "shutter_close", "focus_distance"] } else { &["near_clip", "far_clip", "shutter_open", "shutter_close"] };
