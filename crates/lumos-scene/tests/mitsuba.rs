@@ -500,3 +500,52 @@ fn mitsubas_own_cornell_box_layout_loads() {
     assert_eq!(loaded.config.width, 64);
     assert_eq!(loaded.scene.lights.len(), 1, "the emitting OBJ is an area light");
 }
+
+/// A floor seen from above under a constant environment, its mesh and texture given by `shape`
+/// (files written to `dir`): the scene must load and render a lit floor.
+fn renders_a_floor(dir: &Path, shape: &str) {
+    let xml = format!(
+        r#"<scene version="3.0.0">
+    <sensor type="perspective"><float name="fov" value="40"/>
+        <transform name="to_world"><lookat origin="0, 4, 0" target="0, 0, 0" up="0, 0, -1"/></transform>
+        <film type="hdrfilm"><integer name="width" value="8"/><integer name="height" value="8"/></film></sensor>
+    {shape}
+    <emitter type="constant"><rgb name="radiance" value="1"/></emitter>
+</scene>"#
+    );
+    std::fs::write(dir.join("scene.xml"), xml).unwrap();
+    let loaded = load_file(&dir.join("scene.xml"), &Overrides { spp: Some(2), ..Default::default() }).unwrap_or_else(|e| panic!("{e}"));
+    let out = render_loaded(&loaded, false);
+    let centre = out.beauty[4 * 8 + 4];
+    assert!(centre.r > 0.05 && centre.r < 1.0, "the floor is lit and not the sky: {centre:?}");
+}
+
+/// `ply` shapes become `mesh` files: they load once lumos reads PLY.
+#[test]
+#[ignore = "needs PLY meshes"]
+fn ply_meshes_load() {
+    let dir = temp_dir("ply");
+    let ply = "ply\nformat ascii 1.0\nelement vertex 4\nproperty float x\nproperty float y\nproperty float z\nelement face 2\nproperty list uchar int vertex_indices\nend_header\n-3 0 -3\n3 0 -3\n3 0 3\n-3 0 3\n3 0 2 1\n3 0 3 2\n";
+    std::fs::write(dir.join("floor.ply"), ply).unwrap();
+    renders_a_floor(&dir, r#"<shape type="ply"><string name="filename" value="floor.ply"/></shape>"#);
+}
+
+/// `bitmap` textures become `{"image": file}`: they load once lumos has image textures.
+#[test]
+#[ignore = "needs image textures"]
+fn bitmap_textures_load() {
+    let dir = temp_dir("bitmap");
+    let image = lumos_scene::image_io::Image { width: 2, height: 2, data: vec![0.5; 12] };
+    lumos_scene::image_io::write_image(&dir.join("grey.png"), &image, 0.0).unwrap();
+    renders_a_floor(
+        &dir,
+        r#"<shape type="rectangle"><transform name="to_world"><scale value="3"/><rotate x="1" angle="-90"/></transform>
+             <bsdf type="diffuse"><texture type="bitmap" name="reflectance"><string name="filename" value="grey.png"/></texture></bsdf></shape>"#,
+    );
+}
+
+/// The floor helper itself, with a plain rectangle (so the two ignored tests test only their feature).
+#[test]
+fn a_plain_floor_renders() {
+    renders_a_floor(&temp_dir("plain"), r#"<shape type="rectangle"><transform name="to_world"><scale value="3"/><rotate x="1" angle="-90"/></transform></shape>"#);
+}
