@@ -155,7 +155,8 @@ fn cornell_box_xml_imports_to_the_json_scenes_numbers() {
 /// Same geometry up to float rounding, same materials, same seed: the two renders take the same
 /// random numbers, so pixels agree exactly except where a rounding difference moves a path across
 /// an edge. We hold ≥ 99.5% of pixels equal to 1e-5 and the image means equal to 0.1% (a changed
-/// path moves a pixel by at most a few sample contributions out of 256 × 256 × 16).
+/// path moves a pixel by at most a few sample contributions out of 128 × 128 × 16). Observed:
+/// every pixel equal.
 #[test]
 fn cornell_box_xml_renders_as_the_json_scene() {
     let json = cornell_json();
