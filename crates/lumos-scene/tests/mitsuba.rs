@@ -436,7 +436,6 @@ fn truncated_files_fail_cleanly() {
 /// `roughconductor` and `roughplastic` become `pbr` materials: the scene loads and renders once
 /// lumos has `pbr`.
 #[test]
-#[ignore = "needs pbr"]
 fn rough_materials_load_as_pbr() {
     let imported = import(&scene(
         r#"<shape type="sphere"><bsdf type="roughconductor"><string name="material" value="Au"/><float name="alpha" value="0.2"/></bsdf></shape>
