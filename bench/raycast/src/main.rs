@@ -182,7 +182,7 @@ fn trace(dir: &Path, rays_path: &Path, out: &Path, threads: usize) -> Result<()>
     let t0 = Instant::now();
     let scene = pool.install(|| {
         let mut b = SceneBuilder::new();
-        let m = b.add_material(Material { bsdf: Bsdf::Black, emission: None, two_sided: false });
+        let m = b.add_material(Material { bsdf: Bsdf::Black, emission: None, two_sided: false, normal_map: None });
         b.add_mesh(mesh, m);
         b.build(camera)
     });

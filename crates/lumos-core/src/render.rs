@@ -197,7 +197,7 @@ mod tests {
     #[test]
     fn cancel_stops_within_a_few_samples() {
         let mut b = SceneBuilder::new();
-        let m = b.add_material(Material { bsdf: Bsdf::Black, emission: None, two_sided: false });
+        let m = b.add_material(Material { bsdf: Bsdf::Black, emission: None, two_sided: false, normal_map: None });
         b.add_shape(Shape::Sphere(Sphere { center: vec3(0.0, 0.0, 0.0), radius: 1.0 }), m);
         let frame = CameraFrame::look_at(vec3(0.0, 0.0, 5.0), vec3(0.0, 0.0, 0.0), vec3(0.0, 1.0, 0.0)).unwrap();
         let scene = b.build(Camera { frame, projection: Projection::Orthographic { half_width: 1.0, half_height: 1.0 } });

@@ -432,7 +432,7 @@ mod tests {
     fn hits_through_the_leaves_equal_brute_force_on_mixed_primitives() {
         let mut s = Sampler::new(11, 0, 0, 0, 1);
         let mut b = SceneBuilder::new();
-        let m = b.add_material(Material { bsdf: Bsdf::Black, emission: None, two_sided: false });
+        let m = b.add_material(Material { bsdf: Bsdf::Black, emission: None, two_sided: false, normal_map: None });
         let mut positions = Vec::new();
         let mut indices = Vec::new();
         for i in 0..300u32 {
@@ -490,7 +490,7 @@ mod kernel_tests {
     #[test]
     fn renders_are_the_same_with_every_box_kernel() {
         let grey = |x: f32| Texture::Constant(Color::grey(x));
-        let diffuse = |kd: f32, emission: Option<f32>| Material { bsdf: Bsdf::Phong(Phong { ka: grey(0.0), kd: grey(kd), ks: grey(0.0), shininess: 1.0, kr: grey(0.0), kt: grey(0.0), ior: 1.5, normalized: false }), emission: emission.map(grey), two_sided: false };
+        let diffuse = |kd: f32, emission: Option<f32>| Material { bsdf: Bsdf::Phong(Phong { ka: grey(0.0), kd: grey(kd), ks: grey(0.0), shininess: 1.0, kr: grey(0.0), kt: grey(0.0), ior: 1.5, normalized: false }), emission: emission.map(grey), two_sided: false, normal_map: None };
         let mut b = SceneBuilder::new();
         let m = b.add_material(diffuse(0.7, None));
         let e = b.add_material(diffuse(0.0, Some(5.0)));

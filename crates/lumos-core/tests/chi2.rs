@@ -138,7 +138,7 @@ fn chi2_p_value(observed: &[f64], pdf: impl Fn(Vec3) -> f64) -> (f64, f64, usize
 
 fn phong(kd: f32, ks: f32, n: f32, normalized: bool) -> Material {
     let t = |v: f32| Texture::Constant(Color::grey(v));
-    Material { bsdf: Bsdf::Phong(Phong { ka: t(0.0), kd: t(kd), ks: t(ks), shininess: n, kr: t(0.0), kt: t(0.0), ior: 1.5, normalized }), emission: None, two_sided: false }
+    Material { bsdf: Bsdf::Phong(Phong { ka: t(0.0), kd: t(kd), ks: t(ks), shininess: n, kr: t(0.0), kt: t(0.0), ior: 1.5, normalized }), emission: None, two_sided: false, normal_map: None }
 }
 
 /// The BSDF table: (name, material, outgoing direction's θ in degrees).

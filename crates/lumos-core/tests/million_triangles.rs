@@ -37,7 +37,7 @@ fn a_million_triangle_grid_renders_the_closed_form() {
     assert!(mesh.indices.len() >= 1_000_000);
     let mut b = SceneBuilder::new();
     let black = Texture::Constant(Color::BLACK);
-    let m = b.add_material(Material { bsdf: Bsdf::Phong(Phong { ka: black, kd: Texture::Constant(Color::grey(0.7)), ks: black, shininess: 1.0, kr: black, kt: black, ior: 1.5, normalized: false }), emission: None, two_sided: false });
+    let m = b.add_material(Material { bsdf: Bsdf::Phong(Phong { ka: black.clone(), kd: Texture::Constant(Color::grey(0.7)), ks: black.clone(), shininess: 1.0, kr: black.clone(), kt: black, ior: 1.5, normalized: false }), emission: None, two_sided: false, normal_map: None });
     b.add_mesh(mesh, m);
     let theta = 30f32.to_radians();
     b.add_light(Light::Directional(Directional { to_light: vec3(theta.sin(), theta.cos(), 0.0), intensity: Color::grey(2.0) }));

@@ -5,6 +5,7 @@
 //! returns f·|cos θ_i|.
 
 mod fresnel;
+pub mod normal_map;
 mod phong;
 mod scatter;
 
@@ -14,10 +15,11 @@ pub use scatter::BsdfSample;
 
 use crate::color::Color;
 use crate::math::Vec3;
+use crate::shape::SurfaceGeometry;
 use crate::texture::Texture;
 
 /// The scattering part of a material.
-#[derive(Clone, Copy, Debug)]
+#[derive(Clone, Debug)]
 pub enum Bsdf {
     /// The Phong model (also `diffuse`, which is Phong with kd only).
     Phong(Phong),
@@ -37,8 +39,8 @@ pub enum Bsdf {
     Black,
 }
 
-/// A material: a BSDF plus optional emission.
-#[derive(Clone, Copy, Debug)]
+/// A material: a BSDF plus optional emission and normal map.
+#[derive(Clone, Debug)]
 pub struct Material {
     /// How the surface scatters light.
     pub bsdf: Bsdf,
@@ -46,6 +48,9 @@ pub struct Material {
     pub emission: Option<Texture>,
     /// Emit to both sides (otherwise only where the geometric normal points).
     pub two_sided: bool,
+    /// A tangent-space normal map (linear texels c, normal 2c − 1; see [`normal_map`]), applied
+    /// to the shading normal before any BSDF sees it.
+    pub normal_map: Option<Texture>,
 }
 
 impl Material {
@@ -60,14 +65,24 @@ impl Material {
 
     /// True when some parameter varies with texture coordinates.
     pub fn uses_uv(&self) -> bool {
-        let varies = |t: &Texture| !matches!(t, Texture::Constant(_));
+        let varies = Texture::varies;
         let bsdf = match &self.bsdf {
-            Bsdf::Phong(p) => [p.ka, p.kd, p.ks, p.kr, p.kt].iter().any(varies),
+            Bsdf::Phong(p) => [&p.ka, &p.kd, &p.ks, &p.kr, &p.kt].into_iter().any(varies),
             Bsdf::Mirror { reflectance } => varies(reflectance),
             Bsdf::Dielectric { tint, .. } => varies(tint),
             Bsdf::Black => false,
         };
-        bsdf || self.emission.as_ref().is_some_and(varies)
+        bsdf || self.emission.as_ref().is_some_and(varies) || self.normal_map.is_some()
+    }
+
+    /// The shading normal at `g`: its own, or the normal map's perturbation of it (on the same
+    /// side as `g.ns`, unit length).
+    #[inline]
+    pub fn shading_normal(&self, g: &SurfaceGeometry) -> Vec3 {
+        match &self.normal_map {
+            None => g.ns,
+            Some(map) => normal_map::perturb(g, map.eval(g.uv)),
+        }
     }
 
     /// The ambient reflectance K_A at `uv` (zero for everything but Phong).

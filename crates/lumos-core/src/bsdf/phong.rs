@@ -12,7 +12,7 @@ use crate::math::{Vec3, INV_PI};
 use crate::texture::Texture;
 
 /// Phong material parameters.
-#[derive(Clone, Copy, Debug)]
+#[derive(Clone, Debug)]
 pub struct Phong {
     /// Ambient reflectance K_A.
     pub ka: Texture,

@@ -33,10 +33,11 @@ pub struct ShadingPoint<'a> {
 }
 
 impl<'a> ShadingPoint<'a> {
-    /// The shading point for a ray that hit `geometry` (two-sided: the normal faces the viewer).
+    /// The shading point for a ray that hit `geometry`: the material's shading normal (normal
+    /// mapped if it has a map), turned to face the viewer (two-sided shading).
     pub fn new(ray: &Ray, geometry: &'a SurfaceGeometry, material: &'a Material) -> ShadingPoint<'a> {
         let wo_world = -ray.d.normalize();
-        let frame = Frame::from_normal(geometry.ns.face_forward(wo_world));
+        let frame = Frame::from_normal(material.shading_normal(geometry).face_forward(wo_world));
         ShadingPoint { geometry, material, frame, wo_world, wo: frame.to_local(wo_world) }
     }
 }

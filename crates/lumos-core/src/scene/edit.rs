@@ -85,7 +85,7 @@ pub(super) fn add_area_lights(objects: &mut [Object], shapes: &[Shape], meshes: 
     for o in objects.iter_mut() {
         o.light = NO_LIGHT;
         let m = &materials[o.material as usize];
-        if let Some(emission) = m.emission.filter(|e| !e.is_black()) {
+        if let Some(emission) = m.emission.clone().filter(|e| !e.is_black()) {
             let object_shapes = match o.kind {
                 ObjectKind::Shape(i) => vec![shapes[i as usize].clone()],
                 ObjectKind::Mesh(mesh) => (0..o.end - o.start).map(|index| Shape::Triangle { mesh, index }).collect(),
@@ -131,8 +131,8 @@ mod tests {
 
     fn diffuse(kd: f32, emission: Option<f32>) -> Material {
         let black = Texture::Constant(Color::BLACK);
-        let bsdf = Bsdf::Phong(Phong { ka: black, kd: Texture::Constant(Color::grey(kd)), ks: black, shininess: 1.0, kr: black, kt: black, ior: 1.5, normalized: false });
-        Material { bsdf, emission: emission.map(|e| Texture::Constant(Color::grey(e))), two_sided: false }
+        let bsdf = Bsdf::Phong(Phong { ka: black.clone(), kd: Texture::Constant(Color::grey(kd)), ks: black.clone(), shininess: 1.0, kr: black.clone(), kt: black, ior: 1.5, normalized: false });
+        Material { bsdf, emission: emission.map(|e| Texture::Constant(Color::grey(e))), two_sided: false, normal_map: None }
     }
 
     /// A floor, a sphere, a triangle, an emissive quad and a directional light of intensity

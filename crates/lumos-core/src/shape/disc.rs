@@ -73,7 +73,11 @@ impl Disc {
         if phi < 0.0 {
             phi += 2.0 * PI;
         }
-        SurfaceGeometry { p, p_error, ng: n, ns: n, uv: [(q.length() / self.radius).min(1.0), phi / (2.0 * PI)] }
+        // p = c + u·R·(cos φ s + sin φ t) with φ = 2πv: ∂p/∂u = R·q/|q|, ∂p/∂v = 2π·(n × q).
+        let r = q.length();
+        let dpdu = if r > 0.0 { q * (self.radius / r) } else { Vec3::ZERO };
+        let dpdv = n.cross(q) * (2.0 * PI);
+        SurfaceGeometry { p, p_error, ng: n, ns: n, uv: [(r / self.radius).min(1.0), phi / (2.0 * PI)], dpdu, dpdv }
     }
 
     /// A point sampled uniformly by area.
@@ -96,6 +100,25 @@ mod tests {
     use crate::math::{offset_ray_origin, vec3};
     use crate::sampler::Sampler;
     use crate::sampling::square_to_uniform_sphere;
+
+    #[test]
+    fn position_derivatives_match_finite_differences() {
+        let d = Disc::new(vec3(1.0, 2.0, 3.0), vec3(0.3, -1.0, 0.2), 1.5).unwrap();
+        let at = |u: f32, v: f32| {
+            let phi = 2.0 * PI * v;
+            d.center + (d.frame.s * phi.cos() + d.frame.t * phi.sin()) * (u * d.radius)
+        };
+        let h = 1e-3;
+        for (u, v) in [(0.2, 0.1), (0.5, 0.45), (0.8, 0.9)] {
+            let g = d.geometry_at(at(u, v));
+            assert!((g.uv[0] - u).abs() < 1e-4 && (g.uv[1] - v).abs() < 1e-4, "{:?}", g.uv);
+            let du = (at(u + h, v) - at(u - h, v)) / (2.0 * h);
+            let dv = (at(u, v + h) - at(u, v - h)) / (2.0 * h);
+            assert!((g.dpdu - du).length() < 1e-2 * du.length(), "{:?} vs {du:?}", g.dpdu);
+            assert!((g.dpdv - dv).length() < 1e-2 * dv.length(), "{:?} vs {dv:?}", g.dpdv);
+            assert!(g.dpdu.cross(g.dpdv).dot(g.ng) > 0.0);
+        }
+    }
 
     #[test]
     fn hits_inside_radius_only() {

@@ -31,6 +31,12 @@ pub struct SurfaceGeometry {
     pub ns: Vec3,
     /// Texture coordinates.
     pub uv: [f32; 2],
+    /// ∂p/∂u, the surface's change of position with u (the tangent normal maps use); zero where
+    /// undefined (a sphere's poles, a disc's centre, a triangle with degenerate uvs) or not
+    /// computed (a sphere hit without texture coordinates).
+    pub dpdu: Vec3,
+    /// ∂p/∂v; with `dpdu` it tells the handedness of the (u, v) parameterisation.
+    pub dpdv: Vec3,
 }
 
 /// A point sampled on a surface with its pdf per unit area.

@@ -2,7 +2,8 @@
 //!
 //! The points origin + s·u + t·v for s, t in [0, 1]; normal = normalize(u × v); texture
 //! coordinates (s, t). The hit point is rebuilt from (s, t) so it lies on the plane up to a
-//! few ulps, and the error bound follows from that sum (PBR book 3rd ed. §3.9).
+//! few ulps, and the error bound follows from that sum (PBR book 3rd ed. §3.9). ∂p/∂u = u and
+//! ∂p/∂v = v.
 
 use super::{AreaSample, SurfaceGeometry};
 use crate::accel::Aabb;
@@ -72,7 +73,7 @@ impl Quad {
         let (su, tv) = (self.edge_u * s, self.edge_v * t);
         let p = self.origin + su + tv;
         let p_error = (self.origin.abs() + su.abs() + tv.abs()) * gamma(3);
-        SurfaceGeometry { p, p_error, ng: self.normal, ns: self.normal, uv: [s, t] }
+        SurfaceGeometry { p, p_error, ng: self.normal, ns: self.normal, uv: [s, t], dpdu: self.edge_u, dpdv: self.edge_v }
     }
 
     /// A point sampled uniformly by area.

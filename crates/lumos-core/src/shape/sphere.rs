@@ -80,14 +80,23 @@ impl Sphere {
         let p = self.center + local;
         let p_error = (local.abs() + self.center.abs()) * gamma(5);
         if !with_uv {
-            return SurfaceGeometry { p, p_error, ng: n, ns: n, uv: [0.0; 2] };
+            return SurfaceGeometry { p, p_error, ng: n, ns: n, uv: [0.0; 2], dpdu: Vec3::ZERO, dpdv: Vec3::ZERO };
         }
         let mut phi = n.z.atan2(n.x);
         if phi < 0.0 {
             phi += 2.0 * PI;
         }
         let theta = n.y.clamp(-1.0, 1.0).acos();
-        SurfaceGeometry { p, p_error, ng: n, ns: n, uv: [phi / (2.0 * PI), theta / PI] }
+        // p = r·(sin θ cos φ, cos θ, sin θ sin φ): ∂p/∂φ = (−z, 0, x), ∂p/∂θ = (y cos φ, −ρ, y sin φ)
+        // with ρ = √(x² + z²); u = φ/2π and v = θ/π scale them by 2π and π. Zero at the poles.
+        let rho = (local.x * local.x + local.z * local.z).sqrt();
+        let (dpdu, dpdv) = if rho > 0.0 {
+            let (cos_phi, sin_phi) = (local.x / rho, local.z / rho);
+            (vec3(-local.z, 0.0, local.x) * (2.0 * PI), vec3(local.y * cos_phi, -rho, local.y * sin_phi) * PI)
+        } else {
+            (Vec3::ZERO, Vec3::ZERO)
+        };
+        SurfaceGeometry { p, p_error, ng: n, ns: n, uv: [phi / (2.0 * PI), theta / PI], dpdu, dpdv }
     }
 
     /// A point sampled uniformly by area; pdf per unit area = 1/area.
@@ -143,6 +152,26 @@ mod tests {
 
     fn unit() -> Sphere {
         Sphere { center: vec3(1.0, 2.0, 3.0), radius: 1.5 }
+    }
+
+    #[test]
+    fn position_derivatives_match_finite_differences() {
+        let s = Sphere { center: vec3(1.0, -2.0, 0.5), radius: 2.0 };
+        let at = |u: f32, v: f32| {
+            let (phi, theta) = (2.0 * PI * u, PI * v);
+            s.center + vec3(theta.sin() * phi.cos(), theta.cos(), theta.sin() * phi.sin()) * s.radius
+        };
+        let h = 1e-3;
+        for (u, v) in [(0.1, 0.3), (0.6, 0.55), (0.9, 0.8)] {
+            let g = s.geometry_at(at(u, v), true);
+            assert!((g.uv[0] - u).abs() < 1e-5 && (g.uv[1] - v).abs() < 1e-5);
+            let du = (at(u + h, v) - at(u - h, v)) / (2.0 * h);
+            let dv = (at(u, v + h) - at(u, v - h)) / (2.0 * h);
+            assert!((g.dpdu - du).length() < 2e-2 * du.length(), "{:?} vs {du:?}", g.dpdu);
+            assert!((g.dpdv - dv).length() < 2e-2 * dv.length(), "{:?} vs {dv:?}", g.dpdv);
+            // Right-handed with the outward normal, as normal mapping assumes.
+            assert!(g.dpdu.cross(g.dpdv).dot(g.ng) > 0.0);
+        }
     }
 
     #[test]

@@ -3,7 +3,8 @@
 //! Watertight ray/triangle intersection (Woop, Benthin & Wald 2013, as in PBR book 3rd ed.
 //! §3.6.2) with its conservative test that t > 0; the hit point comes from the barycentric
 //! combination with the error bound γ(7)·Σ|bᵢ·pᵢ| (§3.9.3). Shading normals are interpolated
-//! when the mesh has them; texture coordinates are interpolated, or (b1, b2) without `uvs`.
+//! when the mesh has them; texture coordinates are interpolated, or (b1, b2) without `uvs`;
+//! ∂p/∂u and ∂p/∂v follow from the uvs of the vertices (§3.6.2).
 
 use super::SurfaceGeometry;
 use crate::accel::Aabb;
@@ -82,14 +83,30 @@ impl Mesh {
                 ng
             }
         };
-        let uv = if self.uvs.is_empty() {
-            [b1, b2]
+        let (uv, dpdu, dpdv) = if self.uvs.is_empty() {
+            // uv = (b1, b2): p = p0 + b1·(p1 − p0) + b2·(p2 − p0).
+            ([b1, b2], p1 - p0, p2 - p0)
         } else {
             let [u0, u1, u2] = idx.map(|k| self.uvs[k as usize]);
-            [u0[0] * b0 + u1[0] * b1 + u2[0] * b2, u0[1] * b0 + u1[1] * b1 + u2[1] * b2]
+            let uv = [u0[0] * b0 + u1[0] * b1 + u2[0] * b2, u0[1] * b0 + u1[1] * b1 + u2[1] * b2];
+            let (dpdu, dpdv) = uv_derivatives([p0, p1, p2], [u0, u1, u2]);
+            (uv, dpdu, dpdv)
         };
-        SurfaceGeometry { p, p_error, ng, ns, uv }
+        SurfaceGeometry { p, p_error, ng, ns, uv, dpdu, dpdv }
     }
+}
+
+/// ∂p/∂u and ∂p/∂v of a triangle from its vertices and their uvs (PBR book 3rd ed. §3.6.2):
+/// the 2×2 system [Δuv02; Δuv12]·[∂p/∂u; ∂p/∂v] = [Δp02; Δp12]. Zero when the uvs are degenerate.
+fn uv_derivatives(p: [Vec3; 3], uv: [[f32; 2]; 3]) -> (Vec3, Vec3) {
+    let (d02, d12) = ([uv[0][0] - uv[2][0], uv[0][1] - uv[2][1]], [uv[1][0] - uv[2][0], uv[1][1] - uv[2][1]]);
+    let (dp02, dp12) = (p[0] - p[2], p[1] - p[2]);
+    let det = d02[0] * d12[1] - d02[1] * d12[0];
+    let inv = 1.0 / det;
+    if det == 0.0 || !inv.is_finite() {
+        return (Vec3::ZERO, Vec3::ZERO);
+    }
+    ((dp02 * d12[1] - dp12 * d02[1]) * inv, (dp12 * d02[0] - dp02 * d12[0]) * inv)
 }
 
 /// Watertight ray/triangle test; `None` on a miss or a degenerate triangle.
@@ -196,6 +213,21 @@ mod tests {
     use crate::math::offset_ray_origin;
     use crate::sampler::Sampler;
     use crate::sampling::{square_to_triangle, square_to_uniform_sphere};
+
+    #[test]
+    fn position_derivatives_follow_the_uvs() {
+        // p and uv are both affine in the barycentrics, so p(b) − p(a) = ∂p/∂u·Δu + ∂p/∂v·Δv exactly
+        // (up to rounding), for a mirrored uv layout too.
+        for uvs in [vec![[0.1, 0.2], [0.9, 0.3], [0.4, 0.8]], vec![[0.9, 0.3], [0.1, 0.2], [0.4, 0.8]], vec![]] {
+            let mesh = Mesh { positions: vec![vec3(0.0, 0.0, 0.0), vec3(2.0, 0.5, 0.0), vec3(0.3, 1.5, 0.7)], uvs, indices: vec![[0, 1, 2]], ..Default::default() };
+            let (a, b) = (mesh.geometry(0, 0.2, 0.3), mesh.geometry(0, 0.5, 0.1));
+            let predicted = a.dpdu * (b.uv[0] - a.uv[0]) + a.dpdv * (b.uv[1] - a.uv[1]);
+            assert!((predicted - (b.p - a.p)).length() < 1e-5, "{predicted:?} vs {:?}", b.p - a.p);
+        }
+        // Degenerate uvs: no derivatives.
+        let mesh = Mesh { positions: vec![vec3(0.0, 0.0, 0.0), vec3(1.0, 0.0, 0.0), vec3(0.0, 1.0, 0.0)], uvs: vec![[0.5; 2]; 3], indices: vec![[0, 1, 2]], ..Default::default() };
+        assert_eq!(mesh.geometry(0, 0.2, 0.3).dpdu, Vec3::ZERO);
+    }
 
     #[test]
     fn hit_barycentrics_and_miss() {
