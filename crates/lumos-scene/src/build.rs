@@ -3,7 +3,8 @@
 
 use crate::desc::*;
 use crate::error::{Result, SceneError};
-use crate::image_io::read_image;
+use crate::image_io::{read_image, TexelEncoding};
+use crate::textures::ImageCache;
 use crate::obj::{self, MeshCache};
 use lumos_core::bsdf::{Bsdf, Material, Phong};
 use lumos_core::camera::{Camera, CameraFrame, Projection};
@@ -13,7 +14,7 @@ use lumos_core::light::{Directional, Environment, Light, Point, Spot};
 use lumos_core::math::{vec3, Transform, Vec3};
 use lumos_core::scene::{Scene, SceneBuilder};
 use lumos_core::shape::{Disc, Mesh, Quad, Shape, Sphere};
-use lumos_core::texture::Texture;
+use lumos_core::texture::{ImageTexture, TexelFilter, Texture, Wrap};
 use lumos_core::Color;
 use std::collections::BTreeMap;
 use std::path::Path;
@@ -119,62 +120,115 @@ fn scale2(s: &Option<ScaleDesc>, default: f32, path: &str) -> Result<[f32; 2]> {
     }
 }
 
-fn texture(t: &TextureDesc, path: &str) -> Result<Texture> {
-    match t {
-        TextureDesc::Color(c) => Ok(Texture::Constant(color(c, path)?)),
-        TextureDesc::Checker(c) => Ok(Texture::Checker {
-            even: color(&c.even, &format!("{path}.checker.even"))?,
-            odd: color(&c.odd, &format!("{path}.checker.odd"))?,
-            scale: scale2(&c.scale, 2.0, &format!("{path}.checker.scale"))?,
-        }),
-        TextureDesc::Image { .. } => err(format!("{path}.image"), "image textures are not implemented yet (issue #7); use a colour or a checker"),
+fn nonzero_scale2(s: &Option<ScaleDesc>, path: &str) -> Result<[f32; 2]> {
+    let nonzero = |v: f64| {
+        let f = finite(v, path)?;
+        if f != 0.0 { Ok(f) } else { err(path, "expected a non-zero scale") }
+    };
+    match s.as_ref().map(|s| s.0.as_slice()) {
+        None => Ok([1.0; 2]),
+        Some([s]) => nonzero(*s).map(|s| [s; 2]),
+        Some([a, b]) => Ok([nonzero(*a)?, nonzero(*b)?]),
+        Some(v) => err(path, format!("expected a number or [su, sv], found {} numbers", v.len())),
     }
 }
 
-fn texture_or(t: &Option<TextureDesc>, default: f32, path: &str) -> Result<Texture> {
-    t.as_ref().map_or(Ok(Texture::Constant(Color::grey(default))), |t| texture(t, path))
+/// Builds textures: resolves image files against `base_dir` and decodes each once (`images`).
+pub struct Textures<'a> {
+    /// Directory the scene's file names are relative to.
+    pub base_dir: &'a Path,
+    /// Images decoded before.
+    pub images: &'a mut ImageCache,
 }
 
-fn emission(t: &Option<TextureDesc>, path: &str) -> Result<Option<Texture>> {
-    t.as_ref().map(|t| texture(t, path)).transpose()
-}
-
-/// Builds a material from its description.
-pub fn material(m: &MaterialDesc, path: &str) -> Result<Material> {
-    let p = |k: &str| format!("{path}.{k}");
-    let black = Texture::Constant(Color::BLACK);
-    Ok(match m {
-        MaterialDesc::Phong(d) => Material {
-            bsdf: Bsdf::Phong(Phong {
-                ka: texture_or(&d.ka, 0.0, &p("ka"))?,
-                kd: texture_or(&d.kd, 0.5, &p("kd"))?,
-                ks: texture_or(&d.ks, 0.0, &p("ks"))?,
-                shininess: d.shininess.map_or(Ok(1.0), |n| non_negative(n, &p("shininess")))?,
-                kr: texture_or(&d.kr, 0.0, &p("kr"))?,
-                kt: texture_or(&d.kt, 0.0, &p("kt"))?,
-                ior: d.ior.map_or(Ok(1.5), |v| positive(v, &p("ior")))?,
-                normalized: d.normalized.unwrap_or(false),
+impl Textures<'_> {
+    /// The texture of a colour parameter at JSON path `path`; images are decoded as `encoding`
+    /// (sRGB for colours, linear for normal maps).
+    pub fn texture(&mut self, t: &TextureDesc, path: &str, encoding: TexelEncoding) -> Result<Texture> {
+        match t {
+            TextureDesc::Color(c) => Ok(Texture::Constant(color(c, path)?)),
+            TextureDesc::Checker(c) => Ok(Texture::Checker {
+                even: color(&c.even, &format!("{path}.checker.even"))?,
+                odd: color(&c.odd, &format!("{path}.checker.odd"))?,
+                scale: scale2(&c.scale, 2.0, &format!("{path}.checker.scale"))?,
             }),
-            emission: emission(&d.emission, &p("emission"))?,
-            two_sided: d.two_sided.unwrap_or(false),
-        },
-        MaterialDesc::Diffuse(d) => Material {
-            bsdf: Bsdf::Phong(Phong { ka: black, kd: texture_or(&d.reflectance, 0.5, &p("reflectance"))?, ks: black, shininess: 1.0, kr: black, kt: black, ior: 1.5, normalized: false }),
-            emission: emission(&d.emission, &p("emission"))?,
-            two_sided: d.two_sided.unwrap_or(false),
-        },
-        MaterialDesc::Mirror(d) => Material {
-            bsdf: Bsdf::Mirror { reflectance: texture_or(&d.reflectance, 1.0, &p("reflectance"))? },
-            emission: emission(&d.emission, &p("emission"))?,
-            two_sided: d.two_sided.unwrap_or(false),
-        },
-        MaterialDesc::Dielectric(d) => Material {
-            bsdf: Bsdf::Dielectric { ior: d.ior.map_or(Ok(1.5), |v| positive(v, &p("ior")))?, tint: texture_or(&d.tint, 1.0, &p("tint"))? },
-            emission: emission(&d.emission, &p("emission"))?,
-            two_sided: d.two_sided.unwrap_or(false),
-        },
-        MaterialDesc::Emitter(d) => Material { bsdf: Bsdf::Black, emission: Some(texture(&d.radiance, &p("radiance"))?), two_sided: d.two_sided.unwrap_or(false) },
-    })
+            TextureDesc::Image(d) => {
+                let scale = nonzero_scale2(&d.scale, &format!("{path}.scale"))?;
+                let image = self.images.load(&self.base_dir.join(&d.image), encoding, &format!("{path}.image"))?;
+                Ok(Texture::Image(ImageTexture {
+                    image,
+                    scale,
+                    wrap: match d.wrap {
+                        None | Some(WrapDesc::Repeat) => Wrap::Repeat,
+                        Some(WrapDesc::Clamp) => Wrap::Clamp,
+                    },
+                    filter: match d.filter {
+                        None | Some(TexelFilterDesc::Bilinear) => TexelFilter::Bilinear,
+                        Some(TexelFilterDesc::Nearest) => TexelFilter::Nearest,
+                    },
+                }))
+            }
+        }
+    }
+
+    fn color_or(&mut self, t: &Option<TextureDesc>, default: f32, path: &str) -> Result<Texture> {
+        t.as_ref().map_or(Ok(Texture::Constant(Color::grey(default))), |t| self.texture(t, path, TexelEncoding::Srgb))
+    }
+
+    fn optional(&mut self, t: &Option<TextureDesc>, path: &str, encoding: TexelEncoding) -> Result<Option<Texture>> {
+        t.as_ref().map(|t| self.texture(t, path, encoding)).transpose()
+    }
+
+    /// Builds a material from its description at JSON path `path`.
+    pub fn material(&mut self, m: &MaterialDesc, path: &str) -> Result<Material> {
+        let p = |k: &str| format!("{path}.{k}");
+        let black = || Texture::Constant(Color::BLACK);
+        // The parts every material has: emission, two_sided and (where the type takes one) a
+        // normal map, read as linear data.
+        let common = |tx: &mut Self, emission: &Option<TextureDesc>, two_sided: Option<bool>, normal_map: Option<&Option<TextureDesc>>| -> Result<(Option<Texture>, bool, Option<Texture>)> {
+            let normal_map = match normal_map {
+                Some(n) => tx.optional(n, &p("normal_map"), TexelEncoding::Linear)?,
+                None => None,
+            };
+            Ok((tx.optional(emission, &p("emission"), TexelEncoding::Srgb)?, two_sided.unwrap_or(false), normal_map))
+        };
+        let (bsdf, (emission, two_sided, normal_map)) = match m {
+            MaterialDesc::Phong(d) => {
+                let bsdf = Bsdf::Phong(Phong {
+                    ka: self.color_or(&d.ka, 0.0, &p("ka"))?,
+                    kd: self.color_or(&d.kd, 0.5, &p("kd"))?,
+                    ks: self.color_or(&d.ks, 0.0, &p("ks"))?,
+                    shininess: d.shininess.map_or(Ok(1.0), |n| non_negative(n, &p("shininess")))?,
+                    kr: self.color_or(&d.kr, 0.0, &p("kr"))?,
+                    kt: self.color_or(&d.kt, 0.0, &p("kt"))?,
+                    ior: d.ior.map_or(Ok(1.5), |v| positive(v, &p("ior")))?,
+                    normalized: d.normalized.unwrap_or(false),
+                });
+                (bsdf, common(self, &d.emission, d.two_sided, Some(&d.normal_map))?)
+            }
+            MaterialDesc::Diffuse(d) => {
+                let kd = self.color_or(&d.reflectance, 0.5, &p("reflectance"))?;
+                let bsdf = Bsdf::Phong(Phong { ka: black(), kd, ks: black(), shininess: 1.0, kr: black(), kt: black(), ior: 1.5, normalized: false });
+                (bsdf, common(self, &d.emission, d.two_sided, Some(&d.normal_map))?)
+            }
+            MaterialDesc::Mirror(d) => (Bsdf::Mirror { reflectance: self.color_or(&d.reflectance, 1.0, &p("reflectance"))? }, common(self, &d.emission, d.two_sided, None)?),
+            MaterialDesc::Dielectric(d) => {
+                let bsdf = Bsdf::Dielectric { ior: d.ior.map_or(Ok(1.5), |v| positive(v, &p("ior")))?, tint: self.color_or(&d.tint, 1.0, &p("tint"))? };
+                (bsdf, common(self, &d.emission, d.two_sided, None)?)
+            }
+            MaterialDesc::Emitter(d) => {
+                let radiance = self.texture(&d.radiance, &p("radiance"), TexelEncoding::Srgb)?;
+                (Bsdf::Black, (Some(radiance), d.two_sided.unwrap_or(false), None))
+            }
+        };
+        Ok(Material { bsdf, emission, two_sided, normal_map })
+    }
+}
+
+/// Builds a material from its description; image files resolve against `base_dir` and are
+/// decoded once through `images`.
+pub fn material(m: &MaterialDesc, path: &str, base_dir: &Path, images: &mut ImageCache) -> Result<Material> {
+    Textures { base_dir, images }.material(m, path)
 }
 
 fn transform(t: &Option<TransformDesc>, path: &str) -> Result<Transform> {
@@ -287,9 +341,20 @@ struct Builder<'a> {
     base_dir: &'a Path,
     /// Meshes read before, when the scene is built again after an edit.
     cache: Option<&'a mut MeshCache>,
+    /// Images decoded in this build, when there is no `cache`.
+    images: ImageCache,
 }
 
 impl<'a> Builder<'a> {
+    /// The texture builder, with the edit cache's images when there is one.
+    fn textures(&mut self) -> Textures<'_> {
+        let images = match self.cache.as_deref_mut() {
+            Some(c) => &mut c.images,
+            None => &mut self.images,
+        };
+        Textures { base_dir: self.base_dir, images }
+    }
+
     fn material_ref(&mut self, m: &Option<MaterialRef>, path: &str) -> Result<Option<u32>> {
         match m {
             None => Ok(None),
@@ -301,7 +366,7 @@ impl<'a> Builder<'a> {
                 }
             },
             Some(MaterialRef::Inline(d)) => {
-                let m = material(d, &format!("{path}.material"))?;
+                let m = self.textures().material(d, &format!("{path}.material"))?;
                 Ok(Some(self.sb.add_material(m)))
             }
         }
@@ -401,7 +466,8 @@ impl<'a> Builder<'a> {
                 if matches!(a.shape.shape, ShapeDesc::Box(_) | ShapeDesc::Mesh(_)) {
                     return err(p("shape.shape"), "an area light's shape is a `quad`, `disc` or `sphere` (give a mesh an emissive material instead)");
                 }
-                let m = Material { bsdf: Bsdf::Black, emission: Some(texture(&a.radiance, &p("radiance"))?), two_sided: a.two_sided.unwrap_or(false) };
+                let radiance = self.textures().texture(&a.radiance, &p("radiance"), TexelEncoding::Srgb)?;
+                let m = Material { bsdf: Bsdf::Black, emission: Some(radiance), two_sided: a.two_sided.unwrap_or(false), normal_map: None };
                 let id = self.sb.add_material(m);
                 return self.object(&a.shape, &p("shape"), Some(id));
             }
@@ -412,7 +478,8 @@ impl<'a> Builder<'a> {
 }
 
 fn material_default() -> Material {
-    material(&MaterialDesc::Diffuse(DiffuseDesc { reflectance: None, emission: None, two_sided: None }), "").expect("the default material is valid")
+    let desc = MaterialDesc::Diffuse(DiffuseDesc { reflectance: None, emission: None, two_sided: None, normal_map: None });
+    material(&desc, "", Path::new("."), &mut ImageCache::default()).expect("the default material is valid")
 }
 
 fn attenuation(a: Option<[f64; 3]>, path: &str) -> Result<[f32; 3]> {
@@ -562,9 +629,10 @@ impl Prepared {
 pub fn prepare(desc: &SceneDesc, base_dir: &Path, overrides: &Overrides, cache: Option<&mut MeshCache>) -> Result<Prepared> {
     let config = render_config(desc, overrides)?;
     let camera = camera(&desc.camera, config.width, config.height)?;
-    let mut b = Builder { sb: SceneBuilder::new(), named: BTreeMap::new(), base_dir, cache };
+    let mut b = Builder { sb: SceneBuilder::new(), named: BTreeMap::new(), base_dir, cache, images: ImageCache::default() };
     for (name, m) in &desc.materials {
-        let id = b.sb.add_material(material(m, &format!("materials.{name}"))?);
+        let m = b.textures().material(m, &format!("materials.{name}"))?;
+        let id = b.sb.add_material(m);
         b.named.insert(name.as_str(), id);
     }
     match &desc.background {

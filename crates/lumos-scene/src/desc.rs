@@ -175,11 +175,41 @@ pub enum TextureDesc {
     Color(ColorDesc),
     /// `{"checker": {...}}`.
     Checker(CheckerDesc),
-    /// `{"image": "file.png", "scale": [su, sv]}` (image textures arrive with issue #7).
-    Image {
-        /// File name.
-        image: String,
-    },
+    /// `{"image": "file.png", "scale": [su, sv], "wrap": "repeat", "filter": "bilinear"}`.
+    Image(ImageTextureDesc),
+}
+
+/// An image texture (docs/textures.md).
+#[derive(Debug, Clone, PartialEq)]
+pub struct ImageTextureDesc {
+    /// Image file, relative to the scene file (.png/.jpg sRGB, .exr/.hdr/.pfm linear).
+    pub image: String,
+    /// Repetitions per unit of texture coordinates (default 1; negative mirrors).
+    pub scale: Option<ScaleDesc>,
+    /// Wrapping outside [0, 1) (default `repeat`; a lumos extension).
+    pub wrap: Option<WrapDesc>,
+    /// Filtering between texel centres (default `bilinear`; a lumos extension).
+    pub filter: Option<TexelFilterDesc>,
+}
+
+/// `wrap` of an image texture.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum WrapDesc {
+    /// The image tiles the plane.
+    Repeat,
+    /// The edge texels extend outward.
+    Clamp,
+}
+
+/// `filter` of an image texture.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum TexelFilterDesc {
+    /// Bilinear interpolation between texel centres.
+    Bilinear,
+    /// The texel the point falls in.
+    Nearest,
 }
 
 /// `{"checker": {"even": c1, "odd": c2, "scale": s}}`.
@@ -247,6 +277,8 @@ pub struct PhongDesc {
     pub normalized: Option<bool>,
     /// Emit on both sides.
     pub two_sided: Option<bool>,
+    /// Tangent-space normal map (linear texels; docs/textures.md).
+    pub normal_map: Option<TextureDesc>,
 }
 
 /// `diffuse`.
@@ -259,6 +291,8 @@ pub struct DiffuseDesc {
     pub emission: Option<TextureDesc>,
     /// Emit on both sides.
     pub two_sided: Option<bool>,
+    /// Tangent-space normal map (linear texels; docs/textures.md).
+    pub normal_map: Option<TextureDesc>,
 }
 
 /// `mirror`.
@@ -675,6 +709,8 @@ struct TextureObject {
     checker: Option<CheckerDesc>,
     image: Option<String>,
     scale: Option<ScaleDesc>,
+    wrap: Option<WrapDesc>,
+    filter: Option<TexelFilterDesc>,
 }
 
 impl<'de> Deserialize<'de> for TextureDesc {
@@ -700,9 +736,10 @@ impl<'de> Deserialize<'de> for TextureDesc {
             fn visit_map<A: MapAccess<'de>>(self, map: A) -> Result<TextureDesc, A::Error> {
                 let t = TextureObject::deserialize(de::value::MapAccessDeserializer::new(map))?;
                 match (t.checker, t.image) {
+                    (Some(_), None) if t.wrap.is_some() || t.filter.is_some() => Err(de::Error::custom("`wrap` and `filter` apply to image textures, not to a checker")),
                     (Some(c), None) if t.scale.is_none() => Ok(TextureDesc::Checker(c)),
                     (Some(_), None) => Err(de::Error::custom("`scale` of a checker goes inside `checker`")),
-                    (None, Some(image)) => Ok(TextureDesc::Image { image }),
+                    (None, Some(image)) => Ok(TextureDesc::Image(ImageTextureDesc { image, scale: t.scale, wrap: t.wrap, filter: t.filter })),
                     _ => Err(de::Error::custom("expected exactly one of `checker` or `image` in a texture")),
                 }
             }

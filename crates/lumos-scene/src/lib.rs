@@ -1,7 +1,7 @@
 //! lumos-scene: the JSON scene format of SCENE.md — its data model ([`desc`]), validation and
 //! building into a [`lumos_core::scene::Scene`] ([`build`]), mesh loading ([`obj`]), the built-in
-//! scenes ([`builtin`]) and image files ([`image_io`]). Every error names where it happened:
-//! `file:line:column`, the JSON path, and what was expected ([`SceneError`]).
+//! scenes ([`builtin`]), image files ([`image_io`]) and image textures ([`textures`]). Every error
+//! names where it happened: `file:line:column`, the JSON path, and what was expected ([`SceneError`]).
 
 pub mod build;
 pub mod builtin;
@@ -10,6 +10,7 @@ mod error;
 pub mod image_io;
 pub mod locate;
 pub mod obj;
+pub mod textures;
 
 pub use build::{build, prepare, LoadedScene, Overrides, Prepared, RenderConfig};
 pub use desc::SceneDesc;

@@ -4,6 +4,7 @@
 //! with issue #7).
 
 use crate::error::{Result, SceneError};
+use crate::textures::ImageCache;
 use lumos_core::bsdf::{Bsdf, Material, Phong};
 use lumos_core::math::vec3;
 use lumos_core::shape::Mesh;
@@ -18,10 +19,13 @@ pub type LoadedMeshes = Vec<(Mesh, Option<Material>)>;
 
 /// Mesh files read before, kept so that a scene built again after a parameter edit does not
 /// read and parse them again. A file whose size or modification time changed is read again.
-/// It holds a copy of every mesh it loaded (untransformed), so it costs that memory.
+/// It holds a copy of every mesh it loaded (untransformed), so it costs that memory; it also
+/// holds the scene's decoded texture images ([`ImageCache`]).
 #[derive(Default)]
 pub struct MeshCache {
     files: HashMap<PathBuf, (Option<SystemTime>, u64, LoadedMeshes)>,
+    /// Texture images decoded before.
+    pub images: ImageCache,
 }
 
 impl MeshCache {
@@ -73,6 +77,7 @@ fn mtl_material(m: &tobj::Material) -> Material {
         }),
         emission: ke.filter(|c| !c.is_black()).map(Texture::Constant),
         two_sided: false,
+        normal_map: None,
     }
 }
 

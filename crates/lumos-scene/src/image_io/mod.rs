@@ -21,6 +21,9 @@
 //!   exact sRGB transfer curve, round to 8 bits (see [`png_byte`]). The reader
 //!   decodes sRGB back to linear (8- and 16-bit files).
 //!
+//! Textures ([`read_texture`]) may also be `.jpg`/`.jpeg`, and 8-bit data (normal maps) may be
+//! read without the sRGB curve.
+//!
 //! Images are row-major, top row first, 3 `f32` per pixel ([`Image`]).
 //!
 //! **Atomic writes.** [`write_image`] first encodes the whole file in memory,
@@ -521,6 +524,7 @@ mod hdr;
 mod openexr;
 mod pfm;
 mod png;
+mod texture;
 #[cfg(test)]
 mod tests;
 
@@ -528,3 +532,4 @@ use self::hdr::*;
 use self::openexr::*;
 use self::pfm::*;
 use self::png::*;
+pub use self::texture::{read_texture, TexelEncoding, TEXTURE_EXTENSIONS};

@@ -1,0 +1,65 @@
+//! Image textures of a scene (docs/textures.md): `{"image": "wood.png", "scale": [su, sv],
+//! "wrap": "repeat", "filter": "bilinear"}` for any colour, `"normal_map": {"image": "n.png"}`.
+//!
+//! Each file is decoded once per encoding (sRGB colour or linear data) and shared by every
+//! texture that names it through an `Arc`; the cache lives in a [`crate::obj::MeshCache`] when
+//! one is given, so a scene built again after a parameter edit does not decode its images again.
+
+use crate::error::{Result, SceneError};
+use crate::image_io::{read_texture, TexelEncoding, TEXTURE_EXTENSIONS};
+use lumos_core::texture::TextureImage;
+use lumos_core::Color;
+use std::collections::HashMap;
+use std::path::{Path, PathBuf};
+use std::sync::Arc;
+use std::time::SystemTime;
+
+type Stamp = (Option<SystemTime>, u64);
+
+/// Decoded texture images by file and encoding. A file whose size or modification time changed
+/// is decoded again.
+#[derive(Default)]
+pub struct ImageCache {
+    files: HashMap<(PathBuf, TexelEncoding), (Option<Stamp>, Arc<TextureImage>)>,
+}
+
+impl ImageCache {
+    /// The texels of `file` decoded with `encoding`; `json_path` names the key for errors.
+    pub fn load(&mut self, file: &Path, encoding: TexelEncoding, json_path: &str) -> Result<Arc<TextureImage>> {
+        let stamp = std::fs::metadata(file).ok().map(|m| (m.modified().ok(), m.len()));
+        let key = (file.to_path_buf(), encoding);
+        if let Some((s, image)) = self.files.get(&key) {
+            if stamp.is_some() && *s == stamp {
+                return Ok(image.clone());
+            }
+        }
+        let image = Arc::new(decode(file, encoding, json_path)?);
+        self.files.insert(key, (stamp, image.clone()));
+        Ok(image)
+    }
+
+    /// Number of decoded images held.
+    pub fn len(&self) -> usize {
+        self.files.len()
+    }
+
+    /// True when no image is held.
+    pub fn is_empty(&self) -> bool {
+        self.files.is_empty()
+    }
+}
+
+fn decode(file: &Path, encoding: TexelEncoding, json_path: &str) -> Result<TextureImage> {
+    let ext = file.extension().map(|e| e.to_string_lossy().to_ascii_lowercase());
+    if !ext.as_deref().is_some_and(|e| TEXTURE_EXTENSIONS.contains(&e)) {
+        let found = ext.map_or_else(|| "no file extension".to_string(), |e| format!("extension `.{e}`"));
+        return Err(SceneError::at(json_path, format!("`{}`: unsupported texture format ({found}; expected .png, .jpg, .jpeg, .exr, .hdr or .pfm)", file.display())));
+    }
+    if !file.is_file() {
+        return Err(SceneError::at(json_path, format!("texture image `{}` does not exist", file.display())));
+    }
+    let image = read_texture(file, encoding).map_err(|e| SceneError::at(json_path, e.to_string()))?;
+    let texels: Vec<Color> = image.data.chunks_exact(3).map(|c| Color::new(c[0], c[1], c[2])).collect();
+    TextureImage::from_top_row_first(image.width, image.height, &texels)
+        .ok_or_else(|| SceneError::at(json_path, format!("`{}`: expected finite, non-negative texel values", file.display())))
+}
