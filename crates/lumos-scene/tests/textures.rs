@@ -340,3 +340,36 @@ fn bad_texture_files_and_keys_are_errors_naming_the_place() {
     let e = load_str(text, Some(Path::new("s.json")), &dir, &Overrides::default()).err().unwrap().to_string();
     assert!(e.starts_with("s.json:4:") && e.contains("materials.m.normal_map.image") && e.contains("gone.png"), "{e}");
 }
+
+#[test]
+fn a_rebuild_through_the_edit_cache_reuses_the_decoded_images() {
+    // Python's parameter edits prepare the scene again with a MeshCache: the image is decoded
+    // once and the second build shares its texels; a changed file is decoded again.
+    let dir = scratch("rebuild");
+    let file = dir.join("a.png");
+    write_png(&file, 1, 1, &[10, 20, 30]);
+    let scene = json!({
+        "film": {"width": 2, "height": 2},
+        "camera": {"type": "perspective", "position": [0, 0, 5], "look_at": [0, 0, 0], "fov": 40},
+        "materials": {"m": {"type": "diffuse", "reflectance": {"image": "a.png"}}},
+        "objects": [{"shape": "sphere", "center": [0, 0, 0], "radius": 1, "material": "m"}]
+    });
+    let desc = lumos_scene::parse(&scene.to_string(), None).unwrap();
+    let mut cache = lumos_scene::obj::MeshCache::default();
+    let kd = |cache: &mut lumos_scene::obj::MeshCache| {
+        let loaded = lumos_scene::prepare(&desc, &dir, &Overrides::default(), Some(cache)).unwrap().build();
+        match &loaded.scene.materials[0].bsdf {
+            Bsdf::Phong(p) => match &p.kd {
+                Texture::Image(i) => i.image.clone(),
+                other => panic!("{other:?}"),
+            },
+            other => panic!("{other:?}"),
+        }
+    };
+    let (a, b) = (kd(&mut cache), kd(&mut cache));
+    assert!(Arc::ptr_eq(&a, &b));
+    assert_eq!(cache.images.len(), 1);
+    write_png(&file, 2, 1, &[200, 20, 30, 0, 0, 0]);
+    let c = kd(&mut cache);
+    assert_eq!(c.width(), 2);
+}
