@@ -31,6 +31,7 @@ gallery: build
 	  flags=""; \
 	  ./target/release/lumos render $$s $$flags -o docs/gallery/$$s.png --quiet || exit 1; \
 	done
+	./target/release/lumos render scenes/textures/textured.json -o docs/gallery/textured.png --quiet
 
 bench:
 	python3 bench/run.py
