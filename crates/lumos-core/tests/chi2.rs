@@ -139,7 +139,7 @@ fn chi2_p_value(observed: &[f64], pdf: impl Fn(Vec3) -> f64) -> (f64, f64, usize
 
 fn phong(kd: f32, ks: f32, n: f32, normalized: bool) -> Material {
     let t = |v: f32| Texture::Constant(Color::grey(v));
-    Material { bsdf: Bsdf::Phong(Phong { ka: t(0.0), kd: t(kd), ks: t(ks), shininess: n, kr: t(0.0), kt: t(0.0), ior: 1.5, normalized }), emission: None, two_sided: false }
+    Material { bsdf: Bsdf::Phong(Phong { ka: t(0.0), kd: t(kd), ks: t(ks), shininess: n, kr: t(0.0), kt: t(0.0), ior: 1.5, normalized }), emission: None, two_sided: false, normal_map: None }
 }
 
 /// The BSDF table: (name, material, outgoing direction's θ in degrees).
@@ -161,6 +161,7 @@ fn pbr_cases() -> Vec<(&'static str, Material, f32, bool)> {
         bsdf: Bsdf::Pbr(Pbr { base_color: Texture::Constant(Color::from_array(base)), metallic, roughness, metallic_roughness: None, transmission, ior: 1.5 }),
         emission: None,
         two_sided: false,
+        normal_map: None,
     };
     vec![
         ("pbr plastic r=0.5", pbr([0.8, 0.8, 0.8], 0.0, 0.5, 0.0), 30.0, true),

@@ -24,7 +24,7 @@ const VIEW_DEGREES: [f32; 4] = [0.0, 30.0, 60.0, 80.0];
 const SAMPLES: usize = 40_000;
 
 fn white_metal(roughness: f32) -> Material {
-    Material { bsdf: Bsdf::Pbr(Pbr { base_color: Texture::Constant(Color::WHITE), metallic: 1.0, roughness, metallic_roughness: None, transmission: 0.0, ior: 1.5 }), emission: None, two_sided: false }
+    Material { bsdf: Bsdf::Pbr(Pbr { base_color: Texture::Constant(Color::WHITE), metallic: 1.0, roughness, metallic_roughness: None, transmission: 0.0, ior: 1.5 }), emission: None, two_sided: false, normal_map: None }
 }
 
 /// Mean and standard error of `weight` over `SAMPLES` samples (a failed sample counts 0).

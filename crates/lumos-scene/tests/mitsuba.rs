@@ -532,7 +532,6 @@ fn ply_meshes_load() {
 
 /// `bitmap` textures become `{"image": file}`: they load once lumos has image textures.
 #[test]
-#[ignore = "needs image textures"]
 fn bitmap_textures_load() {
     let dir = temp_dir("bitmap");
     let image = lumos_scene::image_io::Image { width: 2, height: 2, data: vec![0.5; 12] };

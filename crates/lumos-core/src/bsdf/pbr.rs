@@ -43,7 +43,7 @@ use crate::texture::Texture;
 const DIELECTRIC_F0: f32 = 0.04;
 
 /// Parameters of the `pbr` material (the glTF 2.0 metallic-roughness model).
-#[derive(Clone, Copy, Debug)]
+#[derive(Clone, Debug)]
 pub struct Pbr {
     /// Base colour c: the diffuse albedo of dielectrics, F0 of metals, the transmission tint.
     pub base_color: Texture,
