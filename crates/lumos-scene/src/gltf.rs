@@ -12,9 +12,16 @@
 //! photometric (lux for directional lights, candela for point and spot lights).
 
 use crate::error::{Result, SceneError};
+use crate::image_io::{decode_texture, TexelEncoding};
+use crate::textures::ImageCache;
+use lumos_core::bsdf::{Bsdf, Material, Pbr};
 use lumos_core::math::{vec3, Vec3};
 use lumos_core::shape::Mesh;
+use lumos_core::texture::{ImageTexture, TexelFilter, Texture, TextureImage, Wrap as TextureWrap};
+use lumos_core::Color;
+use std::collections::HashMap;
 use std::path::{Path, PathBuf};
+use std::sync::Arc;
 
 /// A column-major 4×4 matrix, as glTF stores them (`m[column][row]`).
 pub type Matrix = [[f32; 4]; 4];
@@ -600,6 +607,142 @@ pub fn scene_json(file: &GltfFile, file_name: &str, notes: &mut Vec<String>) -> 
 fn film_of(aspect: f32) -> serde_json::Value {
     let height = ((DEFAULT_WIDTH as f32 / aspect).round() as u32).clamp(1, 16 * DEFAULT_WIDTH);
     serde_json::json!({"width": DEFAULT_WIDTH, "height": height})
+}
+
+/// The texels of a glTF image decoded with `encoding` (files through `images`, the cache every
+/// texture file goes through; embedded PNG or JPEG bytes decoded here).
+fn decode_image(file: &Path, json_path: &str, index: usize, source: &ImageSource, encoding: TexelEncoding, images: &mut ImageCache) -> Result<Arc<TextureImage>> {
+    match source {
+        ImageSource::File(path) => images.load(path, encoding, json_path),
+        ImageSource::Embedded { bytes, mime } => {
+            let name = PathBuf::from(format!("{}#images[{index}]", file.display()));
+            let format = match mime.as_str() {
+                "image/png" => image::ImageFormat::Png,
+                "image/jpeg" => image::ImageFormat::Jpeg,
+                _ if bytes.starts_with(b"\x89PNG") => image::ImageFormat::Png,
+                _ if bytes.starts_with(&[0xFF, 0xD8]) => image::ImageFormat::Jpeg,
+                other => return Err(error(file, json_path, format!("images[{index}]: unsupported image type `{other}` (expected image/png or image/jpeg)"))),
+            };
+            let decoded = decode_texture(bytes, format, encoding, &name).map_err(|e| error(file, json_path, e))?;
+            let texels: Vec<Color> = decoded.data.chunks_exact(3).map(|c| Color::new(c[0], c[1], c[2])).collect();
+            TextureImage::from_top_row_first(decoded.width, decoded.height, &texels).map(Arc::new).ok_or_else(|| error(file, json_path, format!("images[{index}]: no texels")))
+        }
+    }
+}
+
+/// A texture of `reference`'s image multiplied by `factor` (glTF multiplies every texture by
+/// its factor; the product is baked into a copy of the texels unless the factor is 1), and a
+/// constant `factor` without a texture. `map` maps each texel after the factor (normal-map scale).
+#[allow(clippy::too_many_arguments)]
+fn factor_texture(file: &Path, json_path: &str, gltf: &GltfFile, reference: Option<&TextureRef>, factor: [f32; 3], encoding: TexelEncoding, images: &mut ImageCache, decoded: &mut HashMap<(usize, TexelEncoding), Arc<TextureImage>>) -> Result<Texture> {
+    let Some(r) = reference else { return Ok(Texture::Constant(Color::new(factor[0], factor[1], factor[2]))) };
+    let source = gltf.images.get(r.image).ok_or_else(|| error(file, json_path, format!("a texture names images[{}], which does not exist", r.image)))?;
+    let image = match decoded.get(&(r.image, encoding)) {
+        Some(i) => i.clone(),
+        None => {
+            let i = decode_image(file, json_path, r.image, source, encoding, images)?;
+            decoded.insert((r.image, encoding), i.clone());
+            i
+        }
+    };
+    let image = if factor == [1.0; 3] {
+        image
+    } else {
+        let (w, h) = (image.width(), image.height());
+        let texels: Vec<Color> = (0..h).flat_map(|j| (0..w).map(move |i| (i, j))).map(|(i, j)| image.texel(i, j) * Color::new(factor[0], factor[1], factor[2])).collect();
+        Arc::new(TextureImage::from_top_row_first(w, h, &texels).ok_or_else(|| error(file, json_path, "a texture factor is not finite and non-negative"))?)
+    };
+    let wrap = if r.wrap[0] == Wrap::Clamp { TextureWrap::Clamp } else { TextureWrap::Repeat };
+    let filter = if r.nearest { TexelFilter::Nearest } else { TexelFilter::Bilinear };
+    Ok(Texture::Image(ImageTexture { image, scale: [1.0, 1.0], wrap, filter }))
+}
+
+/// The lumos material of a glTF material: `pbr` with base colour = factor × texture,
+/// metallic and roughness factors with the metallic-roughness texture, emission = emissive
+/// factor × strength × texture, transmission and ior, a normal map (its scale baked into the
+/// texels), `two_sided` from `doubleSided` (which in lumos concerns emission only: every surface
+/// is shaded on both sides).
+pub fn lumos_material(file: &Path, json_path: &str, gltf: &GltfFile, m: &GltfMaterial, images: &mut ImageCache, decoded: &mut HashMap<(usize, TexelEncoding), Arc<TextureImage>>) -> Result<Material> {
+    let rgb = |c: &[f32]| [c[0], c[1], c[2]];
+    let base_color = factor_texture(file, json_path, gltf, m.base_color_texture.as_ref(), rgb(&m.base_color), TexelEncoding::Srgb, images, decoded)?;
+    let metallic_roughness = match &m.metallic_roughness_texture {
+        Some(r) => Some(factor_texture(file, json_path, gltf, Some(r), [1.0; 3], TexelEncoding::Linear, images, decoded)?),
+        None => None,
+    };
+    let emission = if m.emissive.iter().all(|&e| e <= 0.0) { None } else { Some(factor_texture(file, json_path, gltf, m.emissive_texture.as_ref(), m.emissive, TexelEncoding::Srgb, images, decoded)?) };
+    let normal_map = match &m.normal_texture {
+        Some((r, scale)) => {
+            let texture = factor_texture(file, json_path, gltf, Some(r), [1.0; 3], TexelEncoding::Linear, images, decoded)?;
+            Some(if (*scale - 1.0).abs() < 1e-6 { texture } else { scaled_normal_map(texture, *scale) })
+        }
+        None => None,
+    };
+    let clamp01 = |x: f32| if x.is_finite() { x.clamp(0.0, 1.0) } else { 0.0 };
+    let pbr = Pbr { base_color, metallic: clamp01(m.metallic), roughness: clamp01(m.roughness), metallic_roughness, transmission: clamp01(m.transmission), ior: if m.ior.is_finite() && m.ior > 0.0 { m.ior } else { 1.5 } };
+    Ok(Material { bsdf: Bsdf::Pbr(pbr), emission, two_sided: m.double_sided, normal_map })
+}
+
+/// glTF's normal-texture scale: the tangent-space normal's x and y multiplied by `scale`, then
+/// normalised (glTF §3.9.3), baked into the texels.
+fn scaled_normal_map(texture: Texture, scale: f32) -> Texture {
+    let Texture::Image(t) = texture else { return texture };
+    let (w, h) = (t.image.width(), t.image.height());
+    let texels: Vec<Color> = (0..h)
+        .flat_map(|j| (0..w).map(move |i| (i, j)))
+        .map(|(i, j)| {
+            let c = t.image.texel(i, j);
+            let n = vec3((2.0 * c.r - 1.0) * scale, (2.0 * c.g - 1.0) * scale, 2.0 * c.b - 1.0);
+            let n = if n.length_squared() > 0.0 { n.normalize() } else { vec3(0.0, 0.0, 1.0) };
+            Color::new(0.5 * n.x + 0.5, 0.5 * n.y + 0.5, 0.5 * n.z + 0.5)
+        })
+        .collect();
+    match TextureImage::from_top_row_first(w, h, &texels) {
+        Some(image) => Texture::Image(ImageTexture { image: Arc::new(image), ..t }),
+        None => Texture::Image(t),
+    }
+}
+
+/// The meshes of a glTF file with their materials, in world space, as a `mesh` file's: each
+/// primitive a mesh, its texture coordinates those its base colour texture reads (`TEXCOORD_0`,
+/// or `TEXCOORD_1` where the texture says so), with that texture's `KHR_texture_transform`
+/// applied and v turned up (lumos's v = 0 is an image's bottom row, glTF's its top row: v' =
+/// 1 − v). Textures of one material that read other coordinates or transforms are read
+/// through the base colour's (a limitation, reported in `notes`).
+pub fn load_meshes(file: &Path, json_path: &str, images: &mut ImageCache, notes: &mut Vec<String>) -> Result<crate::obj::LoadedMeshes> {
+    let gltf = read(file, json_path)?;
+    let mut decoded = HashMap::new();
+    let mut materials: Vec<Option<Material>> = vec![None; gltf.materials.len()];
+    let default = GltfMaterial::default_material();
+    let mut default_material = None;
+    let mut out = Vec::with_capacity(gltf.primitives.len());
+    for p in &gltf.primitives {
+        let m = p.material.map_or(&default, |i| &gltf.materials[i]);
+        let slot = match p.material {
+            Some(i) => &mut materials[i],
+            None => &mut default_material,
+        };
+        if slot.is_none() {
+            *slot = Some(lumos_material(file, json_path, &gltf, m, images, &mut decoded)?);
+        }
+        let material = slot.clone();
+        let leading = m.base_color_texture.as_ref().or(m.emissive_texture.as_ref()).or(m.metallic_roughness_texture.as_ref()).or(m.normal_texture.as_ref().map(|n| &n.0));
+        let (set, transform) = leading.map_or((0, UvTransform::IDENTITY), |r| (r.tex_coord, r.transform.unwrap_or(UvTransform::IDENTITY)));
+        let others = [m.base_color_texture.as_ref(), m.emissive_texture.as_ref(), m.metallic_roughness_texture.as_ref(), m.normal_texture.as_ref().map(|n| &n.0)];
+        if others.into_iter().flatten().any(|r| r.tex_coord != set || r.transform.unwrap_or(UvTransform::IDENTITY) != transform) {
+            notes.push(format!("material `{}`: its textures read different texture coordinates or transforms; all read the base colour's", m.name));
+        }
+        let source = if set == 1 { &p.uvs1 } else { &p.mesh.uvs };
+        let mut mesh = p.mesh.clone();
+        mesh.uvs = source.iter().map(|&uv| {
+            let [u, v] = transform.apply(uv);
+            [u, 1.0 - v]
+        }).collect();
+        out.push((mesh, material));
+    }
+    if out.is_empty() {
+        return Err(error(file, json_path, "the file's scene holds no triangles"));
+    }
+    Ok(out)
 }
 
 #[cfg(test)]

@@ -532,4 +532,4 @@ use self::hdr::*;
 use self::openexr::*;
 use self::pfm::*;
 use self::png::*;
-pub use self::texture::{read_texture, TexelEncoding, TEXTURE_EXTENSIONS};
+pub use self::texture::{decode_texture, read_texture, TexelEncoding, TEXTURE_EXTENSIONS};

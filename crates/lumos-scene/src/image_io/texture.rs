@@ -28,7 +28,13 @@ pub fn read_texture(path: &Path, encoding: TexelEncoding) -> Result<Image, Image
         _ => return read_image(path),
     };
     let bytes = fs::read(path).map_err(|e| io_error(path, Operation::Read, e))?;
-    let decoded = image::load_from_memory_with_format(&bytes, format).map_err(|source| match format {
+    decode_texture(&bytes, format, encoding, path)
+}
+
+/// Decodes an encoded PNG or JPEG image (`format`) held in memory as [`read_texture`] does;
+/// `path` names it in errors (for an image inside another file, e.g. `scene.glb#image3`).
+pub fn decode_texture(bytes: &[u8], format: image::ImageFormat, encoding: TexelEncoding, path: &Path) -> Result<Image, ImageError> {
+    let decoded = image::load_from_memory_with_format(bytes, format).map_err(|source| match format {
         image::ImageFormat::Png => ImageError::Png { path: path.to_path_buf(), op: Operation::Read, source },
         _ => malformed(path, format!("JPEG error: {source}")),
     })?;
