@@ -255,6 +255,11 @@ fn render_in_pool(args: RenderArgs) -> Result<(), Failure> {
     ImageFormat::from_path(&output).map_err(|e| Failure::Usage(e.to_string()))?;
     let config = &loaded.config;
     let integrator = lumos_scene::build::integrator(config);
+    if !args.quiet {
+        for note in &loaded.notes {
+            eprintln!("note: {note}");
+        }
+    }
     if config.integrator == IntegratorDesc::Path && !loaded.scene.ambient.is_black() && !args.quiet {
         eprintln!("note: `path` ignores ambient lights; it computes the indirect light they stand for");
     }

@@ -73,6 +73,8 @@ pub struct LoadedScene {
     pub scene: Scene,
     /// Its render settings.
     pub config: RenderConfig,
+    /// What an importer converted approximately or added (the CLI prints them).
+    pub notes: Vec<String>,
 }
 
 /// Default samples per pixel when the scene says nothing.
@@ -630,7 +632,7 @@ pub struct Prepared {
 impl Prepared {
     /// Builds the scene (the BVH included).
     pub fn build(self) -> LoadedScene {
-        LoadedScene { scene: self.builder.build(self.camera), config: self.config }
+        LoadedScene { scene: self.builder.build(self.camera), config: self.config, notes: Vec::new() }
     }
 
     /// Makes `loaded` the scene [`Prepared::build`] would give, keeping its BVH when every

@@ -163,6 +163,17 @@ pub struct GltfMaterial {
 }
 
 impl GltfMaterial {
+    /// The texture coordinates all of its textures are read with (lumos meshes have one set):
+    /// the set and transform of its base colour texture (else of its emissive, metallic-roughness
+    /// or normal texture), and whether every texture agrees with them.
+    pub fn uv_choice(&self) -> (u32, UvTransform, bool) {
+        let all = [self.base_color_texture.as_ref(), self.emissive_texture.as_ref(), self.metallic_roughness_texture.as_ref(), self.normal_texture.as_ref().map(|n| &n.0)];
+        let leading = all.iter().flatten().next();
+        let (set, transform) = leading.map_or((0, UvTransform::IDENTITY), |r| (r.tex_coord, r.transform.unwrap_or(UvTransform::IDENTITY)));
+        let agree = all.iter().flatten().all(|r| r.tex_coord == set && r.transform.unwrap_or(UvTransform::IDENTITY) == transform);
+        (set, transform, agree)
+    }
+
     /// The material of a primitive without one (glTF §3.9.6: the default material).
     pub fn default_material() -> GltfMaterial {
         GltfMaterial {
@@ -583,6 +594,11 @@ pub fn scene_json(file: &GltfFile, file_name: &str, notes: &mut Vec<String>) -> 
             notes.push(format!("light `{}`: its range is ignored (lumos lights fall off as 1/d² without a cut-off)", l.name));
         }
     }
+    for m in &file.materials {
+        if !m.uv_choice().2 {
+            notes.push(format!("material `{}`: its textures read different texture coordinates or transforms; all read the base colour's", m.name));
+        }
+    }
     let emissive = file.materials.iter().any(|m| m.emissive.iter().any(|&e| e > 0.0));
     if lights.is_empty() && !emissive {
         // A key light over the viewer's left shoulder.
@@ -707,8 +723,8 @@ fn scaled_normal_map(texture: Texture, scale: f32) -> Texture {
 /// or `TEXCOORD_1` where the texture says so), with that texture's `KHR_texture_transform`
 /// applied and v turned up (lumos's v = 0 is an image's bottom row, glTF's its top row: v' =
 /// 1 − v). Textures of one material that read other coordinates or transforms are read
-/// through the base colour's (a limitation, reported in `notes`).
-pub fn load_meshes(file: &Path, json_path: &str, images: &mut ImageCache, notes: &mut Vec<String>) -> Result<crate::obj::LoadedMeshes> {
+/// through the base colour's (a limitation [`scene_json`] reports).
+pub fn load_meshes(file: &Path, json_path: &str, images: &mut ImageCache) -> Result<crate::obj::LoadedMeshes> {
     let gltf = read(file, json_path)?;
     let mut decoded = HashMap::new();
     let mut materials: Vec<Option<Material>> = vec![None; gltf.materials.len()];
@@ -725,12 +741,7 @@ pub fn load_meshes(file: &Path, json_path: &str, images: &mut ImageCache, notes:
             *slot = Some(lumos_material(file, json_path, &gltf, m, images, &mut decoded)?);
         }
         let material = slot.clone();
-        let leading = m.base_color_texture.as_ref().or(m.emissive_texture.as_ref()).or(m.metallic_roughness_texture.as_ref()).or(m.normal_texture.as_ref().map(|n| &n.0));
-        let (set, transform) = leading.map_or((0, UvTransform::IDENTITY), |r| (r.tex_coord, r.transform.unwrap_or(UvTransform::IDENTITY)));
-        let others = [m.base_color_texture.as_ref(), m.emissive_texture.as_ref(), m.metallic_roughness_texture.as_ref(), m.normal_texture.as_ref().map(|n| &n.0)];
-        if others.into_iter().flatten().any(|r| r.tex_coord != set || r.transform.unwrap_or(UvTransform::IDENTITY) != transform) {
-            notes.push(format!("material `{}`: its textures read different texture coordinates or transforms; all read the base colour's", m.name));
-        }
+        let (set, transform, _) = m.uv_choice();
         let source = if set == 1 { &p.uvs1 } else { &p.mesh.uvs };
         let mut mesh = p.mesh.clone();
         mesh.uvs = source.iter().map(|&uv| {

@@ -70,5 +70,7 @@ pub fn load_str(source: &str, file: Option<&Path>, base_dir: &Path, overrides: &
 /// part came from ([`import::Imported::locate`]).
 pub fn load_imported(imported: &import::Imported, overrides: &Overrides) -> Result<LoadedScene> {
     let desc = from_value(imported.scene.clone()).map_err(|e| imported.locate(e))?;
-    build(&desc, &imported.base_dir, overrides).map_err(|e| imported.locate(e))
+    let mut loaded = build(&desc, &imported.base_dir, overrides).map_err(|e| imported.locate(e))?;
+    loaded.notes.extend(imported.notes.iter().cloned());
+    Ok(loaded)
 }

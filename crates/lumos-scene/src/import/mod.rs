@@ -1,7 +1,9 @@
 //! Importers: foreign scene files turned into a lumos JSON scene value (exactly the SCENE.md
 //! schema), which then goes through the normal validation and build ([`crate::from_value`],
 //! [`crate::build()`]). One module per format, chosen by file extension: `.xml` → Mitsuba 3
-//! ([`mitsuba`]). `lumos convert` writes the value out as a JSON file.
+//! ([`mitsuba`]); `.gltf` and `.glb` → glTF 2.0 ([`crate::gltf::scene_json`]: the file's camera
+//! and lights, and one `mesh` object naming the file, whose geometry and materials load as a
+//! mesh file's). `lumos convert` writes the value out as a JSON file.
 //!
 //! ```no_run
 //! let imported = lumos_scene::import::import(std::path::Path::new("cbox.xml")).unwrap().expect("an importable extension");
@@ -30,6 +32,8 @@ pub struct Imported {
     /// Where parts of the value came from: a JSON path prefix (`objects[3]`, `camera`) and the
     /// 1-based line and column of the element in the source file.
     pub locations: Vec<(String, (usize, usize))>,
+    /// What the conversion did approximately or added (for the user, e.g. on stderr).
+    pub notes: Vec<String>,
 }
 
 impl Imported {
@@ -55,7 +59,7 @@ pub fn locate_at_origin(mut e: SceneError, file: Option<&Path>, locations: &[(St
 
 /// True when `path` names a format an importer reads (by extension, case-insensitive).
 pub fn is_importable(path: &Path) -> bool {
-    matches!(extension(path).as_deref(), Some("xml"))
+    matches!(extension(path).as_deref(), Some("xml" | "gltf" | "glb"))
 }
 
 fn extension(path: &Path) -> Option<String> {
@@ -67,6 +71,18 @@ fn extension(path: &Path) -> Option<String> {
 pub fn import(path: &Path) -> Result<Option<Imported>> {
     if !is_importable(path) {
         return Ok(None);
+    }
+    if matches!(extension(path).as_deref(), Some("gltf" | "glb")) {
+        let located = |mut e: SceneError| {
+            e.file.get_or_insert_with(|| path.to_path_buf());
+            e
+        };
+        let file = crate::gltf::read(path, "").map_err(located)?;
+        let name = path.file_name().map_or_else(|| path.to_string_lossy().into_owned(), |n| n.to_string_lossy().into_owned());
+        let mut notes = Vec::new();
+        let scene = crate::gltf::scene_json(&file, &name, &mut notes);
+        let base_dir = path.parent().map_or_else(|| PathBuf::from("."), Path::to_path_buf);
+        return Ok(Some(Imported { scene, base_dir, source: Some(path.to_path_buf()), locations: Vec::new(), notes }));
     }
     let text = std::fs::read_to_string(path).map_err(|e| SceneError { file: Some(path.to_path_buf()), position: None, path: String::new(), message: format!("cannot read the scene file: {e}") })?;
     mitsuba::import(path, &text).map(Some)
@@ -83,7 +99,7 @@ pub fn convert(input: &Path, out_dir: &Path) -> Result<Value> {
         }
         None => {
             if extension(input).as_deref() != Some("json") {
-                return Err(SceneError { file: Some(input.to_path_buf()), position: None, path: String::new(), message: "unsupported scene format: expected .json or .xml (Mitsuba 3)".into() });
+                return Err(SceneError { file: Some(input.to_path_buf()), position: None, path: String::new(), message: "unsupported scene format: expected .json, .xml (Mitsuba 3), .gltf or .glb (glTF 2.0)".into() });
             }
             let text = std::fs::read_to_string(input).map_err(|e| SceneError { file: Some(input.to_path_buf()), position: None, path: String::new(), message: format!("cannot read the scene file: {e}") })?;
             crate::parse(&text, Some(input))?;
