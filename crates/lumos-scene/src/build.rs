@@ -4,7 +4,7 @@
 use crate::desc::*;
 use crate::error::{Result, SceneError};
 use crate::image_io::read_image;
-use crate::obj::{self, MeshCache};
+use crate::mesh_io::{self, MeshCache};
 use lumos_core::bsdf::{Bsdf, Material, Phong};
 use lumos_core::camera::{Camera, CameraFrame, Projection};
 use lumos_core::film::Filter;
@@ -347,7 +347,7 @@ impl<'a> Builder<'a> {
                     let file = self.base_dir.join(file);
                     let meshes = match self.cache.as_deref_mut() {
                         Some(cache) => cache.load(&file, &p("file"))?,
-                        None => obj::load(&file, &p("file"))?,
+                        None => mesh_io::load(&file, &p("file"))?,
                     };
                     for (mesh, own) in meshes {
                         let mat = match (material, own) {

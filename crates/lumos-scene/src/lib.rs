@@ -1,5 +1,5 @@
 //! lumos-scene: the JSON scene format of SCENE.md — its data model ([`desc`]), validation and
-//! building into a [`lumos_core::scene::Scene`] ([`build`]), mesh loading ([`obj`]), the built-in
+//! building into a [`lumos_core::scene::Scene`] ([`build`]), mesh loading ([`mesh_io`]: [`obj`] with [`mtl`], [`ply`]), the built-in
 //! scenes ([`builtin`]) and image files ([`image_io`]). Every error names where it happened:
 //! `file:line:column`, the JSON path, and what was expected ([`SceneError`]).
 
@@ -9,7 +9,10 @@ pub mod desc;
 mod error;
 pub mod image_io;
 pub mod locate;
+pub mod mesh_io;
+pub mod mtl;
 pub mod obj;
+pub mod ply;
 
 pub use build::{build, prepare, LoadedScene, Overrides, Prepared, RenderConfig};
 pub use desc::SceneDesc;

@@ -1,0 +1,122 @@
+//! Mesh files: `{"shape": "mesh", "file": "bunny.ply"}`. Dispatches by extension to the Wavefront
+//! OBJ + MTL loader ([`crate::obj`], through `tobj`) and the Stanford PLY loader ([`crate::ply`],
+//! the header through `ply-rs-bw`); glTF comes with issue #7. Formats and the MTL → lumos
+//! material mapping: docs/mesh-formats.md.
+//!
+//! Errors name the key of the scene (`objects[2].file`) and, in their message, the mesh file and
+//! where in it: `bunny.obj:12:7` for text, the element and byte offset for binary PLY.
+
+use crate::error::{Result, SceneError};
+use lumos_core::bsdf::Material;
+use lumos_core::shape::Mesh;
+use std::collections::HashMap;
+use std::path::{Path, PathBuf};
+use std::time::SystemTime;
+
+/// What [`load`] returns: each OBJ object/group (or the one PLY mesh) as a mesh, with the file's
+/// own material if it has one.
+pub type LoadedMeshes = Vec<(Mesh, Option<Material>)>;
+
+/// Loads `file` by its extension (`.obj`, `.ply`); `json_path` names the key in the scene for
+/// error messages.
+pub fn load(file: &Path, json_path: &str) -> Result<LoadedMeshes> {
+    if !file.is_file() {
+        return Err(SceneError::at(
+            json_path,
+            format!("mesh file `{}` does not exist", file.display()),
+        ));
+    }
+    match file
+        .extension()
+        .and_then(|e| e.to_str())
+        .map(str::to_ascii_lowercase)
+        .as_deref()
+    {
+        Some("obj") => crate::obj::load(file, json_path),
+        Some("ply") => crate::ply::load(file, json_path).map(|mesh| vec![(mesh, None)]),
+        Some("gltf") | Some("glb") => Err(SceneError::at(
+            json_path,
+            format!(
+                "`{}`: glTF meshes are not implemented yet (issue #7); use .obj or .ply",
+                file.display()
+            ),
+        )),
+        _ => Err(SceneError::at(
+            json_path,
+            format!(
+                "`{}`: unsupported mesh format (expected .obj or .ply)",
+                file.display()
+            ),
+        )),
+    }
+}
+
+/// Checks what every loader promises: finite positions, indices in range, normals and texture
+/// coordinates either absent or one per vertex. `what(i)` names triangle `i` for messages.
+pub(crate) fn check_mesh(
+    mesh: &Mesh,
+    file: &Path,
+    what: &dyn Fn(usize) -> String,
+) -> std::result::Result<(), String> {
+    let nv = mesh.positions.len();
+    if let Some(i) = mesh.positions.iter().position(|p| !p.is_finite()) {
+        return Err(format!(
+            "{}: vertex {i} is not finite ({:?})",
+            file.display(),
+            mesh.positions[i]
+        ));
+    }
+    if let Some(t) = mesh
+        .indices
+        .iter()
+        .position(|t| t.iter().any(|&k| k as usize >= nv))
+    {
+        return Err(format!(
+            "{}: {}: index out of range {:?} (the mesh has {nv} vertices)",
+            file.display(),
+            what(t),
+            mesh.indices[t]
+        ));
+    }
+    debug_assert!(mesh.normals.is_empty() || mesh.normals.len() == nv);
+    debug_assert!(mesh.uvs.is_empty() || mesh.uvs.len() == nv);
+    Ok(())
+}
+
+/// Mesh files read before, kept so that a scene built again after a parameter edit does not
+/// read and parse them again. A file whose size or modification time changed is read again.
+/// It holds a copy of every mesh it loaded (untransformed), so it costs that memory.
+#[derive(Default)]
+pub struct MeshCache {
+    files: HashMap<PathBuf, (Option<SystemTime>, u64, LoadedMeshes)>,
+}
+
+impl MeshCache {
+    /// [`load`], from the cache when `file` is unchanged since it was read.
+    pub fn load(&mut self, file: &Path, json_path: &str) -> Result<LoadedMeshes> {
+        let stamp = std::fs::metadata(file)
+            .ok()
+            .map(|m| (m.modified().ok(), m.len()));
+        if let (Some((modified, len)), Some((m, l, meshes))) = (stamp, self.files.get(file)) {
+            if (modified, len) == (*m, *l) {
+                return Ok(meshes.clone());
+            }
+        }
+        let meshes = load(file, json_path)?;
+        if let Some((modified, len)) = stamp {
+            self.files
+                .insert(file.to_path_buf(), (modified, len, meshes.clone()));
+        }
+        Ok(meshes)
+    }
+
+    /// Number of files held.
+    pub fn len(&self) -> usize {
+        self.files.len()
+    }
+
+    /// True when no file is held.
+    pub fn is_empty(&self) -> bool {
+        self.files.is_empty()
+    }
+}

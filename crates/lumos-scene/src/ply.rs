@@ -1,0 +1,499 @@
+//! Stanford PLY meshes (Greg Turk's format, "The PLY Polygon File Format", 1994, as kept at
+//! paulbourke.net/dataformats/ply/): `ascii 1.0`, `binary_little_endian 1.0` and
+//! `binary_big_endian 1.0`; `{"shape": "mesh", "file": "bunny.ply", "material": "clay"}`.
+//!
+//! The header is parsed by `ply-rs-bw`; the payload is read here, straight into the mesh, so that
+//! a 10M-triangle binary file loads in a fraction of a second (ply-rs-bw builds a map per element)
+//! and every error says where: `file:line:column` in ASCII, the byte offset in binary, with the
+//! element, its index and the property. Vertex properties read: `x y z`, `nx ny nz`, texture
+//! coordinates `u v` | `s t` | `texture_u texture_v` | `texture_s texture_t`; faces: the list
+//! `vertex_indices` | `vertex_index` (any integer types), polygons fan-triangulated
+//! (0, k, k+1). Other elements and properties are skipped.
+
+use crate::error::{Result, SceneError};
+use crate::mesh_io::check_mesh;
+use lumos_core::math::vec3;
+use lumos_core::shape::Mesh;
+use ply_rs_bw::parser::Parser;
+use ply_rs_bw::ply::{DefaultElement, ElementDef, Encoding, PropertyType, ScalarType};
+use std::path::Path;
+
+/// A PLY scalar type.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+enum Scalar {
+    I8,
+    U8,
+    I16,
+    U16,
+    I32,
+    U32,
+    F32,
+    F64,
+}
+
+impl Scalar {
+    fn new(t: &ScalarType) -> Scalar {
+        match t {
+            ScalarType::Char => Scalar::I8,
+            ScalarType::UChar => Scalar::U8,
+            ScalarType::Short => Scalar::I16,
+            ScalarType::UShort => Scalar::U16,
+            ScalarType::Int => Scalar::I32,
+            ScalarType::UInt => Scalar::U32,
+            ScalarType::Float => Scalar::F32,
+            ScalarType::Double => Scalar::F64,
+        }
+    }
+
+    fn size(self) -> usize {
+        match self {
+            Scalar::I8 | Scalar::U8 => 1,
+            Scalar::I16 | Scalar::U16 => 2,
+            Scalar::I32 | Scalar::U32 | Scalar::F32 => 4,
+            Scalar::F64 => 8,
+        }
+    }
+
+    fn is_integer(self) -> bool {
+        !matches!(self, Scalar::F32 | Scalar::F64)
+    }
+
+    /// The value in `b` (exactly `size()` bytes). f64 holds every PLY scalar exactly.
+    #[inline(always)]
+    fn decode(self, b: &[u8], big: bool) -> f64 {
+        macro_rules! num {
+            ($t:ty, $n:literal) => {{
+                let a: [u8; $n] = b.try_into().expect("the caller passes size() bytes");
+                (if big {
+                    <$t>::from_be_bytes(a)
+                } else {
+                    <$t>::from_le_bytes(a)
+                }) as f64
+            }};
+        }
+        match self {
+            Scalar::I8 => b[0] as i8 as f64,
+            Scalar::U8 => b[0] as f64,
+            Scalar::I16 => num!(i16, 2),
+            Scalar::U16 => num!(u16, 2),
+            Scalar::I32 => num!(i32, 4),
+            Scalar::U32 => num!(u32, 4),
+            Scalar::F32 => num!(f32, 4),
+            Scalar::F64 => num!(f64, 8),
+        }
+    }
+}
+
+/// What a property is used for.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+enum Role {
+    Skip,
+    Position(usize),
+    Normal(usize),
+    Uv(usize),
+    Indices,
+}
+
+/// A property as read: scalar, or list (count type, item type).
+#[derive(Clone, Debug)]
+struct Prop {
+    name: String,
+    count: Option<Scalar>,
+    item: Scalar,
+    role: Role,
+}
+
+/// Why a value could not be read.
+enum Fault {
+    /// The record or the file ended.
+    End,
+    /// A token that is not a number of the expected kind (ASCII).
+    NotANumber(String),
+}
+
+/// Where values come from: ASCII lines or binary bytes.
+trait Source {
+    /// Moves to the next record (ASCII: the next non-empty line).
+    fn start_record(&mut self) -> std::result::Result<(), Fault>;
+    /// The next value.
+    fn next(&mut self, s: Scalar) -> std::result::Result<f64, Fault>;
+    /// Where the last value (or record) was: `:line:column` or `: byte offset N`.
+    fn location(&self) -> String;
+    /// What ends when a record is short: "line" or "file".
+    fn unit(&self) -> &'static str;
+}
+
+struct Binary<'a> {
+    data: &'a [u8],
+    /// Offset of `data` in the file.
+    base: usize,
+    pos: usize,
+    last: usize,
+    big: bool,
+}
+
+impl Source for Binary<'_> {
+    fn start_record(&mut self) -> std::result::Result<(), Fault> {
+        self.last = self.pos;
+        if self.pos < self.data.len() {
+            Ok(())
+        } else {
+            Err(Fault::End)
+        }
+    }
+
+    #[inline(always)]
+    fn next(&mut self, s: Scalar) -> std::result::Result<f64, Fault> {
+        let n = s.size();
+        let b = self.data.get(self.pos..self.pos + n).ok_or(Fault::End)?;
+        self.last = self.pos;
+        self.pos += n;
+        Ok(s.decode(b, self.big))
+    }
+
+    fn location(&self) -> String {
+        format!(": byte offset {}", self.base + self.last)
+    }
+
+    fn unit(&self) -> &'static str {
+        "file"
+    }
+}
+
+struct Ascii<'a> {
+    lines: std::str::Lines<'a>,
+    line: &'a str,
+    /// 1-based number of `line` in the file.
+    line_no: usize,
+    pos: usize,
+    column: usize,
+}
+
+impl Source for Ascii<'_> {
+    fn start_record(&mut self) -> std::result::Result<(), Fault> {
+        loop {
+            self.line = self.lines.next().ok_or(Fault::End)?;
+            self.line_no += 1;
+            (self.pos, self.column) = (0, 1);
+            if !self.line.trim().is_empty() {
+                return Ok(());
+            }
+        }
+    }
+
+    fn next(&mut self, s: Scalar) -> std::result::Result<f64, Fault> {
+        let rest = &self.line[self.pos..];
+        let start = self.pos + (rest.len() - rest.trim_start().len());
+        let token = self.line[start..]
+            .split_ascii_whitespace()
+            .next()
+            .ok_or(Fault::End)?;
+        self.column = start + 1;
+        self.pos = start + token.len();
+        let value = if s.is_integer() {
+            token.parse::<i64>().ok().map(|v| v as f64)
+        } else {
+            token.parse::<f64>().ok()
+        };
+        value.ok_or_else(|| Fault::NotANumber(token.to_string()))
+    }
+
+    fn location(&self) -> String {
+        format!(":{}:{}", self.line_no, self.column)
+    }
+
+    fn unit(&self) -> &'static str {
+        "line"
+    }
+}
+
+fn roles(el: &ElementDef) -> std::result::Result<Vec<Prop>, String> {
+    let is_vertex = el.name == "vertex";
+    let is_face = el.name == "face";
+    el.properties
+        .iter()
+        .map(|(name, p)| {
+            let (count, item) = match &p.data_type {
+                PropertyType::Scalar(s) => (None, Scalar::new(s)),
+                PropertyType::List(c, s) => (Some(Scalar::new(c)), Scalar::new(s)),
+            };
+            let role = match name.as_str() {
+                _ if !(is_vertex || is_face) => Role::Skip,
+                "x" | "y" | "z" if is_vertex => Role::Position((name.as_bytes()[0] - b'x') as usize),
+                "nx" | "ny" | "nz" if is_vertex => Role::Normal((name.as_bytes()[1] - b'x') as usize),
+                "u" | "s" | "texture_u" | "texture_s" if is_vertex => Role::Uv(0),
+                "v" | "t" | "texture_v" | "texture_t" if is_vertex => Role::Uv(1),
+                "vertex_indices" | "vertex_index" if is_face => Role::Indices,
+                _ => Role::Skip,
+            };
+            match (role, count) {
+                (Role::Position(_) | Role::Normal(_) | Role::Uv(_), Some(_)) => Err(format!("element `{}`: property `{name}` is a list; expected a number", el.name)),
+                (Role::Indices, None) => Err(format!("element `face`: property `{name}` is a number; expected a list of vertex indices")),
+                (Role::Indices, _) if !item.is_integer() => Err(format!("element `face`: property `{name}` lists floats; expected integers")),
+                _ => Ok(Prop { name: name.clone(), count, item, role }),
+            }
+        })
+        .collect()
+}
+
+/// The mesh being read.
+#[derive(Default)]
+struct Reader {
+    mesh: Mesh,
+    has_normals: bool,
+    has_uvs: bool,
+    vertex_count: usize,
+    polygon: Vec<u32>,
+}
+
+impl Reader {
+    /// Reads every record of element `el` from `src`.
+    fn element<S: Source>(
+        &mut self,
+        src: &mut S,
+        el: &ElementDef,
+        props: &[Prop],
+        file: &str,
+    ) -> std::result::Result<(), String> {
+        let at = |src: &S, i: usize, p: Option<&Prop>, what: String| {
+            let prop = p.map_or(String::new(), |p| format!(", property `{}`", p.name));
+            format!(
+                "{file}{}: element `{}` {i}{prop}: {what}",
+                src.location(),
+                el.name
+            )
+        };
+        let fault = |src: &S, i: usize, p: &Prop, f: Fault| match f {
+            Fault::End => at(
+                src,
+                i,
+                Some(p),
+                format!(
+                    "the {} ends (the header declares {} `{}` elements)",
+                    src.unit(),
+                    el.count,
+                    el.name
+                ),
+            ),
+            Fault::NotANumber(t) => at(
+                src,
+                i,
+                Some(p),
+                format!(
+                    "expected {}, found `{t}`",
+                    if p.item.is_integer() || p.count.is_some() {
+                        "an integer"
+                    } else {
+                        "a number"
+                    }
+                ),
+            ),
+        };
+        let vertex = el.name == "vertex";
+        for i in 0..el.count {
+            src.start_record().map_err(|_| {
+                at(
+                    src,
+                    i,
+                    None,
+                    format!(
+                        "the file ends (truncated: the header declares {} `{}` elements)",
+                        el.count, el.name
+                    ),
+                )
+            })?;
+            let (mut p3, mut n3, mut uv) = ([0f32; 3], [0f32; 3], [0f32; 2]);
+            for p in props {
+                let Some(count_type) = p.count else {
+                    let v = src.next(p.item).map_err(|f| fault(src, i, p, f))?;
+                    match p.role {
+                        Role::Position(k) => {
+                            p3[k] = finite(v).ok_or_else(|| {
+                                at(src, i, Some(p), format!("`{v}` is not a finite coordinate"))
+                            })?
+                        }
+                        Role::Normal(k) => n3[k] = v as f32,
+                        Role::Uv(k) => uv[k] = v as f32,
+                        _ => {}
+                    }
+                    continue;
+                };
+                let n = src.next(count_type).map_err(|f| fault(src, i, p, f))?;
+                if n < 0.0 {
+                    return Err(at(src, i, Some(p), format!("negative list length {n}")));
+                }
+                if p.role != Role::Indices {
+                    for _ in 0..n as usize {
+                        src.next(p.item).map_err(|f| fault(src, i, p, f))?;
+                    }
+                    continue;
+                }
+                if n < 3.0 {
+                    return Err(at(
+                        src,
+                        i,
+                        Some(p),
+                        format!("a face needs at least 3 vertices, found {n}"),
+                    ));
+                }
+                self.polygon.clear();
+                for _ in 0..n as usize {
+                    let k = src.next(p.item).map_err(|f| fault(src, i, p, f))?;
+                    if !(k >= 0.0 && (k as usize) < self.vertex_count) {
+                        return Err(at(src, i, Some(p), format!("vertex index {k} is out of range (the header declares {} vertices)", self.vertex_count)));
+                    }
+                    self.polygon.push(k as u32);
+                }
+                let first = self.polygon[0];
+                self.mesh
+                    .indices
+                    .extend(self.polygon.windows(2).skip(1).map(|w| [first, w[0], w[1]]));
+            }
+            if vertex {
+                self.mesh.positions.push(vec3(p3[0], p3[1], p3[2]));
+                if self.has_normals {
+                    self.mesh.normals.push(vec3(n3[0], n3[1], n3[2]));
+                }
+                if self.has_uvs {
+                    self.mesh.uvs.push(uv);
+                }
+            }
+        }
+        Ok(())
+    }
+}
+
+fn finite(v: f64) -> Option<f32> {
+    let x = v as f32;
+    x.is_finite().then_some(x)
+}
+
+/// Turns ply-rs-bw's "Line N: message\n\tString: ...\n\tError: ..." into `file:N: message (...)`.
+fn header_error(file: &str, e: &std::io::Error) -> String {
+    let text = e.to_string();
+    let flat = text
+        .split('\n')
+        .map(str::trim)
+        .filter(|s| !s.is_empty())
+        .collect::<Vec<_>>()
+        .join("; ");
+    match flat.strip_prefix("Line ").and_then(|r| r.split_once(": ")) {
+        Some((n, rest)) if n.parse::<usize>().is_ok() => {
+            format!("{file}:{n}: invalid PLY header: {rest}")
+        }
+        _ => format!("{file}: invalid PLY header: {flat}"),
+    }
+}
+
+/// Loads a PLY file; `json_path` names the key in the scene for error messages.
+pub fn load(file: &Path, json_path: &str) -> Result<Mesh> {
+    let name = file.display().to_string();
+    let fail = |m: String| SceneError::at(json_path, m);
+    let data = std::fs::read(file).map_err(|e| fail(format!("cannot read `{name}`: {e}")))?;
+    if !data.starts_with(b"ply") {
+        return Err(fail(format!(
+            "{name}:1: not a PLY file (expected the first line `ply`)"
+        )));
+    }
+
+    // The header, through ply-rs-bw.
+    let mut rest: &[u8] = &data;
+    let header = Parser::<DefaultElement>::new()
+        .read_header(&mut rest)
+        .map_err(|e| fail(header_error(&name, &e)))?;
+    let header_len = data.len() - rest.len();
+    let find = |n: &str| header.elements.get(n);
+    let vertex = find("vertex")
+        .ok_or_else(|| fail(format!("{name}: the header has no `vertex` element")))?;
+    if find("face").is_none() {
+        return Err(fail(format!(
+            "{name}: the header has no `face` element (a point cloud is not a mesh)"
+        )));
+    }
+    let mut plans = Vec::new();
+    for (_, el) in &header.elements {
+        plans.push(roles(el).map_err(|e| fail(format!("{name}: {e}")))?);
+    }
+    let vertex_props = &plans[header
+        .elements
+        .keys()
+        .position(|k| k == "vertex")
+        .expect("found above")];
+    let has = |r: Role| vertex_props.iter().any(|p| p.role == r);
+    for (k, axis) in ["x", "y", "z"].iter().enumerate() {
+        if !has(Role::Position(k)) {
+            return Err(fail(format!(
+                "{name}: element `vertex` has no property `{axis}`"
+            )));
+        }
+    }
+    let face_props = &plans[header
+        .elements
+        .keys()
+        .position(|k| k == "face")
+        .expect("found above")];
+    if !face_props.iter().any(|p| p.role == Role::Indices) {
+        return Err(fail(format!(
+            "{name}: element `face` has no list `vertex_indices` (or `vertex_index`)"
+        )));
+    }
+
+    // The payload, element by element, capacity bounded by what the file can hold.
+    let payload = &data[header_len..];
+    let mut reader = Reader {
+        has_normals: (0..3).all(|k| has(Role::Normal(k))),
+        has_uvs: (0..2).all(|k| has(Role::Uv(k))),
+        vertex_count: vertex.count,
+        ..Reader::default()
+    };
+    let room = |min_bytes: usize| vertex.count.min(payload.len() / min_bytes.max(1));
+    reader.mesh.positions.reserve(room(12));
+    reader
+        .mesh
+        .normals
+        .reserve(if reader.has_normals { room(24) } else { 0 });
+    reader
+        .mesh
+        .uvs
+        .reserve(if reader.has_uvs { room(20) } else { 0 });
+    let elements = header.elements.values().zip(&plans);
+    match header.encoding {
+        Encoding::Ascii => {
+            let text = std::str::from_utf8(payload).map_err(|e| {
+                fail(format!(
+                    "{name}: the ASCII payload is not text (byte offset {})",
+                    header_len + e.valid_up_to()
+                ))
+            })?;
+            let header_lines = data[..header_len].iter().filter(|&&b| b == b'\n').count();
+            let mut src = Ascii {
+                lines: text.lines(),
+                line: "",
+                line_no: header_lines,
+                pos: 0,
+                column: 1,
+            };
+            for (el, props) in elements {
+                reader.element(&mut src, el, props, &name).map_err(fail)?;
+            }
+        }
+        Encoding::BinaryLittleEndian | Encoding::BinaryBigEndian => {
+            let mut src = Binary {
+                data: payload,
+                base: header_len,
+                pos: 0,
+                last: 0,
+                big: header.encoding == Encoding::BinaryBigEndian,
+            };
+            for (el, props) in elements {
+                reader.element(&mut src, el, props, &name).map_err(fail)?;
+            }
+        }
+    }
+    let mesh = reader.mesh;
+    if mesh.indices.is_empty() {
+        return Err(fail(format!("`{name}` contains no triangles")));
+    }
+    check_mesh(&mesh, file, &|t| format!("triangle {t}")).map_err(fail)?;
+    Ok(mesh)
+}
