@@ -145,8 +145,8 @@ impl Source for Binary<'_> {
     #[inline(always)]
     fn next(&mut self, s: Scalar) -> std::result::Result<f64, Fault> {
         let n = s.size();
-        let b = self.data.get(self.pos..self.pos + n).ok_or(Fault::End)?;
         self.last = self.pos;
+        let b = self.data.get(self.pos..self.pos + n).ok_or(Fault::End)?;
         self.pos += n;
         Ok(s.decode(b, self.big))
     }
@@ -190,10 +190,11 @@ impl Source for Ascii<'_> {
             .ok_or(Fault::End)?;
         self.column = start + 1;
         self.pos = start + token.len();
-        let value = if s.is_integer() {
-            token.parse::<i64>().ok().map(|v| v as f64)
-        } else {
-            token.parse::<f64>().ok()
+        // f32 properties parse as f32: rounding through f64 could land on a neighbouring f32.
+        let value = match s {
+            Scalar::F32 => token.parse::<f32>().ok().map(f64::from),
+            Scalar::F64 => token.parse::<f64>().ok(),
+            _ => token.parse::<i64>().ok().map(|v| v as f64),
         };
         value.ok_or_else(|| Fault::NotANumber(token.to_string()))
     }
@@ -268,12 +269,10 @@ impl Reader {
                 src,
                 i,
                 Some(p),
-                format!(
-                    "the {} ends (the header declares {} `{}` elements)",
-                    src.unit(),
-                    el.count,
-                    el.name
-                ),
+                match src.unit() {
+                    "file" => format!("the file ends (truncated: the header declares {} `{}` elements)", el.count, el.name),
+                    _ => format!("the line ends (expected {} properties)", props.len()),
+                },
             ),
             Fault::NotANumber(t) => at(
                 src,
@@ -394,6 +393,10 @@ pub fn load(file: &Path, json_path: &str) -> Result<Mesh> {
         return Err(fail(format!(
             "{name}:1: not a PLY file (expected the first line `ply`)"
         )));
+    }
+
+    if !data.windows(11).any(|w| w == b"end_header\n" || w == b"end_header\r") {
+        return Err(fail(format!("{name}: the header has no `end_header` line")));
     }
 
     // The header, through ply-rs-bw.
