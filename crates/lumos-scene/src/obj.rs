@@ -265,22 +265,14 @@ fn locate_obj_error(text: &[u8]) -> Option<Located> {
             }
             Some("f") => {
                 for (column, w) in words(line).skip(1).take_while(|(_, w)| !w.starts_with('#')) {
-                    for (k, (part, n, what)) in w
-                        .split('/')
-                        .zip([(nv, "vertex"), (nvt, "texture coordinate"), (nvn, "normal")])
-                        .map(|(p, (n, what))| (p, n, what))
-                        .enumerate()
-                    {
+                    let kinds = [(nv, "vertex", "vertices"), (nvt, "texture coordinate", "texture coordinates"), (nvn, "normal", "normals")];
+                    for (k, (part, (n, what, plural))) in w.split('/').zip(kinds).enumerate() {
                         if part.is_empty() && k > 0 {
                             continue;
                         }
-                        let resolved = part.parse::<i64>().ok().and_then(|x| match x {
-                            x if x > 0 && x as usize <= n => Some(()),
-                            x if x < 0 && x.unsigned_abs() as usize <= n => Some(()),
-                            _ => None,
-                        });
-                        if resolved.is_none() {
-                            return Some((i + 1, column, format!("face {what} index `{part}` is out of range (expected 1..={n} or -{n}..=-1: {n} {what}s so far)")));
+                        let in_range = part.parse::<i64>().is_ok_and(|x| x != 0 && x.unsigned_abs() as usize <= n);
+                        if !in_range {
+                            return Some((i + 1, column, format!("face {what} index `{part}` is out of range (expected 1..={n} or -{n}..=-1: {n} {plural} so far)")));
                         }
                     }
                 }
