@@ -59,7 +59,8 @@ def main():
         write(*grid(n), ply, obj)
         print(f"wrote {ply} and {obj} in {time.time() - t:.1f} s", file=sys.stderr)
     env = dict(os.environ, CARGO_BUILD_JOBS=os.environ.get("CARGO_BUILD_JOBS", "1"))
-    subprocess.run(["cargo", "build", "--release", "-q", "-p", "lumos-cli", "-p", "lumos-scene", "--example", "mesh_load"], cwd=ROOT, env=env, check=True)
+    for target in (["-p", "lumos-cli"], ["-p", "lumos-scene", "--example", "mesh_load"]):
+        subprocess.run(["cargo", "build", "--release", "-q", *target], cwd=ROOT, env=env, check=True)
     loader = os.path.join(ROOT, "target/release/examples/mesh_load")
     lumos = os.path.join(ROOT, "target/release/lumos")
     print(f"| file | size (MB) | loader alone (s) | lumos scene: load + BVH (s) |\n|---|---|---|---|")

@@ -16,6 +16,7 @@ use lumos_core::math::vec3;
 use lumos_core::shape::Mesh;
 use ply_rs_bw::parser::Parser;
 use ply_rs_bw::ply::{DefaultElement, ElementDef, Encoding, PropertyType, ScalarType};
+use rayon::prelude::*;
 use std::path::Path;
 
 /// A PLY scalar type.
@@ -248,13 +249,14 @@ struct Reader {
 }
 
 impl Reader {
-    /// Reads every record of element `el` from `src`.
+    /// Reads the records `first..` of element `el` from `src`, one value at a time.
     fn element<S: Source>(
         &mut self,
         src: &mut S,
         el: &ElementDef,
         props: &[Prop],
         file: &str,
+        first: usize,
     ) -> std::result::Result<(), String> {
         let at = |src: &S, i: usize, p: Option<&Prop>, what: String| {
             let prop = p.map_or(String::new(), |p| format!(", property `{}`", p.name));
@@ -289,7 +291,7 @@ impl Reader {
             ),
         };
         let vertex = el.name == "vertex";
-        for i in 0..el.count {
+        for i in first..el.count {
             src.start_record().map_err(|_| {
                 at(
                     src,
@@ -359,6 +361,78 @@ impl Reader {
             }
         }
         Ok(())
+    }
+}
+
+impl Reader {
+    /// Binary fast paths, decoding in parallel: records of scalars only (fixed size: vertices),
+    /// and faces whose one property is the index list, while every face is a triangle (then the
+    /// records have a fixed size too: by induction, record k starts at k·stride). Returns how many
+    /// records were read, stopping before the first that is truncated or has a bad value.
+    fn binary_fast(&mut self, src: &mut Binary, el: &ElementDef, props: &[Prop]) -> usize {
+        let big = src.big;
+        let rest = &src.data[src.pos..];
+        let count = el.count;
+        let (done, stride) = if props.iter().all(|p| p.count.is_none()) {
+            let stride: usize = props.iter().map(|p| p.item.size()).sum();
+            let n = if stride == 0 { 0 } else { count.min(rest.len() / stride) };
+            if el.name == "vertex" && n > 0 {
+                let records = &rest[..n * stride];
+                let mut offset = 0;
+                let mut at = [None; 8];
+                for p in props {
+                    let slot = match p.role {
+                        Role::Position(k) => Some(k),
+                        Role::Normal(k) => Some(3 + k),
+                        Role::Uv(k) => Some(6 + k),
+                        _ => None,
+                    };
+                    if let Some(slot) = slot {
+                        at[slot] = Some((offset, p.item));
+                    }
+                    offset += p.item.size();
+                }
+                let value = |r: &[u8], slot: usize| at[slot].map_or(0.0, |(o, t): (usize, Scalar)| t.decode(&r[o..o + t.size()], big) as f32);
+                let chunks = || records.par_chunks_exact(stride);
+                let mut positions = Vec::new();
+                chunks().map(|r| vec3(value(r, 0), value(r, 1), value(r, 2))).collect_into_vec(&mut positions);
+                // Stop before the first non-finite position: the slow path names it.
+                let n = positions.par_iter().position_first(|p| !p.is_finite()).unwrap_or(n);
+                positions.truncate(n);
+                self.mesh.positions.append(&mut positions);
+                if self.has_normals {
+                    self.mesh.normals.par_extend(chunks().take(n).map(|r| vec3(value(r, 3), value(r, 4), value(r, 5))));
+                }
+                if self.has_uvs {
+                    self.mesh.uvs.par_extend(chunks().take(n).map(|r| [value(r, 6), value(r, 7)]));
+                }
+                (n, stride)
+            } else {
+                (n, stride)
+            }
+        } else if let [p @ Prop { count: Some(ct), role: Role::Indices, .. }] = props {
+            let (cs, is) = (ct.size(), p.item.size());
+            let stride = cs + 3 * is;
+            let records = &rest[..count.min(rest.len() / stride) * stride];
+            let nv = self.vertex_count as f64;
+            let triangle = |r: &[u8]| -> Option<[u32; 3]> {
+                if ct.decode(&r[..cs], big) != 3.0 {
+                    return None;
+                }
+                let k = |j: usize| Some(p.item.decode(&r[cs + j * is..cs + (j + 1) * is], big)).filter(|&k| k >= 0.0 && k < nv).map(|k| k as u32);
+                Some([k(0)?, k(1)?, k(2)?])
+            };
+            let mut triangles = Vec::new();
+            records.par_chunks_exact(stride).map(triangle).collect_into_vec(&mut triangles);
+            let n = triangles.par_iter().position_first(Option::is_none).unwrap_or(triangles.len());
+            self.mesh.indices.par_extend(triangles[..n].par_iter().map(|t| t.expect("checked above")));
+            (n, stride)
+        } else {
+            (0, 0)
+        };
+        src.pos += done * stride;
+        src.last = src.pos;
+        done
     }
 }
 
@@ -477,7 +551,7 @@ pub fn load(file: &Path, json_path: &str) -> Result<Mesh> {
                 column: 1,
             };
             for (el, props) in elements {
-                reader.element(&mut src, el, props, &name).map_err(fail)?;
+                reader.element(&mut src, el, props, &name, 0).map_err(fail)?;
             }
         }
         Encoding::BinaryLittleEndian | Encoding::BinaryBigEndian => {
@@ -489,7 +563,10 @@ pub fn load(file: &Path, json_path: &str) -> Result<Mesh> {
                 big: header.encoding == Encoding::BinaryBigEndian,
             };
             for (el, props) in elements {
-                reader.element(&mut src, el, props, &name).map_err(fail)?;
+                // The fast path reads what it can; the rest, from the first record that needs a
+                // message (truncation, a bad value), goes value by value.
+                let done = reader.binary_fast(&mut src, el, props);
+                reader.element(&mut src, el, props, &name, done).map_err(fail)?;
             }
         }
     }

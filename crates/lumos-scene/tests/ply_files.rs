@@ -36,7 +36,8 @@ fn grid() -> Grid {
             g.uvs.push([i as f32 / 3.0, j as f32 / 7.0]);
         }
     }
-    g.faces = vec![vec![0, 3, 4, 1], vec![1, 4, 5, 2], vec![3, 6, 7], vec![3, 7, 4], vec![4, 7, 8, 5]];
+    // Triangles first: the binary fast path reads them, then hands the quads to the slow path.
+    g.faces = vec![vec![3, 6, 7], vec![3, 7, 4], vec![0, 3, 4, 1], vec![1, 4, 5, 2], vec![4, 7, 8, 5]];
     g
 }
 
@@ -47,6 +48,8 @@ struct Style {
     uv: (&'static str, &'static str),
     list: &'static str,
     indices: &'static str,
+    /// A `flags` property after the index list (which keeps faces off the fast path).
+    flags: bool,
 }
 
 fn put(out: &mut Vec<u8>, big: bool, v: f64, ty: &str) {
@@ -73,7 +76,8 @@ fn write_ply(g: &Grid, s: &Style) -> Vec<u8> {
         out.extend(format!("property {real} {p}\n").bytes());
     }
     out.extend(format!("property uchar red\nproperty float nx\nproperty float ny\nproperty float nz\nproperty float {}\nproperty float {}\n", s.uv.0, s.uv.1).bytes());
-    out.extend(format!("element face {}\nproperty list {} {} {}\nproperty ushort flags\n", g.faces.len(), s.list, s.indices, "vertex_indices").replace("vertex_indices", if s.indices.starts_with('u') { "vertex_index" } else { "vertex_indices" }).bytes());
+    let index_name = if s.indices.starts_with('u') { "vertex_index" } else { "vertex_indices" };
+    out.extend(format!("element face {}\nproperty list {} {} {index_name}\n{}", g.faces.len(), s.list, s.indices, if s.flags { "property ushort flags\n" } else { "" }).bytes());
     out.extend(b"element edge 1\nproperty int vertex1\nproperty list uchar int more\nend_header\n");
     let big = s.format == "binary_big_endian";
     if s.format == "ascii" {
@@ -83,7 +87,7 @@ fn write_ply(g: &Grid, s: &Style) -> Vec<u8> {
         }
         out.extend(b"\n");
         for f in &g.faces {
-            out.extend(format!("{} {} 7\n", f.len(), f.iter().map(u32::to_string).collect::<Vec<_>>().join(" ")).bytes());
+            out.extend(format!("{} {}{}\n", f.len(), f.iter().map(u32::to_string).collect::<Vec<_>>().join(" "), if s.flags { " 7" } else { "" }).bytes());
         }
         out.extend(b"0 2 4 5\n");
     } else {
@@ -101,7 +105,9 @@ fn write_ply(g: &Grid, s: &Style) -> Vec<u8> {
             for &k in f {
                 put(&mut out, big, k as f64, s.indices);
             }
-            put(&mut out, big, 7.0, "ushort");
+            if s.flags {
+                put(&mut out, big, 7.0, "ushort");
+            }
         }
         put(&mut out, big, 0.0, "int");
         put(&mut out, big, 2.0, "uchar");
@@ -111,11 +117,12 @@ fn write_ply(g: &Grid, s: &Style) -> Vec<u8> {
     out
 }
 
-const STYLES: [Style; 4] = [
-    Style { format: "ascii", double: false, uv: ("u", "v"), list: "uchar", indices: "int" },
-    Style { format: "binary_little_endian", double: false, uv: ("s", "t"), list: "uchar", indices: "int" },
-    Style { format: "binary_big_endian", double: true, uv: ("texture_u", "texture_v"), list: "uint8", indices: "uint32" },
-    Style { format: "binary_little_endian", double: true, uv: ("texture_s", "texture_t"), list: "int", indices: "uint" },
+const STYLES: [Style; 5] = [
+    Style { format: "ascii", double: false, uv: ("u", "v"), list: "uchar", indices: "int", flags: true },
+    Style { format: "binary_little_endian", double: false, uv: ("s", "t"), list: "uchar", indices: "int", flags: true },
+    Style { format: "binary_big_endian", double: true, uv: ("texture_u", "texture_v"), list: "uint8", indices: "uint32", flags: false },
+    Style { format: "binary_little_endian", double: true, uv: ("texture_s", "texture_t"), list: "int", indices: "uint", flags: false },
+    Style { format: "binary_little_endian", double: false, uv: ("u", "v"), list: "uchar", indices: "int", flags: false },
 ];
 
 #[test]
@@ -123,7 +130,7 @@ fn ascii_and_binary_encodings_load_and_render_identically() {
     let dir = temp_dir("same");
     let g = grid();
     // Quads fan into (0, 1, 2), (0, 2, 3).
-    let expected: Vec<[u32; 3]> = vec![[0, 3, 4], [0, 4, 1], [1, 4, 5], [1, 5, 2], [3, 6, 7], [3, 7, 4], [4, 7, 8], [4, 8, 5]];
+    let expected: Vec<[u32; 3]> = vec![[3, 6, 7], [3, 7, 4], [0, 3, 4], [0, 4, 1], [1, 4, 5], [1, 5, 2], [4, 7, 8], [4, 8, 5]];
     let mut images = Vec::new();
     for (k, style) in STYLES.iter().enumerate() {
         let file = dir.join(format!("grid{k}.ply"));
@@ -168,6 +175,11 @@ fn broken_ply_files_say_where() {
     let mut nan = binary.clone();
     nan[header_end + 4..header_end + 8].copy_from_slice(&f32::NAN.to_le_bytes());
     let at_nan = format!(": byte offset {}: element `vertex` 0, property `y`: `NaN` is not a finite coordinate", header_end + 4);
+    // Faces on the fast path (no flags): vertices are 33 bytes, triangles 13; face 1's second index is at 297 + 13 + 5.
+    let mut fast = write_ply(&g, &STYLES[4]);
+    let fast_end = fast.windows(11).position(|w| w == b"end_header\n").unwrap() + 11;
+    fast[fast_end + 315..fast_end + 319].copy_from_slice(&99i32.to_le_bytes());
+    let at_fast = format!(": byte offset {}: element `face` 1, property `vertex_indices`: vertex index 99 is out of range", fast_end + 315);
     let at_end = format!(": byte offset {}: element `vertex` 1, property `y`: the file ends", header_end + 37);
     let cases: Vec<(&str, Vec<u8>, &str)> = vec![
         ("truncated binary", binary[..binary.len() - 30].to_vec(), "element `face` 4, property `vertex_indices`: the file ends"),
@@ -185,6 +197,7 @@ fn broken_ply_files_say_where() {
         ("non-numeric value", replace_line(22, "0 -0.3 abc 255 0 1 0 0 0").into_bytes(), "bad.ply:22:8: element `vertex` 1, property `z`: expected a number, found `abc`"),
         ("NaN coordinate", replace_line(23, "1 nan -1 255 0 1 0 0 0").into_bytes(), "bad.ply:23:3: element `vertex` 2, property `y`: `NaN` is not a finite coordinate"),
         ("NaN in binary", nan, &at_nan),
+        ("index out of range in binary", fast, &at_fast),
         ("face of two vertices", replace_line(33, "2 3 6 7").into_bytes(), "bad.ply:33:1: element `face` 2, property `vertex_indices`: a face needs at least 3 vertices, found 2"),
         ("short line", replace_line(24, "1 0 1").into_bytes(), "bad.ply:24:5: element `vertex` 3, property `red`: the line ends"),
         ("too few lines", ascii.lines().take(28).collect::<Vec<_>>().join("\n").into_bytes(), "element `vertex` 8: the file ends (truncated: the header declares 9 `vertex` elements)"),
