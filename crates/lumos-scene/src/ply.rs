@@ -392,7 +392,15 @@ impl Reader {
                     }
                     offset += p.item.size();
                 }
-                let value = |r: &[u8], slot: usize| at[slot].map_or(0.0, |(o, t): (usize, Scalar)| t.decode(&r[o..o + t.size()], big) as f32);
+                let value = |r: &[u8], slot: usize| match at[slot] {
+                    // The common layout without going through f64.
+                    Some((o, Scalar::F32)) => {
+                        let b = [r[o], r[o + 1], r[o + 2], r[o + 3]];
+                        if big { f32::from_be_bytes(b) } else { f32::from_le_bytes(b) }
+                    }
+                    Some((o, t)) => t.decode(&r[o..o + t.size()], big) as f32,
+                    None => 0.0,
+                };
                 let chunks = || records.par_chunks_exact(stride);
                 let mut positions = Vec::new();
                 chunks().map(|r| vec3(value(r, 0), value(r, 1), value(r, 2))).collect_into_vec(&mut positions);
@@ -414,18 +422,31 @@ impl Reader {
             let (cs, is) = (ct.size(), p.item.size());
             let stride = cs + 3 * is;
             let records = &rest[..count.min(rest.len() / stride) * stride];
-            let nv = self.vertex_count as f64;
-            let triangle = |r: &[u8]| -> Option<[u32; 3]> {
-                if ct.decode(&r[..cs], big) != 3.0 {
-                    return None;
-                }
-                let k = |j: usize| Some(p.item.decode(&r[cs + j * is..cs + (j + 1) * is], big)).filter(|&k| k >= 0.0 && k < nv).map(|k| k as u32);
-                Some([k(0)?, k(1)?, k(2)?])
+            let nv = self.vertex_count;
+            // A triangle, or a marker (u32::MAX, which no vertex index reaches) where the record
+            // is not a triangle of valid indices.
+            const BAD: [u32; 3] = [u32::MAX; 3];
+            let index = |b: &[u8]| -> u32 {
+                let k = match (p.item, big) {
+                    // The common layouts without going through f64.
+                    (Scalar::I32 | Scalar::U32, false) => u32::from_le_bytes([b[0], b[1], b[2], b[3]]) as i64 - if p.item == Scalar::I32 && b[3] & 0x80 != 0 { 1 << 32 } else { 0 },
+                    (Scalar::I32 | Scalar::U32, true) => u32::from_be_bytes([b[0], b[1], b[2], b[3]]) as i64 - if p.item == Scalar::I32 && b[0] & 0x80 != 0 { 1 << 32 } else { 0 },
+                    _ => p.item.decode(b, big) as i64,
+                };
+                if k >= 0 && (k as usize) < nv { k as u32 } else { u32::MAX }
             };
-            let mut triangles = Vec::new();
-            records.par_chunks_exact(stride).map(triangle).collect_into_vec(&mut triangles);
-            let n = triangles.par_iter().position_first(Option::is_none).unwrap_or(triangles.len());
-            self.mesh.indices.par_extend(triangles[..n].par_iter().map(|t| t.expect("checked above")));
+            let triangle = |r: &[u8]| -> [u32; 3] {
+                let three = if cs == 1 { r[0] == 3 } else { ct.decode(&r[..cs], big) == 3.0 };
+                if !three {
+                    return BAD;
+                }
+                let t = [index(&r[cs..cs + is]), index(&r[cs + is..cs + 2 * is]), index(&r[cs + 2 * is..cs + 3 * is])];
+                if t.contains(&u32::MAX) { BAD } else { t }
+            };
+            let start = self.mesh.indices.len();
+            self.mesh.indices.par_extend(records.par_chunks_exact(stride).map(triangle));
+            let n = self.mesh.indices[start..].par_iter().position_first(|t| *t == BAD).unwrap_or(self.mesh.indices.len() - start);
+            self.mesh.indices.truncate(start + n);
             (n, stride)
         } else {
             (0, 0)
