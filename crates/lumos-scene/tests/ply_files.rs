@@ -180,6 +180,9 @@ fn broken_ply_files_say_where() {
     let fast_end = fast.windows(11).position(|w| w == b"end_header\n").unwrap() + 11;
     fast[fast_end + 315..fast_end + 319].copy_from_slice(&99i32.to_le_bytes());
     let at_fast = format!(": byte offset {}: element `face` 1, property `vertex_indices`: vertex index 99 is out of range", fast_end + 315);
+    let mut negative = fast.clone();
+    negative[fast_end + 315..fast_end + 319].copy_from_slice(&(-1i32).to_le_bytes());
+    let at_negative = format!(": byte offset {}: element `face` 1, property `vertex_indices`: vertex index -1 is out of range", fast_end + 315);
     let at_end = format!(": byte offset {}: element `vertex` 1, property `y`: the file ends", header_end + 37);
     let cases: Vec<(&str, Vec<u8>, &str)> = vec![
         ("truncated binary", binary[..binary.len() - 30].to_vec(), "element `face` 4, property `vertex_indices`: the file ends"),
@@ -198,6 +201,7 @@ fn broken_ply_files_say_where() {
         ("NaN coordinate", replace_line(23, "1 nan -1 255 0 1 0 0 0").into_bytes(), "bad.ply:23:3: element `vertex` 2, property `y`: `NaN` is not a finite coordinate"),
         ("NaN in binary", nan, &at_nan),
         ("index out of range in binary", fast, &at_fast),
+        ("negative index in binary", negative, &at_negative),
         ("face of two vertices", replace_line(33, "2 3 6 7").into_bytes(), "bad.ply:33:1: element `face` 2, property `vertex_indices`: a face needs at least 3 vertices, found 2"),
         ("short line", replace_line(24, "1 0 1").into_bytes(), "bad.ply:24:5: element `vertex` 3, property `red`: the line ends"),
         ("too few lines", ascii.lines().take(28).collect::<Vec<_>>().join("\n").into_bytes(), "element `vertex` 8: the file ends (truncated: the header declares 9 `vertex` elements)"),
