@@ -297,17 +297,8 @@ fn locate_mtl_error(text: &str) -> Option<Located> {
                     return located(e);
                 }
             }
-            "illum" => {
-                if words(line)
-                    .nth(1)
-                    .is_none_or(|(_, w)| w.parse::<u8>().is_err())
-                {
-                    return Some((
-                        i + 1,
-                        key.len() + 1,
-                        "illum: expected an illumination model 0–10".into(),
-                    ));
-                }
+            "illum" if words(line).nth(1).is_none_or(|(_, w)| w.parse::<u8>().is_err()) => {
+                return Some((i + 1, key.len() + 1, "illum: expected an illumination model 0–10".into()));
             }
             "newmtl" | "map_Ka" | "map_Kd" | "map_Ks" | "map_Bump" | "map_bump" | "bump"
             | "map_Ns" | "map_d"

@@ -375,7 +375,7 @@ impl Reader {
         let count = el.count;
         let (done, stride) = if props.iter().all(|p| p.count.is_none()) {
             let stride: usize = props.iter().map(|p| p.item.size()).sum();
-            let n = if stride == 0 { 0 } else { count.min(rest.len() / stride) };
+            let n = rest.len().checked_div(stride).map_or(0, |room| count.min(room));
             if el.name == "vertex" && n > 0 {
                 let records = &rest[..n * stride];
                 let mut offset = 0;

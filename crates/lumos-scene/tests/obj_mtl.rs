@@ -165,8 +165,8 @@ fn broken_obj_and_mtl_files_name_the_file_line_and_column() {
     let good_mtl = "newmtl m\nKd 0.5 0.5 0.5\n";
     let v3 = "v 0 0 0\nv 1 0 0\nv 0 1 0\n";
     let cases: Vec<(&str, String, &str, &str)> = vec![
-        ("not a number", format!("v 0 0 0\nv 1 x 0\nv 0 1 0\nf 1 2 3\n"), good_mtl, "bad.obj:2:5: vertex: expected a number, found `x`"),
-        ("NaN vertex", format!("v 0 0 0\nv 1 0 0\nv 0 NaN 0\nf 1 2 3\n"), good_mtl, "bad.obj:3:5: vertex: `NaN` is not a finite number"),
+        ("not a number", "v 0 0 0\nv 1 x 0\nv 0 1 0\nf 1 2 3\n".to_string(), good_mtl, "bad.obj:2:5: vertex: expected a number, found `x`"),
+        ("NaN vertex", "v 0 0 0\nv 1 0 0\nv 0 NaN 0\nf 1 2 3\n".to_string(), good_mtl, "bad.obj:3:5: vertex: `NaN` is not a finite number"),
         ("index out of range", format!("{v3}f 1 2 7\n"), good_mtl, "bad.obj:4:7: face vertex index `7` is out of range"),
         ("normal index out of range", format!("{v3}vn 0 0 1\nf 1//1 2//1 3//2\n"), good_mtl, "bad.obj:5:13: face normal index `2` is out of range"),
         ("face of two vertices", format!("{v3}f 1 2\n"), good_mtl, "bad.obj:4:1: a face needs at least 3 vertices, found 2"),

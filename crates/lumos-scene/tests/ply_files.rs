@@ -189,7 +189,7 @@ fn broken_ply_files_say_where() {
         ("truncated in the vertices", binary[..header_end + 40].to_vec(), &at_end),
         ("bad header", ascii.replace("format ascii 1.0", "format binary_middle_endian 1.0").into_bytes(), "bad.ply:2: invalid PLY header"),
         ("unknown type", ascii.replace("property float nx", "property float16 nx").into_bytes(), "bad.ply:9: invalid PLY header"),
-        ("no end_header", ascii[..ascii.find("end_header").unwrap()].as_bytes().to_vec(), "bad.ply: the header has no `end_header` line"),
+        ("no end_header", ascii.as_bytes()[..ascii.find("end_header").unwrap()].to_vec(), "bad.ply: the header has no `end_header` line"),
         ("not PLY", b"solid cube\nfacet normal 0 0 1\n".to_vec(), "bad.ply:1: not a PLY file"),
         ("missing vertex element", ascii.replace("element vertex 9", "element point 9").into_bytes(), "bad.ply: the header has no `vertex` element"),
         ("missing face element", ascii.replace("element face 5", "element polygon 5").into_bytes(), "no `face` element"),
