@@ -13,7 +13,9 @@ fn main() {
                 let seconds = start.elapsed().as_secs_f64();
                 let triangles: usize = meshes.iter().map(|(m, _)| m.indices.len()).sum();
                 let vertices: usize = meshes.iter().map(|(m, _)| m.positions.len()).sum();
-                println!("{file}: {triangles} triangles, {vertices} vertices, loaded in {seconds:.3} s");
+                println!(
+                    "{file}: {triangles} triangles, {vertices} vertices, loaded in {seconds:.3} s"
+                );
             }
             Err(e) => {
                 eprintln!("{file}: {e}");

@@ -265,12 +265,18 @@ fn locate_obj_error(text: &[u8]) -> Option<Located> {
             }
             Some("f") => {
                 for (column, w) in words(line).skip(1).take_while(|(_, w)| !w.starts_with('#')) {
-                    let kinds = [(nv, "vertex", "vertices"), (nvt, "texture coordinate", "texture coordinates"), (nvn, "normal", "normals")];
+                    let kinds = [
+                        (nv, "vertex", "vertices"),
+                        (nvt, "texture coordinate", "texture coordinates"),
+                        (nvn, "normal", "normals"),
+                    ];
                     for (k, (part, (n, what, plural))) in w.split('/').zip(kinds).enumerate() {
                         if part.is_empty() && k > 0 {
                             continue;
                         }
-                        let in_range = part.parse::<i64>().is_ok_and(|x| x != 0 && x.unsigned_abs() as usize <= n);
+                        let in_range = part
+                            .parse::<i64>()
+                            .is_ok_and(|x| x != 0 && x.unsigned_abs() as usize <= n);
                         if !in_range {
                             return Some((i + 1, column, format!("face {what} index `{part}` is out of range (expected 1..={n} or -{n}..=-1: {n} {plural} so far)")));
                         }
@@ -297,8 +303,16 @@ fn locate_mtl_error(text: &str) -> Option<Located> {
                     return located(e);
                 }
             }
-            "illum" if words(line).nth(1).is_none_or(|(_, w)| w.parse::<u8>().is_err()) => {
-                return Some((i + 1, key.len() + 1, "illum: expected an illumination model 0–10".into()));
+            "illum"
+                if words(line)
+                    .nth(1)
+                    .is_none_or(|(_, w)| w.parse::<u8>().is_err()) =>
+            {
+                return Some((
+                    i + 1,
+                    key.len() + 1,
+                    "illum: expected an illumination model 0–10".into(),
+                ));
             }
             "newmtl" | "map_Ka" | "map_Kd" | "map_Ks" | "map_Bump" | "map_bump" | "bump"
             | "map_Ns" | "map_d"

@@ -272,7 +272,10 @@ impl Reader {
                 i,
                 Some(p),
                 match src.unit() {
-                    "file" => format!("the file ends (truncated: the header declares {} `{}` elements)", el.count, el.name),
+                    "file" => format!(
+                        "the file ends (truncated: the header declares {} `{}` elements)",
+                        el.count, el.name
+                    ),
                     _ => format!("the line ends (expected {} properties)", props.len()),
                 },
             ),
@@ -375,7 +378,10 @@ impl Reader {
         let count = el.count;
         let (done, stride) = if props.iter().all(|p| p.count.is_none()) {
             let stride: usize = props.iter().map(|p| p.item.size()).sum();
-            let n = rest.len().checked_div(stride).map_or(0, |room| count.min(room));
+            let n = rest
+                .len()
+                .checked_div(stride)
+                .map_or(0, |room| count.min(room));
             if el.name == "vertex" && n > 0 {
                 let records = &rest[..n * stride];
                 let mut offset = 0;
@@ -396,29 +402,49 @@ impl Reader {
                     // The common layout without going through f64.
                     Some((o, Scalar::F32)) => {
                         let b = [r[o], r[o + 1], r[o + 2], r[o + 3]];
-                        if big { f32::from_be_bytes(b) } else { f32::from_le_bytes(b) }
+                        if big {
+                            f32::from_be_bytes(b)
+                        } else {
+                            f32::from_le_bytes(b)
+                        }
                     }
                     Some((o, t)) => t.decode(&r[o..o + t.size()], big) as f32,
                     None => 0.0,
                 };
                 let chunks = || records.par_chunks_exact(stride);
                 let mut positions = Vec::new();
-                chunks().map(|r| vec3(value(r, 0), value(r, 1), value(r, 2))).collect_into_vec(&mut positions);
+                chunks()
+                    .map(|r| vec3(value(r, 0), value(r, 1), value(r, 2)))
+                    .collect_into_vec(&mut positions);
                 // Stop before the first non-finite position: the slow path names it.
-                let n = positions.par_iter().position_first(|p| !p.is_finite()).unwrap_or(n);
+                let n = positions
+                    .par_iter()
+                    .position_first(|p| !p.is_finite())
+                    .unwrap_or(n);
                 positions.truncate(n);
                 self.mesh.positions.append(&mut positions);
                 if self.has_normals {
-                    self.mesh.normals.par_extend(chunks().take(n).map(|r| vec3(value(r, 3), value(r, 4), value(r, 5))));
+                    self.mesh.normals.par_extend(
+                        chunks()
+                            .take(n)
+                            .map(|r| vec3(value(r, 3), value(r, 4), value(r, 5))),
+                    );
                 }
                 if self.has_uvs {
-                    self.mesh.uvs.par_extend(chunks().take(n).map(|r| [value(r, 6), value(r, 7)]));
+                    self.mesh
+                        .uvs
+                        .par_extend(chunks().take(n).map(|r| [value(r, 6), value(r, 7)]));
                 }
                 (n, stride)
             } else {
                 (n, stride)
             }
-        } else if let [p @ Prop { count: Some(ct), role: Role::Indices, .. }] = props {
+        } else if let [p @ Prop {
+            count: Some(ct),
+            role: Role::Indices,
+            ..
+        }] = props
+        {
             let (cs, is) = (ct.size(), p.item.size());
             let stride = cs + 3 * is;
             let records = &rest[..count.min(rest.len() / stride) * stride];
@@ -429,23 +455,58 @@ impl Reader {
             let index = |b: &[u8]| -> u32 {
                 let k = match (p.item, big) {
                     // The common layouts without going through f64.
-                    (Scalar::I32 | Scalar::U32, false) => u32::from_le_bytes([b[0], b[1], b[2], b[3]]) as i64 - if p.item == Scalar::I32 && b[3] & 0x80 != 0 { 1 << 32 } else { 0 },
-                    (Scalar::I32 | Scalar::U32, true) => u32::from_be_bytes([b[0], b[1], b[2], b[3]]) as i64 - if p.item == Scalar::I32 && b[0] & 0x80 != 0 { 1 << 32 } else { 0 },
+                    (Scalar::I32 | Scalar::U32, false) => {
+                        u32::from_le_bytes([b[0], b[1], b[2], b[3]]) as i64
+                            - if p.item == Scalar::I32 && b[3] & 0x80 != 0 {
+                                1 << 32
+                            } else {
+                                0
+                            }
+                    }
+                    (Scalar::I32 | Scalar::U32, true) => {
+                        u32::from_be_bytes([b[0], b[1], b[2], b[3]]) as i64
+                            - if p.item == Scalar::I32 && b[0] & 0x80 != 0 {
+                                1 << 32
+                            } else {
+                                0
+                            }
+                    }
                     _ => p.item.decode(b, big) as i64,
                 };
-                if k >= 0 && (k as usize) < nv { k as u32 } else { u32::MAX }
+                if k >= 0 && (k as usize) < nv {
+                    k as u32
+                } else {
+                    u32::MAX
+                }
             };
             let triangle = |r: &[u8]| -> [u32; 3] {
-                let three = if cs == 1 { r[0] == 3 } else { ct.decode(&r[..cs], big) == 3.0 };
+                let three = if cs == 1 {
+                    r[0] == 3
+                } else {
+                    ct.decode(&r[..cs], big) == 3.0
+                };
                 if !three {
                     return BAD;
                 }
-                let t = [index(&r[cs..cs + is]), index(&r[cs + is..cs + 2 * is]), index(&r[cs + 2 * is..cs + 3 * is])];
-                if t.contains(&u32::MAX) { BAD } else { t }
+                let t = [
+                    index(&r[cs..cs + is]),
+                    index(&r[cs + is..cs + 2 * is]),
+                    index(&r[cs + 2 * is..cs + 3 * is]),
+                ];
+                if t.contains(&u32::MAX) {
+                    BAD
+                } else {
+                    t
+                }
             };
             let start = self.mesh.indices.len();
-            self.mesh.indices.par_extend(records.par_chunks_exact(stride).map(triangle));
-            let n = self.mesh.indices[start..].par_iter().position_first(|t| *t == BAD).unwrap_or(self.mesh.indices.len() - start);
+            self.mesh
+                .indices
+                .par_extend(records.par_chunks_exact(stride).map(triangle));
+            let n = self.mesh.indices[start..]
+                .par_iter()
+                .position_first(|t| *t == BAD)
+                .unwrap_or(self.mesh.indices.len() - start);
             self.mesh.indices.truncate(start + n);
             (n, stride)
         } else {
@@ -490,7 +551,10 @@ pub fn load(file: &Path, json_path: &str) -> Result<Mesh> {
         )));
     }
 
-    if !data.windows(11).any(|w| w == b"end_header\n" || w == b"end_header\r") {
+    if !data
+        .windows(11)
+        .any(|w| w == b"end_header\n" || w == b"end_header\r")
+    {
         return Err(fail(format!("{name}: the header has no `end_header` line")));
     }
 
@@ -503,6 +567,12 @@ pub fn load(file: &Path, json_path: &str) -> Result<Mesh> {
     let find = |n: &str| header.elements.get(n);
     let vertex = find("vertex")
         .ok_or_else(|| fail(format!("{name}: the header has no `vertex` element")))?;
+    if vertex.count > u32::MAX as usize {
+        return Err(fail(format!(
+            "{name}: {} vertices; lumos meshes hold at most 2³² − 1",
+            vertex.count
+        )));
+    }
     if find("face").is_none() {
         return Err(fail(format!(
             "{name}: the header has no `face` element (a point cloud is not a mesh)"
@@ -572,7 +642,9 @@ pub fn load(file: &Path, json_path: &str) -> Result<Mesh> {
                 column: 1,
             };
             for (el, props) in elements {
-                reader.element(&mut src, el, props, &name, 0).map_err(fail)?;
+                reader
+                    .element(&mut src, el, props, &name, 0)
+                    .map_err(fail)?;
             }
         }
         Encoding::BinaryLittleEndian | Encoding::BinaryBigEndian => {
@@ -587,7 +659,9 @@ pub fn load(file: &Path, json_path: &str) -> Result<Mesh> {
                 // The fast path reads what it can; the rest, from the first record that needs a
                 // message (truncation, a bad value), goes value by value.
                 let done = reader.binary_fast(&mut src, el, props);
-                reader.element(&mut src, el, props, &name, done).map_err(fail)?;
+                reader
+                    .element(&mut src, el, props, &name, done)
+                    .map_err(fail)?;
             }
         }
     }

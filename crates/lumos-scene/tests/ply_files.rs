@@ -205,6 +205,7 @@ fn broken_ply_files_say_where() {
         ("face of two vertices", replace_line(33, "2 3 6 7").into_bytes(), "bad.ply:33:1: element `face` 2, property `vertex_indices`: a face needs at least 3 vertices, found 2"),
         ("short line", replace_line(24, "1 0 1").into_bytes(), "bad.ply:24:5: element `vertex` 3, property `red`: the line ends"),
         ("too few lines", ascii.lines().take(28).collect::<Vec<_>>().join("\n").into_bytes(), "element `vertex` 8: the file ends (truncated: the header declares 9 `vertex` elements)"),
+        ("more vertices than u32 indices reach", ascii.replace("element vertex 9", "element vertex 5000000000").into_bytes(), "bad.ply: 5000000000 vertices; lumos meshes hold at most 2³² − 1"),
         ("huge count", huge, "the file ends (truncated: the header declares 4000000000 `vertex` elements)"),
     ];
     for (what, bytes, expected) in cases {
