@@ -4,8 +4,8 @@
 use crate::desc::*;
 use crate::error::{Result, SceneError};
 use crate::image_io::{read_image, TexelEncoding};
+use crate::mesh_io::{self, MeshCache};
 use crate::textures::ImageCache;
-use crate::obj::{self, MeshCache};
 use lumos_core::bsdf::{Bsdf, Material, Pbr, Phong};
 use lumos_core::camera::{Camera, CameraFrame, Projection};
 use lumos_core::film::Filter;
@@ -432,7 +432,7 @@ impl<'a> Builder<'a> {
                     let file = self.base_dir.join(file);
                     let meshes = match self.cache.as_deref_mut() {
                         Some(cache) => cache.load(&file, &p("file"))?,
-                        None => obj::load(&file, &p("file"))?,
+                        None => mesh_io::load(&file, &p("file"), &mut self.images)?,
                     };
                     for (mesh, own) in meshes {
                         let mat = match (material, own) {

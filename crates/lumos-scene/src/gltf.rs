@@ -661,13 +661,8 @@ fn factor_texture(file: &Path, json_path: &str, gltf: &GltfFile, reference: Opti
             i
         }
     };
-    let image = if factor == [1.0; 3] {
-        image
-    } else {
-        let (w, h) = (image.width(), image.height());
-        let texels: Vec<Color> = (0..h).flat_map(|j| (0..w).map(move |i| (i, j))).map(|(i, j)| image.texel(i, j) * Color::new(factor[0], factor[1], factor[2])).collect();
-        Arc::new(TextureImage::from_top_row_first(w, h, &texels).ok_or_else(|| error(file, json_path, "a texture factor is not finite and non-negative"))?)
-    };
+    // A factor outside [0, ∞) leaves the image as it is (glTF factors are in [0, 1]).
+    let image = crate::textures::tinted(&image, Color::new(factor[0], factor[1], factor[2]));
     let wrap = if r.wrap[0] == Wrap::Clamp { TextureWrap::Clamp } else { TextureWrap::Repeat };
     let filter = if r.nearest { TexelFilter::Nearest } else { TexelFilter::Bilinear };
     Ok(Texture::Image(ImageTexture { image, scale: [1.0, 1.0], wrap, filter }))
@@ -704,6 +699,7 @@ fn scaled_normal_map(texture: Texture, scale: f32) -> Texture {
     let Texture::Image(t) = texture else { return texture };
     let (w, h) = (t.image.width(), t.image.height());
     let texels: Vec<Color> = (0..h)
+        .rev()
         .flat_map(|j| (0..w).map(move |i| (i, j)))
         .map(|(i, j)| {
             let c = t.image.texel(i, j);

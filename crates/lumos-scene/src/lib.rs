@@ -1,7 +1,8 @@
 //! lumos-scene: the JSON scene format of SCENE.md — its data model ([`desc`]), validation and
-//! building into a [`lumos_core::scene::Scene`] ([`build`]), mesh loading ([`obj`]), the built-in
-//! scenes ([`builtin`]), image files ([`image_io`]), image textures ([`textures`]) and importers
-//! of other scene formats ([`import`]: Mitsuba 3 XML). Every error names where it happened:
+//! building into a [`lumos_core::scene::Scene`] ([`build`]), mesh loading ([`mesh_io`]: [`obj`] with
+//! [`mtl`], [`ply`], [`gltf`]), the built-in scenes ([`builtin`]), image files ([`image_io`]), image
+//! textures ([`textures`]) and importers of other scene formats ([`import`]: Mitsuba 3 XML, glTF).
+//! Every error names where it happened:
 //! `file:line:column`, the JSON path, and what was expected ([`SceneError`]).
 
 pub mod build;
@@ -12,8 +13,11 @@ pub mod image_io;
 pub mod gltf;
 pub mod import;
 pub mod locate;
+pub mod mesh_io;
+pub mod mtl;
 pub mod obj;
 pub mod textures;
+pub mod ply;
 
 pub use build::{build, prepare, LoadedScene, Overrides, Prepared, RenderConfig};
 pub use desc::SceneDesc;

@@ -63,3 +63,16 @@ fn decode(file: &Path, encoding: TexelEncoding, json_path: &str) -> Result<Textu
     TextureImage::from_top_row_first(image.width, image.height, &texels)
         .ok_or_else(|| SceneError::at(json_path, format!("`{}`: expected finite, non-negative texel values", file.display())))
 }
+
+/// `image` with every texel multiplied by `tint` (a copy; the same texels when `tint` is white).
+/// For formats whose textures are products of a colour and an image (MTL `Kd` · `map_Kd`,
+/// glTF factors): lumos textures have no factor of their own.
+pub fn tinted(image: &Arc<TextureImage>, tint: Color) -> Arc<TextureImage> {
+    if tint == Color::WHITE {
+        return image.clone();
+    }
+    let (w, h) = (image.width(), image.height());
+    let texels: Vec<Color> = (0..h).rev().flat_map(|j| (0..w).map(move |i| (i, j))).map(|(i, j)| image.texel(i, j) * tint).collect();
+    // A finite, non-negative tint keeps the texels valid; anything else keeps the image as it is.
+    TextureImage::from_top_row_first(w, h, &texels).map_or_else(|| image.clone(), Arc::new)
+}
