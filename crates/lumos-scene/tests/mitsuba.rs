@@ -522,7 +522,6 @@ fn renders_a_floor(dir: &Path, shape: &str) {
 
 /// `ply` shapes become `mesh` files: they load once lumos reads PLY.
 #[test]
-#[ignore = "needs PLY meshes"]
 fn ply_meshes_load() {
     let dir = temp_dir("ply");
     let ply = "ply\nformat ascii 1.0\nelement vertex 4\nproperty float x\nproperty float y\nproperty float z\nelement face 2\nproperty list uchar int vertex_indices\nend_header\n-3 0 -3\n3 0 -3\n3 0 3\n-3 0 3\n3 0 2 1\n3 0 3 2\n";
