@@ -118,7 +118,8 @@ class Image(np.ndarray):
         """The 8-bit sRGB values a PNG of this image holds: uint8 (height, width, 3)."""
 
 def load(path: _Path, **overrides: Any) -> Scene:
-    """Loads a scene file — lumos JSON, or Mitsuba 3 XML (``.xml``, docs/mitsuba.md) — or, as
+    """Loads a scene file — lumos JSON, Mitsuba 3 XML (``.xml``, docs/mitsuba.md) or glTF 2.0
+    (``.gltf``, ``.glb``, docs/gltf.md) — or, as
     the CLI does, a built-in scene by name.
 
     ``overrides`` are the CLI's flags — ``width``, ``height``, ``spp``, ``seed``,

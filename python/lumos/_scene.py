@@ -327,7 +327,8 @@ class _Node:
 
 
 def load(path: Union[str, "os.PathLike[str]"], **overrides: Any) -> Scene:
-    """Loads a scene file — lumos JSON, or Mitsuba 3 XML (``.xml``, docs/mitsuba.md) — or, as
+    """Loads a scene file — lumos JSON, Mitsuba 3 XML (``.xml``, docs/mitsuba.md) or glTF 2.0
+    (``.gltf``, ``.glb``, docs/gltf.md) — or, as
     the CLI does, a built-in scene by name.
 
     ``overrides`` are the CLI's flags — ``width``, ``height``, ``spp``, ``seed``,
@@ -344,7 +345,7 @@ def load(path: Union[str, "os.PathLike[str]"], **overrides: Any) -> Scene:
         _lumos.check_json(text, label)
         desc = _json_loads(text)
     else:
-        # Other formats (Mitsuba .xml) are read into the JSON schema by the native importers.
+        # Other formats (Mitsuba .xml, glTF) are read into the JSON schema by the native importers.
         imported = _lumos.import_scene(name) if os.path.exists(name) else None
         if imported is not None:
             imported_text, _, origins = imported
