@@ -199,3 +199,45 @@ fn broken_obj_and_mtl_files_name_the_file_line_and_column() {
     std::fs::write(dir.join("m.gltf"), "{}").unwrap();
     assert!(mesh_io::load(&dir.join("m.gltf"), "f", &mut lumos_scene::textures::ImageCache::default()).unwrap_err().message.contains("not a valid glTF 2.0 file"));
 }
+
+/// `map_Kd` is an image texture read with the OBJ's texture coordinates and multiplied by Kd:
+/// with Kd 1 it renders as the inline mesh with `kd: {"image": ...}`, and Kd 0.5 halves the
+/// diffuse light exactly.
+#[test]
+fn map_kd_is_an_image_texture_times_kd() {
+    let dir = temp_dir("map-kd");
+    let texels = vec![200u8, 30, 30, 30, 200, 30, 30, 30, 200, 220, 220, 220];
+    image::RgbImage::from_raw(2, 2, texels).unwrap().save_with_format(dir.join("tex.png"), image::ImageFormat::Png).unwrap();
+    let uvs = [[0.0, 0.0], [1.0, 0.0], [1.0, 1.0], [0.0, 1.0]];
+    let mut obj = String::from("mtllib square.mtl\no square\n");
+    for (p, t) in POSITIONS.iter().zip(uvs) {
+        obj += &format!("v {} {} {}\nvt {} {}\n", p[0], p[1], p[2], t[0], t[1]);
+    }
+    obj += "usemtl m\nf 1/1 2/2 3/3 4/4\n";
+    std::fs::write(dir.join("square.obj"), obj).unwrap();
+    let lit = |kd: f32| {
+        std::fs::write(dir.join("square.mtl"), format!("newmtl m\nKd {kd} {kd} {kd}\nmap_Kd tex.png\nillum 1\n")).unwrap();
+        let mut s = scene(json!({"shape": "mesh", "file": "square.obj"}));
+        s["lights"] = json!([{"type": "point", "position": [2, 3, 3], "intensity": 12}]);
+        s["render"]["integrator"] = json!("local");
+        render(&s, &dir)
+    };
+    let mut inline = inline_square(json!({"type": "phong", "kd": {"image": "tex.png"}}), false);
+    inline["uvs"] = json!(uvs.concat());
+    let mut reference = scene(inline);
+    reference["lights"] = json!([{"type": "point", "position": [2, 3, 3], "intensity": 12}]);
+    reference["render"]["integrator"] = json!("local");
+    let (full, half) = (lit(1.0), lit(0.5));
+    assert!(max_difference(&full, &render(&reference, &dir)) < 2e-5);
+    let texture_colours: std::collections::BTreeSet<_> = full.iter().filter(|c| c[0] + c[1] + c[2] > 0.05).map(|c| (0..3).max_by(|&a, &b| c[a].total_cmp(&c[b])).unwrap()).collect();
+    assert_eq!(texture_colours.len(), 3, "the red, green and blue texels all show");
+    // The square's pixels (the spheres' are unchanged) halve.
+    let square: Vec<usize> = (0..full.len()).filter(|&i| full[i] != half[i]).collect();
+    assert!(square.len() > full.len() / 4, "{} pixels changed", square.len());
+    for &i in &square {
+        for k in 0..3 {
+            assert!((half[i][k] - 0.5 * full[i][k]).abs() <= 1e-6 * full[i][k], "pixel {i}: {:?} vs {:?}", half[i], full[i]);
+        }
+    }
+    std::fs::remove_dir_all(dir).ok();
+}
