@@ -5,7 +5,7 @@
 use super::Aabb;
 use crate::math::Vec3;
 
-const BINS: usize = 16;
+const BINS: usize = 8;
 /// Primitives tested at once by the leaf kernel: the SAH counts a leaf's cost in blocks of this
 /// many ([`super::triangle4`]).
 pub const BLOCK: usize = 4;

@@ -455,21 +455,31 @@ const EMPTY_NODE: BvhNode = BvhNode { boxes: [[f32::INFINITY; WIDTH], [f32::INFI
 /// Fills node `index` from the binary interior node `node`, then its subtrees.
 fn fill_node(index: usize, node: &BuildNode, nodes: &mut Vec<BvhNode>, leaves: &mut Leaves) {
     let BuildNode::Interior { children, .. } = node else { unreachable!() };
-    let mut slots: Vec<&BuildNode> = vec![&children[0], &children[1]];
-    while slots.len() < WIDTH {
-        let widest = slots
+    // The children: open the widest interior one until there are WIDTH (fixed arrays: no
+    // allocation per node).
+    let mut slots: [&BuildNode; WIDTH] = [&children[0]; WIDTH];
+    slots[1] = &children[1];
+    let mut len = 2;
+    while len < WIDTH {
+        let widest = slots[..len]
             .iter()
             .enumerate()
             .filter(|(_, n)| matches!(n, BuildNode::Interior { .. }))
             .max_by(|a, b| a.1.bounds().surface_area().total_cmp(&b.1.bounds().surface_area()))
             .map(|(i, _)| i);
         let Some(i) = widest else { break };
-        let BuildNode::Interior { children, .. } = slots.swap_remove(i) else { unreachable!() };
-        slots.extend([&children[0], &children[1]]);
+        let BuildNode::Interior { children, .. } = slots[i] else { unreachable!() };
+        // As `swap_remove(i)` then pushing both children.
+        slots[i] = slots[len - 1];
+        slots[len - 1] = &children[0];
+        slots[len] = &children[1];
+        len += 1;
     }
+    let slots = &slots[..len];
     let mut next = nodes.len();
     nodes.extend(slots.iter().filter(|c| matches!(c, BuildNode::Interior { .. })).map(|_| EMPTY_NODE));
-    let mut interior = Vec::with_capacity(WIDTH);
+    let mut interior: [(usize, &BuildNode); WIDTH] = [(0, node); WIDTH];
+    let mut interior_count = 0;
     for (lane, child) in slots.iter().enumerate() {
         let b = child.bounds();
         for a in 0..3 {
@@ -479,13 +489,14 @@ fn fill_node(index: usize, node: &BuildNode, nodes: &mut Vec<BvhNode>, leaves: &
         nodes[index].children[lane] = match child {
             BuildNode::Leaf { first, count, .. } => leaves.emit(*first, *count),
             BuildNode::Interior { .. } => {
-                interior.push((next, *child));
+                interior[interior_count] = (next, *child);
+                interior_count += 1;
                 next += 1;
                 (next - 1) as u32
             }
         };
     }
-    for (i, child) in interior {
+    for &(i, child) in &interior[..interior_count] {
         fill_node(i, child, nodes, leaves);
     }
 }
