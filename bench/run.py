@@ -118,6 +118,15 @@ def main():
     with open(a.out, "a") as f:
         f.write("\n" + raycast.section(a.threads, a.raycast_data, a.repeat))
         f.write("\n" + scaling.section(a.threads, a.raycast_data))
+    # Loading a 10M-triangle mesh as binary PLY and as OBJ (issue #7).
+    p = subprocess.run([sys.executable, os.path.join(ROOT, "bench", "ply_load.py")], capture_output=True, text=True)
+    with open(a.out, "a") as f:
+        f.write("\n## Loading meshes: a 10M-triangle PLY vs OBJ (issue #7)\n\n"
+                "Rerun with `python3 bench/ply_load.py` (also part of `python3 bench/run.py`; writes a height-field grid of about "
+                "10M triangles once to /tmp/lumos-ply-bench as binary little-endian PLY and as OBJ; times the loader alone with "
+                "`cargo run --release -p lumos-scene --example mesh_load`, then `lumos render` of an 8×8, 1 spp scene, whose "
+                "\"scene\" time is file load + BVH build, 2 threads). " + time.strftime("%Y-%m-%d") + ".\n\n")
+        f.write(p.stdout if p.returncode == 0 else "ply_load.py failed:\n\n```\n" + p.stderr[-2000:] + "\n```\n")
     with open(os.path.join(ROOT, "bench", "profile.md")) as src, open(a.out, "a") as f:
         f.write("\n" + src.read())
     if a.mitsuba:
