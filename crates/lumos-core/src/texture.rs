@@ -38,9 +38,16 @@ fn fast_floor(x: f32) -> i64 {
     if (i as f32) > x { i - 1 } else { i }
 }
 
+/// An image texture's lookup, out of line so that [`Texture::eval`] stays small enough to
+/// inline into the shading code for the constants and checkers most materials have.
+#[inline(never)]
+fn image_eval(t: &ImageTexture, uv: [f32; 2]) -> Color {
+    t.eval(uv)
+}
+
 impl Texture {
     /// The colour at texture coordinates `uv`.
-    #[inline]
+    #[inline(always)]
     pub fn eval(&self, uv: [f32; 2]) -> Color {
         match self {
             Texture::Constant(c) => *c,
@@ -48,7 +55,7 @@ impl Texture {
                 let i = fast_floor(uv[0] * scale[0]) + fast_floor(uv[1] * scale[1]);
                 if i & 1 == 0 { *even } else { *odd }
             }
-            Texture::Image(t) => t.eval(uv),
+            Texture::Image(t) => image_eval(t, uv),
         }
     }
 

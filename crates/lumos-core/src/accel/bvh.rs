@@ -231,14 +231,81 @@ impl Bvh {
         }
     }
 
-    /// [`Bvh::traverse`] with the box kernel `K`.
+    /// [`Bvh::traverse`] with the box kernel `K`. The walk's state lives in locals (registers):
+    /// written as calls of [`Bvh::step`] on a [`Flight`], the same walk ran 15% slower on the
+    /// `whitted` scene, so the single-ray walk and `step` are kept apart (a test holds their
+    /// results equal bit for bit).
     #[inline(always)]
-    fn traverse_with<K: HitBoxes>(&self, ray: &mut Ray, any_hit: bool, test: impl LeafTest) -> bool {
-        let mut flight = Flight { box_ray: BoxRay::new(ray.o.to_array(), ray.d.to_array()), ray: *ray, test, current: self.root, hit: false };
+    fn traverse_with<K: HitBoxes>(&self, ray: &mut Ray, any_hit: bool, mut test: impl LeafTest) -> bool {
+        let box_ray = BoxRay::new(ray.o.to_array(), ray.d.to_array());
         let mut stack = TraversalStack::<STACK>::new();
-        while self.step::<K, _>(&mut flight, &mut stack, any_hit) {}
-        *ray = flight.ray;
-        flight.hit
+        let mut current = self.root;
+        let mut hit = false;
+        loop {
+            if current & LEAF == 0 {
+                let node = &self.nodes[current as usize];
+                let (mask, entry) = K::hit8(&node.boxes, &box_ray, ray.t_max, node.children[WIDTH / 2] == EMPTY);
+                if mask != 0 {
+                    let first = mask.trailing_zeros() as usize;
+                    let rest = mask & (mask - 1);
+                    if rest == 0 {
+                        current = node.children[first];
+                        continue;
+                    }
+                    let second = rest.trailing_zeros() as usize;
+                    if rest & (rest - 1) == 0 {
+                        // Two children entered (the common case): visit the nearer, push the other.
+                        let (near, far) = if entry[first] <= entry[second] { (first, second) } else { (second, first) };
+                        self.prefetch(node.children[far], &mut test);
+                        stack.push((node.children[far], entry[far]));
+                        current = node.children[near];
+                        continue;
+                    }
+                    // Three or more: push all, farthest first, and pop the nearest.
+                    let mut m = mask;
+                    let mut run = 0;
+                    while m != 0 {
+                        let lane = m.trailing_zeros() as usize;
+                        m &= m - 1;
+                        self.prefetch(node.children[lane], &mut test);
+                        stack.push_sorted((node.children[lane], entry[lane]), run);
+                        run += 1;
+                    }
+                    current = stack.pop().expect("three or more entries were just pushed").0;
+                    continue;
+                }
+            } else if current & SCALAR_LEAF != 0 {
+                let first = ((current & !(LEAF | SCALAR_LEAF)) >> 3) as usize;
+                let count = (current & 7) as usize;
+                for &p in &self.scalar_primitives[first..first + count] {
+                    if test.test_scalar(p, ray) {
+                        hit = true;
+                        if any_hit {
+                            return true;
+                        }
+                    }
+                }
+            } else {
+                let first = ((current & !LEAF) >> 3) as usize;
+                let count = (current & 7) as usize;
+                for k in first..first + count {
+                    if test.test(k, ray) {
+                        hit = true;
+                        if any_hit {
+                            return true;
+                        }
+                    }
+                }
+            }
+            // Pop, skipping subtrees that a closer hit has since put out of reach.
+            loop {
+                let Some((next, t)) = stack.pop() else { return hit };
+                if t <= ray.t_max {
+                    current = next;
+                    break;
+                }
+            }
+        }
     }
 
     /// Traverses `count` rays with several in flight at once: `start(i)` gives ray `i` and its

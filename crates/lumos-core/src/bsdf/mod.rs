@@ -58,6 +58,13 @@ pub struct Material {
     pub normal_map: Option<Texture>,
 }
 
+/// [`Material::shading_normal`] with a normal map, out of line: most materials have none, and
+/// the common path stays small.
+#[inline(never)]
+fn mapped_normal(g: &SurfaceGeometry, map: &Texture) -> Vec3 {
+    normal_map::perturb(g, map.eval(g.uv))
+}
+
 impl Material {
     /// Radiance emitted at `uv` toward `wo` (world space) from a surface with true normal `ng`.
     #[inline]
@@ -83,11 +90,11 @@ impl Material {
 
     /// The shading normal at `g`: its own, or the normal map's perturbation of it (on the same
     /// side as `g.ns`, unit length).
-    #[inline]
+    #[inline(always)]
     pub fn shading_normal(&self, g: &SurfaceGeometry) -> Vec3 {
         match &self.normal_map {
             None => g.ns,
-            Some(map) => normal_map::perturb(g, map.eval(g.uv)),
+            Some(map) => mapped_normal(g, map),
         }
     }
 

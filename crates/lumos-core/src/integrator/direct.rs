@@ -37,6 +37,7 @@ pub struct ShadingPoint<'a> {
 impl<'a> ShadingPoint<'a> {
     /// The shading point for a ray that hit `geometry`: the material's shading normal (normal
     /// mapped if it has a map), turned to face the viewer (two-sided shading).
+    #[inline(always)]
     pub fn new(ray: &Ray, geometry: &'a SurfaceGeometry, material: &'a Material) -> ShadingPoint<'a> {
         let wo_world = -ray.d.normalize();
         let frame = Frame::from_normal(material.shading_normal(geometry).face_forward(wo_world));
