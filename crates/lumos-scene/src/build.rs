@@ -454,7 +454,7 @@ impl<'a> Builder<'a> {
         let light = match l {
             LightDesc::Ambient(a) => Light::Ambient(color(&a.intensity, &p("intensity"))?),
             LightDesc::Directional(d) => Light::Directional(Directional { to_light: -nonzero(d.direction, &p("direction"))?.normalize(), intensity: color(&d.intensity, &p("intensity"))? }),
-            LightDesc::Point(d) => Light::Point(Point { position: vector(d.position, &p("position"))?, intensity: color(&d.intensity, &p("intensity"))?, attenuation: attenuation(d.attenuation, &p("attenuation"))?, spot: None }),
+            LightDesc::Point(d) => Light::Point(Point { position: vector(d.position, &p("position"))?, intensity: color(&d.intensity, &p("intensity"))?, attenuation: attenuation(d.attenuation, &p("attenuation"))?, spot: None, range: d.range.map(|r| positive(r, &p("range"))).transpose()? }),
             LightDesc::Spot(d) => {
                 let position = vector(d.position, &p("position"))?;
                 let axis = match (d.direction, d.target) {
@@ -477,7 +477,7 @@ impl<'a> Builder<'a> {
                     return err(p("falloff_start"), format!("expected an angle <= cutoff ({cutoff}), found {falloff}"));
                 }
                 let spot = Spot { axis: axis.normalize(), cos_cutoff: cutoff.to_radians().cos(), cos_falloff_start: falloff.to_radians().cos(), exponent: d.exponent.map_or(Ok(0.0), |e| non_negative(e, &p("exponent")))? };
-                Light::Point(Point { position, intensity: color(&d.intensity, &p("intensity"))?, attenuation: attenuation(d.attenuation, &p("attenuation"))?, spot: Some(spot) })
+                Light::Point(Point { position, intensity: color(&d.intensity, &p("intensity"))?, attenuation: attenuation(d.attenuation, &p("attenuation"))?, spot: Some(spot), range: d.range.map(|r| positive(r, &p("range"))).transpose()? })
             }
             LightDesc::Area(a) => {
                 if a.shape.material.is_some() {

@@ -512,6 +512,8 @@ pub struct PointDesc {
     pub intensity: ColorDesc,
     /// (kc, kl, kq).
     pub attenuation: Option<[f64; 3]>,
+    /// lumos extension (glTF's `range`): zero from this distance on, smoothly (docs/gltf.md).
+    pub range: Option<f64>,
 }
 
 /// `spot`.
@@ -524,6 +526,8 @@ pub struct SpotDesc {
     pub intensity: ColorDesc,
     /// (kc, kl, kq).
     pub attenuation: Option<[f64; 3]>,
+    /// lumos extension (glTF's `range`): zero from this distance on, smoothly (docs/gltf.md).
+    pub range: Option<f64>,
     /// Axis direction.
     pub direction: Option<[f64; 3]>,
     /// A point on the axis.

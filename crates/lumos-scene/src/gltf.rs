@@ -556,7 +556,7 @@ pub const DEFAULT_FOV: f32 = 40.0;
 /// `intensity` c·E/π, a point or spot light of I candela c·I/π — the glTF viewer convention
 /// shows a white Lambertian surface under E lux with radiance E/π, and a lumos light of
 /// intensity I shows radiance I (SCENE.md, "Units"). Spot cones: `cutoff` = outer cone angle,
-/// `falloff_start` = inner cone angle.
+/// `falloff_start` = inner cone angle; `range` → lumos's `range` (the same window).
 pub fn scene_json(file: &GltfFile, file_name: &str, notes: &mut Vec<String>) -> serde_json::Value {
     use serde_json::json;
     let deg = |r: f32| r.to_degrees();
@@ -590,8 +590,9 @@ pub fn scene_json(file: &GltfFile, file_name: &str, notes: &mut Vec<String>) -> 
                 json!({"type": "spot", "position": l.position.to_array(), "direction": l.direction.to_array(), "intensity": intensity, "cutoff": cutoff, "falloff_start": deg(inner).clamp(0.0, cutoff)})
             }
         });
-        if l.range.is_some() {
-            notes.push(format!("light `{}`: its range is ignored (lumos lights fall off as 1/d² without a cut-off)", l.name));
+        // glTF's range (a cut-off with its recommended smooth window), for point and spot lights.
+        if let (Some(range), false) = (l.range.filter(|r| r.is_finite() && *r > 0.0), l.kind == GltfLightKind::Directional) {
+            lights.last_mut().expect("just pushed")["range"] = json!(range);
         }
     }
     for m in &file.materials {

@@ -205,7 +205,9 @@ fn scene_conversion_keeps_the_camera_and_converts_light_units() {
     assert!(near(&lights[1]["intensity"][0], 50.0 / pi) && lights[1]["type"] == "point");
     assert!(near(&lights[2]["cutoff"], 0.5f32.to_degrees() as f64) && near(&lights[2]["falloff_start"], 0.2f32.to_degrees() as f64));
     assert!(near(&lights[2]["intensity"][2], 20.0 / pi));
-    assert!(notes.iter().any(|n| n.contains("range")), "the point light's range is reported as ignored: {notes:?}");
+    assert_eq!(lights[1]["range"], 10.0, "the point light's range carries over");
+    assert!(lights[0].get("range").is_none() && lights[2].get("range").is_none());
+    assert!(notes.is_empty(), "{notes:?}");
     assert_eq!(scene["objects"][0]["file"], "c.glb");
     assert!(scene["objects"][0].get("material").is_none(), "the file's own materials");
     lumos_scene::from_value(scene).expect("a valid lumos scene description");

@@ -163,3 +163,30 @@ fn a_gltf_mesh_in_a_json_scene_uses_its_own_materials_unless_given_one() {
     assert!(lit.len() > grey.len() / 8 && lit.iter().all(|c| c.r.max(c.g).max(c.b) < 1.5 * c.r.min(c.g).min(c.b)), "the scene's grey material replaces the file's");
     std::fs::remove_dir_all(dir).ok();
 }
+
+/// A point light's `range` (from glTF) multiplies its light by (1 − (d/range)⁴)², zero beyond:
+/// the quad 1 below a light of range 2 gets (15/16)² of the light without a range, and none
+/// with range 0.5.
+#[test]
+fn a_range_windows_the_light() {
+    let dir = temp_dir("range");
+    let quad = |range: Option<f64>| {
+        let mut light = json!({"type": "point", "position": [0, 1, 0], "intensity": 2});
+        if let Some(r) = range {
+            light["range"] = json!(r);
+        }
+        json!({
+            "film": {"width": 1, "height": 1},
+            "camera": {"type": "orthographic", "position": [0, 2, 0], "look_at": [0, 0, 0], "up": [0, 0, -1], "height": 0.01},
+            "render": {"integrator": "local", "spp": 1},
+            "lights": [light],
+            "objects": [{"shape": "quad", "origin": [-1, 0, 1], "edge_u": [2, 0, 0], "edge_v": [0, 0, -2], "material": {"type": "diffuse", "reflectance": 1}}]
+        })
+    };
+    let centre = |range| render_loaded(&load_str(&quad(range).to_string(), None, &dir, &Overrides::default()).unwrap_or_else(|e| panic!("{e}")), false).beauty[0].r;
+    let free = centre(None);
+    assert!((free - 2.0).abs() < 1e-3, "I/d² = 2 ({free})");
+    assert!((centre(Some(2.0)) - free * (15.0f32 / 16.0).powi(2)).abs() < 1e-5);
+    assert_eq!(centre(Some(0.5)), 0.0);
+    std::fs::remove_dir_all(dir).ok();
+}

@@ -29,6 +29,19 @@ pub struct Point {
     pub attenuation: [f32; 3],
     /// The cone of a spot light, if any.
     pub spot: Option<Spot>,
+    /// A distance beyond which the light is zero, reached smoothly: the intensity is also
+    /// multiplied by clamp(1 − (d/range)⁴, 0, 1)² (glTF's `KHR_lights_punctual` window; a lumos
+    /// extension, docs/gltf.md). `None`: no limit.
+    pub range: Option<f32>,
+}
+
+/// glTF's range window clamp(1 − (d/r)⁴, 0, 1)².
+#[inline]
+pub fn range_window(d: f32, range: f32) -> f32 {
+    let x = d / range;
+    let x2 = x * x;
+    let w = (1.0 - x2 * x2).clamp(0.0, 1.0);
+    w * w
 }
 
 /// The cone of a spot light.
@@ -85,7 +98,8 @@ impl Point {
     pub fn intensity_at(&self, d: f32, w: Vec3) -> Color {
         let [kc, kl, kq] = self.attenuation;
         let spot = self.spot.map_or(1.0, |s| s.factor(w));
-        self.intensity * (spot / (kc + kl * d + kq * d * d))
+        let window = self.range.map_or(1.0, |r| range_window(d, r));
+        self.intensity * (spot * window / (kc + kl * d + kq * d * d))
     }
 }
 
@@ -114,7 +128,19 @@ mod tests {
 
     #[test]
     fn attenuation_divides() {
-        let p = Point { position: Vec3::ZERO, intensity: Color::grey(8.0), attenuation: [1.0, 0.5, 0.25], spot: None };
+        let p = Point { position: Vec3::ZERO, intensity: Color::grey(8.0), attenuation: [1.0, 0.5, 0.25], spot: None, range: None };
         assert_eq!(p.intensity_at(2.0, vec3(1.0, 0.0, 0.0)).r, 8.0 / 3.0);
+    }
+
+    /// The range window: (1 − (d/r)⁴)² inside the range (r = 2), zero from the range on.
+    #[test]
+    fn range_window_reaches_zero_at_the_range() {
+        let p = Point { position: Vec3::ZERO, intensity: Color::grey(8.0), attenuation: [0.0, 0.0, 1.0], spot: None, range: Some(2.0) };
+        let w = vec3(1.0, 0.0, 0.0);
+        // d = 1: 8/1² · (1 − (1/2)⁴)² = 8 · (15/16)².
+        assert!((p.intensity_at(1.0, w).r - 8.0 * (15.0f32 / 16.0).powi(2)).abs() < 1e-5);
+        assert_eq!(p.intensity_at(2.0, w).r, 0.0);
+        assert_eq!(p.intensity_at(3.0, w).r, 0.0);
+        assert_eq!(Point { range: None, ..p }.intensity_at(3.0, w).r, 8.0 / 9.0);
     }
 }
