@@ -99,6 +99,7 @@ impl Material {
     }
 
     /// The ambient reflectance K_A at `uv`: Phong's `ka`, `pbr`'s diffuse colour, else zero.
+    #[inline]
     pub fn ambient(&self, uv: [f32; 2]) -> Color {
         match &self.bsdf {
             Bsdf::Phong(p) => p.ka.eval(uv),

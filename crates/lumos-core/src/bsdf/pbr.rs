@@ -132,7 +132,9 @@ impl Pbr {
     }
 
     /// f·|cos θi| split into the Lambert term (`diffuse`) and everything else (`specular`:
-    /// GGX reflection and the glass lobe), for local-frame `wo` (wo.z > 0) and `wi`.
+    /// GGX reflection and the glass lobe), for local-frame `wo` (wo.z > 0) and `wi`. Out of
+    /// line: inlined into the light loop it slowed the Phong materials' path there.
+    #[inline(never)]
     pub fn eval_terms(&self, uv: [f32; 2], wo: Vec3, wi: Vec3, entering: bool) -> PhongTerms {
         self.at(uv, entering).eval_terms(wo, wi)
     }
