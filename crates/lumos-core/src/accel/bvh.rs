@@ -231,81 +231,16 @@ impl Bvh {
         }
     }
 
-    /// [`Bvh::traverse`] with the box kernel `K`. The walk's state lives in locals (registers):
-    /// written as calls of [`Bvh::step`] on a [`Flight`], the same walk ran 15% slower on the
-    /// `whitted` scene, so the single-ray walk and `step` are kept apart (a test holds their
-    /// results equal bit for bit).
+    /// [`Bvh::traverse`] with the box kernel `K`: [`Bvh::step`] until the walk ends, its state
+    /// in locals (which stay in registers; kept in a struct, the same walk ran 15% slower on
+    /// the `whitted` scene).
     #[inline(always)]
     fn traverse_with<K: HitBoxes>(&self, ray: &mut Ray, any_hit: bool, mut test: impl LeafTest) -> bool {
         let box_ray = BoxRay::new(ray.o.to_array(), ray.d.to_array());
         let mut stack = TraversalStack::<STACK>::new();
-        let mut current = self.root;
-        let mut hit = false;
-        loop {
-            if current & LEAF == 0 {
-                let node = &self.nodes[current as usize];
-                let (mask, entry) = K::hit8(&node.boxes, &box_ray, ray.t_max, node.children[WIDTH / 2] == EMPTY);
-                if mask != 0 {
-                    let first = mask.trailing_zeros() as usize;
-                    let rest = mask & (mask - 1);
-                    if rest == 0 {
-                        current = node.children[first];
-                        continue;
-                    }
-                    let second = rest.trailing_zeros() as usize;
-                    if rest & (rest - 1) == 0 {
-                        // Two children entered (the common case): visit the nearer, push the other.
-                        let (near, far) = if entry[first] <= entry[second] { (first, second) } else { (second, first) };
-                        self.prefetch(node.children[far], &mut test);
-                        stack.push((node.children[far], entry[far]));
-                        current = node.children[near];
-                        continue;
-                    }
-                    // Three or more: push all, farthest first, and pop the nearest.
-                    let mut m = mask;
-                    let mut run = 0;
-                    while m != 0 {
-                        let lane = m.trailing_zeros() as usize;
-                        m &= m - 1;
-                        self.prefetch(node.children[lane], &mut test);
-                        stack.push_sorted((node.children[lane], entry[lane]), run);
-                        run += 1;
-                    }
-                    current = stack.pop().expect("three or more entries were just pushed").0;
-                    continue;
-                }
-            } else if current & SCALAR_LEAF != 0 {
-                let first = ((current & !(LEAF | SCALAR_LEAF)) >> 3) as usize;
-                let count = (current & 7) as usize;
-                for &p in &self.scalar_primitives[first..first + count] {
-                    if test.test_scalar(p, ray) {
-                        hit = true;
-                        if any_hit {
-                            return true;
-                        }
-                    }
-                }
-            } else {
-                let first = ((current & !LEAF) >> 3) as usize;
-                let count = (current & 7) as usize;
-                for k in first..first + count {
-                    if test.test(k, ray) {
-                        hit = true;
-                        if any_hit {
-                            return true;
-                        }
-                    }
-                }
-            }
-            // Pop, skipping subtrees that a closer hit has since put out of reach.
-            loop {
-                let Some((next, t)) = stack.pop() else { return hit };
-                if t <= ray.t_max {
-                    current = next;
-                    break;
-                }
-            }
-        }
+        let mut walk = Walk { current: self.root, hit: false };
+        while self.step::<K, _>(&mut walk, ray, &box_ray, &mut test, &mut stack, any_hit) {}
+        walk.hit
     }
 
     /// Traverses `count` rays with several in flight at once: `start(i)` gives ray `i` and its
@@ -352,7 +287,7 @@ impl Bvh {
     fn interleaved_with<K: HitBoxes, T: LeafTest>(&self, count: usize, any_hit: bool, mut start: impl FnMut(usize) -> (Ray, T), mut finish: impl FnMut(usize, Ray, bool, T)) {
         let mut begin = |i: usize| {
             let (ray, test) = start(i);
-            (i, Flight { box_ray: BoxRay::new(ray.o.to_array(), ray.d.to_array()), ray, test, current: self.root, hit: false })
+            (i, Flight { box_ray: BoxRay::new(ray.o.to_array(), ray.d.to_array()), ray, test, walk: Walk { current: self.root, hit: false } })
         };
         let mut slots: [Option<(usize, Flight<T>)>; IN_FLIGHT] = std::array::from_fn(|_| None);
         let mut stacks: [TraversalStack<STACK>; IN_FLIGHT] = std::array::from_fn(|_| TraversalStack::new());
@@ -364,14 +299,13 @@ impl Bvh {
         let mut active = count.min(IN_FLIGHT);
         while active > 0 {
             for (slot, stack) in slots.iter_mut().zip(stacks.iter_mut()) {
-                let Some((i, flight)) = slot else { continue };
-                if self.step::<K, _>(flight, stack, any_hit) {
-                    self.prefetch(flight.current, &mut flight.test);
+                let Some((_, f)) = slot else { continue };
+                if self.step::<K, _>(&mut f.walk, &mut f.ray, &f.box_ray, &mut f.test, stack, any_hit) {
+                    self.prefetch(f.walk.current, &mut f.test);
                     continue;
                 }
-                let _ = (i, flight);
                 let (i, done) = slot.take().expect("the slot is in flight");
-                finish(i, done.ray, done.hit, done.test);
+                finish(i, done.ray, done.walk.hit, done.test);
                 stack.clear();
                 if next < count {
                     *slot = Some(begin(next));
@@ -383,23 +317,22 @@ impl Bvh {
         }
     }
 
-    /// One visit of `flight`'s traversal: its current node (choosing the child to visit next
-    /// and pushing the other entered ones) or leaf, then, after a leaf or a node that the ray
-    /// misses, the nearest pushed subtree still in reach. Returns false when the traversal is
-    /// over (nothing left, or with `any_hit` a hit).
+    /// One visit of a walk: its current node (choosing the child to visit next and pushing the
+    /// other entered ones) or leaf, then, after a leaf or a node that the ray misses, the
+    /// nearest pushed subtree still in reach. Returns false when the walk is over (nothing
+    /// left, or with `any_hit` a hit). The single-ray and the interleaved traversals are both
+    /// loops over it.
     #[inline(always)]
-    fn step<K: HitBoxes, T: LeafTest>(&self, flight: &mut Flight<T>, stack: &mut TraversalStack<STACK>, any_hit: bool) -> bool {
-        let current = flight.current;
-        let ray = &mut flight.ray;
-        let test = &mut flight.test;
+    fn step<K: HitBoxes, T: LeafTest>(&self, walk: &mut Walk, ray: &mut Ray, box_ray: &BoxRay, test: &mut T, stack: &mut TraversalStack<STACK>, any_hit: bool) -> bool {
+        let current = walk.current;
         if current & LEAF == 0 {
             let node = &self.nodes[current as usize];
-            let (mask, entry) = K::hit8(&node.boxes, &flight.box_ray, ray.t_max, node.children[WIDTH / 2] == EMPTY);
+            let (mask, entry) = K::hit8(&node.boxes, box_ray, ray.t_max, node.children[WIDTH / 2] == EMPTY);
             if mask != 0 {
                 let first = mask.trailing_zeros() as usize;
                 let rest = mask & (mask - 1);
                 if rest == 0 {
-                    flight.current = node.children[first];
+                    walk.current = node.children[first];
                     return true;
                 }
                 let second = rest.trailing_zeros() as usize;
@@ -408,7 +341,7 @@ impl Bvh {
                     let (near, far) = if entry[first] <= entry[second] { (first, second) } else { (second, first) };
                     self.prefetch(node.children[far], test);
                     stack.push((node.children[far], entry[far]));
-                    flight.current = node.children[near];
+                    walk.current = node.children[near];
                     return true;
                 }
                 // Three or more: push all, farthest first, and pop the nearest.
@@ -421,7 +354,7 @@ impl Bvh {
                     stack.push_sorted((node.children[lane], entry[lane]), run);
                     run += 1;
                 }
-                flight.current = stack.pop().expect("three or more entries were just pushed").0;
+                walk.current = stack.pop().expect("three or more entries were just pushed").0;
                 return true;
             }
         } else if current & SCALAR_LEAF != 0 {
@@ -429,7 +362,7 @@ impl Bvh {
             let count = (current & 7) as usize;
             for &p in &self.scalar_primitives[first..first + count] {
                 if test.test_scalar(p, ray) {
-                    flight.hit = true;
+                    walk.hit = true;
                     if any_hit {
                         return false;
                     }
@@ -440,7 +373,7 @@ impl Bvh {
             let count = (current & 7) as usize;
             for k in first..first + count {
                 if test.test(k, ray) {
-                    flight.hit = true;
+                    walk.hit = true;
                     if any_hit {
                         return false;
                     }
@@ -451,7 +384,7 @@ impl Bvh {
         loop {
             let Some((next, t)) = stack.pop() else { return false };
             if t <= ray.t_max {
-                flight.current = next;
+                walk.current = next;
                 return true;
             }
         }
@@ -461,14 +394,18 @@ impl Bvh {
 /// Rays an interleaved traversal keeps in flight.
 pub const IN_FLIGHT: usize = 8;
 
-/// A ray's traversal in progress: the ray, its box-test form, its leaf test, the reference to
-/// visit next and whether anything was hit.
+/// Where a walk stands: the reference to visit next and whether anything was hit.
+struct Walk {
+    current: u32,
+    hit: bool,
+}
+
+/// A ray's interleaved traversal in progress: the ray, its box-test form, its leaf test and its walk.
 struct Flight<T> {
     ray: Ray,
     box_ray: BoxRay,
     test: T,
-    current: u32,
-    hit: bool,
+    walk: Walk,
 }
 
 /// Appends the wide nodes of the binary subtree `node` to `nodes` and its leaves' primitives
