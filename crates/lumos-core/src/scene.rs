@@ -350,7 +350,7 @@ impl Scene {
         let uses_uv = self.material_uses_uv[material as usize];
         let geometry = match object.kind {
             ObjectKind::Shape(i) => self.shapes[i as usize].geometry(ray, t, params, &self.meshes, uses_uv),
-            ObjectKind::Mesh(m) => self.meshes[m as usize].geometry(p - object.start, params[0], params[1]),
+            ObjectKind::Mesh(m) => self.meshes[m as usize].geometry(p - object.start, params[0], params[1], uses_uv),
         };
         Some(Intersection { t, geometry, primitive: p, material })
     }

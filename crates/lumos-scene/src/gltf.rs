@@ -407,14 +407,19 @@ pub fn read(file: &Path, json_path: &str) -> Result<GltfFile> {
     Ok(out)
 }
 
-fn texture_ref(info: &gltf::texture::Info) -> Option<TextureRef> {
+/// The wrapping of a sampler, in u and v.
+fn wraps(sampler: &gltf::texture::Sampler) -> [Wrap; 2] {
+    let wrap = |w: gltf::texture::WrappingMode| if w == gltf::texture::WrappingMode::ClampToEdge { Wrap::Clamp } else { Wrap::Repeat };
+    [wrap(sampler.wrap_s()), wrap(sampler.wrap_t())]
+}
+
+fn texture_ref(info: &gltf::texture::Info) -> TextureRef {
     let texture = info.texture();
     let image = texture.source().index();
     let sampler = texture.sampler();
-    let wrap = |w: gltf::texture::WrappingMode| if w == gltf::texture::WrappingMode::ClampToEdge { Wrap::Clamp } else { Wrap::Repeat };
     let transform = info.texture_transform().map(|t| UvTransform { offset: t.offset(), rotation: t.rotation(), scale: t.scale() });
     let tex_coord = info.texture_transform().and_then(|t| t.tex_coord()).unwrap_or(info.tex_coord());
-    Some(TextureRef { image, tex_coord, transform, wrap: [wrap(sampler.wrap_s()), wrap(sampler.wrap_t())], nearest: sampler.mag_filter() == Some(gltf::texture::MagFilter::Nearest) })
+    TextureRef { image, tex_coord, transform, wrap: wraps(&sampler), nearest: sampler.mag_filter() == Some(gltf::texture::MagFilter::Nearest) }
 }
 
 fn material(m: gltf::Material) -> GltfMaterial {
@@ -424,18 +429,16 @@ fn material(m: gltf::Material) -> GltfMaterial {
     GltfMaterial {
         name: m.name().map_or_else(|| format!("material{}", m.index().unwrap_or(0)), str::to_string),
         base_color: pbr.base_color_factor(),
-        base_color_texture: pbr.base_color_texture().as_ref().and_then(texture_ref),
+        base_color_texture: pbr.base_color_texture().as_ref().map(texture_ref),
         metallic: pbr.metallic_factor(),
         roughness: pbr.roughness_factor(),
-        metallic_roughness_texture: pbr.metallic_roughness_texture().as_ref().and_then(texture_ref),
+        metallic_roughness_texture: pbr.metallic_roughness_texture().as_ref().map(texture_ref),
         normal_texture: m.normal_texture().map(|n| {
             let texture = n.texture();
-            let sampler = texture.sampler();
-            let wrap = |w: gltf::texture::WrappingMode| if w == gltf::texture::WrappingMode::ClampToEdge { Wrap::Clamp } else { Wrap::Repeat };
-            (TextureRef { image: texture.source().index(), tex_coord: n.tex_coord(), transform: None, wrap: [wrap(sampler.wrap_s()), wrap(sampler.wrap_t())], nearest: false }, n.scale())
+            (TextureRef { image: texture.source().index(), tex_coord: n.tex_coord(), transform: None, wrap: wraps(&texture.sampler()), nearest: false }, n.scale())
         }),
         emissive: m.emissive_factor().map(|e| e * strength),
-        emissive_texture: m.emissive_texture().as_ref().and_then(texture_ref),
+        emissive_texture: m.emissive_texture().as_ref().map(texture_ref),
         transmission: transmission.as_ref().map_or(0.0, |t| t.transmission_factor()),
         ior: m.ior().unwrap_or(1.5),
         double_sided: m.double_sided(),
@@ -560,7 +563,6 @@ pub const DEFAULT_FOV: f32 = 40.0;
 pub fn scene_json(file: &GltfFile, file_name: &str, notes: &mut Vec<String>) -> serde_json::Value {
     use serde_json::json;
     let deg = |r: f32| r.to_degrees();
-    let bounds = file.primitives.iter().flat_map(|p| p.mesh.positions.iter()).fold(lumos_core::accel::Aabb::EMPTY, |b, &p| b.grow(p));
     // The view (position, look-at point, up), the film and the projection's keys.
     let (position, look_at, up, aspect, projection) = match file.cameras.first() {
         Some(c) => match c.projection {
@@ -568,6 +570,7 @@ pub fn scene_json(file: &GltfFile, file_name: &str, notes: &mut Vec<String>) -> 
             GltfProjection::Orthographic { xmag, ymag } => (c.position, c.position + c.forward, c.up, (ymag > 0.0 && xmag > 0.0).then(|| xmag / ymag), json!({"type": "orthographic", "height": 2.0 * ymag.abs()})),
         },
         None => {
+            let bounds = file.primitives.iter().flat_map(|p| p.mesh.positions.iter()).fold(lumos_core::accel::Aabb::EMPTY, |b, &p| b.grow(p));
             let (center, radius) = if bounds.min.x <= bounds.max.x { ((bounds.min + bounds.max) * 0.5, ((bounds.max - bounds.min).length() * 0.5).max(1e-3)) } else { (Vec3::ZERO, 1.0) };
             let distance = radius / (DEFAULT_FOV.to_radians() * 0.5).sin();
             notes.push(format!("the file has no camera: one looks down -z at the whole scene from {distance:.3} away"));
@@ -641,15 +644,14 @@ fn decode_image(file: &Path, json_path: &str, index: usize, source: &ImageSource
                 other => return Err(error(file, json_path, format!("images[{index}]: unsupported image type `{other}` (expected image/png or image/jpeg)"))),
             };
             let decoded = decode_texture(bytes, format, encoding, &name).map_err(|e| error(file, json_path, e))?;
-            let texels: Vec<Color> = decoded.data.chunks_exact(3).map(|c| Color::new(c[0], c[1], c[2])).collect();
-            TextureImage::from_top_row_first(decoded.width, decoded.height, &texels).map(Arc::new).ok_or_else(|| error(file, json_path, format!("images[{index}]: no texels")))
+            crate::textures::texture_image(&decoded).map(Arc::new).ok_or_else(|| error(file, json_path, format!("images[{index}]: no texels")))
         }
     }
 }
 
 /// A texture of `reference`'s image multiplied by `factor` (glTF multiplies every texture by
 /// its factor; the product is baked into a copy of the texels unless the factor is 1), and a
-/// constant `factor` without a texture. `map` maps each texel after the factor (normal-map scale).
+/// constant `factor` without a texture.
 #[allow(clippy::too_many_arguments)]
 fn factor_texture(file: &Path, json_path: &str, gltf: &GltfFile, reference: Option<&TextureRef>, factor: [f32; 3], encoding: TexelEncoding, images: &mut ImageCache, decoded: &mut HashMap<(usize, TexelEncoding), Arc<TextureImage>>) -> Result<Texture> {
     let Some(r) = reference else { return Ok(Texture::Constant(Color::new(factor[0], factor[1], factor[2]))) };
@@ -698,18 +700,12 @@ pub fn lumos_material(file: &Path, json_path: &str, gltf: &GltfFile, m: &GltfMat
 /// normalised (glTF §3.9.3), baked into the texels.
 fn scaled_normal_map(texture: Texture, scale: f32) -> Texture {
     let Texture::Image(t) = texture else { return texture };
-    let (w, h) = (t.image.width(), t.image.height());
-    let texels: Vec<Color> = (0..h)
-        .rev()
-        .flat_map(|j| (0..w).map(move |i| (i, j)))
-        .map(|(i, j)| {
-            let c = t.image.texel(i, j);
-            let n = vec3((2.0 * c.r - 1.0) * scale, (2.0 * c.g - 1.0) * scale, 2.0 * c.b - 1.0);
-            let n = if n.length_squared() > 0.0 { n.normalize() } else { vec3(0.0, 0.0, 1.0) };
-            Color::new(0.5 * n.x + 0.5, 0.5 * n.y + 0.5, 0.5 * n.z + 0.5)
-        })
-        .collect();
-    match TextureImage::from_top_row_first(w, h, &texels) {
+    let scaled = t.image.map(|c| {
+        let n = vec3((2.0 * c.r - 1.0) * scale, (2.0 * c.g - 1.0) * scale, 2.0 * c.b - 1.0);
+        let n = if n.length_squared() > 0.0 { n.normalize() } else { vec3(0.0, 0.0, 1.0) };
+        Color::new(0.5 * n.x + 0.5, 0.5 * n.y + 0.5, 0.5 * n.z + 0.5)
+    });
+    match scaled {
         Some(image) => Texture::Image(ImageTexture { image: Arc::new(image), ..t }),
         None => Texture::Image(t),
     }
@@ -722,7 +718,11 @@ fn scaled_normal_map(texture: Texture, scale: f32) -> Texture {
 /// 1 − v). Textures of one material that read other coordinates or transforms are read
 /// through the base colour's (a limitation [`scene_json`] reports).
 pub fn load_meshes(file: &Path, json_path: &str, images: &mut ImageCache) -> Result<crate::obj::LoadedMeshes> {
-    let gltf = read(file, json_path)?;
+    meshes_of(&read(file, json_path)?, file, json_path, images)
+}
+
+/// [`load_meshes`] of a file already [`read`].
+pub fn meshes_of(gltf: &GltfFile, file: &Path, json_path: &str, images: &mut ImageCache) -> Result<crate::obj::LoadedMeshes> {
     let mut decoded = HashMap::new();
     let mut materials: Vec<Option<Material>> = vec![None; gltf.materials.len()];
     let default = GltfMaterial::default_material();
@@ -735,7 +735,7 @@ pub fn load_meshes(file: &Path, json_path: &str, images: &mut ImageCache) -> Res
             None => &mut default_material,
         };
         if slot.is_none() {
-            *slot = Some(lumos_material(file, json_path, &gltf, m, images, &mut decoded)?);
+            *slot = Some(lumos_material(file, json_path, gltf, m, images, &mut decoded)?);
         }
         let material = slot.clone();
         let (set, transform, _) = m.uv_choice();

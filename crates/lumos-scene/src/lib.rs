@@ -23,6 +23,7 @@ pub use build::{build, prepare, LoadedScene, Overrides, Prepared, RenderConfig};
 pub use desc::SceneDesc;
 pub use error::{Result, SceneError};
 
+use mesh_io::MeshCache;
 use std::path::{Path, PathBuf};
 
 /// Parses a scene from JSON text (syntax errors carry line and column; schema errors a JSON
@@ -74,7 +75,17 @@ pub fn load_str(source: &str, file: Option<&Path>, base_dir: &Path, overrides: &
 /// part came from ([`import::Imported::locate`]).
 pub fn load_imported(imported: &import::Imported, overrides: &Overrides) -> Result<LoadedScene> {
     let desc = from_value(imported.scene.clone()).map_err(|e| imported.locate(e))?;
-    let mut loaded = build(&desc, &imported.base_dir, overrides).map_err(|e| imported.locate(e))?;
+    let mut loaded = match &imported.gltf {
+        // The file as the importer read it: its meshes go into the cache the build reads them from.
+        Some((file, gltf)) => {
+            let mut cache = MeshCache::default();
+            let meshes = gltf::meshes_of(gltf, file, "objects[0].file", &mut cache.images).map_err(|e| imported.locate(e))?;
+            cache.insert(file, meshes);
+            prepare(&desc, &imported.base_dir, overrides, Some(&mut cache)).map(Prepared::build)
+        }
+        None => build(&desc, &imported.base_dir, overrides),
+    }
+    .map_err(|e| imported.locate(e))?;
     loaded.notes.extend(imported.notes.iter().cloned());
     Ok(loaded)
 }

@@ -110,6 +110,14 @@ impl MeshCache {
         Ok(meshes)
     }
 
+    /// Holds `meshes` as `file`'s (read elsewhere, e.g. by an importer), stamped with the file's
+    /// current size and modification time.
+    pub fn insert(&mut self, file: &Path, meshes: LoadedMeshes) {
+        if let Some((modified, len)) = std::fs::metadata(file).ok().map(|m| (m.modified().ok(), m.len())) {
+            self.files.insert(file.to_path_buf(), (modified, len, meshes));
+        }
+    }
+
     /// Number of files held.
     pub fn len(&self) -> usize {
         self.files.len()

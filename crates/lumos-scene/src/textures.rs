@@ -6,7 +6,7 @@
 //! one is given, so a scene built again after a parameter edit does not decode its images again.
 
 use crate::error::{Result, SceneError};
-use crate::image_io::{read_texture, TexelEncoding, TEXTURE_EXTENSIONS};
+use crate::image_io::{read_texture, Image, TexelEncoding, TEXTURE_EXTENSIONS};
 use lumos_core::texture::TextureImage;
 use lumos_core::Color;
 use std::collections::HashMap;
@@ -59,9 +59,13 @@ fn decode(file: &Path, encoding: TexelEncoding, json_path: &str) -> Result<Textu
         return Err(SceneError::at(json_path, format!("texture image `{}` does not exist", file.display())));
     }
     let image = read_texture(file, encoding).map_err(|e| SceneError::at(json_path, e.to_string()))?;
+    texture_image(&image).ok_or_else(|| SceneError::at(json_path, format!("`{}`: expected finite, non-negative texel values", file.display())))
+}
+
+/// The texels of a decoded image; `None` unless they are finite and non-negative.
+pub fn texture_image(image: &Image) -> Option<TextureImage> {
     let texels: Vec<Color> = image.data.chunks_exact(3).map(|c| Color::new(c[0], c[1], c[2])).collect();
     TextureImage::from_top_row_first(image.width, image.height, &texels)
-        .ok_or_else(|| SceneError::at(json_path, format!("`{}`: expected finite, non-negative texel values", file.display())))
 }
 
 /// `image` with every texel multiplied by `tint` (a copy; the same texels when `tint` is white).
@@ -71,8 +75,6 @@ pub fn tinted(image: &Arc<TextureImage>, tint: Color) -> Arc<TextureImage> {
     if tint == Color::WHITE {
         return image.clone();
     }
-    let (w, h) = (image.width(), image.height());
-    let texels: Vec<Color> = (0..h).rev().flat_map(|j| (0..w).map(move |i| (i, j))).map(|(i, j)| image.texel(i, j) * tint).collect();
     // A finite, non-negative tint keeps the texels valid; anything else keeps the image as it is.
-    TextureImage::from_top_row_first(w, h, &texels).map_or_else(|| image.clone(), Arc::new)
+    image.map(|c| c * tint).map_or_else(|| image.clone(), Arc::new)
 }

@@ -107,7 +107,7 @@ impl Shape {
             Shape::Sphere(s) => s.geometry(ray, t, with_uv),
             Shape::Quad(q) => q.geometry(params[0], params[1]),
             Shape::Disc(d) => d.geometry(ray, t),
-            Shape::Triangle { mesh, index } => meshes[*mesh as usize].geometry(*index, params[0], params[1]),
+            Shape::Triangle { mesh, index } => meshes[*mesh as usize].geometry(*index, params[0], params[1], with_uv),
         }
     }
 
@@ -121,7 +121,7 @@ impl Shape {
             Shape::Triangle { mesh, index } => {
                 let m = &meshes[*mesh as usize];
                 let [b0, b1] = square_to_triangle(u);
-                AreaSample { geometry: m.geometry(*index, b1, 1.0 - b0 - b1), pdf_area: 1.0 / m.triangle_area(*index) }
+                AreaSample { geometry: m.geometry(*index, b1, 1.0 - b0 - b1, true), pdf_area: 1.0 / m.triangle_area(*index) }
             }
         }
     }

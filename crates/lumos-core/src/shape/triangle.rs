@@ -60,8 +60,10 @@ impl Mesh {
         intersect_triangle(self.vertices(i), ray)
     }
 
-    /// Surface geometry at barycentrics (b1, b2) of triangle `i`.
-    pub fn geometry(&self, i: u32, b1: f32, b2: f32) -> SurfaceGeometry {
+    /// Surface geometry at barycentrics (b1, b2) of triangle `i`; without `with_uv` its texture
+    /// coordinates are the barycentrics and its ∂p/∂u, ∂p/∂v the edges (the mesh's own are read
+    /// only for materials that use them: textures, normal maps).
+    pub fn geometry(&self, i: u32, b1: f32, b2: f32, with_uv: bool) -> SurfaceGeometry {
         let idx = self.indices[i as usize];
         let [p0, p1, p2] = self.vertices(i);
         let b0 = 1.0 - b1 - b2;
@@ -83,7 +85,7 @@ impl Mesh {
                 ng
             }
         };
-        let (uv, dpdu, dpdv) = if self.uvs.is_empty() {
+        let (uv, dpdu, dpdv) = if self.uvs.is_empty() || !with_uv {
             // uv = (b1, b2): p = p0 + b1·(p1 − p0) + b2·(p2 − p0).
             ([b1, b2], p1 - p0, p2 - p0)
         } else {
@@ -220,13 +222,13 @@ mod tests {
         // (up to rounding), for a mirrored uv layout too.
         for uvs in [vec![[0.1, 0.2], [0.9, 0.3], [0.4, 0.8]], vec![[0.9, 0.3], [0.1, 0.2], [0.4, 0.8]], vec![]] {
             let mesh = Mesh { positions: vec![vec3(0.0, 0.0, 0.0), vec3(2.0, 0.5, 0.0), vec3(0.3, 1.5, 0.7)], uvs, indices: vec![[0, 1, 2]], ..Default::default() };
-            let (a, b) = (mesh.geometry(0, 0.2, 0.3), mesh.geometry(0, 0.5, 0.1));
+            let (a, b) = (mesh.geometry(0, 0.2, 0.3, true), mesh.geometry(0, 0.5, 0.1, true));
             let predicted = a.dpdu * (b.uv[0] - a.uv[0]) + a.dpdv * (b.uv[1] - a.uv[1]);
             assert!((predicted - (b.p - a.p)).length() < 1e-5, "{predicted:?} vs {:?}", b.p - a.p);
         }
         // Degenerate uvs: no derivatives.
         let mesh = Mesh { positions: vec![vec3(0.0, 0.0, 0.0), vec3(1.0, 0.0, 0.0), vec3(0.0, 1.0, 0.0)], uvs: vec![[0.5; 2]; 3], indices: vec![[0, 1, 2]], ..Default::default() };
-        assert_eq!(mesh.geometry(0, 0.2, 0.3).dpdu, Vec3::ZERO);
+        assert_eq!(mesh.geometry(0, 0.2, 0.3, true).dpdu, Vec3::ZERO);
     }
 
     #[test]
@@ -261,7 +263,7 @@ mod tests {
         let mut s = Sampler::new(5, 0, 0, 0, 1);
         for _ in 0..20_000 {
             let [b1, b2] = square_to_triangle(s.next_2d());
-            let g = mesh.geometry(0, b1, b2);
+            let g = mesh.geometry(0, b1, b2, true);
             let w = square_to_uniform_sphere(s.next_2d());
             assert!(mesh.intersect_triangle(0, &Ray::new(offset_ray_origin(g.p, g.p_error, g.ng, w), w)).is_none());
         }

@@ -85,6 +85,17 @@ impl TextureImage {
     pub fn max_value(&self) -> Color {
         self.max
     }
+
+    /// The image with `f` applied to every texel; `None` when a result is not finite and
+    /// non-negative.
+    pub fn map(&self, f: impl Fn(Color) -> Color) -> Option<TextureImage> {
+        let texels: Vec<Color> = self.texels.iter().map(|&c| f(c)).collect();
+        if !texels.iter().all(|c| c.is_finite() && c.r >= 0.0 && c.g >= 0.0 && c.b >= 0.0) {
+            return None;
+        }
+        let max = texels.iter().fold(Color::BLACK, |m, c| Color::new(m.r.max(c.r), m.g.max(c.g), m.b.max(c.b)));
+        Some(TextureImage { width: self.width, height: self.height, texels, max })
+    }
 }
 
 /// An image placed on a surface: the shared texels plus the lookup settings.

@@ -19,8 +19,8 @@ use std::path::{Component, Path, PathBuf};
 
 /// A foreign scene read into lumos's JSON schema.
 ///
-/// Room to grow: formats that carry meshes or images inside the file (glTF's buffers, a `.glb`)
-/// will add them here as in-memory assets named from the value, next to `scene`.
+/// A glTF file is its own mesh object (`objects[0].file`); what the importer read of it is kept
+/// in `gltf`, so that building the scene does not read the file a second time.
 #[derive(Debug, Clone)]
 pub struct Imported {
     /// The scene, a JSON value in the SCENE.md schema.
@@ -34,6 +34,9 @@ pub struct Imported {
     pub locations: Vec<(String, (usize, usize))>,
     /// What the conversion did approximately or added (for the user, e.g. on stderr).
     pub notes: Vec<String>,
+    /// A glTF source as read: the file (as `objects[0].file` names it, from `base_dir`) and
+    /// its contents.
+    pub gltf: Option<(PathBuf, crate::gltf::GltfFile)>,
 }
 
 impl Imported {
@@ -82,7 +85,8 @@ pub fn import(path: &Path) -> Result<Option<Imported>> {
         let mut notes = Vec::new();
         let scene = crate::gltf::scene_json(&file, &name, &mut notes);
         let base_dir = path.parent().map_or_else(|| PathBuf::from("."), Path::to_path_buf);
-        return Ok(Some(Imported { scene, base_dir, source: Some(path.to_path_buf()), locations: Vec::new(), notes }));
+        let gltf = Some((base_dir.join(&name), file));
+        return Ok(Some(Imported { scene, base_dir, source: Some(path.to_path_buf()), locations: Vec::new(), notes, gltf }));
     }
     let text = std::fs::read_to_string(path).map_err(|e| SceneError { file: Some(path.to_path_buf()), position: None, path: String::new(), message: format!("cannot read the scene file: {e}") })?;
     mitsuba::import(path, &text).map(Some)
