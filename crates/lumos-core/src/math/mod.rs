@@ -15,13 +15,14 @@ pub const INV_PI: f32 = std::f32::consts::FRAC_1_PI;
 
 /// A ray `o + t·d` for t in (0, t_max).
 #[derive(Clone, Copy, Debug)]
+#[repr(C, align(16))]
 pub struct Ray {
     /// Origin.
     pub o: Vec3,
-    /// Direction (not necessarily unit length).
-    pub d: Vec3,
     /// Upper bound of the parametric interval.
     pub t_max: f32,
+    /// Direction (not necessarily unit length).
+    pub d: Vec3,
 }
 
 impl Ray {
