@@ -21,6 +21,7 @@ ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
 RAYCAST = os.path.join(ROOT, "target", "release", "lumos-raycast")
 LUMOS = "lumos `Scene::hit`, one ray per call (8-wide BVH, AVX2 where the CPU has it; 4-triangle SSE2 leaves)"
 LUMOS_BATCH = "lumos `Scene::hit_batch`, 8 rays in flight, interleaved"
+LUMOS_PACKETS = "lumos `Scene::hit_packets`, packets of 8 consecutive rays"
 # Embree 4 through PyPI's embreex, in a venv of its own (bench/embreex_raycast.py has the setup).
 EMBREEX_PYTHON = os.environ.get("EMBREEX_PYTHON", "/tmp/embreex-venv/bin/python")
 
@@ -59,7 +60,7 @@ def section(threads, data, repeat):
     for kind in ("incoherent", "coherent"):
         rays = os.path.join(data, kind + ".rays")
         lumos_cmd = lambda out: [RAYCAST, "trace", data, rays, out, str(threads)]
-        sides = [(LUMOS, lumos_cmd, {"LUMOS_TRACE": "single"}), (LUMOS_BATCH, lumos_cmd, {"LUMOS_TRACE": "interleaved"})]
+        sides = [(LUMOS, lumos_cmd, {"LUMOS_TRACE": "single"}), (LUMOS_BATCH, lumos_cmd, {"LUMOS_TRACE": "interleaved"}), (LUMOS_PACKETS, lumos_cmd, {"LUMOS_TRACE": "packets"})]
         for p in (1, 8, 16):
             name = "Embree 3 rtcIntersect%d" % p
             sides.append((name, lambda out, p=p: [embree, data, rays, out, str(threads), str(p)], None))
@@ -73,21 +74,22 @@ def section(threads, data, repeat):
         best_embree = max((n for n in results if n.startswith("Embree")), key=lambda n: results[n][1])
         lumos = results[LUMOS]
         a = agreement(read_hits(lumos[3]), read_hits(results[best_embree][3]))
-        same = read_hits(lumos[3]) == read_hits(results[LUMOS_BATCH][3])
+        single_hits = read_hits(lumos[3])
+        same = single_hits == read_hits(results[LUMOS_BATCH][3]) and single_hits == read_hits(results[LUMOS_PACKETS][3])
         agree.append((kind, best_embree, a, same))
         for name, (build, mrays, last, _) in results.items():
             rows.append((kind, name, build, mrays, mrays / results[best_embree][1], lumos[0] / build if not name.startswith("lumos") else None))
         mem = lumos[2]
     tris = mem["triangles"]
     s = ["## Ray casting vs Embree (issue #5)\n",
-         "Rerun with `python3 bench/raycast.py` (also part of `python3 bench/run.py`). A bumpy UV sphere of %s triangles; 4M incoherent rays (origins uniform in [−1.5, 1.5]³, uniform directions) and 4M coherent pinhole-camera rays in 4×4-pixel tiles; the same ray files for every side; closest hit, %d threads, median of %d runs. lumos traces with `Scene::hit` (no surface geometry), one ray per call, or with `Scene::hit_batch`, which keeps 8 rays of each 1024-ray share in flight and switches between them at every node or leaf visit, so that one ray's wait for memory overlaps the others' work (the same hits; it pays for incoherent rays, not for coherent ones, whose nodes are in the cache), Embree 3 with `rtcIntersect1` or packets of 8/16 (`RTCRayHit8/16`), Embree 4 through embreex (numpy arrays in, one `rtcIntersect1` per ray, Python threads over shares of the rays; its build time includes the scene's lazy commit); all build with their defaults.\n" % (format(tris, ","), threads, repeat),
+         "Rerun with `python3 bench/raycast.py` (also part of `python3 bench/run.py`). A bumpy UV sphere of %s triangles; 4M incoherent rays (origins uniform in [−1.5, 1.5]³, uniform directions) and 4M coherent pinhole-camera rays in 4×4-pixel tiles; the same ray files for every side; closest hit, %d threads, median of %d runs. lumos traces with `Scene::hit` (no surface geometry), one ray per call, or with `Scene::hit_batch`, which keeps 8 rays of each 1024-ray share in flight and switches between them at every node or leaf visit, so that one ray's wait for memory overlaps the others' work (the same hits; it pays for incoherent rays, not for coherent ones, whose nodes are in the cache), or with `Scene::hit_packets`, which traverses 8 consecutive rays (half a tile of coherent rays) together: each node is loaded and its children ordered and pushed once for the packet, its boxes tested by every ray that entered it (the same hits; it pays where the rays travel alike), Embree 3 with `rtcIntersect1` or packets of 8/16 (`RTCRayHit8/16`), Embree 4 through embreex (numpy arrays in, one `rtcIntersect1` per ray, Python threads over shares of the rays; its build time includes the scene's lazy commit); all build with their defaults.\n" % (format(tris, ","), threads, repeat),
          "| rays | tracer | build (s) | M rays/s | vs fastest Embree | lumos build / this build |",
          "|---|---|---:|---:|---:|---:|"]
     for kind, name, build, mrays, ratio, build_ratio in rows:
         s.append("| %s | %s | %.3f | %.2f | %.2f× | %s |" % (kind, name, build, mrays, ratio, "%.2f×" % build_ratio if build_ratio else "–"))
     s.append("")
     for kind, name, a, same in agree:
-        s.append("Hit agreement of lumos with %s, %s rays: %.4f%% (same triangle, or t within 1e-4 relative; target ≥ 99.99%%); `hit_batch` and `hit` give %s." % (name, kind, 100 * a, "the same hits bit for bit" if same else "DIFFERENT hits"))
+        s.append("Hit agreement of lumos with %s, %s rays: %.4f%% (same triangle, or t within 1e-4 relative; target ≥ 99.99%%); `hit_batch`, `hit_packets` and `hit` give %s." % (name, kind, 100 * a, "the same hits bit for bit" if same else "DIFFERENT hits"))
     s.append("\nlumos memory per triangle: BVH + triangle data (the nodes, and the leaf blocks with each triangle's vertices and index, the data traversal reads) %.1f bytes (target of issue #5: ≤ 64); besides, the indexed mesh the scene keeps for shading %.1f bytes and the object and shape tables %.1f bytes (%d bytes for the whole scene: nothing is stored per triangle): %.1f in all." % (mem["bvh_bytes"] / tris, mem["mesh_bytes"] / tris, mem["table_bytes"] / tris, mem["table_bytes"], (mem["bvh_bytes"] + mem["mesh_bytes"] + mem["table_bytes"]) / tris))
     s.append("Targets of issue #5 against the faster Embree: throughput ≥ 0.8× on both ray sets, build time ≤ 1.5×.\n")
     return "\n".join(s)

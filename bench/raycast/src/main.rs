@@ -14,7 +14,7 @@
 //! rays closest-hit on THREADS threads, writes per ray f32 t (∞ on a miss) and u32 triangle
 //! index (u32::MAX on a miss) to OUT, and prints one JSON line with the timings. By default it
 //! traces with `Scene::hit_batch` (8 rays in flight); `LUMOS_TRACE=single` calls `Scene::hit`
-//! once per ray.
+//! once per ray, `LUMOS_TRACE=packets` traces packets of 8 consecutive rays (`Scene::hit_packets`).
 //!
 //! bench/raycast.py drives both sides and compares their hits.
 
@@ -204,17 +204,24 @@ fn trace(dir: &Path, rays_path: &Path, out: &Path, threads: usize) -> Result<()>
     }
     // LUMOS_TRACE=single traces one ray per `Scene::hit` call; by default `Scene::hit_batch`
     // keeps several rays of each 1024-ray share in flight.
-    let single = match std::env::var("LUMOS_TRACE").as_deref() {
-        Ok("single") => true,
-        Ok("interleaved") | Err(_) => false,
-        Ok(other) => return Err(format!("LUMOS_TRACE: unknown mode {other:?} (single, interleaved)")),
+    #[derive(Clone, Copy, PartialEq)]
+    enum Mode {
+        Single,
+        Interleaved,
+        Packets,
+    }
+    let mode = match std::env::var("LUMOS_TRACE").as_deref() {
+        Ok("single") => Mode::Single,
+        Ok("interleaved") | Err(_) => Mode::Interleaved,
+        Ok("packets") => Mode::Packets,
+        Ok(other) => return Err(format!("LUMOS_TRACE: unknown mode {other:?} (single, interleaved, packets)")),
     };
     let mut t = vec![f32::INFINITY; rays.len()];
     let mut prim = vec![u32::MAX; rays.len()];
     let t1 = Instant::now();
     pool.install(|| {
         t.par_chunks_mut(1024).zip(prim.par_chunks_mut(1024)).zip(rays.par_chunks(1024)).for_each(|((t, prim), rays)| {
-            if single {
+            if mode == Mode::Single {
                 for (i, ray) in rays.iter().enumerate() {
                     if let Some(h) = scene.hit(ray) {
                         t[i] = h.t;
@@ -223,7 +230,11 @@ fn trace(dir: &Path, rays_path: &Path, out: &Path, threads: usize) -> Result<()>
                 }
             } else {
                 let mut hits = [None; 1024];
-                scene.hit_batch(rays, &mut hits[..rays.len()]);
+                if mode == Mode::Packets {
+                    scene.hit_packets(rays, &mut hits[..rays.len()]);
+                } else {
+                    scene.hit_batch(rays, &mut hits[..rays.len()]);
+                }
                 for (i, h) in hits[..rays.len()].iter().enumerate() {
                     if let Some(h) = h {
                         t[i] = h.t;

@@ -4,7 +4,7 @@
 //! shared read-only by all render threads. An object is a run of primitives with one material;
 //! every object whose material emits becomes an [`AreaLight`].
 
-use crate::accel::{intersect4, Aabb, BoxKernel, Bvh, LeafTest, TriangleBlock, EMPTY_LANE, NOT_TRIANGLE};
+use crate::accel::{intersect4, Aabb, BoxKernel, Bvh, LeafTest, TriangleBlock, EMPTY_LANE, NOT_TRIANGLE, PACKET};
 use crate::bsdf::Material;
 use crate::camera::Camera;
 use crate::color::Color;
@@ -341,6 +341,37 @@ impl Scene {
         self.bvh.traverse_interleaved(rays.len(), true, |i| (rays[i], Any { scene: self, triangle_ray: self.triangle_ray(&rays[i]) }), |i, _, hit, _| occluded[i] = hit);
     }
 
+    /// [`Scene::hit`] of each of `rays`, into `hits` (of the same length), the rays traced in
+    /// packets of [`PACKET`] consecutive ones ([`Bvh::traverse_packet`]): faster than one call
+    /// per ray where consecutive rays travel alike (camera rays of neighbouring pixels), the
+    /// same results.
+    pub fn hit_packets(&self, rays: &[Ray], hits: &mut [Option<Hit>]) {
+        assert_eq!(rays.len(), hits.len(), "one result per ray");
+        for (rays, hits) in rays.chunks(PACKET).zip(hits.chunks_mut(PACKET)) {
+            let n = rays.len();
+            let mut packet: [Ray; PACKET] = std::array::from_fn(|r| rays[r.min(n - 1)]);
+            let mut tests: [Closest; PACKET] = std::array::from_fn(|r| Closest { scene: self, triangle_ray: self.triangle_ray(&packet[r.min(n - 1)]), best: None });
+            self.bvh.traverse_packet(&mut packet[..n], &mut tests[..n], false);
+            for ((hit, ray), test) in hits.iter_mut().zip(&packet).zip(&tests) {
+                *hit = test.best.map(|(primitive, params)| Hit { t: ray.t_max, primitive, params });
+            }
+        }
+    }
+
+    /// [`Scene::occluded`] of each of `rays`, into `occluded`, in packets like [`Scene::hit_packets`].
+    pub fn occluded_packets(&self, rays: &[Ray], occluded: &mut [bool]) {
+        assert_eq!(rays.len(), occluded.len(), "one result per ray");
+        for (rays, occluded) in rays.chunks(PACKET).zip(occluded.chunks_mut(PACKET)) {
+            let n = rays.len();
+            let mut packet: [Ray; PACKET] = std::array::from_fn(|r| rays[r.min(n - 1)]);
+            let mut tests: [Any; PACKET] = std::array::from_fn(|r| Any { scene: self, triangle_ray: self.triangle_ray(&packet[r.min(n - 1)]) });
+            let hit = self.bvh.traverse_packet(&mut packet[..n], &mut tests[..n], true);
+            for (r, o) in occluded.iter_mut().enumerate() {
+                *o = hit & (1 << r) != 0;
+            }
+        }
+    }
+
     /// The closest hit along `ray` within (0, t_max), with its surface geometry.
     #[inline(always)]
     pub fn intersect(&self, ray: &Ray) -> Option<Intersection> {
@@ -492,11 +523,13 @@ mod tests {
         assert!(hits > 300, "the rays hit often enough to test ({hits})");
     }
 
-    /// `hit_batch` and `occluded_batch` (several rays in flight) give exactly the results of one
-    /// `hit` and `occluded` call per ray, for batches smaller than, equal to and larger than
-    /// the number in flight, with every box kernel this CPU runs.
+    /// `hit_batch` and `occluded_batch` (several rays in flight) and `hit_packets` and
+    /// `occluded_packets` (rays traversed together) give exactly the results of one `hit` and
+    /// `occluded` call per ray, for batches smaller than, equal to and larger than the number
+    /// in flight or a packet, with every box kernel this CPU runs; on scattered rays and on a
+    /// fan of camera-like rays (which packets share nodes on).
     #[test]
-    fn interleaved_batches_equal_one_ray_at_a_time() {
+    fn batches_and_packets_equal_one_ray_at_a_time() {
         let mut s = Sampler::new(12, 0, 0, 0, 1);
         let mut b = SceneBuilder::new();
         let m = b.add_material(Material { bsdf: Bsdf::Black, emission: None, two_sided: false, normal_map: None });
@@ -516,7 +549,7 @@ mod tests {
         }
         let frame = CameraFrame::look_at(vec3(0.0, 0.0, 5.0), Vec3::ZERO, vec3(0.0, 1.0, 0.0)).unwrap();
         let mut scene = b.build(Camera { frame, projection: Projection::Orthographic { half_width: 1.0, half_height: 1.0 } });
-        let rays: Vec<Ray> = (0..2000)
+        let mut rays: Vec<Ray> = (0..2000)
             .map(|_| {
                 let o = vec3(s.next_1d(), s.next_1d(), s.next_1d()) * 8.0 - Vec3::splat(4.0);
                 let mut ray = Ray::new(o, square_to_uniform_sphere(s.next_2d()));
@@ -524,21 +557,39 @@ mod tests {
                 ray
             })
             .collect();
+        // A 40×50 fan from one eye, in rows: neighbours in a packet travel alike.
+        for y in 0..50 {
+            for x in 0..40 {
+                let d = vec3(x as f32 / 40.0 - 0.5, y as f32 / 50.0 - 0.5, -1.0);
+                let mut ray = Ray::new(vec3(0.1, -0.2, 6.0), d);
+                ray.t_max = if (x + y) % 5 == 0 { 6.0 } else { f32::INFINITY };
+                rays.push(ray);
+            }
+        }
         let bits = |h: Option<Hit>| h.map(|h| (h.t.to_bits(), h.primitive, h.params.map(f32::to_bits)));
         for kernel in [BoxKernel::Scalar, BoxKernel::Sse2, BoxKernel::Avx2].into_iter().filter(|k| k.is_supported()) {
             assert!(scene.set_box_kernel(kernel));
             let single: Vec<_> = rays.iter().map(|r| bits(scene.hit(r))).collect();
             let blocked: Vec<bool> = rays.iter().map(|r| scene.occluded(r)).collect();
-            let found = single.iter().filter(|h| h.is_some()).count();
+            let found = single[..2000].iter().filter(|h| h.is_some()).count();
             assert!(found > 200 && found < 1800, "hits and misses both occur ({found})");
-            for n in [0, 1, 7, IN_FLIGHT, IN_FLIGHT + 1, 2000] {
+            for (start, n) in [(0, 0), (0, 1), (0, 7), (0, IN_FLIGHT), (0, IN_FLIGHT + 1), (0, 2000), (2000, 2000), (2003, 13)] {
+                let range = start..start + n;
                 let mut hits = vec![None; n];
-                scene.hit_batch(&rays[..n], &mut hits);
-                assert!(hits.into_iter().map(bits).eq(single[..n].iter().copied()), "{kernel:?}, {n} rays");
+                scene.hit_batch(&rays[range.clone()], &mut hits);
+                assert!(hits.into_iter().map(bits).eq(single[range.clone()].iter().copied()), "{kernel:?}, {n} rays from {start}");
+                let mut hits = vec![None; n];
+                scene.hit_packets(&rays[range.clone()], &mut hits);
+                assert!(hits.into_iter().map(bits).eq(single[range.clone()].iter().copied()), "{kernel:?}, packets of {n} rays from {start}");
                 let mut occluded = vec![false; n];
-                scene.occluded_batch(&rays[..n], &mut occluded);
-                assert_eq!(occluded, blocked[..n], "{kernel:?}, {n} rays");
+                scene.occluded_batch(&rays[range.clone()], &mut occluded);
+                assert_eq!(occluded, blocked[range.clone()], "{kernel:?}, {n} rays from {start}");
+                let mut occluded = vec![false; n];
+                scene.occluded_packets(&rays[range.clone()], &mut occluded);
+                assert_eq!(occluded, blocked[range.clone()], "{kernel:?}, packets of {n} rays from {start}");
             }
+            let fan_hits = single[2000..].iter().filter(|h| h.is_some()).count();
+            assert!(fan_hits > 200 && fan_hits < 1900, "the fan hits and misses ({fan_hits})");
         }
     }
 }

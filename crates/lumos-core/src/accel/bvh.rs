@@ -317,6 +317,141 @@ impl Bvh {
         }
     }
 
+    /// Traverses the rays of a packet (at most [`PACKET`]) together, for rays that travel
+    /// alike (camera rays of neighbouring pixels): each node is loaded, and its children
+    /// ordered and pushed, once for the whole packet, its boxes tested by each ray that
+    /// entered it. `tests[r]` is ray `r`'s leaf test, called as [`Bvh::traverse`] calls it;
+    /// each ray's result (its `t_max` shortened to its nearest hit, what its test kept) is
+    /// that of [`Bvh::traverse`] on its own (the same leaves are tested, in another order: only
+    /// a tie, two primitives at exactly the same distance, could end otherwise). With `any_hit`
+    /// a ray stops at its first hit. Returns the mask of the rays that hit something (bit r
+    /// for ray r).
+    pub fn traverse_packet<T: LeafTest>(&self, rays: &mut [Ray], tests: &mut [T], any_hit: bool) -> u32 {
+        assert!(rays.len() <= PACKET && tests.len() == rays.len(), "one leaf test per ray, at most PACKET rays");
+        if self.root == EMPTY || rays.is_empty() {
+            return 0;
+        }
+        match self.kernel {
+            #[cfg(target_arch = "x86_64")]
+            BoxKernel::Avx2 => {
+                #[allow(unsafe_code)]
+                // SAFETY: `kernel` is Avx2 only where `is_supported` found AVX2 on this CPU.
+                unsafe {
+                    self.packet_avx2(rays, tests, any_hit)
+                }
+            }
+            _ => self.packet_with::<BaselineBoxes, T>(rays, tests, any_hit),
+        }
+    }
+
+    /// [`Bvh::traverse_packet`] with the AVX2 box kernel (see [`Bvh::traverse_avx2`]).
+    #[cfg(target_arch = "x86_64")]
+    #[target_feature(enable = "avx2")]
+    fn packet_avx2<T: LeafTest>(&self, rays: &mut [Ray], tests: &mut [T], any_hit: bool) -> u32 {
+        self.packet_with::<super::simd::Avx2Boxes, T>(rays, tests, any_hit)
+    }
+
+    /// [`Bvh::traverse_packet`] with the box kernel `K`.
+    #[inline(always)]
+    fn packet_with<K: HitBoxes, T: LeafTest>(&self, rays: &mut [Ray], tests: &mut [T], any_hit: bool) -> u32 {
+        let n = rays.len();
+        let all = (1u32 << n) - 1;
+        let box_rays: [BoxRay; PACKET] = std::array::from_fn(|r| if r < n { BoxRay::new(rays[r].o.to_array(), rays[r].d.to_array()) } else { BoxRay::new([0.0; 3], [1.0; 3]) });
+        // Each ray's t_max, kept beside the rays so that the per-node loops read it densely.
+        let mut t_max = [f32::NEG_INFINITY; PACKET];
+        for (t, ray) in t_max.iter_mut().zip(rays.iter()) {
+            *t = ray.t_max;
+        }
+        let mut hit = 0u32;
+        let mut done = 0u32;
+        let mut stack = [PacketEntry { child: EMPTY, rays: 0, t: 0.0 }; STACK];
+        let mut len = 0;
+        let mut current = PacketEntry { child: self.root, rays: all, t: 0.0 };
+        loop {
+            // The rays that entered this subtree, still looking, and not yet hit nearer than
+            // the subtree's entry (the nearest of theirs, so a bound for each).
+            let active = current.rays & !done & K::not_beyond(current.t, &t_max);
+            if active != 0 {
+                let child = current.child;
+                if child & LEAF == 0 {
+                    let node = &self.nodes[child as usize];
+                    let lower_only = node.children[WIDTH / 2] == EMPTY;
+                    let mut child_rays = [0u32; WIDTH];
+                    let mut child_t = [f32::INFINITY; WIDTH];
+                    let mut entered = 0;
+                    let mut m = active;
+                    while m != 0 {
+                        let r = m.trailing_zeros() as usize;
+                        m &= m - 1;
+                        entered |= K::hit8_gather(&node.boxes, &box_rays[r], t_max[r], lower_only, r as u32, &mut child_rays, &mut child_t);
+                    }
+                    if entered != 0 {
+                        // Push the entered children, farthest deepest, and go on with the nearest.
+                        let base = len;
+                        let mut m = entered;
+                        while m != 0 {
+                            let c = m.trailing_zeros() as usize;
+                            m &= m - 1;
+                            let item = PacketEntry { child: node.children[c], rays: child_rays[c], t: child_t[c] };
+                            self.prefetch(item.child, &mut tests[0]);
+                            let mut i = len;
+                            while i > base && stack[i - 1].t < item.t {
+                                stack[i] = stack[i - 1];
+                                i -= 1;
+                            }
+                            stack[i] = item;
+                            len += 1;
+                        }
+                        len -= 1;
+                        current = stack[len];
+                        continue;
+                    }
+                } else if child & SCALAR_LEAF != 0 {
+                    let first = ((child & !(LEAF | SCALAR_LEAF)) >> 3) as usize;
+                    let count = (child & 7) as usize;
+                    let mut m = active;
+                    while m != 0 {
+                        let r = m.trailing_zeros() as usize;
+                        m &= m - 1;
+                        for &p in &self.scalar_primitives[first..first + count] {
+                            if tests[r].test_scalar(p, &mut rays[r]) {
+                                hit |= 1 << r;
+                                t_max[r] = rays[r].t_max;
+                                if any_hit {
+                                    done |= 1 << r;
+                                    break;
+                                }
+                            }
+                        }
+                    }
+                } else {
+                    let first = ((child & !LEAF) >> 3) as usize;
+                    let count = (child & 7) as usize;
+                    let mut m = active;
+                    while m != 0 {
+                        let r = m.trailing_zeros() as usize;
+                        m &= m - 1;
+                        for k in first..first + count {
+                            if tests[r].test(k, &mut rays[r]) {
+                                hit |= 1 << r;
+                                t_max[r] = rays[r].t_max;
+                                if any_hit {
+                                    done |= 1 << r;
+                                    break;
+                                }
+                            }
+                        }
+                    }
+                }
+            }
+            if len == 0 || done == all {
+                return hit;
+            }
+            len -= 1;
+            current = stack[len];
+        }
+    }
+
     /// One visit of a walk: its current node (choosing the child to visit next and pushing the
     /// other entered ones) or leaf, then, after a leaf or a node that the ray misses, the
     /// nearest pushed subtree still in reach. Returns false when the walk is over (nothing
@@ -389,6 +524,18 @@ impl Bvh {
             }
         }
     }
+}
+
+/// Rays a packet traversal carries together ([`Bvh::traverse_packet`]).
+pub const PACKET: usize = LANES;
+
+/// An entry of a packet traversal's stack: a subtree, the rays of the packet that entered its
+/// box (bit r for ray r) and the nearest of their entry distances.
+#[derive(Clone, Copy)]
+struct PacketEntry {
+    child: u32,
+    rays: u32,
+    t: f32,
 }
 
 /// Rays an interleaved traversal keeps in flight.

@@ -172,6 +172,40 @@ const EXIT_SCALE: f32 = 1.0 + 2.0 * gamma(3);
 pub trait HitBoxes {
     /// The test; `lower_only` says that lanes 4–7 are empty slots (a kernel may then skip them).
     fn hit8(boxes: &Boxes8, ray: &BoxRay, t_max: f32, lower_only: bool) -> (u32, [f32; LANES]);
+
+    /// The test of ray `r` of a packet, added to the packet's records of the node's children:
+    /// for each child c the ray enters, bit r of `rays[c]` is set and `t[c]` lowered to the
+    /// ray's entry distance if that is nearer. Returns the mask of [`HitBoxes::hit8`].
+    #[inline(always)]
+    fn hit8_gather(boxes: &Boxes8, ray: &BoxRay, t_max: f32, lower_only: bool, r: u32, rays: &mut [u32; LANES], t: &mut [f32; LANES]) -> u32 {
+        let (mask, entry) = Self::hit8(boxes, ray, t_max, lower_only);
+        gather_scalar(mask, &entry, r, rays, t);
+        mask
+    }
+
+    /// The mask of the lanes `r` with `t <= t_max[r]` (the rays of a packet whose nearest hit
+    /// so far is not nearer than `t`).
+    #[inline(always)]
+    fn not_beyond(t: f32, t_max: &[f32; LANES]) -> u32 {
+        not_beyond_scalar(t, t_max)
+    }
+}
+
+/// [`HitBoxes::hit8_gather`]'s records, lane by lane.
+#[inline(always)]
+pub fn gather_scalar(mask: u32, entry: &[f32; LANES], r: u32, rays: &mut [u32; LANES], t: &mut [f32; LANES]) {
+    for c in 0..LANES {
+        let inside = mask & (1 << c) != 0;
+        rays[c] |= (inside as u32) << r;
+        let e = if inside { entry[c] } else { f32::INFINITY };
+        t[c] = if e < t[c] { e } else { t[c] };
+    }
+}
+
+/// [`HitBoxes::not_beyond`], lane by lane.
+#[inline(always)]
+pub fn not_beyond_scalar(t: f32, t_max: &[f32; LANES]) -> u32 {
+    t_max.iter().enumerate().fold(0, |m, (r, &tm)| m | ((t <= tm) as u32) << r)
 }
 
 /// The kernel every CPU of the target runs: SSE2 on x86-64, scalar elsewhere.
@@ -220,6 +254,14 @@ impl HitBoxes for Avx2Boxes {
     #[inline(always)]
     fn hit8(boxes: &Boxes8, ray: &BoxRay, t_max: f32, _lower_only: bool) -> (u32, [f32; LANES]) {
         avx::hit8(boxes, ray, t_max)
+    }
+    #[inline(always)]
+    fn hit8_gather(boxes: &Boxes8, ray: &BoxRay, t_max: f32, _lower_only: bool, r: u32, rays: &mut [u32; LANES], t: &mut [f32; LANES]) -> u32 {
+        avx::hit8_gather(boxes, ray, t_max, r, rays, t)
+    }
+    #[inline(always)]
+    fn not_beyond(t: f32, t_max: &[f32; LANES]) -> u32 {
+        avx::not_beyond(t, t_max)
     }
 }
 
@@ -316,9 +358,47 @@ mod avx {
     #[inline(always)]
     pub(super) fn hit8(boxes: &Boxes8, ray: &BoxRay, t_max: f32) -> (u32, [f32; LANES]) {
         // SAFETY: reached only through `Avx2Boxes`, which `Bvh::traverse` uses after checking
-        // that the CPU has AVX2, in a function compiled for AVX2; the loads read whole rows of eight
-        // floats; the transmute is between types of the same size for which every bit pattern
-        // is valid.
+        // that the CPU has AVX2, in a function compiled for AVX2; the transmute is between
+        // types of the same size for which every bit pattern is valid.
+        unsafe {
+            let (t0, entered) = slabs(boxes, ray, t_max);
+            let mask = _mm256_movemask_ps(entered) as u32;
+            let entry: [f32; LANES] = std::mem::transmute::<__m256, [f32; LANES]>(t0);
+            (mask, entry)
+        }
+    }
+
+    /// [`super::HitBoxes::hit8_gather`] with the entry distances and the lanes entered kept in
+    /// registers: `t` lowered by a blend and a min, `rays` marked by an and and an or.
+    #[inline(always)]
+    pub(super) fn hit8_gather(boxes: &Boxes8, ray: &BoxRay, t_max: f32, r: u32, rays: &mut [u32; LANES], t: &mut [f32; LANES]) -> u32 {
+        // SAFETY: as `hit8` (AVX2 checked and enabled); the loads and stores cover exactly the
+        // eight lanes of `rays` and `t`.
+        unsafe {
+            let (t0, entered) = slabs(boxes, ray, t_max);
+            let e = _mm256_blendv_ps(_mm256_set1_ps(f32::INFINITY), t0, entered);
+            // minps returns its second operand when either is NaN; t0 never is (see slabs).
+            _mm256_storeu_ps(t.as_mut_ptr(), _mm256_min_ps(e, _mm256_loadu_ps(t.as_ptr())));
+            let bit = _mm256_and_si256(_mm256_castps_si256(entered), _mm256_set1_epi32(1 << r));
+            let marked = _mm256_or_si256(_mm256_loadu_si256(rays.as_ptr() as *const __m256i), bit);
+            _mm256_storeu_si256(rays.as_mut_ptr() as *mut __m256i, marked);
+            _mm256_movemask_ps(entered) as u32
+        }
+    }
+
+    /// [`super::HitBoxes::not_beyond`]: one comparison of eight lanes.
+    #[inline(always)]
+    pub(super) fn not_beyond(t: f32, t_max: &[f32; LANES]) -> u32 {
+        // SAFETY: as `hit8`; the load reads the eight lanes of `t_max`.
+        unsafe { _mm256_movemask_ps(_mm256_cmp_ps::<_CMP_LE_OQ>(_mm256_set1_ps(t), _mm256_loadu_ps(t_max.as_ptr()))) as u32 }
+    }
+
+    /// The slab test's entry distances and the lanes entered (all bits set), in registers.
+    /// The entry distances start at 0 and grow by maxps, which keeps the earlier value where
+    /// the new one is NaN, so they are never NaN.
+    #[inline(always)]
+    fn slabs(boxes: &Boxes8, ray: &BoxRay, t_max: f32) -> (__m256, __m256) {
+        // SAFETY: as `hit8`; the loads read whole rows of eight floats.
         unsafe {
             let mut t0 = _mm256_setzero_ps();
             let mut t1 = _mm256_set1_ps(t_max);
@@ -333,9 +413,7 @@ mod avx {
                 t1 = _mm256_min_ps(f, t1);
             }
             let t1 = _mm256_mul_ps(t1, scale);
-            let mask = _mm256_movemask_ps(_mm256_cmp_ps::<_CMP_LE_OQ>(t0, t1)) as u32;
-            let entry: [f32; LANES] = std::mem::transmute::<__m256, [f32; LANES]>(t0);
-            (mask, entry)
+            (t0, _mm256_cmp_ps::<_CMP_LE_OQ>(t0, t1))
         }
     }
 }
@@ -407,6 +485,69 @@ mod tests {
         if BoxKernel::Avx2.is_supported() {
             // SAFETY: checked just above.
             out.push(unsafe { avx2_hit8(boxes, ray, t_max) });
+        }
+        out
+    }
+
+    /// A packet's per-child records (`hit8_gather`) and its ray filter (`not_beyond`) are the
+    /// same with every kernel as lane by lane.
+    #[test]
+    fn packet_records_equal_scalar() {
+        let mut s = Sampler::new(8, 0, 0, 0, 1);
+        let mut u = move || s.next_1d();
+        for i in 0..20_000 {
+            let mut boxes: Boxes8 = [[0.0; LANES]; 6];
+            #[allow(clippy::needless_range_loop)]
+            for lane in 0..LANES {
+                for a in 0..3 {
+                    let (x, y) = (u() * 4.0 - 2.0, u() * 4.0 - 2.0);
+                    boxes[a][lane] = x.min(y);
+                    boxes[a + 3][lane] = x.max(y);
+                }
+            }
+            let ray = BoxRay::new([0, 1, 2].map(|_| u() * 6.0 - 3.0), [0, 1, 2].map(|_| u() * 2.0 - 1.0));
+            let t_max = if i % 4 == 0 { f32::INFINITY } else { u() * 5.0 };
+            let r = (i % LANES) as u32;
+            let start_rays: [u32; LANES] = std::array::from_fn(|c| (c as u32 * 37 + i as u32) & 0xF7);
+            let start_t: [f32; LANES] = std::array::from_fn(|_| if u() < 0.3 { f32::INFINITY } else { u() * 4.0 });
+            let (mask, entry) = hit8_scalar(&boxes, &ray, t_max);
+            let (mut rays, mut t) = (start_rays, start_t);
+            gather_scalar(mask, &entry, r, &mut rays, &mut t);
+            let t_maxes: [f32; LANES] = std::array::from_fn(|_| u() * 5.0);
+            let probe = u() * 5.0;
+            let beyond = not_beyond_scalar(probe, &t_maxes);
+            for (m, got_rays, got_t, got_beyond) in packet_kernels(&boxes, &ray, t_max, r, start_rays, start_t, probe, &t_maxes) {
+                assert_eq!(m, mask, "mask, case {i}");
+                assert_eq!(got_rays, rays, "rays, case {i}");
+                assert_eq!(got_t.map(f32::to_bits), t.map(f32::to_bits), "distances, case {i}");
+                assert_eq!(got_beyond, beyond, "filter, case {i}");
+            }
+        }
+    }
+
+    #[cfg(target_arch = "x86_64")]
+    #[target_feature(enable = "avx2")]
+    #[allow(clippy::too_many_arguments)]
+    fn avx2_packet(boxes: &Boxes8, ray: &BoxRay, t_max: f32, r: u32, rays: &mut [u32; LANES], t: &mut [f32; LANES], probe: f32, t_maxes: &[f32; LANES]) -> (u32, u32) {
+        (Avx2Boxes::hit8_gather(boxes, ray, t_max, false, r, rays, t), Avx2Boxes::not_beyond(probe, t_maxes))
+    }
+
+    /// `(mask, rays, t, filter)` from every SIMD kernel this CPU runs.
+    #[allow(clippy::too_many_arguments)]
+    fn packet_kernels(boxes: &Boxes8, ray: &BoxRay, t_max: f32, r: u32, rays: [u32; LANES], t: [f32; LANES], probe: f32, t_maxes: &[f32; LANES]) -> Vec<(u32, [u32; LANES], [f32; LANES], u32)> {
+        let mut out = Vec::new();
+        #[cfg(all(target_arch = "x86_64", target_feature = "sse2"))]
+        {
+            let (mut rs, mut ts) = (rays, t);
+            let m = Sse2Boxes::hit8_gather(boxes, ray, t_max, false, r, &mut rs, &mut ts);
+            out.push((m, rs, ts, Sse2Boxes::not_beyond(probe, t_maxes)));
+        }
+        #[cfg(target_arch = "x86_64")]
+        if BoxKernel::Avx2.is_supported() {
+            let (mut rs, mut ts) = (rays, t);
+            // SAFETY: checked just above.
+            let (m, f) = unsafe { avx2_packet(boxes, ray, t_max, r, &mut rs, &mut ts, probe, t_maxes) };
+            out.push((m, rs, ts, f));
         }
         out
     }
