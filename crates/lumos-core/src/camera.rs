@@ -68,6 +68,12 @@ pub struct Camera {
 }
 
 impl Camera {
+    /// Whether rays start on a lens (a thin-lens perspective camera), so that
+    /// [`Camera::generate_ray`] reads its lens sample.
+    pub fn has_lens(&self) -> bool {
+        matches!(self.projection, Projection::Perspective { aperture_radius, .. } if aperture_radius > 0.0)
+    }
+
     /// The ray through film point `film` (in [0,1]², y down), with `lens` in [0,1]² for the thin lens.
     #[inline]
     pub fn generate_ray(&self, film: [f32; 2], lens: [f32; 2]) -> Ray {

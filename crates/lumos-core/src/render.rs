@@ -97,6 +97,7 @@ pub fn render<I: Integrator + ?Sized>(scene: &Scene, integrator: &I, settings: &
     let nonfinite = AtomicU64::new(0);
     let film_ref = &film;
     let (inv_width, inv_height) = (1.0 / width as f32, 1.0 / height as f32);
+    let has_lens = scene.camera.has_lens();
     let rendered: Vec<Option<crate::film::Tile>> = tiles
         .par_iter()
         // One tile per task, so that no thread waits at the end for another's long run of tiles.
@@ -121,7 +122,9 @@ pub fn render<I: Integrator + ?Sized>(scene: &Scene, integrator: &I, settings: &
                         }
                         let (mut sampler, [fx, fy]) = pixel.sample(i);
                         let (px, py) = (x as f32 + fx, y as f32 + fy);
-                        let lens = sampler.next_2d();
+                        // A pinhole camera draws no lens sample, which leaves the stratified
+                        // dimensions to the integrator.
+                        let lens = if has_lens { sampler.next_2d() } else { [0.5; 2] };
                         let ray = scene.camera.generate_ray([px * inv_width, py * inv_height], lens);
                         let mut sample = RadianceSample::default();
                         let l = integrator.li(&ray, scene, &mut sampler, &mut sample);

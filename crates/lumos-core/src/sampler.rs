@@ -2,7 +2,15 @@
 //! dimension), so an image never depends on which thread rendered which tile.
 //!
 //! Pixel positions are stratified (jittered) over a ⌈√spp⌉-wide grid whose cells are visited in
-//! a per-pixel random permutation; every other dimension is an independent uniform number.
+//! a per-pixel random order. Every other dimension is stratified across the pixel's samples
+//! too, each on its own ("padded" stratification, as pbrt's stratified sampler): the k-th pair
+//! of numbers a sample draws is jittered in a cell of the same ⌈√spp⌉-wide grid, the k-th
+//! single number in one of spp equal intervals, each sample of the pixel taking a different
+//! cell in an order hashed from (pixel, k). So the first light sample, the first scattering
+//! direction and so on of a pixel's samples cover their squares evenly (soft shadows and
+//! direct light converge faster), while every number is still uniform on its own and the
+//! numbers of different dimensions independent: the estimate stays unbiased. A stream made for
+//! one sample (`count` 1) draws independent numbers.
 
 /// `x` clamped below 1 (a jittered cell coordinate that rounded up to 1), as one comparison.
 #[inline(always)]
@@ -11,11 +19,26 @@ fn below_one(x: f32) -> f32 {
     if x < LAST { x } else { LAST }
 }
 
+/// Numbers past this many of a sample's stream are not stratified: the first camera and
+/// surface dimensions (pixel position, lens, then the two first bounces of a path: light,
+/// light point, lobe, direction) are where it pays; deeper, a permutation per number costs
+/// more than it saves.
+const STRATIFIED_DIMENSIONS: u64 = 12;
+
 /// A counter-based random stream for one (pixel, sample) pair.
 #[derive(Clone, Debug)]
 pub struct Sampler {
+    /// Hash of (pixel, sample): the jitter within a cell.
     key: u64,
+    /// Hash of the pixel: the order in which its samples take the cells of a dimension.
+    pixel_key: u64,
     dimension: u64,
+    /// This sample's index among the pixel's `count`.
+    index: u32,
+    count: u32,
+    inv_count: f32,
+    /// The ⌈√count⌉-wide grid of the 2D dimensions.
+    grid: Grid,
 }
 
 /// SplitMix64's finaliser: a bijective 64-bit mixer with full avalanche.
@@ -60,6 +83,32 @@ fn permute(mut i: u32, n: u32, p: u32) -> u32 {
     (i + p) % n
 }
 
+/// A random permutation of `[0, n)` chosen by `key`, cheaper than [`permute`] (three rounds
+/// of bijections of the k-bit integers, 2^k ≥ n: xor with the key, multiplication by an odd
+/// constant, xor with a right shift; values ≥ n walk on through the cycle). Each index lands
+/// on a distinct value, which is all that stratification needs; the rounds decorrelate the
+/// orders of different keys.
+#[inline(always)]
+fn shuffle(mut i: u32, n: u32, key: u32) -> u32 {
+    if n <= 1 {
+        return 0;
+    }
+    let bits = 32 - (n - 1).leading_zeros();
+    let w = u32::MAX >> (32 - bits);
+    let half = bits.div_ceil(2);
+    loop {
+        i = ((i ^ key) & w).wrapping_mul(0x2c1b_3c6d) & w;
+        i ^= i >> half;
+        i = ((i ^ (key >> 11)) & w).wrapping_mul(0x297a_2d39) & w;
+        i ^= i >> half;
+        i = ((i ^ (key >> 21)) & w).wrapping_mul(0x1b87_3593) & w;
+        i ^= i >> half;
+        if i < n {
+            return i;
+        }
+    }
+}
+
 /// The ⌈√n⌉-wide grid of cells that stratifies n 2D samples over the unit square.
 #[derive(Clone, Copy, Debug)]
 struct Grid {
@@ -79,7 +128,7 @@ impl Grid {
     /// A point of cell `cell` (< cells), jittered by the next two numbers of `sampler`.
     #[inline(always)]
     fn jitter(&self, cell: u32, sampler: &mut Sampler) -> [f32; 2] {
-        let [jx, jy] = sampler.next_2d();
+        let [jx, jy] = [sampler.uniform(), sampler.uniform()];
         let (row, column) = (cell / self.nx, cell % self.nx);
         let fx = (column as f32 + jx) * self.inv_nx;
         let fy = (row as f32 + jy) * self.inv_ny;
@@ -112,7 +161,7 @@ impl PixelSampler {
     #[inline]
     pub fn sample(&self, index: u32) -> (Sampler, [f32; 2]) {
         let key = mix64(self.pixel_key ^ (index as u64).wrapping_mul(0xd1b5_4a32_d192_ed03));
-        let mut sampler = Sampler { key, dimension: 0 };
+        let mut sampler = Sampler { key, pixel_key: self.pixel_key, dimension: 0, index: index % self.count, count: self.count, inv_count: 1.0 / self.count as f32, grid: self.grid };
         let cells = self.grid.cells;
         let mut cell = index % cells + self.offset;
         if cell >= cells {
@@ -134,18 +183,44 @@ impl Sampler {
         PixelSampler::new(seed, x, y, count).sample(index).0
     }
 
-    /// The next uniform number in [0, 1).
-    #[inline]
-    pub fn next_1d(&mut self) -> f32 {
+    /// The next number of this sample's own stream, uniform in [0, 1) (not stratified).
+    #[inline(always)]
+    fn uniform(&mut self) -> f32 {
         self.dimension += 1;
         let bits = mix64(self.key ^ self.dimension.wrapping_mul(0x9e37_79b9_7f4a_7c15));
         ((bits >> 40) as i32) as f32 * (1.0 / (1u64 << 24) as f32)
     }
 
-    /// The next pair of uniform numbers.
+    /// The order of the pixel's samples over the cells of the dimension just drawn.
+    #[inline(always)]
+    fn dimension_key(&self) -> u32 {
+        let k = (self.pixel_key as u32 ^ (self.dimension as u32).wrapping_mul(0x9e37_79b9)).wrapping_mul(0x85eb_ca6b);
+        k ^ k >> 15
+    }
+
+    /// The next uniform number in [0, 1): jittered in this sample's interval of the pixel's
+    /// `count` (see the module documentation).
+    #[inline]
+    pub fn next_1d(&mut self) -> f32 {
+        let u = self.uniform();
+        if self.count == 1 || self.dimension > STRATIFIED_DIMENSIONS {
+            return u;
+        }
+        let cell = shuffle(self.index, self.count, self.dimension_key());
+        below_one((cell as f32 + u) * self.inv_count)
+    }
+
+    /// The next pair of uniform numbers: jittered in this sample's cell of the pixel's grid.
     #[inline]
     pub fn next_2d(&mut self) -> [f32; 2] {
-        [self.next_1d(), self.next_1d()]
+        let u = [self.uniform(), self.uniform()];
+        let cells = self.grid.cells;
+        if cells == 1 || self.dimension > STRATIFIED_DIMENSIONS {
+            return u;
+        }
+        let cell = shuffle(self.index % cells, cells, self.dimension_key());
+        let (row, column) = (cell / self.grid.nx, cell % self.grid.nx);
+        [below_one((column as f32 + u[0]) * self.grid.inv_nx), below_one((row as f32 + u[1]) * self.grid.inv_ny)]
     }
 }
 
@@ -191,6 +266,20 @@ mod tests {
     }
 
     #[test]
+    fn shuffle_is_a_bijection() {
+        for n in [1u32, 2, 3, 7, 16, 64, 100, 1000, 1024] {
+            for key in [0u32, 1, 0xdead_beef, u32::MAX] {
+                let mut seen = vec![false; n as usize];
+                for i in 0..n {
+                    let j = shuffle(i, n, key) as usize;
+                    assert!(!seen[j], "n {n}, key {key}: {i} -> {j} twice");
+                    seen[j] = true;
+                }
+            }
+        }
+    }
+
+    #[test]
     fn strata_are_each_hit_once() {
         // 16 samples on a 4×4 grid: every stratum exactly once.
         let mut hits = [0; 16];
@@ -213,6 +302,49 @@ mod tests {
             hits[(y * 3.0) as usize * 3 + (x * 3.0) as usize] += 1;
         }
         assert!(hits.iter().all(|&h| h == 1), "{hits:?}");
+    }
+
+    /// Past the pixel position, the k-th pair and the k-th single number of a pixel's 16
+    /// samples take the 16 cells of a 4×4 grid and the 16 intervals of [0, 1), each once.
+    #[test]
+    fn later_dimensions_are_stratified_across_a_pixels_samples() {
+        let pixel = PixelSampler::new(3, 10, 20, 16);
+        let mut cells = [[0; 16]; 3];
+        let mut intervals = [[0; 16]; 3];
+        for i in 0..16 {
+            let mut s = pixel.sample(i).0;
+            for k in 0..3 {
+                let u = s.next_1d();
+                intervals[k][(u * 16.0) as usize] += 1;
+                let [x, y] = s.next_2d();
+                cells[k][(y * 4.0) as usize * 4 + (x * 4.0) as usize] += 1;
+            }
+        }
+        assert!(cells.iter().chain(&intervals).all(|c| c.iter().all(|&h| h == 1)), "{cells:?} {intervals:?}");
+    }
+
+    /// Each sample's numbers are uniform and the dimensions independent (what keeps the
+    /// estimate unbiased): over 32 768 pixels, sample 5 of 16 puts (its first single number,
+    /// its first pair's x) and (its second pair) uniformly on 8×8 bins. Chi-square with 63
+    /// degrees of freedom: the 99.9% quantile is 103.4, so a correct sampler fails with
+    /// probability 10⁻³ per histogram (the seeds are fixed: the test is deterministic).
+    #[test]
+    fn stratified_numbers_are_uniform_and_independent() {
+        let n = 32_768;
+        let (mut a, mut b) = ([0u32; 64], [0u32; 64]);
+        for p in 0..n {
+            let mut s = PixelSampler::new(9, p % 256, p / 256, 16).sample(5).0;
+            let u = s.next_1d();
+            let [x, _] = s.next_2d();
+            let [x2, y2] = s.next_2d();
+            a[(u * 8.0) as usize * 8 + (x * 8.0) as usize] += 1;
+            b[(y2 * 8.0) as usize * 8 + (x2 * 8.0) as usize] += 1;
+        }
+        let expected = n as f64 / 64.0;
+        for h in [a, b] {
+            let chi2: f64 = h.iter().map(|&c| (c as f64 - expected).powi(2) / expected).sum();
+            assert!(chi2 < 103.4, "chi-square {chi2} over 63 degrees of freedom");
+        }
     }
 
     #[test]
