@@ -57,7 +57,7 @@ pub enum ShadowTarget<'a> {
 }
 
 /// The shadow ray from surface point `g` in direction `wi` to `target`.
-#[inline]
+#[inline(always)]
 pub fn shadow_ray(g: &SurfaceGeometry, wi: Vec3, target: ShadowTarget) -> Ray {
     let origin = offset_ray_origin(g.p, g.p_error, g.ng, wi);
     let end = match target {
