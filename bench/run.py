@@ -134,7 +134,9 @@ def main():
         with open(a.out, "a") as f:
             f.write("\n## `path` vs Mitsuba 3 (issue #4)\n\nRerun with `python3 bench/run.py --mitsuba` (or `python3 bench/mitsuba_cornell.py`; setup in its docstring). Target of issue #4: lumos no slower than Mitsuba 3 `llvm_ad_rgb` at equal spp with equal or lower RMSE.\n\n")
             f.write(p.stdout[p.stdout.find("| renderer"):] if "| renderer" in p.stdout else "Mitsuba run failed:\n\n```\n" + p.stderr[-2000:] + "\n```\n")
-            f.write("\nTargets of issue #5: lumos ≥ 2× faster than Mitsuba 3 `llvm_ad_rgb` on the Cornell box and ≥ 1.5× on the mesh scene below, at equal or lower RMSE.\n")
+            f.write("\nTargets of issue #5: lumos ≥ 2× faster than Mitsuba 3 `llvm_ad_rgb` on the Cornell box and ≥ 1.5× on the mesh scene below, at equal or lower RMSE. "
+                    "Read as the time lumos takes to reach an RMSE no higher than Mitsuba's against Mitsuba's time (the *Equal RMSE* line: what a user waiting for a given image quality sees); "
+                    "both run with their default samplers (Mitsuba's `independent`, lumos's stratified one, docs/integrators.md). The equal-spp ratio is given as well.\n")
         p = subprocess.run([sys.executable, os.path.join(ROOT, "bench", "mitsuba_mesh.py")], capture_output=True, text=True)
         with open(a.out, "a") as f:
             f.write("\n## A 1M-triangle mesh, `path` vs Mitsuba 3 (issue #5)\n\nRerun with `python3 bench/run.py --mitsuba` (or `python3 bench/mitsuba_mesh.py`; the scene, its OBJ and Mitsuba's converged reference are written once to /tmp/lumos-mesh-scene).\n")
