@@ -132,11 +132,14 @@ impl Binning {
     }
     #[inline(always)]
     fn bin(&self, c: f32) -> usize {
-        // Clamped as a float (a NaN goes to the last bin too, for find_split and partition
-        // alike) so that the cast needs no saturation fixups.
-        let x = (c - self.lo) * self.scale;
+        // ⌊x⌋ as round(x − ½) clamped to [0, last] as a float (a NaN goes to the last bin), the
+        // rounding done by adding 2²³, whose mantissa then holds the integer: no float-to-int
+        // conversion and its saturation fixups. (An exact integer x may land one bin lower, in
+        // find_split and partition alike.)
+        let x = (c - self.lo) * self.scale - 0.5;
         let x = if x < self.last { x } else { self.last };
-        (x as i32).max(0) as usize
+        let x = if x > 0.0 { x } else { 0.0 };
+        ((x + 8_388_608.0).to_bits() & 0x7f_ffff) as usize
     }
 }
 
@@ -192,15 +195,23 @@ fn find_split<const B: usize>(prims: &[BuildPrimitive], bounds: &Aabb, centroid_
     best
 }
 
-/// Moves the elements satisfying `pred` to the front; returns their count.
+/// Moves the elements satisfying `pred` to the front; returns their count. Hoare's scheme: a
+/// pair is swapped only when both are on the wrong side.
 fn partition(v: &mut [BuildPrimitive], pred: impl Fn(&BuildPrimitive) -> bool) -> usize {
-    let mut i = 0;
-    for j in 0..v.len() {
-        if pred(&v[j]) {
-            v.swap(i, j);
+    let (mut i, mut j) = (0, v.len());
+    loop {
+        while i < j && pred(&v[i]) {
             i += 1;
         }
+        while i < j && !pred(&v[j - 1]) {
+            j -= 1;
+        }
+        if i >= j {
+            return i;
+        }
+        v.swap(i, j - 1);
+        i += 1;
+        j -= 1;
     }
-    i
 }
 
