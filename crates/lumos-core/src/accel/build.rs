@@ -3,7 +3,7 @@
 //! binary tree is then collapsed into the wide BVH of [`super::bvh`].
 
 use super::Aabb;
-use crate::math::Vec3;
+use crate::math::{vec3, Vec3};
 
 const BINS: usize = 8;
 /// Primitives tested at once by the leaf kernel: the SAH counts a leaf's cost in blocks of this
@@ -72,21 +72,77 @@ impl BuildNode {
 /// over a node's primitives reads one contiguous run (no gathers through an index array).
 #[derive(Clone, Copy, Debug)]
 pub(super) struct BuildPrimitive {
-    pub bounds: Aabb,
+    pub bounds: Box6,
     pub centroid: Vec3,
     pub index: u32,
 }
 
 impl BuildPrimitive {
     pub(super) fn new(index: u32, bounds: Aabb) -> BuildPrimitive {
-        BuildPrimitive { bounds, centroid: bounds.centroid(), index }
+        BuildPrimitive { bounds: Box6::of(&bounds), centroid: bounds.centroid(), index }
+    }
+}
+
+/// A box as six lanes that all shrink under union: the lower corner and the negated upper
+/// corner, so that a union is one lane-wise minimum (`minps` and a pair; with the corners as
+/// two `Vec3`s, one register mixes minima and maxima and each union costs compares, shuffles
+/// and blends). The build's boxes (records, bins, sweeps) are all of this form.
+#[derive(Clone, Copy, Debug)]
+pub(super) struct Box6([f32; 6]);
+
+impl Box6 {
+    /// The empty box (every lane +∞).
+    const EMPTY: Box6 = Box6([f32::INFINITY; 6]);
+
+    fn of(b: &Aabb) -> Box6 {
+        Box6([b.min.x, b.min.y, b.min.z, -b.max.x, -b.max.y, -b.max.z])
+    }
+
+    /// The box around one point.
+    #[inline(always)]
+    fn point(p: Vec3) -> Box6 {
+        Box6([p.x, p.y, p.z, -p.x, -p.y, -p.z])
+    }
+
+    fn aabb(&self) -> Aabb {
+        let l = &self.0;
+        Aabb { min: vec3(l[0], l[1], l[2]), max: vec3(-l[3], -l[4], -l[5]) }
+    }
+
+    /// Union (boxes hold no NaN, so a comparison per lane is `minps`).
+    #[inline(always)]
+    fn union(self, o: Box6) -> Box6 {
+        Box6(std::array::from_fn(|i| if self.0[i] < o.0[i] { self.0[i] } else { o.0[i] }))
+    }
+
+    /// Lower corner on axis `a`.
+    #[inline(always)]
+    fn min(&self, a: usize) -> f32 {
+        self.0[a]
+    }
+
+    /// Extent on axis `a` (negative for the empty box).
+    #[inline(always)]
+    fn extent(&self, a: usize) -> f32 {
+        -self.0[a + 3] - self.0[a]
+    }
+
+    /// Surface area (0 for the empty box), as [`Aabb::surface_area`].
+    #[inline(always)]
+    fn surface_area(&self) -> f32 {
+        let d = [self.extent(0), self.extent(1), self.extent(2)];
+        if d[0] < 0.0 || d[1] < 0.0 || d[2] < 0.0 {
+            return 0.0;
+        }
+        2.0 * (d[0] * d[1] + d[1] * d[2] + d[2] * d[0])
     }
 }
 
 /// Builds the subtree over `prims`, which start at position `first` of the leaf order, at
 /// `depth` below the root.
 pub(super) fn build_recursive(prims: &mut [BuildPrimitive], first: usize, depth: usize) -> BuildNode {
-    let (bounds, centroid_bounds, count) = prims.iter().fold((Aabb::EMPTY, Aabb::EMPTY, 0u64), |(b, c, n), p| (b.union(p.bounds), c.grow(p.centroid), n + count_of(p.index)));
+    let (boxed, centroid_bounds, count) = prims.iter().fold((Box6::EMPTY, Box6::EMPTY, 0u64), |(b, c, n), p| (b.union(p.bounds), c.union(Box6::point(p.centroid)), n + count_of(p.index)));
+    let bounds = boxed.aabb();
     let n = prims.len();
     if n == 1 {
         return BuildNode::Leaf { bounds, first, count: 1 };
@@ -96,9 +152,9 @@ pub(super) fn build_recursive(prims: &mut [BuildPrimitive], first: usize, depth:
         _ if depth >= MAX_SAH_DEPTH => None,
         // Bin arrays sized to the node: most nodes of a big tree are small, and the arrays are
         // initialised on every call.
-        0..=4 => find_split::<4>(prims, &bounds, &centroid_bounds),
-        5..=8 => find_split::<8>(prims, &bounds, &centroid_bounds),
-        _ => find_split::<BINS>(prims, &bounds, &centroid_bounds),
+        0..=4 => find_split::<4>(prims, &boxed, &centroid_bounds),
+        5..=8 => find_split::<8>(prims, &boxed, &centroid_bounds),
+        _ => find_split::<BINS>(prims, &boxed, &centroid_bounds),
     };
     let mid = match split {
         Some((axis, binning, bin, cost)) if !leaf_allowed(n, count) || cost < leaf_cost(count) => {
@@ -146,14 +202,14 @@ impl Binning {
 /// The cheapest SAH split over all three axes: (axis, last bin of the left side, cost relative
 /// to one block test). `None` when the centroids do not spread on any axis. One pass over
 /// the primitives bins all three axes.
-fn find_split<const B: usize>(prims: &[BuildPrimitive], bounds: &Aabb, centroid_bounds: &Aabb) -> Option<(usize, Binning, usize, f32)> {
-    let extent = centroid_bounds.diagonal();
+fn find_split<const B: usize>(prims: &[BuildPrimitive], bounds: &Box6, centroid_bounds: &Box6) -> Option<(usize, Binning, usize, f32)> {
+    let extent = [0, 1, 2].map(|a| centroid_bounds.extent(a));
     // A small node gets as many bins as primitives: the sweeps below cost per bin, and most
     // nodes of a big tree are small.
     let nb = prims.len().clamp(2, B);
-    let binning = [0, 1, 2].map(|a| Binning::new(centroid_bounds.min[a], extent[a], nb));
+    let binning = [0, 1, 2].map(|a| Binning::new(centroid_bounds.min(a), extent[a], nb));
     let mut counts = [[0u64; B]; 3];
-    let mut boxes = [[Aabb::EMPTY; B]; 3];
+    let mut boxes = [[Box6::EMPTY; B]; 3];
     for p in prims {
         let (c, b) = (p.centroid, p.bounds);
         for axis in 0..3 {
@@ -172,14 +228,14 @@ fn find_split<const B: usize>(prims: &[BuildPrimitive], bounds: &Aabb, centroid_
         // Sweep from the right to get suffix areas, then from the left.
         let mut right_area = [0.0f32; B];
         let mut right_count = [0u64; B];
-        let (mut acc, mut cnt) = (Aabb::EMPTY, 0);
+        let (mut acc, mut cnt) = (Box6::EMPTY, 0);
         for i in (1..nb).rev() {
             acc = acc.union(boxes[i]);
             cnt += counts[i];
             right_area[i] = acc.surface_area();
             right_count[i] = cnt;
         }
-        let (mut acc, mut cnt) = (Aabb::EMPTY, 0);
+        let (mut acc, mut cnt) = (Box6::EMPTY, 0);
         for i in 0..nb - 1 {
             acc = acc.union(boxes[i]);
             cnt += counts[i];
