@@ -141,7 +141,14 @@ impl Box6 {
 /// Builds the subtree over `prims`, which start at position `first` of the leaf order, at
 /// `depth` below the root.
 pub(super) fn build_recursive(prims: &mut [BuildPrimitive], first: usize, depth: usize) -> BuildNode {
-    let (boxed, centroid_bounds, count) = prims.iter().fold((Box6::EMPTY, Box6::EMPTY, 0u64), |(b, c, n), p| (b.union(p.bounds), c.union(Box6::point(p.centroid)), n + count_of(p.index)));
+    let extent = Extent::of(prims);
+    build_node(prims, first, depth, extent)
+}
+
+/// [`build_recursive`] for a node whose [`Extent`] is known (the partition that made the node
+/// gathered it, so no node makes a pass of its own for it).
+fn build_node(prims: &mut [BuildPrimitive], first: usize, depth: usize, extent: Extent) -> BuildNode {
+    let Extent { bounds: boxed, centroids: centroid_bounds, count } = extent;
     let bounds = boxed.aabb();
     let n = prims.len();
     if n == 1 {
@@ -156,22 +163,52 @@ pub(super) fn build_recursive(prims: &mut [BuildPrimitive], first: usize, depth:
         5..=8 => find_split::<8>(prims, &boxed, &centroid_bounds),
         _ => find_split::<BINS>(prims, &boxed, &centroid_bounds),
     };
-    let mid = match split {
+    let (mid, sides) = match split {
         Some((axis, binning, bin, cost)) if !leaf_allowed(n, count) || cost < leaf_cost(count) => {
-            let mid = partition(prims, |p| binning.bin(p.centroid[axis]) <= bin);
-            if mid == 0 || mid == n { n / 2 } else { mid }
+            let (mid, left, right) = partition(prims, |p| binning.bin(p.centroid[axis]) <= bin);
+            if mid == 0 || mid == n { (n / 2, None) } else { (mid, Some((left, right))) }
         }
         _ if leaf_allowed(n, count) => return BuildNode::Leaf { bounds, first, count: n },
         // All centroids coincide, or the tree is deep: split by index.
-        _ => n / 2,
+        _ => (n / 2, None),
     };
     let (left, right) = prims.split_at_mut(mid);
+    let (le, re) = sides.unwrap_or_else(|| (Extent::of(left), Extent::of(right)));
     let (a, b) = if n > PARALLEL_THRESHOLD {
-        rayon::join(|| build_recursive(left, first, depth + 1), || build_recursive(right, first + mid, depth + 1))
+        rayon::join(|| build_node(left, first, depth + 1, le), || build_node(right, first + mid, depth + 1, re))
     } else {
-        (build_recursive(left, first, depth + 1), build_recursive(right, first + mid, depth + 1))
+        (build_node(left, first, depth + 1, le), build_node(right, first + mid, depth + 1, re))
     };
     BuildNode::Interior { bounds, children: Box::new([a, b]) }
+}
+
+/// What a node needs to know of its primitives: their bounds, the bounds of their centroids
+/// and their packed counts.
+#[derive(Clone, Copy)]
+struct Extent {
+    bounds: Box6,
+    centroids: Box6,
+    count: u64,
+}
+
+impl Extent {
+    const EMPTY: Extent = Extent { bounds: Box6::EMPTY, centroids: Box6::EMPTY, count: 0 };
+
+    /// Adds one primitive.
+    #[inline(always)]
+    fn add(&mut self, p: &BuildPrimitive) {
+        self.bounds = self.bounds.union(p.bounds);
+        self.centroids = self.centroids.union(Box6::point(p.centroid));
+        self.count += count_of(p.index);
+    }
+
+    fn of(prims: &[BuildPrimitive]) -> Extent {
+        let mut e = Extent::EMPTY;
+        for p in prims {
+            e.add(p);
+        }
+        e
+    }
 }
 
 /// Maps centroid coordinates on one axis to bins: bin = ⌊(c − lo)·scale⌋, clamped.
@@ -203,6 +240,7 @@ impl Binning {
 /// to one block test). `None` when the centroids do not spread on any axis. One pass over
 /// the primitives bins all three axes.
 fn find_split<const B: usize>(prims: &[BuildPrimitive], bounds: &Box6, centroid_bounds: &Box6) -> Option<(usize, Binning, usize, f32)> {
+    const { assert!(B.is_power_of_two()) };
     let extent = [0, 1, 2].map(|a| centroid_bounds.extent(a));
     // A small node gets as many bins as primitives: the sweeps below cost per bin, and most
     // nodes of a big tree are small.
@@ -213,7 +251,9 @@ fn find_split<const B: usize>(prims: &[BuildPrimitive], bounds: &Box6, centroid_
     for p in prims {
         let (c, b) = (p.centroid, p.bounds);
         for axis in 0..3 {
-            let i = binning[axis].bin(c[axis]);
+            // The bin is below nb ≤ B, a power of two: the mask changes nothing but lets the
+            // compiler drop the bounds checks.
+            let i = binning[axis].bin(c[axis]) & (B - 1);
             counts[axis][i] += count_of(p.index);
             boxes[axis][i] = boxes[axis][i].union(b);
         }
@@ -251,21 +291,27 @@ fn find_split<const B: usize>(prims: &[BuildPrimitive], bounds: &Box6, centroid_
     best
 }
 
-/// Moves the elements satisfying `pred` to the front; returns their count. Hoare's scheme: a
-/// pair is swapped only when both are on the wrong side.
-fn partition(v: &mut [BuildPrimitive], pred: impl Fn(&BuildPrimitive) -> bool) -> usize {
+/// Moves the elements satisfying `pred` to the front; returns their count and the extents of
+/// the two sides, each element added to the side it ends on. Hoare's scheme: a pair is
+/// swapped only when both are on the wrong side.
+fn partition(v: &mut [BuildPrimitive], pred: impl Fn(&BuildPrimitive) -> bool) -> (usize, Extent, Extent) {
+    let (mut left, mut right) = (Extent::EMPTY, Extent::EMPTY);
     let (mut i, mut j) = (0, v.len());
     loop {
         while i < j && pred(&v[i]) {
+            left.add(&v[i]);
             i += 1;
         }
         while i < j && !pred(&v[j - 1]) {
+            right.add(&v[j - 1]);
             j -= 1;
         }
         if i >= j {
-            return i;
+            return (i, left, right);
         }
         v.swap(i, j - 1);
+        left.add(&v[i]);
+        right.add(&v[j - 1]);
         i += 1;
         j -= 1;
     }
