@@ -57,6 +57,9 @@ def section(threads, data, repeat):
     if not os.path.exists(os.path.join(data, "coherent.rays")):
         run_json([RAYCAST, "gen", data])
     rows, agree = [], []
+    # Every run of a tracer makes the same build, so its build time is best judged over all of
+    # them: lumos's runs and Embree 3's (rtcIntersect1/8/16 on both ray sets).
+    builds = {"lumos": [], "Embree 3": []}
     for kind in ("incoherent", "coherent"):
         rays = os.path.join(data, kind + ".rays")
         lumos_cmd = lambda out: [RAYCAST, "trace", data, rays, out, str(threads)]
@@ -70,6 +73,9 @@ def section(threads, data, repeat):
         for name, cmd, env in sides:
             out = os.path.join(data, "%s.%d.hits" % (kind, len(results)))
             runs = [run_json(cmd(out), env) for _ in range(repeat)]
+            for tracer in builds:
+                if name.startswith(tracer):
+                    builds[tracer].extend(r["build_s"] for r in runs)
             results[name] = (statistics.median(r["build_s"] for r in runs), statistics.median(r["mrays_per_s"] for r in runs), runs[-1], out)
         best_embree = max((n for n in results if n.startswith("Embree")), key=lambda n: results[n][1])
         lumos = results[LUMOS]
@@ -91,6 +97,8 @@ def section(threads, data, repeat):
     for kind, name, a, same in agree:
         s.append("Hit agreement of lumos with %s, %s rays: %.4f%% (same triangle, or t within 1e-4 relative; target ≥ 99.99%%); `hit_batch`, `hit_packets` and `hit` give %s." % (name, kind, 100 * a, "the same hits bit for bit" if same else "DIFFERENT hits"))
     s.append("\nlumos memory per triangle: BVH + triangle data (the nodes, and the leaf blocks with each triangle's vertices and index, the data traversal reads) %.1f bytes (target of issue #5: ≤ 64); besides, the indexed mesh the scene keeps for shading %.1f bytes and the object and shape tables %.1f bytes (%d bytes for the whole scene: nothing is stored per triangle): %.1f in all." % (mem["bvh_bytes"] / tris, mem["mesh_bytes"] / tris, mem["table_bytes"] / tris, mem["table_bytes"], (mem["bvh_bytes"] + mem["mesh_bytes"] + mem["table_bytes"]) / tris))
+    lb, eb = statistics.median(builds["lumos"]), statistics.median(builds["Embree 3"])
+    s.append("Build time over all runs (each run of a tracer makes the same build, so the per-row figures above differ by noise alone): lumos median %.3f s (%d runs), Embree 3 median %.3f s (%d runs): **%.2f×**." % (lb, len(builds["lumos"]), eb, len(builds["Embree 3"]), lb / eb))
     s.append("Targets of issue #5 against the faster Embree: throughput ≥ 0.8× on both ray sets, build time ≤ 1.5×.\n")
     return "\n".join(s)
 
