@@ -14,7 +14,7 @@
 //! rays closest-hit on THREADS threads, writes per ray f32 t (∞ on a miss) and u32 triangle
 //! index (u32::MAX on a miss) to OUT, and prints one JSON line with the timings. By default it
 //! traces with `Scene::hit_batch` (8 rays in flight); `LUMOS_TRACE=single` calls `Scene::hit`
-//! once per ray, `LUMOS_TRACE=packets` traces packets of 8 consecutive rays (`Scene::hit_packets`).
+//! once per ray, `LUMOS_TRACE=packets` traces packets of 32 consecutive rays (`Scene::hit_packets`).
 //!
 //! bench/raycast.py drives both sides and compares their hits.
 

@@ -355,7 +355,7 @@ impl Bvh {
     #[inline(always)]
     fn packet_with<K: HitBoxes, T: LeafTest>(&self, rays: &mut [Ray], tests: &mut [T], any_hit: bool) -> u32 {
         let n = rays.len();
-        let all = (1u32 << n) - 1;
+        let all = u32::MAX >> (32 - n);
         let box_rays: [BoxRay; PACKET] = std::array::from_fn(|r| if r < n { BoxRay::new(rays[r].o.to_array(), rays[r].d.to_array()) } else { BoxRay::new([0.0; 3], [1.0; 3]) });
         // Each ray's t_max, kept beside the rays so that the per-node loops read it densely.
         let mut t_max = [f32::NEG_INFINITY; PACKET];
@@ -370,7 +370,11 @@ impl Bvh {
         loop {
             // The rays that entered this subtree, still looking, and not yet hit nearer than
             // the subtree's entry (the nearest of theirs, so a bound for each).
-            let active = current.rays & !done & K::not_beyond(current.t, &t_max);
+            let mut near = 0;
+            for (part, lanes) in t_max.chunks_exact(LANES).enumerate() {
+                near |= K::not_beyond(current.t, lanes.try_into().expect("eight lanes")) << (LANES * part);
+            }
+            let active = current.rays & !done & near;
             if active != 0 {
                 let child = current.child;
                 if child & LEAF == 0 {
@@ -526,8 +530,12 @@ impl Bvh {
     }
 }
 
-/// Rays a packet traversal carries together ([`Bvh::traverse_packet`]).
-pub const PACKET: usize = LANES;
+/// Rays a packet traversal carries together ([`Bvh::traverse_packet`]): 32, two 4×4 tiles of
+/// camera rays (1M triangles, coherent rays, 2 threads: 8 rays 9.3 M rays/s, 16 rays 11.0, 32
+/// rays 12.0). A multiple of the box kernel's lanes (the rays' t_max are compared eight at a
+/// time), at most 32 (the ray masks are `u32`).
+pub const PACKET: usize = 4 * LANES;
+const _: () = assert!(PACKET % LANES == 0 && PACKET <= 32);
 
 /// An entry of a packet traversal's stack: a subtree, the rays of the packet that entered its
 /// box (bit r for ray r) and the nearest of their entry distances.

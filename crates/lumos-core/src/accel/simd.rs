@@ -507,7 +507,7 @@ mod tests {
             }
             let ray = BoxRay::new([0, 1, 2].map(|_| u() * 6.0 - 3.0), [0, 1, 2].map(|_| u() * 2.0 - 1.0));
             let t_max = if i % 4 == 0 { f32::INFINITY } else { u() * 5.0 };
-            let r = (i % LANES) as u32;
+            let r = (i % 32) as u32;
             let start_rays: [u32; LANES] = std::array::from_fn(|c| (c as u32 * 37 + i as u32) & 0xF7);
             let start_t: [f32; LANES] = std::array::from_fn(|_| if u() < 0.3 { f32::INFINITY } else { u() * 4.0 });
             let (mask, entry) = hit8_scalar(&boxes, &ray, t_max);
