@@ -535,7 +535,7 @@ impl Bvh {
 /// rays 12.0). A multiple of the box kernel's lanes (the rays' t_max are compared eight at a
 /// time), at most 32 (the ray masks are `u32`).
 pub const PACKET: usize = 4 * LANES;
-const _: () = assert!(PACKET % LANES == 0 && PACKET <= 32);
+const _: () = assert!(PACKET.is_multiple_of(LANES) && PACKET <= 32);
 
 /// An entry of a packet traversal's stack: a subtree, the rays of the packet that entered its
 /// box (bit r for ray r) and the nearest of their entry distances.
