@@ -19,10 +19,10 @@ fn below_one(x: f32) -> f32 {
     if x < LAST { x } else { LAST }
 }
 
-/// Numbers past this many of a sample's stream are not stratified: the first camera and
-/// surface dimensions (pixel position, lens, then the two first bounces of a path: light,
-/// light point, lobe, direction) are where it pays; deeper, a permutation per number costs
-/// more than it saves.
+/// Numbers past this many of a sample's stream are not stratified. The first ones (the pixel
+/// position, a thin lens's sample, then a path's first bounce and the start of its second:
+/// light, light point, lobe, direction) are where it pays; deeper, a shuffle per number cost
+/// more than it saved (all dimensions: +2% time on the Cornell box for 0.5% lower RMSE).
 const STRATIFIED_DIMENSIONS: u64 = 12;
 
 /// A counter-based random stream for one (pixel, sample) pair.
