@@ -2,32 +2,10 @@
 //! scenes, each of which must exit with status 2, name the file, line:column and JSON path, and
 //! leave no output file.
 
-use std::path::{Path, PathBuf};
-use std::process::{Command, Output};
+mod common;
 
-fn lumos(args: &[&str], dir: &Path) -> Output {
-    Command::new(env!("CARGO_BIN_EXE_lumos")).args(args).current_dir(dir).output().expect("lumos runs")
-}
-
-/// Runs lumos and asserts that it succeeded (its stderr in the failure message).
-fn lumos_ok(args: &[&str], dir: &Path) -> Output {
-    let r = lumos(args, dir);
-    assert!(r.status.success(), "{}", String::from_utf8_lossy(&r.stderr));
-    r
-}
-
-fn temp_dir(name: &str) -> PathBuf {
-    let d = std::env::temp_dir().join(format!("lumos-cli-test-{}-{name}", std::process::id()));
-    let _ = std::fs::remove_dir_all(&d);
-    std::fs::create_dir_all(&d).unwrap();
-    d
-}
-
-/// Reads an image written by lumos (PFM: bottom row first on disk) as top-row-first RGB floats.
-fn read_pfm(path: &Path) -> (usize, usize, Vec<f32>) {
-    let image = lumos_scene::image_io::read_image(path).unwrap_or_else(|e| panic!("{e}"));
-    (image.width, image.height, image.data)
-}
+use common::{lumos, lumos_ok, read_pfm, temp_dir};
+use std::path::Path;
 
 #[test]
 fn every_builtin_scene_loads_and_renders_at_one_spp_with_its_own_integrator() {

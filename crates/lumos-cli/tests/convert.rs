@@ -4,30 +4,10 @@
 //! JSON input is normalised the same way; the input is never overwritten; a broken input leaves
 //! no output.
 
+mod common;
+
+use common::{lumos, lumos_ok, read_pfm, temp_dir};
 use std::path::{Path, PathBuf};
-use std::process::{Command, Output};
-
-fn lumos(args: &[&str], dir: &Path) -> Output {
-    Command::new(env!("CARGO_BIN_EXE_lumos")).args(args).current_dir(dir).output().expect("lumos runs")
-}
-
-fn lumos_ok(args: &[&str], dir: &Path) -> Output {
-    let r = lumos(args, dir);
-    assert!(r.status.success(), "{args:?}: {}", String::from_utf8_lossy(&r.stderr));
-    r
-}
-
-fn temp_dir(name: &str) -> PathBuf {
-    let d = std::env::temp_dir().join(format!("lumos-convert-test-{}-{name}", std::process::id()));
-    let _ = std::fs::remove_dir_all(&d);
-    std::fs::create_dir_all(&d).unwrap();
-    d
-}
-
-fn read_pfm(path: &Path) -> (usize, usize, Vec<f32>) {
-    let image = lumos_scene::image_io::read_image(path).unwrap_or_else(|e| panic!("{e}"));
-    (image.width, image.height, image.data)
-}
 
 /// A Mitsuba scene with a mesh file in a subdirectory, a sphere, a rectangle light and a point light.
 const XML: &str = r#"<scene version="3.0.0">
