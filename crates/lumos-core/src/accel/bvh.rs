@@ -13,7 +13,7 @@
 
 use super::build::{blocks, build_recursive, BuildNode, BuildPrimitive, BLOCK, MAX_DEPTH, MAX_LEAF, MAX_SCALAR_LEAF, SCALAR};
 use super::triangle4::EMPTY_LANE;
-use super::simd::{BaselineBoxes, BoxKernel, BoxRay, Boxes8, HitBoxes, TraversalStack, LANES};
+use super::simd::{BaselineBoxes, BoxKernel, BoxRay, Boxes8, HitBoxes, StackEntry, TraversalStack, LANES};
 use super::Aabb;
 use crate::math::Ray;
 
@@ -227,7 +227,7 @@ impl Bvh {
         } else if child & LEAF == 0 {
             super::simd::prefetch(&self.nodes[child as usize], 4);
         } else if child & SCALAR_LEAF == 0 {
-            test.prefetch(((child & !LEAF) >> 3) as usize);
+            test.prefetch(block_run(child).start);
         }
     }
 
@@ -364,8 +364,7 @@ impl Bvh {
         }
         let mut hit = 0u32;
         let mut done = 0u32;
-        let mut stack = [PacketEntry { child: EMPTY, rays: 0, t: 0.0 }; STACK];
-        let mut len = 0;
+        let mut stack = TraversalStack::<STACK, PacketEntry>::new();
         let mut current = PacketEntry { child: self.root, rays: all, t: 0.0 };
         loop {
             // The rays that entered this subtree, still looking, and not yet hit nearer than
@@ -391,33 +390,25 @@ impl Bvh {
                     }
                     if entered != 0 {
                         // Push the entered children, farthest deepest, and go on with the nearest.
-                        let base = len;
                         let mut m = entered;
+                        let mut run = 0;
                         while m != 0 {
                             let c = m.trailing_zeros() as usize;
                             m &= m - 1;
-                            let item = PacketEntry { child: node.children[c], rays: child_rays[c], t: child_t[c] };
-                            self.prefetch(item.child, &mut tests[0]);
-                            let mut i = len;
-                            while i > base && stack[i - 1].t < item.t {
-                                stack[i] = stack[i - 1];
-                                i -= 1;
-                            }
-                            stack[i] = item;
-                            len += 1;
+                            self.prefetch(node.children[c], &mut tests[0]);
+                            stack.push_sorted(PacketEntry { child: node.children[c], rays: child_rays[c], t: child_t[c] }, run);
+                            run += 1;
                         }
-                        len -= 1;
-                        current = stack[len];
+                        current = stack.pop().expect("an entered child was just pushed");
                         continue;
                     }
                 } else if child & SCALAR_LEAF != 0 {
-                    let first = ((child & !(LEAF | SCALAR_LEAF)) >> 3) as usize;
-                    let count = (child & 7) as usize;
+                    let run = scalar_run(child);
                     let mut m = active;
                     while m != 0 {
                         let r = m.trailing_zeros() as usize;
                         m &= m - 1;
-                        for &p in &self.scalar_primitives[first..first + count] {
+                        for &p in &self.scalar_primitives[run.clone()] {
                             if tests[r].test_scalar(p, &mut rays[r]) {
                                 hit |= 1 << r;
                                 t_max[r] = rays[r].t_max;
@@ -429,13 +420,12 @@ impl Bvh {
                         }
                     }
                 } else {
-                    let first = ((child & !LEAF) >> 3) as usize;
-                    let count = (child & 7) as usize;
+                    let run = block_run(child);
                     let mut m = active;
                     while m != 0 {
                         let r = m.trailing_zeros() as usize;
                         m &= m - 1;
-                        for k in first..first + count {
+                        for k in run.clone() {
                             if tests[r].test(k, &mut rays[r]) {
                                 hit |= 1 << r;
                                 t_max[r] = rays[r].t_max;
@@ -448,11 +438,11 @@ impl Bvh {
                     }
                 }
             }
-            if len == 0 || done == all {
+            if done == all {
                 return hit;
             }
-            len -= 1;
-            current = stack[len];
+            let Some(next) = stack.pop() else { return hit };
+            current = next;
         }
     }
 
@@ -497,9 +487,7 @@ impl Bvh {
                 return true;
             }
         } else if current & SCALAR_LEAF != 0 {
-            let first = ((current & !(LEAF | SCALAR_LEAF)) >> 3) as usize;
-            let count = (current & 7) as usize;
-            for &p in &self.scalar_primitives[first..first + count] {
+            for &p in &self.scalar_primitives[scalar_run(current)] {
                 if test.test_scalar(p, ray) {
                     walk.hit = true;
                     if any_hit {
@@ -508,9 +496,7 @@ impl Bvh {
                 }
             }
         } else {
-            let first = ((current & !LEAF) >> 3) as usize;
-            let count = (current & 7) as usize;
-            for k in first..first + count {
+            for k in block_run(current) {
                 if test.test(k, ray) {
                     walk.hit = true;
                     if any_hit {
@@ -544,6 +530,13 @@ struct PacketEntry {
     child: u32,
     rays: u32,
     t: f32,
+}
+
+impl StackEntry for PacketEntry {
+    #[inline(always)]
+    fn distance(&self) -> f32 {
+        self.t
+    }
 }
 
 /// Rays an interleaved traversal keeps in flight.
@@ -606,6 +599,21 @@ impl Leaves<'_> {
         self.primitives.resize((first_block + blocks(count)) * BLOCK, EMPTY_LANE);
         LEAF | (first_block as u32) << 3 | blocks(count) as u32
     }
+}
+
+/// The blocks of a leaf reference of blocks.
+#[inline(always)]
+fn block_run(leaf: u32) -> std::ops::Range<usize> {
+    let first = ((leaf & !LEAF) >> 3) as usize;
+    first..first + (leaf & 7) as usize
+}
+
+/// The entries of [`Bvh::scalar_primitives`] of a leaf reference of primitives tested one at a
+/// time.
+#[inline(always)]
+fn scalar_run(leaf: u32) -> std::ops::Range<usize> {
+    let first = ((leaf & !(LEAF | SCALAR_LEAF)) >> 3) as usize;
+    first..first + (leaf & 7) as usize
 }
 
 /// A node with every slot empty.

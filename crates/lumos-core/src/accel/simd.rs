@@ -17,14 +17,29 @@
 use crate::math::gamma;
 use std::mem::MaybeUninit;
 
-/// A fixed-capacity stack of `(node reference, entry distance)` that skips zeroing its storage
-/// (which would cost more than a short traversal). Pushing past capacity panics.
-pub struct TraversalStack<const N: usize> {
-    items: [MaybeUninit<(u32, f32)>; N],
+/// An entry of a [`TraversalStack`]: a subtree and the distance at which the ray (or the
+/// nearest ray of a packet) enters it.
+pub trait StackEntry: Copy {
+    /// The entry distance, which orders [`TraversalStack::push_sorted`].
+    fn distance(&self) -> f32;
+}
+
+impl StackEntry for (u32, f32) {
+    #[inline(always)]
+    fn distance(&self) -> f32 {
+        self.1
+    }
+}
+
+/// A fixed-capacity stack of entries (by default `(node reference, entry distance)`) that
+/// skips zeroing its storage (which would cost more than a short traversal). Pushing past
+/// capacity panics.
+pub struct TraversalStack<const N: usize, E: StackEntry = (u32, f32)> {
+    items: [MaybeUninit<E>; N],
     len: usize,
 }
 
-impl<const N: usize> TraversalStack<N> {
+impl<const N: usize, E: StackEntry> TraversalStack<N, E> {
     /// An empty stack.
     #[inline(always)]
     pub fn new() -> Self {
@@ -32,7 +47,7 @@ impl<const N: usize> TraversalStack<N> {
     }
     /// Pushes an entry.
     #[inline(always)]
-    pub fn push(&mut self, item: (u32, f32)) {
+    pub fn push(&mut self, item: E) {
         self.items[self.len].write(item);
         self.len += 1;
     }
@@ -43,25 +58,25 @@ impl<const N: usize> TraversalStack<N> {
     }
     /// Pops the top entry.
     #[inline(always)]
-    pub fn pop(&mut self) -> Option<(u32, f32)> {
+    pub fn pop(&mut self) -> Option<E> {
         if self.len == 0 {
             return None;
         }
         self.len -= 1;
-        // SAFETY: entries below `len` were written by `push` and never moved out ((u32, f32) is Copy).
+        // SAFETY: entries below `len` were written by `push` and never moved out (E is Copy).
         Some(unsafe { self.items[self.len].assume_init() })
     }
     /// Pushes `item` into the run of the last `run` entries, kept in decreasing entry distance
     /// (so that the nearest is on top).
     #[inline(always)]
-    pub fn push_sorted(&mut self, item: (u32, f32), run: usize) {
+    pub fn push_sorted(&mut self, item: E, run: usize) {
         let base = self.len - run;
         let mut i = self.len;
         self.len += 1;
         while i > base {
             // SAFETY: i − 1 < the old len: an entry written by `push` or `push_sorted`.
             let below = unsafe { self.items[i - 1].assume_init() };
-            if below.1 >= item.1 {
+            if below.distance() >= item.distance() {
                 break;
             }
             self.items[i].write(below);
@@ -71,7 +86,7 @@ impl<const N: usize> TraversalStack<N> {
     }
 }
 
-impl<const N: usize> Default for TraversalStack<N> {
+impl<const N: usize, E: StackEntry> Default for TraversalStack<N, E> {
     fn default() -> Self {
         Self::new()
     }
