@@ -128,11 +128,14 @@ impl Grid {
     /// A point of cell `cell` (< cells), jittered by the next two numbers of `sampler`.
     #[inline(always)]
     fn jitter(&self, cell: u32, sampler: &mut Sampler) -> [f32; 2] {
-        let [jx, jy] = [sampler.uniform(), sampler.uniform()];
+        self.point(cell, [sampler.uniform(), sampler.uniform()])
+    }
+
+    /// The point at offset `u` ∈ [0,1)² within cell `cell` (< cells).
+    #[inline(always)]
+    fn point(&self, cell: u32, u: [f32; 2]) -> [f32; 2] {
         let (row, column) = (cell / self.nx, cell % self.nx);
-        let fx = (column as f32 + jx) * self.inv_nx;
-        let fy = (row as f32 + jy) * self.inv_ny;
-        [below_one(fx), below_one(fy)]
+        [below_one((column as f32 + u[0]) * self.inv_nx), below_one((row as f32 + u[1]) * self.inv_ny)]
     }
 }
 
@@ -218,9 +221,8 @@ impl Sampler {
         if cells == 1 || self.dimension > STRATIFIED_DIMENSIONS {
             return u;
         }
-        let cell = shuffle(self.index % cells, cells, self.dimension_key());
-        let (row, column) = (cell / self.grid.nx, cell % self.grid.nx);
-        [below_one((column as f32 + u[0]) * self.grid.inv_nx), below_one((row as f32 + u[1]) * self.grid.inv_ny)]
+        // index < count ≤ cells.
+        self.grid.point(shuffle(self.index, cells, self.dimension_key()), u)
     }
 }
 

@@ -33,7 +33,7 @@ pub enum Texture {
 
 /// ⌊x⌋ as an integer without a libm call (x86-64 has no SSE4.1 `roundss` in its baseline).
 #[inline(always)]
-fn fast_floor(x: f32) -> i64 {
+pub(super) fn fast_floor(x: f32) -> i64 {
     let i = x as i64;
     if (i as f32) > x { i - 1 } else { i }
 }

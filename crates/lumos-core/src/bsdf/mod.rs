@@ -108,6 +108,13 @@ impl Material {
         }
     }
 
+    /// Whether [`Material::local_terms`] can be non-zero (mirrors, glass and black surfaces
+    /// have no diffuse or specular term to light).
+    #[inline(always)]
+    pub fn has_local_terms(&self) -> bool {
+        matches!(self.bsdf, Bsdf::Phong(_) | Bsdf::Pbr(_))
+    }
+
     /// The diffuse and specular terms of f·cos θ_i for the local illumination model; specular
     /// and refractive materials scatter nothing here (SCENE.md: `local`). `pbr` gives its whole
     /// f·|cos θ_i| (Lambert as `diffuse`, the rest as `specular`); `entering` (wo on the true

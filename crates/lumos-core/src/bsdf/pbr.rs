@@ -127,8 +127,7 @@ impl Pbr {
 
     /// True when some parameter varies with texture coordinates.
     pub fn uses_uv(&self) -> bool {
-        let varies = |t: &Texture| !matches!(t, Texture::Constant(_));
-        varies(&self.base_color) || self.metallic_roughness.as_ref().is_some_and(varies)
+        self.base_color.varies() || self.metallic_roughness.as_ref().is_some_and(Texture::varies)
     }
 
     /// f·|cos θi| split into the Lambert term (`diffuse`) and everything else (`specular`:
@@ -242,7 +241,7 @@ impl PbrPoint {
         } else {
             let h = self.ggx.sample_visible(wo, u);
             let cos_oh = wo.dot(h);
-            let reflected = h * (2.0 * cos_oh) - wo;
+            let reflected = wo.reflect(h);
             // The glass lobe refracts with probability 1 − F_r(wo·h) (u_lobe rescaled decides).
             let x = (u_lobe - lobes.diffuse - lobes.specular) / lobes.glass.max(f32::MIN_POSITIVE);
             if u_lobe < lobes.diffuse + lobes.specular || x < fresnel_dielectric(cos_oh, self.eta) {

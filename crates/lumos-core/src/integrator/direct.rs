@@ -7,7 +7,7 @@
 //! Shadow rays leave the surface outside its error bound and stop short of the light by a
 //! relative 10⁻⁴ (pbrt's ShadowEpsilon), so neither end can shadow itself.
 
-use crate::bsdf::{Bsdf, Material, PhongTerms};
+use crate::bsdf::{Material, PhongTerms};
 use crate::color::Color;
 use crate::light::Light;
 use crate::math::{offset_ray_origin, Frame, Ray, Vec3, PI};
@@ -93,8 +93,7 @@ fn add_light_sample(scene: &Scene, sp: &ShadingPoint, wi: Vec3, weight: Color, t
 pub fn direct_lighting(scene: &Scene, sp: &ShadingPoint, sampler: &mut Sampler, light_samples: u32, shadows: bool, rays: &mut u64) -> PhongTerms {
     let g = sp.geometry;
     let mut total = PhongTerms::default();
-    if !matches!(sp.material.bsdf, Bsdf::Phong(_) | Bsdf::Pbr(_)) {
-        // Mirrors, glass and black surfaces have no diffuse or specular term to light.
+    if !sp.material.has_local_terms() {
         return total;
     }
     for light in &scene.lights {

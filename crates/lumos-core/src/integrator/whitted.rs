@@ -22,7 +22,7 @@ use crate::bsdf::{fresnel_dielectric, refract, Bsdf};
 use crate::color::Color;
 use crate::math::{offset_ray_origin, Ray, Vec3};
 use crate::sampler::Sampler;
-use crate::scene::{Intersection, Scene};
+use crate::scene::Scene;
 
 /// Branches whose weight on the pixel falls below this are not traced.
 const MIN_WEIGHT: f32 = 1e-4;
@@ -103,7 +103,7 @@ impl Whitted {
                     branch(reflected, kr, sampler, out);
                 }
                 if !kt.is_black() {
-                    match refraction(&hit, &sp, p.ior) {
+                    match refraction(&sp, p.ior) {
                         Some((dir, _)) => branch(dir, kt, sampler, out),
                         None => branch(reflected, kt, sampler, out),
                     }
@@ -112,12 +112,11 @@ impl Whitted {
             Bsdf::Mirror { reflectance } => branch(reflected, reflectance.eval(g.uv), sampler, out),
             Bsdf::Dielectric { ior, tint } => {
                 let cos_o = sp.wo_world.dot(n).max(0.0);
-                let entering = sp.wo_world.dot(g.ng) > 0.0;
-                let eta = if entering { *ior } else { 1.0 / *ior };
+                let eta = if sp.entering { *ior } else { 1.0 / *ior };
                 let f = fresnel_dielectric(cos_o, eta);
                 branch(reflected, Color::grey(f), sampler, out);
                 if f < 1.0 {
-                    if let Some((dir, radiance_scale)) = refraction(&hit, &sp, *ior) {
+                    if let Some((dir, radiance_scale)) = refraction(&sp, *ior) {
                         branch(dir, tint.eval(g.uv) * ((1.0 - f) * radiance_scale), sampler, out);
                     }
                 }
@@ -131,9 +130,8 @@ impl Whitted {
 
 /// The refracted direction at a hit and the radiance factor (η_wo/η_t)² of crossing the
 /// boundary; `None` under total internal reflection.
-fn refraction(hit: &Intersection, sp: &ShadingPoint, ior: f32) -> Option<(Vec3, f32)> {
-    let entering = sp.wo_world.dot(hit.geometry.ng) > 0.0;
-    let eta = if entering { ior } else { 1.0 / ior };
+fn refraction(sp: &ShadingPoint, ior: f32) -> Option<(Vec3, f32)> {
+    let eta = if sp.entering { ior } else { 1.0 / ior };
     let dir = refract(sp.wo_world, sp.frame.n, eta)?;
     Some((dir.normalize(), 1.0 / (eta * eta)))
 }

@@ -56,13 +56,17 @@ impl TextureImage {
         if width == 0 || height == 0 || width.checked_mul(height) != Some(texels.len()) {
             return None;
         }
-        let ok = |c: &Color| c.is_finite() && c.r >= 0.0 && c.g >= 0.0 && c.b >= 0.0;
-        if !texels.iter().all(ok) {
+        TextureImage::bottom_row_first(width, height, texels.chunks_exact(width).rev().flatten().copied().collect())
+    }
+
+    /// The image of `width·height` texels stored bottom row first; `None` unless all are
+    /// finite and non-negative.
+    fn bottom_row_first(width: usize, height: usize, texels: Vec<Color>) -> Option<TextureImage> {
+        if !texels.iter().all(|c| c.is_finite() && c.r >= 0.0 && c.g >= 0.0 && c.b >= 0.0) {
             return None;
         }
-        let bottom_first: Vec<Color> = texels.chunks_exact(width).rev().flatten().copied().collect();
-        let max = bottom_first.iter().fold(Color::BLACK, |m, c| Color::new(m.r.max(c.r), m.g.max(c.g), m.b.max(c.b)));
-        Some(TextureImage { width, height, texels: bottom_first, max })
+        let max = texels.iter().fold(Color::BLACK, |m, c| Color::new(m.r.max(c.r), m.g.max(c.g), m.b.max(c.b)));
+        Some(TextureImage { width, height, texels, max })
     }
 
     /// Width in texels.
@@ -89,12 +93,7 @@ impl TextureImage {
     /// The image with `f` applied to every texel; `None` when a result is not finite and
     /// non-negative.
     pub fn map(&self, f: impl Fn(Color) -> Color) -> Option<TextureImage> {
-        let texels: Vec<Color> = self.texels.iter().map(|&c| f(c)).collect();
-        if !texels.iter().all(|c| c.is_finite() && c.r >= 0.0 && c.g >= 0.0 && c.b >= 0.0) {
-            return None;
-        }
-        let max = texels.iter().fold(Color::BLACK, |m, c| Color::new(m.r.max(c.r), m.g.max(c.g), m.b.max(c.b)));
-        Some(TextureImage { width: self.width, height: self.height, texels, max })
+        TextureImage::bottom_row_first(self.width, self.height, self.texels.iter().map(|&c| f(c)).collect())
     }
 }
 
@@ -125,13 +124,6 @@ fn bounded(x: f32) -> f32 {
     if x.is_nan() { 0.0 } else { x.clamp(-1.0e9, 1.0e9) }
 }
 
-/// ⌊x⌋ for |x| ≤ 10⁹ without a libm call.
-#[inline(always)]
-fn floor_i64(x: f32) -> i64 {
-    let i = x as i64;
-    if (i as f32) > x { i - 1 } else { i }
-}
-
 impl ImageTexture {
     /// Maps a texel index onto the image according to the wrap mode.
     #[inline(always)]
@@ -151,10 +143,10 @@ impl ImageTexture {
         let x = bounded(uv[0] * self.scale[0] * w as f32);
         let y = bounded(uv[1] * self.scale[1] * h as f32);
         match self.filter {
-            TexelFilter::Nearest => img.texel(self.wrap_index(floor_i64(x), w), self.wrap_index(floor_i64(y), h)),
+            TexelFilter::Nearest => img.texel(self.wrap_index(super::fast_floor(x), w), self.wrap_index(super::fast_floor(y), h)),
             TexelFilter::Bilinear => {
                 let (x, y) = (x - 0.5, y - 0.5);
-                let (x0, y0) = (floor_i64(x), floor_i64(y));
+                let (x0, y0) = (super::fast_floor(x), super::fast_floor(y));
                 let (fx, fy) = (x - x0 as f32, y - y0 as f32);
                 let (i0, i1) = (self.wrap_index(x0, w), self.wrap_index(x0 + 1, w));
                 let (j0, j1) = (self.wrap_index(y0, h), self.wrap_index(y0 + 1, h));
