@@ -255,15 +255,16 @@ def render_lumos(a, out):
             "img": read_pfm(out), "cmd": " ".join(cmd)}
 
 
-def equal_rmse(a, target_rmse, ref, lumos_rmse, out):
+def equal_rmse(a, target_rmse, ref, full_run, out):
     """lumos at the fewest samples per pixel (predicted from RMSE² ∝ 1/spp, then raised by 15%
     steps) whose RMSE against `ref` is at most `target_rmse` (Mitsuba's at a.spp): the run and its
-    spp. Returns None when even a.spp does not reach it."""
+    spp. `full_run` is lumos's run at a.spp (with its "rmse"), used when no fewer samples do;
+    returns None when even it does not reach the target."""
     import math
-    spp = max(1, math.ceil(a.spp * (lumos_rmse / target_rmse) ** 2))
     full = a.spp
+    spp = max(1, math.ceil(full * (full_run["rmse"] / target_rmse) ** 2))
     try:
-        while spp <= full:
+        while spp < full:
             a.spp = spp
             r = render_lumos(a, out)
             r["rmse"], r["spp"] = rmse(r["img"], ref), spp
@@ -272,7 +273,7 @@ def equal_rmse(a, target_rmse, ref, lumos_rmse, out):
             spp = math.ceil(spp * 1.15)
     finally:
         a.spp = full
-    return None
+    return dict(full_run, spp=full) if full_run["rmse"] <= target_rmse else None
 
 
 def print_equal_rmse(ms, eq, spp):
@@ -313,7 +314,7 @@ def main():
             r["rmse"] = rmse(r["img"], ref)
             r["mean"] = float(r["img"].mean())
         print("rendering with lumos at Mitsuba's RMSE ...", file=sys.stderr)
-        eq = equal_rmse(a, ms["rmse"], ref, lu["rmse"], os.path.join(tmp, "lumos-eq.pfm"))
+        eq = equal_rmse(a, ms["rmse"], ref, lu, os.path.join(tmp, "lumos-eq.pfm"))
 
     f3 = lambda x: f"{x:.3f}"
     print(f"\n### Cornell box, {w}x{h}, {a.spp} spp, {a.threads} threads, path (Mitsuba max_depth {a.mitsuba_depth})\n")

@@ -101,7 +101,7 @@ def main():
             r["rmse"] = mc.rmse(r["img"], ref)
             r["mean"] = float(r["img"].mean())
         print("rendering with lumos at Mitsuba's RMSE ...", file=sys.stderr)
-        eq = mc.equal_rmse(a, ms["rmse"], ref, lu["rmse"], os.path.join(tmp, "lumos-eq.pfm"))
+        eq = mc.equal_rmse(a, ms["rmse"], ref, lu, os.path.join(tmp, "lumos-eq.pfm"))
     f3 = lambda x: f"{x:.3f}"
     tris = sum(1 for line in open(os.path.join(a.data, "mesh.obj")) if line.startswith("f "))
     print(f"\n### {tris:,}-triangle mesh on a floor under an area light, {SIZE}x{SIZE}, {a.spp} spp, {a.threads} threads, path (Mitsuba max_depth 8)\n")

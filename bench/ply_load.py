@@ -71,7 +71,7 @@ def main():
         path = f"{OUT}/scene-{os.path.basename(mesh)}.json"
         with open(path, "w") as f:
             f.write(scene(os.path.basename(mesh)))
-        r = subprocess.run([lumos, "render", path, "-o", f"{OUT}/out.exr"], capture_output=True, text=True, check=True)
+        r = subprocess.run([lumos, "render", path, "-o", f"{OUT}/out.exr", "--threads", "2"], capture_output=True, text=True, check=True)
         scene_s = float(re.search(r"scene ([0-9.]+) s", r.stderr).group(1))
         print(f"| {os.path.basename(mesh)} ({tris} triangles) | {os.path.getsize(mesh) / 1e6:.0f} | {loader_s:.2f} | {scene_s:.2f} |")
 

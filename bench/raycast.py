@@ -79,8 +79,8 @@ def section(threads, data, repeat):
             results[name] = (statistics.median(r["build_s"] for r in runs), statistics.median(r["mrays_per_s"] for r in runs), runs[-1], out)
         best_embree = max((n for n in results if n.startswith("Embree")), key=lambda n: results[n][1])
         lumos = results[LUMOS]
-        a = agreement(read_hits(lumos[3]), read_hits(results[best_embree][3]))
         single_hits = read_hits(lumos[3])
+        a = agreement(single_hits, read_hits(results[best_embree][3]))
         same = single_hits == read_hits(results[LUMOS_BATCH][3]) and single_hits == read_hits(results[LUMOS_PACKETS][3])
         agree.append((kind, best_embree, a, same))
         for name, (build, mrays, last, _) in results.items():

@@ -204,7 +204,7 @@ fn trace(dir: &Path, rays_path: &Path, out: &Path, threads: usize) -> Result<()>
     }
     // LUMOS_TRACE=single traces one ray per `Scene::hit` call; by default `Scene::hit_batch`
     // keeps several rays of each 1024-ray share in flight.
-    #[derive(Clone, Copy, PartialEq)]
+    #[derive(Clone, Copy)]
     enum Mode {
         Single,
         Interleaved,
@@ -221,25 +221,17 @@ fn trace(dir: &Path, rays_path: &Path, out: &Path, threads: usize) -> Result<()>
     let t1 = Instant::now();
     pool.install(|| {
         t.par_chunks_mut(1024).zip(prim.par_chunks_mut(1024)).zip(rays.par_chunks(1024)).for_each(|((t, prim), rays)| {
-            if mode == Mode::Single {
-                for (i, ray) in rays.iter().enumerate() {
-                    if let Some(h) = scene.hit(ray) {
-                        t[i] = h.t;
-                        prim[i] = h.primitive;
-                    }
-                }
-            } else {
-                let mut hits = [None; 1024];
-                if mode == Mode::Packets {
-                    scene.hit_packets(rays, &mut hits[..rays.len()]);
-                } else {
-                    scene.hit_batch(rays, &mut hits[..rays.len()]);
-                }
-                for (i, h) in hits[..rays.len()].iter().enumerate() {
-                    if let Some(h) = h {
-                        t[i] = h.t;
-                        prim[i] = h.primitive;
-                    }
+            let mut hits = [None; 1024];
+            let hits = &mut hits[..rays.len()];
+            match mode {
+                Mode::Single => hits.iter_mut().zip(rays).for_each(|(h, ray)| *h = scene.hit(ray)),
+                Mode::Interleaved => scene.hit_batch(rays, hits),
+                Mode::Packets => scene.hit_packets(rays, hits),
+            }
+            for (i, h) in hits.iter().enumerate() {
+                if let Some(h) = h {
+                    t[i] = h.t;
+                    prim[i] = h.primitive;
                 }
             }
         })

@@ -179,13 +179,7 @@ fn run_convert(input: &Path, output: &Path, quiet: bool) -> Result<(), Failure> 
     let value = lumos_scene::import::convert(input, &out_dir).map_err(Failure::Scene)?;
     let mut text = serde_json::to_string_pretty(&value).map_err(|e| Failure::Runtime(format!("cannot write the scene as JSON: {e}")))?;
     text.push('\n');
-    let name = output.file_name().map_or_else(|| "scene.json".into(), |n| n.to_string_lossy().into_owned());
-    let temp = out_dir.join(format!(".{name}.{}.tmp", std::process::id()));
-    let written = std::fs::write(&temp, text).and_then(|()| std::fs::rename(&temp, output));
-    if let Err(e) = written {
-        let _ = std::fs::remove_file(&temp);
-        return Err(Failure::Runtime(format!("cannot write {}: {e}", output.display())));
-    }
+    lumos_scene::image_io::write_atomically(output, text.as_bytes()).map_err(|e| Failure::Runtime(e.to_string()))?;
     if !quiet {
         let count = |k: &str| value[k].as_array().map_or(0, Vec::len);
         eprintln!("{}: {} objects, {} lights, {} materials", output.display(), count("objects"), count("lights"), value["materials"].as_object().map_or(0, |m| m.len()));

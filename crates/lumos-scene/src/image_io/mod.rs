@@ -404,7 +404,9 @@ pub fn read_image(path: &Path) -> Result<Image, ImageError> {
 
 static TEMP_COUNTER: AtomicU64 = AtomicU64::new(0);
 
-fn write_atomically(path: &Path, bytes: &[u8]) -> Result<(), ImageError> {
+/// Writes `bytes` to `path` through a new temporary file in the same directory, synced and
+/// renamed over `path`: a reader never sees a half-written file, and a failure leaves none.
+pub fn write_atomically(path: &Path, bytes: &[u8]) -> Result<(), ImageError> {
     let err = |e| io_error(path, Operation::Write, e);
     let name = path.file_name().ok_or_else(|| {
         err(io::Error::new(
