@@ -29,7 +29,7 @@ class RenderCancelled(RuntimeError):
 class NativeScene:
     """A built scene and the description it was built from."""
 
-    def __init__(self, desc: Any, label: str, base_dir: _Path, source: Optional[str] = None, unlocated: list[str] = ..., origins: list[tuple[str, int, int]] = ...) -> None: ...
+    def __init__(self, desc: Any, label: str, base_dir: _Path, source: Optional[str] = None, unlocated: list[str] = ..., imported: Optional[ImportedScene] = None) -> None: ...
     def update(self, desc: Any) -> bool:
         """Replaces the description with an edited one and rebuilds what it changed: the BVH only
         when the geometry changed. Returns True when the BVH was kept. On an error the scene is
@@ -55,11 +55,19 @@ def render_scene(
     `cancel` is an object with `is_set()` (a threading.Event) that stops the render.
     """
 
-def import_scene(path: _Path) -> Optional[tuple[str, str, list[tuple[str, int, int]]]]:
-    """Reads a scene file of a foreign format (by extension: `.xml` is Mitsuba 3) as (the lumos JSON
-    text of the scene, the directory its file names resolve against, the source position of its
-    parts as (JSON path prefix, line, column)); None for `.json` and other extensions. Errors
-    raise `lumos.SceneError` with the file, line and column.
+class ImportedScene:
+    """A scene file of a foreign format as the importer read it: its lumos JSON, the source
+    position of its parts, and what it read of the file (a glTF file's meshes), which
+    `NativeScene` builds from without reading the file again.
+    """
+
+    def scene_json(self) -> str:
+        """The scene as lumos JSON text."""
+
+def import_scene(path: _Path) -> Optional[ImportedScene]:
+    """Reads a scene file of a foreign format (by extension: `.xml` is Mitsuba 3, `.gltf`/`.glb`);
+    None for `.json` and other extensions. Errors raise `lumos.SceneError` with the file, line
+    and column.
     """
 
 def check_json(text: str, label: str) -> None:

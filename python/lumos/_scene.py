@@ -83,9 +83,9 @@ class Scene:
         raise TypeError("make a Scene with lumos.load(path), lumos.load_dict(d) or lumos.load_dict(lumos.builtin(name))")
 
     @classmethod
-    def _create(cls, desc: Any, label: str, base_dir: str, source: Optional[str] = None, unlocated: tuple = (), origins: list = ()) -> "Scene":
+    def _create(cls, desc: Any, label: str, base_dir: str, source: Optional[str] = None, unlocated: tuple = (), imported: Optional["_lumos.ImportedScene"] = None) -> "Scene":
         desc = _plain(desc)
-        native = _lumos.NativeScene(desc, label, base_dir, source, list(unlocated), list(origins))
+        native = _lumos.NativeScene(desc, label, base_dir, source, list(unlocated), imported)
         scene = object.__new__(cls)
         scene._desc, scene._native, scene._label, scene._base_dir = desc, native, label, base_dir
         return scene
@@ -339,18 +339,15 @@ def load(path: Union[str, "os.PathLike[str]"], **overrides: Any) -> Scene:
     if unknown:
         raise TypeError(f"load() got an unexpected keyword argument {unknown[0]!r}; the overrides are {', '.join(_OVERRIDES)}")
     name = os.fspath(path)
-    origins: list = []
-    if not os.path.exists(name) and not name.endswith(".json") and _lumos.builtin_text(name) is not None:
-        text, label, base_dir = _lumos.builtin_text(name), f"<built-in {name}>", os.getcwd()
-        _lumos.check_json(text, label)
-        desc = _json_loads(text)
+    exists = os.path.exists(name)
+    # Other formats (Mitsuba .xml, glTF) are read into the JSON schema by the native importers.
+    imported = _lumos.import_scene(name) if exists else None
+    if imported is not None:
+        text, label, base_dir = None, name, os.path.dirname(os.path.abspath(name))
+        desc = _json_loads(imported.scene_json())
     else:
-        # Other formats (Mitsuba .xml, glTF) are read into the JSON schema by the native importers.
-        imported = _lumos.import_scene(name) if os.path.exists(name) else None
-        if imported is not None:
-            imported_text, _, origins = imported
-            text, label, base_dir = None, name, os.path.dirname(os.path.abspath(name))
-            desc = _json_loads(imported_text)
+        if not exists and not name.endswith(".json") and _lumos.builtin_text(name) is not None:
+            text, label, base_dir = _lumos.builtin_text(name), f"<built-in {name}>", os.getcwd()
         else:
             try:
                 with open(name, "rb") as f:
@@ -360,15 +357,15 @@ def load(path: Union[str, "os.PathLike[str]"], **overrides: Any) -> Scene:
             except UnicodeDecodeError as e:
                 raise _scene_error(name, f"cannot read the scene file: it is not UTF-8 text ({e.reason} at byte {e.start})") from None
             label, base_dir = name, os.path.dirname(os.path.abspath(name))
-            _lumos.check_json(text, label)
-            desc = _json_loads(text)
+        _lumos.check_json(text, label)
+        desc = _json_loads(text)
     unlocated = []
     for key, value in overrides.items():
         if value is not None:
             section, field = _OVERRIDES[key]
             desc.setdefault(section, {})[field] = value
             unlocated.append(f"{section}.{field}")
-    return Scene._create(desc, label, base_dir, text, tuple(unlocated), origins)
+    return Scene._create(desc, label, base_dir, text, tuple(unlocated), imported)
 
 
 def load_dict(d: Mapping, base_dir: Union[str, "os.PathLike[str]", None] = None) -> Scene:

@@ -149,18 +149,29 @@ pub fn check_json(py: Python<'_>, text: &str, label: &str) -> PyResult<()> {
     lumos_scene::parse(text, Some(Path::new(label))).map(|_| ()).map_err(|e| scene_error(py, &e))
 }
 
-/// Reads a scene file of a foreign format (by extension: `.xml` is Mitsuba 3) as (the lumos JSON
-/// text of the scene, the directory its file names resolve against, the source position of its
-/// parts as (JSON path prefix, line, column)); None for `.json` and other extensions. Errors
-/// raise `lumos.SceneError` with the file, line and column.
+/// A scene file of a foreign format as the importer read it: its lumos JSON, the source
+/// position of its parts, and what it read of the file (a glTF file's meshes), which
+/// `NativeScene` builds from without reading the file again.
+#[pyclass(frozen, module = "lumos._lumos")]
+pub struct ImportedScene {
+    pub(crate) imported: lumos_scene::import::Imported,
+}
+
+#[pymethods]
+impl ImportedScene {
+    /// The scene as lumos JSON text.
+    fn scene_json(&self) -> String {
+        self.imported.scene.to_string()
+    }
+}
+
+/// Reads a scene file of a foreign format (by extension: `.xml` is Mitsuba 3, `.gltf`/`.glb`);
+/// None for `.json` and other extensions. Errors raise `lumos.SceneError` with the file, line
+/// and column.
 #[pyfunction]
-#[allow(clippy::type_complexity)]
-pub fn import_scene(py: Python<'_>, path: std::path::PathBuf) -> PyResult<Option<(String, String, Vec<(String, usize, usize)>)>> {
+pub fn import_scene(py: Python<'_>, path: std::path::PathBuf) -> PyResult<Option<ImportedScene>> {
     let imported = py.detach(|| lumos_scene::import::import(&path)).map_err(|e| scene_error(py, &e))?;
-    Ok(imported.map(|i| {
-        let origins = i.locations.iter().map(|(p, (l, c))| (p.clone(), *l, *c)).collect();
-        (i.scene.to_string(), i.base_dir.display().to_string(), origins)
-    }))
+    Ok(imported.map(|imported| ImportedScene { imported }))
 }
 
 /// The float serde_json (and so the CLI) reads from the JSON number text `s` (a `parse_float`

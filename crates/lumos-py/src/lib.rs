@@ -35,7 +35,7 @@ mod _lumos {
     use super::scene::NativeScene;
 
     #[pymodule_export]
-    use super::convert::{check_json, import_scene, parse_float, parse_int};
+    use super::convert::{check_json, import_scene, parse_float, parse_int, ImportedScene};
 
     #[pymodule_export]
     use super::image::{png_bytes, read_image, srgb8, write_image};

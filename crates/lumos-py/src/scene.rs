@@ -5,7 +5,7 @@
 //! and builds the result into the scene already built (`Prepared::rebuild_into`), which keeps
 //! the BVH unless the geometry changed. A failed edit leaves the scene as it was.
 
-use crate::convert::to_value;
+use crate::convert::{to_value, ImportedScene};
 use crate::errors::scene_error;
 use lumos_scene::obj::MeshCache;
 use lumos_scene::{from_value, prepare, LoadedScene, Overrides, SceneDesc, SceneError};
@@ -29,17 +29,16 @@ pub struct NativeScene {
     cache: MeshCache,
 }
 
-/// Where the parts of an imported scene came from in its source file: (JSON path prefix, line,
-/// column), as `import_scene` returns them.
-type Origins = [(String, usize, usize)];
+/// Where the parts of an imported scene came from in its source file: (JSON path prefix,
+/// (line, column)), as `Imported::locations` holds them.
+type Origins = [(String, (usize, usize))];
 
 /// A scene error from `label`'s description, located in `source` (the file's text) unless its
 /// path is one of `unlocated` (values the caller replaced, which the text does not show); for an
 /// imported file (no JSON text), at the element of `origins` its path came from.
 fn located(e: SceneError, label: &str, source: Option<&str>, unlocated: &[String], origins: &Origins) -> SceneError {
-    if source.is_none() && !origins.is_empty() && !unlocated.contains(&e.path) {
-        let locations: Vec<(String, (usize, usize))> = origins.iter().map(|(p, l, c)| (p.clone(), (*l, *c))).collect();
-        return lumos_scene::import::locate_at_origin(e, Some(Path::new(label)), &locations);
+    if !origins.is_empty() && !unlocated.contains(&e.path) {
+        return lumos_scene::import::locate_at_origin(e, Some(Path::new(label)), origins);
     }
     let source = source.filter(|_| !unlocated.contains(&e.path));
     e.locate_in(Some(label.into()), source)
@@ -60,13 +59,19 @@ fn prepare_desc(py: Python<'_>, desc: &Bound<'_, PyAny>, label: &str, base_dir: 
 impl NativeScene {
     /// Loads a description (a dict in the JSON schema). `label` names the scene in errors,
     /// `base_dir` resolves relative file names, `source` is the JSON text the dict came from
-    /// (errors are then located in it), except for the JSON paths in `unlocated`; `origins` are
-    /// the source positions of an imported file's parts (from `import_scene`).
+    /// (errors are then located in it), except for the JSON paths in `unlocated`; `imported` is
+    /// the importer's reading of a foreign file (from `import_scene`): errors are placed at its
+    /// source elements, and what it read (a glTF file's meshes) is not read again.
     #[new]
-    #[pyo3(signature = (desc, label, base_dir, source = None, unlocated = Vec::new(), origins = Vec::new()))]
-    fn new(py: Python<'_>, desc: &Bound<'_, PyAny>, label: String, base_dir: PathBuf, source: Option<String>, unlocated: Vec<String>, origins: Vec<(String, usize, usize)>) -> PyResult<NativeScene> {
-        let mut cache = MeshCache::default();
-        let (desc, prepared) = prepare_desc(py, desc, &label, &base_dir, source.as_deref(), &unlocated, &origins, &mut cache)?;
+    #[pyo3(signature = (desc, label, base_dir, source = None, unlocated = Vec::new(), imported = None))]
+    fn new(py: Python<'_>, desc: &Bound<'_, PyAny>, label: String, base_dir: PathBuf, source: Option<String>, unlocated: Vec<String>, imported: Option<PyRef<'_, ImportedScene>>) -> PyResult<NativeScene> {
+        let imported = imported.as_ref().map(|i| &i.imported);
+        let origins = imported.map_or(&[][..], |i| &i.locations[..]);
+        let mut cache = match imported {
+            Some(i) => lumos_scene::imported_mesh_cache(i).map_err(|e| scene_error(py, &e))?,
+            None => MeshCache::default(),
+        };
+        let (desc, prepared) = prepare_desc(py, desc, &label, &base_dir, source.as_deref(), &unlocated, origins, &mut cache)?;
         let loaded = py.detach(|| prepared.build());
         Ok(NativeScene { desc, loaded, base_dir, label, cache })
     }

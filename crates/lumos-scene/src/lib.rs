@@ -75,17 +75,20 @@ pub fn load_str(source: &str, file: Option<&Path>, base_dir: &Path, overrides: &
 /// part came from ([`import::Imported::locate`]).
 pub fn load_imported(imported: &import::Imported, overrides: &Overrides) -> Result<LoadedScene> {
     let desc = from_value(imported.scene.clone()).map_err(|e| imported.locate(e))?;
-    let mut loaded = match &imported.gltf {
-        // The file as the importer read it: its meshes go into the cache the build reads them from.
-        Some((file, gltf)) => {
-            let mut cache = MeshCache::default();
-            let meshes = gltf::meshes_of(gltf, file, "objects[0].file", &mut cache.images).map_err(|e| imported.locate(e))?;
-            cache.insert(file, meshes);
-            prepare(&desc, &imported.base_dir, overrides, Some(&mut cache)).map(Prepared::build)
-        }
-        None => build(&desc, &imported.base_dir, overrides),
-    }
-    .map_err(|e| imported.locate(e))?;
+    let mut cache = imported_mesh_cache(imported)?;
+    let mut loaded = prepare(&desc, &imported.base_dir, overrides, Some(&mut cache)).map(Prepared::build).map_err(|e| imported.locate(e))?;
     loaded.notes.extend(imported.notes.iter().cloned());
     Ok(loaded)
+}
+
+/// A mesh cache holding what the importer already read (a glTF file's meshes, as
+/// `objects[0].file` names it), so that building the imported scene reads no file twice;
+/// empty for other imports. Errors are placed at the source element.
+pub fn imported_mesh_cache(imported: &import::Imported) -> Result<MeshCache> {
+    let mut cache = MeshCache::default();
+    if let Some((file, gltf)) = &imported.gltf {
+        let meshes = gltf::meshes_of(gltf, file, "objects[0].file", &mut cache.images).map_err(|e| imported.locate(e))?;
+        cache.insert(file, meshes);
+    }
+    Ok(cache)
 }
