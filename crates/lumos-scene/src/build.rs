@@ -119,23 +119,23 @@ fn color(c: &ColorDesc, path: &str) -> Result<Color> {
 }
 
 fn scale2(s: &Option<ScaleDesc>, default: f32, path: &str) -> Result<[f32; 2]> {
-    match s.as_ref().map(|s| s.0.as_slice()) {
-        None => Ok([default; 2]),
-        Some([s]) => positive(*s, path).map(|s| [s; 2]),
-        Some([a, b]) => Ok([positive(*a, path)?, positive(*b, path)?]),
-        Some(v) => err(path, format!("expected a number or [su, sv], found {} numbers", v.len())),
-    }
+    scale2_with(s, default, path, |v| positive(v, path))
 }
 
 fn nonzero_scale2(s: &Option<ScaleDesc>, path: &str) -> Result<[f32; 2]> {
-    let nonzero = |v: f64| {
+    scale2_with(s, 1.0, path, |v| {
         let f = finite(v, path)?;
         if f != 0.0 { Ok(f) } else { err(path, "expected a non-zero scale") }
-    };
+    })
+}
+
+/// A scale given as one number or [su, sv] (`default` on both axes when absent), each number
+/// checked by `each`.
+fn scale2_with(s: &Option<ScaleDesc>, default: f32, path: &str, each: impl Fn(f64) -> Result<f32>) -> Result<[f32; 2]> {
     match s.as_ref().map(|s| s.0.as_slice()) {
-        None => Ok([1.0; 2]),
-        Some([s]) => nonzero(*s).map(|s| [s; 2]),
-        Some([a, b]) => Ok([nonzero(*a)?, nonzero(*b)?]),
+        None => Ok([default; 2]),
+        Some([s]) => each(*s).map(|s| [s; 2]),
+        Some([a, b]) => Ok([each(*a)?, each(*b)?]),
         Some(v) => err(path, format!("expected a number or [su, sv], found {} numbers", v.len())),
     }
 }

@@ -17,7 +17,7 @@ use crate::textures::ImageCache;
 use lumos_core::bsdf::{Bsdf, Material, Pbr};
 use lumos_core::math::{vec3, Vec3};
 use lumos_core::shape::Mesh;
-use lumos_core::texture::{ImageTexture, TexelFilter, Texture, TextureImage, Wrap as TextureWrap};
+use lumos_core::texture::{ImageTexture, TexelFilter, Texture, TextureImage};
 use lumos_core::Color;
 use std::collections::HashMap;
 use std::path::{Path, PathBuf};
@@ -95,14 +95,9 @@ impl UvTransform {
     }
 }
 
-/// How a texture repeats outside [0, 1].
-#[derive(Clone, Copy, Debug, PartialEq, Eq)]
-pub enum Wrap {
-    /// Repeat (also glTF's mirrored repeat, which lumos does not have).
-    Repeat,
-    /// Clamp to the edge.
-    Clamp,
-}
+/// How a texture repeats outside [0, 1]: lumos's wrap modes (glTF's mirrored repeat, which
+/// lumos does not have, becomes `Repeat`).
+pub use lumos_core::texture::Wrap;
 
 /// A material's use of a texture.
 #[derive(Clone, Debug, PartialEq)]
@@ -666,7 +661,7 @@ fn factor_texture(file: &Path, json_path: &str, gltf: &GltfFile, reference: Opti
     };
     // A factor outside [0, ∞) leaves the image as it is (glTF factors are in [0, 1]).
     let image = crate::textures::tinted(&image, Color::new(factor[0], factor[1], factor[2]));
-    let wrap = if r.wrap[0] == Wrap::Clamp { TextureWrap::Clamp } else { TextureWrap::Repeat };
+    let wrap = r.wrap[0];
     let filter = if r.nearest { TexelFilter::Nearest } else { TexelFilter::Bilinear };
     Ok(Texture::Image(ImageTexture { image, scale: [1.0, 1.0], wrap, filter }))
 }

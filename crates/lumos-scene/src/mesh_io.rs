@@ -8,12 +8,11 @@
 //! where in it: `bunny.obj:12:7` for text, the element and byte offset for binary PLY.
 
 use crate::error::{Result, SceneError};
-use crate::textures::ImageCache;
+use crate::textures::{stamp, ImageCache, Stamp};
 use lumos_core::bsdf::Material;
 use lumos_core::shape::Mesh;
 use std::collections::HashMap;
 use std::path::{Path, PathBuf};
-use std::time::SystemTime;
 
 /// What [`load`] returns: each OBJ object/group (or the one PLY mesh) as a mesh, with the file's
 /// own material if it has one.
@@ -86,7 +85,7 @@ pub(crate) fn check_mesh(
 /// holds the scene's decoded texture images ([`ImageCache`]).
 #[derive(Default)]
 pub struct MeshCache {
-    files: HashMap<PathBuf, (Option<SystemTime>, u64, LoadedMeshes)>,
+    files: HashMap<PathBuf, (Stamp, LoadedMeshes)>,
     /// Texture images decoded before.
     pub images: ImageCache,
 }
@@ -94,18 +93,15 @@ pub struct MeshCache {
 impl MeshCache {
     /// [`load`], from the cache when `file` is unchanged since it was read.
     pub fn load(&mut self, file: &Path, json_path: &str) -> Result<LoadedMeshes> {
-        let stamp = std::fs::metadata(file)
-            .ok()
-            .map(|m| (m.modified().ok(), m.len()));
-        if let (Some((modified, len)), Some((m, l, meshes))) = (stamp, self.files.get(file)) {
-            if (modified, len) == (*m, *l) {
+        let stamp = stamp(file);
+        if let (Some(now), Some((then, meshes))) = (stamp, self.files.get(file)) {
+            if now == *then {
                 return Ok(meshes.clone());
             }
         }
         let meshes = load(file, json_path, &mut self.images)?;
-        if let Some((modified, len)) = stamp {
-            self.files
-                .insert(file.to_path_buf(), (modified, len, meshes.clone()));
+        if let Some(now) = stamp {
+            self.files.insert(file.to_path_buf(), (now, meshes.clone()));
         }
         Ok(meshes)
     }
@@ -113,8 +109,8 @@ impl MeshCache {
     /// Holds `meshes` as `file`'s (read elsewhere, e.g. by an importer), stamped with the file's
     /// current size and modification time.
     pub fn insert(&mut self, file: &Path, meshes: LoadedMeshes) {
-        if let Some((modified, len)) = std::fs::metadata(file).ok().map(|m| (m.modified().ok(), m.len())) {
-            self.files.insert(file.to_path_buf(), (modified, len, meshes));
+        if let Some(now) = stamp(file) {
+            self.files.insert(file.to_path_buf(), (now, meshes));
         }
     }
 

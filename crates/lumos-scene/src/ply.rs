@@ -669,6 +669,7 @@ pub fn load(file: &Path, json_path: &str) -> Result<Mesh> {
     if mesh.indices.is_empty() {
         return Err(fail(format!("`{name}` contains no triangles")));
     }
-    check_mesh(&mesh, file, &|t| format!("triangle {t}")).map_err(fail)?;
+    // Coordinates and indices were checked as they were read (both paths); no second pass.
+    debug_assert!(check_mesh(&mesh, file, &|t| format!("triangle {t}")).is_ok());
     Ok(mesh)
 }

@@ -14,7 +14,13 @@ use std::path::{Path, PathBuf};
 use std::sync::Arc;
 use std::time::SystemTime;
 
-type Stamp = (Option<SystemTime>, u64);
+/// A file's modification time and size: a cached reading of it is reused while both stay.
+pub(crate) type Stamp = (Option<SystemTime>, u64);
+
+/// The [`Stamp`] of `file` now; `None` when it cannot be read.
+pub(crate) fn stamp(file: &Path) -> Option<Stamp> {
+    std::fs::metadata(file).ok().map(|m| (m.modified().ok(), m.len()))
+}
 
 /// Decoded texture images by file and encoding. A file whose size or modification time changed
 /// is decoded again.
@@ -26,7 +32,7 @@ pub struct ImageCache {
 impl ImageCache {
     /// The texels of `file` decoded with `encoding`; `json_path` names the key for errors.
     pub fn load(&mut self, file: &Path, encoding: TexelEncoding, json_path: &str) -> Result<Arc<TextureImage>> {
-        let stamp = std::fs::metadata(file).ok().map(|m| (m.modified().ok(), m.len()));
+        let stamp = stamp(file);
         let key = (file.to_path_buf(), encoding);
         if let Some((s, image)) = self.files.get(&key) {
             if stamp.is_some() && *s == stamp {

@@ -394,7 +394,8 @@ pub fn read_image(path: &Path) -> Result<Image, ImageError> {
         ImageFormat::Pfm => decode_pfm(path, &bytes),
         ImageFormat::Hdr => decode_hdr(path, &bytes),
         ImageFormat::Exr => decode_exr(path, bytes),
-        ImageFormat::Png => decode_png(path, &bytes),
+        // Colour PNGs hold sRGB codes: the texture decoder with its sRGB curve.
+        ImageFormat::Png => decode_texture(&bytes, image::ImageFormat::Png, TexelEncoding::Srgb, path),
     }
 }
 

@@ -365,15 +365,7 @@ pub fn apply_normal(m: &Matrix, n: [f64; 3]) -> Option<[f64; 3]> {
 
 /// Rotation by `degrees` about `axis`, counter-clockwise looking down the axis (right-handed).
 pub fn rotation(axis: [f64; 3], degrees: f64) -> Option<Matrix> {
-    let [x, y, z] = normalize(axis)?;
-    let (s, c) = degrees.to_radians().sin_cos();
-    let t = 1.0 - c;
-    Some([
-        [t * x * x + c, t * x * y - s * z, t * x * z + s * y, 0.0],
-        [t * x * y + s * z, t * y * y + c, t * y * z - s * x, 0.0],
-        [t * x * z - s * y, t * y * z + s * x, t * z * z + c, 0.0],
-        [0.0, 0.0, 0.0, 1.0],
-    ])
+    lumos_core::math::Transform::rotate(axis, degrees).map(|t| *t.matrix())
 }
 
 /// Mitsuba's `lookat`: columns (left, up, forward, origin), left = up × forward normalised.
