@@ -345,7 +345,7 @@ pub fn read(file: &Path, json_path: &str) -> Result<GltfFile> {
     let bytes = std::fs::read(file).map_err(|e| error(file, json_path, format!("cannot read the file: {e}")))?;
     check_positions(&bytes).map_err(|e| error(file, json_path, format!("not a valid glTF 2.0 file: {e}")))?;
     let gltf = gltf::Gltf::from_slice(&bytes).map_err(|e| error(file, json_path, format!("not a valid glTF 2.0 file: {e}")))?;
-    let base = file.parent().map_or_else(|| PathBuf::from("."), Path::to_path_buf);
+    let base = crate::base_dir(file);
     // Buffers: the GLB's binary chunk, data URIs or files.
     let mut buffers = Vec::new();
     for buffer in gltf.document.buffers() {

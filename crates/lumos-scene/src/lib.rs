@@ -29,14 +29,27 @@ use std::path::{Path, PathBuf};
 /// Parses a scene from JSON text (syntax errors carry line and column; schema errors a JSON
 /// path, located back in `source`).
 pub fn parse(source: &str, file: Option<&Path>) -> Result<SceneDesc> {
-    let file_buf = file.map(Path::to_path_buf);
-    let value: serde_json::Value = serde_json::from_str(source).map_err(|e| SceneError {
-        file: file_buf.clone(),
+    from_value(parse_json(source, file)?).map_err(|e| e.locate_in(file.map(Path::to_path_buf), Some(source)))
+}
+
+/// JSON text as a value; a syntax error carries its line and column.
+pub(crate) fn parse_json(source: &str, file: Option<&Path>) -> Result<serde_json::Value> {
+    serde_json::from_str(source).map_err(|e| SceneError {
+        file: file.map(Path::to_path_buf),
         position: Some((e.line(), e.column())),
         path: String::new(),
         message: format!("invalid JSON: {}", strip_position(&e.to_string())),
-    })?;
-    from_value(value).map_err(|e| e.locate_in(file_buf, Some(source)))
+    })
+}
+
+/// The text of scene file `path`; an error names the file.
+pub(crate) fn read_scene_text(path: &Path) -> Result<String> {
+    std::fs::read_to_string(path).map_err(|e| SceneError { file: Some(path.to_path_buf()), position: None, path: String::new(), message: format!("cannot read the scene file: {e}") })
+}
+
+/// The directory the relative file names of the file at `path` resolve against.
+pub(crate) fn base_dir(path: &Path) -> PathBuf {
+    path.parent().map_or_else(|| PathBuf::from("."), Path::to_path_buf)
 }
 
 /// Reads a scene description from a JSON value (e.g. a Python dict).
@@ -60,9 +73,8 @@ pub fn load_file(path: &Path, overrides: &Overrides) -> Result<LoadedScene> {
     if let Some(imported) = import::import(path)? {
         return load_imported(&imported, overrides);
     }
-    let source = std::fs::read_to_string(path).map_err(|e| SceneError { file: Some(path.to_path_buf()), position: None, path: String::new(), message: format!("cannot read the scene file: {e}") })?;
-    let base = path.parent().map_or_else(|| PathBuf::from("."), Path::to_path_buf);
-    load_str(&source, Some(path), &base, overrides)
+    let source = read_scene_text(path)?;
+    load_str(&source, Some(path), &base_dir(path), overrides)
 }
 
 /// Parses and builds a scene from JSON text; mesh files resolve against `base_dir`.

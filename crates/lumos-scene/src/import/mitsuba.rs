@@ -120,7 +120,7 @@ pub fn import(file: &Path, text: &str) -> Result<Imported> {
     scene.insert("lights".into(), Value::Array(std::mem::take(&mut out.lights)));
     scene.insert("objects".into(), Value::Array(std::mem::take(&mut out.objects)));
     let locations = out.locations.iter().map(|(path, offset)| (path.clone(), lines.position(*offset))).collect();
-    let base_dir = file.parent().map_or_else(|| Path::new(".").to_path_buf(), Path::to_path_buf);
+    let base_dir = crate::base_dir(file);
     Ok(Imported { scene: Value::Object(scene), base_dir, source: Some(file.to_path_buf()), locations, notes: Vec::new(), gltf: None })
 }
 

@@ -76,20 +76,15 @@ pub fn import(path: &Path) -> Result<Option<Imported>> {
         return Ok(None);
     }
     if matches!(extension(path).as_deref(), Some("gltf" | "glb")) {
-        let located = |mut e: SceneError| {
-            e.file.get_or_insert_with(|| path.to_path_buf());
-            e
-        };
-        let file = crate::gltf::read(path, "").map_err(located)?;
+        let file = crate::gltf::read(path, "").map_err(|e| e.locate_in(Some(path.to_path_buf()), None))?;
         let name = path.file_name().map_or_else(|| path.to_string_lossy().into_owned(), |n| n.to_string_lossy().into_owned());
         let mut notes = Vec::new();
         let scene = crate::gltf::scene_json(&file, &name, &mut notes);
-        let base_dir = path.parent().map_or_else(|| PathBuf::from("."), Path::to_path_buf);
+        let base_dir = crate::base_dir(path);
         let gltf = Some((base_dir.join(&name), file));
         return Ok(Some(Imported { scene, base_dir, source: Some(path.to_path_buf()), locations: Vec::new(), notes, gltf }));
     }
-    let text = std::fs::read_to_string(path).map_err(|e| SceneError { file: Some(path.to_path_buf()), position: None, path: String::new(), message: format!("cannot read the scene file: {e}") })?;
-    mitsuba::import(path, &text).map(Some)
+    mitsuba::import(path, &crate::read_scene_text(path)?).map(Some)
 }
 
 /// Reads any supported scene file (`.json`, or a format an importer reads) as a validated lumos
@@ -105,10 +100,10 @@ pub fn convert(input: &Path, out_dir: &Path) -> Result<Value> {
             if extension(input).as_deref() != Some("json") {
                 return Err(SceneError { file: Some(input.to_path_buf()), position: None, path: String::new(), message: "unsupported scene format: expected .json, .xml (Mitsuba 3), .gltf or .glb (glTF 2.0)".into() });
             }
-            let text = std::fs::read_to_string(input).map_err(|e| SceneError { file: Some(input.to_path_buf()), position: None, path: String::new(), message: format!("cannot read the scene file: {e}") })?;
-            crate::parse(&text, Some(input))?;
-            let value: Value = serde_json::from_str(&text).expect("text that parses as a scene is JSON");
-            (value, input.parent().map_or_else(|| PathBuf::from("."), Path::to_path_buf))
+            let text = crate::read_scene_text(input)?;
+            let value = crate::parse_json(&text, Some(input))?;
+            crate::from_value(value.clone()).map_err(|e| e.locate_in(Some(input.to_path_buf()), Some(&text)))?;
+            (value, crate::base_dir(input))
         }
     };
     rebase_files(&mut value, &base_dir, out_dir);
