@@ -198,6 +198,17 @@ struct Closest<'a> {
     best: Option<(u32, [f32; 2])>,
 }
 
+impl<'a> Closest<'a> {
+    fn new(scene: &'a Scene, ray: &Ray) -> Self {
+        Closest { scene, triangle_ray: scene.triangle_ray(ray), best: None }
+    }
+
+    /// The hit found, `ray` being the traversed ray (its t_max shortened to the hit).
+    fn hit(&self, ray: &Ray) -> Option<Hit> {
+        self.best.map(|(primitive, params)| Hit { t: ray.t_max, primitive, params })
+    }
+}
+
 impl LeafTest for Closest<'_> {
     #[inline(always)]
     fn test(&mut self, k: usize, ray: &mut Ray) -> bool {
@@ -222,6 +233,12 @@ impl LeafTest for Closest<'_> {
 struct Any<'a> {
     scene: &'a Scene,
     triangle_ray: TriangleRay,
+}
+
+impl<'a> Any<'a> {
+    fn new(scene: &'a Scene, ray: &Ray) -> Self {
+        Any { scene, triangle_ray: scene.triangle_ray(ray) }
+    }
 }
 
 impl LeafTest for Any<'_> {
@@ -316,9 +333,9 @@ impl Scene {
     #[inline(always)]
     pub fn hit(&self, ray: &Ray) -> Option<Hit> {
         let mut r = *ray;
-        let mut leaves = Closest { scene: self, triangle_ray: self.triangle_ray(ray), best: None };
+        let mut leaves = Closest::new(self, ray);
         self.bvh.traverse(&mut r, false, &mut leaves);
-        leaves.best.map(|(primitive, params)| Hit { t: r.t_max, primitive, params })
+        leaves.hit(&r)
     }
 
     /// [`Scene::hit`] of each of `rays`, into `hits` (of the same length), several rays in
@@ -330,15 +347,15 @@ impl Scene {
         self.bvh.traverse_interleaved(
             rays.len(),
             false,
-            |i| (rays[i], Closest { scene: self, triangle_ray: self.triangle_ray(&rays[i]), best: None }),
-            |i, ray, _, leaves| hits[i] = leaves.best.map(|(primitive, params)| Hit { t: ray.t_max, primitive, params }),
+            |i| (rays[i], Closest::new(self, &rays[i])),
+            |i, ray, _, leaves| hits[i] = leaves.hit(&ray),
         );
     }
 
     /// [`Scene::occluded`] of each of `rays`, into `occluded`, interleaved like [`Scene::hit_batch`].
     pub fn occluded_batch(&self, rays: &[Ray], occluded: &mut [bool]) {
         assert_eq!(rays.len(), occluded.len(), "one result per ray");
-        self.bvh.traverse_interleaved(rays.len(), true, |i| (rays[i], Any { scene: self, triangle_ray: self.triangle_ray(&rays[i]) }), |i, _, hit, _| occluded[i] = hit);
+        self.bvh.traverse_interleaved(rays.len(), true, |i| (rays[i], Any::new(self, &rays[i])), |i, _, hit, _| occluded[i] = hit);
     }
 
     /// [`Scene::hit`] of each of `rays`, into `hits` (of the same length), the rays traced in
@@ -347,27 +364,26 @@ impl Scene {
     /// same results.
     pub fn hit_packets(&self, rays: &[Ray], hits: &mut [Option<Hit>]) {
         assert_eq!(rays.len(), hits.len(), "one result per ray");
-        for (rays, hits) in rays.chunks(PACKET).zip(hits.chunks_mut(PACKET)) {
-            let n = rays.len();
-            let mut packet: [Ray; PACKET] = std::array::from_fn(|r| rays[r.min(n - 1)]);
-            let mut tests: [Closest; PACKET] = std::array::from_fn(|r| Closest { scene: self, triangle_ray: self.triangle_ray(&packet[r.min(n - 1)]), best: None });
-            self.bvh.traverse_packet(&mut packet[..n], &mut tests[..n], false);
-            for ((hit, ray), test) in hits.iter_mut().zip(&packet).zip(&tests) {
-                *hit = test.best.map(|(primitive, params)| Hit { t: ray.t_max, primitive, params });
-            }
-        }
+        self.packets(rays, false, Closest::new, |i, ray, test, _| hits[i] = test.hit(ray));
     }
 
     /// [`Scene::occluded`] of each of `rays`, into `occluded`, in packets like [`Scene::hit_packets`].
     pub fn occluded_packets(&self, rays: &[Ray], occluded: &mut [bool]) {
         assert_eq!(rays.len(), occluded.len(), "one result per ray");
-        for (rays, occluded) in rays.chunks(PACKET).zip(occluded.chunks_mut(PACKET)) {
+        self.packets(rays, true, Any::new, |i, _, _, hit| occluded[i] = hit);
+    }
+
+    /// `rays` traversed in packets of [`PACKET`] with the leaf tests `make` gives them;
+    /// `finish(i, ray, test, hit)` receives ray `i` after its traversal.
+    fn packets<'a, T: LeafTest>(&'a self, rays: &[Ray], any_hit: bool, make: impl Fn(&'a Scene, &Ray) -> T, mut finish: impl FnMut(usize, &Ray, &T, bool)) {
+        for (p, rays) in rays.chunks(PACKET).enumerate() {
             let n = rays.len();
+            // Lanes past the last ray repeat it; they are not traversed.
             let mut packet: [Ray; PACKET] = std::array::from_fn(|r| rays[r.min(n - 1)]);
-            let mut tests: [Any; PACKET] = std::array::from_fn(|r| Any { scene: self, triangle_ray: self.triangle_ray(&packet[r.min(n - 1)]) });
-            let hit = self.bvh.traverse_packet(&mut packet[..n], &mut tests[..n], true);
-            for (r, o) in occluded.iter_mut().enumerate() {
-                *o = hit & (1 << r) != 0;
+            let mut tests: [T; PACKET] = std::array::from_fn(|r| make(self, &packet[r.min(n - 1)]));
+            let hit = self.bvh.traverse_packet(&mut packet[..n], &mut tests[..n], any_hit);
+            for (r, (ray, test)) in packet[..n].iter().zip(&tests).enumerate() {
+                finish(p * PACKET + r, ray, test, hit & (1 << r) != 0);
             }
         }
     }
