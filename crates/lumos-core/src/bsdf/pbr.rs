@@ -232,6 +232,56 @@ impl PbrPoint {
         lobes.glass * (1.0 - fresnel_dielectric(cos_oh, self.eta)) * self.ggx.visible_pdf(wo, h) * jacobian
     }
 
+    /// [`PbrPoint::eval`] and [`PbrPoint::pdf`] together, the half vector, its cosine, the
+    /// Fresnel reflectance and the GGX density found once for both (the same values, bit for
+    /// bit, as the two computed apart).
+    pub(super) fn eval_pdf(&self, lobes: &PbrLobes, wo: Vec3, wi: Vec3) -> (Color, f32) {
+        if wo.z <= 0.0 || wi.z == 0.0 {
+            return (Color::BLACK, 0.0);
+        }
+        if wi.z > 0.0 {
+            let diffuse = self.base * (self.opaque_dielectric() * INV_PI * wi.z);
+            let mut pdf = lobes.diffuse * cosine_hemisphere_pdf(wi);
+            let h = (wo + wi).normalize();
+            if !h.is_finite() {
+                return (diffuse, pdf);
+            }
+            let cos_oh = wo.dot(h);
+            let reflectance = if self.glass() > 0.0 || lobes.glass > 0.0 { fresnel_dielectric(cos_oh, self.eta) } else { 0.0 };
+            let mut fresnel = schlick(self.base, cos_oh) * self.metallic + schlick(Color::grey(DIELECTRIC_F0), cos_oh) * self.opaque_dielectric();
+            if self.glass() > 0.0 {
+                fresnel += Color::grey(self.glass() * reflectance);
+            }
+            let lobe = self.ggx.d(h) * self.ggx.g2(wo, wi) / (4.0 * wo.z);
+            if lobes.specular + lobes.glass > 0.0 {
+                let reflect = self.ggx.visible_pdf(wo, h) / (4.0 * cos_oh);
+                let chosen = lobes.specular + if lobes.glass > 0.0 { lobes.glass * reflectance } else { 0.0 };
+                pdf += chosen * reflect;
+            }
+            return (diffuse + fresnel * lobe, pdf);
+        }
+        let glass = self.glass();
+        if glass <= 0.0 && lobes.glass <= 0.0 {
+            return (Color::BLACK, 0.0);
+        }
+        let Some((h, cos_oh, cos_ih)) = refraction_half_vector(wo, wi, self.eta) else { return (Color::BLACK, 0.0) };
+        let transmitted = 1.0 - fresnel_dielectric(cos_oh, self.eta);
+        let f = if glass <= 0.0 {
+            Color::BLACK
+        } else {
+            let denom = (cos_ih + cos_oh / self.eta).powi(2);
+            let ft = self.ggx.d(h) * self.ggx.g2(wo, wi) * transmitted * (-cos_ih) * cos_oh / (denom * wo.z * self.eta * self.eta);
+            self.base * (glass * ft)
+        };
+        let pdf = if lobes.glass <= 0.0 {
+            0.0
+        } else {
+            let jacobian = -cos_ih / (cos_ih + cos_oh / self.eta).powi(2);
+            lobes.glass * transmitted * self.ggx.visible_pdf(wo, h) * jacobian
+        };
+        (f, pdf)
+    }
+
     /// Samples `wi` for `wo` (wo.z > 0); `u_lobe` picks the lobe (and, rescaled, reflection or
     /// refraction in the glass lobe), `u` the direction. `None` for a direction with no pdf.
     pub(super) fn sample(&self, wo: Vec3, u_lobe: f32, u: [f32; 2]) -> Option<BsdfSample> {
@@ -261,11 +311,11 @@ impl PbrPoint {
         if wi.z == 0.0 || !wi.is_finite() {
             return None;
         }
-        let pdf = self.pdf(&lobes, wo, wi);
+        let (f, pdf) = self.eval_pdf(&lobes, wo, wi);
         if !(pdf > 0.0) || !pdf.is_finite() {
             return None;
         }
-        let weight = self.eval(wo, wi) / pdf;
+        let weight = f / pdf;
         weight.is_finite().then_some(BsdfSample { wi, weight, pdf, delta: false })
     }
 }

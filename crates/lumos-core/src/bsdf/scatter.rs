@@ -126,7 +126,7 @@ impl Material {
             }
             Bsdf::Pbr(p) => {
                 let p = p.at(uv, entering);
-                (p.eval(wo, wi), p.pdf(&p.lobes(wo), wo, wi))
+                p.eval_pdf(&p.lobes(wo), wo, wi)
             }
             _ => (self.eval(uv, wo, wi, entering), self.pdf(uv, wo, wi, entering)),
         }
