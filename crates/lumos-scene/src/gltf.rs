@@ -321,18 +321,14 @@ fn uri_path(base: &Path, uri: &str) -> PathBuf {
 /// Checks what the `gltf` crate's validation would index without checking (gltf-json 1.4.1
 /// reads each primitive's POSITION accessor before it validates the index, and panics on a bad
 /// one): every POSITION names an existing accessor.
-fn check_positions(bytes: &[u8]) -> std::result::Result<(), String> {
-    let json = if bytes.starts_with(b"glTF") { gltf::Glb::from_slice(bytes).map_err(|e| e.to_string())?.json.into_owned() } else { bytes.to_vec() };
-    let Ok(root) = serde_json::from_slice::<serde_json::Value>(&json) else {
-        // Syntax errors are reported, with their line and column, by the full parse.
-        return Ok(());
-    };
-    let accessors = root.get("accessors").and_then(|a| a.as_array()).map_or(0, Vec::len);
-    for (m, mesh) in root.get("meshes").and_then(|m| m.as_array()).into_iter().flatten().enumerate() {
-        for (p, primitive) in mesh.get("primitives").and_then(|p| p.as_array()).into_iter().flatten().enumerate() {
-            if let Some(position) = primitive.get("attributes").and_then(|a| a.get("POSITION")) {
-                if position.as_u64().is_none_or(|i| i as usize >= accessors) {
-                    return Err(format!("meshes[{m}].primitives[{p}].attributes.POSITION: {position} is not an accessor index (the file has {accessors})"));
+fn check_positions(root: &gltf::json::Root) -> std::result::Result<(), String> {
+    let accessors = root.accessors.len();
+    let positions = gltf::json::validation::Checked::Valid(gltf::json::mesh::Semantic::Positions);
+    for (m, mesh) in root.meshes.iter().enumerate() {
+        for (p, primitive) in mesh.primitives.iter().enumerate() {
+            if let Some(position) = primitive.attributes.get(&positions) {
+                if position.value() >= accessors {
+                    return Err(format!("meshes[{m}].primitives[{p}].attributes.POSITION: {} is not an accessor index (the file has {accessors})", position.value()));
                 }
             }
         }
@@ -343,8 +339,11 @@ fn check_positions(bytes: &[u8]) -> std::result::Result<(), String> {
 /// Reads `file` (`.gltf` or `.glb`); `json_path` names the scene key that refers to it in messages.
 pub fn read(file: &Path, json_path: &str) -> Result<GltfFile> {
     let bytes = std::fs::read(file).map_err(|e| error(file, json_path, format!("cannot read the file: {e}")))?;
-    check_positions(&bytes).map_err(|e| error(file, json_path, format!("not a valid glTF 2.0 file: {e}")))?;
-    let gltf = gltf::Gltf::from_slice(&bytes).map_err(|e| error(file, json_path, format!("not a valid glTF 2.0 file: {e}")))?;
+    let invalid = |e: &dyn std::fmt::Display| error(file, json_path, format!("not a valid glTF 2.0 file: {e}"));
+    // Parsed once; validated after the check its validation needs.
+    let gltf::Gltf { document, blob } = gltf::Gltf::from_slice_without_validation(&bytes).map_err(|e| invalid(&e))?;
+    check_positions(document.as_json()).map_err(|e| invalid(&e))?;
+    let gltf = gltf::Gltf { document: gltf::Document::from_json(document.into_json()).map_err(|e| invalid(&e))?, blob };
     let base = crate::base_dir(file);
     // Buffers: the GLB's binary chunk, data URIs or files.
     let mut buffers = Vec::new();
