@@ -7,8 +7,8 @@ Builds an embreex scene over DIR/mesh.bin, traces the RAYS file closest-hit (emb
 `EmbreeScene.run`, which calls rtcIntersect1 once per ray and releases the GIL, so THREADS
 Python threads each trace a contiguous share), writes per ray f32 t (∞ on a miss) and u32
 triangle index (u32::MAX on a miss) to OUT, and prints one JSON line like `lumos-raycast
-trace`. Needs numpy and embreex (a venv: `python3 -m venv /tmp/embreex-venv &&
-/tmp/embreex-venv/bin/pip install embreex numpy`); bench/raycast.py runs it with that venv.
+trace`. Needs numpy and embreex (a venv: `python3 -m venv target/bench/embreex-venv &&
+target/bench/embreex-venv/bin/pip install embreex numpy`); bench/raycast.py runs it with that venv.
 """
 import json, struct, sys, threading, time
 

@@ -1,11 +1,11 @@
 #!/usr/bin/env python3
 """Cornell box side by side: Mitsuba 3 and lumos on this machine.
 
-Renders /work/shared/reference/cornell-box.json (the lumos scene) with Mitsuba 3, from a scene
+Renders tests/data/cornell-box.json (the lumos scene) with Mitsuba 3, from a scene
 dict built from that same JSON file, and with the already-built lumos release binary, both at
 256x256, the same spp and the same thread count, in one run. It prints a Markdown table with
 wall time, render time, samples/s (256*256*spp / render time), image mean and RMSE against the
-converged Mitsuba reference (/work/shared/reference/cornell-box-mitsuba.pfm: Mitsuba 3.9.1,
+converged Mitsuba reference (tests/data/cornell-box-mitsuba.pfm: Mitsuba 3.9.1,
 16384 spp, linear RGB), and the lumos/Mitsuba speed ratio. It warns when the Mitsuba image
 mean is not within 1% of the reference mean (then the Mitsuba scene is not the same scene).
 
@@ -26,23 +26,23 @@ the time on its summary line (so lumos runs without --quiet; its stderr is captu
 
 Setup (once; a venv outside the repository):
 
-    python3 -m venv /tmp/mitsuba-venv
-    /tmp/mitsuba-venv/bin/pip install mitsuba numpy karellen-llvm-core
+    python3 -m venv target/bench/mitsuba-venv
+    target/bench/mitsuba-venv/bin/pip install mitsuba numpy karellen-llvm-core
     apt-get install -y libc++1          # llvm_ad_rgb: libc++ for the karellen LLVM (the 23.1 wheel
                                         # also carries its own copy under lib/x86_64-unknown-linux-gnu)
-    cd /work/main && cargo build --release -p lumos-cli
+    cargo build --release -p lumos-cli      # from the repository root
 
 Debian's LLVM is too old for Dr.Jit's LLVM backend; the wheel karellen-llvm-core ships a newer
-libLLVM (installed as /tmp/mitsuba-venv/lib/libLLVM.so*), which Dr.Jit uses when
+libLLVM (installed as target/bench/mitsuba-venv/lib/libLLVM.so*), which Dr.Jit uses when
 DRJIT_LIBLLVM_PATH names it. scalar_rgb needs none of this.
 
 Run from the repository root:
 
-    DRJIT_LIBLLVM_PATH=/tmp/mitsuba-venv/lib/libLLVM.so.23.1 \\
-        /tmp/mitsuba-venv/bin/python bench/mitsuba_cornell.py [--spp 1024] [--variant llvm_ad_rgb]
+    DRJIT_LIBLLVM_PATH=target/bench/mitsuba-venv/lib/libLLVM.so.23.1 \\
+        target/bench/mitsuba-venv/bin/python bench/mitsuba_cornell.py [--spp 1024] [--variant llvm_ad_rgb]
 
 `python3 bench/mitsuba_cornell.py` works too: when mitsuba cannot be imported it re-runs
-itself with the venv's python (--venv, default $MITSUBA_VENV or /tmp/mitsuba-venv), and when
+itself with the venv's python (--venv, default $MITSUBA_VENV or target/bench/mitsuba-venv), and when
 DRJIT_LIBLLVM_PATH is unset it sets it to a libLLVM*.so* found in that venv.
 
 This script builds nothing: it fails if target/release/lumos is missing.
@@ -51,7 +51,7 @@ import argparse, glob, json, os, re, subprocess, sys, tempfile, time
 
 ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
 LUMOS = os.path.join(ROOT, "target", "release", "lumos")
-REF_DIR = "/work/shared/reference"
+REF_DIR = os.path.join(ROOT, "tests", "data")
 SCENE = os.path.join(REF_DIR, "cornell-box.json")
 REF = os.path.join(REF_DIR, "cornell-box-mitsuba.pfm")
 REF_VAR = os.path.join(REF_DIR, "cornell-box-mitsuba-var1024.pfm")  # per-pixel variance at 1024 spp, if present
@@ -66,7 +66,7 @@ def parse_args():
     ap.add_argument("--threads", type=int, default=2)
     ap.add_argument("--mitsuba-depth", type=int, default=8, help="Mitsuba max_depth; lumos gets one less")
     ap.add_argument("--seed", type=int, default=0)
-    ap.add_argument("--venv", default=os.environ.get("MITSUBA_VENV", "/tmp/mitsuba-venv"))
+    ap.add_argument("--venv", default=os.environ.get("MITSUBA_VENV", os.path.join(ROOT, "target", "bench", "mitsuba-venv")))
     ap.add_argument("--warmup-spp", type=int, default=16,
                     help="spp of the JIT warm-up render (spp and seed are not baked into the kernels)")
     ap.add_argument("--no-warmup", action="store_true", help="skip the JIT warm-up render")

@@ -1,7 +1,7 @@
 #!/usr/bin/env python3
 """A 1M-triangle mesh on a diffuse floor under an area light: Mitsuba 3 and lumos (issue #5).
 
-Writes the scene once (in --data, default /tmp/lumos-mesh-scene): a bumpy UV sphere of about
+Writes the scene once (in --data, default target/bench/mesh-scene): a bumpy UV sphere of about
 1M triangles (the surface of bench/raycast's mesh) as mesh.obj, and scene.json, the lumos scene
 that references it: the mesh (diffuse 0.7, 0.6, 0.5, flat shaded) above a diffuse floor quad
 (0.5), lit by an emissive quad, black background. Mitsuba renders the same scene from a dict
@@ -70,8 +70,8 @@ def main():
     ap.add_argument("--variant", default="llvm_ad_rgb")
     ap.add_argument("--threads", type=int, default=2)
     ap.add_argument("--seed", type=int, default=0)
-    ap.add_argument("--data", default="/tmp/lumos-mesh-scene")
-    ap.add_argument("--venv", default=os.environ.get("MITSUBA_VENV", "/tmp/mitsuba-venv"))
+    ap.add_argument("--data", default=os.path.join(ROOT, "target", "bench", "mesh-scene"))
+    ap.add_argument("--venv", default=os.environ.get("MITSUBA_VENV", os.path.join(ROOT, "target", "bench", "mitsuba-venv")))
     a = ap.parse_args()
     a.mitsuba_depth, a.warmup_spp, a.no_warmup = 8, 16, False
     if not os.access(mc.LUMOS, os.X_OK):

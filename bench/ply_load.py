@@ -1,7 +1,7 @@
 #!/usr/bin/env python3
 """Mesh loading speed: a 10M-triangle binary PLY vs the same mesh as OBJ (issue #7).
 
-Writes once to /tmp/lumos-ply-bench: a 2237x2237-vertex height-field grid (about 10M
+Writes once to target/bench/ply-bench: a 2237x2237-vertex height-field grid (about 10M
 triangles) as binary_little_endian PLY (float x y z, uchar-count int vertex_indices) and
 as OBJ; then times
   1. the loaders alone (`cargo run --release -p lumos-scene --example mesh_load`), and
@@ -12,7 +12,7 @@ import argparse, os, re, subprocess, sys, time
 import numpy as np
 
 ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
-OUT = "/tmp/lumos-ply-bench"
+OUT = os.path.join(ROOT, "target", "bench", "ply-bench")
 
 
 def grid(n):

@@ -2,12 +2,12 @@
 """Ray casting side by side: the lumos BVH and Embree 3 on the same mesh and the same rays (issue #5).
 
 Writes a ~1M-triangle bumpy sphere and 4M incoherent + 4M coherent rays once (`lumos-raycast
-gen`, files in --data, default /tmp/lumos-raycast), then on --threads threads:
+gen`, files in --data, default target/bench/raycast), then on --threads threads:
   - lumos: `lumos-raycast trace` (scene build = BVH build; closest hit without surface geometry),
   - Embree 3.13 (Debian's libembree-dev) through its C API: bench/embree_raycast.cpp, with
     rtcIntersect1 and with rtcIntersect8/16 packets,
   - Embree 4 through PyPI's embreex (bench/embreex_raycast.py; skipped when its venv,
-    $EMBREEX_PYTHON or /tmp/embreex-venv/bin/python, is missing),
+    $EMBREEX_PYTHON or target/bench/embreex-venv/bin/python, is missing),
 and compares every ray's hit with the fastest Embree run's: same triangle, or t within 1e-4
 relative. Prints a Markdown section (build time, Mrays/s, ratios, agreement, memory per
 triangle); bench/run.py includes it in docs/benchmarks.md.
@@ -23,7 +23,7 @@ LUMOS = "lumos `Scene::hit`, one ray per call (8-wide BVH, AVX2 where the CPU ha
 LUMOS_BATCH = "lumos `Scene::hit_batch`, 8 rays in flight, interleaved"
 LUMOS_PACKETS = "lumos `Scene::hit_packets`, packets of 32 consecutive rays"
 # Embree 4 through PyPI's embreex, in a venv of its own (bench/embreex_raycast.py has the setup).
-EMBREEX_PYTHON = os.environ.get("EMBREEX_PYTHON", "/tmp/embreex-venv/bin/python")
+EMBREEX_PYTHON = os.environ.get("EMBREEX_PYTHON", os.path.join(ROOT, "target", "bench", "embreex-venv", "bin", "python"))
 
 
 def run_json(cmd, env=None):
@@ -46,9 +46,18 @@ def agreement(a, b):
     return same / len(a)
 
 
+def embree_headers():
+    """Whether g++ is here and finds <embree3/rtcore.h> on its include path."""
+    if not shutil.which("g++"):
+        return False
+    probe = subprocess.run(["g++", "-E", "-x", "c++", "-"], input="#include <embree3/rtcore.h>\n",
+                           capture_output=True, text=True)
+    return probe.returncode == 0
+
+
 def section(threads, data, repeat):
     """The Markdown section, or an explanation of what is missing."""
-    if not (shutil.which("g++") and os.path.exists("/usr/include/embree3/rtcore.h")):
+    if not embree_headers():
         return "## Ray casting vs Embree (issue #5)\n\nEmbree is not installed (`apt-get install libembree-dev`); no figure.\n"
     subprocess.run(["cargo", "build", "--release", "--quiet", "-p", "lumos-bench"], cwd=ROOT, check=True)
     embree = os.path.join(data, "embree_raycast")
@@ -107,7 +116,7 @@ def main():
     ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     ap.add_argument("--threads", type=int, default=2)
     ap.add_argument("--repeat", type=int, default=3)
-    ap.add_argument("--data", default="/tmp/lumos-raycast")
+    ap.add_argument("--data", default=os.path.join(ROOT, "target", "bench", "raycast"))
     a = ap.parse_args()
     os.makedirs(a.data, exist_ok=True)
     print(section(a.threads, a.data, a.repeat))

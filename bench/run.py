@@ -49,7 +49,7 @@ def main():
     ap.add_argument("--repeat", type=int, default=3)
     ap.add_argument("--threads", type=int, default=2)
     ap.add_argument("--out", default=os.path.join(ROOT, "docs", "benchmarks.md"))
-    ap.add_argument("--raycast-data", default="/tmp/lumos-raycast", help="where the ray-casting mesh and ray files go (written once)")
+    ap.add_argument("--raycast-data", default=os.path.join(ROOT, "target", "bench", "raycast"), help="where the ray-casting mesh and ray files go (written once)")
     ap.add_argument("--mitsuba", action="store_true", help="also run bench/mitsuba_cornell.py and bench/mitsuba_mesh.py (Mitsuba 3 side by side; see their docstrings for the setup) and append their tables")
     a = ap.parse_args()
     subprocess.run(["cargo", "build", "--release", "-p", "lumos-cli"], cwd=ROOT, check=True)
@@ -123,7 +123,7 @@ def main():
     with open(a.out, "a") as f:
         f.write("\n## Loading meshes: a 10M-triangle PLY vs OBJ (issue #7)\n\n"
                 "Rerun with `python3 bench/ply_load.py` (also part of `python3 bench/run.py`; writes a height-field grid of about "
-                "10M triangles once to /tmp/lumos-ply-bench as binary little-endian PLY and as OBJ; times the loader alone with "
+                "10M triangles once to target/bench/ply-bench as binary little-endian PLY and as OBJ; times the loader alone with "
                 "`cargo run --release -p lumos-scene --example mesh_load`, then `lumos render` of an 8×8, 1 spp scene, whose "
                 "\"scene\" time is file load + BVH build, 2 threads). " + time.strftime("%Y-%m-%d") + ".\n\n")
         f.write(p.stdout if p.returncode == 0 else "ply_load.py failed:\n\n```\n" + p.stderr[-2000:] + "\n```\n")
@@ -139,7 +139,7 @@ def main():
                     "both run with their default samplers (Mitsuba's `independent`, lumos's stratified one, docs/integrators.md). The equal-spp ratio is given as well.\n")
         p = subprocess.run([sys.executable, os.path.join(ROOT, "bench", "mitsuba_mesh.py")], capture_output=True, text=True)
         with open(a.out, "a") as f:
-            f.write("\n## A 1M-triangle mesh, `path` vs Mitsuba 3 (issue #5)\n\nRerun with `python3 bench/run.py --mitsuba` (or `python3 bench/mitsuba_mesh.py`; the scene, its OBJ and Mitsuba's converged reference are written once to /tmp/lumos-mesh-scene).\n")
+            f.write("\n## A 1M-triangle mesh, `path` vs Mitsuba 3 (issue #5)\n\nRerun with `python3 bench/run.py --mitsuba` (or `python3 bench/mitsuba_mesh.py`; the scene, its OBJ and Mitsuba's converged reference are written once to target/bench/mesh-scene).\n")
             f.write(p.stdout[p.stdout.find("\n### "):] if "| renderer" in p.stdout else "Mitsuba run failed:\n\n```\n" + p.stderr[-2000:] + "\n```\n")
     print(open(a.out).read())
 

@@ -98,7 +98,7 @@ def section(threads, data):
 def main():
     ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     ap.add_argument("--threads", type=int, default=2)
-    ap.add_argument("--data", default="/tmp/lumos-raycast")
+    ap.add_argument("--data", default=os.path.join(ROOT, "target", "bench", "raycast"))
     a = ap.parse_args()
     os.makedirs(a.data, exist_ok=True)
     print(section(a.threads, a.data))

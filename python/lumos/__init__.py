@@ -10,7 +10,7 @@
     lumos.write("cornell.exr", image)
     image                                                    # shows itself in Jupyter
 
-A scene's description is the JSON schema of the scene files (SCENE.md) as dicts and lists;
+A scene's description is the JSON schema of the scene files (docs/scene-format.md) as dicts and lists;
 the renders are the CLI's, bit for bit. See docs/python.md for a tour.
 """
 

@@ -10,7 +10,7 @@
     lumos.write("cornell.exr", image)
     image                                                    # shows itself in Jupyter
 
-A scene's description is the JSON schema of the scene files (SCENE.md) as dicts and lists;
+A scene's description is the JSON schema of the scene files (docs/scene-format.md) as dicts and lists;
 the renders are the CLI's, bit for bit. See docs/python.md for a tour.
 """
 
@@ -129,7 +129,7 @@ def load(path: _Path, **overrides: Any) -> Scene:
     """
 
 def load_dict(d: Mapping[str, Any], base_dir: Optional[_Path] = None) -> Scene:
-    """Loads a scene from a dict in the schema of the JSON files (SCENE.md): the same
+    """Loads a scene from a dict in the schema of the JSON files (docs/scene-format.md): the same
     validation, the same messages, raised as SceneError, named ``<dict>: lights[0].intensity:
     ...``. Values may be numpy scalars or arrays. ``base_dir`` resolves mesh and image files
     (default: the current directory). The dict is copied: later changes to it do nothing.

@@ -369,7 +369,7 @@ def load(path: Union[str, "os.PathLike[str]"], **overrides: Any) -> Scene:
 
 
 def load_dict(d: Mapping, base_dir: Union[str, "os.PathLike[str]", None] = None) -> Scene:
-    """Loads a scene from a dict in the schema of the JSON files (SCENE.md): the same
+    """Loads a scene from a dict in the schema of the JSON files (docs/scene-format.md): the same
     validation, the same messages, raised as SceneError, named ``<dict>: lights[0].intensity:
     ...``. Values may be numpy scalars or arrays. ``base_dir`` resolves mesh and image files
     (default: the current directory). The dict is copied: later changes to it do nothing."""

@@ -77,7 +77,7 @@ def good_scene():
 def top_view():
     """An orthographic view straight down on a Lambertian floor (reflectance 0.5, a 1×1 quad
     inside a 2×2 view, so the border is background) under a directional light shining straight
-    down with intensity `intensity`: the floor's radiance is K_D·I·cos 0 = 0.5·I (SCENE.md)."""
+    down with intensity `intensity`: the floor's radiance is K_D·I·cos 0 = 0.5·I (docs/scene-format.md)."""
 
     def make(intensity=1.0, size=16):
         return {

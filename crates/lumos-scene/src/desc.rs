@@ -1,4 +1,4 @@
-//! The scene description: plain data mirroring the JSON format one to one (SCENE.md).
+//! The scene description: plain data mirroring the JSON format one to one (docs/scene-format.md).
 //!
 //! Tagged enums are dispatched by hand ([`tagged`]) rather than by serde's internally tagged
 //! enums, because those buffer their content and lose the JSON path of an error inside them;

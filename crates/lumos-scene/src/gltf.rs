@@ -540,7 +540,7 @@ pub const DEFAULT_WIDTH: u32 = 640;
 /// Vertical field of view of the camera made for a file without one (degrees).
 pub const DEFAULT_FOV: f32 = 40.0;
 
-/// The lumos scene of a glTF file, as a JSON value in the SCENE.md format: the film (640
+/// The lumos scene of a glTF file, as a JSON value in the docs/scene-format.md format: the film (640
 /// pixels wide, the height from the camera's aspect ratio, 4:3 without one), the file's first
 /// camera (or one looking down −z at the whole scene, framing its bounding sphere in a 40° field
 /// of view, as glTF viewers do), its punctual lights in lumos units, and one `mesh` object
@@ -552,7 +552,7 @@ pub const DEFAULT_FOV: f32 = 40.0;
 /// Units (docs/gltf.md): a glTF directional light of E lux and colour c becomes lumos
 /// `intensity` c·E/π, a point or spot light of I candela c·I/π — the glTF viewer convention
 /// shows a white Lambertian surface under E lux with radiance E/π, and a lumos light of
-/// intensity I shows radiance I (SCENE.md, "Units"). Spot cones: `cutoff` = outer cone angle,
+/// intensity I shows radiance I (docs/scene-format.md, "Units"). Spot cones: `cutoff` = outer cone angle,
 /// `falloff_start` = inner cone angle; `range` → lumos's `range` (the same window).
 pub fn scene_json(file: &GltfFile, file_name: &str, notes: &mut Vec<String>) -> serde_json::Value {
     use serde_json::json;

@@ -1,4 +1,4 @@
-//! lumos-scene: the JSON scene format of SCENE.md — its data model ([`desc`]), validation and
+//! lumos-scene: the JSON scene format of docs/scene-format.md — its data model ([`desc`]), validation and
 //! building into a [`lumos_core::scene::Scene`] ([`build`]), mesh loading ([`mesh_io`]: [`obj`] with
 //! [`mtl`], [`ply`], [`gltf`]), the built-in scenes ([`builtin`]), image files ([`image_io`]), image
 //! textures ([`textures`]) and importers of other scene formats ([`import`]: Mitsuba 3 XML, glTF).

@@ -1,4 +1,4 @@
-//! The `local` integrator against closed forms (SCENE.md, "Integrators": `local`).
+//! The `local` integrator against closed forms (docs/scene-format.md, "Integrators": `local`).
 //!
 //! Deterministic cases (directional lights seen by an orthographic camera, where every pixel sees
 //! the same geometry) are exact up to float rounding. Where a value varies across a pixel, the

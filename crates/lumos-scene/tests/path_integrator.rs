@@ -162,13 +162,14 @@ fn path_equals_local_under_one_light_with_nothing_to_interreflect() {
     assert!((ml - mp).abs() < 5.0 * (sl * sl + spath * spath).sqrt(), "local {ml} ± {sl} vs path {mp} ± {spath}");
 }
 
+/// The Cornell box reference the repository carries (tests/data/README.md says where it came from).
 fn reference_dir() -> PathBuf {
-    std::env::var_os("LUMOS_REFERENCE_DIR").map(PathBuf::from).unwrap_or_else(|| Path::new(env!("CARGO_MANIFEST_DIR")).join("../../../shared/reference"))
+    Path::new(env!("CARGO_MANIFEST_DIR")).join("../../tests/data")
 }
 
 #[test]
 fn cornell_box_matches_mitsuba_3() {
-    // The shared reference: Mitsuba 3.9.1, path tracer, max_depth 8 in Mitsuba's counting (path
+    // The reference (tests/data): Mitsuba 3.9.1, path tracer, max_depth 8 in Mitsuba's counting (path
     // segments) = 7 scattering events in lumos's, 16384 spp. lumos renders K = 16 batches of
     // 16 spp. Each 16×16-pixel block's mean is t-tested against the reference block mean (t with
     // 15 dof from the batches; the reference's own noise, 1/16 of a 1024-spp render's variance,
@@ -176,13 +177,12 @@ fn cornell_box_matches_mitsuba_3() {
     // correction: per-test α = 1.3e-5, |t| < 7.0. The image mean per channel: α = 0.01/3, |t| < 3.3.
     let dir = reference_dir();
     let scene_file = dir.join("cornell-box.json");
-    assert!(scene_file.is_file(), "the shared reference is missing: {} (set LUMOS_REFERENCE_DIR)", scene_file.display());
     let reference = read_image(&dir.join("cornell-box-mitsuba.pfm")).unwrap();
     let variance_1024 = read_image(&dir.join("cornell-box-mitsuba-var1024.pfm")).unwrap();
     let (k, block) = (16usize, 16usize);
     let batches: Vec<RenderOutput> = (0..k as u64)
         .map(|s| {
-            let o = Overrides { spp: Some(16), seed: Some(1000 + s), max_depth: Some(7), ..Default::default() };
+            let o = Overrides { spp: Some(16), seed: Some(1000 + s), ..Default::default() };
             render_loaded(&load_file(&scene_file, &o).unwrap_or_else(|e| panic!("{e}")), false)
         })
         .collect();

@@ -40,7 +40,7 @@ fn brdf_cos(c: f64, m: f64, roughness: f64, theta_i: f64) -> f64 {
 
 #[test]
 fn a_directional_light_shows_pi_i_times_the_brdf_in_every_integrator() {
-    // Light at 60° from the normal, intensity I = 2: irradiance π·I·cos θi (SCENE.md "Units"),
+    // Light at 60° from the normal, intensity I = 2: irradiance π·I·cos θi (docs/scene-format.md "Units"),
     // so the radiance is π·I·f·cos θi. For the Lambert share that is (1−m)·c·cos θi·I.
     let (c, m, r, intensity) = (0.6, 0.3, 0.4, 2.0);
     let t = 60f64.to_radians();

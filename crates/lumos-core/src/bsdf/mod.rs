@@ -116,7 +116,7 @@ impl Material {
     }
 
     /// The diffuse and specular terms of f·cos θ_i for the local illumination model; specular
-    /// and refractive materials scatter nothing here (SCENE.md: `local`). `pbr` gives its whole
+    /// and refractive materials scatter nothing here (docs/scene-format.md: `local`). `pbr` gives its whole
     /// f·|cos θ_i| (Lambert as `diffuse`, the rest as `specular`); `entering` (wo on the true
     /// normal's side) picks the side of its transmission.
     #[inline(always)]

@@ -24,7 +24,7 @@
 //!   f_t·|cos θi| = c·D(h)·G2·(1 − F_r)·|wi·h|·(wo·h) / ((wi·h + wo·h/η)²·cos θo·η²),
 //! η = η_wi/η_wo. The 1/η² is the change of radiance across the boundary (transport of
 //! radiance, not importance: the BSDF is not symmetric). Which side is inside comes from the
-//! true (geometric) normal as for `dielectric` (SCENE.md: normals of closed shapes point out):
+//! true (geometric) normal as for `dielectric` (docs/scene-format.md: normals of closed shapes point out):
 //! `entering` = wo is on the side the true normal points to, so η = ior there and 1/ior inside.
 //!
 //! Sampling: one lobe is chosen in proportion to an estimate of its albedo (diffuse: cosine

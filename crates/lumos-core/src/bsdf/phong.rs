@@ -2,7 +2,7 @@
 //!
 //! Under a light of intensity I arriving from L, the notes' combined equation gives the reflected
 //! radiance K_D·max(N·L, 0)·I + K_S·max(V·R, 0)^n·I, specular only where N·L > 0. The BRDF that
-//! reproduces it under a light delivering irradiance π·I (SCENE.md, "Units") is
+//! reproduces it under a light delivering irradiance π·I (docs/scene-format.md, "Units") is
 //!   f = K_D/π + K_S·(V·R)^n / (π·cos θ_i)                       (classic)
 //!   f = K_D/π + K_S·(n+2)/(2π)·(V·R)^n                          (`normalized`: energy conserving)
 //! `kr` (mirror) and `kt` (refraction) lobes are used by `whitted` and `path`.

@@ -1,7 +1,7 @@
 //! Direct illumination shared by `local` and `whitted`: the diffuse and specular terms of the
 //! combined equation summed over all lights, optionally with shadow rays.
 //!
-//! Punctual lights add π·I_i·f·cos θ_i (irradiance π·I, SCENE.md "Units"); area lights add
+//! Punctual lights add π·I_i·f·cos θ_i (irradiance π·I, docs/scene-format.md "Units"); area lights add
 //! L_e·f·cos θ_i / pdf averaged over `light_samples` stratified points (the same sample
 //! sequence with and without shadows, so `whitted` equals `local` wherever nothing occludes).
 //! Shadow rays leave the surface outside its error bound and stop short of the light by a

@@ -1,6 +1,6 @@
 //! `local`: direct illumination by the combined equation of the lighting notes, per channel:
 //!   I = I_E + K_A·I_A + Σ_i [ K_D·max(N·L_i, 0)·I_i + K_S·max(V·R_i, 0)^n·I_i ]
-//! with no shadows and no reflection or refraction (SCENE.md, "Integrators").
+//! with no shadows and no reflection or refraction (docs/scene-format.md, "Integrators").
 //!
 //! Punctual lights deliver irradiance π·I_i, so each adds π·I_i·f·cos θ_i with the Phong BRDF of
 //! `bsdf::phong` — the equation above term for term. Area lights and emissive objects add

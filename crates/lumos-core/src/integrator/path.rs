@@ -6,7 +6,7 @@
 //! light) and sampled with a shadow ray; the BSDF is sampled to continue the path. Light found
 //! by BSDF sampling (emitters, background) and light sampled directly are combined with the
 //! power heuristic; delta lights (point, spot, directional) and delta BSDF lobes take all of their
-//! own strategy. Punctual lights deliver irradiance π·I (SCENE.md "Units"). `max_depth` counts
+//! own strategy. Punctual lights deliver irradiance π·I (docs/scene-format.md "Units"). `max_depth` counts
 //! scattering events: 0 shows emitters only, 1 direct lighting; Mitsuba's `max_depth` counts path
 //! segments, one more. After three bounces Russian roulette ends paths with probability
 //! 1 − max(β), at most 0.95, unbiasedly. Ambient lights are ignored.

@@ -1,5 +1,5 @@
 //! `whitted`: Whitted ray tracing (Whitted 1980) — `local` plus shadows and recursive perfect
-//! reflection and refraction (SCENE.md, "Integrators"). `"render": {"integrator": "whitted", "max_depth": 5}`.
+//! reflection and refraction (docs/scene-format.md, "Integrators"). `"render": {"integrator": "whitted", "max_depth": 5}`.
 //!
 //! At each hit: I_E + K_A·I_A (never shadowed) + the lights' diffuse and specular terms, each
 //! light sample counted only if its shadow ray is unoccluded (area lights: `light_samples`

@@ -27,7 +27,7 @@ pub enum Light {
 impl Light {
     /// Emitted power in the renderer's units (mean over channels), for choosing lights in
     /// proportion to it; `scene_radius` bounds the scene (a directional light's flux crosses a
-    /// disc of that radius). A light of intensity I radiates π·I per steradian (SCENE.md, "Units").
+    /// disc of that radius). A light of intensity I radiates π·I per steradian (docs/scene-format.md, "Units").
     pub fn power(&self, scene_radius: f32) -> f32 {
         match self {
             Light::Ambient(_) => 0.0,

@@ -1,7 +1,7 @@
 //! Punctual lights: directional, point and spot, with the classic intensity I_L.
 //!
 //! `{"type": "spot", "position": [0,4,0], "direction": [0,-1,0], "cutoff": 30, "falloff_start": 20}`
-//! A light of intensity I delivers irradiance π·I at normal incidence (SCENE.md, "Units"), so a
+//! A light of intensity I delivers irradiance π·I at normal incidence (docs/scene-format.md, "Units"), so a
 //! white Lambertian surface facing it shows radiance I (directional) or I/d² (point).
 //! Spot factor at angle α from the axis: 0 outside the cutoff, else
 //! smoothstep(cos cutoff, cos falloff_start, cos α) · (cos α)^exponent.

@@ -512,29 +512,14 @@ fn unsupported_extension_fails_and_creates_nothing() {
     fs::remove_dir_all(dir).unwrap();
 }
 
-/// The Mitsuba reference render shipped in the project's shared/ folder.
-fn mitsuba_reference() -> Option<PathBuf> {
-    let rel = Path::new("shared/reference/cornell-box-mitsuba.pfm");
-    let mut candidates = Vec::new();
-    if let Some(dir) = std::env::var_os("LUMOS_REFERENCE_DIR") {
-        candidates.push(PathBuf::from(dir).join("cornell-box-mitsuba.pfm"));
-    }
-    candidates.extend(
-        Path::new(env!("CARGO_MANIFEST_DIR"))
-            .ancestors()
-            .map(|a| a.join(rel)),
-    );
-    candidates.push(Path::new("/work").join(rel));
-    candidates.into_iter().find(|p| p.is_file())
+/// The Mitsuba reference render the repository carries (tests/data/README.md).
+fn mitsuba_reference() -> PathBuf {
+    Path::new(env!("CARGO_MANIFEST_DIR")).join("../../tests/data/cornell-box-mitsuba.pfm")
 }
 
 #[test]
 fn reads_mitsuba_reference_pfm() {
-    let Some(path) = mitsuba_reference() else {
-        eprintln!("note: cornell-box-mitsuba.pfm not found; skipping reference PFM test");
-        return;
-    };
-    let img = read_image(&path).unwrap();
+    let img = read_image(&mitsuba_reference()).unwrap();
     assert_eq!((img.width, img.height), (256, 256));
     assert_eq!(img.data.len(), 256 * 256 * 3);
     assert!(img.data.iter().all(|v| v.is_finite() && *v >= 0.0));

@@ -1,4 +1,4 @@
-//! Importers: foreign scene files turned into a lumos JSON scene value (exactly the SCENE.md
+//! Importers: foreign scene files turned into a lumos JSON scene value (exactly the docs/scene-format.md
 //! schema), which then goes through the normal validation and build ([`crate::from_value`],
 //! [`crate::build()`]). One module per format, chosen by file extension: `.xml` → Mitsuba 3
 //! ([`mitsuba`]); `.gltf` and `.glb` → glTF 2.0 ([`crate::gltf::scene_json`]: the file's camera
@@ -23,7 +23,7 @@ use std::path::{Component, Path, PathBuf};
 /// in `gltf`, so that building the scene does not read the file a second time.
 #[derive(Debug, Clone)]
 pub struct Imported {
-    /// The scene, a JSON value in the SCENE.md schema.
+    /// The scene, a JSON value in the docs/scene-format.md schema.
     pub scene: Value,
     /// Directory that relative file names in `scene` (meshes, images) resolve against.
     pub base_dir: PathBuf,
