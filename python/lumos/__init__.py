@@ -14,7 +14,7 @@ A scene's description is the JSON schema of the scene files (docs/scene-format.m
 the renders are the CLI's, bit for bit. See docs/python.md for a tour.
 """
 
-from ._lumos import RenderCancelled, SceneError, __version__
+from ._lumos import InternalError, RenderCancelled, SceneError, __version__, set_max_memory
 from ._image import Image, read, show, tonemap, write
 from ._render import AOV_NAMES, render
 from ._scene import Scene, builtin, builtins, load, load_dict
@@ -25,6 +25,7 @@ Image.__module__ = Scene.__module__ = "lumos"
 __all__ = [
     "AOV_NAMES",
     "Image",
+    "InternalError",
     "RenderCancelled",
     "Scene",
     "SceneError",
@@ -34,6 +35,7 @@ __all__ = [
     "load_dict",
     "read",
     "render",
+    "set_max_memory",
     "show",
     "tonemap",
     "write",

@@ -26,6 +26,14 @@ class SceneError(ValueError):
 class RenderCancelled(RuntimeError):
     """A render stopped because its `cancel` event was set."""
 
+class InternalError(RuntimeError):
+    """A bug in lumos: its native code panicked. str(e) is ``internal error: <what> at
+    <file:line> (please report)``; no input should cause one."""
+
+def set_max_memory(limit: Optional[int]) -> None:
+    """Refuse scenes and renders that need more than `limit` bytes (None: the memory
+    available), as the CLI's ``--max-memory``: they raise SceneError naming both figures."""
+
 class NativeScene:
     """A built scene and the description it was built from."""
 

@@ -8,7 +8,8 @@
 //! lumos scenes
 //! ```
 //! SCENE is a JSON scene file, a Mitsuba 3 XML file (`.xml`) or a built-in scene name.
-//! Exit codes: 0 success, 1 render or output failure, 2 invalid scene or usage.
+//! Exit codes: 0 success, 1 render or output failure, 2 invalid scene or usage (a scene too
+//! large for the memory included), 70 internal error (a panic: a bug, reported in one line).
 
 use clap::{Parser, Subcommand, ValueEnum};
 use lumos_core::integrator::TERM_NAMES;
@@ -47,6 +48,9 @@ enum Command {
     Check {
         /// Scene file or built-in scene name.
         scene: String,
+        /// Refuse a scene that needs more memory than this (e.g. 512M, 8G); default: the memory available.
+        #[arg(long, value_parser = parse_memory)]
+        max_memory: Option<u64>,
     },
     /// Write a scene file of any supported format (.json, Mitsuba .xml) as a lumos JSON scene.
     Convert {
@@ -99,9 +103,16 @@ struct RenderArgs {
     /// Clamp each sample's radiance to this maximum (removes fireflies; biased, off by default).
     #[arg(long)]
     clamp: Option<f32>,
+    /// Refuse a scene that needs more memory than this (e.g. 512M, 8G); default: the memory available.
+    #[arg(long, value_parser = parse_memory)]
+    max_memory: Option<u64>,
     /// Print nothing but errors.
     #[arg(short, long)]
     quiet: bool,
+}
+
+fn parse_memory(text: &str) -> Result<u64, String> {
+    lumos_scene::memory::parse_size(text)
 }
 
 enum Failure {
@@ -110,11 +121,40 @@ enum Failure {
     Runtime(String),
 }
 
+/// The first panic's message and place, kept by the panic hook for [`main`] to print.
+static PANIC: std::sync::Mutex<Option<String>> = std::sync::Mutex::new(None);
+
+/// Runs the command; a panic (a bug: no input should cause one) is caught, and reported in one
+/// line with exit status 70 instead of a backtrace.
 fn main() -> ExitCode {
+    std::panic::set_hook(Box::new(|info| {
+        let message = info.payload().downcast_ref::<&str>().map(|s| s.to_string()).or_else(|| info.payload().downcast_ref::<String>().cloned()).unwrap_or_else(|| "a panic".into());
+        let place = info.location().map_or(String::new(), |l| format!(" at {}:{}", l.file(), l.line()));
+        let mut first = PANIC.lock().unwrap_or_else(|e| e.into_inner());
+        first.get_or_insert(format!("{message}{place}"));
+    }));
+    match std::panic::catch_unwind(run) {
+        Ok(code) => code,
+        Err(_) => {
+            let message = PANIC.lock().unwrap_or_else(|e| e.into_inner()).take().unwrap_or_else(|| "a panic".into());
+            eprintln!("internal error: {message} (please report)");
+            ExitCode::from(70)
+        }
+    }
+}
+
+fn run() -> ExitCode {
+    if std::env::var_os("LUMOS_TEST_PANIC").is_some() {
+        // How the tests reach the handler above: no input makes lumos panic.
+        panic!("LUMOS_TEST_PANIC is set");
+    }
     let cli = Cli::parse();
     let result = match cli.command {
         Command::Render(args) => run_render(args),
-        Command::Check { scene } => run_check(&scene),
+        Command::Check { scene, max_memory } => {
+            lumos_scene::memory::set_limit(max_memory);
+            run_check(&scene)
+        }
         Command::Convert { input, output, quiet } => run_convert(&input, &output, quiet),
         Command::Scenes => {
             for name in builtin::names() {
@@ -218,6 +258,7 @@ fn run_render(args: RenderArgs) -> Result<(), Failure> {
     if args.threads == Some(0) {
         return Err(Failure::Usage("--threads must be at least 1".into()));
     }
+    lumos_scene::memory::set_limit(args.max_memory);
     let mut builder = rayon::ThreadPoolBuilder::new();
     if let Some(n) = args.threads {
         builder = builder.num_threads(n);
@@ -257,6 +298,8 @@ fn render_in_pool(args: RenderArgs) -> Result<(), Failure> {
     if config.integrator == IntegratorDesc::Path && !loaded.scene.ambient.is_black() && !args.quiet {
         eprintln!("note: `path` ignores ambient lights; it computes the indirect light they stand for");
     }
+    // Loading checked the film alone; the per-term layers and the scene now in memory count too.
+    config.check_memory(!args.aov.is_empty()).map_err(Failure::Scene)?;
     let settings = lumos_core::render::RenderSettings { clamp: args.clamp, ..config.settings(!args.aov.is_empty()) };
     let bar = (!args.quiet && std::io::stderr().is_terminal()).then(|| {
         let bar = indicatif::ProgressBar::new((config.width * config.height) as u64 * config.spp as u64);

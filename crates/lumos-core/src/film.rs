@@ -7,6 +7,7 @@
 //! pixel is the weighted mean. Tiles carry a border for the splats; they are merged in tile order
 //! so that the image does not depend on thread scheduling.
 
+use crate::alloc::{try_filled, try_with_capacity, OutOfMemory};
 use crate::color::Color;
 
 /// Reconstruction filter.
@@ -67,12 +68,12 @@ pub struct Tile {
 }
 
 impl Tile {
-    /// An empty tile.
-    pub fn new(x0: usize, y0: usize, x1: usize, y1: usize, filter: Filter, layers: usize) -> Tile {
+    /// An empty tile, or the error when its memory cannot be allocated.
+    pub fn new(x0: usize, y0: usize, x1: usize, y1: usize, filter: Filter, layers: usize) -> Result<Tile, OutOfMemory> {
         let border = filter.border();
         let stride = x1 - x0 + 2 * border;
         let rows = y1 - y0 + 2 * border;
-        Tile { x0, y0, x1, y1, border, layers, stride, sums: vec![Color::BLACK; stride * rows * layers], weights: vec![0.0; stride * rows] }
+        Ok(Tile { x0, y0, x1, y1, border, layers, stride, sums: try_filled(stride * rows * layers, Color::BLACK)?, weights: try_filled(stride * rows, 0.0)? })
     }
 
     /// Adds a sample at film position (`px`, `py`) in pixels (inside pixel (x, y)) carrying one colour per layer.
@@ -121,13 +122,21 @@ pub struct Film {
 }
 
 impl Film {
-    /// An empty film with `layers` colour layers.
-    pub fn new(width: usize, height: usize, filter: Filter, layers: usize) -> Film {
-        Film { width, height, filter, layers, sums: vec![Color::BLACK; width * height * layers], weights: vec![0.0; width * height] }
+    /// An empty film with `layers` colour layers, or the error when its memory cannot be
+    /// allocated.
+    pub fn new(width: usize, height: usize, filter: Filter, layers: usize) -> Result<Film, OutOfMemory> {
+        let pixels = width.checked_mul(height).ok_or(OutOfMemory { bytes: u64::MAX })?;
+        let sums = try_filled(pixels.checked_mul(layers).ok_or(OutOfMemory { bytes: u64::MAX })?, Color::BLACK)?;
+        Ok(Film { width, height, filter, layers, sums, weights: try_filled(pixels, 0.0)? })
     }
 
-    /// An empty tile of this film.
-    pub fn tile(&self, x0: usize, y0: usize, x1: usize, y1: usize) -> Tile {
+    /// Bytes of the accumulators of one pixel: a colour per layer and one weight.
+    pub fn bytes_per_pixel(layers: usize) -> u64 {
+        (layers * std::mem::size_of::<Color>() + std::mem::size_of::<f32>()) as u64
+    }
+
+    /// An empty tile of this film, or the error when its memory cannot be allocated.
+    pub fn tile(&self, x0: usize, y0: usize, x1: usize, y1: usize) -> Result<Tile, OutOfMemory> {
         Tile::new(x0, y0, x1, y1, self.filter, self.layers)
     }
 
@@ -155,14 +164,15 @@ impl Film {
         }
     }
 
-    /// The developed layer `layer`: each pixel's weighted mean, row-major, top row first.
-    pub fn layer(&self, layer: usize) -> Vec<Color> {
-        (0..self.width * self.height)
-            .map(|i| {
-                let w = self.weights[i];
-                if w > 0.0 { self.sums[i * self.layers + layer] / w } else { Color::BLACK }
-            })
-            .collect()
+    /// The developed layer `layer`: each pixel's weighted mean, row-major, top row first (or
+    /// the error when its memory cannot be allocated).
+    pub fn layer(&self, layer: usize) -> Result<Vec<Color>, OutOfMemory> {
+        let mut out = try_with_capacity(self.width * self.height)?;
+        out.extend((0..self.width * self.height).map(|i| {
+            let w = self.weights[i];
+            if w > 0.0 { self.sums[i * self.layers + layer] / w } else { Color::BLACK }
+        }));
+        Ok(out)
     }
 }
 
@@ -172,21 +182,21 @@ mod tests {
 
     #[test]
     fn box_filter_averages_within_the_pixel() {
-        let mut film = Film::new(2, 1, Filter::Box, 1);
-        let mut t = film.tile(0, 0, 2, 1);
+        let mut film = Film::new(2, 1, Filter::Box, 1).unwrap();
+        let mut t = film.tile(0, 0, 2, 1).unwrap();
         t.add_sample(Filter::Box, 0, 0, 0.2, 0.5, &[Color::grey(1.0)]);
         t.add_sample(Filter::Box, 0, 0, 0.8, 0.5, &[Color::grey(3.0)]);
         t.add_sample(Filter::Box, 1, 0, 1.5, 0.5, &[Color::grey(5.0)]);
         film.merge(&t);
-        let l = film.layer(0);
+        let l = film.layer(0).unwrap();
         assert_eq!((l[0].r, l[1].r), (2.0, 5.0));
     }
 
     #[test]
     fn gaussian_preserves_a_constant_image() {
-        let mut film = Film::new(4, 4, Filter::Gaussian, 1);
+        let mut film = Film::new(4, 4, Filter::Gaussian, 1).unwrap();
         for (x0, x1) in [(0, 2), (2, 4)] {
-            let mut t = film.tile(x0, 0, x1, 4);
+            let mut t = film.tile(x0, 0, x1, 4).unwrap();
             for y in 0..4 {
                 for x in x0..x1 {
                     t.add_sample(Filter::Gaussian, x, y, x as f32 + 0.3, y as f32 + 0.6, &[Color::grey(0.7)]);
@@ -194,7 +204,7 @@ mod tests {
             }
             film.merge(&t);
         }
-        assert!(film.layer(0).iter().all(|c| (c.r - 0.7).abs() < 1e-6));
+        assert!(film.layer(0).unwrap().iter().all(|c| (c.r - 0.7).abs() < 1e-6));
         assert_eq!(Filter::Gaussian.weight(1.5, 0.0), 0.0);
     }
 }

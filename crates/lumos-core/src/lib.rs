@@ -10,6 +10,7 @@
 #![allow(clippy::neg_cmp_op_on_partial_ord)]
 
 pub mod accel;
+pub mod alloc;
 pub mod bsdf;
 pub mod camera;
 pub mod color;

@@ -2,6 +2,7 @@
 //! progress reporting and cancellation. The image is the same bit for bit for any thread count:
 //! every sample depends only on its seed, and tiles are merged in a fixed order.
 
+use crate::alloc::{try_with_capacity, OutOfMemory};
 use crate::color::Color;
 use crate::film::{Film, Filter};
 use crate::integrator::{Integrator, RadianceSample, TERM_NAMES};
@@ -69,14 +70,36 @@ pub struct RenderOutput {
 pub enum RenderError {
     /// The cancel flag was raised.
     Cancelled,
+    /// The film's buffers could not be allocated.
+    OutOfMemory(OutOfMemory),
 }
 
 impl std::fmt::Display for RenderError {
     fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
         match self {
             RenderError::Cancelled => write!(f, "render cancelled"),
+            RenderError::OutOfMemory(e) => write!(f, "the film's buffers: {e}"),
         }
     }
+}
+
+impl From<OutOfMemory> for RenderError {
+    fn from(e: OutOfMemory) -> RenderError {
+        RenderError::OutOfMemory(e)
+    }
+}
+
+/// The most bytes [`render`] allocates for `settings`: the film's accumulators, the finished
+/// tiles (with their filter borders) held until they are merged in order, and the developed
+/// layers returned. Saturates instead of overflowing. The scene itself is not counted.
+pub fn memory_needed(settings: &RenderSettings) -> u64 {
+    let layers = if settings.terms { 1 + TERM_NAMES.len() } else { 1 };
+    let pixels = (settings.width as u64).saturating_mul(settings.height as u64);
+    let tiles = (settings.width.div_ceil(TILE) as u64).saturating_mul(settings.height.div_ceil(TILE) as u64);
+    let edge = (TILE + 2 * settings.filter.border()) as u64;
+    let per_tile = edge * edge * Film::bytes_per_pixel(layers) + std::mem::size_of::<Result<crate::film::Tile, RenderError>>() as u64 + std::mem::size_of::<(usize, usize)>() as u64;
+    let developed = (layers * std::mem::size_of::<Color>()) as u64;
+    pixels.saturating_mul(Film::bytes_per_pixel(layers) + developed).saturating_add(tiles.saturating_mul(per_tile))
 }
 
 impl std::error::Error for RenderError {}
@@ -89,8 +112,11 @@ pub fn render<I: Integrator + ?Sized>(scene: &Scene, integrator: &I, settings: &
     let start = Instant::now();
     let RenderSettings { width, height, filter, spp, seed, terms, clamp } = *settings;
     let layers = if terms { 1 + TERM_NAMES.len() } else { 1 };
-    let mut film = Film::new(width, height, filter, layers);
-    let tiles: Vec<(usize, usize)> = (0..height.div_ceil(TILE)).flat_map(|ty| (0..width.div_ceil(TILE)).map(move |tx| (tx * TILE, ty * TILE))).collect();
+    let mut film = Film::new(width, height, filter, layers)?;
+    let mut tiles: Vec<(usize, usize)> = try_with_capacity(width.div_ceil(TILE) * height.div_ceil(TILE))?;
+    tiles.extend((0..height.div_ceil(TILE)).flat_map(|ty| (0..width.div_ceil(TILE)).map(move |tx| (tx * TILE, ty * TILE))));
+    // Reserved here so that collecting the finished tiles cannot abort.
+    let mut rendered: Vec<Result<crate::film::Tile, RenderError>> = try_with_capacity(tiles.len())?;
     let total = (width * height) as u64 * spp as u64;
     let done = AtomicU64::new(0);
     let rays = AtomicU64::new(0);
@@ -98,16 +124,16 @@ pub fn render<I: Integrator + ?Sized>(scene: &Scene, integrator: &I, settings: &
     let film_ref = &film;
     let (inv_width, inv_height) = (1.0 / width as f32, 1.0 / height as f32);
     let has_lens = scene.camera.has_lens();
-    let rendered: Vec<Option<crate::film::Tile>> = tiles
+    tiles
         .par_iter()
         // One tile per task, so that no thread waits at the end for another's long run of tiles.
         .with_max_len(1)
         .map(|&(x0, y0)| {
             if cancel.load(Ordering::Relaxed) {
-                return None;
+                return Err(RenderError::Cancelled);
             }
             let (x1, y1) = ((x0 + TILE).min(width), (y0 + TILE).min(height));
-            let mut tile = film_ref.tile(x0, y0, x1, y1);
+            let mut tile = film_ref.tile(x0, y0, x1, y1)?;
             let (mut tile_rays, mut tile_bad) = (0u64, 0u64);
             let mut values = [Color::BLACK; 1 + TERM_NAMES.len()];
             for y in y0..y1 {
@@ -118,7 +144,7 @@ pub fn render<I: Integrator + ?Sized>(scene: &Scene, integrator: &I, settings: &
                         // that many samples per thread whatever its spp (an uncontended relaxed
                         // load: free beside the samples).
                         if i % CANCEL_CHECK == 0 && cancel.load(Ordering::Relaxed) {
-                            return None;
+                            return Err(RenderError::Cancelled);
                         }
                         let (mut sampler, [fx, fy]) = pixel.sample(i);
                         let (px, py) = (x as f32 + fx, y as f32 + fy);
@@ -154,17 +180,17 @@ pub fn render<I: Integrator + ?Sized>(scene: &Scene, integrator: &I, settings: &
             nonfinite.fetch_add(tile_bad, Ordering::Relaxed);
             let n = done.fetch_add(((x1 - x0) * (y1 - y0)) as u64 * spp as u64, Ordering::Relaxed);
             progress(n + ((x1 - x0) * (y1 - y0)) as u64 * spp as u64, total);
-            Some(tile)
+            Ok(tile)
         })
-        .collect();
-    if cancel.load(Ordering::Relaxed) || rendered.iter().any(Option::is_none) {
+        .collect_into_vec(&mut rendered);
+    if cancel.load(Ordering::Relaxed) {
         return Err(RenderError::Cancelled);
     }
-    for tile in rendered.iter().flatten() {
-        film.merge(tile);
+    for tile in &rendered {
+        film.merge(tile.as_ref().map_err(Clone::clone)?);
     }
-    let beauty = film.layer(0);
-    let terms = terms.then(|| (1..layers).map(|l| film.layer(l)).collect());
+    let beauty = film.layer(0)?;
+    let terms = if terms { Some((1..layers).map(|l| film.layer(l)).collect::<Result<_, _>>()?) } else { None };
     let stats = RenderStats { samples: total - nonfinite.load(Ordering::Relaxed), rays: rays.load(Ordering::Relaxed), nonfinite: nonfinite.load(Ordering::Relaxed), seconds: start.elapsed().as_secs_f64() };
     Ok(RenderOutput { width, height, beauty, terms, stats })
 }

@@ -8,7 +8,7 @@
 //! module with [`parse_float`] and [`parse_int`], which give exactly the numbers serde_json reads
 //! (the CLI's), so a scene file loaded from Python renders as the CLI renders it.
 
-use crate::errors::scene_error;
+use crate::errors::{guard, scene_error};
 use lumos_scene::SceneError;
 use pyo3::exceptions::PyValueError;
 use pyo3::prelude::*;
@@ -146,7 +146,7 @@ fn value_at(obj: &Bound<'_, PyAny>, at: &At<'_>) -> Result<Value, ConvertError> 
 /// `label`; raises `lumos.SceneError`.
 #[pyfunction]
 pub fn check_json(py: Python<'_>, text: &str, label: &str) -> PyResult<()> {
-    lumos_scene::parse(text, Some(Path::new(label))).map(|_| ()).map_err(|e| scene_error(py, &e))
+    guard(|| lumos_scene::parse(text, Some(Path::new(label))).map(|_| ()).map_err(|e| scene_error(py, &e)))
 }
 
 /// A scene file of a foreign format as the importer read it: its lumos JSON, the source
@@ -170,8 +170,10 @@ impl ImportedScene {
 /// and column.
 #[pyfunction]
 pub fn import_scene(py: Python<'_>, path: std::path::PathBuf) -> PyResult<Option<ImportedScene>> {
-    let imported = py.detach(|| lumos_scene::import::import(&path)).map_err(|e| scene_error(py, &e))?;
-    Ok(imported.map(|imported| ImportedScene { imported }))
+    guard(|| {
+        let imported = py.detach(|| lumos_scene::import::import(&path)).map_err(|e| scene_error(py, &e))?;
+        Ok(imported.map(|imported| ImportedScene { imported }))
+    })
 }
 
 /// The float serde_json (and so the CLI) reads from the JSON number text `s` (a `parse_float`

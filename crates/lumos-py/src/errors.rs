@@ -1,6 +1,8 @@
 //! The exceptions of the package: `lumos.SceneError` for scenes that cannot be loaded (the
 //! CLI's message, with the JSON path and, for files, line and column as attributes) and
-//! `lumos.RenderCancelled` for renders stopped through their `cancel` event.
+//! `lumos.RenderCancelled` for renders stopped through their `cancel` event, and
+//! `lumos.InternalError` for a panic (a bug: no input should cause one), which [`guard`] turns
+//! into an exception with the panic's one-line message instead of a printed backtrace.
 
 use lumos_scene::image_io::ImageError;
 use pyo3::exceptions::{PyFileNotFoundError, PyOSError, PyPermissionError, PyRuntimeError, PyValueError};
@@ -18,6 +20,58 @@ pyo3::create_exception!(
 );
 
 pyo3::create_exception!(lumos, RenderCancelled, PyRuntimeError, "A render stopped because its `cancel` event was set.");
+
+pyo3::create_exception!(
+    lumos,
+    InternalError,
+    PyRuntimeError,
+    "A bug in lumos: the native code panicked. str(e) is `internal error: <what> at <file:line>\n\
+     (please report)`; the scene or call that caused it is worth reporting."
+);
+
+use std::sync::atomic::{AtomicUsize, Ordering};
+use std::sync::{Mutex, Once};
+
+/// How many calls run inside [`guard`] now. While any does, panics (on any thread: a render's
+/// rayon workers are not the caller's thread) are recorded for the exception instead of printed.
+static GUARDS: AtomicUsize = AtomicUsize::new(0);
+
+/// The first panic message recorded inside a guard, with its place.
+static PANIC: Mutex<Option<String>> = Mutex::new(None);
+
+/// Installs (once) the panic hook: inside a guard it records the message quietly; elsewhere the
+/// previous hook (Python's or another extension's) runs as before.
+fn install_hook() {
+    static ONCE: Once = Once::new();
+    ONCE.call_once(|| {
+        let previous = std::panic::take_hook();
+        std::panic::set_hook(Box::new(move |info| {
+            if GUARDS.load(Ordering::SeqCst) == 0 {
+                return previous(info);
+            }
+            let message = info.payload().downcast_ref::<&str>().map(|s| s.to_string()).or_else(|| info.payload().downcast_ref::<String>().cloned()).unwrap_or_else(|| "a panic".into());
+            let place = info.location().map_or(String::new(), |l| format!(" at {}:{}", l.file(), l.line()));
+            PANIC.lock().unwrap_or_else(|e| e.into_inner()).get_or_insert(format!("{message}{place}"));
+        }));
+    });
+}
+
+/// Runs `f` with this thread's panics recorded quietly (see [`guard`]); the caught panic, if any.
+pub fn catch_quietly<T>(f: impl FnOnce() -> T) -> Result<T, PyErr> {
+    install_hook();
+    GUARDS.fetch_add(1, Ordering::SeqCst);
+    let result = std::panic::catch_unwind(std::panic::AssertUnwindSafe(f));
+    GUARDS.fetch_sub(1, Ordering::SeqCst);
+    result.map_err(|_| {
+        let message = PANIC.lock().unwrap_or_else(|e| e.into_inner()).take().unwrap_or_else(|| "a panic".into());
+        InternalError::new_err(format!("internal error: {message} (please report)"))
+    })
+}
+
+/// Runs an entry point: a panic in it becomes `lumos.InternalError`, never a backtrace.
+pub fn guard<T>(f: impl FnOnce() -> PyResult<T>) -> PyResult<T> {
+    catch_quietly(f).and_then(|r| r)
+}
 
 /// The `lumos.SceneError` for `e`, its parts as attributes.
 pub fn scene_error(py: Python<'_>, e: &lumos_scene::SceneError) -> PyErr {

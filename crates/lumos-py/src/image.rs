@@ -1,7 +1,7 @@
 //! Images between numpy and lumos: float32 (H, W, 3) arrays, linear RGB, top row first — the
 //! layout of `lumos_scene::image_io::Image` — read and written through the CLI's image code.
 
-use crate::errors::image_error;
+use crate::errors::{guard, image_error};
 use lumos_core::Color;
 use lumos_scene::image_io::{self, Image, PngQuantizer};
 use numpy::{PyArray1, PyArray3, PyArrayMethods, PyReadonlyArrayDyn, PyUntypedArrayMethods};
@@ -39,7 +39,7 @@ fn finite_exposure(exposure: f32) -> PyResult<f32> {
 /// array of shape (H, W, 3), top row first.
 #[pyfunction]
 pub fn read_image(py: Python<'_>, path: PathBuf) -> PyResult<Bound<'_, PyArray3<f32>>> {
-    let image = py.detach(|| image_io::read_image(&path)).map_err(image_error)?;
+    let image = guard(|| py.detach(|| image_io::read_image(&path)).map_err(image_error))?;
     array_from_vec(py, image.width, image.height, image.data)
 }
 
@@ -49,7 +49,7 @@ pub fn read_image(py: Python<'_>, path: PathBuf) -> PyResult<Bound<'_, PyArray3<
 pub fn write_image(py: Python<'_>, path: PathBuf, image: PyReadonlyArrayDyn<'_, f32>, exposure: f32) -> PyResult<()> {
     let exposure = finite_exposure(exposure)?;
     let image = image_from_array(&image)?;
-    py.detach(|| image_io::write_image(&path, &image, exposure)).map_err(image_error)
+    guard(|| py.detach(|| image_io::write_image(&path, &image, exposure)).map_err(image_error))
 }
 
 /// The bytes of the PNG file `write_image` would write for the array.

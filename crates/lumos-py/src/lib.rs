@@ -29,7 +29,7 @@ mod _lumos {
     use pyo3::prelude::*;
 
     #[pymodule_export]
-    use super::errors::{RenderCancelled, SceneError};
+    use super::errors::{InternalError, RenderCancelled, SceneError};
 
     #[pymodule_export]
     use super::scene::NativeScene;
@@ -59,6 +59,25 @@ mod _lumos {
     #[pyfunction]
     fn bvh_build_count() -> usize {
         lumos_core::scene::BVH_BUILD_COUNT.load(std::sync::atomic::Ordering::Relaxed)
+    }
+
+    /// Sets the memory limit in bytes (None: the memory available), as the CLI's --max-memory:
+    /// scenes and renders that need more are refused with `lumos.SceneError`.
+    #[pyfunction]
+    #[pyo3(signature = (limit))]
+    fn set_max_memory(limit: Option<u64>) -> PyResult<()> {
+        if limit == Some(0) {
+            return Err(pyo3::exceptions::PyValueError::new_err("limit: expected a number of bytes >= 1, or None"));
+        }
+        lumos_scene::memory::set_limit(limit);
+        Ok(())
+    }
+
+    /// Panics inside a guarded call, for the tests of `lumos.InternalError` (no input makes
+    /// lumos panic).
+    #[pyfunction]
+    fn _test_panic() -> PyResult<()> {
+        super::errors::guard(|| panic!("a test panic"))
     }
 
     /// The names of the per-term images (AOVs) a render can return.

@@ -9,15 +9,15 @@
 //! render raises the cancel flag, which the render loop checks per pixel, so it stops within a
 //! pixel's samples on every thread; the exception is raised once the worker has returned.
 
-use crate::errors::{scene_error, RenderCancelled};
+use crate::errors::{catch_quietly, scene_error, RenderCancelled};
 use crate::image::array_from_colors;
 use crate::scene::NativeScene;
 use lumos_core::integrator::TERM_NAMES;
-use lumos_core::render::{render, RenderOutput};
+use lumos_core::render::{render, RenderError, RenderOutput};
 use lumos_scene::build::render_config;
 use lumos_scene::desc::IntegratorDesc;
 use lumos_scene::Overrides;
-use pyo3::exceptions::{PyRuntimeError, PyValueError};
+use pyo3::exceptions::{PyMemoryError, PyRuntimeError, PyValueError};
 use pyo3::prelude::*;
 use pyo3::types::PyDict;
 use std::sync::atomic::{AtomicBool, AtomicU64, Ordering};
@@ -30,11 +30,6 @@ const POLL: Duration = Duration::from_millis(50);
 /// A non-negative integer argument, or a ValueError naming it.
 fn unsigned(name: &str, value: Option<i64>, expected: &str) -> PyResult<Option<u64>> {
     value.map(|v| u64::try_from(v).map_err(|_| PyValueError::new_err(format!("{name}: expected {expected}, found {v}")))).transpose()
-}
-
-/// The text of a panic payload.
-fn panic_message(payload: &(dyn std::any::Any + Send)) -> String {
-    payload.downcast_ref::<&str>().map(|s| s.to_string()).or_else(|| payload.downcast_ref::<String>().cloned()).unwrap_or_else(|| "unknown panic".into())
 }
 
 /// What the waiting thread does at each poll: run signal handlers, look at the cancel event,
@@ -102,6 +97,7 @@ pub fn render_scene<'py>(
             None => scene_error(py, &e),
         }
     })?;
+    config.check_memory(!aovs.is_empty()).map_err(|e| scene_error(py, &e))?;
     let pool = threads.map(|n| rayon::ThreadPoolBuilder::new().num_threads(n).build().map_err(|e| PyRuntimeError::new_err(format!("cannot start {n} worker threads: {e}")))).transpose()?;
     let integrator = lumos_scene::build::integrator(&config);
     let settings = config.settings(!aovs.is_empty());
@@ -121,10 +117,10 @@ pub fn render_scene<'py>(
                     done.fetch_max(d, Ordering::Relaxed);
                 };
                 let run = || render(scene, integrator.as_ref(), settings, &report, cancel_flag);
-                let result = std::panic::catch_unwind(std::panic::AssertUnwindSafe(|| match pool {
+                let result = catch_quietly(|| match pool {
                     Some(pool) => pool.install(run),
                     None => run(),
-                }));
+                });
                 // The receiver outlives this thread (the scope joins it first).
                 let _ = sender.send(result);
             });
@@ -153,8 +149,9 @@ pub fn render_scene<'py>(
     }
     let out: RenderOutput = match result {
         Some(Ok(Ok(out))) => out,
-        Some(Ok(Err(e))) => return Err(RenderCancelled::new_err(e.to_string())),
-        Some(Err(panic)) => return Err(PyRuntimeError::new_err(format!("render failed: {}", panic_message(panic.as_ref())))),
+        Some(Ok(Err(e @ RenderError::Cancelled))) => return Err(RenderCancelled::new_err(e.to_string())),
+        Some(Ok(Err(e @ RenderError::OutOfMemory(_)))) => return Err(PyMemoryError::new_err(e.to_string())),
+        Some(Err(internal)) => return Err(internal),
         None => return Err(PyRuntimeError::new_err("render failed: the worker thread stopped without a result")),
     };
     if let Some(p) = &progress {

@@ -6,7 +6,7 @@
 //! the BVH unless the geometry changed. A failed edit leaves the scene as it was.
 
 use crate::convert::{to_value, ImportedScene};
-use crate::errors::scene_error;
+use crate::errors::{guard, scene_error};
 use lumos_scene::obj::MeshCache;
 use lumos_scene::{from_value, prepare, LoadedScene, Overrides, SceneDesc, SceneError};
 use pyo3::exceptions::PyRuntimeError;
@@ -65,15 +65,17 @@ impl NativeScene {
     #[new]
     #[pyo3(signature = (desc, label, base_dir, source = None, unlocated = Vec::new(), imported = None))]
     fn new(py: Python<'_>, desc: &Bound<'_, PyAny>, label: String, base_dir: PathBuf, source: Option<String>, unlocated: Vec<String>, imported: Option<PyRef<'_, ImportedScene>>) -> PyResult<NativeScene> {
-        let imported = imported.as_ref().map(|i| &i.imported);
-        let origins = imported.map_or(&[][..], |i| &i.locations[..]);
-        let mut cache = match imported {
-            Some(i) => lumos_scene::imported_mesh_cache(i).map_err(|e| scene_error(py, &e))?,
-            None => MeshCache::default(),
-        };
-        let (desc, prepared) = prepare_desc(py, desc, &label, &base_dir, source.as_deref(), &unlocated, origins, &mut cache)?;
-        let loaded = py.detach(|| prepared.build());
-        Ok(NativeScene { desc, loaded, base_dir, label, cache })
+        guard(|| {
+            let imported = imported.as_ref().map(|i| &i.imported);
+            let origins = imported.map_or(&[][..], |i| &i.locations[..]);
+            let mut cache = match imported {
+                Some(i) => lumos_scene::imported_mesh_cache(i).map_err(|e| scene_error(py, &e))?,
+                None => MeshCache::default(),
+            };
+            let (desc, prepared) = prepare_desc(py, desc, &label, &base_dir, source.as_deref(), &unlocated, origins, &mut cache)?;
+            let loaded = py.detach(|| prepared.build());
+            Ok(NativeScene { desc, loaded, base_dir, label, cache })
+        })
     }
 
     /// Replaces the description with an edited one and rebuilds what it changed: the BVH only
@@ -83,11 +85,13 @@ impl NativeScene {
         let py = slf.py();
         let mut this = slf.try_borrow_mut().map_err(|_| PyRuntimeError::new_err("this scene is rendering in another thread; edit it when the render has finished"))?;
         let this = &mut *this;
-        let (desc, prepared) = prepare_desc(py, desc, &this.label, &this.base_dir, None, &[], &[], &mut this.cache)?;
-        let loaded = &mut this.loaded;
-        let kept = py.detach(|| prepared.rebuild_into(loaded));
-        this.desc = desc;
-        Ok(kept)
+        guard(|| {
+            let (desc, prepared) = prepare_desc(py, desc, &this.label, &this.base_dir, None, &[], &[], &mut this.cache)?;
+            let loaded = &mut this.loaded;
+            let kept = py.detach(|| prepared.rebuild_into(loaded));
+            this.desc = desc;
+            Ok(kept)
+        })
     }
 
     /// Facts about the built scene: film size, render settings, counts.

@@ -58,12 +58,32 @@ pub struct RenderConfig {
     pub max_depth: Option<i64>,
     /// Samples per area light per shading point.
     pub light_samples: u32,
+    /// Where the film size came from, for messages: `film.width` or `--width`.
+    pub film_key: &'static str,
 }
+
+/// Bytes per pixel of writing an image out: the float RGB image and its encoded file (at most
+/// as large for every format lumos writes).
+const OUTPUT_BYTES_PER_PIXEL: u64 = 24;
 
 impl RenderConfig {
     /// The pixel-loop settings of this configuration; `terms` also accumulates the per-term images.
     pub fn settings(&self, terms: bool) -> lumos_core::render::RenderSettings {
         lumos_core::render::RenderSettings { width: self.width, height: self.height, filter: self.filter, spp: self.spp, seed: self.seed, terms, clamp: None }
+    }
+
+    /// The bytes a render of this configuration takes for its image buffers (with the per-term
+    /// layers when `terms`), writing the image out included; the scene is not counted.
+    pub fn film_bytes(&self, terms: bool) -> u64 {
+        let pixels = (self.width as u64).saturating_mul(self.height as u64);
+        lumos_core::render::memory_needed(&self.settings(terms)).saturating_add(pixels.saturating_mul(OUTPUT_BYTES_PER_PIXEL))
+    }
+
+    /// Refuses a render whose image buffers ([`RenderConfig::film_bytes`]) exceed the memory
+    /// budget ([`crate::memory`]), naming the film size and both figures.
+    pub fn check_memory(&self, terms: bool) -> Result<()> {
+        let what = || format!("a {}×{} film{}", self.width, self.height, if terms { " with its per-term layers" } else { "" });
+        crate::memory::check(self.film_key, self.film_bytes(terms), what, "its image buffers")
     }
 }
 
@@ -581,7 +601,7 @@ pub fn render_config(desc: &SceneDesc, o: &Overrides) -> Result<RenderConfig> {
     if light_samples == 0 || light_samples > 1 << 16 {
         return err("render.light_samples", format!("expected a number in 1..=65536, found {light_samples}"));
     }
-    Ok(RenderConfig {
+    let config = RenderConfig {
         width,
         height,
         filter: match desc.film.filter {
@@ -593,7 +613,10 @@ pub fn render_config(desc: &SceneDesc, o: &Overrides) -> Result<RenderConfig> {
         integrator: o.integrator.or(r.integrator).unwrap_or(IntegratorDesc::Path),
         max_depth,
         light_samples: light_samples as u32,
-    })
+        film_key: if o.width.is_some() { "--width" } else if o.height.is_some() { "--height" } else { "film.width" },
+    };
+    config.check_memory(false)?;
+    Ok(config)
 }
 
 /// The integrator a render configuration asks for.

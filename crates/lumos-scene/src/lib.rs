@@ -6,6 +6,7 @@
 //! `file:line:column`, the JSON path, and what was expected ([`SceneError`]).
 
 pub mod build;
+pub mod fuzzing;
 pub mod builtin;
 pub mod desc;
 mod error;
@@ -13,6 +14,7 @@ pub mod image_io;
 pub mod gltf;
 pub mod import;
 pub mod locate;
+pub mod memory;
 pub mod mesh_io;
 pub mod mtl;
 pub mod obj;

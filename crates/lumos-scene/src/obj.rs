@@ -43,7 +43,14 @@ pub fn load(file: &Path, json_path: &str, images: &mut ImageCache) -> Result<Loa
         let result = text
             .as_deref()
             .map_or(Err(tobj::LoadError::OpenFileFailed), |t| {
-                tobj::load_mtl_buf(&mut t.as_bytes())
+                // tobj panics on some malformed statements (a colour of two numbers), so they
+                // are found first (and located below); lines go to it without leading
+                // whitespace, which it slices by byte offsets from the line start.
+                if locate_mtl_error(t).is_some() {
+                    return Err(tobj::LoadError::MaterialParseError);
+                }
+                let text = t.lines().map(str::trim_start).collect::<Vec<_>>().join("\n");
+                tobj::load_mtl_buf(&mut text.as_bytes())
             });
         libraries.borrow_mut().push((path, text));
         result

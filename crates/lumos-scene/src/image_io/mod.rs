@@ -459,18 +459,35 @@ pub fn write_atomically(path: &Path, bytes: &[u8]) -> Result<(), ImageError> {
 // Shared helpers
 // ---------------------------------------------------------------------------
 
-/// Checks reader-side dimensions and returns the number of f32 values.
+/// Checks reader-side dimensions and returns the number of f32 values: a size that is zero,
+/// beyond [`MAX_PIXELS`], or whose float image would not fit the memory budget
+/// ([`crate::memory`]) is refused before anything is allocated for it.
 fn checked_len(path: &Path, width: usize, height: usize) -> Result<usize, ImageError> {
+    checked_len_with(path, width, height, FLOAT_BYTES_PER_PIXEL)
+}
+
+/// Bytes per pixel of a decoded [`Image`].
+const FLOAT_BYTES_PER_PIXEL: u64 = 12;
+
+/// [`checked_len`] for a decoder that needs `bytes_per_pixel` in all while it decodes.
+fn checked_len_with(path: &Path, width: usize, height: usize, bytes_per_pixel: u64) -> Result<usize, ImageError> {
     if width == 0 || height == 0 {
         return Err(malformed(path, format!("zero image size {width}x{height}")));
     }
-    match width.checked_mul(height) {
-        Some(n) if n <= MAX_PIXELS => Ok(n * 3),
-        _ => Err(malformed(
-            path,
-            format!("image size {width}x{height} is too large (at most {MAX_PIXELS} pixels)"),
-        )),
+    let n = match width.checked_mul(height) {
+        Some(n) if n <= MAX_PIXELS => n,
+        _ => {
+            return Err(malformed(
+                path,
+                format!("image size {width}x{height} is too large (at most {MAX_PIXELS} pixels)"),
+            ))
+        }
+    };
+    let bytes = n as u64 * bytes_per_pixel;
+    if let Some(message) = crate::memory::refusal(bytes, || format!("a {width}x{height} image"), "its pixels") {
+        return Err(malformed(path, message));
     }
+    Ok(n * 3)
 }
 
 fn is_space(b: u8) -> bool {

@@ -29,21 +29,15 @@ pub(super) fn encode_exr(path: &Path, image: &Image) -> Result<Vec<u8>, ImageErr
 pub(super) fn decode_exr(path: &Path, bytes: Vec<u8>) -> Result<Image, ImageError> {
     use exr::prelude::traits::*;
     use exr::prelude::Vec2; // builder extension traits (the full prelude shadows `Image`, `Result`)
-                            // Pixels is `Err((w, h))` when the header's size is beyond MAX_PIXELS, so
-                            // that a corrupt header cannot force a huge allocation.
-    type Pixels = Result<Image, (usize, usize)>;
+    type Pixels = Result<Image, ImageError>;
     let read = move || {
         read()
             .no_deep_data()
             .largest_resolution_level()
             .rgb_channels(
                 |size: Vec2<usize>, _| -> Pixels {
-                    match size.width().checked_mul(size.height()) {
-                        Some(n) if n <= MAX_PIXELS && n > 0 => {
-                            Ok(Image::new(size.width(), size.height()))
-                        }
-                        _ => Err((size.width(), size.height())),
-                    }
+                    checked_len(path, size.width(), size.height())?;
+                    Ok(Image::new(size.width(), size.height()))
                 },
                 |pixels: &mut Pixels, pos: Vec2<usize>, (r, g, b): (f32, f32, f32)| {
                     let (x, y) = (pos.x(), pos.y());
@@ -66,11 +60,6 @@ pub(super) fn decode_exr(path: &Path, bytes: Vec<u8>) -> Result<Image, ImageErro
         op: Operation::Read,
         source,
     })?;
-    exr_image.layer_data.channel_data.pixels.map_err(|(w, h)| {
-        malformed(
-            path,
-            format!("image size {w}x{h} is zero or too large (at most {MAX_PIXELS} pixels)"),
-        )
-    })
+    exr_image.layer_data.channel_data.pixels
 }
 

@@ -34,12 +34,17 @@ pub fn read_texture(path: &Path, encoding: TexelEncoding) -> Result<Image, Image
 /// Decodes an encoded PNG or JPEG image (`format`) held in memory as [`read_texture`] does;
 /// `path` names it in errors (for an image inside another file, e.g. `scene.glb#image3`).
 pub fn decode_texture(bytes: &[u8], format: image::ImageFormat, encoding: TexelEncoding, path: &Path) -> Result<Image, ImageError> {
-    let decoded = image::load_from_memory_with_format(bytes, format).map_err(|source| match format {
+    let error = |source: image::ImageError| match format {
         image::ImageFormat::Png => ImageError::Png { path: path.to_path_buf(), op: Operation::Read, source },
         _ => malformed(path, format!("JPEG error: {source}")),
-    })?;
+    };
+    // The size the header declares is checked before anything is decoded: the decoder's own
+    // buffer (at most 8 bytes a pixel, RGBA16), the RGB copy (6) and the float image (12).
+    let reader = || image::ImageReader::with_format(Cursor::new(bytes), format);
+    let (w, h) = reader().into_dimensions().map_err(error)?;
+    checked_len_with(path, w as usize, h as usize, 8 + 6 + FLOAT_BYTES_PER_PIXEL)?;
+    let decoded = reader().decode().map_err(error)?;
     let (w, h) = (decoded.width() as usize, decoded.height() as usize);
-    checked_len(path, w, h)?;
     let curve = |x: f32| match encoding {
         TexelEncoding::Srgb => linear_from_srgb(x),
         TexelEncoding::Linear => x,
