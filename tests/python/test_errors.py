@@ -120,3 +120,41 @@ def test_an_invalid_override_names_its_path_without_a_misleading_position(tmp_pa
         lumos.load(tmp_path / "s.json", spp=0)
     e = raised.value
     assert e.path == "render.spp" and e.line is None and "expected samples per pixel in 1..=" in e.message
+
+
+def test_a_film_larger_than_the_memory_is_refused_naming_both_figures():
+    scene = good_scene()
+    scene["film"] = {"width": 65536, "height": 65536}
+    with pytest.raises(lumos.SceneError) as e:
+        lumos.load_dict(scene)
+    assert e.value.path == "film.width"
+    assert re.search(r"a 65536×65536 film needs \d+ GiB for its image buffers; .* available", str(e.value)), str(e.value)
+
+
+def test_set_max_memory_limits_loads_and_renders():
+    scene = lumos.load_dict(lumos.builtin("point-light"))
+    try:
+        # 1000×1000 fits the machine; under an 8 MiB limit it is refused, with the limit named.
+        lumos.set_max_memory(8 << 20)
+        big = lumos.builtin("point-light")
+        big["film"] = {"width": 1000, "height": 1000}
+        with pytest.raises(lumos.SceneError, match=r"the memory limit \(--max-memory\) is 8\.0 MiB"):
+            lumos.load_dict(big)
+        # A render with the per-term layers needs more than the image alone: refused at render.
+        scene.set("film", {"width": 300, "height": 300})
+        lumos.set_max_memory(12 << 20)
+        lumos.render(scene, spp=1)
+        with pytest.raises(lumos.SceneError, match="per-term layers"):
+            lumos.render(scene, spp=1, aovs=["diffuse"])
+        with pytest.raises(ValueError):
+            lumos.set_max_memory(0)
+    finally:
+        lumos.set_max_memory(None)
+    lumos.render(scene, spp=1, aovs=["diffuse"])
+
+
+def test_an_internal_error_is_an_exception_with_one_line():
+    with pytest.raises(lumos.InternalError) as e:
+        lumos._lumos._test_panic()
+    assert isinstance(e.value, RuntimeError)
+    assert re.fullmatch(r"internal error: a test panic at .*\.rs:\d+ \(please report\)", str(e.value)), str(e.value)

@@ -89,6 +89,10 @@ impl SceneBuilder {
         self.meshes.push(mesh);
         self.primitives = end;
     }
+    /// Primitives added so far (shapes and triangles).
+    pub fn primitive_count(&self) -> u32 {
+        self.primitives
+    }
     /// Adds a light that is not an object (ambient, directional, point, spot).
     pub fn add_light(&mut self, light: Light) {
         self.lights.push(light);

@@ -4,6 +4,7 @@
 use crate::desc::*;
 use crate::error::{Result, SceneError};
 use crate::image_io::{read_image, TexelEncoding};
+use crate::memory;
 use crate::mesh_io::{self, MeshCache};
 use crate::textures::ImageCache;
 use lumos_core::bsdf::{Bsdf, Material, Pbr, Phong};
@@ -61,6 +62,10 @@ pub struct RenderConfig {
     /// Where the film size came from, for messages: `film.width` or `--width`.
     pub film_key: &'static str,
 }
+
+/// Bytes per primitive the BVH build takes at its peak: bounds and build records (about 100)
+/// beside the finished hierarchy and triangle blocks (about 60; docs/benchmarks.md measures 61).
+const BUILD_BYTES_PER_PRIMITIVE: u64 = 160;
 
 /// Bytes per pixel of writing an image out: the float RGB image and its encoded file (at most
 /// as large for every format lumos writes).
@@ -412,6 +417,16 @@ impl<'a> Builder<'a> {
         }
     }
 
+    /// Adds a mesh object, refusing one that would take the scene past 2³² − 1 primitives.
+    fn add_mesh(&mut self, mesh: Mesh, material: u32, path: &str) -> Result<()> {
+        let total = u64::from(self.sb.primitive_count()) + mesh.indices.len() as u64;
+        if total > u64::from(u32::MAX) {
+            return err(path, format!("{} triangles take the scene to {total} primitives; lumos holds at most 2³² − 1", mesh.indices.len()));
+        }
+        self.sb.add_mesh(mesh, material);
+        Ok(())
+    }
+
     fn object(&mut self, o: &ObjectDesc, path: &str, forced_material: Option<u32>) -> Result<()> {
         let t = transform(&o.transform, &format!("{path}.transform"))?;
         let material = match forced_material {
@@ -442,7 +457,7 @@ impl<'a> Builder<'a> {
                 if !(lo.x < hi.x && lo.y < hi.y && lo.z < hi.z) {
                     return err(p("max"), "expected every component of `max` to be greater than `min`'s");
                 }
-                self.sb.add_mesh(transform_mesh(box_mesh(lo, hi), &t), need(material)?);
+                self.add_mesh(transform_mesh(box_mesh(lo, hi), &t), need(material)?, path)?;
             }
             ShapeDesc::Mesh(m) => match &m.file {
                 Some(file) => {
@@ -460,10 +475,10 @@ impl<'a> Builder<'a> {
                             (None, Some(own)) => self.sb.add_material(own),
                             (None, None) => self.sb.add_material(material_default()),
                         };
-                        self.sb.add_mesh(transform_mesh(mesh, &t), mat);
+                        self.add_mesh(transform_mesh(mesh, &t), mat, &p("file"))?;
                     }
                 }
-                None => self.sb.add_mesh(transform_mesh(inline_mesh(m, path)?, &t), need(material)?),
+                None => self.add_mesh(transform_mesh(inline_mesh(m, path)?, &t), need(material)?, path)?,
             },
         }
         Ok(())
@@ -689,6 +704,8 @@ pub fn prepare(desc: &SceneDesc, base_dir: &Path, overrides: &Overrides, cache: 
     for (i, o) in desc.objects.iter().enumerate() {
         b.object(o, &format!("objects[{i}]"), None)?;
     }
+    let primitives = u64::from(b.sb.primitive_count());
+    memory::check("objects", primitives * BUILD_BYTES_PER_PRIMITIVE, || format!("a scene of {primitives} primitives"), "its BVH")?;
     Ok(Prepared { builder: b.sb, camera, config })
 }
 

@@ -361,13 +361,22 @@ pub fn read(file: &Path, json_path: &str) -> Result<GltfFile> {
         }
         buffers.push(data);
     }
-    // Accessors must lie inside their buffers (the reader would panic otherwise).
+    // Views must lie inside their buffers and accessors inside their views (the readers and the
+    // image slices would panic otherwise); the sums are checked, so absurd sizes cannot wrap.
+    for view in gltf.document.views() {
+        if view.offset().checked_add(view.length()).is_none_or(|end| end > buffers[view.buffer().index()].len()) {
+            return Err(error(file, json_path, format!("bufferViews[{}] reaches past the end of its buffer", view.index())));
+        }
+    }
     for accessor in gltf.document.accessors() {
         let Some(view) = accessor.view() else { continue };
         let element = accessor.size();
         let stride = view.stride().unwrap_or(element);
-        let needed = if accessor.count() == 0 { 0 } else { accessor.offset() + stride * (accessor.count() - 1) + element };
-        if view.offset() + view.length() > buffers[view.buffer().index()].len() || needed > view.length() {
+        let needed = match accessor.count() {
+            0 => Some(0),
+            n => stride.checked_mul(n - 1).and_then(|b| b.checked_add(accessor.offset())).and_then(|b| b.checked_add(element)),
+        };
+        if needed.is_none_or(|n| n > view.length()) {
             return Err(error(file, json_path, format!("accessors[{}] reaches past the end of its buffer", accessor.index())));
         }
         if accessor.sparse().is_some() {
@@ -490,6 +499,7 @@ fn read_primitive(file: &Path, json_path: &str, mesh: &gltf::Mesh, primitive: &g
         // Points and lines have no area: nothing to render.
         return Ok(None);
     }
+    check_accessor_types(primitive).map_err(|m| error(file, json_path, format!("{here}: {m}")))?;
     let reader = primitive.reader(|b| buffers.get(b.index()).map(Vec::as_slice));
     let positions: Vec<[f32; 3]> = reader.read_positions().ok_or_else(|| error(file, json_path, format!("{here} has no POSITION attribute")))?.collect();
     let n = positions.len();
@@ -533,6 +543,28 @@ fn read_primitive(file: &Path, json_path: &str, mesh: &gltf::Mesh, primitive: &g
     let uvs = if uvs.len() == n && uvs.iter().flatten().all(|x| x.is_finite()) { uvs } else { Vec::new() };
     let uvs1 = if uvs1.len() == n && uvs1.iter().flatten().all(|x| x.is_finite()) { uvs1 } else { Vec::new() };
     Ok(Some(GltfPrimitive { name, mesh: Mesh { positions, normals, uvs, indices: triangles }, uvs1, material: primitive.material().index() }))
+}
+
+/// Refuses accessors whose component type or shape glTF does not allow for their use (the
+/// gltf crate's readers assume the allowed ones, and its validation does not check them).
+fn check_accessor_types(primitive: &gltf::Primitive) -> std::result::Result<(), String> {
+    use gltf::accessor::{DataType as D, Dimensions as Dim};
+    use gltf::mesh::Semantic;
+    let refuse = |what: String, a: &gltf::Accessor, expected: &str| Err(format!("{what} is accessors[{}] of {:?} {:?}; glTF requires {expected}", a.index(), a.data_type(), a.dimensions()));
+    for (semantic, a) in primitive.attributes() {
+        let (ok, expected) = match semantic {
+            Semantic::Positions | Semantic::Normals => (a.data_type() == D::F32 && a.dimensions() == Dim::Vec3, "F32 Vec3"),
+            Semantic::TexCoords(_) => (matches!(a.data_type(), D::U8 | D::U16 | D::F32) && a.dimensions() == Dim::Vec2, "U8, U16 or F32 Vec2"),
+            _ => (true, ""),
+        };
+        if !ok {
+            return refuse(format!("attribute {}", semantic.to_string()), &a, expected);
+        }
+    }
+    match primitive.indices() {
+        Some(a) if !(matches!(a.data_type(), D::U8 | D::U16 | D::U32) && a.dimensions() == Dim::Scalar) => refuse("the index list".into(), &a, "U8, U16 or U32 Scalar"),
+        _ => Ok(()),
+    }
 }
 
 /// Film width when the file gives no resolution (glTF has none) and the user no `--width`.

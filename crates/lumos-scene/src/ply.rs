@@ -558,6 +558,20 @@ pub fn load(file: &Path, json_path: &str) -> Result<Mesh> {
         return Err(fail(format!("{name}: the header has no `end_header` line")));
     }
 
+    // ply-rs-bw panics on a run of digits in a `format` or `element` line too long for a u64
+    // (it parses a version or a count from the digits before it checks what follows them):
+    // refused here first.
+    for (i, line) in data.split(|&b| b == b'\n').take_while(|l| !l.starts_with(b"end_header")).enumerate() {
+        if !(line.starts_with(b"format") || line.starts_with(b"element")) {
+            continue;
+        }
+        for run in line.split(|b| !b.is_ascii_digit()).filter(|r| !r.is_empty()) {
+            if std::str::from_utf8(run).ok().and_then(|t| t.parse::<u64>().ok()).is_none() {
+                return Err(fail(format!("{name}:{}: invalid PLY header: `{}` is too large a number", i + 1, String::from_utf8_lossy(run))));
+            }
+        }
+    }
+
     // The header, through ply-rs-bw.
     let mut rest: &[u8] = &data;
     let header = Parser::<DefaultElement>::new()

@@ -29,6 +29,7 @@ pub(super) fn encode_exr(path: &Path, image: &Image) -> Result<Vec<u8>, ImageErr
 pub(super) fn decode_exr(path: &Path, bytes: Vec<u8>) -> Result<Image, ImageError> {
     use exr::prelude::traits::*;
     use exr::prelude::Vec2; // builder extension traits (the full prelude shadows `Image`, `Result`)
+    check_exr_header(path, &bytes)?;
     type Pixels = Result<Image, ImageError>;
     let read = move || {
         read()
@@ -63,3 +64,33 @@ pub(super) fn decode_exr(path: &Path, bytes: Vec<u8>) -> Result<Image, ImageErro
     exr_image.layer_data.channel_data.pixels
 }
 
+
+/// Refuses, before any block is decoded, an OpenEXR file whose header declares more than the
+/// memory budget holds: the layer's pixels, or one block (the decoder allocates a block's
+/// decompressed size as its header implies, whatever the file holds). Sizes are computed with
+/// checked arithmetic, so an absurd header cannot overflow them.
+fn check_exr_header(path: &Path, bytes: &[u8]) -> Result<(), ImageError> {
+    use exr::meta::{BlockDescription, MetaData};
+    let Ok(meta) = std::panic::catch_unwind(|| MetaData::read_from_buffered(Cursor::new(bytes), false)) else {
+        return Err(malformed(path, "the OpenEXR decoder failed on a corrupt header"));
+    };
+    // An unreadable header is the decoder's to report, with its own words.
+    let Ok(meta) = meta else { return Ok(()) };
+    for header in meta.headers.iter().filter(|h| !h.deep) {
+        let (w, h) = (header.layer_size.width(), header.layer_size.height());
+        checked_len(path, w, h)?;
+        let bytes_per_pixel = header.channels.list.iter().map(|c| c.sample_type.bytes_per_sample() as u64).sum::<u64>();
+        let block_pixels = match header.blocks {
+            BlockDescription::Tiles(t) => (t.tile_size.width() as u64).checked_mul(t.tile_size.height() as u64),
+            BlockDescription::ScanLines => (header.compression.scan_lines_per_block() as u64).checked_mul(w as u64),
+        };
+        let block = block_pixels.and_then(|p| p.checked_mul(bytes_per_pixel)).unwrap_or(u64::MAX);
+        let pixels = (w as u64 * h as u64).saturating_mul(bytes_per_pixel.max(FLOAT_BYTES_PER_PIXEL));
+        // The decompressed block and its compressed source, then the whole layer.
+        let what = || format!("a {w}x{h} image");
+        if let Some(message) = crate::memory::refusal(block.saturating_mul(2), || format!("{} with blocks of {block} bytes", what()), "one block").or_else(|| crate::memory::refusal(pixels, what, "its pixels")) {
+            return Err(malformed(path, message));
+        }
+    }
+    Ok(())
+}
