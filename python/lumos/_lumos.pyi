@@ -27,12 +27,12 @@ class RenderCancelled(RuntimeError):
     """A render stopped because its `cancel` event was set."""
 
 class InternalError(RuntimeError):
-    """A bug in lumos: its native code panicked. str(e) is ``internal error: <what> at
-    <file:line> (please report)``; no input should cause one."""
+    """A bug in lumos: the native code panicked. str(e) is `internal error: <what> at <file:line>
+    (please report)`; the scene or call that caused it is worth reporting."""
 
 def set_max_memory(limit: Optional[int]) -> None:
-    """Refuse scenes and renders that need more than `limit` bytes (None: the memory
-    available), as the CLI's ``--max-memory``: they raise SceneError naming both figures."""
+    """Sets the memory limit in bytes (None: the memory available), as the CLI's --max-memory:
+    scenes and renders that need more are refused with `lumos.SceneError`."""
 
 class NativeScene:
     """A built scene and the description it was built from."""

@@ -383,6 +383,16 @@ pub fn read(file: &Path, json_path: &str) -> Result<GltfFile> {
             return Err(error(file, json_path, format!("accessors[{}] is sparse, which lumos does not read", accessor.index())));
         }
     }
+    // gltf's Image::source unwraps both: an image needs a `uri` or a `bufferView` with its
+    // `mimeType` (glTF 2.0 §5.17).
+    for (i, image) in gltf.document.as_json().images.iter().enumerate() {
+        if image.buffer_view.is_some() && image.mime_type.is_none() {
+            return Err(error(file, json_path, format!("images[{i}] names a bufferView but no mimeType")));
+        }
+        if image.buffer_view.is_none() && image.uri.is_none() {
+            return Err(error(file, json_path, format!("images[{i}] has neither a uri nor a bufferView")));
+        }
+    }
     let images = gltf
         .document
         .images()

@@ -629,15 +629,14 @@ pub fn load(file: &Path, json_path: &str) -> Result<Mesh> {
         ..Reader::default()
     };
     let room = |min_bytes: usize| vertex.count.min(payload.len() / min_bytes.max(1));
-    reader.mesh.positions.reserve(room(12));
-    reader
-        .mesh
-        .normals
-        .reserve(if reader.has_normals { room(24) } else { 0 });
-    reader
-        .mesh
-        .uvs
-        .reserve(if reader.has_uvs { room(20) } else { 0 });
+    let room_for = |what: &str, e: lumos_core::alloc::OutOfMemory| fail(format!("{name}: {} vertices' {what}: {e}", vertex.count));
+    lumos_core::alloc::try_reserve(&mut reader.mesh.positions, room(12)).map_err(|e| room_for("positions", e))?;
+    if reader.has_normals {
+        lumos_core::alloc::try_reserve(&mut reader.mesh.normals, room(24)).map_err(|e| room_for("normals", e))?;
+    }
+    if reader.has_uvs {
+        lumos_core::alloc::try_reserve(&mut reader.mesh.uvs, room(20)).map_err(|e| room_for("texture coordinates", e))?;
+    }
     let elements = header.elements.values().zip(&plans);
     match header.encoding {
         Encoding::Ascii => {

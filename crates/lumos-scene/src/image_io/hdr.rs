@@ -109,7 +109,7 @@ pub(super) fn decode_hdr(path: &Path, bytes: &[u8]) -> Result<Image, ImageError>
     checked_len(path, width, height)?;
     let data = &bytes[sc.pos..];
     let mut reader = RgbeReader { data, pos: 0, path };
-    let mut image = Image::new(width, height);
+    let mut image = Image::try_new(path, width, height)?;
     let mut scanline = vec![[0u8; 4]; width];
     for row in 0..height {
         reader.scanline(&mut scanline, row)?;

@@ -73,6 +73,15 @@ impl Image {
         }
     }
 
+    /// A zero-filled image whose size was read from a file: the error names `path` when its
+    /// memory cannot be allocated (the readers check the size against the budget first; this
+    /// makes a misestimate an error too).
+    fn try_new(path: &Path, width: usize, height: usize) -> Result<Image, ImageError> {
+        let len = width.checked_mul(height).and_then(|n| n.checked_mul(3)).ok_or_else(|| malformed(path, format!("image size {width}x{height} overflows")))?;
+        let data = lumos_core::alloc::try_filled(len, 0.0).map_err(|e| malformed(path, format!("a {width}x{height} image: {e}")))?;
+        Ok(Image { width, height, data })
+    }
+
     /// The RGB value of pixel `(x, y)` (`y = 0` is the top row).
     ///
     /// Panics if the pixel is outside the image.

@@ -38,7 +38,7 @@ pub(super) fn decode_exr(path: &Path, bytes: Vec<u8>) -> Result<Image, ImageErro
             .rgb_channels(
                 |size: Vec2<usize>, _| -> Pixels {
                     checked_len(path, size.width(), size.height())?;
-                    Ok(Image::new(size.width(), size.height()))
+                    Image::try_new(path, size.width(), size.height())
                 },
                 |pixels: &mut Pixels, pos: Vec2<usize>, (r, g, b): (f32, f32, f32)| {
                     let (x, y) = (pos.x(), pos.y());

@@ -69,7 +69,7 @@ pub(super) fn decode_pfm(path: &Path, bytes: &[u8]) -> Result<Image, ImageError>
             ));
         }
     };
-    let mut image = Image::new(width, height);
+    let mut image = Image::try_new(path, width, height)?;
     let mut values = bytes[data_start..].chunks_exact(4).map(|c| {
         let c = [c[0], c[1], c[2], c[3]];
         if little_endian {

@@ -50,11 +50,12 @@ pub fn decode_texture(bytes: &[u8], format: image::ImageFormat, encoding: TexelE
         TexelEncoding::Linear => x,
     };
     let sixteen_bit = matches!(decoded.color(), image::ColorType::L16 | image::ColorType::La16 | image::ColorType::Rgb16 | image::ColorType::Rgba16);
-    let data = if sixteen_bit {
-        decoded.to_rgb16().into_raw().iter().map(|&v| curve(f32::from(v) / 65535.0)).collect()
+    let mut image = Image::try_new(path, w, h)?;
+    if sixteen_bit {
+        image.data.iter_mut().zip(decoded.to_rgb16().into_raw()).for_each(|(d, v)| *d = curve(f32::from(v) / 65535.0));
     } else {
         let lut: Vec<f32> = (0..=255u8).map(|b| curve(f32::from(b) / 255.0)).collect();
-        decoded.to_rgb8().into_raw().iter().map(|&b| lut[usize::from(b)]).collect()
-    };
-    Ok(Image { width: w, height: h, data })
+        image.data.iter_mut().zip(decoded.to_rgb8().into_raw()).for_each(|(d, b)| *d = lut[usize::from(b)]);
+    }
+    Ok(image)
 }
