@@ -323,8 +323,9 @@ impl Reader {
                     continue;
                 };
                 let n = src.next(count_type).map_err(|f| fault(src, i, p, f))?;
-                if n < 0.0 {
-                    return Err(at(src, i, Some(p), format!("negative list length {n}")));
+                // A float count type can hold NaN or a fraction: a length is a whole number >= 0.
+                if !(n >= 0.0 && n.fract() == 0.0) {
+                    return Err(at(src, i, Some(p), format!("expected a list length (a whole number >= 0), found {n}")));
                 }
                 if p.role != Role::Indices {
                     for _ in 0..n as usize {
