@@ -73,11 +73,11 @@ fn gltf_bin(positions: &[f32], indices: &[u32]) -> Vec<u8> {
 fn glb(json: &str, bin: &[u8]) -> Vec<u8> {
     let json = json.replace(r#""uri": "b.bin", "#, "");
     let mut j = json.into_bytes();
-    while j.len() % 4 != 0 {
+    while !j.len().is_multiple_of(4) {
         j.push(b' ');
     }
     let mut bin = bin.to_vec();
-    while bin.len() % 4 != 0 {
+    while !bin.len().is_multiple_of(4) {
         bin.push(0);
     }
     let total = 12 + 8 + j.len() + 8 + bin.len();

@@ -93,7 +93,7 @@ fn gltf_seeds(dir: &Path, scratch: &Path) {
     t.node(json!({"mesh": mesh}), true);
     let png = png_bytes(2, 2);
     let mut bin = t.bin.clone();
-    while bin.len() % 4 != 0 {
+    while !bin.len().is_multiple_of(4) {
         bin.push(0);
     }
     let view = bin.len();

@@ -23,8 +23,11 @@ use std::sync::atomic::AtomicBool;
 /// The memory budget of a fuzz run, in bytes.
 pub const FUZZ_MEMORY_LIMIT: u64 = 256 << 20;
 
+/// A fuzz target's body.
+pub type Target = fn(&[u8]);
+
 /// Every target: its name (the folder of its corpus under `fuzz/corpus/`) and its body.
-pub const TARGETS: [(&str, fn(&[u8])); 6] = [("scene_json", scene_json), ("obj_mtl", obj_mtl), ("ply", ply), ("gltf", gltf), ("mitsuba_xml", mitsuba_xml), ("image", image)];
+pub const TARGETS: [(&str, Target); 6] = [("scene_json", scene_json), ("obj_mtl", obj_mtl), ("ply", ply), ("gltf", gltf), ("mitsuba_xml", mitsuba_xml), ("image", image)];
 
 thread_local! {
     static SCRATCH: OnceCell<PathBuf> = const { OnceCell::new() };
