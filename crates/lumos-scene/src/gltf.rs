@@ -372,10 +372,15 @@ pub fn read(file: &Path, json_path: &str) -> Result<GltfFile> {
         let Some(view) = accessor.view() else { continue };
         let element = accessor.size();
         let stride = view.stride().unwrap_or(element);
-        let needed = match accessor.count() {
-            0 => Some(0),
-            n => stride.checked_mul(n - 1).and_then(|b| b.checked_add(accessor.offset())).and_then(|b| b.checked_add(element)),
-        };
+        // glTF requires count ≥ 1 and a stride of at least one element; the gltf crate's reader
+        // assumes both (it computes count − 1, and asserts the stride).
+        if accessor.count() == 0 {
+            return Err(error(file, json_path, format!("accessors[{}] has count 0 (glTF requires at least 1)", accessor.index())));
+        }
+        if stride < element {
+            return Err(error(file, json_path, format!("accessors[{}]: its bufferView's byteStride {stride} is less than its element size {element}", accessor.index())));
+        }
+        let needed = stride.checked_mul(accessor.count() - 1).and_then(|b| b.checked_add(accessor.offset())).and_then(|b| b.checked_add(element));
         if needed.is_none_or(|n| n > view.length()) {
             return Err(error(file, json_path, format!("accessors[{}] reaches past the end of its buffer", accessor.index())));
         }
