@@ -33,13 +33,11 @@ thread_local! {
     static SCRATCH: OnceCell<PathBuf> = const { OnceCell::new() };
 }
 
-/// This thread's scratch directory (in /dev/shm where there is one: no disk writes per input).
+/// This thread's scratch directory, in the temporary directory (`TMPDIR`).
 fn scratch() -> PathBuf {
     SCRATCH.with(|s| {
         s.get_or_init(|| {
-            let shm = Path::new("/dev/shm");
-            let base = if shm.is_dir() { shm.to_path_buf() } else { std::env::temp_dir() };
-            let dir = base.join(format!("lumos-fuzz-{}-{:?}", std::process::id(), std::thread::current().id()).replace(['(', ')'], ""));
+            let dir = std::env::temp_dir().join(format!("lumos-fuzz-{}-{:?}", std::process::id(), std::thread::current().id()).replace(['(', ')'], ""));
             std::fs::create_dir_all(&dir).expect("a scratch directory for the fuzz inputs");
             dir
         })

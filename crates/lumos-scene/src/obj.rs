@@ -198,25 +198,59 @@ fn words(line: &str) -> impl Iterator<Item = (usize, &str)> {
         .map(move |w| (w.as_ptr() as usize - line.as_ptr() as usize + 1, w))
 }
 
-/// The cheap check made on every load: a face needs three vertices (tobj would drop it silently).
+/// The check made on every load, before tobj reads the file: a face needs three vertices (tobj
+/// would drop it silently), and each of its vertex, texture-coordinate and normal indices must
+/// name one defined before it (tobj's own check overflows on indices far out of range).
 fn short_faces(text: &[u8]) -> std::result::Result<(), Located> {
+    let (mut nv, mut nvt, mut nvn) = (0usize, 0usize, 0usize);
     for (i, line) in text.split(|&b| b == b'\n').enumerate() {
-        if line.first() == Some(&b'f') && line.get(1).is_some_and(u8::is_ascii_whitespace) {
-            let body = line[1..].split(|&b| b == b'#').next().unwrap_or_default();
-            let n = body
-                .split(u8::is_ascii_whitespace)
-                .filter(|w| !w.is_empty())
-                .count();
-            if n < 3 {
-                return Err((
-                    i + 1,
-                    1,
-                    format!("a face needs at least 3 vertices, found {n}"),
-                ));
+        let mut words = line.split(u8::is_ascii_whitespace).filter(|w| !w.is_empty());
+        match words.next() {
+            Some(b"v") => nv += 1,
+            Some(b"vt") => nvt += 1,
+            Some(b"vn") => nvn += 1,
+            Some(b"f") => {
+                let body = line.split(|&b| b == b'#').next().unwrap_or_default();
+                let n = body
+                    .split(u8::is_ascii_whitespace)
+                    .filter(|w| !w.is_empty())
+                    .count()
+                    - 1;
+                if n < 3 {
+                    return Err((
+                        i + 1,
+                        1,
+                        format!("a face needs at least 3 vertices, found {n}"),
+                    ));
+                }
+                if let Ok(line) = std::str::from_utf8(line) {
+                    if let Some((column, message)) = face_error(line, [nv, nvt, nvn]) {
+                        return Err((i + 1, column, message));
+                    }
+                }
             }
+            _ => {}
         }
     }
     Ok(())
+}
+
+/// The first index of face statement `line` that names no element defined so far (`counts`:
+/// vertices, texture coordinates, normals), with its column.
+fn face_error(line: &str, counts: [usize; 3]) -> Option<(usize, String)> {
+    for (column, w) in words(line).skip(1).take_while(|(_, w)| !w.starts_with('#')) {
+        let kinds = [("vertex", "vertices"), ("texture coordinate", "texture coordinates"), ("normal", "normals")];
+        for (k, (part, (n, (what, plural)))) in w.split('/').zip(counts.into_iter().zip(kinds)).enumerate() {
+            if part.is_empty() && k > 0 {
+                continue;
+            }
+            let in_range = part.parse::<i64>().is_ok_and(|x| x != 0 && x.unsigned_abs() as usize <= n);
+            if !in_range {
+                return Some((column, format!("face {what} index `{part}` is out of range (expected 1..={n} or -{n}..=-1: {n} {plural} so far)")));
+            }
+        }
+    }
+    None
 }
 
 /// The first `count` numbers after the keyword; `finite` refuses NaN and infinities.
@@ -273,23 +307,8 @@ fn locate_obj_error(text: &[u8]) -> Option<Located> {
                 nvn += 1;
             }
             Some("f") => {
-                for (column, w) in words(line).skip(1).take_while(|(_, w)| !w.starts_with('#')) {
-                    let kinds = [
-                        (nv, "vertex", "vertices"),
-                        (nvt, "texture coordinate", "texture coordinates"),
-                        (nvn, "normal", "normals"),
-                    ];
-                    for (k, (part, (n, what, plural))) in w.split('/').zip(kinds).enumerate() {
-                        if part.is_empty() && k > 0 {
-                            continue;
-                        }
-                        let in_range = part
-                            .parse::<i64>()
-                            .is_ok_and(|x| x != 0 && x.unsigned_abs() as usize <= n);
-                        if !in_range {
-                            return Some((i + 1, column, format!("face {what} index `{part}` is out of range (expected 1..={n} or -{n}..=-1: {n} {plural} so far)")));
-                        }
-                    }
+                if let Some(e) = face_error(line, [nv, nvt, nvn]) {
+                    return located(e);
                 }
             }
             _ => {}
