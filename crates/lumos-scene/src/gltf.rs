@@ -340,6 +340,14 @@ fn check_positions(root: &gltf::json::Root) -> std::result::Result<(), String> {
 pub fn read(file: &Path, json_path: &str) -> Result<GltfFile> {
     let bytes = std::fs::read(file).map_err(|e| error(file, json_path, format!("cannot read the file: {e}")))?;
     let invalid = |e: &dyn std::fmt::Display| error(file, json_path, format!("not a valid glTF 2.0 file: {e}"));
+    // The gltf crate subtracts the header's size from the length the header declares unchecked.
+    if bytes.starts_with(b"glTF") {
+        match bytes.get(8..12) {
+            Some(l) if u32::from_le_bytes([l[0], l[1], l[2], l[3]]) >= 12 => {}
+            Some(l) => return Err(invalid(&format!("the GLB header declares a length of {} bytes, less than the header's own 12", u32::from_le_bytes([l[0], l[1], l[2], l[3]])))),
+            None => return Err(invalid(&"the GLB header is truncated (12 bytes expected)")),
+        }
+    }
     // Parsed once; validated after the check its validation needs.
     let gltf::Gltf { document, blob } = gltf::Gltf::from_slice_without_validation(&bytes).map_err(|e| invalid(&e))?;
     check_positions(document.as_json()).map_err(|e| invalid(&e))?;

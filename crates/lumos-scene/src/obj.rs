@@ -199,37 +199,45 @@ fn words(line: &str) -> impl Iterator<Item = (usize, &str)> {
 }
 
 /// The check made on every load, before tobj reads the file: a face needs three vertices (tobj
-/// would drop it silently), and each of its vertex, texture-coordinate and normal indices must
-/// name one defined before it (tobj's own check overflows on indices far out of range).
+/// would drop it silently), and a face index that could take tobj's own range check past
+/// `usize` (a negative index, or one of 19 digits or more: tobj computes `count + index` and
+/// `index * 3` unchecked) must name an element defined before it. Indices of other forms are
+/// left to tobj, which refuses those out of range (and [`locate_obj_error`] places them), so
+/// the common file costs one byte scan of its faces.
 fn short_faces(text: &[u8]) -> std::result::Result<(), Located> {
     let (mut nv, mut nvt, mut nvn) = (0usize, 0usize, 0usize);
-    for (i, line) in text.split(|&b| b == b'\n').enumerate() {
-        let mut words = line.split(u8::is_ascii_whitespace).filter(|w| !w.is_empty());
-        match words.next() {
-            Some(b"v") => nv += 1,
-            Some(b"vt") => nvt += 1,
-            Some(b"vn") => nvn += 1,
-            Some(b"f") => {
-                let body = line.split(|&b| b == b'#').next().unwrap_or_default();
-                let n = body
-                    .split(u8::is_ascii_whitespace)
-                    .filter(|w| !w.is_empty())
-                    .count()
-                    - 1;
-                if n < 3 {
-                    return Err((
-                        i + 1,
-                        1,
-                        format!("a face needs at least 3 vertices, found {n}"),
-                    ));
-                }
-                if let Ok(line) = std::str::from_utf8(line) {
-                    if let Some((column, message)) = face_error(line, [nv, nvt, nvn]) {
-                        return Err((i + 1, column, message));
-                    }
+    for (i, raw) in text.split(|&b| b == b'\n').enumerate() {
+        let start = raw.iter().position(|b| !b.is_ascii_whitespace()).unwrap_or(raw.len());
+        let line = &raw[start..];
+        let ws = |b: &u8| b.is_ascii_whitespace();
+        match line {
+            [b'v', w, ..] if ws(w) => nv += 1,
+            [b'v', b't', w, ..] if ws(w) => nvt += 1,
+            [b'v', b'n', w, ..] if ws(w) => nvn += 1,
+            [b'f', w, ..] if ws(w) => {}
+            _ => continue,
+        }
+        if line[0] == b'f' {
+            // The face's words (up to a comment), and whether an index is negative or 19
+            // digits long (only a word that long can hold one).
+            let body = line[1..].split(|&b| b == b'#').next().unwrap_or_default();
+            let (mut n, mut risky) = (0usize, body.contains(&b'-'));
+            for word in body.split(u8::is_ascii_whitespace).filter(|w| !w.is_empty()) {
+                n += 1;
+                risky |= word.len() >= 19 && word.split(|&b| b == b'/').any(|c| c.len() >= 19);
+            }
+            if n < 3 {
+                return Err((
+                    i + 1,
+                    1,
+                    format!("a face needs at least 3 vertices, found {n}"),
+                ));
+            }
+            if risky {
+                if let Some((column, message)) = std::str::from_utf8(raw).ok().and_then(|l| face_error(l, [nv, nvt, nvn])) {
+                    return Err((i + 1, column, message));
                 }
             }
-            _ => {}
         }
     }
     Ok(())
