@@ -128,10 +128,7 @@ static PANIC: std::sync::Mutex<Option<String>> = std::sync::Mutex::new(None);
 /// line with exit status 70 instead of a backtrace.
 fn main() -> ExitCode {
     std::panic::set_hook(Box::new(|info| {
-        let message = info.payload().downcast_ref::<&str>().map(|s| s.to_string()).or_else(|| info.payload().downcast_ref::<String>().cloned()).unwrap_or_else(|| "a panic".into());
-        let place = info.location().map_or(String::new(), |l| format!(" at {}:{}", l.file(), l.line()));
-        let mut first = PANIC.lock().unwrap_or_else(|e| e.into_inner());
-        first.get_or_insert(format!("{message}{place}"));
+        PANIC.lock().unwrap_or_else(|e| e.into_inner()).get_or_insert_with(|| lumos_scene::panic_line(info.payload(), info.location()));
     }));
     match std::panic::catch_unwind(run) {
         Ok(code) => code,

@@ -6,6 +6,8 @@
 //! report of an internal error.
 
 mod common;
+#[path = "../../lumos-scene/tests/support/gltf_writer.rs"]
+mod gltf_writer;
 
 use common::{lumos, read_pfm, temp_dir};
 
@@ -69,27 +71,10 @@ fn gltf_bin(positions: &[f32], indices: &[u32]) -> Vec<u8> {
     b
 }
 
-/// The GLB container of `json` and `bin`.
-fn glb(json: &str, bin: &[u8]) -> Vec<u8> {
-    let json = json.replace(r#""uri": "b.bin", "#, "");
-    let mut j = json.into_bytes();
-    while !j.len().is_multiple_of(4) {
-        j.push(b' ');
-    }
-    let mut bin = bin.to_vec();
-    while !bin.len().is_multiple_of(4) {
-        bin.push(0);
-    }
-    let total = 12 + 8 + j.len() + 8 + bin.len();
-    let mut out = b"glTF".to_vec();
-    for v in [2, total as u32, j.len() as u32, 0x4E4F534A] {
-        out.extend(v.to_le_bytes());
-    }
-    out.extend(&j);
-    out.extend((bin.len() as u32).to_le_bytes());
-    out.extend(0x004E4942u32.to_le_bytes());
-    out.extend(&bin);
-    out
+/// The GLB container of `json` and `bin` (the glTF test writer's, written in `dir` and read back).
+fn glb(dir: &std::path::Path, json: &str, bin: &[u8]) -> Vec<u8> {
+    let writer = gltf_writer::GltfWriter { root: serde_json::from_str(json).unwrap(), bin: bin.to_vec() };
+    std::fs::read(writer.write_glb(dir, "valid")).unwrap()
 }
 
 fn crc32(bytes: &[u8]) -> u32 {
@@ -155,7 +140,7 @@ fn case(name: &'static str, scene: String, files: Vec<(&'static str, Vec<u8>)>, 
 fn cases(dir: &std::path::Path) -> Vec<Case> {
     let nan = f32::NAN;
     let valid_exr = exr(dir);
-    let valid_glb = glb(&gltf(3, &[0, 1, 2]), &gltf_bin(&TRIANGLE, &[0, 1, 2]));
+    let valid_glb = glb(dir, &gltf(3, &[0, 1, 2]), &gltf_bin(&TRIANGLE, &[0, 1, 2]));
     let mitsuba = |body: &str| format!("<scene version=\"3.0.0\">\n<sensor type=\"perspective\"><film type=\"hdrfilm\"><integer name=\"width\" value=\"8\"/><integer name=\"height\" value=\"8\"/></film></sensor>\n{body}\n</scene>\n");
     vec![
         // Non-finite coordinates, in every mesh format.

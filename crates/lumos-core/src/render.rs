@@ -89,11 +89,16 @@ impl From<OutOfMemory> for RenderError {
     }
 }
 
+/// Colour layers of the film: the image, and with `terms` one per term.
+fn layer_count(terms: bool) -> usize {
+    if terms { 1 + TERM_NAMES.len() } else { 1 }
+}
+
 /// The most bytes [`render`] allocates for `settings`: the film's accumulators, the finished
 /// tiles (with their filter borders) held until they are merged in order, and the developed
 /// layers returned. Saturates instead of overflowing. The scene itself is not counted.
 pub fn memory_needed(settings: &RenderSettings) -> u64 {
-    let layers = if settings.terms { 1 + TERM_NAMES.len() } else { 1 };
+    let layers = layer_count(settings.terms);
     let pixels = (settings.width as u64).saturating_mul(settings.height as u64);
     let tiles = (settings.width.div_ceil(TILE) as u64).saturating_mul(settings.height.div_ceil(TILE) as u64);
     let edge = (TILE + 2 * settings.filter.border()) as u64;
@@ -111,7 +116,7 @@ pub fn render<I: Integrator + ?Sized>(scene: &Scene, integrator: &I, settings: &
     use rayon::prelude::*;
     let start = Instant::now();
     let RenderSettings { width, height, filter, spp, seed, terms, clamp } = *settings;
-    let layers = if terms { 1 + TERM_NAMES.len() } else { 1 };
+    let layers = layer_count(terms);
     let mut film = Film::new(width, height, filter, layers)?;
     let mut tiles: Vec<(usize, usize)> = try_with_capacity(width.div_ceil(TILE) * height.div_ceil(TILE))?;
     tiles.extend((0..height.div_ceil(TILE)).flat_map(|ty| (0..width.div_ceil(TILE)).map(move |tx| (tx * TILE, ty * TILE))));

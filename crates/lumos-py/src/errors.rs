@@ -49,9 +49,7 @@ fn install_hook() {
             if GUARDS.load(Ordering::SeqCst) == 0 {
                 return previous(info);
             }
-            let message = info.payload().downcast_ref::<&str>().map(|s| s.to_string()).or_else(|| info.payload().downcast_ref::<String>().cloned()).unwrap_or_else(|| "a panic".into());
-            let place = info.location().map_or(String::new(), |l| format!(" at {}:{}", l.file(), l.line()));
-            PANIC.lock().unwrap_or_else(|e| e.into_inner()).get_or_insert(format!("{message}{place}"));
+            PANIC.lock().unwrap_or_else(|e| e.into_inner()).get_or_insert_with(|| lumos_scene::panic_line(info.payload(), info.location()));
         }));
     });
 }

@@ -97,7 +97,10 @@ pub fn render_scene<'py>(
             None => scene_error(py, &e),
         }
     })?;
-    config.check_memory(!aovs.is_empty()).map_err(|e| scene_error(py, &e))?;
+    // render_config checked the image alone; the per-term layers need more.
+    if !aovs.is_empty() {
+        config.check_memory(true).map_err(|e| scene_error(py, &e))?;
+    }
     let pool = threads.map(|n| rayon::ThreadPoolBuilder::new().num_threads(n).build().map_err(|e| PyRuntimeError::new_err(format!("cannot start {n} worker threads: {e}")))).transpose()?;
     let integrator = lumos_scene::build::integrator(&config);
     let settings = config.settings(!aovs.is_empty());

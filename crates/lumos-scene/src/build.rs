@@ -88,7 +88,7 @@ impl RenderConfig {
     /// budget ([`crate::memory`]), naming the film size and both figures.
     pub fn check_memory(&self, terms: bool) -> Result<()> {
         let what = || format!("a {}×{} film{}", self.width, self.height, if terms { " with its per-term layers" } else { "" });
-        crate::memory::check(self.film_key, self.film_bytes(terms), what, "its image buffers")
+        memory::check(self.film_key, self.film_bytes(terms), what, "its image buffers")
     }
 }
 

@@ -67,3 +67,14 @@ impl SceneError {
 
 /// Shorthand result type.
 pub type Result<T> = std::result::Result<T, SceneError>;
+
+/// A panic as one line for a report: its message and, where known, its place
+/// (`message at file:line`). The CLI and the Python module print or raise it from their panic
+/// hooks.
+pub fn panic_line(payload: &(dyn std::any::Any + Send), location: Option<&std::panic::Location<'_>>) -> String {
+    let message = payload.downcast_ref::<&str>().map(|s| s.to_string()).or_else(|| payload.downcast_ref::<String>().cloned()).unwrap_or_else(|| "a panic".into());
+    match location {
+        Some(l) => format!("{message} at {}:{}", l.file(), l.line()),
+        None => message,
+    }
+}

@@ -119,13 +119,14 @@ pub fn ply(data: &[u8]) {
 /// A glTF file: a `.glb` when it starts with `glTF`, else `JSON \0 BIN` as a `.gltf` and its
 /// buffer `b.bin`; imported as a scene, and read as a mesh of a JSON scene.
 pub fn gltf(data: &[u8]) {
-    let dir = if data.starts_with(b"glTF") {
-        files(&[("m.glb", data), ("scene.json", mesh_scene("m.glb").as_bytes())])
+    let name = if data.starts_with(b"glTF") { "m.glb" } else { "m.gltf" };
+    let scene = mesh_scene(name);
+    let dir = if name == "m.glb" {
+        files(&[(name, data), ("scene.json", scene.as_bytes())])
     } else {
         let (json, bin) = split(data);
-        files(&[("m.gltf", json), ("b.bin", bin), ("scene.json", mesh_scene("m.gltf").as_bytes())])
+        files(&[(name, json), ("b.bin", bin), ("scene.json", scene.as_bytes())])
     };
-    let name = if data.starts_with(b"glTF") { "m.glb" } else { "m.gltf" };
     load_and_render(&dir.join(name));
     load_and_render(&dir.join("scene.json"));
 }

@@ -23,7 +23,7 @@ pub mod ply;
 
 pub use build::{build, prepare, LoadedScene, Overrides, Prepared, RenderConfig};
 pub use desc::SceneDesc;
-pub use error::{Result, SceneError};
+pub use error::{panic_line, Result, SceneError};
 
 use mesh_io::MeshCache;
 use std::path::{Path, PathBuf};

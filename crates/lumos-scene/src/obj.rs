@@ -214,30 +214,25 @@ fn short_faces(text: &[u8]) -> std::result::Result<(), Located> {
             [b'v', w, ..] if ws(w) => nv += 1,
             [b'v', b't', w, ..] if ws(w) => nvt += 1,
             [b'v', b'n', w, ..] if ws(w) => nvn += 1,
-            [b'f', w, ..] if ws(w) => {}
-            _ => continue,
-        }
-        if line[0] == b'f' {
-            // The face's words (up to a comment), and whether an index is negative or 19
-            // digits long (only a word that long can hold one).
-            let body = line[1..].split(|&b| b == b'#').next().unwrap_or_default();
-            let (mut n, mut risky) = (0usize, body.contains(&b'-'));
-            for word in body.split(u8::is_ascii_whitespace).filter(|w| !w.is_empty()) {
-                n += 1;
-                risky |= word.len() >= 19 && word.split(|&b| b == b'/').any(|c| c.len() >= 19);
-            }
-            if n < 3 {
-                return Err((
-                    i + 1,
-                    1,
-                    format!("a face needs at least 3 vertices, found {n}"),
-                ));
-            }
-            if risky {
-                if let Some((column, message)) = std::str::from_utf8(raw).ok().and_then(|l| face_error(l, [nv, nvt, nvn])) {
-                    return Err((i + 1, column, message));
+            [b'f', w, ..] if ws(w) => {
+                // The face's words (up to a comment), and whether an index is negative or 19
+                // digits long (only a word that long can hold one).
+                let body = line[1..].split(|&b| b == b'#').next().unwrap_or_default();
+                let (mut n, mut risky) = (0usize, body.contains(&b'-'));
+                for word in body.split(u8::is_ascii_whitespace).filter(|w| !w.is_empty()) {
+                    n += 1;
+                    risky |= word.len() >= 19 && word.split(|&b| b == b'/').any(|c| c.len() >= 19);
+                }
+                if n < 3 {
+                    return Err((i + 1, 1, format!("a face needs at least 3 vertices, found {n}")));
+                }
+                if risky {
+                    if let Some((column, message)) = std::str::from_utf8(raw).ok().and_then(|l| face_error(l, [nv, nvt, nvn])) {
+                        return Err((i + 1, column, message));
+                    }
                 }
             }
+            _ => {}
         }
     }
     Ok(())
