@@ -11,7 +11,7 @@ use lumos_core::bsdf::{Bsdf, Conductor, Material, Pbr, Phong};
 use lumos_core::camera::{Camera, CameraFrame, Projection};
 use lumos_core::film::Filter;
 use lumos_core::integrator::{Integrator, Local, Path as PathTracer, Whitted, UNBOUNDED_DEPTH};
-use lumos_core::light::{Directional, Environment, Light, Point, Spot};
+use lumos_core::light::{Directional, Environment, Light, Point, Profile, Spot};
 use lumos_core::math::{vec3, Transform, Vec3};
 use lumos_core::scene::{Scene, SceneBuilder};
 use lumos_core::shape::{Disc, Mesh, Quad, Shape, Sphere};
@@ -621,7 +621,7 @@ impl<'a> Builder<'a> {
         let light = match l {
             LightDesc::Ambient(a) => Light::Ambient(spectral(&a.intensity, &p("intensity"), true)?),
             LightDesc::Directional(d) => Light::Directional(Directional { to_light: -nonzero(d.direction, &p("direction"))?.normalize(), intensity: spectral(&d.intensity, &p("intensity"), true)? }),
-            LightDesc::Point(d) => Light::Point(Point { position: vector(d.position, &p("position"))?, intensity: spectral(&d.intensity, &p("intensity"), true)?, attenuation: attenuation(d.attenuation, &p("attenuation"))?, spot: None, range: d.range.map(|r| positive(r, &p("range"))).transpose()? }),
+            LightDesc::Point(d) => Light::Point(Point { position: vector(d.position, &p("position"))?, intensity: spectral(&d.intensity, &p("intensity"), true)?, attenuation: attenuation(d.attenuation, &p("attenuation"))?, spot: None, range: d.range.map(|r| positive(r, &p("range"))).transpose()?, profile: None }),
             LightDesc::Spot(d) => {
                 let position = vector(d.position, &p("position"))?;
                 let axis = match (d.direction, d.target) {
@@ -644,7 +644,22 @@ impl<'a> Builder<'a> {
                     return err(p("falloff_start"), format!("expected an angle <= cutoff ({cutoff}), found {falloff}"));
                 }
                 let spot = Spot { axis: axis.normalize(), cos_cutoff: cutoff.to_radians().cos(), cos_falloff_start: falloff.to_radians().cos(), exponent: d.exponent.map_or(Ok(0.0), |e| non_negative(e, &p("exponent")))? };
-                Light::Point(Point { position, intensity: spectral(&d.intensity, &p("intensity"), true)?, attenuation: attenuation(d.attenuation, &p("attenuation"))?, spot: Some(spot), range: d.range.map(|r| positive(r, &p("range"))).transpose()? })
+                Light::Point(Point { position, intensity: spectral(&d.intensity, &p("intensity"), true)?, attenuation: attenuation(d.attenuation, &p("attenuation"))?, spot: Some(spot), range: d.range.map(|r| positive(r, &p("range"))).transpose()?, profile: None })
+            }
+            LightDesc::Photometric(d) => {
+                let direction = d.direction.map_or(Ok(vec3(0.0, -1.0, 0.0)), |v| nonzero(v, &p("direction")))?;
+                let c0 = d.c0.map(|v| nonzero(v, &p("c0"))).transpose()?;
+                let photometry = crate::photometric::read_profile(&d.profile, self.base_dir, &p("profile"))?;
+                let profile = Profile::new(photometry, direction, c0).ok_or_else(|| SceneError::at(p("c0"), "expected `c0` not parallel to `direction` (it names the C = 0° half-plane around the nadir)"))?;
+                let intensity = d.intensity.as_ref().map_or(Ok(Spectral::rgb(Color::grey(1.0))), |c| spectral(c, &p("intensity"), true))?;
+                Light::Point(Point {
+                    position: vector(d.position, &p("position"))?,
+                    intensity,
+                    attenuation: attenuation(d.attenuation, &p("attenuation"))?,
+                    spot: None,
+                    range: d.range.map(|r| positive(r, &p("range"))).transpose()?,
+                    profile: Some(std::sync::Arc::new(profile)),
+                })
             }
             LightDesc::Area(a) => {
                 if a.shape.material.is_some() {

@@ -575,6 +575,8 @@ pub enum LightDesc {
     Point(PointDesc),
     /// `spot`.
     Spot(SpotDesc),
+    /// `photometric`.
+    Photometric(PhotometricDesc),
     /// `area`.
     Area(AreaDesc),
 }
@@ -633,6 +635,27 @@ pub struct SpotDesc {
     pub falloff_start: Option<f64>,
     /// Exponent of (cos α)^e.
     pub exponent: Option<f64>,
+}
+
+/// `photometric`: a point light with a measured profile (docs/photometric.md).
+#[derive(Debug, Clone, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct PhotometricDesc {
+    /// Position.
+    pub position: [f64; 3],
+    /// The nadir, γ = 0 ([0, -1, 0]).
+    pub direction: Option<[f64; 3]>,
+    /// The C = 0° half-plane ([1, 0, 0]; [0, 0, 1] when `direction` is parallel to x).
+    pub c0: Option<[f64; 3]>,
+    /// An IES LM-63 (`.ies`) or EULUMDAT (`.ldt`) file, relative to the scene file, or a
+    /// profile shipped with lumos (`builtin:NAME`).
+    pub profile: String,
+    /// A factor on the candela values (1); its colour is the light's colour.
+    pub intensity: Option<ColorDesc>,
+    /// (kc, kl, kq).
+    pub attenuation: Option<[f64; 3]>,
+    /// lumos extension (glTF's `range`): zero from this distance on, smoothly (docs/gltf.md).
+    pub range: Option<f64>,
 }
 
 /// `area`.
@@ -781,11 +804,12 @@ impl<'de> Deserialize<'de> for ObjectDesc {
 
 impl<'de> Deserialize<'de> for LightDesc {
     fn deserialize<D: Deserializer<'de>>(d: D) -> Result<Self, D::Error> {
-        tagged(d, "type", &["ambient", "directional", "point", "spot", "area"], |name, map| match name {
+        tagged(d, "type", &["ambient", "directional", "point", "spot", "photometric", "area"], |name, map| match name {
             "ambient" => rest(map).map(LightDesc::Ambient),
             "directional" => rest(map).map(LightDesc::Directional),
             "point" => rest(map).map(LightDesc::Point),
             "spot" => rest(map).map(LightDesc::Spot),
+            "photometric" => rest(map).map(LightDesc::Photometric),
             _ => rest(map).map(LightDesc::Area),
         })
     }

@@ -1,25 +1,43 @@
-//! Photometric data (issue #16, in progress): IES LM-63 files read into a candela distribution
-//! in type C photometry, with the format's symmetries expanded, bilinear interpolation in
-//! (C, γ) and the luminous flux (the integral of candela over the sphere).
-//!
-//! Not yet wired into scenes: the `photometric` light, EULUMDAT and `lumos check --json` come
-//! next (docs/scene-format.md will say so when they land).
+//! Photometric data: IES LM-63 and EULUMDAT files read into a candela distribution in type C
+//! photometry ([`Photometry`], lumos-core), with the formats' symmetries expanded. The
+//! `photometric` light places it in a scene (docs/photometric.md).
 
 use std::path::Path;
 
 use crate::error::SceneError;
+pub use lumos_core::light::Photometry;
 
-/// A candela distribution in type C photometry: `candela[i][j]` at C-plane `c[i]` (degrees,
-/// increasing, covering 0–360 after expansion) and vertical angle `gamma[j]` (degrees from the
-/// nadir, increasing), multipliers applied.
-#[derive(Clone, Debug, PartialEq)]
-pub struct Photometry {
-    /// C-plane angles in degrees, 0 ≤ c ≤ 360, increasing (one plane: axially symmetric).
-    pub c: Vec<f64>,
-    /// γ angles in degrees, 0 ≤ γ ≤ 180, increasing.
-    pub gamma: Vec<f64>,
-    /// Candela per (C, γ).
-    pub candela: Vec<Vec<f64>>,
+/// The profiles shipped with lumos, named `builtin:NAME` in a scene: real manufacturer files
+/// (tests/data/photometric/ORIGIN.md says where each comes from).
+pub const BUILTIN: &[(&str, &[u8])] = &[
+    ("downlight", include_bytes!("../../../tests/data/photometric/rab-7.ies")),
+    ("asymmetric", include_bytes!("../../../tests/data/photometric/rab-3.ies")),
+    ("wallpack", include_bytes!("../../../tests/data/photometric/rab-8.ies")),
+];
+
+/// Reads the profile a scene names: `builtin:NAME` or a file resolved against `base_dir`,
+/// EULUMDAT when its extension is `.ldt`, else IES. Text that is not UTF-8 is read as Latin-1
+/// (as manufacturers' files often are). Errors carry `json_path` and name the file and line.
+pub fn read_profile(name: &str, base_dir: &Path, json_path: &str) -> Result<Photometry, SceneError> {
+    let fail = |m: String| SceneError::at(json_path, m);
+    let (file, bytes) = match name.strip_prefix("builtin:") {
+        Some(b) => match BUILTIN.iter().find(|(n, _)| *n == b) {
+            Some((_, bytes)) => (Path::new(name).to_path_buf(), bytes.to_vec()),
+            None => return Err(fail(format!("unknown built-in profile `{b}`; expected one of {}", BUILTIN.iter().map(|(n, _)| format!("builtin:{n}")).collect::<Vec<_>>().join(", ")))),
+        },
+        None => {
+            let file = base_dir.join(name);
+            let bytes = std::fs::read(&file).map_err(|e| fail(format!("cannot read the profile `{}`: {e}", file.display())))?;
+            (file, bytes)
+        }
+    };
+    let text = match String::from_utf8(bytes) {
+        Ok(t) => t,
+        Err(e) => e.into_bytes().iter().map(|&b| b as char).collect(),
+    };
+    let ldt = file.extension().and_then(|e| e.to_str()).is_some_and(|e| e.eq_ignore_ascii_case("ldt"));
+    let parsed = if ldt { parse_ldt(&text, &file) } else { parse_ies(&text, &file) };
+    parsed.map_err(|e| fail(e.to_string()))
 }
 
 /// Whitespace- or comma-separated numbers with the line each came from.
@@ -301,52 +319,6 @@ fn parse_ldt_lines(text: &str) -> Result<Photometry, (usize, String)> {
             expand(c, gamma, rows).map_err(err)
         }
         _ => expand(c, gamma, rows).map_err(err),
-    }
-}
-
-/// Linear interpolation position of `x` in increasing `xs`: (index, fraction).
-fn locate(xs: &[f64], x: f64) -> (usize, f64) {
-    if xs.len() == 1 || x <= xs[0] {
-        return (0, 0.0);
-    }
-    let i = xs.partition_point(|&v| v <= x).min(xs.len() - 1);
-    let (a, b) = (xs[i - 1], xs[i]);
-    (i - 1, if b > a { ((x - a) / (b - a)).clamp(0.0, 1.0) } else { 0.0 })
-}
-
-impl Photometry {
-    /// Candela toward (C, γ) in degrees: linear in γ and in C; 0 outside the γ range.
-    pub fn candela(&self, c_deg: f64, gamma_deg: f64) -> f64 {
-        let (g0, g1) = (self.gamma[0], *self.gamma.last().unwrap());
-        if gamma_deg < g0 || gamma_deg > g1 {
-            return 0.0;
-        }
-        let (j, fg) = locate(&self.gamma, gamma_deg);
-        let row = |i: usize| {
-            let r = &self.candela[i];
-            if j + 1 < r.len() { r[j] * (1.0 - fg) + r[j + 1] * fg } else { r[j] }
-        };
-        if self.c.len() == 1 {
-            return row(0);
-        }
-        let c = c_deg.rem_euclid(360.0);
-        let (i, fc) = locate(&self.c, c);
-        if i + 1 < self.c.len() { row(i) * (1.0 - fc) + row(i + 1) * fc } else { row(i) }
-    }
-
-    /// Luminous flux in lumens: ∫ candela dω over the sphere (midpoint rule, 0.25° in γ and
-    /// 0.5° in C, on the interpolated distribution).
-    pub fn flux_lm(&self) -> f64 {
-        let (ng, nc) = (720usize, 720usize);
-        let dg = std::f64::consts::PI / ng as f64;
-        let dc = 2.0 * std::f64::consts::PI / nc as f64;
-        let mut total = 0.0;
-        for a in 0..ng {
-            let g = (a as f64 + 0.5) * dg;
-            let ring: f64 = if self.c.len() == 1 { self.candela(0.0, g.to_degrees()) * nc as f64 } else { (0..nc).map(|b| self.candela(((b as f64 + 0.5) * dc).to_degrees(), g.to_degrees())).sum() };
-            total += ring * g.sin() * dg * dc;
-        }
-        total
     }
 }
 

@@ -6,6 +6,9 @@
 //! Spot factor at angle α from the axis: 0 outside the cutoff, else
 //! smoothstep(cos cutoff, cos falloff_start, cos α) · (cos α)^exponent.
 
+use std::sync::Arc;
+
+use super::goniometric::Profile;
 use crate::math::Vec3;
 use crate::spectrum::{Sampled, Spectral, Wavelengths};
 
@@ -33,6 +36,9 @@ pub struct Point {
     /// multiplied by clamp(1 − (d/range)⁴, 0, 1)² (glTF's `KHR_lights_punctual` window; a lumos
     /// extension, docs/gltf.md). `None`: no limit.
     pub range: Option<f32>,
+    /// A measured goniometric profile (the `photometric` light): the intensity is also multiplied
+    /// by the profile's candela toward each direction.
+    pub profile: Option<Arc<Profile>>,
 }
 
 /// glTF's range window clamp(1 − (d/r)⁴, 0, 1)².
@@ -99,7 +105,8 @@ impl Point {
         let [kc, kl, kq] = self.attenuation;
         let spot = self.spot.map_or(1.0, |s| s.factor(dir));
         let window = self.range.map_or(1.0, |r| range_window(d, r));
-        self.intensity.emission(w) * (spot * window / (kc + kl * d + kq * d * d))
+        let candela = self.profile.as_ref().map_or(1.0, |p| p.candela(dir));
+        self.intensity.emission(w) * (spot * window * candela / (kc + kl * d + kq * d * d))
     }
 }
 
@@ -129,14 +136,14 @@ mod tests {
 
     #[test]
     fn attenuation_divides() {
-        let p = Point { position: Vec3::ZERO, intensity: Color::grey(8.0).into(), attenuation: [1.0, 0.5, 0.25], spot: None, range: None };
+        let p = Point { position: Vec3::ZERO, intensity: Color::grey(8.0).into(), attenuation: [1.0, 0.5, 0.25], spot: None, range: None, profile: None };
         assert_eq!(p.intensity_at(2.0, vec3(1.0, 0.0, 0.0), &Wavelengths::RGB).0[0], 8.0 / 3.0);
     }
 
     /// The range window: (1 − (d/r)⁴)² inside the range (r = 2), zero from the range on.
     #[test]
     fn range_window_reaches_zero_at_the_range() {
-        let p = Point { position: Vec3::ZERO, intensity: Color::grey(8.0).into(), attenuation: [0.0, 0.0, 1.0], spot: None, range: Some(2.0) };
+        let p = Point { position: Vec3::ZERO, intensity: Color::grey(8.0).into(), attenuation: [0.0, 0.0, 1.0], spot: None, range: Some(2.0), profile: None };
         let w = vec3(1.0, 0.0, 0.0);
         // d = 1: 8/1² · (1 − (1/2)⁴)² = 8 · (15/16)².
         assert!((p.intensity_at(1.0, w, &Wavelengths::RGB).0[0] - 8.0 * (15.0f32 / 16.0).powi(2)).abs() < 1e-5);
