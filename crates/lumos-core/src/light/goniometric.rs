@@ -179,7 +179,8 @@ mod tests {
         let gamma = vec![0.0, 10.0, 35.0, 90.0, 140.0];
         let candela: Vec<Vec<f64>> = c.iter().enumerate().map(|(i, _)| gamma.iter().enumerate().map(|(j, _)| ((i * 7 + j * 3) % 5) as f64 * 100.0).collect()).collect();
         let p = Photometry { c, gamma, candela };
-        let (ng, nc) = (2000usize, 1000usize);
+        // 0.1° cells in γ: the table angles (and the step to 0 past 140°) fall on cell edges.
+        let (ng, nc) = (1800usize, 1000usize);
         let (dg, dc) = (std::f64::consts::PI / ng as f64, 2.0 * std::f64::consts::PI / nc as f64);
         let mut brute = 0.0;
         for a in 0..ng {
