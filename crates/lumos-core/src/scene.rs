@@ -437,6 +437,12 @@ impl Scene {
         self.bvh.bounds()
     }
 
+    /// The emitted power of light `i` in lumos units, as light selection weighs it
+    /// ([`Light::power`] with this scene's bounding radius).
+    pub fn light_power(&self, i: usize) -> f32 {
+        self.lights[i].power(edit::scene_radius(self.bounds()))
+    }
+
     /// Bytes of the acceleration structure: BVH nodes and the leaf blocks (triangle vertices and
     /// primitive indices).
     pub fn bvh_memory_bytes(&self) -> usize {
