@@ -33,6 +33,8 @@ gallery: build
 	done
 	./target/release/lumos render scenes/textures/textured.json -o docs/gallery/textured.png --quiet
 	./target/release/lumos render cornell-box --spectral --spp 1024 -o docs/gallery/cornell-box-spectral.png --quiet
+	./target/release/lumos plot builtin:wallpack -o docs/gallery/polar-wallpack.png --quiet
+	./target/release/lumos plot tests/data/photometric/ledvance-fl-max-lum-900w-asym.ldt -o docs/gallery/polar-floodlight-asymmetric.png --quiet
 
 bench:
 	python3 bench/run.py

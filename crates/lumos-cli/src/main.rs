@@ -5,6 +5,7 @@
 //!              [--seed N] [--threads N] [--width W] [--height H] [--exposure E] [--aov ...] [--quiet]
 //! lumos check SCENE [--json]
 //! lumos convert IN OUT.json
+//! lumos plot PROFILE [-o OUT.png] [--size N]
 //! lumos scenes
 //! ```
 //! SCENE is a JSON scene file, a Mitsuba 3 XML file (`.xml`) or a built-in scene name.
@@ -61,6 +62,20 @@ enum Command {
         input: PathBuf,
         /// Output JSON file; mesh and image file names are rewritten relative to it.
         output: PathBuf,
+        /// Print nothing but errors.
+        #[arg(short, long)]
+        quiet: bool,
+    },
+    /// Draw the polar candela plot of an IES or EULUMDAT profile (or `builtin:NAME`).
+    Plot {
+        /// Profile file (.ies, .ldt) or built-in profile (builtin:downlight, ...).
+        profile: String,
+        /// Output image (.png, .exr, .pfm, .hdr); default: <profile name>.png.
+        #[arg(short, long)]
+        output: Option<PathBuf>,
+        /// Width and height in pixels.
+        #[arg(long, default_value_t = 600)]
+        size: usize,
         /// Print nothing but errors.
         #[arg(short, long)]
         quiet: bool,
@@ -162,6 +177,7 @@ fn run() -> ExitCode {
             run_check(&scene)
         }
         Command::Convert { input, output, quiet } => run_convert(&input, &output, quiet),
+        Command::Plot { profile, output, size, quiet } => run_plot(&profile, output, size, quiet),
         Command::Scenes => {
             for name in builtin::names() {
                 println!("{name}");
@@ -229,6 +245,22 @@ fn run_convert(input: &Path, output: &Path, quiet: bool) -> Result<(), Failure> 
     if !quiet {
         let count = |k: &str| value[k].as_array().map_or(0, Vec::len);
         eprintln!("{}: {} objects, {} lights, {} materials", output.display(), count("objects"), count("lights"), value["materials"].as_object().map_or(0, |m| m.len()));
+    }
+    Ok(())
+}
+
+/// `lumos plot PROFILE`: the polar candela plot, written atomically; prints the flux and peak.
+fn run_plot(profile: &str, output: Option<PathBuf>, size: usize, quiet: bool) -> Result<(), Failure> {
+    if !(64..=8192).contains(&size) {
+        return Err(Failure::Usage(format!("--size must be in 64..=8192 pixels, found {size}")));
+    }
+    let photometry = lumos_scene::photometric::read_profile(profile, Path::new("."), "").map_err(Failure::Scene)?;
+    let stem = Path::new(profile.strip_prefix("builtin:").unwrap_or(profile)).file_stem().map_or("profile".into(), |s| s.to_string_lossy().into_owned());
+    let out = output.unwrap_or_else(|| PathBuf::from(format!("{stem}.png")));
+    let plot = lumos_scene::polar_plot::polar_plot(&photometry, size);
+    write_image(&out, &plot.image, 0.0).map_err(|e| Failure::Runtime(e.to_string()))?;
+    if !quiet {
+        eprintln!("{}: {profile}: flux {:.1} lm, peak {:.1} cd, outer ring {} cd", out.display(), photometry.flux_lm(), photometry.peak(), plot.outer_cd);
     }
     Ok(())
 }

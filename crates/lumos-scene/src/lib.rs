@@ -21,6 +21,7 @@ pub mod obj;
 pub mod textures;
 pub mod ply;
 pub mod photometric;
+pub mod polar_plot;
 
 pub use build::{build, prepare, LoadedScene, Overrides, Prepared, RenderConfig};
 pub use desc::SceneDesc;
