@@ -18,6 +18,16 @@ fn scene(object: &str) -> String {
     format!(r#"{{"film": {{"width": 16, "height": 16}}, {CAMERA}, "render": {{"spp": 2}}, "lights": [{{"type": "point", "position": [1, 2, 3], "intensity": 5}}], "objects": [{object}]}}"#)
 }
 
+/// A scene lit by a photometric light with `profile`.
+fn lamp(profile: &str) -> String {
+    format!(r#"{{"film": {{"width": 16, "height": 16}}, {CAMERA}, "render": {{"spp": 2}}, "lights": [{{"type": "photometric", "position": [0, 2, 0], "profile": "{profile}"}}], "objects": [{{"shape": "sphere", "center": [0, 0, 0], "radius": 1, "material": {{"type": "diffuse"}}}}]}}"#)
+}
+
+/// An IES file: a 1995 header, TILT=NONE, then `body` (the numbers from line 4 on).
+fn ies(body: &str) -> Vec<u8> {
+    format!("IESNA:LM-63-1995\r\n[TEST] lumos\r\nTILT=NONE\r\n{body}").into_bytes()
+}
+
 fn mesh(file: &str) -> String {
     scene(&format!(r#"{{"shape": "mesh", "file": "{file}", "material": {{"type": "diffuse"}}}}"#))
 }
@@ -172,6 +182,15 @@ fn cases(dir: &std::path::Path) -> Vec<Case> {
         // Mitsuba XML.
         case("Mitsuba unknown plugin", mitsuba("<shape type=\"sphere\"><bsdf type=\"hair\"/></shape>"), vec![], &["scene.xml:3:", "hair"]),
         case("Mitsuba reference cycle", mitsuba("<bsdf type=\"twosided\" id=\"a\"><ref id=\"b\"/></bsdf>\n<bsdf type=\"twosided\" id=\"b\"><ref id=\"a\"/></bsdf>\n<shape type=\"sphere\"><ref id=\"a\"/></shape>"), vec![], &["scene.xml:", "a"]),
+        // Photometric profiles (issue #16): missing, truncated, inconsistent, negative, NaN.
+        case("missing profile", lamp("nowhere.ies"), vec![], &["scene.json:1:", "lights[0].profile", "cannot read the profile", "nowhere.ies"]),
+        case("truncated IES table", lamp("l.ies"), vec![("l.ies", ies("1 1000 1 3 1 1 2 0 0 0\r\n1 1 0\r\n0 45 90\r\n0\r\n100 50\r\n"))], &["lights[0].profile", "l.ies:8:1", "the file ends before a candela value"]),
+        case("IES angles not increasing", lamp("l.ies"), vec![("l.ies", ies("1 1000 1 3 1 1 2 0 0 0\r\n1 1 0\r\n0 90 45\r\n0\r\n100 50 0\r\n"))], &["l.ies:6:1", "increasing order"]),
+        case("IES negative candela", lamp("l.ies"), vec![("l.ies", ies("1 1000 1 2 1 1 2 0 0 0\r\n1 1 0\r\n0 90\r\n0\r\n100 -3\r\n"))], &["l.ies:8:1", "candela values >= 0"]),
+        case("IES NaN candela", lamp("l.ies"), vec![("l.ies", ies("1 1000 1 2 1 1 2 0 0 0\r\n1 1 0\r\n0 90\r\n0\r\nNaN 3\r\n"))], &["l.ies:8:1", "a finite number"]),
+        case("IES count of planes too large", lamp("l.ies"), vec![("l.ies", ies("1 1000 1 2 2 1 2 0 0 0\r\n1 1 0\r\n0 90\r\n0 90\r\n1 1 1\r\n"))], &["l.ies:8:1", "the file ends before a candela value"]),
+        case("IES TILT=INCLUDE", lamp("l.ies"), vec![("l.ies", b"IESNA:LM-63-2002\nTILT=INCLUDE\n1\n".to_vec())], &["l.ies:2:1", "TILT=INCLUDE"]),
+        case("EULUMDAT bad symmetry", lamp("l.ldt"), vec![("l.ldt", b"maker\n1\n9\n".to_vec())], &["l.ldt:3:1", "Isym"]),
         // The film of issue #14.
         case("65536² film", format!(r#"{{"film": {{"width": 65536, "height": 65536}}, {CAMERA}}}"#), vec![], &["scene.json:1:", "film.width", "65536×65536 film needs", "GiB", "available"]),
     ]

@@ -152,3 +152,56 @@ fn the_scenes_in_the_docs_are_valid() {
     }
     assert!(checked >= 2, "found {checked} scenes");
 }
+
+/// `lumos check --json`: the scene as one JSON object with each light's type, power and, for
+/// photometric lights, the flux of the profile × `intensity` (the RAB downlight: 531.8 lm by
+/// the exact integral, 531.98 lm by Photometric Toolbox); a broken scene is `{"ok": false}`
+/// with exit status 2.
+#[test]
+fn check_json_describes_the_scene_and_its_lights() {
+    let dir = temp_dir("check-json");
+    let scene = r#"{"film": {"width": 40, "height": 30}, "camera": {"type": "perspective", "position": [0, 1, 4], "look_at": [0, 0, 0], "fov": 40},
+        "objects": [{"shape": "sphere", "center": [0, 0, 0], "radius": 1, "material": {"type": "diffuse"}}],
+        "lights": [{"type": "photometric", "position": [0, 3, 0], "profile": "builtin:downlight", "intensity": 2},
+                   {"type": "point", "position": [1, 2, 0], "intensity": 3}, {"type": "ambient", "intensity": 0.1}]}"#;
+    std::fs::write(dir.join("s.json"), scene).unwrap();
+    let r = lumos_ok(&["check", "--json", "s.json"], &dir);
+    let v: serde_json::Value = serde_json::from_slice(&r.stdout).unwrap();
+    assert_eq!(v["ok"], true);
+    assert_eq!((v["film"]["width"].as_u64(), v["film"]["height"].as_u64()), (Some(40), Some(30)));
+    assert_eq!((v["primitives"].as_u64(), v["light_count"].as_u64()), (Some(1), Some(3)));
+    let lights = v["lights"].as_array().unwrap();
+    let types: Vec<&str> = lights.iter().map(|l| l["type"].as_str().unwrap()).collect();
+    assert_eq!(types, ["photometric", "point", "ambient"]);
+    let flux = lights[0]["flux_lm"].as_f64().unwrap();
+    assert!((flux / (2.0 * 531.98) - 1.0).abs() < 0.005, "{flux}");
+    // Power in lumos units: π × ∫ I dω (a point light of intensity I: π·4π·I).
+    let pi = std::f64::consts::PI;
+    assert!((lights[0]["power"].as_f64().unwrap() / (pi * flux) - 1.0).abs() < 1e-5);
+    assert!((lights[1]["power"].as_f64().unwrap() / (pi * 4.0 * pi * 3.0) - 1.0).abs() < 1e-5);
+    assert!(lights[1].get("flux_lm").is_none());
+    let plain = String::from_utf8(lumos_ok(&["check", "s.json"], &dir).stdout).unwrap();
+    assert!(plain.contains(&format!("photometric flux {flux:.1} lm")), "{plain}");
+    std::fs::write(dir.join("bad.json"), scene.replace("builtin:downlight", "no.ies")).unwrap();
+    let r = lumos(&["check", "--json", "bad.json"], &dir);
+    assert_eq!(r.status.code(), Some(2));
+    let v: serde_json::Value = serde_json::from_slice(&r.stdout).unwrap();
+    assert_eq!(v["ok"], false);
+    assert!(v["error"].as_str().unwrap().contains("lights[0].profile"), "{v}");
+}
+
+/// `lumos plot`: a PNG of the requested size whose pixels hold the red C0 curve; a profile that
+/// does not read exits 2 and writes nothing.
+#[test]
+fn plot_writes_the_polar_diagram() {
+    let dir = temp_dir("plot");
+    let r = lumos_ok(&["plot", "builtin:wallpack", "-o", "w.pfm", "--size", "200"], &dir);
+    assert!(String::from_utf8_lossy(&r.stderr).contains("flux 828.3 lm"), "{}", String::from_utf8_lossy(&r.stderr));
+    let (w, h, px) = read_pfm(&dir.join("w.pfm"));
+    assert_eq!((w, h), (200, 200));
+    let red = px.chunks(3).filter(|c| c[0] > 0.6 && c[1] < 0.2 && c[2] < 0.2).count();
+    assert!(red > 100, "{red} red pixels");
+    let r = lumos(&["plot", "missing.ies", "-o", "m.png"], &dir);
+    assert_eq!(r.status.code(), Some(2));
+    assert!(!dir.join("m.png").exists());
+}
