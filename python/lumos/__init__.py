@@ -14,7 +14,7 @@ A scene's description is the JSON schema of the scene files (docs/scene-format.m
 the renders are the CLI's, bit for bit. See docs/python.md for a tour.
 """
 
-from ._lumos import InternalError, RenderCancelled, SceneError, __version__, set_max_memory
+from ._lumos import InternalError, Profile, RenderCancelled, SceneError, __version__, set_max_memory
 from ._image import Image, read, show, tonemap, write
 from ._render import AOV_NAMES, render
 from ._scene import Scene, builtin, builtins, load, load_dict
@@ -26,6 +26,7 @@ __all__ = [
     "AOV_NAMES",
     "Image",
     "InternalError",
+    "Profile",
     "RenderCancelled",
     "Scene",
     "SceneError",

@@ -130,6 +130,12 @@ class Scene:
         primitives, lights (area lights included), bvh_nodes."""
         return {k: v for k, v in self._native.info().items() if k not in ("ambient", "base_dir")}
 
+    def describe(self) -> dict:
+        """The scene as ``lumos check --json`` describes it: film, settings, counts and
+        ``lights``, each with its ``type``, radiant ``power`` in lumos units and, for
+        ``photometric`` lights, ``flux_lm`` (the profile's luminous flux × ``intensity``)."""
+        return _json_loads(self._native.describe())
+
     def __reduce__(self) -> tuple:
         # Pickled (and deep-copied) as its description, built again on loading.
         return (Scene._create, (self._desc, self._label, self._base_dir))

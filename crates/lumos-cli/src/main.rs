@@ -268,7 +268,7 @@ fn run_plot(profile: &str, output: Option<PathBuf>, size: usize, quiet: bool) ->
 fn run_check(scene: &str) -> Result<(), Failure> {
     let (name, loaded) = load(scene, &Overrides::default())?;
     let c = &loaded.config;
-    let fluxes: Vec<String> = loaded.scene.lights.iter().filter_map(photometric_flux).map(|f| format!("{f:.1} lm")).collect();
+    let fluxes: Vec<String> = loaded.scene.lights.iter().filter_map(lumos_scene::report::photometric_flux).map(|f| format!("{f:.1} lm")).collect();
     let flux = if fluxes.is_empty() { String::new() } else { format!("; photometric flux {}", fluxes.join(", ")) };
     println!(
         "{name}: ok ({}×{}, {} primitives, {} BVH nodes, {} lights, {} spp, integrator {}{flux})",
@@ -283,54 +283,17 @@ fn run_check(scene: &str) -> Result<(), Failure> {
     Ok(())
 }
 
-/// The luminous flux of a photometric light's profile (lm), times its `intensity`.
-fn photometric_flux(light: &lumos_core::light::Light) -> Option<f64> {
-    match light {
-        lumos_core::light::Light::Point(lumos_core::light::Point { profile: Some(p), intensity, .. }) => Some(p.photometry.flux_lm() * intensity.rgb.average() as f64),
-        _ => None,
-    }
-}
-
 /// `lumos check --json`: one JSON object on stdout; a scene that does not load gives
 /// `{"ok": false, "error": ...}` and exit status 2.
 fn run_check_json(scene: &str) -> ExitCode {
     let (value, code) = match load(scene, &Overrides::default()) {
-        Ok((name, loaded)) => (check_report(&name, &loaded), ExitCode::SUCCESS),
+        Ok((name, loaded)) => (lumos_scene::report::describe(&name, &loaded), ExitCode::SUCCESS),
         Err(Failure::Scene(e)) => (serde_json::json!({"ok": false, "error": e.to_string()}), ExitCode::from(2)),
         Err(Failure::Usage(m)) => (serde_json::json!({"ok": false, "error": m}), ExitCode::from(2)),
         Err(Failure::Runtime(m)) => (serde_json::json!({"ok": false, "error": m}), ExitCode::from(1)),
     };
     println!("{value}");
     code
-}
-
-/// What `lumos check --json` prints for a loaded scene.
-fn check_report(name: &str, loaded: &LoadedScene) -> serde_json::Value {
-    let (c, s) = (&loaded.config, &loaded.scene);
-    let lights: Vec<serde_json::Value> = s
-        .lights
-        .iter()
-        .enumerate()
-        .map(|(i, l)| {
-            let mut v = serde_json::json!({"type": l.type_name(), "power": s.light_power(i)});
-            if let Some(flux) = photometric_flux(l) {
-                v["flux_lm"] = flux.into();
-            }
-            v
-        })
-        .collect();
-    serde_json::json!({
-        "ok": true,
-        "scene": name,
-        "film": {"width": c.width, "height": c.height},
-        "spp": c.spp,
-        "integrator": c.integrator.name(),
-        "spectral": c.spectral,
-        "primitives": s.primitive_count(),
-        "bvh_nodes": s.bvh_node_count(),
-        "light_count": s.lights.len(),
-        "lights": lights,
-    })
 }
 
 fn run_render(args: RenderArgs) -> Result<(), Failure> {

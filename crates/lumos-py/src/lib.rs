@@ -18,6 +18,7 @@
 mod convert;
 mod errors;
 mod image;
+mod photometric;
 mod render;
 mod scene;
 
@@ -42,6 +43,9 @@ mod _lumos {
 
     #[pymodule_export]
     use super::render::render_scene;
+
+    #[pymodule_export]
+    use super::photometric::Profile;
 
     /// The names of the built-in scenes, in the order `lumos scenes` lists them.
     #[pyfunction]

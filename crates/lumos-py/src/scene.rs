@@ -94,6 +94,11 @@ impl NativeScene {
         })
     }
 
+    /// The JSON text of `lumos check --json` for this scene (lumos_scene::report::describe).
+    fn describe(&self) -> String {
+        lumos_scene::report::describe(&self.label, &self.loaded).to_string()
+    }
+
     /// Facts about the built scene: film size, render settings, counts.
     fn info<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyDict>> {
         let c = &self.loaded.config;

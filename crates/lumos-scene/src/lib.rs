@@ -22,6 +22,7 @@ pub mod textures;
 pub mod ply;
 pub mod photometric;
 pub mod polar_plot;
+pub mod report;
 
 pub use build::{build, prepare, LoadedScene, Overrides, Prepared, RenderConfig};
 pub use desc::SceneDesc;
