@@ -96,6 +96,10 @@ class Scene:
         """The description (the JSON schema as dicts and lists), as a copy."""
     def copy(self) -> Scene:
         """An independent scene from the same description (built again)."""
+    def describe(self) -> dict:
+        """The scene as ``lumos check --json`` describes it: film, settings, counts and
+        ``lights``, each with its ``type``, radiant ``power`` in lumos units and, for
+        ``photometric`` lights, ``flux_lm`` (the profile's luminous flux × ``intensity``)."""
     @property
     def info(self) -> dict:
         """Facts about the built scene: width, height, spp, seed, integrator, max_depth,
@@ -218,3 +222,28 @@ def tonemap(image: Any, exposure: float = 0.0) -> np.ndarray:
     """The 8-bit sRGB values the PNG writer stores for ``image`` (linear RGB, (H, W, 3) or
     (H, W)): value·2^exposure, clamped to [0, 1], the sRGB curve, rounded; uint8 (H, W, 3).
     """
+
+class Profile:
+    """A goniometric profile in type C photometry, symmetries expanded (docs/photometric.md).
+    `Profile(path)` reads `path` (`.ies`, `.ldt`, or `builtin:NAME`) as a scene's `profile` is
+    read; it raises `lumos.SceneError` naming the file and line of what is wrong."""
+
+    def __init__(self, path: _Path) -> None: ...
+    def candela(self, c: float, gamma: float) -> float:
+        """Candela toward (C, γ) in degrees: linear in γ and in C between the file's angles, 0
+        outside its γ range (the `photometric` light's I_L for intensity 1)."""
+    @property
+    def flux_lm(self) -> float:
+        """Luminous flux in lumens: the exact integral of the interpolated distribution."""
+    @property
+    def peak(self) -> float:
+        """The greatest candela value."""
+    @property
+    def c(self) -> list[float]:
+        """The C-plane angles (degrees, 0 to 360 after expansion, or [0] for axial symmetry)."""
+    @property
+    def gamma(self) -> list[float]:
+        """The γ angles (degrees from the nadir)."""
+    @property
+    def table(self) -> list[list[float]]:
+        """Candela per C plane (rows) and γ angle (columns)."""

@@ -43,6 +43,8 @@ class NativeScene:
         when the geometry changed. Returns True when the BVH was kept. On an error the scene is
         unchanged.
         """
+    def describe(self) -> str:
+        """The JSON text of `lumos check --json` for this scene (lumos_scene::report::describe)."""
     def info(self) -> dict[str, Any]:
         """Facts about the built scene: film size, render settings, counts."""
 
@@ -122,3 +124,28 @@ def bvh_build_count() -> int:
 
 def aov_names() -> list[str]:
     """The names of the per-term images (AOVs) a render can return."""
+
+class Profile:
+    """A goniometric profile in type C photometry, symmetries expanded (docs/photometric.md).
+    `Profile(path)` reads `path` (`.ies`, `.ldt`, or `builtin:NAME`) as a scene's `profile` is
+    read; it raises `lumos.SceneError` naming the file and line of what is wrong."""
+
+    def __init__(self, path: _Path) -> None: ...
+    def candela(self, c: float, gamma: float) -> float:
+        """Candela toward (C, γ) in degrees: linear in γ and in C between the file's angles, 0
+        outside its γ range (the `photometric` light's I_L for intensity 1)."""
+    @property
+    def flux_lm(self) -> float:
+        """Luminous flux in lumens: the exact integral of the interpolated distribution."""
+    @property
+    def peak(self) -> float:
+        """The greatest candela value."""
+    @property
+    def c(self) -> list[float]:
+        """The C-plane angles (degrees, 0 to 360 after expansion, or [0] for axial symmetry)."""
+    @property
+    def gamma(self) -> list[float]:
+        """The γ angles (degrees from the nadir)."""
+    @property
+    def table(self) -> list[list[float]]:
+        """Candela per C plane (rows) and γ angle (columns)."""

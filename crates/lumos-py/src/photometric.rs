@@ -8,6 +8,8 @@ use crate::errors::{guard, scene_error};
 use lumos_scene::photometric::Photometry;
 
 /// A goniometric profile in type C photometry, symmetries expanded (docs/photometric.md).
+/// `Profile(path)` reads `path` (`.ies`, `.ldt`, or `builtin:NAME`) as a scene's `profile` is
+/// read; it raises `lumos.SceneError` naming the file and line of what is wrong.
 #[pyclass(module = "lumos", name = "Profile", frozen)]
 pub struct Profile {
     photometry: Photometry,
@@ -16,8 +18,6 @@ pub struct Profile {
 
 #[pymethods]
 impl Profile {
-    /// Reads `path` (`.ies`, `.ldt`, or `builtin:NAME`) as a scene's `profile` is read;
-    /// raises `lumos.SceneError` naming the file and line of what is wrong.
     #[new]
     fn new(py: Python<'_>, path: PathBuf) -> PyResult<Profile> {
         guard(|| {

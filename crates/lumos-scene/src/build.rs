@@ -649,7 +649,7 @@ impl<'a> Builder<'a> {
             LightDesc::Photometric(d) => {
                 let direction = d.direction.map_or(Ok(vec3(0.0, -1.0, 0.0)), |v| nonzero(v, &p("direction")))?;
                 let c0 = d.c0.map(|v| nonzero(v, &p("c0"))).transpose()?;
-                let photometry = crate::photometric::read_profile(&d.profile, self.base_dir, &p("profile"))?;
+                let photometry = crate::photometric::profile_of(&d.profile, self.base_dir, &p("profile"))?;
                 let profile = Profile::new(photometry, direction, c0).ok_or_else(|| SceneError::at(p("c0"), "expected `c0` not parallel to `direction` (it names the C = 0° half-plane around the nadir)"))?;
                 let intensity = d.intensity.as_ref().map_or(Ok(Spectral::rgb(Color::grey(1.0))), |c| spectral(c, &p("intensity"), true))?;
                 Light::Point(Point {

@@ -647,15 +647,54 @@ pub struct PhotometricDesc {
     pub direction: Option<[f64; 3]>,
     /// The C = 0° half-plane ([1, 0, 0]; [0, 0, 1] when `direction` is parallel to x).
     pub c0: Option<[f64; 3]>,
-    /// An IES LM-63 (`.ies`) or EULUMDAT (`.ldt`) file, relative to the scene file, or a
-    /// profile shipped with lumos (`builtin:NAME`).
-    pub profile: String,
+    /// An IES LM-63 (`.ies`) or EULUMDAT (`.ldt`) file, relative to the scene file, a profile
+    /// shipped with lumos (`builtin:NAME`), or a file's text inline (`{"ies": "..."}`).
+    pub profile: ProfileDesc,
     /// A factor on the candela values (1); its colour is the light's colour.
     pub intensity: Option<ColorDesc>,
     /// (kc, kl, kq).
     pub attenuation: Option<[f64; 3]>,
     /// lumos extension (glTF's `range`): zero from this distance on, smoothly (docs/gltf.md).
     pub range: Option<f64>,
+}
+
+/// The `profile` of a `photometric` light.
+#[derive(Debug, Clone, PartialEq)]
+pub enum ProfileDesc {
+    /// A file name (relative to the scene) or `builtin:NAME`.
+    File(String),
+    /// A file's text: `{"ies": "IESNA:LM-63-2002 ..."}` or `{"ldt": "..."}` (glTF's embedded
+    /// `EXT_lights_ies` profiles import as this).
+    Inline(InlineProfile),
+}
+
+/// A profile's text inline; exactly one of the two.
+#[derive(Debug, Clone, PartialEq, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct InlineProfile {
+    /// IES LM-63 text.
+    pub ies: Option<String>,
+    /// EULUMDAT text.
+    pub ldt: Option<String>,
+}
+
+impl<'de> Deserialize<'de> for ProfileDesc {
+    fn deserialize<D: Deserializer<'de>>(d: D) -> Result<Self, D::Error> {
+        struct V;
+        impl<'de> Visitor<'de> for V {
+            type Value = ProfileDesc;
+            fn expecting(&self, f: &mut fmt::Formatter) -> fmt::Result {
+                f.write_str("a profile: a file name (.ies or .ldt), \"builtin:NAME\", or {\"ies\": text} / {\"ldt\": text}")
+            }
+            fn visit_str<E: serde::de::Error>(self, v: &str) -> Result<ProfileDesc, E> {
+                Ok(ProfileDesc::File(v.to_string()))
+            }
+            fn visit_map<A: MapAccess<'de>>(self, map: A) -> Result<ProfileDesc, A::Error> {
+                InlineProfile::deserialize(serde::de::value::MapAccessDeserializer::new(map)).map(ProfileDesc::Inline)
+            }
+        }
+        d.deserialize_any(V)
+    }
 }
 
 /// `area`.

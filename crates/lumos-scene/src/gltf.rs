@@ -2,7 +2,8 @@
 //! data in world space: the triangles of every mesh instance of the default scene (node
 //! transforms applied), the materials (metallic-roughness, `KHR_materials_emissive_strength`,
 //! `KHR_materials_transmission`, `KHR_materials_ior`, `KHR_texture_transform`), the cameras
-//! and the `KHR_lights_punctual` lights, each placed by its node. Reference: the glTF 2.0
+//! and the `KHR_lights_punctual` lights and `EXT_lights_ies` profiles, each placed by its node.
+//! Reference: the glTF 2.0
 //! specification (Khronos, 2021), §3.5 (nodes and transforms), §3.7 (meshes), §3.9 (materials),
 //! and the extensions' specifications.
 //!
@@ -256,6 +257,34 @@ pub struct GltfLight {
     pub direction: Vec3,
 }
 
+/// Where an `EXT_lights_ies` profile's IES text is.
+#[derive(Clone, Debug, PartialEq)]
+pub enum IesSource {
+    /// A file: its `uri`, percent-escapes decoded, relative to the glTF file's folder.
+    Uri(String),
+    /// Text embedded in the file (a `bufferView` or a `data:` URI).
+    Text(String),
+}
+
+/// An `EXT_lights_ies` light profile instance placed by its node.
+#[derive(Clone, Debug, PartialEq)]
+pub struct GltfIesLight {
+    /// Its name (the node's, else `ies<node index>`).
+    pub name: String,
+    /// The profile.
+    pub profile: IesSource,
+    /// Its `multiplier` (1).
+    pub multiplier: f32,
+    /// Its `color` (linear RGB, clamped to [0, 1]; white).
+    pub color: [f32; 3],
+    /// Position.
+    pub position: Vec3,
+    /// The profile's nadir (γ = 0): the node's −z.
+    pub direction: Vec3,
+    /// The C = 0° half-plane: the node's +x.
+    pub c0: Vec3,
+}
+
 /// The light kinds of `KHR_lights_punctual`.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub enum GltfLightKind {
@@ -285,6 +314,10 @@ pub struct GltfFile {
     pub cameras: Vec<GltfCamera>,
     /// The lights, in node order.
     pub lights: Vec<GltfLight>,
+    /// The profiles of the `EXT_lights_ies` extension, by index.
+    pub ies_profiles: Vec<IesSource>,
+    /// The `EXT_lights_ies` lights, in node order.
+    pub ies_lights: Vec<GltfIesLight>,
 }
 
 fn error(file: &Path, json_path: &str, message: impl std::fmt::Display) -> SceneError {
@@ -423,7 +456,8 @@ pub fn read(file: &Path, json_path: &str) -> Result<GltfFile> {
         })
         .collect::<Result<Vec<_>>>()?;
     let materials = gltf.document.materials().map(material).collect();
-    let mut out = GltfFile { images, materials, ..Default::default() };
+    let ies_profiles = ies_profiles(&gltf.document, &buffers).map_err(|m| error(file, json_path, m))?;
+    let mut out = GltfFile { images, materials, ies_profiles, ..Default::default() };
     let scene = gltf.document.default_scene().or_else(|| gltf.document.scenes().next());
     if let Some(scene) = scene {
         for node in scene.nodes() {
@@ -431,6 +465,60 @@ pub fn read(file: &Path, json_path: &str) -> Result<GltfFile> {
         }
     }
     Ok(out)
+}
+
+/// Text as IES files are written: UTF-8, or Latin-1 when it is not.
+fn ies_text(bytes: Vec<u8>) -> String {
+    String::from_utf8(bytes).unwrap_or_else(|e| e.into_bytes().iter().map(|&b| b as char).collect())
+}
+
+/// The top-level `EXT_lights_ies.lights`: each a `uri` (a file or a data URI) or a `bufferView`
+/// with `mimeType` "application/x-ies-lm-63".
+fn ies_profiles(document: &gltf::Document, buffers: &[Vec<u8>]) -> std::result::Result<Vec<IesSource>, String> {
+    let Some(ext) = document.extension_value("EXT_lights_ies") else { return Ok(Vec::new()) };
+    let Some(lights) = ext.get("lights").and_then(|l| l.as_array()) else { return Err("extensions.EXT_lights_ies: expected `lights`, an array of light profiles".into()) };
+    let views: Vec<gltf::buffer::View> = document.views().collect();
+    lights
+        .iter()
+        .enumerate()
+        .map(|(i, l)| {
+            let at = format!("extensions.EXT_lights_ies.lights[{i}]");
+            match (l.get("uri").and_then(|u| u.as_str()), l.get("bufferView")) {
+                (Some(uri), None) if uri.starts_with("data:") => data_uri(uri).map(|b| IesSource::Text(ies_text(b))).ok_or_else(|| format!("{at}.uri: a data URI that is not base64")),
+                (Some(uri), None) => Ok(IesSource::Uri(uri_path(Path::new(""), uri).to_string_lossy().into_owned())),
+                (None, Some(v)) => {
+                    let view = v.as_u64().and_then(|v| views.get(v as usize)).ok_or_else(|| format!("{at}.bufferView: expected the index of one of the file's {} buffer views", views.len()))?;
+                    if l.get("mimeType").and_then(|m| m.as_str()) != Some("application/x-ies-lm-63") {
+                        return Err(format!("{at}: a profile in a bufferView needs `mimeType` \"application/x-ies-lm-63\""));
+                    }
+                    Ok(IesSource::Text(ies_text(buffers[view.buffer().index()][view.offset()..view.offset() + view.length()].to_vec())))
+                }
+                _ => Err(format!("{at}: expected exactly one of `uri` or `bufferView`")),
+            }
+        })
+        .collect()
+}
+
+/// A node's `EXT_lights_ies` instance: (profile index, multiplier, colour), validated.
+fn ies_instance(node: &gltf::Node, profiles: usize) -> std::result::Result<Option<(usize, f32, [f32; 3])>, String> {
+    let Some(ext) = node.extension_value("EXT_lights_ies") else { return Ok(None) };
+    let at = format!("nodes[{}].extensions.EXT_lights_ies", node.index());
+    let light = ext.get("light").and_then(|l| l.as_u64()).filter(|&l| (l as usize) < profiles).ok_or_else(|| format!("{at}.light: expected the index of one of the file's {profiles} light profiles"))? as usize;
+    let multiplier = match ext.get("multiplier") {
+        None => 1.0,
+        Some(m) => m.as_f64().filter(|m| m.is_finite() && *m >= 0.0).ok_or_else(|| format!("{at}.multiplier: expected a number >= 0"))? as f32,
+    };
+    let color = match ext.get("color") {
+        None => [1.0; 3],
+        Some(c) => {
+            let v: Vec<f64> = c.as_array().map(|a| a.iter().filter_map(|x| x.as_f64()).filter(|x| x.is_finite()).collect()).unwrap_or_default();
+            if v.len() != 3 || c.as_array().map_or(0, Vec::len) != 3 {
+                return Err(format!("{at}.color: expected [r, g, b], three numbers"));
+            }
+            [v[0].clamp(0.0, 1.0) as f32, v[1].clamp(0.0, 1.0) as f32, v[2].clamp(0.0, 1.0) as f32]
+        }
+    };
+    Ok(Some((light, multiplier, color)))
 }
 
 /// The wrapping of a sampler, in u and v.
@@ -506,6 +594,9 @@ fn visit(file: &Path, json_path: &str, node: &gltf::Node, parent: &Matrix, buffe
             gltf::khr_lights_punctual::Kind::Spot { inner_cone_angle, outer_cone_angle } => GltfLightKind::Spot { inner: inner_cone_angle, outer: outer_cone_angle },
         };
         out.lights.push(GltfLight { name: light.name().map_or_else(|| name("light"), str::to_string), kind, color: light.color(), intensity: light.intensity(), range: light.range(), position: origin, direction: axis([0.0, 0.0, -1.0]) });
+    }
+    if let Some((light, multiplier, color)) = ies_instance(node, out.ies_profiles.len()).map_err(|m| error(file, json_path, m))? {
+        out.ies_lights.push(GltfIesLight { name: name("ies"), profile: out.ies_profiles[light].clone(), multiplier, color, position: origin, direction: axis([0.0, 0.0, -1.0]), c0: axis([1.0, 0.0, 0.0]) });
     }
     for child in node.children() {
         visit(file, json_path, &child, &world, buffers, out, depth + 1)?;
@@ -646,6 +737,16 @@ pub fn scene_json(file: &GltfFile, file_name: &str, notes: &mut Vec<String>) -> 
         if let (Some(range), false) = (l.range.filter(|r| r.is_finite() && *r > 0.0), l.kind == GltfLightKind::Directional) {
             lights.last_mut().expect("just pushed")["range"] = json!(range);
         }
+    }
+    // EXT_lights_ies: candela as for KHR_lights_punctual's point lights (c·I/π), the profile's
+    // nadir along the node's −z and its C = 0° plane along the node's +x.
+    for l in &file.ies_lights {
+        let profile = match &l.profile {
+            IesSource::Uri(uri) => json!(uri),
+            IesSource::Text(text) => json!({"ies": text}),
+        };
+        let intensity = l.color.map(|c| c * l.multiplier / std::f32::consts::PI);
+        lights.push(json!({"type": "photometric", "position": l.position.to_array(), "direction": l.direction.to_array(), "c0": l.c0.to_array(), "profile": profile, "intensity": intensity}));
     }
     for m in &file.materials {
         if !m.uv_choice().2 {

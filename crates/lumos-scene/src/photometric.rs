@@ -15,6 +15,18 @@ pub const BUILTIN: &[(&str, &[u8])] = &[
     ("wallpack", include_bytes!("../../../tests/data/photometric/rab-8.ies")),
 ];
 
+/// Reads the profile a scene describes (a name as [`read_profile`] reads it, or the text of an
+/// IES or EULUMDAT file inline, exactly one); errors carry `json_path`.
+pub fn profile_of(desc: &crate::desc::ProfileDesc, base_dir: &Path, json_path: &str) -> Result<Photometry, SceneError> {
+    use crate::desc::{InlineProfile, ProfileDesc};
+    match desc {
+        ProfileDesc::File(name) => read_profile(name, base_dir, json_path),
+        ProfileDesc::Inline(InlineProfile { ies: Some(text), ldt: None }) => parse_ies(text, Path::new("<inline IES text>")).map_err(|e| SceneError::at(json_path, e.to_string())),
+        ProfileDesc::Inline(InlineProfile { ies: None, ldt: Some(text) }) => parse_ldt(text, Path::new("<inline EULUMDAT text>")).map_err(|e| SceneError::at(json_path, e.to_string())),
+        ProfileDesc::Inline(_) => Err(SceneError::at(json_path, "expected exactly one of `ies` or `ldt` (the text of a profile file)")),
+    }
+}
+
 /// Reads the profile a scene names: `builtin:NAME` or a file resolved against `base_dir`,
 /// EULUMDAT when its extension is `.ldt`, else IES. Text that is not UTF-8 is read as Latin-1
 /// (as manufacturers' files often are). Errors carry `json_path` and name the file and line.

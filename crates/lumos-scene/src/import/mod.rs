@@ -149,12 +149,13 @@ pub fn relative_to(target: &Path, dir: &Path) -> PathBuf {
     out
 }
 
-/// Rewrites every file name in `scene` (mesh `file`s, texture and background `image`s),
-/// relative to `from_dir`, to be relative to `to_dir` (absolute where it cannot be).
+/// Rewrites every file name in `scene` (mesh and measured-BRDF `file`s, texture and background
+/// `image`s, photometric `profile`s other than `builtin:` ones), relative to `from_dir`, to be
+/// relative to `to_dir` (absolute where it cannot be).
 pub fn rebase_files(scene: &mut Value, from_dir: &Path, to_dir: &Path) {
     fn walk(v: &mut Value, key: Option<&str>, from: &Path, to: &Path) {
         match v {
-            Value::String(s) if matches!(key, Some("file" | "image")) => {
+            Value::String(s) if matches!(key, Some("file" | "image")) || (key == Some("profile") && !s.starts_with("builtin:")) => {
                 let p = Path::new(s.as_str());
                 let full = if p.is_absolute() { p.to_path_buf() } else { from.join(p) };
                 *s = relative_to(&full, to).to_string_lossy().replace('\\', "/");
