@@ -151,3 +151,30 @@ fn a_floor_under_an_asymmetric_luminaire_shows_i_cos_over_d2_point_by_point() {
         eprintln!("{integrator}: worst error {:.2} of the bound", worst);
     }
 }
+
+/// Spectral mode: the profile's colour is its `intensity`'s. A white floor under the downlight
+/// with a 3000 K blackbody intensity has the image mean of the RGB render (where the blackbody
+/// becomes its sRGB colour), channel by channel, within 2 %: over 8 seeds the spectral means
+/// spread by 0.14 %, 0.04 % and 0.40 % (red, green, blue; blue, the dimmest, is the noisiest)
+/// and sit within 0.14 % of the RGB means, so 2 % is 5 standard deviations of the worst channel.
+#[test]
+fn spectral_mode_takes_the_colour_of_intensity() {
+    let mean = |spectral: bool| {
+        let scene = json!({
+            "film": {"width": 32, "height": 32},
+            "camera": {"type": "orthographic", "position": [0, 5, 0], "look_at": [0, 0, 0], "up": [0, 0, -1], "height": 6},
+            "render": {"integrator": "local", "spp": 16, "spectral": spectral},
+            "objects": [{"shape": "quad", "origin": [-10, 0, 10], "edge_u": [20, 0, 0], "edge_v": [0, 0, -20], "material": {"type": "diffuse", "reflectance": 1}}],
+            "lights": [{"type": "photometric", "position": [0, 2, 0], "profile": "builtin:downlight", "intensity": {"blackbody": 3000}}],
+        });
+        let loaded = load_str(&scene.to_string(), None, data(), &Overrides::default()).unwrap_or_else(|e| panic!("{e}"));
+        let out = common::render_loaded(&loaded, false);
+        let n = out.beauty.len() as f64;
+        [out.beauty.iter().map(|c| c.r as f64).sum::<f64>() / n, out.beauty.iter().map(|c| c.g as f64).sum::<f64>() / n, out.beauty.iter().map(|c| c.b as f64).sum::<f64>() / n]
+    };
+    let (rgb, spectral) = (mean(false), mean(true));
+    assert!(rgb[0] > 1.5 * rgb[2], "3000 K is warm: {rgb:?}");
+    for k in 0..3 {
+        assert!((spectral[k] / rgb[k] - 1.0).abs() < 0.02, "channel {k}: spectral {spectral:?}, RGB {rgb:?}");
+    }
+}
