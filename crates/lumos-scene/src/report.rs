@@ -6,11 +6,12 @@ use crate::LoadedScene;
 use lumos_core::light::{Light, Point};
 use serde_json::{json, Value};
 
-/// The luminous flux of a photometric light (lm): its profile's ∫ candela dω times the mean of
-/// its `intensity`. `None` for other lights.
+/// The luminous flux of a photometric light (lm): its profile's ∫ candela dω times the
+/// luminance of its `intensity` (1 for white, and for a blackbody or illuminant without
+/// `scale`: lumos normalises those to luminance 1). `None` for other lights.
 pub fn photometric_flux(light: &Light) -> Option<f64> {
     match light {
-        Light::Point(Point { profile: Some(p), intensity, .. }) => Some(p.photometry.flux_lm() * intensity.rgb.average() as f64),
+        Light::Point(Point { profile: Some(p), intensity, .. }) => Some(p.photometry.flux_lm() * intensity.rgb.luminance() as f64),
         _ => None,
     }
 }
