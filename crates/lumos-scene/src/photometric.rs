@@ -364,6 +364,24 @@ mod tests {
         assert!((flux / (std::f64::consts::PI * 500.0) - 1.0).abs() < 2e-4, "{flux}");
     }
 
+    /// The same data under the header of every LM-63 edition (1986: none; 1991: `IESNA91`;
+    /// 1995, 2002, 2019 with keywords and `[MORE]` continuations) reads the same.
+    #[test]
+    fn every_edition_s_header_reads_the_same() {
+        let body = "TILT=NONE\n1 1000 1 3 1 1 2 0.1 0.1 0\n1 1 12\n0 45 90\n0\n300 200 0\n";
+        let first = ies(body).unwrap();
+        for header in [
+            "IESNA91\n[TEST] 123\n[MANUFAC] lumos\n",
+            "IESNA:LM-63-1995\n[TEST] 123\n[LUMINAIRE] a luminaire whose description\n[MORE] continues here\n",
+            "IESNA:LM-63-2002\n[TEST] 123\n[_ABSOLUTELUMENS] 1000\n[MORE] more\n",
+            "IES:LM-63-2019\n[TEST] 123\n[TESTLAB] lab\n[ISSUEDATE] 2024-01-01\n[MANUFAC] lumos\n[FILEGENINFO] generated\n[MORE] by a test\n",
+        ] {
+            assert_eq!(ies(&format!("{header}{body}")).unwrap(), first, "{header}");
+            assert_eq!(ies(&format!("{header}{body}").replace('\n', "\r\n")).unwrap(), first, "{header} with CRLF");
+        }
+        assert_eq!(first.candela(0.0, 22.5), 250.0);
+    }
+
     #[test]
     fn quadrant_and_bilateral_files_expand_to_the_full_circle() {
         // C 0–90 with I = 100 + C: mirrored to 90–180 and then 180–360.
