@@ -7,8 +7,11 @@
 //! p > 1 − (1 − α)^(1/tests). Every sample is also checked for `weight == eval/pdf` and
 //! `pdf(sample) == sample.pdf`. The `pbr` table covers smooth-ish and rough, metal and
 //! dielectric, glass entering and leaving (with total internal reflection), at several θo.
+//! The `measured` table covers MERL tables (90 × 90 × 180 bins) tabulated from a Lambertian, `pbr`
+//! plastics and metals of several roughnesses and one with missing (zeroed) grazing data.
 
-use lumos_core::bsdf::{Bsdf, Material, Pbr, Phong};
+use lumos_core::bsdf::measured::MERL_DIMS;
+use lumos_core::bsdf::{Bsdf, Material, Measured, MeasuredTable, Pbr, Phong};
 use lumos_core::light::AreaLight;
 use lumos_core::math::{vec3, Ray, Vec3};
 use lumos_core::sampler::Sampler;
@@ -179,6 +182,38 @@ fn pbr_cases() -> Vec<(&'static str, Material, f32, bool)> {
     ]
 }
 
+/// A `pbr` material (no transmission).
+fn pbr_brdf(base: [f32; 3], metallic: f32, roughness: f32) -> Material {
+    Material { bsdf: Bsdf::Pbr(Pbr { base_color: Texture::constant(Color::from_array(base)), metallic, roughness, metallic_roughness: None, transmission: 0.0, ior: 1.5.into() }), emission: None, two_sided: false, normal_map: None }
+}
+
+/// A `measured` material whose MERL table holds `analytic`'s BRDF at the bin centres, zero where
+/// θ_d > `missing_above` degrees (missing data).
+fn measured_of(analytic: &Material, missing_above: f32) -> Material {
+    let table = MeasuredTable::from_fn(MERL_DIMS, |wi, wo| {
+        let h = (wi + wo).normalize();
+        if wi.dot(h).acos().to_degrees() > missing_above || wi.z <= 0.0 {
+            return Color::BLACK;
+        }
+        let f = analytic.eval([0.0; 2], &Wavelengths::RGB, wo, wi, true);
+        Color::new(f.0[0], f.0[1], f.0[2]) * (1.0 / wi.z)
+    });
+    Material { bsdf: Bsdf::Measured(std::sync::Arc::new(Measured::new(table))), emission: None, two_sided: false, normal_map: None }
+}
+
+/// The `measured` table: (name, material, outgoing θ in degrees).
+fn measured_cases() -> Vec<(&'static str, Material, f32)> {
+    let lambert = phong(0.8, 0.0, 1.0, false);
+    vec![
+        ("measured lambertian", measured_of(&lambert, 90.0), 35.0),
+        ("measured plastic r=0.3", measured_of(&pbr_brdf([0.6, 0.2, 0.1], 0.0, 0.3), 90.0), 45.0),
+        ("measured plastic r=0.3 grazing", measured_of(&pbr_brdf([0.6, 0.2, 0.1], 0.0, 0.3), 90.0), 82.0),
+        ("measured metal r=0.15", measured_of(&pbr_brdf([0.9, 0.7, 0.4], 1.0, 0.15), 90.0), 30.0),
+        ("measured metal r=0.5 normal", measured_of(&pbr_brdf([0.95, 0.95, 0.95], 1.0, 0.5), 90.0), 0.0),
+        ("measured metal r=0.3 missing θd > 70°", measured_of(&pbr_brdf([0.9, 0.9, 0.9], 1.0, 0.3), 70.0), 60.0),
+    ]
+}
+
 /// Chi-square test of `m.sample` against `m.pdf` for `wo` at θ, plus `weight == eval/pdf` and
 /// `pdf(sample) == sample.pdf` on every sample.
 fn check_sampling(name: &str, m: &Material, theta: f32, entering: bool, alpha: f64) {
@@ -218,6 +253,15 @@ fn pbr_sampling_matches_pdf() {
     let alpha = 1.0 - (1.0 - ALPHA).powf(1.0 / cases.len() as f64);
     for (name, m, theta, entering) in cases {
         check_sampling(name, &m, theta, entering, alpha);
+    }
+}
+
+#[test]
+fn measured_sampling_matches_pdf() {
+    let cases = measured_cases();
+    let alpha = 1.0 - (1.0 - ALPHA).powf(1.0 / cases.len() as f64);
+    for (name, m, theta) in cases {
+        check_sampling(name, &m, theta, true, alpha);
     }
 }
 

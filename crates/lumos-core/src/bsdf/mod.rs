@@ -6,6 +6,7 @@
 
 mod conductor;
 mod fresnel;
+pub mod measured;
 pub mod microfacet;
 mod pbr;
 pub mod normal_map;
@@ -14,11 +15,13 @@ mod scatter;
 
 pub use conductor::{fresnel_conductor, k_for_reflectance, Conductor};
 pub use fresnel::{fresnel_dielectric, refract};
+pub use measured::{Measured, MeasuredTable};
 pub use pbr::Pbr;
 pub use phong::{Phong, PhongTerms};
 pub use scatter::BsdfSample;
 
 use crate::math::Vec3;
+use std::sync::Arc;
 use crate::spectrum::ior::Ior;
 use crate::spectrum::{Sampled, Wavelengths};
 use crate::shape::SurfaceGeometry;
@@ -45,6 +48,8 @@ pub enum Bsdf {
     Pbr(Pbr),
     /// A metal with the exact conductor Fresnel equations, smooth or rough (GGX).
     Conductor(Conductor),
+    /// A measured isotropic BRDF (MERL tables; scatters everywhere). Shared: a table is 17 MB.
+    Measured(Arc<Measured>),
     /// A black surface (used by `emitter` and area lights).
     Black,
 }
@@ -99,7 +104,7 @@ impl Material {
             Bsdf::Mirror { reflectance } => varies(reflectance),
             Bsdf::Dielectric { tint, .. } => varies(tint),
             Bsdf::Pbr(p) => p.uses_uv(),
-            Bsdf::Conductor(_) | Bsdf::Black => false,
+            Bsdf::Conductor(_) | Bsdf::Measured(_) | Bsdf::Black => false,
         };
         bsdf || self.emission.as_ref().is_some_and(varies) || self.normal_map.is_some()
     }
@@ -128,7 +133,7 @@ impl Material {
     /// have no diffuse or specular term to light).
     #[inline(always)]
     pub fn has_local_terms(&self) -> bool {
-        matches!(self.bsdf, Bsdf::Phong(_) | Bsdf::Pbr(_) | Bsdf::Conductor(Conductor { ggx: Some(_), .. }))
+        matches!(self.bsdf, Bsdf::Phong(_) | Bsdf::Pbr(_) | Bsdf::Conductor(Conductor { ggx: Some(_), .. }) | Bsdf::Measured(_))
     }
 
     /// The diffuse and specular terms of f·cos θ_i for the local illumination model; specular
@@ -141,6 +146,8 @@ impl Material {
             Bsdf::Phong(p) => p.eval_terms(uv, w, wo, wi),
             Bsdf::Pbr(p) => p.eval_terms(uv, w, wo, wi, entering),
             Bsdf::Conductor(c) => PhongTerms { diffuse: Sampled::BLACK, specular: c.eval(w, wo, wi) },
+            // A measurement does not split into terms: all of it counts as `diffuse`.
+            Bsdf::Measured(m) => PhongTerms { diffuse: m.eval(w, wo, wi), specular: Sampled::BLACK },
             _ => PhongTerms::default(),
         }
     }

@@ -11,6 +11,8 @@
 //! mirror (`kr`) or refraction (`kt`). The two non-delta lobes form one mixture, so `weight`
 //! divides by the mixture pdf. Refraction scales radiance by 1/η² (PBR book 3rd ed. §8.2.3).
 //!
+//! `measured` (bsdf/measured.rs) mixes a cosine lobe with a tabulated half-vector lobe.
+//!
 //! `pbr` (bsdf/pbr.rs) is one mixture of non-delta lobes, transmission included. `entering`
 //! tells every method which side of the true normal `wo` is on (only transmission depends on it).
 
@@ -99,6 +101,7 @@ impl Material {
             Bsdf::Mirror { .. } | Bsdf::Dielectric { .. } => true,
             Bsdf::Pbr(_) => false,
             Bsdf::Conductor(c) => c.ggx.is_none(),
+            Bsdf::Measured(_) => false,
             Bsdf::Black => true,
         }
     }
@@ -109,6 +112,7 @@ impl Material {
             Bsdf::Phong(p) => p.eval_sum(uv, w, wo, wi),
             Bsdf::Pbr(p) => p.at(uv, w, entering).eval(wo, wi),
             Bsdf::Conductor(c) => c.eval(w, wo, wi),
+            Bsdf::Measured(m) => m.eval(w, wo, wi),
             _ => Sampled::BLACK,
         }
     }
@@ -143,6 +147,7 @@ impl Material {
                 p.pdf(&p.lobes(wo), wo, wi)
             }
             Bsdf::Conductor(c) => c.pdf(wo, wi),
+            Bsdf::Measured(m) => m.pdf(wo, wi),
             _ => 0.0,
         }
     }
@@ -211,6 +216,7 @@ impl Material {
             }
             Bsdf::Pbr(p) => p.at(uv, w, entering).sample(wo, u_lobe, u),
             Bsdf::Conductor(c) => c.sample(w, wo, u),
+            Bsdf::Measured(m) => m.sample(w, wo, u_lobe, u),
             Bsdf::Black => None,
         }
     }

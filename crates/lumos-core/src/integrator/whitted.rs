@@ -133,9 +133,9 @@ impl Whitted {
                     branch(reflected, s.weight, sampler, out);
                 }
             }
-            // `pbr` and rough conductors are lit by the lights only, as three.js's
-            // MeshStandardMaterial without an environment map: no recursive rays.
-            Bsdf::Pbr(_) | Bsdf::Conductor(_) | Bsdf::Black => {}
+            // `pbr`, rough conductors and measured BRDFs are lit by the lights only, as
+            // three.js's MeshStandardMaterial without an environment map: no recursive rays.
+            Bsdf::Pbr(_) | Bsdf::Conductor(_) | Bsdf::Measured(_) | Bsdf::Black => {}
         }
     }
 }
