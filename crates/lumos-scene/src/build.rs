@@ -367,6 +367,7 @@ impl Textures<'_> {
                 (bsdf, common(self, &d.emission, d.two_sided, Some(&d.normal_map))?)
             }
             MaterialDesc::Conductor(d) => (self.conductor(d, path)?, common(self, &d.emission, d.two_sided, None)?),
+            MaterialDesc::Measured(d) => (crate::merl::measured(self, d, path)?, common(self, &d.emission, d.two_sided, None)?),
         };
         Ok(Material { bsdf, emission, two_sided, normal_map })
     }

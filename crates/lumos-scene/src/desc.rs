@@ -330,6 +330,23 @@ pub enum MaterialDesc {
     Pbr(PbrDesc),
     /// `conductor`.
     Conductor(ConductorDesc),
+    /// `measured`.
+    Measured(MeasuredDesc),
+}
+
+/// `measured`: a measured isotropic BRDF, a MERL file or a material tabulated as one
+/// (docs/measured-brdf.md).
+#[derive(Debug, Clone, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct MeasuredDesc {
+    /// A MERL BRDF file (`.binary`), relative to the scene file.
+    pub file: Option<String>,
+    /// A material whose BRDF is tabulated as a MERL table instead of a file.
+    pub tabulate: Option<Box<MaterialDesc>>,
+    /// Emitted radiance (0).
+    pub emission: Option<TextureDesc>,
+    /// Emit on both sides.
+    pub two_sided: Option<bool>,
 }
 
 /// `conductor`: a metal by name, or its complex index η + i·k (docs/spectral.md).
@@ -739,8 +756,9 @@ impl<'de> Deserialize<'de> for CameraDesc {
 
 impl<'de> Deserialize<'de> for MaterialDesc {
     fn deserialize<D: Deserializer<'de>>(d: D) -> Result<Self, D::Error> {
-        tagged(d, "type", &["phong", "diffuse", "mirror", "dielectric", "emitter", "pbr", "conductor"], |name, map| match name {
+        tagged(d, "type", &["phong", "diffuse", "mirror", "dielectric", "emitter", "pbr", "conductor", "measured"], |name, map| match name {
             "conductor" => rest(map).map(MaterialDesc::Conductor),
+            "measured" => rest(map).map(MaterialDesc::Measured),
             "phong" => rest(map).map(MaterialDesc::Phong),
             "diffuse" => rest(map).map(MaterialDesc::Diffuse),
             "mirror" => rest(map).map(MaterialDesc::Mirror),

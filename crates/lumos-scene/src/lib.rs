@@ -1,6 +1,6 @@
 //! lumos-scene: the JSON scene format of docs/scene-format.md — its data model ([`desc`]), validation and
 //! building into a [`lumos_core::scene::Scene`] ([`build`]), mesh loading ([`mesh_io`]: [`obj`] with
-//! [`mtl`], [`ply`], [`gltf`]), the built-in scenes ([`builtin`]), image files ([`image_io`]), image
+//! [`mtl`], [`ply`], [`gltf`]), measured BRDF files ([`merl`]), the built-in scenes ([`builtin`]), image files ([`image_io`]), image
 //! textures ([`textures`]) and importers of other scene formats ([`import`]: Mitsuba 3 XML, glTF).
 //! Every error names where it happened:
 //! `file:line:column`, the JSON path, and what was expected ([`SceneError`]).
@@ -15,6 +15,7 @@ pub mod gltf;
 pub mod import;
 pub mod locate;
 pub mod memory;
+pub mod merl;
 pub mod mesh_io;
 pub mod mtl;
 pub mod obj;
