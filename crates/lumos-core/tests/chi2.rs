@@ -192,9 +192,11 @@ fn pbr_brdf(base: [f32; 3], metallic: f32, roughness: f32) -> Material {
 fn measured_of(analytic: &Material, missing_above: f32) -> Material {
     let table = MeasuredTable::from_fn(MERL_DIMS, |wi, wo| {
         let h = (wi + wo).normalize();
-        if wi.dot(h).acos().to_degrees() > missing_above || wi.z <= 0.0 {
+        if wi.dot(h).acos().to_degrees() > missing_above {
             return Color::BLACK;
         }
+        // Bins below the horizon hold the mirrored pair's value (as lumos-scene's `tabulate`).
+        let (wi, wo) = (vec3(wi.x, wi.y, wi.z.abs()), vec3(wo.x, wo.y, wo.z.abs()));
         let f = analytic.eval([0.0; 2], &Wavelengths::RGB, wo, wi, true);
         Color::new(f.0[0], f.0[1], f.0[2]) * (1.0 / wi.z)
     });

@@ -44,6 +44,8 @@ fn lambert(rho: f32) -> Material {
 /// The MERL table of `analytic`'s BRDF at the bin centres, as a `measured` material.
 fn measured_of(analytic: &Material) -> Material {
     let table = MeasuredTable::from_fn(MERL_DIMS, |wi, wo| {
+        // Bins below the horizon hold the mirrored pair's value (as lumos-scene's `tabulate`).
+        let (wi, wo) = (vec3(wi.x, wi.y, wi.z.abs()), vec3(wo.x, wo.y, wo.z.abs()));
         let f = analytic.eval([0.0; 2], &Wavelengths::RGB, wo, wi, true);
         if wi.z > 0.0 { Color::new(f.0[0], f.0[1], f.0[2]) * (1.0 / wi.z) } else { Color::BLACK }
     });
@@ -126,7 +128,7 @@ fn measured_albedo_by_sampling_equals_quadrature_and_stays_below_one() {
             // A constant table is exact: E = ρ = 0.8 within the quadrature error.
             let t = 30f32.to_radians();
             let e = quadrature(&m, vec3(t.sin(), 0.0, t.cos()), 600);
-            assert!((e - 0.8).abs() < 1e-3, "lambertian albedo {e}");
+            assert!((e - 0.8).abs() < 1e-4, "lambertian albedo {e}");
         }
         println!("| {name} | {} |", cells.join(" | "));
     }

@@ -17,6 +17,7 @@ use crate::error::{Result, SceneError};
 use crate::memory;
 use lumos_core::bsdf::measured::MERL_DIMS;
 use lumos_core::bsdf::{Bsdf, Material, Measured, MeasuredTable};
+use lumos_core::math::vec3;
 use lumos_core::spectrum::Wavelengths;
 use lumos_core::Color;
 use std::io::Read;
@@ -133,8 +134,13 @@ pub fn read(file: &Path, json_path: &str) -> Result<MeasuredTable> {
 }
 
 /// The MERL table (90 × 90 × 180) of a material's BRDF, f = eval / cos θ_i at every bin centre.
+/// A bin whose centre pair has a direction below the surface (never looked up, but a neighbour
+/// of bins that are) holds f of the pair mirrored above it (z → |z|): a continuous extension,
+/// so that interpolation next to the horizon does not fade toward 0 (a constant BRDF gives a
+/// constant table).
 pub fn tabulate(m: &Material) -> MeasuredTable {
     MeasuredTable::from_fn(MERL_DIMS, |wi, wo| {
+        let (wi, wo) = (vec3(wi.x, wi.y, wi.z.abs()), vec3(wo.x, wo.y, wo.z.abs()));
         if wi.z <= 0.0 || wo.z <= 0.0 {
             return Color::BLACK;
         }
