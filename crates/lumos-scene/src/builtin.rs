@@ -25,6 +25,7 @@ pub const SCENES: &[(&str, &str)] = &[
     ("prism", include_str!("../../../scenes/prism.json")),
     ("dispersion", include_str!("../../../scenes/dispersion.json")),
     ("metals", include_str!("../../../scenes/metals.json")),
+    ("measured", include_str!("../../../scenes/measured.json")),
 ];
 
 /// The JSON text of built-in scene `name`.

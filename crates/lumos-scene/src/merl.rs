@@ -188,3 +188,27 @@ pub(crate) fn measured(tx: &mut Textures, d: &MeasuredDesc, path: &str) -> Resul
     };
     Ok(Bsdf::Measured(Arc::new(Measured::new(table))))
 }
+
+/// `scene` (a JSON scene value) with each named `measured` material that has `tabulate` written
+/// to the MERL file `dir/<name>.binary` (spaces as `-`) and referring to it by `file` instead,
+/// files relative to `dir`: how `examples/merl_write.rs` turns the built-in `measured` scene
+/// into files and a scene that reads them.
+pub fn write_tabulated(scene: &serde_json::Value, dir: &Path) -> Result<serde_json::Value> {
+    let mut out = scene.clone();
+    let Some(materials) = out.get_mut("materials").and_then(serde_json::Value::as_object_mut) else { return Ok(out) };
+    for (name, m) in materials.iter_mut() {
+        if m.get("type").and_then(serde_json::Value::as_str) != Some("measured") || m.get("tabulate").is_none() {
+            continue;
+        }
+        let path = format!("materials.{name}");
+        let desc: MaterialDesc = serde_json::from_value(m.clone()).map_err(|e| SceneError::at(&path, e.to_string()))?;
+        let material = crate::build::material(&desc, &path, dir, &mut crate::textures::ImageCache::default())?;
+        let Bsdf::Measured(measured) = &material.bsdf else { unreachable!("a measured description builds a measured BSDF") };
+        let file = format!("{}.binary", name.replace(' ', "-"));
+        crate::image_io::write_atomically(&dir.join(&file), &to_bytes(measured.table())).map_err(|e| SceneError::at(&path, e.to_string()))?;
+        let object = m.as_object_mut().expect("a material object");
+        object.remove("tabulate");
+        object.insert("file".into(), file.into());
+    }
+    Ok(out)
+}

@@ -181,3 +181,26 @@ fn a_missing_file_is_named_by_the_material_key_without_a_scene_file() {
     let e = load_str(&scene.to_string(), None, Path::new("/base"), &Overrides::default()).err().unwrap().to_string();
     assert_eq!(e, "objects[0].material.file: measured BRDF file `/base/nowhere/x.binary` does not exist");
 }
+
+#[test]
+fn the_builtin_scene_renders_the_same_from_the_files_its_tables_write() {
+    // examples/merl_write.rs: each tabulated material of the built-in `measured` scene written
+    // as a MERL file and read back: the image is the same, bit for bit.
+    let dir = temp_dir("builtin");
+    let scene: Value = serde_json::from_str(lumos_scene::builtin::get("measured").unwrap()).unwrap();
+    let with_files = merl::write_tabulated(&scene, &dir).unwrap_or_else(|e| panic!("{e}"));
+    let files: Vec<&str> = with_files["materials"].as_object().unwrap().values().filter_map(|m| m.get("file")?.as_str()).collect();
+    assert_eq!(files.len(), 4, "{files:?}");
+    for f in &files {
+        assert_eq!(std::fs::metadata(dir.join(f)).unwrap().len(), FILE_BYTES);
+    }
+    let small = Overrides { width: Some(48), height: Some(24), spp: Some(2), ..Default::default() };
+    let render = |s: &Value| {
+        let loaded = load_str(&s.to_string(), None, &dir, &small).unwrap_or_else(|e| panic!("{e}"));
+        let c = &loaded.config;
+        let out = lumos_core::render::render(&loaded.scene, lumos_scene::build::integrator(c).as_ref(), &c.settings(false), &|_, _| {}, &std::sync::atomic::AtomicBool::new(false)).unwrap();
+        out.beauty.iter().map(|c| c.to_array().map(f32::to_bits)).collect::<Vec<_>>()
+    };
+    assert_eq!(render(&scene), render(&with_files));
+    std::fs::remove_dir_all(dir).unwrap();
+}
