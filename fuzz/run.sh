@@ -4,13 +4,13 @@
 # log (logs/<target>.log): executions, exec/s, coverage (edges, features), corpus size, findings.
 # Findings land in artifacts/<target>/. Needs the targets built:
 #   cargo +nightly fuzz build -s none -O
-# Usage: fuzz/run.sh [SECONDS] [TARGET...]     (from anywhere; all seven targets by default;
+# Usage: fuzz/run.sh [SECONDS] [TARGET...]     (from anywhere; all eight targets by default;
 #        LOGS_ONLY=1 fuzz/run.sh: the table of the last logs, without running)
 set -euo pipefail
 cd "$(dirname "$0")"
 logs_only=${LOGS_ONLY:-}
 secs=${1:-600}; shift || true
-targets=("$@"); [ ${#targets[@]} -gt 0 ] || targets=(scene_json obj_mtl ply gltf mitsuba_xml image photometric)
+targets=("$@"); [ ${#targets[@]} -gt 0 ] || targets=(scene_json obj_mtl ply gltf mitsuba_xml image photometric merl)
 parallel=${PARALLEL:-2}
 bin=target/x86_64-unknown-linux-gnu/release
 mkdir -p logs artifacts

@@ -1,6 +1,7 @@
 //! Writes the seed inputs of the fuzz targets (`lumos_scene::fuzzing`) into `DIR/<target>/`:
 //! the built-in and test scenes, small OBJ + MTL, PLY (ASCII, binary little- and big-endian),
-//! glTF (`.gltf` + buffer and `.glb`), Mitsuba XML files and images of every format read.
+//! glTF (`.gltf` + buffer and `.glb`), Mitsuba XML files, images of every format read and small
+//! MERL BRDF files.
 //!
 //! ```text
 //! cargo run -p lumos-scene --example fuzz_seeds -- fuzz/seeds
@@ -250,5 +251,32 @@ fn main() {
         put(&dir, "mitsuba_xml", name, text.as_bytes());
     }
     image_seeds(&dir, &scratch, &root);
+    merl_seeds(&dir);
     fs::remove_dir_all(&scratch).unwrap();
+}
+
+/// MERL BRDF files, all small (a file with MERL's bins is 35 MB): a header alone, short and
+/// wrong headers, MERL's header over a truncated body, and whole tables of a few bins (which
+/// `merl::parse_any` reads) with plain, missing (negative), NaN and too large values.
+fn merl_seeds(dir: &Path) {
+    use lumos_core::bsdf::MeasuredTable;
+    let header = |d: [i32; 3]| d.iter().flat_map(|v| v.to_le_bytes()).collect::<Vec<u8>>();
+    put(dir, "merl", "empty", b"");
+    put(dir, "merl", "short-header", &header([90, 90, 180])[..7]);
+    put(dir, "merl", "merl-header-only", &header([90, 90, 180]));
+    put(dir, "merl", "merl-header-truncated", &[header([90, 90, 180]), vec![0x40; 64]].concat());
+    put(dir, "merl", "phi-bins-360", &[header([90, 90, 360]), vec![0; 48]].concat());
+    put(dir, "merl", "zero-bins", &header([0, 90, 180]));
+    let lobe = MeasuredTable::from_fn([3, 2, 4], |wi, wo| lumos_core::Color::new(0.2, 0.1, 0.05) * (1.0 + 10.0 * ((wi + wo).normalize().z.max(0.0)).powi(20)));
+    let bytes = lumos_scene::merl::to_bytes(&lobe);
+    put(dir, "merl", "lobe-3x2x4", &bytes);
+    let with = |i: usize, v: f64| {
+        let mut b = bytes.clone();
+        b[12 + 8 * i..20 + 8 * i].copy_from_slice(&v.to_le_bytes());
+        b
+    };
+    put(dir, "merl", "lobe-missing-values", &with(5, -1.0));
+    put(dir, "merl", "lobe-nan", &with(30, f64::NAN));
+    put(dir, "merl", "lobe-too-large", &with(60, 1e300));
+    put(dir, "merl", "one-bin", &lumos_scene::merl::to_bytes(&MeasuredTable::from_fn([1, 1, 1], |_, _| lumos_core::Color::grey(0.3))));
 }

@@ -7,7 +7,7 @@
 //! Multi-file inputs are split at the first NUL byte: `obj_mtl` is `OBJ \0 MTL` (the OBJ's
 //! `mtllib m.mtl` names the second part), `gltf` is `JSON \0 BIN` (a `.gltf` whose buffer `b.bin`
 //! is the second part) unless it starts with the GLB magic `glTF`, then it is a whole `.glb`.
-//! `image` picks the format by the file's magic bytes.
+//! `image` picks the format by the file's magic bytes. `merl` is one MERL BRDF file.
 //!
 //! Every target runs under a memory limit of [`FUZZ_MEMORY_LIMIT`] ([`crate::memory`]), so a
 //! size that gets past the checks shows as an allocation beyond libFuzzer's `-malloc_limit_mb`.
@@ -27,7 +27,7 @@ pub const FUZZ_MEMORY_LIMIT: u64 = 256 << 20;
 pub type Target = fn(&[u8]);
 
 /// Every target: its name (the folder of its corpus under `fuzz/corpus/`) and its body.
-pub const TARGETS: [(&str, Target); 7] = [("scene_json", scene_json), ("obj_mtl", obj_mtl), ("ply", ply), ("gltf", gltf), ("mitsuba_xml", mitsuba_xml), ("image", image), ("photometric", photometric)];
+pub const TARGETS: [(&str, Target); 8] = [("scene_json", scene_json), ("obj_mtl", obj_mtl), ("ply", ply), ("gltf", gltf), ("mitsuba_xml", mitsuba_xml), ("image", image), ("photometric", photometric), ("merl", merl)];
 
 thread_local! {
     static SCRATCH: OnceCell<PathBuf> = const { OnceCell::new() };
@@ -128,6 +128,43 @@ pub fn photometric(data: &[u8]) {
         }
         let flux = p.flux_lm();
         assert!(flux >= 0.0 || flux.is_nan(), "flux is never negative");
+    }
+}
+
+/// A MERL BRDF file: the file of a scene's `measured` material (loaded, rendered tiny when it
+/// loads); and, since a file with MERL's bins is 35 MB, far beyond a fuzz input, the same bytes
+/// through [`crate::merl::parse_any`] (any bins up to MERL's, the same checks of size and
+/// values): a table that parses becomes the BSDF, evaluated, its pdf taken and sampled at a few
+/// directions; every value must be finite and ≥ 0.
+pub fn merl(data: &[u8]) {
+    use lumos_core::bsdf::Measured;
+    use lumos_core::math::vec3;
+    use lumos_core::spectrum::Wavelengths;
+    memory::set_limit(Some(FUZZ_MEMORY_LIMIT));
+    let scene = r#"{"film": {"width": 4, "height": 4}, "camera": {"type": "perspective", "position": [0, 0, 5], "look_at": [0, 0, 0], "fov": 40},
+        "lights": [{"type": "point", "position": [1, 2, 3], "intensity": 5}], "materials": {"m": {"type": "measured", "file": "m.binary"}},
+        "objects": [{"shape": "sphere", "center": [0, 0, 0], "radius": 1, "material": "m"}]}"#;
+    let dir = files(&[("m.binary", data), ("scene.json", scene.as_bytes())]);
+    load_and_render(&dir.join("scene.json"));
+    let Ok(table) = crate::merl::parse_any(data) else { return };
+    let m = Measured::new(table);
+    let (wl, spectral) = (Wavelengths::RGB, Wavelengths::sample(0.37));
+    let dirs = [vec3(0.0, 0.0, 1.0), vec3(0.6, 0.0, 0.8), vec3(-0.28, 0.96, 0.0), vec3(0.0, 0.8, -0.6), vec3(0.0999, -0.0, 0.995)];
+    for wo in dirs {
+        for wi in dirs {
+            for w in [&wl, &spectral] {
+                let f = m.eval(w, wo, wi);
+                assert!(f.0.iter().all(|v| v.is_finite() && *v >= 0.0), "eval {f:?}");
+            }
+            let pdf = m.pdf(wo, wi);
+            assert!(pdf.is_finite() && pdf >= 0.0, "pdf {pdf}");
+        }
+        for k in 0..8 {
+            let u = [(k as f32 + 0.5) / 8.0, ((k * 5) % 8) as f32 / 8.0];
+            if let Some(s) = m.sample(&wl, wo, (k as f32 * 0.3).fract(), u) {
+                assert!(s.weight.is_finite() && s.pdf.is_finite() && s.pdf > 0.0 && s.wi.z > 0.0, "sample {s:?}");
+            }
+        }
     }
 }
 

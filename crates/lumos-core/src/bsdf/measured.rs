@@ -34,7 +34,7 @@
 //! mapping) × [`HALF_COLUMNS`] columns of φ_h − φ_o over [0°, 180°] (mirrored to negative
 //! angles: an isotropic f is symmetric there), uniform in solid angle inside each cell, whose
 //! cell weights are ∫ f̄·cos θ_i·4(wo·h) dω_h at the bin's central θ_o (f̄ the mean of the
-//! channels, 2 × 2 points per cell) — the density of h that importance-samples f̄·cos θ_i after
+//! channels, by the cell's midpoint) — the density of h that importance-samples f̄·cos θ_i after
 //! the reflection wi = 2(wo·h)h − wo. The pdf of wi is p(h)/(4 wo·h). A bin whose weights are all
 //! zero samples the cosine lobe alone.
 
@@ -249,46 +249,43 @@ impl Measured {
     /// The distribution of θ_o bin `b`, built at the bin's central θ_o.
     fn half_distribution(&self, b: usize, edges: &[f64; HALF_ROWS + 1]) -> Option<HalfDistribution> {
         let theta_o = (b as f64 + 0.5) / THETA_O_BINS as f64 * FRAC_PI_2;
-        let wo = [theta_o.sin(), 0.0, theta_o.cos()];
         let dphi = std::f64::consts::PI / HALF_COLUMNS as f64;
+        // Each cell's weight at its midpoint in solid angle (2 × 2 points per cell gave the
+        // same variance in the furnace test at four times the cost).
+        let azimuths: [(f64, f64); HALF_COLUMNS] = std::array::from_fn(|c| ((c as f64 + 0.5) * dphi).sin_cos());
         let mut columns = Vec::with_capacity(HALF_ROWS);
         let mut row_weights = [0.0f32; HALF_ROWS];
         for r in 0..HALF_ROWS {
-            let mut weights = [0.0f32; HALF_COLUMNS];
-            for (c, w) in weights.iter_mut().enumerate() {
-                let mut sum = 0.0f64;
-                // The midpoints of 2 × 2 sub-cells of equal solid angle.
-                for i in 0..2 {
-                    let s = edges[r] + (i as f64 + 0.5) / 2.0 * (edges[r + 1] - edges[r]);
-                    let (cos_h, sin_h) = (1.0 - s, (s * (2.0 - s)).max(0.0).sqrt());
-                    for j in 0..2 {
-                        let phi = (c as f64 + (j as f64 + 0.5) / 2.0) * dphi;
-                        let h = [sin_h * phi.cos(), sin_h * phi.sin(), cos_h];
-                        sum += self.half_vector_weight(wo, h);
-                    }
-                }
-                *w = (sum * 0.25 * (edges[r + 1] - edges[r]) * dphi) as f32;
-            }
-            let d = Distribution1d::new(&weights);
-            row_weights[r] = d.as_ref().map_or(0.0, Distribution1d::total);
+            let s = 0.5 * (edges[r] + edges[r + 1]);
+            let (cos_h, sin_h) = (1.0 - s, (s * (2.0 - s)).max(0.0).sqrt());
+            let area = (edges[r + 1] - edges[r]) * dphi;
+            let weights = azimuths.map(|(sin_p, cos_p)| (self.half_vector_weight(theta_o, [sin_h, cos_h], [sin_p, cos_p]) * area) as f32);
             if weights.iter().any(|w| !w.is_finite()) {
                 return None;
             }
+            let d = Distribution1d::new(&weights);
+            row_weights[r] = d.as_ref().map_or(0.0, Distribution1d::total);
             columns.push(d);
         }
         Some(HalfDistribution { rows: Distribution1d::new(&row_weights)?, columns })
     }
 
-    /// f̄·cos θ_i·4(wo·h) for the reflection of `wo` about `h` (0 below the horizon).
-    fn half_vector_weight(&self, wo: [f64; 3], h: [f64; 3]) -> f64 {
-        let cos_oh = wo[0] * h[0] + wo[1] * h[1] + wo[2] * h[2];
-        let wi = [2.0 * cos_oh * h[0] - wo[0], 2.0 * cos_oh * h[1] - wo[1], 2.0 * cos_oh * h[2] - wo[2]];
-        if cos_oh <= 0.0 || wi[2] <= 0.0 {
+    /// f̄·cos θ_i·4(wo·h) for wo at `theta_o` (φ_o = 0) reflected about h at (sin, cos) of θ_h
+    /// and of φ_h (0 below the horizon): the Rusinkiewicz angles in closed form, since
+    /// wi·h = wo·h = cos θ_d and, with h turned onto the normal, d = (cos θ_o·sin θ_h −
+    /// sin θ_o·cos φ_h·cos θ_h, sin θ_o·sin φ_h, ·).
+    fn half_vector_weight(&self, theta_o: f64, [sin_h, cos_h]: [f64; 2], [sin_p, cos_p]: [f64; 2]) -> f64 {
+        let (sin_o, cos_o) = theta_o.sin_cos();
+        let cos_oh = sin_o * sin_h * cos_p + cos_o * cos_h;
+        let wi_z = 2.0 * cos_oh * cos_h - cos_o;
+        if cos_oh <= 0.0 || wi_z <= 0.0 {
             return 0.0;
         }
-        let to = |w: [f64; 3]| vec3(w[0] as f32, w[1] as f32, w[2] as f32);
-        let f = self.brdf(to(wo), to(wi)).average() as f64;
-        f * wi[2] * 4.0 * cos_oh
+        let theta_h = sin_h.atan2(cos_h);
+        let theta_d = cos_oh.min(1.0).acos();
+        let phi_d = (sin_o * sin_p).atan2(cos_o * sin_h - sin_o * cos_p * cos_h);
+        let f = self.table.lookup([theta_h as f32, theta_d as f32, phi_d as f32]).average() as f64;
+        f * wi_z * 4.0 * cos_oh
     }
 
     /// f(wo, wi) in RGB, for local-frame directions; 0 unless both are above the surface.
@@ -458,6 +455,23 @@ mod tests {
         assert_eq!(m.eval(&Wavelengths::RGB, wo, vec3(0.0, 0.6, -0.8)), Sampled::BLACK);
         assert_eq!(m.pdf(wo, vec3(0.0, 0.6, -0.8)), 0.0);
         assert!(m.sample(&Wavelengths::RGB, vec3(0.0, 0.6, -0.8), 0.5, [0.5; 2]).is_none());
+    }
+
+    #[test]
+    fn half_vector_weights_in_closed_form_equal_the_general_lookup() {
+        let m = Measured::new(MeasuredTable::from_fn([30, 30, 60], |wi, wo| {
+            let h = (wi + wo).normalize();
+            Rgb::new(0.1 + h.z.powi(40), 0.2 * wi.z.abs(), 0.05 + wo.x.abs())
+        }));
+        for (theta_o, theta_h, phi_h) in [(0.3f64, 0.1f64, 0.4f64), (1.2, 0.5, 2.9), (0.05, 0.02, 1.5), (1.5, 0.7, 0.1)] {
+            let wo = [theta_o.sin(), 0.0, theta_o.cos()];
+            let h = [theta_h.sin() * phi_h.cos(), theta_h.sin() * phi_h.sin(), theta_h.cos()];
+            let c = wo[0] * h[0] + wo[2] * h[2];
+            let wi = vec3((2.0 * c * h[0] - wo[0]) as f32, (2.0 * c * h[1]) as f32, (2.0 * c * h[2] - wo[2]) as f32);
+            let want = if wi.z > 0.0 { m.brdf(vec3(wo[0] as f32, 0.0, wo[2] as f32), wi).average() as f64 * wi.z as f64 * 4.0 * c } else { 0.0 };
+            let got = m.half_vector_weight(theta_o, [theta_h.sin(), theta_h.cos()], [phi_h.sin(), phi_h.cos()]);
+            assert!((got - want).abs() <= 1e-4 * want.abs() + 1e-7, "{theta_o} {theta_h} {phi_h}: {got} vs {want}");
+        }
     }
 
     #[test]
