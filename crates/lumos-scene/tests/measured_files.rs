@@ -204,3 +204,15 @@ fn the_builtin_scene_renders_the_same_from_the_files_its_tables_write() {
     assert_eq!(render(&scene), render(&with_files));
     std::fs::remove_dir_all(dir).unwrap();
 }
+
+#[test]
+fn lumos_convert_rebases_the_file_of_a_measured_material() {
+    // `lumos convert` writes a scene elsewhere with its file names relative to the new place.
+    let dir = temp_dir("convert");
+    std::fs::create_dir_all(dir.join("out")).unwrap();
+    std::fs::write(dir.join("t.binary"), merl::to_bytes(&structured())).unwrap();
+    let scene = scene_file(&dir, json!({"type": "measured", "file": "t.binary"}));
+    let value = lumos_scene::import::convert(&scene, &dir.join("out")).unwrap_or_else(|e| panic!("{e}"));
+    assert_eq!(value["materials"]["m"]["file"], "../t.binary");
+    std::fs::remove_dir_all(dir).unwrap();
+}
