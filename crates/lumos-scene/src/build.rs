@@ -822,6 +822,7 @@ impl Prepared {
 pub fn prepare(desc: &SceneDesc, base_dir: &Path, overrides: &Overrides, cache: Option<&mut MeshCache>) -> Result<Prepared> {
     let config = render_config(desc, overrides)?;
     let camera = camera(&desc.camera, config.width, config.height)?;
+    crate::merl::limit_tabulated(desc)?;
     let mut b = Builder { sb: SceneBuilder::new(), named: BTreeMap::new(), base_dir, cache, images: ImageCache::default() };
     for (name, m) in &desc.materials {
         let m = b.textures().material(m, &format!("materials.{name}"))?;

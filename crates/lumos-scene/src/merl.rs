@@ -12,7 +12,7 @@
 //! [`to_bytes`] writes the format (tests and `examples/merl_write.rs` make files with it).
 
 use crate::build::Textures;
-use crate::desc::{MaterialDesc, MeasuredDesc};
+use crate::desc::{MaterialDesc, MaterialRef, MeasuredDesc, SceneDesc};
 use crate::error::{Result, SceneError};
 use crate::memory;
 use lumos_core::bsdf::measured::MERL_DIMS;
@@ -35,6 +35,9 @@ pub const HEADER_BYTES: usize = 12;
 pub const FILE_BYTES: u64 = HEADER_BYTES as u64 + 3 * 90 * 90 * 180 * 8;
 /// Bytes a table takes in memory (three f32 per bin), for the memory budget.
 const TABLE_BYTES: u64 = 90 * 90 * 180 * 12;
+/// The most materials a scene may tabulate: each takes about 0.3 s and 18 MB to make, from a few
+/// bytes of JSON (more tables: write them as files, `examples/merl_write.rs`).
+pub const MAX_TABULATED: usize = 8;
 /// The names of the blocks, for messages.
 const CHANNELS: [&str; 3] = ["red", "green", "blue"];
 
@@ -163,6 +166,21 @@ fn not_tabulable(m: &Material) -> Option<&'static str> {
         Bsdf::Pbr(p) if p.transmission == 0.0 => None,
         Bsdf::Conductor(c) if c.ggx.is_some() => None,
         _ => Some("expected a BRDF to tabulate: `diffuse`, `phong` without `kr` and `kt`, `pbr` without `transmission`, or a rough `conductor`"),
+    }
+}
+
+/// Refuses a scene that tabulates more than [`MAX_TABULATED`] materials (named or inline), at
+/// the first one past the limit: a small input must not cost seconds and gigabytes.
+pub(crate) fn limit_tabulated(desc: &SceneDesc) -> Result<()> {
+    let tabulated = |m: &MaterialDesc| matches!(m, MaterialDesc::Measured(MeasuredDesc { tabulate: Some(_), .. }));
+    let named = desc.materials.iter().filter(|(_, m)| tabulated(m)).map(|(name, _)| format!("materials.{name}"));
+    let inline = desc.objects.iter().enumerate().filter_map(|(i, o)| match &o.material {
+        Some(MaterialRef::Inline(m)) if tabulated(m) => Some(format!("objects[{i}].material")),
+        _ => None,
+    });
+    match named.chain(inline).nth(MAX_TABULATED) {
+        Some(path) => Err(SceneError::at(format!("{path}.tabulate"), format!("a scene tabulates at most {MAX_TABULATED} materials (each takes about 0.3 s and 18 MB to make); write MERL files for more (examples/merl_write.rs)"))),
+        None => Ok(()),
     }
 }
 

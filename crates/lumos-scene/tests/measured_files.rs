@@ -216,3 +216,22 @@ fn lumos_convert_rebases_the_file_of_a_measured_material() {
     assert_eq!(value["materials"]["m"]["file"], "../t.binary");
     std::fs::remove_dir_all(dir).unwrap();
 }
+
+#[test]
+fn a_scene_tabulates_at_most_eight_materials() {
+    // A few bytes of JSON per table must not cost seconds: the ninth is refused, named or inline.
+    let tab = json!({"type": "measured", "tabulate": {"type": "diffuse"}});
+    let mut scene = json!({
+        "film": {"width": 2, "height": 2},
+        "camera": {"type": "orthographic", "position": [0, 0, 5], "look_at": [0, 0, 0], "height": 2},
+        "materials": {},
+        "objects": [{"shape": "sphere", "center": [0, 0, 0], "radius": 1, "material": tab.clone()}]
+    });
+    for i in 0..8 {
+        scene["materials"][format!("m{i}")] = tab.clone();
+    }
+    let e = load_str(&scene.to_string(), None, Path::new("."), &Overrides::default()).err().unwrap().to_string();
+    assert!(e.starts_with("objects[0].material.tabulate: a scene tabulates at most 8 materials"), "{e}");
+    scene["objects"][0]["material"] = json!("m0");
+    assert!(load_str(&scene.to_string(), None, Path::new("."), &Overrides::default()).is_ok(), "eight are fine");
+}
