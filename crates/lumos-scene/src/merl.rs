@@ -122,9 +122,9 @@ pub fn read(file: &Path, json_path: &str) -> Result<MeasuredTable> {
     let mut f = std::fs::File::open(file).map_err(|e| fail(format!("cannot read the file: {e}")))?;
     let len = f.metadata().map_err(|e| fail(format!("cannot read the file: {e}")))?.len();
     // A wrong header says more than a wrong size: read it first.
-    let mut head = [0u8; HEADER_BYTES];
-    let got = f.by_ref().take(HEADER_BYTES as u64).read(&mut head).map_err(|e| fail(format!("cannot read the file: {e}")))?;
-    let dims = header(&head[..got]).map_err(fail)?;
+    let mut head = Vec::with_capacity(HEADER_BYTES);
+    f.by_ref().take(HEADER_BYTES as u64).read_to_end(&mut head).map_err(|e| fail(format!("cannot read the file: {e}")))?;
+    let dims = header(&head).map_err(fail)?;
     if dims != MERL_DIMS.map(|d| d as i64) {
         return Err(fail(wrong_header(dims)));
     }
