@@ -22,10 +22,10 @@ pub const SCENES: &[(&str, &str)] = &[
     ("veach-mis", include_str!("../../../scenes/veach-mis.json")),
     ("furnace", include_str!("../../../scenes/furnace.json")),
     ("pbr-spheres", include_str!("../../../scenes/pbr-spheres.json")),
+    ("measured", include_str!("../../../scenes/measured.json")),
     ("prism", include_str!("../../../scenes/prism.json")),
     ("dispersion", include_str!("../../../scenes/dispersion.json")),
     ("metals", include_str!("../../../scenes/metals.json")),
-    ("measured", include_str!("../../../scenes/measured.json")),
 ];
 
 /// The JSON text of built-in scene `name`.
