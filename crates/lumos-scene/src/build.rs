@@ -367,6 +367,7 @@ impl Textures<'_> {
                 (bsdf, common(self, &d.emission, d.two_sided, Some(&d.normal_map))?)
             }
             MaterialDesc::Conductor(d) => (self.conductor(d, path)?, common(self, &d.emission, d.two_sided, None)?),
+            MaterialDesc::Measured(d) => (crate::merl::measured(self, d, path)?, common(self, &d.emission, d.two_sided, None)?),
         };
         Ok(Material { bsdf, emission, two_sided, normal_map })
     }
@@ -836,6 +837,7 @@ impl Prepared {
 pub fn prepare(desc: &SceneDesc, base_dir: &Path, overrides: &Overrides, cache: Option<&mut MeshCache>) -> Result<Prepared> {
     let config = render_config(desc, overrides)?;
     let camera = camera(&desc.camera, config.width, config.height)?;
+    crate::merl::limit_tabulated(desc)?;
     let mut b = Builder { sb: SceneBuilder::new(), named: BTreeMap::new(), base_dir, cache, images: ImageCache::default() };
     for (name, m) in &desc.materials {
         let m = b.textures().material(m, &format!("materials.{name}"))?;
