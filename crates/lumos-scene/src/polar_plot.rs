@@ -38,8 +38,8 @@ impl Canvas {
             return;
         }
         let i = 3 * (y as usize * self.w + x as usize);
-        for k in 0..3 {
-            self.data[i + k] = self.data[i + k] * (1.0 - a) + c[k] * a;
+        for (v, c) in self.data[i..i + 3].iter_mut().zip(c) {
+            *v = *v * (1.0 - a) + c * a;
         }
     }
 
