@@ -6,6 +6,12 @@
 //! default, minus its value at the radius) splats it onto the pixels within its radius, and each
 //! pixel is the weighted mean. Tiles carry a border for the splats; they are merged in tile order
 //! so that the image does not depend on thread scheduling.
+//!
+//! Light tracing (the t = 1 strategies of bidirectional path tracing) reaches pixels from the
+//! light side: its contributions are [`Splat`]s, each landing in the pixel it projects to (a box
+//! filter, as pbrt's splats), summed into a separate buffer and added to the developed image
+//! times a scale (1/spp: every camera sample may splat anywhere, so a pixel's splats estimate
+//! its value per sample of the whole image). The render applies them in a fixed order too.
 
 use crate::alloc::{try_filled, try_with_capacity, OutOfMemory};
 use crate::color::Color;
@@ -107,6 +113,18 @@ impl Tile {
     }
 }
 
+/// A contribution from the light side: `value` added to layer `layer` of pixel `pixel`
+/// (row-major index).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Splat {
+    /// Row-major pixel index.
+    pub pixel: u32,
+    /// Layer (0: the image; 1.. the terms).
+    pub layer: u8,
+    /// The colour added.
+    pub value: Color,
+}
+
 /// The full-resolution accumulation buffer.
 #[derive(Clone, Debug)]
 pub struct Film {
@@ -119,6 +137,9 @@ pub struct Film {
     layers: usize,
     sums: Vec<Color>,
     weights: Vec<f32>,
+    /// Sums of [`Splat`]s per pixel and layer (empty until [`Film::enable_splats`]).
+    splats: Vec<Color>,
+    splat_scale: f32,
 }
 
 impl Film {
@@ -127,7 +148,32 @@ impl Film {
     pub fn new(width: usize, height: usize, filter: Filter, layers: usize) -> Result<Film, OutOfMemory> {
         let pixels = width.checked_mul(height).ok_or(OutOfMemory { bytes: u64::MAX })?;
         let sums = try_filled(pixels.checked_mul(layers).ok_or(OutOfMemory { bytes: u64::MAX })?, Color::BLACK)?;
-        Ok(Film { width, height, filter, layers, sums, weights: try_filled(pixels, 0.0)? })
+        Ok(Film { width, height, filter, layers, sums, weights: try_filled(pixels, 0.0)?, splats: Vec::new(), splat_scale: 0.0 })
+    }
+
+    /// Bytes of the splat buffer of one pixel.
+    pub fn splat_bytes_per_pixel(layers: usize) -> u64 {
+        (layers * std::mem::size_of::<Color>()) as u64
+    }
+
+    /// Allocates the splat buffer; splats are added to the developed layers times `scale`.
+    pub fn enable_splats(&mut self, scale: f32) -> Result<(), OutOfMemory> {
+        self.splats = try_filled(self.width * self.height * self.layers, Color::BLACK)?;
+        self.splat_scale = scale;
+        Ok(())
+    }
+
+    /// Adds splats in the order given (those outside the image or its layers are dropped).
+    pub fn add_splats(&mut self, splats: &[Splat]) {
+        if self.splats.is_empty() {
+            return;
+        }
+        for s in splats {
+            let (p, l) = (s.pixel as usize, s.layer as usize);
+            if p < self.width * self.height && l < self.layers {
+                self.splats[p * self.layers + l] += s.value;
+            }
+        }
     }
 
     /// Bytes of the accumulators of one pixel: a colour per layer and one weight.
@@ -170,7 +216,8 @@ impl Film {
         let mut out = try_with_capacity(self.width * self.height)?;
         out.extend((0..self.width * self.height).map(|i| {
             let w = self.weights[i];
-            if w > 0.0 { self.sums[i * self.layers + layer] / w } else { Color::BLACK }
+            let mean = if w > 0.0 { self.sums[i * self.layers + layer] / w } else { Color::BLACK };
+            if self.splats.is_empty() { mean } else { mean + self.splats[i * self.layers + layer] * self.splat_scale }
         }));
         Ok(out)
     }
@@ -190,6 +237,23 @@ mod tests {
         film.merge(&t);
         let l = film.layer(0).unwrap();
         assert_eq!((l[0].r, l[1].r), (2.0, 5.0));
+    }
+
+    /// Splats add to their pixel's mean times the scale, whatever the filter; outside ones drop.
+    #[test]
+    fn splats_add_to_the_mean_times_their_scale() {
+        let mut film = Film::new(2, 2, Filter::Gaussian, 2).unwrap();
+        film.enable_splats(0.25).unwrap();
+        let mut t = film.tile(0, 0, 2, 2).unwrap();
+        for (x, y) in [(0, 0), (1, 0), (0, 1), (1, 1)] {
+            t.add_sample(Filter::Gaussian, x, y, x as f32 + 0.5, y as f32 + 0.5, &[Color::grey(1.0), Color::grey(0.5)]);
+        }
+        film.merge(&t);
+        let s = |pixel, layer, v| Splat { pixel, layer, value: Color::grey(v) };
+        film.add_splats(&[s(3, 0, 2.0), s(3, 0, 6.0), s(1, 1, 4.0), s(4, 0, 100.0), s(0, 2, 100.0)]);
+        let (image, term) = (film.layer(0).unwrap(), film.layer(1).unwrap());
+        assert!((image[3].r - 3.0).abs() < 1e-6 && (image[0].r - 1.0).abs() < 1e-6, "{image:?}");
+        assert!((term[1].r - 1.5).abs() < 1e-6 && (term[3].r - 0.5).abs() < 1e-6, "{term:?}");
     }
 
     #[test]

@@ -1,12 +1,15 @@
 //! The pixel loop: tiles rendered in parallel on rayon, samples seeded by (seed, pixel, index),
 //! progress reporting and cancellation. The image is the same bit for bit for any thread count:
-//! every sample depends only on its seed, and tiles are merged in a fixed order.
+//! every sample depends only on its seed, and tiles are merged in a fixed order. An integrator
+//! that splats (light tracing) has its tiles rendered in batches of a fixed number of samples
+//! (depending on spp, never on the threads): each tile keeps its splats in sample order, and
+//! after each batch the tiles and their splats are applied in tile order.
 
 use crate::alloc::{try_with_capacity, OutOfMemory};
 use crate::color::Color;
 use crate::spectrum::Wavelengths;
-use crate::film::{Film, Filter};
-use crate::integrator::{Integrator, RadianceSample, TERM_NAMES};
+use crate::film::{Film, Filter, Splat, Tile};
+use crate::integrator::{Integrator, RadianceSample, Splats, TERM_NAMES};
 use crate::sampler::PixelSampler;
 use crate::scene::Scene;
 use std::sync::atomic::{AtomicBool, AtomicU64, Ordering};
@@ -17,6 +20,13 @@ const TILE: usize = 16;
 
 /// Samples between two looks at the cancel flag within a pixel.
 const CANCEL_CHECK: u32 = 64;
+
+/// Camera samples per batch of tiles for an integrator that splats: bounds the splats held at
+/// once (a few per sample) to tens of megabytes.
+const SPLAT_BATCH_SAMPLES: usize = 1 << 20;
+
+/// A finished tile and the splats its samples made, in sample order.
+type TileResult = Result<(Tile, Vec<Splat>), RenderError>;
 
 /// What to render.
 #[derive(Clone, Copy, Debug)]
@@ -108,7 +118,7 @@ pub fn memory_needed(settings: &RenderSettings) -> u64 {
     let pixels = (settings.width as u64).saturating_mul(settings.height as u64);
     let tiles = (settings.width.div_ceil(TILE) as u64).saturating_mul(settings.height.div_ceil(TILE) as u64);
     let edge = (TILE + 2 * settings.filter.border()) as u64;
-    let per_tile = edge * edge * Film::bytes_per_pixel(layers) + std::mem::size_of::<Result<crate::film::Tile, RenderError>>() as u64 + std::mem::size_of::<(usize, usize)>() as u64;
+    let per_tile = edge * edge * Film::bytes_per_pixel(layers) + std::mem::size_of::<TileResult>() as u64 + std::mem::size_of::<(usize, usize)>() as u64;
     let developed = (layers * std::mem::size_of::<Color>()) as u64;
     pixels.saturating_mul(Film::bytes_per_pixel(layers) + developed).saturating_add(tiles.saturating_mul(per_tile))
 }
@@ -127,88 +137,96 @@ pub fn render<I: Integrator + ?Sized>(scene: &Scene, integrator: &I, settings: &
     let mut tiles: Vec<(usize, usize)> = try_with_capacity(width.div_ceil(TILE) * height.div_ceil(TILE))?;
     tiles.extend((0..height.div_ceil(TILE)).flat_map(|ty| (0..width.div_ceil(TILE)).map(move |tx| (tx * TILE, ty * TILE))));
     // Reserved here so that collecting the finished tiles cannot abort.
-    let mut rendered: Vec<Result<crate::film::Tile, RenderError>> = try_with_capacity(tiles.len())?;
+    let mut rendered: Vec<TileResult> = try_with_capacity(tiles.len())?;
+    let splatting = integrator.splats();
+    if splatting {
+        film.enable_splats(1.0 / spp.max(1) as f32)?;
+    }
     let total = (width * height) as u64 * spp as u64;
     let done = AtomicU64::new(0);
     let rays = AtomicU64::new(0);
     let nonfinite = AtomicU64::new(0);
-    let film_ref = &film;
     let (inv_width, inv_height) = (1.0 / width as f32, 1.0 / height as f32);
     let has_lens = scene.camera.has_lens();
-    tiles
-        .par_iter()
-        // One tile per task, so that no thread waits at the end for another's long run of tiles.
-        .with_max_len(1)
-        .map(|&(x0, y0)| {
-            if cancel.load(Ordering::Relaxed) {
-                return Err(RenderError::Cancelled);
-            }
-            let (x1, y1) = ((x0 + TILE).min(width), (y0 + TILE).min(height));
-            let mut tile = film_ref.tile(x0, y0, x1, y1)?;
-            let (mut tile_rays, mut tile_bad) = (0u64, 0u64);
-            let mut values = [Color::BLACK; 1 + TERM_NAMES.len()];
-            for y in y0..y1 {
-                for x in x0..x1 {
-                    let pixel = PixelSampler::new(seed, x as u32, y as u32, spp);
-                    for i in 0..spp {
-                        // Checked every CANCEL_CHECK samples too, so that a render stops within
-                        // that many samples per thread whatever its spp (an uncontended relaxed
-                        // load: free beside the samples).
-                        if i % CANCEL_CHECK == 0 && cancel.load(Ordering::Relaxed) {
-                            return Err(RenderError::Cancelled);
-                        }
-                        let (mut sampler, [fx, fy]) = pixel.sample(i);
-                        let (px, py) = (x as f32 + fx, y as f32 + fy);
-                        // A pinhole camera draws no lens sample, which leaves the stratified
-                        // dimensions to the integrator.
-                        let lens = if has_lens { sampler.next_2d() } else { [0.5; 2] };
-                        let ray = scene.camera.generate_ray([px * inv_width, py * inv_height], lens);
-                        // RGB mode borrows the constant; spectral mode draws this sample's wavelengths.
-                        let drawn;
-                        let wl = if spectral {
-                            drawn = Wavelengths::sample(sampler.wavelength_sample());
-                            &drawn
-                        } else {
-                            &Wavelengths::RGB
-                        };
-                        let mut sample = RadianceSample::default();
-                        let l = wl.to_film(integrator.li(&ray, scene, &mut sampler, wl, &mut sample), xyz);
-                        tile_rays += sample.rays;
-                        // The terms sum to `l`, so a non-finite term makes `l` non-finite; they
-                        // need their own check only when they are written.
-                        if !l.is_finite() || (terms && sample.terms.iter().any(|t| !t.is_finite())) {
-                            tile_bad += 1;
-                            continue;
-                        }
-                        values[0] = l;
-                        if terms {
-                            for (v, t) in values[1..].iter_mut().zip(sample.terms) {
-                                *v = wl.to_film(t, xyz);
-                            }
-                        }
-                        if let Some(limit) = clamp {
-                            let m = l.max_channel();
-                            if m > limit {
-                                // The terms shrink with the sample, so they still sum to it.
-                                values[..layers].iter_mut().for_each(|v| *v *= limit / m);
-                            }
-                        }
-                        tile.add_sample(filter, x, y, px, py, &values[..layers]);
+    let render_tile = |&(x0, y0): &(usize, usize)| -> TileResult {
+        if cancel.load(Ordering::Relaxed) {
+            return Err(RenderError::Cancelled);
+        }
+        let (x1, y1) = ((x0 + TILE).min(width), (y0 + TILE).min(height));
+        let mut tile = Tile::new(x0, y0, x1, y1, filter, layers)?;
+        let mut splat_list = Vec::new();
+        let mut splats = Splats::new(width, height, xyz, terms, &mut splat_list);
+        let (mut tile_rays, mut tile_bad) = (0u64, 0u64);
+        let mut values = [Color::BLACK; 1 + TERM_NAMES.len()];
+        for y in y0..y1 {
+            for x in x0..x1 {
+                let pixel = PixelSampler::new(seed, x as u32, y as u32, spp);
+                for i in 0..spp {
+                    // Checked every CANCEL_CHECK samples too, so that a render stops within
+                    // that many samples per thread whatever its spp (an uncontended relaxed
+                    // load: free beside the samples).
+                    if i % CANCEL_CHECK == 0 && cancel.load(Ordering::Relaxed) {
+                        return Err(RenderError::Cancelled);
                     }
+                    let (mut sampler, [fx, fy]) = pixel.sample(i);
+                    let (px, py) = (x as f32 + fx, y as f32 + fy);
+                    // A pinhole camera draws no lens sample, which leaves the stratified
+                    // dimensions to the integrator.
+                    let lens = if has_lens { sampler.next_2d() } else { [0.5; 2] };
+                    let ray = scene.camera.generate_ray([px * inv_width, py * inv_height], lens);
+                    // RGB mode borrows the constant; spectral mode draws this sample's wavelengths.
+                    let drawn;
+                    let wl = if spectral {
+                        drawn = Wavelengths::sample(sampler.wavelength_sample());
+                        &drawn
+                    } else {
+                        &Wavelengths::RGB
+                    };
+                    let mut sample = RadianceSample::default();
+                    let l = wl.to_film(integrator.li_splat(&ray, scene, &mut sampler, wl, &mut sample, &mut splats), xyz);
+                    tile_rays += sample.rays;
+                    // The terms sum to `l`, so a non-finite term makes `l` non-finite; they
+                    // need their own check only when they are written.
+                    if !l.is_finite() || (terms && sample.terms.iter().any(|t| !t.is_finite())) {
+                        tile_bad += 1;
+                        continue;
+                    }
+                    values[0] = l;
+                    if terms {
+                        for (v, t) in values[1..].iter_mut().zip(sample.terms) {
+                            *v = wl.to_film(t, xyz);
+                        }
+                    }
+                    if let Some(limit) = clamp {
+                        let m = l.max_channel();
+                        if m > limit {
+                            // The terms shrink with the sample, so they still sum to it.
+                            values[..layers].iter_mut().for_each(|v| *v *= limit / m);
+                        }
+                    }
+                    tile.add_sample(filter, x, y, px, py, &values[..layers]);
                 }
             }
-            rays.fetch_add(tile_rays, Ordering::Relaxed);
-            nonfinite.fetch_add(tile_bad, Ordering::Relaxed);
-            let n = done.fetch_add(((x1 - x0) * (y1 - y0)) as u64 * spp as u64, Ordering::Relaxed);
-            progress(n + ((x1 - x0) * (y1 - y0)) as u64 * spp as u64, total);
-            Ok(tile)
-        })
-        .collect_into_vec(&mut rendered);
-    if cancel.load(Ordering::Relaxed) {
-        return Err(RenderError::Cancelled);
-    }
-    for tile in &rendered {
-        film.merge(tile.as_ref().map_err(Clone::clone)?);
+        }
+        rays.fetch_add(tile_rays, Ordering::Relaxed);
+        nonfinite.fetch_add(tile_bad, Ordering::Relaxed);
+        let n = done.fetch_add(((x1 - x0) * (y1 - y0)) as u64 * spp as u64, Ordering::Relaxed);
+        progress(n + ((x1 - x0) * (y1 - y0)) as u64 * spp as u64, total);
+        Ok((tile, splat_list))
+    };
+    // Without splats, one batch of every tile; with them, batches of a fixed sample count.
+    let batch = if splatting { (SPLAT_BATCH_SAMPLES / (TILE * TILE * spp.max(1) as usize)).max(1) } else { tiles.len().max(1) };
+    for chunk in tiles.chunks(batch) {
+        // One tile per task, so that no thread waits at the end for another's long run of tiles.
+        chunk.par_iter().with_max_len(1).map(render_tile).collect_into_vec(&mut rendered);
+        if cancel.load(Ordering::Relaxed) {
+            return Err(RenderError::Cancelled);
+        }
+        for result in &rendered {
+            let (tile, splats) = result.as_ref().map_err(Clone::clone)?;
+            film.merge(tile);
+            film.add_splats(splats);
+        }
     }
     let beauty = film.layer(0)?;
     let terms = if terms { Some((1..layers).map(|l| film.layer(l)).collect::<Result<_, _>>()?) } else { None };
@@ -241,6 +259,58 @@ mod tests {
             }
             wl.one()
         }
+    }
+
+    /// Splats each sample's random value (uniform in [0, 1000)) at a random pixel below the top
+    /// row, and one unit at pixel 5 (top row).
+    struct Scatter;
+
+    impl Integrator for Scatter {
+        fn li(&self, _: &Ray, _: &Scene, _: &mut Sampler, wl: &Wavelengths, _: &mut RadianceSample) -> crate::spectrum::Sampled {
+            wl.grey(0.0)
+        }
+        fn splats(&self) -> bool {
+            true
+        }
+        fn li_splat(&self, _: &Ray, _: &Scene, sampler: &mut Sampler, wl: &Wavelengths, _: &mut RadianceSample, splats: &mut Splats) -> crate::spectrum::Sampled {
+            let [u, v] = sampler.next_2d();
+            splats.add([u * 40.0, 1.0 + v * 23.0], wl, wl.grey(sampler.next_1d() * 1e3), 4);
+            splats.add([5.5, 0.5], wl, wl.grey(1.0), 4);
+            // Outside the film: dropped.
+            splats.add([-1.0, 3.0], wl, wl.grey(1.0), 4);
+            wl.grey(0.0)
+        }
+    }
+
+    fn one_sphere_scene() -> Scene {
+        let mut b = SceneBuilder::new();
+        let m = b.add_material(Material { bsdf: Bsdf::Black, emission: None, two_sided: false, normal_map: None });
+        b.add_shape(Shape::Sphere(Sphere { center: vec3(0.0, 0.0, 0.0), radius: 1.0 }), m);
+        let frame = CameraFrame::look_at(vec3(0.0, 0.0, 5.0), vec3(0.0, 0.0, 0.0), vec3(0.0, 1.0, 0.0)).unwrap();
+        b.build(Camera { frame, projection: Projection::Orthographic { half_width: 1.0, half_height: 1.0 } })
+    }
+
+    /// Splats land at their pixel scaled by 1/spp (pixel 5 gets one unit from every sample of
+    /// the image: 40·24 = 960 exactly), in the terms too, and the image is bit-identical for 1
+    /// and 3 threads although splats from every tile land everywhere (batches applied in tile
+    /// order; spp 2048 makes batches of two tiles). The random splats average 1000/2 per sample:
+    /// over 3840 samples, spp 4 and 960 pixels the image mean is 1 + 500, with standard
+    /// deviation 1000/√12·√3840/4/960 = 4.7; the bound 25 is 5 of them.
+    #[test]
+    fn splats_land_deterministically_whatever_the_threads() {
+        let scene = one_sphere_scene();
+        let run = |threads: usize, spp: u32| {
+            let settings = RenderSettings { width: 40, height: 24, filter: Filter::Gaussian, spp, seed: 3, terms: true, clamp: None, spectral: false, xyz: false };
+            let pool = rayon::ThreadPoolBuilder::new().num_threads(threads).build().unwrap();
+            pool.install(|| render(&scene, &Scatter, &settings, &|_, _| {}, &AtomicBool::new(false))).unwrap()
+        };
+        let (a, b) = (run(1, 2048), run(3, 2048));
+        assert_eq!(a.beauty, b.beauty);
+        let small = run(2, 4);
+        assert_eq!(small.beauty[5].r, 960.0);
+        let mean: f32 = small.beauty.iter().map(|c| c.r).sum::<f32>() / 960.0;
+        assert!((mean - 501.0).abs() < 25.0, "{mean}");
+        assert_eq!(small.terms.as_ref().unwrap()[4], small.beauty, "the indirect term holds the splats");
     }
 
     /// A raised flag stops the render within 64 samples, not at the end of the pixel or tile.

@@ -12,6 +12,7 @@ pub use local::Local;
 pub use path::Path;
 pub use whitted::{Whitted, UNBOUNDED_DEPTH};
 
+use crate::film::Splat;
 use crate::math::Ray;
 use crate::sampler::Sampler;
 use crate::scene::Scene;
@@ -39,9 +40,54 @@ pub struct RadianceSample {
     pub rays: u64,
 }
 
+/// Where a camera sample's contributions from the light side go (light tracing: they land in
+/// the pixel their path projects to, not in the sample's own): film colour per pixel, and per
+/// term when the terms are kept. The render applies them in a fixed order ([`crate::render`]).
+pub struct Splats<'a> {
+    width: usize,
+    height: usize,
+    xyz: bool,
+    terms: bool,
+    list: &'a mut Vec<Splat>,
+}
+
+impl<'a> Splats<'a> {
+    /// A sink for a `width` × `height` film; `xyz`: the film is CIE XYZ; `terms`: keep terms.
+    pub fn new(width: usize, height: usize, xyz: bool, terms: bool, list: &'a mut Vec<Splat>) -> Splats<'a> {
+        Splats { width, height, xyz, terms, list }
+    }
+
+    /// Adds `value` (at wavelengths `wl`) at raster position `raster` (pixels, y down), to the
+    /// image and, when terms are kept, to term `term` ([`TERM_NAMES`] index). Positions outside
+    /// the film and non-finite values are dropped.
+    pub fn add(&mut self, raster: [f32; 2], wl: &Wavelengths, value: Sampled, term: usize) {
+        let [x, y] = raster;
+        if !(x >= 0.0 && y >= 0.0 && (x as usize) < self.width && (y as usize) < self.height) || !value.is_finite() {
+            return;
+        }
+        let pixel = (y as usize * self.width + x as usize) as u32;
+        let value = wl.to_film(value, self.xyz);
+        self.list.push(Splat { pixel, layer: 0, value });
+        if self.terms {
+            self.list.push(Splat { pixel, layer: 1 + term as u8, value });
+        }
+    }
+}
+
 /// A radiance estimator.
 pub trait Integrator: Send + Sync {
     /// The radiance arriving at the camera along `ray`, at the camera sample's wavelengths `wl`
     /// (r, g, b in RGB mode).
     fn li(&self, ray: &Ray, scene: &Scene, sampler: &mut Sampler, wl: &Wavelengths, sample: &mut RadianceSample) -> Sampled;
+
+    /// True when the integrator also contributes from the light side ([`Integrator::li_splat`]):
+    /// the render then keeps a splat buffer.
+    fn splats(&self) -> bool {
+        false
+    }
+
+    /// [`Integrator::li`], with light-side contributions added to `splats`. The default has none.
+    fn li_splat(&self, ray: &Ray, scene: &Scene, sampler: &mut Sampler, wl: &Wavelengths, sample: &mut RadianceSample, _splats: &mut Splats) -> Sampled {
+        self.li(ray, scene, sampler, wl, sample)
+    }
 }
