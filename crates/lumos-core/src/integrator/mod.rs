@@ -62,7 +62,7 @@ impl<'a> Splats<'a> {
     /// the film and non-finite values are dropped.
     pub fn add(&mut self, raster: [f32; 2], wl: &Wavelengths, value: Sampled, term: usize) {
         let [x, y] = raster;
-        if !(x >= 0.0 && y >= 0.0 && (x as usize) < self.width && (y as usize) < self.height) || !value.is_finite() {
+        if !(x >= 0.0 && y >= 0.0 && (x as usize) < self.width && (y as usize) < self.height && value.is_finite()) {
             return;
         }
         let pixel = (y as usize * self.width + x as usize) as u32;

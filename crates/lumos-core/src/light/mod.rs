@@ -2,11 +2,13 @@
 //! profile) and area (emissive surfaces).
 
 mod area;
+mod emit;
 mod environment;
 mod goniometric;
 mod punctual;
 
 pub use area::{AreaLight, AreaLightSample};
+pub use emit::{sky_ray_origin, Emission};
 pub use environment::{Environment, EnvironmentSample};
 pub use goniometric::{Photometry, Profile};
 pub use punctual::{smoothstep, Directional, Point, Spot};
