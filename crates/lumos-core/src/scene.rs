@@ -437,6 +437,14 @@ impl Scene {
         self.bvh.bounds()
     }
 
+    /// The centre and radius of a sphere bounding the scene (the lights at infinity enter
+    /// through a disc of that radius).
+    pub fn bounding_sphere(&self) -> (Vec3, f32) {
+        let b = self.bounds();
+        let centre = if b.is_empty() { Vec3::ZERO } else { (b.min + b.max) * 0.5 };
+        (centre, edit::scene_radius(b))
+    }
+
     /// The emitted power of light `i` in lumos units, as light selection weighs it
     /// ([`Light::power`] with this scene's bounding radius).
     pub fn light_power(&self, i: usize) -> f32 {

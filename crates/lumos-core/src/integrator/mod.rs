@@ -4,10 +4,12 @@
 //! adds each term to `sample.terms` so that the terms sum to the returned radiance.
 
 pub mod direct;
+mod light_tracer;
 mod local;
 mod path;
 mod whitted;
 
+pub use light_tracer::LightTracer;
 pub use local::Local;
 pub use path::Path;
 pub use whitted::{Whitted, UNBOUNDED_DEPTH};
@@ -55,6 +57,11 @@ impl<'a> Splats<'a> {
     /// A sink for a `width` × `height` film; `xyz`: the film is CIE XYZ; `terms`: keep terms.
     pub fn new(width: usize, height: usize, xyz: bool, terms: bool, list: &'a mut Vec<Splat>) -> Splats<'a> {
         Splats { width, height, xyz, terms, list }
+    }
+
+    /// [`Splats::add`] at film point `film` (in [0,1]², y down).
+    pub fn add_film(&mut self, film: [f32; 2], wl: &Wavelengths, value: Sampled, term: usize) {
+        self.add([film[0] * self.width as f32, film[1] * self.height as f32], wl, value, term);
     }
 
     /// Adds `value` (at wavelengths `wl`) at raster position `raster` (pixels, y down), to the

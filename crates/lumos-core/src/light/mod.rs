@@ -11,7 +11,7 @@ pub use area::{AreaLight, AreaLightSample};
 pub use emit::{sky_ray_origin, Emission};
 pub use environment::{Environment, EnvironmentSample};
 pub use goniometric::{Photometry, Profile};
-pub use punctual::{smoothstep, Directional, Point, Spot};
+pub use punctual::{range_window, smoothstep, Directional, Point, Spot};
 
 use crate::math::PI;
 use crate::spectrum::Spectral;
