@@ -15,10 +15,12 @@
 //! `cargo test --release -p lumos-core --test measured_furnace -- --nocapture` prints the table
 //! of docs/measured-brdf.md.
 
+#[path = "support/furnace.rs"]
+mod furnace;
+
 use lumos_core::bsdf::measured::MERL_DIMS;
 use lumos_core::bsdf::{Bsdf, Material, Measured, MeasuredTable, Pbr, Phong};
 use lumos_core::math::{vec3, Vec3};
-use lumos_core::sampler::Sampler;
 use lumos_core::spectrum::Wavelengths;
 use lumos_core::texture::Texture;
 use lumos_core::Color;
@@ -52,44 +54,17 @@ fn measured_of(analytic: &Material) -> Material {
     material(Bsdf::Measured(Arc::new(Measured::new(table))))
 }
 
-/// Mean and standard error of `weight` (channel 0) over `SAMPLES` samples (a failed sample
-/// counts 0).
+/// Mean and standard error of `weight` (channel 0) over `SAMPLES` samples.
 fn monte_carlo(m: &Material, wo: Vec3) -> (f64, f64) {
-    let mut s = Sampler::new(17, 0, 0, 0, 1);
-    let (mut sum, mut sum2) = (0.0f64, 0.0f64);
-    for _ in 0..SAMPLES {
-        let (ul, u) = (s.next_1d(), s.next_2d());
-        let w = m.sample([0.0; 2], &Wavelengths::RGB, wo, true, ul, u).map_or(0.0, |b| b.weight.0[0] as f64);
-        sum += w;
-        sum2 += w * w;
-    }
-    let n = SAMPLES as f64;
-    let mean = sum / n;
-    (mean, ((sum2 / n - mean * mean).max(0.0) / (n - 1.0)).sqrt())
+    furnace::monte_carlo(m, wo, 17, SAMPLES)
 }
 
-/// ∫ eval dωi by the half-vector quadrature on an n×n grid.
+/// ∫ eval dωi on an n×n grid with θh = (π/2)·u² (module documentation).
 fn quadrature(m: &Material, wo: Vec3, n: usize) -> f64 {
-    let mut sum = 0.0;
-    for i in 0..n {
-        let u = (i as f64 + 0.5) / n as f64;
-        let theta_h = 0.5 * PI * u * u;
-        let (sin_h, cos_h) = theta_h.sin_cos();
-        for j in 0..n {
-            let phi = 2.0 * PI * (j as f64 + 0.5) / n as f64;
-            let h = [sin_h * phi.cos(), sin_h * phi.sin(), cos_h];
-            let cos_oh = wo.x as f64 * h[0] + wo.y as f64 * h[1] + wo.z as f64 * h[2];
-            if cos_oh <= 0.0 {
-                continue;
-            }
-            let wi = vec3((2.0 * cos_oh * h[0] - wo.x as f64) as f32, (2.0 * cos_oh * h[1] - wo.y as f64) as f32, (2.0 * cos_oh * h[2] - wo.z as f64) as f32);
-            if wi.z <= 0.0 {
-                continue;
-            }
-            sum += m.eval([0.0; 2], &Wavelengths::RGB, wo, wi, true).0[0] as f64 * 4.0 * cos_oh * sin_h * 2.0 * PI * PI * u;
-        }
-    }
-    sum / (n * n) as f64
+    furnace::half_vector_quadrature(m, wo, n, |u| {
+        let (sin_h, cos_h) = (0.5 * PI * u * u).sin_cos();
+        (sin_h, cos_h, sin_h * 2.0 * PI * PI * u)
+    })
 }
 
 #[test]

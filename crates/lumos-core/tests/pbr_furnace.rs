@@ -13,12 +13,13 @@
 //! grazing views. `cargo test --release -p lumos-core --test pbr_furnace -- --nocapture` prints
 //! the table of docs/pbr.md.
 
+#[path = "support/furnace.rs"]
+mod furnace;
+
 use lumos_core::bsdf::{Bsdf, Material, Pbr};
 use lumos_core::math::{vec3, Vec3};
-use lumos_core::sampler::Sampler;
 use lumos_core::texture::Texture;
 use lumos_core::Color;
-use lumos_core::spectrum::Wavelengths;
 
 const ROUGHNESS: [f32; 6] = [0.05, 0.1, 0.25, 0.5, 0.75, 1.0];
 const VIEW_DEGREES: [f32; 4] = [0.0, 30.0, 60.0, 80.0];
@@ -30,44 +31,20 @@ fn white_metal(roughness: f32) -> Material {
 
 /// Mean and standard error of `weight` over `SAMPLES` samples (a failed sample counts 0).
 fn monte_carlo(m: &Material, wo: Vec3) -> (f64, f64) {
-    let mut s = Sampler::new(9, 0, 0, 0, 1);
-    let (mut sum, mut sum2) = (0.0f64, 0.0f64);
-    for _ in 0..SAMPLES {
-        let (ul, u) = (s.next_1d(), s.next_2d());
-        let w = m.sample([0.0; 2], &Wavelengths::RGB, wo, true, ul, u).map_or(0.0, |b| b.weight.0[0] as f64);
-        sum += w;
-        sum2 += w * w;
-    }
-    let n = SAMPLES as f64;
-    let mean = sum / n;
-    (mean, ((sum2 / n - mean * mean).max(0.0) / (n - 1.0)).sqrt())
+    furnace::monte_carlo(m, wo, 9, SAMPLES)
 }
 
-/// ∫ eval dωi by the half-vector quadrature on an n×n grid.
+/// ∫ eval dωi on an n×n grid with tan²θh = α²·u/(1 − u), of density D(h)·cos θh (module
+/// documentation).
 fn quadrature(m: &Material, wo: Vec3, alpha: f64, n: usize) -> f64 {
-    let mut sum = 0.0;
-    for i in 0..n {
-        let u = (i as f64 + 0.5) / n as f64;
+    furnace::half_vector_quadrature(m, wo, n, |u| {
         let tan2 = alpha * alpha * u / (1.0 - u);
         let cos_h = 1.0 / (1.0 + tan2).sqrt();
         let sin_h = (1.0 - cos_h * cos_h).sqrt();
         // D(h) = 1/(π α² cos⁴θh (1 + tan²θh/α²)²).
         let d = 1.0 / (std::f64::consts::PI * alpha * alpha * cos_h.powi(4) * (1.0 + tan2 / (alpha * alpha)).powi(2));
-        for j in 0..n {
-            let phi = 2.0 * std::f64::consts::PI * (j as f64 + 0.5) / n as f64;
-            let h = [sin_h * phi.cos(), sin_h * phi.sin(), cos_h];
-            let cos_oh = wo.x as f64 * h[0] + wo.y as f64 * h[1] + wo.z as f64 * h[2];
-            if cos_oh <= 0.0 {
-                continue;
-            }
-            let wi = vec3((2.0 * cos_oh * h[0] - wo.x as f64) as f32, (2.0 * cos_oh * h[1] - wo.y as f64) as f32, (2.0 * cos_oh * h[2] - wo.z as f64) as f32);
-            if wi.z <= 0.0 {
-                continue;
-            }
-            sum += m.eval([0.0; 2], &Wavelengths::RGB, wo, wi, true).0[0] as f64 * 4.0 * cos_oh / (d * cos_h);
-        }
-    }
-    sum / (n * n) as f64
+        (sin_h, cos_h, 1.0 / (d * cos_h))
+    })
 }
 
 #[test]

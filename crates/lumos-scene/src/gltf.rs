@@ -467,11 +467,6 @@ pub fn read(file: &Path, json_path: &str) -> Result<GltfFile> {
     Ok(out)
 }
 
-/// Text as IES files are written: UTF-8, or Latin-1 when it is not.
-fn ies_text(bytes: Vec<u8>) -> String {
-    String::from_utf8(bytes).unwrap_or_else(|e| e.into_bytes().iter().map(|&b| b as char).collect())
-}
-
 /// The top-level `EXT_lights_ies.lights`: each a `uri` (a file or a data URI) or a `bufferView`
 /// with `mimeType` "application/x-ies-lm-63".
 fn ies_profiles(document: &gltf::Document, buffers: &[Vec<u8>]) -> std::result::Result<Vec<IesSource>, String> {
@@ -484,14 +479,14 @@ fn ies_profiles(document: &gltf::Document, buffers: &[Vec<u8>]) -> std::result::
         .map(|(i, l)| {
             let at = format!("extensions.EXT_lights_ies.lights[{i}]");
             match (l.get("uri").and_then(|u| u.as_str()), l.get("bufferView")) {
-                (Some(uri), None) if uri.starts_with("data:") => data_uri(uri).map(|b| IesSource::Text(ies_text(b))).ok_or_else(|| format!("{at}.uri: a data URI that is not base64")),
+                (Some(uri), None) if uri.starts_with("data:") => data_uri(uri).map(|b| IesSource::Text(crate::photometric::profile_text(b))).ok_or_else(|| format!("{at}.uri: a data URI that is not base64")),
                 (Some(uri), None) => Ok(IesSource::Uri(uri_path(Path::new(""), uri).to_string_lossy().into_owned())),
                 (None, Some(v)) => {
                     let view = v.as_u64().and_then(|v| views.get(v as usize)).ok_or_else(|| format!("{at}.bufferView: expected the index of one of the file's {} buffer views", views.len()))?;
                     if l.get("mimeType").and_then(|m| m.as_str()) != Some("application/x-ies-lm-63") {
                         return Err(format!("{at}: a profile in a bufferView needs `mimeType` \"application/x-ies-lm-63\""));
                     }
-                    Ok(IesSource::Text(ies_text(buffers[view.buffer().index()][view.offset()..view.offset() + view.length()].to_vec())))
+                    Ok(IesSource::Text(crate::photometric::profile_text(buffers[view.buffer().index()][view.offset()..view.offset() + view.length()].to_vec())))
                 }
                 _ => Err(format!("{at}: expected exactly one of `uri` or `bufferView`")),
             }

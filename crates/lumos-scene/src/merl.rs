@@ -15,6 +15,7 @@ use crate::build::Textures;
 use crate::desc::{MaterialDesc, MaterialRef, MeasuredDesc, SceneDesc};
 use crate::error::{Result, SceneError};
 use crate::memory;
+use crate::textures::MeasuredSource;
 use lumos_core::bsdf::measured::MERL_DIMS;
 use lumos_core::bsdf::{Bsdf, Material, Measured, MeasuredTable};
 use lumos_core::math::vec3;
@@ -22,7 +23,6 @@ use lumos_core::spectrum::Wavelengths;
 use lumos_core::Color;
 use std::io::Read;
 use std::path::Path;
-use std::sync::Arc;
 
 /// The channel scales of the format: f = value × scale (red, green, blue).
 pub const SCALES: [f64; 3] = [1.0 / 1500.0, 1.15 / 1500.0, 1.66 / 1500.0];
@@ -132,7 +132,10 @@ pub fn read(file: &Path, json_path: &str) -> Result<MeasuredTable> {
         return Err(fail(format!("expected {FILE_BYTES} bytes (a {HEADER_BYTES}-byte header and 3 × 1458000 float64 values), found {len} bytes")));
     }
     memory::check(json_path, FILE_BYTES + TABLE_BYTES, || format!("`{}`", file.display()), "its MERL table")?;
-    let bytes = std::fs::read(file).map_err(|e| fail(format!("cannot read the file: {e}")))?;
+    // The rest from the same handle, after the header already read.
+    let mut bytes = head;
+    bytes.reserve_exact(FILE_BYTES as usize - HEADER_BYTES);
+    f.read_to_end(&mut bytes).map_err(|e| fail(format!("cannot read the file: {e}")))?;
     parse(&bytes).map_err(fail)
 }
 
@@ -187,8 +190,12 @@ pub(crate) fn limit_tabulated(desc: &SceneDesc) -> Result<()> {
 /// The `measured` BSDF of description `d` at JSON path `path`: its file read, or its
 /// `tabulate` material built and tabulated.
 pub(crate) fn measured(tx: &mut Textures, d: &MeasuredDesc, path: &str) -> Result<Bsdf> {
-    let table = match (&d.file, &d.tabulate) {
-        (Some(file), None) => read(&tx.base_dir.join(file), &format!("{path}.file"))?,
+    let bsdf = match (&d.file, &d.tabulate) {
+        (Some(file), None) => {
+            let file = tx.base_dir.join(file);
+            let at = format!("{path}.file");
+            tx.images.measured(MeasuredSource::File(file.clone()), || Ok(Measured::new(read(&file, &at)?)))?
+        }
         (None, Some(inner)) => {
             let at = format!("{path}.tabulate");
             if matches!(**inner, MaterialDesc::Measured(_)) {
@@ -198,13 +205,15 @@ pub(crate) fn measured(tx: &mut Textures, d: &MeasuredDesc, path: &str) -> Resul
             if let Some(why) = not_tabulable(&m) {
                 return Err(SceneError::at(at, why));
             }
-            memory::check(&at, TABLE_BYTES, || "a tabulated material".to_string(), "its MERL table")?;
-            tabulate(&m)
+            tx.images.measured(MeasuredSource::Tabulated(format!("{inner:?}")), || {
+                memory::check(&at, TABLE_BYTES, || "a tabulated material".to_string(), "its MERL table")?;
+                Ok(Measured::new(tabulate(&m)))
+            })?
         }
         (Some(_), Some(_)) => return Err(SceneError::at(path, "expected either `file` or `tabulate`, not both")),
         (None, None) => return Err(SceneError::at(path, "a measured material needs `file` (a MERL .binary file) or `tabulate` (a material to tabulate)")),
     };
-    Ok(Bsdf::Measured(Arc::new(Measured::new(table))))
+    Ok(Bsdf::Measured(bsdf))
 }
 
 /// `scene` (a JSON scene value) with each named `measured` material that has `tabulate` written

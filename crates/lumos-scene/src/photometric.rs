@@ -15,6 +15,12 @@ pub const BUILTIN: &[(&str, &[u8])] = &[
     ("wallpack", include_bytes!("../../../tests/data/photometric/rab-8.ies")),
 ];
 
+/// A profile file's bytes as text: UTF-8, or Latin-1 when they are not (as manufacturers'
+/// files often are).
+pub(crate) fn profile_text(bytes: Vec<u8>) -> String {
+    String::from_utf8(bytes).unwrap_or_else(|e| e.into_bytes().iter().map(|&b| b as char).collect())
+}
+
 /// Reads the profile a scene describes (a name as [`read_profile`] reads it, or the text of an
 /// IES or EULUMDAT file inline, exactly one); errors carry `json_path`.
 pub fn profile_of(desc: &crate::desc::ProfileDesc, base_dir: &Path, json_path: &str) -> Result<Photometry, SceneError> {
@@ -43,10 +49,7 @@ pub fn read_profile(name: &str, base_dir: &Path, json_path: &str) -> Result<Phot
             (file, bytes)
         }
     };
-    let text = match String::from_utf8(bytes) {
-        Ok(t) => t,
-        Err(e) => e.into_bytes().iter().map(|&b| b as char).collect(),
-    };
+    let text = profile_text(bytes);
     let ldt = file.extension().and_then(|e| e.to_str()).is_some_and(|e| e.eq_ignore_ascii_case("ldt"));
     let parsed = if ldt { parse_ldt(&text, &file) } else { parse_ies(&text, &file) };
     parsed.map_err(|e| fail(e.to_string()))

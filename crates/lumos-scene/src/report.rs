@@ -11,7 +11,7 @@ use serde_json::{json, Value};
 /// `scale`: lumos normalises those to luminance 1). `None` for other lights.
 pub fn photometric_flux(light: &Light) -> Option<f64> {
     match light {
-        Light::Point(Point { profile: Some(p), intensity, .. }) => Some(p.photometry.flux_lm() * intensity.rgb.luminance() as f64),
+        Light::Point(Point { profile: Some(p), intensity, .. }) => Some(p.flux_lm * intensity.rgb.luminance() as f64),
         _ => None,
     }
 }

@@ -4,9 +4,12 @@
 //! Each file is decoded once per encoding (sRGB colour or linear data) and shared by every
 //! texture that names it through an `Arc`; the cache lives in a [`crate::obj::MeshCache`] when
 //! one is given, so a scene built again after a parameter edit does not decode its images again.
+//! The same cache keeps the `measured` materials' BSDFs (a MERL file is 35 MB to read, a
+//! tabulated material 0.3 s to tabulate), built once per file or description.
 
 use crate::error::{Result, SceneError};
 use crate::image_io::{read_texture, Image, TexelEncoding, TEXTURE_EXTENSIONS};
+use lumos_core::bsdf::Measured;
 use lumos_core::texture::TextureImage;
 use lumos_core::Color;
 use std::collections::HashMap;
@@ -22,11 +25,21 @@ pub(crate) fn stamp(file: &Path) -> Option<Stamp> {
     std::fs::metadata(file).ok().map(|m| (m.modified().ok(), m.len()))
 }
 
-/// Decoded texture images by file and encoding. A file whose size or modification time changed
-/// is decoded again.
+/// Where a `measured` BSDF's table came from.
+#[derive(Clone, Debug, PartialEq, Eq, Hash)]
+pub(crate) enum MeasuredSource {
+    /// A MERL file.
+    File(PathBuf),
+    /// A tabulated material, by its description (constant parameters: it alone fixes the table).
+    Tabulated(String),
+}
+
+/// Decoded texture images by file and encoding, and built measured BSDFs by source. A file
+/// whose size or modification time changed is read again.
 #[derive(Default)]
 pub struct ImageCache {
     files: HashMap<(PathBuf, TexelEncoding), (Option<Stamp>, Arc<TextureImage>)>,
+    measured: HashMap<MeasuredSource, (Option<Stamp>, Arc<Measured>)>,
 }
 
 impl ImageCache {
@@ -42,6 +55,23 @@ impl ImageCache {
         let image = Arc::new(decode(file, encoding, json_path)?);
         self.files.insert(key, (stamp, image.clone()));
         Ok(image)
+    }
+
+    /// The measured BSDF of `source`, built by `build` unless held from before (a file while
+    /// its stamp is unchanged).
+    pub(crate) fn measured(&mut self, source: MeasuredSource, build: impl FnOnce() -> Result<Measured>) -> Result<Arc<Measured>> {
+        let stamp = match &source {
+            MeasuredSource::File(file) => stamp(file),
+            MeasuredSource::Tabulated(_) => None,
+        };
+        if let Some((s, bsdf)) = self.measured.get(&source) {
+            if matches!(source, MeasuredSource::Tabulated(_)) || (stamp.is_some() && *s == stamp) {
+                return Ok(bsdf.clone());
+            }
+        }
+        let bsdf = Arc::new(build()?);
+        self.measured.insert(source, (stamp, bsdf.clone()));
+        Ok(bsdf)
     }
 
     /// Number of decoded images held.

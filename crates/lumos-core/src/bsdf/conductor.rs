@@ -134,12 +134,7 @@ impl Conductor {
         if wi.z <= 0.0 || !wi.is_finite() {
             return None;
         }
-        let pdf = self.pdf(wo, wi);
-        if !(pdf > 0.0) || !pdf.is_finite() {
-            return None;
-        }
-        let weight = self.eval(w, wo, wi) / pdf;
-        weight.is_finite().then_some(BsdfSample { wi, weight, pdf, delta: false })
+        BsdfSample::glossy(wi, self.pdf(wo, wi), || self.eval(w, wo, wi))
     }
 
     /// The normal-incidence reflectance in RGB mode (for power estimates and tests).

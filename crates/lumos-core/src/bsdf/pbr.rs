@@ -330,11 +330,7 @@ impl PbrPoint {
             return None;
         }
         let (f, pdf) = self.eval_pdf(&lobes, wo, wi);
-        if !(pdf > 0.0) || !pdf.is_finite() {
-            return None;
-        }
-        let weight = f / pdf;
-        weight.is_finite().then_some(BsdfSample { wi, weight, pdf, delta: false })
+        BsdfSample::glossy(wi, pdf, || f)
     }
 }
 

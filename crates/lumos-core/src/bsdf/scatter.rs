@@ -34,6 +34,19 @@ pub struct BsdfSample {
     pub delta: bool,
 }
 
+impl BsdfSample {
+    /// A sample of a non-delta lobe at `wi` with pdf `pdf` and value `f` (f·|cos θ_i|, computed
+    /// only for a usable pdf); `None` unless the pdf is positive and finite and f/pdf finite.
+    #[inline]
+    pub(crate) fn glossy(wi: Vec3, pdf: f32, f: impl FnOnce() -> Sampled) -> Option<BsdfSample> {
+        if !(pdf > 0.0) || !pdf.is_finite() {
+            return None;
+        }
+        let weight = f() / pdf;
+        weight.is_finite().then_some(BsdfSample { wi, weight, pdf, delta: false })
+    }
+}
+
 /// Mirror direction of `wo` about +z.
 #[inline]
 fn reflect_z(wo: Vec3) -> Vec3 {

@@ -66,9 +66,7 @@ fn cone_direction(axis: Vec3, cos_max: f32, u: [f32; 2]) -> (Vec3, f32) {
 impl Point {
     /// The radiant intensity π·I(ω) toward unit `w` (spot factor and profile, no distance terms).
     pub fn radiant_intensity(&self, w: Vec3, wl: &Wavelengths) -> Sampled {
-        let spot = self.spot.map_or(1.0, |s| s.factor(w));
-        let candela = self.profile.as_ref().map_or(1.0, |p| p.candela(w));
-        self.intensity.emission(wl) * (PI * spot * candela)
+        self.intensity.emission(wl) * (PI * self.angular(w))
     }
 }
 

@@ -99,8 +99,8 @@ pub struct Profile {
     pub c0: Vec3,
     /// c0 × n, the C = 90° half-plane.
     pub c90: Vec3,
-    /// [`Photometry::flux_lm`], kept for the light-selection power.
-    pub flux_lm: f32,
+    /// [`Photometry::flux_lm`], computed once (light selection and reports use it).
+    pub flux_lm: f64,
 }
 
 impl Profile {
@@ -118,7 +118,7 @@ impl Profile {
             return None;
         }
         let c0 = perp.normalize();
-        let flux_lm = photometry.flux_lm() as f32;
+        let flux_lm = photometry.flux_lm();
         Some(Profile { photometry, nadir: n, c0, c90: c0.cross(n), flux_lm })
     }
 

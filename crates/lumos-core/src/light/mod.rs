@@ -38,7 +38,7 @@ impl Light {
             Light::Ambient(_) => 0.0,
             Light::Directional(d) => d.intensity.rgb.average() * PI * PI * scene_radius * scene_radius,
             // A profile's ∫ I dω is its flux in lumens (candela × sr), times `intensity`.
-            Light::Point(Point { intensity, profile: Some(profile), .. }) => intensity.rgb.average() * PI * profile.flux_lm,
+            Light::Point(Point { intensity, profile: Some(profile), .. }) => intensity.rgb.average() * PI * profile.flux_lm as f32,
             Light::Point(p) => {
                 let solid_angle = p.spot.map_or(4.0 * PI, |s| 2.0 * PI * (1.0 - 0.5 * (s.cos_cutoff + s.cos_falloff_start)));
                 p.intensity.rgb.average() * PI * solid_angle

@@ -103,10 +103,16 @@ impl Point {
     #[inline]
     pub fn intensity_at(&self, d: f32, dir: Vec3, w: &Wavelengths) -> Sampled {
         let [kc, kl, kq] = self.attenuation;
-        let spot = self.spot.map_or(1.0, |s| s.factor(dir));
         let window = self.range.map_or(1.0, |r| range_window(d, r));
-        let candela = self.profile.as_ref().map_or(1.0, |p| p.candela(dir));
-        self.intensity.emission(w) * (spot * window * candela / (kc + kl * d + kq * d * d))
+        self.intensity.emission(w) * (self.angular(dir) * window / (kc + kl * d + kq * d * d))
+    }
+
+    /// The factor of direction alone on the intensity toward unit `dir`: the spot factor times
+    /// the profile's candela (1 for a plain point light).
+    #[inline]
+    pub fn angular(&self, dir: Vec3) -> f32 {
+        let spot = self.spot.map_or(1.0, |s| s.factor(dir));
+        spot * self.profile.as_ref().map_or(1.0, |p| p.candela(dir))
     }
 }
 
