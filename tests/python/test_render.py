@@ -84,7 +84,7 @@ def test_stats_count_the_samples():
         (dict(spp=-2), "spp: expected a number of samples per pixel >= 1, found -2"),
         (dict(seed=-1), "seed: expected a seed >= 0, found -1"),
         (dict(max_depth=-2), "max_depth: expected a depth >= 0, or -1 for unbounded, found -2"),
-        (dict(integrator="photon"), "integrator: expected 'local', 'whitted' or 'path', found \"photon\""),
+        (dict(integrator="photon"), "integrator: expected 'local', 'whitted', 'path' or 'bdpt', found \"photon\""),
         (dict(threads=0), "threads: expected at least 1 thread, found 0"),
         (dict(aovs=["glow"]), 'aovs: unknown AOV "glow"; expected any of emission, ambient, diffuse, specular, indirect'),
     ],

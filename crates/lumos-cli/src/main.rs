@@ -1,7 +1,7 @@
 //! `lumos`: render a scene file or a built-in scene to an image.
 //!
 //! ```text
-//! lumos render [SCENE] [-o OUT] [--integrator local|whitted|path] [--spp N] [--max-depth N]
+//! lumos render [SCENE] [-o OUT] [--integrator local|whitted|path|bdpt] [--spp N] [--max-depth N]
 //!              [--seed N] [--threads N] [--width W] [--height H] [--exposure E] [--aov ...] [--quiet]
 //! lumos check SCENE [--json]
 //! lumos convert IN OUT.json
@@ -39,6 +39,8 @@ enum IntegratorArg {
     Local,
     Whitted,
     Path,
+    /// Bidirectional path tracing.
+    Bdpt,
 }
 
 #[derive(Subcommand)]
@@ -97,7 +99,7 @@ struct RenderArgs {
     /// Samples per pixel.
     #[arg(long)]
     spp: Option<u64>,
-    /// Maximum recursion depth (whitted) or number of scattering events (path); -1: unbounded.
+    /// Maximum recursion depth (whitted) or number of scattering events (path, bdpt); -1: unbounded.
     #[arg(long, allow_negative_numbers = true)]
     max_depth: Option<i64>,
     /// Sampler seed.
@@ -333,6 +335,7 @@ fn render_in_pool(args: RenderArgs) -> Result<(), Failure> {
             IntegratorArg::Local => IntegratorDesc::Local,
             IntegratorArg::Whitted => IntegratorDesc::Whitted,
             IntegratorArg::Path => IntegratorDesc::Path,
+            IntegratorArg::Bdpt => IntegratorDesc::Bdpt,
         }),
         spectral: args.spectral.then_some(true),
     };
@@ -349,8 +352,8 @@ fn render_in_pool(args: RenderArgs) -> Result<(), Failure> {
             eprintln!("note: {note}");
         }
     }
-    if config.integrator == IntegratorDesc::Path && !loaded.scene.ambient.is_black() && !args.quiet {
-        eprintln!("note: `path` ignores ambient lights; it computes the indirect light they stand for");
+    if matches!(config.integrator, IntegratorDesc::Path | IntegratorDesc::Bdpt) && !loaded.scene.ambient.is_black() && !args.quiet {
+        eprintln!("note: `{}` ignores ambient lights; it computes the indirect light they stand for", config.integrator.name());
     }
     // Loading checked the film alone; the per-term layers and the scene now in memory count too.
     config.check_memory(!args.aov.is_empty()).map_err(Failure::Scene)?;

@@ -74,7 +74,8 @@ pub fn render_scene<'py>(
         Some("local") => Some(IntegratorDesc::Local),
         Some("whitted") => Some(IntegratorDesc::Whitted),
         Some("path") => Some(IntegratorDesc::Path),
-        Some(other) => return Err(PyValueError::new_err(format!("integrator: expected 'local', 'whitted' or 'path', found {other:?}"))),
+        Some("bdpt") => Some(IntegratorDesc::Bdpt),
+        Some(other) => return Err(PyValueError::new_err(format!("integrator: expected 'local', 'whitted', 'path' or 'bdpt', found {other:?}"))),
     };
     for a in &aovs {
         if !TERM_NAMES.contains(&a.as_str()) {

@@ -10,7 +10,7 @@ use crate::textures::ImageCache;
 use lumos_core::bsdf::{Bsdf, Conductor, Material, Pbr, Phong};
 use lumos_core::camera::{Camera, CameraFrame, Projection};
 use lumos_core::film::Filter;
-use lumos_core::integrator::{Integrator, Local, Path as PathTracer, Whitted, UNBOUNDED_DEPTH};
+use lumos_core::integrator::{Bdpt, Integrator, Local, Path as PathTracer, Whitted, UNBOUNDED_DEPTH};
 use lumos_core::light::{Directional, Environment, Light, Point, Profile, Spot};
 use lumos_core::math::{vec3, Transform, Vec3};
 use lumos_core::scene::{Scene, SceneBuilder};
@@ -89,7 +89,14 @@ impl RenderConfig {
     /// layers when `terms`), writing the image out included; the scene is not counted.
     pub fn film_bytes(&self, terms: bool) -> u64 {
         let pixels = (self.width as u64).saturating_mul(self.height as u64);
-        lumos_core::render::memory_needed(&self.settings(terms)).saturating_add(pixels.saturating_mul(OUTPUT_BYTES_PER_PIXEL))
+        let splats = if self.integrator == IntegratorDesc::Bdpt {
+            // Light tracing's splat buffer, one colour per pixel and layer.
+            let layers = if terms { 1 + lumos_core::integrator::TERM_NAMES.len() } else { 1 };
+            pixels.saturating_mul(lumos_core::film::Film::splat_bytes_per_pixel(layers))
+        } else {
+            0
+        };
+        lumos_core::render::memory_needed(&self.settings(terms)).saturating_add(pixels.saturating_mul(OUTPUT_BYTES_PER_PIXEL)).saturating_add(splats)
     }
 
     /// Refuses a render whose image buffers ([`RenderConfig::film_bytes`]) exceed the memory
@@ -797,13 +804,18 @@ pub fn integrator(config: &RenderConfig) -> Box<dyn Integrator> {
             };
             Box::new(Whitted { max_depth, light_samples })
         }
-        IntegratorDesc::Path => Box::new(PathTracer {
-            max_depth: match config.max_depth {
-                None => PathTracer::default().max_depth,
-                Some(-1) => None,
-                Some(d) => Some(d as u32),
-            },
-        }),
+        IntegratorDesc::Path => Box::new(PathTracer { max_depth: scattering_depth(config.max_depth, PathTracer::default().max_depth) }),
+        IntegratorDesc::Bdpt => Box::new(Bdpt { max_depth: scattering_depth(config.max_depth, Bdpt::default().max_depth), strategy: None }),
+    }
+}
+
+/// `max_depth` of `path` and `bdpt` (scattering events): the default when absent, `None`
+/// (unbounded) for −1.
+fn scattering_depth(max_depth: Option<i64>, default: Option<u32>) -> Option<u32> {
+    match max_depth {
+        None => default,
+        Some(-1) => None,
+        Some(d) => Some(d as u32),
     }
 }
 

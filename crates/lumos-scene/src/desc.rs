@@ -107,6 +107,8 @@ pub enum IntegratorDesc {
     Whitted,
     /// Path tracing.
     Path,
+    /// Bidirectional path tracing.
+    Bdpt,
 }
 
 impl IntegratorDesc {
@@ -116,6 +118,7 @@ impl IntegratorDesc {
             IntegratorDesc::Local => "local",
             IntegratorDesc::Whitted => "whitted",
             IntegratorDesc::Path => "path",
+            IntegratorDesc::Bdpt => "bdpt",
         }
     }
 }

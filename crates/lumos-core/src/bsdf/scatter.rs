@@ -119,6 +119,19 @@ impl Material {
         }
     }
 
+    /// The relative index of refraction η a refraction from `wo`'s side sees (ior entering,
+    /// 1/ior leaving; 1 for materials that do not refract): radiance crossing is scaled by
+    /// 1/η², importance is not (PBR book 3rd ed. §16.1.3), which light paths undo.
+    pub fn refraction_eta(&self, w: &Wavelengths, entering: bool) -> f32 {
+        let ior = match &self.bsdf {
+            Bsdf::Phong(p) => p.ior.at(w),
+            Bsdf::Dielectric { ior, .. } => ior.at(w),
+            Bsdf::Pbr(p) => p.ior.at(w),
+            _ => return 1.0,
+        };
+        if entering { ior } else { 1.0 / ior }
+    }
+
     /// f·|cos θ_i| of the non-delta lobes.
     pub fn eval(&self, uv: [f32; 2], w: &Wavelengths, wo: Vec3, wi: Vec3, entering: bool) -> Sampled {
         match &self.bsdf {

@@ -3,12 +3,14 @@
 //! Contract: `li` returns the radiance along `ray` and, for the terms of the local equation,
 //! adds each term to `sample.terms` so that the terms sum to the returned radiance.
 
+mod bdpt;
 pub mod direct;
 mod light_tracer;
 mod local;
 mod path;
 mod whitted;
 
+pub use bdpt::{Bdpt, UNBOUNDED_VERTICES};
 pub use light_tracer::LightTracer;
 pub use local::Local;
 pub use path::Path;

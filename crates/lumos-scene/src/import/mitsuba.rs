@@ -130,7 +130,7 @@ fn integrator(ctx: &Ctx<'_>, el: &Element, out: &mut Out) -> Result<()> {
         return Err(ctx.err(el.offset, "a second <integrator>"));
     }
     match p.ty.as_str() {
-        "path" | "volpath" => {
+        "path" | "volpath" | "ptracer" => {
             let depth = p.int(ctx, "max_depth")?.unwrap_or(-1);
             let lumos_depth = match depth {
                 -1 => -1,
@@ -140,9 +140,11 @@ fn integrator(ctx: &Ctx<'_>, el: &Element, out: &mut Out) -> Result<()> {
             if p.bool(ctx, "hide_emitters")? == Some(true) {
                 return Err(ctx.err(el.offset, "`hide_emitters` is not supported"));
             }
-            out.render.insert("integrator".into(), json!("path"));
+            // Mitsuba's particle tracer renders the image a path tracer does, from the lights:
+            // lumos's bidirectional tracer is the one that joins light paths to the camera.
+            out.render.insert("integrator".into(), json!(if p.ty == "ptracer" { "bdpt" } else { "path" }));
             out.render.insert("max_depth".into(), json!(lumos_depth));
-            p.finish(ctx, &["rr_depth"])?;
+            p.finish(ctx, &["rr_depth", "samples_per_pass"])?;
         }
         "direct" => {
             // Direct light with shadows and no recursion: lumos's whitted at depth 0.
@@ -153,7 +155,7 @@ fn integrator(ctx: &Ctx<'_>, el: &Element, out: &mut Out) -> Result<()> {
             }
             p.finish(ctx, &["bsdf_samples"])?;
         }
-        other => return Err(ctx.err(el.offset, format!("unsupported integrator plugin `{other}`: expected path, volpath or direct"))),
+        other => return Err(ctx.err(el.offset, format!("unsupported integrator plugin `{other}`: expected path, volpath, ptracer or direct"))),
     }
     out.locations.push(("render".into(), el.offset));
     Ok(())
