@@ -299,11 +299,13 @@ impl Integrator for Bdpt {
         let (centre, radius) = scene.bounding_sphere();
         let ctx = Ctx { scene, wl, centre, radius };
         let most = self.max_depth.map_or(UNBOUNDED_VERTICES, |d| d as usize + 2);
-        let camera = self.camera_subpath(&ctx, camera_ray, sampler, most, &mut sample.rays);
         let light = self.light_subpath(&ctx, sampler, most - 1, &mut sample.rays);
+        let camera = self.camera_subpath(&ctx, camera_ray, sampler, most, &mut sample.rays);
         let mut radiance = Sampled::BLACK;
         for t in 1..=camera.len() {
-            for s in 0..=light.len() {
+            // s = 1 samples a light afresh: it needs no light subpath (whose emitted ray may
+            // have carried nothing).
+            for s in 0..=light.len().max(1) {
                 let depth = s as i64 + t as i64 - 2;
                 if (s == 1 && t == 1) || depth < 0 || self.max_depth.is_some_and(|m| depth > m as i64) {
                     continue;
@@ -385,12 +387,13 @@ impl Bdpt {
                     Light::Area(_) => e.normal,
                     _ => None,
                 };
-                path.push(Vertex::new(Kind::Light { light: index, normal }, e.origin, e.value, e.pdf_pos * p_select));
                 let origin = match e.normal {
-                    // Off the emitting surface, on the side the ray leaves.
+                    // Off the emitting surface, on the side the ray leaves (the vertex too, so
+                    // that its densities are those of the ray traced).
                     Some(n) => e.origin + n * (1e-4 * ctx.radius.max(1.0)),
                     None => e.origin,
                 };
+                path.push(Vertex::new(Kind::Light { light: index, normal }, origin, e.value, e.pdf_pos * p_select));
                 self.walk(ctx, Ray::new(origin, e.direction), beta, e.pdf_dir, Mode::Importance, &mut path, most, sampler, rays);
             }
         }
@@ -708,4 +711,193 @@ fn mis_weight(ctx: &Ctx, light: &[Vertex], camera: &[Vertex], sampled: Option<&V
         }
     }
     1.0 / (1.0 + sum)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::bsdf::{Bsdf, Pbr, Phong};
+    use crate::camera::{Camera, CameraFrame};
+    use crate::color::Color;
+    use crate::light::{AreaLight, Point};
+    use crate::math::vec3;
+    use crate::scene::SceneBuilder;
+    use crate::shape::{Quad, Shape, Sphere};
+    use crate::texture::Texture;
+
+    fn phong(kd: f32, ks: f32, emission: Option<f32>) -> Material {
+        let c = |v: f32| Texture::constant(Color::grey(v));
+        let bsdf = Bsdf::Phong(Phong { ka: c(0.0), kd: c(kd), ks: c(ks), shininess: 20.0, kr: c(0.0), kt: c(0.0), ior: 1.5.into(), normalized: true });
+        Material { bsdf, emission: emission.map(c), two_sided: false, normal_map: None }
+    }
+
+    /// A diffuse floor, a glossy Phong wall, a rough glass sphere (`pbr`, non-delta and not
+    /// symmetric under exchange of directions), an emitting quad facing down, a point light and
+    /// a uniform sky: every kind of vertex but the delta ones.
+    fn scene() -> Scene {
+        let mut b = SceneBuilder::new();
+        let floor = b.add_material(phong(0.7, 0.0, None));
+        let wall = b.add_material(phong(0.3, 0.5, None));
+        let glass = b.add_material(Material { bsdf: Bsdf::Pbr(Pbr { base_color: Texture::constant(Color::grey(0.9)), metallic: 0.0, roughness: 0.5, metallic_roughness: None, transmission: 1.0, ior: 1.5.into() }), emission: None, two_sided: false, normal_map: None });
+        let lamp = b.add_material(phong(0.0, 0.0, Some(5.0)));
+        b.add_shape(Shape::Quad(Box::new(Quad::new(vec3(-3.0, 0.0, 3.0), vec3(6.0, 0.0, 0.0), vec3(0.0, 0.0, -6.0)).unwrap())), floor);
+        b.add_shape(Shape::Quad(Box::new(Quad::new(vec3(-3.0, 0.0, -2.0), vec3(6.0, 0.0, 0.0), vec3(0.0, 3.0, 0.0)).unwrap())), wall);
+        b.add_shape(Shape::Sphere(Sphere { center: vec3(0.5, 0.7, 0.0), radius: 0.7 }), glass);
+        b.add_shape(Shape::Quad(Box::new(Quad::new(vec3(-1.5, 2.5, 0.5), vec3(1.0, 0.0, 0.0), vec3(0.0, 0.0, -1.0)).unwrap())), lamp);
+        b.add_light(Light::Point(Point { position: vec3(1.5, 2.0, 1.0), intensity: Color::grey(3.0).into(), attenuation: [0.0, 0.0, 1.0], spot: None, range: None, profile: None }));
+        b.set_background(Color::grey(0.3));
+        let frame = CameraFrame::look_at(vec3(0.0, 1.5, 6.0), vec3(0.0, 0.8, 0.0), vec3(0.0, 1.0, 0.0)).unwrap();
+        b.build(Camera { frame, projection: Projection::Perspective { half_width: 0.6, half_height: 0.5, aperture_radius: 0.0, focus_distance: 6.0 } })
+    }
+
+    fn ctx(scene: &Scene) -> Ctx<'_> {
+        let (centre, radius) = scene.bounding_sphere();
+        Ctx { scene, wl: &Wavelengths::RGB, centre, radius }
+    }
+
+    /// The densities the walks store are those the vertices compute: each vertex's forward
+    /// density is its predecessor's `pdf` toward it, its reverse density its successor's
+    /// (light vertex 0's forward density its light's choice), to float rounding, on 2 000 pairs
+    /// of subpaths.
+    #[test]
+    fn stored_densities_are_the_vertices_pdfs() {
+        let scene = scene();
+        let ctx = ctx(&scene);
+        let bdpt = Bdpt { max_depth: Some(6), strategy: None };
+        let close = |a: f32, b: f32| (a - b).abs() <= 1e-3 * a.abs().max(b.abs()) + 1e-9;
+        let mut checked = 0;
+        for i in 0..2000u32 {
+            let mut sampler = Sampler::new(3, i % 40, i / 40, 0, 1);
+            let (fx, fy) = (sampler.next_1d(), sampler.next_1d());
+            let ray = scene.camera.generate_ray([fx, fy], [0.5, 0.5]);
+            let mut rays = 0;
+            let camera = bdpt.camera_subpath(&ctx, &ray, &mut sampler, 8, &mut rays);
+            let light = bdpt.light_subpath(&ctx, &mut sampler, 7, &mut rays);
+            for path in [&camera, &light] {
+                for j in 1..path.len() {
+                    let v = &path[j];
+                    let expected_fwd = if j == 1 { path[0].pdf(&ctx, None, v) } else { path[j - 1].pdf(&ctx, Some(&path[j - 2]), v) };
+                    // The walks store nothing across delta vertices, and light vertex 1 from infinity
+                    // is per unit area of the entry disc.
+                    if !path[j - 1].delta {
+                        assert!(close(v.pdf_fwd, expected_fwd), "vertex {j} forward: stored {} vs {expected_fwd}", v.pdf_fwd);
+                        checked += 1;
+                    }
+                    if j + 1 < path.len() && !path[j].delta && !(j + 1 == path.len() - 1 && path[j + 1].is_infinite()) {
+                        let expected_rev = path[j].pdf(&ctx, Some(&path[j + 1]), &path[j - 1]);
+                        assert!(close(path[j - 1].pdf_rev, expected_rev), "vertex {} reverse: stored {} vs {expected_rev}", j - 1, path[j - 1].pdf_rev);
+                    }
+                }
+            }
+            if let Some(v0) = light.first() {
+                assert!(close(v0.pdf_fwd, v0.pdf_light_origin(&ctx)), "light origin {} vs {}", v0.pdf_fwd, v0.pdf_light_origin(&ctx));
+            }
+        }
+        assert!(checked > 4000, "{checked} densities checked");
+    }
+
+    /// The MIS weights of the strategies that can make a path sum to 1: for random paths
+    /// (a camera ray, then hits along random directions, ending on the area light, at the point
+    /// light or in the sky), every split into a light prefix of s vertices and a camera prefix of
+    /// t, with the densities the walks would have stored, gives weights summing to 1 (1e-4).
+    #[test]
+    fn mis_weights_sum_to_one_over_the_strategies() {
+        let scene = scene();
+        let ctx = ctx(&scene);
+        let lamp_light = scene.objects[3].light;
+        assert_ne!(lamp_light, NO_LIGHT);
+        let mut sampler = Sampler::new(5, 0, 0, 0, 1);
+        let mut tested = 0;
+        for _ in 0..3000 {
+            // Camera end first: the lens, then surface hits.
+            let ray = scene.camera.generate_ray([sampler.next_1d(), sampler.next_1d()], [0.5, 0.5]);
+            let mut cam = vec![Vertex::new(Kind::Camera, ray.o, Wavelengths::RGB.one(), 0.0)];
+            let mut ray = Ray::new(ray.o, ray.d.normalize());
+            let bounces = 1 + (sampler.next_1d() * 4.0) as usize;
+            for _ in 0..bounces {
+                let Some(hit) = scene.intersect(&ray) else { break };
+                let g = hit.geometry;
+                let material = scene.material(&hit);
+                if hit.primitive == 3 {
+                    break;
+                }
+                cam.push(Vertex::new(Kind::Surface { g, material, frame: Frame::from_normal(material.shading_normal(&g)), light: NO_LIGHT }, g.p, Wavelengths::RGB.one(), 0.0));
+                let d = square_to_uniform_sphere(sampler.next_2d());
+                ray = Ray::new(offset_ray_origin(g.p, g.p_error, g.ng, d), d);
+            }
+            if cam.len() < 2 {
+                continue;
+            }
+            // The light end: the lamp, the point light or the sky (light index = lights.len()).
+            let end = (sampler.next_1d() * 3.0) as usize;
+            let lamp = &scene.lights[lamp_light as usize];
+            let Light::Area(area) = lamp else { panic!("the lamp is an area light") };
+            let emitter = match end {
+                0 => {
+                    let s = area.shapes[0].sample_area(sampler.next_2d(), &scene.meshes);
+                    let material = &scene.materials[scene.objects[3].material as usize];
+                    // As the camera finds it (s = 0) and as the light side samples it.
+                    let surface = Vertex::new(Kind::Surface { g: s.geometry, material, frame: Frame::from_normal(s.geometry.ns), light: lamp_light }, s.geometry.p, Wavelengths::RGB.one(), 0.0);
+                    let point = Vertex::new(Kind::Light { light: lamp_light as usize, normal: Some(s.geometry.ng) }, s.geometry.p, Wavelengths::RGB.one(), 0.0);
+                    (Some(surface), point)
+                }
+                1 => (None, Vertex::new(Kind::Light { light: 0, normal: None }, vec3(1.5, 2.0, 1.0), Wavelengths::RGB.one(), 0.0)),
+                _ => {
+                    let d = square_to_uniform_sphere(sampler.next_2d());
+                    let v = Vertex::new(Kind::Infinite { light: scene.lights.len() }, d, Wavelengths::RGB.one(), 0.0);
+                    (Some(v), v)
+                }
+            };
+            // The full path from the light: x_0 = the emitter, then the camera vertices reversed.
+            let mut full: Vec<Vertex> = vec![emitter.1];
+            full.extend(cam.iter().rev().cloned());
+            let n = full.len();
+            let mut sum = 0.0;
+            for t in 1..=n {
+                let s = n - t;
+                if s == 0 && emitter.0.is_none() {
+                    continue;
+                }
+                // The light prefix x_0..x_{s−1} and the camera prefix x_{n−1}..x_s, with the
+                // densities their walks store.
+                let mut light: Vec<Vertex> = full[..s].to_vec();
+                let mut camera: Vec<Vertex> = full[s..].iter().rev().cloned().collect();
+                if s == 0 {
+                    let last = camera.len() - 1;
+                    camera[last] = emitter.0.unwrap();
+                }
+                for j in 0..light.len() {
+                    light[j].pdf_fwd = match j {
+                        0 => light[0].pdf_light_origin(&ctx),
+                        1 => light[0].pdf(&ctx, None, &light[1]),
+                        _ => light[j - 1].pdf(&ctx, Some(&light[j - 2]), &light[j]),
+                    };
+                    if j + 2 < light.len() {
+                        light[j].pdf_rev = light[j + 1].pdf(&ctx, Some(&light[j + 2]), &light[j]);
+                    }
+                }
+                for j in 1..camera.len() {
+                    camera[j].pdf_fwd = if j == 1 { camera[0].pdf(&ctx, None, &camera[1]) } else { camera[j - 1].pdf(&ctx, Some(&camera[j - 2]), &camera[j]) };
+                    if j + 2 < camera.len() {
+                        camera[j].pdf_rev = camera[j + 1].pdf(&ctx, Some(&camera[j + 2]), &camera[j]);
+                    }
+                }
+                let sampled = match (s, t) {
+                    (1, _) => Some(light[0]),
+                    (_, 1) => Some(camera[0]),
+                    _ => None,
+                };
+                // The sky's light vertex as the light side chooses it (selection × direction).
+                if t == 1 && camera.len() != 1 {
+                    unreachable!();
+                }
+                let w = mis_weight(&ctx, &light, &camera, sampled.as_ref(), s, t, Known::default());
+                assert!((0.0..=1.0 + 1e-6).contains(&w), "weight {w}");
+                sum += w;
+            }
+            assert!((sum - 1.0).abs() < 1e-4, "{n} vertices ending at {end}: weights sum to {sum}");
+            tested += 1;
+        }
+        assert!(tested > 1500, "{tested} paths");
+    }
 }

@@ -5,13 +5,11 @@
 
 mod bdpt;
 pub mod direct;
-mod light_tracer;
 mod local;
 mod path;
 mod whitted;
 
 pub use bdpt::{Bdpt, UNBOUNDED_VERTICES};
-pub use light_tracer::LightTracer;
 pub use local::Local;
 pub use path::Path;
 pub use whitted::{Whitted, UNBOUNDED_DEPTH};

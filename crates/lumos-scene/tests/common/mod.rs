@@ -2,10 +2,13 @@
 //! and Monte Carlo means over independent seeds.
 #![allow(dead_code)]
 
-use lumos_core::render::{render, RenderOutput};
-use lumos_scene::{build::integrator, load_str, LoadedScene, Overrides};
+use lumos_core::render::render;
+use lumos_scene::image_io::read_image;
+use lumos_core::render::RenderOutput;
+use lumos_scene::desc::IntegratorDesc;
+use lumos_scene::{build::integrator, load_file, load_str, LoadedScene, Overrides};
 use serde_json::Value;
-use std::path::Path;
+use std::path::{Path, PathBuf};
 use std::sync::atomic::AtomicBool;
 
 /// Renders a loaded scene with its own integrator; no sample may be NaN or infinite.
@@ -38,4 +41,86 @@ pub fn seeded_mean(scene: &Value, k: u64, first_seed: u64) -> (f64, f64) {
         })
         .collect();
     mean_and_se(&means)
+}
+
+/// The Cornell box reference the repository carries (tests/data/README.md says where it came from).
+pub fn reference_dir() -> PathBuf {
+    Path::new(env!("CARGO_MANIFEST_DIR")).join("../../tests/data")
+}
+
+/// The Cornell box (spectral mode or RGB) against a Mitsuba reference, with the scene's
+/// integrator or `integrator`; returns lumos's image mean per channel.
+pub fn cornell_box_against(reference: &str, variance: &str, spectral: bool, spp: u64, integrator: Option<IntegratorDesc>) -> [f64; 3] {
+    // The reference (tests/data): Mitsuba 3.9.1, path tracer, max_depth 8 in Mitsuba's counting (path
+    // segments) = 7 scattering events in lumos's, 16384 spp. lumos renders K = 16 batches of
+    // `spp` (16 in RGB mode). Each 16×16-pixel block's mean is t-tested against the reference block mean (t with
+    // 15 dof from the batches; the reference's own noise, 1/16 of a 1024-spp render's variance,
+    // is added to the block variance). 256 blocks × 3 channels at α = 0.01 with Šidák's
+    // correction: per-test α = 1.3e-5, |t| < 7.0. The image mean per channel: α = 0.01/3, |t| < 3.3.
+    let dir = reference_dir();
+    let scene_file = dir.join("cornell-box.json");
+    let reference = read_image(&dir.join(reference)).unwrap();
+    let variance_1024 = read_image(&dir.join(variance)).unwrap();
+    let (k, block) = (16usize, 16usize);
+    let batches: Vec<RenderOutput> = (0..k as u64)
+        .map(|s| {
+            let o = Overrides { spp: Some(spp), seed: Some(1000 + s), spectral: Some(spectral), integrator, ..Default::default() };
+            render_loaded(&load_file(&scene_file, &o).unwrap_or_else(|e| panic!("{e}")), false)
+        })
+        .collect();
+    let (w, h) = (reference.width, reference.height);
+    assert_eq!((batches[0].width, batches[0].height), (w, h));
+    let mut worst = 0.0f64;
+    for by in 0..h / block {
+        for bx in 0..w / block {
+            for ch in 0..3 {
+                let pixels = || (0..block).flat_map(move |y| (0..block).map(move |x| (by * block + y) * w + bx * block + x));
+                let n = (block * block) as f64;
+                let reference_mean = pixels().map(|i| reference.data[3 * i + ch] as f64).sum::<f64>() / n;
+                let reference_var = pixels().map(|i| variance_1024.data[3 * i + ch] as f64).sum::<f64>() / (n * n) / 16.0;
+                let means: Vec<f64> = batches.iter().map(|b| pixels().map(|i| b.beauty[i].to_array()[ch] as f64).sum::<f64>() / n).collect();
+                let mean = means.iter().sum::<f64>() / k as f64;
+                let var_of_mean = means.iter().map(|m| (m - mean).powi(2)).sum::<f64>() / ((k - 1) * k) as f64;
+                let t = (mean - reference_mean) / (var_of_mean + reference_var).sqrt().max(1e-9);
+                worst = worst.max(t.abs());
+                assert!(t.abs() < 7.0, "block ({bx},{by}) channel {ch}: lumos {mean} vs Mitsuba {reference_mean}, t = {t}");
+            }
+        }
+    }
+    // Per pixel the batch means are too skewed at these sample counts for a t-test (dark pixels
+    // with rare bright paths give mostly low means with low variance estimates); the count of
+    // |t| > 3 is reported, the blocks above carry the test.
+    let mut beyond = 0usize;
+    for i in 0..w * h {
+        for ch in 0..3 {
+            let values: Vec<f64> = batches.iter().map(|b| b.beauty[i].to_array()[ch] as f64).collect();
+            let mean = values.iter().sum::<f64>() / k as f64;
+            let var = values.iter().map(|v| (v - mean).powi(2)).sum::<f64>() / (k - 1) as f64;
+            let denom = (var / k as f64 + variance_1024.data[3 * i + ch] as f64 / 16.0).sqrt();
+            if denom > 0.0 && ((mean - reference.data[3 * i + ch] as f64) / denom).abs() > 3.0 {
+                beyond += 1;
+            }
+        }
+    }
+    eprintln!("per-pixel values beyond |t| = 3: {beyond} of {} (Student t(15): {:.0})", 3 * w * h, 0.009 * (3 * w * h) as f64);
+    let mut lumos_means = [0.0; 3];
+    for (ch, lumos_mean) in lumos_means.iter_mut().enumerate() {
+        let reference_mean = (0..w * h).map(|i| reference.data[3 * i + ch] as f64).sum::<f64>() / (w * h) as f64;
+        let means: Vec<f64> = batches.iter().map(|b| b.beauty.iter().map(|c| c.to_array()[ch] as f64).sum::<f64>() / (w * h) as f64).collect();
+        let (mean, se) = mean_and_se(&means);
+        // RGB mode: the image mean agrees to within noise. Spectral mode: lumos and Mitsuba
+        // agree to 0.05–0.15 % per channel, which at 16 × 32 spp is several SE: the
+        // two renderers' spectral tables (CIE functions, D65, the RGB → spectrum fits) differ at
+        // that level. The contract asks 1 %, which is asserted; the blocks carry the t-test.
+        if !spectral {
+            assert!(((mean - reference_mean) / se).abs() < 3.3, "channel {ch}: image mean {mean} ± {se} vs Mitsuba {reference_mean}");
+        }
+        eprintln!("channel {ch}: image mean {mean:.6} ± {se:.6}, Mitsuba {reference_mean:.6} ({:+.3} %)", 100.0 * (mean / reference_mean - 1.0));
+        // The contract: within 1 % (spectral); RGB mode has held 0.5 %.
+        let tolerance = if spectral { 0.01 } else { 0.005 };
+        assert!((mean - reference_mean).abs() < tolerance * reference_mean, "channel {ch}: image mean {mean} within {}% of {reference_mean}", 100.0 * tolerance);
+        *lumos_mean = mean;
+    }
+    eprintln!("Cornell box{} vs Mitsuba 3: largest block |t| = {worst:.2}", if spectral { " (spectral)" } else { "" });
+    lumos_means
 }
