@@ -44,6 +44,7 @@ def test_render_arguments_are_the_cli_flags(cli_render):
         (dict(spp=3, seed=5), ("--spp", 3, "--seed", 5)),
         (dict(spp=2, integrator="whitted", max_depth=2), ("--spp", 2, "--integrator", "whitted", "--max-depth", 2)),
         (dict(spp=1, integrator="local"), ("--spp", 1, "--integrator", "local")),
+        (dict(spp=2, integrator="bdpt", max_depth=3), ("--spp", 2, "--integrator", "bdpt", "--max-depth", 3)),
         (dict(spp=2, max_depth=-1, seed=1), ("--spp", 2, "--max-depth", -1, "--seed", 1)),
     ]:
         assert_same_bits(lumos.render(scene, **kwargs), cli_render("cornell-box", "--width", 20, "--height", 20, *flags))

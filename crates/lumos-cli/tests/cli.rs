@@ -62,6 +62,8 @@ fn path_notes_once_that_it_ignores_ambient_lights() {
     assert_eq!(e.matches("ignores ambient").count(), 1, "{e}");
     let r = lumos(&["render", "point-light", "--integrator", "path", "--spp", "1", "--width", "16", "--height", "12", "-o", "y.png"], &dir);
     assert!(!String::from_utf8_lossy(&r.stderr).contains("ambient"), "no note without ambient lights");
+    let r = lumos_ok(&["render", "directional-ambient", "--integrator", "bdpt", "--spp", "1", "--width", "16", "--height", "12", "-o", "z.png"], &dir);
+    assert!(String::from_utf8_lossy(&r.stderr).contains("`bdpt` ignores ambient"), "bdpt notes it too");
 }
 
 #[test]

@@ -19,6 +19,8 @@ pub const SCENES: &[(&str, &str)] = &[
     ("mirrors", include_str!("../../../scenes/mirrors.json")),
     ("color-bleeding", include_str!("../../../scenes/color-bleeding.json")),
     ("caustic", include_str!("../../../scenes/caustic.json")),
+    ("mirrored-lamp", include_str!("../../../scenes/mirrored-lamp.json")),
+    ("pool", include_str!("../../../scenes/pool.json")),
     ("veach-mis", include_str!("../../../scenes/veach-mis.json")),
     ("furnace", include_str!("../../../scenes/furnace.json")),
     ("pbr-spheres", include_str!("../../../scenes/pbr-spheres.json")),

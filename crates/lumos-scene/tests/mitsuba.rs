@@ -381,6 +381,9 @@ fn integrator_depths_and_environment() {
     assert_eq!(s["render"]["max_depth"], -1);
     let s = import(&format!("\u{feff}{}", scene(r#"<integrator type="direct"/>"#))).scene;
     assert_eq!((s["render"]["integrator"].as_str(), s["render"]["max_depth"].as_i64()), (Some("whitted"), Some(0)));
+    // The particle tracer renders the image from the lights: lumos's bdpt, depth counted alike.
+    let s = import(&scene(r#"<integrator type="ptracer"><integer name="max_depth" value="5"/><integer name="samples_per_pass" value="4"/></integrator>"#)).scene;
+    assert_eq!((s["render"]["integrator"].as_str(), s["render"]["max_depth"].as_i64()), (Some("bdpt"), Some(4)));
 }
 
 /// Each broken file must fail with `file:line:column` and a message saying what was wrong.
