@@ -81,6 +81,9 @@ pub struct CameraConnection {
     pub importance: f32,
     /// Pdf of the lens point, per unit solid angle at the path's point.
     pub pdf: f32,
+    /// The camera's pdf per solid angle of emitting the ray from the lens point toward the
+    /// path's point ([`Camera::pdf_importance`]'s second density).
+    pub pdf_dir: f32,
 }
 
 /// A camera.
@@ -152,7 +155,8 @@ impl Camera {
         let wi = to_lens / dist;
         let (importance, film) = self.importance(lens_point, -wi)?;
         let cos = (-wi).dot(f.forward);
-        Some(CameraConnection { wi, dist, lens_point, film, importance, pdf: dist * dist / (cos * lens_area) })
+        // W_e = 1/(A·A_lens·cos⁴) and the direction's pdf 1/(A·cos³).
+        Some(CameraConnection { wi, dist, lens_point, film, importance, pdf: dist * dist / (cos * lens_area), pdf_dir: importance * lens_area * cos })
     }
 
     /// The ray through film point `film` (in [0,1]², y down), with `lens` in [0,1]² for the thin lens.

@@ -433,3 +433,69 @@ fn spectral_glass_with_dispersion_vanishes_in_a_white_furnace() {
     let (sky, _) = seeded_mean(&json!({"film": scene["film"], "camera": scene["camera"], "render": scene["render"], "background": 1}), 2, 40);
     assert!((mean - sky).abs() < 5.0 * se + 0.005 * sky, "{mean} ± {se}, the sky alone {sky}");
 }
+
+#[test]
+fn bdpt_equals_path_on_every_material() {
+    // Spheres of a rough conductor, a rough metallic pbr, a measured table (tabulated from a
+    // glossy pbr), glossy Phong and a normal-mapped diffuse on a diffuse floor, under an area
+    // light, a point light and a dim sky: nothing here needs a delta light seen by way of a
+    // delta surface, so `path` converges and `bdpt` must agree with it. Quadrant means over 8
+    // seeds within 5 standard errors of their difference.
+    let dir = std::env::temp_dir().join(format!("lumos-bdpt-materials-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let mut bumps = lumos_scene::image_io::Image::new(8, 8);
+    for y in 0..8 {
+        for x in 0..8 {
+            let t = (x as f32 * 0.8).sin() * 0.3;
+            bumps.set(x, y, [0.5 + t, 0.5, 0.9]);
+        }
+    }
+    lumos_scene::image_io::write_image(&dir.join("bumps.pfm"), &bumps, 0.0).unwrap();
+    let scene = |integrator: &str| {
+        json!({
+            "film": {"width": 24, "height": 16},
+            "camera": {"type": "perspective", "position": [0, 1.6, 4.5], "look_at": [0, 0.5, 0], "fov": 40},
+            "render": {"integrator": integrator, "spp": 64, "max_depth": 4},
+            "background": 0.1,
+            "lights": [
+                {"type": "point", "position": [-1.5, 2.5, 1.5], "intensity": 2},
+                {"type": "area", "radiance": 4, "shape": {"shape": "quad", "origin": [0.5, 2.5, 0.5], "edge_u": [0, 0, -1], "edge_v": [1, 0, 0]}}
+            ],
+            "objects": [
+                {"shape": "quad", "origin": [-4, 0, 4], "edge_u": [8, 0, 0], "edge_v": [0, 0, -8], "material": {"type": "diffuse", "reflectance": 0.5}},
+                {"shape": "sphere", "center": [-1.6, 0.4, 0], "radius": 0.4, "material": {"type": "conductor", "metal": "Au", "roughness": 0.3}},
+                {"shape": "sphere", "center": [-0.8, 0.4, 0], "radius": 0.4, "material": {"type": "pbr", "base_color": [0.9, 0.6, 0.3], "metallic": 1, "roughness": 0.4}},
+                {"shape": "sphere", "center": [0, 0.4, 0], "radius": 0.4, "material": {"type": "measured", "tabulate": {"type": "pbr", "base_color": [0.7, 0.1, 0.1], "roughness": 0.3}}},
+                {"shape": "sphere", "center": [0.8, 0.4, 0], "radius": 0.4, "material": {"type": "phong", "kd": 0.4, "ks": 0.4, "shininess": 30}},
+                {"shape": "sphere", "center": [1.6, 0.4, 0], "radius": 0.4, "material": {"type": "diffuse", "reflectance": 0.7, "normal_map": "bumps.pfm"}}
+            ]
+        })
+    };
+    let means = |integrator: &str| -> Vec<(f64, f64)> {
+        let renders: Vec<RenderOutput> = (0..8)
+            .map(|s| {
+                let loaded = load_str(&scene(integrator).to_string(), None, &dir, &Overrides { seed: Some(80 + s), ..Default::default() }).unwrap_or_else(|e| panic!("{e}"));
+                render_loaded(&loaded, false)
+            })
+            .collect();
+        (0..4)
+            .map(|q| {
+                let m: Vec<f64> = renders
+                    .iter()
+                    .map(|o| {
+                        let (w, h) = (o.width, o.height);
+                        let inside = |i: usize| ((i % w >= w / 2) as usize) + 2 * ((i / w >= h / 2) as usize) == q;
+                        let v: Vec<f64> = o.beauty.iter().enumerate().filter(|(i, _)| inside(*i)).map(|(_, c)| (c.r + c.g + c.b) as f64).collect();
+                        v.iter().sum::<f64>() / v.len() as f64
+                    })
+                    .collect();
+                common::mean_and_se(&m)
+            })
+            .collect()
+    };
+    let (path, bdpt) = (means("path"), means("bdpt"));
+    for (q, ((mp, sp), (mb, sb))) in path.iter().zip(&bdpt).enumerate() {
+        eprintln!("quadrant {q}: path {mp:.5} ± {sp:.5}, bdpt {mb:.5} ± {sb:.5}");
+        assert!((mp - mb).abs() < 5.0 * (sp * sp + sb * sb).sqrt(), "quadrant {q}: path {mp} ± {sp} vs bdpt {mb} ± {sb}");
+    }
+}

@@ -8,7 +8,7 @@
 //! estimation (a fresh light sample, as `path` makes), t = 1 light tracing (the light path's
 //! vertex joined to a fresh lens point and splatted where it lands on the film), and the rest
 //! join a light vertex to a camera vertex with a shadow ray. Every strategy's contribution is
-//! weighted by the balance heuristic over all strategies that could have made the same path,
+//! weighted by the power heuristic (β = 2) over all strategies that could have made the same path,
 //! with the densities of each vertex stored in both directions (`pdf_fwd`, `pdf_rev`, per unit
 //! area; per solid angle for vertices at infinity) and the ratio walk of PBR book §16.3.4.
 //! Delta vertices (mirrors, glass, point and directional lights) cannot be joined, and the
@@ -21,7 +21,8 @@
 //! `max_depth` counts scattering events as `path` counts them: a path of s + t vertices has
 //! s + t − 2 of them (0: emitters seen directly). Unbounded depth (`None`) ends subpaths by
 //! Russian roulette, and at [`UNBOUNDED_VERTICES`] vertices. Russian roulette (after three
-//! bounces, as `path`) scales throughputs and leaves the MIS densities as they are: the weights
+//! bounces on camera paths, as `path`, and after one on light paths; with β relative to the
+//! subpath's first, as a light path's is in units of its light's power) scales throughputs and leaves the MIS densities as they are: the weights
 //! still sum to one over the strategies, so the estimate stays unbiased.
 //!
 //! AOVs: s = 0, t = 2 (emitters and the sky seen directly) is `emission`, all else `indirect`,
@@ -41,8 +42,12 @@ use crate::scene::{Scene, NO_LIGHT};
 use crate::shape::SurfaceGeometry;
 use crate::spectrum::{Sampled, Wavelengths, N as LANES};
 
-/// Bounces after which Russian roulette starts (as `path`).
+/// Bounces after which Russian roulette starts on camera subpaths (as `path`).
 const ROULETTE_DEPTH: u32 = 3;
+
+/// Bounces after which it starts on light subpaths: every light vertex is joined to the whole
+/// camera subpath, so a long light path costs more than a long camera path does.
+const LIGHT_ROULETTE_DEPTH: u32 = 1;
 
 /// The most vertices a subpath has when the depth is unbounded.
 pub const UNBOUNDED_VERTICES: usize = 256;
@@ -196,6 +201,16 @@ impl<'a> Vertex<'a> {
         material.eval_pdf(g.uv, ctx.wl, lo, li, wo.dot(g.ng) > 0.0)
     }
 
+    /// The pdf alone of [`Vertex::bsdf`].
+    fn bsdf_pdf(&self, ctx: &Ctx, wo: Vec3, wi: Vec3) -> f32 {
+        let Kind::Surface { g, material, frame, .. } = &self.kind else { return 0.0 };
+        let (mut lo, mut li) = (frame.to_local(wo), frame.to_local(wi));
+        if lo.z < 0.0 {
+            (lo.y, lo.z, li.y, li.z) = (-lo.y, -lo.z, -li.y, -li.z);
+        }
+        material.pdf(g.uv, ctx.wl, lo, li, wo.dot(g.ng) > 0.0)
+    }
+
     /// The scattering factor of a connection from this surface vertex (reached from `prev` on
     /// its own subpath) to `next`, the cosine at this vertex included; and the pdf per solid
     /// angle of sampling `prev` from `next` (importance) or `next` from `prev` (radiance): the
@@ -224,7 +239,7 @@ impl<'a> Vertex<'a> {
             Kind::Camera => ctx.scene.camera.pdf_importance(self.p, to_next).1,
             Kind::Surface { .. } => {
                 let Some(prev) = prev else { return 0.0 };
-                self.bsdf(ctx, self.toward(prev).0, to_next).1
+                self.bsdf_pdf(ctx, self.toward(prev).0, to_next)
             }
         };
         self.convert_density(pdf, next)
@@ -419,6 +434,7 @@ impl Bdpt {
         let scene = ctx.scene;
         let wl = ctx.wl;
         let mut pdf_fwd = pdf_dir;
+        let start = beta.max_lane().max(f32::MIN_POSITIVE);
         let mut hero = false;
         let mut bounces = 0u32;
         while path.len() < most {
@@ -470,7 +486,11 @@ impl Bdpt {
             let wo = sp.wo_world;
             // The reverse density (of wo given wi), and for a light path the adjoint's weight:
             // the camera side (wi) is the viewer.
-            let (f_adjoint, pdf_rev) = if s.delta { (Sampled::BLACK, 0.0) } else { path[here].bsdf(ctx, wi, wo) };
+            let (f_adjoint, pdf_rev) = match (s.delta, mode) {
+                (true, _) => (Sampled::BLACK, 0.0),
+                (false, Mode::Radiance) => (Sampled::BLACK, path[here].bsdf_pdf(ctx, wi, wo)),
+                (false, Mode::Importance) => path[here].bsdf(ctx, wi, wo),
+            };
             let weight = match mode {
                 Mode::Radiance => s.weight,
                 Mode::Importance => {
@@ -497,8 +517,10 @@ impl Bdpt {
             path[prev_index].pdf_rev = rev;
             ray = Ray::new(offset_ray_origin(g.p, g.p_error, g.ng, wi), wi);
             bounces += 1;
-            if bounces >= ROULETTE_DEPTH {
-                let q = (1.0 - beta.max_lane()).clamp(0.0, 0.95);
+            if bounces >= if mode == Mode::Importance { LIGHT_ROULETTE_DEPTH } else { ROULETTE_DEPTH } {
+                // Relative to the throughput the walk started with: a light path's β is in
+                // units of the light's power, a camera path's starts at 1.
+                let q = (1.0 - beta.max_lane() / start).clamp(0.0, 0.95);
                 if sampler.next_1d() < q {
                     break;
                 }
@@ -538,6 +560,7 @@ impl Bdpt {
             let Kind::Surface { g, .. } = &qs.kind else { return None };
             let c = scene.camera.sample_importance(qs.p, u_lens)?;
             let lens = Vertex::new(Kind::Camera, c.lens_point, ctx.wl.one() * (c.importance / c.pdf), 0.0);
+            known.qs_rev = Some(lens.convert_density(c.pdf_dir, qs));
             let (f, pdf) = qs.f(ctx, &light[s - 2], &lens, Mode::Importance);
             known.qs_minus_rev = Some(qs.convert_density(pdf, &light[s - 2]));
             let value = qs.beta * f * lens.beta;
@@ -650,8 +673,8 @@ struct Known {
     qs_minus_rev: Option<f32>,
 }
 
-/// The balance-heuristic weight of strategy (s, t) for the path it made (PBR book 3rd ed.
-/// §16.3.4): 1 / Σ_k p_k/p_s over the strategies k that could make the same path, walked as
+/// The power-heuristic weight of strategy (s, t) for the path it made (PBR book 3rd ed.
+/// §16.3.4, squared as Veach recommends): 1 / Σ_k (p_k/p_s)² over the strategies k that could make the same path, walked as
 /// ratios of the stored densities, the four next to the connection recomputed for it and
 /// `sampled` standing for the fresh endpoint of s = 1 or t = 1.
 fn mis_weight(ctx: &Ctx, light: &[Vertex], camera: &[Vertex], sampled: Option<&Vertex>, s: usize, t: usize, known: Known) -> f32 {
