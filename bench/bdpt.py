@@ -16,12 +16,14 @@ reaches a given error (equal-time RMSE follows from it: RMSE ∝ 1/√time for b
    materials both renderers share (diffuse, mirror, glass): lumos `bdpt` against Mitsuba
    `ptracer`, and `path` for the record (it cannot converge there: its RMSE stalls at the light
    it misses). The reference is lumos bdpt at --ref-spp (default 16384); the image means of
-   Mitsuba and lumos are printed against it, so a mistranslated scene shows.
+   Mitsuba and lumos are printed against it, so a mistranslated scene shows. The pixels that
+   see the mirror or the glass directly are left out: the particle tracer joins light paths
+   to the camera only, so it cannot render what is seen in a mirror or through glass.
 
 Setup: the Mitsuba venv of bench/mitsuba_cornell.py (target/bench/mitsuba-venv), and
 `cargo build --release -p lumos-cli`. Run from the repository root:
 
-    python3 bench/bdpt.py [--spp 16,64,256,1024] [--threads 2] [--only cornell|caustic|mirrored-lamp]
+    python3 bench/bdpt.py [--spp 16,64,256,1024] [--threads 2] [--ref-spp 16384] [--only cornell|caustic|mirrored-lamp]
 
 Timing: lumos = the render time of its summary line (scene load is milliseconds here); Mitsuba
 = mi.render after a warm-up render of the same scene (JIT kernels compiled and cached).
@@ -87,10 +89,11 @@ def mitsuba_dict(mi, scene, integrator, spp):
         else:
             sys.exit(f"shape {obj['shape']} not translated")
         kind = m.get("type", "diffuse")
+        # lumos shades both sides of a surface; Mitsuba's diffuse and conductor only the front.
         if kind == "diffuse":
-            shape["bsdf"] = {"type": "diffuse", "reflectance": mc.rgb(m.get("reflectance", 0.5))}
+            shape["bsdf"] = {"type": "twosided", "bsdf": {"type": "diffuse", "reflectance": mc.rgb(m.get("reflectance", 0.5))}}
         elif kind == "mirror":
-            shape["bsdf"] = {"type": "conductor", "material": "none", "specular_reflectance": mc.rgb(m.get("reflectance", 1.0))}
+            shape["bsdf"] = {"type": "twosided", "bsdf": {"type": "conductor", "material": "none", "specular_reflectance": mc.rgb(m.get("reflectance", 1.0))}}
         elif kind == "dielectric":
             shape["bsdf"] = {"type": "dielectric", "int_ior": float(m.get("ior", 1.5)), "ext_ior": 1.0}
         else:
@@ -119,6 +122,25 @@ def masks(ref):
     return np.ones(bright.shape, bool), ~near
 
 
+def delta_mask(scene, tmp):
+    """The pixels whose camera ray first meets a mirror or glass (lumos `local` of the scene with
+    those surfaces emitting and all else black): there Mitsuba's particle tracer cannot see
+    (L … S+ E), so the comparison with it leaves them out."""
+    s = json.loads(json.dumps(scene))
+    s["lights"], s["background"] = [], 0
+    s["render"] = {"integrator": "local", "spp": 16}
+    mats = s.get("materials", {})
+    for o in s["objects"]:
+        m = o["material"]
+        m = mats[m] if isinstance(m, str) else m
+        o["material"] = {"type": "emitter", "radiance": 1, "two_sided": True} if m.get("type") in ("mirror", "dielectric") else {"type": "diffuse", "reflectance": 0}
+    s.pop("materials", None)
+    f = os.path.join(tmp, "mask.json")
+    json.dump(s, open(f, "w"))
+    _, img = run_lumos(f, "local", 16, 0, 2, 0, os.path.join(tmp, "mask.pfm"))
+    return img.max(axis=2) <= 0
+
+
 def mse(img, ref, mask):
     import numpy as np
     return float(np.mean(((img - ref) ** 2)[mask]))
@@ -127,8 +149,12 @@ def mse(img, ref, mask):
 def cornell(a, tmp):
     import numpy as np
     ref = mc.read_pfm(mc.REF)
+    # The reference's own noise: 1/16 of a 1024-spp render's variance (16384 spp), subtracted
+    # from every MSE (issue #20's method).
+    ref_var = mc.read_pfm(mc.REF_VAR) / 16.0
     whole, away = masks(ref)
     print("\n### Cornell box, 256 × 256: bdpt against path (lumos, --max-depth 7)\n")
+    print("RMSE against Mitsuba's 16384-spp reference, its own variance subtracted; \"away\": more than 3 px from any pixel whose reference exceeds 1.\n")
     print("| spp | path (s) | bdpt (s) | time ratio | RMSE path | RMSE bdpt | efficiency bdpt/path (whole) | RMSE path, away from the lamp | RMSE bdpt, away | efficiency bdpt/path (away) |")
     print("|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|")
     for spp in a.spp:
@@ -137,7 +163,8 @@ def cornell(a, tmp):
         row = [f"{spp}", f"{tp:.2f}", f"{tb:.2f}", f"{tb / tp:.2f}×"]
         eff = []
         for m in (whole, away):
-            mp, mb = mse(ip, ref, m), mse(ib, ref, m)
+            noise = float(np.mean(ref_var[m]))
+            mp, mb = mse(ip, ref, m) - noise, mse(ib, ref, m) - noise
             eff.append((np.sqrt(mp), np.sqrt(mb), (tp * mp) / (tb * mb)))
         row += [f"{eff[0][0]:.5f}", f"{eff[0][1]:.5f}", f"**{eff[0][2]:.2f}**", f"{eff[1][0]:.5f}", f"{eff[1][1]:.5f}", f"**{eff[1][2]:.2f}**"]
         print("| " + " | ".join(row) + " |", flush=True)
@@ -157,11 +184,14 @@ def caustic_scene(a, tmp, name):
         print(f"(making the reference: lumos bdpt, {a.ref_spp} spp)", file=sys.stderr, flush=True)
         run_lumos(scene_file, "bdpt", a.ref_spp, depth, a.threads, 12345, ref_file)
     ref = mc.read_pfm(ref_file)
+    seen = delta_mask(scene, tmp)
     integrator = {"type": "ptracer", "max_depth": depth + 1, "hide_emitters": False}
     ms = mi.load_dict(mitsuba_dict(mi, scene, integrator, a.spp[0]))
     mi.render(ms, spp=a.spp[0], seed=1)  # warm-up: compiles and caches the kernels
     print(f"\n### {name}, 160 × 120: lumos bdpt against Mitsuba {mi.__version__} ptracer ({a.variant}), max_depth {depth} (Mitsuba {depth + 1})\n")
-    print(f"Reference: lumos bdpt at {a.ref_spp} spp, image mean {ref.mean():.5f}.\n")
+    print(f"Reference: lumos bdpt at {a.ref_spp} spp (its noise not subtracted). RMSE and means over the {int(seen.sum())} of "
+          f"{seen.size} pixels that do not see the mirror or the glass directly (there the particle tracer, joining light paths "
+          f"to the camera only, cannot reach: L … S+ E); reference mean there {ref[seen].mean():.5f}.\n")
     print("| spp | Mitsuba ptracer (s) | bdpt (s) | path (s) | RMSE ptracer | RMSE bdpt | RMSE path | mean ptracer | mean bdpt | efficiency bdpt/ptracer |")
     print("|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|")
     for spp in a.spp:
@@ -170,9 +200,8 @@ def caustic_scene(a, tmp, name):
         tm = time.perf_counter() - t0
         tb, ib = run_lumos(scene_file, "bdpt", spp, depth, a.threads, a.seed, os.path.join(tmp, "b.pfm"))
         tp, ip = run_lumos(scene_file, "path", spp, depth, a.threads, a.seed, os.path.join(tmp, "p.pfm"))
-        everything = np.ones(ref.shape[:2], bool)
-        mm, mb, mp = (mse(x, ref, everything) for x in (im, ib, ip))
-        print(f"| {spp} | {tm:.2f} | {tb:.2f} | {tp:.2f} | {np.sqrt(mm):.5f} | {np.sqrt(mb):.5f} | {np.sqrt(mp):.5f} | {im.mean():.5f} | {ib.mean():.5f} | **{(tm * mm) / (tb * mb):.2f}** |", flush=True)
+        mm, mb, mp = (mse(x, ref, seen) for x in (im, ib, ip))
+        print(f"| {spp} | {tm:.2f} | {tb:.2f} | {tp:.2f} | {np.sqrt(mm):.5f} | {np.sqrt(mb):.5f} | {np.sqrt(mp):.5f} | {im[seen].mean():.5f} | {ib[seen].mean():.5f} | **{(tm * mm) / (tb * mb):.2f}** |", flush=True)
 
 
 def main():

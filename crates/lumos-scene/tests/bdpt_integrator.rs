@@ -499,3 +499,28 @@ fn bdpt_equals_path_on_every_material() {
         assert!((mp - mb).abs() < 5.0 * (sp * sp + sb * sb).sqrt(), "quadrant {q}: path {mp} ± {sp} vs bdpt {mb} ± {sb}");
     }
 }
+
+#[test]
+fn the_terms_sum_to_the_image_and_splats_are_indirect() {
+    // AOVs: the lamp seen directly is `emission`, everything else (light tracing's splats
+    // included) `indirect`; the terms sum to the image (float rounding: 1e-4 relative).
+    let mut desc = strategy_scene();
+    desc["film"] = json!({"width": 16, "height": 12});
+    desc["render"]["spp"] = json!(16);
+    let loaded = load_str(&desc.to_string(), None, Path::new("."), &Overrides::default()).unwrap_or_else(|e| panic!("{e}"));
+    let out = render_loaded(&loaded, true);
+    let terms = out.terms.as_ref().expect("terms kept");
+    let names = lumos_core::integrator::TERM_NAMES;
+    let (emission, indirect) = (names.iter().position(|n| *n == "emission").unwrap(), names.iter().position(|n| *n == "indirect").unwrap());
+    let mut lit = 0;
+    for (i, c) in out.beauty.iter().enumerate() {
+        let sum = terms.iter().fold(lumos_core::color::Color::BLACK, |a, t| a + t[i]);
+        assert!((sum - *c).map(f32::abs).max_channel() <= 1e-4 * c.max_channel().max(1e-3), "pixel {i}: terms {sum:?} vs image {c:?}");
+        for (k, t) in terms.iter().enumerate() {
+            assert!(k == emission || k == indirect || t[i].max_channel() == 0.0, "pixel {i}: term {} is {:?}", names[k], t[i]);
+        }
+        lit += (terms[indirect][i].max_channel() > 0.0) as usize;
+    }
+    assert!(lit > out.beauty.len() / 2, "the floor is lit: {lit} pixels");
+    assert!(terms[emission].iter().any(|c| c.max_channel() > 1.0), "the lamp is seen");
+}

@@ -100,6 +100,10 @@ struct Vertex<'a> {
     delta: bool,
     /// The subpath up to here crossed a dispersive interface (spectral mode: the hero rule).
     hero: bool,
+    /// Unit direction to the predecessor on its own subpath (toward it at infinity), and the
+    /// squared distance (∞ from infinity); zero for a subpath's first vertex.
+    to_prev: Vec3,
+    d2_prev: f32,
 }
 
 /// Whose subpath a vertex is on: the BSDF is evaluated with the camera side as the viewer.
@@ -125,7 +129,7 @@ fn cos_or_one(n: Option<Vec3>, w: Vec3) -> f32 {
 
 impl<'a> Vertex<'a> {
     fn new(kind: Kind<'a>, p: Vec3, beta: Sampled, pdf_fwd: f32) -> Vertex<'a> {
-        Vertex { kind, p, beta, pdf_fwd, pdf_rev: 0.0, delta: false, hero: false }
+        Vertex { kind, p, beta, pdf_fwd, pdf_rev: 0.0, delta: false, hero: false, to_prev: Vec3::ZERO, d2_prev: 0.0 }
     }
 
     fn is_infinite(&self) -> bool {
@@ -211,13 +215,12 @@ impl<'a> Vertex<'a> {
         material.pdf(g.uv, ctx.wl, lo, li, wo.dot(g.ng) > 0.0)
     }
 
-    /// The scattering factor of a connection from this surface vertex (reached from `prev` on
-    /// its own subpath) to `next`, the cosine at this vertex included; and the pdf per solid
-    /// angle of sampling `prev` from `next` (importance) or `next` from `prev` (radiance): the
-    /// BSDF density the connection's weight needs toward the other subpath.
-    fn f(&self, ctx: &Ctx, prev: &Vertex, next: &Vertex, mode: Mode) -> (Sampled, f32) {
+    /// The scattering factor of a connection from this surface vertex toward unit `to_next`
+    /// (`to_prev`: toward its predecessor on its own subpath), the cosine here included; and
+    /// the pdf per solid angle of sampling `to_prev` given `to_next` (importance) or `to_next`
+    /// given `to_prev` (radiance): the BSDF density the weight needs toward the other subpath.
+    fn f_toward(&self, ctx: &Ctx, to_prev: Vec3, to_next: Vec3, mode: Mode) -> (Sampled, f32) {
         let Kind::Surface { g, .. } = &self.kind else { return (Sampled::BLACK, 0.0) };
-        let (to_prev, to_next) = (self.toward(prev).0, self.toward(next).0);
         match mode {
             Mode::Radiance => self.bsdf(ctx, to_prev, to_next),
             Mode::Importance => {
@@ -229,6 +232,12 @@ impl<'a> Vertex<'a> {
                 (f * (g.ng.dot(to_next).abs() / cos_prev), pdf)
             }
         }
+    }
+
+    /// A density per solid angle toward this vertex, arriving along unit `w` from `d2` away,
+    /// as a density per unit area here (unchanged at infinity).
+    fn area_density(&self, pdf: f32, w: Vec3, d2: f32) -> f32 {
+        if self.is_infinite() { pdf } else { pdf * cos_or_one(self.ng(), w) / d2 }
     }
 
     /// Density per unit area at `next` of this vertex's subpath sampling `next` after `prev`.
@@ -466,6 +475,8 @@ impl Bdpt {
             let mut vertex = Vertex::new(kind, g.p, beta, 0.0);
             vertex.pdf_fwd = path[prev_index].convert_density(pdf_fwd, &vertex);
             vertex.hero = hero;
+            vertex.to_prev = -ray.d;
+            vertex.d2_prev = if path[prev_index].is_infinite() { f32::INFINITY } else { (g.p - path[prev_index].p).length_squared() };
             path.push(vertex);
             if path.len() >= most {
                 break;
@@ -561,8 +572,9 @@ impl Bdpt {
             let c = scene.camera.sample_importance(qs.p, u_lens)?;
             let lens = Vertex::new(Kind::Camera, c.lens_point, ctx.wl.one() * (c.importance / c.pdf), 0.0);
             known.qs_rev = Some(lens.convert_density(c.pdf_dir, qs));
-            let (f, pdf) = qs.f(ctx, &light[s - 2], &lens, Mode::Importance);
-            known.qs_minus_rev = Some(qs.convert_density(pdf, &light[s - 2]));
+            let (f, pdf) = qs.f_toward(ctx, qs.to_prev, c.wi, Mode::Importance);
+            known.qs_minus_rev = Some(light[s - 2].area_density(pdf, qs.to_prev, qs.d2_prev));
+            known.pt_rev = Some(lens.area_density(qs.bsdf_pdf(ctx, qs.to_prev, c.wi), c.wi, c.dist * c.dist));
             let value = qs.beta * f * lens.beta;
             if value.is_black() {
                 return None;
@@ -583,13 +595,14 @@ impl Bdpt {
             let Kind::Surface { g, .. } = &pt.kind else { return None };
             let (mut v, target) = sample_light(ctx, &g, u_light, u_select, u_point)?;
             v.pdf_fwd = v.pdf_light_origin(ctx);
-            let (f, pdf) = pt.f(ctx, &camera[t - 2], &v, Mode::Radiance);
-            known.qs_rev = Some(pt.convert_density(pdf, &v));
+            let wi = pt.toward(&v).0;
+            let (f, pdf) = pt.f_toward(ctx, pt.to_prev, wi, Mode::Radiance);
             let value = pt.beta * f * v.beta;
             if value.is_black() {
                 return None;
             }
-            let wi = pt.toward(&v).0;
+            known.qs_rev = Some(pt.convert_density(pdf, &v));
+            known.pt_minus_rev = Some(camera[t - 2].area_density(pt.bsdf_pdf(ctx, wi, pt.to_prev), pt.to_prev, pt.d2_prev));
             *rays += 1;
             let light_point;
             let target = match target {
@@ -613,17 +626,24 @@ impl Bdpt {
             }
             let (Kind::Surface { g: gq, .. }, Kind::Surface { g: gp, .. }) = (&qs.kind, &pt.kind) else { return None };
             let (w, d2) = pt.toward(qs);
-            let (fq, pdf_q) = qs.f(ctx, &light[s - 2], pt, Mode::Importance);
-            let (fp, pdf_p) = pt.f(ctx, &camera[t - 2], qs, Mode::Radiance);
-            known = Known { qs_rev: Some(pt.convert_density(pdf_p, qs)), qs_minus_rev: Some(qs.convert_density(pdf_q, &light[s - 2])) };
+            let (fq, pdf_q) = qs.f_toward(ctx, qs.to_prev, -w, Mode::Importance);
+            let (fp, pdf_p) = pt.f_toward(ctx, pt.to_prev, w, Mode::Radiance);
             let value = qs.beta * fq * fp * pt.beta * (1.0 / d2);
             if value.is_black() {
                 return None;
             }
             *rays += 1;
-            if scene.occluded(&shadow_ray(&gp, w, ShadowTarget::Surface(&gq))) {
+            if scene.occluded(&shadow_ray(gp, w, ShadowTarget::Surface(gq))) {
                 return None;
             }
+            // The four densities next to the join, from the directions at hand.
+            let (qm, pm) = (&light[s - 2], &camera[t - 2]);
+            known = Known {
+                qs_rev: Some(qs.area_density(pdf_p, w, d2)),
+                qs_minus_rev: Some(qm.area_density(pdf_q, qs.to_prev, qs.d2_prev)),
+                pt_rev: Some(pt.area_density(qs.bsdf_pdf(ctx, qs.to_prev, -w), w, d2)),
+                pt_minus_rev: Some(pm.area_density(pt.bsdf_pdf(ctx, w, pt.to_prev), pt.to_prev, pt.d2_prev)),
+            };
             value
         };
         // The hero wavelength counts once, whichever subpath (or both) crossed dispersion.
@@ -665,12 +685,14 @@ fn sample_light<'a>(ctx: &Ctx<'a>, g: &SurfaceGeometry, u_light: f32, u_select: 
     }
 }
 
-/// Densities of a connection that its evaluation already computed (per unit area): the light
-/// vertex's reverse density and its predecessor's.
+/// Densities of a connection that its evaluation already computed (per unit area): the
+/// reverse densities of the joined vertices and of their predecessors.
 #[derive(Clone, Copy, Default)]
 struct Known {
     qs_rev: Option<f32>,
     qs_minus_rev: Option<f32>,
+    pt_rev: Option<f32>,
+    pt_minus_rev: Option<f32>,
 }
 
 /// The power-heuristic weight of strategy (s, t) for the path it made (PBR book 3rd ed.
@@ -690,13 +712,15 @@ fn mis_weight(ctx: &Ctx, light: &[Vertex], camera: &[Vertex], sampled: Option<&V
     let qs_minus = (s > 1).then(|| &light[s - 2]);
     let pt_minus = (t > 1).then(|| &camera[t - 2]);
     // Reverse densities of the vertices on either side of the connection, for this strategy.
-    let pt_rev = match qs {
+    let pt_rev = known.pt_rev.unwrap_or_else(|| match qs {
         Some(q) => q.pdf(ctx, qs_minus, pt),
         None => pt.pdf_light_origin(ctx),
-    };
-    let pt_minus_rev = pt_minus.map(|pm| match qs {
-        Some(q) => pt.pdf(ctx, Some(q), pm),
-        None => pt.pdf_light(ctx, pm),
+    });
+    let pt_minus_rev = known.pt_minus_rev.or_else(|| {
+        pt_minus.map(|pm| match qs {
+            Some(q) => pt.pdf(ctx, Some(q), pm),
+            None => pt.pdf_light(ctx, pm),
+        })
     });
     let qs_rev = known.qs_rev.or_else(|| qs.map(|q| pt.pdf(ctx, pt_minus, q)));
     let qs_minus_rev = known.qs_minus_rev.or_else(|| qs_minus.map(|qm| qs.expect("s > 1").pdf(ctx, Some(pt), qm)));
