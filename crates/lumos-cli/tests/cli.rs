@@ -122,13 +122,21 @@ fn unwritable_output_fails_without_a_file() {
 
 #[test]
 fn clamp_bounds_every_sample() {
-    // The caustic scene's fireflies exceed 1 by far; clamped at 0.5 no pixel (a mean of clamped
-    // samples) can exceed 0.5.
+    // The caustic scene's fireflies exceed 1 by far; clamped at 0.5 no pixel of `path` (a mean of
+    // clamped samples) can exceed 0.5. bdpt's splats are clamped one by one (a pixel sums those
+    // landing in it): its brightest pixel, the caustic, falls from above 10 by more than 5×.
     let dir = temp_dir("clamp");
-    lumos_ok(&["render", "caustic", "--spp", "4", "--width", "64", "--height", "48", "--clamp", "0.5", "-o", "c.pfm", "--quiet"], &dir);
+    lumos_ok(&["render", "caustic", "--integrator", "path", "--spp", "4", "--width", "64", "--height", "48", "--clamp", "0.5", "-o", "c.pfm", "--quiet"], &dir);
     let (_, _, px) = read_pfm(&dir.join("c.pfm"));
     assert!(px.iter().all(|v| *v <= 0.5 + 1e-6));
     assert!(px.iter().any(|v| *v > 0.25));
+    let brightest = |clamp: &[&str]| {
+        let args = [&["render", "caustic", "--spp", "16", "--width", "64", "--height", "48", "-o", "b.pfm", "--quiet"][..], clamp].concat();
+        lumos_ok(&args, &dir);
+        read_pfm(&dir.join("b.pfm")).2.iter().cloned().fold(0.0f32, f32::max)
+    };
+    let (raw, clamped) = (brightest(&[]), brightest(&["--clamp", "0.5"]));
+    assert!(raw > 10.0 && clamped < 0.2 * raw, "bdpt's brightest pixel {raw}, clamped {clamped}");
     assert_eq!(lumos(&["render", "caustic", "--clamp", "-1"], &dir).status.code(), Some(2));
 }
 

@@ -155,7 +155,7 @@ pub fn render<I: Integrator + ?Sized>(scene: &Scene, integrator: &I, settings: &
         let (x1, y1) = ((x0 + TILE).min(width), (y0 + TILE).min(height));
         let mut tile = Tile::new(x0, y0, x1, y1, filter, layers)?;
         let mut splat_list = Vec::new();
-        let mut splats = Splats::new(width, height, xyz, terms, &mut splat_list);
+        let mut splats = Splats::new(width, height, xyz, terms, &mut splat_list).with_clamp(clamp);
         let (mut tile_rays, mut tile_bad) = (0u64, 0u64);
         let mut values = [Color::BLACK; 1 + TERM_NAMES.len()];
         for y in y0..y1 {

@@ -467,7 +467,7 @@ fn bdpt_equals_path_on_every_material() {
                 {"shape": "sphere", "center": [-0.8, 0.4, 0], "radius": 0.4, "material": {"type": "pbr", "base_color": [0.9, 0.6, 0.3], "metallic": 1, "roughness": 0.4}},
                 {"shape": "sphere", "center": [0, 0.4, 0], "radius": 0.4, "material": {"type": "measured", "tabulate": {"type": "pbr", "base_color": [0.7, 0.1, 0.1], "roughness": 0.3}}},
                 {"shape": "sphere", "center": [0.8, 0.4, 0], "radius": 0.4, "material": {"type": "phong", "kd": 0.4, "ks": 0.4, "shininess": 30}},
-                {"shape": "sphere", "center": [1.6, 0.4, 0], "radius": 0.4, "material": {"type": "diffuse", "reflectance": 0.7, "normal_map": "bumps.pfm"}}
+                {"shape": "sphere", "center": [1.6, 0.4, 0], "radius": 0.4, "material": {"type": "diffuse", "reflectance": 0.7, "normal_map": {"image": "bumps.pfm"}}}
             ]
         })
     };

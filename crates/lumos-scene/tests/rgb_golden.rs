@@ -4,6 +4,8 @@
 //! The lines of the scenes that existed then were written by this test at commit e602f78,
 //! the last commit before spectral mode (`LUMOS_BLESS=1 cargo test -p lumos-scene --test
 //! rgb_golden` rewrites it; do that only for a change meant to alter RGB images, and say so).
+//! Blessed again for issue #17: the `bdpt` lines, the new `mirrored-lamp` and `pool`, and
+//! `caustic`, whose area light became a point light; every other line is unchanged.
 
 mod common;
 
@@ -36,7 +38,7 @@ fn golden_lines() -> Vec<String> {
     let mut lines = Vec::new();
     for scene in &scenes {
         let name = scene.file_stem().unwrap().to_string_lossy().to_string();
-        for integrator in [IntegratorDesc::Local, IntegratorDesc::Whitted, IntegratorDesc::Path] {
+        for integrator in [IntegratorDesc::Local, IntegratorDesc::Whitted, IntegratorDesc::Path, IntegratorDesc::Bdpt] {
             let overrides = Overrides { width: Some(24), height: Some(18), spp: Some(4), seed: Some(3), integrator: Some(integrator), spectral: Some(false), ..Default::default() };
             let loaded = load_file(scene, &overrides).unwrap_or_else(|e| panic!("{e}"));
             let out = common::render_loaded(&loaded, true);

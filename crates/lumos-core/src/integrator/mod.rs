@@ -50,13 +50,20 @@ pub struct Splats<'a> {
     height: usize,
     xyz: bool,
     terms: bool,
+    clamp: Option<f32>,
     list: &'a mut Vec<Splat>,
 }
 
 impl<'a> Splats<'a> {
     /// A sink for a `width` × `height` film; `xyz`: the film is CIE XYZ; `terms`: keep terms.
     pub fn new(width: usize, height: usize, xyz: bool, terms: bool, list: &'a mut Vec<Splat>) -> Splats<'a> {
-        Splats { width, height, xyz, terms, list }
+        Splats { width, height, xyz, terms, clamp: None, list }
+    }
+
+    /// Scales down every splat whose largest channel exceeds `clamp` to it, as the render does
+    /// camera samples (`--clamp`).
+    pub fn with_clamp(self, clamp: Option<f32>) -> Splats<'a> {
+        Splats { clamp, ..self }
     }
 
     /// [`Splats::add`] at film point `film` (in [0,1]², y down).
@@ -73,7 +80,13 @@ impl<'a> Splats<'a> {
             return;
         }
         let pixel = (y as usize * self.width + x as usize) as u32;
-        let value = wl.to_film(value, self.xyz);
+        let mut value = wl.to_film(value, self.xyz);
+        if let Some(limit) = self.clamp {
+            let m = value.max_channel();
+            if m > limit {
+                value = value * (limit / m);
+            }
+        }
         self.list.push(Splat { pixel, layer: 0, value });
         if self.terms {
             self.list.push(Splat { pixel, layer: 1 + term as u8, value });
