@@ -323,8 +323,9 @@ impl Integrator for Bdpt {
         let (centre, radius) = scene.bounding_sphere();
         let ctx = Ctx { scene, wl, centre, radius };
         let most = self.max_depth.map_or(UNBOUNDED_VERTICES, |d| d as usize + 2);
-        let light = self.light_subpath(&ctx, sampler, most - 1, &mut sample.rays);
+        // The camera subpath first: its first bounce gets the pixel's stratified dimensions, as in `path`.
         let camera = self.camera_subpath(&ctx, camera_ray, sampler, most, &mut sample.rays);
+        let light = self.light_subpath(&ctx, sampler, most - 1, &mut sample.rays);
         let mut radiance = Sampled::BLACK;
         for t in 1..=camera.len() {
             // s = 1 samples a light afresh: it needs no light subpath (whose emitted ray may
