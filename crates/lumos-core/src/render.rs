@@ -123,6 +123,15 @@ pub fn memory_needed(settings: &RenderSettings) -> u64 {
     pixels.saturating_mul(Film::bytes_per_pixel(layers) + developed).saturating_add(tiles.saturating_mul(per_tile))
 }
 
+/// The bytes of the splat lists a splatting integrator holds during one batch of tiles, for
+/// `splats_per_sample` splats per camera sample on average (an estimate: it depends on the
+/// scene) and one more copy of each with the terms.
+pub fn splat_batch_bytes(settings: &RenderSettings, splats_per_sample: u64) -> u64 {
+    let samples = (settings.width as u64).saturating_mul(settings.height as u64).saturating_mul(settings.spp.max(1) as u64);
+    let copies = if settings.terms { 2 } else { 1 };
+    samples.min(SPLAT_BATCH_SAMPLES as u64 + (TILE * TILE) as u64 * settings.spp as u64).saturating_mul(splats_per_sample).saturating_mul(copies * std::mem::size_of::<Splat>() as u64)
+}
+
 impl std::error::Error for RenderError {}
 
 /// Renders on the current rayon pool. `progress(done, total)` is called with pixel-sample counts
