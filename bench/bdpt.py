@@ -157,6 +157,7 @@ def cornell(a, tmp):
     print("RMSE against Mitsuba's 16384-spp reference, its own variance subtracted; \"away\": more than 3 px from any pixel whose reference exceeds 1.\n")
     print("| spp | path (s) | bdpt (s) | time ratio | RMSE path | RMSE bdpt | efficiency bdpt/path (whole) | RMSE path, away from the lamp | RMSE bdpt, away | efficiency bdpt/path (away) |")
     print("|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|")
+    ratios = []
     for spp in a.spp:
         tp, ip = run_lumos(mc.SCENE, "path", spp, 7, a.threads, a.seed, os.path.join(tmp, "p.pfm"))
         tb, ib = run_lumos(mc.SCENE, "bdpt", spp, 7, a.threads, a.seed, os.path.join(tmp, "b.pfm"))
@@ -168,6 +169,11 @@ def cornell(a, tmp):
             eff.append((np.sqrt(mp), np.sqrt(mb), (tp * mp) / (tb * mb)))
         row += [f"{eff[0][0]:.5f}", f"{eff[0][1]:.5f}", f"**{eff[0][2]:.2f}**", f"{eff[1][0]:.5f}", f"{eff[1][1]:.5f}", f"**{eff[1][2]:.2f}**"]
         print("| " + " | ".join(row) + " |", flush=True)
+        ratios.append((spp, eff[0][2], eff[1][2]))
+    met = [spp for spp, _, away in ratios if away >= 0.5]
+    print(f"\nTarget (issue #17): efficiency bdpt/path ≥ 0.5 (path's RMSE in at most 2× its time). Away from the lamp "
+          f"{min(r[2] for r in ratios):.2f}–{max(r[2] for r in ratios):.2f}, met at {', '.join(map(str, met)) or 'no'} spp; "
+          f"whole image {min(r[1] for r in ratios):.2f}–{max(r[1] for r in ratios):.2f}.")
 
 
 def caustic_scene(a, tmp, name):
@@ -217,12 +223,15 @@ def main():
     a.spp = [int(s) for s in a.spp.split(",")]
     if not os.path.exists(LUMOS):
         sys.exit("build lumos first: cargo build --release -p lumos-cli")
+    mc.ensure_env(a)  # numpy (and Mitsuba) from the venv
     if a.only != "cornell":
-        mc.ensure_env(a)
         import mitsuba as mi
         mi.set_variant(a.variant)
         import drjit as dr
         dr.set_thread_count(a.threads)
+    print("\n## `bdpt` (issue #17): against `path`, and against Mitsuba 3's particle tracer\n")
+    print("Rerun with `python3 bench/bdpt.py` (or `python3 bench/run.py --mitsuba`). Efficiency = 1 / (render time × MSE); "
+          "a ratio of 0.5 means twice the time to the same RMSE.")
     with tempfile.TemporaryDirectory() as tmp:
         if a.only in (None, "cornell"):
             cornell(a, tmp)

@@ -1,5 +1,5 @@
 #!/usr/bin/env python3
-"""lumos benchmarks (issues #2-#5): BVH/scene build time, samples/s, rays/s and peak memory of the
+"""lumos benchmarks (issues #2-#5, #15, #17): BVH/scene build time, samples/s, rays/s and peak memory of the
 `local` integrator on the Cornell box and on a generated 1M-triangle mesh.
 
 Run from the repository root:  python3 bench/run.py  (writes docs/benchmarks.md)
@@ -149,6 +149,9 @@ def main():
         p = subprocess.run([sys.executable, os.path.join(ROOT, "bench", "spectral.py")], capture_output=True, text=True)
         with open(a.out, "a") as f:
             f.write(p.stdout if "| spp" in p.stdout else "\n## Spectral mode (issue #15)\n\nspectral.py failed:\n\n```\n" + p.stderr[-2000:] + "\n```\n")
+        p = subprocess.run([sys.executable, os.path.join(ROOT, "bench", "bdpt.py")], capture_output=True, text=True)
+        with open(a.out, "a") as f:
+            f.write(p.stdout if "| spp" in p.stdout else "\n## `bdpt` (issue #17)\n\nbdpt.py failed:\n\n```\n" + p.stderr[-2000:] + "\n```\n")
     print(open(a.out).read())
 
 
