@@ -104,6 +104,11 @@ struct Vertex<'a> {
     /// squared distance (∞ from infinity); zero for a subpath's first vertex.
     to_prev: Vec3,
     d2_prev: f32,
+    /// The numbers of this vertex's fresh endpoint, drawn when the vertex was made (so that the
+    /// first next-event estimation gets the pixel's stratified dimensions, as in `path`): light
+    /// choice, primitive choice and point for s = 1 at a camera vertex; the lens point for t = 1
+    /// at a light vertex.
+    u: [f32; 4],
 }
 
 /// Whose subpath a vertex is on: the BSDF is evaluated with the camera side as the viewer.
@@ -129,7 +134,7 @@ fn cos_or_one(n: Option<Vec3>, w: Vec3) -> f32 {
 
 impl<'a> Vertex<'a> {
     fn new(kind: Kind<'a>, p: Vec3, beta: Sampled, pdf_fwd: f32) -> Vertex<'a> {
-        Vertex { kind, p, beta, pdf_fwd, pdf_rev: 0.0, delta: false, hero: false, to_prev: Vec3::ZERO, d2_prev: 0.0 }
+        Vertex { kind, p, beta, pdf_fwd, pdf_rev: 0.0, delta: false, hero: false, to_prev: Vec3::ZERO, d2_prev: 0.0, u: [0.0; 4] }
     }
 
     fn is_infinite(&self) -> bool {
@@ -323,7 +328,9 @@ impl Integrator for Bdpt {
         let (centre, radius) = scene.bounding_sphere();
         let ctx = Ctx { scene, wl, centre, radius };
         let most = self.max_depth.map_or(UNBOUNDED_VERTICES, |d| d as usize + 2);
-        // The camera subpath first: its first bounce gets the pixel's stratified dimensions, as in `path`.
+        // The camera subpath first: its first next-event estimation and bounce get the pixel's
+        // stratified dimensions, as in `path` (drawing the light subpath first instead raises the
+        // Cornell box's MSE by 3 % and leaves the mirror test's light tracing as noisy).
         let camera = self.camera_subpath(&ctx, camera_ray, sampler, most, &mut sample.rays);
         let light = self.light_subpath(&ctx, sampler, most - 1, &mut sample.rays);
         let mut radiance = Sampled::BLACK;
@@ -336,13 +343,9 @@ impl Integrator for Bdpt {
                     continue;
                 }
                 if self.strategy.is_some_and(|only| only != (s, t)) {
-                    // The dimensions of s = 1 and t = 1 are drawn whether used or not.
-                    if s == 1 || t == 1 {
-                        let _ = (sampler.next_1d(), sampler.next_1d(), sampler.next_2d());
-                    }
                     continue;
                 }
-                let Some((value, film)) = self.connect(&ctx, &light, &camera, s, t, sampler, &mut sample.rays) else { continue };
+                let Some((value, film)) = self.connect(&ctx, &light, &camera, s, t, &mut sample.rays) else { continue };
                 if !value.is_finite() {
                     continue;
                 }
@@ -478,6 +481,16 @@ impl Bdpt {
             vertex.hero = hero;
             vertex.to_prev = -ray.d;
             vertex.d2_prev = if path[prev_index].is_infinite() { f32::INFINITY } else { (g.p - path[prev_index].p).length_squared() };
+            vertex.u = match mode {
+                Mode::Radiance => {
+                    let (u_light, u_select, [a, b]) = (sampler.next_1d(), sampler.next_1d(), sampler.next_2d());
+                    [u_light, u_select, a, b]
+                }
+                Mode::Importance => {
+                    let [a, b] = sampler.next_2d();
+                    [a, b, 0.0, 0.0]
+                }
+            };
             path.push(vertex);
             if path.len() >= most {
                 break;
@@ -543,7 +556,7 @@ impl Bdpt {
 
     /// Strategy (s, t): its weighted contribution, and the film point for t = 1 (a splat).
     #[allow(clippy::too_many_arguments)]
-    fn connect(&self, ctx: &Ctx, light: &[Vertex], camera: &[Vertex], s: usize, t: usize, sampler: &mut Sampler, rays: &mut u64) -> Option<(Sampled, Option<[f32; 2]>)> {
+    fn connect(&self, ctx: &Ctx, light: &[Vertex], camera: &[Vertex], s: usize, t: usize, rays: &mut u64) -> Option<(Sampled, Option<[f32; 2]>)> {
         let scene = ctx.scene;
         let pt = &camera[t - 1];
         if t > 1 && s != 0 && pt.is_infinite() {
@@ -564,8 +577,8 @@ impl Bdpt {
             value
         } else if t == 1 {
             // Light tracing: the light vertex joined to a lens point.
-            let (u_lens, _, _) = (sampler.next_2d(), sampler.next_1d(), sampler.next_1d());
             let qs = &light[s - 1];
+            let u_lens = [qs.u[0], qs.u[1]];
             if !qs.connectible() {
                 return None;
             }
@@ -589,7 +602,7 @@ impl Bdpt {
             value
         } else if s == 1 {
             // Next-event estimation: a fresh light sample.
-            let (u_light, u_select, u_point) = (sampler.next_1d(), sampler.next_1d(), sampler.next_2d());
+            let (u_light, u_select, u_point) = (pt.u[0], pt.u[1], [pt.u[2], pt.u[3]]);
             if !pt.connectible() {
                 return None;
             }
