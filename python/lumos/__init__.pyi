@@ -172,7 +172,7 @@ def render(
 
     Returns the image as a float32 numpy array of shape (height, width, 3) — linear radiance,
     top row first, a :class:`lumos.Image` that shows itself in Jupyter. ``spp``,
-    ``integrator`` (``'local'``, ``'whitted'`` or ``'path'``), ``seed`` and ``max_depth`` (-1:
+    ``integrator`` (``'local'``, ``'whitted'``, ``'path'`` or ``'bdpt'``), ``seed`` and ``max_depth`` (-1:
     unbounded) replace the scene's for this render, as the CLI's flags do. ``threads``: worker
     threads (default: all cores); the image does not depend on it. ``aovs``: names from
     :data:`AOV_NAMES` (or ``True`` for all) — the result is then a dict of images, ``"image"``

@@ -65,9 +65,10 @@ fn pixel_mean(loaded: &lumos_scene::LoadedScene, i: usize, j: usize, f: impl Fn(
 
 /// `bdpt`: light tracing (t = 1) and joins of light and camera vertices find the mirrored
 /// light. 8 × 8 pixels at 4096 spp against the closed form averaged over each pixel's floor
-/// patch: the spread of (measured − expected)/expected over the 64 pixels is 0.5 % (printed),
-/// its mean under 0.1 %. Bound per pixel 5 % (10 spreads), on the mean over the pixels 1 %
-/// (16 standard errors of that mean: the bound is loose, the missing term is not). The mirrored
+/// patch: the spread of (measured − expected)/expected over the 64 pixels is 1.2 % (printed;
+/// Russian roulette from the light paths' first bounce ends half of those off the mirror), its
+/// mean under 0.1 %. Bound per pixel 5 % (4 spreads), on the mean over the pixels 1 % (6
+/// standard errors of that mean: the bound is loose, the missing term is not). The mirrored
 /// term is 4 % to 30 % of the value across the image, so a tracer without it fails both.
 #[test]
 fn a_lamp_beside_a_mirror_lights_the_floor_twice() {
