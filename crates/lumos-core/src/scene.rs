@@ -8,9 +8,9 @@ use crate::accel::{intersect4, Aabb, BoxKernel, Bvh, LeafTest, TriangleBlock, EM
 use crate::bsdf::Material;
 use crate::camera::Camera;
 use crate::spectrum::{Sampled, Spectral, Wavelengths};
-use crate::light::{Environment, Light};
-use crate::math::{Ray, Vec3};
-use crate::sampling::Distribution1d;
+use crate::light::{Environment, EnvironmentSample, Light};
+use crate::math::{Ray, Vec3, PI};
+use crate::sampling::{square_to_uniform_sphere, Distribution1d};
 use crate::shape::{Mesh, Shape, SurfaceGeometry, TriangleRay};
 use std::sync::atomic::{AtomicUsize, Ordering};
 
@@ -419,6 +419,26 @@ impl Scene {
         match &self.environment {
             Some(env) => env.eval(d, w),
             None => self.background.emission(w),
+        }
+    }
+
+    /// A direction toward the sky drawn from `u`, with the radiance arriving from it and its pdf
+    /// per solid angle: an environment map by its importance, a uniform background uniformly
+    /// over the sphere.
+    #[inline]
+    pub fn sample_sky(&self, u: [f32; 2], w: &Wavelengths) -> Option<EnvironmentSample> {
+        match &self.environment {
+            Some(env) => env.sample(u, w),
+            None => Some(EnvironmentSample { direction: square_to_uniform_sphere(u), radiance: self.background.emission(w), pdf: 1.0 / (4.0 * PI) }),
+        }
+    }
+
+    /// The pdf per solid angle with which [`Scene::sample_sky`] returns direction `d`.
+    #[inline]
+    pub fn sky_pdf(&self, d: Vec3) -> f32 {
+        match &self.environment {
+            Some(env) => env.pdf(d),
+            None => 1.0 / (4.0 * PI),
         }
     }
 

@@ -148,26 +148,8 @@ fn lossless_spheres_vanish_in_a_white_furnace() {
 
 #[test]
 fn inside_an_emitting_sphere_radiance_is_le_over_one_minus_albedo() {
-    // L = Le + a·L at every point, so L = Le/(1 − a) unbounded (Russian roulette on both
-    // subpaths), and Le·(1 − a^(k+1))/(1 − a) at max_depth k. 8 seeds, < 5 SE (t, 7 dof).
-    let (le, a) = (1.0, 0.6);
-    let scene = json!({
-        "film": {"width": 8, "height": 8},
-        "camera": {"type": "perspective", "position": [0.1, 0.2, 0.3], "look_at": [0, 0, -1], "fov": 90},
-        "render": {"integrator": "bdpt", "spp": 8, "max_depth": -1},
-        "objects": [{"shape": "sphere", "center": [0, 0, 0], "radius": 1, "material": {"type": "diffuse", "reflectance": a, "emission": le, "two_sided": true}}]
-    });
-    let (mean, se) = seeded_mean(&scene, 8, 500);
-    let expected = le / (1.0 - a);
-    assert!((mean - expected).abs() < 5.0 * se + 1e-3, "{mean} ± {se}, expected {expected}");
-    assert!(se < 0.02 * expected, "se {se}");
-    for k in [0i64, 1, 3] {
-        let mut s = scene.clone();
-        s["render"]["max_depth"] = json!(k);
-        let (mean, se) = seeded_mean(&s, 8, 500);
-        let expected = le * (1.0 - a.powi(k as i32 + 1)) / (1.0 - a);
-        assert!((mean - expected).abs() < 5.0 * se + 1e-4, "depth {k}: {mean} ± {se}, expected {expected}");
-    }
+    // Russian roulette on both subpaths ends the unbounded paths.
+    common::emitting_sphere_is_le_over_one_minus_albedo("bdpt", 8);
 }
 
 #[test]
@@ -186,10 +168,8 @@ fn a_convex_object_under_a_uniform_background_reflects_albedo_times_background()
     assert!((mean - a * le).abs() < 5.0 * se + 1e-4, "{mean} ± {se}, expected {}", a * le);
 }
 
-/// Per-quadrant means of the red channel of `k` renders of `scene` (seeds from 700), each with
-/// its standard error.
-fn quadrant_means(scene: &Value, k: u64) -> Vec<(f64, f64)> {
-    let renders: Vec<RenderOutput> = (0..k).map(|s| render_json(scene, 700 + s, false)).collect();
+/// Per-quadrant means over `renders` of `value` of each pixel, each with its standard error.
+fn quadrant_stats(renders: &[RenderOutput], value: impl Fn(&lumos_core::color::Color) -> f64) -> Vec<(f64, f64)> {
     (0..4)
         .map(|q| {
             let means: Vec<f64> = renders
@@ -197,13 +177,20 @@ fn quadrant_means(scene: &Value, k: u64) -> Vec<(f64, f64)> {
                 .map(|o| {
                     let (w, h) = (o.width, o.height);
                     let inside = |i: usize| ((i % w >= w / 2) as usize) + 2 * ((i / w >= h / 2) as usize) == q;
-                    let values: Vec<f64> = o.beauty.iter().enumerate().filter(|(i, _)| inside(*i)).map(|(_, c)| c.r as f64).collect();
+                    let values: Vec<f64> = o.beauty.iter().enumerate().filter(|(i, _)| inside(*i)).map(|(_, c)| value(c)).collect();
                     values.iter().sum::<f64>() / values.len() as f64
                 })
                 .collect();
             common::mean_and_se(&means)
         })
         .collect()
+}
+
+/// Per-quadrant means of the red channel of `k` renders of `scene` (seeds from 700), each with
+/// its standard error.
+fn quadrant_means(scene: &Value, k: u64) -> Vec<(f64, f64)> {
+    let renders: Vec<RenderOutput> = (0..k).map(|s| render_json(scene, 700 + s, false)).collect();
+    quadrant_stats(&renders, |c| c.r as f64)
 }
 
 /// The scene of path_integrator.rs's comparison with `local`: one light, one Phong sphere,
@@ -251,14 +238,7 @@ fn an_environment_map_lights_a_floor_as_path_does() {
     // leaving as light paths through the entry disc) against path, which
     // path_integrator.rs checks against the closed form. Image means over 8 seeds each, within
     // 5 SE of their difference.
-    let (w, h) = (16usize, 8usize);
-    let mut image = lumos_scene::image_io::Image::new(w, h);
-    for y in 0..h {
-        for x in 0..w {
-            let v = if (x, y) == (5, 1) { 200.0 } else { 0.2 + 0.1 * x as f32 / w as f32 + 0.3 * y as f32 / h as f32 };
-            image.set(x, y, [v, 0.5 * v, 0.25 * v]);
-        }
-    }
+    let image = common::spotted_sky();
     let dir = std::env::temp_dir().join(format!("lumos-bdpt-env-{}", std::process::id()));
     std::fs::create_dir_all(&dir).unwrap();
     lumos_scene::image_io::write_image(&dir.join("sky.pfm"), &image, 0.0).unwrap();
@@ -479,20 +459,7 @@ fn bdpt_equals_path_on_every_material() {
                 render_loaded(&loaded, false)
             })
             .collect();
-        (0..4)
-            .map(|q| {
-                let m: Vec<f64> = renders
-                    .iter()
-                    .map(|o| {
-                        let (w, h) = (o.width, o.height);
-                        let inside = |i: usize| ((i % w >= w / 2) as usize) + 2 * ((i / w >= h / 2) as usize) == q;
-                        let v: Vec<f64> = o.beauty.iter().enumerate().filter(|(i, _)| inside(*i)).map(|(_, c)| (c.r + c.g + c.b) as f64).collect();
-                        v.iter().sum::<f64>() / v.len() as f64
-                    })
-                    .collect();
-                common::mean_and_se(&m)
-            })
-            .collect()
+        quadrant_stats(&renders, |c| (c.r + c.g + c.b) as f64)
     };
     let (path, bdpt) = (means("path"), means("bdpt"));
     for (q, ((mp, sp), (mb, sb))) in path.iter().zip(&bdpt).enumerate() {

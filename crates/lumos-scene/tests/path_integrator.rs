@@ -39,28 +39,7 @@ fn lossless_spheres_vanish_in_a_white_furnace() {
 
 #[test]
 fn inside_an_emitting_sphere_radiance_is_le_over_one_minus_albedo() {
-    // Every point sees the sphere: L = Le + a·L, so L = Le/(1 − a), at any depth of recursion
-    // (max_depth −1: unbounded, Russian roulette). 8 seeds; |mean − L| < 5 SE (t, 7 dof:
-    // two-sided p ≈ 0.002).
-    let (le, a) = (1.0, 0.6);
-    let scene = json!({
-        "film": {"width": 8, "height": 8},
-        "camera": {"type": "perspective", "position": [0.1, 0.2, 0.3], "look_at": [0, 0, -1], "fov": 90},
-        "render": {"integrator": "path", "spp": 16, "max_depth": -1},
-        "objects": [{"shape": "sphere", "center": [0, 0, 0], "radius": 1, "material": {"type": "diffuse", "reflectance": a, "emission": le, "two_sided": true}}]
-    });
-    let (mean, se) = seeded_mean(&scene, 8, 500);
-    let expected = le / (1.0 - a);
-    assert!((mean - expected).abs() < 5.0 * se + 1e-3, "{mean} ± {se}, expected {expected}");
-    assert!(se < 0.02 * expected, "se {se}");
-    // At max_depth k the series stops after k scatterings: Le·(1 − a^(k+1))/(1 − a).
-    for k in [0i64, 1, 3] {
-        let mut s = scene.clone();
-        s["render"]["max_depth"] = json!(k);
-        let (mean, se) = seeded_mean(&s, 8, 500);
-        let expected = le * (1.0 - a.powi(k as i32 + 1)) / (1.0 - a);
-        assert!((mean - expected).abs() < 5.0 * se + 1e-4, "depth {k}: {mean} ± {se}, expected {expected}");
-    }
+    common::emitting_sphere_is_le_over_one_minus_albedo("path", 16);
 }
 
 #[test]
@@ -95,14 +74,8 @@ fn an_environment_map_lights_a_floor_with_its_cosine_weighted_integral() {
     // A Lambertian floor (kd) under an equirectangular map L(u, v) with a bright spot: the floor
     // shows kd/π·E, E = ∫ L cos θ dω over the upper hemisphere. With texels constant in (φ, θ),
     // E = Σ L_texel·Δφ·(sin²θ₁ − sin²θ₀)/2 exactly over the rows above the horizon (h even).
-    let (w, h) = (16usize, 8usize);
-    let mut image = lumos_scene::image_io::Image::new(w, h);
-    for y in 0..h {
-        for x in 0..w {
-            let v = if (x, y) == (5, 1) { 200.0 } else { 0.2 + 0.1 * x as f32 / w as f32 + 0.3 * y as f32 / h as f32 };
-            image.set(x, y, [v, 0.5 * v, 0.25 * v]);
-        }
-    }
+    let image = common::spotted_sky();
+    let (w, h) = (image.width, image.height);
     let dir = std::env::temp_dir().join(format!("lumos-env-{}", std::process::id()));
     std::fs::create_dir_all(&dir).unwrap();
     lumos_scene::image_io::write_image(&dir.join("sky.pfm"), &image, 0.0).unwrap();

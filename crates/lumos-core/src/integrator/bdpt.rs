@@ -34,10 +34,9 @@ use super::direct::{shadow_ray, ShadingPoint, ShadowTarget};
 use super::{Integrator, RadianceSample, Splats, HERO};
 use crate::bsdf::Material;
 use crate::camera::Projection;
-use crate::light::{range_window, sky_ray_origin, Light};
+use crate::light::{sky_ray_origin, Light};
 use crate::math::{offset_ray_origin, Frame, Ray, Vec3, PI};
 use crate::sampler::Sampler;
-use crate::sampling::square_to_uniform_sphere;
 use crate::scene::{Scene, NO_LIGHT};
 use crate::shape::SurfaceGeometry;
 use crate::spectrum::{Sampled, Wavelengths, N as LANES};
@@ -126,7 +125,18 @@ struct Ctx<'a> {
     radius: f32,
 }
 
-/// |a·b| for a normal `n`, or 1 without one.
+/// `wo` and `wi` in `frame`, or in (s, −t, −n) when `wo` is below it: the local frame with +z
+/// toward the viewer that the BSDFs expect.
+#[inline]
+fn facing(frame: &Frame, wo: Vec3, wi: Vec3) -> (Vec3, Vec3) {
+    let (mut lo, mut li) = (frame.to_local(wo), frame.to_local(wi));
+    if lo.z < 0.0 {
+        (lo.y, lo.z, li.y, li.z) = (-lo.y, -lo.z, -li.y, -li.z);
+    }
+    (lo, li)
+}
+
+/// |n·w| for a normal `n`, or 1 without one.
 #[inline]
 fn cos_or_one(n: Option<Vec3>, w: Vec3) -> f32 {
     n.map_or(1.0, |n| n.dot(w).abs())
@@ -202,21 +212,14 @@ impl<'a> Vertex<'a> {
     /// as the viewer. The frame is turned to face `wo` (the BSDFs are isotropic: any tangents do).
     fn bsdf(&self, ctx: &Ctx, wo: Vec3, wi: Vec3) -> (Sampled, f32) {
         let Kind::Surface { g, material, frame, .. } = &self.kind else { return (Sampled::BLACK, 0.0) };
-        let (mut lo, mut li) = (frame.to_local(wo), frame.to_local(wi));
-        if lo.z < 0.0 {
-            // The frame (s, −t, −n).
-            (lo.y, lo.z, li.y, li.z) = (-lo.y, -lo.z, -li.y, -li.z);
-        }
+        let (lo, li) = facing(frame, wo, wi);
         material.eval_pdf(g.uv, ctx.wl, lo, li, wo.dot(g.ng) > 0.0)
     }
 
     /// The pdf alone of [`Vertex::bsdf`].
     fn bsdf_pdf(&self, ctx: &Ctx, wo: Vec3, wi: Vec3) -> f32 {
         let Kind::Surface { g, material, frame, .. } = &self.kind else { return 0.0 };
-        let (mut lo, mut li) = (frame.to_local(wo), frame.to_local(wi));
-        if lo.z < 0.0 {
-            (lo.y, lo.z, li.y, li.z) = (-lo.y, -lo.z, -li.y, -li.z);
-        }
+        let (lo, li) = facing(frame, wo, wi);
         material.pdf(g.uv, ctx.wl, lo, li, wo.dot(g.ng) > 0.0)
     }
 
@@ -280,7 +283,7 @@ impl<'a> Vertex<'a> {
         let Some(light) = self.light() else { return 0.0 };
         let p_select = selection.probability(light);
         if light == ctx.scene.lights.len() {
-            return p_select * sky_pdf(ctx.scene, self.p);
+            return p_select * ctx.scene.sky_pdf(self.p);
         }
         match &ctx.scene.lights[light] {
             Light::Area(a) => p_select / a.area,
@@ -296,14 +299,6 @@ impl<'a> Vertex<'a> {
             Kind::Surface { g, material, .. } => material.emitted(g.uv, ctx.wl, g.ng, self.toward(to).0),
             _ => Sampled::BLACK,
         }
-    }
-}
-
-/// The sky's density per solid angle for direction `d` toward it, given that the sky is chosen.
-fn sky_pdf(scene: &Scene, d: Vec3) -> f32 {
-    match &scene.environment {
-        Some(env) => env.pdf(d),
-        None => 1.0 / (4.0 * PI),
     }
 }
 
@@ -389,13 +384,8 @@ impl Bdpt {
         let wl = ctx.wl;
         if index == scene.lights.len() {
             // The sky: a direction it arrives from, entering through the disc facing it.
-            let (d, value, pdf_dir) = match &scene.environment {
-                Some(env) => match env.sample(u_dir, wl) {
-                    Some(e) => (e.direction, e.radiance, e.pdf),
-                    None => return path,
-                },
-                None => (square_to_uniform_sphere(u_dir), scene.background.emission(wl), 1.0 / (4.0 * PI)),
-            };
+            let Some(e) = scene.sample_sky(u_dir, wl) else { return path };
+            let (d, value, pdf_dir) = (e.direction, e.radiance, e.pdf);
             let (origin, pdf_pos) = sky_ray_origin(ctx.centre, ctx.radius, d, u_pos);
             let beta = value / (pdf_pos * pdf_dir * p_select);
             path.push(Vertex::new(Kind::Infinite { light: index }, d, value, p_select * pdf_dir));
@@ -468,9 +458,8 @@ impl Bdpt {
                     if let Light::Point(p) = &scene.lights[light] {
                         // A point light's attenuation and range at the first hit, relative to 1/d².
                         let d = (g.p - p.position).length();
-                        let [kc, kl, kq] = p.attenuation;
-                        let window = p.range.map_or(1.0, |r| range_window(d, r));
-                        beta = beta * (window * d * d / (kc + kl * d + kq * d * d));
+                        let (window, polynomial) = p.falloff(d);
+                        beta = beta * (window * d * d / polynomial);
                     }
                 }
             }
@@ -675,14 +664,8 @@ fn sample_light<'a>(ctx: &Ctx<'a>, g: &SurfaceGeometry, u_light: f32, u_select: 
     let wl = ctx.wl;
     let (index, p_select) = scene.light_selection.as_ref()?.sample_discrete(u_light);
     if index == scene.lights.len() {
-        let (d, value, pdf) = match &scene.environment {
-            Some(env) => {
-                let e = env.sample(u_point, wl)?;
-                (e.direction, e.radiance, e.pdf)
-            }
-            None => (square_to_uniform_sphere(u_point), scene.background.emission(wl), 1.0 / (4.0 * PI)),
-        };
-        return Some((Vertex::new(Kind::Infinite { light: index }, d, value / (pdf * p_select), 0.0), None));
+        let e = scene.sample_sky(u_point, wl)?;
+        return Some((Vertex::new(Kind::Infinite { light: index }, e.direction, e.radiance / (e.pdf * p_select), 0.0), None));
     }
     match &scene.lights[index] {
         Light::Ambient(_) => None,
@@ -782,6 +765,7 @@ mod tests {
     use crate::color::Color;
     use crate::light::{AreaLight, Point};
     use crate::math::vec3;
+    use crate::sampling::square_to_uniform_sphere;
     use crate::scene::SceneBuilder;
     use crate::shape::{Quad, Shape, Sphere};
     use crate::texture::Texture;

@@ -102,9 +102,16 @@ impl Point {
     /// Intensity arriving at distance `d` in unit direction `w` from the light.
     #[inline]
     pub fn intensity_at(&self, d: f32, dir: Vec3, w: &Wavelengths) -> Sampled {
+        let (window, polynomial) = self.falloff(d);
+        self.intensity.emission(w) * (self.angular(dir) * window / polynomial)
+    }
+
+    /// The factors of distance alone at distance `d`: the range window and the attenuation
+    /// polynomial kc + kl·d + kq·d² it divides (d² by default).
+    #[inline]
+    pub fn falloff(&self, d: f32) -> (f32, f32) {
         let [kc, kl, kq] = self.attenuation;
-        let window = self.range.map_or(1.0, |r| range_window(d, r));
-        self.intensity.emission(w) * (self.angular(dir) * window / (kc + kl * d + kq * d * d))
+        (self.range.map_or(1.0, |r| range_window(d, r)), kc + kl * d + kq * d * d)
     }
 
     /// The factor of direction alone on the intensity toward unit `dir`: the spot factor times

@@ -43,6 +43,45 @@ pub fn seeded_mean(scene: &Value, k: u64, first_seed: u64) -> (f64, f64) {
     mean_and_se(&means)
 }
 
+/// Inside a closed emitting sphere every point sees the sphere: L = Le + a·L, so L = Le/(1 − a)
+/// at any depth of recursion (max_depth −1: unbounded, Russian roulette), rendered by
+/// `integrator` at `spp`. 8 seeds; |mean − L| < 5 SE (t, 7 dof: two-sided p ≈ 0.002). At
+/// max_depth k the series stops after k scatterings: Le·(1 − a^(k+1))/(1 − a).
+pub fn emitting_sphere_is_le_over_one_minus_albedo(integrator: &str, spp: u64) {
+    let (le, a) = (1.0, 0.6);
+    let scene = serde_json::json!({
+        "film": {"width": 8, "height": 8},
+        "camera": {"type": "perspective", "position": [0.1, 0.2, 0.3], "look_at": [0, 0, -1], "fov": 90},
+        "render": {"integrator": integrator, "spp": spp, "max_depth": -1},
+        "objects": [{"shape": "sphere", "center": [0, 0, 0], "radius": 1, "material": {"type": "diffuse", "reflectance": a, "emission": le, "two_sided": true}}]
+    });
+    let (mean, se) = seeded_mean(&scene, 8, 500);
+    let expected = le / (1.0 - a);
+    assert!((mean - expected).abs() < 5.0 * se + 1e-3, "{mean} ± {se}, expected {expected}");
+    assert!(se < 0.02 * expected, "se {se}");
+    for k in [0i64, 1, 3] {
+        let mut s = scene.clone();
+        s["render"]["max_depth"] = serde_json::json!(k);
+        let (mean, se) = seeded_mean(&s, 8, 500);
+        let expected = le * (1.0 - a.powi(k as i32 + 1)) / (1.0 - a);
+        assert!((mean - expected).abs() < 5.0 * se + 1e-4, "depth {k}: {mean} ± {se}, expected {expected}");
+    }
+}
+
+/// A 16 × 8 equirectangular sky: a gentle gradient in x and y and one bright texel (5, 1),
+/// reddish (r : g : b = 1 : 0.5 : 0.25).
+pub fn spotted_sky() -> lumos_scene::image_io::Image {
+    let (w, h) = (16usize, 8usize);
+    let mut image = lumos_scene::image_io::Image::new(w, h);
+    for y in 0..h {
+        for x in 0..w {
+            let v = if (x, y) == (5, 1) { 200.0 } else { 0.2 + 0.1 * x as f32 / w as f32 + 0.3 * y as f32 / h as f32 };
+            image.set(x, y, [v, 0.5 * v, 0.25 * v]);
+        }
+    }
+    image
+}
+
 /// The Cornell box reference the repository carries (tests/data/README.md says where it came from).
 pub fn reference_dir() -> PathBuf {
     Path::new(env!("CARGO_MANIFEST_DIR")).join("../../tests/data")
