@@ -10,7 +10,8 @@
 //! direction and so on of a pixel's samples cover their squares evenly (soft shadows and
 //! direct light converge faster), while every number is still uniform on its own and the
 //! numbers of different dimensions independent: the estimate stays unbiased. A stream made for
-//! one sample (`count` 1) draws independent numbers.
+//! one sample (`count` 1) draws independent numbers. A sample has a second stream
+//! ([`Sampler::second_stream`], bdpt's light subpath), stratified the same way on its own.
 
 /// `x` clamped below 1 (a jittered cell coordinate that rounded up to 1), as one comparison.
 #[inline(always)]
@@ -24,6 +25,10 @@ fn below_one(x: f32) -> f32 {
 /// light, light point, lobe, direction) are where it pays; deeper, a shuffle per number cost
 /// more than it saved (all dimensions: +2% time on the Cornell box for 0.5% lower RMSE).
 const STRATIFIED_DIMENSIONS: u64 = 12;
+
+/// Where a sample's second stream ([`Sampler::second_stream`]) starts in the dimension count:
+/// the low 32 bits count within a stream, the high ones name it.
+const SECOND_STREAM: u64 = 1 << 32;
 
 /// A counter-based random stream for one (pixel, sample) pair.
 #[derive(Clone, Debug)]
@@ -194,10 +199,27 @@ impl Sampler {
         ((bits >> 40) as i32) as f32 * (1.0 / (1u64 << 24) as f32)
     }
 
+    /// The dimension just drawn, counted within its stream.
+    #[inline(always)]
+    fn stream_dimension(&self) -> u64 {
+        self.dimension & (SECOND_STREAM - 1)
+    }
+
+    /// A second stream of the same sample, apart from this one's dimensions and with its own
+    /// first [`STRATIFIED_DIMENSIONS`] stratified across the pixel's samples: for a second
+    /// random walk (bdpt's light subpath), whose numbers would otherwise start wherever the
+    /// first walk ended, past the stratified ones. Its numbers are independent of this stream's.
+    pub fn second_stream(&self) -> Sampler {
+        Sampler { dimension: SECOND_STREAM, ..self.clone() }
+    }
+
     /// The order of the pixel's samples over the cells of the dimension just drawn.
     #[inline(always)]
     fn dimension_key(&self) -> u32 {
-        let k = (self.pixel_key as u32 ^ (self.dimension as u32).wrapping_mul(0x9e37_79b9)).wrapping_mul(0x85eb_ca6b);
+        // The stream's number enters too, so that the same dimension of two streams takes its
+        // cells in unrelated orders (0 for the first stream: its keys are the plain ones).
+        let d = self.dimension as u32 ^ ((self.dimension >> 32) as u32).wrapping_mul(0x68e3_1da4);
+        let k = (self.pixel_key as u32 ^ d.wrapping_mul(0x9e37_79b9)).wrapping_mul(0x85eb_ca6b);
         k ^ k >> 15
     }
 
@@ -206,7 +228,7 @@ impl Sampler {
     #[inline]
     pub fn next_1d(&mut self) -> f32 {
         let u = self.uniform();
-        if self.count == 1 || self.dimension > STRATIFIED_DIMENSIONS {
+        if self.count == 1 || self.stream_dimension() > STRATIFIED_DIMENSIONS {
             return u;
         }
         let cell = shuffle(self.index, self.count, self.dimension_key());
@@ -234,7 +256,7 @@ impl Sampler {
     pub fn next_2d(&mut self) -> [f32; 2] {
         let u = [self.uniform(), self.uniform()];
         let cells = self.grid.cells;
-        if cells == 1 || self.dimension > STRATIFIED_DIMENSIONS {
+        if cells == 1 || self.stream_dimension() > STRATIFIED_DIMENSIONS {
             return u;
         }
         // index < count ≤ cells.
@@ -339,6 +361,40 @@ mod tests {
             }
         }
         assert!(cells.iter().chain(&intervals).all(|c| c.iter().all(|&h| h == 1)), "{cells:?} {intervals:?}");
+    }
+
+    /// A second stream is stratified on its own (its first numbers cover their intervals and
+    /// cells across a pixel's samples, as the first stream's do) ...
+    #[test]
+    fn a_second_stream_is_stratified_on_its_own() {
+        let pixel = PixelSampler::new(3, 10, 20, 16);
+        let (mut intervals, mut cells) = ([0; 16], [0; 16]);
+        for i in 0..16 {
+            let mut s = pixel.sample(i).0.second_stream();
+            intervals[(s.next_1d() * 16.0) as usize] += 1;
+            let [x, y] = s.next_2d();
+            cells[(y * 4.0) as usize * 4 + (x * 4.0) as usize] += 1;
+        }
+        assert!(intervals.iter().chain(&cells).all(|&h| h == 1), "{intervals:?} {cells:?}");
+    }
+
+    /// ... and independent of the first: the same dimension of both streams takes its cells in
+    /// unrelated orders. Over 32 768 pixels, sample 5 of 16 puts (the interval of its first
+    /// number in the first stream, that in the second) uniformly on 16×16 bins (the same order
+    /// would put every sample on the diagonal). Chi-square with 255 degrees of freedom: the
+    /// 99.9% quantile is 330.5 (fixed seeds: deterministic).
+    #[test]
+    fn a_second_stream_is_independent_of_the_first() {
+        let n = 32_768;
+        let mut h = [0u32; 256];
+        for p in 0..n {
+            let mut first = PixelSampler::new(9, p % 256, p / 256, 16).sample(5).0;
+            let mut second = first.second_stream();
+            h[(first.next_1d() * 16.0) as usize * 16 + (second.next_1d() * 16.0) as usize] += 1;
+        }
+        let expected = n as f64 / 256.0;
+        let chi2: f64 = h.iter().map(|&c| (c as f64 - expected).powi(2) / expected).sum();
+        assert!(chi2 < 330.5, "chi-square {chi2} over 255 degrees of freedom");
     }
 
     /// Each sample's numbers are uniform and the dimensions independent (what keeps the

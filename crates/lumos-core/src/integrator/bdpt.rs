@@ -40,6 +40,7 @@ use crate::sampler::Sampler;
 use crate::scene::{Scene, NO_LIGHT};
 use crate::shape::SurfaceGeometry;
 use crate::spectrum::{Sampled, Wavelengths, N as LANES};
+use smallvec::SmallVec;
 
 /// Bounces after which Russian roulette starts on camera subpaths (as `path`).
 const ROULETTE_DEPTH: u32 = 3;
@@ -50,6 +51,9 @@ const LIGHT_ROULETTE_DEPTH: u32 = 1;
 
 /// The most vertices a subpath has when the depth is unbounded.
 pub const UNBOUNDED_VERTICES: usize = 256;
+
+/// A subpath: on the stack up to the default depth's length (no allocation per sample).
+type Subpath<'a> = SmallVec<[Vertex<'a>; 10]>;
 
 /// The bidirectional path tracer.
 #[derive(Clone, Copy, Debug)]
@@ -326,8 +330,10 @@ impl Integrator for Bdpt {
         // The camera subpath first: its first next-event estimation and bounce get the pixel's
         // stratified dimensions, as in `path` (drawing the light subpath first instead raises the
         // Cornell box's MSE by 3 % and leaves the mirror test's light tracing as noisy).
-        let camera = self.camera_subpath(&ctx, camera_ray, sampler, most, &mut sample.rays);
-        let light = self.light_subpath(&ctx, sampler, most - 1, &mut sample.rays);
+        let mut light_sampler = sampler.second_stream();
+        let (mut camera, mut light) = (Subpath::new(), Subpath::new());
+        self.camera_subpath(&ctx, camera_ray, sampler, most, &mut camera, &mut sample.rays);
+        self.light_subpath(&ctx, &mut light_sampler, most - 1, &mut light, &mut sample.rays);
         let mut radiance = Sampled::BLACK;
         for t in 1..=camera.len() {
             // s = 1 samples a light afresh: it needs no light subpath (whose emitted ray may
@@ -360,45 +366,42 @@ impl Integrator for Bdpt {
 impl Bdpt {
     /// The camera subpath: the lens point, then up to `most` − 1 vertices along `ray` (the
     /// last may be the sky).
-    fn camera_subpath<'a>(&self, ctx: &Ctx<'a>, ray: &Ray, sampler: &mut Sampler, most: usize, rays: &mut u64) -> Vec<Vertex<'a>> {
+    fn camera_subpath<'a>(&self, ctx: &Ctx<'a>, ray: &Ray, sampler: &mut Sampler, most: usize, path: &mut Subpath<'a>, rays: &mut u64) {
         let camera = &ctx.scene.camera;
-        let mut path = Vec::with_capacity(most.min(16));
         let mut lens = Vertex::new(Kind::Camera, ray.o, ctx.wl.one(), 0.0);
         // An orthographic camera is a delta in direction: nothing joins it.
         lens.delta = matches!(camera.projection, Projection::Orthographic { .. });
         path.push(lens);
         let d = ray.d.normalize();
         let (_, pdf_dir) = camera.pdf_importance(ray.o, d);
-        self.walk(ctx, Ray::new(ray.o, d), ctx.wl.one(), pdf_dir, Mode::Radiance, &mut path, most, sampler, rays);
-        path
+        self.walk(ctx, Ray::new(ray.o, d), ctx.wl.one(), pdf_dir, Mode::Radiance, path, most, sampler, rays);
     }
 
     /// The light subpath: a light point (or a light at infinity), then up to `most` − 1
     /// vertices along the emitted ray. Empty when nothing emits.
-    fn light_subpath<'a>(&self, ctx: &Ctx<'a>, sampler: &mut Sampler, most: usize, rays: &mut u64) -> Vec<Vertex<'a>> {
+    fn light_subpath<'a>(&self, ctx: &Ctx<'a>, sampler: &mut Sampler, most: usize, path: &mut Subpath<'a>, rays: &mut u64) {
         let scene = ctx.scene;
-        let mut path = Vec::with_capacity(most.min(16));
         let (u_light, u_select, u_pos, u_dir) = (sampler.next_1d(), sampler.next_1d(), sampler.next_2d(), sampler.next_2d());
-        let Some(selection) = &scene.light_selection else { return path };
+        let Some(selection) = &scene.light_selection else { return };
         let (index, p_select) = selection.sample_discrete(u_light);
         let wl = ctx.wl;
         if index == scene.lights.len() {
             // The sky: a direction it arrives from, entering through the disc facing it.
-            let Some(e) = scene.sample_sky(u_dir, wl) else { return path };
+            let Some(e) = scene.sample_sky(u_dir, wl) else { return };
             let (d, value, pdf_dir) = (e.direction, e.radiance, e.pdf);
             let (origin, pdf_pos) = sky_ray_origin(ctx.centre, ctx.radius, d, u_pos);
             let beta = value / (pdf_pos * pdf_dir * p_select);
             path.push(Vertex::new(Kind::Infinite { light: index }, d, value, p_select * pdf_dir));
-            self.walk_from_infinity(ctx, Ray::new(origin, -d), beta, pdf_pos, &mut path, most, sampler, rays);
-            return path;
+            self.walk_from_infinity(ctx, Ray::new(origin, -d), beta, pdf_pos, path, most, sampler, rays);
+            return;
         }
         let light = &scene.lights[index];
-        let Some(e) = light.sample_emission(ctx.centre, ctx.radius, u_select, u_pos, u_dir, &scene.meshes, wl) else { return path };
+        let Some(e) = light.sample_emission(ctx.centre, ctx.radius, u_select, u_pos, u_dir, &scene.meshes, wl) else { return };
         let beta = e.throughput() / p_select;
         match light {
             Light::Directional(d) => {
                 path.push(Vertex::new(Kind::Infinite { light: index }, d.to_light, e.value, 0.0));
-                self.walk_from_infinity(ctx, Ray::new(e.origin, e.direction), beta, e.pdf_pos, &mut path, most, sampler, rays);
+                self.walk_from_infinity(ctx, Ray::new(e.origin, e.direction), beta, e.pdf_pos, path, most, sampler, rays);
             }
             _ => {
                 let normal = match light {
@@ -412,16 +415,15 @@ impl Bdpt {
                     None => e.origin,
                 };
                 path.push(Vertex::new(Kind::Light { light: index, normal }, origin, e.value, e.pdf_pos * p_select));
-                self.walk(ctx, Ray::new(origin, e.direction), beta, e.pdf_dir, Mode::Importance, &mut path, most, sampler, rays);
+                self.walk(ctx, Ray::new(origin, e.direction), beta, e.pdf_dir, Mode::Importance, path, most, sampler, rays);
             }
         }
-        path
     }
 
     /// The walk from a light at infinity: its first vertex's density is the entry disc's
     /// (per unit area, × the cosine there).
     #[allow(clippy::too_many_arguments)]
-    fn walk_from_infinity<'a>(&self, ctx: &Ctx<'a>, ray: Ray, beta: Sampled, pdf_pos: f32, path: &mut Vec<Vertex<'a>>, most: usize, sampler: &mut Sampler, rays: &mut u64) {
+    fn walk_from_infinity<'a>(&self, ctx: &Ctx<'a>, ray: Ray, beta: Sampled, pdf_pos: f32, path: &mut Subpath<'a>, most: usize, sampler: &mut Sampler, rays: &mut u64) {
         let start = path.len();
         self.walk(ctx, ray, beta, 0.0, Mode::Importance, path, most, sampler, rays);
         if let Some(v) = path.get_mut(start) {
@@ -433,7 +435,7 @@ impl Bdpt {
     /// density `pdf_dir` per solid angle) by sampling the BSDF at each hit, to at most `most`
     /// vertices. A camera path that escapes ends at the sky.
     #[allow(clippy::too_many_arguments)]
-    fn walk<'a>(&self, ctx: &Ctx<'a>, mut ray: Ray, mut beta: Sampled, pdf_dir: f32, mode: Mode, path: &mut Vec<Vertex<'a>>, most: usize, sampler: &mut Sampler, rays: &mut u64) {
+    fn walk<'a>(&self, ctx: &Ctx<'a>, mut ray: Ray, mut beta: Sampled, pdf_dir: f32, mode: Mode, path: &mut Subpath<'a>, most: usize, sampler: &mut Sampler, rays: &mut u64) {
         let scene = ctx.scene;
         let wl = ctx.wl;
         let mut pdf_fwd = pdf_dir;
@@ -816,8 +818,9 @@ mod tests {
             let (fx, fy) = (sampler.next_1d(), sampler.next_1d());
             let ray = scene.camera.generate_ray([fx, fy], [0.5, 0.5]);
             let mut rays = 0;
-            let camera = bdpt.camera_subpath(&ctx, &ray, &mut sampler, 8, &mut rays);
-            let light = bdpt.light_subpath(&ctx, &mut sampler, 7, &mut rays);
+            let (mut camera, mut light) = (Subpath::new(), Subpath::new());
+            bdpt.camera_subpath(&ctx, &ray, &mut sampler, 8, &mut camera, &mut rays);
+            bdpt.light_subpath(&ctx, &mut sampler, 7, &mut light, &mut rays);
             for path in [&camera, &light] {
                 for j in 1..path.len() {
                     let v = &path[j];
