@@ -9,7 +9,11 @@ reaches a given error (equal-time RMSE follows from it: RMSE ∝ 1/√time for b
 1. Cornell box (tests/data/cornell-box.json, lumos --max-depth 7 = Mitsuba 8): lumos `bdpt`
    against lumos `path`, RMSE against the repository's Mitsuba reference (16384 spp), over the
    whole image and over the pixels more than 3 px from any pixel whose reference exceeds 1 (the
-   lamp and its edge: issue #20's mask). The target of issue #17: bdpt reaches path's RMSE in at
+   lamp and its edge: issue #20's mask). There the two references differ by more than noise
+   (lumos's lamp edge is not Mitsuba's, pixel for pixel), an error both renderers share that
+   hides their difference; so the whole image is also measured against lumos's own reference:
+   `path` at --ref-spp, in two halves of different seeds whose difference estimates the
+   reference's noise (subtracted). The target of issue #17: bdpt reaches path's RMSE in at
    most 2× its time, i.e. efficiency(bdpt) / efficiency(path) ≥ 0.5.
 2. `caustic` (a point light through a glass ball onto a floor) and `mirrored-lamp` (a point
    light beside a mirror) at 160 × 120, bench variants of the built-in scenes with the
@@ -153,10 +157,22 @@ def cornell(a, tmp):
     # from every MSE (issue #20's method).
     ref_var = mc.read_pfm(mc.REF_VAR) / 16.0
     whole, away = masks(ref)
+    # lumos's own reference: path at ref_spp in two halves; (A − B)²/4 estimates the variance
+    # of their mean, per pixel.
+    halves = []
+    for seed in (1001, 1002):
+        f = os.path.join(ROOT, "target", "bench", f"cornell-path-{a.ref_spp // 2}-seed{seed}.pfm")
+        if not os.path.exists(f):
+            print(f"(making lumos's reference: path, {a.ref_spp // 2} spp, seed {seed})", file=sys.stderr, flush=True)
+            run_lumos(mc.SCENE, "path", a.ref_spp // 2, 7, a.threads, seed, f)
+        halves.append(mc.read_pfm(f))
+    own_ref = (halves[0] + halves[1]) / 2
+    own_noise = float(np.mean((halves[0] - halves[1]) ** 2) / 4)
     print("\n### Cornell box, 256 × 256: bdpt against path (lumos, --max-depth 7)\n")
-    print("RMSE against Mitsuba's 16384-spp reference, its own variance subtracted; \"away\": more than 3 px from any pixel whose reference exceeds 1.\n")
-    print("| spp | path (s) | bdpt (s) | time ratio | RMSE path | RMSE bdpt | efficiency bdpt/path (whole) | RMSE path, away from the lamp | RMSE bdpt, away | efficiency bdpt/path (away) |")
-    print("|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|")
+    print("RMSE against Mitsuba's 16384-spp reference, its own variance subtracted; \"away\": more than 3 px from any pixel whose reference exceeds 1; "
+          f"\"own\": the whole image against lumos path at {a.ref_spp} spp (two seeds; their noise subtracted).\n")
+    print("| spp | path (s) | bdpt (s) | time ratio | RMSE path | RMSE bdpt | efficiency bdpt/path (whole) | RMSE path, away from the lamp | RMSE bdpt, away | efficiency bdpt/path (away) | RMSE path, own ref | RMSE bdpt, own ref | efficiency bdpt/path (whole, own ref) |")
+    print("|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|")
     ratios = []
     for spp in a.spp:
         tp, ip = run_lumos(mc.SCENE, "path", spp, 7, a.threads, a.seed, os.path.join(tmp, "p.pfm"))
@@ -167,13 +183,17 @@ def cornell(a, tmp):
             noise = float(np.mean(ref_var[m]))
             mp, mb = mse(ip, ref, m) - noise, mse(ib, ref, m) - noise
             eff.append((np.sqrt(mp), np.sqrt(mb), (tp * mp) / (tb * mb)))
-        row += [f"{eff[0][0]:.5f}", f"{eff[0][1]:.5f}", f"**{eff[0][2]:.2f}**", f"{eff[1][0]:.5f}", f"{eff[1][1]:.5f}", f"**{eff[1][2]:.2f}**"]
+        mp, mb = mse(ip, own_ref, whole) - own_noise, mse(ib, own_ref, whole) - own_noise
+        eff.append((np.sqrt(mp), np.sqrt(mb), (tp * mp) / (tb * mb)))
+        row += [f"{e:.5f}" if i < 2 else f"**{e:.2f}**" for r in eff for i, e in enumerate(r)]
         print("| " + " | ".join(row) + " |", flush=True)
-        ratios.append((spp, eff[0][2], eff[1][2]))
-    met = [spp for spp, _, away in ratios if away >= 0.5]
-    print(f"\nTarget (issue #17): efficiency bdpt/path ≥ 0.5 (path's RMSE in at most 2× its time). Away from the lamp "
-          f"{min(r[2] for r in ratios):.2f}–{max(r[2] for r in ratios):.2f}, met at {', '.join(map(str, met)) or 'no'} spp; "
-          f"whole image {min(r[1] for r in ratios):.2f}–{max(r[1] for r in ratios):.2f}.")
+        ratios.append((spp, eff[0][2], eff[1][2], eff[2][2]))
+
+    def verdict(k, name):
+        met = [r[0] for r in ratios if r[k] >= 0.5]
+        return f"{name} {min(r[k] for r in ratios):.2f}–{max(r[k] for r in ratios):.2f}, met at {', '.join(map(str, met)) or 'no'} spp"
+    print(f"\nTarget (issue #17): efficiency bdpt/path ≥ 0.5 (path's RMSE in at most 2× its time). {verdict(2, 'Away from the lamp')}; "
+          f"{verdict(3, 'whole image against the lumos reference')}; whole image against Mitsuba's {min(r[1] for r in ratios):.2f}–{max(r[1] for r in ratios):.2f}.")
 
 
 def caustic_scene(a, tmp, name):

@@ -585,7 +585,7 @@ impl Bdpt {
                 return None;
             }
             *rays += 1;
-            if scene.occluded(&shadow_ray(&g, c.wi, ShadowTarget::Point(c.lens_point))) {
+            if scene.occluded(&shadow_ray(g, c.wi, ShadowTarget::Point(c.lens_point))) {
                 return None;
             }
             film = Some(c.film);
@@ -598,7 +598,7 @@ impl Bdpt {
                 return None;
             }
             let Kind::Surface { g, .. } = &pt.kind else { return None };
-            let (mut v, target) = sample_light(ctx, &g, u_light, u_select, u_point)?;
+            let (mut v, target) = sample_light(ctx, g, u_light, u_select, u_point)?;
             v.pdf_fwd = v.pdf_light_origin(ctx);
             let wi = pt.toward(&v).0;
             let (f, pdf) = pt.f_toward(ctx, pt.to_prev, wi, Mode::Radiance);
@@ -618,7 +618,7 @@ impl Bdpt {
                 None if v.is_infinite() => ShadowTarget::Infinity,
                 None => ShadowTarget::Point(v.p),
             };
-            if scene.occluded(&shadow_ray(&g, wi, target)) {
+            if scene.occluded(&shadow_ray(g, wi, target)) {
                 return None;
             }
             sampled = Some(v);
