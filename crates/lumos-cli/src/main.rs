@@ -7,6 +7,7 @@
 //! lumos convert IN OUT.json
 //! lumos plot PROFILE [-o OUT.png] [--size N]
 //! lumos scenes
+//! lumos serve [SCENE] [--port 8000] [--host 127.0.0.1] [--token T] [--open]
 //! ```
 //! SCENE is a JSON scene file, a Mitsuba 3 XML file (`.xml`) or a built-in scene name.
 //! Exit codes: 0 success, 1 render or output failure, 2 invalid scene or usage (a scene too
@@ -84,6 +85,23 @@ enum Command {
     },
     /// List the built-in scenes.
     Scenes,
+    /// Open the studio: the scene previewed live in the browser (WebGL2) and rendered progressively.
+    Serve {
+        /// Scene file or built-in scene name; default: cornell-box.
+        scene: Option<String>,
+        /// Port to listen on (0: any free port).
+        #[arg(long, default_value_t = 8000)]
+        port: u16,
+        /// Address to bind; anything but a loopback address needs --token.
+        #[arg(long, default_value = "127.0.0.1")]
+        host: String,
+        /// A secret every request must carry (?token=… in the URL, or the X-Lumos-Token header).
+        #[arg(long)]
+        token: Option<String>,
+        /// Open the studio in the default web browser.
+        #[arg(long)]
+        open: bool,
+    },
 }
 
 #[derive(clap::Args)]
@@ -180,6 +198,7 @@ fn run() -> ExitCode {
         }
         Command::Convert { input, output, quiet } => run_convert(&input, &output, quiet),
         Command::Plot { profile, output, size, quiet } => run_plot(&profile, output, size, quiet),
+        Command::Serve { scene, port, host, token, open } => run_serve(scene, port, host, token, open),
         Command::Scenes => {
             for name in builtin::names() {
                 println!("{name}");
@@ -201,6 +220,37 @@ fn run() -> ExitCode {
             eprintln!("error: {m}");
             ExitCode::from(1)
         }
+    }
+}
+
+/// `lumos serve`: runs the studio until killed; prints its URL once it takes requests.
+fn run_serve(scene: Option<String>, port: u16, host: String, token: Option<String>, open: bool) -> Result<(), Failure> {
+    if token.as_deref().is_some_and(|t| t.is_empty() || !t.chars().all(|c| c.is_ascii_alphanumeric() || "-_.~".contains(c))) {
+        return Err(Failure::Usage("--token must be a non-empty string of letters, digits and -_.~ (it travels in URLs)".into()));
+    }
+    let options = lumos_studio::Options { scene, host, port, token: token.clone() };
+    lumos_studio::serve(options, |addr| {
+        let host = if addr.ip().is_unspecified() || addr.ip().is_loopback() { "127.0.0.1".to_string() } else if addr.is_ipv6() { format!("[{}]", addr.ip()) } else { addr.ip().to_string() };
+        let url = format!("http://{host}:{}/{}", addr.port(), token.as_ref().map_or(String::new(), |t| format!("?token={t}")));
+        println!("lumos studio: {url}");
+        use std::io::Write;
+        let _ = std::io::stdout().flush();
+        if open {
+            open_browser(&url);
+        }
+    })
+    .map_err(|e| match e {
+        lumos_studio::ServeError::Usage(m) => Failure::Usage(m),
+        lumos_studio::ServeError::Scene(e) => Failure::Scene(e),
+        lumos_studio::ServeError::Runtime(m) => Failure::Runtime(m),
+    })
+}
+
+/// Opens `url` in the desktop's browser, if there is one (a failure is only reported).
+fn open_browser(url: &str) {
+    let opener = if cfg!(target_os = "macos") { "open" } else if cfg!(windows) { "explorer" } else { "xdg-open" };
+    if let Err(e) = std::process::Command::new(opener).arg(url).spawn() {
+        eprintln!("note: cannot open a browser ({opener}: {e}); open {url} yourself");
     }
 }
 

@@ -530,6 +530,23 @@ struct Builder<'a> {
     cache: Option<&'a mut MeshCache>,
     /// Images decoded in this build, when there is no `cache`.
     images: ImageCache,
+    /// Where each material, object and light came from in the description.
+    origins: Origins,
+}
+
+/// Where the parts of a built scene come from in its description: JSON paths, by index of
+/// the scene's materials, objects and (non-area) lights (`materials.red`,
+/// `objects[2].material`, `objects[3]`, `lights[0]`, `lights[1].shape` for an area light's
+/// object). The studio edits the description through them.
+#[derive(Clone, Debug, Default)]
+pub struct Origins {
+    /// One per material of the scene, in order.
+    pub materials: Vec<String>,
+    /// One per object (a mesh file with several parts gives several, with the same path).
+    pub objects: Vec<String>,
+    /// One per light added as such (ambient, directional, point, spot, photometric); the area
+    /// lights of emissive objects follow them in the scene, and come from their objects.
+    pub lights: Vec<String>,
 }
 
 impl<'a> Builder<'a> {
@@ -554,19 +571,33 @@ impl<'a> Builder<'a> {
             },
             Some(MaterialRef::Inline(d)) => {
                 let m = self.textures().material(d, &format!("{path}.material"))?;
-                Ok(Some(self.sb.add_material(m)))
+                Ok(Some(self.add_material(m, format!("{path}.material"))))
             }
         }
     }
 
-    /// Adds a mesh object, refusing one that would take the scene past 2³² − 1 primitives.
-    fn add_mesh(&mut self, mesh: Mesh, material: u32, path: &str) -> Result<()> {
+    /// Adds a mesh object, refusing one that would take the scene past 2³² − 1 primitives
+    /// (an error at `path`); `origin` is the object's path in the description.
+    fn add_mesh(&mut self, mesh: Mesh, material: u32, path: &str, origin: &str) -> Result<()> {
         let total = u64::from(self.sb.primitive_count()) + mesh.indices.len() as u64;
         if total > u64::from(u32::MAX) {
             return err(path, format!("{} triangles take the scene to {total} primitives; lumos holds at most 2³² − 1", mesh.indices.len()));
         }
         self.sb.add_mesh(mesh, material);
+        self.origins.objects.push(origin.to_string());
         Ok(())
+    }
+
+    /// Adds an object of one shape, from the description's `path`.
+    fn add_shape(&mut self, shape: Shape, material: u32, path: &str) {
+        self.sb.add_shape(shape, material);
+        self.origins.objects.push(path.to_string());
+    }
+
+    /// Adds a material, from the description's `path`.
+    fn add_material(&mut self, m: Material, path: String) -> u32 {
+        self.origins.materials.push(path);
+        self.sb.add_material(m)
     }
 
     fn object(&mut self, o: &ObjectDesc, path: &str, forced_material: Option<u32>) -> Result<()> {
@@ -581,25 +612,25 @@ impl<'a> Builder<'a> {
             ShapeDesc::Sphere(s) => {
                 let scale = similarity(&t, path, "sphere")?;
                 let sphere = Sphere { center: t.point(vector(s.center, &p("center"))?), radius: positive(s.radius, &p("radius"))? * scale };
-                self.sb.add_shape(Shape::Sphere(sphere), need(material)?);
+                self.add_shape(Shape::Sphere(sphere), need(material)?, path);
             }
             ShapeDesc::Quad(q) => {
                 let (o, u, v) = (vector(q.origin, &p("origin"))?, vector(q.edge_u, &p("edge_u"))?, vector(q.edge_v, &p("edge_v"))?);
                 let quad = Quad::new(t.point(o), t.vector(u), t.vector(v)).ok_or_else(|| SceneError::at(p("edge_v"), "expected edges that span a parallelogram (non-zero, not parallel)"))?;
-                self.sb.add_shape(Shape::Quad(Box::new(quad)), need(material)?);
+                self.add_shape(Shape::Quad(Box::new(quad)), need(material)?, path);
             }
             ShapeDesc::Disc(d) => {
                 let scale = similarity(&t, path, "disc")?;
                 let (c, n, r) = (vector(d.center, &p("center"))?, nonzero(d.normal, &p("normal"))?, positive(d.radius, &p("radius"))?);
                 let disc = Disc::new(t.point(c), t.normal(n), r * scale).ok_or_else(|| SceneError::at(p("normal"), "expected a non-zero normal"))?;
-                self.sb.add_shape(Shape::Disc(Box::new(disc)), need(material)?);
+                self.add_shape(Shape::Disc(Box::new(disc)), need(material)?, path);
             }
             ShapeDesc::Box(b) => {
                 let (lo, hi) = (vector(b.min, &p("min"))?, vector(b.max, &p("max"))?);
                 if !(lo.x < hi.x && lo.y < hi.y && lo.z < hi.z) {
                     return err(p("max"), "expected every component of `max` to be greater than `min`'s");
                 }
-                self.add_mesh(transform_mesh(box_mesh(lo, hi), &t), need(material)?, path)?;
+                self.add_mesh(transform_mesh(box_mesh(lo, hi), &t), need(material)?, path, path)?;
             }
             ShapeDesc::Mesh(m) => match &m.file {
                 Some(file) => {
@@ -614,13 +645,13 @@ impl<'a> Builder<'a> {
                     for (mesh, own) in meshes {
                         let mat = match (material, own) {
                             (Some(m), _) => m,
-                            (None, Some(own)) => self.sb.add_material(own),
-                            (None, None) => self.sb.add_material(material_default()),
+                            (None, Some(own)) => self.add_material(own, p("file")),
+                            (None, None) => self.add_material(material_default(), p("file")),
                         };
-                        self.add_mesh(transform_mesh(mesh, &t), mat, &p("file"))?;
+                        self.add_mesh(transform_mesh(mesh, &t), mat, &p("file"), path)?;
                     }
                 }
-                None => self.add_mesh(transform_mesh(inline_mesh(m, path)?, &t), need(material)?, path)?,
+                None => self.add_mesh(transform_mesh(inline_mesh(m, path)?, &t), need(material)?, path, path)?,
             },
         }
         Ok(())
@@ -680,11 +711,12 @@ impl<'a> Builder<'a> {
                 }
                 let radiance = self.textures().texture_of(&a.radiance, &p("radiance"), TexelEncoding::Srgb, true)?;
                 let m = Material { bsdf: Bsdf::Black, emission: Some(radiance), two_sided: a.two_sided.unwrap_or(false), normal_map: None };
-                let id = self.sb.add_material(m);
+                let id = self.add_material(m, path.to_string());
                 return self.object(&a.shape, &p("shape"), Some(id));
             }
         };
         self.sb.add_light(light);
+        self.origins.lights.push(path.to_string());
         Ok(())
     }
 }
@@ -829,6 +861,8 @@ pub struct Prepared {
     builder: SceneBuilder,
     camera: Camera,
     config: RenderConfig,
+    /// Where the scene's parts come from in the description.
+    pub origins: Origins,
 }
 
 impl Prepared {
@@ -852,10 +886,10 @@ pub fn prepare(desc: &SceneDesc, base_dir: &Path, overrides: &Overrides, cache: 
     let config = render_config(desc, overrides)?;
     let camera = camera(&desc.camera, config.width, config.height)?;
     crate::merl::limit_tabulated(desc)?;
-    let mut b = Builder { sb: SceneBuilder::new(), named: BTreeMap::new(), base_dir, cache, images: ImageCache::default() };
+    let mut b = Builder { sb: SceneBuilder::new(), named: BTreeMap::new(), base_dir, cache, images: ImageCache::default(), origins: Origins::default() };
     for (name, m) in &desc.materials {
         let m = b.textures().material(m, &format!("materials.{name}"))?;
-        let id = b.sb.add_material(m);
+        let id = b.add_material(m, format!("materials.{name}"));
         b.named.insert(name.as_str(), id);
     }
     match &desc.background {
@@ -871,7 +905,7 @@ pub fn prepare(desc: &SceneDesc, base_dir: &Path, overrides: &Overrides, cache: 
     }
     let primitives = u64::from(b.sb.primitive_count());
     memory::check("objects", primitives * BUILD_BYTES_PER_PRIMITIVE, || format!("a scene of {primitives} primitives"), "its BVH")?;
-    Ok(Prepared { builder: b.sb, camera, config })
+    Ok(Prepared { builder: b.sb, camera, config, origins: b.origins })
 }
 
 /// Builds the runtime scene from a description; `base_dir` resolves mesh files.

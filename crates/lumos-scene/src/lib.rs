@@ -25,7 +25,7 @@ pub mod photometric;
 pub mod polar_plot;
 pub mod report;
 
-pub use build::{build, prepare, LoadedScene, Overrides, Prepared, RenderConfig};
+pub use build::{build, prepare, LoadedScene, Origins, Overrides, Prepared, RenderConfig};
 pub use desc::SceneDesc;
 pub use error::{panic_line, Result, SceneError};
 

@@ -26,6 +26,12 @@ impl Disc {
         (len > 0.0 && len.is_finite() && radius > 0.0).then(|| Disc { center, radius, frame: Frame::from_normal(normal / len) })
     }
 
+    /// The disc's frame: `n` its normal, `s` and `t` the axes its texture angle is measured in
+    /// (φ = atan2(t·q, s·q) for q the offset from the centre).
+    pub fn frame(&self) -> &Frame {
+        &self.frame
+    }
+
     /// Unit normal.
     pub fn normal(&self) -> Vec3 {
         self.frame.n

@@ -367,6 +367,14 @@ pub fn png_bytes(image: &Image, exposure: f32) -> Result<Vec<u8>, ImageError> {
     encode_png(path, image, exposure)
 }
 
+/// The bytes of the OpenEXR file [`write_image`] writes for `image` (to send a render over
+/// HTTP). Errors name the file `<memory>.exr`.
+pub fn exr_bytes(image: &Image) -> Result<Vec<u8>, ImageError> {
+    let path = Path::new("<memory>.exr");
+    check_size(path, image)?;
+    encode_exr(path, image)
+}
+
 /// Refuses zero-size images and images whose `data` length is not `width * height * 3`.
 fn check_size(path: &Path, image: &Image) -> Result<(), ImageError> {
     if image.width == 0 || image.height == 0 {

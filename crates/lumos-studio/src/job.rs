@@ -1,0 +1,193 @@
+//! Progressive renders: one at a time, on its own thread, publishing each pass to the page.
+//!
+//! A render of N samples per pixel runs passes of 1, 4, 16, … samples and then N, each a whole
+//! render of the scene with its seed: the last pass *is* `lumos render` of the same scene at N
+//! spp, bit for bit, and the earlier ones (a third of the work at most) show the picture
+//! forming. Within a pass, progress events (no image) come every half second with the ETA.
+//! Starting another render, or editing the scene, cancels the running one at its next tile.
+
+use lumos_core::render::{render, RenderError};
+use lumos_core::Color;
+use lumos_scene::desc::IntegratorDesc;
+use lumos_scene::image_io::{png_bytes, Image};
+use lumos_scene::LoadedScene;
+use serde_json::{json, Value};
+use std::sync::atomic::{AtomicBool, AtomicU64, Ordering};
+use std::sync::{Arc, Mutex, RwLock};
+use std::time::{Duration, Instant};
+use tokio::sync::watch;
+
+/// The latest image a render produced.
+#[derive(Clone)]
+pub struct Frame {
+    /// Width in pixels.
+    pub width: usize,
+    /// Height in pixels.
+    pub height: usize,
+    /// Linear RGB, top row first.
+    pub pixels: Vec<Color>,
+    /// Its samples per pixel.
+    pub spp: u32,
+}
+
+impl Frame {
+    /// As an image for the writers of lumos-scene.
+    pub fn image(&self) -> Image {
+        Image { width: self.width, height: self.height, data: self.pixels.iter().flat_map(|c| c.to_array()).collect() }
+    }
+}
+
+/// What a render was asked for.
+pub struct Request {
+    /// The integrator (the scene's when `None`).
+    pub integrator: Option<IntegratorDesc>,
+    /// Samples per pixel of the final pass.
+    pub spp: u32,
+}
+
+/// The running render and what renders publish.
+pub struct Jobs {
+    next: AtomicU64,
+    running: Mutex<Option<Running>>,
+    /// The latest event, for every page listening (Server-Sent Events).
+    pub events: watch::Sender<Value>,
+    /// The latest finished pass.
+    pub latest: Mutex<Option<Frame>>,
+}
+
+struct Running {
+    id: u64,
+    cancel: Arc<AtomicBool>,
+    thread: std::thread::JoinHandle<()>,
+}
+
+/// Passes of 1, 4, 16, … spp below `target`, then `target`.
+pub fn schedule(target: u32) -> Vec<u32> {
+    let mut passes = Vec::new();
+    let mut n = 1u32;
+    while n < target {
+        passes.push(n);
+        n = n.saturating_mul(4);
+    }
+    passes.push(target.max(1));
+    passes
+}
+
+impl Default for Jobs {
+    fn default() -> Self {
+        Jobs { next: AtomicU64::new(1), running: Mutex::new(None), events: watch::channel(json!({"job": 0, "idle": true})).0, latest: Mutex::new(None) }
+    }
+}
+
+impl Jobs {
+    /// Stops the running render, if any, and waits for its thread (a tile's time at most).
+    /// Returns whether one was running.
+    pub fn stop(&self) -> bool {
+        let running = self.running.lock().unwrap_or_else(|e| e.into_inner()).take();
+        match running {
+            Some(r) => {
+                r.cancel.store(true, Ordering::Relaxed);
+                let _ = r.thread.join();
+                let _ = self.events.send(json!({"job": r.id, "stopped": true, "done": true}));
+                true
+            }
+            None => false,
+        }
+    }
+
+    /// Starts a render of the scene in `scene` (read-locked during each pass), stopping any
+    /// other. Returns the job's id.
+    pub fn start(self: &Arc<Self>, scene: Arc<RwLock<crate::session::Session>>, request: Request) -> u64 {
+        self.stop();
+        let id = self.next.fetch_add(1, Ordering::Relaxed);
+        let cancel = Arc::new(AtomicBool::new(false));
+        let jobs = Arc::clone(self);
+        let flag = Arc::clone(&cancel);
+        let thread = std::thread::spawn(move || jobs.run(id, &scene, &request, &flag));
+        *self.running.lock().unwrap_or_else(|e| e.into_inner()) = Some(Running { id, cancel, thread });
+        id
+    }
+
+    fn run(&self, id: u64, scene: &RwLock<crate::session::Session>, request: &Request, cancel: &AtomicBool) {
+        let start = Instant::now();
+        let passes = schedule(request.spp);
+        let total: u64 = passes.iter().map(|&p| u64::from(p)).sum();
+        let mut done_before = 0u64;
+        for &pass in &passes {
+            let session = scene.read().unwrap_or_else(|e| e.into_inner());
+            let loaded: &LoadedScene = &session.loaded;
+            let mut config = loaded.config.clone();
+            if let Some(i) = request.integrator {
+                config.integrator = i;
+            }
+            config.spp = pass;
+            let pixels = (config.width * config.height) as u64;
+            let integrator = lumos_scene::build::integrator(&config);
+            let settings = config.settings(false);
+            let last_event = Mutex::new(Instant::now());
+            let progress = |done: u64, _total: u64| {
+                let mut last = last_event.lock().unwrap_or_else(|e| e.into_inner());
+                if last.elapsed() < Duration::from_millis(500) {
+                    return;
+                }
+                *last = Instant::now();
+                let seconds = start.elapsed().as_secs_f64();
+                let samples = done_before * pixels + done;
+                let rate = samples as f64 / seconds.max(1e-6);
+                let eta = (total * pixels).saturating_sub(samples) as f64 / rate.max(1e-6);
+                let _ = self.events.send(json!({"job": id, "spp": null, "pass": pass, "target": request.spp, "seconds": seconds, "samples_per_second": rate, "eta": eta, "done": false, "progress": samples as f64 / (total * pixels) as f64}));
+            };
+            let out = match render(&loaded.scene, integrator.as_ref(), &settings, &progress, cancel) {
+                Ok(out) => out,
+                Err(RenderError::Cancelled) => return,
+                Err(e) => {
+                    let _ = self.events.send(json!({"job": id, "error": e.to_string(), "done": true}));
+                    return;
+                }
+            };
+            drop(session);
+            done_before += u64::from(pass);
+            let frame = Frame { width: out.width, height: out.height, pixels: out.beauty, spp: pass };
+            let image = match png_bytes(&frame.image(), 0.0) {
+                Ok(bytes) => format!("data:image/png;base64,{}", base64_encode(&bytes)),
+                Err(e) => {
+                    let _ = self.events.send(json!({"job": id, "error": e.to_string(), "done": true}));
+                    return;
+                }
+            };
+            *self.latest.lock().unwrap_or_else(|e| e.into_inner()) = Some(frame);
+            let seconds = start.elapsed().as_secs_f64();
+            let rate = (done_before * pixels) as f64 / seconds.max(1e-6);
+            let eta = ((total - done_before) * pixels) as f64 / rate.max(1e-6);
+            let finished = pass == *passes.last().expect("a pass");
+            let _ = self.events.send(json!({"job": id, "spp": pass, "target": request.spp, "seconds": seconds, "samples_per_second": rate, "eta": eta, "done": finished, "progress": done_before as f64 / total as f64, "image": image}));
+        }
+        // Finished: no longer running (unless another start replaced it meanwhile).
+        let mut running = self.running.lock().unwrap_or_else(|e| e.into_inner());
+        if running.as_ref().is_some_and(|r| r.id == id) {
+            *running = None;
+        }
+    }
+}
+
+fn base64_encode(bytes: &[u8]) -> String {
+    use base64::Engine;
+    base64::engine::general_purpose::STANDARD.encode(bytes)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::schedule;
+
+    #[test]
+    fn passes_grow_fourfold_and_end_at_the_target() {
+        assert_eq!(schedule(1), vec![1]);
+        assert_eq!(schedule(64), vec![1, 4, 16, 64]);
+        assert_eq!(schedule(100), vec![1, 4, 16, 64, 100]);
+        assert_eq!(schedule(0), vec![1]);
+        // The earlier passes cost at most a third of the last when the target is a power of 4.
+        let s = schedule(1024);
+        let before: u32 = s[..s.len() - 1].iter().sum();
+        assert!(3 * before < 1024, "{s:?}");
+    }
+}

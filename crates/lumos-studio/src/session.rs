@@ -1,0 +1,133 @@
+//! The scene the studio has open: its description (the JSON the page edits and saves), the
+//! scene built from it, and where its parts came from.
+//!
+//! Opening reads the scene as `lumos render` does (built-in names, JSON, Mitsuba XML, glTF; OBJ
+//! and PLY files become a scene of one mesh with a camera and a light fitted to it), with the
+//! same located errors. Editing prepares the edited description again and builds it into the
+//! scene already built, keeping the BVH when the geometry is unchanged (the edit path of the
+//! Python package). A failed open or edit leaves the session as it was.
+
+use lumos_scene::mesh_io::MeshCache;
+use lumos_scene::{builtin, from_value, prepare, LoadedScene, Origins, Overrides, SceneError};
+use serde_json::{json, Value};
+use std::path::{Path, PathBuf};
+
+/// An open scene.
+pub struct Session {
+    /// What the page calls the scene: a file name or `<built-in NAME>`.
+    pub label: String,
+    /// The description (docs/scene-format.md), as the page edits and saves it.
+    pub desc: Value,
+    /// The folder whose files `/files/` serves (the scene file's); `None` for a built-in.
+    pub folder: Option<PathBuf>,
+    /// Where relative file names in `desc` resolve.
+    pub base_dir: PathBuf,
+    /// The built scene and its render settings.
+    pub loaded: LoadedScene,
+    /// Where its parts came from in `desc`.
+    pub origins: Origins,
+    /// Mesh files read so far (edits do not read them again).
+    cache: MeshCache,
+}
+
+/// Film size of a scene made around a lone mesh file.
+const MESH_FILM: (u32, u32) = (640, 480);
+
+impl Session {
+    /// A built-in scene by name.
+    pub fn builtin(name: &str) -> Result<Session, SceneError> {
+        let source = builtin::get(name).ok_or_else(|| SceneError::at("", format!("`{name}` is not a built-in scene (see `lumos scenes`)")))?;
+        let label = format!("<built-in {name}>");
+        Session::from_json_text(source, &label, Path::new("."), None)
+    }
+
+    /// A scene file of any format lumos reads (by extension).
+    pub fn file(path: &Path) -> Result<Session, SceneError> {
+        let label = path.file_name().map_or_else(|| path.display().to_string(), |n| n.to_string_lossy().into_owned());
+        let base_dir = path.parent().filter(|p| !p.as_os_str().is_empty()).map_or_else(|| PathBuf::from("."), Path::to_path_buf);
+        let ext = path.extension().and_then(|e| e.to_str()).map(str::to_ascii_lowercase).unwrap_or_default();
+        let located = |e: SceneError| if e.file.is_none() { SceneError { file: Some(path.to_path_buf()), ..e } } else { e };
+        match ext.as_str() {
+            "obj" | "ply" => Session::around_mesh(path, &label, &base_dir),
+            _ => match lumos_scene::import::import(path).map_err(located)? {
+                Some(imported) => {
+                    let mut cache = lumos_scene::imported_mesh_cache(&imported)?;
+                    let desc = imported.scene.clone();
+                    let parsed = from_value(desc.clone()).map_err(|e| imported.locate(e))?;
+                    let prepared = prepare(&parsed, &imported.base_dir, &Overrides::default(), Some(&mut cache)).map_err(|e| imported.locate(e))?;
+                    let origins = prepared.origins.clone();
+                    let mut loaded = prepared.build();
+                    loaded.notes.extend(imported.notes.iter().cloned());
+                    Ok(Session { label, desc, folder: Some(base_dir), base_dir: imported.base_dir, loaded, origins, cache })
+                }
+                None => {
+                    let text = std::fs::read_to_string(path).map_err(|e| SceneError { file: Some(path.to_path_buf()), position: None, path: String::new(), message: format!("cannot read the scene file: {e}") })?;
+                    Session::from_json_text(&text, &label, &base_dir, Some(path))
+                }
+            },
+        }
+    }
+
+    /// A scene from JSON text; errors are located in it (`file`, or `label` for a built-in).
+    fn from_json_text(text: &str, label: &str, base_dir: &Path, file: Option<&Path>) -> Result<Session, SceneError> {
+        let name = file.map_or_else(|| PathBuf::from(label), Path::to_path_buf);
+        // Validation with located errors first (syntax: line and column; schema: the JSON path
+        // found in the text), then the value itself.
+        let parsed = lumos_scene::parse(text, Some(&name))?;
+        let desc: Value = serde_json::from_str(text).map_err(|e| SceneError { file: Some(name.clone()), position: Some((e.line(), e.column())), path: String::new(), message: format!("invalid JSON: {e}") })?;
+        let mut cache = MeshCache::default();
+        let prepared = prepare(&parsed, base_dir, &Overrides::default(), Some(&mut cache)).map_err(|e| e.locate_in(Some(name.clone()), Some(text)))?;
+        let origins = prepared.origins.clone();
+        let loaded = prepared.build();
+        Ok(Session { label: label.to_string(), desc, folder: file.map(|_| base_dir.to_path_buf()), base_dir: base_dir.to_path_buf(), loaded, origins, cache })
+    }
+
+    /// A scene of one mesh file (its own materials, or a grey Phong), seen from the front of
+    /// its bounding sphere, lit by a point light above the camera and an ambient light.
+    fn around_mesh(path: &Path, label: &str, base_dir: &Path) -> Result<Session, SceneError> {
+        let name = path.file_name().map(|n| n.to_string_lossy().into_owned()).unwrap_or_default();
+        let mut desc = json!({
+            "film": {"width": MESH_FILM.0, "height": MESH_FILM.1},
+            "camera": {"type": "perspective", "position": [0, 0, 5], "look_at": [0, 0, 0], "fov": 40},
+            "render": {"integrator": "local", "spp": 16},
+            "objects": [{"shape": "mesh", "file": name}],
+        });
+        let mut cache = MeshCache::default();
+        let located = |e: SceneError| if e.file.is_none() { SceneError { file: Some(path.to_path_buf()), ..e } } else { e };
+        let first = prepare(&from_value(desc.clone())?, base_dir, &Overrides::default(), Some(&mut cache)).map_err(located)?.build();
+        let (c, r) = first.scene.bounding_sphere();
+        let r = if r > 0.0 && r.is_finite() { f64::from(r) } else { 1.0 };
+        let (cx, cy, cz) = (f64::from(c.x), f64::from(c.y), f64::from(c.z));
+        // fov 40°: the sphere fills the height from 1/sin(20°) ≈ 2.9 radii away.
+        let eye = [cx, cy + 0.3 * r, cz + 3.2 * r];
+        desc["camera"] = json!({"type": "perspective", "position": eye, "look_at": [cx, cy, cz], "fov": 40});
+        desc["lights"] = json!([
+            {"type": "point", "position": [cx + 1.5 * r, cy + 2.5 * r, cz + 2.5 * r], "intensity": 2.0 * r * r * 10.0},
+            {"type": "ambient", "intensity": 0.05},
+        ]);
+        let parsed = from_value(desc.clone())?;
+        let prepared = prepare(&parsed, base_dir, &Overrides::default(), Some(&mut cache)).map_err(located)?;
+        let origins = prepared.origins.clone();
+        let loaded = prepared.build();
+        Ok(Session { label: label.to_string(), desc, folder: Some(base_dir.to_path_buf()), base_dir: base_dir.to_path_buf(), loaded, origins, cache })
+    }
+
+    /// Replaces the description with an edited one and rebuilds what changed; returns whether
+    /// the BVH was kept. On an error (a JSON path and what was expected) nothing changes.
+    pub fn edit(&mut self, desc: Value) -> Result<bool, SceneError> {
+        let parsed = from_value(desc.clone())?;
+        let prepared = prepare(&parsed, &self.base_dir, &Overrides::default(), Some(&mut self.cache))?;
+        let origins = prepared.origins.clone();
+        let kept = prepared.rebuild_into(&mut self.loaded);
+        self.origins = origins;
+        self.desc = desc;
+        Ok(kept)
+    }
+
+    /// The scene an edited description would give, without touching this session (for a
+    /// render of edits the page has not sent as edits).
+    pub fn with_desc(&mut self, desc: &Value) -> Result<LoadedScene, SceneError> {
+        let parsed = from_value(desc.clone())?;
+        Ok(prepare(&parsed, &self.base_dir, &Overrides::default(), Some(&mut self.cache))?.build())
+    }
+}
