@@ -1,6 +1,6 @@
 # lumos: `make test` runs every test: the Rust workspace with cargo, then the Python package,
 # built with maturin into a virtual environment (.venv) with pip. It needs cargo and python3.
-.PHONY: test test-python build gallery bench lint
+.PHONY: test test-python test-browser build gallery bench lint
 
 PYTHON ?= python3
 VENV ?= .venv
@@ -11,12 +11,22 @@ build:
 test:
 	cargo test --workspace --locked
 	$(MAKE) test-python
+	$(MAKE) test-browser
 
 # `pip install .` builds the extension (crates/lumos-py) with maturin; the tests compare renders
 # with the CLI that `cargo test` built (target/debug/lumos; LUMOS_CLI=path to use another).
 test-python: $(VENV)/bin/python
 	$(VENV)/bin/python -m pip install --quiet --disable-pip-version-check . pytest
 	$(VENV)/bin/python -m pytest tests/python -q
+
+# The studio (`lumos serve`) in headless Chromium: Debian's package (scripts/install-chromium.sh
+# installs it when missing), driven by Playwright for Python pointed at it (no browser download).
+# The release CLI renders the references (and serves the studio).
+test-browser: $(VENV)/bin/python
+	scripts/install-chromium.sh
+	$(VENV)/bin/python -m pip install --quiet --disable-pip-version-check pytest numpy playwright
+	cargo build --release --locked -p lumos-cli
+	LUMOS_CLI=target/release/lumos $(VENV)/bin/python -m pytest tests/browser -q
 
 $(VENV)/bin/python:
 	$(PYTHON) -m venv $(VENV)
