@@ -39,7 +39,7 @@ pub fn preview(session: &Session) -> (Value, Vec<Arc<TextureImage>>) {
     let scene = &session.loaded.scene;
     let origins = &session.origins;
     let config = &session.loaded.config;
-    let mut texture = |t: &Texture| -> Value {
+    let texture = |t: &Texture, images: &mut Vec<Arc<TextureImage>>| -> Value {
         match t {
             Texture::Constant(s) => json!({"constant": spectral(s)}),
             Texture::Checker { even, odd, scale } => json!({"checker": {"even": spectral(even), "odd": spectral(odd), "scale": scale}}),
@@ -67,7 +67,7 @@ pub fn preview(session: &Session) -> (Value, Vec<Arc<TextureImage>>) {
         .map(|(i, m)| {
             let path = origins.materials.get(i).cloned();
             let desc_type = path.as_deref().and_then(|p| lookup(&session.desc, p)).and_then(|d| d.get("type")).and_then(Value::as_str).map(str::to_string);
-            let mut v = material(m, &mut texture);
+            let mut v = material(m, &mut |t| texture(t, &mut images));
             v["desc_path"] = json!(path);
             v["desc_type"] = json!(desc_type);
             v
@@ -116,7 +116,10 @@ pub fn preview(session: &Session) -> (Value, Vec<Arc<TextureImage>>) {
                 "attenuation": p.attenuation,
                 "range": p.range,
                 "spot": p.spot.map(|s| json!({"axis": v3(s.axis), "cos_cutoff": s.cos_cutoff, "cos_falloff_start": s.cos_falloff_start, "exponent": s.exponent})),
-                "photometric": p.profile.is_some(),
+                "profile": p.profile.as_ref().map(|profile| {
+                    images.push(Arc::new(candela_table(|w| profile.candela(w))));
+                    json!({"image": images.len() - 1})
+                }),
             }),
             Light::Area(a) => {
                 let mut points = Vec::new();
@@ -166,6 +169,26 @@ pub fn preview(session: &Session) -> (Value, Vec<Arc<TextureImage>>) {
         "spp": config.spp,
     });
     (model, images)
+}
+
+/// Texels of a photometric profile's candela table (`candela` toward unit directions), for the
+/// preview: W × H over (φ, θ), θ from +y, bottom row first (v = θ/π, u = φ/2π with
+/// φ = atan2(z, x) in [0, 2π)), as in docs/studio.md.
+fn candela_table(candela: impl Fn(Vec3) -> f32) -> TextureImage {
+    const W: usize = 360;
+    const H: usize = 180;
+    let mut texels = Vec::with_capacity(W * H);
+    for row in 0..H {
+        let j = H - 1 - row;
+        let theta = std::f32::consts::PI * (j as f32 + 0.5) / H as f32;
+        for i in 0..W {
+            let phi = 2.0 * std::f32::consts::PI * (i as f32 + 0.5) / W as f32;
+            let w = Vec3 { x: theta.sin() * phi.cos(), y: theta.cos(), z: theta.sin() * phi.sin() };
+            let c = candela(w).max(0.0);
+            texels.push(Color::new(c, c, c));
+        }
+    }
+    TextureImage::from_top_row_first(W, H, &texels).expect("finite, non-negative texels")
 }
 
 /// The radiance of escaping rays: the background colour, or an environment map's mean over
