@@ -21,12 +21,13 @@ test-python: $(VENV)/bin/python
 
 # The studio (`lumos serve`) in headless Chromium: Debian's package (scripts/install-chromium.sh
 # installs it when missing), driven by Playwright for Python pointed at it (no browser download).
-# The release CLI renders the references (and serves the studio).
+# The CLI `cargo test` builds (optimised: the test profile) serves the studio and renders the
+# references.
 test-browser: $(VENV)/bin/python
 	scripts/install-chromium.sh
 	$(VENV)/bin/python -m pip install --quiet --disable-pip-version-check pytest numpy playwright
-	cargo build --release --locked -p lumos-cli
-	LUMOS_CLI=target/release/lumos $(VENV)/bin/python -m pytest tests/browser -q
+	cargo test --locked -p lumos-cli --no-run
+	LUMOS_CLI=target/debug/lumos $(VENV)/bin/python -m pytest tests/browser -q
 
 $(VENV)/bin/python:
 	$(PYTHON) -m venv $(VENV)
