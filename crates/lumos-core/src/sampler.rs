@@ -85,7 +85,9 @@ fn permute(mut i: u32, n: u32, p: u32) -> u32 {
             break;
         }
     }
-    (i + p) % n
+    // In 64 bits: i + p can pass 2³², and a sum wrapped there would not be a rotation of
+    // [0, n) unless n divides 2³² (two indices could share a cell).
+    ((u64::from(i) + u64::from(p)) % u64::from(n)) as u32
 }
 
 /// A random permutation of `[0, n)` chosen by `key`, cheaper than [`permute`] (three rounds
@@ -295,12 +297,16 @@ mod tests {
 
     #[test]
     fn permutation_is_a_bijection() {
-        for n in [1u32, 2, 7, 16, 100] {
-            let mut seen = vec![false; n as usize];
-            for i in 0..n {
-                let j = permute(i, n, 12345) as usize;
-                assert!(!seen[j]);
-                seen[j] = true;
+        // Keys near 2³² too: the final rotation must not wrap there (n = 7 and 100 do not
+        // divide 2³²).
+        for key in [12345u32, u32::MAX, u32::MAX - 3, 0x8000_0000] {
+            for n in [1u32, 2, 7, 16, 100] {
+                let mut seen = vec![false; n as usize];
+                for i in 0..n {
+                    let j = permute(i, n, key) as usize;
+                    assert!(!seen[j], "n {n}, key {key:#x}: {j} twice");
+                    seen[j] = true;
+                }
             }
         }
     }
