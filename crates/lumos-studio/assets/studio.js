@@ -110,7 +110,7 @@ function deferred() {
 // `materials.red`, `objects[4].material`, `lights[0]` (the server's model::lookup).
 // --------------------------------------------------------------------------------------------
 
-/** The keys of a desc_path; a material name may itself contain dots or brackets, so a key of
+/** The value at desc_path `path` in `root`, or null. A material name may contain dots or brackets, so a key of
  * `materials` is the whole rest of the path when that rest names an entry. */
 function resolvePath(root, path) {
   if (typeof path !== 'string' || path === '') return null;
@@ -290,7 +290,8 @@ uniform bool uEncodeSamples;    // no float targets: store sRGB-encoded, clamped
 uniform float uExposureScale;   // 2^exposure (for uEncodeSamples)
 uniform uint uObjectId;         // object index + 1, 0 for none (the pick buffer)
 
-uniform int uModel;             // 0 none (emission only), 1 phong, 2 pbr
+// MODEL (a #define of each program): 0 none (emission only), 1 phong, 2 pbr. One program
+// per model keeps each shader small, which matters on software GL.
 uniform bool uNormalized, uTwoSided, uHasEmission, uHasMR;
 uniform float uShininess, uMetallic, uRoughness, uTransmission, uIor;
 uniform int uTexKind[${TEX_SLOTS}];      // 0 black, 1 constant, 2 checker, 3 image
@@ -500,7 +501,7 @@ struct Surface {
 struct Material { vec3 kd; vec3 ks; PbrPoint pbr; };
 
 void localTerms(Material mat, vec3 wo, vec3 wi, out vec3 dif, out vec3 spec) {
-  if (uModel == 1) phongTerms(wo, wi, mat.kd, mat.ks, dif, spec);
+  if (MODEL == 1) phongTerms(wo, wi, mat.kd, mat.ks, dif, spec);
   else pbrTerms(mat.pbr, wo, wi, dif, spec);
 }
 
@@ -512,12 +513,12 @@ vec3 shade(Surface sf, vec3 d) {
   vec3 emission = vec3(0.0), ambient = vec3(0.0), diffuse = vec3(0.0), specular = vec3(0.0);
   // Material::emitted.
   if (uHasEmission && (uTwoSided || dot(sf.ng, wo) > 0.0)) emission = texEval(${TEX.EMISSION}, uImg${TEX.EMISSION}, sf.uv);
-  if (uModel != 0) {
+  if (MODEL != 0) {
     Material mat;
     mat.kd = vec3(0.0);
     mat.ks = vec3(0.0);
     mat.pbr = PbrPoint(vec3(0.0), 0.0, 0.0, 1.0, 1.0);
-    if (uModel == 1) {
+    if (MODEL == 1) {
       ambient = texEval(${TEX.KA}, uImg${TEX.KA}, sf.uv) * uAmbient;
       mat.kd = texEval(${TEX.KD}, uImg${TEX.KD}, sf.uv);
       mat.ks = texEval(${TEX.KS}, uImg${TEX.KS}, sf.uv);
@@ -1004,15 +1005,10 @@ class PreviewRenderer {
     this.formats.push({ internal: gl.RGBA8, format: gl.RGBA, type: gl.UNSIGNED_BYTE, encoded: true, name: 'RGBA8 (sRGB samples)' });
     this.format = null;
 
-    const programs = [['mesh', MESH_VS, MESH_FS], ['sphere', SPHERE_VS, SPHERE_FS], ['disc', DISC_VS, DISC_FS]];
-    this.programs = {};
-    for (const [name, vs, fs] of programs) this.programs[name] = compileProgram(gl, vs, fs, name);
+    // Programs by shape kind and material model, compiled on first use.
+    this.programs = new Map();
+    for (const kind of ['mesh', 'sphere', 'disc']) for (const model of [0, 1, 2]) this.program(kind, model);
     this.resolveProgram = compileProgram(gl, FULLSCREEN_VS, RESOLVE_FS, 'resolve');
-    for (const prog of Object.values(this.programs)) {
-      gl.useProgram(prog.program);
-      setUniform(gl, prog, 'uLights', '1i', LIGHT_UNIT);
-      for (let s = 0; s < TEX_SLOTS; s++) setUniform(gl, prog, 'uImg' + s, '1i', IMAGE_UNIT0 + s);
-    }
     gl.useProgram(this.resolveProgram.program);
     setUniform(gl, this.resolveProgram, 'uColor', '1i', 0);
     setUniform(gl, this.resolveProgram, 'uIds', '1i', 1);
@@ -1031,6 +1027,22 @@ class PreviewRenderer {
     this.model = null;
     this.canvasTarget = null;
     this.warnings = [];
+  }
+
+  /** The program drawing shapes of `kind` (mesh, sphere, disc) with material `model`. */
+  program(kind, model) {
+    const key = kind + model;
+    let prog = this.programs.get(key);
+    if (!prog) {
+      const gl = this.gl;
+      const [vs, fs] = { mesh: [MESH_VS, MESH_FS], sphere: [SPHERE_VS, SPHERE_FS], disc: [DISC_VS, DISC_FS] }[kind];
+      prog = compileProgram(gl, vs, fs.replace('\n', `\n#define MODEL ${model}\n`), `${kind} (model ${model})`);
+      gl.useProgram(prog.program);
+      setUniform(gl, prog, 'uLights', '1i', LIGHT_UNIT);
+      for (let s = 0; s < TEX_SLOTS; s++) setUniform(gl, prog, 'uImg' + s, '1i', IMAGE_UNIT0 + s);
+      this.programs.set(key, prog);
+    }
+    return prog;
   }
 
   static cubeVertices() {
@@ -1129,6 +1141,15 @@ class PreviewRenderer {
     });
     gl.bindVertexArray(null);
     return { vao, buffer };
+  }
+
+  /** A local edit changed `what` of the model: 'camera' (read at each frame), 'lights',
+   * 'materials', or anything else (everything but meshes and images). */
+  update(model, what) {
+    this.model = model;
+    if (what === 'lights') this.uploadLights();
+    else if (what === 'materials') this.materials = model.materials.map((m) => this.materialPack(m));
+    else if (what !== 'camera') this.setModel(model);
   }
 
   /** The model changed (materials, lights, camera, quads…) but not the meshes or images. */
@@ -1274,7 +1295,8 @@ class PreviewRenderer {
     return [Math.min(near, 0.5 * far), far];
   }
 
-  chooseFormat(width, height, k) {
+  /** The first sample format this GPU can render to. */
+  chooseFormat() {
     if (this.format) return this.format;
     const gl = this.gl;
     for (const f of this.formats) {
@@ -1342,81 +1364,73 @@ class PreviewRenderer {
       setUniform(gl, prog, 'uExposureScale', '1f', exposureScale);
     };
 
-    const byKind = { mesh: [], sphere: [], disc: [] };
+    // Objects grouped by program: (kind, material model).
+    const groups = new Map();
     model.objects.forEach((o, i) => {
-      if (o.kind === 'mesh' || o.kind === 'quad') byKind.mesh.push(i);
-      else if (o.kind === 'sphere' || o.kind === 'disc') byKind[o.kind].push(i);
+      const kind = o.kind === 'quad' ? 'mesh' : o.kind;
+      const pack = this.materials[o.material];
+      if (!pack || !(kind === 'mesh' || kind === 'sphere' || kind === 'disc')) return;
+      const key = kind + pack.model;
+      if (!groups.has(key)) groups.set(key, { kind, model: pack.model, objects: [] });
+      groups.get(key).objects.push(i);
     });
 
-    if (byKind.mesh.length) {
-      const prog = this.programs.mesh;
+    for (const { kind, model: materialModel, objects } of groups.values()) {
+      const prog = this.program(kind, materialModel);
       common(prog);
-      for (const i of byKind.mesh) {
+      if (kind === 'sphere') {
+        gl.bindVertexArray(this.cube.vao);
+        // Only the cube's far faces: one fragment per covered sample even with the eye inside it.
+        gl.enable(gl.CULL_FACE);
+        gl.frontFace(gl.CCW);
+        gl.cullFace(gl.FRONT);
+      } else if (kind === 'disc') {
+        gl.bindVertexArray(this.square.vao);
+      }
+      for (const i of objects) {
         const o = model.objects[i];
-        if (!this.bindMaterial(prog, o, i)) continue;
+        this.bindMaterial(prog, o, i);
         if (o.kind === 'quad') {
           if (!this.quads) continue;
           setUniform(gl, prog, 'uHasNormals', '1i', 0);
           gl.bindVertexArray(this.quads.vao);
           gl.drawArrays(gl.TRIANGLES, this.quadFirst.get(i), 6);
-        } else {
+        } else if (o.kind === 'mesh') {
           const mesh = this.meshes[o.mesh];
           if (!mesh) continue;
           setUniform(gl, prog, 'uHasNormals', '1i', mesh.hasNormals ? 1 : 0);
           gl.bindVertexArray(mesh.vao);
           gl.drawArrays(gl.TRIANGLES, 0, mesh.count);
+        } else if (o.kind === 'sphere') {
+          setUniform(gl, prog, 'uCenter', '3fv', o.center);
+          setUniform(gl, prog, 'uRadius', '1f', o.radius);
+          gl.drawArrays(gl.TRIANGLES, 0, this.cube.count);
+        } else {
+          let s = o.tangent, t = o.bitangent;
+          if (!s || !t) {
+            // Frame::from_normal, when the model leaves the frame out.
+            const n = o.normal, sgn = n[2] >= 0 ? 1 : -1, a = -1 / (sgn + n[2]), b = n[0] * n[1] * a;
+            s = [1 + sgn * n[0] * n[0] * a, sgn * b, -sgn * n[0]];
+            t = [b, sgn + n[1] * n[1] * a, -n[1]];
+          }
+          setUniform(gl, prog, 'uCenter', '3fv', o.center);
+          setUniform(gl, prog, 'uRadius', '1f', o.radius);
+          setUniform(gl, prog, 'uDiscN', '3fv', o.normal);
+          setUniform(gl, prog, 'uDiscS', '3fv', s);
+          setUniform(gl, prog, 'uDiscT', '3fv', t);
+          gl.drawArrays(gl.TRIANGLES, 0, this.square.count);
         }
-      }
-    }
-    if (byKind.sphere.length) {
-      const prog = this.programs.sphere;
-      common(prog);
-      gl.bindVertexArray(this.cube.vao);
-      // Only the cube's far faces: one fragment per covered sample even with the eye inside it.
-      gl.enable(gl.CULL_FACE);
-      gl.frontFace(gl.CCW);
-      gl.cullFace(gl.FRONT);
-      for (const i of byKind.sphere) {
-        const o = model.objects[i];
-        if (!this.bindMaterial(prog, o, i)) continue;
-        setUniform(gl, prog, 'uCenter', '3fv', o.center);
-        setUniform(gl, prog, 'uRadius', '1f', o.radius);
-        gl.drawArrays(gl.TRIANGLES, 0, this.cube.count);
       }
       gl.disable(gl.CULL_FACE);
-    }
-    if (byKind.disc.length) {
-      const prog = this.programs.disc;
-      common(prog);
-      gl.bindVertexArray(this.square.vao);
-      for (const i of byKind.disc) {
-        const o = model.objects[i];
-        if (!this.bindMaterial(prog, o, i)) continue;
-        let s = o.tangent, t = o.bitangent;
-        if (!s || !t) {
-          // Frame::from_normal, when the model leaves the frame out.
-          const n = o.normal, sgn = n[2] >= 0 ? 1 : -1, a = -1 / (sgn + n[2]), b = n[0] * n[1] * a;
-          s = [1 + sgn * n[0] * n[0] * a, sgn * b, -sgn * n[0]];
-          t = [b, sgn + n[1] * n[1] * a, -n[1]];
-        }
-        setUniform(gl, prog, 'uCenter', '3fv', o.center);
-        setUniform(gl, prog, 'uRadius', '1f', o.radius);
-        setUniform(gl, prog, 'uDiscN', '3fv', o.normal);
-        setUniform(gl, prog, 'uDiscS', '3fv', s);
-        setUniform(gl, prog, 'uDiscT', '3fv', t);
-        gl.drawArrays(gl.TRIANGLES, 0, this.square.count);
-      }
     }
     gl.bindVertexArray(null);
   }
 
-  /** Sets the uniforms of object `index`'s material; false when it has none to draw with. */
+  /** Sets the uniforms of object `index`'s material. */
   bindMaterial(prog, object, index) {
     const gl = this.gl;
     const pack = this.materials[object.material];
-    if (!pack) return false;
     setUniform(gl, prog, 'uObjectId', '1ui', index + 1);
-    setUniform(gl, prog, 'uModel', '1i', pack.model);
     setUniform(gl, prog, 'uNormalized', '1i', pack.normalized ? 1 : 0);
     setUniform(gl, prog, 'uTwoSided', '1i', pack.twoSided ? 1 : 0);
     setUniform(gl, prog, 'uHasEmission', '1i', pack.hasEmission ? 1 : 0);
@@ -1435,7 +1449,6 @@ class PreviewRenderer {
       gl.activeTexture(gl.TEXTURE0 + IMAGE_UNIT0 + s);
       gl.bindTexture(gl.TEXTURE_2D, this.images[pack.images[s]] || this.dummyTexture);
     }
-    return true;
   }
 
   /** Averages target's k × k samples into the bound framebuffer (canvas or byte target). */
@@ -1494,6 +1507,11 @@ class PreviewRenderer {
       target.dispose();
       out.dispose();
     }
+  }
+
+  /** Waits for the GPU to finish the last canvas frame (a one-pixel read does). */
+  finish() {
+    if (this.canvasTarget) this.pick(0, 0);
   }
 
   /** The object at canvas pixel (x, y) (y down) of the last canvas frame: its index, or −1. */
@@ -1572,6 +1590,9 @@ const EDIT_DEBOUNCE_MS = 150;
 /** After the last interaction, the preview is drawn again at k = 4. */
 const IDLE_REDRAW_MS = 200;
 const K_INTERACTIVE = 2, K_IDLE = 4, K_PIXELS = 4;
+/** Time budgets of a canvas frame (ms): the supersampling drops below k where the GPU (or a
+ * software GL, a thousand times slower) would take longer. */
+const BUDGET_INTERACTIVE_MS = 30, BUDGET_IDLE_MS = 250;
 /** Canvas pixels beyond this are not worth their cost: the backing store is scaled down. */
 const MAX_CANVAS_PIXELS = 2.4e6;
 
@@ -1608,6 +1629,7 @@ class Studio {
     this.rendering = false;
     this.renderSettings = null;
     this.jobEvents = new Map(); // job → its latest event (events may come before POST's answer)
+    this.jobSpp = new Map();    // job → samples per pixel of its latest finished pass
     this.jobWaiters = new Map();
     this.lastRenderImage = null;
     this.split = false;
@@ -1624,6 +1646,7 @@ class Studio {
     } catch (e) {
       this.renderer = null;
       this.showError(e.message);
+      this.readyDone = true;
       this.readyState.reject(e);
     }
     this.openEvents();
@@ -1662,7 +1685,7 @@ class Studio {
       this.hideError();
       if (Array.isArray(res.notes) && res.notes.length) this.showInfo(res.notes.join(' · '));
       if (this.renderer && this.renderer.warnings.length) this.showInfo(this.renderer.warnings.splice(0).join(' · '));
-      this.drawNow(K_IDLE);
+      this.drawNow(K_IDLE, BUDGET_IDLE_MS, true);
       if (!this.readyDone && this.renderer) { this.readyDone = true; this.readyState.resolve(); }
     } catch (e) {
       if (seq !== this.loadSeq) return;
@@ -1752,9 +1775,9 @@ class Studio {
   // ------------------------------------------------------------------------ edits
 
   /** Call after changing desc and the model locally: redraws now, posts the edit soon. */
-  edited() {
+  edited(what) {
     this.editSeq++;
-    this.renderer.setModel(this.model);
+    this.renderer.update(this.model, what);
     this.requestDraw(true);
     this.drawOverlay();
     clearTimeout(this.editTimer);
@@ -1772,11 +1795,20 @@ class Studio {
       if (seq === this.editSeq && desc === this.desc && res.preview) {
         if (await this.applyServerModel(res.preview, res.kept_bvh)) {
           this.hideError();
-          if (this.rendering && this.renderSettings) this.startRender(this.renderSettings.integrator, this.renderSettings.spp, true);
+          // The edit stopped the render on the server: start it again on the edited scene
+          // (still "in flight", so that the stop's event is not taken for the user's).
+          if (this.rendering && this.renderSettings) await this.startRender(this.renderSettings.integrator, this.renderSettings.spp, true).catch(() => {});
         }
       }
     } catch (e) {
-      if (desc === this.desc) this.showError(e.message);
+      if (desc === this.desc) {
+        this.showError(e.message);
+        // The server stops a render before it reads an edit: this one is not restarted.
+        if (this.rendering) {
+          this.setRendering(false);
+          this.setStatus('st-render', 'render stopped: the edit was refused');
+        }
+      }
     } finally {
       this.editInFlight = false;
       if (this.editAgain) { this.editAgain = false; this.flushEdit(); } else this.checkIdle();
@@ -1805,7 +1837,17 @@ class Studio {
       d[p.key] = tidy(value);
       mat[p.model] = value;
     }
-    this.edited();
+    this.edited('materials');
+  }
+
+  /** The description entry of model light `l` (an area light's path may name its shape). */
+  lightDesc(l) {
+    const node = resolvePath(this.desc, l.desc_path);
+    if (l.type === 'area' && node && node.type !== 'area' && /\.shape$/.test(l.desc_path || '')) {
+      const parent = resolvePath(this.desc, l.desc_path.replace(/\.shape$/, ''));
+      if (parent && parent.type === 'area') return parent;
+    }
+    return node;
   }
 
   /** Moves model light `i` (a point or spot) to `position`: the path of dragging its marker. */
@@ -1823,7 +1865,7 @@ class Studio {
       const axis = vec.normalize(vec.sub(d.target, p));
       if (vec.finite(axis)) light.spot.axis = axis;
     }
-    this.edited();
+    this.edited('lights');
   }
 
   // ------------------------------------------------------------------------ camera
@@ -1854,7 +1896,7 @@ class Studio {
     cam.position = pos;
     cam.look_at = look;
     Object.assign(cam, frame);
-    this.edited();
+    this.edited('camera');
     return true;
   }
 
@@ -1908,7 +1950,8 @@ class Studio {
     requestAnimationFrame(() => {
       this.needsDraw = false;
       const busy = performance.now() < this.interactingUntil;
-      this.drawNow(busy ? K_INTERACTIVE : K_IDLE);
+      if (busy) this.drawNow(K_INTERACTIVE, BUDGET_INTERACTIVE_MS, false);
+      else this.drawNow(K_IDLE, BUDGET_IDLE_MS, true);
       if (busy) {
         clearTimeout(this.idleTimer);
         this.idleTimer = setTimeout(() => this.requestDraw(), IDLE_REDRAW_MS + 10);
@@ -1916,11 +1959,34 @@ class Studio {
     });
   }
 
-  drawNow(k) {
+  /**
+   * Draws the canvas now with up to k × k samples per pixel, fewer where the last measured
+   * cost per sample says the frame would exceed `budget` ms. A `measure`d frame waits for the
+   * GPU to learn that cost (idle frames only: interactive ones stay pipelined).
+   */
+  drawNow(k, budget, measure) {
     if (!this.renderer || !this.model) return;
+    const canvas = this.$('preview');
+    const pixels = canvas.width * canvas.height;
+    if (this.costPerSample === undefined) {
+      // The first frame: one sample per pixel, to learn the cost before spending more.
+      k = 1;
+      measure = true;
+    } else {
+      while (k > 1 && pixels * k * k * this.costPerSample > budget) k--;
+    }
     const t0 = performance.now();
     try {
       this.renderer.drawCanvas(this.view(), k);
+      if (measure) {
+        this.renderer.finish();
+        const t = performance.now() - t0;
+        const first = this.costPerSample === undefined;
+        this.costPerSample = t / (pixels * k * k);
+        this.frameMs = t;
+        // Now that the cost is known, an idle frame with more samples if they fit.
+        if (first && pixels * 4 * this.costPerSample <= BUDGET_IDLE_MS) setTimeout(() => this.requestDraw(), 0);
+      }
     } catch (e) {
       this.showError(`preview: ${e.message}`);
       return;
@@ -1930,8 +1996,8 @@ class Studio {
     this.frameTimes.push(t0);
     while (this.frameTimes.length && this.frameTimes[0] < t0 - 1000) this.frameTimes.shift();
     const n = this.frameTimes.length;
-    const fps = n > 1 ? Math.round((n - 1) * 1000 / (t0 - this.frameTimes[0])) : null;
-    this.setStatus('st-fps', `${fps !== null ? fps + ' fps · ' : ''}${this.$('preview').width}×${this.$('preview').height} @${this.lastK}×${this.lastK}`);
+    const fps = n > 2 ? `${Math.round((n - 1) * 1000 / (t0 - this.frameTimes[0]))} fps` : this.frameMs !== undefined ? `${this.frameMs.toFixed(1)} ms/frame` : '';
+    this.setStatus('st-fps', `${fps} · ${canvas.width}×${canvas.height} @${this.lastK}×${this.lastK}`);
   }
 
   view() {
@@ -2023,37 +2089,55 @@ class Studio {
     this.events = source;
   }
 
+  /**
+   * One Server-Sent Event of the render stream: a finished pass ({spp, image, …}), progress
+   * within a pass (spp null, `progress` the fraction of all passes), {stopped, done} or {error}.
+   * Events of other jobs only settle a promise still waiting for them.
+   */
   onRenderEvent(data) {
     if (!data || data.job === undefined || data.idle) return;
-    this.jobEvents.set(data.job, data);
-    const waiter = this.jobWaiters.get(data.job);
-    if (data.job !== this.job) {
-      if (waiter && (data.done || data.error)) this.finishWaiter(data);
+    const job = data.job;
+    if (typeof data.spp === 'number') this.jobSpp.set(job, data.spp);
+    // A stopped job's final event carries the samples it got to.
+    const event = data.done && typeof data.spp !== 'number' ? Object.assign({}, data, { spp: this.jobSpp.get(job) || 0 }) : data;
+    this.jobEvents.delete(job);
+    this.jobEvents.set(job, event);
+    // Events hold images: keep those of the last few jobs only (edits restart renders often).
+    while (this.jobEvents.size > 4) this.jobEvents.delete(this.jobEvents.keys().next().value);
+    if (job !== this.job) {
+      if (event.done || event.error) this.finishWaiter(event);
       return;
     }
-    if (data.error) {
-      this.showError(`render: ${data.error}`);
+    if (event.error) {
+      this.showError(`render: ${event.error}`);
       this.setRendering(false);
       this.setStatus('st-render', 'render failed');
-      this.finishWaiter(data);
+      this.finishWaiter(event);
       return;
     }
-    if (typeof data.image === 'string' && data.image.startsWith('data:')) {
-      this.lastRenderImage = data.image;
-      const img = this.$('render-img');
-      img.src = data.image;
+    if (event.stopped) {
+      // Our own edit stopped it: the render restarts once the edit is answered.
+      if ((this.editTimer || this.editInFlight) && this.stopRequested !== job) return;
+      this.setRendering(false);
+      this.setStatus('st-render', `render stopped at ${event.spp} spp`);
+      this.finishWaiter(event);
+      return;
+    }
+    if (typeof event.image === 'string' && event.image.startsWith('data:')) {
+      this.lastRenderImage = event.image;
+      this.$('render-img').src = event.image;
       this.$('render-layer').hidden = !this.split;
       this.setDownloads(true);
     }
-    const parts = [];
-    if (data.spp !== undefined) parts.push(`${data.spp}/${data.target ?? '?'} spp`);
-    if (typeof data.samples_per_second === 'number') parts.push(`${formatRate(data.samples_per_second)} samples/s`);
-    if (data.done) parts.push(`done in ${formatSeconds(data.seconds)}`);
-    else if (typeof data.eta === 'number') parts.push(`ETA ${formatSeconds(data.eta)}`);
+    const parts = [`${this.jobSpp.get(job) || 0}/${event.target ?? '?'} spp`];
+    if (!event.done && typeof event.progress === 'number') parts.push(`${Math.floor(100 * event.progress)} %`);
+    if (typeof event.samples_per_second === 'number') parts.push(`${formatRate(event.samples_per_second)} samples/s`);
+    if (event.done) parts.push(`done in ${formatSeconds(event.seconds)}`);
+    else if (typeof event.eta === 'number') parts.push(`ETA ${formatSeconds(event.eta)}`);
     this.setStatus('st-render', 'render ' + parts.join(' · '));
-    if (data.done) {
+    if (event.done) {
       this.setRendering(false);
-      this.finishWaiter(data);
+      this.finishWaiter(event);
     }
   }
 
@@ -2093,9 +2177,10 @@ class Studio {
 
   async stopRender() {
     this.setRendering(false);
+    this.stopRequested = this.job;
+    this.setStatus('st-render', 'render stopped');
     try {
       await this.api.json('POST', '/api/render/stop');
-      this.setStatus('st-render', 'render stopped');
     } catch (e) {
       this.showError(e.message);
     }
@@ -2233,6 +2318,8 @@ class Studio {
     let drag = null;
     vp.addEventListener('pointerdown', (e) => {
       if (!this.model || e.target === this.$('divider')) return;
+      // Leave any panel input being typed in (its value is then applied and shown again).
+      if (document.activeElement instanceof HTMLElement) document.activeElement.blur();
       const r = vp.getBoundingClientRect();
       const x = e.clientX - r.left, y = e.clientY - r.top;
       const marker = e.button === 0 && !e.shiftKey ? this.markerAt(x, y) : null;
@@ -2445,12 +2532,19 @@ class Studio {
     const i = this.selectedLight;
     const l = this.model && this.model.lights[i];
     if (!l) return;
-    const desc = () => resolvePath(this.desc, this.model.lights[i].desc_path);
+    const desc = () => this.lightDesc(this.model.lights[i]);
     const d = desc();
-    const editable = !!(d && typeof d === 'object' && !Array.isArray(d));
     const light = () => this.model.lights[i];
     const add = (control) => { control.section = 'light'; this.bindings.push(control); body.append(control.element); };
-    if (!editable) body.append(el('p', { class: 'hint', text: l.type === 'area' && !l.desc_path ? 'An emissive object: edit its material.' : 'Not editable here.' }));
+    // An area light made from an emissive object: its emission is its material's.
+    const object = l.type === 'area' && d && d.type !== 'area' ? this.model.objects.findIndex((o) => o.desc_path === l.desc_path) : -1;
+    if (object >= 0) {
+      body.append(el('p', { class: 'hint' }, 'An emissive object: ',
+        el('a', { href: '#', text: 'edit its material', onclick: (e) => { e.preventDefault(); this.selected = object; this.buildSelectionPanel(); this.requestDraw(); } }), '.'));
+      return;
+    }
+    const editable = !!(d && typeof d === 'object' && !Array.isArray(d));
+    if (!editable) body.append(el('p', { class: 'hint', text: 'Not in the description: not editable here.' }));
 
     if (l.type === 'point') {
       add(vectorControl('position', () => ({ value: light().position }), (v) => this.setLightPosition(i, v), { editable }));
@@ -2460,7 +2554,7 @@ class Studio {
         if (!vec.finite(to)) return;
         desc().direction = v.map(tidy);
         light().to_light = to;
-        this.edited();
+        this.edited('lights');
       }, { editable }));
     }
     // Intensity of punctual lights, radiance of area lights.
@@ -2482,7 +2576,7 @@ class Studio {
       } else {
         lm.intensity = v.slice();
       }
-      this.edited();
+      this.edited('lights');
     }, { hdr: true, editable: editable && (l.type !== 'area' || d.radiance !== undefined) }));
 
     if (l.type === 'point' && l.spot && editable && d.type === 'spot') {
@@ -2492,7 +2586,7 @@ class Studio {
         s.cos_cutoff = Math.cos(cutoff * Math.PI / 180);
         s.cos_falloff_start = Math.cos(falloff * Math.PI / 180);
         s.exponent = dd.exponent !== undefined ? Number(dd.exponent) : 0;
-        this.edited();
+        this.edited('lights');
       };
       add(scalarControl('cutoff °', () => ({ value: desc().cutoff }), (v) => {
         const dd = desc();
