@@ -88,7 +88,7 @@ impl Jobs {
             Some(r) => {
                 r.cancel.store(true, Ordering::Relaxed);
                 let _ = r.thread.join();
-                let _ = self.events.send(json!({"job": r.id, "stopped": true, "done": true}));
+                self.events.send_replace(json!({"job": r.id, "stopped": true, "done": true}));
                 true
             }
             None => false,
@@ -135,13 +135,13 @@ impl Jobs {
                 let samples = done_before * pixels + done;
                 let rate = samples as f64 / seconds.max(1e-6);
                 let eta = (total * pixels).saturating_sub(samples) as f64 / rate.max(1e-6);
-                let _ = self.events.send(json!({"job": id, "spp": null, "pass": pass, "target": request.spp, "seconds": seconds, "samples_per_second": rate, "eta": eta, "done": false, "progress": samples as f64 / (total * pixels) as f64}));
+                self.events.send_replace(json!({"job": id, "spp": null, "pass": pass, "target": request.spp, "seconds": seconds, "samples_per_second": rate, "eta": eta, "done": false, "progress": samples as f64 / (total * pixels) as f64}));
             };
             let out = match render(&loaded.scene, integrator.as_ref(), &settings, &progress, cancel) {
                 Ok(out) => out,
                 Err(RenderError::Cancelled) => return,
                 Err(e) => {
-                    let _ = self.events.send(json!({"job": id, "error": e.to_string(), "done": true}));
+                    self.events.send_replace(json!({"job": id, "error": e.to_string(), "done": true}));
                     return;
                 }
             };
@@ -151,7 +151,7 @@ impl Jobs {
             let image = match png_bytes(&frame.image(), 0.0) {
                 Ok(bytes) => format!("data:image/png;base64,{}", base64_encode(&bytes)),
                 Err(e) => {
-                    let _ = self.events.send(json!({"job": id, "error": e.to_string(), "done": true}));
+                    self.events.send_replace(json!({"job": id, "error": e.to_string(), "done": true}));
                     return;
                 }
             };
@@ -160,7 +160,7 @@ impl Jobs {
             let rate = (done_before * pixels) as f64 / seconds.max(1e-6);
             let eta = ((total - done_before) * pixels) as f64 / rate.max(1e-6);
             let finished = pass == *passes.last().expect("a pass");
-            let _ = self.events.send(json!({"job": id, "spp": pass, "target": request.spp, "seconds": seconds, "samples_per_second": rate, "eta": eta, "done": finished, "progress": done_before as f64 / total as f64, "image": image}));
+            self.events.send_replace(json!({"job": id, "spp": pass, "target": request.spp, "seconds": seconds, "samples_per_second": rate, "eta": eta, "done": finished, "progress": done_before as f64 / total as f64, "image": image}));
         }
         // Finished: no longer running (unless another start replaced it meanwhile).
         let mut running = self.running.lock().unwrap_or_else(|e| e.into_inner());

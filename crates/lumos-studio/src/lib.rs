@@ -220,7 +220,8 @@ async fn upload(State(state): State<Shared>, Query(q): Query<HashMap<String, Str
         std::fs::create_dir_all(&dir).map_err(|e| Fail(StatusCode::INTERNAL_SERVER_ERROR, format!("cannot store the upload: {e}")))?;
         let path = dir.join(&name);
         std::fs::write(&path, &body).map_err(|e| Fail(StatusCode::INTERNAL_SERVER_ERROR, format!("cannot store the upload: {e}")))?;
-        let session = Session::file(&path)?;
+        // Errors name the file as the user knows it, not the upload folder.
+        let session = Session::file(&path).map_err(|e| SceneError { file: e.file.map(|f| f.strip_prefix(&dir).map_or(f.clone(), Path::to_path_buf)), ..e })?;
         replace(&s, session);
         Ok(Json(scene_answer(&s)))
     })
@@ -236,17 +237,15 @@ fn desc_of(body: &[u8]) -> Result<Value, Fail> {
     }
 }
 
-/// Applies an edited description; returns whether the BVH was kept. A running render is
-/// stopped first and restarted on the edited scene when `restart`.
+/// Applies an edited description; returns whether the BVH was kept. The edit is validated
+/// first (a refused edit leaves a running render running), then the render is stopped and the
+/// edit built in.
 fn apply_edit(state: &Shared, desc: Value) -> Result<bool, Fail> {
-    let was_running = state.jobs.stop();
-    let kept = {
-        let mut session = state.session.write().unwrap_or_else(|e| e.into_inner());
-        let kept = session.edit(desc)?;
-        *state.preview.lock().unwrap_or_else(|e| e.into_inner()) = model::preview(&session);
-        kept
-    };
-    let _ = was_running;
+    let edit = state.session.read().unwrap_or_else(|e| e.into_inner()).prepare_edit(desc)?;
+    state.jobs.stop();
+    let mut session = state.session.write().unwrap_or_else(|e| e.into_inner());
+    let kept = session.apply(edit);
+    *state.preview.lock().unwrap_or_else(|e| e.into_inner()) = model::preview(&session);
     Ok(kept)
 }
 

@@ -103,8 +103,10 @@ pub fn preview(session: &Session) -> (Value, Vec<Arc<TextureImage>>) {
     let mut lights = Vec::new();
     for (i, l) in scene.lights.iter().enumerate() {
         let desc_path = origins.lights.get(i).cloned().or_else(|| {
-            // An area light: the emissive object's path.
-            scene.objects.iter().position(|o| o.light != NO_LIGHT && o.light as usize == i).and_then(|k| origins.objects.get(k).cloned())
+            // An area light: a declared one's (`lights[N]`, whose object is `lights[N].shape`),
+            // or the emissive object's path.
+            let object = scene.objects.iter().position(|o| o.light != NO_LIGHT && o.light as usize == i).and_then(|k| origins.objects.get(k))?;
+            Some(object.strip_suffix(".shape").filter(|p| p.starts_with("lights[")).unwrap_or(object).to_string())
         });
         let v = match l {
             Light::Ambient(_) => continue,

@@ -8,9 +8,10 @@
 //! Python package). A failed open or edit leaves the session as it was.
 
 use lumos_scene::mesh_io::MeshCache;
-use lumos_scene::{builtin, from_value, prepare, LoadedScene, Origins, Overrides, SceneError};
+use lumos_scene::{builtin, from_value, prepare, LoadedScene, Origins, Overrides, Prepared, SceneError};
 use serde_json::{json, Value};
 use std::path::{Path, PathBuf};
+use std::sync::Mutex;
 
 /// An open scene.
 pub struct Session {
@@ -26,8 +27,15 @@ pub struct Session {
     pub loaded: LoadedScene,
     /// Where its parts came from in `desc`.
     pub origins: Origins,
-    /// Mesh files read so far (edits do not read them again).
-    cache: MeshCache,
+    /// Mesh files read so far (edits do not read them again); behind its own lock, so that an
+    /// edit is validated while a render still reads the scene.
+    cache: Mutex<MeshCache>,
+}
+
+/// An edit validated and prepared, ready to be built into the session.
+pub struct Edit {
+    desc: Value,
+    prepared: Prepared,
 }
 
 /// Film size of a scene made around a lone mesh file.
@@ -58,7 +66,7 @@ impl Session {
                     let origins = prepared.origins.clone();
                     let mut loaded = prepared.build();
                     loaded.notes.extend(imported.notes.iter().cloned());
-                    Ok(Session { label, desc, folder: Some(base_dir), base_dir: imported.base_dir, loaded, origins, cache })
+                    Ok(Session { label, desc, folder: Some(base_dir), base_dir: imported.base_dir, loaded, origins, cache: Mutex::new(cache) })
                 }
                 None => {
                     let text = std::fs::read_to_string(path).map_err(|e| SceneError { file: Some(path.to_path_buf()), position: None, path: String::new(), message: format!("cannot read the scene file: {e}") })?;
@@ -79,7 +87,7 @@ impl Session {
         let prepared = prepare(&parsed, base_dir, &Overrides::default(), Some(&mut cache)).map_err(|e| e.locate_in(Some(name.clone()), Some(text)))?;
         let origins = prepared.origins.clone();
         let loaded = prepared.build();
-        Ok(Session { label: label.to_string(), desc, folder: file.map(|_| base_dir.to_path_buf()), base_dir: base_dir.to_path_buf(), loaded, origins, cache })
+        Ok(Session { label: label.to_string(), desc, folder: file.map(|_| base_dir.to_path_buf()), base_dir: base_dir.to_path_buf(), loaded, origins, cache: Mutex::new(cache) })
     }
 
     /// A scene of one mesh file (its own materials, or a grey Phong), seen from the front of
@@ -109,25 +117,25 @@ impl Session {
         let prepared = prepare(&parsed, base_dir, &Overrides::default(), Some(&mut cache)).map_err(located)?;
         let origins = prepared.origins.clone();
         let loaded = prepared.build();
-        Ok(Session { label: label.to_string(), desc, folder: Some(base_dir.to_path_buf()), base_dir: base_dir.to_path_buf(), loaded, origins, cache })
+        Ok(Session { label: label.to_string(), desc, folder: Some(base_dir.to_path_buf()), base_dir: base_dir.to_path_buf(), loaded, origins, cache: Mutex::new(cache) })
     }
 
-    /// Replaces the description with an edited one and rebuilds what changed; returns whether
-    /// the BVH was kept. On an error (a JSON path and what was expected) nothing changes.
-    pub fn edit(&mut self, desc: Value) -> Result<bool, SceneError> {
+    /// Validates and prepares an edited description (meshes read through the cache) without
+    /// changing the session: an error (a JSON path and what was expected) leaves everything,
+    /// a running render included, as it was.
+    pub fn prepare_edit(&self, desc: Value) -> Result<Edit, SceneError> {
         let parsed = from_value(desc.clone())?;
-        let prepared = prepare(&parsed, &self.base_dir, &Overrides::default(), Some(&mut self.cache))?;
-        let origins = prepared.origins.clone();
-        let kept = prepared.rebuild_into(&mut self.loaded);
-        self.origins = origins;
-        self.desc = desc;
-        Ok(kept)
+        let mut cache = self.cache.lock().unwrap_or_else(|e| e.into_inner());
+        let prepared = prepare(&parsed, &self.base_dir, &Overrides::default(), Some(&mut cache))?;
+        Ok(Edit { desc, prepared })
     }
 
-    /// The scene an edited description would give, without touching this session (for a
-    /// render of edits the page has not sent as edits).
-    pub fn with_desc(&mut self, desc: &Value) -> Result<LoadedScene, SceneError> {
-        let parsed = from_value(desc.clone())?;
-        Ok(prepare(&parsed, &self.base_dir, &Overrides::default(), Some(&mut self.cache))?.build())
+    /// Builds a prepared edit into the scene, keeping the BVH when the geometry is unchanged
+    /// (returns whether it was kept).
+    pub fn apply(&mut self, edit: Edit) -> bool {
+        self.origins = edit.prepared.origins.clone();
+        let kept = edit.prepared.rebuild_into(&mut self.loaded);
+        self.desc = edit.desc;
+        kept
     }
 }

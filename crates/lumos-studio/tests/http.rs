@@ -254,3 +254,40 @@ fn wait_for_final(addr: SocketAddr) -> Vec<u8> {
     assert_eq!(status, 200);
     png
 }
+
+/// The latest event of the stream (its current value), as JSON.
+fn latest_event(addr: SocketAddr) -> serde_json::Value {
+    let mut s = TcpStream::connect(addr).unwrap();
+    s.set_read_timeout(Some(Duration::from_secs(60))).unwrap();
+    write!(s, "GET /api/render/events HTTP/1.1\r\nHost: 127.0.0.1:{}\r\n\r\n", addr.port()).unwrap();
+    let mut seen = String::new();
+    let mut buf = [0u8; 65536];
+    loop {
+        let n = s.read(&mut buf).expect("an event");
+        seen.push_str(&String::from_utf8_lossy(&buf[..n]));
+        if let Some(event) = seen.split("data: ").nth(1).filter(|e| e.contains('\n')) {
+            return json(event.split('\n').next().unwrap().as_bytes());
+        }
+    }
+}
+
+#[test]
+fn a_refused_edit_leaves_the_render_running() {
+    let addr = start("cornell-box", None);
+    let (_, body) = get(addr, "/api/scene");
+    let desc = json(&body)["desc"].clone();
+    let (_, _, body) = request(addr, "POST", "/api/render", &[], serde_json::json!({"integrator": "path", "spp": 65536}).to_string().as_bytes());
+    let job = json(&body)["job"].clone();
+    let mut broken = desc.clone();
+    broken["objects"][0]["shape"] = serde_json::json!("teapot");
+    let (status, _, _) = request(addr, "POST", "/api/edit", &[], serde_json::json!({"desc": broken}).to_string().as_bytes());
+    assert_eq!(status, 400);
+    std::thread::sleep(Duration::from_millis(700));
+    let event = latest_event(addr);
+    assert_eq!(event["job"], job, "{event}");
+    assert!(event.get("stopped").is_none() && event["done"] == false, "the render goes on: {event}");
+    // A valid edit stops it (the page starts it again on the edited scene).
+    let (status, _, _) = request(addr, "POST", "/api/edit", &[], serde_json::json!({"desc": desc}).to_string().as_bytes());
+    assert_eq!(status, 200);
+    assert_eq!(latest_event(addr)["stopped"], true);
+}
