@@ -91,7 +91,17 @@ def test_a_progressive_path_render_ends_on_the_clis_image(studio, page):
 
 
 def test_screenshots_of_the_studio(studio, page):
+    """The studio as a user sees it (docs/studio.md shows these): a sphere of the Phong grid
+    selected with its material's sliders, and the specular term alone."""
     SCREENSHOTS.mkdir(parents=True, exist_ok=True)
     s = studio("phong-grid")
     open_studio(page, s.url)
+    box = page.locator("#overlay").bounding_box()
+    page.mouse.click(box["x"] + 0.66 * box["width"], box["y"] + 0.83 * box["height"])
+    page.wait_for_function("document.querySelector('#selection-body input') !== null", timeout=30_000)
     page.screenshot(path=str(SCREENSHOTS / "studio-phong-grid.png"))
+    for term in ("emission", "ambient", "diffuse"):
+        page.locator(f"label:has(#term-{term})").click()
+    assert page.evaluate("() => [...document.querySelectorAll('#toolbar input[id^=term-]')].map(i => i.checked)") == [False, False, False, True]
+    page.evaluate("() => window.lumos.previewPixels()")
+    page.screenshot(path=str(SCREENSHOTS / "studio-specular-term.png"))
