@@ -18,9 +18,9 @@ import pytest
 
 from conftest import SCREENSHOTS, cli_path, cli_render, open_studio, preview_pixels
 
-# Scenes the preview shades exactly (point, spot, directional and ambient lights; phong,
-# diffuse and pbr materials).
-EXACT = ["phong-grid", "phong-terms", "point-light", "spotlight", "lambert-spheres", "directional-ambient", "ambient-only", "pbr-spheres"]
+# Scenes of every light the preview shades exactly (point, spot, photometric, directional and
+# ambient lights; phong, diffuse and pbr materials), and one area light (its 16 stand-in points).
+EXACT = ["phong-grid", "phong-terms", "point-light", "spotlight", "lambert-spheres", "directional-ambient", "ambient-only", "pbr-spheres", "photometric", "area-light"]
 
 
 def compare(preview, expected):

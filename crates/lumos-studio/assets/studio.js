@@ -229,8 +229,10 @@ function decodeTexture(buffer) {
 /** Texture slots of a material (each has its own sampler: GLSL ES cannot index samplers). */
 const TEX = { KA: 0, KD: 1, KS: 2, EMISSION: 3, BASE: 4, MR: 5 };
 const TEX_SLOTS = 6;
-/** Texture units: 0 the light table, 1 spare, 2.. the material's images. */
-const LIGHT_UNIT = 0, IMAGE_UNIT0 = 2;
+/** Texture units: 0 the light table, 1 the candela tables, 2.. the material's images. */
+const LIGHT_UNIT = 0, CANDELA_UNIT = 1, IMAGE_UNIT0 = 2;
+/** A photometric profile's candela table (docs/studio.md): CANDELA_W × CANDELA_H over (φ, θ). */
+const CANDELA_W = 360, CANDELA_H = 180;
 /** Texels per light record in the light table (see PreviewRenderer.uploadLights). */
 const LIGHT_TEXELS = 5;
 /** How much larger than its sphere or disc a proxy is, so that no covered sample is missed. */
@@ -282,6 +284,7 @@ const float INV_PI = 0.318309886183791;
 const float BIG = 1.0e30;
 
 uniform sampler2D uLights;      // light table, LIGHT_TEXELS texels per record
+uniform sampler2D uCandela;     // the photometric profiles' candela tables, stacked (CANDELA_H rows each)
 uniform int uNumPunctual;       // point, spot and directional records first
 uniform int uNumAreaPoints;     // then the stand-in points of area lights
 uniform vec3 uAmbient;          // I_A
@@ -489,6 +492,24 @@ vec4 lightTexel(int column, int row) {
   return texelFetch(uLights, ivec2(column, row), 0);
 }
 
+// Candela of profile \`slot\` toward unit w leaving the light: its table bilinear, repeating in
+// φ = atan2(w.z, w.x) ∈ [0, 2π), clamped in θ = acos(w.y); texel centres at (i + ½)/W, (j + ½)/H.
+float candelaAt(int slot, vec3 w) {
+  float theta = acos(clamp(w.y, -1.0, 1.0));
+  float phi = atan(w.z, w.x);
+  if (phi < 0.0) phi += 2.0 * PI;
+  float x = phi / (2.0 * PI) * ${CANDELA_W}.0 - 0.5, y = theta / PI * ${CANDELA_H}.0 - 0.5;
+  float fx0 = floor(x), fy0 = floor(y);
+  float fx = x - fx0, fy = y - fy0;
+  int x0 = int(fx0), y0 = int(fy0);
+  int xa = (x0 % ${CANDELA_W} + ${CANDELA_W}) % ${CANDELA_W}, xb = (xa + 1) % ${CANDELA_W};
+  int base = slot * ${CANDELA_H};
+  int ya = base + clamp(y0, 0, ${CANDELA_H - 1}), yb = base + clamp(y0 + 1, 0, ${CANDELA_H - 1});
+  float c00 = texelFetch(uCandela, ivec2(xa, ya), 0).r, c10 = texelFetch(uCandela, ivec2(xb, ya), 0).r;
+  float c01 = texelFetch(uCandela, ivec2(xa, yb), 0).r, c11 = texelFetch(uCandela, ivec2(xb, yb), 0).r;
+  return mix(mix(c00, c10, fx), mix(c01, c11, fx), fy);
+}
+
 // ---- the combined equation (integrator/local.rs, direct.rs) ----
 
 struct Surface {
@@ -543,10 +564,13 @@ vec3 shade(Surface sf, vec3 d) {
         wi = to / dist;
         vec4 t2 = lightTexel(2, i);
         float angular = 1.0;
+        vec4 t4 = lightTexel(4, i);
         if (t2.w > 0.5) {
-          vec4 t3 = lightTexel(3, i), t4 = lightTexel(4, i);
+          vec4 t3 = lightTexel(3, i);
           angular = spotFactor(t3.xyz, t3.w, t4.x, t4.y, -wi);
         }
+        // Point::angular: × the profile's candela (t4.z: its slot + 1, 0 for none).
+        if (t4.z > 0.5) angular *= candelaAt(int(t4.z) - 1, -wi);
         float window = t1.w > 0.0 ? rangeWindow(dist, t1.w) : 1.0;
         float polynomial = t2.x + t2.y * dist + t2.z * dist * dist;
         weight = t1.rgb * (angular * window / polynomial) * PI;
@@ -1039,6 +1063,7 @@ class PreviewRenderer {
       prog = compileProgram(gl, vs, fs.replace('\n', `\n#define MODEL ${model}\n`), `${kind} (model ${model})`);
       gl.useProgram(prog.program);
       setUniform(gl, prog, 'uLights', '1i', LIGHT_UNIT);
+      setUniform(gl, prog, 'uCandela', '1i', CANDELA_UNIT);
       for (let s = 0; s < TEX_SLOTS; s++) setUniform(gl, prog, 'uImg' + s, '1i', IMAGE_UNIT0 + s);
       this.programs.set(key, prog);
     }
@@ -1087,6 +1112,7 @@ class PreviewRenderer {
     for (const m of this.meshes) { gl.deleteVertexArray(m.vao); gl.deleteBuffer(m.buffer); }
     for (const t of this.images) gl.deleteTexture(t);
     this.meshes = meshes.map((m) => this.uploadMesh(m));
+    this.textureData = textures;  // kept: the candela tables are stacked from them (uploadLights)
     this.images = textures.map((t) => {
       if (t.width > this.maxSize || t.height > this.maxSize) this.warnings.push(`texture ${t.width}×${t.height} exceeds this GPU's ${this.maxSize}`);
       return this.floatTexture(t.width, t.height, t.texels);
@@ -1186,18 +1212,21 @@ class PreviewRenderer {
   /**
    * The light table: one row per record, LIGHT_TEXELS RGBA32F texels each.
    *   point / directional: [position or to_light, type] [intensity, range (0: none)]
-   *                        [kc, kl, kq, spot?] [axis, cos_cutoff] [cos_falloff_start, exponent]
+   *                        [kc, kl, kq, spot?] [axis, cos_cutoff] [cos_falloff_start, exponent,
+   *                        candela slot + 1 (0: no profile)]
    *   area point:          [position, two_sided] [normal] [radiance × area / 16]
    */
   uploadLights() {
     const gl = this.gl;
-    const punctual = [], area = [];
+    const punctual = [], area = [], profiles = [];
     for (const l of this.model.lights) {
       if (l.type === 'point') {
         const s = l.spot;
         const att = l.attenuation || [0, 0, 1];
+        const table = l.profile && this.textureData && this.textureData[l.profile.image];
+        if (table) profiles.push(table);
         punctual.push([...l.position, 0, ...toRgb(l.intensity), l.range > 0 ? l.range : 0, ...att, s ? 1 : 0,
-          ...(s ? s.axis : [0, 0, 0]), s ? s.cos_cutoff : 0, s ? s.cos_falloff_start : 0, s ? s.exponent : 0, 0, 0]);
+          ...(s ? s.axis : [0, 0, 0]), s ? s.cos_cutoff : 0, s ? s.cos_falloff_start : 0, s ? s.exponent : 0, table ? profiles.length : 0, 0]);
       } else if (l.type === 'directional') {
         punctual.push([...l.to_light, 1, ...toRgb(l.intensity), 0, 0, 0, 1, 0, 0, 0, 0, 0, 0, 0, 0, 0]);
       } else if (l.type === 'area') {
@@ -1213,6 +1242,15 @@ class PreviewRenderer {
     rows.slice(0, height).forEach((r, i) => data.set(r, i * LIGHT_TEXELS * 4));
     if (this.lightTexture) gl.deleteTexture(this.lightTexture);
     this.lightTexture = this.floatTexture(LIGHT_TEXELS, height, data);
+    // The candela tables, stacked in one texture (a shader cannot index an array of samplers).
+    const rowsPerTable = CANDELA_H, texels = CANDELA_W * CANDELA_H * 4;
+    const stacked = new Float32Array(Math.max(1, profiles.length) * texels);
+    profiles.forEach((t, i) => {
+      if (t.width === CANDELA_W && t.height === CANDELA_H) stacked.set(t.texels.subarray(0, texels), i * texels);
+      else this.warnings.push(`a candela table of ${t.width}×${t.height} texels, not ${CANDELA_W}×${CANDELA_H}`);
+    });
+    if (this.candelaTexture) gl.deleteTexture(this.candelaTexture);
+    this.candelaTexture = this.floatTexture(CANDELA_W, Math.max(1, profiles.length) * rowsPerTable, stacked);
     this.lightCounts = { punctual: Math.min(punctual.length, height), area: Math.max(0, Math.min(area.length, height - punctual.length)) };
   }
 
@@ -1345,6 +1383,8 @@ class PreviewRenderer {
     const viewProj = viewProjection(cam, near, far);
     gl.activeTexture(gl.TEXTURE0 + LIGHT_UNIT);
     gl.bindTexture(gl.TEXTURE_2D, this.lightTexture);
+    gl.activeTexture(gl.TEXTURE0 + CANDELA_UNIT);
+    gl.bindTexture(gl.TEXTURE_2D, this.candelaTexture);
 
     const common = (prog) => {
       gl.useProgram(prog.program);
@@ -2605,7 +2645,7 @@ class Studio {
         setSpot();
       }, { min: 0, max: 128, step: 0.5, editable }));
     }
-    if (l.type === 'point' && l.photometric) body.append(el('p', { class: 'hint', text: 'Previewed without its candela distribution.' }));
+    if (l.type === 'point' && l.profile) body.append(el('p', { class: 'hint', text: 'Photometric: its candela table (1° steps) shapes the light.' }));
   }
 }
 
