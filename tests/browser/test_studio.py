@@ -16,11 +16,13 @@ import urllib.request
 import numpy as np
 import pytest
 
-from conftest import SCREENSHOTS, cli_path, cli_render, open_studio, preview_pixels
+from conftest import ROOT, SCREENSHOTS, cli_path, cli_render, open_studio, preview_pixels
 
 # Scenes of every light the preview shades exactly (point, spot, photometric, directional and
 # ambient lights; phong, diffuse and pbr materials), and one area light (its 16 stand-in points).
-EXACT = ["phong-grid", "phong-terms", "point-light", "spotlight", "lambert-spheres", "directional-ambient", "ambient-only", "pbr-spheres", "photometric", "area-light"]
+EXACT = ["phong-grid", "phong-terms", "point-light", "spotlight", "lambert-spheres", "directional-ambient", "ambient-only", "pbr-spheres", "photometric", "area-light",
+         # image, checker and normal-mapped textures (a scene file, served with its folder)
+         str(ROOT / "scenes" / "textures" / "textured.json")]
 
 
 def compare(preview, expected):
@@ -29,7 +31,7 @@ def compare(preview, expected):
     return float(diff.mean()), float(np.mean(diff.max(axis=2) <= 3))
 
 
-@pytest.mark.parametrize("scene", EXACT)
+@pytest.mark.parametrize("scene", EXACT, ids=lambda s: os.path.basename(s))
 def test_the_preview_is_local(studio, page, scene):
     s = studio(scene)
     open_studio(page, s.url)

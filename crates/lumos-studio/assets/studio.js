@@ -227,8 +227,8 @@ function decodeTexture(buffer) {
 // ============================================================================================
 
 /** Texture slots of a material (each has its own sampler: GLSL ES cannot index samplers). */
-const TEX = { KA: 0, KD: 1, KS: 2, EMISSION: 3, BASE: 4, MR: 5 };
-const TEX_SLOTS = 6;
+const TEX = { KA: 0, KD: 1, KS: 2, EMISSION: 3, BASE: 4, MR: 5, NORMAL: 6 };
+const TEX_SLOTS = 7;
 /** Texture units: 0 the light table, 1 the candela tables, 2.. the material's images. */
 const LIGHT_UNIT = 0, CANDELA_UNIT = 1, IMAGE_UNIT0 = 2;
 /** A photometric profile's candela table (docs/studio.md): CANDELA_W × CANDELA_H over (φ, θ). */
@@ -295,14 +295,14 @@ uniform uint uObjectId;         // object index + 1, 0 for none (the pick buffer
 
 // MODEL (a #define of each program): 0 none (emission only), 1 phong, 2 pbr. One program
 // per model keeps each shader small, which matters on software GL.
-uniform bool uNormalized, uTwoSided, uHasEmission, uHasMR;
+uniform bool uNormalized, uTwoSided, uHasEmission, uHasMR, uHasNormalMap;
 uniform float uShininess, uMetallic, uRoughness, uTransmission, uIor;
 uniform int uTexKind[${TEX_SLOTS}];      // 0 black, 1 constant, 2 checker, 3 image
 uniform vec3 uTexA[${TEX_SLOTS}];        // constant colour, or the checker's even colour
 uniform vec3 uTexB[${TEX_SLOTS}];        // the checker's odd colour
 uniform vec2 uTexScale[${TEX_SLOTS}];
 uniform ivec2 uTexMode[${TEX_SLOTS}];    // wrap (0 repeat, 1 clamp), filter (0 bilinear, 1 nearest)
-uniform sampler2D uImg0, uImg1, uImg2, uImg3, uImg4, uImg5;
+uniform sampler2D uImg0, uImg1, uImg2, uImg3, uImg4, uImg5, uImg6;
 
 layout(location = 0) out vec4 oColor;
 layout(location = 1) out uint oId;
@@ -517,7 +517,31 @@ struct Surface {
   vec3 ng;   // true normal (its orientation matters: emission, pbr's inside)
   vec3 ns;   // shading normal, unit, either side
   vec2 uv;
+  vec3 dpdu, dpdv;  // ∂p/∂u, ∂p/∂v (the tangent frame of normal maps; zero where undefined)
 };
+
+// bsdf/normal_map.rs perturb: the texel c read as the tangent-space normal 2c − 1 in the frame
+// (t, b, ns), t = ∂p/∂u made orthogonal to ns (or Frame::from_normal's s), b = ns × t turned
+// to ∂p/∂v's side.
+vec3 mappedNormal(Surface sf, vec3 c) {
+  vec3 m = 2.0 * c - 1.0;
+  vec3 n = sf.ns;
+  if (m.x == 0.0 && m.y == 0.0 && m.z > 0.0) return n;
+  vec3 t = sf.dpdu - n * dot(n, sf.dpdu);
+  float len = length(t);
+  if (len > 1e-12 * length(sf.dpdu) && len > 0.0 && !isinf(len)) {
+    t /= len;
+  } else {
+    vec3 s0, t0;
+    frameFromNormal(n, s0, t0);
+    t = s0;
+  }
+  vec3 b = cross(n, t);
+  if (dot(sf.dpdv, b) < 0.0) b = -b;
+  vec3 mapped = t * m.x + b * m.y + n * m.z;
+  float l = length(mapped);
+  return l > 0.0 && !isinf(l) ? mapped / l : n;
+}
 
 struct Material { vec3 kd; vec3 ks; PbrPoint pbr; };
 
@@ -528,8 +552,10 @@ void localTerms(Material mat, vec3 wo, vec3 wi, out vec3 dif, out vec3 spec) {
 
 vec3 shade(Surface sf, vec3 d) {
   vec3 wo = -d;
-  // ShadingPoint::new: the shading normal turned to face the viewer.
-  vec3 n = dot(sf.ns, wo) < 0.0 ? -sf.ns : sf.ns;
+  // Material::shading_normal (the normal map's, if any), then ShadingPoint::new: turned to face
+  // the viewer.
+  vec3 ns = uHasNormalMap ? mappedNormal(sf, texEval(${TEX.NORMAL}, uImg${TEX.NORMAL}, sf.uv)) : sf.ns;
+  vec3 n = dot(ns, wo) < 0.0 ? -ns : ns;
   bool entering = dot(wo, sf.ng) > 0.0;
   vec3 emission = vec3(0.0), ambient = vec3(0.0), diffuse = vec3(0.0), specular = vec3(0.0);
   // Material::emitted.
@@ -628,15 +654,21 @@ in vec3 aPos;
 in vec3 aNormal;
 in vec3 aFaceNormal;
 in vec2 aUv;
+in vec3 aDpdu;
+in vec3 aDpdv;
 out vec3 vPos;
 out vec3 vNormal;
 flat out vec3 vFaceNormal;
 out vec2 vUv;
+flat out vec3 vDpdu;
+flat out vec3 vDpdv;
 void main() {
   vPos = aPos;
   vNormal = aNormal;
   vFaceNormal = aFaceNormal;
   vUv = aUv;
+  vDpdu = aDpdu;
+  vDpdv = aDpdv;
   gl_Position = uViewProj * vec4(aPos, 1.0);
 }
 `;
@@ -647,6 +679,8 @@ in vec3 vPos;
 in vec3 vNormal;
 flat in vec3 vFaceNormal;
 in vec2 vUv;
+flat in vec3 vDpdu;
+flat in vec3 vDpdv;
 void main() {
   vec3 o, d;
   cameraRay(o, d);
@@ -660,7 +694,7 @@ void main() {
       ng = dot(ng, vNormal) < 0.0 ? -ng : ng;
     }
   }
-  writeSample(shade(Surface(vPos, ng, ns, vUv), d));
+  writeSample(shade(Surface(vPos, ng, ns, vUv, vDpdu, vDpdv), d));
 }
 `;
 
@@ -713,8 +747,15 @@ void main() {
   float phi = atan(n.z, n.x);
   if (phi < 0.0) phi += 2.0 * PI;
   float theta = acos(clamp(n.y, -1.0, 1.0));
+  // ∂p/∂φ = (−z, 0, x), ∂p/∂θ = (y cos φ, −ρ, y sin φ), ρ = √(x² + z²), scaled by 2π and π.
+  float rho = sqrt(local.x * local.x + local.z * local.z);
+  vec3 dpdu = vec3(0.0), dpdv = vec3(0.0);
+  if (rho > 0.0) {
+    dpdu = vec3(-local.z, 0.0, local.x) * (2.0 * PI);
+    dpdv = vec3(local.y * local.x / rho, -rho, local.y * local.z / rho) * PI;
+  }
   gl_FragDepth = depthOf(p);
-  writeSample(shade(Surface(p, n, n, vec2(phi / (2.0 * PI), theta / PI)), d));
+  writeSample(shade(Surface(p, n, n, vec2(phi / (2.0 * PI), theta / PI), dpdu, dpdv), d));
 }
 `;
 
@@ -750,8 +791,12 @@ void main() {
   float phi = atan(dot(q, uDiscT), dot(q, uDiscS));
   if (phi < 0.0) phi += 2.0 * PI;
   vec2 uv = vec2(min(length(q) / uRadius, 1.0), phi / (2.0 * PI));
+  // ∂p/∂u = R·q/|q|, ∂p/∂v = 2π·(n × q).
+  float r = length(q);
+  vec3 dpdu = r > 0.0 ? q * (uRadius / r) : vec3(0.0);
+  vec3 dpdv = cross(uDiscN, q) * (2.0 * PI);
   gl_FragDepth = depthOf(p);
-  writeSample(shade(Surface(p, uDiscN, uDiscN, uv), d));
+  writeSample(shade(Surface(p, uDiscN, uDiscN, uv, dpdu, dpdv), d));
 }
 `;
 
@@ -842,7 +887,7 @@ function compileProgram(gl, vsSource, fsSource, name) {
   gl.attachShader(program, vs);
   gl.attachShader(program, fs);
   // Fixed attribute locations, so that one vertex array layout serves every program.
-  ['aPos', 'aNormal', 'aFaceNormal', 'aUv'].forEach((a, i) => gl.bindAttribLocation(program, i, a));
+  ['aPos', 'aNormal', 'aFaceNormal', 'aUv', 'aDpdu', 'aDpdv'].forEach((a, i) => gl.bindAttribLocation(program, i, a));
   gl.linkProgram(program);
   gl.deleteShader(vs);
   gl.deleteShader(fs);
@@ -1004,8 +1049,8 @@ function viewProjection(cam, near, far) {
 // The preview renderer
 // ============================================================================================
 
-/** Triangle vertex layout: position, shading normal, face normal, uv (11 floats). */
-const VERTEX_FLOATS = 11;
+/** Triangle vertex layout: position, shading normal, face normal, uv, ∂p/∂u, ∂p/∂v (17 floats). */
+const VERTEX_FLOATS = 17;
 
 /** Sample budget of one supersampled target (RGBA32F + R32UI + depth: 24 bytes a sample). */
 const MAX_TARGET_SAMPLES = 16 * 1024 * 1024;
@@ -1139,6 +1184,21 @@ class PreviewRenderer {
       let fn = vec.cross(e1, e2);
       const len = vec.length(fn);
       fn = len > 0 ? vec.scale(fn, 1 / len) : [0, 0, 1];
+      // ∂p/∂u, ∂p/∂v (triangle.rs uv_derivatives; without uvs, u = b1 and v = b2).
+      let dpdu = e1, dpdv = e2;
+      if (T) {
+        const [a, b, c] = [I[t], I[t + 1], I[t + 2]];
+        const d02 = [T[2 * a] - T[2 * c], T[2 * a + 1] - T[2 * c + 1]], d12 = [T[2 * b] - T[2 * c], T[2 * b + 1] - T[2 * c + 1]];
+        const dp02 = [P[i0] - P[i2], P[i0 + 1] - P[i2 + 1], P[i0 + 2] - P[i2 + 2]];
+        const dp12 = [P[i1] - P[i2], P[i1 + 1] - P[i2 + 1], P[i1 + 2] - P[i2 + 2]];
+        const det = d02[0] * d12[1] - d02[1] * d12[0];
+        const inv = 1 / det;
+        if (det === 0 || !Number.isFinite(inv)) { dpdu = [0, 0, 0]; dpdv = [0, 0, 0]; }
+        else {
+          dpdu = vec.scale(vec.sub(vec.scale(dp02, d12[1]), vec.scale(dp12, d02[1])), inv);
+          dpdv = vec.scale(vec.sub(vec.scale(dp12, d02[0]), vec.scale(dp02, d12[0])), inv);
+        }
+      }
       for (let c = 0; c < 3; c++) {
         const v = I[t + c], o = (t + c) * VERTEX_FLOATS;
         data[o] = P[3 * v]; data[o + 1] = P[3 * v + 1]; data[o + 2] = P[3 * v + 2];
@@ -1147,6 +1207,8 @@ class PreviewRenderer {
         data[o + 6] = fn[0]; data[o + 7] = fn[1]; data[o + 8] = fn[2];
         if (T) { data[o + 9] = T[2 * v]; data[o + 10] = T[2 * v + 1]; }
         else { data[o + 9] = BARY[c][0]; data[o + 10] = BARY[c][1]; }
+        data.set(dpdu, o + 11);
+        data.set(dpdv, o + 14);
       }
     }
     const { vao, buffer } = this.triangleVao(data);
@@ -1161,7 +1223,7 @@ class PreviewRenderer {
     gl.bindBuffer(gl.ARRAY_BUFFER, buffer);
     gl.bufferData(gl.ARRAY_BUFFER, data, gl.STATIC_DRAW);
     const stride = VERTEX_FLOATS * 4;
-    [[0, 3, 0], [1, 3, 3], [2, 3, 6], [3, 2, 9]].forEach(([loc, size, offset]) => {
+    [[0, 3, 0], [1, 3, 3], [2, 3, 6], [3, 2, 9], [4, 3, 11], [5, 3, 14]].forEach(([loc, size, offset]) => {
       gl.enableVertexAttribArray(loc);
       gl.vertexAttribPointer(loc, size, gl.FLOAT, false, stride, offset * 4);
     });
@@ -1202,7 +1264,7 @@ class PreviewRenderer {
       const n = q.normal || vec.normalize(vec.cross(q.edge_u, q.edge_v));
       const p00 = q.origin, p10 = vec.add(q.origin, q.edge_u), p01 = vec.add(q.origin, q.edge_v), p11 = vec.add(p10, q.edge_v);
       for (const [p, uv] of [[p00, [0, 0]], [p10, [1, 0]], [p11, [1, 1]], [p00, [0, 0]], [p11, [1, 1]], [p01, [0, 1]]]) {
-        data.set([...p, ...n, ...n, ...uv], o);
+        data.set([...p, ...n, ...n, ...uv, ...q.edge_u, ...q.edge_v], o);
         o += VERTEX_FLOATS;
       }
     });
@@ -1260,7 +1322,7 @@ class PreviewRenderer {
       model: m.model === 'phong' ? 1 : m.model === 'pbr' ? 2 : 0,
       kind: new Int32Array(TEX_SLOTS), a: new Float32Array(3 * TEX_SLOTS), b: new Float32Array(3 * TEX_SLOTS),
       scale: new Float32Array(2 * TEX_SLOTS), mode: new Int32Array(2 * TEX_SLOTS), images: new Array(TEX_SLOTS).fill(-1),
-      normalized: !!m.normalized, twoSided: !!m.two_sided, hasEmission: !!m.emission, hasMR: !!m.metallic_roughness,
+      normalized: !!m.normalized, twoSided: !!m.two_sided, hasEmission: !!m.emission, hasMR: !!m.metallic_roughness, hasNormalMap: !!m.normal_map,
       shininess: m.shininess ?? 1, metallic: m.metallic ?? 0, roughness: m.roughness ?? 0.5, transmission: m.transmission ?? 0, ior: m.ior ?? 1.5,
     };
     const put = (slot, t) => {
@@ -1288,6 +1350,7 @@ class PreviewRenderer {
     put(TEX.EMISSION, m.emission);
     put(TEX.BASE, m.base_color);
     put(TEX.MR, m.metallic_roughness);
+    put(TEX.NORMAL, m.normal_map);
     return pack;
   }
 
@@ -1475,6 +1538,7 @@ class PreviewRenderer {
     setUniform(gl, prog, 'uTwoSided', '1i', pack.twoSided ? 1 : 0);
     setUniform(gl, prog, 'uHasEmission', '1i', pack.hasEmission ? 1 : 0);
     setUniform(gl, prog, 'uHasMR', '1i', pack.hasMR ? 1 : 0);
+    setUniform(gl, prog, 'uHasNormalMap', '1i', pack.hasNormalMap ? 1 : 0);
     setUniform(gl, prog, 'uShininess', '1f', pack.shininess);
     setUniform(gl, prog, 'uMetallic', '1f', pack.metallic);
     setUniform(gl, prog, 'uRoughness', '1f', pack.roughness);

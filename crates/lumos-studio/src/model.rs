@@ -232,6 +232,7 @@ fn material(m: &Material, texture: &mut impl FnMut(&Texture) -> Value) -> Value 
     };
     v["emission"] = json!(emission);
     v["two_sided"] = json!(m.two_sided);
+    v["normal_map"] = json!(m.normal_map.as_ref().map(&mut *texture));
     v
 }
 
