@@ -5,7 +5,7 @@
  * The page holds two views of the open scene:
  *   - `desc`, the scene file's JSON, which the page edits, saves and sends back;
  *   - `model`, the server's preview model: the numbers the built scene really uses (camera
- *     frame, resolved colours, spot cosines, area lights as 16 points), with `desc_path`s
+ *     frame, resolved colours, spot cosines, area lights as 64 points), with `desc_path`s
  *     saying where in `desc` each part came from.
  * An edit changes both at once, so that the WebGL2 preview follows the mouse at full frame rate,
  * then posts `desc` (debounced); the server's answer replaces `model`, since only the server
@@ -297,6 +297,8 @@ uniform uint uObjectId;         // object index + 1, 0 for none (the pick buffer
 // per model keeps each shader small, which matters on software GL.
 uniform bool uNormalized, uTwoSided, uHasEmission, uHasMR, uHasNormalMap;
 uniform float uShininess, uMetallic, uRoughness, uTransmission, uIor;
+uniform vec3 uCondEta, uCondK;   // a rough conductor's complex index η + ik, per channel
+uniform float uCondAlpha;        // and its GGX α
 uniform int uTexKind[${TEX_SLOTS}];      // 0 black, 1 constant, 2 checker, 3 image
 uniform vec3 uTexA[${TEX_SLOTS}];        // constant colour, or the checker's even colour
 uniform vec3 uTexB[${TEX_SLOTS}];        // the checker's odd colour
@@ -414,6 +416,47 @@ float ggxLambda(float alpha, vec3 w) {
 
 float ggxG2(float alpha, vec3 wo, vec3 wi) {
   return 1.0 / (1.0 + ggxLambda(alpha, wo) + ggxLambda(alpha, wi));
+}
+
+// ---- rough conductors (bsdf/conductor.rs): exact Fresnel of η + ik, GGX ----
+
+vec2 cmul(vec2 a, vec2 b) { return vec2(a.x * b.x - a.y * b.y, a.x * b.y + a.y * b.x); }
+vec2 cdiv(vec2 a, vec2 b) {
+  float d = b.x * b.x + b.y * b.y;
+  return vec2((a.x * b.x + a.y * b.y) / d, (a.y * b.x - a.x * b.y) / d);
+}
+float cnorm(vec2 a) { return a.x * a.x + a.y * a.y; }
+vec2 csqrt(vec2 z) {
+  float m = sqrt(cnorm(z));
+  float re = sqrt(max(0.5 * (m + z.x), 0.0)), im = sqrt(max(0.5 * (m - z.x), 0.0));
+  return vec2(re, z.y < 0.0 ? -im : im);
+}
+
+// fresnel_conductor: unpolarised reflectance at cos θi.
+float fresnelConductor(float cosI, float eta, float k) {
+  cosI = clamp(cosI, 0.0, 1.0);
+  vec2 n = vec2(eta, k);
+  float sin2I = 1.0 - cosI * cosI;
+  vec2 sin2T = cdiv(vec2(sin2I, 0.0), cmul(n, n));
+  vec2 cosT = csqrt(vec2(1.0, 0.0) - sin2T);
+  vec2 ci = vec2(cosI, 0.0);
+  vec2 rParl = cdiv(cmul(n, ci) - cosT, cmul(n, ci) + cosT);
+  vec2 rPerp = cdiv(ci - cmul(n, cosT), ci + cmul(n, cosT));
+  return 0.5 * (cnorm(rParl) + cnorm(rPerp));
+}
+
+// Conductor::eval: F(wo·h)·D·G2/(4 cos θo), all of it specular.
+void conductorTerms(vec3 wo, vec3 wi, out vec3 dif, out vec3 spec) {
+  dif = vec3(0.0);
+  spec = vec3(0.0);
+  if (wo.z <= 0.0 || wi.z <= 0.0) return;
+  vec3 h = wo + wi;
+  float len = length(h);
+  if (!(len > 0.0)) return;
+  h /= len;
+  float c = dot(wo, h);
+  vec3 f = vec3(fresnelConductor(c, uCondEta.r, uCondK.r), fresnelConductor(c, uCondEta.g, uCondK.g), fresnelConductor(c, uCondEta.b, uCondK.b));
+  spec = f * (ggxD(uCondAlpha, h) * ggxG2(uCondAlpha, wo, wi) / (4.0 * wo.z));
 }
 
 vec3 schlick(vec3 f0, float cosTheta) {
@@ -547,6 +590,7 @@ struct Material { vec3 kd; vec3 ks; PbrPoint pbr; };
 
 void localTerms(Material mat, vec3 wo, vec3 wi, out vec3 dif, out vec3 spec) {
   if (MODEL == 1) phongTerms(wo, wi, mat.kd, mat.ks, dif, spec);
+  else if (MODEL == 3) conductorTerms(wo, wi, dif, spec);
   else pbrTerms(mat.pbr, wo, wi, dif, spec);
 }
 
@@ -569,7 +613,7 @@ vec3 shade(Surface sf, vec3 d) {
       ambient = texEval(${TEX.KA}, uImg${TEX.KA}, sf.uv) * uAmbient;
       mat.kd = texEval(${TEX.KD}, uImg${TEX.KD}, sf.uv);
       mat.ks = texEval(${TEX.KS}, uImg${TEX.KS}, sf.uv);
-    } else {
+    } else if (MODEL == 2) {
       mat.pbr = pbrAt(sf.uv, entering);
       // Pbr::ambient: the diffuse colour c·(1 − m)·(1 − t) (at(uv, true) differs only in η).
       ambient = mat.pbr.base * ((1.0 - mat.pbr.metallic) * (1.0 - mat.pbr.transmission)) * uAmbient;
@@ -609,7 +653,7 @@ vec3 shade(Surface sf, vec3 d) {
       diffuse += dif * weight;
       specular += spec * weight;
     }
-    // Area lights: each stand-in point carries radiance × area / 16 (AreaLight::sample's
+    // Area lights: each stand-in point carries radiance × area / 64 (AreaLight::sample's
     // radiance / pdf with pdf = d² / (A·|cos θl|)), emitting to its normal's side unless two-sided.
     for (int i = 0; i < uNumAreaPoints; ++i) {
       int row = uNumPunctual + i;
@@ -1276,7 +1320,7 @@ class PreviewRenderer {
    *   point / directional: [position or to_light, type] [intensity, range (0: none)]
    *                        [kc, kl, kq, spot?] [axis, cos_cutoff] [cos_falloff_start, exponent,
    *                        candela slot + 1 (0: no profile)]
-   *   area point:          [position, two_sided] [normal] [radiance × area / 16]
+   *   area point:          [position, two_sided] [normal] [radiance × area / 64]
    */
   uploadLights() {
     const gl = this.gl;
@@ -1319,7 +1363,8 @@ class PreviewRenderer {
   /** A material's uniforms, computed once per model. */
   materialPack(m) {
     const pack = {
-      model: m.model === 'phong' ? 1 : m.model === 'pbr' ? 2 : 0,
+      model: m.model === 'phong' ? 1 : m.model === 'pbr' ? 2 : m.model === 'conductor' ? 3 : 0,
+      condEta: toRgb(m.eta, [1, 1, 1]), condK: toRgb(m.k), condAlpha: m.alpha ?? 1,
       kind: new Int32Array(TEX_SLOTS), a: new Float32Array(3 * TEX_SLOTS), b: new Float32Array(3 * TEX_SLOTS),
       scale: new Float32Array(2 * TEX_SLOTS), mode: new Int32Array(2 * TEX_SLOTS), images: new Array(TEX_SLOTS).fill(-1),
       normalized: !!m.normalized, twoSided: !!m.two_sided, hasEmission: !!m.emission, hasMR: !!m.metallic_roughness, hasNormalMap: !!m.normal_map,
@@ -1544,6 +1589,9 @@ class PreviewRenderer {
     setUniform(gl, prog, 'uRoughness', '1f', pack.roughness);
     setUniform(gl, prog, 'uTransmission', '1f', pack.transmission);
     setUniform(gl, prog, 'uIor', '1f', pack.ior);
+    setUniform(gl, prog, 'uCondEta', '3fv', pack.condEta);
+    setUniform(gl, prog, 'uCondK', '3fv', pack.condK);
+    setUniform(gl, prog, 'uCondAlpha', '1f', pack.condAlpha);
     setUniform(gl, prog, 'uTexKind', '1iv', pack.kind);
     setUniform(gl, prog, 'uTexA', '3fv', pack.a);
     setUniform(gl, prog, 'uTexB', '3fv', pack.b);
@@ -2675,7 +2723,7 @@ class Studio {
       dd[key] = descColor(v);
       const lm = light();
       if (lm.type === 'area') {
-        // The stand-in points carry radiance × area / 16: scale them until the server answers.
+        // The stand-in points carry radiance × area / 64: scale them until the server answers.
         for (const p of lm.points) p.radiance_area = p.radiance_area.map((c, a) => (old[a] > 0 ? c * v[a] / old[a] : c));
       } else {
         lm.intensity = v.slice();

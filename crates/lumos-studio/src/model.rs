@@ -18,8 +18,8 @@ use lumos_core::Color;
 use serde_json::{json, Value};
 use std::sync::Arc;
 
-/// Stand-in points per area light (a 4 × 4 stratified grid).
-const AREA_POINTS: usize = 4;
+/// Stand-in points per area light: an 8 × 8 stratified grid.
+const AREA_POINTS: usize = 8;
 
 fn v3(v: Vec3) -> Value {
     json!([v.x, v.y, v.z])
@@ -228,6 +228,10 @@ fn material(m: &Material, texture: &mut impl FnMut(&Texture) -> Value) -> Value 
             "ior": p.ior.at(&Wavelengths::RGB),
             "metallic_roughness": p.metallic_roughness.as_ref().map(&mut *texture),
         }),
+        Bsdf::Conductor(c) => match &c.ggx {
+            Some(g) => json!({"model": "conductor", "eta": spectral(&c.eta), "k": spectral(&c.k), "alpha": g.alpha}),
+            None => json!({"model": "none"}),
+        },
         _ => json!({"model": "none"}),
     };
     v["emission"] = json!(emission);
