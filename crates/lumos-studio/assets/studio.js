@@ -2305,7 +2305,11 @@ class Studio {
     this.renderSettings = { integrator, spp };
     try {
       const previous = this.job;
-      const res = await this.api.json('POST', '/api/render', { desc: this.desc, integrator, spp });
+      // Spectral mode from the toolbar; unchecked leaves the description's own setting.
+      const spectral = document.getElementById('spectral');
+      const body = { desc: this.desc, integrator, spp };
+      if (spectral && spectral.checked) body.spectral = true;
+      const res = await this.api.json('POST', '/api/render', body);
       this.job = res.job;
       // A restart carries on the render someone is waiting for.
       const waiter = this.jobWaiters.get(previous);

@@ -43,6 +43,8 @@ pub struct Request {
     pub integrator: Option<IntegratorDesc>,
     /// Samples per pixel of the final pass.
     pub spp: u32,
+    /// Spectral mode (the scene's when `None`).
+    pub spectral: Option<bool>,
 }
 
 /// The running render and what renders publish.
@@ -119,6 +121,9 @@ impl Jobs {
             let mut config = loaded.config.clone();
             if let Some(i) = request.integrator {
                 config.integrator = i;
+            }
+            if let Some(spectral) = request.spectral {
+                config.spectral = spectral;
             }
             config.spp = pass;
             let pixels = (config.width * config.height) as u64;

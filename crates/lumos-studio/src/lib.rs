@@ -302,6 +302,11 @@ async fn start_render(State(state): State<Shared>, body: Bytes) -> Result<Json<V
             _ => return Err(Fail(StatusCode::BAD_REQUEST, format!("spp: expected a whole number in 1..={MAX_SPP}, found {n}"))),
         },
     };
+    let spectral = match v.get("spectral") {
+        None | Some(Value::Null) => None,
+        Some(Value::Bool(b)) => Some(*b),
+        Some(other) => return Err(Fail(StatusCode::BAD_REQUEST, format!("spectral: expected true or false, found {other}"))),
+    };
     let desc = v.get("desc").filter(|d| d.is_object()).cloned();
     let s = state.clone();
     blocking(move || {
@@ -309,7 +314,7 @@ async fn start_render(State(state): State<Shared>, body: Bytes) -> Result<Json<V
             apply_edit(&s, desc)?;
         }
         let spp = spp.unwrap_or_else(|| s.session.read().unwrap_or_else(|e| e.into_inner()).loaded.config.spp);
-        let id = s.jobs.start(Arc::clone(&s.session), job::Request { integrator, spp });
+        let id = s.jobs.start(Arc::clone(&s.session), job::Request { integrator, spp, spectral });
         Ok(Json(json!({"job": id})))
     })
     .await?

@@ -216,22 +216,30 @@ fn edits_keep_the_bvh_unless_the_geometry_changes() {
 #[test]
 fn a_progressive_render_ends_on_lumos_renders_image_bit_for_bit() {
     let addr = start("lambert-spheres", None);
-    let final_png = wait_for_final(addr);
-    let source = lumos_scene::builtin::get("lambert-spheres").unwrap();
-    let overrides = lumos_scene::Overrides { integrator: Some(lumos_scene::desc::IntegratorDesc::Path), spp: Some(16), ..Default::default() };
+    let final_png = wait_for_final(addr, serde_json::json!({"integrator": "path", "spp": 16}), 16);
+    assert!(final_png == cli_png("lambert-spheres", 16, false), "the studio's 16-spp render is lumos render's");
+    let spectral = wait_for_final(addr, serde_json::json!({"integrator": "path", "spp": 4, "spectral": true}), 4);
+    assert!(spectral == cli_png("lambert-spheres", 4, true), "spectral mode too");
+}
+
+/// `lumos render SCENE --integrator path --spp N [--spectral]` as PNG bytes.
+fn cli_png(scene: &str, spp: u64, spectral: bool) -> Vec<u8> {
+    let source = lumos_scene::builtin::get(scene).unwrap();
+    let overrides = lumos_scene::Overrides { integrator: Some(lumos_scene::desc::IntegratorDesc::Path), spp: Some(spp), spectral: spectral.then_some(true), ..Default::default() };
     let loaded = lumos_scene::load_str(source, None, std::path::Path::new("."), &overrides).unwrap();
     let integrator = lumos_scene::build::integrator(&loaded.config);
     let out = lumos_core::render::render(&loaded.scene, integrator.as_ref(), &loaded.config.settings(false), &|_, _| {}, &std::sync::atomic::AtomicBool::new(false)).unwrap();
     let image = lumos_scene::image_io::Image { width: out.width, height: out.height, data: out.beauty.iter().flat_map(|c| c.to_array()).collect() };
-    assert!(final_png == lumos_scene::image_io::png_bytes(&image, 0.0).unwrap(), "the studio's 16-spp render is lumos render's");
+    lumos_scene::image_io::png_bytes(&image, 0.0).unwrap()
 }
 
-/// Starts a 16-spp render and reads the event stream until its final pass; returns that
-/// pass's PNG (from the download route, which holds the latest pass).
-fn wait_for_final(addr: SocketAddr) -> Vec<u8> {
+/// Starts a render (`settings`: integrator, spp, spectral; the scene's description added) and
+/// reads the event stream until its final pass of `spp`; returns that pass's PNG (from the
+/// download route, which holds the latest pass).
+fn wait_for_final(addr: SocketAddr, mut settings: serde_json::Value, spp: u64) -> Vec<u8> {
     let (_, body) = get(addr, "/api/scene");
-    let desc = json(&body)["desc"].clone();
-    let (_, _, body) = request(addr, "POST", "/api/render", &[], serde_json::json!({"desc": desc, "integrator": "path", "spp": 16}).to_string().as_bytes());
+    settings["desc"] = json(&body)["desc"].clone();
+    let (_, _, body) = request(addr, "POST", "/api/render", &[], settings.to_string().as_bytes());
     let job = json(&body)["job"].as_u64().unwrap();
     let mut s = TcpStream::connect(addr).unwrap();
     s.set_read_timeout(Some(Duration::from_secs(300))).unwrap();
@@ -242,7 +250,7 @@ fn wait_for_final(addr: SocketAddr) -> Vec<u8> {
         let n = s.read(&mut buf).expect("events arrive");
         assert!(n > 0, "the event stream ended");
         seen.push_str(&String::from_utf8_lossy(&buf[..n]));
-        let done = seen.split("data: ").skip(1).filter_map(|e| serde_json::from_str::<serde_json::Value>(e.split('\n').next().unwrap_or("")).ok()).any(|e| e["job"] == job && e["done"] == true && e["spp"] == 16);
+        let done = seen.split("data: ").skip(1).filter_map(|e| serde_json::from_str::<serde_json::Value>(e.split('\n').next().unwrap_or("")).ok()).any(|e| e["job"] == job && e["done"] == true && e["spp"] == spp);
         if done {
             break;
         }
