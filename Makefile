@@ -26,7 +26,7 @@ test-python: $(VENV)/bin/python
 test-browser: $(VENV)/bin/python
 	scripts/install-chromium.sh
 	$(VENV)/bin/python -m pip install --quiet --disable-pip-version-check pytest numpy playwright
-	cargo test --locked -p lumos-cli --no-run
+	cargo test --workspace --locked --no-run
 	LUMOS_CLI=target/debug/lumos $(VENV)/bin/python -m pytest tests/browser -q
 
 $(VENV)/bin/python:
