@@ -1,7 +1,7 @@
 //! `lumos`: render a scene file or a built-in scene to an image.
 //!
 //! ```text
-//! lumos render [SCENE] [-o OUT] [--integrator local|whitted|path|bdpt] [--spp N] [--max-depth N]
+//! lumos render [SCENE...] [-o OUT] [--integrator local|whitted|path|bdpt] [--spp N] [--max-depth N]
 //!              [--seed N] [--threads N] [--width W] [--height H] [--exposure E] [--aov ...] [--quiet]
 //! lumos check SCENE [--json]
 //! lumos convert IN OUT.json
@@ -106,9 +106,11 @@ enum Command {
 
 #[derive(clap::Args)]
 struct RenderArgs {
-    /// Scene file (.json, or Mitsuba 3 .xml) or built-in scene name; default: cornell-box.
-    scene: Option<String>,
-    /// Output image (.png, .exr, .pfm, .hdr); default: <scene name>.png.
+    /// Scene files (.json, Mitsuba 3 .xml, glTF) or built-in scene names, or quoted glob patterns
+    /// ('frames/*.json'); default: cornell-box. Several scenes render one after another.
+    scenes: Vec<String>,
+    /// Output image (.png, .exr, .pfm, .hdr); default: <scene name>.png. With several scenes: a
+    /// pattern with {name} (out/{name}.exr), or a folder (each scene to FOLDER/<name>.png).
     #[arg(short, long)]
     output: Option<PathBuf>,
     /// Integrator, overriding the scene's.
@@ -369,12 +371,87 @@ fn run_render(args: RenderArgs) -> Result<(), Failure> {
         builder = builder.num_threads(n);
     }
     let pool = builder.build().map_err(|e| Failure::Runtime(format!("cannot start worker threads: {e}")))?;
-    pool.install(|| render_in_pool(args))
+    let scenes = expand_scenes(&args.scenes)?;
+    if scenes.len() <= 1 {
+        let scene = scenes.into_iter().next();
+        return pool.install(|| render_in_pool(&args, scene, args.output.clone()));
+    }
+    let outputs = batch_outputs(&scenes, args.output.as_deref())?;
+    // Every scene is rendered even when one fails (a farm's frames are independent); the exit
+    // status is the worst failure's: 2 for an invalid scene, 1 for a render or output failure.
+    let mut worst: Option<Failure> = None;
+    for (scene, output) in scenes.into_iter().zip(outputs) {
+        if let Err(e) = pool.install(|| render_in_pool(&args, Some(scene.clone()), Some(output))) {
+            match &e {
+                Failure::Usage(m) | Failure::Runtime(m) => eprintln!("error: {scene}: {m}"),
+                // A scene error names its file (or built-in) already.
+                Failure::Scene(e) => eprintln!("error: {e}"),
+            }
+            let rank = |f: &Failure| if matches!(f, Failure::Runtime(_)) { 1 } else { 2 };
+            if worst.as_ref().map_or(true, |w| rank(&e) > rank(w)) {
+                worst = Some(e);
+            }
+        }
+    }
+    match worst {
+        None => Ok(()),
+        Some(Failure::Runtime(_)) => Err(Failure::Runtime("some scenes failed to render (above)".into())),
+        Some(_) => Err(Failure::Usage("some scenes were refused (above)".into())),
+    }
 }
 
-fn render_in_pool(args: RenderArgs) -> Result<(), Failure> {
-    let default_scene = args.scene.is_none();
-    let scene_arg = args.scene.clone().unwrap_or_else(|| DEFAULT_SCENE.to_string());
+/// The scenes to render: each argument as given, or for a glob pattern (*, ?, [ ]) the files it
+/// matches, sorted; a pattern that matches nothing is an error.
+fn expand_scenes(args: &[String]) -> Result<Vec<String>, Failure> {
+    let mut scenes = Vec::new();
+    for a in args {
+        if !a.contains(['*', '?', '[']) || Path::new(a).exists() {
+            scenes.push(a.clone());
+            continue;
+        }
+        let paths = glob::glob(a).map_err(|e| Failure::Usage(format!("`{a}`: not a valid glob pattern: {e}")))?;
+        let mut found: Vec<String> = paths.filter_map(Result::ok).filter(|p| p.is_file()).map(|p| p.to_string_lossy().into_owned()).collect();
+        if found.is_empty() {
+            return Err(Failure::Usage(format!("`{a}` matches no scene file")));
+        }
+        found.sort();
+        scenes.append(&mut found);
+    }
+    Ok(scenes)
+}
+
+/// The output of each scene of a batch: `{name}` in `output` replaced by the scene's name, or
+/// `output` as a folder of `<name>.png`, or `./<name>.png`; the folders are made once no two
+/// scenes would write the same file.
+fn batch_outputs(scenes: &[String], output: Option<&Path>) -> Result<Vec<PathBuf>, Failure> {
+    let name = |scene: &str| Path::new(scene).file_stem().map_or_else(|| scene.to_string(), |s| s.to_string_lossy().into_owned());
+    let outputs: Vec<PathBuf> = match output {
+        Some(pattern) if pattern.to_string_lossy().contains("{name}") => scenes.iter().map(|s| PathBuf::from(pattern.to_string_lossy().replace("{name}", &name(s)))).collect(),
+        Some(dir) => {
+            if dir.extension().is_some() && !dir.is_dir() {
+                return Err(Failure::Usage(format!("{}: with several scenes, -o is a folder or a pattern with {{name}} (out/{{name}}.exr)", dir.display())));
+            }
+            scenes.iter().map(|s| dir.join(format!("{}.png", name(s)))).collect()
+        }
+        None => scenes.iter().map(|s| PathBuf::from(format!("{}.png", name(s)))).collect(),
+    };
+    for (i, o) in outputs.iter().enumerate() {
+        if let Some(j) = outputs[..i].iter().position(|p| p == o) {
+            return Err(Failure::Usage(format!("{} and {} would both write {}; use -o 'DIR/{{name}}.EXT' with distinct names", scenes[j], scenes[i], o.display())));
+        }
+    }
+    for o in &outputs {
+        if let Some(dir) = o.parent().filter(|d| !d.as_os_str().is_empty()) {
+            std::fs::create_dir_all(dir).map_err(|e| Failure::Runtime(format!("{}: cannot make the output folder: {e}", dir.display())))?;
+        }
+    }
+    Ok(outputs)
+}
+
+/// Renders one scene (`None`: the default scene) to `output` (`None`: `<name>.png`).
+fn render_in_pool(args: &RenderArgs, scene: Option<String>, output: Option<PathBuf>) -> Result<(), Failure> {
+    let default_scene = scene.is_none();
+    let scene_arg = scene.unwrap_or_else(|| DEFAULT_SCENE.to_string());
     let overrides = Overrides {
         width: args.width,
         height: args.height,
@@ -389,11 +466,12 @@ fn render_in_pool(args: RenderArgs) -> Result<(), Failure> {
         }),
         spectral: args.spectral.then_some(true),
     };
-    let output = args.output.clone().unwrap_or_else(|| PathBuf::from(format!("{}.png", if default_scene { DEFAULT_SCENE } else { "" })));
+    let explicit_output = output.is_some();
+    let output = output.unwrap_or_else(|| PathBuf::from(format!("{}.png", if default_scene { DEFAULT_SCENE } else { "" })));
     let load_start = std::time::Instant::now();
     let (name, loaded) = load(&scene_arg, &overrides)?;
     let load_seconds = load_start.elapsed().as_secs_f64();
-    let output = if args.output.is_none() && !default_scene { PathBuf::from(format!("{name}.png")) } else { output };
+    let output = if !explicit_output && !default_scene { PathBuf::from(format!("{name}.png")) } else { output };
     ImageFormat::from_path(&output).map_err(|e| Failure::Usage(e.to_string()))?;
     let config = &loaded.config;
     let integrator = lumos_scene::build::integrator(config);

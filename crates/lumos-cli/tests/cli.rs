@@ -215,3 +215,37 @@ fn plot_writes_the_polar_diagram() {
     assert_eq!(r.status.code(), Some(2));
     assert!(!dir.join("m.png").exists());
 }
+
+/// Several scenes (names and a glob) in one process: each to its own output, the same image as
+/// its own render; a broken scene among them is reported and the others still render (exit 2).
+#[test]
+fn a_batch_renders_every_scene_to_its_own_output() {
+    let dir = temp_dir("batch");
+    let scenes = Path::new(env!("CARGO_MANIFEST_DIR")).join("../../scenes");
+    std::fs::create_dir_all(dir.join("frames")).unwrap();
+    for (i, name) in ["point-light", "spotlight"].iter().enumerate() {
+        std::fs::copy(scenes.join(format!("{name}.json")), dir.join(format!("frames/f{i}.json"))).unwrap();
+    }
+    let size = ["--spp", "2", "--width", "40", "--height", "30", "--quiet"];
+    lumos_ok(&[&["render", "frames/*.json", "phong-terms", "-o", "out/{name}.pfm"][..], &size].concat(), &dir);
+    for (out, scene) in [("f0", "frames/f0.json"), ("f1", "frames/f1.json"), ("phong-terms", "phong-terms")] {
+        lumos_ok(&[&["render", scene, "-o", "single.pfm"][..], &size].concat(), &dir);
+        assert_eq!(read_pfm(&dir.join(format!("out/{out}.pfm"))), read_pfm(&dir.join("single.pfm")), "{scene}");
+    }
+    // A folder as -o: <name>.png in it.
+    lumos_ok(&[&["render", "point-light", "spotlight", "-o", "pngs"][..], &size].concat(), &dir);
+    assert!(dir.join("pngs/point-light.png").is_file() && dir.join("pngs/spotlight.png").is_file());
+    // A broken frame: named, the others rendered, exit 2.
+    std::fs::write(dir.join("frames/f2.json"), "{\"film\": 1}").unwrap();
+    let r = lumos(&[&["render", "frames/*.json", "-o", "again/{name}.pfm"][..], &size].concat(), &dir);
+    assert_eq!(r.status.code(), Some(2));
+    let stderr = String::from_utf8_lossy(&r.stderr);
+    assert!(stderr.contains("f2.json:1:10"), "{stderr}");
+    assert!(dir.join("again/f0.pfm").is_file() && dir.join("again/f1.pfm").is_file() && !dir.join("again/f2.pfm").exists());
+    // Refused before anything renders: a pattern that matches nothing, two scenes to one file.
+    for args in [&["render", "none*.json"][..], &["render", "point-light", "point-light", "-o", "x"][..], &["render", "point-light", "spotlight", "-o", "one.png"][..]] {
+        let r = lumos(args, &dir);
+        assert_eq!(r.status.code(), Some(2), "{args:?}: {}", String::from_utf8_lossy(&r.stderr));
+    }
+    assert!(!dir.join("x").exists() && !dir.join("one.png").exists());
+}
