@@ -23,7 +23,7 @@ import numpy as np
 
 __version__: str
 
-#: The per-term images a render can return (emission, ambient, diffuse, specular, indirect).
+#: The per-term images a render can return (emission, ambient, diffuse, specular, indirect) and the denoiser's features (albedo, normal).
 AOV_NAMES: tuple[str, ...]
 
 _Path = Union[str, "os.PathLike[str]"]

@@ -15,8 +15,8 @@ from ._scene import Scene, load_dict
 __all__ = ["render", "AOV_NAMES"]
 
 #: The per-term images a render can return: the terms of the local equation at the first hit
-#: (emission with the background, ambient, diffuse, specular) and indirect light; they sum to
-#: the image.
+#: (emission with the background, ambient, diffuse, specular) and indirect light, which sum to
+#: the image; then the denoiser's features, albedo and normal (docs/integrators.md).
 AOV_NAMES = tuple(_lumos.aov_names())
 
 

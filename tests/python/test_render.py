@@ -87,7 +87,7 @@ def test_stats_count_the_samples():
         (dict(max_depth=-2), "max_depth: expected a depth >= 0, or -1 for unbounded, found -2"),
         (dict(integrator="photon"), "integrator: expected 'local', 'whitted', 'path' or 'bdpt', found \"photon\""),
         (dict(threads=0), "threads: expected at least 1 thread, found 0"),
-        (dict(aovs=["glow"]), 'aovs: unknown AOV "glow"; expected any of emission, ambient, diffuse, specular, indirect'),
+        (dict(aovs=["glow"]), 'aovs: unknown AOV "glow"; expected any of emission, ambient, diffuse, specular, indirect, albedo, normal'),
     ],
 )
 def test_bad_render_arguments_raise_value_errors_naming_them(kwargs, message):

@@ -14,7 +14,7 @@
 //! large for the memory included), 70 internal error (a panic: a bug, reported in one line).
 
 use clap::{Parser, Subcommand, ValueEnum};
-use lumos_core::integrator::TERM_NAMES;
+use lumos_core::integrator::AOV_NAMES;
 use lumos_core::render::{render, RenderOutput};
 use lumos_core::Color;
 use lumos_scene::desc::IntegratorDesc;
@@ -140,7 +140,7 @@ struct RenderArgs {
     /// Exposure in stops applied to 8-bit output (PNG).
     #[arg(long, default_value_t = 0.0, allow_negative_numbers = true)]
     exposure: f32,
-    /// Also write per-term images: any of emission, ambient, diffuse, specular, indirect (comma-separated), as <out>.<term>.<ext>.
+    /// Also write per-term images and the denoiser's features: any of emission, ambient, diffuse, specular, indirect, albedo, normal (comma-separated), as <out>.<name>.<ext>.
     #[arg(long, value_delimiter = ',')]
     aov: Vec<String>,
     /// Clamp each sample's radiance to this maximum (removes fireflies; biased, off by default).
@@ -352,8 +352,8 @@ fn run_check_json(scene: &str) -> ExitCode {
 
 fn run_render(args: RenderArgs) -> Result<(), Failure> {
     for a in &args.aov {
-        if !TERM_NAMES.contains(&a.as_str()) {
-            return Err(Failure::Usage(format!("unknown AOV `{a}`; expected any of {}", TERM_NAMES.join(", "))));
+        if !AOV_NAMES.contains(&a.as_str()) {
+            return Err(Failure::Usage(format!("unknown AOV `{a}`; expected any of {}", AOV_NAMES.join(", "))));
         }
     }
     if !args.exposure.is_finite() {
@@ -537,7 +537,7 @@ fn write_outputs(output: &Path, out: &RenderOutput, aovs: &[String], exposure: f
     write_image(output, &to_image(out.width, out.height, &out.beauty), exposure).map_err(|e| Failure::Runtime(e.to_string()))?;
     if let Some(terms) = &out.terms {
         for a in aovs {
-            let i = TERM_NAMES.iter().position(|t| t == a).expect("validated AOV name");
+            let i = AOV_NAMES.iter().position(|t| t == a).expect("validated AOV name");
             write_image(&term_path(output, a), &to_image(out.width, out.height, &terms[i]), exposure).map_err(|e| Failure::Runtime(e.to_string()))?;
         }
     }

@@ -9,7 +9,7 @@ use crate::alloc::{try_with_capacity, OutOfMemory};
 use crate::color::Color;
 use crate::spectrum::Wavelengths;
 use crate::film::{Film, Filter, Splat, Tile};
-use crate::integrator::{Integrator, RadianceSample, Splats, TERM_NAMES};
+use crate::integrator::{Features, Integrator, RadianceSample, Splats, AOV_NAMES, TERM_NAMES};
 use crate::sampler::PixelSampler;
 use crate::scene::Scene;
 use std::sync::atomic::{AtomicBool, AtomicU64, Ordering};
@@ -75,7 +75,7 @@ pub struct RenderOutput {
     pub height: usize,
     /// The image, row-major, top row first.
     pub beauty: Vec<Color>,
-    /// The per-term images ([`crate::integrator::TERM_NAMES`] order), when requested.
+    /// The per-term images and the features ([`crate::integrator::AOV_NAMES`] order), when requested.
     pub terms: Option<Vec<Vec<Color>>>,
     /// Counters.
     pub stats: RenderStats,
@@ -105,9 +105,10 @@ impl From<OutOfMemory> for RenderError {
     }
 }
 
-/// Colour layers of the film: the image, and with `terms` one per term.
+/// Colour layers of the film: the image, and with `terms` one per term and per feature
+/// ([`AOV_NAMES`]).
 fn layer_count(terms: bool) -> usize {
-    if terms { 1 + TERM_NAMES.len() } else { 1 }
+    if terms { 1 + AOV_NAMES.len() } else { 1 }
 }
 
 /// The most bytes [`render`] allocates for `settings`: the film's accumulators, the finished
@@ -166,7 +167,7 @@ pub fn render<I: Integrator + ?Sized>(scene: &Scene, integrator: &I, settings: &
         let mut splat_list = Vec::new();
         let mut splats = Splats::new(width, height, xyz, terms, &mut splat_list).with_clamp(clamp);
         let (mut tile_rays, mut tile_bad) = (0u64, 0u64);
-        let mut values = [Color::BLACK; 1 + TERM_NAMES.len()];
+        let mut values = [Color::BLACK; 1 + AOV_NAMES.len()];
         for y in y0..y1 {
             for x in x0..x1 {
                 let pixel = PixelSampler::new(seed, x as u32, y as u32, spp);
@@ -192,6 +193,9 @@ pub fn render<I: Integrator + ?Sized>(scene: &Scene, integrator: &I, settings: &
                         &Wavelengths::RGB
                     };
                     let mut sample = RadianceSample::default();
+                    if !terms {
+                        sample.features = Features::skipped();
+                    }
                     let l = wl.to_film(integrator.li_splat(&ray, scene, &mut sampler, wl, &mut sample, &mut splats), xyz);
                     tile_rays += sample.rays;
                     // The terms sum to `l`, so a non-finite term makes `l` non-finite; they
@@ -210,8 +214,14 @@ pub fn render<I: Integrator + ?Sized>(scene: &Scene, integrator: &I, settings: &
                         let m = l.max_channel();
                         if m > limit {
                             // The terms shrink with the sample, so they still sum to it.
-                            values[..layers].iter_mut().for_each(|v| *v *= limit / m);
+                            values[..1 + TERM_NAMES.len().min(layers - 1)].iter_mut().for_each(|v| *v *= limit / m);
                         }
+                    }
+                    if terms {
+                        // The features are not radiance: neither converted nor clamped.
+                        let f = sample.features;
+                        values[1 + TERM_NAMES.len()] = f.albedo;
+                        values[2 + TERM_NAMES.len()] = Color::new(f.normal.x, f.normal.y, f.normal.z);
                     }
                     tile.add_sample(filter, x, y, px, py, &values[..layers]);
                 }

@@ -87,7 +87,7 @@ mod _lumos {
     /// The names of the per-term images (AOVs) a render can return.
     #[pyfunction]
     fn aov_names() -> Vec<&'static str> {
-        lumos_core::integrator::TERM_NAMES.to_vec()
+        lumos_core::integrator::AOV_NAMES.to_vec()
     }
 
     #[pymodule_init]

@@ -12,7 +12,7 @@
 use crate::errors::{catch_quietly, scene_error, RenderCancelled};
 use crate::image::array_from_colors;
 use crate::scene::NativeScene;
-use lumos_core::integrator::TERM_NAMES;
+use lumos_core::integrator::AOV_NAMES;
 use lumos_core::render::{render, RenderError, RenderOutput};
 use lumos_scene::build::render_config;
 use lumos_scene::desc::IntegratorDesc;
@@ -78,8 +78,8 @@ pub fn render_scene<'py>(
         Some(other) => return Err(PyValueError::new_err(format!("integrator: expected 'local', 'whitted', 'path' or 'bdpt', found {other:?}"))),
     };
     for a in &aovs {
-        if !TERM_NAMES.contains(&a.as_str()) {
-            return Err(PyValueError::new_err(format!("aovs: unknown AOV {a:?}; expected any of {}", TERM_NAMES.join(", "))));
+        if !AOV_NAMES.contains(&a.as_str()) {
+            return Err(PyValueError::new_err(format!("aovs: unknown AOV {a:?}; expected any of {}", AOV_NAMES.join(", "))));
         }
     }
     let threads = match unsigned("threads", threads, "at least 1 thread")? {
@@ -168,7 +168,7 @@ pub fn render_scene<'py>(
     let layers = PyDict::new(py);
     if let Some(terms) = &out.terms {
         for a in &aovs {
-            let i = TERM_NAMES.iter().position(|t| t == a).expect("validated AOV name");
+            let i = AOV_NAMES.iter().position(|t| t == a).expect("validated AOV name");
             layers.set_item(a, array_from_colors(py, out.width, out.height, &terms[i])?)?;
         }
     }

@@ -92,7 +92,7 @@ impl RenderConfig {
         let splats = if self.integrator == IntegratorDesc::Bdpt {
             // Light tracing's splat buffer, one colour per pixel and layer, and the splats of a
             // batch of tiles: one per light vertex, about as many as the depth allows up to 8.
-            let layers = if terms { 1 + lumos_core::integrator::TERM_NAMES.len() } else { 1 };
+            let layers = if terms { 1 + lumos_core::integrator::AOV_NAMES.len() } else { 1 };
             let per_sample = self.max_depth.map_or(8, |d| if d < 0 { 8 } else { d.min(8) as u64 + 1 });
             pixels.saturating_mul(lumos_core::film::Film::splat_bytes_per_pixel(layers)).saturating_add(lumos_core::render::splat_batch_bytes(&self.settings(terms), per_sample))
         } else {

@@ -44,7 +44,8 @@ fn golden_lines() -> Vec<String> {
             let out = common::render_loaded(&loaded, true);
             let terms = out.terms.as_ref().unwrap();
             let mut layers: Vec<&[lumos_core::color::Color]> = vec![&out.beauty];
-            layers.extend(terms.iter().map(Vec::as_slice));
+            // The terms (the denoiser's features after them are no radiance, and newer).
+            layers.extend(terms.iter().take(lumos_core::integrator::TERM_NAMES.len()).map(Vec::as_slice));
             lines.push(format!("{name} {} {:016x}", integrator.name(), hash(&layers)));
         }
     }

@@ -129,6 +129,32 @@ impl Material {
         }
     }
 
+    /// The surface's reflectance colour for a denoiser's albedo feature (linear RGB, each
+    /// channel at most 1): Phong's K_D + K_S, `pbr`'s base colour, a mirror's reflectance, a
+    /// dielectric's tint, a conductor's reflectance at normal incidence, a measured BRDF's
+    /// π·f at normal incidence; black for `Black`.
+    pub fn albedo(&self, uv: [f32; 2]) -> crate::Color {
+        use crate::Color;
+        let c = match &self.bsdf {
+            Bsdf::Phong(p) => p.kd.eval(uv) + p.ks.eval(uv),
+            Bsdf::Mirror { reflectance } => reflectance.eval(uv),
+            Bsdf::Dielectric { tint, .. } => tint.eval(uv),
+            Bsdf::Pbr(p) => p.base_color.eval(uv),
+            Bsdf::Conductor(c) => {
+                let (eta, k) = (c.eta.rgb, c.k.rgb);
+                Color::new(fresnel_conductor(1.0, eta.r, k.r), fresnel_conductor(1.0, eta.g, k.g), fresnel_conductor(1.0, eta.b, k.b))
+            }
+            Bsdf::Measured(m) => {
+                let z = Vec3 { x: 0.0, y: 0.0, z: 1.0 };
+                let f = m.eval(&Wavelengths::RGB, z, z).0;
+                Color::new(f[0], f[1], f[2]) * crate::math::PI
+            }
+            Bsdf::Black => Color::BLACK,
+        };
+        let unit = |x: f32| if x > 0.0 { x.min(1.0) } else { 0.0 };
+        Color::new(unit(c.r), unit(c.g), unit(c.b))
+    }
+
     /// Whether [`Material::local_terms`] can be non-zero (mirrors, glass and black surfaces
     /// have no diffuse or specular term to light).
     #[inline(always)]

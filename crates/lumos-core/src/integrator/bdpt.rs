@@ -334,6 +334,14 @@ impl Integrator for Bdpt {
         let (mut camera, mut light) = (Subpath::new(), Subpath::new());
         self.camera_subpath(&ctx, camera_ray, sampler, most, &mut camera, &mut sample.rays);
         self.light_subpath(&ctx, &mut light_sampler, most - 1, &mut light, &mut sample.rays);
+        // The denoiser's features, along the camera subpath.
+        for v in &camera[1..] {
+            match &v.kind {
+                Kind::Surface { g, material, frame, .. } => sample.features.hit(material, g.uv, if frame.n.dot(v.to_prev) < 0.0 { -frame.n } else { frame.n }),
+                Kind::Infinite { .. } => sample.features.escape(scene, v.p),
+                _ => {}
+            }
+        }
         let mut radiance = Sampled::BLACK;
         for t in 1..=camera.len() {
             // s = 1 samples a light afresh: it needs no light subpath (whose emitted ray may

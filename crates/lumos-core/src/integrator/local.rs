@@ -31,12 +31,14 @@ impl Integrator for Local {
     fn li(&self, ray: &Ray, scene: &Scene, sampler: &mut Sampler, wl: &Wavelengths, sample: &mut RadianceSample) -> Sampled {
         sample.rays += 1;
         let Some(hit) = scene.intersect(ray) else {
+            sample.features.escape(scene, ray.d);
             let sky = scene.escaped(ray.d, wl);
             sample.terms[0] += sky;
             return sky;
         };
         let material = scene.material(&hit);
         let sp = ShadingPoint::new(ray, &hit.geometry, material, wl);
+        sample.features.hit(material, hit.geometry.uv, sp.frame.n);
         let emission = material.emitted(hit.geometry.uv, wl, hit.geometry.ng, sp.wo_world);
         let ambient = material.ambient(hit.geometry.uv, wl) * scene.ambient.emission(wl);
         let direct = direct_lighting(scene, &sp, sampler, self.light_samples, false, &mut sample.rays);

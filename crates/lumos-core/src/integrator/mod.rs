@@ -25,6 +25,72 @@ use crate::spectrum::{Sampled, Wavelengths};
 /// light reaching the first hit by reflection and refraction (zero for `local`).
 pub const TERM_NAMES: [&str; 5] = ["emission", "ambient", "diffuse", "specular", "indirect"];
 
+/// The denoiser's features ([`Features`]), kept beside the terms.
+pub const FEATURE_NAMES: [&str; 2] = ["albedo", "normal"];
+
+/// Every per-pixel layer a render can keep besides the image, in the order of
+/// [`crate::render::RenderOutput::terms`]: the terms, then the features.
+pub const AOV_NAMES: [&str; 7] = ["emission", "ambient", "diffuse", "specular", "indirect", "albedo", "normal"];
+
+/// What a denoiser (Intel Open Image Denoise) takes beside the noisy image, per camera sample:
+/// the albedo and the shading normal (world space, facing the camera) of the first surface
+/// whose material is not a delta (mirrors, smooth glass and metals are looked through, their
+/// albedos multiplied in). A path that escapes before any such surface gives the sky's radiance
+/// clamped to [0, 1] (times those albedos) and a zero normal; one that ends on a delta surface
+/// gives zeros (`local`, which does not follow mirrors).
+#[derive(Clone, Copy, Debug)]
+pub struct Features {
+    /// The albedo, linear RGB in [0, 1].
+    pub albedo: crate::Color,
+    /// The shading normal (unit, or zero).
+    pub normal: crate::math::Vec3,
+    /// The product of the delta surfaces' albedos met so far.
+    tint: crate::Color,
+    done: bool,
+}
+
+impl Default for Features {
+    fn default() -> Self {
+        Features { albedo: crate::Color::BLACK, normal: crate::math::Vec3::ZERO, tint: crate::Color::grey(1.0), done: false }
+    }
+}
+
+impl Features {
+    /// Features that are not wanted: nothing is recorded (no texture is looked up for them).
+    pub fn skipped() -> Features {
+        Features { done: true, ..Features::default() }
+    }
+
+    /// The camera path reached a surface of `material` at `uv` with shading normal `n` (facing
+    /// the viewer): recorded unless a surface was already, or passed through if a delta.
+    #[inline]
+    pub fn hit(&mut self, material: &crate::bsdf::Material, uv: [f32; 2], n: crate::math::Vec3) {
+        if self.done {
+            return;
+        }
+        let albedo = material.albedo(uv);
+        if material.is_delta() {
+            self.tint = self.tint * albedo;
+        } else {
+            self.albedo = self.tint * albedo;
+            self.normal = n;
+            self.done = true;
+        }
+    }
+
+    /// The camera path escaped in direction `d`, toward `scene`'s sky.
+    #[inline]
+    pub fn escape(&mut self, scene: &crate::scene::Scene, d: crate::math::Vec3) {
+        if !self.done {
+            let sky = scene.escaped(d, &Wavelengths::RGB).0;
+            let radiance = crate::Color::new(sky[0], sky[1], sky[2]);
+            let unit = |x: f32| if x > 0.0 { x.min(1.0) } else { 0.0 };
+            self.albedo = self.tint * crate::Color::new(unit(radiance.r), unit(radiance.g), unit(radiance.b));
+            self.done = true;
+        }
+    }
+}
+
 /// Default number of samples per area light per shading point (`render.light_samples`): enough
 /// for a smooth penumbra at 16 spp.
 pub const DEFAULT_LIGHT_SAMPLES: u32 = 16;
@@ -40,6 +106,8 @@ pub struct RadianceSample {
     pub terms: [Sampled; 5],
     /// Rays traced for this sample.
     pub rays: u64,
+    /// The denoiser's features of its camera path.
+    pub features: Features,
 }
 
 /// Where a camera sample's contributions from the light side go (light tracing: they land in

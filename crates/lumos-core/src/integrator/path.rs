@@ -61,6 +61,7 @@ impl Integrator for Path {
         loop {
             sample.rays += 1;
             let Some(hit) = scene.intersect(&ray) else {
+                sample.features.escape(scene, ray.d);
                 // The sky, weighted against its sampling by next-event estimation.
                 if scene.has_sky() {
                     let w = match &previous {
@@ -74,6 +75,7 @@ impl Integrator for Path {
             let g = &hit.geometry;
             let material = scene.material(&hit);
             let sp = ShadingPoint::new(&ray, g, material, wl);
+            sample.features.hit(material, g.uv, sp.frame.n);
             let emitted = material.emitted(g.uv, wl, g.ng, sp.wo_world);
             if !emitted.is_black() {
                 let w = match &previous {

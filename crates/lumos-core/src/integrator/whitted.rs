@@ -46,9 +46,10 @@ impl Default for Whitted {
 
 impl Integrator for Whitted {
     fn li(&self, ray: &Ray, scene: &Scene, sampler: &mut Sampler, wl: &Wavelengths, sample: &mut RadianceSample) -> Sampled {
-        let mut own = RadianceSample::default();
+        let mut own = RadianceSample { features: sample.features, ..RadianceSample::default() };
         self.trace(ray, scene, sampler, wl, 0, wl.one(), false, &mut own);
         sample.rays += own.rays;
+        sample.features = own.features;
         let mut total = Sampled::BLACK;
         for (acc, t) in sample.terms.iter_mut().zip(own.terms) {
             *acc += t;
@@ -67,12 +68,15 @@ impl Whitted {
     fn trace(&self, ray: &Ray, scene: &Scene, sampler: &mut Sampler, wl: &Wavelengths, depth: u32, weight: Sampled, hero_only: bool, out: &mut RadianceSample) {
         out.rays += 1;
         let Some(hit) = scene.intersect(ray) else {
+            out.features.escape(scene, ray.d);
             out.terms[if depth == 0 { 0 } else { 4 }] += weight * scene.escaped(ray.d, wl);
             return;
         };
         let material = scene.material(&hit);
         let g = &hit.geometry;
         let sp = ShadingPoint::new(ray, g, material, wl);
+        // Depth first: past a mirror or glass, the first branch traced (reflection) gives them.
+        out.features.hit(material, g.uv, sp.frame.n);
         let emission = material.emitted(g.uv, wl, g.ng, sp.wo_world);
         let ambient = material.ambient(g.uv, wl) * scene.ambient.emission(wl);
         let direct = direct_lighting(scene, &sp, sampler, self.light_samples, true, &mut out.rays);
