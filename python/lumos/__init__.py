@@ -16,6 +16,7 @@ the renders are the CLI's, bit for bit. See docs/python.md for a tour.
 
 from ._lumos import InternalError, Profile, RenderCancelled, SceneError, __version__, set_max_memory
 from ._image import Image, read, show, tonemap, write
+from ._denoise import denoise
 from ._render import AOV_NAMES, render
 from ._scene import Scene, builtin, builtins, load, load_dict
 
@@ -32,6 +33,7 @@ __all__ = [
     "SceneError",
     "builtin",
     "builtins",
+    "denoise",
     "load",
     "load_dict",
     "read",

@@ -201,6 +201,16 @@ def render(
     spectral: Optional[bool] = None,
 ) -> Dict[str, Image]: ...
 
+def denoise(image: Any, albedo: Any = None, normal: Any = None, *, emission: Any = None, quality: str = "high") -> Image:
+    """Denoises a render: a linear HDR image (H, W, 3), with the ``albedo`` and ``normal`` AOVs
+    of the same render when given (``lumos.render(scene, aovs=["albedo", "normal"])``), which
+    keep edges and textures sharp. With its ``emission`` AOV (the emitters and sky seen
+    directly, which carry no path-tracing noise) that part is kept out of the denoiser and added
+    back, so that lamps keep their edges. ``image`` may also be the dict such a render returns
+    (its ``"image"``, ``"albedo"``, ``"normal"`` and ``"emission"``). ``quality``: ``"high"``,
+    ``"balanced"`` or ``"fast"``. Returns a new float32 image; raises ImportError, saying how to
+    install it, when pyoidn is missing."""
+
 def write(path: _Path, image: Any, exposure: Optional[float] = None) -> None:
     """Writes an image file, the format by the extension: ``.exr`` and ``.pfm`` (float32, exact),
     ``.hdr`` (RGBE), ``.png`` (8-bit sRGB after ``exposure`` stops; default: the image's own

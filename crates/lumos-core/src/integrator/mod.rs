@@ -69,6 +69,16 @@ impl Features {
             return;
         }
         let albedo = material.albedo(uv);
+        // A pure emitter (a lamp) ends the path: its emission, clamped, is its albedo, so that
+        // the denoiser sees the lamp's edge in the features as in the image.
+        if matches!(material.bsdf, crate::bsdf::Bsdf::Black) {
+            let e = material.emission.as_ref().map_or(crate::Color::BLACK, |t| t.eval(uv));
+            let unit = |x: f32| if x > 0.0 { x.min(1.0) } else { 0.0 };
+            self.albedo = self.tint * crate::Color::new(unit(e.r), unit(e.g), unit(e.b));
+            self.normal = n;
+            self.done = true;
+            return;
+        }
         if material.is_delta() {
             self.tint = self.tint * albedo;
         } else {

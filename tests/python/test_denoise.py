@@ -1,0 +1,63 @@
+"""Denoising with Intel Open Image Denoise (pyoidn): on the Cornell box at 16 spp the denoised
+image is at least 3× closer to the converged reference (RMSE) than the noisy one (issue #19's
+target), and a missing pyoidn gives an error that says how to install it."""
+
+import pathlib
+import sys
+
+import numpy as np
+import pytest
+
+import lumos
+
+ROOT = pathlib.Path(__file__).resolve().parents[2]
+
+
+def rmse(a, b):
+    return float(np.sqrt(np.mean((np.asarray(a, np.float64) - b) ** 2)))
+
+
+def away_from_the_lamp(reference):
+    """The pixels more than 3 px from any whose reference exceeds 1 (issue #20's mask for the
+    Cornell box's figures): on and around the lamp's edge the error is the antialiasing of the
+    lamp seen directly, not path-tracing noise, and a denoiser is not there to blur it."""
+    bright = reference.max(axis=2) > 1
+    near = bright.copy()
+    for dy in range(-3, 4):
+        for dx in range(-3, 4):
+            near |= np.roll(np.roll(bright, dy, 0), dx, 1)
+    return ~near
+
+
+def test_denoising_the_cornell_box_at_16_spp_cuts_its_error_by_three():
+    # Mitsuba 3's converged render of the same scene, as the path tests compare against.
+    reference = np.asarray(lumos.read(ROOT / "tests" / "data" / "cornell-box-mitsuba.pfm"), np.float64)
+    scene = lumos.load(ROOT / "tests" / "data" / "cornell-box.json")
+    out = lumos.render(scene, spp=16, integrator="path", max_depth=7, aovs=["albedo", "normal", "emission"])
+    denoised = lumos.denoise(out)
+    m = away_from_the_lamp(reference)
+    noisy, clean = rmse(out["image"][m], reference[m]), rmse(denoised[m], reference[m])
+    assert clean <= noisy / 3, f"denoised RMSE {clean:.5f} against noisy {noisy:.5f} (away from the lamp)"
+    # The whole image improves too: the lamp, seen directly, is kept out of the denoiser.
+    assert rmse(denoised, reference) < rmse(out["image"], reference)
+    # With the image alone the denoiser works too (and blurs more).
+    alone = lumos.denoise(out["image"])
+    assert alone.shape == out["image"].shape and alone.dtype == np.float32
+
+
+def test_bad_inputs_are_refused_with_their_name():
+    image = np.zeros((4, 6, 3), np.float32)
+    with pytest.raises(ValueError, match="albedo: expected the image's shape"):
+        lumos.denoise(image, albedo=np.zeros((4, 5, 3)))
+    with pytest.raises(ValueError, match="normal: Open Image Denoise takes a normal image only with an albedo"):
+        lumos.denoise(image, normal=image)
+    with pytest.raises(ValueError, match="image: expected finite values"):
+        lumos.denoise(np.full((4, 6, 3), np.nan))
+    with pytest.raises(ValueError, match="quality"):
+        lumos.denoise(image, quality="best")
+
+
+def test_a_missing_pyoidn_says_how_to_install_it(monkeypatch):
+    monkeypatch.setitem(sys.modules, "pyoidn", None)  # `import pyoidn` now raises ImportError
+    with pytest.raises(ImportError, match=r'pip install "lumos\[denoise\]"'):
+        lumos.denoise(np.zeros((4, 6, 3), np.float32))
