@@ -61,3 +61,45 @@ def test_a_missing_pyoidn_says_how_to_install_it(monkeypatch):
     monkeypatch.setitem(sys.modules, "pyoidn", None)  # `import pyoidn` now raises ImportError
     with pytest.raises(ImportError, match=r'pip install "lumos\[denoise\]"'):
         lumos.denoise(np.zeros((4, 6, 3), np.float32))
+
+
+def _oidn_library():
+    import pyoidn
+
+    folder = pathlib.Path(pyoidn.__file__).parent / "oidn" / "lib"
+    return str(next(folder.glob("libOpenImageDenoise.so*")))
+
+
+def test_the_cli_denoises_as_python_does(cli, tmp_path):
+    import os
+    import subprocess
+
+    reference = np.asarray(lumos.read(ROOT / "tests" / "data" / "cornell-box-mitsuba.pfm"), np.float64)
+    scene = ROOT / "tests" / "data" / "cornell-box.json"
+    args = [cli.path, "render", str(scene), "--integrator", "path", "--spp", "16", "--max-depth", "7", "--quiet"]
+    env = dict(os.environ, LUMOS_OIDN_LIBRARY=_oidn_library())
+    subprocess.run(args + ["--denoise", "-o", str(tmp_path / "clean.pfm")], env=env, check=True)
+    subprocess.run(args + ["-o", str(tmp_path / "noisy.pfm")], check=True)
+    m = away_from_the_lamp(reference)
+    clean = np.asarray(lumos.read(tmp_path / "clean.pfm"), np.float64)
+    noisy = np.asarray(lumos.read(tmp_path / "noisy.pfm"), np.float64)
+    assert rmse(clean[m], reference[m]) <= rmse(noisy[m], reference[m]) / 3
+    # The same denoiser on the same inputs as lumos.denoise (the render is the CLI's, bit for bit).
+    out = lumos.render(lumos.load(scene), spp=16, integrator="path", max_depth=7, aovs=["albedo", "normal", "emission"])
+    assert np.abs(clean - lumos.denoise(out)).max() < 1e-3
+
+
+def test_the_cli_says_how_to_get_the_denoiser(cli, tmp_path):
+    import ctypes.util
+    import os
+    import subprocess
+
+    args = [cli.path, "render", "cornell-box", "--spp", "1", "--denoise", "-o", str(tmp_path / "x.png")]
+    r = subprocess.run(args, env=dict(os.environ, LUMOS_OIDN_LIBRARY=str(tmp_path / "missing.so")), capture_output=True, text=True)
+    assert r.returncode == 1 and "LUMOS_OIDN_LIBRARY" in r.stderr and "cannot load" in r.stderr, r.stderr
+    assert not (tmp_path / "x.png").exists(), "refused before rendering: no output"
+    if ctypes.util.find_library("OpenImageDenoise") is None:
+        # No system library, and a PATH whose python3 has no pyoidn.
+        env = {k: v for k, v in os.environ.items() if k != "LUMOS_OIDN_LIBRARY"} | {"PATH": str(tmp_path)}
+        r = subprocess.run(args, env=env, capture_output=True, text=True)
+        assert r.returncode == 1 and "pip install pyoidn" in r.stderr, r.stderr

@@ -13,6 +13,8 @@
 //! Exit codes: 0 success, 1 render or output failure, 2 invalid scene or usage (a scene too
 //! large for the memory included), 70 internal error (a panic: a bug, reported in one line).
 
+mod oidn;
+
 use clap::{Parser, Subcommand, ValueEnum};
 use lumos_core::integrator::AOV_NAMES;
 use lumos_core::render::{render, RenderOutput};
@@ -143,6 +145,10 @@ struct RenderArgs {
     /// Also write per-term images and the denoiser's features: any of emission, ambient, diffuse, specular, indirect, albedo, normal (comma-separated), as <out>.<name>.<ext>.
     #[arg(long, value_delimiter = ',')]
     aov: Vec<String>,
+    /// Denoise the image with Intel Open Image Denoise (pip install pyoidn ships it), guided by
+    /// the albedo and normal features; what is seen directly of emitters and the sky is kept out.
+    #[arg(long)]
+    denoise: bool,
     /// Clamp each sample's radiance to this maximum (removes fireflies; biased, off by default).
     #[arg(long)]
     clamp: Option<f32>,
@@ -483,9 +489,12 @@ fn render_in_pool(args: &RenderArgs, scene: Option<String>, output: Option<PathB
     if matches!(config.integrator, IntegratorDesc::Path | IntegratorDesc::Bdpt) && !loaded.scene.ambient.is_black() && !args.quiet {
         eprintln!("note: `{}` ignores ambient lights; it computes the indirect light they stand for", config.integrator.name());
     }
+    // The denoiser first: a missing library costs no render.
+    let denoiser = if args.denoise { Some(oidn::Oidn::load().map_err(Failure::Runtime)?) } else { None };
+    let layers = !args.aov.is_empty() || denoiser.is_some();
     // Loading checked the film alone; the per-term layers and the scene now in memory count too.
-    config.check_memory(!args.aov.is_empty()).map_err(Failure::Scene)?;
-    let settings = lumos_core::render::RenderSettings { clamp: args.clamp, ..config.settings(!args.aov.is_empty()) };
+    config.check_memory(layers).map_err(Failure::Scene)?;
+    let settings = lumos_core::render::RenderSettings { clamp: args.clamp, ..config.settings(layers) };
     let bar = (!args.quiet && std::io::stderr().is_terminal()).then(|| {
         let bar = indicatif::ProgressBar::new((config.width * config.height) as u64 * config.spp as u64);
         bar.set_style(indicatif::ProgressStyle::with_template("{spinner} [{elapsed_precise}] {wide_bar} {percent}% ETA {eta} ({per_sec} samples)").expect("valid template"));
@@ -497,9 +506,12 @@ fn render_in_pool(args: &RenderArgs, scene: Option<String>, output: Option<PathB
         }
     };
     let cancel = AtomicBool::new(false);
-    let out = render(&loaded.scene, integrator.as_ref(), &settings, &progress, &cancel).map_err(|e| Failure::Runtime(e.to_string()))?;
+    let mut out = render(&loaded.scene, integrator.as_ref(), &settings, &progress, &cancel).map_err(|e| Failure::Runtime(e.to_string()))?;
     if let Some(b) = &bar {
         b.finish_and_clear();
+    }
+    if let Some(d) = &denoiser {
+        out.beauty = denoised(d, &out).map_err(Failure::Runtime)?;
     }
     write_outputs(&output, &out, &args.aov, args.exposure)?;
     if !args.quiet {
@@ -518,8 +530,23 @@ fn render_in_pool(args: &RenderArgs, scene: Option<String>, output: Option<PathB
             s.samples as f64 / s.seconds / 1e6,
             s.rays as f64 / s.seconds / 1e6
         );
+        if let Some(d) = &denoiser {
+            eprintln!("{}: denoised with Intel Open Image Denoise ({})", output.display(), d.path);
+        }
     }
     Ok(())
+}
+
+/// The image denoised: the emission seen directly (noise-free but for antialiasing) kept out,
+/// the rest denoised with the albedo and normal features, the emission added back.
+fn denoised(d: &oidn::Oidn, out: &RenderOutput) -> Result<Vec<Color>, String> {
+    let terms = out.terms.as_ref().ok_or("denoise: the render kept no features")?;
+    let layer = |name: &str| &terms[AOV_NAMES.iter().position(|n| *n == name).expect("an AOV")];
+    let flat = |l: &[Color]| l.iter().flat_map(|c| c.to_array()).collect::<Vec<f32>>();
+    let emission = flat(layer("emission"));
+    let noisy: Vec<f32> = flat(&out.beauty).iter().zip(&emission).map(|(v, e)| (v - e).max(0.0)).collect();
+    let clean = d.denoise(out.width, out.height, &noisy, Some(&flat(layer("albedo"))), Some(&flat(layer("normal"))))?;
+    Ok(clean.chunks_exact(3).zip(emission.chunks_exact(3)).map(|(c, e)| Color::new(c[0] + e[0], c[1] + e[1], c[2] + e[2])).collect())
 }
 
 fn to_image(width: usize, height: usize, pixels: &[Color]) -> Image {
