@@ -477,7 +477,8 @@ fn the_terms_sum_to_the_image_and_splats_are_indirect() {
     desc["render"]["spp"] = json!(16);
     let loaded = load_str(&desc.to_string(), None, Path::new("."), &Overrides::default()).unwrap_or_else(|e| panic!("{e}"));
     let out = render_loaded(&loaded, true);
-    let terms = out.terms.as_ref().expect("terms kept");
+    // The terms (the denoiser's features follow them in the AOVs).
+    let terms = &out.terms.as_ref().expect("terms kept")[..lumos_core::integrator::TERM_NAMES.len()];
     let names = lumos_core::integrator::TERM_NAMES;
     let (emission, indirect) = (names.iter().position(|n| *n == "emission").unwrap(), names.iter().position(|n| *n == "indirect").unwrap());
     let mut lit = 0;

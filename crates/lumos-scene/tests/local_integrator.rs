@@ -242,7 +242,8 @@ fn lights_add_linearly() {
 fn terms_sum_to_the_beauty_image() {
     let lights = json!([{"type": "ambient", "intensity": 0.3}, {"type": "point", "position": [2, 3, 2], "intensity": 5}, {"type": "area", "radiance": 4, "shape": {"shape": "quad", "origin": [-0.5, 3, -0.5], "edge_u": [1, 0, 0], "edge_v": [0, 0, 1]}}]);
     let out = render_value(&lit_scene(lights), 9, true);
-    let terms = out.terms.as_ref().unwrap();
+    // The terms (the denoiser's features follow them in the AOVs).
+    let terms = &out.terms.as_ref().unwrap()[..lumos_core::integrator::TERM_NAMES.len()];
     let mut nonzero = [false; 5];
     for i in 0..out.beauty.len() {
         let sum = terms.iter().fold(Color::BLACK, |a, t| a + t[i]);

@@ -271,7 +271,8 @@ fn spectral_aovs_sum_to_the_image() {
     scene["render"]["spp"] = json!(2);
     let loaded = load_str(&scene.to_string(), None, Path::new("."), &Overrides { spectral: Some(true), ..Default::default() }).unwrap();
     let out = common::render_loaded(&loaded, true);
-    let terms = out.terms.as_ref().unwrap();
+    // The terms (the denoiser's features follow them in the AOVs).
+    let terms = &out.terms.as_ref().unwrap()[..lumos_core::integrator::TERM_NAMES.len()];
     let mut worst = 0.0f32;
     for (i, c) in out.beauty.iter().enumerate() {
         let sum = terms.iter().fold(Color::BLACK, |a, t| a + t[i]);
