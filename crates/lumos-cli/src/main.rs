@@ -394,7 +394,7 @@ fn run_render(args: RenderArgs) -> Result<(), Failure> {
                 Failure::Scene(e) => eprintln!("error: {e}"),
             }
             let rank = |f: &Failure| if matches!(f, Failure::Runtime(_)) { 1 } else { 2 };
-            if worst.as_ref().map_or(true, |w| rank(&e) > rank(w)) {
+            if !matches!(&worst, Some(w) if rank(w) >= rank(&e)) {
                 worst = Some(e);
             }
         }

@@ -209,7 +209,7 @@ fn background(session: &Session) -> Color {
         let phi = i as f32 * 2.399_963;
         let d = Vec3 { x: r * phi.cos(), y: z, z: r * phi.sin() };
         let s = scene.escaped(d, &Wavelengths::RGB);
-        sum = sum + Color::new(s.0[0], s.0[1], s.0[2]);
+        sum += Color::new(s.0[0], s.0[1], s.0[2]);
     }
     sum * (1.0 / n as f32)
 }

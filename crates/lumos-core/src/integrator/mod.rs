@@ -80,7 +80,7 @@ impl Features {
             return;
         }
         if material.is_delta() {
-            self.tint = self.tint * albedo;
+            self.tint *= albedo;
         } else {
             self.albedo = self.tint * albedo;
             self.normal = n;
@@ -162,7 +162,7 @@ impl<'a> Splats<'a> {
         if let Some(limit) = self.clamp {
             let m = value.max_channel();
             if m > limit {
-                value = value * (limit / m);
+                value *= limit / m;
             }
         }
         self.list.push(Splat { pixel, layer: 0, value });
