@@ -42,11 +42,16 @@ def test_the_preview_is_local(studio, page, scene):
     assert mad <= 1.5 and within >= 0.98, f"{scene}: mean |Δ| {mad:.3f}/255, {within:.2%} of pixels within 3/255"
 
 
-def save(desc, tmp):
-    path = os.path.join(tmp, "scene.json")
-    with open(path, "w") as f:
-        json.dump(desc, f)
-    return path
+def assert_render_is_the_clis(studio_url, desc, integrator, spp, what):
+    """The studio's latest render (its PNG) is `lumos render` of `desc` at `spp`, byte for byte."""
+    with urllib.request.urlopen(studio_url.rstrip("/") + "/api/render.png") as r:
+        studio_png = r.read()
+    with tempfile.TemporaryDirectory() as tmp:
+        scene, out = os.path.join(tmp, "scene.json"), os.path.join(tmp, "cli.png")
+        with open(scene, "w") as f:
+            json.dump(desc, f)
+        subprocess.run([cli_path(), "render", scene, "--integrator", integrator, "--spp", str(spp), "-o", out, "--quiet"], check=True)
+        assert open(out, "rb").read() == studio_png, what
 
 
 def test_moving_a_light_moves_it_in_the_preview_and_the_render(studio, page):
@@ -68,12 +73,7 @@ def test_moving_a_light_moves_it_in_the_preview_and_the_render(studio, page):
     # scene byte for byte.
     final = page.evaluate("() => window.lumos.render('local', 4)")
     assert final["done"] and final["spp"] == 4
-    with urllib.request.urlopen(s.url.rstrip("/") + "/api/render.png") as r:
-        studio_png = r.read()
-    with tempfile.TemporaryDirectory() as tmp:
-        out = os.path.join(tmp, "cli.png")
-        subprocess.run([cli_path(), "render", save(desc, tmp), "--integrator", "local", "--spp", "4", "-o", out, "--quiet"], check=True)
-        assert open(out, "rb").read() == studio_png, "the studio's render of the moved light is the CLI's"
+    assert_render_is_the_clis(s.url, desc, "local", 4, "the studio's render of the moved light is the CLI's")
 
 
 def test_a_progressive_path_render_ends_on_the_clis_image(studio, page):
@@ -82,12 +82,7 @@ def test_a_progressive_path_render_ends_on_the_clis_image(studio, page):
     final = page.evaluate("() => window.lumos.render('path', 64)")
     assert final["done"] and final["spp"] == 64 and final["target"] == 64
     desc = page.evaluate("() => window.lumos.desc")
-    with urllib.request.urlopen(s.url.rstrip("/") + "/api/render.png") as r:
-        studio_png = r.read()
-    with tempfile.TemporaryDirectory() as tmp:
-        out = os.path.join(tmp, "cli.png")
-        subprocess.run([cli_path(), "render", save(desc, tmp), "--integrator", "path", "--spp", "64", "-o", out, "--quiet"], check=True)
-        assert open(out, "rb").read() == studio_png, "64 spp of path in the studio are the CLI's 64 spp"
+    assert_render_is_the_clis(s.url, desc, "path", 64, "64 spp of path in the studio are the CLI's 64 spp")
     SCREENSHOTS.mkdir(parents=True, exist_ok=True)
     page.screenshot(path=str(SCREENSHOTS / "studio-render.png"))
 

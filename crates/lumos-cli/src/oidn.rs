@@ -60,6 +60,14 @@ impl Oidn {
         NAMES.iter().find_map(|n| open(&dir.join(n).to_string_lossy())).ok_or_else(|| MISSING.to_string())
     }
 
+    /// The library's function `name` (NUL-terminated) as a `T`.
+    ///
+    /// # Safety
+    /// `T` must be the function's C signature.
+    unsafe fn sym<T>(&self, name: &[u8]) -> Result<libloading::Symbol<'_, T>, String> {
+        self.lib.get(name).map_err(|e| e.to_string())
+    }
+
     /// Denoises `color` (linear HDR RGB, `width` × `height`, top row first) with the `albedo`
     /// and `normal` features when given; returns the denoised image.
     pub fn denoise(&self, width: usize, height: usize, color: &[f32], albedo: Option<&[f32]>, normal: Option<&[f32]>) -> Result<Vec<f32>, String> {
@@ -68,22 +76,21 @@ impl Oidn {
             return Err("denoise: the image and its features differ in size (or a normal image without an albedo)".into());
         }
         let mut output = vec![0.0f32; n];
-        // Private copies: OIDN reads the inputs through raw pointers while they are borrowed.
-        let (mut c, mut a, mut nm) = (color.to_vec(), albedo.map(<[f32]>::to_vec), normal.map(<[f32]>::to_vec));
         // SAFETY: every symbol is looked up with its oidn.h signature; the buffers outlive the
-        // filter's execution (they are dropped after oidnReleaseFilter) and hold width × height
-        // packed float3 pixels, as the strides given say.
+        // filter's execution (released before they are) and hold width × height packed float3
+        // pixels, as the strides given say. OIDN only reads the inputs: their pointers are made
+        // mutable for its signature alone.
         unsafe {
-            let new_device = self.lib.get::<unsafe extern "C" fn(i32) -> Handle>(b"oidnNewDevice\0").map_err(|e| e.to_string())?;
-            let commit_device = self.lib.get::<unsafe extern "C" fn(Handle)>(b"oidnCommitDevice\0").map_err(|e| e.to_string())?;
-            let release_device = self.lib.get::<unsafe extern "C" fn(Handle)>(b"oidnReleaseDevice\0").map_err(|e| e.to_string())?;
-            let device_error = self.lib.get::<unsafe extern "C" fn(Handle, *mut *const c_char) -> i32>(b"oidnGetDeviceError\0").map_err(|e| e.to_string())?;
-            let new_filter = self.lib.get::<unsafe extern "C" fn(Handle, *const c_char) -> Handle>(b"oidnNewFilter\0").map_err(|e| e.to_string())?;
-            let set_image = self.lib.get::<unsafe extern "C" fn(Handle, *const c_char, *mut c_void, i32, usize, usize, usize, usize, usize)>(b"oidnSetSharedFilterImage\0").map_err(|e| e.to_string())?;
-            let set_bool = self.lib.get::<unsafe extern "C" fn(Handle, *const c_char, bool)>(b"oidnSetFilterBool\0").map_err(|e| e.to_string())?;
-            let commit_filter = self.lib.get::<unsafe extern "C" fn(Handle)>(b"oidnCommitFilter\0").map_err(|e| e.to_string())?;
-            let execute = self.lib.get::<unsafe extern "C" fn(Handle)>(b"oidnExecuteFilter\0").map_err(|e| e.to_string())?;
-            let release_filter = self.lib.get::<unsafe extern "C" fn(Handle)>(b"oidnReleaseFilter\0").map_err(|e| e.to_string())?;
+            let new_device = self.sym::<unsafe extern "C" fn(i32) -> Handle>(b"oidnNewDevice\0")?;
+            let commit_device = self.sym::<unsafe extern "C" fn(Handle)>(b"oidnCommitDevice\0")?;
+            let release_device = self.sym::<unsafe extern "C" fn(Handle)>(b"oidnReleaseDevice\0")?;
+            let device_error = self.sym::<unsafe extern "C" fn(Handle, *mut *const c_char) -> i32>(b"oidnGetDeviceError\0")?;
+            let new_filter = self.sym::<unsafe extern "C" fn(Handle, *const c_char) -> Handle>(b"oidnNewFilter\0")?;
+            let set_image = self.sym::<unsafe extern "C" fn(Handle, *const c_char, *mut c_void, i32, usize, usize, usize, usize, usize)>(b"oidnSetSharedFilterImage\0")?;
+            let set_bool = self.sym::<unsafe extern "C" fn(Handle, *const c_char, bool)>(b"oidnSetFilterBool\0")?;
+            let commit_filter = self.sym::<unsafe extern "C" fn(Handle)>(b"oidnCommitFilter\0")?;
+            let execute = self.sym::<unsafe extern "C" fn(Handle)>(b"oidnExecuteFilter\0")?;
+            let release_filter = self.sym::<unsafe extern "C" fn(Handle)>(b"oidnReleaseFilter\0")?;
             let check = |device: Handle, what: &str| -> Result<(), String> {
                 let mut message: *const c_char = std::ptr::null();
                 if device_error(device, &mut message) == ERROR_NONE {
@@ -102,13 +109,8 @@ impl Oidn {
                 let kind = CString::new("RT").expect("no NUL");
                 let filter = new_filter(device, kind.as_ptr());
                 check(device, "filter")?;
-                let mut images: Vec<(&str, *mut f32)> = vec![("color", c.as_mut_ptr()), ("output", output.as_mut_ptr())];
-                if let Some(a) = a.as_mut() {
-                    images.push(("albedo", a.as_mut_ptr()));
-                }
-                if let Some(nm) = nm.as_mut() {
-                    images.push(("normal", nm.as_mut_ptr()));
-                }
+                let inputs = [("color", Some(color)), ("albedo", albedo), ("normal", normal)];
+                let images = inputs.into_iter().filter_map(|(name, img)| Some((name, img?.as_ptr().cast_mut()))).chain([("output", output.as_mut_ptr())]);
                 for (name, ptr) in images {
                     let name = CString::new(name).expect("no NUL");
                     set_image(filter, name.as_ptr(), ptr.cast(), FORMAT_FLOAT3, width, height, 0, 12, 12 * width);

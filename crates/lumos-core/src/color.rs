@@ -79,6 +79,11 @@ impl Rgb {
     pub fn map(self, f: impl Fn(f32) -> f32) -> Rgb {
         Rgb::new(f(self.r), f(self.g), f(self.b))
     }
+    /// Each channel clamped to [0, 1] (NaN to 0).
+    #[inline]
+    pub fn saturate(self) -> Rgb {
+        self.map(|x| if x > 0.0 { x.min(1.0) } else { 0.0 })
+    }
 }
 
 impl Add for Rgb {

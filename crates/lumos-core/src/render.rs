@@ -168,6 +168,8 @@ pub fn render<I: Integrator + ?Sized>(scene: &Scene, integrator: &I, settings: &
         let mut splats = Splats::new(width, height, xyz, terms, &mut splat_list).with_clamp(clamp);
         let (mut tile_rays, mut tile_bad) = (0u64, 0u64);
         let mut values = [Color::BLACK; 1 + AOV_NAMES.len()];
+        // The layers of radiance (the image and its terms), which clamping scales.
+        let radiance_layers = if terms { 1 + TERM_NAMES.len() } else { 1 };
         for y in y0..y1 {
             for x in x0..x1 {
                 let pixel = PixelSampler::new(seed, x as u32, y as u32, spp);
@@ -214,14 +216,14 @@ pub fn render<I: Integrator + ?Sized>(scene: &Scene, integrator: &I, settings: &
                         let m = l.max_channel();
                         if m > limit {
                             // The terms shrink with the sample, so they still sum to it.
-                            values[..1 + TERM_NAMES.len().min(layers - 1)].iter_mut().for_each(|v| *v *= limit / m);
+                            values[..radiance_layers].iter_mut().for_each(|v| *v *= limit / m);
                         }
                     }
                     if terms {
                         // The features are not radiance: neither converted nor clamped.
                         let f = sample.features;
-                        values[1 + TERM_NAMES.len()] = f.albedo;
-                        values[2 + TERM_NAMES.len()] = Color::new(f.normal.x, f.normal.y, f.normal.z);
+                        values[radiance_layers] = f.albedo;
+                        values[radiance_layers + 1] = Color::new(f.normal.x, f.normal.y, f.normal.z);
                     }
                     tile.add_sample(filter, x, y, px, py, &values[..layers]);
                 }

@@ -64,7 +64,20 @@ pub struct SceneBuilder {
     environment: Option<Environment>,
 }
 
+/// The centre of `b` and the scene radius of [`edit::scene_radius`].
+fn sphere_around(b: Aabb) -> (Vec3, f32) {
+    let centre = if b.is_empty() { Vec3::ZERO } else { (b.min + b.max) * 0.5 };
+    (centre, edit::scene_radius(b))
+}
+
 impl SceneBuilder {
+    /// The bounding sphere [`Scene::bounding_sphere`] of the scene this builder would build,
+    /// without building its BVH: the primitives' bounds.
+    pub fn bounding_sphere(&self) -> (Vec3, f32) {
+        let meshes = self.meshes.iter().flat_map(|m| &m.positions).fold(Aabb::EMPTY, |b, &p| b.grow(p));
+        sphere_around(self.shapes.iter().fold(meshes, |b, s| b.union(s.bounds(&self.meshes))))
+    }
+
     /// An empty scene.
     pub fn new() -> SceneBuilder {
         SceneBuilder::default()
@@ -460,9 +473,7 @@ impl Scene {
     /// The centre and radius of a sphere bounding the scene (the lights at infinity enter
     /// through a disc of that radius).
     pub fn bounding_sphere(&self) -> (Vec3, f32) {
-        let b = self.bounds();
-        let centre = if b.is_empty() { Vec3::ZERO } else { (b.min + b.max) * 0.5 };
-        (centre, edit::scene_radius(b))
+        sphere_around(self.bounds())
     }
 
     /// The emitted power of light `i` in lumos units, as light selection weighs it

@@ -866,6 +866,11 @@ pub struct Prepared {
 }
 
 impl Prepared {
+    /// The bounding sphere the built scene will have (no BVH is built for it).
+    pub fn bounding_sphere(&self) -> (lumos_core::math::Vec3, f32) {
+        self.builder.bounding_sphere()
+    }
+
     /// Builds the scene (the BVH included).
     pub fn build(self) -> LoadedScene {
         LoadedScene { scene: self.builder.build(self.camera), config: self.config, notes: Vec::new() }

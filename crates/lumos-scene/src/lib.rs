@@ -39,7 +39,7 @@ pub fn parse(source: &str, file: Option<&Path>) -> Result<SceneDesc> {
 }
 
 /// JSON text as a value; a syntax error carries its line and column.
-pub(crate) fn parse_json(source: &str, file: Option<&Path>) -> Result<serde_json::Value> {
+pub fn parse_json(source: &str, file: Option<&Path>) -> Result<serde_json::Value> {
     serde_json::from_str(source).map_err(|e| SceneError {
         file: file.map(Path::to_path_buf),
         position: Some((e.line(), e.column())),

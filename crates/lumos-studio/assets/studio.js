@@ -1701,31 +1701,32 @@ class PreviewRenderer {
  * preview model's material, the kind of control, and the renderer's default when desc omits it
  * (docs/scene-format.md, "Materials").
  */
+const EMISSION_PARAM = { key: 'emission', model: 'emission', label: 'emission', kind: 'hdr', def: 0 };
 const MATERIAL_PARAMS = {
   phong: [
     { key: 'ka', model: 'ka', label: 'K_A', kind: 'color', def: 0 },
     { key: 'kd', model: 'kd', label: 'K_D', kind: 'color', def: 0.5 },
     { key: 'ks', model: 'ks', label: 'K_S', kind: 'color', def: 0 },
     { key: 'shininess', model: 'shininess', label: 'n', kind: 'shininess', def: 1 },
-    { key: 'emission', model: 'emission', label: 'emission', kind: 'hdr', def: 0 },
+    EMISSION_PARAM,
   ],
   diffuse: [
     { key: 'reflectance', model: 'kd', label: 'K_D', kind: 'color', def: 0.5 },
-    { key: 'emission', model: 'emission', label: 'emission', kind: 'hdr', def: 0 },
+    EMISSION_PARAM,
   ],
   pbr: [
     { key: 'base_color', model: 'base_color', label: 'base colour', kind: 'color', def: 0.8 },
     { key: 'metallic', model: 'metallic', label: 'metallic', kind: 'unit', def: 0 },
     { key: 'roughness', model: 'roughness', label: 'roughness', kind: 'unit', def: 0.5 },
     { key: 'transmission', model: 'transmission', label: 'transmission', kind: 'unit', def: 0 },
-    { key: 'emission', model: 'emission', label: 'emission', kind: 'hdr', def: 0 },
+    EMISSION_PARAM,
   ],
   emitter: [
     { key: 'radiance', model: 'emission', label: 'radiance', kind: 'hdr', def: 0 },
   ],
 };
-/** Other types (mirror, dielectric, conductor, measured) only show their emission. */
-const OTHER_MATERIAL_PARAMS = [{ key: 'emission', model: 'emission', label: 'emission', kind: 'hdr', def: 0 }];
+/** Other types (mirror, dielectric, conductor, measured): only their emission is edited here. */
+const OTHER_MATERIAL_PARAMS = [EMISSION_PARAM];
 
 /** The constant colour of a model texture, or null for checkers and images. */
 function modelConstant(t) {
@@ -2638,7 +2639,10 @@ class Studio {
     const type = mat.desc_type || (d && d.type) || mat.model;
     body.append(el('div', { class: 'sub', text: `material ${mat.desc_path || '(not in the description)'} · ${type}` }));
     const params = MATERIAL_PARAMS[type] || OTHER_MATERIAL_PARAMS;
-    if (!(type in MATERIAL_PARAMS)) body.append(el('p', { class: 'hint', text: `${type}: the preview shows its emission only, as local does.` }));
+    if (!(type in MATERIAL_PARAMS)) {
+      const shown = mat.model === 'conductor' ? 'shaded as local shades it; only its emission is edited here' : 'the preview shows its emission only';
+      body.append(el('p', { class: 'hint', text: `${type}: ${shown}.` }));
+    }
     const mi = o.material;
     for (const p of params) {
       const get = () => {

@@ -12,6 +12,7 @@ use lumos_scene::desc::IntegratorDesc;
 use lumos_scene::image_io::{png_bytes, Image};
 use lumos_scene::LoadedScene;
 use serde_json::{json, Value};
+use crate::{lock, read};
 use std::sync::atomic::{AtomicBool, AtomicU64, Ordering};
 use std::sync::{Arc, Mutex, RwLock};
 use std::time::{Duration, Instant};
@@ -85,7 +86,7 @@ impl Jobs {
     /// Stops the running render, if any, and waits for its thread (a tile's time at most).
     /// Returns whether one was running.
     pub fn stop(&self) -> bool {
-        let running = self.running.lock().unwrap_or_else(|e| e.into_inner()).take();
+        let running = lock(&self.running).take();
         match running {
             Some(r) => {
                 r.cancel.store(true, Ordering::Relaxed);
@@ -106,7 +107,7 @@ impl Jobs {
         let jobs = Arc::clone(self);
         let flag = Arc::clone(&cancel);
         let thread = std::thread::spawn(move || jobs.run(id, &scene, &request, &flag));
-        *self.running.lock().unwrap_or_else(|e| e.into_inner()) = Some(Running { id, cancel, thread });
+        *lock(&self.running) = Some(Running { id, cancel, thread });
         id
     }
 
@@ -116,7 +117,7 @@ impl Jobs {
         let total: u64 = passes.iter().map(|&p| u64::from(p)).sum();
         let mut done_before = 0u64;
         for &pass in &passes {
-            let session = scene.read().unwrap_or_else(|e| e.into_inner());
+            let session = read(scene);
             let loaded: &LoadedScene = &session.loaded;
             let mut config = loaded.config.clone();
             if let Some(i) = request.integrator {
@@ -131,7 +132,7 @@ impl Jobs {
             let settings = config.settings(false);
             let last_event = Mutex::new(Instant::now());
             let progress = |done: u64, _total: u64| {
-                let mut last = last_event.lock().unwrap_or_else(|e| e.into_inner());
+                let mut last = lock(&last_event);
                 if last.elapsed() < Duration::from_millis(500) {
                     return;
                 }
@@ -160,7 +161,7 @@ impl Jobs {
                     return;
                 }
             };
-            *self.latest.lock().unwrap_or_else(|e| e.into_inner()) = Some(frame);
+            *lock(&self.latest) = Some(frame);
             let seconds = start.elapsed().as_secs_f64();
             let rate = (done_before * pixels) as f64 / seconds.max(1e-6);
             let eta = ((total - done_before) * pixels) as f64 / rate.max(1e-6);
@@ -168,7 +169,7 @@ impl Jobs {
             self.events.send_replace(json!({"job": id, "spp": pass, "target": request.spp, "seconds": seconds, "samples_per_second": rate, "eta": eta, "done": finished, "progress": done_before as f64 / total as f64, "image": image}));
         }
         // Finished: no longer running (unless another start replaced it meanwhile).
-        let mut running = self.running.lock().unwrap_or_else(|e| e.into_inner());
+        let mut running = lock(&self.running);
         if running.as_ref().is_some_and(|r| r.id == id) {
             *running = None;
         }

@@ -27,9 +27,25 @@ use session::Session;
 use std::collections::HashMap;
 use std::net::SocketAddr;
 use std::path::{Path, PathBuf};
-use std::sync::{Arc, Mutex, RwLock};
+use std::sync::{Arc, Mutex, MutexGuard, PoisonError, RwLock, RwLockReadGuard, RwLockWriteGuard};
 use tokio_stream::wrappers::WatchStream;
 use tokio_stream::StreamExt;
+
+/// A lock's guard even after a thread panicked holding it: every writer replaces whole values,
+/// so what the lock holds is never half-written, and the server goes on.
+pub(crate) fn lock<T>(m: &Mutex<T>) -> MutexGuard<'_, T> {
+    m.lock().unwrap_or_else(PoisonError::into_inner)
+}
+
+/// [`lock`] for reading a [`RwLock`].
+pub(crate) fn read<T>(l: &RwLock<T>) -> RwLockReadGuard<'_, T> {
+    l.read().unwrap_or_else(PoisonError::into_inner)
+}
+
+/// [`lock`] for writing a [`RwLock`].
+pub(crate) fn write<T>(l: &RwLock<T>) -> RwLockWriteGuard<'_, T> {
+    l.write().unwrap_or_else(PoisonError::into_inner)
+}
 
 /// The largest request body taken (an uploaded scene or mesh).
 pub const BODY_LIMIT: usize = 64 << 20;
@@ -78,12 +94,17 @@ impl From<SceneError> for Fail {
     }
 }
 
+/// True for a file name the studio opens: a scene (.json, .xml, .gltf, .glb) or a mesh (.obj, .ply).
+fn openable(path: &Path) -> bool {
+    let ext = path.extension().and_then(|e| e.to_str()).map(str::to_ascii_lowercase);
+    matches!(ext.as_deref(), Some("json" | "xml" | "gltf" | "glb" | "obj" | "ply"))
+}
+
 /// Opens `scene` as `lumos render` would: a file when one exists (or the name looks like one),
 /// else a built-in scene.
 pub fn open(scene: &str) -> Result<Session, SceneError> {
     let path = Path::new(scene);
-    let ext = path.extension().and_then(|e| e.to_str()).map(str::to_ascii_lowercase);
-    if path.exists() || matches!(ext.as_deref(), Some("json" | "xml" | "gltf" | "glb" | "obj" | "ply")) {
+    if path.exists() || openable(path) {
         return Session::file(path);
     }
     Session::builtin(scene)
@@ -177,8 +198,8 @@ async fn blocking<T: Send + 'static>(f: impl FnOnce() -> T + Send + 'static) -> 
 
 /// `{label, desc, preview}` of the current scene.
 fn scene_answer(state: &AppState) -> Value {
-    let session = state.session.read().unwrap_or_else(|e| e.into_inner());
-    let preview = state.preview.lock().unwrap_or_else(|e| e.into_inner());
+    let session = read(&state.session);
+    let preview = lock(&state.preview);
     json!({"label": session.label, "desc": session.desc, "preview": preview.0, "notes": session.loaded.notes})
 }
 
@@ -190,8 +211,8 @@ async fn scene(State(state): State<Shared>) -> Json<Value> {
 fn replace(state: &AppState, session: Session) {
     state.jobs.stop();
     let preview = model::preview(&session);
-    *state.session.write().unwrap_or_else(|e| e.into_inner()) = session;
-    *state.preview.lock().unwrap_or_else(|e| e.into_inner()) = preview;
+    *write(&state.session) = session;
+    *lock(&state.preview) = preview;
 }
 
 async fn open_builtin(State(state): State<Shared>, body: Bytes) -> Result<Json<Value>, Fail> {
@@ -209,8 +230,7 @@ async fn open_builtin(State(state): State<Shared>, body: Bytes) -> Result<Json<V
 async fn upload(State(state): State<Shared>, Query(q): Query<HashMap<String, String>>, body: Bytes) -> Result<Json<Value>, Fail> {
     let name = q.get("name").map(|n| n.rsplit(['/', '\\']).next().unwrap_or("").to_string()).filter(|n| !n.is_empty() && n != "." && n != "..");
     let name = name.ok_or_else(|| Fail(StatusCode::BAD_REQUEST, "expected ?name=FILE.ext naming the uploaded file".into()))?;
-    let ext = Path::new(&name).extension().and_then(|e| e.to_str()).map(str::to_ascii_lowercase).unwrap_or_default();
-    if !matches!(ext.as_str(), "json" | "xml" | "gltf" | "glb" | "obj" | "ply") {
+    if !openable(Path::new(&name)) {
         return Err(Fail(StatusCode::UNSUPPORTED_MEDIA_TYPE, format!("{name}: expected a scene (.json, .xml, .gltf, .glb) or a mesh (.obj, .ply)")));
     }
     let s = state.clone();
@@ -241,11 +261,11 @@ fn desc_of(body: &[u8]) -> Result<Value, Fail> {
 /// first (a refused edit leaves a running render running), then the render is stopped and the
 /// edit built in.
 fn apply_edit(state: &Shared, desc: Value) -> Result<bool, Fail> {
-    let edit = state.session.read().unwrap_or_else(|e| e.into_inner()).prepare_edit(desc)?;
+    let edit = read(&state.session).prepare_edit(desc)?;
     state.jobs.stop();
-    let mut session = state.session.write().unwrap_or_else(|e| e.into_inner());
+    let mut session = write(&state.session);
     let kept = session.apply(edit);
-    *state.preview.lock().unwrap_or_else(|e| e.into_inner()) = model::preview(&session);
+    *lock(&state.preview) = model::preview(&session);
     Ok(kept)
 }
 
@@ -254,7 +274,7 @@ async fn edit(State(state): State<Shared>, body: Bytes) -> Result<Json<Value>, F
     let s = state.clone();
     blocking(move || {
         let kept = apply_edit(&s, desc)?;
-        let preview = s.preview.lock().unwrap_or_else(|e| e.into_inner()).0.clone();
+        let preview = lock(&s.preview).0.clone();
         Ok(Json(json!({"preview": preview, "kept_bvh": kept})))
     })
     .await?
@@ -272,7 +292,7 @@ async fn mesh(State(state): State<Shared>, UrlPath(i): UrlPath<String>) -> Resul
     let i = index(&i)?;
     let s = state.clone();
     blocking(move || {
-        let session = s.session.read().unwrap_or_else(|e| e.into_inner());
+        let session = read(&s.session);
         model::mesh_bytes(&session, i).map(binary).ok_or_else(|| Fail(StatusCode::NOT_FOUND, format!("no mesh {i}")))
     })
     .await?
@@ -280,7 +300,7 @@ async fn mesh(State(state): State<Shared>, UrlPath(i): UrlPath<String>) -> Resul
 
 async fn texture(State(state): State<Shared>, UrlPath(i): UrlPath<String>) -> Result<Response, Fail> {
     let i = index(&i)?;
-    let image = state.preview.lock().unwrap_or_else(|e| e.into_inner()).1.get(i).cloned();
+    let image = lock(&state.preview).1.get(i).cloned();
     let image = image.ok_or_else(|| Fail(StatusCode::NOT_FOUND, format!("no texture {i}")))?;
     Ok(binary(model::texture_bytes(&image)))
 }
@@ -313,7 +333,7 @@ async fn start_render(State(state): State<Shared>, body: Bytes) -> Result<Json<V
         if let Some(desc) = desc {
             apply_edit(&s, desc)?;
         }
-        let spp = spp.unwrap_or_else(|| s.session.read().unwrap_or_else(|e| e.into_inner()).loaded.config.spp);
+        let spp = spp.unwrap_or_else(|| read(&s.session).loaded.config.spp);
         let id = s.jobs.start(Arc::clone(&s.session), job::Request { integrator, spp, spectral });
         Ok(Json(json!({"job": id})))
     })
@@ -335,7 +355,7 @@ async fn events(State(state): State<Shared>) -> impl IntoResponse {
 }
 
 async fn render_image(State(state): State<Shared>, format: &'static str) -> Result<Response, Fail> {
-    let frame = state.jobs.latest.lock().unwrap_or_else(|e| e.into_inner()).clone();
+    let frame = lock(&state.jobs.latest).clone();
     let frame = frame.ok_or_else(|| Fail(StatusCode::NOT_FOUND, "nothing rendered yet: press Render".into()))?;
     let bytes = blocking(move || -> Result<Vec<u8>, Fail> {
         let image = frame.image();
@@ -356,7 +376,7 @@ async fn render_image(State(state): State<Shared>, format: &'static str) -> Resu
 }
 
 async fn file(State(state): State<Shared>, UrlPath(path): UrlPath<String>) -> Result<Response, Fail> {
-    let folder = state.session.read().unwrap_or_else(|e| e.into_inner()).folder.clone();
+    let folder = read(&state.session).folder.clone();
     let folder = folder.ok_or_else(|| Fail(StatusCode::NOT_FOUND, "a built-in scene has no folder".into()))?;
     let target = guard::inside(&folder, &path).ok_or_else(|| Fail(StatusCode::FORBIDDEN, format!("{path}: not a file under the scene's folder")))?;
     let bytes = std::fs::read(&target).map_err(|_| Fail(StatusCode::NOT_FOUND, format!("{path}: no such file")))?;

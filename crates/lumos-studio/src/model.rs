@@ -208,8 +208,7 @@ fn background(session: &Session) -> Color {
         let r = (1.0 - z * z).max(0.0).sqrt();
         let phi = i as f32 * 2.399_963;
         let d = Vec3 { x: r * phi.cos(), y: z, z: r * phi.sin() };
-        let s = scene.escaped(d, &Wavelengths::RGB);
-        sum += Color::new(s.0[0], s.0[1], s.0[2]);
+        sum += Wavelengths::RGB.to_film(scene.escaped(d, &Wavelengths::RGB), false);
     }
     sum * (1.0 / n as f32)
 }

@@ -11,6 +11,7 @@ use lumos_scene::mesh_io::MeshCache;
 use lumos_scene::{builtin, from_value, prepare, LoadedScene, Origins, Overrides, Prepared, SceneError};
 use serde_json::{json, Value};
 use std::path::{Path, PathBuf};
+use crate::lock;
 use std::sync::Mutex;
 
 /// An open scene.
@@ -63,10 +64,9 @@ impl Session {
                     let desc = imported.scene.clone();
                     let parsed = from_value(desc.clone()).map_err(|e| imported.locate(e))?;
                     let prepared = prepare(&parsed, &imported.base_dir, &Overrides::default(), Some(&mut cache)).map_err(|e| imported.locate(e))?;
-                    let origins = prepared.origins.clone();
-                    let mut loaded = prepared.build();
-                    loaded.notes.extend(imported.notes.iter().cloned());
-                    Ok(Session { label, desc, folder: Some(base_dir), base_dir: imported.base_dir, loaded, origins, cache: Mutex::new(cache) })
+                    let mut session = Session::built(label, desc, Some(base_dir), imported.base_dir.clone(), prepared, cache);
+                    session.loaded.notes.extend(imported.notes.iter().cloned());
+                    Ok(session)
                 }
                 None => {
                     let text = std::fs::read_to_string(path).map_err(|e| SceneError { file: Some(path.to_path_buf()), position: None, path: String::new(), message: format!("cannot read the scene file: {e}") })?;
@@ -76,18 +76,22 @@ impl Session {
         }
     }
 
-    /// A scene from JSON text; errors are located in it (`file`, or `label` for a built-in).
+    /// A session of a prepared description (the BVH built here).
+    fn built(label: String, desc: Value, folder: Option<PathBuf>, base_dir: PathBuf, prepared: Prepared, cache: MeshCache) -> Session {
+        let origins = prepared.origins.clone();
+        Session { label, desc, folder, base_dir, loaded: prepared.build(), origins, cache: Mutex::new(cache) }
+    }
+
+    /// A scene from JSON text; errors are located in it (`file`, or `label` for a built-in):
+    /// syntax at its line and column, the rest at the JSON path found in the text.
     fn from_json_text(text: &str, label: &str, base_dir: &Path, file: Option<&Path>) -> Result<Session, SceneError> {
         let name = file.map_or_else(|| PathBuf::from(label), Path::to_path_buf);
-        // Validation with located errors first (syntax: line and column; schema: the JSON path
-        // found in the text), then the value itself.
-        let parsed = lumos_scene::parse(text, Some(&name))?;
-        let desc: Value = serde_json::from_str(text).map_err(|e| SceneError { file: Some(name.clone()), position: Some((e.line(), e.column())), path: String::new(), message: format!("invalid JSON: {e}") })?;
+        let located = |e: SceneError| e.locate_in(Some(name.clone()), Some(text));
+        let desc = lumos_scene::parse_json(text, Some(&name))?;
+        let parsed = from_value(desc.clone()).map_err(located)?;
         let mut cache = MeshCache::default();
-        let prepared = prepare(&parsed, base_dir, &Overrides::default(), Some(&mut cache)).map_err(|e| e.locate_in(Some(name.clone()), Some(text)))?;
-        let origins = prepared.origins.clone();
-        let loaded = prepared.build();
-        Ok(Session { label: label.to_string(), desc, folder: file.map(|_| base_dir.to_path_buf()), base_dir: base_dir.to_path_buf(), loaded, origins, cache: Mutex::new(cache) })
+        let prepared = prepare(&parsed, base_dir, &Overrides::default(), Some(&mut cache)).map_err(located)?;
+        Ok(Session::built(label.to_string(), desc, file.map(|_| base_dir.to_path_buf()), base_dir.to_path_buf(), prepared, cache))
     }
 
     /// A scene of one mesh file (its own materials, or a grey Phong), seen from the front of
@@ -102,8 +106,8 @@ impl Session {
         });
         let mut cache = MeshCache::default();
         let located = |e: SceneError| if e.file.is_none() { SceneError { file: Some(path.to_path_buf()), ..e } } else { e };
-        let first = prepare(&from_value(desc.clone())?, base_dir, &Overrides::default(), Some(&mut cache)).map_err(located)?.build();
-        let (c, r) = first.scene.bounding_sphere();
+        // The mesh's bounds from a first preparation (no BVH built for it).
+        let (c, r) = prepare(&from_value(desc.clone())?, base_dir, &Overrides::default(), Some(&mut cache)).map_err(located)?.bounding_sphere();
         let r = if r > 0.0 && r.is_finite() { f64::from(r) } else { 1.0 };
         let (cx, cy, cz) = (f64::from(c.x), f64::from(c.y), f64::from(c.z));
         // fov 40°: the sphere fills the height from 1/sin(20°) ≈ 2.9 radii away.
@@ -113,11 +117,8 @@ impl Session {
             {"type": "point", "position": [cx + 1.5 * r, cy + 2.5 * r, cz + 2.5 * r], "intensity": 2.0 * r * r * 10.0},
             {"type": "ambient", "intensity": 0.05},
         ]);
-        let parsed = from_value(desc.clone())?;
-        let prepared = prepare(&parsed, base_dir, &Overrides::default(), Some(&mut cache)).map_err(located)?;
-        let origins = prepared.origins.clone();
-        let loaded = prepared.build();
-        Ok(Session { label: label.to_string(), desc, folder: Some(base_dir.to_path_buf()), base_dir: base_dir.to_path_buf(), loaded, origins, cache: Mutex::new(cache) })
+        let prepared = prepare(&from_value(desc.clone())?, base_dir, &Overrides::default(), Some(&mut cache)).map_err(located)?;
+        Ok(Session::built(label.to_string(), desc, Some(base_dir.to_path_buf()), base_dir.to_path_buf(), prepared, cache))
     }
 
     /// Validates and prepares an edited description (meshes read through the cache) without
@@ -125,7 +126,7 @@ impl Session {
     /// a running render included, as it was.
     pub fn prepare_edit(&self, desc: Value) -> Result<Edit, SceneError> {
         let parsed = from_value(desc.clone())?;
-        let mut cache = self.cache.lock().unwrap_or_else(|e| e.into_inner());
+        let mut cache = lock(&self.cache);
         let prepared = prepare(&parsed, &self.base_dir, &Overrides::default(), Some(&mut cache))?;
         Ok(Edit { desc, prepared })
     }

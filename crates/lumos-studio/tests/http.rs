@@ -233,6 +233,39 @@ fn cli_png(scene: &str, spp: u64, spectral: bool) -> Vec<u8> {
     lumos_scene::image_io::png_bytes(&image, 0.0).unwrap()
 }
 
+/// The studio's event stream (Server-Sent Events), one event at a time.
+struct Events {
+    stream: TcpStream,
+    pending: String,
+}
+
+impl Events {
+    fn open(addr: SocketAddr) -> Events {
+        let mut stream = TcpStream::connect(addr).unwrap();
+        stream.set_read_timeout(Some(Duration::from_secs(300))).unwrap();
+        write!(stream, "GET /api/render/events HTTP/1.1\r\nHost: 127.0.0.1:{}\r\n\r\n", addr.port()).unwrap();
+        Events { stream, pending: String::new() }
+    }
+
+    /// The next event's JSON (the first is the stream's current value).
+    fn next(&mut self) -> serde_json::Value {
+        let mut buf = [0u8; 65536];
+        loop {
+            while let Some(start) = self.pending.find("data: ") {
+                let Some(len) = self.pending[start..].find('\n') else { break };
+                let event = serde_json::from_str(&self.pending[start + 6..start + len]);
+                self.pending.drain(..start + len);
+                if let Ok(event) = event {
+                    return event;
+                }
+            }
+            let n = self.stream.read(&mut buf).expect("events arrive");
+            assert!(n > 0, "the event stream ended");
+            self.pending.push_str(&String::from_utf8_lossy(&buf[..n]));
+        }
+    }
+}
+
 /// Starts a render (`settings`: integrator, spp, spectral; the scene's description added) and
 /// reads the event stream until its final pass of `spp`; returns that pass's PNG (from the
 /// download route, which holds the latest pass).
@@ -241,23 +274,8 @@ fn wait_for_final(addr: SocketAddr, mut settings: serde_json::Value, spp: u64) -
     settings["desc"] = json(&body)["desc"].clone();
     let (_, _, body) = request(addr, "POST", "/api/render", &[], settings.to_string().as_bytes());
     let job = json(&body)["job"].as_u64().unwrap();
-    let mut s = TcpStream::connect(addr).unwrap();
-    s.set_read_timeout(Some(Duration::from_secs(300))).unwrap();
-    write!(s, "GET /api/render/events HTTP/1.1\r\nHost: 127.0.0.1:{}\r\n\r\n", addr.port()).unwrap();
-    let mut seen = String::new();
-    let mut buf = [0u8; 65536];
-    loop {
-        let n = s.read(&mut buf).expect("events arrive");
-        assert!(n > 0, "the event stream ended");
-        seen.push_str(&String::from_utf8_lossy(&buf[..n]));
-        let done = seen.split("data: ").skip(1).filter_map(|e| serde_json::from_str::<serde_json::Value>(e.split('\n').next().unwrap_or("")).ok()).any(|e| e["job"] == job && e["done"] == true && e["spp"] == spp);
-        if done {
-            break;
-        }
-        if seen.len() > 1 << 20 {
-            seen = seen[seen.len() - (1 << 19)..].to_string();
-        }
-    }
+    let mut events = Events::open(addr);
+    while !matches!(events.next(), e if e["job"] == job && e["done"] == true && e["spp"] == spp) {}
     let (status, png) = get(addr, "/api/render.png");
     assert_eq!(status, 200);
     png
@@ -265,18 +283,7 @@ fn wait_for_final(addr: SocketAddr, mut settings: serde_json::Value, spp: u64) -
 
 /// The latest event of the stream (its current value), as JSON.
 fn latest_event(addr: SocketAddr) -> serde_json::Value {
-    let mut s = TcpStream::connect(addr).unwrap();
-    s.set_read_timeout(Some(Duration::from_secs(60))).unwrap();
-    write!(s, "GET /api/render/events HTTP/1.1\r\nHost: 127.0.0.1:{}\r\n\r\n", addr.port()).unwrap();
-    let mut seen = String::new();
-    let mut buf = [0u8; 65536];
-    loop {
-        let n = s.read(&mut buf).expect("an event");
-        seen.push_str(&String::from_utf8_lossy(&buf[..n]));
-        if let Some(event) = seen.split("data: ").nth(1).filter(|e| e.contains('\n')) {
-            return json(event.split('\n').next().unwrap().as_bytes());
-        }
-    }
+    Events::open(addr).next()
 }
 
 #[test]

@@ -132,7 +132,8 @@ impl Material {
     /// The surface's reflectance colour for a denoiser's albedo feature (linear RGB, each
     /// channel at most 1): Phong's K_D + K_S, `pbr`'s base colour, a mirror's reflectance, a
     /// dielectric's tint, a conductor's reflectance at normal incidence, a measured BRDF's
-    /// π·f at normal incidence; black for `Black`.
+    /// π·f at normal incidence; for `Black` (a pure emitter: a lamp) its emission, so that the
+    /// denoiser sees the lamp's edge in the features as in the image.
     pub fn albedo(&self, uv: [f32; 2]) -> crate::Color {
         use crate::Color;
         let c = match &self.bsdf {
@@ -149,10 +150,9 @@ impl Material {
                 let f = m.eval(&Wavelengths::RGB, z, z).0;
                 Color::new(f[0], f[1], f[2]) * crate::math::PI
             }
-            Bsdf::Black => Color::BLACK,
+            Bsdf::Black => self.emission.as_ref().map_or(Color::BLACK, |e| e.eval(uv)),
         };
-        let unit = |x: f32| if x > 0.0 { x.min(1.0) } else { 0.0 };
-        Color::new(unit(c.r), unit(c.g), unit(c.b))
+        c.saturate()
     }
 
     /// Whether [`Material::local_terms`] can be non-zero (mirrors, glass and black surfaces

@@ -31,6 +31,7 @@ pub const FEATURE_NAMES: [&str; 2] = ["albedo", "normal"];
 /// Every per-pixel layer a render can keep besides the image, in the order of
 /// [`crate::render::RenderOutput::terms`]: the terms, then the features.
 pub const AOV_NAMES: [&str; 7] = ["emission", "ambient", "diffuse", "specular", "indirect", "albedo", "normal"];
+const _: () = assert!(AOV_NAMES.len() == TERM_NAMES.len() + FEATURE_NAMES.len());
 
 /// What a denoiser (Intel Open Image Denoise) takes beside the noisy image, per camera sample:
 /// the albedo and the shading normal (world space, facing the camera) of the first surface
@@ -69,17 +70,8 @@ impl Features {
             return;
         }
         let albedo = material.albedo(uv);
-        // A pure emitter (a lamp) ends the path: its emission, clamped, is its albedo, so that
-        // the denoiser sees the lamp's edge in the features as in the image.
-        if matches!(material.bsdf, crate::bsdf::Bsdf::Black) {
-            let e = material.emission.as_ref().map_or(crate::Color::BLACK, |t| t.eval(uv));
-            let unit = |x: f32| if x > 0.0 { x.min(1.0) } else { 0.0 };
-            self.albedo = self.tint * crate::Color::new(unit(e.r), unit(e.g), unit(e.b));
-            self.normal = n;
-            self.done = true;
-            return;
-        }
-        if material.is_delta() {
+        // A pure emitter (`Black`, a delta of no lobe) ends the path: it is recorded.
+        if material.is_delta() && !matches!(material.bsdf, crate::bsdf::Bsdf::Black) {
             self.tint *= albedo;
         } else {
             self.albedo = self.tint * albedo;
@@ -92,10 +84,8 @@ impl Features {
     #[inline]
     pub fn escape(&mut self, scene: &crate::scene::Scene, d: crate::math::Vec3) {
         if !self.done {
-            let sky = scene.escaped(d, &Wavelengths::RGB).0;
-            let radiance = crate::Color::new(sky[0], sky[1], sky[2]);
-            let unit = |x: f32| if x > 0.0 { x.min(1.0) } else { 0.0 };
-            self.albedo = self.tint * crate::Color::new(unit(radiance.r), unit(radiance.g), unit(radiance.b));
+            let rgb = &Wavelengths::RGB;
+            self.albedo = self.tint * rgb.to_film(scene.escaped(d, rgb), false).saturate();
             self.done = true;
         }
     }
