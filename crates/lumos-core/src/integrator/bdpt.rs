@@ -773,7 +773,7 @@ mod tests {
     use crate::bsdf::{Bsdf, Pbr, Phong};
     use crate::camera::{Camera, CameraFrame};
     use crate::color::Color;
-    use crate::light::{AreaLight, Point};
+    use crate::light::Point;
     use crate::math::vec3;
     use crate::sampling::square_to_uniform_sphere;
     use crate::scene::SceneBuilder;
