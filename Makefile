@@ -16,7 +16,7 @@ test:
 # `pip install .` builds the extension (crates/lumos-py) with maturin; the tests compare renders
 # with the CLI that `cargo test` built (target/debug/lumos; LUMOS_CLI=path to use another).
 test-python: $(VENV)/bin/python
-	$(VENV)/bin/python -m pip install --quiet --disable-pip-version-check ".[denoise]" pytest
+	$(VENV)/bin/python -m pip install --quiet --disable-pip-version-check ".[denoise,cluster]" pytest
 	$(VENV)/bin/python -m pytest tests/python -q
 
 # The studio (`lumos serve`) in headless Chromium: Debian's package (scripts/install-chromium.sh

@@ -17,16 +17,18 @@ the renders are the CLI's, bit for bit. See docs/python.md for a tour.
 from ._lumos import InternalError, Profile, RenderCancelled, SceneError, __version__, set_max_memory
 from ._image import Image, read, show, tonemap, write
 from ._denoise import denoise
+from ._partial import Partial, merge
 from ._render import AOV_NAMES, render
 from ._scene import Scene, builtin, builtins, load, load_dict
 
 # The public classes present themselves as lumos.X (reprs, pickling, help()).
-Image.__module__ = Scene.__module__ = "lumos"
+Image.__module__ = Scene.__module__ = Partial.__module__ = "lumos"
 
 __all__ = [
     "AOV_NAMES",
     "Image",
     "InternalError",
+    "Partial",
     "Profile",
     "RenderCancelled",
     "Scene",
@@ -36,6 +38,7 @@ __all__ = [
     "denoise",
     "load",
     "load_dict",
+    "merge",
     "read",
     "render",
     "set_max_memory",

@@ -167,6 +167,7 @@ def render(
     progress: Union[bool, Callable[[int, int], Any]] = False,
     cancel: Optional[_Cancel] = None,
     spectral: Optional[bool] = None,
+    samples: None = None,
 ) -> Image:
     """Renders a scene: the image of ``lumos render`` with the same scene, seed and spp, bit for bit.
 
@@ -181,6 +182,10 @@ def render(
     ``is_set()``, such as a ``threading.Event``, that stops the render (RenderCancelled).
     ``spectral``: True renders in spectral mode (four wavelengths per sample, the film in CIE
     XYZ written as linear sRGB), False in RGB mode; None keeps the scene's ``render.spectral``.
+    ``samples``: ``(start, end)`` renders only the sample indices start..end-1 of every pixel
+    (of a render of ``spp`` samples) and returns their :class:`lumos.Partial` film, which
+    merges with the films of the other indices into the whole render, bit for bit (as ``lumos
+    render --samples A..B``, whose files it merges with).
 
     The GIL is released while rendering, so other Python threads run. Ctrl-C
     (KeyboardInterrupt) stops the render within a fraction of a second and raises. ``scene``
@@ -199,7 +204,73 @@ def render(
     progress: Union[bool, Callable[[int, int], Any]] = False,
     cancel: Optional[_Cancel] = None,
     spectral: Optional[bool] = None,
+    samples: None = None,
 ) -> Dict[str, Image]: ...
+@overload
+def render(
+    scene: Union[Scene, Mapping[str, Any]],
+    spp: Optional[int] = None,
+    integrator: Optional[str] = None,
+    seed: Optional[int] = None,
+    max_depth: Optional[int] = None,
+    threads: Optional[int] = None,
+    aovs: Union[bool, str, Iterable[str]] = (),
+    progress: Union[bool, Callable[[int, int], Any]] = False,
+    cancel: Optional[_Cancel] = None,
+    spectral: Optional[bool] = None,
+    *,
+    samples: tuple[int, int],
+) -> Partial: ...
+
+class Partial:
+    """A partial film: the fixed-point sums of the sample indices ``samples`` of one render.
+
+    ``lumos.render(scene, samples=(a, b))`` returns one; ``lumos render --samples A..B -o
+    part.exr`` and checkpoints write one (:meth:`load` reads it). Films of the same render
+    holding other indices add up (``a + b``, :func:`merge`) exactly: the films of samples 0..k
+    and k..n give the image of the 0..n render bit for bit. A partial film pickles as the bytes
+    of its OpenEXR file (what :mod:`lumos.cluster` sends between Ray workers).
+    """
+
+    @staticmethod
+    def from_bytes(data: bytes) -> Partial:
+        """The partial film in ``data``, the bytes of its OpenEXR file."""
+    @staticmethod
+    def load(path: _Path) -> Partial:
+        """Reads the partial film in the OpenEXR file ``path``."""
+    def to_bytes(self) -> bytes:
+        """The bytes of its OpenEXR file."""
+    def save(self, path: _Path) -> None:
+        """Writes it to the OpenEXR file ``path`` (atomically); ``lumos merge`` reads it."""
+    @property
+    def samples(self) -> list[tuple[int, int]]:
+        """The sample indices held, as sorted ranges ``(start, end)`` (end excluded)."""
+    @property
+    def count(self) -> int:
+        """How many sample indices it holds."""
+    @property
+    def spp(self) -> int:
+        """The render's samples per pixel (the indices its sampler stratifies over)."""
+    @property
+    def scene(self) -> str:
+        """The name of the scene rendered."""
+    @property
+    def complete(self) -> bool:
+        """Whether it holds exactly the samples ``0..spp``: the whole render."""
+    @property
+    def image(self) -> Image:
+        """The image of the samples it holds: float32 (height, width, 3), linear."""
+    def aovs(self) -> Dict[str, Image]:
+        """The AOV layers it holds (rendered with ``aovs=``), by name."""
+    def __add__(self, other: Partial) -> Partial: ...
+    def __iadd__(self, other: Partial) -> Partial: ...
+
+def merge(partials: Iterable[Partial]) -> Partial:
+    """The sum of partial films of one render (a new film; the inputs are unchanged).
+
+    Raises ValueError when they come from different renders (scene or settings) or hold a
+    sample index twice. ``merge(parts).image`` is the render of their samples, bit for bit.
+    """
 
 def denoise(image: Any, albedo: Any = None, normal: Any = None, *, emission: Any = None, quality: str = "high") -> Image:
     """Denoises a render: a linear HDR image (H, W, 3), with the ``albedo`` and ``normal`` AOVs

@@ -59,13 +59,43 @@ def render_scene(
     progress: Optional[Callable[[int, int], Any]] = None,
     cancel: Any = None,
     spectral: Optional[bool] = None,
-) -> tuple[np.ndarray, dict[str, np.ndarray], dict[str, Any]]:
+    samples: Optional[tuple[int, int]] = None,
+) -> tuple[np.ndarray, dict[str, np.ndarray], dict[str, Any], Optional[NativePartial]]:
     """Renders `scene` with its settings, `spp`, `integrator`, `seed` and `max_depth` replacing
     the scene's as the CLI's flags do, on `threads` threads (None: all cores). Returns
-    (image, {aov: image}, stats). `progress(done, total)` is called with pixel-sample counts;
-    `cancel` is an object with `is_set()` (a threading.Event) that stops the render; `spectral`
-    replaces the scene's `render.spectral`.
+    (image, {aov: image}, stats, partial). `progress(done, total)` is called with pixel-sample
+    counts; `cancel` is an object with `is_set()` (a threading.Event) that stops the render;
+    `spectral` replaces the scene's `render.spectral`. `samples` = (start, end) renders only
+    those sample indices of every pixel; `partial` is then their partial film (else None).
     """
+
+class NativePartial:
+    """A partial film: the fixed-point sums of some sample indices of one render."""
+
+    @staticmethod
+    def from_bytes(data: bytes) -> NativePartial:
+        """The partial film in `data`, the bytes of its OpenEXR file."""
+    @staticmethod
+    def load(path: _Path) -> NativePartial:
+        """The partial film in the OpenEXR file `path`."""
+    def to_bytes(self) -> bytes:
+        """The bytes of its OpenEXR file."""
+    def save(self, path: _Path) -> None:
+        """Writes it to the OpenEXR file `path`, atomically."""
+    def merge(self, other: NativePartial) -> None:
+        """Adds the samples of `other`, a partial film of the same render holding other indices;
+        ValueError otherwise (and this one is unchanged).
+        """
+    def layer(self, layer: str) -> np.ndarray:
+        """The developed layer `layer` ("image" or an AOV name) as a float32 (H, W, 3) array."""
+    def info(self) -> dict[str, Any]:
+        """Facts: width, height, spp, samples (list of (start, end)), count, scene, render, layers,
+        variance, error (the estimated RMSE, or None).
+        """
+    def copy(self) -> NativePartial:
+        """A copy."""
+    def equals(self, other: NativePartial) -> bool:
+        """Whether both hold the same film bit for bit."""
 
 class ImportedScene:
     """A scene file of a foreign format as the importer read it: its lumos JSON, the source

@@ -6,10 +6,11 @@ import sys
 import time
 import warnings
 from collections.abc import Mapping
-from typing import Any, Callable, Dict, Iterable, Optional, Union
+from typing import Any, Callable, Dict, Iterable, Optional, Tuple, Union
 
 from . import _lumos
 from ._image import Image
+from ._partial import Partial
 from ._scene import Scene, load_dict
 
 __all__ = ["render", "AOV_NAMES"]
@@ -61,7 +62,8 @@ def render(
     progress: Union[bool, Callable[[int, int], Any]] = False,
     cancel: Any = None,
     spectral: Optional[bool] = None,
-) -> Union[Image, Dict[str, Image]]:
+    samples: Optional[Tuple[int, int]] = None,
+) -> Union[Image, Dict[str, Image], Partial]:
     """Renders a scene: the image of ``lumos render`` with the same scene, seed and spp, bit for bit.
 
     Returns the image as a float32 numpy array of shape (height, width, 3) — linear radiance,
@@ -75,6 +77,10 @@ def render(
     ``is_set()``, such as a ``threading.Event``, that stops the render (RenderCancelled).
     ``spectral``: True renders in spectral mode (four wavelengths per sample, the film in CIE
     XYZ written as linear sRGB), False in RGB mode; None keeps the scene's ``render.spectral``.
+    ``samples``: ``(start, end)`` renders only the sample indices start..end-1 of every pixel
+    (of a render of ``spp`` samples) and returns their :class:`lumos.Partial` film, which
+    merges with the films of the other indices into the whole render, bit for bit (as ``lumos
+    render --samples A..B``, whose files it merges with).
 
     The GIL is released while rendering, so other Python threads run. Ctrl-C
     (KeyboardInterrupt) stops the render within a fraction of a second and raises. ``scene``
@@ -96,10 +102,18 @@ def render(
     info = scene._native.info()
     if (integrator or info["integrator"]) == "path" and info["ambient"]:
         warnings.warn("`path` ignores ambient lights; it computes the indirect light they stand for", stacklevel=2)
-    image, layers, stats = _lumos.render_scene(
+    if samples is not None:
+        start, end = (int(v) for v in samples)
+        if start < 0 or end <= start:
+            raise ValueError(f"samples: expected (start, end) with 0 <= start < end, found {samples!r}")
+        samples = (start, end)
+    image, layers, stats, partial = _lumos.render_scene(
         scene._native, spp=spp, integrator=integrator, seed=seed, max_depth=max_depth,
         threads=threads, aovs=names, progress=callback, cancel=cancel, spectral=spectral,
+        samples=samples,
     )
+    if partial is not None:
+        return Partial(partial)
     result = image.view(Image)
     result.stats = stats
     if not names:

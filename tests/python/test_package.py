@@ -63,6 +63,8 @@ def runtime(module, name):
     obj = module
     for part in name.split("."):
         obj = inspect.getattr_static(obj, part) if inspect.isclass(obj) else getattr(obj, part)
+    if isinstance(obj, (staticmethod, classmethod)):
+        return obj.__func__
     return obj.fget if isinstance(obj, property) else obj
 
 

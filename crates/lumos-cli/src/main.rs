@@ -3,6 +3,9 @@
 //! ```text
 //! lumos render [SCENE...] [-o OUT] [--integrator local|whitted|path|bdpt] [--spp N] [--max-depth N]
 //!              [--seed N] [--threads N] [--width W] [--height H] [--exposure E] [--aov ...] [--quiet]
+//!              [--samples A..B] [--checkpoint FILE [--checkpoint-every S]] [--resume FILE]
+//!              [--time SECONDS] [--target-rmse E] [--denoise]
+//! lumos merge OUT PARTIAL... [--partial] [--aov ...]
 //! lumos check SCENE [--json]
 //! lumos convert IN OUT.json
 //! lumos plot PROFILE [-o OUT.png] [--size N]
@@ -11,13 +14,15 @@
 //! ```
 //! SCENE is a JSON scene file, a Mitsuba 3 XML file (`.xml`) or a built-in scene name.
 //! Exit codes: 0 success, 1 render or output failure, 2 invalid scene or usage (a scene too
-//! large for the memory included), 70 internal error (a panic: a bug, reported in one line).
+//! large for the memory included), 70 internal error (a panic: a bug, reported in one line),
+//! 130 stopped by Ctrl-C or SIGTERM (the image of the samples done and a checkpoint written).
 
+mod long;
 mod oidn;
 
 use clap::{Parser, Subcommand, ValueEnum};
 use lumos_core::integrator::AOV_NAMES;
-use lumos_core::render::{render, RenderOutput};
+use lumos_core::render::RenderOutput;
 use lumos_core::Color;
 use lumos_scene::desc::IntegratorDesc;
 use lumos_scene::image_io::{write_image, Image, ImageFormat};
@@ -25,7 +30,6 @@ use lumos_scene::{builtin, LoadedScene, Overrides, SceneError};
 use std::io::IsTerminal;
 use std::path::{Path, PathBuf};
 use std::process::ExitCode;
-use std::sync::atomic::AtomicBool;
 
 /// The scene `lumos render` renders without an argument.
 const DEFAULT_SCENE: &str = "cornell-box";
@@ -47,6 +51,7 @@ enum IntegratorArg {
 }
 
 #[derive(Subcommand)]
+#[allow(clippy::large_enum_variant)] // parsed once
 enum Command {
     /// Render a scene file or a built-in scene (default: the Cornell box).
     Render(RenderArgs),
@@ -81,6 +86,26 @@ enum Command {
         /// Width and height in pixels.
         #[arg(long, default_value_t = 600)]
         size: usize,
+        /// Print nothing but errors.
+        #[arg(short, long)]
+        quiet: bool,
+    },
+    /// Combine partial films (from `render --samples` or checkpoints) into one image.
+    Merge {
+        /// Output image (.png, .exr, .pfm, .hdr), or with --partial the merged partial film (.exr).
+        output: PathBuf,
+        /// Partial films (.exr) of one render, holding different sample indices.
+        #[arg(required = true)]
+        partials: Vec<PathBuf>,
+        /// Write the merged partial film (mergeable and resumable further) instead of the image.
+        #[arg(long)]
+        partial: bool,
+        /// Also write these AOV layers the films hold, as <out>.<name>.<ext>.
+        #[arg(long, value_delimiter = ',')]
+        aov: Vec<String>,
+        /// Exposure in stops applied to 8-bit output (PNG).
+        #[arg(long, default_value_t = 0.0, allow_negative_numbers = true)]
+        exposure: f32,
         /// Print nothing but errors.
         #[arg(short, long)]
         quiet: bool,
@@ -155,6 +180,28 @@ struct RenderArgs {
     /// Refuse a scene that needs more memory than this (e.g. 512M, 8G); default: the memory available.
     #[arg(long, value_parser = parse_memory)]
     max_memory: Option<u64>,
+    /// Render only the sample indices A..B−1 of every pixel (of a render of --spp samples), to a
+    /// partial film (-o FILE.exr) that `lumos merge` combines with the others, bit for bit.
+    #[arg(long, value_parser = lumos_core::film::parse_range)]
+    samples: Option<std::ops::Range<u32>>,
+    /// Keep the film so far in FILE (.exr, a partial film), rewritten every --checkpoint-every
+    /// seconds and on exit; `--resume FILE` continues from it.
+    #[arg(long)]
+    checkpoint: Option<PathBuf>,
+    /// Seconds between checkpoints.
+    #[arg(long, default_value_t = 60.0)]
+    checkpoint_every: f64,
+    /// Continue the render from a partial film (a checkpoint, or a --samples output) of the same
+    /// scene and settings: only its missing samples are rendered.
+    #[arg(long)]
+    resume: Option<PathBuf>,
+    /// Stop after this many seconds of rendering, at a pass boundary (at most --spp samples).
+    #[arg(long)]
+    time: Option<f64>,
+    /// Stop once the image's RMSE, estimated from the per-pixel variance, is at most E (at most
+    /// --spp samples).
+    #[arg(long)]
+    target_rmse: Option<f64>,
     /// Print nothing but errors.
     #[arg(short, long)]
     quiet: bool,
@@ -168,6 +215,8 @@ enum Failure {
     Usage(String),
     Scene(SceneError),
     Runtime(String),
+    /// Stopped by Ctrl-C or SIGTERM after writing what was done (exit status 130).
+    Interrupted,
 }
 
 /// The first panic's message and place, kept by the panic hook for [`main`] to print.
@@ -206,6 +255,7 @@ fn run() -> ExitCode {
         }
         Command::Convert { input, output, quiet } => run_convert(&input, &output, quiet),
         Command::Plot { profile, output, size, quiet } => run_plot(&profile, output, size, quiet),
+        Command::Merge { output, partials, partial, aov, exposure, quiet } => run_merge(&output, &partials, partial, &aov, exposure, quiet),
         Command::Serve { scene, port, host, token, open } => run_serve(scene, port, host, token, open),
         Command::Scenes => {
             for name in builtin::names() {
@@ -228,6 +278,7 @@ fn run() -> ExitCode {
             eprintln!("error: {m}");
             ExitCode::from(1)
         }
+        Err(Failure::Interrupted) => ExitCode::from(long::INTERRUPTED),
     }
 }
 
@@ -351,6 +402,7 @@ fn run_check_json(scene: &str) -> ExitCode {
         Err(Failure::Scene(e)) => (serde_json::json!({"ok": false, "error": e.to_string()}), ExitCode::from(2)),
         Err(Failure::Usage(m)) => (serde_json::json!({"ok": false, "error": m}), ExitCode::from(2)),
         Err(Failure::Runtime(m)) => (serde_json::json!({"ok": false, "error": m}), ExitCode::from(1)),
+        Err(Failure::Interrupted) => (serde_json::json!({"ok": false, "error": "interrupted"}), ExitCode::from(long::INTERRUPTED)),
     };
     println!("{value}");
     code
@@ -371,13 +423,34 @@ fn run_render(args: RenderArgs) -> Result<(), Failure> {
     if args.threads == Some(0) {
         return Err(Failure::Usage("--threads must be at least 1".into()));
     }
+    if !(args.checkpoint_every > 0.0 && args.checkpoint_every.is_finite()) {
+        return Err(Failure::Usage("--checkpoint-every must be a positive number of seconds".into()));
+    }
+    if args.time.is_some_and(|t| !(t > 0.0 && t.is_finite())) {
+        return Err(Failure::Usage("--time must be a positive number of seconds".into()));
+    }
+    if args.target_rmse.is_some_and(|e| !(e > 0.0 && e.is_finite())) {
+        return Err(Failure::Usage("--target-rmse must be a positive error".into()));
+    }
+    for (flag, path) in [("--checkpoint", &args.checkpoint), ("--resume", &args.resume)] {
+        if path.as_ref().is_some_and(|p| !is_exr(p)) {
+            return Err(Failure::Usage(format!("{flag}: a partial film is an OpenEXR file (.exr)")));
+        }
+    }
+    if args.samples.is_some() && args.denoise {
+        return Err(Failure::Usage("--denoise needs the whole image: denoise after `lumos merge`, not a --samples part".into()));
+    }
     lumos_scene::memory::set_limit(args.max_memory);
+    long::install_signal_handler();
     let mut builder = rayon::ThreadPoolBuilder::new();
     if let Some(n) = args.threads {
         builder = builder.num_threads(n);
     }
     let pool = builder.build().map_err(|e| Failure::Runtime(format!("cannot start worker threads: {e}")))?;
     let scenes = expand_scenes(&args.scenes)?;
+    if scenes.len() > 1 && (args.checkpoint.is_some() || args.resume.is_some()) {
+        return Err(Failure::Usage("--checkpoint and --resume take one scene (a checkpoint is one render's film)".into()));
+    }
     if scenes.len() <= 1 {
         let scene = scenes.into_iter().next();
         return pool.install(|| render_in_pool(&args, scene, args.output.clone()));
@@ -392,6 +465,8 @@ fn run_render(args: RenderArgs) -> Result<(), Failure> {
                 Failure::Usage(m) | Failure::Runtime(m) => eprintln!("error: {scene}: {m}"),
                 // A scene error names its file (or built-in) already.
                 Failure::Scene(e) => eprintln!("error: {e}"),
+                // Ctrl-C stops the batch; the scene under way wrote what it had.
+                Failure::Interrupted => return Err(e),
             }
             let rank = |f: &Failure| if matches!(f, Failure::Runtime(_)) { 1 } else { 2 };
             if !matches!(&worst, Some(w) if rank(w) >= rank(&e)) {
@@ -491,48 +566,176 @@ fn render_in_pool(args: &RenderArgs, scene: Option<String>, output: Option<PathB
     }
     // The denoiser first: a missing library costs no render.
     let denoiser = if args.denoise { Some(oidn::Oidn::load().map_err(Failure::Runtime)?) } else { None };
-    let layers = !args.aov.is_empty() || denoiser.is_some();
+    let partial_output = args.samples.is_some();
+    if partial_output && !is_exr(&output) {
+        return Err(Failure::Usage(format!("{}: --samples writes a partial film, an OpenEXR file: give -o FILE.exr", output.display())));
+    }
+    let render_id = lumos_scene::partial::render_id(&scene_key(&scene_arg), config, args.clamp);
+    let resumed = match &args.resume {
+        Some(path) => Some(resume_film(path, &render_id)?),
+        None => None,
+    };
+    // A resumed film keeps its layers; the AOVs asked for must be among them.
+    let layers = resumed.as_ref().map_or(!args.aov.is_empty() || denoiser.is_some(), |f| f.layers() > 1);
+    if resumed.as_ref().is_some_and(|f| f.layers() == 1) && (!args.aov.is_empty() || denoiser.is_some()) {
+        return Err(Failure::Usage(format!("{}: the film has no AOV layers; --aov and --denoise need a render started with them", args.resume.as_ref().expect("resumed").display())));
+    }
+    let variance = args.target_rmse.is_some();
+    if variance && config.integrator == IntegratorDesc::Bdpt {
+        return Err(Failure::Usage("--target-rmse estimates the error from the per-pixel variance, which does not see bdpt's light tracing; use --time or --spp with bdpt".into()));
+    }
+    if variance && resumed.as_ref().is_some_and(|f| !f.has_variance()) {
+        return Err(Failure::Usage(format!("{}: the film kept no variance; --target-rmse needs a render started with it", args.resume.as_ref().expect("resumed").display())));
+    }
     // Loading checked the film alone; the per-term layers and the scene now in memory count too.
-    config.check_memory(layers).map_err(Failure::Scene)?;
+    config.check_memory(layers, variance).map_err(Failure::Scene)?;
     let settings = lumos_core::render::RenderSettings { clamp: args.clamp, ..config.settings(layers) };
+    let mut film = match resumed {
+        Some(f) => f,
+        None => lumos_core::render::film_for(&settings, integrator.as_ref(), variance).map_err(|e| Failure::Runtime(e.to_string()))?,
+    };
+    let want = args.samples.clone().unwrap_or(0..config.spp);
+    let todo = long::missing(&film, &want);
+    let pixels = (config.width * config.height) as u64;
     let bar = (!args.quiet && std::io::stderr().is_terminal()).then(|| {
-        let bar = indicatif::ProgressBar::new((config.width * config.height) as u64 * config.spp as u64);
+        let bar = indicatif::ProgressBar::new(pixels * todo.iter().map(|r| u64::from(r.end - r.start)).sum::<u64>());
         bar.set_style(indicatif::ProgressStyle::with_template("{spinner} [{elapsed_precise}] {wide_bar} {percent}% ETA {eta} ({per_sec} samples)").expect("valid template"));
         bar
     });
-    let progress = |done: u64, _total: u64| {
+    let progress = |done: u64| {
         if let Some(b) = &bar {
             b.set_position(done);
         }
     };
-    let cancel = AtomicBool::new(false);
-    let mut out = render(&loaded.scene, integrator.as_ref(), &settings, &progress, &cancel).map_err(|e| Failure::Runtime(e.to_string()))?;
+    let scene_name = name.clone();
+    let save = |path: &Path, film: &lumos_core::film::Film| lumos_scene::partial::write_partial(path, film, &render_id, &scene_name).map_err(|e| e.to_string());
+    let mut checkpoint = |film: &lumos_core::film::Film| args.checkpoint.as_deref().map_or(Ok(()), |p| save(p, film));
+    let budget = long::Budget { seconds: args.time, target_rmse: args.target_rmse, checkpoint_every: args.checkpoint.is_some().then_some(args.checkpoint_every) };
+    let outcome = long::render_passes(&mut film, &loaded.scene, integrator.as_ref(), &settings, todo, budget, &progress, &mut checkpoint).map_err(Failure::Runtime)?;
     if let Some(b) = &bar {
         b.finish_and_clear();
     }
-    if let Some(d) = &denoiser {
-        out.beauty = denoised(d, &out).map_err(Failure::Runtime)?;
+    let interrupted = outcome.stop == long::Stop::Interrupted;
+    // The checkpoint on exit; an interrupted render without one gets one beside its output.
+    let kept = match (&args.checkpoint, interrupted && !partial_output) {
+        (Some(p), _) => Some(p.clone()),
+        (None, true) => Some(term_path(&output, "checkpoint").with_extension("exr")),
+        (None, false) => None,
+    };
+    if let Some(p) = &kept {
+        save(p, &film).map_err(Failure::Runtime)?;
     }
-    write_outputs(&output, &out, &args.aov, args.exposure)?;
+    if partial_output {
+        save(&output, &film).map_err(Failure::Runtime)?;
+    } else {
+        let mut out = lumos_core::render::develop(&film, outcome.stats).map_err(|e| Failure::Runtime(e.to_string()))?;
+        if let Some(d) = &denoiser {
+            out.beauty = denoised(d, &out).map_err(Failure::Runtime)?;
+        }
+        write_outputs(&output, &out, &args.aov, args.exposure)?;
+    }
     if !args.quiet {
-        let s = &out.stats;
+        let s = &outcome.stats;
         let dropped = if s.nonfinite > 0 { format!(", {} NaN/inf samples dropped", s.nonfinite) } else { String::new() };
+        let done = film.samples.count();
+        let spp = if done == u64::from(config.spp) && film.samples.is_whole(config.spp) { format!("{done} spp") } else { format!("{done} spp (samples {} of {})", film.samples, config.spp) };
+        let error = film.error_estimate().map_or(String::new(), |mse| format!(", estimated RMSE {:.3e}", mse.sqrt()));
+        let why = match outcome.stop {
+            long::Stop::Done => "",
+            long::Stop::Time => ", stopped: time budget spent",
+            long::Stop::Target => ", stopped: target RMSE reached",
+            long::Stop::Interrupted => ", stopped: interrupted",
+        };
         eprintln!(
-            "{}: {}×{}, {} spp, {}, scene {:.2} s ({} primitives), render {:.2} s, {:.2} M samples/s, {:.2} M rays/s{dropped}",
+            "{}: {}×{}, {spp}, {}, scene {:.2} s ({} primitives), render {:.2} s, {:.2} M samples/s, {:.2} M rays/s{dropped}{error}{why}",
             output.display(),
-            out.width,
-            out.height,
-            config.spp,
+            config.width,
+            config.height,
             config.integrator.name(),
             load_seconds,
             loaded.scene.primitive_count(),
             s.seconds,
-            s.samples as f64 / s.seconds / 1e6,
-            s.rays as f64 / s.seconds / 1e6
+            s.samples as f64 / s.seconds.max(1e-9) / 1e6,
+            s.rays as f64 / s.seconds.max(1e-9) / 1e6
         );
         if let Some(d) = &denoiser {
             eprintln!("{}: denoised with Intel Open Image Denoise ({})", output.display(), d.path);
         }
+    }
+    if interrupted {
+        // Said even with --quiet: the output holds only part of the samples.
+        if let Some(p) = &kept {
+            eprintln!("interrupted: {} holds {} of the samples; continue with --resume {}", p.display(), film.samples, p.display());
+        }
+        return Err(Failure::Interrupted);
+    }
+    Ok(())
+}
+
+/// Whether `path` names an OpenEXR file.
+fn is_exr(path: &Path) -> bool {
+    path.extension().and_then(|e| e.to_str()).is_some_and(|e| e.eq_ignore_ascii_case("exr"))
+}
+
+/// What identifies the scene `arg` in a render id: its JSON value (a JSON file's or a built-in's;
+/// Python's dict of the same file has the same), or an imported file's bytes.
+fn scene_key(arg: &str) -> String {
+    use lumos_scene::partial::{bytes_key, scene_key};
+    let text = match builtin::get(arg) {
+        Some(src) if !Path::new(arg).exists() => src.as_bytes().to_vec(),
+        _ => std::fs::read(arg).unwrap_or_default(),
+    };
+    let json = std::str::from_utf8(&text).ok().and_then(|t| lumos_scene::parse_json(t, None).ok());
+    match json {
+        Some(value) if !lumos_scene::import::is_importable(Path::new(arg)) => scene_key(&value),
+        _ => bytes_key(&text),
+    }
+}
+
+/// The film of the partial film at `path`, refused unless it is of the render `render_id`.
+fn resume_film(path: &Path, render_id: &str) -> Result<lumos_core::film::Film, Failure> {
+    let p = lumos_scene::partial::read_partial(path).map_err(|e| Failure::Usage(e.to_string()))?;
+    if p.render != render_id {
+        return Err(Failure::Usage(format!(
+            "{}: the film is of another render (scene `{}`): resume it with the scene file and the settings (--spp, --seed, --width, --integrator, --clamp, …) it was started with",
+            path.display(),
+            p.scene
+        )));
+    }
+    Ok(p.film)
+}
+
+/// `lumos merge OUT PARTIAL...`: the partial films summed (exactly) and written as an image, or
+/// with `partial` as a partial film.
+fn run_merge(output: &Path, partials: &[PathBuf], partial: bool, aov: &[String], exposure: f32, quiet: bool) -> Result<(), Failure> {
+    if partial && !is_exr(output) {
+        return Err(Failure::Usage(format!("{}: --partial writes a partial film, an OpenEXR file (.exr)", output.display())));
+    }
+    ImageFormat::from_path(output).map_err(|e| Failure::Usage(e.to_string()))?;
+    for a in aov {
+        if !AOV_NAMES.contains(&a.as_str()) {
+            return Err(Failure::Usage(format!("unknown AOV `{a}`; expected any of {}", AOV_NAMES.join(", "))));
+        }
+    }
+    let mut parts = Vec::with_capacity(partials.len());
+    for p in partials {
+        parts.push((p.display().to_string(), lumos_scene::partial::read_partial(p).map_err(|e| Failure::Usage(e.to_string()))?));
+    }
+    let merged = lumos_scene::partial::merge(parts).map_err(Failure::Usage)?;
+    let film = &merged.film;
+    if !aov.is_empty() && film.layers() == 1 {
+        return Err(Failure::Usage("the films have no AOV layers (render them with --aov)".into()));
+    }
+    if partial {
+        lumos_scene::partial::write_partial(output, film, &merged.render, &merged.scene).map_err(|e| Failure::Runtime(e.to_string()))?;
+    } else {
+        let out = lumos_core::render::develop(film, Default::default()).map_err(|e| Failure::Runtime(e.to_string()))?;
+        write_outputs(output, &out, aov, exposure)?;
+    }
+    if !quiet {
+        let complete = film.samples.is_whole(film.spp);
+        let note = if complete { String::new() } else { format!(" (not all {}: the image is of the samples held)", film.spp) };
+        eprintln!("{}: {} films of `{}` merged: samples {} of {} spp{note}", output.display(), partials.len(), merged.scene, film.samples, film.spp);
     }
     Ok(())
 }

@@ -4,17 +4,30 @@
 //! `"film": {"width": 640, "height": 480, "filter": "gaussian"}`. The box filter puts each sample
 //! in the pixel it was drawn in with weight 1; the Gaussian (radius 1.5 px, σ = 0.5 px, as pbrt's
 //! default, minus its value at the radius) splats it onto the pixels within its radius, and each
-//! pixel is the weighted mean. Tiles carry a border for the splats; they are merged in tile order
-//! so that the image does not depend on thread scheduling.
+//! pixel is the weighted mean.
 //!
-//! Light tracing (the t = 1 strategies of bidirectional path tracing) reaches pixels from the
-//! light side: its contributions are [`Splat`]s, each landing in the pixel it projects to (a box
-//! filter, as pbrt's splats), summed into a separate buffer and added to the developed image
-//! times a scale (1/spp: every camera sample may splat anywhere, so a pixel's splats estimate
-//! its value per sample of the whole image). The render applies them in a fixed order too.
+//! **Exact, order-free sums.** Every accumulator is an integer in fixed point: a sample's
+//! weighted colour is rounded to a multiple of 2⁻²⁴ ([`COLOR_ONE`]), its filter weight to a
+//! multiple of 2⁻³² ([`WEIGHT_ONE`]), and integers add associatively. So the film of a render is
+//! the same bit for bit whatever the order its samples, tiles and sample ranges are added in:
+//! merging the films of samples 0..k and k..n ([`Film::add_film`]) gives the film of 0..n, on
+//! any number of threads or machines. The rounding is finer than an `f32` sum's at any value
+//! from 2⁻⁸ up; the sums saturate at ±2³⁹ (5.5·10¹¹) per pixel and channel instead of wrapping.
+//! The image is developed from the integers in `f64` and rounded once to `f32`.
+//!
+//! **Variance.** A film can also keep, per pixel, the sums of w·v² (v: the image's channels;
+//! `i128` at 2⁻⁴⁰, [`SQUARE_ONE`]) and of w², from which [`Film::error_estimate`] estimates the
+//! image's mean squared error (`--target-rmse`).
+//!
+//! **Splats.** Light tracing (the t = 1 strategies of bidirectional path tracing) reaches pixels
+//! from the light side: its contributions are [`Splat`]s, each landing in the pixel it projects
+//! to (a box filter, as pbrt's splats), summed into a separate buffer and added to the developed
+//! image divided by the number of sample indices the film holds (every camera sample may splat
+//! anywhere, so a pixel's splats estimate its value per sample of the whole image).
 
 use crate::alloc::{try_filled, try_with_capacity, OutOfMemory};
 use crate::color::Color;
+use std::ops::Range;
 
 /// Reconstruction filter.
 #[derive(Clone, Copy, Debug, PartialEq, Default)]
@@ -54,8 +67,106 @@ impl Filter {
     }
 }
 
-/// A rectangle of pixels `[x0, x1) × [y0, y1)` being rendered, with accumulators for
-/// `layers` colour layers over the rectangle grown by the filter border.
+/// One unit of colour in the fixed-point sums (2²⁴).
+pub const COLOR_ONE: f64 = (1u64 << 24) as f64;
+/// One unit of filter weight in the fixed-point sums (2³²).
+pub const WEIGHT_ONE: f64 = (1u64 << 32) as f64;
+/// One unit of squared colour in the variance sums (2⁴⁰).
+pub const SQUARE_ONE: f64 = (1u64 << 40) as f64;
+
+/// A colour in fixed point (units of 1/[`COLOR_ONE`]).
+pub type FixedColor = [i64; 3];
+
+/// `v` rounded to the nearest integer (halves away from zero), saturating.
+#[inline(always)]
+fn round_i64(v: f64) -> i64 {
+    (v + 0.5f64.copysign(v)) as i64
+}
+
+#[inline(always)]
+fn round_i128(v: f64) -> i128 {
+    (v + 0.5f64.copysign(v)) as i128
+}
+
+#[inline(always)]
+fn add3(a: &mut FixedColor, b: &FixedColor) {
+    for (x, y) in a.iter_mut().zip(b) {
+        *x = x.saturating_add(*y);
+    }
+}
+
+/// The fixed-point accumulators of a rectangle of pixels: per pixel one weighted colour sum per
+/// layer and the weight sum, and optionally the variance sums of layer 0.
+#[derive(Clone, Debug, Default, PartialEq)]
+pub struct Accumulators {
+    /// Colour layers.
+    pub layers: usize,
+    /// Σ w·v per pixel and layer (pixel-major).
+    pub sums: Vec<FixedColor>,
+    /// Σ w per pixel.
+    pub weights: Vec<i64>,
+    /// Σ w·v² of layer 0 per pixel and channel (empty without variance).
+    pub squares: Vec<[i128; 3]>,
+    /// Σ w² per pixel (empty without variance).
+    pub weights2: Vec<i64>,
+}
+
+impl Accumulators {
+    /// Zeroed accumulators for `pixels` pixels, or the error when their memory is not there.
+    pub fn new(pixels: usize, layers: usize, variance: bool) -> Result<Accumulators, OutOfMemory> {
+        let n = if variance { pixels } else { 0 };
+        Ok(Accumulators {
+            layers,
+            sums: try_filled(pixels.checked_mul(layers).ok_or(OutOfMemory { bytes: u64::MAX })?, [0; 3])?,
+            weights: try_filled(pixels, 0)?,
+            squares: try_filled(n, [0; 3])?,
+            weights2: try_filled(n, 0)?,
+        })
+    }
+
+    /// Bytes per pixel of accumulators with `layers` layers.
+    pub fn bytes_per_pixel(layers: usize, variance: bool) -> u64 {
+        let base = layers * std::mem::size_of::<FixedColor>() + std::mem::size_of::<i64>();
+        (base + if variance { std::mem::size_of::<[i128; 3]>() + std::mem::size_of::<i64>() } else { 0 }) as u64
+    }
+
+    /// Adds one sample's `values` (one per layer) with filter weight `w` to pixel `i`.
+    #[inline]
+    fn add(&mut self, i: usize, w: f32, values: &[Color]) {
+        let w = w as f64;
+        self.weights[i] = self.weights[i].saturating_add(round_i64(w * WEIGHT_ONE));
+        let scale = w * COLOR_ONE;
+        for (sum, v) in self.sums[i * self.layers..(i + 1) * self.layers].iter_mut().zip(values) {
+            add3(sum, &v.to_array().map(|c| round_i64(c as f64 * scale)));
+        }
+        if !self.squares.is_empty() {
+            let scale = w * SQUARE_ONE;
+            for (s, c) in self.squares[i].iter_mut().zip(values[0].to_array()) {
+                *s = s.saturating_add(round_i128(c as f64 * c as f64 * scale));
+            }
+            self.weights2[i] = self.weights2[i].saturating_add(round_i64(w * w * WEIGHT_ONE));
+        }
+    }
+
+    /// Adds pixel `src` of `other` (same layers) to pixel `dst`.
+    #[inline]
+    fn add_pixel(&mut self, dst: usize, other: &Accumulators, src: usize) {
+        self.weights[dst] = self.weights[dst].saturating_add(other.weights[src]);
+        let l = self.layers;
+        for (a, b) in self.sums[dst * l..(dst + 1) * l].iter_mut().zip(&other.sums[src * l..(src + 1) * l]) {
+            add3(a, b);
+        }
+        if !self.squares.is_empty() && !other.squares.is_empty() {
+            for (a, b) in self.squares[dst].iter_mut().zip(other.squares[src]) {
+                *a = a.saturating_add(b);
+            }
+            self.weights2[dst] = self.weights2[dst].saturating_add(other.weights2[src]);
+        }
+    }
+}
+
+/// A rectangle of pixels `[x0, x1) × [y0, y1)` being rendered, with accumulators for the
+/// rectangle grown by the filter border.
 #[derive(Clone, Debug)]
 pub struct Tile {
     /// Left edge (inclusive).
@@ -67,46 +178,34 @@ pub struct Tile {
     /// Bottom edge (exclusive).
     pub y1: usize,
     border: usize,
-    layers: usize,
     stride: usize,
-    sums: Vec<Color>,
-    weights: Vec<f32>,
+    acc: Accumulators,
 }
 
 impl Tile {
     /// An empty tile, or the error when its memory cannot be allocated.
-    pub fn new(x0: usize, y0: usize, x1: usize, y1: usize, filter: Filter, layers: usize) -> Result<Tile, OutOfMemory> {
+    pub fn new(x0: usize, y0: usize, x1: usize, y1: usize, filter: Filter, layers: usize, variance: bool) -> Result<Tile, OutOfMemory> {
         let border = filter.border();
         let stride = x1 - x0 + 2 * border;
         let rows = y1 - y0 + 2 * border;
-        Ok(Tile { x0, y0, x1, y1, border, layers, stride, sums: try_filled(stride * rows * layers, Color::BLACK)?, weights: try_filled(stride * rows, 0.0)? })
+        Ok(Tile { x0, y0, x1, y1, border, stride, acc: Accumulators::new(stride * rows, layers, variance)? })
     }
 
     /// Adds a sample at film position (`px`, `py`) in pixels (inside pixel (x, y)) carrying one colour per layer.
     #[inline]
     pub fn add_sample(&mut self, filter: Filter, x: usize, y: usize, px: f32, py: f32, values: &[Color]) {
+        let b = self.border;
         if filter == Filter::Box {
-            let i = (y - self.y0) * self.stride + (x - self.x0);
-            self.weights[i] += 1.0;
-            for (sum, v) in self.sums[i * self.layers..(i + 1) * self.layers].iter_mut().zip(values) {
-                *sum += *v;
-            }
+            self.acc.add((y - self.y0) * self.stride + (x - self.x0), 1.0, values);
             return;
         }
-        let b = self.border as isize;
-        for dy in -b..=b {
-            for dx in -b..=b {
-                let (tx, ty) = (x as isize + dx, y as isize + dy);
+        // The pixels (tx, ty) within the border of (x, y), at local (tx − x0 + b, ty − y0 + b).
+        for ly in y - self.y0..=y - self.y0 + 2 * b {
+            for lx in x - self.x0..=x - self.x0 + 2 * b {
+                let (tx, ty) = ((self.x0 + lx) as isize - b as isize, (self.y0 + ly) as isize - b as isize);
                 let w = filter.weight(tx as f32 + 0.5 - px, ty as f32 + 0.5 - py);
-                if w == 0.0 {
-                    continue;
-                }
-                let lx = (tx - self.x0 as isize + b) as usize;
-                let ly = (ty - self.y0 as isize + b) as usize;
-                let i = ly * self.stride + lx;
-                self.weights[i] += w;
-                for (l, v) in values.iter().enumerate().take(self.layers) {
-                    self.sums[i * self.layers + l] += *v * w;
+                if w != 0.0 {
+                    self.acc.add(ly * self.stride + lx, w, values);
                 }
             }
         }
@@ -125,8 +224,135 @@ pub struct Splat {
     pub value: Color,
 }
 
-/// The full-resolution accumulation buffer.
-#[derive(Clone, Debug)]
+/// A set of sample indices, as sorted, disjoint, non-adjacent ranges.
+#[derive(Clone, Debug, Default, PartialEq, Eq)]
+pub struct SampleSet {
+    ranges: Vec<Range<u32>>,
+}
+
+impl SampleSet {
+    /// The set of `range`.
+    pub fn of(range: Range<u32>) -> SampleSet {
+        let mut s = SampleSet::default();
+        s.insert(range).expect("an empty set overlaps nothing");
+        s
+    }
+
+    /// The ranges, sorted.
+    pub fn ranges(&self) -> &[Range<u32>] {
+        &self.ranges
+    }
+
+    /// Number of indices.
+    pub fn count(&self) -> u64 {
+        self.ranges.iter().map(|r| u64::from(r.end - r.start)).sum()
+    }
+
+    /// Whether the set is exactly `0..n`: every sample of an n-spp render.
+    pub fn is_whole(&self, n: u32) -> bool {
+        matches!(self.ranges.as_slice(), [r] if r.start == 0 && r.end == n)
+    }
+
+    /// Whether no index is in the set.
+    pub fn is_empty(&self) -> bool {
+        self.ranges.is_empty()
+    }
+
+    /// Adds `range`; a range that overlaps the set is refused (returned: the indices both hold).
+    pub fn insert(&mut self, range: Range<u32>) -> Result<(), Range<u32>> {
+        if range.is_empty() {
+            return Ok(());
+        }
+        if let Some(r) = self.ranges.iter().find(|r| r.start < range.end && range.start < r.end) {
+            return Err(r.start.max(range.start)..r.end.min(range.end));
+        }
+        let at = self.ranges.partition_point(|r| r.end <= range.start);
+        self.ranges.insert(at, range);
+        // Join neighbours that touch.
+        let mut joined: Vec<Range<u32>> = Vec::with_capacity(self.ranges.len());
+        for r in self.ranges.drain(..) {
+            match joined.last_mut() {
+                Some(last) if last.end == r.start => last.end = r.end,
+                _ => joined.push(r),
+            }
+        }
+        self.ranges = joined;
+        Ok(())
+    }
+
+    /// The first indices of `0..n` not in the set: the ranges a render must still take.
+    pub fn missing(&self, n: u32) -> Vec<Range<u32>> {
+        let mut out = Vec::new();
+        let mut at = 0;
+        for r in &self.ranges {
+            if r.start >= n {
+                break;
+            }
+            if r.start > at {
+                out.push(at..r.start);
+            }
+            at = at.max(r.end);
+        }
+        if at < n {
+            out.push(at..n);
+        }
+        out
+    }
+}
+
+impl std::fmt::Display for SampleSet {
+    /// `0..16,32..48` (empty: `-`).
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        if self.ranges.is_empty() {
+            return write!(f, "-");
+        }
+        let parts: Vec<String> = self.ranges.iter().map(|r| format!("{}..{}", r.start, r.end)).collect();
+        write!(f, "{}", parts.join(","))
+    }
+}
+
+impl std::str::FromStr for SampleSet {
+    type Err = String;
+
+    /// The [`Display`](std::fmt::Display) form back.
+    fn from_str(s: &str) -> Result<SampleSet, String> {
+        let mut set = SampleSet::default();
+        if s == "-" {
+            return Ok(set);
+        }
+        for part in s.split(',') {
+            let r = parse_range(part)?;
+            set.insert(r.clone()).map_err(|o| format!("the ranges overlap at {}..{}", o.start, o.end))?;
+        }
+        Ok(set)
+    }
+}
+
+/// `A..B` with A < B.
+pub fn parse_range(s: &str) -> Result<Range<u32>, String> {
+    let (a, b) = s.trim().split_once("..").ok_or_else(|| format!("`{s}` is not a range A..B"))?;
+    let number = |t: &str| t.trim().parse::<u32>().map_err(|_| format!("`{s}`: `{t}` is not a sample index (0 to {})", u32::MAX));
+    let (a, b) = (number(a)?, number(b)?);
+    if a >= b {
+        return Err(format!("`{s}`: the range is empty (A..B takes A up to B − 1, so A < B)"));
+    }
+    Ok(a..b)
+}
+
+/// Why two films cannot be added.
+#[derive(Clone, Debug, PartialEq, Eq)]
+pub struct FilmMismatch(pub String);
+
+impl std::fmt::Display for FilmMismatch {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.write_str(&self.0)
+    }
+}
+
+impl std::error::Error for FilmMismatch {}
+
+/// The full-resolution accumulation buffer of a render's samples `samples` out of `spp`.
+#[derive(Clone, Debug, PartialEq)]
 pub struct Film {
     /// Width in pixels.
     pub width: usize,
@@ -134,60 +360,67 @@ pub struct Film {
     pub height: usize,
     /// Reconstruction filter.
     pub filter: Filter,
-    layers: usize,
-    sums: Vec<Color>,
-    weights: Vec<f32>,
-    /// Sums of [`Splat`]s per pixel and layer (empty until [`Film::enable_splats`]).
-    splats: Vec<Color>,
-    splat_scale: f32,
+    /// Samples per pixel of the whole render: the sampler's stratification count.
+    pub spp: u32,
+    /// The sample indices of every pixel accumulated.
+    pub samples: SampleSet,
+    /// The accumulators, row-major.
+    pub acc: Accumulators,
+    /// Fixed-point sums of [`Splat`]s per pixel and layer (empty for an integrator that does not
+    /// splat).
+    pub splats: Vec<FixedColor>,
 }
 
 impl Film {
-    /// An empty film with `layers` colour layers, or the error when its memory cannot be
-    /// allocated.
-    pub fn new(width: usize, height: usize, filter: Filter, layers: usize) -> Result<Film, OutOfMemory> {
+    /// An empty film with `layers` colour layers, the variance sums when `variance`, a splat
+    /// buffer when `splats`; or the error when its memory cannot be allocated.
+    pub fn new(width: usize, height: usize, filter: Filter, layers: usize, spp: u32, variance: bool, splats: bool) -> Result<Film, OutOfMemory> {
         let pixels = width.checked_mul(height).ok_or(OutOfMemory { bytes: u64::MAX })?;
-        let sums = try_filled(pixels.checked_mul(layers).ok_or(OutOfMemory { bytes: u64::MAX })?, Color::BLACK)?;
-        Ok(Film { width, height, filter, layers, sums, weights: try_filled(pixels, 0.0)?, splats: Vec::new(), splat_scale: 0.0 })
+        let splats = if splats { try_filled(pixels.checked_mul(layers).ok_or(OutOfMemory { bytes: u64::MAX })?, [0; 3])? } else { Vec::new() };
+        Ok(Film { width, height, filter, spp, samples: SampleSet::default(), acc: Accumulators::new(pixels, layers, variance)?, splats })
+    }
+
+    /// Colour layers.
+    pub fn layers(&self) -> usize {
+        self.acc.layers
+    }
+
+    /// Whether the film keeps the variance sums.
+    pub fn has_variance(&self) -> bool {
+        !self.acc.squares.is_empty()
     }
 
     /// Bytes of the splat buffer of one pixel.
     pub fn splat_bytes_per_pixel(layers: usize) -> u64 {
-        (layers * std::mem::size_of::<Color>()) as u64
+        (layers * std::mem::size_of::<FixedColor>()) as u64
     }
 
-    /// Allocates the splat buffer; splats are added to the developed layers times `scale`.
-    pub fn enable_splats(&mut self, scale: f32) -> Result<(), OutOfMemory> {
-        self.splats = try_filled(self.width * self.height * self.layers, Color::BLACK)?;
-        self.splat_scale = scale;
-        Ok(())
+    /// Bytes of the accumulators of one pixel.
+    pub fn bytes_per_pixel(layers: usize, variance: bool) -> u64 {
+        Accumulators::bytes_per_pixel(layers, variance)
     }
 
-    /// Adds splats in the order given (those outside the image or its layers are dropped).
+    /// Adds splats (those outside the image or its layers are dropped).
     pub fn add_splats(&mut self, splats: &[Splat]) {
         if self.splats.is_empty() {
             return;
         }
+        let layers = self.layers();
         for s in splats {
             let (p, l) = (s.pixel as usize, s.layer as usize);
-            if p < self.width * self.height && l < self.layers {
-                self.splats[p * self.layers + l] += s.value;
+            if p < self.width * self.height && l < layers {
+                add3(&mut self.splats[p * layers + l], &s.value.to_array().map(|c| round_i64(c as f64 * COLOR_ONE)));
             }
         }
     }
 
-    /// Bytes of the accumulators of one pixel: a colour per layer and one weight.
-    pub fn bytes_per_pixel(layers: usize) -> u64 {
-        (layers * std::mem::size_of::<Color>() + std::mem::size_of::<f32>()) as u64
-    }
-
     /// An empty tile of this film, or the error when its memory cannot be allocated.
     pub fn tile(&self, x0: usize, y0: usize, x1: usize, y1: usize) -> Result<Tile, OutOfMemory> {
-        Tile::new(x0, y0, x1, y1, self.filter, self.layers)
+        Tile::new(x0, y0, x1, y1, self.filter, self.layers(), self.has_variance())
     }
 
     /// Adds a finished tile (splats outside the image are dropped).
-    pub fn merge(&mut self, tile: &Tile) {
+    pub fn add_tile(&mut self, tile: &Tile) {
         let b = tile.border as isize;
         let rows = (tile.y1 - tile.y0) as isize + 2 * b;
         for ly in 0..rows {
@@ -200,26 +433,99 @@ impl Film {
                 if x < 0 || x >= self.width as isize {
                     continue;
                 }
-                let src = ly as usize * tile.stride + lx as usize;
-                let dst = y as usize * self.width + x as usize;
-                self.weights[dst] += tile.weights[src];
-                for l in 0..self.layers {
-                    self.sums[dst * self.layers + l] += tile.sums[src * self.layers + l];
-                }
+                self.acc.add_pixel(y as usize * self.width + x as usize, &tile.acc, ly as usize * tile.stride + lx as usize);
             }
         }
     }
 
-    /// The developed layer `layer`: each pixel's weighted mean, row-major, top row first (or
-    /// the error when its memory cannot be allocated).
+    /// Adds the samples of `other`, a film of the same render (size, filter, layers, spp,
+    /// splats) holding other sample indices. The variance is kept only when both have it.
+    pub fn add_film(&mut self, other: &Film) -> Result<(), FilmMismatch> {
+        let mismatch = |what: &str, a: String, b: String| Err(FilmMismatch(format!("the films differ in {what}: {a} and {b}")));
+        if (self.width, self.height) != (other.width, other.height) {
+            return mismatch("size", format!("{}×{}", self.width, self.height), format!("{}×{}", other.width, other.height));
+        }
+        if self.filter != other.filter {
+            return mismatch("filter", format!("{:?}", self.filter), format!("{:?}", other.filter));
+        }
+        if self.layers() != other.layers() {
+            return mismatch("layers", self.layers().to_string(), other.layers().to_string());
+        }
+        if self.spp != other.spp {
+            return mismatch("samples per pixel", self.spp.to_string(), other.spp.to_string());
+        }
+        if self.splats.is_empty() != other.splats.is_empty() {
+            return mismatch("splats (light tracing)", (!self.splats.is_empty()).to_string(), (!other.splats.is_empty()).to_string());
+        }
+        let mut samples = self.samples.clone();
+        for r in other.samples.ranges() {
+            samples.insert(r.clone()).map_err(|o| FilmMismatch(format!("both films hold samples {}..{}", o.start, o.end)))?;
+        }
+        self.samples = samples;
+        if !other.has_variance() {
+            self.acc.squares = Vec::new();
+            self.acc.weights2 = Vec::new();
+        }
+        for i in 0..self.width * self.height {
+            self.acc.add_pixel(i, &other.acc, i);
+        }
+        for (a, b) in self.splats.iter_mut().zip(&other.splats) {
+            add3(a, b);
+        }
+        Ok(())
+    }
+
+    /// Pixel `i`'s developed value of `layer`, in `f64`.
+    #[inline]
+    fn developed(&self, i: usize, layer: usize) -> [f64; 3] {
+        let w = self.acc.weights[i];
+        let s = self.acc.sums[i * self.layers() + layer];
+        let mut v = if w > 0 { s.map(|c| c as f64 / COLOR_ONE * (WEIGHT_ONE / w as f64)) } else { [0.0; 3] };
+        let n = self.samples.count();
+        if !self.splats.is_empty() && n > 0 {
+            let t = self.splats[i * self.layers() + layer];
+            for (v, t) in v.iter_mut().zip(t) {
+                *v += t as f64 / COLOR_ONE / n as f64;
+            }
+        }
+        v
+    }
+
+    /// The developed layer `layer`: each pixel's weighted mean (plus its splats per sample),
+    /// row-major, top row first (or the error when its memory cannot be allocated).
     pub fn layer(&self, layer: usize) -> Result<Vec<Color>, OutOfMemory> {
         let mut out = try_with_capacity(self.width * self.height)?;
         out.extend((0..self.width * self.height).map(|i| {
-            let w = self.weights[i];
-            let mean = if w > 0.0 { self.sums[i * self.layers + layer] / w } else { Color::BLACK };
-            if self.splats.is_empty() { mean } else { mean + self.splats[i * self.layers + layer] * self.splat_scale }
+            let [r, g, b] = self.developed(i, layer);
+            Color::new(r as f32, g as f32, b as f32)
         }));
         Ok(out)
+    }
+
+    /// The estimated mean squared error of the image (layer 0, over its pixels and channels)
+    /// from the per-pixel variance: Var(mean) = s²·Σw²/(Σw)², with s² the weighted sample
+    /// variance made unbiased for n_eff = (Σw)²/Σw² samples. `None` without the variance sums,
+    /// or while some pixel has fewer than two samples' worth of weight. It assumes independent
+    /// samples (stratification makes the real error somewhat lower) and sees no splats.
+    pub fn error_estimate(&self) -> Option<f64> {
+        if !self.has_variance() {
+            return None;
+        }
+        let mut total = 0.0;
+        for i in 0..self.width * self.height {
+            let (w, w2) = (self.acc.weights[i] as f64 / WEIGHT_ONE, self.acc.weights2[i] as f64 / WEIGHT_ONE);
+            if w <= 0.0 || w * w <= w2 * (1.0 + 1e-9) {
+                return None;
+            }
+            let n_eff = w * w / w2;
+            let s = self.acc.sums[i * self.layers()];
+            for (c, sq) in s.iter().zip(self.acc.squares[i]) {
+                let mean = *c as f64 / COLOR_ONE / w;
+                let var = (sq as f64 / SQUARE_ONE / w - mean * mean).max(0.0) * n_eff / (n_eff - 1.0);
+                total += var / n_eff;
+            }
+        }
+        Some(total / (3 * self.width * self.height).max(1) as f64)
     }
 }
 
@@ -227,28 +533,33 @@ impl Film {
 mod tests {
     use super::*;
 
+    fn film(width: usize, height: usize, filter: Filter, layers: usize) -> Film {
+        Film::new(width, height, filter, layers, 4, false, false).unwrap()
+    }
+
     #[test]
     fn box_filter_averages_within_the_pixel() {
-        let mut film = Film::new(2, 1, Filter::Box, 1).unwrap();
+        let mut film = film(2, 1, Filter::Box, 1);
         let mut t = film.tile(0, 0, 2, 1).unwrap();
         t.add_sample(Filter::Box, 0, 0, 0.2, 0.5, &[Color::grey(1.0)]);
         t.add_sample(Filter::Box, 0, 0, 0.8, 0.5, &[Color::grey(3.0)]);
         t.add_sample(Filter::Box, 1, 0, 1.5, 0.5, &[Color::grey(5.0)]);
-        film.merge(&t);
+        film.add_tile(&t);
         let l = film.layer(0).unwrap();
         assert_eq!((l[0].r, l[1].r), (2.0, 5.0));
     }
 
-    /// Splats add to their pixel's mean times the scale, whatever the filter; outside ones drop.
+    /// Splats add to their pixel's mean divided by the film's sample count, whatever the
+    /// filter; outside ones drop.
     #[test]
-    fn splats_add_to_the_mean_times_their_scale() {
-        let mut film = Film::new(2, 2, Filter::Gaussian, 2).unwrap();
-        film.enable_splats(0.25).unwrap();
+    fn splats_add_to_the_mean_per_sample() {
+        let mut film = Film::new(2, 2, Filter::Gaussian, 2, 4, false, true).unwrap();
+        film.samples = SampleSet::of(0..4);
         let mut t = film.tile(0, 0, 2, 2).unwrap();
         for (x, y) in [(0, 0), (1, 0), (0, 1), (1, 1)] {
             t.add_sample(Filter::Gaussian, x, y, x as f32 + 0.5, y as f32 + 0.5, &[Color::grey(1.0), Color::grey(0.5)]);
         }
-        film.merge(&t);
+        film.add_tile(&t);
         let s = |pixel, layer, v| Splat { pixel, layer, value: Color::grey(v) };
         film.add_splats(&[s(3, 0, 2.0), s(3, 0, 6.0), s(1, 1, 4.0), s(4, 0, 100.0), s(0, 2, 100.0)]);
         let (image, term) = (film.layer(0).unwrap(), film.layer(1).unwrap());
@@ -258,7 +569,7 @@ mod tests {
 
     #[test]
     fn gaussian_preserves_a_constant_image() {
-        let mut film = Film::new(4, 4, Filter::Gaussian, 1).unwrap();
+        let mut film = film(4, 4, Filter::Gaussian, 1);
         for (x0, x1) in [(0, 2), (2, 4)] {
             let mut t = film.tile(x0, 0, x1, 4).unwrap();
             for y in 0..4 {
@@ -266,9 +577,94 @@ mod tests {
                     t.add_sample(Filter::Gaussian, x, y, x as f32 + 0.3, y as f32 + 0.6, &[Color::grey(0.7)]);
                 }
             }
-            film.merge(&t);
+            film.add_tile(&t);
         }
         assert!(film.layer(0).unwrap().iter().all(|c| (c.r - 0.7).abs() < 1e-6));
         assert_eq!(Filter::Gaussian.weight(1.5, 0.0), 0.0);
+    }
+
+    /// Sums in any grouping give the same film bit for bit (f32 sums would not: 1e8 + 1 − 1e8).
+    #[test]
+    fn fixed_point_sums_do_not_depend_on_the_grouping() {
+        let values = [1.0e4f32, 0.3, -1.0e4, 0.7, 2.5e-3, 1.0 / 3.0, 17.0];
+        let one = |range: Range<usize>| {
+            let mut f = Film::new(3, 1, Filter::Gaussian, 1, 7, true, false).unwrap();
+            let mut t = f.tile(0, 0, 3, 1).unwrap();
+            for (i, v) in values.iter().enumerate().take(range.end).skip(range.start) {
+                t.add_sample(Filter::Gaussian, 1, 0, 1.1 + 0.1 * i as f32, 0.4, &[Color::grey(*v)]);
+            }
+            f.add_tile(&t);
+            f.samples = SampleSet::of(range.start as u32..range.end as u32);
+            f
+        };
+        let whole = one(0..7);
+        for k in 1..7 {
+            let mut a = one(0..k);
+            a.add_film(&one(k..7)).unwrap();
+            assert_eq!(a, whole, "split at {k}");
+            let mut b = one(k..7);
+            b.add_film(&one(0..k)).unwrap();
+            assert_eq!(b, whole, "split at {k}, reversed");
+        }
+        assert_eq!(whole.add_film_err(&whole), "both films hold samples 0..7");
+    }
+
+    impl Film {
+        fn add_film_err(&self, other: &Film) -> String {
+            self.clone().add_film(other).unwrap_err().0
+        }
+    }
+
+    #[test]
+    fn films_of_other_renders_are_refused() {
+        let a = Film::new(2, 2, Filter::Box, 1, 4, false, false).unwrap();
+        let other = |f: Film| a.add_film_err(&f);
+        assert!(other(Film::new(3, 2, Filter::Box, 1, 4, false, false).unwrap()).contains("size: 2×2 and 3×2"));
+        assert!(other(Film::new(2, 2, Filter::Gaussian, 1, 4, false, false).unwrap()).contains("filter"));
+        assert!(other(Film::new(2, 2, Filter::Box, 8, 4, false, false).unwrap()).contains("layers"));
+        assert!(other(Film::new(2, 2, Filter::Box, 1, 8, false, false).unwrap()).contains("samples per pixel: 4 and 8"));
+        assert!(other(Film::new(2, 2, Filter::Box, 1, 4, false, true).unwrap()).contains("splats"));
+    }
+
+    #[test]
+    fn sample_sets_join_and_refuse_overlaps() {
+        let mut s = SampleSet::default();
+        s.insert(8..16).unwrap();
+        s.insert(0..4).unwrap();
+        assert_eq!(s.to_string(), "0..4,8..16");
+        assert_eq!(s.missing(20), vec![4..8, 16..20]);
+        assert_eq!(s.insert(2..10), Err(2..4));
+        s.insert(4..8).unwrap();
+        assert_eq!((s.to_string(), s.count()), ("0..16".to_string(), 16));
+        assert!(s.is_whole(16) && !s.is_whole(17) && !SampleSet::of(1..16).is_whole(16));
+        assert_eq!("0..4,8..16".parse::<SampleSet>().unwrap().ranges(), &[0..4, 8..16]);
+        assert!("0..4,2..6".parse::<SampleSet>().is_err());
+        assert!(parse_range("5..5").unwrap_err().contains("empty"));
+        assert!(parse_range("a..5").unwrap_err().contains("not a sample index"));
+        assert_eq!(parse_range(" 3..9 "), Ok(3..9));
+        assert_eq!("-".parse::<SampleSet>(), Ok(SampleSet::default()));
+        assert_eq!(SampleSet::default().missing(3).len(), 1);
+        assert_eq!(SampleSet::default().missing(3)[0], 0..3);
+    }
+
+    /// The variance estimate of n samples of a uniform variable on [0, 1) is 1/(12 n) per
+    /// pixel: here for values spread evenly (sample variance of the grid k/n, exactly
+    /// (n+1)/(12 n) after the n/(n−1) correction), with box weights.
+    #[test]
+    fn error_estimate_is_the_variance_of_the_mean() {
+        let n = 16;
+        let mut film = Film::new(2, 1, Filter::Box, 1, n, true, false).unwrap();
+        let mut t = film.tile(0, 0, 2, 1).unwrap();
+        for x in 0..2 {
+            for k in 0..n {
+                t.add_sample(Filter::Box, x, 0, x as f32 + 0.5, 0.5, &[Color::grey(k as f32 / n as f32)]);
+            }
+        }
+        assert_eq!(film.error_estimate(), None, "no samples yet");
+        film.add_tile(&t);
+        let expected = (n as f64 + 1.0) / (12.0 * n as f64) / n as f64;
+        let e = film.error_estimate().unwrap();
+        assert!((e / expected - 1.0).abs() < 1e-6, "{e} vs {expected}");
+        assert_eq!(Film::new(2, 1, Filter::Box, 1, n, false, false).unwrap().error_estimate(), None);
     }
 }

@@ -1,9 +1,10 @@
 //! The pixel loop: tiles rendered in parallel on rayon, samples seeded by (seed, pixel, index),
-//! progress reporting and cancellation. The image is the same bit for bit for any thread count:
-//! every sample depends only on its seed, and tiles are merged in a fixed order. An integrator
-//! that splats (light tracing) has its tiles rendered in batches of a fixed number of samples
-//! (depending on spp, never on the threads): each tile keeps its splats in sample order, and
-//! after each batch the tiles and their splats are applied in tile order.
+//! progress reporting and cancellation. A render adds a range of sample indices to a [`Film`]
+//! ([`render_samples`]); [`render`] is the range of them all. The image is the same bit for bit
+//! for any thread count and any split of the samples into ranges: every sample depends only on
+//! its seed, and the film's sums are exact integers (see [`crate::film`]). An integrator that
+//! splats (light tracing) has its tiles rendered in batches of a bounded number of samples,
+//! each batch's tiles and splats added to the film before the next starts.
 
 use crate::alloc::{try_with_capacity, OutOfMemory};
 use crate::color::Color;
@@ -12,6 +13,7 @@ use crate::film::{Film, Filter, Splat, Tile};
 use crate::integrator::{Features, Integrator, RadianceSample, Splats, AOV_NAMES, TERM_NAMES};
 use crate::sampler::PixelSampler;
 use crate::scene::Scene;
+use std::ops::Range;
 use std::sync::atomic::{AtomicBool, AtomicU64, Ordering};
 use std::time::Instant;
 
@@ -107,21 +109,22 @@ impl From<OutOfMemory> for RenderError {
 
 /// Colour layers of the film: the image, and with `terms` one per term and per feature
 /// ([`AOV_NAMES`]).
-fn layer_count(terms: bool) -> usize {
+pub fn layer_count(terms: bool) -> usize {
     if terms { 1 + AOV_NAMES.len() } else { 1 }
 }
 
-/// The most bytes [`render`] allocates for `settings`: the film's accumulators, the finished
-/// tiles (with their filter borders) held until they are merged in order, and the developed
-/// layers returned. Saturates instead of overflowing. The scene itself is not counted.
-pub fn memory_needed(settings: &RenderSettings) -> u64 {
+/// The most bytes [`render`] allocates for `settings` (with the variance sums when
+/// `variance`): the film's accumulators, the finished tiles (with their filter borders) held
+/// until they are added, and the developed layers returned. Saturates instead of overflowing.
+/// The scene itself is not counted.
+pub fn memory_needed(settings: &RenderSettings, variance: bool) -> u64 {
     let layers = layer_count(settings.terms);
     let pixels = (settings.width as u64).saturating_mul(settings.height as u64);
     let tiles = (settings.width.div_ceil(TILE) as u64).saturating_mul(settings.height.div_ceil(TILE) as u64);
     let edge = (TILE + 2 * settings.filter.border()) as u64;
-    let per_tile = edge * edge * Film::bytes_per_pixel(layers) + std::mem::size_of::<TileResult>() as u64 + std::mem::size_of::<(usize, usize)>() as u64;
+    let per_tile = edge * edge * Film::bytes_per_pixel(layers, variance) + std::mem::size_of::<TileResult>() as u64 + std::mem::size_of::<(usize, usize)>() as u64;
     let developed = (layers * std::mem::size_of::<Color>()) as u64;
-    pixels.saturating_mul(Film::bytes_per_pixel(layers) + developed).saturating_add(tiles.saturating_mul(per_tile))
+    pixels.saturating_mul(Film::bytes_per_pixel(layers, variance) + developed).saturating_add(tiles.saturating_mul(per_tile))
 }
 
 /// The bytes of the splat lists a splatting integrator holds during one batch of tiles, for
@@ -135,35 +138,64 @@ pub fn splat_batch_bytes(settings: &RenderSettings, splats_per_sample: u64) -> u
 
 impl std::error::Error for RenderError {}
 
+/// An empty film for `settings` rendered by `integrator` (with a splat buffer if it splats),
+/// keeping the variance sums when `variance`.
+pub fn film_for<I: Integrator + ?Sized>(settings: &RenderSettings, integrator: &I, variance: bool) -> Result<Film, OutOfMemory> {
+    Film::new(settings.width, settings.height, settings.filter, layer_count(settings.terms), settings.spp.max(1), variance, integrator.splats())
+}
+
+/// The image and its layers developed from `film`, with the counters `stats`.
+pub fn develop(film: &Film, stats: RenderStats) -> Result<RenderOutput, OutOfMemory> {
+    let beauty = film.layer(0)?;
+    let terms = if film.layers() > 1 { Some((1..film.layers()).map(|l| film.layer(l)).collect::<Result<_, _>>()?) } else { None };
+    Ok(RenderOutput { width: film.width, height: film.height, beauty, terms, stats })
+}
+
 /// Renders on the current rayon pool. `progress(done, total)` is called with pixel-sample counts
 /// as tiles finish; raising `cancel` stops the render within [`CANCEL_CHECK`] samples on every
 /// thread and returns [`RenderError::Cancelled`].
 pub fn render<I: Integrator + ?Sized>(scene: &Scene, integrator: &I, settings: &RenderSettings, progress: &(dyn Fn(u64, u64) + Sync), cancel: &AtomicBool) -> Result<RenderOutput, RenderError> {
+    let mut film = film_for(settings, integrator, false)?;
+    let stats = render_samples(&mut film, scene, integrator, settings, 0..settings.spp.max(1), progress, cancel)?;
+    Ok(develop(&film, stats)?)
+}
+
+/// Adds the sample indices `samples` of every pixel to `film` (made by [`film_for`] for these
+/// settings), on the current rayon pool; the film then lists them in [`Film::samples`]. Since the
+/// film's sums are exact integers, the film of ranges rendered one after another, in any order,
+/// equals that of one call over their union. Indices from `settings.spp` on take the sampler's
+/// strata again (a render can grow past its spp). Indices the film holds already are refused
+/// (a panic: callers check). On an error (cancellation, memory) the film is left partly
+/// updated: discard it.
+pub fn render_samples<I: Integrator + ?Sized>(film: &mut Film, scene: &Scene, integrator: &I, settings: &RenderSettings, samples: Range<u32>, progress: &(dyn Fn(u64, u64) + Sync), cancel: &AtomicBool) -> Result<RenderStats, RenderError> {
     use rayon::prelude::*;
     let start = Instant::now();
     let RenderSettings { width, height, filter, spp, seed, terms, clamp, spectral, xyz } = *settings;
+    let spp = spp.max(1);
     let layers = layer_count(terms);
-    let mut film = Film::new(width, height, filter, layers)?;
+    assert!((film.width, film.height, film.filter, film.layers(), film.spp) == (width, height, filter, layers, spp), "the film was made for other settings");
+    if let Some(r) = film.samples.ranges().iter().find(|r| r.start < samples.end && samples.start < r.end) {
+        panic!("the film holds samples {r:?} already");
+    }
+    let count = samples.end.saturating_sub(samples.start);
     let mut tiles: Vec<(usize, usize)> = try_with_capacity(width.div_ceil(TILE) * height.div_ceil(TILE))?;
     tiles.extend((0..height.div_ceil(TILE)).flat_map(|ty| (0..width.div_ceil(TILE)).map(move |tx| (tx * TILE, ty * TILE))));
     // Reserved here so that collecting the finished tiles cannot abort.
     let mut rendered: Vec<TileResult> = try_with_capacity(tiles.len())?;
     let splatting = integrator.splats();
-    if splatting {
-        film.enable_splats(1.0 / spp.max(1) as f32)?;
-    }
-    let total = (width * height) as u64 * spp as u64;
+    let total = (width * height) as u64 * count as u64;
     let done = AtomicU64::new(0);
     let rays = AtomicU64::new(0);
     let nonfinite = AtomicU64::new(0);
     let (inv_width, inv_height) = (1.0 / width as f32, 1.0 / height as f32);
     let has_lens = scene.camera.has_lens();
+    let variance = film.has_variance();
     let render_tile = |&(x0, y0): &(usize, usize)| -> TileResult {
         if cancel.load(Ordering::Relaxed) {
             return Err(RenderError::Cancelled);
         }
         let (x1, y1) = ((x0 + TILE).min(width), (y0 + TILE).min(height));
-        let mut tile = Tile::new(x0, y0, x1, y1, filter, layers)?;
+        let mut tile = Tile::new(x0, y0, x1, y1, filter, layers, variance)?;
         let mut splat_list = Vec::new();
         let mut splats = Splats::new(width, height, xyz, terms, &mut splat_list).with_clamp(clamp);
         let (mut tile_rays, mut tile_bad) = (0u64, 0u64);
@@ -173,7 +205,7 @@ pub fn render<I: Integrator + ?Sized>(scene: &Scene, integrator: &I, settings: &
         for y in y0..y1 {
             for x in x0..x1 {
                 let pixel = PixelSampler::new(seed, x as u32, y as u32, spp);
-                for i in 0..spp {
+                for i in samples.clone() {
                     // Checked every CANCEL_CHECK samples too, so that a render stops within
                     // that many samples per thread whatever its spp (an uncontended relaxed
                     // load: free beside the samples).
@@ -231,12 +263,13 @@ pub fn render<I: Integrator + ?Sized>(scene: &Scene, integrator: &I, settings: &
         }
         rays.fetch_add(tile_rays, Ordering::Relaxed);
         nonfinite.fetch_add(tile_bad, Ordering::Relaxed);
-        let n = done.fetch_add(((x1 - x0) * (y1 - y0)) as u64 * spp as u64, Ordering::Relaxed);
-        progress(n + ((x1 - x0) * (y1 - y0)) as u64 * spp as u64, total);
+        let tile_samples = ((x1 - x0) * (y1 - y0)) as u64 * count as u64;
+        progress(done.fetch_add(tile_samples, Ordering::Relaxed) + tile_samples, total);
         Ok((tile, splat_list))
     };
-    // Without splats, one batch of every tile; with them, batches of a fixed sample count.
-    let batch = if splatting { (SPLAT_BATCH_SAMPLES / (TILE * TILE * spp.max(1) as usize)).max(1) } else { tiles.len().max(1) };
+    // Without splats, one batch of every tile; with them, batches of a fixed sample count
+    // (bounding the splats held at once).
+    let batch = if splatting { (SPLAT_BATCH_SAMPLES / (TILE * TILE * count.max(1) as usize)).max(1) } else { tiles.len().max(1) };
     for chunk in tiles.chunks(batch) {
         // One tile per task, so that no thread waits at the end for another's long run of tiles.
         chunk.par_iter().with_max_len(1).map(render_tile).collect_into_vec(&mut rendered);
@@ -245,14 +278,13 @@ pub fn render<I: Integrator + ?Sized>(scene: &Scene, integrator: &I, settings: &
         }
         for result in &rendered {
             let (tile, splats) = result.as_ref().map_err(Clone::clone)?;
-            film.merge(tile);
+            film.add_tile(tile);
             film.add_splats(splats);
         }
     }
-    let beauty = film.layer(0)?;
-    let terms = if terms { Some((1..layers).map(|l| film.layer(l)).collect::<Result<_, _>>()?) } else { None };
-    let stats = RenderStats { samples: total - nonfinite.load(Ordering::Relaxed), rays: rays.load(Ordering::Relaxed), nonfinite: nonfinite.load(Ordering::Relaxed), seconds: start.elapsed().as_secs_f64() };
-    Ok(RenderOutput { width, height, beauty, terms, stats })
+    film.samples.insert(samples).expect("checked above");
+    let bad = nonfinite.load(Ordering::Relaxed);
+    Ok(RenderStats { samples: total - bad, rays: rays.load(Ordering::Relaxed), nonfinite: bad, seconds: start.elapsed().as_secs_f64() })
 }
 
 #[cfg(test)]

@@ -2,7 +2,9 @@
 //! dimension), so an image never depends on which thread rendered which tile.
 //!
 //! Pixel positions are stratified (jittered) over a ⌈√spp⌉-wide grid whose cells are visited in
-//! a per-pixel random order. Every other dimension is stratified across the pixel's samples
+//! a per-pixel random order (a prefix of a pixel's samples is spread over the pixel too). Indices
+//! past spp take the strata again, with new jitter: still unbiased, so a finished render can be
+//! given more samples. Every other dimension is stratified across the pixel's samples
 //! too, each on its own ("padded" stratification, as pbrt's stratified sampler): the k-th pair
 //! of numbers a sample draws is jittered in a cell of the same ⌈√spp⌉-wide grid, the k-th
 //! single number in one of spp equal intervals, each sample of the pixel taking a different
@@ -151,7 +153,7 @@ impl Grid {
 pub struct PixelSampler {
     pixel_key: u64,
     grid: Grid,
-    offset: u32,
+    cell_key: u32,
     count: u32,
 }
 
@@ -161,22 +163,21 @@ impl PixelSampler {
         let count = count.max(1);
         let pixel_key = mix64(mix64(seed ^ 0x9e37_79b9_7f4a_7c15) ^ (((y as u64) << 32) | x as u64));
         let grid = Grid::new(count);
-        PixelSampler { pixel_key, grid, offset: ((pixel_key >> 32) % grid.cells as u64) as u32, count }
+        PixelSampler { pixel_key, grid, cell_key: (pixel_key >> 32) as u32 ^ 0x2545_f491, count }
     }
 
     /// The stream of sample `index`, and its position within the pixel in [0,1)²: jittered in
-    /// cell (index + offset) mod cells of a ⌈√spp⌉-wide grid, with a per-pixel random offset.
-    /// Each sample's cell is uniform (unbiased for any spp) and a pixel's samples occupy
-    /// distinct cells (stratified).
+    /// the cell of a ⌈√spp⌉-wide grid that a per-pixel random permutation gives `index` (mod
+    /// the cells). Each sample's cell is uniform (unbiased for any spp), a pixel's samples
+    /// occupy distinct cells (stratified), and the first k of them are k cells drawn without
+    /// replacement: a render stopped early (`--time`, `--target-rmse`) is as well spread as a
+    /// random one, not confined to a band of the pixel.
     #[inline]
     pub fn sample(&self, index: u32) -> (Sampler, [f32; 2]) {
         let key = mix64(self.pixel_key ^ (index as u64).wrapping_mul(0xd1b5_4a32_d192_ed03));
         let mut sampler = Sampler { key, pixel_key: self.pixel_key, dimension: 0, index: index % self.count, count: self.count, inv_count: 1.0 / self.count as f32, grid: self.grid };
         let cells = self.grid.cells;
-        let mut cell = index % cells + self.offset;
-        if cell >= cells {
-            cell -= cells;
-        }
+        let cell = shuffle(index % cells, cells, self.cell_key);
         let position = self.grid.jitter(cell, &mut sampler);
         (sampler, position)
     }

@@ -18,6 +18,7 @@
 mod convert;
 mod errors;
 mod image;
+mod partial;
 mod photometric;
 mod render;
 mod scene;
@@ -46,6 +47,9 @@ mod _lumos {
 
     #[pymodule_export]
     use super::photometric::Profile;
+
+    #[pymodule_export]
+    use super::partial::NativePartial;
 
     /// The names of the built-in scenes, in the order `lumos scenes` lists them.
     #[pyfunction]

@@ -13,7 +13,8 @@ use crate::errors::{catch_quietly, scene_error, RenderCancelled};
 use crate::image::array_from_colors;
 use crate::scene::NativeScene;
 use lumos_core::integrator::AOV_NAMES;
-use lumos_core::render::{render, RenderError, RenderOutput};
+use crate::partial::NativePartial;
+use lumos_core::render::{develop, film_for, render_samples, RenderError, RenderOutput};
 use lumos_scene::build::render_config;
 use lumos_scene::desc::IntegratorDesc;
 use lumos_scene::Overrides;
@@ -26,6 +27,9 @@ use std::time::Duration;
 
 /// How often a waiting render looks at Python (signals, the cancel event, progress).
 const POLL: Duration = Duration::from_millis(50);
+
+/// What `render_scene` returns: the image, its AOVs by name, the counters, the partial film.
+type Rendered<'py> = (Bound<'py, PyAny>, Bound<'py, PyDict>, Bound<'py, PyDict>, Option<NativePartial>);
 
 /// A non-negative integer argument, or a ValueError naming it.
 fn unsigned(name: &str, value: Option<i64>, expected: &str) -> PyResult<Option<u64>> {
@@ -49,11 +53,12 @@ fn poll(py: Python<'_>, cancel: Option<&Py<PyAny>>, progress: Option<&Py<PyAny>>
 
 /// Renders `scene` with its settings, `spp`, `integrator`, `seed` and `max_depth` replacing
 /// the scene's as the CLI's flags do, on `threads` threads (None: all cores). Returns
-/// (image, {aov: image}, stats). `progress(done, total)` is called with pixel-sample counts;
-/// `cancel` is an object with `is_set()` (a threading.Event) that stops the render; `spectral`
-/// replaces the scene's `render.spectral`.
+/// (image, {aov: image}, stats, partial). `progress(done, total)` is called with pixel-sample
+/// counts; `cancel` is an object with `is_set()` (a threading.Event) that stops the render;
+/// `spectral` replaces the scene's `render.spectral`. `samples` = (start, end) renders only
+/// those sample indices of every pixel; `partial` is then their partial film (else None).
 #[pyfunction]
-#[pyo3(signature = (scene, spp = None, integrator = None, seed = None, max_depth = None, threads = None, aovs = Vec::new(), progress = None, cancel = None, spectral = None))]
+#[pyo3(signature = (scene, spp = None, integrator = None, seed = None, max_depth = None, threads = None, aovs = Vec::new(), progress = None, cancel = None, spectral = None, samples = None))]
 #[allow(clippy::too_many_arguments)]
 pub fn render_scene<'py>(
     py: Python<'py>,
@@ -67,7 +72,8 @@ pub fn render_scene<'py>(
     progress: Option<Py<PyAny>>,
     cancel: Option<Py<PyAny>>,
     spectral: Option<bool>,
-) -> PyResult<(Bound<'py, PyAny>, Bound<'py, PyDict>, Bound<'py, PyDict>)> {
+    samples: Option<(u32, u32)>,
+) -> PyResult<Rendered<'py>> {
     // The arguments, checked as the CLI checks its flags.
     let integrator_desc = match integrator {
         None => None,
@@ -103,12 +109,19 @@ pub fn render_scene<'py>(
     })?;
     // render_config checked the image alone; the per-term layers need more.
     if !aovs.is_empty() {
-        config.check_memory(true).map_err(|e| scene_error(py, &e))?;
+        config.check_memory(true, false).map_err(|e| scene_error(py, &e))?;
     }
     let pool = threads.map(|n| rayon::ThreadPoolBuilder::new().num_threads(n).build().map_err(|e| PyRuntimeError::new_err(format!("cannot start {n} worker threads: {e}")))).transpose()?;
     let integrator = lumos_scene::build::integrator(&config);
     let settings = config.settings(!aovs.is_empty());
-    let total = (settings.width * settings.height) as u64 * settings.spp as u64;
+    let range = match samples {
+        Some((a, b)) if a >= b => return Err(PyValueError::new_err(format!("samples: expected (start, end) with start < end, found ({a}, {b})"))),
+        Some((a, b)) => a..b,
+        None => 0..settings.spp.max(1),
+    };
+    let render_id = lumos_scene::partial::render_id(&scene.scene_key, &config, None);
+    let scene_label = scene.info_label();
+    let total = (settings.width * settings.height) as u64 * u64::from(range.end - range.start);
     let native: &NativeScene = &scene;
     let scene = &native.loaded.scene;
     let cancel_flag = AtomicBool::new(false);
@@ -123,7 +136,11 @@ pub fn render_scene<'py>(
                 let report = |d: u64, _: u64| {
                     done.fetch_max(d, Ordering::Relaxed);
                 };
-                let run = || render(scene, integrator.as_ref(), settings, &report, cancel_flag);
+                let run = || -> Result<(RenderOutput, lumos_core::film::Film), RenderError> {
+                    let mut film = film_for(settings, integrator.as_ref(), false)?;
+                    let stats = render_samples(&mut film, scene, integrator.as_ref(), settings, range.clone(), &report, cancel_flag)?;
+                    Ok((develop(&film, stats)?, film))
+                };
                 let result = catch_quietly(|| match pool {
                     Some(pool) => pool.install(run),
                     None => run(),
@@ -154,7 +171,7 @@ pub fn render_scene<'py>(
     if let Some(e) = stopped {
         return Err(e);
     }
-    let out: RenderOutput = match result {
+    let (out, film): (RenderOutput, lumos_core::film::Film) = match result {
         Some(Ok(Ok(out))) => out,
         Some(Ok(Err(e @ RenderError::Cancelled))) => return Err(RenderCancelled::new_err(e.to_string())),
         Some(Ok(Err(e @ RenderError::OutOfMemory(_)))) => return Err(PyMemoryError::new_err(e.to_string())),
@@ -177,5 +194,6 @@ pub fn render_scene<'py>(
     stats.set_item("samples", out.stats.samples)?;
     stats.set_item("rays", out.stats.rays)?;
     stats.set_item("nonfinite", out.stats.nonfinite)?;
-    Ok((image, layers, stats))
+    let partial = samples.map(|_| NativePartial { partial: lumos_scene::partial::Partial { film, render: render_id, scene: scene_label } });
+    Ok((image, layers, stats, partial))
 }

@@ -27,6 +27,8 @@ pub struct NativeScene {
     label: String,
     /// Mesh files read so far, so that edits don't read them again.
     cache: MeshCache,
+    /// The description's identity in render ids (`lumos_scene::partial::scene_key`).
+    pub scene_key: String,
 }
 
 /// Where the parts of an imported scene came from in its source file: (JSON path prefix,
@@ -46,13 +48,23 @@ fn located(e: SceneError, label: &str, source: Option<&str>, unlocated: &[String
 
 /// Converts, validates and collects a description: everything but building the BVH.
 #[allow(clippy::too_many_arguments)]
-fn prepare_desc(py: Python<'_>, desc: &Bound<'_, PyAny>, label: &str, base_dir: &Path, source: Option<&str>, unlocated: &[String], origins: &Origins, cache: &mut MeshCache) -> PyResult<(SceneDesc, lumos_scene::Prepared)> {
+fn prepare_desc(py: Python<'_>, desc: &Bound<'_, PyAny>, label: &str, base_dir: &Path, source: Option<&str>, unlocated: &[String], origins: &Origins, cache: &mut MeshCache) -> PyResult<(SceneDesc, lumos_scene::Prepared, String)> {
     let value = to_value(desc).map_err(|e| e.into_py_err(py, label))?;
+    let key = lumos_scene::partial::scene_key(&value);
     let fail = |e: SceneError| scene_error(py, &located(e, label, source, unlocated, origins));
     let desc = from_value(value).map_err(fail)?;
     // Mesh files are read and transformed here: without the GIL.
     let prepared = py.detach(|| prepare(&desc, base_dir, &Overrides::default(), Some(cache))).map_err(fail)?;
-    Ok((desc, prepared))
+    Ok((desc, prepared, key))
+}
+
+impl NativeScene {
+    /// The scene's name in partial films: its file's stem, or its label.
+    pub fn info_label(&self) -> String {
+        // `<built-in cornell-box>` → cornell-box, `<dict>` → dict.
+        let label = self.label.trim_start_matches('<').trim_start_matches("built-in ").trim_end_matches('>');
+        Path::new(label).file_stem().map_or_else(|| label.to_string(), |s| s.to_string_lossy().into_owned())
+    }
 }
 
 #[pymethods]
@@ -72,9 +84,9 @@ impl NativeScene {
                 Some(i) => lumos_scene::imported_mesh_cache(i).map_err(|e| scene_error(py, &e))?,
                 None => MeshCache::default(),
             };
-            let (desc, prepared) = prepare_desc(py, desc, &label, &base_dir, source.as_deref(), &unlocated, origins, &mut cache)?;
+            let (desc, prepared, scene_key) = prepare_desc(py, desc, &label, &base_dir, source.as_deref(), &unlocated, origins, &mut cache)?;
             let loaded = py.detach(|| prepared.build());
-            Ok(NativeScene { desc, loaded, base_dir, label, cache })
+            Ok(NativeScene { desc, loaded, base_dir, label, cache, scene_key })
         })
     }
 
@@ -86,10 +98,11 @@ impl NativeScene {
         let mut this = slf.try_borrow_mut().map_err(|_| PyRuntimeError::new_err("this scene is rendering in another thread; edit it when the render has finished"))?;
         let this = &mut *this;
         guard(|| {
-            let (desc, prepared) = prepare_desc(py, desc, &this.label, &this.base_dir, None, &[], &[], &mut this.cache)?;
+            let (desc, prepared, key) = prepare_desc(py, desc, &this.label, &this.base_dir, None, &[], &[], &mut this.cache)?;
             let loaded = &mut this.loaded;
             let kept = py.detach(|| prepared.rebuild_into(loaded));
             this.desc = desc;
+            this.scene_key = key;
             Ok(kept)
         })
     }

@@ -86,8 +86,9 @@ impl RenderConfig {
     }
 
     /// The bytes a render of this configuration takes for its image buffers (with the per-term
-    /// layers when `terms`), writing the image out included; the scene is not counted.
-    pub fn film_bytes(&self, terms: bool) -> u64 {
+    /// layers when `terms`, the variance sums when `variance`), writing the image out included;
+    /// the scene is not counted.
+    pub fn film_bytes(&self, terms: bool, variance: bool) -> u64 {
         let pixels = (self.width as u64).saturating_mul(self.height as u64);
         let splats = if self.integrator == IntegratorDesc::Bdpt {
             // Light tracing's splat buffer, one colour per pixel and layer, and the splats of a
@@ -98,14 +99,14 @@ impl RenderConfig {
         } else {
             0
         };
-        lumos_core::render::memory_needed(&self.settings(terms)).saturating_add(pixels.saturating_mul(OUTPUT_BYTES_PER_PIXEL)).saturating_add(splats)
+        lumos_core::render::memory_needed(&self.settings(terms), variance).saturating_add(pixels.saturating_mul(OUTPUT_BYTES_PER_PIXEL)).saturating_add(splats)
     }
 
     /// Refuses a render whose image buffers ([`RenderConfig::film_bytes`]) exceed the memory
     /// budget ([`crate::memory`]), naming the film size and both figures.
-    pub fn check_memory(&self, terms: bool) -> Result<()> {
+    pub fn check_memory(&self, terms: bool, variance: bool) -> Result<()> {
         let what = || format!("a {}×{} film{}", self.width, self.height, if terms { " with its per-term layers" } else { "" });
-        memory::check(self.film_key, self.film_bytes(terms), what, "its image buffers")
+        memory::check(self.film_key, self.film_bytes(terms, variance), what, "its image buffers")
     }
 }
 
@@ -821,7 +822,7 @@ pub fn render_config(desc: &SceneDesc, o: &Overrides) -> Result<RenderConfig> {
         spectral: o.spectral.or(r.spectral).unwrap_or(false),
         xyz: desc.film.color_space == ColorSpaceDesc::Xyz,
     };
-    config.check_memory(false)?;
+    config.check_memory(false, false)?;
     Ok(config)
 }
 

@@ -19,6 +19,7 @@ pub mod merl;
 pub mod mesh_io;
 pub mod mtl;
 pub mod obj;
+pub mod partial;
 pub mod textures;
 pub mod ply;
 pub mod photometric;

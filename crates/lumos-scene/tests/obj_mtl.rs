@@ -231,12 +231,13 @@ fn map_kd_is_an_image_texture_times_kd() {
     assert!(max_difference(&full, &render(&reference, &dir)) < 2e-5);
     let texture_colours: std::collections::BTreeSet<_> = full.iter().filter(|c| c[0] + c[1] + c[2] > 0.05).map(|c| (0..3).max_by(|&a, &b| c[a].total_cmp(&c[b])).unwrap()).collect();
     assert_eq!(texture_colours.len(), 3, "the red, green and blue texels all show");
-    // The square's pixels (the spheres' are unchanged) halve.
+    // The square's pixels (the spheres' are unchanged) halve, up to the film's fixed-point
+    // rounding (half a unit of 2⁻²⁴ per sample mean, in each render).
     let square: Vec<usize> = (0..full.len()).filter(|&i| full[i] != half[i]).collect();
     assert!(square.len() > full.len() / 4, "{} pixels changed", square.len());
     for &i in &square {
         for k in 0..3 {
-            assert!((half[i][k] - 0.5 * full[i][k]).abs() <= 1e-6 * full[i][k], "pixel {i}: {:?} vs {:?}", half[i], full[i]);
+            assert!((half[i][k] - 0.5 * full[i][k]).abs() <= 1e-6 * full[i][k] + 1.0 / (1 << 24) as f32, "pixel {i}: {:?} vs {:?}", half[i], full[i]);
         }
     }
     std::fs::remove_dir_all(dir).ok();

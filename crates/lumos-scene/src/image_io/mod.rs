@@ -207,7 +207,7 @@ fn describe_extension(extension: &Option<String>) -> String {
     }
 }
 
-fn malformed(path: &Path, reason: impl Into<String>) -> ImageError {
+pub(crate) fn malformed(path: &Path, reason: impl Into<String>) -> ImageError {
     ImageError::Malformed {
         path: path.to_path_buf(),
         reason: reason.into(),
@@ -559,6 +559,7 @@ fn pow2(e: i32) -> f64 {
 
 mod hdr;
 mod openexr;
+pub(crate) use openexr::check_exr_header;
 mod pfm;
 mod png;
 mod texture;

@@ -69,7 +69,7 @@ pub(super) fn decode_exr(path: &Path, bytes: Vec<u8>) -> Result<Image, ImageErro
 /// memory budget holds: the layer's pixels, or one block (the decoder allocates a block's
 /// decompressed size as its header implies, whatever the file holds). Sizes are computed with
 /// checked arithmetic, so an absurd header cannot overflow them.
-fn check_exr_header(path: &Path, bytes: &[u8]) -> Result<(), ImageError> {
+pub(crate) fn check_exr_header(path: &Path, bytes: &[u8]) -> Result<(), ImageError> {
     use exr::meta::{BlockDescription, MetaData};
     let Ok(meta) = std::panic::catch_unwind(|| MetaData::read_from_buffered(Cursor::new(bytes), false)) else {
         return Err(malformed(path, "the OpenEXR decoder failed on a corrupt header"));
