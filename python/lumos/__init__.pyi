@@ -168,6 +168,7 @@ def render(
     cancel: Optional[_Cancel] = None,
     spectral: Optional[bool] = None,
     samples: None = None,
+    region: None = None,
 ) -> Image:
     """Renders a scene: the image of ``lumos render`` with the same scene, seed and spp, bit for bit.
 
@@ -185,7 +186,9 @@ def render(
     ``samples``: ``(start, end)`` renders only the sample indices start..end-1 of every pixel
     (of a render of ``spp`` samples) and returns their :class:`lumos.Partial` film, which
     merges with the films of the other indices into the whole render, bit for bit (as ``lumos
-    render --samples A..B``, whose files it merges with).
+    render --samples A..B``, whose files it merges with). ``region``: ``(x0, y0, x1, y1)``
+    renders only those pixels (a tile, for films too large for one machine) and returns their
+    partial film too; tiles side by side with the same samples merge into the whole image.
 
     The GIL is released while rendering, so other Python threads run. Ctrl-C
     (KeyboardInterrupt) stops the render within a fraction of a second and raises. ``scene``
@@ -205,6 +208,7 @@ def render(
     cancel: Optional[_Cancel] = None,
     spectral: Optional[bool] = None,
     samples: None = None,
+    region: None = None,
 ) -> Dict[str, Image]: ...
 @overload
 def render(
@@ -218,8 +222,8 @@ def render(
     progress: Union[bool, Callable[[int, int], Any]] = False,
     cancel: Optional[_Cancel] = None,
     spectral: Optional[bool] = None,
-    *,
-    samples: tuple[int, int],
+    samples: Optional[tuple[int, int]] = None,
+    region: Optional[tuple[int, int, int, int]] = None,
 ) -> Partial: ...
 
 class Partial:
@@ -228,8 +232,9 @@ class Partial:
     ``lumos.render(scene, samples=(a, b))`` returns one; ``lumos render --samples A..B -o
     part.exr`` and checkpoints write one (:meth:`load` reads it). Films of the same render
     holding other indices add up (``a + b``, :func:`merge`) exactly: the films of samples 0..k
-    and k..n give the image of the 0..n render bit for bit. A partial film pickles as the bytes
-    of its OpenEXR file (what :mod:`lumos.cluster` sends between Ray workers).
+    and k..n give the image of the 0..n render bit for bit, and so do the films of tiles side by
+    side holding the same samples. A partial film pickles as the bytes of its OpenEXR file (what
+    :mod:`lumos.cluster` sends between Ray workers).
     """
 
     @staticmethod
@@ -255,11 +260,16 @@ class Partial:
     def scene(self) -> str:
         """The name of the scene rendered."""
     @property
+    def region(self) -> tuple[int, int, int, int]:
+        """The pixels whose samples it holds, ``(x0, y0, x1, y1)``: the image, or a tile."""
+    @property
     def complete(self) -> bool:
-        """Whether it holds exactly the samples ``0..spp``: the whole render."""
+        """Whether it holds exactly the samples ``0..spp`` of every pixel: the whole render."""
     @property
     def image(self) -> Image:
-        """The image of the samples it holds: float32 (height, width, 3), linear."""
+        """The image of the samples it holds: float32 (height, width, 3), linear (for a tile, the
+        tile grown by the filter's border).
+        """
     def aovs(self) -> Dict[str, Image]:
         """The AOV layers it holds (rendered with ``aovs=``), by name."""
     def __add__(self, other: Partial) -> Partial: ...
@@ -268,8 +278,9 @@ class Partial:
 def merge(partials: Iterable[Partial]) -> Partial:
     """The sum of partial films of one render (a new film; the inputs are unchanged).
 
-    Raises ValueError when they come from different renders (scene or settings) or hold a
-    sample index twice. ``merge(parts).image`` is the render of their samples, bit for bit.
+    Raises ValueError when they come from different renders (scene or settings), hold a sample
+    index twice, or are tiles that do not lie side by side holding the same samples (merge a
+    tile's sample ranges first, then neighbouring tiles). ``merge(parts).image`` is the render of their samples, bit for bit.
     """
 
 def denoise(image: Any, albedo: Any = None, normal: Any = None, *, emission: Any = None, quality: str = "high") -> Image:

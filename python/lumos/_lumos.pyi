@@ -60,13 +60,15 @@ def render_scene(
     cancel: Any = None,
     spectral: Optional[bool] = None,
     samples: Optional[tuple[int, int]] = None,
+    region: Optional[tuple[int, int, int, int]] = None,
 ) -> tuple[np.ndarray, dict[str, np.ndarray], dict[str, Any], Optional[NativePartial]]:
     """Renders `scene` with its settings, `spp`, `integrator`, `seed` and `max_depth` replacing
     the scene's as the CLI's flags do, on `threads` threads (None: all cores). Returns
     (image, {aov: image}, stats, partial). `progress(done, total)` is called with pixel-sample
     counts; `cancel` is an object with `is_set()` (a threading.Event) that stops the render;
     `spectral` replaces the scene's `render.spectral`. `samples` = (start, end) renders only
-    those sample indices of every pixel; `partial` is then their partial film (else None).
+    those sample indices of every pixel, `region` = (x0, y0, x1, y1) only those pixels (a
+    tile); with either, `partial` is their partial film (else None).
     """
 
 class NativePartial:
@@ -83,14 +85,18 @@ class NativePartial:
     def save(self, path: _Path) -> None:
         """Writes it to the OpenEXR file `path`, atomically."""
     def merge(self, other: NativePartial) -> None:
-        """Adds the samples of `other`, a partial film of the same render holding other indices;
-        ValueError otherwise (and this one is unchanged).
+        """Adds the samples of `other`, a partial film of the same render holding other indices of
+        the same pixels, or the same indices of a tile beside this one's; ValueError otherwise
+        (and this one is unchanged).
         """
     def layer(self, layer: str) -> np.ndarray:
-        """The developed layer `layer` ("image" or an AOV name) as a float32 (H, W, 3) array."""
+        """The developed layer `layer` ("image" or an AOV name) as a float32 (H, W, 3) array over
+        the film's window (the image for a film of the whole image).
+        """
     def info(self) -> dict[str, Any]:
-        """Facts: width, height, spp, samples (list of (start, end)), count, scene, render, layers,
-        variance, error (the estimated RMSE, or None).
+        """Facts: width, height (the image's), region and window ((x0, y0, x1, y1): the pixels
+        whose samples it holds, and those its layers cover), spp, samples (list of (start, end)),
+        count, scene, render, layers, variance, error (the estimated RMSE, or None).
         """
     def copy(self) -> NativePartial:
         """A copy."""

@@ -17,8 +17,9 @@ class Partial:
     ``lumos.render(scene, samples=(a, b))`` returns one; ``lumos render --samples A..B -o
     part.exr`` and checkpoints write one (:meth:`load` reads it). Films of the same render
     holding other indices add up (``a + b``, :func:`merge`) exactly: the films of samples 0..k
-    and k..n give the image of the 0..n render bit for bit. A partial film pickles as the bytes
-    of its OpenEXR file (what :mod:`lumos.cluster` sends between Ray workers).
+    and k..n give the image of the 0..n render bit for bit, and so do the films of tiles side by
+    side holding the same samples. A partial film pickles as the bytes of its OpenEXR file (what
+    :mod:`lumos.cluster` sends between Ray workers).
     """
 
     __slots__ = ("_native",)
@@ -65,13 +66,20 @@ class Partial:
         return self._native.info()["scene"]
 
     @property
+    def region(self) -> Tuple[int, int, int, int]:
+        """The pixels whose samples it holds, ``(x0, y0, x1, y1)``: the image, or a tile."""
+        return tuple(self._native.info()["region"])
+
+    @property
     def complete(self) -> bool:
-        """Whether it holds exactly the samples ``0..spp``: the whole render."""
-        return self.samples == [(0, self.spp)]
+        """Whether it holds exactly the samples ``0..spp`` of every pixel: the whole render."""
+        info = self._native.info()
+        return [tuple(r) for r in info["samples"]] == [(0, info["spp"])] and tuple(info["region"]) == (0, 0, info["width"], info["height"])
 
     @property
     def image(self) -> Image:
-        """The image of the samples it holds: float32 (height, width, 3), linear."""
+        """The image of the samples it holds: float32 (height, width, 3), linear (for a tile, the
+        tile grown by the filter's border)."""
         return self._native.layer("image").view(Image)
 
     def aovs(self) -> Dict[str, Image]:
@@ -103,14 +111,17 @@ class Partial:
     def __repr__(self) -> str:
         info = self._native.info()
         ranges = ",".join(f"{a}..{b}" for a, b in info["samples"]) or "-"
-        return f"<lumos.Partial {info['scene']} {info['width']}x{info['height']} samples {ranges} of {info['spp']} spp>"
+        x0, y0, x1, y1 = info["region"]
+        tile = "" if (x0, y0, x1, y1) == (0, 0, info["width"], info["height"]) else f" tile {x0},{y0},{x1},{y1}"
+        return f"<lumos.Partial {info['scene']} {info['width']}x{info['height']}{tile} samples {ranges} of {info['spp']} spp>"
 
 
 def merge(partials: Iterable[Partial]) -> Partial:
     """The sum of partial films of one render (a new film; the inputs are unchanged).
 
-    Raises ValueError when they come from different renders (scene or settings) or hold a
-    sample index twice. ``merge(parts).image`` is the render of their samples, bit for bit.
+    Raises ValueError when they come from different renders (scene or settings), hold a sample
+    index twice, or are tiles that do not lie side by side holding the same samples (merge a
+    tile's sample ranges first, then neighbouring tiles). ``merge(parts).image`` is the render of their samples, bit for bit.
     """
     parts = list(partials)
     if not parts:

@@ -63,6 +63,7 @@ def render(
     cancel: Any = None,
     spectral: Optional[bool] = None,
     samples: Optional[Tuple[int, int]] = None,
+    region: Optional[Tuple[int, int, int, int]] = None,
 ) -> Union[Image, Dict[str, Image], Partial]:
     """Renders a scene: the image of ``lumos render`` with the same scene, seed and spp, bit for bit.
 
@@ -80,7 +81,9 @@ def render(
     ``samples``: ``(start, end)`` renders only the sample indices start..end-1 of every pixel
     (of a render of ``spp`` samples) and returns their :class:`lumos.Partial` film, which
     merges with the films of the other indices into the whole render, bit for bit (as ``lumos
-    render --samples A..B``, whose files it merges with).
+    render --samples A..B``, whose files it merges with). ``region``: ``(x0, y0, x1, y1)``
+    renders only those pixels (a tile, for films too large for one machine) and returns their
+    partial film too; tiles side by side with the same samples merge into the whole image.
 
     The GIL is released while rendering, so other Python threads run. Ctrl-C
     (KeyboardInterrupt) stops the render within a fraction of a second and raises. ``scene``
@@ -110,7 +113,7 @@ def render(
     image, layers, stats, partial = _lumos.render_scene(
         scene._native, spp=spp, integrator=integrator, seed=seed, max_depth=max_depth,
         threads=threads, aovs=names, progress=callback, cancel=cancel, spectral=spectral,
-        samples=samples,
+        samples=samples, region=None if region is None else tuple(int(v) for v in region),
     )
     if partial is not None:
         return Partial(partial)

@@ -39,6 +39,13 @@ __all__ = ["render", "split", "main"]
 #: Runs of a task that fails or whose worker dies, beyond the first (Ray's ``max_retries``).
 RETRIES = 3
 
+#: A film (with its AOV layers) larger than this many bytes is split into row bands, one film
+#: per band, so that no worker holds the whole film (``tiles`` overrides it).
+TILE_BYTES = 512 << 20
+
+#: Bytes of a film per pixel and colour layer: its fixed-point sums and the developed image.
+_FILM_BYTES_PER_PIXEL_LAYER = 36
+
 #: With this environment variable naming a file, the first task to claim it (by creating it)
 #: kills its own worker process halfway through its samples: how the tests check that a task
 #: killed mid-way is retried and the image is unchanged.
@@ -129,8 +136,9 @@ def _worker_scene(payload: dict) -> Scene:
     return scene
 
 
-def _render_range(payload: dict, start: int, end: int, options: dict, kill_file: Optional[str]) -> bytes:
-    """A Ray task: the partial film of samples start..end-1, as the bytes of its EXR file."""
+def _render_range(payload: dict, start: int, end: int, region: Optional[Tuple[int, int, int, int]], options: dict, kill_file: Optional[str]) -> bytes:
+    """A Ray task: the partial film of samples start..end-1 (of the pixels of ``region``, or of
+    the image), as the bytes of its EXR file."""
     scene = _worker_scene(payload)
     progress = None
     if kill_file:
@@ -141,7 +149,7 @@ def _render_range(payload: dict, start: int, end: int, options: dict, kill_file:
                 except FileExistsError:
                     return
                 os.kill(os.getpid(), 9)
-    return _render.render(scene, samples=(start, end), progress=progress, **options).to_bytes()
+    return _render.render(scene, samples=(start, end), region=region, progress=progress, **options).to_bytes()
 
 
 class _Bar:
@@ -153,7 +161,7 @@ class _Bar:
     def __call__(self, tasks: int, samples: int) -> None:
         fraction = samples / self.samples
         bar = "#" * int(30 * fraction)
-        sys.stderr.write(f"\rlumos.cluster: [{bar:<30}] {tasks}/{self.tasks} tasks, {samples}/{self.samples} spp  {time.monotonic() - self.start:.1f} s")
+        sys.stderr.write(f"\rlumos.cluster: [{bar:<30}] {tasks}/{self.tasks} tasks, {100 * fraction:5.1f}% of the samples  {time.monotonic() - self.start:.1f} s")
         if tasks == self.tasks:
             sys.stderr.write("\n")
         sys.stderr.flush()
@@ -171,6 +179,7 @@ def render(
     max_depth: Optional[int] = None,
     aovs: Any = (),
     spectral: Optional[bool] = None,
+    tiles: Optional[int] = None,
     progress: bool = False,
     partial: bool = False,
 ) -> Union[Image, Dict[str, Image], Partial]:
@@ -180,47 +189,71 @@ def render(
     ``scene``: a :class:`lumos.Scene`, a dict, a scene file or a built-in scene's name.
     ``address``: the Ray cluster to use (``"auto"``, ``"ray://head:10001"``); None uses the Ray
     instance this process already started, or starts a local one with the machine's cores (and
-    stops it after). ``tasks``: how many sample ranges to split ``spp`` into (default: four per
-    task slot, for balance); each task takes ``threads_per_task`` cores. ``progress``: a
-    progress line on stderr. ``partial``: return the merged :class:`lumos.Partial` instead of
-    the image. The other arguments are :func:`lumos.render`'s. Failed tasks are retried
-    (:data:`RETRIES` times).
+    stops it after). ``tasks``: how many tasks to split the render into (default: four per task
+    slot, for balance); each takes ``threads_per_task`` cores. ``tiles``: how many row bands
+    of the image each sample range is split into, so that a worker holds only its band's film
+    (default: 1, or enough bands to keep each film under :data:`TILE_BYTES`; not with bdpt,
+    whose light tracing reaches every pixel). ``progress``: a progress line on stderr.
+    ``partial``: return the merged :class:`lumos.Partial` instead of the image. The other
+    arguments are :func:`lumos.render`'s. Failed tasks are retried (:data:`RETRIES` times).
     """
     ray = _import_ray()
     if threads_per_task < 1:
         raise ValueError(f"threads_per_task: expected at least 1, found {threads_per_task}")
     scene = _as_scene(scene)
-    spp = int(spp if spp is not None else scene.info()["spp"])
+    spp = int(spp if spp is not None else scene.info["spp"])
     started = False
     if not ray.is_initialized():
         ray.init(address=address, include_dashboard=False, log_to_driver=False, configure_logging=False) if address else ray.init(include_dashboard=False, log_to_driver=False, configure_logging=False)
         started = True
+    info = scene.info
+    width, height = info["width"], info["height"]
+    layers = 1 + (len(_render.AOV_NAMES) if _render._aov_list(aovs) else 0)
+    if tiles is None:
+        tiles = 1 if (integrator or info["integrator"]) == "bdpt" else -(-width * height * layers * _FILM_BYTES_PER_PIXEL_LAYER // TILE_BYTES)
+    if not 1 <= tiles <= height:
+        raise ValueError(f"tiles: expected 1 to {height} row bands, found {tiles}")
+    if tiles > 1 and (integrator or info["integrator"]) == "bdpt":
+        raise ValueError("tiles: bdpt's light tracing reaches every pixel, so its film cannot be split into tiles")
+    rows = [height * i // tiles for i in range(tiles + 1)]
+    bands = [None] if tiles == 1 else [(0, y0, width, y1) for y0, y1 in zip(rows, rows[1:])]
     try:
         slots = max(1, int(ray.cluster_resources().get("CPU", 1)) // threads_per_task)
-        ranges = split(spp, tasks if tasks is not None else 4 * slots)
+        ranges = split(spp, max(1, (tasks if tasks is not None else 4 * slots) // len(bands)))
         desc = scene.to_dict()
         payload = {"key": uuid.uuid4().hex, "desc": desc, "label": scene._label, "base_dir": os.path.abspath(scene._base_dir), "files": _files_of(desc, scene._base_dir)}
         payload_ref = ray.put(payload)
         options = {"spp": spp, "integrator": integrator, "seed": seed, "max_depth": max_depth, "aovs": aovs, "spectral": spectral, "threads": threads_per_task}
         task = ray.remote(num_cpus=threads_per_task, max_retries=RETRIES, retry_exceptions=False)(_render_range)
         kill_file = os.environ.get(TEST_KILL_ENV)
-        pending = [task.remote(payload_ref, a, b, options, kill_file) for a, b in ranges]
-        bar = _Bar(len(ranges), spp) if progress else None
-        total: Optional[Partial] = None
+        band_of = {}
+        pending = []
+        for b, band in enumerate(bands):
+            for a, z in ranges:
+                ref = task.remote(payload_ref, a, z, band, options, kill_file)
+                band_of[ref] = b
+                pending.append(ref)
+        bar = _Bar(len(pending), spp * len(bands)) if progress else None
+        # Each band's sample ranges merged as they return; the bands then joined top to bottom.
+        merged: List[Optional[Partial]] = [None] * len(bands)
         finished = 0
         while pending:
             ready, pending = ray.wait(pending, num_returns=1)
             part = Partial.from_bytes(ray.get(ready[0]))
-            if total is None:
-                total = part
+            b = band_of.pop(ready[0])
+            if merged[b] is None:
+                merged[b] = part
             else:
-                total += part
+                merged[b] += part
             finished += 1
             if bar:
-                bar(finished, total.count)
+                bar(finished, sum(m.count for m in merged if m is not None))
     finally:
         if started:
             ray.shutdown()
+    total = merged[0]
+    for band in merged[1:]:
+        total += band
     assert total is not None
     if partial:
         return total
@@ -243,6 +276,7 @@ def main(argv: Optional[List[str]] = None) -> int:
     r.add_argument("--address", help="Ray cluster address (default: start a local Ray instance with this machine's cores)")
     r.add_argument("--tasks", type=int, help="number of sample ranges (default: four per task slot)")
     r.add_argument("--threads-per-task", type=int, default=1, help="cores each task takes (default 1)")
+    r.add_argument("--tiles", type=int, help="row bands per sample range, for films too large for one worker (default: as needed)")
     r.add_argument("--integrator", choices=["local", "whitted", "path", "bdpt"])
     r.add_argument("--seed", type=int)
     r.add_argument("--max-depth", type=int)
@@ -253,7 +287,7 @@ def main(argv: Optional[List[str]] = None) -> int:
     names = [a for a in args.aov.split(",") if a]
     start = time.monotonic()
     try:
-        result = render(args.scene, spp=args.spp, address=args.address, tasks=args.tasks, threads_per_task=args.threads_per_task,
+        result = render(args.scene, spp=args.spp, address=args.address, tasks=args.tasks, threads_per_task=args.threads_per_task, tiles=args.tiles,
                         integrator=args.integrator, seed=args.seed, max_depth=args.max_depth, aovs=names, progress=not args.quiet, partial=args.partial)
     except (ValueError, OSError, ImportError) as e:
         print(f"error: {e}", file=sys.stderr)

@@ -40,6 +40,16 @@ def test_a_local_cluster_renders_the_cli_image(local_ray, cli_render):
     assert_same_bits(part.image, whole["image"])
 
 
+def test_tiles_assemble_into_the_cli_image(local_ray, cli_render):
+    """Row bands × sample ranges, with a Gaussian filter whose border crosses the bands."""
+    d = cornell(40, 30)
+    d["film"]["filter"] = "gaussian"
+    image = lumos.cluster.render(d, spp=8, tasks=6, tiles=3)
+    assert_same_bits(image, cli_render(d, "--spp", "8"))
+    with pytest.raises(ValueError, match="bdpt"):
+        lumos.cluster.render(d, spp=2, tiles=2, integrator="bdpt")
+
+
 def test_a_killed_task_is_retried_and_the_image_is_unchanged(local_ray, cli_render, tmp_path, monkeypatch):
     marker = tmp_path / "killed"
     monkeypatch.setenv(lumos.cluster.TEST_KILL_ENV, str(marker))

@@ -141,8 +141,8 @@ def test_set_max_memory_limits_loads_and_renders():
         with pytest.raises(lumos.SceneError, match=r"the memory limit \(--max-memory\) is 8\.0 MiB"):
             lumos.load_dict(big)
         # A render with the per-term layers needs more than the image alone: refused at render.
-        scene.set("film", {"width": 300, "height": 300})
         lumos.set_max_memory(12 << 20)
+        scene.set("film", {"width": 300, "height": 300})
         lumos.render(scene, spp=1)
         with pytest.raises(lumos.SceneError, match="per-term layers"):
             lumos.render(scene, spp=1, aovs=["diffuse"])

@@ -79,3 +79,23 @@ def test_mismatches_are_refused(tmp_path):
         lumos.Partial.load(tmp_path / "plain.exr")
     with pytest.raises(OSError, match="<bytes>.exr"):
         lumos.Partial.from_bytes(b"junk")
+
+
+def test_tiles_merge_into_the_whole_image():
+    d = lumos.builtin("cornell-box")
+    d["film"].update(width=30, height=20, filter="gaussian")
+    scene = lumos.load_dict(d)
+    whole = lumos.render(scene, spp=4)
+    left = lumos.render(scene, spp=4, region=(0, 0, 12, 20))
+    right = lumos.render(scene, spp=4, region=(12, 0, 30, 20), samples=(0, 1)) + lumos.render(scene, spp=4, region=(12, 0, 30, 20), samples=(1, 4))
+    assert left.region == (0, 0, 12, 20) and not left.complete and "tile 0,0,12,20" in repr(left)
+    assert left.image.shape == (20, 14, 3), "the tile grown by the Gaussian's 2-pixel border"
+    merged = left + right
+    assert merged.complete
+    assert_same_bits(merged.image, whole)
+    with pytest.raises(ValueError, match="same samples"):
+        left + lumos.render(scene, spp=4, region=(12, 0, 30, 20), samples=(0, 2))
+    with pytest.raises(ValueError, match="region"):
+        lumos.render(scene, spp=4, region=(0, 0, 31, 20))
+    with pytest.raises(ValueError, match="bdpt"):
+        lumos.render(scene, spp=4, region=(0, 0, 10, 10), integrator="bdpt")

@@ -733,9 +733,10 @@ fn run_merge(output: &Path, partials: &[PathBuf], partial: bool, aov: &[String],
         write_outputs(output, &out, aov, exposure)?;
     }
     if !quiet {
-        let complete = film.samples.is_whole(film.spp);
-        let note = if complete { String::new() } else { format!(" (not all {}: the image is of the samples held)", film.spp) };
-        eprintln!("{}: {} films of `{}` merged: samples {} of {} spp{note}", output.display(), partials.len(), merged.scene, film.samples, film.spp);
+        let complete = film.samples.is_whole(film.spp) && film.is_full();
+        let tile = if film.is_full() { String::new() } else { format!(" of the pixels {}", film.region) };
+        let note = if complete { String::new() } else { " (not the whole render: the image is of what they hold)".to_string() };
+        eprintln!("{}: {} films of `{}` merged: samples {} of {} spp{tile}{note}", output.display(), partials.len(), merged.scene, film.samples, film.spp);
     }
     Ok(())
 }

@@ -351,33 +351,128 @@ impl std::fmt::Display for FilmMismatch {
 
 impl std::error::Error for FilmMismatch {}
 
-/// The full-resolution accumulation buffer of a render's samples `samples` out of `spp`.
+/// A rectangle of pixels `[x0, x1) × [y0, y1)`.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
+pub struct Window {
+    /// Left edge (inclusive).
+    pub x0: usize,
+    /// Top edge (inclusive).
+    pub y0: usize,
+    /// Right edge (exclusive).
+    pub x1: usize,
+    /// Bottom edge (exclusive).
+    pub y1: usize,
+}
+
+impl Window {
+    /// The whole of a `width` × `height` image.
+    pub fn full(width: usize, height: usize) -> Window {
+        Window { x0: 0, y0: 0, x1: width, y1: height }
+    }
+
+    /// Width in pixels.
+    pub fn width(&self) -> usize {
+        self.x1 - self.x0
+    }
+
+    /// Height in pixels.
+    pub fn height(&self) -> usize {
+        self.y1 - self.y0
+    }
+
+    /// Pixels.
+    pub fn pixels(&self) -> usize {
+        self.width() * self.height()
+    }
+
+    /// Whether `other` lies inside.
+    pub fn contains(&self, other: &Window) -> bool {
+        self.x0 <= other.x0 && self.y0 <= other.y0 && other.x1 <= self.x1 && other.y1 <= self.y1
+    }
+
+    /// The smallest window holding both.
+    pub fn hull(&self, other: &Window) -> Window {
+        Window { x0: self.x0.min(other.x0), y0: self.y0.min(other.y0), x1: self.x1.max(other.x1), y1: self.y1.max(other.y1) }
+    }
+
+    /// Their union when it is a rectangle made of the two side by side (not overlapping).
+    pub fn join(&self, other: &Window) -> Option<Window> {
+        let stacked = self.x0 == other.x0 && self.x1 == other.x1 && (self.y1 == other.y0 || other.y1 == self.y0);
+        let beside = self.y0 == other.y0 && self.y1 == other.y1 && (self.x1 == other.x0 || other.x1 == self.x0);
+        (stacked || beside).then(|| self.hull(other))
+    }
+
+    /// Grown by `border` pixels on every side, clipped to a `width` × `height` image.
+    pub fn grown(&self, border: usize, width: usize, height: usize) -> Window {
+        Window { x0: self.x0.saturating_sub(border), y0: self.y0.saturating_sub(border), x1: (self.x1 + border).min(width), y1: (self.y1 + border).min(height) }
+    }
+}
+
+impl std::fmt::Display for Window {
+    /// `x0,y0,x1,y1`.
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        write!(f, "{},{},{},{}", self.x0, self.y0, self.x1, self.y1)
+    }
+}
+
+impl std::str::FromStr for Window {
+    type Err = String;
+
+    /// `x0,y0,x1,y1` with x0 < x1 and y0 < y1.
+    fn from_str(s: &str) -> Result<Window, String> {
+        let v: Vec<usize> = s.split(',').map(|t| t.trim().parse::<usize>()).collect::<Result<_, _>>().map_err(|_| format!("`{s}` is not a window x0,y0,x1,y1 of pixel numbers"))?;
+        match v[..] {
+            [x0, y0, x1, y1] if x0 < x1 && y0 < y1 => Ok(Window { x0, y0, x1, y1 }),
+            [_, _, _, _] => Err(format!("`{s}`: the window is empty (x0,y0,x1,y1 with x0 < x1 and y0 < y1)")),
+            _ => Err(format!("`{s}` is not a window x0,y0,x1,y1 (four numbers)")),
+        }
+    }
+}
+
+/// The accumulation buffer of a render's samples `samples` (out of `spp`) of the pixels of
+/// `region`: the whole image, or a tile of it (a cluster's task for a film too large for one
+/// worker). Its accumulators cover `window`, the region grown by the filter border (clipped to
+/// the image), which the region's samples reach.
 #[derive(Clone, Debug, PartialEq)]
 pub struct Film {
-    /// Width in pixels.
+    /// Width of the image in pixels.
     pub width: usize,
-    /// Height in pixels.
+    /// Height of the image in pixels.
     pub height: usize,
     /// Reconstruction filter.
     pub filter: Filter,
     /// Samples per pixel of the whole render: the sampler's stratification count.
     pub spp: u32,
-    /// The sample indices of every pixel accumulated.
+    /// The sample indices accumulated, of every pixel of `region`.
     pub samples: SampleSet,
-    /// The accumulators, row-major.
+    /// The pixels whose samples the film holds.
+    pub region: Window,
+    /// The pixels the accumulators cover (row-major within it).
+    pub window: Window,
+    /// The accumulators of the pixels of `window`, row-major.
     pub acc: Accumulators,
     /// Fixed-point sums of [`Splat`]s per pixel and layer (empty for an integrator that does not
-    /// splat).
+    /// splat; a splatting film covers the whole image).
     pub splats: Vec<FixedColor>,
 }
 
 impl Film {
-    /// An empty film with `layers` colour layers, the variance sums when `variance`, a splat
-    /// buffer when `splats`; or the error when its memory cannot be allocated.
+    /// An empty film of the whole image with `layers` colour layers, the variance sums when
+    /// `variance`, a splat buffer when `splats`; or the error when its memory cannot be
+    /// allocated.
     pub fn new(width: usize, height: usize, filter: Filter, layers: usize, spp: u32, variance: bool, splats: bool) -> Result<Film, OutOfMemory> {
-        let pixels = width.checked_mul(height).ok_or(OutOfMemory { bytes: u64::MAX })?;
+        Film::new_in(width, height, filter, layers, spp, variance, splats, Window::full(width, height))
+    }
+
+    /// An empty film of the pixels of `region` (inside the image; the whole image when
+    /// `splats`: light tracing reaches every pixel).
+    #[allow(clippy::too_many_arguments)]
+    pub fn new_in(width: usize, height: usize, filter: Filter, layers: usize, spp: u32, variance: bool, splats: bool, region: Window) -> Result<Film, OutOfMemory> {
+        assert!(Window::full(width, height).contains(&region), "the region {region} lies outside the {width}×{height} image");
+        let window = if splats { Window::full(width, height) } else { region.grown(filter.border(), width, height) };
+        let pixels = window.width().checked_mul(window.height()).ok_or(OutOfMemory { bytes: u64::MAX })?;
         let splats = if splats { try_filled(pixels.checked_mul(layers).ok_or(OutOfMemory { bytes: u64::MAX })?, [0; 3])? } else { Vec::new() };
-        Ok(Film { width, height, filter, spp, samples: SampleSet::default(), acc: Accumulators::new(pixels, layers, variance)?, splats })
+        Ok(Film { width, height, filter, spp, samples: SampleSet::default(), region, window, acc: Accumulators::new(pixels, layers, variance)?, splats })
     }
 
     /// Colour layers.
@@ -390,6 +485,11 @@ impl Film {
         !self.acc.squares.is_empty()
     }
 
+    /// Whether it holds the whole image's pixels.
+    pub fn is_full(&self) -> bool {
+        self.region == Window::full(self.width, self.height)
+    }
+
     /// Bytes of the splat buffer of one pixel.
     pub fn splat_bytes_per_pixel(layers: usize) -> u64 {
         (layers * std::mem::size_of::<FixedColor>()) as u64
@@ -400,6 +500,14 @@ impl Film {
         Accumulators::bytes_per_pixel(layers, variance)
     }
 
+    /// The index of image pixel (x, y) in the accumulators, if the window holds it.
+    #[inline]
+    fn index(&self, x: isize, y: isize) -> Option<usize> {
+        let w = &self.window;
+        let inside = x >= w.x0 as isize && y >= w.y0 as isize && x < w.x1 as isize && y < w.y1 as isize;
+        inside.then(|| (y as usize - w.y0) * w.width() + (x as usize - w.x0))
+    }
+
     /// Adds splats (those outside the image or its layers are dropped).
     pub fn add_splats(&mut self, splats: &[Splat]) {
         if self.splats.is_empty() {
@@ -408,9 +516,8 @@ impl Film {
         let layers = self.layers();
         for s in splats {
             let (p, l) = (s.pixel as usize, s.layer as usize);
-            if p < self.width * self.height && l < layers {
-                add3(&mut self.splats[p * layers + l], &s.value.to_array().map(|c| round_i64(c as f64 * COLOR_ONE)));
-            }
+            let Some(i) = self.index((p % self.width) as isize, (p / self.width) as isize).filter(|_| p < self.width * self.height && l < layers) else { continue };
+            add3(&mut self.splats[i * layers + l], &s.value.to_array().map(|c| round_i64(c as f64 * COLOR_ONE)));
         }
     }
 
@@ -419,27 +526,41 @@ impl Film {
         Tile::new(x0, y0, x1, y1, self.filter, self.layers(), self.has_variance())
     }
 
-    /// Adds a finished tile (splats outside the image are dropped).
+    /// Adds a finished tile (what falls outside the window is dropped).
     pub fn add_tile(&mut self, tile: &Tile) {
         let b = tile.border as isize;
         let rows = (tile.y1 - tile.y0) as isize + 2 * b;
         for ly in 0..rows {
             let y = tile.y0 as isize + ly - b;
-            if y < 0 || y >= self.height as isize {
-                continue;
-            }
             for lx in 0..tile.stride as isize {
-                let x = tile.x0 as isize + lx - b;
-                if x < 0 || x >= self.width as isize {
-                    continue;
+                if let Some(dst) = self.index(tile.x0 as isize + lx - b, y) {
+                    self.acc.add_pixel(dst, &tile.acc, ly as usize * tile.stride + lx as usize);
                 }
-                self.acc.add_pixel(y as usize * self.width + x as usize, &tile.acc, ly as usize * tile.stride + lx as usize);
             }
         }
     }
 
+    /// The film's accumulators over `window` (which holds its own), the new pixels zero.
+    fn widened(&self, window: Window) -> Result<Film, OutOfMemory> {
+        let mut wide = Film { window, acc: Accumulators::new(window.pixels(), self.layers(), self.has_variance())?, ..self.clone_empty() };
+        for y in self.window.y0..self.window.y1 {
+            for x in self.window.x0..self.window.x1 {
+                let (src, dst) = (self.index(x as isize, y as isize).expect("inside"), wide.index(x as isize, y as isize).expect("inside"));
+                wide.acc.add_pixel(dst, &self.acc, src);
+            }
+        }
+        Ok(wide)
+    }
+
+    /// This film's settings with no accumulators.
+    fn clone_empty(&self) -> Film {
+        Film { samples: self.samples.clone(), acc: Accumulators { layers: self.layers(), ..Accumulators::default() }, splats: self.splats.clone(), ..*self }
+    }
+
     /// Adds the samples of `other`, a film of the same render (size, filter, layers, spp,
-    /// splats) holding other sample indices. The variance is kept only when both have it.
+    /// splats): of the same region and other sample indices, or of the same sample indices and
+    /// a region beside this one's, the two making a rectangle (tiles). The variance is kept
+    /// only when both have it.
     pub fn add_film(&mut self, other: &Film) -> Result<(), FilmMismatch> {
         let mismatch = |what: &str, a: String, b: String| Err(FilmMismatch(format!("the films differ in {what}: {a} and {b}")));
         if (self.width, self.height) != (other.width, other.height) {
@@ -457,17 +578,30 @@ impl Film {
         if self.splats.is_empty() != other.splats.is_empty() {
             return mismatch("splats (light tracing)", (!self.splats.is_empty()).to_string(), (!other.splats.is_empty()).to_string());
         }
-        let mut samples = self.samples.clone();
-        for r in other.samples.ranges() {
-            samples.insert(r.clone()).map_err(|o| FilmMismatch(format!("both films hold samples {}..{}", o.start, o.end)))?;
+        let (mut samples, mut region) = (self.samples.clone(), self.region);
+        if self.region == other.region {
+            for r in other.samples.ranges() {
+                samples.insert(r.clone()).map_err(|o| FilmMismatch(format!("both films hold samples {}..{}", o.start, o.end)))?;
+            }
+        } else if self.samples != other.samples {
+            return Err(FilmMismatch(format!("films of different tiles ({} and {}) merge only when they hold the same samples, not {} and {}", self.region, other.region, self.samples, other.samples)));
+        } else {
+            region = self.region.join(&other.region).ok_or_else(|| FilmMismatch(format!("the tiles {} and {} do not lie side by side making a rectangle (merge a tile's neighbours first)", self.region, other.region)))?;
+        }
+        if !self.window.contains(&other.window) {
+            *self = self.widened(self.window.hull(&other.window)).map_err(|e| FilmMismatch(e.to_string()))?;
         }
         self.samples = samples;
+        self.region = region;
         if !other.has_variance() {
             self.acc.squares = Vec::new();
             self.acc.weights2 = Vec::new();
         }
-        for i in 0..self.width * self.height {
-            self.acc.add_pixel(i, &other.acc, i);
+        for y in other.window.y0..other.window.y1 {
+            for x in other.window.x0..other.window.x1 {
+                let (src, dst) = (other.index(x as isize, y as isize).expect("inside"), self.index(x as isize, y as isize).expect("inside"));
+                self.acc.add_pixel(dst, &other.acc, src);
+            }
         }
         for (a, b) in self.splats.iter_mut().zip(&other.splats) {
             add3(a, b);
@@ -475,7 +609,7 @@ impl Film {
         Ok(())
     }
 
-    /// Pixel `i`'s developed value of `layer`, in `f64`.
+    /// Accumulator `i`'s developed value of `layer`, in `f64`.
     #[inline]
     fn developed(&self, i: usize, layer: usize) -> [f64; 3] {
         let w = self.acc.weights[i];
@@ -491,28 +625,30 @@ impl Film {
         v
     }
 
-    /// The developed layer `layer`: each pixel's weighted mean (plus its splats per sample),
-    /// row-major, top row first (or the error when its memory cannot be allocated).
+    /// The developed layer `layer` over the window (the image for a whole film): each pixel's
+    /// weighted mean (plus its splats per sample), row-major, top row first (or the error when
+    /// its memory cannot be allocated).
     pub fn layer(&self, layer: usize) -> Result<Vec<Color>, OutOfMemory> {
-        let mut out = try_with_capacity(self.width * self.height)?;
-        out.extend((0..self.width * self.height).map(|i| {
+        let mut out = try_with_capacity(self.window.pixels())?;
+        out.extend((0..self.window.pixels()).map(|i| {
             let [r, g, b] = self.developed(i, layer);
             Color::new(r as f32, g as f32, b as f32)
         }));
         Ok(out)
     }
 
-    /// The estimated mean squared error of the image (layer 0, over its pixels and channels)
-    /// from the per-pixel variance: Var(mean) = s²·Σw²/(Σw)², with s² the weighted sample
-    /// variance made unbiased for n_eff = (Σw)²/Σw² samples. `None` without the variance sums,
-    /// or while some pixel has fewer than two samples' worth of weight. It assumes independent
-    /// samples (stratification makes the real error somewhat lower) and sees no splats.
+    /// The estimated mean squared error of the image (layer 0, over the window's pixels and
+    /// channels) from the per-pixel variance: Var(mean) = s²·Σw²/(Σw)², with s² the weighted
+    /// sample variance made unbiased for n_eff = (Σw)²/Σw² samples. `None` without the variance
+    /// sums, or while some pixel has fewer than two samples' worth of weight. It assumes
+    /// independent samples (stratification makes the real error somewhat lower) and sees no
+    /// splats.
     pub fn error_estimate(&self) -> Option<f64> {
         if !self.has_variance() {
             return None;
         }
         let mut total = 0.0;
-        for i in 0..self.width * self.height {
+        for i in 0..self.window.pixels() {
             let (w, w2) = (self.acc.weights[i] as f64 / WEIGHT_ONE, self.acc.weights2[i] as f64 / WEIGHT_ONE);
             if w <= 0.0 || w * w <= w2 * (1.0 + 1e-9) {
                 return None;
@@ -525,7 +661,7 @@ impl Film {
                 total += var / n_eff;
             }
         }
-        Some(total / (3 * self.width * self.height).max(1) as f64)
+        Some(total / (3 * self.window.pixels()).max(1) as f64)
     }
 }
 

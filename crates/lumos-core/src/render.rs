@@ -9,7 +9,7 @@
 use crate::alloc::{try_with_capacity, OutOfMemory};
 use crate::color::Color;
 use crate::spectrum::Wavelengths;
-use crate::film::{Film, Filter, Splat, Tile};
+use crate::film::{Film, Filter, Splat, Tile, Window};
 use crate::integrator::{Features, Integrator, RadianceSample, Splats, AOV_NAMES, TERM_NAMES};
 use crate::sampler::PixelSampler;
 use crate::scene::Scene;
@@ -138,17 +138,25 @@ pub fn splat_batch_bytes(settings: &RenderSettings, splats_per_sample: u64) -> u
 
 impl std::error::Error for RenderError {}
 
-/// An empty film for `settings` rendered by `integrator` (with a splat buffer if it splats),
-/// keeping the variance sums when `variance`.
+/// An empty film of the whole image for `settings` rendered by `integrator` (with a splat
+/// buffer if it splats), keeping the variance sums when `variance`.
 pub fn film_for<I: Integrator + ?Sized>(settings: &RenderSettings, integrator: &I, variance: bool) -> Result<Film, OutOfMemory> {
     Film::new(settings.width, settings.height, settings.filter, layer_count(settings.terms), settings.spp.max(1), variance, integrator.splats())
 }
 
-/// The image and its layers developed from `film`, with the counters `stats`.
+/// An empty film of the pixels of `region` only (a tile; its accumulators cover the region
+/// grown by the filter border), for an integrator that does not splat.
+pub fn film_for_region<I: Integrator + ?Sized>(settings: &RenderSettings, integrator: &I, variance: bool, region: Window) -> Result<Film, OutOfMemory> {
+    assert!(!integrator.splats(), "light tracing reaches every pixel: render the whole film");
+    Film::new_in(settings.width, settings.height, settings.filter, layer_count(settings.terms), settings.spp.max(1), variance, false, region)
+}
+
+/// The image and its layers developed from `film` (over its window: the image for a whole
+/// film), with the counters `stats`.
 pub fn develop(film: &Film, stats: RenderStats) -> Result<RenderOutput, OutOfMemory> {
     let beauty = film.layer(0)?;
     let terms = if film.layers() > 1 { Some((1..film.layers()).map(|l| film.layer(l)).collect::<Result<_, _>>()?) } else { None };
-    Ok(RenderOutput { width: film.width, height: film.height, beauty, terms, stats })
+    Ok(RenderOutput { width: film.window.width(), height: film.window.height(), beauty, terms, stats })
 }
 
 /// Renders on the current rayon pool. `progress(done, total)` is called with pixel-sample counts
@@ -178,12 +186,14 @@ pub fn render_samples<I: Integrator + ?Sized>(film: &mut Film, scene: &Scene, in
         panic!("the film holds samples {r:?} already");
     }
     let count = samples.end.saturating_sub(samples.start);
-    let mut tiles: Vec<(usize, usize)> = try_with_capacity(width.div_ceil(TILE) * height.div_ceil(TILE))?;
-    tiles.extend((0..height.div_ceil(TILE)).flat_map(|ty| (0..width.div_ceil(TILE)).map(move |tx| (tx * TILE, ty * TILE))));
+    // The tiles of the film's region (the whole image, or a cluster task's tile of it).
+    let region = film.region;
+    let mut tiles: Vec<(usize, usize)> = try_with_capacity(region.width().div_ceil(TILE) * region.height().div_ceil(TILE))?;
+    tiles.extend((0..region.height().div_ceil(TILE)).flat_map(|ty| (0..region.width().div_ceil(TILE)).map(move |tx| (region.x0 + tx * TILE, region.y0 + ty * TILE))));
     // Reserved here so that collecting the finished tiles cannot abort.
     let mut rendered: Vec<TileResult> = try_with_capacity(tiles.len())?;
     let splatting = integrator.splats();
-    let total = (width * height) as u64 * count as u64;
+    let total = region.pixels() as u64 * count as u64;
     let done = AtomicU64::new(0);
     let rays = AtomicU64::new(0);
     let nonfinite = AtomicU64::new(0);
@@ -194,7 +204,7 @@ pub fn render_samples<I: Integrator + ?Sized>(film: &mut Film, scene: &Scene, in
         if cancel.load(Ordering::Relaxed) {
             return Err(RenderError::Cancelled);
         }
-        let (x1, y1) = ((x0 + TILE).min(width), (y0 + TILE).min(height));
+        let (x1, y1) = ((x0 + TILE).min(region.x1), (y0 + TILE).min(region.y1));
         let mut tile = Tile::new(x0, y0, x1, y1, filter, layers, variance)?;
         let mut splat_list = Vec::new();
         let mut splats = Splats::new(width, height, xyz, terms, &mut splat_list).with_clamp(clamp);
@@ -364,6 +374,48 @@ mod tests {
         let mean: f32 = small.beauty.iter().map(|c| c.r).sum::<f32>() / 960.0;
         assert!((mean - 501.0).abs() < 25.0, "{mean}");
         assert_eq!(small.terms.as_ref().unwrap()[4], small.beauty, "the indirect term holds the splats");
+    }
+
+    /// A noisy value per sample, depending on the ray (so that pixels differ).
+    struct Noise;
+
+    impl Integrator for Noise {
+        fn li(&self, ray: &Ray, _: &Scene, sampler: &mut Sampler, wl: &Wavelengths, _: &mut RadianceSample) -> crate::spectrum::Sampled {
+            wl.grey(sampler.next_1d() * (1.0 + ray.d.x.abs() * 3.0))
+        }
+    }
+
+    /// Tiles rendered as films of their own (columns of a band, in two sample ranges) and
+    /// assembled give the film of the whole image bit for bit, with a Gaussian filter whose
+    /// border crosses the tiles; tiles that do not make a rectangle are refused.
+    #[test]
+    fn tile_films_assemble_into_the_whole_film() {
+        let scene = one_sphere_scene();
+        let settings = RenderSettings { width: 37, height: 29, filter: Filter::Gaussian, spp: 6, seed: 5, terms: false, clamp: None, spectral: false, xyz: false };
+        let run = |film: &mut Film, samples: Range<u32>| {
+            render_samples(film, &scene, &Noise, &settings, samples, &|_, _| {}, &AtomicBool::new(false)).unwrap();
+        };
+        let mut whole = film_for(&settings, &Noise, true).unwrap();
+        run(&mut whole, 0..6);
+        let part = |region: Window, samples: Range<u32>| {
+            let mut f = film_for_region(&settings, &Noise, true, region).unwrap();
+            run(&mut f, samples);
+            f
+        };
+        let w = |x0, y0, x1, y1| Window { x0, y0, x1, y1 };
+        let mut right = part(w(20, 10, 37, 29), 2..6);
+        right.add_film(&part(w(20, 10, 37, 29), 0..2)).unwrap();
+        let mut band = part(w(0, 10, 20, 29), 0..6);
+        band.add_film(&right).unwrap();
+        assert_eq!(band.region, w(0, 10, 37, 29));
+        let mut top = part(w(0, 0, 37, 10), 0..6);
+        let apart = top.clone().add_film(&part(w(0, 20, 37, 29), 0..6)).unwrap_err();
+        assert!(apart.0.contains("side by side"), "{apart}");
+        let other_samples = top.clone().add_film(&part(w(0, 10, 37, 29), 0..3)).unwrap_err();
+        assert!(other_samples.0.contains("same samples"), "{other_samples}");
+        top.add_film(&band).unwrap();
+        assert!(top == whole, "the assembled tiles differ from the whole film");
+        assert_eq!(develop(&top, RenderStats::default()).unwrap().beauty, develop(&whole, RenderStats::default()).unwrap().beauty);
     }
 
     /// A raised flag stops the render within 64 samples, not at the end of the pixel or tile.

@@ -47,30 +47,36 @@ impl NativePartial {
         py.detach(|| write_partial(&path, &p.film, &p.render, &p.scene)).map_err(image_error)
     }
 
-    /// Adds the samples of `other`, a partial film of the same render holding other indices;
-    /// ValueError otherwise (and this one is unchanged).
+    /// Adds the samples of `other`, a partial film of the same render holding other indices of
+    /// the same pixels, or the same indices of a tile beside this one's; ValueError otherwise
+    /// (and this one is unchanged).
     fn merge(&mut self, py: Python<'_>, other: &NativePartial) -> PyResult<()> {
         let (a, b) = (self.partial.clone(), other.partial.clone());
         self.partial = py.detach(|| merge(vec![("this film".into(), a), ("the other".into(), b)])).map_err(PyValueError::new_err)?;
         Ok(())
     }
 
-    /// The developed layer `layer` ("image" or an AOV name) as a float32 (H, W, 3) array.
+    /// The developed layer `layer` ("image" or an AOV name) as a float32 (H, W, 3) array over
+    /// the film's window (the image for a film of the whole image).
     fn layer<'py>(&self, py: Python<'py>, layer: &str) -> PyResult<Bound<'py, PyAny>> {
         let film = &self.partial.film;
         let names: Vec<&str> = std::iter::once("image").chain(AOV_NAMES).take(film.layers()).collect();
         let i = names.iter().position(|n| *n == layer).ok_or_else(|| PyValueError::new_err(format!("layer: this film holds {}; found {layer:?}", names.join(", "))))?;
         let pixels = film.layer(i).map_err(|e| PyMemoryError::new_err(e.to_string()))?;
-        Ok(array_from_colors(py, film.width, film.height, &pixels)?.into_any())
+        Ok(array_from_colors(py, film.window.width(), film.window.height(), &pixels)?.into_any())
     }
 
-    /// Facts: width, height, spp, samples (list of (start, end)), count, scene, render, layers,
-    /// variance, error (the estimated RMSE, or None).
+    /// Facts: width, height (the image's), region and window ((x0, y0, x1, y1): the pixels
+    /// whose samples it holds, and those its layers cover), spp, samples (list of (start, end)),
+    /// count, scene, render, layers, variance, error (the estimated RMSE, or None).
     fn info<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyDict>> {
         let film = &self.partial.film;
         let d = PyDict::new(py);
         d.set_item("width", film.width)?;
         d.set_item("height", film.height)?;
+        let w = |w: &lumos_core::film::Window| (w.x0, w.y0, w.x1, w.y1);
+        d.set_item("region", w(&film.region))?;
+        d.set_item("window", w(&film.window))?;
         d.set_item("spp", film.spp)?;
         d.set_item("samples", film.samples.ranges().iter().map(|r| (r.start, r.end)).collect::<Vec<_>>())?;
         d.set_item("count", film.samples.count())?;

@@ -14,7 +14,8 @@ use crate::image::array_from_colors;
 use crate::scene::NativeScene;
 use lumos_core::integrator::AOV_NAMES;
 use crate::partial::NativePartial;
-use lumos_core::render::{develop, film_for, render_samples, RenderError, RenderOutput};
+use lumos_core::film::Window;
+use lumos_core::render::{develop, film_for, film_for_region, render_samples, RenderError, RenderOutput};
 use lumos_scene::build::render_config;
 use lumos_scene::desc::IntegratorDesc;
 use lumos_scene::Overrides;
@@ -56,9 +57,10 @@ fn poll(py: Python<'_>, cancel: Option<&Py<PyAny>>, progress: Option<&Py<PyAny>>
 /// (image, {aov: image}, stats, partial). `progress(done, total)` is called with pixel-sample
 /// counts; `cancel` is an object with `is_set()` (a threading.Event) that stops the render;
 /// `spectral` replaces the scene's `render.spectral`. `samples` = (start, end) renders only
-/// those sample indices of every pixel; `partial` is then their partial film (else None).
+/// those sample indices of every pixel, `region` = (x0, y0, x1, y1) only those pixels (a
+/// tile); with either, `partial` is their partial film (else None).
 #[pyfunction]
-#[pyo3(signature = (scene, spp = None, integrator = None, seed = None, max_depth = None, threads = None, aovs = Vec::new(), progress = None, cancel = None, spectral = None, samples = None))]
+#[pyo3(signature = (scene, spp = None, integrator = None, seed = None, max_depth = None, threads = None, aovs = Vec::new(), progress = None, cancel = None, spectral = None, samples = None, region = None))]
 #[allow(clippy::too_many_arguments)]
 pub fn render_scene<'py>(
     py: Python<'py>,
@@ -73,6 +75,7 @@ pub fn render_scene<'py>(
     cancel: Option<Py<PyAny>>,
     spectral: Option<bool>,
     samples: Option<(u32, u32)>,
+    region: Option<(usize, usize, usize, usize)>,
 ) -> PyResult<Rendered<'py>> {
     // The arguments, checked as the CLI checks its flags.
     let integrator_desc = match integrator {
@@ -119,6 +122,14 @@ pub fn render_scene<'py>(
         Some((a, b)) => a..b,
         None => 0..settings.spp.max(1),
     };
+    let region = match region {
+        None => None,
+        Some((x0, y0, x1, y1)) if x0 < x1 && y0 < y1 && x1 <= settings.width && y1 <= settings.height => Some(Window { x0, y0, x1, y1 }),
+        Some(r) => return Err(PyValueError::new_err(format!("region: expected (x0, y0, x1, y1) with x0 < x1 <= {} and y0 < y1 <= {}, found {r:?}", settings.width, settings.height))),
+    };
+    if region.is_some() && integrator.splats() {
+        return Err(PyValueError::new_err("region: bdpt's light tracing reaches every pixel; render the whole film (or another integrator) in tiles"));
+    }
     let render_id = lumos_scene::partial::render_id(&scene.scene_key, &config, None);
     let scene_label = scene.info_label();
     let total = (settings.width * settings.height) as u64 * u64::from(range.end - range.start);
@@ -137,7 +148,10 @@ pub fn render_scene<'py>(
                     done.fetch_max(d, Ordering::Relaxed);
                 };
                 let run = || -> Result<(RenderOutput, lumos_core::film::Film), RenderError> {
-                    let mut film = film_for(settings, integrator.as_ref(), false)?;
+                    let mut film = match region {
+                        Some(r) => film_for_region(settings, integrator.as_ref(), false, r)?,
+                        None => film_for(settings, integrator.as_ref(), false)?,
+                    };
                     let stats = render_samples(&mut film, scene, integrator.as_ref(), settings, range.clone(), &report, cancel_flag)?;
                     Ok((develop(&film, stats)?, film))
                 };
@@ -194,6 +208,6 @@ pub fn render_scene<'py>(
     stats.set_item("samples", out.stats.samples)?;
     stats.set_item("rays", out.stats.rays)?;
     stats.set_item("nonfinite", out.stats.nonfinite)?;
-    let partial = samples.map(|_| NativePartial { partial: lumos_scene::partial::Partial { film, render: render_id, scene: scene_label } });
+    let partial = (samples.is_some() || region.is_some()).then_some(NativePartial { partial: lumos_scene::partial::Partial { film, render: render_id, scene: scene_label } });
     Ok((image, layers, stats, partial))
 }

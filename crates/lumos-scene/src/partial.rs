@@ -17,11 +17,14 @@
 //! String attributes name what was rendered: `lumos.partial` (the format's version, 1),
 //! `lumos.spp` (the render's samples per pixel, which the sampler stratifies over),
 //! `lumos.samples` (the indices held, `0..16,32..48`), `lumos.filter`, `lumos.layers`,
+//! `lumos.size` (the image, `640x480`), `lumos.region` (the pixels whose samples it holds,
+//! `x0,y0,x1,y1`: the image, or a tile) and `lumos.window` (the pixels its channels cover: the
+//! region grown by the filter border),
 //! `lumos.scene` (its name) and `lumos.render` (a hash of the scene and every setting that
 //! changes a sample: films of different renders are never merged).
 
 use crate::image_io::{check_exr_header, malformed, write_atomically, ImageError, Operation};
-use lumos_core::film::{Accumulators, Film, FixedColor, Filter, SampleSet};
+use lumos_core::film::{Accumulators, Film, FixedColor, Filter, SampleSet, Window};
 use lumos_core::integrator::AOV_NAMES;
 use std::io::Cursor;
 use std::path::Path;
@@ -92,7 +95,7 @@ fn filter_name(f: Filter) -> &'static str {
 /// named `scene`. Errors name the file `path`.
 pub fn partial_bytes(path: &Path, film: &Film, render: &str, scene: &str) -> Result<Vec<u8>, ImageError> {
     use exr::prelude::{AnyChannel, AnyChannels, AttributeValue, Encoding, FlatSamples, Image, Layer, LayerAttributes, SmallVec, Text, WritableImage};
-    let (w, h) = (film.width, film.height);
+    let (w, h) = (film.window.width(), film.window.height());
     let pixels = w * h;
     if pixels == 0 {
         return Err(ImageError::InvalidImage { path: path.to_path_buf(), reason: "a partial film of zero size".into() });
@@ -148,6 +151,9 @@ pub fn partial_bytes(path: &Path, film: &Film, render: &str, scene: &str) -> Res
     text("lumos.spp", &film.spp.to_string());
     text("lumos.samples", &film.samples.to_string());
     text("lumos.filter", filter_name(film.filter));
+    text("lumos.size", &format!("{}x{}", film.width, film.height));
+    text("lumos.window", &film.window.to_string());
+    text("lumos.region", &film.region.to_string());
     text("lumos.layers", &names.join(","));
     text("lumos.render", render);
     text("lumos.scene", &ascii(scene));
@@ -209,7 +215,17 @@ pub fn partial_from_bytes(path: &Path, bytes: Vec<u8>) -> Result<Partial, ImageE
     if layers > 1 + AOV_NAMES.len() || names != layer_names(layers) {
         return Err(bad(format!("`lumos.layers` is `{names_text}`; expected `image` then AOVs in the order {}", AOV_NAMES.join(","))));
     }
+    let size = attribute("lumos.size")?;
+    let (width, height) = size.split_once('x').and_then(|(a, b)| Some((a.parse::<usize>().ok()?, b.parse::<usize>().ok()?))).filter(|&(a, b)| a > 0 && b > 0).ok_or_else(|| bad(format!("`lumos.size` is `{size}`; expected WIDTHxHEIGHT")))?;
+    let window: Window = attribute("lumos.window")?.parse().map_err(|e| bad(format!("`lumos.window`: {e}")))?;
+    let region: Window = attribute("lumos.region")?.parse().map_err(|e| bad(format!("`lumos.region`: {e}")))?;
+    if !Window::full(width, height).contains(&window) || !window.contains(&region) {
+        return Err(bad(format!("the region {region} and window {window} do not lie inside each other and the {width}x{height} image")));
+    }
     let (w, h) = (layer.size.width(), layer.size.height());
+    if (w, h) != (window.width(), window.height()) {
+        return Err(bad(format!("the channels are {w}x{h}, but the window {window} is {}x{}", window.width(), window.height())));
+    }
     let pixels = w * h;
     let channel = |name: &str| -> Result<&Vec<u32>, ImageError> {
         let found = layer.channel_data.list.iter().find(|c| c.name == *name).ok_or_else(|| bad(format!("the channel `{name}` is missing")))?;
@@ -240,6 +256,9 @@ pub fn partial_from_bytes(path: &Path, bytes: Vec<u8>) -> Result<Partial, ImageE
     }
     let sums = read_layers("lumos.sum")?;
     let splats = if has("lumos.splat.image.R.lo") { read_layers("lumos.splat")? } else { Vec::new() };
+    if !splats.is_empty() && window != Window::full(width, height) {
+        return Err(bad("a film with light-tracing splats covers the whole image".into()));
+    }
     let (squares, weights2) = if has("lumos.weight2.lo") {
         let mut squares = vec![[0i128; 3]; pixels];
         for (c, ch) in CHANNELS.iter().enumerate() {
@@ -252,7 +271,7 @@ pub fn partial_from_bytes(path: &Path, bytes: Vec<u8>) -> Result<Partial, ImageE
     } else {
         (Vec::new(), Vec::new())
     };
-    let film = Film { width: w, height: h, filter, spp, samples, acc: Accumulators { layers, sums, weights, squares, weights2 }, splats };
+    let film = Film { width, height, filter, spp, samples, region, window, acc: Accumulators { layers, sums, weights, squares, weights2 }, splats };
     Ok(Partial { film, render: attribute("lumos.render")?, scene: attribute("lumos.scene")? })
 }
 
@@ -294,6 +313,14 @@ mod tests {
     #[test]
     fn partial_films_round_trip_exactly() {
         let path = Path::new("part.exr");
+        let mut tile = Film::new_in(7, 6, Filter::Gaussian, 8, 16, true, false, Window { x0: 2, y0: 1, x1: 5, y1: 3 }).unwrap();
+        let mut t = tile.tile(2, 1, 5, 3).unwrap();
+        t.add_sample(Filter::Gaussian, 3, 2, 3.6, 2.1, &[Color::new(0.5, 2.0, 1.0e-3); 8]);
+        tile.add_tile(&t);
+        tile.samples = SampleSet::of(3..9);
+        assert_eq!(tile.window, Window { x0: 0, y0: 0, x1: 7, y1: 5 });
+        let p = Partial { film: tile, render: "r".into(), scene: "s".into() };
+        assert_eq!(partial_from_bytes(path, partial_bytes(path, &p.film, &p.render, &p.scene).unwrap()).unwrap(), p, "a tile");
         for (variance, splats, layers) in [(false, false, 1), (true, false, 1), (true, true, 8), (false, true, 8)] {
             let p = Partial { film: film_with(variance, splats, layers), render: "0123456789abcdef".into(), scene: "cornell-box".into() };
             let back = partial_from_bytes(path, partial_bytes(path, &p.film, &p.render, &p.scene).unwrap()).unwrap();
