@@ -71,6 +71,8 @@ pub struct Outcome {
     pub stats: RenderStats,
     /// Why it ended.
     pub stop: Stop,
+    /// The last estimated RMSE of the image, with `--target-rmse`.
+    pub rmse: Option<f64>,
 }
 
 /// The passes' length aimed at, in seconds.
@@ -78,7 +80,11 @@ const PASS_SECONDS: f64 = 1.0;
 
 /// Renders `todo` into `film` in passes until it is done, a budget is met or [`STOP`] is raised.
 /// `progress(samples)` gets the pixel samples done so far; `checkpoint(film)` is called every
-/// `budget.checkpoint_every` seconds (between passes).
+/// `budget.checkpoint_every` seconds (between passes). The error that `--target-rmse` aims at is
+/// estimated from the film's per-pixel variance; for a film without it (bdpt, whose light
+/// tracing adds to pixels other than the one sampled) from two halves of the samples instead:
+/// each pass is rendered into a film of its own and added to the film, and every other pass to
+/// a second film ([`Film::halves_error_estimate`]).
 #[allow(clippy::too_many_arguments)]
 pub fn render_passes<I: Integrator + ?Sized>(
     film: &mut Film,
@@ -99,6 +105,15 @@ pub fn render_passes<I: Integrator + ?Sized>(
     let mut per_index: Option<f64> = None;
     let mut size = 1u32;
     let never = AtomicBool::new(false);
+    let halves = budget.target_rmse.is_some() && !film.has_variance();
+    let empty = || lumos_core::render::film_for(settings, integrator, false).map_err(|e| e.to_string());
+    let mut half = if halves { Some(empty()?) } else { None };
+    let mut passes = 0u64;
+    let estimate = |film: &Film, half: &Option<Film>| match half {
+        Some(h) => film.halves_error_estimate(h),
+        None => film.error_estimate(),
+    };
+    let mut rmse = None;
     let stop = loop {
         let Some(front) = queue.front().cloned() else { break Stop::Done };
         if STOP.load(Ordering::SeqCst) {
@@ -115,7 +130,8 @@ pub fn render_passes<I: Integrator + ?Sized>(
             }
         }
         if let Some(target) = budget.target_rmse {
-            if let Some(mse) = film.error_estimate() {
+            if let Some(mse) = estimate(film, &half) {
+                rmse = Some(mse.sqrt());
                 if mse.sqrt() <= target {
                     break Stop::Target;
                 }
@@ -127,7 +143,20 @@ pub fn render_passes<I: Integrator + ?Sized>(
         let range = front.start..front.start + n.min(front.end - front.start);
         let before = stats.samples + stats.nonfinite;
         let pass_progress = |done: u64, _total: u64| progress(before + done);
-        let pass = render_samples(film, scene, integrator, settings, range.clone(), &pass_progress, &never).map_err(|e| e.to_string())?;
+        let pass = match &mut half {
+            None => render_samples(film, scene, integrator, settings, range.clone(), &pass_progress, &never),
+            Some(half) => {
+                let mut own = empty()?;
+                let stats = render_samples(&mut own, scene, integrator, settings, range.clone(), &pass_progress, &never);
+                film.add_film(&own).map_err(|e| e.to_string())?;
+                if passes % 2 == 0 {
+                    half.add_film(&own).map_err(|e| e.to_string())?;
+                }
+                stats
+            }
+        }
+        .map_err(|e| e.to_string())?;
+        passes += 1;
         stats.samples += pass.samples;
         stats.nonfinite += pass.nonfinite;
         stats.rays += pass.rays;
@@ -146,5 +175,8 @@ pub fn render_passes<I: Integrator + ?Sized>(
         }
     };
     stats.seconds = start.elapsed().as_secs_f64();
-    Ok(Outcome { stats, stop })
+    if budget.target_rmse.is_some() {
+        rmse = estimate(film, &half).map(f64::sqrt);
+    }
+    Ok(Outcome { stats, stop, rmse })
 }

@@ -580,10 +580,9 @@ fn render_in_pool(args: &RenderArgs, scene: Option<String>, output: Option<PathB
     if resumed.as_ref().is_some_and(|f| f.layers() == 1) && (!args.aov.is_empty() || denoiser.is_some()) {
         return Err(Failure::Usage(format!("{}: the film has no AOV layers; --aov and --denoise need a render started with them", args.resume.as_ref().expect("resumed").display())));
     }
-    let variance = args.target_rmse.is_some();
-    if variance && config.integrator == IntegratorDesc::Bdpt {
-        return Err(Failure::Usage("--target-rmse estimates the error from the per-pixel variance, which does not see bdpt's light tracing; use --time or --spp with bdpt".into()));
-    }
+    // The per-pixel variance does not see bdpt's light tracing (its splats land in other
+    // pixels): bdpt's error is estimated from two halves of its samples instead (long.rs).
+    let variance = args.target_rmse.is_some() && !integrator.splats();
     if variance && resumed.as_ref().is_some_and(|f| !f.has_variance()) {
         return Err(Failure::Usage(format!("{}: the film kept no variance; --target-rmse needs a render started with it", args.resume.as_ref().expect("resumed").display())));
     }
@@ -639,7 +638,7 @@ fn render_in_pool(args: &RenderArgs, scene: Option<String>, output: Option<PathB
         let dropped = if s.nonfinite > 0 { format!(", {} NaN/inf samples dropped", s.nonfinite) } else { String::new() };
         let done = film.samples.count();
         let spp = if done == u64::from(config.spp) && film.samples.is_whole(config.spp) { format!("{done} spp") } else { format!("{done} spp (samples {} of {})", film.samples, config.spp) };
-        let error = film.error_estimate().map_or(String::new(), |mse| format!(", estimated RMSE {:.3e}", mse.sqrt()));
+        let error = outcome.rmse.or_else(|| film.error_estimate().map(f64::sqrt)).map_or(String::new(), |e| format!(", estimated RMSE {e:.3e}"));
         let why = match outcome.stop {
             long::Stop::Done => "",
             long::Stop::Time => ", stopped: time budget spent",
@@ -664,8 +663,8 @@ fn render_in_pool(args: &RenderArgs, scene: Option<String>, output: Option<PathB
     }
     if interrupted {
         // Said even with --quiet: the output holds only part of the samples.
-        if let Some(p) = &kept {
-            eprintln!("interrupted: {} holds {} of the samples; continue with --resume {}", p.display(), film.samples, p.display());
+        if let Some(p) = kept.as_ref().or(partial_output.then_some(&output)) {
+            eprintln!("interrupted: {} holds the samples {}; continue with --resume {}", p.display(), film.samples, p.display());
         }
         return Err(Failure::Interrupted);
     }

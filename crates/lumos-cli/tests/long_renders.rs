@@ -191,23 +191,42 @@ fn a_time_budget_stops_within_ten_percent_plus_a_pass() {
     assert!(spp > 1 && spp < 100000, "{stderr}");
 }
 
-/// `--target-rmse E` stops once its estimate is at most E, and the image's real RMSE (against a
-/// render of 16 times as many samples, whose own noise adds 1/16 to the MSE) is within 30 % of
-/// the estimate.
+/// `--target-rmse E` stops once its estimate is at most E, and the image's real RMSE against a
+/// render of many more samples is within 30 % of the estimate. For the path tracer (the
+/// per-pixel variance) in one render, against 16 times as many samples (whose own noise adds
+/// 1/16 to the MSE, taken out). For bdpt (two halves of the samples, which see its light
+/// tracing) the error of one image is itself heavy-tailed (rare light paths: at ~125 spp the
+/// real RMSE of single renders spreads from 0.03 to 0.06), so the test compares the mean over
+/// six seeds of the real MSE with that of the estimated MSE.
 #[test]
 fn a_target_rmse_is_reached_and_the_estimate_is_honest() {
     let dir = temp_dir("rmse");
-    let common = ["cornell-box", "--width", "48", "--height", "36", "--threads", "2"];
-    let r = lumos_ok(&[&["render"], &common[..], &["--spp", "4096", "--target-rmse", "0.05", "-o", "t.pfm"]].concat(), &dir);
-    let stderr = String::from_utf8_lossy(&r.stderr);
-    let (_, estimate, spp) = summary(&stderr);
-    let estimate = estimate.unwrap_or_else(|| panic!("no estimate: {stderr}"));
-    assert!(stderr.contains("target RMSE reached") && estimate <= 0.05, "{stderr}");
-    lumos_ok(&[&["render"], &common[..], &["--spp", &(16 * spp).to_string(), "--seed", "77", "--quiet", "-o", "ref.pfm"]].concat(), &dir);
-    let (_, _, image) = read_pfm(&dir.join("t.pfm"));
-    let (_, _, reference) = read_pfm(&dir.join("ref.pfm"));
-    let mse = image.iter().zip(&reference).map(|(a, b)| ((a - b) as f64).powi(2)).sum::<f64>() / image.len() as f64;
-    let real = (mse * 16.0 / 17.0).sqrt();
-    eprintln!("real RMSE {real}, estimate {estimate}, {spp} spp");
-    assert!((real / estimate - 1.0).abs() <= 0.3, "real RMSE {real} vs estimate {estimate} at {spp} spp");
+    let rmse_of = |a: &str, b: &str| {
+        let (_, _, image) = read_pfm(&dir.join(a));
+        let (_, _, reference) = read_pfm(&dir.join(b));
+        image.iter().zip(&reference).map(|(a, b)| ((a - b) as f64).powi(2)).sum::<f64>() / image.len() as f64
+    };
+    let target = |integrator: &str, seed: &str, out: &str| {
+        let r = lumos_ok(&["render", "cornell-box", "--width", "48", "--height", "36", "--threads", "2", "--integrator", integrator, "--seed", seed, "--spp", "4096", "--target-rmse", "0.05", "-o", out], &dir);
+        let stderr = String::from_utf8_lossy(&r.stderr).into_owned();
+        let (_, estimate, spp) = summary(&stderr);
+        let estimate = estimate.unwrap_or_else(|| panic!("no estimate: {stderr}"));
+        assert!(stderr.contains("target RMSE reached") && estimate <= 0.05, "{stderr}");
+        (estimate, spp)
+    };
+    let reference = |integrator: &str, spp: u64| {
+        lumos_ok(&["render", "cornell-box", "--width", "48", "--height", "36", "--threads", "2", "--integrator", integrator, "--seed", "77", "--spp", &spp.to_string(), "--quiet", "-o", "ref.pfm"], &dir);
+    };
+    let (estimate, spp) = target("path", "0", "t.pfm");
+    reference("path", 16 * spp);
+    let real = (rmse_of("t.pfm", "ref.pfm") * 16.0 / 17.0).sqrt();
+    eprintln!("path: real RMSE {real}, estimate {estimate}, {spp} spp");
+    assert!((real / estimate - 1.0).abs() <= 0.3, "path: real RMSE {real} vs estimate {estimate} at {spp} spp");
+    let runs: Vec<(f64, u64)> = (1..=6).map(|seed| target("bdpt", &seed.to_string(), &format!("b{seed}.pfm"))).collect();
+    reference("bdpt", 2048);
+    let mean_spp = runs.iter().map(|r| r.1 as f64).sum::<f64>() / 6.0;
+    let real = ((1..=6).map(|seed| rmse_of(&format!("b{seed}.pfm"), "ref.pfm")).sum::<f64>() / 6.0 / (1.0 + mean_spp / 2048.0)).sqrt();
+    let estimate = (runs.iter().map(|r| r.0 * r.0).sum::<f64>() / 6.0).sqrt();
+    eprintln!("bdpt: real RMSE {real}, estimate {estimate} (six seeds, {mean_spp} spp on average)");
+    assert!((real / estimate - 1.0).abs() <= 0.3, "bdpt: real RMSE {real} vs estimate {estimate} over six seeds");
 }

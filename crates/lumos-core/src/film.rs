@@ -88,6 +88,19 @@ fn round_i128(v: f64) -> i128 {
     (v + 0.5f64.copysign(v)) as i128
 }
 
+/// A pixel's value from its sums: Σw·v / Σw, plus its splats divided by the `n` sample indices
+/// the film holds.
+#[inline]
+fn develop(w: i64, s: FixedColor, splats: Option<FixedColor>, n: u64) -> [f64; 3] {
+    let mut v = if w > 0 { s.map(|c| c as f64 / COLOR_ONE * (WEIGHT_ONE / w as f64)) } else { [0.0; 3] };
+    if let Some(t) = splats.filter(|_| n > 0) {
+        for (v, t) in v.iter_mut().zip(t) {
+            *v += t as f64 / COLOR_ONE / n as f64;
+        }
+    }
+    v
+}
+
 #[inline(always)]
 fn add3(a: &mut FixedColor, b: &FixedColor) {
     for (x, y) in a.iter_mut().zip(b) {
@@ -612,17 +625,34 @@ impl Film {
     /// Accumulator `i`'s developed value of `layer`, in `f64`.
     #[inline]
     fn developed(&self, i: usize, layer: usize) -> [f64; 3] {
-        let w = self.acc.weights[i];
-        let s = self.acc.sums[i * self.layers() + layer];
-        let mut v = if w > 0 { s.map(|c| c as f64 / COLOR_ONE * (WEIGHT_ONE / w as f64)) } else { [0.0; 3] };
-        let n = self.samples.count();
-        if !self.splats.is_empty() && n > 0 {
-            let t = self.splats[i * self.layers() + layer];
-            for (v, t) in v.iter_mut().zip(t) {
-                *v += t as f64 / COLOR_ONE / n as f64;
-            }
+        let k = i * self.layers() + layer;
+        develop(self.acc.weights[i], self.acc.sums[k], self.splats.get(k).copied(), self.samples.count())
+    }
+
+    /// The estimated mean squared error of the image (layer 0) from two halves of its samples:
+    /// `half` holds some of this film's sample indices (a long render's even passes) and the
+    /// rest are the other half. Per pixel and channel, the images A and B of the halves (of n_A
+    /// and n_B samples) give Var(mean) ≈ (A − B)²·n_A·n_B/(n_A + n_B)², an estimate that sees
+    /// every contribution, light tracing's splats included (bdpt). `None` unless both halves
+    /// hold samples and `half` is of this film's window.
+    pub fn halves_error_estimate(&self, half: &Film) -> Option<f64> {
+        let (n, na) = (self.samples.count(), half.samples.count());
+        if na == 0 || na >= n || half.window != self.window || half.layers() != self.layers() {
+            return None;
         }
-        v
+        let nb = n - na;
+        let l = self.layers();
+        let mut total = 0.0;
+        for i in 0..self.window.pixels() {
+            let (w, wa) = (self.acc.weights[i], half.acc.weights[i]);
+            let (s, sa) = (self.acc.sums[i * l], half.acc.sums[i * l]);
+            let a = develop(wa, sa, half.splats.get(i * l).copied(), na);
+            let minus = |x: FixedColor, y: FixedColor| [x[0] - y[0], x[1] - y[1], x[2] - y[2]];
+            let t = self.splats.get(i * l).map(|t| minus(*t, half.splats[i * l]));
+            let b = develop(w - wa, minus(s, sa), t, nb);
+            total += a.iter().zip(b).map(|(a, b)| (a - b) * (a - b)).sum::<f64>();
+        }
+        Some(total * (na as f64 * nb as f64) / (n as f64 * n as f64) / (3 * self.window.pixels()).max(1) as f64)
     }
 
     /// The developed layer `layer` over the window (the image for a whole film): each pixel's
@@ -749,6 +779,35 @@ mod tests {
         fn add_film_err(&self, other: &Film) -> String {
             self.clone().add_film(other).unwrap_err().0
         }
+    }
+
+    /// Two halves whose images differ by d everywhere estimate the MSE as d²·n_A·n_B/n²; the
+    /// splats count too.
+    #[test]
+    fn halves_estimate_the_error_from_their_difference() {
+        let half_with = |v: f32, samples: Range<u32>| {
+            let mut f = Film::new(2, 2, Filter::Box, 1, 8, false, true).unwrap();
+            let mut t = f.tile(0, 0, 2, 2).unwrap();
+            for (x, y) in [(0, 0), (1, 0), (0, 1), (1, 1)] {
+                for _ in samples.clone() {
+                    t.add_sample(Filter::Box, x, y, x as f32 + 0.5, y as f32 + 0.5, &[Color::grey(v)]);
+                }
+            }
+            f.add_tile(&t);
+            f.add_splats(&[Splat { pixel: 0, layer: 0, value: Color::grey(v * 3.0) }]);
+            f.samples = SampleSet::of(samples);
+            f
+        };
+        let a = half_with(1.0, 0..2);
+        let mut whole = a.clone();
+        whole.add_film(&half_with(0.5, 2..8)).unwrap();
+        // Pixel 0 also gets its splats (3 and 1.5 per sample: 1.5 and 0.25 per sample held).
+        let (d0, d) = ((1.0 + 1.5) - (0.5 + 0.25), 0.5f64);
+        // Three channels of four pixels, times n_A·n_B/n² = 2·6/8².
+        let expected = 3.0 * (d0 * d0 + 3.0 * d * d) / 12.0 * (2.0 * 6.0) / 64.0;
+        let e = whole.halves_error_estimate(&a).unwrap();
+        assert!((e / expected - 1.0).abs() < 1e-9, "{e} vs {expected}");
+        assert_eq!(whole.halves_error_estimate(&whole), None, "the other half is empty");
     }
 
     #[test]
