@@ -108,7 +108,8 @@ pub fn render_passes<I: Integrator + ?Sized>(
     let halves = budget.target_rmse.is_some() && !film.has_variance();
     let empty = || lumos_core::render::film_for(settings, integrator, false).map_err(|e| e.to_string());
     let mut half = if halves { Some(empty()?) } else { None };
-    let mut passes = 0u64;
+    // Whether the next pass goes into the half film too (every other pass).
+    let mut into_half = true;
     let estimate = |film: &Film, half: &Option<Film>| match half {
         Some(h) => film.halves_error_estimate(h),
         None => film.error_estimate(),
@@ -149,14 +150,14 @@ pub fn render_passes<I: Integrator + ?Sized>(
                 let mut own = empty()?;
                 let stats = render_samples(&mut own, scene, integrator, settings, range.clone(), &pass_progress, &never);
                 film.add_film(&own).map_err(|e| e.to_string())?;
-                if passes % 2 == 0 {
+                if into_half {
                     half.add_film(&own).map_err(|e| e.to_string())?;
                 }
                 stats
             }
         }
         .map_err(|e| e.to_string())?;
-        passes += 1;
+        into_half = !into_half;
         stats.samples += pass.samples;
         stats.nonfinite += pass.nonfinite;
         stats.rays += pass.rays;
