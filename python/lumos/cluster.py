@@ -13,8 +13,8 @@ samples=(a, b))``) and returns its partial film; the driver merges the films as 
 The films' sums are exact integers, so the result is the single-process render bit for bit,
 whatever the split, the order the tasks finish in and the machines they ran on. The scene's
 description and the files it names (meshes, textures, profiles) go to the workers once, through
-Ray's object store. A task whose worker dies is run again (Ray's retries): the image does not
-change. Ray is an optional dependency: ``pip install lumos[cluster]``. See
+Ray's object store. A task whose worker dies, or that fails with an OSError or MemoryError, is
+run again (Ray's retries): the image does not change. Ray is an optional dependency: ``pip install lumos[cluster]``. See
 docs/long-renders.md.
 """
 
@@ -36,7 +36,9 @@ from ._scene import Scene, builtin, builtins, load, load_dict
 
 __all__ = ["render", "split", "main"]
 
-#: Runs of a task that fails or whose worker dies, beyond the first (Ray's ``max_retries``).
+#: Runs of a task whose worker dies, or that fails with an OSError or MemoryError (transient:
+#: a full disk, a busy node), beyond the first (Ray's ``max_retries``). Other errors (a bad
+#: scene) are raised at once.
 RETRIES = 3
 
 #: A film (with its AOV layers) larger than this many bytes is split into row bands, one film
@@ -224,7 +226,7 @@ def render(
         payload = {"key": uuid.uuid4().hex, "desc": desc, "label": scene._label, "base_dir": os.path.abspath(scene._base_dir), "files": _files_of(desc, scene._base_dir)}
         payload_ref = ray.put(payload)
         options = {"spp": spp, "integrator": integrator, "seed": seed, "max_depth": max_depth, "aovs": aovs, "spectral": spectral, "threads": threads_per_task}
-        task = ray.remote(num_cpus=threads_per_task, max_retries=RETRIES, retry_exceptions=False)(_render_range)
+        task = ray.remote(num_cpus=threads_per_task, max_retries=RETRIES, retry_exceptions=[OSError, MemoryError])(_render_range)
         kill_file = os.environ.get(TEST_KILL_ENV)
         band_of = {}
         pending = []

@@ -182,25 +182,25 @@ struct RenderArgs {
     max_memory: Option<u64>,
     /// Render only the sample indices A..B−1 of every pixel (of a render of --spp samples), to a
     /// partial film (-o FILE.exr) that `lumos merge` combines with the others, bit for bit.
-    #[arg(long, value_parser = lumos_core::film::parse_range)]
+    #[arg(long, value_parser = lumos_core::film::parse_range, value_name = "A..B")]
     samples: Option<std::ops::Range<u32>>,
     /// Keep the film so far in FILE (.exr, a partial film), rewritten every --checkpoint-every
     /// seconds and on exit; `--resume FILE` continues from it.
-    #[arg(long)]
+    #[arg(long, value_name = "FILE")]
     checkpoint: Option<PathBuf>,
     /// Seconds between checkpoints.
-    #[arg(long, default_value_t = 60.0)]
+    #[arg(long, default_value_t = 60.0, value_name = "SECONDS")]
     checkpoint_every: f64,
     /// Continue the render from a partial film (a checkpoint, or a --samples output) of the same
     /// scene and settings: only its missing samples are rendered.
-    #[arg(long)]
+    #[arg(long, value_name = "FILE")]
     resume: Option<PathBuf>,
     /// Stop after this many seconds of rendering, at a pass boundary (at most --spp samples).
-    #[arg(long)]
+    #[arg(long, value_name = "SECONDS")]
     time: Option<f64>,
-    /// Stop once the image's RMSE, estimated from the per-pixel variance, is at most E (at most
-    /// --spp samples).
-    #[arg(long)]
+    /// Stop once the image's RMSE, estimated from the per-pixel variance (bdpt: from two halves
+    /// of the samples), is at most E (at most --spp samples).
+    #[arg(long, value_name = "E")]
     target_rmse: Option<f64>,
     /// Print nothing but errors.
     #[arg(short, long)]

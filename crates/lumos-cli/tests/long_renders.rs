@@ -130,14 +130,14 @@ fn killed_and_resumed_renders_equal_the_uninterrupted_one() {
     assert!(std::fs::read_dir(&dir).unwrap().all(|e| !e.unwrap().file_name().to_string_lossy().ends_with(".tmp")), "no temporary file is left");
 }
 
-/// SIGINT stops the render at a pass boundary: exit status 130, the image of the samples done
-/// (a valid file, neither black nor the full image) and the checkpoint, which resumes to the
-/// uninterrupted image.
+/// SIGINT (and SIGTERM) stops the render at a pass boundary: exit status 130, the image of the
+/// samples done (a valid file, not black) and the checkpoint (the one asked for, or one beside
+/// the output), which resumes to the uninterrupted image.
 #[cfg(unix)]
 #[test]
-fn sigint_writes_the_image_and_a_checkpoint_and_exits_130() {
+fn sigint_and_sigterm_write_the_image_and_a_checkpoint_and_exit_130() {
     let dir = temp_dir("sigint");
-    for (checkpoint, resume_from) in [(true, "c.exr"), (false, "out.checkpoint.exr")] {
+    for (checkpoint, resume_from, signal) in [(true, "c.exr", "-INT"), (false, "out.checkpoint.exr", "-TERM")] {
         let mut base = checkpointed(&[]);
         if !checkpoint {
             base.truncate(base.len() - 4);
@@ -148,7 +148,7 @@ fn sigint_writes_the_image_and_a_checkpoint_and_exits_130() {
         let mut child = spawn(&args, &dir);
         std::thread::sleep(Duration::from_millis(1200));
         let pid = child.id().to_string();
-        assert!(Command::new("kill").args(["-INT", &pid]).status().unwrap().success());
+        assert!(Command::new("kill").args([signal, &pid]).status().unwrap().success());
         let status = child.wait().unwrap();
         let mut stderr = String::new();
         std::io::Read::read_to_string(child.stderr.as_mut().unwrap(), &mut stderr).unwrap();
