@@ -50,6 +50,8 @@ pub struct Budget {
     pub target_rmse: Option<f64>,
     /// Seconds between checkpoints (with `--checkpoint`).
     pub checkpoint_every: Option<f64>,
+    /// Estimate the image's error (for the summary; `--target-rmse` needs it).
+    pub estimate: bool,
 }
 
 /// Why the pass loop ended.
@@ -71,7 +73,7 @@ pub struct Outcome {
     pub stats: RenderStats,
     /// Why it ended.
     pub stop: Stop,
-    /// The last estimated RMSE of the image, with `--target-rmse`.
+    /// The estimated RMSE of the image, when estimating.
     pub rmse: Option<f64>,
 }
 
@@ -105,7 +107,8 @@ pub fn render_passes<I: Integrator + ?Sized>(
     let mut per_index: Option<f64> = None;
     let mut size = 1u32;
     let never = AtomicBool::new(false);
-    let halves = budget.target_rmse.is_some() && !film.has_variance();
+    let estimating = budget.estimate || budget.target_rmse.is_some();
+    let halves = estimating && !film.has_variance();
     let empty = || lumos_core::render::film_for(settings, integrator, false).map_err(|e| e.to_string());
     let mut half = if halves { Some(empty()?) } else { None };
     // Whether the next pass goes into the half film too (every other pass).
@@ -176,7 +179,7 @@ pub fn render_passes<I: Integrator + ?Sized>(
         }
     };
     stats.seconds = start.elapsed().as_secs_f64();
-    if budget.target_rmse.is_some() {
+    if estimating {
         rmse = estimate(film, &half).map(f64::sqrt);
     }
     Ok(Outcome { stats, stop, rmse })

@@ -580,12 +580,12 @@ fn render_in_pool(args: &RenderArgs, scene: Option<String>, output: Option<PathB
     if resumed.as_ref().is_some_and(|f| f.layers() == 1) && (!args.aov.is_empty() || denoiser.is_some()) {
         return Err(Failure::Usage(format!("{}: the film has no AOV layers; --aov and --denoise need a render started with them", args.resume.as_ref().expect("resumed").display())));
     }
-    // The per-pixel variance does not see bdpt's light tracing (its splats land in other
-    // pixels): bdpt's error is estimated from two halves of its samples instead (long.rs).
-    let variance = args.target_rmse.is_some() && !integrator.splats();
-    if variance && resumed.as_ref().is_some_and(|f| !f.has_variance()) {
-        return Err(Failure::Usage(format!("{}: the film kept no variance; --target-rmse needs a render started with it", args.resume.as_ref().expect("resumed").display())));
-    }
+    // A budgeted render reports (and --target-rmse aims at) its estimated error: from the
+    // per-pixel variance, which the film then keeps; bdpt's light tracing lands in other pixels,
+    // which that does not see, so bdpt's is estimated from two halves of its samples (long.rs).
+    let budgeted = args.target_rmse.is_some() || args.time.is_some();
+    let variance = budgeted && !integrator.splats();
+    // A resumed film without the variance sums falls back to the halves estimate too.
     // Loading checked the film alone; the per-term layers and the scene now in memory count too.
     config.check_memory(layers, variance).map_err(Failure::Scene)?;
     let settings = lumos_core::render::RenderSettings { clamp: args.clamp, ..config.settings(layers) };
@@ -609,7 +609,7 @@ fn render_in_pool(args: &RenderArgs, scene: Option<String>, output: Option<PathB
     let scene_name = name.clone();
     let save = |path: &Path, film: &lumos_core::film::Film| lumos_scene::partial::write_partial(path, film, &render_id, &scene_name).map_err(|e| e.to_string());
     let mut checkpoint = |film: &lumos_core::film::Film| args.checkpoint.as_deref().map_or(Ok(()), |p| save(p, film));
-    let budget = long::Budget { seconds: args.time, target_rmse: args.target_rmse, checkpoint_every: args.checkpoint.is_some().then_some(args.checkpoint_every) };
+    let budget = long::Budget { seconds: args.time, target_rmse: args.target_rmse, checkpoint_every: args.checkpoint.is_some().then_some(args.checkpoint_every), estimate: budgeted };
     let outcome = long::render_passes(&mut film, &loaded.scene, integrator.as_ref(), &settings, todo, budget, &progress, &mut checkpoint).map_err(Failure::Runtime)?;
     if let Some(b) = &bar {
         b.finish_and_clear();

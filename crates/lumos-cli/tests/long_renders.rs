@@ -185,8 +185,8 @@ fn a_time_budget_stops_within_ten_percent_plus_a_pass() {
     let budget = 2.0;
     let r = lumos_ok(&["render", "cornell-box", "--spp", "100000", "--width", "64", "--height", "48", "--time", "2", "-o", "t.png"], &dir);
     let stderr = String::from_utf8_lossy(&r.stderr);
-    let (seconds, _, spp) = summary(&stderr);
-    assert!(stderr.contains("time budget spent"), "{stderr}");
+    let (seconds, estimate, spp) = summary(&stderr);
+    assert!(stderr.contains("time budget spent") && estimate.is_some_and(|e| e > 0.0), "the summary has the spp and the estimated error: {stderr}");
     assert!(seconds >= budget && seconds <= 1.1 * budget + 2.0 * budget / 10.0, "{seconds} s for a {budget} s budget: {stderr}");
     assert!(spp > 1 && spp < 100000, "{stderr}");
 }
