@@ -1,12 +1,13 @@
 //! Progressive renders: one at a time, on its own thread, publishing each pass to the page.
 //!
-//! A render of N samples per pixel runs passes of 1, 4, 16, … samples and then N, each a whole
-//! render of the scene with its seed: the last pass *is* `lumos render` of the same scene at N
-//! spp, bit for bit, and the earlier ones (a third of the work at most) show the picture
-//! forming. Within a pass, progress events (no image) come every half second with the ETA.
+//! A render of N samples per pixel adds its samples to one film in passes ending at 1, 4, 16, …
+//! samples and then N (`lumos_core::render::render_samples`): the image after a pass is the
+//! first samples of the N-spp render, spread over every pixel, no sample is rendered twice, and
+//! since the film's sums are exact the last pass *is* `lumos render` of the same scene at N spp,
+//! bit for bit. Within a pass, progress events (no image) come every half second with the ETA.
 //! Starting another render, or editing the scene, cancels the running one at its next tile.
 
-use lumos_core::render::{render, RenderError};
+use lumos_core::render::{develop, film_for, render_samples, RenderError};
 use lumos_core::Color;
 use lumos_scene::desc::IntegratorDesc;
 use lumos_scene::image_io::{png_bytes, Image};
@@ -64,7 +65,7 @@ struct Running {
     thread: std::thread::JoinHandle<()>,
 }
 
-/// Passes of 1, 4, 16, … spp below `target`, then `target`.
+/// The sample counts at which passes end: 1, 4, 16, … below `target`, then `target`.
 pub fn schedule(target: u32) -> Vec<u32> {
     let mut passes = Vec::new();
     let mut n = 1u32;
@@ -114,8 +115,11 @@ impl Jobs {
     fn run(&self, id: u64, scene: &RwLock<crate::session::Session>, request: &Request, cancel: &AtomicBool) {
         let start = Instant::now();
         let passes = schedule(request.spp);
-        let total: u64 = passes.iter().map(|&p| u64::from(p)).sum();
+        let total = u64::from(*passes.last().expect("a pass"));
         let mut done_before = 0u64;
+        // The film of the whole render, made at the first pass (an edit stops the render first,
+        // so the scene's settings hold for all its passes).
+        let mut film = None;
         for &pass in &passes {
             let session = read(scene);
             let loaded: &LoadedScene = &session.loaded;
@@ -126,7 +130,7 @@ impl Jobs {
             if let Some(spectral) = request.spectral {
                 config.spectral = spectral;
             }
-            config.spp = pass;
+            config.spp = request.spp.max(1);
             let pixels = (config.width * config.height) as u64;
             let integrator = lumos_scene::build::integrator(&config);
             let settings = config.settings(false);
@@ -143,23 +147,27 @@ impl Jobs {
                 let eta = (total * pixels).saturating_sub(samples) as f64 / rate.max(1e-6);
                 self.events.send_replace(json!({"job": id, "spp": null, "pass": pass, "target": request.spp, "seconds": seconds, "samples_per_second": rate, "eta": eta, "done": false, "progress": samples as f64 / (total * pixels) as f64}));
             };
-            let out = match render(&loaded.scene, integrator.as_ref(), &settings, &progress, cancel) {
+            let fail = |e: String| {
+                self.events.send_replace(json!({"job": id, "error": e, "done": true}));
+            };
+            let film = match &mut film {
+                Some(f) => f,
+                None => match film_for(&settings, integrator.as_ref(), false) {
+                    Ok(f) => film.insert(f),
+                    Err(e) => return fail(e.to_string()),
+                },
+            };
+            let out = match render_samples(film, &loaded.scene, integrator.as_ref(), &settings, done_before as u32..pass, &progress, cancel).and_then(|stats| Ok(develop(film, stats)?)) {
                 Ok(out) => out,
                 Err(RenderError::Cancelled) => return,
-                Err(e) => {
-                    self.events.send_replace(json!({"job": id, "error": e.to_string(), "done": true}));
-                    return;
-                }
+                Err(e) => return fail(e.to_string()),
             };
             drop(session);
-            done_before += u64::from(pass);
+            done_before = u64::from(pass);
             let frame = Frame { width: out.width, height: out.height, pixels: out.beauty, spp: pass };
             let image = match png_bytes(&frame.image(), 0.0) {
                 Ok(bytes) => format!("data:image/png;base64,{}", base64_encode(&bytes)),
-                Err(e) => {
-                    self.events.send_replace(json!({"job": id, "error": e.to_string(), "done": true}));
-                    return;
-                }
+                Err(e) => return fail(e.to_string()),
             };
             *lock(&self.latest) = Some(frame);
             let seconds = start.elapsed().as_secs_f64();
@@ -191,9 +199,8 @@ mod tests {
         assert_eq!(schedule(64), vec![1, 4, 16, 64]);
         assert_eq!(schedule(100), vec![1, 4, 16, 64, 100]);
         assert_eq!(schedule(0), vec![1]);
-        // The earlier passes cost at most a third of the last when the target is a power of 4.
+        // Passes add samples to one film: the last adds three quarters of them at a power of 4.
         let s = schedule(1024);
-        let before: u32 = s[..s.len() - 1].iter().sum();
-        assert!(3 * before < 1024, "{s:?}");
+        assert_eq!(s[s.len() - 2], 256, "{s:?}");
     }
 }
