@@ -2,7 +2,7 @@
 //! Ctrl-C) and the sample ranges it works through (docs/long-renders.md).
 //!
 //! A render is a list of sample ranges; it takes them in passes of whole sample indices (every
-//! pixel gets sample i before the pass ends), sized to last about a second, at most twice the
+//! pixel gets sample i before the pass ends), sized to last about a second, at most four times the
 //! last pass. Between passes it looks at the budgets, the checkpoint clock and the stop flag
 //! that Ctrl-C raises. Since the film's sums are exact, the passes give the image of one
 //! uninterrupted render bit for bit.
@@ -172,7 +172,7 @@ pub fn render_passes<I: Integrator + ?Sized>(
         }
         let t = pass.seconds / (range.end - range.start) as f64;
         per_index = Some(t);
-        size = (pass_seconds / t.max(1e-9)).floor().clamp(1.0, 2.0 * size as f64) as u32;
+        size = (pass_seconds / t.max(1e-9)).floor().clamp(1.0, 4.0 * size as f64) as u32;
         if budget.checkpoint_every.is_some_and(|every| last_checkpoint.elapsed().as_secs_f64() >= every) {
             checkpoint(film)?;
             last_checkpoint = Instant::now();
