@@ -93,6 +93,15 @@ fn spawn(args: &[String], dir: &Path) -> std::process::Child {
     Command::new(env!("CARGO_BIN_EXE_lumos")).args(args).current_dir(dir).stderr(Stdio::piped()).spawn().expect("lumos starts")
 }
 
+/// The checkpointed render without its checkpoint, to `out`: its image and how long it took.
+fn plain_render(dir: &Path, out: &str) -> (Vec<u8>, Duration) {
+    let mut args = checkpointed(&["-o", out]);
+    args.retain(|a| a != "--checkpoint" && a != "c.exr" && a != "--checkpoint-every" && a != "0.1");
+    let start = Instant::now();
+    lumos_ok(&args.iter().map(String::as_str).collect::<Vec<_>>(), dir);
+    (bytes(&dir.join(out)), start.elapsed())
+}
+
 /// Waits until `path` exists (a first checkpoint), then `extra` more.
 fn wait_for(path: &Path, extra: Duration) {
     let start = Instant::now();
@@ -108,24 +117,24 @@ fn wait_for(path: &Path, extra: Duration) {
 #[test]
 fn killed_and_resumed_renders_equal_the_uninterrupted_one() {
     let dir = temp_dir("resume");
-    let reference: Vec<String> = checkpointed(&["-o", "reference.pfm"]).into_iter().filter(|a| a != "--checkpoint" && a != "c.exr" && a != "--checkpoint-every" && a != "0.1").collect();
-    lumos_ok(&reference.iter().map(String::as_str).collect::<Vec<_>>(), &dir);
-    let reference = bytes(&dir.join("reference.pfm"));
-    for (i, delays) in [[0u64, 0], [250, 0], [700, 300], [1300, 200]].iter().enumerate() {
+    let (reference, length) = plain_render(&dir, "reference.pfm");
+    // The kill times, as fractions of the uninterrupted render's length (about 5 s here), so
+    // that they fall inside the render on a faster or slower machine too.
+    for (i, delays) in [[0.0, 0.0], [0.05, 0.0], [0.14, 0.06], [0.26, 0.04]].iter().enumerate() {
         let _ = std::fs::remove_file(dir.join("c.exr"));
         let out = format!("resumed{i}.pfm");
         let mut child = spawn(&checkpointed(&["-o", &out]), &dir);
-        wait_for(&dir.join("c.exr"), Duration::from_millis(delays[0]));
+        wait_for(&dir.join("c.exr"), length.mul_f64(delays[0]));
         child.kill().unwrap();
         assert!(!child.wait().unwrap().success(), "kill {i}: the render ended before it was killed");
         // Resumed, and killed once more a moment later.
         let mut child = spawn(&checkpointed(&["-o", &out, "--resume", "c.exr"]), &dir);
-        std::thread::sleep(Duration::from_millis(delays[1]));
+        std::thread::sleep(length.mul_f64(delays[1]));
         child.kill().unwrap();
         child.wait().unwrap();
         let args = checkpointed(&["-o", &out, "--resume", "c.exr"]);
         lumos_ok(&args.iter().map(String::as_str).collect::<Vec<_>>(), &dir);
-        assert!(bytes(&dir.join(&out)) == reference, "kill {i} (after {delays:?} ms): the resumed image differs");
+        assert!(bytes(&dir.join(&out)) == reference, "kill {i} (after {delays:?} of the render): the resumed image differs");
     }
     assert!(std::fs::read_dir(&dir).unwrap().all(|e| !e.unwrap().file_name().to_string_lossy().ends_with(".tmp")), "no temporary file is left");
 }
@@ -137,6 +146,7 @@ fn killed_and_resumed_renders_equal_the_uninterrupted_one() {
 #[test]
 fn sigint_and_sigterm_write_the_image_and_a_checkpoint_and_exit_130() {
     let dir = temp_dir("sigint");
+    let (plain, length) = plain_render(&dir, "plain.pfm");
     for (checkpoint, resume_from, signal) in [(true, "c.exr", "-INT"), (false, "out.checkpoint.exr", "-TERM")] {
         let mut base = checkpointed(&[]);
         if !checkpoint {
@@ -146,7 +156,8 @@ fn sigint_and_sigterm_write_the_image_and_a_checkpoint_and_exit_130() {
         let args = with(&["-o", "out.pfm"]);
         let _ = std::fs::remove_file(dir.join("c.exr"));
         let mut child = spawn(&args, &dir);
-        std::thread::sleep(Duration::from_millis(1200));
+        // A quarter of the way through the render.
+        std::thread::sleep(length.mul_f64(0.25));
         let pid = child.id().to_string();
         assert!(Command::new("kill").args([signal, &pid]).status().unwrap().success());
         let status = child.wait().unwrap();
@@ -162,10 +173,7 @@ fn sigint_and_sigterm_write_the_image_and_a_checkpoint_and_exit_130() {
         assert!(done > 0 && done < 512, "{done} samples done");
         let resume = with(&["--resume", resume_from, "-o", "finished.pfm"]);
         lumos_ok(&resume.iter().map(String::as_str).collect::<Vec<_>>(), &dir);
-        let mut plain = with(&["-o", "plain.pfm"]);
-        plain.retain(|a| a != "--checkpoint" && a != "c.exr" && a != "--checkpoint-every" && a != "0.1");
-        lumos_ok(&plain.iter().map(String::as_str).collect::<Vec<_>>(), &dir);
-        assert!(bytes(&dir.join("finished.pfm")) == bytes(&dir.join("plain.pfm")), "checkpoint {checkpoint}");
+        assert!(bytes(&dir.join("finished.pfm")) == plain, "checkpoint {checkpoint}");
     }
 }
 
