@@ -96,7 +96,7 @@ class NativePartial:
     def info(self) -> dict[str, Any]:
         """Facts: width, height (the image's), region and window ((x0, y0, x1, y1): the pixels
         whose samples it holds, and those its layers cover), spp, samples (list of (start, end)),
-        count, scene, render, layers, variance, error (the estimated RMSE, or None).
+        count, scene, render, layers, variance.
         """
     def copy(self) -> NativePartial:
         """A copy."""

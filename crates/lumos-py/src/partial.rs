@@ -5,7 +5,7 @@
 use crate::errors::image_error;
 use crate::image::array_from_colors;
 use lumos_core::integrator::AOV_NAMES;
-use lumos_scene::partial::{merge, partial_bytes, partial_from_bytes, read_partial, write_partial, Partial};
+use lumos_scene::partial::{partial_bytes, partial_from_bytes, read_partial, write_partial, Partial};
 use pyo3::exceptions::{PyMemoryError, PyValueError};
 use pyo3::prelude::*;
 use pyo3::types::{PyBytes, PyDict};
@@ -51,9 +51,8 @@ impl NativePartial {
     /// the same pixels, or the same indices of a tile beside this one's; ValueError otherwise
     /// (and this one is unchanged).
     fn merge(&mut self, py: Python<'_>, other: &NativePartial) -> PyResult<()> {
-        let (a, b) = (self.partial.clone(), other.partial.clone());
-        self.partial = py.detach(|| merge(vec![("this film".into(), a), ("the other".into(), b)])).map_err(PyValueError::new_err)?;
-        Ok(())
+        let (this, other) = (&mut self.partial, &other.partial);
+        py.detach(|| this.add("this film", other, "the other")).map_err(PyValueError::new_err)
     }
 
     /// The developed layer `layer` ("image" or an AOV name) as a float32 (H, W, 3) array over
@@ -68,7 +67,7 @@ impl NativePartial {
 
     /// Facts: width, height (the image's), region and window ((x0, y0, x1, y1): the pixels
     /// whose samples it holds, and those its layers cover), spp, samples (list of (start, end)),
-    /// count, scene, render, layers, variance, error (the estimated RMSE, or None).
+    /// count, scene, render, layers, variance.
     fn info<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyDict>> {
         let film = &self.partial.film;
         let d = PyDict::new(py);
@@ -84,7 +83,6 @@ impl NativePartial {
         d.set_item("render", &self.partial.render)?;
         d.set_item("layers", std::iter::once("image").chain(AOV_NAMES).take(film.layers()).collect::<Vec<_>>())?;
         d.set_item("variance", film.has_variance())?;
-        d.set_item("error", film.error_estimate().map(f64::sqrt))?;
         Ok(d)
     }
 

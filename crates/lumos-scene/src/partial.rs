@@ -275,16 +275,24 @@ pub fn partial_from_bytes(path: &Path, bytes: Vec<u8>) -> Result<Partial, ImageE
     Ok(Partial { film, render: attribute("lumos.render")?, scene: attribute("lumos.scene")? })
 }
 
+impl Partial {
+    /// Adds `other` (named `name` in errors; this one `this`): refused, and this one unchanged,
+    /// when it is from another render or the films do not add ([`Film::add_film`]).
+    pub fn add(&mut self, this: &str, other: &Partial, name: &str) -> Result<(), String> {
+        if other.render != self.render {
+            return Err(format!("{name} is from another render than {this} (scene `{}` vs `{}`, or other settings: render ids {} and {})", other.scene, self.scene, other.render, self.render));
+        }
+        self.film.add_film(&other.film).map_err(|e| format!("{name} cannot be merged with {this}…: {e}"))
+    }
+}
+
 /// The sum of partial films of one render (`sources` name them in errors): refused when they
 /// come from different renders or hold a sample index twice.
 pub fn merge(parts: Vec<(String, Partial)>) -> Result<Partial, String> {
     let mut parts = parts.into_iter();
     let (first_name, mut total) = parts.next().ok_or("no partial film to merge")?;
     for (name, p) in parts {
-        if p.render != total.render {
-            return Err(format!("{name} is from another render than {first_name} (scene `{}` vs `{}`, or other settings: render ids {} and {})", p.scene, total.scene, p.render, total.render));
-        }
-        total.film.add_film(&p.film).map_err(|e| format!("{name} cannot be merged with {first_name}…: {e}"))?;
+        total.add(&first_name, &p, &name)?;
     }
     Ok(total)
 }
