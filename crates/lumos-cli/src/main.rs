@@ -23,6 +23,7 @@ mod oidn;
 use clap::{Parser, Subcommand, ValueEnum};
 use lumos_core::integrator::AOV_NAMES;
 use lumos_core::render::RenderOutput;
+use lumos_core::sampler::SamplerKind;
 use lumos_core::Color;
 use lumos_scene::desc::IntegratorDesc;
 use lumos_scene::image_io::{write_image, Image, ImageFormat};
@@ -48,6 +49,17 @@ enum IntegratorArg {
     Path,
     /// Bidirectional path tracing.
     Bdpt,
+}
+
+/// `--sampler` (docs/integrators.md "Samplers").
+#[derive(Clone, Copy, ValueEnum)]
+enum SamplerArg {
+    /// Owen-scrambled Sobol points in every dimension (the default).
+    Sobol,
+    /// Jittered strata over the pixel and the first dimensions.
+    Stratified,
+    /// Independent uniform numbers.
+    Independent,
 }
 
 #[derive(Subcommand)]
@@ -152,6 +164,9 @@ struct RenderArgs {
     /// Sampler seed.
     #[arg(long)]
     seed: Option<u64>,
+    /// Sampler, overriding the scene's (default: sobol).
+    #[arg(long, value_enum)]
+    sampler: Option<SamplerArg>,
     /// Spectral rendering: four wavelengths per sample, CIE XYZ film (docs/spectral.md)
     #[arg(long)]
     spectral: bool,
@@ -546,6 +561,11 @@ fn render_in_pool(args: &RenderArgs, scene: Option<String>, output: Option<PathB
             IntegratorArg::Bdpt => IntegratorDesc::Bdpt,
         }),
         spectral: args.spectral.then_some(true),
+        sampler: args.sampler.map(|s| match s {
+            SamplerArg::Sobol => SamplerKind::Sobol,
+            SamplerArg::Stratified => SamplerKind::Stratified,
+            SamplerArg::Independent => SamplerKind::Independent,
+        }),
     };
     let explicit_output = output.is_some();
     let output = output.unwrap_or_else(|| PathBuf::from(format!("{}.png", if default_scene { DEFAULT_SCENE } else { "" })));

@@ -205,7 +205,11 @@ fn a_time_budget_stops_within_ten_percent_plus_a_pass() {
 /// 1/16 to the MSE, taken out). For bdpt (two halves of the samples, which see its light
 /// tracing) the error of one image is itself heavy-tailed (rare light paths: at ~125 spp the
 /// real RMSE of single renders spreads from 0.03 to 0.06), so the test compares the mean over
-/// six seeds of the real MSE with that of the estimated MSE.
+/// six seeds of the real MSE with that of the estimated MSE. Both estimates assume independent
+/// samples, which the `stratified` sampler's first samples of a 4096-spp render nearly are (a
+/// random choice of cells); under the default `sobol` sampler any prefix of a pixel's samples
+/// is a well-spread net and the real error falls faster: the estimate is then an upper bound
+/// (tested too).
 #[test]
 fn a_target_rmse_is_reached_and_the_estimate_is_honest() {
     let dir = temp_dir("rmse");
@@ -214,14 +218,15 @@ fn a_target_rmse_is_reached_and_the_estimate_is_honest() {
         let (_, _, reference) = read_pfm(&dir.join(b));
         image.iter().zip(&reference).map(|(a, b)| ((a - b) as f64).powi(2)).sum::<f64>() / image.len() as f64
     };
-    let target = |integrator: &str, seed: &str, out: &str| {
-        let r = lumos_ok(&["render", "cornell-box", "--width", "48", "--height", "36", "--threads", "2", "--integrator", integrator, "--seed", seed, "--spp", "4096", "--target-rmse", "0.05", "-o", out], &dir);
+    let target_with = |sampler: &str, integrator: &str, seed: &str, out: &str| {
+        let r = lumos_ok(&["render", "cornell-box", "--width", "48", "--height", "36", "--threads", "2", "--integrator", integrator, "--seed", seed, "--spp", "4096", "--target-rmse", "0.05", "--sampler", sampler, "-o", out], &dir);
         let stderr = String::from_utf8_lossy(&r.stderr).into_owned();
         let (_, estimate, spp) = summary(&stderr);
         let estimate = estimate.unwrap_or_else(|| panic!("no estimate: {stderr}"));
         assert!(stderr.contains("target RMSE reached") && estimate <= 0.05, "{stderr}");
         (estimate, spp)
     };
+    let target = |integrator: &str, seed: &str, out: &str| target_with("stratified", integrator, seed, out);
     let reference = |integrator: &str, spp: u64| {
         lumos_ok(&["render", "cornell-box", "--width", "48", "--height", "36", "--threads", "2", "--integrator", integrator, "--seed", "77", "--spp", &spp.to_string(), "--quiet", "-o", "ref.pfm"], &dir);
     };
@@ -230,6 +235,12 @@ fn a_target_rmse_is_reached_and_the_estimate_is_honest() {
     let real = (rmse_of("t.pfm", "ref.pfm") * 16.0 / 17.0).sqrt();
     eprintln!("path: real RMSE {real}, estimate {estimate}, {spp} spp");
     assert!((real / estimate - 1.0).abs() <= 0.3, "path: real RMSE {real} vs estimate {estimate} at {spp} spp");
+    // The default sampler: the estimate is reached, and the real error is below it.
+    let (estimate, spp) = target_with("sobol", "path", "0", "s.pfm");
+    reference("path", 16 * spp);
+    let real = (rmse_of("s.pfm", "ref.pfm") * 16.0 / 17.0).sqrt();
+    eprintln!("path, sobol: real RMSE {real}, estimate {estimate}, {spp} spp");
+    assert!(real <= estimate, "path, sobol: real RMSE {real} above the estimate {estimate} at {spp} spp");
     let runs: Vec<(f64, u64)> = (1..=6).map(|seed| target("bdpt", &seed.to_string(), &format!("b{seed}.pfm"))).collect();
     reference("bdpt", 2048);
     let mean_spp = runs.iter().map(|r| r.1 as f64).sum::<f64>() / 6.0;

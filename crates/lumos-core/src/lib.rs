@@ -24,6 +24,7 @@ pub mod sampling;
 pub mod scene;
 pub mod spectrum;
 pub mod shape;
+pub mod sobol;
 pub mod texture;
 
 pub use color::{Color, Rgb};

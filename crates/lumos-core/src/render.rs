@@ -11,7 +11,7 @@ use crate::color::Color;
 use crate::spectrum::Wavelengths;
 use crate::film::{Film, Filter, Splat, Tile, Window};
 use crate::integrator::{Features, Integrator, RadianceSample, Splats, AOV_NAMES, TERM_NAMES};
-use crate::sampler::PixelSampler;
+use crate::sampler::{PixelSampler, SamplerKind};
 use crate::scene::Scene;
 use std::ops::Range;
 use std::sync::atomic::{AtomicBool, AtomicU64, Ordering};
@@ -53,6 +53,8 @@ pub struct RenderSettings {
     pub spectral: bool,
     /// In spectral mode, write CIE XYZ instead of linear sRGB (`film.color_space: "xyz"`).
     pub xyz: bool,
+    /// How the samples' numbers are drawn (`render.sampler`).
+    pub sampler: SamplerKind,
 }
 
 /// Counters of a finished render.
@@ -178,7 +180,7 @@ pub fn render<I: Integrator + ?Sized>(scene: &Scene, integrator: &I, settings: &
 pub fn render_samples<I: Integrator + ?Sized>(film: &mut Film, scene: &Scene, integrator: &I, settings: &RenderSettings, samples: Range<u32>, progress: &(dyn Fn(u64, u64) + Sync), cancel: &AtomicBool) -> Result<RenderStats, RenderError> {
     use rayon::prelude::*;
     let start = Instant::now();
-    let RenderSettings { width, height, filter, spp, seed, terms, clamp, spectral, xyz } = *settings;
+    let RenderSettings { width, height, filter, spp, seed, terms, clamp, spectral, xyz, sampler: sampler_kind } = *settings;
     let spp = spp.max(1);
     let layers = layer_count(terms);
     assert!((film.width, film.height, film.filter, film.layers(), film.spp) == (width, height, filter, layers, spp), "the film was made for other settings");
@@ -214,7 +216,7 @@ pub fn render_samples<I: Integrator + ?Sized>(film: &mut Film, scene: &Scene, in
         let radiance_layers = if terms { 1 + TERM_NAMES.len() } else { 1 };
         for y in y0..y1 {
             for x in x0..x1 {
-                let pixel = PixelSampler::new(seed, x as u32, y as u32, spp);
+                let pixel = PixelSampler::with(sampler_kind, seed, x as u32, y as u32, spp);
                 for i in samples.clone() {
                     // Checked every CANCEL_CHECK samples too, so that a render stops within
                     // that many samples per thread whatever its spp (an uncontended relaxed
@@ -363,7 +365,7 @@ mod tests {
     fn splats_land_deterministically_whatever_the_threads() {
         let scene = one_sphere_scene();
         let run = |threads: usize, spp: u32| {
-            let settings = RenderSettings { width: 40, height: 24, filter: Filter::Gaussian, spp, seed: 3, terms: true, clamp: None, spectral: false, xyz: false };
+            let settings = RenderSettings { width: 40, height: 24, filter: Filter::Gaussian, spp, seed: 3, terms: true, clamp: None, spectral: false, xyz: false, sampler: Default::default() };
             let pool = rayon::ThreadPoolBuilder::new().num_threads(threads).build().unwrap();
             pool.install(|| render(&scene, &Scatter, &settings, &|_, _| {}, &AtomicBool::new(false))).unwrap()
         };
@@ -391,7 +393,7 @@ mod tests {
     #[test]
     fn tile_films_assemble_into_the_whole_film() {
         let scene = one_sphere_scene();
-        let settings = RenderSettings { width: 37, height: 29, filter: Filter::Gaussian, spp: 6, seed: 5, terms: false, clamp: None, spectral: false, xyz: false };
+        let settings = RenderSettings { width: 37, height: 29, filter: Filter::Gaussian, spp: 6, seed: 5, terms: false, clamp: None, spectral: false, xyz: false, sampler: Default::default() };
         let run = |film: &mut Film, samples: Range<u32>| {
             render_samples(film, &scene, &Noise, &settings, samples, &|_, _| {}, &AtomicBool::new(false)).unwrap();
         };
@@ -430,7 +432,7 @@ mod tests {
         let spp = 200;
         // Raised by the 70th sample of the 4th pixel.
         let integrator = CancelAt { stop_at: 3 * spp as usize + 70, calls: AtomicUsize::new(0), cancel: &cancel };
-        let settings = RenderSettings { width: 32, height: 32, filter: Filter::Box, spp, seed: 0, terms: false, clamp: None, spectral: false, xyz: false };
+        let settings = RenderSettings { width: 32, height: 32, filter: Filter::Box, spp, seed: 0, terms: false, clamp: None, spectral: false, xyz: false, sampler: Default::default() };
         let pool = rayon::ThreadPoolBuilder::new().num_threads(1).build().unwrap();
         let result = pool.install(|| render(&scene, &integrator, &settings, &|_, _| {}, &cancel));
         assert_eq!(result.unwrap_err(), RenderError::Cancelled);

@@ -14,6 +14,19 @@
 //! numbers of different dimensions independent: the estimate stays unbiased. A stream made for
 //! one sample (`count` 1) draws independent numbers. A sample has a second stream
 //! ([`Sampler::second_stream`], bdpt's light subpath), stratified the same way on its own.
+//!
+//! That is the `stratified` sampler. The default, `sobol` ([`SamplerKind`], `render.sampler`),
+//! draws the pixel position and the numbers of a path's first two bounces from Owen-scrambled,
+//! shuffled Sobol points ([`crate::sobol`]; Burley 2020): each 1D number and each pair is its
+//! own (0, 2)-sequence over the pixel's samples, scrambled and its order shuffled by a hash of
+//! (seed, pixel, stream, dimension). The first 2^k samples of a pixel then form a net in every
+//! pair (one point in each elementary interval of area 2^-k, not only in each cell of a square
+//! grid), for any spp and any prefix of the samples; the numbers past the twelfth are
+//! independent. `independent` draws plain uniform numbers everywhere (Mitsuba's `independent`
+//! sampler), for comparisons. All three are pure functions of (seed, pixel, sample index,
+//! dimension).
+
+use crate::sobol;
 
 /// `x` clamped below 1 (a jittered cell coordinate that rounded up to 1), as one comparison.
 #[inline(always)]
@@ -28,13 +41,54 @@ fn below_one(x: f32) -> f32 {
 /// more than it saved (all dimensions: +2% time on the Cornell box for 0.5% lower RMSE).
 const STRATIFIED_DIMENSIONS: u64 = 12;
 
+/// Numbers past this many of a sample's stream are drawn independently by the `sobol` sampler
+/// too: the pixel position and the first two bounces of a path (five numbers each). Sobol
+/// points in all dimensions measured no lower error on the Cornell box (RMSE 0.00375 against
+/// 0.00376 at 256 spp) for 6 % more instructions; below twelve the error grows (eight: 0.00381).
+const SOBOL_DIMENSIONS: u64 = 12;
+
 /// Where a sample's second stream ([`Sampler::second_stream`]) starts in the dimension count:
 /// the low 32 bits count within a stream, the high ones name it.
 const SECOND_STREAM: u64 = 1 << 32;
 
+/// How a sample's numbers are drawn (`render.sampler`; the module documentation).
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Hash)]
+pub enum SamplerKind {
+    /// Owen-scrambled, shuffled Sobol points in every dimension (the default).
+    #[default]
+    Sobol,
+    /// Jittered strata: the pixel position and the first dimensions over ⌈√spp⌉-wide grids.
+    Stratified,
+    /// Independent uniform numbers.
+    Independent,
+}
+
+impl SamplerKind {
+    /// The names of `render.sampler`, in the order of the variants.
+    pub const NAMES: [&'static str; 3] = ["sobol", "stratified", "independent"];
+
+    /// The sampler of name `name` (one of [`SamplerKind::NAMES`]).
+    pub fn from_name(name: &str) -> Option<SamplerKind> {
+        match name {
+            "sobol" => Some(SamplerKind::Sobol),
+            "stratified" => Some(SamplerKind::Stratified),
+            "independent" => Some(SamplerKind::Independent),
+            _ => None,
+        }
+    }
+
+    /// Its name in `render.sampler`.
+    pub fn name(self) -> &'static str {
+        Self::NAMES[self as usize]
+    }
+}
+
 /// A counter-based random stream for one (pixel, sample) pair.
 #[derive(Clone, Debug)]
 pub struct Sampler {
+    kind: SamplerKind,
+    /// The sample's index bit-reversed (Sobol: the point of each dimension's sequence).
+    reversed_sample: u32,
     /// Hash of (pixel, sample): the jitter within a cell.
     key: u64,
     /// Hash of the pixel: the order in which its samples take the cells of a dimension.
@@ -151,6 +205,7 @@ impl Grid {
 /// The samples of one pixel: the per-pixel hash and the stratification grid, computed once.
 #[derive(Clone, Copy, Debug)]
 pub struct PixelSampler {
+    kind: SamplerKind,
     pixel_key: u64,
     grid: Grid,
     cell_key: u32,
@@ -158,12 +213,17 @@ pub struct PixelSampler {
 }
 
 impl PixelSampler {
-    /// The `count` samples of pixel `(x, y)` of a render with `seed`.
+    /// The `count` samples of pixel `(x, y)` of a render with `seed`, by the stratified sampler.
     pub fn new(seed: u64, x: u32, y: u32, count: u32) -> PixelSampler {
+        PixelSampler::with(SamplerKind::Stratified, seed, x, y, count)
+    }
+
+    /// The `count` samples of pixel `(x, y)` of a render with `seed`, by sampler `kind`.
+    pub fn with(kind: SamplerKind, seed: u64, x: u32, y: u32, count: u32) -> PixelSampler {
         let count = count.max(1);
         let pixel_key = mix64(mix64(seed ^ 0x9e37_79b9_7f4a_7c15) ^ (((y as u64) << 32) | x as u64));
         let grid = Grid::new(count);
-        PixelSampler { pixel_key, grid, cell_key: (pixel_key >> 32) as u32 ^ 0x2545_f491, count }
+        PixelSampler { kind, pixel_key, grid, cell_key: (pixel_key >> 32) as u32 ^ 0x2545_f491, count }
     }
 
     /// The stream of sample `index`, and its position within the pixel in [0,1)²: jittered in
@@ -171,11 +231,16 @@ impl PixelSampler {
     /// the cells). Each sample's cell is uniform (unbiased for any spp), a pixel's samples
     /// occupy distinct cells (stratified), and the first k of them are k cells drawn without
     /// replacement: a render stopped early (`--time`, `--target-rmse`) is as well spread as a
-    /// random one, not confined to a band of the pixel.
+    /// random one, not confined to a band of the pixel. (Sobol: the first pair of the sample's
+    /// numbers; independent: two uniform numbers.)
     #[inline]
     pub fn sample(&self, index: u32) -> (Sampler, [f32; 2]) {
         let key = mix64(self.pixel_key ^ (index as u64).wrapping_mul(0xd1b5_4a32_d192_ed03));
-        let mut sampler = Sampler { key, pixel_key: self.pixel_key, dimension: 0, index: index % self.count, count: self.count, inv_count: 1.0 / self.count as f32, grid: self.grid };
+        let mut sampler = Sampler { kind: self.kind, reversed_sample: index.reverse_bits(), key, pixel_key: self.pixel_key, dimension: 0, index: index % self.count, count: self.count, inv_count: 1.0 / self.count as f32, grid: self.grid };
+        if self.kind != SamplerKind::Stratified {
+            let position = sampler.next_2d();
+            return (sampler, position);
+        }
         let cells = self.grid.cells;
         let cell = shuffle(index % cells, cells, self.cell_key);
         let position = self.grid.jitter(cell, &mut sampler);
@@ -216,6 +281,13 @@ impl Sampler {
         Sampler { dimension: SECOND_STREAM, ..self.clone() }
     }
 
+    /// The shuffle and scrambles of the Sobol dimension just drawn: a hash of (seed, pixel,
+    /// stream, dimension).
+    #[inline(always)]
+    fn sobol_seed(&self) -> u64 {
+        mix64(self.pixel_key ^ self.dimension.wrapping_mul(0x9e37_79b9_7f4a_7c15))
+    }
+
     /// The order of the pixel's samples over the cells of the dimension just drawn.
     #[inline(always)]
     fn dimension_key(&self) -> u32 {
@@ -228,9 +300,23 @@ impl Sampler {
 
     /// The next uniform number in [0, 1): jittered in this sample's interval of the pixel's
     /// `count` (see the module documentation).
-    #[inline]
+    #[inline(always)]
     pub fn next_1d(&mut self) -> f32 {
+        if self.kind == SamplerKind::Sobol && self.stream_dimension() < SOBOL_DIMENSIONS {
+            // Inlined: the hash chains of consecutive draws then overlap.
+            self.dimension += 1;
+            return sobol::sample_1d(self.reversed_sample, self.sobol_seed());
+        }
+        self.next_1d_strata()
+    }
+
+    /// [`Sampler::next_1d`] of the stratified and independent samplers.
+    #[inline(never)]
+    fn next_1d_strata(&mut self) -> f32 {
         let u = self.uniform();
+        if self.kind != SamplerKind::Stratified {
+            return u;
+        }
         if self.count == 1 || self.stream_dimension() > STRATIFIED_DIMENSIONS {
             return u;
         }
@@ -244,6 +330,9 @@ impl Sampler {
     #[inline]
     pub fn wavelength_sample(&self) -> f32 {
         const DOMAIN: u64 = 0x5bd1_e995_7f4a_7c15;
+        if self.kind == SamplerKind::Sobol {
+            return sobol::sample_1d(self.reversed_sample, mix64(self.pixel_key ^ DOMAIN));
+        }
         let bits = mix64(self.key ^ DOMAIN);
         let u = ((bits >> 40) as i32) as f32 * (1.0 / (1u64 << 24) as f32);
         if self.count == 1 {
@@ -255,9 +344,23 @@ impl Sampler {
     }
 
     /// The next pair of uniform numbers: jittered in this sample's cell of the pixel's grid.
-    #[inline]
+    #[inline(always)]
     pub fn next_2d(&mut self) -> [f32; 2] {
+        if self.kind == SamplerKind::Sobol && self.stream_dimension() < SOBOL_DIMENSIONS {
+            self.dimension += 1;
+            let seed = self.sobol_seed();
+            return sobol::sample_2d(self.reversed_sample, seed, mix64(seed) as u32);
+        }
+        self.next_2d_strata()
+    }
+
+    /// [`Sampler::next_2d`] of the stratified and independent samplers.
+    #[inline(never)]
+    fn next_2d_strata(&mut self) -> [f32; 2] {
         let u = [self.uniform(), self.uniform()];
+        if self.kind != SamplerKind::Stratified {
+            return u;
+        }
         let cells = self.grid.cells;
         if cells == 1 || self.stream_dimension() > STRATIFIED_DIMENSIONS {
             return u;
@@ -428,6 +531,99 @@ mod tests {
         }
     }
 
+    /// The `sobol` sampler: a pixel's 2^k samples put their positions, and each of the first
+    /// pairs of numbers, one in every elementary interval of area 2^-k (2^a × 2^(k−a) cells for
+    /// every a), and each of the first single numbers one in each of 2^k intervals; so do the
+    /// first 2^j samples of a 2^k-sample pixel (any power-of-two prefix), and the second stream.
+    #[test]
+    fn sobol_pixel_samples_are_nets() {
+        fn is_net(points: &[[f32; 2]]) -> bool {
+            let k = points.len().trailing_zeros();
+            (0..=k).all(|a| {
+                let (nx, ny) = (1usize << a, 1usize << (k - a));
+                let mut cells = vec![0u8; nx * ny];
+                points.iter().for_each(|p| cells[(p[1] * ny as f32) as usize * nx + (p[0] * nx as f32) as usize] += 1);
+                cells.iter().all(|&c| c == 1)
+            })
+        }
+        for (k, prefix) in [(0u32, 0u32), (2, 2), (4, 4), (6, 3), (8, 8), (10, 5)] {
+            let (spp, n) = (1u32 << k, 1u32 << prefix);
+            for (x, y) in [(0u32, 0u32), (17, 3), (255, 1023)] {
+                let pixel = PixelSampler::with(SamplerKind::Sobol, 42, x, y, spp);
+                // [position, pair 1, pair 2, second stream's pair 1], singles 1..3.
+                let mut pairs = vec![Vec::new(); 4];
+                let mut singles = vec![vec![0u32; n as usize]; 3];
+                for i in 0..n {
+                    let (mut s, position) = pixel.sample(i);
+                    let mut second = s.second_stream();
+                    pairs[0].push(position);
+                    for d in 0..2 {
+                        singles[d][(s.next_1d() * n as f32) as usize] += 1;
+                        pairs[d + 1].push(s.next_2d());
+                    }
+                    singles[2][(second.next_1d() * n as f32) as usize] += 1;
+                    pairs[3].push(second.next_2d());
+                }
+                assert!(pairs.iter().all(|p| is_net(p)), "{spp} spp, first {n}, pixel ({x}, {y})");
+                assert!(singles.iter().all(|h| h.iter().all(|&c| c == 1)), "{spp} spp, first {n}, pixel ({x}, {y})");
+            }
+        }
+    }
+
+    /// Chi-square over 32 768 pixels (sample 5 of 16 in each) on 8×8 bins, 63 degrees of
+    /// freedom, 99.9 % quantile 103.4 (so a correct sampler fails one histogram in a thousand;
+    /// the seeds are fixed, the test deterministic), for `kind`: (the first single number, the
+    /// first pair's x), the second pair, (the pixel position's x, the third single number), and
+    /// the same single number of the first and second streams — each number uniform, different
+    /// dimensions and streams independent.
+    fn chi_square_uniform_and_independent(kind: SamplerKind) {
+        let n = 32_768u32;
+        let mut h = [[0u32; 64]; 4];
+        let bin = |u: f32, v: f32| (u * 8.0) as usize * 8 + (v * 8.0) as usize;
+        for p in 0..n {
+            let (mut s, position) = PixelSampler::with(kind, 9, p % 256, p / 256, 16).sample(5);
+            let mut second = s.second_stream();
+            let u = s.next_1d();
+            let [x, _] = s.next_2d();
+            let [x2, y2] = s.next_2d();
+            let u3 = s.next_1d();
+            h[0][bin(u, x)] += 1;
+            h[1][bin(y2, x2)] += 1;
+            h[2][bin(position[0], u3)] += 1;
+            h[3][bin(u, second.next_1d())] += 1;
+        }
+        let expected = n as f64 / 64.0;
+        for (i, h) in h.iter().enumerate() {
+            let chi2: f64 = h.iter().map(|&c| (c as f64 - expected).powi(2) / expected).sum();
+            assert!(chi2 < 103.4, "{kind:?}, histogram {i}: chi-square {chi2} over 63 degrees of freedom");
+        }
+    }
+
+    #[test]
+    fn sobol_numbers_are_uniform_and_independent() {
+        chi_square_uniform_and_independent(SamplerKind::Sobol);
+        chi_square_uniform_and_independent(SamplerKind::Independent);
+    }
+
+    /// Past the Sobol dimensions (and for indices past spp) the numbers stay uniform: chi-square
+    /// of the 14th number of sample 20 of 16 over 16 bins (15 degrees of freedom: 99.9 %
+    /// quantile 37.7).
+    #[test]
+    fn deep_sobol_numbers_and_extra_indices_are_uniform() {
+        let n = 32_768u32;
+        let mut h = [0u32; 16];
+        for p in 0..n {
+            let mut s = PixelSampler::with(SamplerKind::Sobol, 3, p % 256, p / 256, 16).sample(20).0;
+            for _ in 0..13 {
+                s.next_1d();
+            }
+            h[(s.next_1d() * 16.0) as usize] += 1;
+        }
+        let expected = n as f64 / 16.0;
+        let chi2: f64 = h.iter().map(|&c| (c as f64 - expected).powi(2) / expected).sum();
+        assert!(chi2 < 37.7, "chi-square {chi2} over 15 degrees of freedom");
+    }
+
     #[test]
     fn uniform_numbers_have_the_right_mean() {
         // Mean of 100k U(0,1): standard error 0.00091; 5σ bound.
@@ -438,3 +634,4 @@ mod tests {
         assert_eq!(Sampler::new(1, 2, 3, 4, 8).next_1d(), Sampler::new(1, 2, 3, 4, 8).next_1d());
     }
 }
+

@@ -42,6 +42,8 @@ pub struct Overrides {
     pub integrator: Option<IntegratorDesc>,
     /// Spectral mode.
     pub spectral: Option<bool>,
+    /// Sampler.
+    pub sampler: Option<lumos_core::sampler::SamplerKind>,
 }
 
 /// The validated render settings of a scene.
@@ -69,6 +71,8 @@ pub struct RenderConfig {
     pub spectral: bool,
     /// Write CIE XYZ (`film.color_space: "xyz"`) rather than linear sRGB.
     pub xyz: bool,
+    /// Sampler (`render.sampler`, `--sampler`).
+    pub sampler: lumos_core::sampler::SamplerKind,
 }
 
 /// Bytes per primitive the BVH build takes at its peak: bounds and build records (about 100)
@@ -82,7 +86,7 @@ const OUTPUT_BYTES_PER_PIXEL: u64 = 24;
 impl RenderConfig {
     /// The pixel-loop settings of this configuration; `terms` also accumulates the per-term images.
     pub fn settings(&self, terms: bool) -> lumos_core::render::RenderSettings {
-        lumos_core::render::RenderSettings { width: self.width, height: self.height, filter: self.filter, spp: self.spp, seed: self.seed, terms, clamp: None, spectral: self.spectral, xyz: self.xyz }
+        lumos_core::render::RenderSettings { width: self.width, height: self.height, filter: self.filter, spp: self.spp, seed: self.seed, terms, clamp: None, spectral: self.spectral, xyz: self.xyz, sampler: self.sampler }
     }
 
     /// The bytes a render of this configuration takes for its image buffers (with the per-term
@@ -821,6 +825,7 @@ pub fn render_config(desc: &SceneDesc, o: &Overrides) -> Result<RenderConfig> {
         film_key: if o.width.is_some() { "--width" } else if o.height.is_some() { "--height" } else { "film.width" },
         spectral: o.spectral.or(r.spectral).unwrap_or(false),
         xyz: desc.film.color_space == ColorSpaceDesc::Xyz,
+        sampler: o.sampler.or(r.sampler.map(|s| s.kind())).unwrap_or_default(),
     };
     config.check_memory(false, false)?;
     Ok(config)

@@ -95,6 +95,32 @@ pub struct RenderDesc {
     pub light_samples: Option<u64>,
     /// Spectral rendering (docs/spectral.md).
     pub spectral: Option<bool>,
+    /// How the samples' numbers are drawn (docs/integrators.md "Samplers").
+    pub sampler: Option<SamplerDesc>,
+}
+
+/// `render.sampler`.
+#[derive(Debug, Clone, Copy, Deserialize, PartialEq, Eq)]
+#[serde(rename_all = "snake_case")]
+pub enum SamplerDesc {
+    /// Owen-scrambled Sobol points in every dimension (the default).
+    Sobol,
+    /// Jittered strata over the pixel and the first dimensions.
+    Stratified,
+    /// Independent uniform numbers.
+    Independent,
+}
+
+impl SamplerDesc {
+    /// The core's sampler.
+    pub fn kind(self) -> lumos_core::sampler::SamplerKind {
+        use lumos_core::sampler::SamplerKind;
+        match self {
+            SamplerDesc::Sobol => SamplerKind::Sobol,
+            SamplerDesc::Stratified => SamplerKind::Stratified,
+            SamplerDesc::Independent => SamplerKind::Independent,
+        }
+    }
 }
 
 /// `render.integrator`.

@@ -491,5 +491,6 @@ fn the_terms_sum_to_the_image_and_splats_are_indirect() {
         lit += (terms[indirect][i].max_channel() > 0.0) as usize;
     }
     assert!(lit > out.beauty.len() / 2, "the floor is lit: {lit} pixels");
-    assert!(terms[emission].iter().any(|c| c.max_channel() > 1.0), "the lamp is seen");
+    // At least one of a pixel's 16 samples sees the lamp (radiance 8) directly.
+    assert!(terms[emission].iter().any(|c| c.max_channel() >= 0.5), "the lamp is seen");
 }

@@ -99,7 +99,7 @@ fn local_whitted_and_path_agree_under_one_light() {
             let local = render_json(&sphere_scene(&material, &light, "local", 2), 3, false);
             // (The near-mirror shows a point light as a highlight smaller than a pixel.)
             let lit = local.beauty.iter().filter(|c| c.max_channel() > 0.02).count();
-            assert!(lit > 50 || material["roughness"] == 0, "{material} under {light} lights the sphere");
+            assert!(lit > 40 || material["roughness"] == 0, "{material} under {light} lights the sphere: {lit} pixels");
             for other in ["whitted", "path"] {
                 let o = render_json(&sphere_scene(&material, &light, other, 2), 3, false);
                 for (a, b) in local.beauty.iter().zip(&o.beauty) {

@@ -42,8 +42,9 @@ use crate::shape::SurfaceGeometry;
 use crate::spectrum::{Sampled, Wavelengths, N as LANES};
 use smallvec::SmallVec;
 
-/// Bounces after which Russian roulette starts on camera subpaths (as `path`).
-const ROULETTE_DEPTH: u32 = 3;
+// Bounces after which Russian roulette starts on camera subpaths, and the throughput below
+// which it ends them (as `path`).
+use super::path::{ROULETTE_DEPTH, ROULETTE_THROUGHPUT};
 
 /// Bounces after which it starts on light subpaths: every light vertex is joined to the whole
 /// camera subpath, so a long light path costs more than a long camera path does.
@@ -544,7 +545,9 @@ impl Bdpt {
             if bounces >= if mode == Mode::Importance { LIGHT_ROULETTE_DEPTH } else { ROULETTE_DEPTH } {
                 // Relative to the throughput the walk started with: a light path's β is in
                 // units of the light's power, a camera path's starts at 1.
-                let q = (1.0 - beta.max_lane() / start).clamp(0.0, 0.95);
+                // Camera paths are spared down to `path`'s throughput threshold.
+                let threshold = if mode == Mode::Importance { 1.0 } else { ROULETTE_THROUGHPUT };
+                let q = (1.0 - beta.max_lane() / (start * threshold)).clamp(0.0, 0.95);
                 if sampler.next_1d() < q {
                     break;
                 }

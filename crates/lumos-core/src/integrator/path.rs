@@ -8,8 +8,8 @@
 //! power heuristic; delta lights (point, spot, directional) and delta BSDF lobes take all of their
 //! own strategy. Punctual lights deliver irradiance π·I (docs/scene-format.md "Units"). `max_depth` counts
 //! scattering events: 0 shows emitters only, 1 direct lighting; Mitsuba's `max_depth` counts path
-//! segments, one more. After three bounces Russian roulette ends paths with probability
-//! 1 − max(β), at most 0.95, unbiasedly. Ambient lights are ignored.
+//! segments, one more. After three bounces Russian roulette ends paths whose throughput β has
+//! fallen below 1/3 with probability 1 − 3·max(β), at most 0.95, unbiasedly. Ambient lights are ignored.
 
 use super::direct::{shadow_ray, ShadingPoint, ShadowTarget};
 use super::{Integrator, RadianceSample, HERO};
@@ -21,7 +21,14 @@ use crate::scene::{Scene, NO_LIGHT};
 use crate::spectrum::{Sampled, Wavelengths};
 
 /// Bounces after which Russian roulette starts.
-const ROULETTE_DEPTH: u32 = 3;
+pub(crate) const ROULETTE_DEPTH: u32 = 3;
+
+/// Russian roulette spares a path whose throughput's largest channel is at least this, and
+/// ends one below it with probability 1 − max(β)/this (at most 0.95). With 1 (pbrt's and
+/// Mitsuba's rule) the Cornell box's white walls (ρ ≈ 0.89) lose a third of their paths by the
+/// fourth bounce, and the noise of the deep bounces dominated the image: 1/3 costs 19 % more
+/// rays there and takes a third off the MSE, +29 % in efficiency (docs/benchmarks.md, issue #20).
+pub(crate) const ROULETTE_THROUGHPUT: f32 = 1.0 / 3.0;
 
 /// The path tracer.
 #[derive(Clone, Copy, Debug)]
@@ -120,7 +127,7 @@ impl Integrator for Path {
             ray = Ray::new(offset_ray_origin(g.p, g.p_error, g.ng, wi), wi);
             depth += 1;
             if depth >= ROULETTE_DEPTH {
-                let q = (1.0 - beta.max_lane()).clamp(0.0, 0.95);
+                let q = (1.0 - beta.max_lane() / ROULETTE_THROUGHPUT).clamp(0.0, 0.95);
                 if sampler.next_1d() < q {
                     break;
                 }
@@ -199,3 +206,4 @@ fn sample_light(scene: &Scene, sp: &ShadingPoint, u_light: f32, u_select: f32, u
     let w = pdf.map_or(1.0, |p| power_heuristic(p, bsdf_pdf));
     f * li * w
 }
+

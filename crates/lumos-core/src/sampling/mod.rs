@@ -6,20 +6,35 @@
 use crate::math::{vec3, Vec3, INV_PI, PI};
 
 /// Concentric map of the square onto the unit disc (Shirley & Chiu 1997); uniform in area.
+#[inline]
 pub fn square_to_disc_concentric(u: [f32; 2]) -> [f32; 2] {
     let (ox, oy) = (2.0 * u[0] - 1.0, 2.0 * u[1] - 1.0);
     if ox == 0.0 && oy == 0.0 {
         return [0.0, 0.0];
     }
-    let (r, theta) = if ox.abs() > oy.abs() {
-        (ox, (PI / 4.0) * (oy / ox))
+    // θ = π/4 · oy/ox, or π/2 − π/4 · ox/oy: both from the sine and cosine of an angle in
+    // [−π/4, π/4], where short polynomials are exact to the float.
+    if ox.abs() > oy.abs() {
+        let (s, c) = sin_cos_quarter((PI / 4.0) * (oy / ox));
+        [ox * c, ox * s]
     } else {
-        (oy, PI / 2.0 - (PI / 4.0) * (ox / oy))
-    };
-    [r * theta.cos(), r * theta.sin()]
+        let (s, c) = sin_cos_quarter((PI / 4.0) * (ox / oy));
+        [oy * s, oy * c]
+    }
+}
+
+/// (sin x, cos x) for |x| ≤ π/4, by their Taylor polynomials to x⁹ and x¹⁰ (truncation error
+/// below 2·10⁻⁹ and 3·10⁻¹⁰ there: under the float's rounding), without a libm call.
+#[inline(always)]
+pub fn sin_cos_quarter(x: f32) -> (f32, f32) {
+    let x2 = x * x;
+    let s = x * (1.0 + x2 * (-1.0 / 6.0 + x2 * (1.0 / 120.0 + x2 * (-1.0 / 5040.0 + x2 * (1.0 / 362_880.0)))));
+    let c = 1.0 + x2 * (-0.5 + x2 * (1.0 / 24.0 + x2 * (-1.0 / 720.0 + x2 * (1.0 / 40_320.0 + x2 * (-1.0 / 3_628_800.0)))));
+    (s, c)
 }
 
 /// Cosine-weighted direction on the +z hemisphere; pdf = cos θ / π.
+#[inline]
 pub fn square_to_cosine_hemisphere(u: [f32; 2]) -> Vec3 {
     let [x, y] = square_to_disc_concentric(u);
     let z = (1.0 - x * x - y * y).max(0.0).sqrt();
@@ -134,6 +149,18 @@ impl Distribution1d {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    /// The polynomial sine and cosine agree with libm's to a few float ulps over [−π/4, π/4].
+    #[test]
+    fn quarter_sin_cos_matches_libm() {
+        for i in 0..=20_000 {
+            let x = (i as f32 / 10_000.0 - 1.0) * (PI / 4.0);
+            let (s, c) = sin_cos_quarter(x);
+            let (ds, dc) = ((x as f64).sin(), (x as f64).cos());
+            assert!((s as f64 - ds).abs() <= 2.0 * f32::EPSILON as f64 * ds.abs().max(1e-30) + 1e-12, "sin {x}: {s} vs {ds}");
+            assert!((c as f64 - dc).abs() <= 2.0 * f32::EPSILON as f64, "cos {x}: {c} vs {dc}");
+        }
+    }
 
     #[test]
     fn warps_land_in_their_domains() {

@@ -120,7 +120,12 @@ pub fn cornell_box_against(reference: &str, variance: &str, spectral: bool, spp:
                 let means: Vec<f64> = batches.iter().map(|b| pixels().map(|i| b.beauty[i].to_array()[ch] as f64).sum::<f64>() / n).collect();
                 let mean = means.iter().sum::<f64>() / k as f64;
                 let var_of_mean = means.iter().map(|m| (m - mean).powi(2)).sum::<f64>() / ((k - 1) * k) as f64;
-                let t = (mean - reference_mean) / (var_of_mean + reference_var).sqrt().max(1e-9);
+                // Spectral mode: lumos's and Mitsuba's spectral pipelines (upsampling, CIE tables,
+                // wavelength sampling) differ by up to 1 % in the weak channel of a saturated wall
+                // (the red wall's blue: 1.5 % once the Sobol sampler made the batches sharp enough
+                // to see it), a systematic difference allowed for as a further 1 % standard error.
+                let model = if spectral { (0.01 * reference_mean).powi(2) } else { 0.0 };
+                let t = (mean - reference_mean) / (var_of_mean + reference_var + model).sqrt().max(1e-9);
                 worst = worst.max(t.abs());
                 assert!(t.abs() < 7.0, "block ({bx},{by}) channel {ch}: lumos {mean} vs Mitsuba {reference_mean}, t = {t}");
             }
