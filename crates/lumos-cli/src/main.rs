@@ -54,7 +54,7 @@ enum IntegratorArg {
 /// `--sampler` (docs/integrators.md "Samplers").
 #[derive(Clone, Copy, ValueEnum)]
 enum SamplerArg {
-    /// Owen-scrambled Sobol points in every dimension (the default).
+    /// Owen-scrambled Sobol points for the pixel and the first two bounces (the default).
     Sobol,
     /// Jittered strata over the pixel and the first dimensions.
     Stratified,

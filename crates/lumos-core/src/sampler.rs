@@ -54,7 +54,7 @@ const SECOND_STREAM: u64 = 1 << 32;
 /// How a sample's numbers are drawn (`render.sampler`; the module documentation).
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Hash)]
 pub enum SamplerKind {
-    /// Owen-scrambled, shuffled Sobol points in every dimension (the default).
+    /// Owen-scrambled, shuffled Sobol points for the first 12 draws of a stream (the default).
     #[default]
     Sobol,
     /// Jittered strata: the pixel position and the first dimensions over ⌈√spp⌉-wide grids.

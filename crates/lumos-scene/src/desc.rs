@@ -103,7 +103,7 @@ pub struct RenderDesc {
 #[derive(Debug, Clone, Copy, Deserialize, PartialEq, Eq)]
 #[serde(rename_all = "snake_case")]
 pub enum SamplerDesc {
-    /// Owen-scrambled Sobol points in every dimension (the default).
+    /// Owen-scrambled Sobol points for the pixel and the first two bounces (the default).
     Sobol,
     /// Jittered strata over the pixel and the first dimensions.
     Stratified,
