@@ -51,7 +51,7 @@ enum IntegratorArg {
     Bdpt,
 }
 
-/// `--sampler` (docs/integrators.md "Samplers").
+/// `--sampler` (docs/integrators.md "Samples").
 #[derive(Clone, Copy, ValueEnum)]
 enum SamplerArg {
     /// Owen-scrambled Sobol points for the pixel and the first two bounces (the default).

@@ -95,7 +95,7 @@ pub struct RenderDesc {
     pub light_samples: Option<u64>,
     /// Spectral rendering (docs/spectral.md).
     pub spectral: Option<bool>,
-    /// How the samples' numbers are drawn (docs/integrators.md "Samplers").
+    /// How the samples' numbers are drawn (docs/integrators.md "Samples").
     pub sampler: Option<SamplerDesc>,
 }
 
