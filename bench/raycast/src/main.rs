@@ -15,10 +15,12 @@
 //! index (u32::MAX on a miss) to OUT, and prints one JSON line with the timings. By default it
 //! traces with `Scene::hit_batch` (8 rays in flight); `LUMOS_TRACE=single` calls `Scene::hit`
 //! once per ray, `LUMOS_TRACE=packets` traces packets of 32 consecutive rays (`Scene::hit_packets`).
+//! `LUMOS_NODES=full|quantised` stores the BVH's nodes so whatever their number (by default
+//! large hierarchies are quantised); the JSON line names the format.
 //!
 //! bench/raycast.py drives both sides and compares their hits.
 
-use lumos_core::accel::BoxKernel;
+use lumos_core::accel::{BoxKernel, NodeFormat};
 use lumos_core::bsdf::{Bsdf, Material};
 use lumos_core::camera::{Camera, CameraFrame, Projection};
 use lumos_core::math::{vec3, Ray, Vec3};
@@ -181,9 +183,19 @@ fn trace(dir: &Path, rays_path: &Path, out: &Path, threads: usize) -> Result<()>
     let mesh_bytes = mesh.positions.len() * 12 + triangles * 12;
     let frame = CameraFrame::look_at(vec3(0.0, 0.0, 3.0), Vec3::ZERO, vec3(0.0, 1.0, 0.0)).ok_or("camera")?;
     let camera = Camera { frame, projection: Projection::Orthographic { half_width: 1.0, half_height: 1.0 } };
+    // LUMOS_NODES=full|quantised picks how the BVH stores its nodes (default: by their number).
+    let format = match std::env::var("LUMOS_NODES").as_deref() {
+        Err(_) => None,
+        Ok("full") => Some(NodeFormat::Full),
+        Ok("quantised") => Some(NodeFormat::Quantised),
+        Ok(other) => return Err(format!("LUMOS_NODES: unknown format {other:?} (full, quantised)")),
+    };
     let t0 = Instant::now();
     let scene = pool.install(|| {
         let mut b = SceneBuilder::new();
+        if let Some(f) = format {
+            b.set_node_format(f);
+        }
         let m = b.add_material(Material { bsdf: Bsdf::Black, emission: None, two_sided: false, normal_map: None });
         b.add_mesh(mesh, m);
         b.build(camera)
@@ -245,10 +257,11 @@ fn trace(dir: &Path, rays_path: &Path, out: &Path, threads: usize) -> Result<()>
     writer(out)?.write_all(&bytes).map_err(|e| e.to_string())?;
     let hits = prim.iter().filter(|&&p| p != u32::MAX).count();
     println!(
-        "{{\"build_s\": {build_s:.4}, \"trace_s\": {trace_s:.4}, \"mrays_per_s\": {:.3}, \"hits\": {hits}, \"triangles\": {triangles}, \"bvh_bytes\": {}, \"mesh_bytes\": {mesh_bytes}, \"table_bytes\": {}}}",
+        "{{\"build_s\": {build_s:.4}, \"trace_s\": {trace_s:.4}, \"mrays_per_s\": {:.3}, \"hits\": {hits}, \"triangles\": {triangles}, \"bvh_bytes\": {}, \"mesh_bytes\": {mesh_bytes}, \"table_bytes\": {}, \"nodes\": \"{}\"}}",
         rays.len() as f64 / trace_s / 1e6,
         scene.bvh_memory_bytes(),
-        scene.primitive_table_bytes()
+        scene.primitive_table_bytes(),
+        if scene.bvh_node_format() == NodeFormat::Quantised { "quantised" } else { "full" }
     );
     Ok(())
 }

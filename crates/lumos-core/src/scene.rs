@@ -4,7 +4,7 @@
 //! shared read-only by all render threads. An object is a run of primitives with one material;
 //! every object whose material emits becomes an [`AreaLight`].
 
-use crate::accel::{intersect4, Aabb, BoxKernel, Bvh, LeafTest, TriangleBlock, EMPTY_LANE, NOT_TRIANGLE, PACKET};
+use crate::accel::{intersect4, Aabb, BoxKernel, Bvh, LeafTest, NodeFormat, TriangleBlock, EMPTY_LANE, NOT_TRIANGLE, PACKET};
 use crate::bsdf::Material;
 use crate::camera::Camera;
 use crate::spectrum::{Sampled, Spectral, Wavelengths};
@@ -62,6 +62,8 @@ pub struct SceneBuilder {
     primitives: u32,
     background: Spectral,
     environment: Option<Environment>,
+    /// How the BVH stores its nodes (None: by their number, [`Bvh::build_mixed`]).
+    node_format: Option<NodeFormat>,
 }
 
 /// The centre of `b` and the scene radius of [`edit::scene_radius`].
@@ -81,6 +83,11 @@ impl SceneBuilder {
     /// An empty scene.
     pub fn new() -> SceneBuilder {
         SceneBuilder::default()
+    }
+    /// Makes the build store the BVH's nodes in `format` whatever their number (the hits are
+    /// the same either way; for tests and benchmarks).
+    pub fn set_node_format(&mut self, format: NodeFormat) {
+        self.node_format = Some(format);
     }
     /// Adds a material; returns its index.
     pub fn add_material(&mut self, m: Material) -> u32 {
@@ -122,7 +129,7 @@ impl SceneBuilder {
     /// Builds the BVH (in parallel, on the current rayon pool) and the area lights.
     pub fn build(self, camera: Camera) -> Scene {
         use rayon::prelude::*;
-        let SceneBuilder { meshes, shapes, materials, mut lights, mut objects, primitives, background, environment } = self;
+        let SceneBuilder { meshes, shapes, materials, mut lights, mut objects, primitives, background, environment, node_format } = self;
         edit::add_area_lights(&mut objects, &shapes, &meshes, &materials, &mut lights);
         // Bounds and kinds in primitive order, object by object.
         let mut bounds = Vec::with_capacity(primitives as usize);
@@ -137,7 +144,7 @@ impl SceneBuilder {
             }
             scalar.resize(bounds.len(), matches!(o.kind, ObjectKind::Shape(_)));
         }
-        let mut bvh = Bvh::build_mixed(&bounds, &scalar);
+        let mut bvh = Bvh::build_as(&bounds, &scalar, node_format);
         BVH_BUILD_COUNT.fetch_add(1, Ordering::Relaxed);
         drop((bounds, scalar));
         let object_of = |p: u32| object_of(&objects, p);
@@ -525,6 +532,17 @@ impl Scene {
         self.bvh.set_kernel(kernel)
     }
 
+    /// Stores the BVH's nodes quantised (as the build does for large hierarchies; the hits
+    /// stay the same: for tests and benchmarks). Returns whether they are.
+    pub fn quantise_bvh(&mut self) -> bool {
+        self.bvh.quantise()
+    }
+
+    /// How the BVH stores its nodes.
+    pub fn bvh_node_format(&self) -> NodeFormat {
+        self.bvh.node_format()
+    }
+
     /// Number of BVH nodes.
     pub fn bvh_node_count(&self) -> usize {
         self.bvh.node_count()
@@ -573,19 +591,25 @@ mod tests {
         let mut scene = b.build(Camera { frame, projection: Projection::Orthographic { half_width: 1.0, half_height: 1.0 } });
         let mut hits = 0;
         let kernels: Vec<BoxKernel> = [BoxKernel::Scalar, BoxKernel::Sse2, BoxKernel::Avx2].into_iter().filter(|k| k.is_supported()).collect();
-        for _ in 0..3000 {
-            let o = vec3(s.next_1d(), s.next_1d(), s.next_1d()) * 8.0 - Vec3::splat(4.0);
-            let ray = Ray::new(o, square_to_uniform_sphere(s.next_2d()));
-            let brute = (0..scene.primitive_count() as u32).filter_map(|p| scene.shape(p).intersect(&ray, &scene.meshes).map(|h| (h.0, p))).min_by(|a, b| a.0.total_cmp(&b.0));
-            for &kernel in &kernels {
-                assert!(scene.set_box_kernel(kernel));
-                let hit = scene.hit(&ray);
-                assert_eq!(hit.map(|h| (h.t, h.primitive)), brute, "{kernel:?}");
-                assert_eq!(scene.occluded(&ray), brute.is_some(), "{kernel:?}");
+        let rays: Vec<Ray> = (0..3000).map(|_| Ray::new(vec3(s.next_1d(), s.next_1d(), s.next_1d()) * 8.0 - Vec3::splat(4.0), square_to_uniform_sphere(s.next_2d()))).collect();
+        // Full-precision nodes, then quantised ones (the same hits).
+        for format in [NodeFormat::Full, NodeFormat::Quantised] {
+            if format == NodeFormat::Quantised {
+                assert!(scene.quantise_bvh());
             }
-            hits += brute.is_some() as u32;
+            assert_eq!(scene.bvh_node_format(), format);
+            for ray in &rays {
+                let brute = (0..scene.primitive_count() as u32).filter_map(|p| scene.shape(p).intersect(ray, &scene.meshes).map(|h| (h.0, p))).min_by(|a, b| a.0.total_cmp(&b.0));
+                for &kernel in &kernels {
+                    assert!(scene.set_box_kernel(kernel));
+                    let hit = scene.hit(ray);
+                    assert_eq!(hit.map(|h| (h.t, h.primitive)), brute, "{kernel:?}, {format:?}");
+                    assert_eq!(scene.occluded(ray), brute.is_some(), "{kernel:?}, {format:?}");
+                }
+                hits += brute.is_some() as u32;
+            }
         }
-        assert!(hits > 300, "the rays hit often enough to test ({hits})");
+        assert!(hits > 600, "the rays hit often enough to test ({hits})");
     }
 
     /// `hit_batch` and `occluded_batch` (several rays in flight) and `hit_packets` and
@@ -632,17 +656,25 @@ mod tests {
             }
         }
         let bits = |h: Option<Hit>| h.map(|h| (h.t.to_bits(), h.primitive, h.params.map(f32::to_bits)));
-        for kernel in [BoxKernel::Scalar, BoxKernel::Sse2, BoxKernel::Avx2].into_iter().filter(|k| k.is_supported()) {
+        // Every kernel with full-precision nodes, then with quantised ones: the same results.
+        let kernels: Vec<BoxKernel> = [BoxKernel::Scalar, BoxKernel::Sse2, BoxKernel::Avx2].into_iter().filter(|k| k.is_supported()).collect();
+        let mut reference: Option<(Vec<_>, Vec<bool>)> = None;
+        for (kernel, quantised) in kernels.iter().map(|&k| (k, false)).chain(kernels.iter().map(|&k| (k, true))) {
+            if quantised {
+                assert!(scene.quantise_bvh());
+            }
             assert!(scene.set_box_kernel(kernel));
             let single: Vec<_> = rays.iter().map(|r| bits(scene.hit(r))).collect();
             let blocked: Vec<bool> = rays.iter().map(|r| scene.occluded(r)).collect();
+            let (first_single, first_blocked) = reference.get_or_insert_with(|| (single.clone(), blocked.clone()));
+            assert!(single == *first_single && blocked == *first_blocked, "{kernel:?}, quantised {quantised}: the hits of the first kernel");
             let found = single[..2000].iter().filter(|h| h.is_some()).count();
             assert!(found > 200 && found < 1800, "hits and misses both occur ({found})");
             for (start, n) in [(0, 0), (0, 1), (0, 7), (0, IN_FLIGHT), (0, IN_FLIGHT + 1), (0, 2000), (2000, 2000), (2003, 13)] {
                 let range = start..start + n;
                 let mut hits = vec![None; n];
                 scene.hit_batch(&rays[range.clone()], &mut hits);
-                assert!(hits.into_iter().map(bits).eq(single[range.clone()].iter().copied()), "{kernel:?}, {n} rays from {start}");
+                assert!(hits.into_iter().map(bits).eq(single[range.clone()].iter().copied()), "{kernel:?}, quantised {quantised}, {n} rays from {start}");
                 let mut hits = vec![None; n];
                 scene.hit_packets(&rays[range.clone()], &mut hits);
                 assert!(hits.into_iter().map(bits).eq(single[range.clone()].iter().copied()), "{kernel:?}, packets of {n} rays from {start}");
@@ -674,7 +706,8 @@ mod kernel_tests {
     use std::sync::atomic::AtomicBool;
 
     /// A path-traced image of a scene with a few thousand triangles (a BVH of hundreds of nodes),
-    /// spheres and an emissive quad has the same bits with every box kernel this CPU runs.
+    /// spheres and an emissive quad has the same bits with every box kernel this CPU runs, with
+    /// full-precision and with quantised nodes.
     #[test]
     fn renders_are_the_same_with_every_box_kernel() {
         let grey = |x: f32| Texture::constant(Color::grey(x));
@@ -700,10 +733,16 @@ mod kernel_tests {
         assert!(scene.bvh_node_count() >= 64, "a hierarchy the AVX2 walk serves by default ({} nodes)", scene.bvh_node_count());
         let settings = RenderSettings { width: 32, height: 32, filter: crate::film::Filter::Box, spp: 4, seed: 1, terms: false, clamp: None, spectral: false, xyz: false, sampler: Default::default() };
         let mut images = Vec::new();
-        for kernel in [BoxKernel::Scalar, BoxKernel::Sse2, BoxKernel::Avx2] {
-            if scene.set_box_kernel(kernel) {
-                let out = render(&scene, &Path::default() as &dyn Integrator, &settings, &|_, _| {}, &AtomicBool::new(false)).unwrap();
-                images.push((kernel, out.beauty.iter().map(|c| c.to_array().map(f32::to_bits)).collect::<Vec<_>>()));
+        // With full-precision nodes, then with quantised ones.
+        for quantised in [false, true] {
+            if quantised {
+                assert!(scene.quantise_bvh());
+            }
+            for kernel in [BoxKernel::Scalar, BoxKernel::Sse2, BoxKernel::Avx2] {
+                if scene.set_box_kernel(kernel) {
+                    let out = render(&scene, &Path::default() as &dyn Integrator, &settings, &|_, _| {}, &AtomicBool::new(false)).unwrap();
+                    images.push(((kernel, quantised), out.beauty.iter().map(|c| c.to_array().map(f32::to_bits)).collect::<Vec<_>>()));
+                }
             }
         }
         assert!(images.iter().any(|(_, img)| img.iter().any(|p| p.iter().any(|&b| b != 0))), "the image is not black");

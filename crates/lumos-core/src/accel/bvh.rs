@@ -13,7 +13,7 @@
 
 use super::build::{blocks, build_recursive, BuildNode, BuildPrimitive, BLOCK, MAX_DEPTH, MAX_LEAF, MAX_SCALAR_LEAF, SCALAR};
 use super::triangle4::EMPTY_LANE;
-use super::simd::{BaselineBoxes, BoxKernel, BoxRay, Boxes8, HitBoxes, StackEntry, TraversalStack, LANES};
+use super::simd::{BaselineBoxes, BoxKernel, BoxRay, Boxes8, HitBoxes, QBoxes8, StackEntry, TraversalStack, LANES};
 use super::Aabb;
 use crate::math::Ray;
 
@@ -26,6 +26,13 @@ const SCALAR_LEAF: u32 = 1 << 30;
 /// Hierarchies with fewer nodes use the (inlined) SSE2 traversal even where AVX2 is available,
 /// and prefetch nothing.
 const AVX2_MIN_NODES: usize = 64;
+/// Hierarchies with at least this many nodes store them quantised ([`QuantisedNode`], 128
+/// bytes instead of 224; 2^17 full nodes are 28 MiB, about a server's last-level cache). Where
+/// the nodes outgrow the cache, half the cache lines per visit pays for the decoding; where
+/// they fit, decoding only costs (2 threads, incoherent rays, interleaved: 10M triangles
+/// +29 %, 1M triangles −10 %; bench/profile.md). A fixed count, not the cache size of the
+/// machine, so that the same scene traverses alike everywhere.
+const QUANTISED_MIN_NODES: usize = 1 << 17;
 /// Reference of an empty slot (its box is empty, so it is never entered).
 const EMPTY: u32 = u32::MAX;
 /// Entries of the traversal stack: at most WIDTH − 1 per level of the binary tree.
@@ -82,10 +89,78 @@ pub struct BvhNode {
     children: [u32; WIDTH],
 }
 
+/// A wide node whose child boxes are quantised to eight bits per plane ([`QBoxes8`]): 128
+/// bytes, two cache lines (64-byte aligned).
+#[derive(Clone, Copy, Debug)]
+#[repr(C, align(64))]
+pub struct QuantisedNode {
+    boxes: QBoxes8,
+    children: [u32; WIDTH],
+    /// Bit i set where slot i holds a child (a quantised empty slot is not empty as a box).
+    valid: u32,
+}
+
+/// How a hierarchy stores its nodes.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum NodeFormat {
+    /// Full-precision child boxes ([`BvhNode`]).
+    Full,
+    /// Quantised child boxes ([`QuantisedNode`]).
+    Quantised,
+}
+
+/// What the traversal needs of a node, in either format.
+trait WideNode {
+    /// Cache lines to prefetch.
+    const LINES: usize;
+    /// The child references.
+    fn children(&self) -> &[u32; WIDTH];
+    /// The slots that hold a child (the traversal masks the others off).
+    fn valid(&self) -> u32;
+    /// Calls `f` with the child boxes, decoded by the kernel `K` where quantised.
+    fn with_boxes<K: HitBoxes, R>(&self, f: impl FnOnce(&Boxes8) -> R) -> R;
+}
+
+impl WideNode for BvhNode {
+    const LINES: usize = 4;
+    #[inline(always)]
+    fn children(&self) -> &[u32; WIDTH] {
+        &self.children
+    }
+    #[inline(always)]
+    fn valid(&self) -> u32 {
+        // Empty slots have empty boxes, which no ray enters.
+        u32::MAX
+    }
+    #[inline(always)]
+    fn with_boxes<K: HitBoxes, R>(&self, f: impl FnOnce(&Boxes8) -> R) -> R {
+        f(&self.boxes)
+    }
+}
+
+impl WideNode for QuantisedNode {
+    const LINES: usize = 2;
+    #[inline(always)]
+    fn children(&self) -> &[u32; WIDTH] {
+        &self.children
+    }
+    #[inline(always)]
+    fn valid(&self) -> u32 {
+        self.valid
+    }
+    #[inline(always)]
+    fn with_boxes<K: HitBoxes, R>(&self, f: impl FnOnce(&Boxes8) -> R) -> R {
+        f(&K::decode(&self.boxes))
+    }
+}
+
 /// The hierarchy over primitives given by their bounds.
 #[derive(Clone, Debug)]
 pub struct Bvh {
+    /// The nodes in full precision, or none where they are quantised.
     nodes: Vec<BvhNode>,
+    /// The nodes quantised, or none.
+    quantised: Vec<QuantisedNode>,
     /// Primitive indices in leaf order, each leaf padded with [`EMPTY_LANE`] to whole blocks.
     primitives: Vec<u32>,
     /// Primitive indices of the leaves tested one at a time, in leaf order.
@@ -97,7 +172,7 @@ pub struct Bvh {
 
 impl Default for Bvh {
     fn default() -> Self {
-        Bvh { nodes: Vec::new(), primitives: Vec::new(), scalar_primitives: Vec::new(), root: EMPTY, bounds: Aabb::EMPTY, kernel: BoxKernel::detect() }
+        Bvh { nodes: Vec::new(), quantised: Vec::new(), primitives: Vec::new(), scalar_primitives: Vec::new(), root: EMPTY, bounds: Aabb::EMPTY, kernel: BoxKernel::detect() }
     }
 }
 
@@ -110,6 +185,12 @@ impl Bvh {
     /// Builds over the primitives `0..bounds.len()`; those with `scalar[i]` true (when `scalar`
     /// is not empty) are tested one at a time, which the SAH takes into account.
     pub fn build_mixed(bounds: &[Aabb], scalar: &[bool]) -> Bvh {
+        Bvh::build_as(bounds, scalar, None)
+    }
+
+    /// [`Bvh::build_mixed`] with the nodes stored in `format` (None: quantised from
+    /// [`QUANTISED_MIN_NODES`] nodes on, see [`Bvh::quantise`]).
+    pub fn build_as(bounds: &[Aabb], scalar: &[bool], format: Option<NodeFormat>) -> Bvh {
         use rayon::prelude::*;
         if bounds.is_empty() {
             return Bvh::default();
@@ -128,7 +209,38 @@ impl Bvh {
             BoxKernel::Avx2 if nodes.len() < AVX2_MIN_NODES => BoxKernel::Sse2,
             k => k,
         };
-        Bvh { nodes, primitives, scalar_primitives, root: root_ref, bounds: root.bounds(), kernel }
+        let mut bvh = Bvh { nodes, quantised: Vec::new(), primitives, scalar_primitives, root: root_ref, bounds: root.bounds(), kernel };
+        if format.unwrap_or(if bvh.nodes.len() >= QUANTISED_MIN_NODES { NodeFormat::Quantised } else { NodeFormat::Full }) == NodeFormat::Quantised {
+            bvh.quantise();
+        }
+        bvh
+    }
+
+    /// Stores the nodes quantised ([`QuantisedNode`]; from [`QUANTISED_MIN_NODES`] nodes on
+    /// [`Bvh::build_mixed`] does it itself). The hits stay the same. Returns whether the nodes are
+    /// quantised now: a hierarchy with a box that is not finite keeps full precision.
+    pub fn quantise(&mut self) -> bool {
+        use rayon::prelude::*;
+        if self.quantised.is_empty() && !self.nodes.is_empty() {
+            let quantised: Option<Vec<QuantisedNode>> = self
+                .nodes
+                .par_iter()
+                .map(|n| {
+                    let valid = n.children.iter().enumerate().fold(0, |m, (i, &c)| m | ((c != EMPTY) as u32) << i);
+                    QBoxes8::quantise(&n.boxes, valid).map(|boxes| QuantisedNode { boxes, children: n.children, valid })
+                })
+                .collect();
+            if let Some(q) = quantised {
+                self.quantised = q;
+                self.nodes = Vec::new();
+            }
+        }
+        !self.quantised.is_empty()
+    }
+
+    /// How the nodes are stored.
+    pub fn node_format(&self) -> NodeFormat {
+        if self.quantised.is_empty() { NodeFormat::Full } else { NodeFormat::Quantised }
     }
 
     /// The box kernel the traversal uses (the fastest this CPU runs, unless set).
@@ -148,12 +260,12 @@ impl Bvh {
 
     /// Number of wide nodes.
     pub fn node_count(&self) -> usize {
-        self.nodes.len()
+        self.nodes.len() + self.quantised.len()
     }
 
     /// Bytes of nodes and primitive indices (those that [`Bvh::take_primitives`] left).
     pub fn memory_bytes(&self) -> usize {
-        self.nodes.len() * std::mem::size_of::<BvhNode>() + (self.primitives.len() + self.scalar_primitives.len()) * 4
+        self.nodes.len() * std::mem::size_of::<BvhNode>() + self.quantised.len() * std::mem::size_of::<QuantisedNode>() + (self.primitives.len() + self.scalar_primitives.len()) * 4
     }
 
     /// Primitive indices in leaf order, in blocks of four ([`EMPTY_LANE`] in spare lanes).
@@ -207,8 +319,16 @@ impl Bvh {
                     self.traverse_avx2(ray, any_hit, test)
                 }
             }
-            _ => self.traverse_with::<BaselineBoxes>(ray, any_hit, test),
+            _ if !self.quantised.is_empty() => self.traverse_quantised_baseline(ray, any_hit, test),
+            _ => self.traverse_with::<BaselineBoxes, _>(&self.nodes, ray, any_hit, test),
         }
+    }
+
+    /// [`Bvh::traverse`] of quantised nodes with the baseline kernel: a function of its own, so
+    /// that the small hierarchies' inlined traversal stays one loop.
+    #[inline(never)]
+    fn traverse_quantised_baseline(&self, ray: &mut Ray, any_hit: bool, test: impl LeafTest) -> bool {
+        self.traverse_with::<BaselineBoxes, _>(&self.quantised, ray, any_hit, test)
     }
 
     /// [`Bvh::traverse`] with the AVX2 box kernel, compiled with AVX2 enabled (so that the
@@ -216,16 +336,20 @@ impl Bvh {
     #[cfg(target_arch = "x86_64")]
     #[target_feature(enable = "avx2")]
     fn traverse_avx2(&self, ray: &mut Ray, any_hit: bool, test: impl LeafTest) -> bool {
-        self.traverse_with::<super::simd::Avx2Boxes>(ray, any_hit, test)
+        if self.quantised.is_empty() {
+            self.traverse_with::<super::simd::Avx2Boxes, _>(&self.nodes, ray, any_hit, test)
+        } else {
+            self.traverse_with::<super::simd::Avx2Boxes, _>(&self.quantised, ray, any_hit, test)
+        }
     }
 
     /// Starts loading what visiting `child` will read (its node, or its leaf's first block).
     #[inline(always)]
-    fn prefetch(&self, child: u32, test: &mut impl LeafTest) {
-        if self.nodes.len() < AVX2_MIN_NODES {
+    fn prefetch<N: WideNode>(&self, nodes: &[N], child: u32, test: &mut impl LeafTest) {
+        if nodes.len() < AVX2_MIN_NODES {
             // A small hierarchy stays in the cache.
         } else if child & LEAF == 0 {
-            super::simd::prefetch(&self.nodes[child as usize], 4);
+            super::simd::prefetch(&nodes[child as usize], N::LINES);
         } else if child & SCALAR_LEAF == 0 {
             test.prefetch(block_run(child).start);
         }
@@ -235,11 +359,11 @@ impl Bvh {
     /// in locals (which stay in registers; kept in a struct, the same walk ran 15% slower on
     /// the `whitted` scene).
     #[inline(always)]
-    fn traverse_with<K: HitBoxes>(&self, ray: &mut Ray, any_hit: bool, mut test: impl LeafTest) -> bool {
+    fn traverse_with<K: HitBoxes, N: WideNode>(&self, nodes: &[N], ray: &mut Ray, any_hit: bool, mut test: impl LeafTest) -> bool {
         let box_ray = BoxRay::new(ray.o.to_array(), ray.d.to_array());
         let mut stack = TraversalStack::<STACK>::new();
         let mut walk = Walk { current: self.root, hit: false };
-        while self.step::<K, _>(&mut walk, ray, &box_ray, &mut test, &mut stack, any_hit) {}
+        while self.step::<K, N, _>(nodes, &mut walk, ray, &box_ray, &mut test, &mut stack, any_hit) {}
         walk.hit
     }
 
@@ -270,21 +394,32 @@ impl Bvh {
                     self.interleaved_avx2(count, any_hit, start, finish)
                 }
             }
-            _ => self.interleaved_with::<BaselineBoxes, T>(count, any_hit, start, finish),
+            _ if !self.quantised.is_empty() => self.interleaved_quantised_baseline(count, any_hit, start, finish),
+            _ => self.interleaved_with::<BaselineBoxes, _, T>(&self.nodes, count, any_hit, start, finish),
         }
+    }
+
+    /// [`Bvh::traverse_interleaved`] of quantised nodes with the baseline kernel.
+    #[inline(never)]
+    fn interleaved_quantised_baseline<T: LeafTest>(&self, count: usize, any_hit: bool, start: impl FnMut(usize) -> (Ray, T), finish: impl FnMut(usize, Ray, bool, T)) {
+        self.interleaved_with::<BaselineBoxes, _, T>(&self.quantised, count, any_hit, start, finish)
     }
 
     /// [`Bvh::traverse_interleaved`] with the AVX2 box kernel (see [`Bvh::traverse_avx2`]).
     #[cfg(target_arch = "x86_64")]
     #[target_feature(enable = "avx2")]
     fn interleaved_avx2<T: LeafTest>(&self, count: usize, any_hit: bool, start: impl FnMut(usize) -> (Ray, T), finish: impl FnMut(usize, Ray, bool, T)) {
-        self.interleaved_with::<super::simd::Avx2Boxes, T>(count, any_hit, start, finish)
+        if self.quantised.is_empty() {
+            self.interleaved_with::<super::simd::Avx2Boxes, _, T>(&self.nodes, count, any_hit, start, finish)
+        } else {
+            self.interleaved_with::<super::simd::Avx2Boxes, _, T>(&self.quantised, count, any_hit, start, finish)
+        }
     }
 
     /// [`Bvh::traverse_interleaved`] with the box kernel `K`: up to [`IN_FLIGHT`] rays visited
     /// in turn, a finished ray's place taken by the next.
     #[inline(always)]
-    fn interleaved_with<K: HitBoxes, T: LeafTest>(&self, count: usize, any_hit: bool, mut start: impl FnMut(usize) -> (Ray, T), mut finish: impl FnMut(usize, Ray, bool, T)) {
+    fn interleaved_with<K: HitBoxes, N: WideNode, T: LeafTest>(&self, nodes: &[N], count: usize, any_hit: bool, mut start: impl FnMut(usize) -> (Ray, T), mut finish: impl FnMut(usize, Ray, bool, T)) {
         let mut begin = |i: usize| {
             let (ray, test) = start(i);
             (i, Flight { box_ray: BoxRay::new(ray.o.to_array(), ray.d.to_array()), ray, test, walk: Walk { current: self.root, hit: false } })
@@ -300,8 +435,8 @@ impl Bvh {
         while active > 0 {
             for (slot, stack) in slots.iter_mut().zip(stacks.iter_mut()) {
                 let Some((_, f)) = slot else { continue };
-                if self.step::<K, _>(&mut f.walk, &mut f.ray, &f.box_ray, &mut f.test, stack, any_hit) {
-                    self.prefetch(f.walk.current, &mut f.test);
+                if self.step::<K, N, _>(nodes, &mut f.walk, &mut f.ray, &f.box_ray, &mut f.test, stack, any_hit) {
+                    self.prefetch(nodes, f.walk.current, &mut f.test);
                     continue;
                 }
                 let (i, done) = slot.take().expect("the slot is in flight");
@@ -340,20 +475,31 @@ impl Bvh {
                     self.packet_avx2(rays, tests, any_hit)
                 }
             }
-            _ => self.packet_with::<BaselineBoxes, T>(rays, tests, any_hit),
+            _ if !self.quantised.is_empty() => self.packet_quantised_baseline(rays, tests, any_hit),
+            _ => self.packet_with::<BaselineBoxes, _, T>(&self.nodes, rays, tests, any_hit),
         }
+    }
+
+    /// [`Bvh::traverse_packet`] of quantised nodes with the baseline kernel.
+    #[inline(never)]
+    fn packet_quantised_baseline<T: LeafTest>(&self, rays: &mut [Ray], tests: &mut [T], any_hit: bool) -> u32 {
+        self.packet_with::<BaselineBoxes, _, T>(&self.quantised, rays, tests, any_hit)
     }
 
     /// [`Bvh::traverse_packet`] with the AVX2 box kernel (see [`Bvh::traverse_avx2`]).
     #[cfg(target_arch = "x86_64")]
     #[target_feature(enable = "avx2")]
     fn packet_avx2<T: LeafTest>(&self, rays: &mut [Ray], tests: &mut [T], any_hit: bool) -> u32 {
-        self.packet_with::<super::simd::Avx2Boxes, T>(rays, tests, any_hit)
+        if self.quantised.is_empty() {
+            self.packet_with::<super::simd::Avx2Boxes, _, T>(&self.nodes, rays, tests, any_hit)
+        } else {
+            self.packet_with::<super::simd::Avx2Boxes, _, T>(&self.quantised, rays, tests, any_hit)
+        }
     }
 
     /// [`Bvh::traverse_packet`] with the box kernel `K`.
     #[inline(always)]
-    fn packet_with<K: HitBoxes, T: LeafTest>(&self, rays: &mut [Ray], tests: &mut [T], any_hit: bool) -> u32 {
+    fn packet_with<K: HitBoxes, N: WideNode, T: LeafTest>(&self, nodes: &[N], rays: &mut [Ray], tests: &mut [T], any_hit: bool) -> u32 {
         let n = rays.len();
         let all = u32::MAX >> (32 - n);
         let box_rays: [BoxRay; PACKET] = std::array::from_fn(|r| if r < n { BoxRay::new(rays[r].o.to_array(), rays[r].d.to_array()) } else { BoxRay::new([0.0; 3], [1.0; 3]) });
@@ -377,17 +523,23 @@ impl Bvh {
             if active != 0 {
                 let child = current.child;
                 if child & LEAF == 0 {
-                    let node = &self.nodes[child as usize];
-                    let lower_only = node.children[WIDTH / 2] == EMPTY;
+                    let node = &nodes[child as usize];
+                    let children = node.children();
+                    let lower_only = children[WIDTH / 2] == EMPTY;
                     let mut child_rays = [0u32; WIDTH];
                     let mut child_t = [f32::INFINITY; WIDTH];
-                    let mut entered = 0;
-                    let mut m = active;
-                    while m != 0 {
-                        let r = m.trailing_zeros() as usize;
-                        m &= m - 1;
-                        entered |= K::hit8_gather(&node.boxes, &box_rays[r], t_max[r], lower_only, r as u32, &mut child_rays, &mut child_t);
-                    }
+                    // The records of slots masked off here are never read.
+                    let entered = node.valid()
+                        & node.with_boxes::<K, _>(|boxes| {
+                            let mut entered = 0;
+                            let mut m = active;
+                            while m != 0 {
+                                let r = m.trailing_zeros() as usize;
+                                m &= m - 1;
+                                entered |= K::hit8_gather(boxes, &box_rays[r], t_max[r], lower_only, r as u32, &mut child_rays, &mut child_t);
+                            }
+                            entered
+                        });
                     if entered != 0 {
                         // Push the entered children, farthest deepest, and go on with the nearest.
                         let mut m = entered;
@@ -395,8 +547,8 @@ impl Bvh {
                         while m != 0 {
                             let c = m.trailing_zeros() as usize;
                             m &= m - 1;
-                            self.prefetch(node.children[c], &mut tests[0]);
-                            stack.push_sorted(PacketEntry { child: node.children[c], rays: child_rays[c], t: child_t[c] }, run);
+                            self.prefetch(nodes, children[c], &mut tests[0]);
+                            stack.push_sorted(PacketEntry { child: children[c], rays: child_rays[c], t: child_t[c] }, run);
                             run += 1;
                         }
                         current = stack.pop().expect("an entered child was just pushed");
@@ -452,25 +604,27 @@ impl Bvh {
     /// left, or with `any_hit` a hit). The single-ray and the interleaved traversals are both
     /// loops over it.
     #[inline(always)]
-    fn step<K: HitBoxes, T: LeafTest>(&self, walk: &mut Walk, ray: &mut Ray, box_ray: &BoxRay, test: &mut T, stack: &mut TraversalStack<STACK>, any_hit: bool) -> bool {
+    fn step<K: HitBoxes, N: WideNode, T: LeafTest>(&self, nodes: &[N], walk: &mut Walk, ray: &mut Ray, box_ray: &BoxRay, test: &mut T, stack: &mut TraversalStack<STACK>, any_hit: bool) -> bool {
         let current = walk.current;
         if current & LEAF == 0 {
-            let node = &self.nodes[current as usize];
-            let (mask, entry) = K::hit8(&node.boxes, box_ray, ray.t_max, node.children[WIDTH / 2] == EMPTY);
+            let node = &nodes[current as usize];
+            let children = node.children();
+            let (mask, entry) = node.with_boxes::<K, _>(|boxes| K::hit8(boxes, box_ray, ray.t_max, children[WIDTH / 2] == EMPTY));
+            let mask = mask & node.valid();
             if mask != 0 {
                 let first = mask.trailing_zeros() as usize;
                 let rest = mask & (mask - 1);
                 if rest == 0 {
-                    walk.current = node.children[first];
+                    walk.current = children[first];
                     return true;
                 }
                 let second = rest.trailing_zeros() as usize;
                 if rest & (rest - 1) == 0 {
                     // Two children entered (the common case): visit the nearer, push the other.
                     let (near, far) = if entry[first] <= entry[second] { (first, second) } else { (second, first) };
-                    self.prefetch(node.children[far], test);
-                    stack.push((node.children[far], entry[far]));
-                    walk.current = node.children[near];
+                    self.prefetch(nodes, children[far], test);
+                    stack.push((children[far], entry[far]));
+                    walk.current = children[near];
                     return true;
                 }
                 // Three or more: push all, farthest first, and pop the nearest.
@@ -479,8 +633,8 @@ impl Bvh {
                 while m != 0 {
                     let lane = m.trailing_zeros() as usize;
                     m &= m - 1;
-                    self.prefetch(node.children[lane], test);
-                    stack.push_sorted((node.children[lane], entry[lane]), run);
+                    self.prefetch(nodes, children[lane], test);
+                    stack.push_sorted((children[lane], entry[lane]), run);
                     run += 1;
                 }
                 walk.current = stack.pop().expect("three or more entries were just pushed").0;
@@ -692,10 +846,15 @@ mod tests {
         for (n, seed) in [(1usize, 1u64), (7, 2), (300, 3), (20_000, 4)] {
             let tris = random_soup(n, seed);
             let bounds: Vec<Aabb> = tris.iter().map(|t| Aabb::from_point(t[0]).grow(t[1]).grow(t[2])).collect();
-            let bvh = Bvh::build(&bounds);
+            let mut bvh = Bvh::build(&bounds);
             let mut sorted: Vec<u32> = bvh.primitives().iter().copied().filter(|&p| p != EMPTY_LANE).collect();
             sorted.sort_unstable();
             assert!(sorted.iter().enumerate().all(|(i, &p)| i as u32 == p), "every primitive appears once");
+            // Full-precision nodes, then quantised ones.
+            for pass in 0..2 {
+            if pass == 1 {
+                assert!(bvh.node_count() == 0 || (bvh.quantise() && bvh.node_format() == NodeFormat::Quantised));
+            }
             let mut s = Sampler::new(seed + 100, 0, 0, 0, 1);
             for _ in 0..2000 {
                 let o = vec3(s.next_1d(), s.next_1d(), s.next_1d()) * 14.0 - Vec3::splat(2.0);
@@ -715,10 +874,11 @@ mod tests {
                     }
                     hit
                 }));
-                assert_eq!(found.map(|f| f.0), brute.map(|b| b.0), "n={n}");
+                assert_eq!(found.map(|f| f.0), brute.map(|b| b.0), "n={n}, pass {pass}");
                 let mut shadow = Ray::new(o, d);
                 let any = |k: usize, r: &mut Ray| order[4 * k..4 * k + 4].iter().any(|&p| p != EMPTY_LANE && intersect_triangle(tris[p as usize], r).is_some());
                 assert_eq!(bvh.traverse(&mut shadow, true, Blocks(any)), brute.is_some());
+            }
             }
         }
     }

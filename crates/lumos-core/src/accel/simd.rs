@@ -99,6 +99,96 @@ pub const LANES: usize = 8;
 /// lanes each. An empty slot has min = +∞ and max = −∞, which no ray enters.
 pub type Boxes8 = [[f32; LANES]; 6];
 
+/// The child boxes of a wide node quantised to eight bits per plane (72 bytes instead of 192):
+/// per axis an origin (the node's own lower bound) and a power-of-two scale, and per lane and
+/// plane an integer q, the plane being `origin + q · scale` in f32 (q · scale is exact; the sum
+/// is rounded to nearest). [`QBoxes8::quantise`] rounds each lower plane down and each upper
+/// plane up, checking the rounded sums themselves, so that every decoded box contains the box
+/// it was made from: a ray finds the same hits, only visiting a little more (Ylitie et al.
+/// 2017; Embree's compressed BVH8). Every kernel decodes to the same bits.
+#[derive(Clone, Copy, Debug)]
+#[repr(C)]
+pub struct QBoxes8 {
+    /// The lower bound of the node's box, per axis.
+    pub origin: [f32; 3],
+    /// A power of two per axis.
+    pub scale: [f32; 3],
+    /// `q[row][lane]`, rows as in [`Boxes8`].
+    pub q: [[u8; LANES]; 6],
+}
+
+/// The plane `origin + q · scale`, as every kernel computes it (two IEEE operations, no fused
+/// multiply-add).
+#[inline(always)]
+fn plane(origin: f32, scale: f32, q: u8) -> f32 {
+    origin + f32::from(q) * scale
+}
+
+impl QBoxes8 {
+    /// Quantises the boxes of the lanes in `valid` (bit i for lane i; the others are never
+    /// entered, which the traversal ensures by masking them off). None where a box is not
+    /// finite (the node keeps full precision).
+    pub fn quantise(boxes: &Boxes8, valid: u32) -> Option<QBoxes8> {
+        let lanes = || (0..LANES).filter(move |l| valid & (1 << l) != 0);
+        let mut out = QBoxes8 { origin: [0.0; 3], scale: [1.0; 3], q: [[255; LANES], [255; LANES], [255; LANES], [0; LANES], [0; LANES], [0; LANES]] };
+        for a in 0..3 {
+            let lo = lanes().map(|l| boxes[a][l]).fold(f32::INFINITY, f32::min);
+            let hi = lanes().map(|l| boxes[a + 3][l]).fold(f32::NEG_INFINITY, f32::max);
+            if !lo.is_finite() || !hi.is_finite() || lo > hi {
+                return None;
+            }
+            // The smallest power of two whose 255 steps from lo reach hi (and leave lo, so that
+            // a flat axis still has distinct planes), as the rounded sum says.
+            let extent = (f64::from(hi) - f64::from(lo)).max(f64::from(lo.abs()) * 1e-7).max(1e-38);
+            let mut e = ((extent / 255.0).log2().floor() as i32 - 1).clamp(-149, 127);
+            let scale = loop {
+                let s = (2.0f64).powi(e) as f32;
+                let top = plane(lo, s, 255);
+                if top >= hi && top > lo {
+                    break s;
+                }
+                if e == 127 {
+                    return None;
+                }
+                e += 1;
+            };
+            out.origin[a] = lo;
+            out.scale[a] = scale;
+            for l in lanes() {
+                let (bl, bh) = (boxes[a][l], boxes[a + 3][l]);
+                // The largest q whose plane is at or below the box's lower plane (0 always is),
+                // the smallest whose plane is at or above its upper one (255 always is).
+                let guess = ((f64::from(bl) - f64::from(lo)) / f64::from(scale)).floor().clamp(0.0, 255.0) as u8;
+                let mut ql = guess;
+                while ql > 0 && plane(lo, scale, ql) > bl {
+                    ql -= 1;
+                }
+                while ql < 255 && plane(lo, scale, ql + 1) <= bl {
+                    ql += 1;
+                }
+                let guess = ((f64::from(bh) - f64::from(lo)) / f64::from(scale)).ceil().clamp(0.0, 255.0) as u8;
+                let mut qh = guess;
+                while qh < 255 && plane(lo, scale, qh) < bh {
+                    qh += 1;
+                }
+                while qh > 0 && plane(lo, scale, qh - 1) >= bh {
+                    qh -= 1;
+                }
+                debug_assert!(plane(lo, scale, ql) <= bl && plane(lo, scale, qh) >= bh);
+                out.q[a][l] = ql;
+                out.q[a + 3][l] = qh;
+            }
+        }
+        Some(out)
+    }
+
+    /// The boxes, lane by lane (the reference of the SIMD decoders).
+    #[inline(always)]
+    pub fn decode_scalar(&self) -> Boxes8 {
+        std::array::from_fn(|row| std::array::from_fn(|lane| plane(self.origin[row % 3], self.scale[row % 3], self.q[row][lane])))
+    }
+}
+
 /// The box kernels: which instructions test the eight boxes of a node. The choice is made once
 /// per BVH ([`BoxKernel::detect`]); all give the same bits.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
@@ -198,6 +288,12 @@ pub trait HitBoxes {
         mask
     }
 
+    /// The boxes of a quantised node ([`QBoxes8::decode_scalar`]'s bits).
+    #[inline(always)]
+    fn decode(q: &QBoxes8) -> Boxes8 {
+        q.decode_scalar()
+    }
+
     /// The mask of the lanes `r` with `t <= t_max[r]` (the rays of a packet whose nearest hit
     /// so far is not nearer than `t`).
     #[inline(always)]
@@ -277,6 +373,10 @@ impl HitBoxes for Avx2Boxes {
     #[inline(always)]
     fn not_beyond(t: f32, t_max: &[f32; LANES]) -> u32 {
         avx::not_beyond(t, t_max)
+    }
+    #[inline(always)]
+    fn decode(q: &QBoxes8) -> Boxes8 {
+        avx::decode(q)
     }
 }
 
@@ -366,8 +466,27 @@ mod sse {
 
 #[cfg(target_arch = "x86_64")]
 mod avx {
-    use super::{BoxRay, Boxes8, EXIT_SCALE, LANES};
+    use super::{BoxRay, Boxes8, QBoxes8, EXIT_SCALE, LANES};
     use std::arch::x86_64::*;
+
+    /// [`QBoxes8::decode_scalar`] eight lanes at a time: bytes widened to integers, converted
+    /// (exactly), multiplied by the scale (exactly) and added to the origin (rounded as the
+    /// scalar sum is).
+    #[inline(always)]
+    pub(super) fn decode(q: &QBoxes8) -> Boxes8 {
+        // SAFETY: as `hit8` (AVX2 checked and enabled); each load reads the eight bytes of one
+        // row, each store writes the eight floats of one row; the transmute is between types
+        // of the same size for which every bit pattern is valid.
+        unsafe {
+            let mut out = [_mm256_setzero_ps(); 6];
+            for (row, v) in out.iter_mut().enumerate() {
+                let bytes = _mm_loadl_epi64(q.q[row].as_ptr() as *const __m128i);
+                let f = _mm256_cvtepi32_ps(_mm256_cvtepu8_epi32(bytes));
+                *v = _mm256_add_ps(_mm256_set1_ps(q.origin[row % 3]), _mm256_mul_ps(f, _mm256_set1_ps(q.scale[row % 3])));
+            }
+            std::mem::transmute::<[__m256; 6], Boxes8>(out)
+        }
+    }
 
     /// AVX slab test of eight boxes, the operations of the SSE2 kernel on eight lanes.
     #[inline(always)]
@@ -437,6 +556,57 @@ mod avx {
 mod tests {
     use super::*;
     use crate::sampler::Sampler;
+
+    /// Quantised boxes contain the boxes they were made from, their planes lie within one
+    /// step of the originals (a step being at most 1/127 of the node's extent on that axis),
+    /// and every kernel decodes them to the same bits: on random nodes at offsets from 0 to
+    /// 10⁶ and extents from 10⁻⁶ to 10³, with flat boxes, flat axes and empty slots.
+    #[test]
+    fn quantised_boxes_contain_the_boxes_and_decode_alike() {
+        let mut s = Sampler::new(77, 0, 0, 0, 1);
+        for n in 0..4000 {
+            let offset = [0.0f32, 1.0, 1e3, 1e6][n % 4] * (s.next_1d() - 0.5);
+            let size = [1e-6f32, 1e-2, 1.0, 1e3][(n / 4) % 4];
+            let valid = if n % 5 == 0 { 1 + (s.next_1d() * 254.0) as u32 } else { 0xff };
+            let mut boxes: Boxes8 = [[f32::INFINITY; LANES], [f32::INFINITY; LANES], [f32::INFINITY; LANES], [f32::NEG_INFINITY; LANES], [f32::NEG_INFINITY; LANES], [f32::NEG_INFINITY; LANES]];
+            let flat_axis = (n / 16) % 4;
+            for l in (0..LANES).filter(|l| valid & (1 << l) != 0) {
+                for a in 0..3 {
+                    let lo = offset + size * s.next_1d();
+                    let hi = if a == flat_axis || n % 7 == l { lo } else { lo + size * s.next_1d() };
+                    boxes[a][l] = lo;
+                    boxes[a + 3][l] = hi;
+                }
+            }
+            let q = QBoxes8::quantise(&boxes, valid).expect("finite boxes quantise");
+            let decoded = q.decode_scalar();
+            for a in 0..3 {
+                let lanes = (0..LANES).filter(|l| valid & (1 << l) != 0);
+                let (lo, hi) = (lanes.clone().map(|l| boxes[a][l]).fold(f32::INFINITY, f32::min), lanes.clone().map(|l| boxes[a + 3][l]).fold(f32::NEG_INFINITY, f32::max));
+                let step = q.scale[a];
+                assert!(step.log2().fract() == 0.0, "the scale is a power of two");
+                assert!(f64::from(step) <= (f64::from(hi - lo) / 127.0).max(f64::from(lo.abs().max(hi.abs())) * 2.4e-7), "node {n}, axis {a}: step {step} for extent {}", hi - lo);
+                for l in lanes {
+                    assert!(decoded[a][l] <= boxes[a][l] && decoded[a + 3][l] >= boxes[a + 3][l], "node {n}, lane {l}, axis {a}: the decoded box contains the box");
+                    assert!(f64::from(boxes[a][l]) - f64::from(decoded[a][l]) <= 2.0 * f64::from(step), "node {n}: lower plane within a step");
+                    assert!(f64::from(decoded[a + 3][l]) - f64::from(boxes[a + 3][l]) <= 2.0 * f64::from(step), "node {n}: upper plane within a step");
+                }
+            }
+            #[cfg(target_arch = "x86_64")]
+            if BoxKernel::Avx2.is_supported() {
+                #[target_feature(enable = "avx2")]
+                fn decode_avx2(q: &QBoxes8) -> Boxes8 {
+                    Avx2Boxes::decode(q)
+                }
+                // SAFETY: AVX2 was just detected on this CPU.
+                let simd = unsafe { decode_avx2(&q) };
+                assert_eq!(simd.map(|r| r.map(f32::to_bits)), decoded.map(|r| r.map(f32::to_bits)), "node {n}: AVX2 decodes the scalar bits");
+            }
+        }
+        let mut infinite: Boxes8 = [[0.0; LANES], [0.0; LANES], [0.0; LANES], [1.0; LANES], [1.0; LANES], [1.0; LANES]];
+        infinite[3][2] = f32::INFINITY;
+        assert!(QBoxes8::quantise(&infinite, 0xff).is_none(), "a box that is not finite is refused");
+    }
 
     /// The kernel in use gives exactly the scalar bits, on random boxes and rays that include
     /// axis-parallel directions, signed zeros, origins on slab planes and empty slots.
