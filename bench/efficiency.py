@@ -24,13 +24,16 @@ Scenes (--scene):
   rendered once by this script (`--make-mesh-reference`, about 10 minutes on two cores) and
   kept in that folder.
 
+`--spectral` renders lumos `--spectral` against Mitsuba `llvm_ad_spectral` and the spectral
+reference (tests/data/cornell-box-mitsuba-spectral.pfm and its variance; Cornell box only).
+
 lumos runs with its default sampler; `--lumos-args "--sampler stratified"` passes more flags
 (e.g. the previous sampler, for comparison).
 
 Setup: the Mitsuba venv of bench/mitsuba_cornell.py (target/bench/mitsuba-venv) and
 `cargo build --release -p lumos-cli`. Run from the repository root:
 
-    python3 bench/efficiency.py [--scene cornell,mesh] [--spp 16,64,256,1024] [--repeat 1]
+    python3 bench/efficiency.py [--scene cornell,mesh] [--spp 16,64,256,1024] [--repeat 1] [--spectral]
 """
 import argparse, os, shlex, subprocess, sys, tempfile, time
 
@@ -61,7 +64,10 @@ def scene_files(name, a):
     import json
     import numpy as np
     if name == "cornell":
-        return mc.SCENE, json.load(open(mc.SCENE)), mc.read_pfm(mc.REF), mc.read_pfm(mc.REF_VAR) / 16.0
+        ref, var = (mc.REF_SPECTRAL, mc.REF_VAR_SPECTRAL) if a.spectral else (mc.REF, mc.REF_VAR)
+        return mc.SCENE, json.load(open(mc.SCENE)), mc.read_pfm(ref), mc.read_pfm(var) / 16.0
+    if a.spectral:
+        sys.exit("--spectral: only the Cornell box has a spectral reference with its variance (tests/data)")
     os.makedirs(MESH_DATA, exist_ok=True)
     js, scene = mm.write_scene(MESH_DATA)
     ref_f, var_f = os.path.join(MESH_DATA, "reference-16x1024.npy"), os.path.join(MESH_DATA, "var1024.npy")
@@ -123,12 +129,16 @@ def main():
     ap.add_argument("--threads", type=int, default=2)
     ap.add_argument("--seed", type=int, default=0)
     ap.add_argument("--repeat", type=int, default=1, help="runs per renderer and spp (seeds seed, seed+1, ...): times and MSEs averaged")
-    ap.add_argument("--variant", default="llvm_ad_rgb")
+    ap.add_argument("--variant", help="Mitsuba variant (default llvm_ad_rgb, with --spectral llvm_ad_spectral)")
+    ap.add_argument("--spectral", action="store_true", help="lumos --spectral against Mitsuba llvm_ad_spectral and the spectral reference (Cornell box)")
     ap.add_argument("--lumos-args", default="", help="more flags for lumos render")
     ap.add_argument("--make-mesh-reference", action="store_true")
     ap.add_argument("--venv", default=os.environ.get("MITSUBA_VENV", os.path.join(ROOT, "target", "bench", "mitsuba-venv")))
     a = ap.parse_args()
     a.mitsuba_depth = 8
+    a.variant = a.variant or ("llvm_ad_spectral" if a.spectral else "llvm_ad_rgb")
+    if a.spectral:
+        a.lumos_args = (a.lumos_args + " --spectral").strip()
     if not os.access(mc.LUMOS, os.X_OK):
         sys.exit(f"{mc.LUMOS} not found: build it first with `cargo build --release -p lumos-cli`")
     mc.ensure_env(a)

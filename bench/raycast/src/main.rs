@@ -16,7 +16,8 @@
 //! traces with `Scene::hit_batch` (8 rays in flight); `LUMOS_TRACE=single` calls `Scene::hit`
 //! once per ray, `LUMOS_TRACE=packets` traces packets of 32 consecutive rays (`Scene::hit_packets`).
 //! `LUMOS_NODES=full|quantised` stores the BVH's nodes so whatever their number (by default
-//! large hierarchies are quantised); the JSON line names the format.
+//! large hierarchies are quantised); the JSON line names the format. `LUMOS_PAUSE_FILE=F`
+//! waits after the build until F exists (bench/raycast_cache.py).
 //!
 //! bench/raycast.py drives both sides and compares their hits.
 
@@ -228,6 +229,14 @@ fn trace(dir: &Path, rays_path: &Path, out: &Path, threads: usize) -> Result<()>
         Ok("packets") => Mode::Packets,
         Ok(other) => return Err(format!("LUMOS_TRACE: unknown mode {other:?} (single, interleaved, packets)")),
     };
+    // LUMOS_PAUSE_FILE=F: after the build, say so on stderr and wait until F exists (so that a
+    // profiler can start counting the traversal alone: bench/raycast_cache.py).
+    if let Ok(f) = std::env::var("LUMOS_PAUSE_FILE") {
+        eprintln!("built");
+        while !Path::new(&f).exists() {
+            std::thread::sleep(std::time::Duration::from_millis(10));
+        }
+    }
     let mut t = vec![f32::INFINITY; rays.len()];
     let mut prim = vec![u32::MAX; rays.len()];
     let t1 = Instant::now();

@@ -182,6 +182,25 @@ fn build_node(prims: &mut [BuildPrimitive], first: usize, depth: usize, extent: 
     BuildNode::Interior { bounds, children: Box::new([a, b]) }
 }
 
+/// Frees a binary tree, its upper levels' subtrees on rayon tasks (one allocation per interior
+/// node: freed one after another, the 1M-triangle tree took about 30 ms, on two threads 20).
+pub(super) fn drop_tree(node: BuildNode) {
+    fn drop_at(node: BuildNode, depth: usize) {
+        if let BuildNode::Interior { children, .. } = node {
+            let [a, b] = *children;
+            if depth < PARALLEL_DROP_DEPTH {
+                rayon::join(|| drop_at(a, depth + 1), || drop_at(b, depth + 1));
+            } else {
+                drop((a, b));
+            }
+        }
+    }
+    drop_at(node, 0)
+}
+
+/// Levels of a binary tree whose subtrees [`drop_tree`] frees on tasks of their own.
+const PARALLEL_DROP_DEPTH: usize = 6;
+
 /// What a node needs to know of its primitives: their bounds, the bounds of their centroids
 /// and their packed counts.
 #[derive(Clone, Copy)]

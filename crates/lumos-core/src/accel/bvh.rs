@@ -210,6 +210,8 @@ impl Bvh {
             k => k,
         };
         let mut bvh = Bvh { nodes, quantised: Vec::new(), primitives, scalar_primitives, root: root_ref, bounds: root.bounds(), kernel };
+        drop(records);
+        super::build::drop_tree(root);
         if format.unwrap_or(if bvh.nodes.len() >= QUANTISED_MIN_NODES { NodeFormat::Quantised } else { NodeFormat::Full }) == NodeFormat::Quantised {
             bvh.quantise();
         }
