@@ -5,7 +5,7 @@
 Run from the repository root:  python3 bench/run.py  (writes docs/benchmarks.md)
 Each figure is the median of --repeat runs of the release binary on this machine.
 """
-import argparse, json, math, os, platform, re, shutil, statistics, subprocess, sys, tempfile, time
+import argparse, json, math, os, platform, re, statistics, subprocess, sys, tempfile, time
 
 ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
 LUMOS = os.path.join(ROOT, "target", "release", "lumos")
@@ -79,19 +79,6 @@ def main():
             runs.append(run([*args, "--threads", str(a.threads), "-o", os.path.join(tmp, "out.exr")]))
         med = {k: statistics.median(r[k] for r in runs) for k in ("build", "render", "msps", "mrps")}
         rows.append((name, runs[0]["prims"], med, max(r["peak_kib"] for r in runs)))
-    # Whitted side by side with POV-Ray 3.7 (Debian package `povray`) on the equivalent scene.
-    pov_rows = []
-    if shutil.which("povray"):
-        lumos_t, pov_t = [], []
-        for _ in range(a.repeat):
-            t0 = time.perf_counter()
-            subprocess.run([LUMOS, "render", "whitted", "--threads", str(a.threads), "-o", os.path.join(tmp, "w.png"), "--quiet"], check=True)
-            lumos_t.append(time.perf_counter() - t0)
-            t0 = time.perf_counter()
-            subprocess.run(["povray", "+I" + os.path.join(ROOT, "bench", "whitted.pov"), "+O" + os.path.join(tmp, "pov.png"), "+W640", "+H480", "+FN", "-D", "+A0.0", "+AM1", "+R4", f"+WT{a.threads}"],
-                           check=True, capture_output=True)
-            pov_t.append(time.perf_counter() - t0)
-        pov_rows.append((statistics.median(lumos_t), statistics.median(pov_t)))
     cpu = next((l.split(":", 1)[1].strip() for l in open("/proc/cpuinfo") if l.startswith("model name")), platform.processor())
     with open(a.out, "w") as f:
         f.write("# Benchmarks\n\n")
@@ -103,15 +90,9 @@ def main():
         for name, prims, med, peak in rows:
             f.write(f"| {name} | {prims:,} | {med['build']:.3f} | {med['render']:.3f} | {med['msps']:.2f} | {med['mrps']:.2f} | {peak/1024:.0f} |\n")
         f.write("\nNo peer renders the notes' `local` model as such; the side-by-side comparisons are below (#3) and arrive with #4 and #5 (Mitsuba 3, pbrt-v4, Embree).\n")
-        f.write("\n## `whitted` vs POV-Ray 3.7 (issue #3)\n\n")
-        if pov_rows:
-            lt, pt = pov_rows[0]
-            f.write("The built-in `whitted` scene (640×480, 16 spp, depth 5: a mirror sphere, a glass sphere with Fresnel reflection and refraction, a checkerboard, two shadowing point lights) and its POV-Ray equivalent `bench/whitted.pov` (same objects, lights, depth, branch cut-off — `adc_bailout 0.0001` = lumos's 10⁻⁴ — and resolution; `+A0.0 +AM1 +R4` = 16 samples in every pixel), whole-process wall time, both on 2 threads.\n\n")
-            f.write("| renderer | wall time (s) | speed vs POV-Ray |\n|---|---:|---:|\n")
-            f.write(f"| lumos | {lt:.2f} | {pt/lt:.2f}× |\n| POV-Ray 3.7 (`+WT2`) | {pt:.2f} | 1.00× |\n")
-            f.write("\nTarget of issue #3: ≥ 3×. Install the peer with `apt-get install povray`.\n")
-        else:
-            f.write("POV-Ray is not installed (`apt-get install povray`); no figure.\n")
+        sys.path.insert(0, os.path.join(ROOT, "bench"))
+        import whitted_pov
+        f.write(whitted_pov.section(a.threads, a.repeat))
     # Ray casting side by side with Embree (issue #5).
     sys.path.insert(0, os.path.join(ROOT, "bench"))
     import raycast, scaling

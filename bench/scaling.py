@@ -72,7 +72,7 @@ def section(threads, data):
         ns.append(threads * 1e3 / r["mrays_per_s"])
         per_tri.append(r["bvh_bytes"] / tris)
         s.append("| %s | %.3f | %.0f | %.2f | %.1f | %.1f |" % (format(tris, ","), r["build_s"], threads * 1e3 / r["mrays_per_s"], r["mrays_per_s"], r["bvh_bytes"] / tris, (r["bvh_bytes"] + r["mesh_bytes"] + r["table_bytes"]) / tris))
-    s.append("\nns per ray = threads / throughput (the time one thread spends on a ray). From 10k to 10M triangles log n grows 1.75×, the time per ray %.1f×: past the caches (nodes and leaf blocks take about %.0f bytes a triangle, %.0f MB at 10M triangles) more of the levels of the tree are cache misses — what compressed nodes (issue #5, next) are for.\n" % (ns[-1] / ns[0], per_tri[-1], per_tri[-1] * 1e7 / 1e6))
+    s.append("\nns per ray = threads / throughput (the time one thread spends on a ray). From 10k to 10M triangles log n grows 1.75×, the time per ray %.1f×: past the caches (nodes and leaf blocks take about %.0f bytes a triangle, %.0f MB at 10M triangles) more of the levels of the tree are cache misses; from 2^17 nodes on (the 10M-triangle mesh, not the 1M one) the nodes are quantised, 128 bytes instead of 224 (bench/raycast_cache.py counts the misses).\n" % (ns[-1] / ns[0], per_tri[-1], per_tri[-1] * 1e7 / 1e6))
     s += ["| emissive triangles | render (s) | M samples/s | µs per sample (per thread) |", "|---:|---:|---:|---:|"]
     with tempfile.TemporaryDirectory() as tmp:
         for n in (10, 100, 1_000, 10_000, 100_000):

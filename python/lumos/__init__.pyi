@@ -169,6 +169,7 @@ def render(
     spectral: Optional[bool] = None,
     samples: None = None,
     region: None = None,
+    sampler: Optional[str] = None,
 ) -> Image:
     """Renders a scene: the image of ``lumos render`` with the same scene, seed and spp, bit for bit.
 
@@ -189,6 +190,8 @@ def render(
     render --samples A..B``, whose files it merges with). ``region``: ``(x0, y0, x1, y1)``
     renders only those pixels (a tile, for films too large for one machine) and returns their
     partial film too; tiles side by side with the same samples merge into the whole image.
+    ``sampler``: ``'sobol'``, ``'stratified'`` or ``'independent'`` replaces the scene's
+    ``render.sampler`` (as ``--sampler``).
 
     The GIL is released while rendering, so other Python threads run. Ctrl-C
     (KeyboardInterrupt) stops the render within a fraction of a second and raises. ``scene``
@@ -209,6 +212,7 @@ def render(
     spectral: Optional[bool] = None,
     samples: None = None,
     region: None = None,
+    sampler: Optional[str] = None,
 ) -> Dict[str, Image]: ...
 @overload
 def render(
@@ -224,6 +228,7 @@ def render(
     spectral: Optional[bool] = None,
     samples: Optional[tuple[int, int]] = None,
     region: Optional[tuple[int, int, int, int]] = None,
+    sampler: Optional[str] = None,
 ) -> Partial: ...
 
 class Partial:

@@ -61,6 +61,7 @@ def render_scene(
     spectral: Optional[bool] = None,
     samples: Optional[tuple[int, int]] = None,
     region: Optional[tuple[int, int, int, int]] = None,
+    sampler: Optional[str] = None,
 ) -> tuple[np.ndarray, dict[str, np.ndarray], dict[str, Any], Optional[NativePartial]]:
     """Renders `scene` with its settings, `spp`, `integrator`, `seed` and `max_depth` replacing
     the scene's as the CLI's flags do, on `threads` threads (None: all cores). Returns
@@ -68,7 +69,8 @@ def render_scene(
     counts; `cancel` is an object with `is_set()` (a threading.Event) that stops the render;
     `spectral` replaces the scene's `render.spectral`. `samples` = (start, end) renders only
     those sample indices of every pixel, `region` = (x0, y0, x1, y1) only those pixels (a
-    tile); with either, `partial` is their partial film (else None).
+    tile); with either, `partial` is their partial film (else None). `sampler` ('sobol',
+    'stratified' or 'independent') replaces the scene's `render.sampler`.
     """
 
 class NativePartial:

@@ -64,6 +64,7 @@ def render(
     spectral: Optional[bool] = None,
     samples: Optional[Tuple[int, int]] = None,
     region: Optional[Tuple[int, int, int, int]] = None,
+    sampler: Optional[str] = None,
 ) -> Union[Image, Dict[str, Image], Partial]:
     """Renders a scene: the image of ``lumos render`` with the same scene, seed and spp, bit for bit.
 
@@ -84,6 +85,8 @@ def render(
     render --samples A..B``, whose files it merges with). ``region``: ``(x0, y0, x1, y1)``
     renders only those pixels (a tile, for films too large for one machine) and returns their
     partial film too; tiles side by side with the same samples merge into the whole image.
+    ``sampler``: ``'sobol'``, ``'stratified'`` or ``'independent'`` replaces the scene's
+    ``render.sampler`` (as ``--sampler``).
 
     The GIL is released while rendering, so other Python threads run. Ctrl-C
     (KeyboardInterrupt) stops the render within a fraction of a second and raises. ``scene``
@@ -113,7 +116,7 @@ def render(
     image, layers, stats, partial = _lumos.render_scene(
         scene._native, spp=spp, integrator=integrator, seed=seed, max_depth=max_depth,
         threads=threads, aovs=names, progress=callback, cancel=cancel, spectral=spectral,
-        samples=samples, region=None if region is None else tuple(int(v) for v in region),
+        samples=samples, region=None if region is None else tuple(int(v) for v in region), sampler=sampler,
     )
     if partial is not None:
         return Partial(partial)

@@ -181,6 +181,7 @@ def render(
     max_depth: Optional[int] = None,
     aovs: Any = (),
     spectral: Optional[bool] = None,
+    sampler: Optional[str] = None,
     tiles: Optional[int] = None,
     progress: bool = False,
     partial: bool = False,
@@ -225,7 +226,7 @@ def render(
         desc = scene.to_dict()
         payload = {"key": uuid.uuid4().hex, "desc": desc, "label": scene._label, "base_dir": os.path.abspath(scene._base_dir), "files": _files_of(desc, scene._base_dir)}
         payload_ref = ray.put(payload)
-        options = {"spp": spp, "integrator": integrator, "seed": seed, "max_depth": max_depth, "aovs": aovs, "spectral": spectral, "threads": threads_per_task}
+        options = {"spp": spp, "integrator": integrator, "seed": seed, "max_depth": max_depth, "aovs": aovs, "spectral": spectral, "sampler": sampler, "threads": threads_per_task}
         task = ray.remote(num_cpus=threads_per_task, max_retries=RETRIES, retry_exceptions=[OSError, MemoryError])(_render_range)
         kill_file = os.environ.get(TEST_KILL_ENV)
         band_of = {}

@@ -46,6 +46,8 @@ def test_render_arguments_are_the_cli_flags(cli_render):
         (dict(spp=1, integrator="local"), ("--spp", 1, "--integrator", "local")),
         (dict(spp=2, integrator="bdpt", max_depth=3), ("--spp", 2, "--integrator", "bdpt", "--max-depth", 3)),
         (dict(spp=2, max_depth=-1, seed=1), ("--spp", 2, "--max-depth", -1, "--seed", 1)),
+        (dict(spp=4, sampler="stratified"), ("--spp", 4, "--sampler", "stratified")),
+        (dict(spp=4, sampler="independent"), ("--spp", 4, "--sampler", "independent")),
     ]:
         assert_same_bits(lumos.render(scene, **kwargs), cli_render("cornell-box", "--width", 20, "--height", 20, *flags))
     # The arguments apply to one render: the scene keeps its own settings.
@@ -87,6 +89,7 @@ def test_stats_count_the_samples():
         (dict(max_depth=-2), "max_depth: expected a depth >= 0, or -1 for unbounded, found -2"),
         (dict(integrator="photon"), "integrator: expected 'local', 'whitted', 'path' or 'bdpt', found \"photon\""),
         (dict(threads=0), "threads: expected at least 1 thread, found 0"),
+        (dict(sampler="halton"), "sampler: expected one of 'sobol', 'stratified', 'independent', found \"halton\""),
         (dict(aovs=["glow"]), 'aovs: unknown AOV "glow"; expected any of emission, ambient, diffuse, specular, indirect, albedo, normal'),
     ],
 )

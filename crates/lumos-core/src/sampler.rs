@@ -71,6 +71,11 @@ impl SamplerKind {
     pub fn name(self) -> &'static str {
         Self::NAMES[self as usize]
     }
+
+    /// The kind named `name` in `render.sampler` (Python's `sampler=`).
+    pub fn from_name(name: &str) -> Option<SamplerKind> {
+        [SamplerKind::Sobol, SamplerKind::Stratified, SamplerKind::Independent].into_iter().find(|k| k.name() == name)
+    }
 }
 
 /// A counter-based random stream for one (pixel, sample) pair.

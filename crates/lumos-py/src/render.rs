@@ -15,6 +15,7 @@ use crate::scene::NativeScene;
 use lumos_core::integrator::AOV_NAMES;
 use crate::partial::NativePartial;
 use lumos_core::film::Window;
+use lumos_core::sampler::SamplerKind;
 use lumos_core::render::{develop, film_for, film_for_region, render_samples, RenderError, RenderOutput};
 use lumos_scene::build::render_config;
 use lumos_scene::desc::IntegratorDesc;
@@ -58,9 +59,10 @@ fn poll(py: Python<'_>, cancel: Option<&Py<PyAny>>, progress: Option<&Py<PyAny>>
 /// counts; `cancel` is an object with `is_set()` (a threading.Event) that stops the render;
 /// `spectral` replaces the scene's `render.spectral`. `samples` = (start, end) renders only
 /// those sample indices of every pixel, `region` = (x0, y0, x1, y1) only those pixels (a
-/// tile); with either, `partial` is their partial film (else None).
+/// tile); with either, `partial` is their partial film (else None). `sampler` ('sobol',
+/// 'stratified' or 'independent') replaces the scene's `render.sampler`.
 #[pyfunction]
-#[pyo3(signature = (scene, spp = None, integrator = None, seed = None, max_depth = None, threads = None, aovs = Vec::new(), progress = None, cancel = None, spectral = None, samples = None, region = None))]
+#[pyo3(signature = (scene, spp = None, integrator = None, seed = None, max_depth = None, threads = None, aovs = Vec::new(), progress = None, cancel = None, spectral = None, samples = None, region = None, sampler = None))]
 #[allow(clippy::too_many_arguments)]
 pub fn render_scene<'py>(
     py: Python<'py>,
@@ -76,6 +78,7 @@ pub fn render_scene<'py>(
     spectral: Option<bool>,
     samples: Option<(u32, u32)>,
     region: Option<(usize, usize, usize, usize)>,
+    sampler: Option<&str>,
 ) -> PyResult<Rendered<'py>> {
     // The arguments, checked as the CLI checks its flags.
     let integrator_desc = match integrator {
@@ -85,6 +88,13 @@ pub fn render_scene<'py>(
         Some("path") => Some(IntegratorDesc::Path),
         Some("bdpt") => Some(IntegratorDesc::Bdpt),
         Some(other) => return Err(PyValueError::new_err(format!("integrator: expected 'local', 'whitted', 'path' or 'bdpt', found {other:?}"))),
+    };
+    let sampler = match sampler {
+        None => None,
+        Some(name) => match SamplerKind::from_name(name) {
+            Some(kind) => Some(kind),
+            None => return Err(PyValueError::new_err(format!("sampler: expected one of {}, found {name:?}", SamplerKind::NAMES.map(|n| format!("'{n}'")).join(", ")))),
+        },
     };
     for a in &aovs {
         if !AOV_NAMES.contains(&a.as_str()) {
@@ -101,6 +111,7 @@ pub fn render_scene<'py>(
         max_depth,
         integrator: integrator_desc,
         spectral,
+        sampler,
         ..Overrides::default()
     };
     let config = render_config(&scene.desc, &overrides).map_err(|e| {

@@ -307,7 +307,10 @@ impl Bvh {
     /// a hit and returning true; with `any_hit` the traversal stops at the first hit (shadow
     /// rays). Returns whether anything was hit. A subtree whose entry distance a closer hit has
     /// passed is skipped.
-    #[inline]
+    // Always inlined: the small hierarchies' SSE2 walk then joins its caller's loop (the AVX2
+    // and quantised walks are calls of their own); left to LLVM it stayed a call once the node
+    // formats came (whitted +7 % instructions).
+    #[inline(always)]
     pub fn traverse(&self, ray: &mut Ray, any_hit: bool, test: impl LeafTest) -> bool {
         if self.root == EMPTY {
             return false;
