@@ -117,8 +117,11 @@ trait WideNode {
     fn children(&self) -> &[u32; WIDTH];
     /// The slots that hold a child (the traversal masks the others off).
     fn valid(&self) -> u32;
-    /// Calls `f` with the child boxes, decoded by the kernel `K` where quantised.
-    fn with_boxes<K: HitBoxes, R>(&self, f: impl FnOnce(&Boxes8) -> R) -> R;
+    /// The child boxes: the node's own, or decoded by the kernel `K` into `scratch`. (A
+    /// method, not a closure: a closure is a function of its own, which does not inherit the
+    /// AVX2 walk's target features, so its intrinsics became calls: the 1M-triangle mesh
+    /// rendered at half speed.)
+    fn boxes<'a, K: HitBoxes>(&'a self, scratch: &'a mut Boxes8) -> &'a Boxes8;
 }
 
 impl WideNode for BvhNode {
@@ -133,8 +136,8 @@ impl WideNode for BvhNode {
         u32::MAX
     }
     #[inline(always)]
-    fn with_boxes<K: HitBoxes, R>(&self, f: impl FnOnce(&Boxes8) -> R) -> R {
-        f(&self.boxes)
+    fn boxes<'a, K: HitBoxes>(&'a self, _scratch: &'a mut Boxes8) -> &'a Boxes8 {
+        &self.boxes
     }
 }
 
@@ -149,8 +152,9 @@ impl WideNode for QuantisedNode {
         self.valid
     }
     #[inline(always)]
-    fn with_boxes<K: HitBoxes, R>(&self, f: impl FnOnce(&Boxes8) -> R) -> R {
-        f(&K::decode(&self.boxes))
+    fn boxes<'a, K: HitBoxes>(&'a self, scratch: &'a mut Boxes8) -> &'a Boxes8 {
+        *scratch = K::decode(&self.boxes);
+        scratch
     }
 }
 
@@ -533,18 +537,17 @@ impl Bvh {
                     let lower_only = children[WIDTH / 2] == EMPTY;
                     let mut child_rays = [0u32; WIDTH];
                     let mut child_t = [f32::INFINITY; WIDTH];
+                    let mut scratch = EMPTY_NODE.boxes;
+                    let boxes = node.boxes::<K>(&mut scratch);
+                    let mut entered = 0;
+                    let mut m = active;
+                    while m != 0 {
+                        let r = m.trailing_zeros() as usize;
+                        m &= m - 1;
+                        entered |= K::hit8_gather(boxes, &box_rays[r], t_max[r], lower_only, r as u32, &mut child_rays, &mut child_t);
+                    }
                     // The records of slots masked off here are never read.
-                    let entered = node.valid()
-                        & node.with_boxes::<K, _>(|boxes| {
-                            let mut entered = 0;
-                            let mut m = active;
-                            while m != 0 {
-                                let r = m.trailing_zeros() as usize;
-                                m &= m - 1;
-                                entered |= K::hit8_gather(boxes, &box_rays[r], t_max[r], lower_only, r as u32, &mut child_rays, &mut child_t);
-                            }
-                            entered
-                        });
+                    let entered = entered & node.valid();
                     if entered != 0 {
                         // Push the entered children, farthest deepest, and go on with the nearest.
                         let mut m = entered;
@@ -614,7 +617,8 @@ impl Bvh {
         if current & LEAF == 0 {
             let node = &nodes[current as usize];
             let children = node.children();
-            let (mask, entry) = node.with_boxes::<K, _>(|boxes| K::hit8(boxes, box_ray, ray.t_max, children[WIDTH / 2] == EMPTY));
+            let mut scratch = EMPTY_NODE.boxes;
+            let (mask, entry) = K::hit8(node.boxes::<K>(&mut scratch), box_ray, ray.t_max, children[WIDTH / 2] == EMPTY);
             let mask = mask & node.valid();
             if mask != 0 {
                 let first = mask.trailing_zeros() as usize;
