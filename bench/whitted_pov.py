@@ -12,7 +12,7 @@ ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
 LUMOS = os.path.join(ROOT, "target", "release", "lumos")
 
 
-def times(threads, repeat):
+def times(threads, repeat, lumos=LUMOS):
     """(lumos median s, POV-Ray median s), or None when POV-Ray is not installed."""
     if not shutil.which("povray"):
         return None
@@ -20,7 +20,7 @@ def times(threads, repeat):
     with tempfile.TemporaryDirectory(prefix="lumos-pov-") as tmp:
         for _ in range(repeat):
             t0 = time.perf_counter()
-            subprocess.run([LUMOS, "render", "whitted", "--threads", str(threads), "-o", os.path.join(tmp, "w.png"), "--quiet"], check=True)
+            subprocess.run([lumos, "render", "whitted", "--threads", str(threads), "-o", os.path.join(tmp, "w.png"), "--quiet"], check=True)
             lumos_t.append(time.perf_counter() - t0)
             t0 = time.perf_counter()
             subprocess.run(["povray", "+I" + os.path.join(ROOT, "bench", "whitted.pov"), "+O" + os.path.join(tmp, "pov.png"), "+W640", "+H480", "+FN", "-D", "+A0.0", "+AM1", "+R4", f"+WT{threads}"],
@@ -29,9 +29,9 @@ def times(threads, repeat):
     return statistics.median(lumos_t), statistics.median(pov_t)
 
 
-def section(threads, repeat):
+def section(threads, repeat, lumos=LUMOS):
     s = "\n## `whitted` vs POV-Ray 3.7 (issue #3)\n\n"
-    t = times(threads, repeat)
+    t = times(threads, repeat, lumos)
     if t is None:
         return s + "POV-Ray is not installed (`apt-get install povray`); no figure.\n"
     lt, pt = t
@@ -45,10 +45,11 @@ def main():
     ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     ap.add_argument("--threads", type=int, default=2)
     ap.add_argument("--repeat", type=int, default=3)
+    ap.add_argument("--lumos", default=LUMOS, help="the lumos binary (another build, for comparisons)")
     a = ap.parse_args()
-    if not os.access(LUMOS, os.X_OK):
-        sys.exit(f"{LUMOS} not found: build it first with `cargo build --release -p lumos-cli`")
-    print(section(a.threads, a.repeat))
+    if not os.access(a.lumos, os.X_OK):
+        sys.exit(f"{a.lumos} not found: build it first with `cargo build --release -p lumos-cli`")
+    print(section(a.threads, a.repeat, a.lumos))
 
 
 if __name__ == "__main__":
