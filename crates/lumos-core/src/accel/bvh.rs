@@ -30,8 +30,8 @@ const AVX2_MIN_NODES: usize = 64;
 /// bytes instead of 224; 2^17 full nodes are 28 MiB, about a server's last-level cache). Where
 /// the nodes outgrow the cache, half the cache lines per visit pays for the decoding; where
 /// they fit, decoding only costs (2 threads, incoherent rays, interleaved, medians of 3
-/// alternating runs: 10M triangles +9 %, 1M triangles −5 %; bench/profile.md). A fixed count, not the cache size of the
-/// machine, so that the same scene traverses alike everywhere.
+/// alternating runs: 10M triangles +9 %, 1M triangles −5 %; bench/profile.md). A fixed count,
+/// not the cache size of the machine, so that the same scene traverses alike everywhere.
 const QUANTISED_MIN_NODES: usize = 1 << 17;
 /// Reference of an empty slot (its box is empty, so it is never entered).
 const EMPTY: u32 = u32::MAX;
