@@ -59,6 +59,38 @@ pub fn human_bytes(bytes: u64) -> String {
     }
 }
 
+/// Buffers smaller than this are left to ordinary pages.
+const HUGE_PAGE_MIN_BYTES: usize = 4 << 20;
+
+/// Asks the kernel to back the buffer of `v` (its capacity, before it is written) with huge
+/// pages where it can (Linux's transparent huge pages, 2 MiB on x86-64, where they are enabled
+/// "always" or, as by default, on request). The BVH's nodes and triangle blocks are read at
+/// random by incoherent rays and its build records are written once each: with 4 KiB pages
+/// they cost a TLB miss per visit and a page fault per 4 KiB (1M triangles, 2 threads: build
+/// −12 %, incoherent rays +7 %; bench/profile.md). A hint: nothing changes but the page size,
+/// and where it is refused nothing changes at all. Buffers under 4 MiB are left alone.
+#[allow(unsafe_code)]
+pub fn advise_huge_pages<T>(v: &Vec<T>) {
+    let bytes = v.capacity().saturating_mul(std::mem::size_of::<T>());
+    if bytes < HUGE_PAGE_MIN_BYTES {
+        return;
+    }
+    #[cfg(target_os = "linux")]
+    {
+        const PAGE: usize = 4096;
+        let start = (v.as_ptr() as usize).next_multiple_of(PAGE);
+        let end = (v.as_ptr() as usize + bytes) / PAGE * PAGE;
+        if end > start {
+            // SAFETY: the range lies inside `v`'s allocation, on page boundaries; MADV_HUGEPAGE
+            // only changes how the kernel backs those pages (it reads and writes nothing and
+            // keeps their contents), and a refusal (EINVAL where huge pages are off) is ignored.
+            unsafe {
+                libc::madvise(start as *mut libc::c_void, end - start, libc::MADV_HUGEPAGE);
+            }
+        }
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;

@@ -133,6 +133,7 @@ impl SceneBuilder {
         edit::add_area_lights(&mut objects, &shapes, &meshes, &materials, &mut lights);
         // Bounds and kinds in primitive order, object by object.
         let mut bounds = Vec::with_capacity(primitives as usize);
+        crate::alloc::advise_huge_pages(&bounds);
         let mut scalar = Vec::with_capacity(primitives as usize);
         for o in &objects {
             match o.kind {
@@ -154,8 +155,10 @@ impl SceneBuilder {
             ObjectKind::Mesh(_) => unreachable!("a triangle in a scalar leaf"),
         };
         bvh.map_scalar_primitives(shape_index);
-        let blocks = bvh
-            .take_primitives()
+        let order = bvh.take_primitives();
+        let mut blocks = Vec::with_capacity(order.len() / 4);
+        crate::alloc::advise_huge_pages(&blocks);
+        order
             .par_chunks(4)
             .map(|lanes| {
                 // Spare lanes (EMPTY_LANE) come last in a block.
@@ -171,7 +174,7 @@ impl SceneBuilder {
                 }
                 TriangleBlock::new(&entries[..n])
             })
-            .collect();
+            .collect_into_vec(&mut blocks);
         let shape_primitive = objects.iter().filter(|o| matches!(o.kind, ObjectKind::Shape(_))).map(|o| o.start).collect();
         let ambient = edit::ambient_intensity(&lights);
         let light_selection = edit::select_lights_by_power(&lights, environment.as_ref(), background.rgb, edit::scene_radius(bvh.bounds()));

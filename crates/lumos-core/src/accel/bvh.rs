@@ -15,6 +15,7 @@ use super::build::{blocks, build_recursive, BuildNode, BuildPrimitive, BLOCK, MA
 use super::triangle4::EMPTY_LANE;
 use super::simd::{BaselineBoxes, BoxKernel, BoxRay, Boxes8, HitBoxes, QBoxes8, StackEntry, TraversalStack, LANES};
 use super::Aabb;
+use crate::alloc::advise_huge_pages;
 use crate::math::Ray;
 
 /// Children per node.
@@ -200,11 +201,16 @@ impl Bvh {
             return Bvh::default();
         }
         assert!(bounds.len() < (1 << 28), "at most 2^28 primitives");
-        let mut records: Vec<BuildPrimitive> = bounds.par_iter().enumerate().map(|(i, &b)| BuildPrimitive::new(i as u32 | if scalar.get(i) == Some(&true) { SCALAR } else { 0 }, b)).collect();
+        // The large buffers on huge pages where the kernel gives them (alloc::advise_huge_pages).
+        let mut records: Vec<BuildPrimitive> = Vec::with_capacity(bounds.len());
+        advise_huge_pages(&records);
+        bounds.par_iter().enumerate().map(|(i, &b)| BuildPrimitive::new(i as u32 | if scalar.get(i) == Some(&true) { SCALAR } else { 0 }, b)).collect_into_vec(&mut records);
         let root = build_recursive(&mut records, 0, 0);
         let order: Vec<u32> = records.par_iter().map(|r| r.index).collect();
         let mut nodes = Vec::with_capacity(bounds.len() / 8 + 1);
+        advise_huge_pages(&nodes);
         let mut leaves = Leaves { order: &order, primitives: Vec::with_capacity(bounds.len() + bounds.len() / 4 + BLOCK), scalar: Vec::new() };
+        advise_huge_pages(&leaves.primitives);
         let root_ref = collapse(&root, &mut nodes, &mut leaves);
         let Leaves { primitives, scalar: scalar_primitives, .. } = leaves;
         // The AVX2 traversal is a function of its own (compiled for AVX2, it cannot inline into
@@ -612,6 +618,7 @@ impl Bvh {
     /// left, or with `any_hit` a hit). The single-ray and the interleaved traversals are both
     /// loops over it.
     #[inline(always)]
+    #[allow(clippy::too_many_arguments)]
     fn step<K: HitBoxes, N: WideNode, T: LeafTest>(&self, nodes: &[N], walk: &mut Walk, ray: &mut Ray, box_ray: &BoxRay, test: &mut T, stack: &mut TraversalStack<STACK>, any_hit: bool) -> bool {
         let current = walk.current;
         if current & LEAF == 0 {

@@ -7,8 +7,8 @@
 //! and the scalar `min`/`max` are written as the comparisons that `minps`/`maxps` perform
 //! (`a < b ? a : b`), so NaN propagates identically.
 //!
-//! `unsafe` here (with the leaf kernel of [`super::triangle4`], the only places where lumos uses
-//! it): SSE2 and AVX intrinsics (sound because SSE2 code compiles only where the target
+//! `unsafe` here (with the leaf kernel of [`super::triangle4`], and besides one `madvise` in
+//! [`crate::alloc::advise_huge_pages`], the only places where the core uses it): SSE2 and AVX intrinsics (sound because SSE2 code compiles only where the target
 //! guarantees SSE2, and AVX2 code runs only in functions compiled for AVX2, called after a CPU
 //! check),
 //! reinterpreting vectors as float arrays, and the traversal stack's uninitialised storage.
