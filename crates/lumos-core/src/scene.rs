@@ -175,6 +175,7 @@ impl SceneBuilder {
                 TriangleBlock::new(&entries[..n])
             })
             .collect_into_vec(&mut blocks);
+        drop(order);
         let shape_primitive = objects.iter().filter(|o| matches!(o.kind, ObjectKind::Shape(_))).map(|o| o.start).collect();
         let ambient = edit::ambient_intensity(&lights);
         let light_selection = edit::select_lights_by_power(&lights, environment.as_ref(), background.rgb, edit::scene_radius(bvh.bounds()));
