@@ -18,7 +18,7 @@ a walk's misses would follow if every level of it missed.
 Run from the repository root: python3 bench/raycast_cache.py [--triangles 1000000,10000000]
 [--rays 100000]   (needs valgrind; builds the release lumos-raycast itself; about 5 minutes).
 """
-import argparse, glob, math, os, subprocess, sys, tempfile, time
+import argparse, json, math, os, subprocess, sys, tempfile, time
 
 ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
 RAYCAST = os.path.join(ROOT, "target", "release", "lumos-raycast")
@@ -46,7 +46,7 @@ def counts(data, fmt, ll_mib, tmp):
     stdout, _ = p.communicate()
     if p.returncode != 0:
         sys.exit(f"valgrind failed ({p.returncode}): {' '.join(cmd)}")
-    info = __import__("json").loads(stdout.strip().splitlines()[-1])
+    info = json.loads(stdout.strip().splitlines()[-1])
     events = summary = None
     with open(out) as f:
         for line in f:

@@ -67,14 +67,19 @@ impl SamplerKind {
     /// The names of `render.sampler`, in the order of the variants.
     pub const NAMES: [&'static str; 3] = ["sobol", "stratified", "independent"];
 
+    /// The sampler of name `name` (one of [`SamplerKind::NAMES`]; Python's `sampler=`).
+    pub fn from_name(name: &str) -> Option<SamplerKind> {
+        match name {
+            "sobol" => Some(SamplerKind::Sobol),
+            "stratified" => Some(SamplerKind::Stratified),
+            "independent" => Some(SamplerKind::Independent),
+            _ => None,
+        }
+    }
+
     /// Its name in `render.sampler`.
     pub fn name(self) -> &'static str {
         Self::NAMES[self as usize]
-    }
-
-    /// The kind named `name` in `render.sampler` (Python's `sampler=`).
-    pub fn from_name(name: &str) -> Option<SamplerKind> {
-        [SamplerKind::Sobol, SamplerKind::Stratified, SamplerKind::Independent].into_iter().find(|k| k.name() == name)
     }
 }
 

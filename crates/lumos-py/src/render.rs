@@ -89,13 +89,9 @@ pub fn render_scene<'py>(
         Some("bdpt") => Some(IntegratorDesc::Bdpt),
         Some(other) => return Err(PyValueError::new_err(format!("integrator: expected 'local', 'whitted', 'path' or 'bdpt', found {other:?}"))),
     };
-    let sampler = match sampler {
-        None => None,
-        Some(name) => match SamplerKind::from_name(name) {
-            Some(kind) => Some(kind),
-            None => return Err(PyValueError::new_err(format!("sampler: expected one of {}, found {name:?}", SamplerKind::NAMES.map(|n| format!("'{n}'")).join(", ")))),
-        },
-    };
+    let sampler = sampler
+        .map(|name| SamplerKind::from_name(name).ok_or_else(|| PyValueError::new_err(format!("sampler: expected one of {}, found {name:?}", SamplerKind::NAMES.map(|n| format!("'{n}'")).join(", ")))))
+        .transpose()?;
     for a in &aovs {
         if !AOV_NAMES.contains(&a.as_str()) {
             return Err(PyValueError::new_err(format!("aovs: unknown AOV {a:?}; expected any of {}", AOV_NAMES.join(", "))));
