@@ -8,7 +8,10 @@ VENV ?= .venv
 build:
 	cargo build --release
 
+# The GPU back end's tests run on Mesa's lavapipe where there is no GPU
+# (scripts/install-lavapipe.sh installs it when no Vulkan driver is there).
 test:
+	scripts/install-lavapipe.sh
 	cargo test --workspace --locked
 	$(MAKE) test-python
 	$(MAKE) test-browser

@@ -51,6 +51,15 @@ enum IntegratorArg {
     Bdpt,
 }
 
+/// `--device` (docs/gpu.md).
+#[derive(Clone, Copy, PartialEq, Eq, ValueEnum)]
+enum DeviceArg {
+    /// The CPU's cores (the default).
+    Cpu,
+    /// A GPU through wgpu (Vulkan, Metal, DX12); what it cannot render yet is refused.
+    Gpu,
+}
+
 /// `--sampler` (docs/integrators.md "Samples").
 #[derive(Clone, Copy, ValueEnum)]
 enum SamplerArg {
@@ -170,6 +179,9 @@ struct RenderArgs {
     /// Spectral rendering: four wavelengths per sample, CIE XYZ film (docs/spectral.md)
     #[arg(long)]
     spectral: bool,
+    /// Where to render (docs/gpu.md: what the GPU renders so far).
+    #[arg(long, value_enum, default_value = "cpu")]
+    device: DeviceArg,
     /// Worker threads (default: all cores).
     #[arg(long)]
     threads: Option<usize>,
@@ -609,6 +621,9 @@ fn render_in_pool(args: &RenderArgs, scene: Option<String>, output: Option<PathB
     // Loading checked the film alone; the per-term layers and the scene now in memory count too.
     config.check_memory(layers, variance).map_err(Failure::Scene)?;
     let settings = lumos_core::render::RenderSettings { clamp: args.clamp, ..config.settings(layers) };
+    if args.device == DeviceArg::Gpu {
+        return render_on_gpu(args, &loaded, &settings, &output, load_seconds);
+    }
     let mut film = match resumed {
         Some(f) => f,
         None => lumos_core::render::film_for(&settings, integrator.as_ref(), variance).map_err(|e| Failure::Runtime(e.to_string()))?,
@@ -781,6 +796,48 @@ fn term_path(output: &Path, term: &str) -> PathBuf {
     let stem = output.file_stem().map_or_else(|| "image".into(), |s| s.to_string_lossy().into_owned());
     let ext = output.extension().map_or_else(String::new, |e| e.to_string_lossy().into_owned());
     output.with_file_name(format!("{stem}.{term}.{ext}"))
+}
+
+/// `--device gpu`: the whole image in one go (no passes, checkpoints or budgets yet).
+fn render_on_gpu(args: &RenderArgs, loaded: &lumos_scene::LoadedScene, settings: &lumos_core::render::RenderSettings, output: &Path, load_seconds: f64) -> Result<(), Failure> {
+    let unsupported = [
+        (args.resume.is_some(), "--resume"),
+        (args.samples.is_some(), "--samples"),
+        (args.time.is_some(), "--time"),
+        (args.target_rmse.is_some(), "--target-rmse"),
+        (args.checkpoint.is_some(), "--checkpoint"),
+        (args.denoise, "--denoise"),
+        (!args.aov.is_empty(), "--aov"),
+    ];
+    if let Some((_, flag)) = unsupported.iter().find(|(on, _)| *on) {
+        return Err(Failure::Usage(format!("{flag} is not available with --device gpu yet (docs/gpu.md)")));
+    }
+    let config = &loaded.config;
+    let integrator = match config.integrator {
+        IntegratorDesc::Local => lumos_gpu::GpuIntegrator::Local,
+        other => return Err(Failure::Runtime(format!("the GPU back end cannot render this yet: the `{}` integrator (render it with --device cpu)", other.name()))),
+    };
+    lumos_gpu::check(&loaded.scene, integrator, settings).map_err(|e| Failure::Runtime(e.to_string()))?;
+    let gpu = lumos_gpu::Gpu::new().map_err(|e| Failure::Runtime(e.to_string()))?;
+    let out = gpu.render(&loaded.scene, integrator, settings).map_err(|e| Failure::Runtime(e.to_string()))?;
+    write_outputs(output, &out, &[], args.exposure)?;
+    if !args.quiet {
+        let s = &out.stats;
+        eprintln!(
+            "{}: {}×{}, {} spp, {} on {}, scene {:.2} s ({} primitives), render {:.2} s, {:.2} M samples/s",
+            output.display(),
+            config.width,
+            config.height,
+            config.spp,
+            config.integrator.name(),
+            gpu.name(),
+            load_seconds,
+            loaded.scene.primitive_count(),
+            s.seconds,
+            s.samples as f64 / s.seconds.max(1e-9) / 1e6
+        );
+    }
+    Ok(())
 }
 
 fn write_outputs(output: &Path, out: &RenderOutput, aovs: &[String], exposure: f32) -> Result<(), Failure> {

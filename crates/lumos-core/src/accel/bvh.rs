@@ -24,6 +24,12 @@ pub const WIDTH: usize = LANES;
 const LEAF: u32 = 1 << 31;
 /// Marks, in a leaf reference, a leaf of primitives tested one at a time.
 const SCALAR_LEAF: u32 = 1 << 30;
+/// [`LEAF`], for other back ends ([`Bvh::node`]).
+pub const LEAF_FLAG: u32 = LEAF;
+/// [`SCALAR_LEAF`], for other back ends ([`Bvh::node`]).
+pub const SCALAR_LEAF_FLAG: u32 = SCALAR_LEAF;
+/// The reference of an empty child slot ([`Bvh::node`]).
+pub const EMPTY_CHILD: u32 = EMPTY;
 /// Hierarchies with fewer nodes use the (inlined) SSE2 traversal even where AVX2 is available,
 /// and prefetch nothing.
 const AVX2_MIN_NODES: usize = 64;
@@ -248,6 +254,37 @@ impl Bvh {
             }
         }
         !self.quantised.is_empty()
+    }
+
+    /// The root's reference: a node index, a leaf ([`LEAF_FLAG`]) or [`EMPTY_CHILD`] for an
+    /// empty hierarchy. With [`Bvh::node`], [`Bvh::primitives`] and [`Bvh::scalar_primitives`],
+    /// the whole hierarchy as plain arrays, for a back end that walks it on its own (the GPU's).
+    pub fn root(&self) -> u32 {
+        self.root
+    }
+
+    /// Node `i`'s child boxes (rows: lower x, y, z, upper x, y, z; one lane per child, empty
+    /// lanes +∞ / −∞, quantised nodes decoded: the boxes the CPU's walk tests) and its child
+    /// references. A reference is a node index, [`EMPTY_CHILD`], or a leaf: [`LEAF_FLAG`] |
+    /// first << 3 | count, the blocks `first..first + count` of four entries of
+    /// [`Bvh::primitives`], or with [`SCALAR_LEAF_FLAG`] set too the `count` entries of
+    /// [`Bvh::scalar_primitives`] from `first`.
+    pub fn node(&self, i: usize) -> (Boxes8, [u32; WIDTH]) {
+        match self.nodes.get(i) {
+            Some(n) => (n.boxes, n.children),
+            None => {
+                let q = &self.quantised[i];
+                let mut boxes = q.boxes.decode_scalar();
+                for (row, empty) in boxes.iter_mut().zip([f32::INFINITY, f32::INFINITY, f32::INFINITY, f32::NEG_INFINITY, f32::NEG_INFINITY, f32::NEG_INFINITY]) {
+                    for (lane, plane) in row.iter_mut().enumerate() {
+                        if q.valid & (1 << lane) == 0 {
+                            *plane = empty;
+                        }
+                    }
+                }
+                (boxes, q.children)
+            }
+        }
     }
 
     /// How the nodes are stored.

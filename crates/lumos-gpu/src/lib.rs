@@ -1,0 +1,170 @@
+//! lumos's GPU back end (issue #21): the scene built as for the CPU, uploaded as plain arrays,
+//! and rendered by WGSL compute shaders through wgpu, on any Vulkan, Metal or DX12 device
+//! (Mesa's lavapipe, a CPU implementation of Vulkan, in the tests).
+//!
+//! What renders here so far: the `local` integrator (the combined equation of the lighting
+//! notes) with ambient, directional, point and spot lights; `diffuse` and `phong` materials with
+//! constant colours, emission, and the materials that `local` shows by their emission alone
+//! (mirror, dielectric, emitter); spheres, quads, discs and triangle meshes with flat normals;
+//! perspective (pinhole) and orthographic cameras; the Sobol sampler; the box filter. Anything
+//! else is refused by [`check`] with what is missing, never rendered differently.
+//!
+//! The hierarchy is the CPU's own wide BVH ([`lumos_core::accel::Bvh`]), built over the
+//! scene's primitives in full precision and walked by the shader with a sorted stack; the
+//! primitive tests and the shading are the CPU's formulas ported to WGSL (src/local.wgsl).
+
+mod upload;
+
+use lumos_core::film::Filter;
+use lumos_core::render::{RenderOutput, RenderSettings, RenderStats};
+use lumos_core::sampler::SamplerKind;
+use lumos_core::scene::Scene;
+use lumos_core::Color;
+use std::time::Instant;
+
+/// Why the GPU cannot render a scene.
+#[derive(Debug, thiserror::Error, Clone, PartialEq, Eq)]
+pub enum GpuError {
+    /// No adapter (GPU or software Vulkan) was found.
+    #[error("no GPU adapter found (wgpu found no Vulkan, Metal or DX12 device; on Linux without a GPU, install Mesa's lavapipe: apt-get install mesa-vulkan-drivers)")]
+    NoAdapter,
+    /// The adapter would not give a device.
+    #[error("the GPU adapter {adapter} gave no device: {reason}")]
+    NoDevice {
+        /// The adapter's name.
+        adapter: String,
+        /// wgpu's message.
+        reason: String,
+    },
+    /// The scene or settings use something the GPU back end does not render yet.
+    #[error("the GPU back end cannot render this yet: {0} (render it with --device cpu)")]
+    Unsupported(String),
+    /// The device failed while rendering.
+    #[error("the GPU failed: {0}")]
+    Device(String),
+}
+
+/// The integrators the GPU renders.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum GpuIntegrator {
+    /// `local`.
+    Local,
+}
+
+/// A device to render on.
+pub struct Gpu {
+    device: wgpu::Device,
+    queue: wgpu::Queue,
+    info: wgpu::AdapterInfo,
+    local: wgpu::ComputePipeline,
+}
+
+/// Rows rendered per dispatch: short enough that no dispatch runs long on a slow device (a
+/// driver may reset one that takes seconds).
+const ROWS_PER_DISPATCH: usize = 32;
+
+impl Gpu {
+    /// The first adapter wgpu offers (a discrete GPU before an integrated one before a software
+    /// one), or the one whose name contains `$LUMOS_GPU_ADAPTER`.
+    pub fn new() -> Result<Gpu, GpuError> {
+        let mut desc = wgpu::InstanceDescriptor::new_without_display_handle();
+        desc.backends = wgpu::Backends::VULKAN | wgpu::Backends::METAL | wgpu::Backends::DX12;
+        let instance = wgpu::Instance::new(desc);
+        let mut adapters = pollster::block_on(instance.enumerate_adapters(desc_backends()));
+        if let Ok(name) = std::env::var("LUMOS_GPU_ADAPTER") {
+            adapters.retain(|a| a.get_info().name.contains(&name));
+        }
+        adapters.sort_by_key(|a| match a.get_info().device_type {
+            wgpu::DeviceType::DiscreteGpu => 0,
+            wgpu::DeviceType::IntegratedGpu => 1,
+            wgpu::DeviceType::VirtualGpu => 2,
+            wgpu::DeviceType::Cpu => 3,
+            wgpu::DeviceType::Other => 4,
+        });
+        let adapter = adapters.into_iter().next().ok_or(GpuError::NoAdapter)?;
+        let info = adapter.get_info();
+        let (device, queue) = pollster::block_on(adapter.request_device(&wgpu::DeviceDescriptor { label: Some("lumos"), ..Default::default() }))
+            .map_err(|e| GpuError::NoDevice { adapter: info.name.clone(), reason: e.to_string() })?;
+        let module = device.create_shader_module(wgpu::ShaderModuleDescriptor { label: Some("local.wgsl"), source: wgpu::ShaderSource::Wgsl(include_str!("local.wgsl").into()) });
+        let local = device.create_compute_pipeline(&wgpu::ComputePipelineDescriptor { label: Some("local"), layout: None, module: &module, entry_point: Some("main"), compilation_options: Default::default(), cache: None });
+        Ok(Gpu { device, queue, info, local })
+    }
+
+    /// The device's name and driver, for messages and reports.
+    pub fn name(&self) -> String {
+        format!("{} ({:?}, {})", self.info.name, self.info.backend, self.info.driver_info)
+    }
+
+    /// Renders `scene` with `integrator`; refuses (with [`GpuError::Unsupported`]) what
+    /// [`check`] refuses.
+    pub fn render(&self, scene: &Scene, integrator: GpuIntegrator, settings: &RenderSettings) -> Result<RenderOutput, GpuError> {
+        check(scene, integrator, settings)?;
+        let start = Instant::now();
+        let (width, height) = (settings.width, settings.height);
+        let data = upload::SceneData::new(scene);
+        let buffers = data.buffers(&self.device);
+        let film_bytes = (width * height * 16) as u64;
+        let film = self.device.create_buffer(&wgpu::BufferDescriptor { label: Some("film"), size: film_bytes, usage: wgpu::BufferUsages::STORAGE | wgpu::BufferUsages::COPY_SRC, mapped_at_creation: false });
+        let readback = self.device.create_buffer(&wgpu::BufferDescriptor { label: Some("readback"), size: film_bytes, usage: wgpu::BufferUsages::MAP_READ | wgpu::BufferUsages::COPY_DST, mapped_at_creation: false });
+        for row in (0..height).step_by(ROWS_PER_DISPATCH) {
+            let rows = ROWS_PER_DISPATCH.min(height - row);
+            let params = upload::params(scene, &data, settings, row as u32, rows as u32);
+            let params = upload::buffer(&self.device, "params", bytemuck::cast_slice(&params), wgpu::BufferUsages::UNIFORM);
+            let layout = self.local.get_bind_group_layout(0);
+            let entries: Vec<wgpu::BindGroupEntry> = std::iter::once(&params).chain(buffers.iter()).chain(std::iter::once(&film)).enumerate().map(|(i, b)| wgpu::BindGroupEntry { binding: i as u32, resource: b.as_entire_binding() }).collect();
+            let group = self.device.create_bind_group(&wgpu::BindGroupDescriptor { label: None, layout: &layout, entries: &entries });
+            let mut encoder = self.device.create_command_encoder(&Default::default());
+            {
+                let mut pass = encoder.begin_compute_pass(&Default::default());
+                pass.set_pipeline(&self.local);
+                pass.set_bind_group(0, &group, &[]);
+                pass.dispatch_workgroups(width.div_ceil(8) as u32, rows.div_ceil(8) as u32, 1);
+            }
+            self.queue.submit([encoder.finish()]);
+        }
+        let mut encoder = self.device.create_command_encoder(&Default::default());
+        encoder.copy_buffer_to_buffer(&film, 0, &readback, 0, film_bytes);
+        self.queue.submit([encoder.finish()]);
+        let slice = readback.slice(..);
+        let (send, receive) = std::sync::mpsc::channel();
+        slice.map_async(wgpu::MapMode::Read, move |r| {
+            let _ = send.send(r);
+        });
+        self.device.poll(wgpu::PollType::wait_indefinitely()).map_err(|e| GpuError::Device(e.to_string()))?;
+        receive.recv().map_err(|e| GpuError::Device(e.to_string()))?.map_err(|e| GpuError::Device(e.to_string()))?;
+        let pixels: Vec<[f32; 4]> = bytemuck::cast_slice(&slice.get_mapped_range().map_err(|e| GpuError::Device(e.to_string()))?).to_vec();
+        readback.unmap();
+        let beauty = pixels.iter().map(|p| Color::new(p[0], p[1], p[2])).collect();
+        let samples = (width * height) as u64 * settings.spp.max(1) as u64;
+        Ok(RenderOutput { width, height, beauty, terms: None, stats: RenderStats { samples, rays: samples, nonfinite: 0, seconds: start.elapsed().as_secs_f64() } })
+    }
+}
+
+fn desc_backends() -> wgpu::Backends {
+    wgpu::Backends::VULKAN | wgpu::Backends::METAL | wgpu::Backends::DX12
+}
+
+/// Whether the GPU renders `scene` with `integrator` and `settings` as the CPU would: `Err`
+/// names the first thing it does not render yet.
+pub fn check(scene: &Scene, integrator: GpuIntegrator, settings: &RenderSettings) -> Result<(), GpuError> {
+    let no = |what: &str| Err(GpuError::Unsupported(what.to_string()));
+    match integrator {
+        GpuIntegrator::Local => {}
+    }
+    if settings.spectral {
+        return no("spectral mode");
+    }
+    if settings.terms {
+        return no("the per-term images and features (AOVs)");
+    }
+    if settings.filter != Filter::Box {
+        return no("pixel filters other than `box`");
+    }
+    if settings.sampler != SamplerKind::Sobol {
+        return no("samplers other than `sobol`");
+    }
+    if scene.camera.has_lens() {
+        return no("a thin-lens camera (aperture_radius > 0)");
+    }
+    upload::check_scene(scene).map_err(GpuError::Unsupported)
+}

@@ -1,0 +1,222 @@
+//! The scene as the shader reads it: plain arrays of words and vec4s, in the layouts that
+//! src/local.wgsl documents at its bindings.
+
+use lumos_core::accel::{Bvh, NodeFormat, WIDTH};
+use lumos_core::bsdf::{Bsdf, Material};
+use lumos_core::camera::Projection;
+use lumos_core::light::Light;
+use lumos_core::render::RenderSettings;
+use lumos_core::scene::Scene;
+use lumos_core::shape::Shape;
+use lumos_core::spectrum::{Sampled, Wavelengths};
+use lumos_core::texture::Texture;
+use wgpu::util::DeviceExt;
+
+/// Primitive kinds, as the shader numbers them.
+const TRIANGLE: u32 = 0;
+const SPHERE: u32 = 1;
+const QUAD: u32 = 2;
+const DISC: u32 = 3;
+
+/// The uploaded arrays, in binding order 1 to 6.
+pub(crate) struct SceneData {
+    root: u32,
+    nodes: Vec<u32>,
+    leaf_prims: Vec<u32>,
+    info: Vec<u32>,
+    prim_data: Vec<[f32; 4]>,
+    materials: Vec<[f32; 4]>,
+    lights: Vec<[f32; 4]>,
+    light_count: u32,
+}
+
+fn rgb(s: Sampled) -> [f32; 3] {
+    [s.0[0], s.0[1], s.0[2]]
+}
+
+fn v4(v: [f32; 3], w: f32) -> [f32; 4] {
+    [v[0], v[1], v[2], w]
+}
+
+/// A texture's colour where it is constant (`None` otherwise).
+fn constant(t: &Texture) -> Option<[f32; 3]> {
+    match t {
+        Texture::Constant(_) => Some(rgb(t.reflectance([0.0; 2], &Wavelengths::RGB))),
+        _ => None,
+    }
+}
+
+/// What the GPU cannot render of `material`, if anything.
+fn check_material(m: &Material) -> Result<(), String> {
+    if m.normal_map.is_some() {
+        return Err("normal maps".into());
+    }
+    if m.emission.as_ref().is_some_and(|e| constant(e).is_none()) {
+        return Err("textured emission".into());
+    }
+    match &m.bsdf {
+        Bsdf::Phong(p) => {
+            if [&p.ka, &p.kd, &p.ks].iter().any(|t| constant(t).is_none()) {
+                return Err("textured `diffuse` or `phong` colours".into());
+            }
+            Ok(())
+        }
+        _ if !m.has_local_terms() => Ok(()),
+        Bsdf::Pbr(_) => Err("the `pbr` material".into()),
+        Bsdf::Conductor(_) => Err("rough `conductor` materials".into()),
+        Bsdf::Measured(_) => Err("measured BRDFs".into()),
+        _ => Err("this material".into()),
+    }
+}
+
+/// What the GPU cannot render of `scene`'s contents (lights, shapes, materials, sky), if anything.
+pub(crate) fn check_scene(scene: &Scene) -> Result<(), String> {
+    if scene.environment.is_some() {
+        return Err("environment maps".into());
+    }
+    for light in &scene.lights {
+        match light {
+            Light::Area(_) => return Err("area lights and emissive objects' light on other surfaces (local samples them)".into()),
+            Light::Point(p) if p.profile.is_some() => return Err("photometric (goniometric) lights".into()),
+            _ => {}
+        }
+    }
+    for (i, m) in scene.materials.iter().enumerate() {
+        check_material(m).map_err(|what| format!("{what} (material {i})"))?;
+    }
+    for mesh in &scene.meshes {
+        if !mesh.normals.is_empty() {
+            return Err("meshes with vertex normals (smooth shading)".into());
+        }
+    }
+    Ok(())
+}
+
+impl SceneData {
+    /// The arrays of `scene` (which [`check_scene`] accepted).
+    pub(crate) fn new(scene: &Scene) -> SceneData {
+        let count = scene.primitive_count();
+        let shapes: Vec<Shape> = (0..count as u32).map(|p| scene.shape(p).into_owned()).collect();
+        let bounds: Vec<_> = shapes.iter().map(|s| s.bounds(&scene.meshes)).collect();
+        let scalar: Vec<bool> = shapes.iter().map(|s| !matches!(s, Shape::Triangle { .. })).collect();
+        // The CPU's own hierarchy over the same primitives, its nodes in full precision.
+        let bvh = Bvh::build_as(&bounds, &scalar, Some(NodeFormat::Full));
+        let mut nodes = Vec::with_capacity(bvh.node_count() * (6 * WIDTH + WIDTH));
+        for i in 0..bvh.node_count() {
+            let (boxes, children) = bvh.node(i);
+            nodes.extend(boxes.iter().flatten().map(|f| f.to_bits()));
+            nodes.extend(children);
+        }
+        let mut leaf_prims = bvh.primitives().to_vec();
+        let scalar_base = leaf_prims.len() as u32;
+        leaf_prims.extend(bvh.scalar_primitives());
+        let mut info = vec![scalar_base];
+        let mut prim_data: Vec<[f32; 4]> = Vec::new();
+        for (p, shape) in shapes.iter().enumerate() {
+            let material = scene.object(p as u32).material;
+            let kind = match shape {
+                Shape::Triangle { mesh, index } => {
+                    let m = &scene.meshes[*mesh as usize];
+                    info.push(prim_data.len() as u32);
+                    prim_data.extend(m.indices[*index as usize].map(|v| v4(m.positions[v as usize].to_array(), 0.0)));
+                    TRIANGLE
+                }
+                Shape::Sphere(s) => {
+                    info.push(prim_data.len() as u32);
+                    prim_data.push(v4(s.center.to_array(), s.radius));
+                    SPHERE
+                }
+                Shape::Quad(q) => {
+                    info.push(prim_data.len() as u32);
+                    // As `Quad::new`: w = (u × v)/|u × v|², s = p·(v × w), t = p·(w × u).
+                    let c = q.edge_u.cross(q.edge_v);
+                    let area = c.length();
+                    let w = c / (area * area);
+                    for v in [q.origin, q.edge_u, q.edge_v, q.normal(), q.edge_v.cross(w), w.cross(q.edge_u)] {
+                        prim_data.push(v4(v.to_array(), 0.0));
+                    }
+                    QUAD
+                }
+                Shape::Disc(d) => {
+                    info.push(prim_data.len() as u32);
+                    prim_data.push(v4(d.center.to_array(), d.radius));
+                    prim_data.push(v4(d.normal().to_array(), 0.0));
+                    DISC
+                }
+            };
+            info.push(kind | material << 3);
+        }
+        let rgb_mode = &Wavelengths::RGB;
+        let mut materials = Vec::new();
+        for m in &scene.materials {
+            let (ka, kd, ks, shininess, normalized) = match &m.bsdf {
+                Bsdf::Phong(p) => (constant(&p.ka).unwrap_or_default(), constant(&p.kd).unwrap_or_default(), constant(&p.ks).unwrap_or_default(), p.shininess, p.normalized),
+                _ => ([0.0; 3], [0.0; 3], [0.0; 3], 0.0, false),
+            };
+            let local = matches!(m.bsdf, Bsdf::Phong(_)) && m.has_local_terms();
+            let emission = m.emission.as_ref().map_or([0.0; 3], |e| rgb(e.emission([0.0; 2], rgb_mode)));
+            materials.push(v4(ka, local as u32 as f32));
+            materials.push(v4(kd, shininess));
+            materials.push(v4(ks, normalized as u32 as f32));
+            materials.push(v4(emission, m.two_sided as u32 as f32));
+        }
+        let mut lights = Vec::new();
+        let mut light_count = 0;
+        for light in &scene.lights {
+            match light {
+                Light::Directional(d) => {
+                    lights.extend([v4(d.to_light.to_array(), 0.0), v4(rgb(d.intensity.emission(rgb_mode)), 0.0), [0.0; 4], [0.0; 4], [0.0; 4]]);
+                }
+                Light::Point(p) => {
+                    let [kc, kl, kq] = p.attenuation;
+                    let (axis, cos_cutoff, cos_start, exponent) = p.spot.map_or(([0.0; 3], 0.0, 0.0, 0.0), |s| (s.axis.to_array(), s.cos_cutoff, s.cos_falloff_start, s.exponent));
+                    lights.extend([v4(p.position.to_array(), 1.0), v4(rgb(p.intensity.emission(rgb_mode)), p.range.unwrap_or(0.0)), [kc, kl, kq, p.spot.is_some() as u32 as f32], v4(axis, cos_cutoff), [cos_start, exponent, 0.0, 0.0]]);
+                }
+                Light::Ambient(_) | Light::Area(_) => continue,
+            }
+            light_count += 1;
+        }
+        SceneData { root: bvh.root(), nodes, leaf_prims, info, prim_data, materials, lights, light_count }
+    }
+
+    /// The storage buffers of bindings 1 to 6.
+    pub(crate) fn buffers(&self, device: &wgpu::Device) -> Vec<wgpu::Buffer> {
+        let storage = wgpu::BufferUsages::STORAGE;
+        vec![
+            buffer(device, "nodes", bytemuck::cast_slice(&self.nodes), storage),
+            buffer(device, "leaf primitives", bytemuck::cast_slice(&self.leaf_prims), storage),
+            buffer(device, "primitive info", bytemuck::cast_slice(&self.info), storage),
+            buffer(device, "primitive data", bytemuck::cast_slice(&self.prim_data), storage),
+            buffer(device, "materials", bytemuck::cast_slice(&self.materials), storage),
+            buffer(device, "lights", bytemuck::cast_slice(&self.lights), storage),
+        ]
+    }
+}
+
+/// A buffer holding `bytes` (at least 16 of them: no binding may be empty).
+pub(crate) fn buffer(device: &wgpu::Device, label: &str, bytes: &[u8], usage: wgpu::BufferUsages) -> wgpu::Buffer {
+    let mut contents = bytes.to_vec();
+    contents.resize(contents.len().max(16).next_multiple_of(16), 0);
+    device.create_buffer_init(&wgpu::util::BufferInitDescriptor { label: Some(label), contents: &contents, usage })
+}
+
+/// The uniform `Params` of a dispatch over rows `first..first + rows`.
+pub(crate) fn params(scene: &Scene, data: &SceneData, settings: &RenderSettings, first: u32, rows: u32) -> Vec<u32> {
+    let f = &scene.camera.frame;
+    let (projection, half_width, half_height) = match scene.camera.projection {
+        Projection::Perspective { half_width, half_height, .. } => (0.0, half_width, half_height),
+        Projection::Orthographic { half_width, half_height } => (1.0, half_width, half_height),
+    };
+    let bits = |v: [f32; 4]| v.map(f32::to_bits);
+    let rgb_mode = &Wavelengths::RGB;
+    let mut p = vec![settings.width as u32, settings.height as u32, settings.spp.max(1), data.root];
+    p.extend([settings.seed as u32, (settings.seed >> 32) as u32, data.light_count, settings.clamp.is_some() as u32]);
+    p.extend(bits(v4(f.position.to_array(), projection)));
+    p.extend(bits(v4(f.forward.to_array(), half_width)));
+    p.extend(bits(v4(f.right.to_array(), half_height)));
+    p.extend(bits(v4(f.up.to_array(), settings.clamp.unwrap_or(0.0))));
+    p.extend(bits(v4(rgb(scene.background.emission(rgb_mode)), 0.0)));
+    p.extend(bits(v4(rgb(scene.ambient.emission(rgb_mode)), 0.0)));
+    p.extend([first, rows, 0, 0]);
+    p
+}

@@ -1,0 +1,183 @@
+//! The GPU's `local` against the CPU's, on the closed-form scenes of the local integrator's own
+//! tests and on a scene with every shape, light and material the GPU renders: every pixel
+//! within 1e-4 relative (issue #21), on whatever adapter wgpu finds (Mesa's lavapipe on the
+//! test machines: `make test` installs it).
+//!
+//! The two sides run the same formulas in f32, the GPU's in a different order in places (world
+//! space instead of the shading frame), so pixels differ by rounding: about 10⁻⁷ relative,
+//! times the Phong exponent where the lobe is steep. A pixel whose samples meet different
+//! primitives on the two sides (a ray through an edge shared by two triangles) would differ by
+//! far more; the watertight test on both sides makes that as rare as on the CPU alone, and the
+//! count of such pixels is bounded too.
+
+use lumos_core::render::{render, RenderOutput};
+use lumos_gpu::{check, Gpu, GpuError, GpuIntegrator};
+use lumos_scene::build::integrator;
+use lumos_scene::{load_str, LoadedScene, Overrides};
+use serde_json::{json, Value};
+use std::path::Path;
+use std::sync::atomic::AtomicBool;
+use std::sync::OnceLock;
+
+/// One device for the whole test binary (creating one compiles the shader).
+fn gpu() -> &'static Gpu {
+    static GPU: OnceLock<Gpu> = OnceLock::new();
+    GPU.get_or_init(|| Gpu::new().unwrap_or_else(|e| panic!("{e}")))
+}
+
+fn load(scene: &Value) -> LoadedScene {
+    load_str(&scene.to_string(), None, Path::new("."), &Overrides::default()).unwrap_or_else(|e| panic!("{e}"))
+}
+
+fn cpu(loaded: &LoadedScene) -> RenderOutput {
+    let c = &loaded.config;
+    render(&loaded.scene, integrator(c).as_ref(), &c.settings(false), &|_, _| {}, &AtomicBool::new(false)).unwrap()
+}
+
+fn gpu_render(loaded: &LoadedScene) -> RenderOutput {
+    gpu().render(&loaded.scene, GpuIntegrator::Local, &loaded.config.settings(false)).unwrap_or_else(|e| panic!("{e}"))
+}
+
+/// Every channel of every pixel within `rel` relative (and 10⁻⁶ absolute, for black), but for
+/// at most `edge_pixels` pixels.
+fn assert_close(a: &RenderOutput, b: &RenderOutput, rel: f32, edge_pixels: usize) {
+    assert_eq!((a.width, a.height), (b.width, b.height));
+    let mut off = Vec::new();
+    for (i, (p, q)) in a.beauty.iter().zip(&b.beauty).enumerate() {
+        for (x, y) in [(p.r, q.r), (p.g, q.g), (p.b, q.b)] {
+            // (A NaN on either side fails too.)
+            let close = (x - y).abs() <= rel * x.abs().max(y.abs()) + 1e-6;
+            if !close {
+                off.push((i % a.width, i / a.width, x, y));
+                break;
+            }
+        }
+    }
+    assert!(off.len() <= edge_pixels, "{} pixels differ (first: {:?})", off.len(), &off[..off.len().min(5)]);
+}
+
+/// A room of every shape the GPU renders (a quad floor, a sphere, a disc, a box of triangles)
+/// under directional, point and spot lights and an ambient light, in `diffuse` and `phong`
+/// materials (both Phong lobes, several exponents) and a mirror (which `local` shows black: it
+/// has no local terms).
+fn showcase(camera: Value, spp: u64) -> Value {
+    json!({
+        "film": {"width": 64, "height": 48},
+        "camera": camera,
+        "render": {"integrator": "local", "spp": spp, "seed": 7},
+        "background": [0.05, 0.1, 0.2],
+        "materials": {
+            "floor": {"type": "diffuse", "reflectance": [0.7, 0.6, 0.5]},
+            "shiny": {"type": "phong", "kd": [0.2, 0.3, 0.6], "ks": [0.5, 0.5, 0.5], "shininess": 40, "ka": [0.1, 0.1, 0.1]},
+            "soft": {"type": "phong", "kd": [0.6, 0.2, 0.2], "ks": [0.3, 0.3, 0.3], "shininess": 5, "normalized": true},
+            "mirror": {"type": "mirror", "reflectance": [0.9, 0.9, 0.9]}
+        },
+        "lights": [
+            {"type": "ambient", "intensity": [0.2, 0.2, 0.2]},
+            {"type": "directional", "direction": [-0.3, -1, -0.2], "intensity": [0.8, 0.8, 0.7]},
+            {"type": "point", "position": [1.5, 2, 1], "intensity": [3, 3, 3]},
+            {"type": "spot", "position": [-1, 3, 0.5], "direction": [0.2, -1, -0.1], "cutoff": 35, "falloff_start": 20, "intensity": [6, 5, 4], "attenuation": [0.5, 0.2, 0.5]}
+        ],
+        "objects": [
+            {"shape": "quad", "origin": [-3, 0, 3], "edge_u": [6, 0, 0], "edge_v": [0, 0, -6], "material": "floor"},
+            {"shape": "sphere", "center": [0.6, 0.7, -0.3], "radius": 0.7, "material": "shiny"},
+            {"shape": "disc", "center": [-1.2, 0.01, 0.8], "normal": [0, 1, 0], "radius": 0.5, "material": "mirror"},
+            {"shape": "box", "min": [-1, 0, -1], "max": [1, 1, 1], "transform": {"rotate": {"axis": [0, 1, 0], "angle": 30}, "scale": 0.5, "translate": [-1.2, 0, -0.8]}, "material": "soft"}
+        ]
+    })
+}
+
+#[test]
+fn local_matches_the_cpu_on_every_shape_light_and_material() {
+    let perspective = json!({"type": "perspective", "position": [0, 2.5, 5], "look_at": [0, 0.4, 0], "fov": 45});
+    let loaded = load(&showcase(perspective, 4));
+    let (c, g) = (cpu(&loaded), gpu_render(&loaded));
+    // Not a blank image: the lights reach the floor.
+    assert!(g.beauty.iter().any(|p| p.r > 0.3), "the image is lit");
+    assert_close(&c, &g, 1e-4, 2);
+}
+
+#[test]
+fn local_matches_the_cpu_through_an_orthographic_camera() {
+    let ortho = json!({"type": "orthographic", "position": [0, 8, 0.01], "look_at": [0, 0, 0], "up": [0, 0, -1], "height": 6});
+    let loaded = load(&showcase(ortho, 2));
+    assert_close(&cpu(&loaded), &gpu_render(&loaded), 1e-4, 2);
+}
+
+/// The closed form itself: a white Lambertian floor under a directional light at 60° from the
+/// normal shows I·cos 60° everywhere (docs/scene-format.md, "Units": irradiance π·I).
+#[test]
+fn lambert_floor_under_a_directional_light_is_i_cos_theta() {
+    let scene = json!({
+        "film": {"width": 16, "height": 16},
+        "camera": {"type": "orthographic", "position": [0, 10, 0], "look_at": [0, 0, 0], "up": [0, 0, -1], "height": 4},
+        "render": {"integrator": "local", "spp": 1},
+        "lights": [{"type": "directional", "direction": [0, -0.5, -0.8660254], "intensity": 2}],
+        "objects": [{"shape": "quad", "origin": [-4, 0, 4], "edge_u": [8, 0, 0], "edge_v": [0, 0, -8], "material": {"type": "diffuse", "reflectance": 1}}]
+    });
+    let g = gpu_render(&load(&scene));
+    for p in &g.beauty {
+        assert!((p.r - 2.0 * 0.5).abs() < 1e-5, "{p:?}");
+    }
+}
+
+/// The same seed gives the same image, run after run.
+#[test]
+fn gpu_renders_are_deterministic() {
+    let perspective = json!({"type": "perspective", "position": [0, 2.5, 5], "look_at": [0, 0.4, 0], "fov": 45});
+    let loaded = load(&showcase(perspective, 3));
+    let (a, b) = (gpu_render(&loaded), gpu_render(&loaded));
+    assert!(a.beauty == b.beauty, "two renders of one seed differ");
+}
+
+/// What the GPU does not render yet is refused, with what is missing named.
+#[test]
+fn unsupported_scenes_are_refused_with_their_reason() {
+    let perspective = json!({"type": "perspective", "position": [0, 2.5, 5], "look_at": [0, 0.4, 0], "fov": 45});
+    let base = showcase(perspective, 1);
+    let cases: Vec<(Value, &str)> = vec![
+        ({ let mut s = base.clone(); s["render"]["integrator"] = json!("local"); s["lights"] = json!([{"type": "area", "shape": {"shape": "quad", "origin": [0, 3, 0], "edge_u": [1, 0, 0], "edge_v": [0, 0, 1]}, "radiance": 1}]); s }, "area lights"),
+        ({ let mut s = base.clone(); s["materials"]["floor"] = json!({"type": "pbr", "base_color": [0.5, 0.5, 0.5]}); s }, "`pbr`"),
+        ({ let mut s = base.clone(); s["film"]["filter"] = json!("gaussian"); s }, "filters"),
+        ({ let mut s = base.clone(); s["camera"]["aperture_radius"] = json!(0.1); s["camera"]["focus_distance"] = json!(5); s }, "thin-lens"),
+        ({ let mut s = base.clone(); s["render"]["sampler"] = json!("stratified"); s }, "samplers"),
+    ];
+    for (scene, reason) in cases {
+        let loaded = load(&scene);
+        match check(&loaded.scene, GpuIntegrator::Local, &loaded.config.settings(false)) {
+            Err(GpuError::Unsupported(what)) => assert!(what.contains(reason), "{what:?} should name {reason:?}"),
+            other => panic!("expected a refusal naming {reason:?}, got {other:?}"),
+        }
+    }
+    let loaded = load(&base);
+    assert!(matches!(check(&loaded.scene, GpuIntegrator::Local, &loaded.config.settings(true)), Err(GpuError::Unsupported(w)) if w.contains("AOV")));
+}
+
+/// Every built-in scene either renders on the GPU (as `local`, the one integrator it has so far)
+/// or is refused with its reason; none fails otherwise.
+#[test]
+fn every_built_in_scene_renders_or_is_refused_with_its_reason() {
+    let (mut rendered, mut refused) = (Vec::new(), Vec::new());
+    for name in lumos_scene::builtin::names() {
+        let source = lumos_scene::builtin::get(name).expect("listed");
+        let overrides = Overrides { width: Some(24), height: Some(16), spp: Some(1), integrator: Some(lumos_scene::desc::IntegratorDesc::Local), ..Default::default() };
+        let scenes = Path::new(env!("CARGO_MANIFEST_DIR")).join("../../scenes");
+        let loaded = load_str(source, None, &scenes, &overrides).unwrap_or_else(|e| panic!("{name}: {e}"));
+        let settings = loaded.config.settings(false);
+        match gpu().render(&loaded.scene, GpuIntegrator::Local, &settings) {
+            Ok(out) => {
+                assert!(out.beauty.iter().all(|c| c.r.is_finite() && c.g.is_finite() && c.b.is_finite()), "{name}: a pixel is not finite");
+                rendered.push(name);
+            }
+            Err(GpuError::Unsupported(why)) => {
+                assert!(!why.is_empty(), "{name}: a refusal names its reason");
+                refused.push(name);
+            }
+            Err(e) => panic!("{name}: {e}"),
+        }
+    }
+    // The built-in scenes made for the local model render.
+    for name in ["phong-grid", "phong-terms", "lambert-spheres", "point-light", "spotlight", "directional-ambient", "ambient-only"] {
+        assert!(rendered.contains(&name), "{name} should render on the GPU (rendered: {rendered:?}; refused: {refused:?})");
+    }
+}
