@@ -251,7 +251,8 @@ fn a_batch_renders_every_scene_to_its_own_output() {
 }
 
 /// `--device gpu`: a scene it renders gives the CPU's image (within float rounding), one it
-/// does not is refused with its reason and exit status 1, and options it lacks are usage errors.
+/// does not is refused with its reason, exit status 1 and no output, and options it lacks are
+/// usage errors.
 #[test]
 fn gpu_device_renders_local_and_refuses_the_rest_with_reasons() {
     let dir = temp_dir("gpu");
@@ -262,10 +263,10 @@ fn gpu_device_renders_local_and_refuses_the_rest_with_reasons() {
     let (_, _, cpu) = read_pfm(&dir.join("cpu.pfm"));
     let worst = gpu.iter().zip(&cpu).map(|(a, b)| (a - b).abs() / a.abs().max(b.abs()).max(1e-3)).fold(0.0f32, f32::max);
     assert!(worst < 1e-4, "GPU and CPU differ by {worst} relative");
-    let r = lumos(&["render", "cornell-box", "--device", "gpu", "--spp", "1", "-o", "c.png"], &dir);
+    let r = lumos(&["render", "whitted", "--device", "gpu", "--spp", "1", "-o", "c.png"], &dir);
     assert_eq!(r.status.code(), Some(1));
     let stderr = String::from_utf8_lossy(&r.stderr);
-    assert!(stderr.contains("cannot render this yet") && stderr.contains("`path` integrator"), "{stderr}");
+    assert!(stderr.contains("cannot render this yet") && stderr.contains("`whitted` integrator"), "{stderr}");
     assert!(!dir.join("c.png").exists(), "no output for a refused render");
     let r = lumos(&[&args[..], &["--device", "gpu", "--aov", "diffuse", "-o", "a.pfm"]].concat(), &dir);
     assert_eq!(r.status.code(), Some(2), "{}", String::from_utf8_lossy(&r.stderr));

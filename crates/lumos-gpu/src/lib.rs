@@ -2,16 +2,18 @@
 //! and rendered by WGSL compute shaders through wgpu, on any Vulkan, Metal or DX12 device
 //! (Mesa's lavapipe, a CPU implementation of Vulkan, in the tests).
 //!
-//! What renders here so far: the `local` integrator (the combined equation of the lighting
-//! notes) with ambient, directional, point and spot lights; `diffuse` and `phong` materials with
-//! constant colours, emission, and the materials that `local` shows by their emission alone
-//! (mirror, dielectric, emitter); spheres, quads, discs and triangle meshes with flat normals;
-//! perspective (pinhole) and orthographic cameras; the Sobol sampler; the box filter. Anything
-//! else is refused by [`check`] with what is missing, never rendered differently.
+//! What renders here so far (docs/gpu.md has the table): `local` (the combined equation of the
+//! lighting notes) with ambient, directional, point and spot lights and `diffuse` and `phong`
+//! materials; `path` (next-event estimation, MIS, Russian roulette) with area and punctual
+//! lights, `diffuse` materials and mirrors; constant colours, emission; spheres, quads, discs
+//! and triangle meshes with flat normals; pinhole and orthographic cameras; the Sobol sampler;
+//! the box filter. Anything else is refused by [`check`] with what is missing, never rendered
+//! differently.
 //!
 //! The hierarchy is the CPU's own wide BVH ([`lumos_core::accel::Bvh`]), built over the
 //! scene's primitives in full precision and walked by the shader with a sorted stack; the
-//! primitive tests and the shading are the CPU's formulas ported to WGSL (src/local.wgsl).
+//! sampler, the primitive tests and the shading are the CPU's formulas ported to WGSL
+//! (src/common.wgsl, local.wgsl, path.wgsl), so that `path` draws the CPU's numbers.
 
 mod upload;
 
@@ -49,6 +51,11 @@ pub enum GpuError {
 pub enum GpuIntegrator {
     /// `local`.
     Local,
+    /// `path`, with at most `max_depth` scattering events (`None`: unbounded).
+    Path {
+        /// As [`lumos_core::integrator::Path::max_depth`].
+        max_depth: Option<u32>,
+    },
 }
 
 /// A device to render on.
@@ -57,6 +64,7 @@ pub struct Gpu {
     queue: wgpu::Queue,
     info: wgpu::AdapterInfo,
     local: wgpu::ComputePipeline,
+    path: wgpu::ComputePipeline,
 }
 
 /// Rows rendered per dispatch: short enough that no dispatch runs long on a slow device (a
@@ -85,9 +93,24 @@ impl Gpu {
         let info = adapter.get_info();
         let (device, queue) = pollster::block_on(adapter.request_device(&wgpu::DeviceDescriptor { label: Some("lumos"), ..Default::default() }))
             .map_err(|e| GpuError::NoDevice { adapter: info.name.clone(), reason: e.to_string() })?;
-        let module = device.create_shader_module(wgpu::ShaderModuleDescriptor { label: Some("local.wgsl"), source: wgpu::ShaderSource::Wgsl(include_str!("local.wgsl").into()) });
-        let local = device.create_compute_pipeline(&wgpu::ComputePipelineDescriptor { label: Some("local"), layout: None, module: &module, entry_point: Some("main"), compilation_options: Default::default(), cache: None });
-        Ok(Gpu { device, queue, info, local })
+        // A shader the driver rejects is an error of this build, reported with the compiler's
+        // messages rather than through wgpu's panicking default handler.
+        let pipeline = |name: &str, source: &str| -> Result<wgpu::ComputePipeline, GpuError> {
+            let source = format!("{}\n{source}", include_str!("common.wgsl"));
+            let scope = device.push_error_scope(wgpu::ErrorFilter::Validation);
+            let module = device.create_shader_module(wgpu::ShaderModuleDescriptor { label: Some(name), source: wgpu::ShaderSource::Wgsl(source.into()) });
+            let pipeline = device.create_compute_pipeline(&wgpu::ComputePipelineDescriptor { label: Some(name), layout: None, module: &module, entry_point: Some("main"), compilation_options: Default::default(), cache: None });
+            match pollster::block_on(scope.pop()) {
+                None => Ok(pipeline),
+                Some(e) => {
+                    let messages: Vec<String> = pollster::block_on(module.get_compilation_info()).messages.iter().map(|m| format!("{:?}: {}", m.location, m.message)).collect();
+                    Err(GpuError::Device(format!("the {name} shader: {e}; {}", messages.join("; "))))
+                }
+            }
+        };
+        let local = pipeline("local", include_str!("local.wgsl"))?;
+        let path = pipeline("path", include_str!("path.wgsl"))?;
+        Ok(Gpu { device, queue, info, local, path })
     }
 
     /// The device's name and driver, for messages and reports.
@@ -103,20 +126,24 @@ impl Gpu {
         let (width, height) = (settings.width, settings.height);
         let data = upload::SceneData::new(scene);
         let buffers = data.buffers(&self.device);
+        let (pipeline, max_depth) = match integrator {
+            GpuIntegrator::Local => (&self.local, None),
+            GpuIntegrator::Path { max_depth } => (&self.path, max_depth),
+        };
         let film_bytes = (width * height * 16) as u64;
         let film = self.device.create_buffer(&wgpu::BufferDescriptor { label: Some("film"), size: film_bytes, usage: wgpu::BufferUsages::STORAGE | wgpu::BufferUsages::COPY_SRC, mapped_at_creation: false });
         let readback = self.device.create_buffer(&wgpu::BufferDescriptor { label: Some("readback"), size: film_bytes, usage: wgpu::BufferUsages::MAP_READ | wgpu::BufferUsages::COPY_DST, mapped_at_creation: false });
         for row in (0..height).step_by(ROWS_PER_DISPATCH) {
             let rows = ROWS_PER_DISPATCH.min(height - row);
-            let params = upload::params(scene, &data, settings, row as u32, rows as u32);
+            let params = upload::params(scene, &data, settings, max_depth, row as u32, rows as u32);
             let params = upload::buffer(&self.device, "params", bytemuck::cast_slice(&params), wgpu::BufferUsages::UNIFORM);
-            let layout = self.local.get_bind_group_layout(0);
+            let layout = pipeline.get_bind_group_layout(0);
             let entries: Vec<wgpu::BindGroupEntry> = std::iter::once(&params).chain(buffers.iter()).chain(std::iter::once(&film)).enumerate().map(|(i, b)| wgpu::BindGroupEntry { binding: i as u32, resource: b.as_entire_binding() }).collect();
             let group = self.device.create_bind_group(&wgpu::BindGroupDescriptor { label: None, layout: &layout, entries: &entries });
             let mut encoder = self.device.create_command_encoder(&Default::default());
             {
                 let mut pass = encoder.begin_compute_pass(&Default::default());
-                pass.set_pipeline(&self.local);
+                pass.set_pipeline(pipeline);
                 pass.set_bind_group(0, &group, &[]);
                 pass.dispatch_workgroups(width.div_ceil(8) as u32, rows.div_ceil(8) as u32, 1);
             }
@@ -135,8 +162,11 @@ impl Gpu {
         let pixels: Vec<[f32; 4]> = bytemuck::cast_slice(&slice.get_mapped_range().map_err(|e| GpuError::Device(e.to_string()))?).to_vec();
         readback.unmap();
         let beauty = pixels.iter().map(|p| Color::new(p[0], p[1], p[2])).collect();
-        let samples = (width * height) as u64 * settings.spp.max(1) as u64;
-        Ok(RenderOutput { width, height, beauty, terms: None, stats: RenderStats { samples, rays: samples, nonfinite: 0, seconds: start.elapsed().as_secs_f64() } })
+        // Each pixel's fourth channel counts its finite samples; the others were dropped, as the
+        // CPU drops them.
+        let samples: u64 = pixels.iter().map(|p| p[3] as u64).sum();
+        let nonfinite = (width * height) as u64 * settings.spp.max(1) as u64 - samples;
+        Ok(RenderOutput { width, height, beauty, terms: None, stats: RenderStats { samples, rays: 0, nonfinite, seconds: start.elapsed().as_secs_f64() } })
     }
 }
 
@@ -148,9 +178,6 @@ fn desc_backends() -> wgpu::Backends {
 /// names the first thing it does not render yet.
 pub fn check(scene: &Scene, integrator: GpuIntegrator, settings: &RenderSettings) -> Result<(), GpuError> {
     let no = |what: &str| Err(GpuError::Unsupported(what.to_string()));
-    match integrator {
-        GpuIntegrator::Local => {}
-    }
     if settings.spectral {
         return no("spectral mode");
     }
@@ -166,5 +193,5 @@ pub fn check(scene: &Scene, integrator: GpuIntegrator, settings: &RenderSettings
     if scene.camera.has_lens() {
         return no("a thin-lens camera (aperture_radius > 0)");
     }
-    upload::check_scene(scene).map_err(GpuError::Unsupported)
+    upload::check_scene(scene, matches!(integrator, GpuIntegrator::Path { .. })).map_err(GpuError::Unsupported)
 }

@@ -18,7 +18,7 @@ const SPHERE: u32 = 1;
 const QUAD: u32 = 2;
 const DISC: u32 = 3;
 
-/// The uploaded arrays, in binding order 1 to 6.
+/// The uploaded arrays, in binding order 1 to 6 (their layouts: src/common.wgsl).
 pub(crate) struct SceneData {
     root: u32,
     nodes: Vec<u32>,
@@ -28,6 +28,8 @@ pub(crate) struct SceneData {
     materials: Vec<[f32; 4]>,
     lights: Vec<[f32; 4]>,
     light_count: u32,
+    /// Whether anything emits (the scene has a light selection).
+    selection: bool,
 }
 
 fn rgb(s: Sampled) -> [f32; 3] {
@@ -69,20 +71,34 @@ fn check_material(m: &Material) -> Result<(), String> {
     }
 }
 
-/// What the GPU cannot render of `scene`'s contents (lights, shapes, materials, sky), if anything.
-pub(crate) fn check_scene(scene: &Scene) -> Result<(), String> {
+/// What the GPU's `path` cannot render of `m`, if anything: it samples Lambertian reflection and
+/// mirrors so far.
+fn check_path_material(m: &Material) -> Result<(), String> {
+    match &m.bsdf {
+        Bsdf::Phong(p) if [&p.ks, &p.kr, &p.kt].iter().all(|t| t.is_black()) => Ok(()),
+        Bsdf::Phong(_) => Err("`phong`'s specular, mirror and refraction lobes (ks, kr, kt) in `path`".into()),
+        Bsdf::Mirror { reflectance } if constant(reflectance).is_some() => Ok(()),
+        Bsdf::Black => Ok(()),
+        Bsdf::Dielectric { .. } => Err("`dielectric` in `path`".into()),
+        _ => Err("this material in `path`".into()),
+    }
+}
+
+/// What the GPU cannot render of `scene`'s contents (lights, shapes, materials, sky) with
+/// `local` (`path` false) or `path`, if anything.
+pub(crate) fn check_scene(scene: &Scene, path: bool) -> Result<(), String> {
     if scene.environment.is_some() {
         return Err("environment maps".into());
     }
     for light in &scene.lights {
         match light {
-            Light::Area(_) => return Err("area lights and emissive objects' light on other surfaces (local samples them)".into()),
+            Light::Area(_) if !path => return Err("area lights and emissive objects' light on other surfaces in `local` (it samples them)".into()),
             Light::Point(p) if p.profile.is_some() => return Err("photometric (goniometric) lights".into()),
             _ => {}
         }
     }
     for (i, m) in scene.materials.iter().enumerate() {
-        check_material(m).map_err(|what| format!("{what} (material {i})"))?;
+        check_material(m).and_then(|()| if path { check_path_material(m) } else { Ok(()) }).map_err(|what| format!("{what} (material {i})"))?;
     }
     for mesh in &scene.meshes {
         if !mesh.normals.is_empty() {
@@ -110,10 +126,11 @@ impl SceneData {
         let mut leaf_prims = bvh.primitives().to_vec();
         let scalar_base = leaf_prims.len() as u32;
         leaf_prims.extend(bvh.scalar_primitives());
-        let mut info = vec![scalar_base];
+        let mut info = vec![scalar_base, 0, 0, 0];
         let mut prim_data: Vec<[f32; 4]> = Vec::new();
         for (p, shape) in shapes.iter().enumerate() {
-            let material = scene.object(p as u32).material;
+            let object = scene.object(p as u32);
+            let material = object.material;
             let kind = match shape {
                 Shape::Triangle { mesh, index } => {
                     let m = &scene.meshes[*mesh as usize];
@@ -144,7 +161,7 @@ impl SceneData {
                     DISC
                 }
             };
-            info.push(kind | material << 3);
+            info.extend([kind | material << 3, object.light, 0]);
         }
         let rgb_mode = &Wavelengths::RGB;
         let mut materials = Vec::new();
@@ -153,16 +170,25 @@ impl SceneData {
                 Bsdf::Phong(p) => (constant(&p.ka).unwrap_or_default(), constant(&p.kd).unwrap_or_default(), constant(&p.ks).unwrap_or_default(), p.shininess, p.normalized),
                 _ => ([0.0; 3], [0.0; 3], [0.0; 3], 0.0, false),
             };
-            let local = matches!(m.bsdf, Bsdf::Phong(_)) && m.has_local_terms();
+            // 1: Phong (with its local terms), 2: a mirror (its reflectance where K_S goes), 0:
+            // neither (nothing local; `path` refuses what it cannot sample).
+            let (kind, ks) = match &m.bsdf {
+                Bsdf::Phong(_) if m.has_local_terms() => (1.0, ks),
+                Bsdf::Mirror { reflectance } => (2.0, constant(reflectance).unwrap_or_default()),
+                _ => (0.0, ks),
+            };
             let emission = m.emission.as_ref().map_or([0.0; 3], |e| rgb(e.emission([0.0; 2], rgb_mode)));
-            materials.push(v4(ka, local as u32 as f32));
+            materials.push(v4(ka, kind));
             materials.push(v4(kd, shininess));
             materials.push(v4(ks, normalized as u32 as f32));
             materials.push(v4(emission, m.two_sided as u32 as f32));
         }
+        // Every light in the scene's order (the light selection numbers them so), then the
+        // selection, then the area lights' primitives.
         let mut lights = Vec::new();
-        let mut light_count = 0;
-        for light in &scene.lights {
+        let mut area_entries: Vec<[f32; 4]> = Vec::new();
+        let bits = |n: u32| f32::from_bits(n);
+        for (i, light) in scene.lights.iter().enumerate() {
             match light {
                 Light::Directional(d) => {
                     lights.extend([v4(d.to_light.to_array(), 0.0), v4(rgb(d.intensity.emission(rgb_mode)), 0.0), [0.0; 4], [0.0; 4], [0.0; 4]]);
@@ -172,11 +198,40 @@ impl SceneData {
                     let (axis, cos_cutoff, cos_start, exponent) = p.spot.map_or(([0.0; 3], 0.0, 0.0, 0.0), |s| (s.axis.to_array(), s.cos_cutoff, s.cos_falloff_start, s.exponent));
                     lights.extend([v4(p.position.to_array(), 1.0), v4(rgb(p.intensity.emission(rgb_mode)), p.range.unwrap_or(0.0)), [kc, kl, kq, p.spot.is_some() as u32 as f32], v4(axis, cos_cutoff), [cos_start, exponent, 0.0, 0.0]]);
                 }
-                Light::Ambient(_) | Light::Area(_) => continue,
+                Light::Area(a) => {
+                    // The object whose primitives the light is made of, in their order.
+                    let object = scene.objects.iter().find(|o| o.light == i as u32).expect("an area light is an object's");
+                    let first = area_entries.len() as u32;
+                    let areas: Vec<f32> = (object.start..object.end).map(|p| shapes[p as usize].area(&scene.meshes)).collect();
+                    let total: f32 = areas.iter().sum();
+                    let mut end = 0.0;
+                    for (p, area) in (object.start..object.end).zip(&areas) {
+                        end += area / total;
+                        area_entries.push([bits(p), end, *area, 0.0]);
+                    }
+                    if let Some(last) = area_entries.last_mut() {
+                        last[1] = 1.0;
+                    }
+                    let emission = a.emission.emission([0.0; 2], rgb_mode);
+                    lights.extend([[0.0, 0.0, 0.0, 2.0], v4(rgb(emission), a.two_sided as u32 as f32), [bits(first), bits(areas.len() as u32), a.area, 0.0], [0.0; 4], [0.0; 4]]);
+                }
+                Light::Ambient(_) => lights.extend([[0.0, 0.0, 0.0, 3.0], [0.0; 4], [0.0; 4], [0.0; 4], [0.0; 4]]),
             }
-            light_count += 1;
         }
-        SceneData { root: bvh.root(), nodes, leaf_prims, info, prim_data, materials, lights, light_count }
+        let light_count = scene.lights.len() as u32;
+        if let Some(sel) = &scene.light_selection {
+            let mut end = 0.0;
+            for i in 0..=scene.lights.len() {
+                let p = sel.probability(i);
+                end += p;
+                lights.push([if i == scene.lights.len() { 1.0 } else { end }, p, 0.0, 0.0]);
+            }
+        } else {
+            lights.extend((0..=scene.lights.len()).map(|_| [0.0; 4]));
+        }
+        lights.extend(area_entries);
+        let selection = scene.light_selection.is_some();
+        SceneData { root: bvh.root(), nodes, leaf_prims, info, prim_data, materials, lights, light_count, selection }
     }
 
     /// The storage buffers of bindings 1 to 6.
@@ -201,7 +256,7 @@ pub(crate) fn buffer(device: &wgpu::Device, label: &str, bytes: &[u8], usage: wg
 }
 
 /// The uniform `Params` of a dispatch over rows `first..first + rows`.
-pub(crate) fn params(scene: &Scene, data: &SceneData, settings: &RenderSettings, first: u32, rows: u32) -> Vec<u32> {
+pub(crate) fn params(scene: &Scene, data: &SceneData, settings: &RenderSettings, max_depth: Option<u32>, first: u32, rows: u32) -> Vec<u32> {
     let f = &scene.camera.frame;
     let (projection, half_width, half_height) = match scene.camera.projection {
         Projection::Perspective { half_width, half_height, .. } => (0.0, half_width, half_height),
@@ -210,13 +265,13 @@ pub(crate) fn params(scene: &Scene, data: &SceneData, settings: &RenderSettings,
     let bits = |v: [f32; 4]| v.map(f32::to_bits);
     let rgb_mode = &Wavelengths::RGB;
     let mut p = vec![settings.width as u32, settings.height as u32, settings.spp.max(1), data.root];
-    p.extend([settings.seed as u32, (settings.seed >> 32) as u32, data.light_count, settings.clamp.is_some() as u32]);
+    p.extend([settings.seed as u32, (settings.seed >> 32) as u32, data.selection as u32, settings.clamp.is_some() as u32]);
     p.extend(bits(v4(f.position.to_array(), projection)));
     p.extend(bits(v4(f.forward.to_array(), half_width)));
     p.extend(bits(v4(f.right.to_array(), half_height)));
     p.extend(bits(v4(f.up.to_array(), settings.clamp.unwrap_or(0.0))));
     p.extend(bits(v4(rgb(scene.background.emission(rgb_mode)), 0.0)));
     p.extend(bits(v4(rgb(scene.ambient.emission(rgb_mode)), 0.0)));
-    p.extend([first, rows, 0, 0]);
+    p.extend([first, rows, max_depth.unwrap_or(u32::MAX), data.light_count]);
     p
 }

@@ -153,31 +153,40 @@ fn unsupported_scenes_are_refused_with_their_reason() {
     assert!(matches!(check(&loaded.scene, GpuIntegrator::Local, &loaded.config.settings(true)), Err(GpuError::Unsupported(w)) if w.contains("AOV")));
 }
 
-/// Every built-in scene either renders on the GPU (as `local`, the one integrator it has so far)
-/// or is refused with its reason; none fails otherwise.
+/// Every built-in scene either renders on the GPU with its own integrator (`local` and `path`
+/// so far) or is refused with its reason; none fails otherwise.
 #[test]
 fn every_built_in_scene_renders_or_is_refused_with_its_reason() {
     let (mut rendered, mut refused) = (Vec::new(), Vec::new());
     for name in lumos_scene::builtin::names() {
         let source = lumos_scene::builtin::get(name).expect("listed");
-        let overrides = Overrides { width: Some(24), height: Some(16), spp: Some(1), integrator: Some(lumos_scene::desc::IntegratorDesc::Local), ..Default::default() };
+        let overrides = Overrides { width: Some(24), height: Some(16), spp: Some(1), ..Default::default() };
         let scenes = Path::new(env!("CARGO_MANIFEST_DIR")).join("../../scenes");
         let loaded = load_str(source, None, &scenes, &overrides).unwrap_or_else(|e| panic!("{name}: {e}"));
-        let settings = loaded.config.settings(false);
-        match gpu().render(&loaded.scene, GpuIntegrator::Local, &settings) {
+        let c = &loaded.config;
+        let integrator = match c.integrator {
+            lumos_scene::desc::IntegratorDesc::Local => GpuIntegrator::Local,
+            lumos_scene::desc::IntegratorDesc::Path => GpuIntegrator::Path { max_depth: lumos_scene::build::path_max_depth(c) },
+            other => {
+                refused.push((name, format!("the `{}` integrator", other.name())));
+                continue;
+            }
+        };
+        match gpu().render(&loaded.scene, integrator, &c.settings(false)) {
             Ok(out) => {
                 assert!(out.beauty.iter().all(|c| c.r.is_finite() && c.g.is_finite() && c.b.is_finite()), "{name}: a pixel is not finite");
                 rendered.push(name);
             }
             Err(GpuError::Unsupported(why)) => {
                 assert!(!why.is_empty(), "{name}: a refusal names its reason");
-                refused.push(name);
+                refused.push((name, why));
             }
             Err(e) => panic!("{name}: {e}"),
         }
     }
-    // The built-in scenes made for the local model render.
-    for name in ["phong-grid", "phong-terms", "lambert-spheres", "point-light", "spotlight", "directional-ambient", "ambient-only"] {
+    eprintln!("on the GPU: {rendered:?}; refused: {refused:?}");
+    // The built-in scenes made for what the GPU has render.
+    for name in ["phong-grid", "phong-terms", "lambert-spheres", "point-light", "spotlight", "directional-ambient", "ambient-only", "cornell-box"] {
         assert!(rendered.contains(&name), "{name} should render on the GPU (rendered: {rendered:?}; refused: {refused:?})");
     }
 }

@@ -849,6 +849,12 @@ pub fn integrator(config: &RenderConfig) -> Box<dyn Integrator> {
     }
 }
 
+/// The scattering events `path` allows for `config` (`None`: unbounded), as [`integrator`]
+/// builds it: for a back end of its own (the GPU's).
+pub fn path_max_depth(config: &RenderConfig) -> Option<u32> {
+    scattering_depth(config.max_depth, PathTracer::default().max_depth)
+}
+
 /// `max_depth` of `path` and `bdpt` (scattering events): the default when absent, `None`
 /// (unbounded) for −1.
 fn scattering_depth(max_depth: Option<i64>, default: Option<u32>) -> Option<u32> {

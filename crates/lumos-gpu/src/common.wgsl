@@ -1,0 +1,537 @@
+// What lumos's compute shaders share (src/lib.rs puts this file in front of local.wgsl and
+// path.wgsl): the bindings, the sampler, the camera, the BVH walk and the primitive tests.
+// Every formula is the CPU's (crates/lumos-core), ported line for line where the result must
+// match it: the sampler's Sobol numbers, the camera, the watertight triangle test, the Phong
+// terms of the combined equation, the punctual lights. The layouts of the buffers are written
+// by src/upload.rs; a change to one is a change to both.
+
+struct Params {
+    // width, height, spp, BVH root reference
+    size: vec4<u32>,
+    // seed (low, high), whether anything emits (a light selection exists), clamp on (1) or off (0)
+    seed: vec4<u32>,
+    // camera position, projection (0 perspective, 1 orthographic)
+    cam_pos: vec4<f32>,
+    // forward, half width
+    cam_forward: vec4<f32>,
+    // right, half height
+    cam_right: vec4<f32>,
+    // up, clamp limit
+    cam_up: vec4<f32>,
+    // background radiance (rgb)
+    background: vec4<f32>,
+    // the ambient lights' summed intensity I_A (rgb)
+    ambient: vec4<f32>,
+    // first row of this dispatch, rows, max depth (0xffffffff: none), light count (all kinds)
+    rows: vec4<u32>,
+}
+
+@group(0) @binding(0) var<uniform> params: Params;
+// 56 words per wide node: 48 box planes (f32 bits; rows lower x, y, z, upper x, y, z; a lane
+// per child), then 8 child references.
+@group(0) @binding(1) var<storage, read> nodes: array<u32>;
+// Leaf primitive indices: blocks of four (0xffffffff in spare lanes), then the runs of
+// primitives tested one at a time; `params`-free offsets: a scalar leaf's entries start at
+// `scalar_base` (the first word of `info`).
+@group(0) @binding(2) var<storage, read> leaf_prims: array<u32>;
+// Word 0: where the scalar runs start in `leaf_prims`; from word 4, four words per primitive: its
+// first vec4 in `prim_data`, kind | material << 3, its area light (0xffffffff: none), 0.
+@group(0) @binding(3) var<storage, read> info: array<u32>;
+@group(0) @binding(4) var<storage, read> prim_data: array<vec4<f32>>;
+// Four vec4 per material: (K_A, kind: 1 Phong, 2 mirror, 0 neither), (K_D, shininess), (K_S or
+// a mirror's reflectance, normalised), (emission, two-sided).
+@group(0) @binding(5) var<storage, read> materials: array<vec4<f32>>;
+// Five vec4 per light of the scene, in its order: (position or direction to the light, type
+// 0 directional / 1 point / 2 area / 3 ambient), then for a point light (intensity, range or 0),
+// (kc, kl, kq, spot 0/1), (axis, cos cutoff), (cos falloff start, exponent, 0, 0); for a
+// directional light (intensity, 0); for an area light (emission, two-sided), (first entry of its
+// primitives, their count, total area, 0) as u32 bits where integers. Then the light selection,
+// one vec4 per light and one for the sky (its end in the CDF, its probability); then the area
+// lights' primitives, one vec4 each (primitive as u32 bits, end in the light's CDF by area, area).
+@group(0) @binding(6) var<storage, read> lights: array<vec4<f32>>;
+// One vec4 per pixel: the mean of its samples (rgb) and their count.
+@group(0) @binding(7) var<storage, read_write> film: array<vec4<f32>>;
+
+const LEAF: u32 = 0x80000000u;
+const SCALAR_LEAF: u32 = 0x40000000u;
+const EMPTY: u32 = 0xffffffffu;
+const INV_PI: f32 = 0.31830988618379067;
+const PI: f32 = 3.14159265358979323;
+const MACHINE_EPSILON: f32 = 5.960464477539063e-8;
+
+fn gamma(n: f32) -> f32 {
+    return (n * MACHINE_EPSILON) / (1.0 - n * MACHINE_EPSILON);
+}
+
+// ---- 64-bit integers as (low, high) pairs: WGSL has none ----
+
+fn mul_hi(x: u32, y: u32) -> u32 {
+    let x0 = x & 0xffffu;
+    let x1 = x >> 16u;
+    let y0 = y & 0xffffu;
+    let y1 = y >> 16u;
+    let p00 = x0 * y0;
+    let p01 = x0 * y1;
+    let p10 = x1 * y0;
+    let p11 = x1 * y1;
+    let mid = (p00 >> 16u) + (p01 & 0xffffu) + (p10 & 0xffffu);
+    return p11 + (p01 >> 16u) + (p10 >> 16u) + (mid >> 16u);
+}
+
+fn mul64(a: vec2<u32>, b: vec2<u32>) -> vec2<u32> {
+    return vec2<u32>(a.x * b.x, mul_hi(a.x, b.x) + a.x * b.y + a.y * b.x);
+}
+
+// a >> s for 0 < s < 32.
+fn shr64(a: vec2<u32>, s: u32) -> vec2<u32> {
+    return vec2<u32>((a.x >> s) | (a.y << (32u - s)), a.y >> s);
+}
+
+// SplitMix64's finaliser (sampler.rs `mix64`).
+fn mix64(z0: vec2<u32>) -> vec2<u32> {
+    var z = z0;
+    z = mul64(z ^ shr64(z, 30u), vec2<u32>(0x1ce4e5b9u, 0xbf58476du));
+    z = mul64(z ^ shr64(z, 27u), vec2<u32>(0x133111ebu, 0x94d049bbu));
+    return z ^ shr64(z, 31u);
+}
+
+const GOLDEN: vec2<u32> = vec2<u32>(0x7f4a7c15u, 0x9e3779b9u);
+
+// ---- the Sobol sampler's pixel position (sampler.rs, sobol.rs) ----
+
+fn laine_karras(x0: u32, seed: u32) -> u32 {
+    var x = x0;
+    x = x ^ (x * 0x3d20adeau);
+    x = x + seed;
+    x = x * ((seed >> 16u) | 1u);
+    x = x ^ (x * 0x05526c56u);
+    x = x ^ (x * 0x53a22864u);
+    return x;
+}
+
+// The second Sobol dimension (the Pascal matrix) of index i.
+fn sobol1(i0: u32) -> u32 {
+    var i = i0;
+    var r = 0u;
+    var v = 0x80000000u;
+    while i != 0u {
+        if (i & 1u) != 0u {
+            r = r ^ v;
+        }
+        i = i >> 1u;
+        v = v ^ (v >> 1u);
+    }
+    return r;
+}
+
+fn to_unit(x: u32) -> f32 {
+    return f32(x >> 8u) * (1.0 / 16777216.0);
+}
+
+// The key of pixel (x, y) (`PixelSampler::with`).
+fn pixel_key(x: u32, y: u32) -> vec2<u32> {
+    let seed = vec2<u32>(params.seed.x, params.seed.y);
+    return mix64(mix64(seed ^ GOLDEN) ^ vec2<u32>(x, y));
+}
+
+// Sample `index`'s position within its pixel: the first pair of its Sobol numbers
+// (`PixelSampler::sample`, then `Sampler::next_2d` at dimension 1).
+fn pixel_position(key: vec2<u32>, index: u32) -> vec2<f32> {
+    let seed = mix64(key ^ GOLDEN);
+    let seed_y = mix64(seed).x;
+    let j = reverseBits(laine_karras(reverseBits(index), seed.x));
+    let x = reverseBits(laine_karras(j, seed.y));
+    let y = reverseBits(laine_karras(reverseBits(sobol1(j)), seed_y));
+    return vec2<f32>(to_unit(x), to_unit(y));
+}
+
+// ---- rays and the hierarchy ----
+
+struct Ray {
+    o: vec3<f32>,
+    d: vec3<f32>,
+}
+
+struct Hit {
+    t: f32,
+    prim: u32,
+    // triangle barycentrics b1, b2 (unused by other shapes)
+    b: vec2<f32>,
+}
+
+fn generate_ray(film: vec2<f32>) -> Ray {
+    let sx = 2.0 * film.x - 1.0;
+    let sy = 1.0 - 2.0 * film.y;
+    let f = params.cam_forward.xyz;
+    let r = params.cam_right.xyz;
+    let u = params.cam_up.xyz;
+    let hw = params.cam_forward.w;
+    let hh = params.cam_right.w;
+    if params.cam_pos.w == 0.0 {
+        let d = f + r * (sx * hw) + u * (sy * hh);
+        return Ray(params.cam_pos.xyz, normalize(d));
+    }
+    return Ray(params.cam_pos.xyz + r * (sx * hw) + u * (sy * hh), f);
+}
+
+fn max_dimension(v: vec3<f32>) -> u32 {
+    if v.x > v.y {
+        if v.x > v.z { return 0u; }
+        return 2u;
+    }
+    if v.y > v.z { return 1u; }
+    return 2u;
+}
+
+fn t_error_bound(max_xt: f32, max_yt: f32, max_zt: f32, max_e: f32, inv_det: f32) -> f32 {
+    let delta_z = gamma(3.0) * max_zt;
+    let delta_x = gamma(5.0) * (max_xt + max_zt);
+    let delta_y = gamma(5.0) * (max_yt + max_zt);
+    let delta_e = 2.0 * (gamma(2.0) * max_xt * max_yt + delta_y * max_xt + delta_x * max_yt);
+    return 3.0 * (gamma(3.0) * max_e * max_zt + delta_e * max_zt + delta_z * max_e) * abs(inv_det);
+}
+
+// The watertight test (Woop, Benthin & Wald 2013; shape/triangle.rs `TriangleRay`), without
+// the CPU's f64 recomputation of an edge function that rounds to exactly zero.
+fn intersect_triangle(ray: Ray, k: vec3<u32>, s: vec3<f32>, base: u32, t_max: f32, hit: ptr<function, Hit>, prim: u32) -> bool {
+    var x: array<f32, 3>;
+    var y: array<f32, 3>;
+    var z: array<f32, 3>;
+    for (var i = 0u; i < 3u; i++) {
+        let p = prim_data[base + i].xyz;
+        z[i] = p[k.z] - ray.o[k.z];
+        x[i] = (p[k.x] - ray.o[k.x]) + s.x * z[i];
+        y[i] = (p[k.y] - ray.o[k.y]) + s.y * z[i];
+    }
+    let e0 = x[1] * y[2] - y[1] * x[2];
+    let e1 = x[2] * y[0] - y[2] * x[0];
+    let e2 = x[0] * y[1] - y[0] * x[1];
+    if (e0 < 0.0 || e1 < 0.0 || e2 < 0.0) && (e0 > 0.0 || e1 > 0.0 || e2 > 0.0) {
+        return false;
+    }
+    let det = e0 + e1 + e2;
+    if det == 0.0 {
+        return false;
+    }
+    let z0 = z[0] * s.z;
+    let z1 = z[1] * s.z;
+    let z2 = z[2] * s.z;
+    let t_scaled = e0 * z0 + e1 * z1 + e2 * z2;
+    if det < 0.0 && (t_scaled >= 0.0 || t_scaled < t_max * det) {
+        return false;
+    }
+    if det > 0.0 && (t_scaled <= 0.0 || t_scaled > t_max * det) {
+        return false;
+    }
+    let inv_det = 1.0 / det;
+    let t = t_scaled * inv_det;
+    let max_zt = max(abs(z0), max(abs(z1), abs(z2)));
+    let max_xt = max(abs(x[0]), max(abs(x[1]), abs(x[2])));
+    let max_yt = max(abs(y[0]), max(abs(y[1]), abs(y[2])));
+    let max_e = max(abs(e0), max(abs(e1), abs(e2)));
+    if !(t > t_error_bound(max_xt, max_yt, max_zt, max_e, inv_det)) {
+        return false;
+    }
+    *hit = Hit(t, prim, vec2<f32>(e1 * inv_det, e2 * inv_det));
+    return true;
+}
+
+// shape/sphere.rs `Sphere::intersect`.
+fn intersect_sphere(ray: Ray, base: u32, t_max: f32) -> f32 {
+    let c = prim_data[base];
+    let f = ray.o - c.xyz;
+    let a = dot(ray.d, ray.d);
+    let b = -dot(f, ray.d);
+    let r2 = c.w * c.w;
+    let inv_a = 1.0 / a;
+    let l = f + ray.d * (b * inv_a);
+    let disc = r2 - dot(l, l);
+    if disc < 0.0 {
+        return -1.0;
+    }
+    let f2 = dot(f, f);
+    var sq = sqrt(a * disc);
+    if b < 0.0 { sq = -sq; }
+    let q = b + sq;
+    var t0 = 0.0;
+    var t1 = 0.0;
+    if q != 0.0 {
+        t0 = q * inv_a;
+        t1 = (f2 - r2) / q;
+    }
+    if t0 > t1 {
+        let tmp = t0;
+        t0 = t1;
+        t1 = tmp;
+    }
+    if t1 <= 0.0 || t0 >= t_max {
+        return -1.0;
+    }
+    let eps = gamma(8.0) * (sqrt(f2) + c.w) * sqrt(inv_a);
+    if t0 > eps && t0 < t_max {
+        return t0;
+    }
+    if t1 > eps && t1 < t_max {
+        return t1;
+    }
+    return -1.0;
+}
+
+// shape/quad.rs `Quad::intersect`.
+fn intersect_quad(ray: Ray, base: u32, t_max: f32) -> vec3<f32> {
+    let origin = prim_data[base].xyz;
+    let n = prim_data[base + 3u].xyz;
+    let denom = dot(n, ray.d);
+    if denom == 0.0 {
+        return vec3<f32>(-1.0, 0.0, 0.0);
+    }
+    let t = dot(n, origin - ray.o) / denom;
+    if !(t > 0.0 && t < t_max) {
+        return vec3<f32>(-1.0, 0.0, 0.0);
+    }
+    let rel = (ray.o + ray.d * t) - origin;
+    let s = dot(rel, prim_data[base + 4u].xyz);
+    let tt = dot(rel, prim_data[base + 5u].xyz);
+    if s >= 0.0 && s <= 1.0 && tt >= 0.0 && tt <= 1.0 {
+        return vec3<f32>(t, s, tt);
+    }
+    return vec3<f32>(-1.0, 0.0, 0.0);
+}
+
+// shape/disc.rs `Disc::intersect`.
+fn intersect_disc(ray: Ray, base: u32, t_max: f32) -> f32 {
+    let c = prim_data[base];
+    let n = prim_data[base + 1u].xyz;
+    let denom = dot(n, ray.d);
+    if denom == 0.0 {
+        return -1.0;
+    }
+    let t = dot(n, c.xyz - ray.o) / denom;
+    if !(t > 0.0 && t < t_max) {
+        return -1.0;
+    }
+    let r = (ray.o + ray.d * t) - c.xyz;
+    if dot(r, r) <= c.w * c.w {
+        return t;
+    }
+    return -1.0;
+}
+
+fn prim_base(p: u32) -> u32 {
+    return info[4u + 4u * p];
+}
+
+fn prim_kind(p: u32) -> u32 {
+    return info[5u + 4u * p] & 7u;
+}
+
+fn prim_material(p: u32) -> u32 {
+    return info[5u + 4u * p] >> 3u;
+}
+
+fn prim_light(p: u32) -> u32 {
+    return info[6u + 4u * p];
+}
+
+// Tests primitive `p`; on a hit nearer than `(*hit).t`, records it.
+fn test_primitive(ray: Ray, k: vec3<u32>, s: vec3<f32>, p: u32, hit: ptr<function, Hit>) {
+    let base = prim_base(p);
+    let kind = prim_kind(p);
+    let t_max = (*hit).t;
+    if kind == 0u {
+        intersect_triangle(ray, k, s, base, t_max, hit, p);
+    } else if kind == 1u {
+        let t = intersect_sphere(ray, base, t_max);
+        if t > 0.0 { *hit = Hit(t, p, vec2<f32>(0.0)); }
+    } else if kind == 2u {
+        let r = intersect_quad(ray, base, t_max);
+        if r.x > 0.0 { *hit = Hit(r.x, p, r.yz); }
+    } else {
+        let t = intersect_disc(ray, base, t_max);
+        if t > 0.0 { *hit = Hit(t, p, vec2<f32>(0.0)); }
+    }
+}
+
+fn node_plane(node: u32, row: u32, lane: u32) -> f32 {
+    return bitcast<f32>(nodes[node * 56u + row * 8u + lane]);
+}
+
+// The closest hit along `ray` within (0, t_max), or with `any` the first found; `t` is
+// negative on a miss.
+fn trace(ray: Ray, t_max: f32, any: bool) -> Hit {
+    var hit = Hit(t_max, EMPTY, vec2<f32>(0.0));
+    let root = params.size.w;
+    if root == EMPTY {
+        hit.t = -1.0;
+        return hit;
+    }
+    // The triangle test's permutation and shear (`TriangleRay::new`).
+    let kz = max_dimension(abs(ray.d));
+    var kx = kz + 1u;
+    if kz == 2u { kx = 0u; }
+    var ky = kx + 1u;
+    if kx == 2u { ky = 0u; }
+    let k = vec3<u32>(kx, ky, kz);
+    let sz = 1.0 / ray.d[kz];
+    let s = vec3<f32>(-ray.d[kx] * sz, -ray.d[ky] * sz, sz);
+    let inv_d = 1.0 / ray.d;
+    var stack_ref: array<u32, 64>;
+    var stack_t: array<f32, 64>;
+    var top = 0u;
+    var current = root;
+    // A box's exit distance is scaled up by this, so that rounding cannot cull a hit
+    // (PBR book 3rd ed. §3.9.2).
+    let slack = 1.0 + 2.0 * gamma(3.0);
+    loop {
+        if (current & LEAF) == 0u {
+            for (var lane = 0u; lane < 8u; lane++) {
+                let child = nodes[current * 56u + 48u + lane];
+                if child == EMPTY {
+                    continue;
+                }
+                let lo = vec3<f32>(node_plane(current, 0u, lane), node_plane(current, 1u, lane), node_plane(current, 2u, lane));
+                let hi = vec3<f32>(node_plane(current, 3u, lane), node_plane(current, 4u, lane), node_plane(current, 5u, lane));
+                let t0 = (lo - ray.o) * inv_d;
+                let t1 = (hi - ray.o) * inv_d;
+                let near = min(t0, t1);
+                let far = max(t0, t1);
+                let t_in = max(max(near.x, near.y), max(near.z, 0.0));
+                let t_out = min(min(far.x, far.y), far.z) * slack;
+                if t_in <= t_out && t_in <= hit.t && top < 64u {
+                    // Kept sorted, nearest on top.
+                    var j = top;
+                    while j > 0u && stack_t[j - 1u] < t_in {
+                        stack_ref[j] = stack_ref[j - 1u];
+                        stack_t[j] = stack_t[j - 1u];
+                        j--;
+                    }
+                    stack_ref[j] = child;
+                    stack_t[j] = t_in;
+                    top++;
+                }
+            }
+        } else if (current & SCALAR_LEAF) != 0u {
+            let first = info[0] + ((current & ~(LEAF | SCALAR_LEAF)) >> 3u);
+            let count = current & 7u;
+            for (var i = 0u; i < count; i++) {
+                test_primitive(ray, k, s, leaf_prims[first + i], &hit);
+            }
+            if any && hit.prim != EMPTY {
+                break;
+            }
+        } else {
+            let first = ((current & ~LEAF) >> 3u) * 4u;
+            let count = (current & 7u) * 4u;
+            for (var i = 0u; i < count; i++) {
+                let p = leaf_prims[first + i];
+                if p != EMPTY {
+                    test_primitive(ray, k, s, p, &hit);
+                }
+            }
+            if any && hit.prim != EMPTY {
+                break;
+            }
+        }
+        // Pop, skipping subtrees that a closer hit has since put out of reach.
+        var next = EMPTY;
+        while top > 0u {
+            top--;
+            if stack_t[top] <= hit.t {
+                next = stack_ref[top];
+                break;
+            }
+        }
+        if next == EMPTY {
+            break;
+        }
+        current = next;
+    }
+    if hit.prim == EMPTY {
+        hit.t = -1.0;
+    }
+    return hit;
+}
+
+fn closest_hit(ray: Ray) -> Hit {
+    return trace(ray, 3.402823e38, false);
+}
+
+// Whether something blocks `ray` within (0, t_max).
+fn occluded(ray: Ray, t_max: f32) -> bool {
+    return trace(ray, t_max, true).t >= 0.0;
+}
+
+// ---- shading ----
+
+struct Surface {
+    p: vec3<f32>,
+    ng: vec3<f32>,
+    ns: vec3<f32>,
+}
+
+fn surface(ray: Ray, hit: Hit) -> Surface {
+    let base = prim_base(hit.prim);
+    let kind = prim_kind(hit.prim);
+    if kind == 0u {
+        // Mesh::geometry: the barycentric point, the normal of (p1 − p0) × (p2 − p0).
+        let p0 = prim_data[base].xyz;
+        let p1 = prim_data[base + 1u].xyz;
+        let p2 = prim_data[base + 2u].xyz;
+        let b0 = 1.0 - hit.b.x - hit.b.y;
+        let p = p0 * b0 + p1 * hit.b.x + p2 * hit.b.y;
+        let n = normalize(cross(p1 - p0, p2 - p0));
+        return Surface(p, n, n);
+    }
+    if kind == 1u {
+        let c = prim_data[base];
+        let local = (ray.o + ray.d * hit.t) - c.xyz;
+        let len = length(local);
+        var l = vec3<f32>(0.0, c.w, 0.0);
+        if len > 0.0 { l = local * (c.w / len); }
+        let n = l / c.w;
+        return Surface(c.xyz + l, n, n);
+    }
+    if kind == 2u {
+        let n = prim_data[base + 3u].xyz;
+        let p = prim_data[base].xyz + prim_data[base + 1u].xyz * hit.b.x + prim_data[base + 2u].xyz * hit.b.y;
+        return Surface(p, n, n);
+    }
+    let n = prim_data[base + 1u].xyz;
+    return Surface(ray.o + ray.d * hit.t, n, n);
+}
+
+// Phong's f·cos θ_i split into the diffuse and specular terms (`Phong::eval_terms`), in world
+// space: n the shading normal facing the viewer, wo toward the viewer, wi toward the light.
+fn phong_terms(m: u32, n: vec3<f32>, wo: vec3<f32>, wi: vec3<f32>, diffuse: ptr<function, vec3<f32>>, specular: ptr<function, vec3<f32>>) {
+    let cos_i = dot(wi, n);
+    let cos_o = dot(wo, n);
+    if cos_i <= 0.0 || cos_o <= 0.0 {
+        *diffuse = vec3<f32>(0.0);
+        *specular = vec3<f32>(0.0);
+        return;
+    }
+    let kd = materials[4u * m + 1u];
+    *diffuse = kd.xyz * (INV_PI * cos_i);
+    let v_dot_r = 2.0 * cos_o * cos_i - dot(wo, wi);
+    let ks = materials[4u * m + 2u];
+    if v_dot_r > 0.0 && any(ks.xyz != vec3<f32>(0.0)) {
+        let lobe = pow(v_dot_r, kd.w);
+        if ks.w != 0.0 {
+            *specular = ks.xyz * ((kd.w + 2.0) * 0.5 * INV_PI * lobe * cos_i);
+        } else {
+            *specular = ks.xyz * (INV_PI * lobe);
+        }
+    } else {
+        *specular = vec3<f32>(0.0);
+    }
+}
+
+fn smoothstep_edge(e0: f32, e1: f32, x: f32) -> f32 {
+    if e1 <= e0 {
+        if x >= e0 { return 1.0; }
+        return 0.0;
+    }
+    let t = clamp((x - e0) / (e1 - e0), 0.0, 1.0);
+    return t * t * (3.0 - 2.0 * t);
+}
+
