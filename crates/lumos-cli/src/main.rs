@@ -820,7 +820,12 @@ fn render_on_gpu(args: &RenderArgs, loaded: &lumos_scene::LoadedScene, settings:
     };
     lumos_gpu::check(&loaded.scene, integrator, settings).map_err(|e| Failure::Runtime(e.to_string()))?;
     let gpu = lumos_gpu::Gpu::new().map_err(|e| Failure::Runtime(e.to_string()))?;
-    let out = gpu.render(&loaded.scene, integrator, settings).map_err(|e| Failure::Runtime(e.to_string()))?;
+    // Ctrl-C (long::STOP) stops at the next band of rows; nothing is written then.
+    let out = match gpu.render_with(&loaded.scene, integrator, settings, &|_, _| {}, &long::STOP) {
+        Ok(out) => out,
+        Err(lumos_gpu::GpuError::Cancelled) => return Err(Failure::Interrupted),
+        Err(e) => return Err(Failure::Runtime(e.to_string())),
+    };
     write_outputs(output, &out, &[], args.exposure)?;
     if !args.quiet {
         let s = &out.stats;

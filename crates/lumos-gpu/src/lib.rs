@@ -22,6 +22,7 @@ use lumos_core::render::{RenderOutput, RenderSettings, RenderStats};
 use lumos_core::sampler::SamplerKind;
 use lumos_core::scene::Scene;
 use lumos_core::Color;
+use std::sync::atomic::{AtomicBool, Ordering};
 use std::time::Instant;
 
 /// Why the GPU cannot render a scene.
@@ -44,6 +45,9 @@ pub enum GpuError {
     /// The device failed while rendering.
     #[error("the GPU failed: {0}")]
     Device(String),
+    /// The cancel flag was raised.
+    #[error("the render was cancelled")]
+    Cancelled,
 }
 
 /// The integrators the GPU renders.
@@ -121,6 +125,13 @@ impl Gpu {
     /// Renders `scene` with `integrator`; refuses (with [`GpuError::Unsupported`]) what
     /// [`check`] refuses.
     pub fn render(&self, scene: &Scene, integrator: GpuIntegrator, settings: &RenderSettings) -> Result<RenderOutput, GpuError> {
+        self.render_with(scene, integrator, settings, &|_, _| {}, &AtomicBool::new(false))
+    }
+
+    /// [`Gpu::render`], calling `progress(samples done, total)` after each band of rows the
+    /// device finishes, and stopping with [`GpuError::Cancelled`] at the first band boundary
+    /// after `cancel` is raised.
+    pub fn render_with(&self, scene: &Scene, integrator: GpuIntegrator, settings: &RenderSettings, progress: &dyn Fn(u64, u64), cancel: &AtomicBool) -> Result<RenderOutput, GpuError> {
         check(scene, integrator, settings)?;
         let start = Instant::now();
         let (width, height) = (settings.width, settings.height);
@@ -133,7 +144,11 @@ impl Gpu {
         let film_bytes = (width * height * 16) as u64;
         let film = self.device.create_buffer(&wgpu::BufferDescriptor { label: Some("film"), size: film_bytes, usage: wgpu::BufferUsages::STORAGE | wgpu::BufferUsages::COPY_SRC, mapped_at_creation: false });
         let readback = self.device.create_buffer(&wgpu::BufferDescriptor { label: Some("readback"), size: film_bytes, usage: wgpu::BufferUsages::MAP_READ | wgpu::BufferUsages::COPY_DST, mapped_at_creation: false });
+        let total = (width * height) as u64 * settings.spp.max(1) as u64;
         for row in (0..height).step_by(ROWS_PER_DISPATCH) {
+            if cancel.load(Ordering::Relaxed) {
+                return Err(GpuError::Cancelled);
+            }
             let rows = ROWS_PER_DISPATCH.min(height - row);
             let params = upload::params(scene, &data, settings, max_depth, row as u32, rows as u32);
             let params = upload::buffer(&self.device, "params", bytemuck::cast_slice(&params), wgpu::BufferUsages::UNIFORM);
@@ -148,6 +163,8 @@ impl Gpu {
                 pass.dispatch_workgroups(width.div_ceil(8) as u32, rows.div_ceil(8) as u32, 1);
             }
             self.queue.submit([encoder.finish()]);
+            self.device.poll(wgpu::PollType::wait_indefinitely()).map_err(|e| GpuError::Device(e.to_string()))?;
+            progress(total * (row + rows) as u64 / height as u64, total);
         }
         let mut encoder = self.device.create_command_encoder(&Default::default());
         encoder.copy_buffer_to_buffer(&film, 0, &readback, 0, film_bytes);

@@ -190,3 +190,24 @@ fn every_built_in_scene_renders_or_is_refused_with_its_reason() {
         assert!(rendered.contains(&name), "{name} should render on the GPU (rendered: {rendered:?}; refused: {refused:?})");
     }
 }
+
+/// Progress rises band by band to the total; a raised cancel flag stops the render.
+#[test]
+fn progress_reaches_the_total_and_cancel_stops() {
+    use std::sync::atomic::AtomicBool;
+    use std::sync::Mutex;
+    let perspective = json!({"type": "perspective", "position": [0, 2.5, 5], "look_at": [0, 0.4, 0], "fov": 45});
+    let mut scene = showcase(perspective, 2);
+    scene["film"] = json!({"width": 40, "height": 100});
+    let loaded = load(&scene);
+    let settings = loaded.config.settings(false);
+    let seen = Mutex::new(Vec::new());
+    gpu().render_with(&loaded.scene, GpuIntegrator::Local, &settings, &|done, total| seen.lock().unwrap().push((done, total)), &AtomicBool::new(false)).unwrap();
+    let seen = seen.into_inner().unwrap();
+    let total = 40 * 100 * 2;
+    assert_eq!(seen.len(), 4, "one report per band of 32 rows: {seen:?}");
+    assert!(seen.windows(2).all(|w| w[0].0 < w[1].0) && seen.iter().all(|&(_, t)| t == total), "{seen:?}");
+    assert_eq!(seen.last().unwrap().0, total);
+    let r = gpu().render_with(&loaded.scene, GpuIntegrator::Local, &settings, &|_, _| {}, &AtomicBool::new(true));
+    assert!(matches!(r, Err(GpuError::Cancelled)), "{:?}", r.map(|o| o.width));
+}
