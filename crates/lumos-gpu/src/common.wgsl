@@ -38,8 +38,9 @@ struct Params {
 // first vec4 in `prim_data`, kind | material << 3, its area light (0xffffffff: none), 0.
 @group(0) @binding(3) var<storage, read> info: array<u32>;
 @group(0) @binding(4) var<storage, read> prim_data: array<vec4<f32>>;
-// Four vec4 per material: (K_A, kind: 1 Phong, 2 mirror, 0 neither), (K_D, shininess), (K_S or
-// a mirror's reflectance, normalised), (emission, two-sided).
+// Six vec4 per material: (K_A, kind: 1 Phong, 2 mirror, 3 dielectric, 0 none of them), (K_D,
+// shininess), (K_S or a mirror's reflectance, normalised), (emission, two-sided), (K_R, index of
+// refraction), (K_T or a dielectric's tint, 0).
 @group(0) @binding(5) var<storage, read> materials: array<vec4<f32>>;
 // Five vec4 per light of the scene, in its order: (position or direction to the light, type
 // 0 directional / 1 point / 2 area / 3 ambient), then for a point light (intensity, range or 0),
@@ -510,10 +511,10 @@ fn phong_terms(m: u32, n: vec3<f32>, wo: vec3<f32>, wi: vec3<f32>, diffuse: ptr<
         *specular = vec3<f32>(0.0);
         return;
     }
-    let kd = materials[4u * m + 1u];
+    let kd = materials[6u * m + 1u];
     *diffuse = kd.xyz * (INV_PI * cos_i);
     let v_dot_r = 2.0 * cos_o * cos_i - dot(wo, wi);
-    let ks = materials[4u * m + 2u];
+    let ks = materials[6u * m + 2u];
     if v_dot_r > 0.0 && any(ks.xyz != vec3<f32>(0.0)) {
         let lobe = pow(v_dot_r, kd.w);
         if ks.w != 0.0 {

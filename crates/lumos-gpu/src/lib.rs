@@ -5,7 +5,7 @@
 //! What renders here so far (docs/gpu.md has the table): `local` (the combined equation of the
 //! lighting notes) with ambient, directional, point and spot lights and `diffuse` and `phong`
 //! materials; `path` (next-event estimation, MIS, Russian roulette) with area and punctual
-//! lights, `diffuse` materials and mirrors; constant colours, emission; spheres, quads, discs
+//! lights, `diffuse`, `phong`, mirrors and glass; constant colours, emission; spheres, quads, discs
 //! and triangle meshes with flat normals; pinhole and orthographic cameras; the Sobol sampler;
 //! the box filter. Anything else is refused by [`check`] with what is missing, never rendered
 //! differently.

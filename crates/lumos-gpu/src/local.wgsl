@@ -12,8 +12,8 @@ fn local_radiance(ray: Ray) -> vec3<f32> {
     let wo = -normalize(ray.d);
     var n = g.ns;
     if dot(n, wo) < 0.0 { n = -n; }
-    let mat_a = materials[4u * m];
-    let mat_e = materials[4u * m + 3u];
+    let mat_a = materials[6u * m];
+    let mat_e = materials[6u * m + 3u];
     var radiance = vec3<f32>(0.0);
     if mat_e.w != 0.0 || dot(g.ng, wo) > 0.0 {
         radiance = mat_e.xyz;

@@ -191,9 +191,43 @@ fn sample_primitive(p: u32, u: vec2<f32>) -> LightPoint {
     return LightPoint(c.xyz + (frame_s(n) * d.x + frame_t(n) * d.y) * c.w, n);
 }
 
+// The single sphere of area light l, if that is what it is (as the CPU, such a light is
+// sampled by the cone it subtends rather than by area).
+fn light_sphere(l: u32) -> u32 {
+    let l2 = lights[5u * l + 2u];
+    if bitcast<u32>(l2.y) != 1u {
+        return EMPTY;
+    }
+    let prim = bitcast<u32>(area_entry(bitcast<u32>(l2.x)).x);
+    if prim_kind(prim) == 1u {
+        return prim;
+    }
+    return EMPTY;
+}
+
+// Whether `reference` is inside the sphere (c, r) or on it (`Sphere::sample_solid_angle`).
+fn inside_sphere(c: vec4<f32>, reference: vec3<f32>) -> bool {
+    let to_center = c.xyz - reference;
+    return dot(to_center, to_center) <= c.w * c.w * 1.0001;
+}
+
+// The cone the sphere (c, r) subtends from outside: cos of its half-angle.
+fn cone_cos_max(c: vec4<f32>, reference: vec3<f32>) -> f32 {
+    let to_center = c.xyz - reference;
+    return sqrt(max(1.0 - c.w * c.w / dot(to_center, to_center), 0.0));
+}
+
 // The pdf per solid angle at `reference` of next-event estimation choosing light l and, on it,
-// the point `g` (normal ng): its selection probability × d² / (|cos| × the light's area).
+// the point `g` (normal ng): its selection probability × d² / (|cos| × the light's area), or for
+// a sphere seen from outside × the cone's uniform density.
 fn area_light_pdf(l: u32, reference: vec3<f32>, p: vec3<f32>, ng: vec3<f32>) -> f32 {
+    let sphere = light_sphere(l);
+    if sphere != EMPTY {
+        let c = prim_data[prim_base(sphere)];
+        if !inside_sphere(c, reference) {
+            return selection(l).y / (2.0 * PI * (1.0 - cone_cos_max(c, reference)));
+        }
+    }
     let to = p - reference;
     let d2 = dot(to, to);
     let cos = abs(dot(ng, to)) / sqrt(d2);
@@ -203,13 +237,168 @@ fn area_light_pdf(l: u32, reference: vec3<f32>, p: vec3<f32>, ng: vec3<f32>) -> 
     return selection(l).y * d2 / (cos * lights[5u * l + 2u].z);
 }
 
-// ---- materials: `diffuse` (Lambert), mirrors and emitters (lib.rs `check` refuses the rest) ----
+// ---- materials: Phong (with its mirror and refraction lobes), mirrors, dielectrics, emitters ----
 
-const DIFFUSE: f32 = 1.0;
+const PHONG: f32 = 1.0;
 const MIRROR: f32 = 2.0;
+const DIELECTRIC: f32 = 3.0;
 
 fn material_kind(m: u32) -> f32 {
-    return materials[4u * m].w;
+    return materials[6u * m].w;
+}
+
+fn average(c: vec3<f32>) -> f32 {
+    return (c.x + c.y + c.z) / 3.0;
+}
+
+// The Phong material's lobe probabilities (diffuse, specular, mirror, transmission) in
+// proportion to the mean of K_D, K_S, K_R, K_T (scatter.rs `Phong::lobes`).
+fn phong_lobes(m: u32) -> vec4<f32> {
+    let l = vec4<f32>(average(materials[6u * m + 1u].xyz), average(materials[6u * m + 2u].xyz), average(materials[6u * m + 4u].xyz), average(materials[6u * m + 5u].xyz));
+    let total = l.x + l.y + l.z + l.w;
+    if total <= 0.0 {
+        return vec4<f32>(0.0);
+    }
+    return l / total;
+}
+
+fn reflect_about(wo: vec3<f32>, n: vec3<f32>) -> vec3<f32> {
+    return 2.0 * dot(wo, n) * n - wo;
+}
+
+// The pdf of Phong's non-delta lobes for wi (`Phong::mixture_pdf`).
+fn phong_pdf(m: u32, lobes: vec4<f32>, n: vec3<f32>, wo: vec3<f32>, wi: vec3<f32>) -> f32 {
+    var pdf = 0.0;
+    if lobes.x > 0.0 {
+        pdf += lobes.x * max(dot(wi, n), 0.0) * INV_PI;
+    }
+    if lobes.y > 0.0 {
+        let cos_a = dot(reflect_about(wo, n), wi);
+        if cos_a > 0.0 {
+            let shininess = materials[6u * m + 1u].w;
+            pdf += lobes.y * (shininess + 1.0) * 0.5 * INV_PI * pow(cos_a, shininess);
+        }
+    }
+    return pdf;
+}
+
+// Phong's f·cos θ_i (diffuse plus specular term).
+fn phong_f(m: u32, n: vec3<f32>, wo: vec3<f32>, wi: vec3<f32>) -> vec3<f32> {
+    var diffuse: vec3<f32>;
+    var specular: vec3<f32>;
+    phong_terms(m, n, wo, wi, &diffuse, &specular);
+    return diffuse + specular;
+}
+
+// `fresnel_dielectric`.
+fn fresnel_dielectric(cos_i0: f32, eta: f32) -> f32 {
+    let cos_i = clamp(cos_i0, 0.0, 1.0);
+    let sin2_t = (1.0 - cos_i * cos_i) / (eta * eta);
+    if sin2_t >= 1.0 {
+        return 1.0;
+    }
+    let cos_t = sqrt(1.0 - sin2_t);
+    let rs = (cos_i - eta * cos_t) / (cos_i + eta * cos_t);
+    let rp = (eta * cos_i - cos_t) / (eta * cos_i + cos_t);
+    return 0.5 * (rs * rs + rp * rp);
+}
+
+// `refract` of wo through the boundary with normal n (on wo's side); w = 0 under total
+// internal reflection, else 1.
+fn refract(wo: vec3<f32>, n: vec3<f32>, eta: f32) -> vec4<f32> {
+    let cos_i = dot(wo, n);
+    let sin2_t = max(1.0 - cos_i * cos_i, 0.0) / (eta * eta);
+    if sin2_t >= 1.0 {
+        return vec4<f32>(0.0);
+    }
+    let cos_t = sqrt(1.0 - sin2_t);
+    return vec4<f32>(normalize(-wo / eta + n * (cos_i / eta - cos_t)), 1.0);
+}
+
+// A BSDF sample (`Material::sample`): direction, weight f·cos/pdf, pdf, whether a delta lobe.
+struct BsdfSample {
+    wi: vec3<f32>,
+    weight: vec3<f32>,
+    pdf: f32,
+    delta: bool,
+    ok: bool,
+}
+
+fn sample_bsdf(m: u32, n: vec3<f32>, wo: vec3<f32>, entering: bool, u_lobe: f32, u: vec2<f32>) -> BsdfSample {
+    let none = BsdfSample(vec3<f32>(0.0), vec3<f32>(0.0), 0.0, false, false);
+    let cos_o = dot(wo, n);
+    if cos_o <= 0.0 {
+        return none;
+    }
+    let kind = material_kind(m);
+    if kind == PHONG {
+        let lobes = phong_lobes(m);
+        var x = u_lobe;
+        if x < lobes.x + lobes.y {
+            var wi: vec3<f32>;
+            if x < lobes.x {
+                let d = square_to_disc_concentric(u);
+                wi = frame_s(n) * d.x + frame_t(n) * d.y + n * sqrt(max(0.0, 1.0 - d.x * d.x - d.y * d.y));
+            } else {
+                // cos α = u^(1/(n+1)) around R.
+                let shininess = materials[6u * m + 1u].w;
+                let cos_a = pow(u.x, 1.0 / (shininess + 1.0));
+                let sin_a = sqrt(max(1.0 - cos_a * cos_a, 0.0));
+                let phi = 2.0 * PI * u.y;
+                let r = reflect_about(wo, n);
+                wi = frame_s(r) * (sin_a * cos(phi)) + frame_t(r) * (sin_a * sin(phi)) + r * cos_a;
+            }
+            if dot(wi, n) <= 0.0 {
+                return none;
+            }
+            let pdf = phong_pdf(m, lobes, n, wo, wi);
+            if !(pdf > 0.0) {
+                return none;
+            }
+            return BsdfSample(wi, phong_f(m, n, wo, wi) / pdf, pdf, false, true);
+        }
+        x -= lobes.x + lobes.y;
+        if x < lobes.z {
+            return BsdfSample(reflect_about(wo, n), materials[6u * m + 4u].xyz / lobes.z, lobes.z, true, true);
+        }
+        if lobes.w <= 0.0 {
+            return none;
+        }
+        let kt = materials[6u * m + 5u].xyz / lobes.w;
+        let ior = materials[6u * m + 4u].w;
+        let eta = select(1.0 / ior, ior, entering);
+        let t = refract(wo, n, eta);
+        if t.w == 0.0 {
+            // Total internal reflection sends the kt share back, as `whitted` does.
+            return BsdfSample(reflect_about(wo, n), kt, lobes.w, true, true);
+        }
+        return BsdfSample(t.xyz, kt / (eta * eta), lobes.w, true, true);
+    }
+    if kind == MIRROR {
+        return BsdfSample(reflect_about(wo, n), materials[6u * m + 2u].xyz, 1.0, true, true);
+    }
+    if kind == DIELECTRIC {
+        let ior = materials[6u * m + 4u].w;
+        let eta = select(1.0 / ior, ior, entering);
+        let f = fresnel_dielectric(cos_o, eta);
+        if u_lobe < f {
+            return BsdfSample(reflect_about(wo, n), vec3<f32>(1.0), f, true, true);
+        }
+        let t = refract(wo, n, eta);
+        if t.w == 0.0 {
+            return none;
+        }
+        return BsdfSample(t.xyz, materials[6u * m + 5u].xyz / (eta * eta), 1.0 - f, true, true);
+    }
+    return none;
+}
+
+// Whether light sampling is useless at material m (`Material::is_delta`).
+fn is_delta(m: u32) -> bool {
+    if material_kind(m) == PHONG {
+        return all(materials[6u * m + 1u].xyz == vec3<f32>(0.0)) && all(materials[6u * m + 2u].xyz == vec3<f32>(0.0));
+    }
+    return true;
 }
 
 // A light sample: the shadow ray (origin, direction, t_max) and what it adds unless blocked.
@@ -221,9 +410,9 @@ struct LightSample {
     ok: bool,
 }
 
-// `light_sample` of path.rs at the surface point (p, p_error, ng) with facing shading normal n,
-// for the diffuse reflectance kd.
-fn light_sample(p: vec3<f32>, p_err: vec3<f32>, ng: vec3<f32>, n: vec3<f32>, kd: vec3<f32>, u_light: f32, u_select: f32, u_point: vec2<f32>) -> LightSample {
+// `light_sample` of path.rs at the surface point (p, p_error, ng) of Phong material m, with
+// facing shading normal n, seen from wo.
+fn light_sample(m: u32, p: vec3<f32>, p_err: vec3<f32>, ng: vec3<f32>, n: vec3<f32>, wo: vec3<f32>, u_light: f32, u_select: f32, u_point: vec2<f32>) -> LightSample {
     var none = LightSample(vec3<f32>(0.0), vec3<f32>(0.0), 0.0, vec3<f32>(0.0), false);
     if !has_selection() {
         return none;
@@ -300,7 +489,30 @@ fn light_sample(p: vec3<f32>, p_err: vec3<f32>, ng: vec3<f32>, n: vec3<f32>, kd:
                     break;
                 }
             }
-            let lp = sample_primitive(bitcast<u32>(area_entry(k).x), u_point);
+            var lp = sample_primitive(bitcast<u32>(area_entry(k).x), u_point);
+            let sphere = light_sphere(index);
+            var cone = false;
+            if sphere != EMPTY {
+                let c = prim_data[prim_base(sphere)];
+                if !inside_sphere(c, p) {
+                    // A direction in the cone the sphere subtends, and where it meets the sphere.
+                    let cos_max = cone_cos_max(c, p);
+                    let axis = normalize(c.xyz - p);
+                    let cos_t = (1.0 - u_point.x) + u_point.x * cos_max;
+                    let sin_t = sqrt(max(1.0 - cos_t * cos_t, 0.0));
+                    let phi = 2.0 * PI * u_point.y;
+                    let w = frame_s(axis) * (cos(phi) * sin_t) + frame_t(axis) * (sin(phi) * sin_t) + axis * cos_t;
+                    var t = intersect_sphere(Ray(p, w), prim_base(sphere), 3.402823e38);
+                    if t < 0.0 {
+                        t = dot(w, c.xyz - p);
+                    }
+                    let local = p + w * t - c.xyz;
+                    let n = local / length(local);
+                    lp = LightPoint(c.xyz + n * c.w, n);
+                    pdf = p_select / (2.0 * PI * (1.0 - cos_max));
+                    cone = true;
+                }
+            }
             let to = lp.p - p;
             let d2 = dot(to, to);
             let cos = abs(dot(lp.n, to)) / sqrt(d2);
@@ -308,7 +520,9 @@ fn light_sample(p: vec3<f32>, p_err: vec3<f32>, ng: vec3<f32>, n: vec3<f32>, kd:
                 return none;
             }
             // As the CPU: the point with pdf (1/area_k) · d²/cos, the primitive with area_k/area.
-            pdf = d2 / (cos * l2.z) * p_select;
+            if !cone {
+                pdf = d2 / (cos * l2.z) * p_select;
+            }
             if !(l1.w != 0.0 || dot(lp.n, p - lp.p) > 0.0) || !(pdf > 0.0) {
                 return none;
             }
@@ -319,15 +533,14 @@ fn light_sample(p: vec3<f32>, p_err: vec3<f32>, ng: vec3<f32>, n: vec3<f32>, kd:
             return none;
         }
     }
-    // The diffuse BRDF's f·cos θ_i and its sampling pdf.
-    let cos_i = dot(wi, n);
-    if !(cos_i > 0.0) || !is_finite3(wi) {
+    // The BSDF's f·cos θ_i and its sampling pdf (`Material::eval_pdf`).
+    let f = phong_f(m, n, wo, wi);
+    if all(f == vec3<f32>(0.0)) || !is_finite3(wi) {
         return none;
     }
-    let f = kd * (INV_PI * cos_i);
     var w = 1.0;
     if pdf > 0.0 {
-        w = power_heuristic(pdf, cos_i * INV_PI);
+        w = power_heuristic(pdf, phong_pdf(m, phong_lobes(m), n, wo, wi));
     }
     let o = offset_ray_origin(p, p_err, ng, wi);
     if to_infinity {
@@ -363,7 +576,7 @@ fn path_radiance(camera: Ray, st: ptr<function, Stream>) -> vec3<f32> {
         let wo = -normalize(ray.d);
         var n = g.ns;
         if dot(n, wo) < 0.0 { n = -n; }
-        let mat_e = materials[4u * m + 3u];
+        let mat_e = materials[6u * m + 3u];
         if (mat_e.w != 0.0 || dot(g.ng, wo) > 0.0) && any(mat_e.xyz != vec3<f32>(0.0)) {
             var w = 1.0;
             let l = prim_light(hit.prim);
@@ -379,15 +592,13 @@ fn path_radiance(camera: Ray, st: ptr<function, Stream>) -> vec3<f32> {
         if depth >= params.rows.z {
             break;
         }
-        let kind = material_kind(m);
         let p_err = point_error(g.p);
         // Next-event estimation (the dimensions are drawn whether used or not).
         let u_light = next_1d(st);
         let u_select = next_1d(st);
         let u_point = next_2d(st);
-        let kd = materials[4u * m + 1u].xyz;
-        if kind == DIFFUSE {
-            let ls = light_sample(g.p, p_err, g.ng, n, kd, u_light, u_select, u_point);
+        if !is_delta(m) {
+            let ls = light_sample(m, g.p, p_err, g.ng, n, wo, u_light, u_select, u_point);
             if ls.ok && !occluded(Ray(ls.o, ls.d), ls.t_max) {
                 radiance += beta * ls.value;
             }
@@ -395,25 +606,14 @@ fn path_radiance(camera: Ray, st: ptr<function, Stream>) -> vec3<f32> {
         // Continue the path by sampling the BSDF.
         let u_lobe = next_1d(st);
         let u_dir = next_2d(st);
-        var wi: vec3<f32>;
-        if kind == DIFFUSE {
-            let d = square_to_disc_concentric(u_dir);
-            let z = sqrt(max(0.0, 1.0 - d.x * d.x - d.y * d.y));
-            if !(z > 0.0) {
-                break;
-            }
-            wi = frame_s(n) * d.x + frame_t(n) * d.y + n * z;
-            beta *= kd;
-            previous_pdf = z * INV_PI;
-            previous_delta = false;
-        } else if kind == MIRROR {
-            wi = 2.0 * dot(wo, n) * n - wo;
-            beta *= materials[4u * m + 2u].xyz;
-            previous_pdf = 1.0;
-            previous_delta = true;
-        } else {
+        let s = sample_bsdf(m, n, wo, dot(wo, g.ng) > 0.0, u_lobe, u_dir);
+        if !s.ok {
             break;
         }
+        let wi = s.wi;
+        beta *= s.weight;
+        previous_pdf = s.pdf;
+        previous_delta = s.delta;
         if all(beta == vec3<f32>(0.0)) || !is_finite3(beta) || !is_finite3(wi) {
             break;
         }

@@ -71,15 +71,17 @@ fn check_material(m: &Material) -> Result<(), String> {
     }
 }
 
-/// What the GPU's `path` cannot render of `m`, if anything: it samples Lambertian reflection and
-/// mirrors so far.
+/// What the GPU's `path` cannot render of `m`, if anything: it samples `diffuse`, `phong` (all
+/// four lobes), mirrors and dielectrics with constant colours.
 fn check_path_material(m: &Material) -> Result<(), String> {
     match &m.bsdf {
-        Bsdf::Phong(p) if [&p.ks, &p.kr, &p.kt].iter().all(|t| t.is_black()) => Ok(()),
-        Bsdf::Phong(_) => Err("`phong`'s specular, mirror and refraction lobes (ks, kr, kt) in `path`".into()),
+        Bsdf::Phong(p) if [&p.kr, &p.kt].iter().all(|t| constant(t).is_some()) => Ok(()),
+        Bsdf::Phong(_) => Err("textured `phong` mirror or refraction weights (kr, kt)".into()),
         Bsdf::Mirror { reflectance } if constant(reflectance).is_some() => Ok(()),
+        Bsdf::Mirror { .. } => Err("textured mirrors".into()),
+        Bsdf::Dielectric { tint, .. } if constant(tint).is_some() => Ok(()),
+        Bsdf::Dielectric { .. } => Err("textured `dielectric` tints".into()),
         Bsdf::Black => Ok(()),
-        Bsdf::Dielectric { .. } => Err("`dielectric` in `path`".into()),
         _ => Err("this material in `path`".into()),
     }
 }
@@ -170,18 +172,21 @@ impl SceneData {
                 Bsdf::Phong(p) => (constant(&p.ka).unwrap_or_default(), constant(&p.kd).unwrap_or_default(), constant(&p.ks).unwrap_or_default(), p.shininess, p.normalized),
                 _ => ([0.0; 3], [0.0; 3], [0.0; 3], 0.0, false),
             };
-            // 1: Phong (with its local terms), 2: a mirror (its reflectance where K_S goes), 0:
-            // neither (nothing local; `path` refuses what it cannot sample).
-            let (kind, ks) = match &m.bsdf {
-                Bsdf::Phong(_) if m.has_local_terms() => (1.0, ks),
-                Bsdf::Mirror { reflectance } => (2.0, constant(reflectance).unwrap_or_default()),
-                _ => (0.0, ks),
+            // 1: Phong, 2: a mirror (its reflectance where K_S goes), 3: a dielectric (its tint
+            // where K_T goes), 0: none of them (an emitter; `check` refuses the rest).
+            let (kind, ks, kr, kt, ior) = match &m.bsdf {
+                Bsdf::Phong(p) => (1.0, ks, constant(&p.kr).unwrap_or_default(), constant(&p.kt).unwrap_or_default(), p.ior.at(rgb_mode)),
+                Bsdf::Mirror { reflectance } => (2.0, constant(reflectance).unwrap_or_default(), [0.0; 3], [0.0; 3], 1.0),
+                Bsdf::Dielectric { ior, tint } => (3.0, ks, [0.0; 3], constant(tint).unwrap_or_default(), ior.at(rgb_mode)),
+                _ => (0.0, ks, [0.0; 3], [0.0; 3], 1.0),
             };
             let emission = m.emission.as_ref().map_or([0.0; 3], |e| rgb(e.emission([0.0; 2], rgb_mode)));
             materials.push(v4(ka, kind));
             materials.push(v4(kd, shininess));
             materials.push(v4(ks, normalized as u32 as f32));
             materials.push(v4(emission, m.two_sided as u32 as f32));
+            materials.push(v4(kr, ior));
+            materials.push(v4(kt, 0.0));
         }
         // Every light in the scene's order (the light selection numbers them so), then the
         // selection, then the area lights' primitives.

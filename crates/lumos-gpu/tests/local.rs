@@ -186,7 +186,7 @@ fn every_built_in_scene_renders_or_is_refused_with_its_reason() {
     }
     eprintln!("on the GPU: {rendered:?}; refused: {refused:?}");
     // The built-in scenes made for what the GPU has render.
-    for name in ["phong-grid", "phong-terms", "lambert-spheres", "point-light", "spotlight", "directional-ambient", "ambient-only", "cornell-box"] {
+    for name in ["phong-grid", "phong-terms", "lambert-spheres", "point-light", "spotlight", "directional-ambient", "ambient-only", "cornell-box", "color-bleeding", "veach-mis", "furnace"] {
         assert!(rendered.contains(&name), "{name} should render on the GPU (rendered: {rendered:?}; refused: {refused:?})");
     }
 }

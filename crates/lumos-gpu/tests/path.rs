@@ -71,18 +71,20 @@ fn emitting_sphere_is_le_over_one_minus_albedo() {
     assert!(se < 0.02 * expected, "se {se}");
 }
 
-/// A white furnace: under a uniform sky of radiance 1, a diffuse sphere of reflectance 1 and a
-/// perfect mirror sphere vanish (every pixel's expectation is 1). 8 seeds, 5 SE.
+/// A white furnace: under a uniform sky of radiance 1, a diffuse sphere of reflectance 1, a
+/// perfect mirror sphere and a clear glass sphere vanish (every pixel's expectation is 1). 8
+/// seeds, 5 SE.
 #[test]
 fn lossless_spheres_vanish_in_a_white_furnace() {
     let scene = json!({
-        "film": {"width": 16, "height": 8},
-        "camera": {"type": "perspective", "position": [0, 0, 6], "look_at": [0, 0, 0], "fov": 35},
+        "film": {"width": 24, "height": 8},
+        "camera": {"type": "perspective", "position": [0, 0, 8], "look_at": [0, 0, 0], "fov": 30},
         "render": {"integrator": "path", "spp": 16, "max_depth": -1},
         "background": 1,
         "objects": [
-            {"shape": "sphere", "center": [-1.1, 0, 0], "radius": 1, "material": {"type": "diffuse", "reflectance": 1}},
-            {"shape": "sphere", "center": [1.1, 0, 0], "radius": 1, "material": {"type": "mirror", "reflectance": 1}}
+            {"shape": "sphere", "center": [-2.2, 0, 0], "radius": 1, "material": {"type": "diffuse", "reflectance": 1}},
+            {"shape": "sphere", "center": [0, 0, 0], "radius": 1, "material": {"type": "mirror", "reflectance": 1}},
+            {"shape": "sphere", "center": [2.2, 0, 0], "radius": 1, "material": {"type": "dielectric", "ior": 1.5}}
         ]
     });
     let means: Vec<f64> = (0..8).map(|s| mean_red(&gpu_render(&load(&scene, 40 + s)))).collect();
@@ -197,4 +199,39 @@ fn cornell_box_matches_mitsuba_3() {
 fn path_renders_are_deterministic() {
     let loaded = cornell(32, 4, 5);
     assert!(gpu_render(&loaded).beauty == gpu_render(&loaded).beauty, "two renders of one seed differ");
+}
+
+/// Glossy and textured-free `phong` (all four lobes: diffuse, specular, mirror, refraction),
+/// glass and spherical and quad lights of several sizes: the GPU's image mean equals the CPU's
+/// within 5 standard errors of their difference (8 seeds each; the two sample the specular
+/// lobe in frames of their own, so their paths part, but not their expectations).
+#[test]
+fn phong_lobes_glass_and_sphere_lights_agree_with_the_cpu() {
+    let scene = json!({
+        "film": {"width": 32, "height": 24},
+        "camera": {"type": "perspective", "position": [0, 2, 6], "look_at": [0, 0.6, 0], "fov": 45},
+        "render": {"integrator": "path", "spp": 8, "max_depth": 6},
+        "background": [0.02, 0.03, 0.05],
+        "materials": {
+            "plate": {"type": "phong", "kd": [0.3, 0.3, 0.3], "ks": [0.5, 0.5, 0.5], "shininess": 60},
+            "mixed": {"type": "phong", "kd": [0.2, 0.4, 0.2], "ks": [0.2, 0.2, 0.2], "shininess": 10, "kr": [0.2, 0.2, 0.2], "kt": [0.3, 0.3, 0.3], "ior": 1.3},
+            "glass": {"type": "dielectric", "ior": 1.5, "tint": [0.9, 0.95, 1.0]}
+        },
+        "lights": [{"type": "spot", "position": [-2, 3, 1], "direction": [0.5, -1, -0.2], "cutoff": 40, "intensity": 4}],
+        "objects": [
+            {"shape": "quad", "origin": [-4, 0, 3], "edge_u": [8, 0, 0], "edge_v": [0, 0, -6], "material": "plate"},
+            {"shape": "sphere", "center": [-0.9, 0.6, 0], "radius": 0.6, "material": "mixed"},
+            {"shape": "sphere", "center": [0.8, 0.6, 0.3], "radius": 0.6, "material": "glass"},
+            {"shape": "sphere", "center": [1.5, 2.2, -1], "radius": 0.15, "material": {"type": "emitter", "radiance": [30, 25, 20]}},
+            {"shape": "quad", "origin": [-1, 3, -1], "edge_u": [0.8, 0, 0], "edge_v": [0, 0, 0.8], "material": {"type": "emitter", "radiance": [5, 5, 6]}}
+        ]
+    });
+    let seeds = |render: &dyn Fn(&LoadedScene) -> RenderOutput, first: u64| -> (f64, f64) {
+        let means: Vec<f64> = (0..8).map(|s| mean_red(&render(&load(&scene, first + s)))).collect();
+        mean_and_se(&means)
+    };
+    let (mc, sc) = seeds(&cpu_render, 100);
+    let (mg, sg) = seeds(&gpu_render, 200);
+    assert!((mc - mg).abs() < 5.0 * (sc * sc + sg * sg).sqrt(), "CPU {mc} ± {sc}, GPU {mg} ± {sg}");
+    assert!(sg < 0.05 * mg, "GPU se {sg} of {mg}");
 }
