@@ -814,7 +814,7 @@ fn render_on_gpu(args: &RenderArgs, loaded: &lumos_scene::LoadedScene, settings:
     }
     let config = &loaded.config;
     let integrator = match config.integrator {
-        IntegratorDesc::Local => lumos_gpu::GpuIntegrator::Local,
+        IntegratorDesc::Local => lumos_gpu::GpuIntegrator::Local { light_samples: config.light_samples },
         IntegratorDesc::Path => lumos_gpu::GpuIntegrator::Path { max_depth: lumos_scene::build::path_max_depth(config) },
         other => return Err(Failure::Runtime(format!("the GPU back end cannot render this yet: the `{}` integrator (render it with --device cpu)", other.name()))),
     };

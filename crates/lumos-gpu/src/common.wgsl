@@ -24,6 +24,8 @@ struct Params {
     ambient: vec4<f32>,
     // first row of this dispatch, rows, max depth (0xffffffff: none), light count (all kinds)
     rows: vec4<u32>,
+    // `local`'s samples per area light n, and the ⌈√n⌉-wide grid that stratifies them (nx, ny)
+    strata: vec4<u32>,
 }
 
 @group(0) @binding(0) var<uniform> params: Params;
@@ -536,3 +538,345 @@ fn smoothstep_edge(e0: f32, e1: f32, x: f32) -> f32 {
     return t * t * (3.0 - 2.0 * t);
 }
 
+// ---- the sampler's stream, light sampling (shared by local and path) ----
+
+const SOBOL_DIMENSIONS: u32 = 12u;
+const SHADOW_EPSILON: f32 = 1e-4;
+const SAMPLE_KEY: vec2<u32> = vec2<u32>(0xd192ed03u, 0xd1b54a32u);
+
+// A camera sample's numbers after its pixel position.
+struct Stream {
+    pixel_key: vec2<u32>,
+    key: vec2<u32>,
+    reversed: u32,
+    dimension: u32,
+}
+
+fn stream(pixel_key: vec2<u32>, index: u32) -> Stream {
+    // The pixel position was dimension 1.
+    return Stream(pixel_key, mix64(pixel_key ^ mul64(vec2<u32>(index, 0u), SAMPLE_KEY)), reverseBits(index), 1u);
+}
+
+fn dimension_seed(key: vec2<u32>, dimension: u32) -> vec2<u32> {
+    return mix64(key ^ mul64(vec2<u32>(dimension, 0u), GOLDEN));
+}
+
+// `Sampler::uniform`: the top 24 bits of a hash of (sample, dimension).
+fn uniform_number(s: ptr<function, Stream>) -> f32 {
+    (*s).dimension += 1u;
+    return f32(dimension_seed((*s).key, (*s).dimension).y >> 8u) * (1.0 / 16777216.0);
+}
+
+fn next_1d(s: ptr<function, Stream>) -> f32 {
+    if (*s).dimension < SOBOL_DIMENSIONS {
+        (*s).dimension += 1u;
+        let seed = dimension_seed((*s).pixel_key, (*s).dimension);
+        let j = reverseBits(laine_karras((*s).reversed, seed.x));
+        return to_unit(reverseBits(laine_karras(j, seed.y)));
+    }
+    return uniform_number(s);
+}
+
+fn next_2d(s: ptr<function, Stream>) -> vec2<f32> {
+    if (*s).dimension < SOBOL_DIMENSIONS {
+        (*s).dimension += 1u;
+        let seed = dimension_seed((*s).pixel_key, (*s).dimension);
+        let seed_y = mix64(seed).x;
+        let j = reverseBits(laine_karras((*s).reversed, seed.x));
+        let x = reverseBits(laine_karras(j, seed.y));
+        let y = reverseBits(laine_karras(reverseBits(sobol1(j)), seed_y));
+        return vec2<f32>(to_unit(x), to_unit(y));
+    }
+    let u = uniform_number(s);
+    return vec2<f32>(u, uniform_number(s));
+}
+
+// ---- geometry helpers ----
+
+// `Frame::from_normal` (Duff et al. 2017): s and t of the frame around unit n.
+fn frame_s(n: vec3<f32>) -> vec3<f32> {
+    let sign = select(-1.0, 1.0, n.z >= 0.0);
+    let a = -1.0 / (sign + n.z);
+    return vec3<f32>(1.0 + sign * n.x * n.x * a, sign * n.x * n.y * a, -sign * n.x);
+}
+
+fn frame_t(n: vec3<f32>) -> vec3<f32> {
+    let sign = select(-1.0, 1.0, n.z >= 0.0);
+    let a = -1.0 / (sign + n.z);
+    return vec3<f32>(n.x * n.y * a, sign + n.y * n.y * a, -n.y);
+}
+
+fn square_to_disc_concentric(u: vec2<f32>) -> vec2<f32> {
+    let o = 2.0 * u - vec2<f32>(1.0);
+    if o.x == 0.0 && o.y == 0.0 {
+        return vec2<f32>(0.0);
+    }
+    if abs(o.x) > abs(o.y) {
+        let phi = (PI / 4.0) * (o.y / o.x);
+        return o.x * vec2<f32>(cos(phi), sin(phi));
+    }
+    let phi = PI / 2.0 - (PI / 4.0) * (o.x / o.y);
+    return o.y * vec2<f32>(cos(phi), sin(phi));
+}
+
+fn square_to_uniform_sphere(u: vec2<f32>) -> vec3<f32> {
+    let z = 1.0 - 2.0 * u.x;
+    let r = sqrt(max(0.0, 1.0 - z * z));
+    let phi = 2.0 * PI * u.y;
+    return vec3<f32>(r * cos(phi), r * sin(phi), z);
+}
+
+// One ulp up (`up`) or down from x.
+fn ulp_step(x: f32, up: bool) -> f32 {
+    if x == 0.0 {
+        return select(-1.4e-45, 1.4e-45, up);
+    }
+    let bits = bitcast<u32>(x);
+    if (x > 0.0) == up {
+        return bitcast<f32>(bits + 1u);
+    }
+    return bitcast<f32>(bits - 1u);
+}
+
+// `offset_ray_origin`: p moved off its surface by its error bound, to the side of w.
+fn offset_ray_origin(p: vec3<f32>, p_error: vec3<f32>, n: vec3<f32>, w: vec3<f32>) -> vec3<f32> {
+    let d = dot(abs(n), p_error);
+    var offset = n * d;
+    if dot(w, n) < 0.0 {
+        offset = -offset;
+    }
+    var po = p + offset;
+    for (var i = 0u; i < 3u; i++) {
+        if offset[i] != 0.0 {
+            po[i] = ulp_step(po[i], offset[i] > 0.0);
+        }
+    }
+    return po;
+}
+
+// A conservative bound on the rounding error of a computed surface point p.
+fn point_error(p: vec3<f32>) -> vec3<f32> {
+    return abs(p) * gamma(7.0);
+}
+
+fn power_heuristic(a: f32, b: f32) -> f32 {
+    let a2 = a * a;
+    let b2 = b * b;
+    if a2 + b2 > 0.0 {
+        return a2 / (a2 + b2);
+    }
+    return 0.0;
+}
+
+fn is_finite3(v: vec3<f32>) -> bool {
+    let m = vec3<u32>(0x7f800000u);
+    return all((bitcast<vec3<u32>>(v) & m) != m);
+}
+
+// ---- lights ----
+
+fn light_count() -> u32 {
+    return params.rows.w;
+}
+
+// The light selection's entry i (i = light_count(): the sky): (end in the CDF, probability).
+fn selection(i: u32) -> vec2<f32> {
+    return lights[5u * light_count() + i].xy;
+}
+
+fn has_selection() -> bool {
+    return params.seed.z != 0u;
+}
+
+fn area_entry(i: u32) -> vec4<f32> {
+    return lights[6u * light_count() + 1u + i];
+}
+
+// A point sampled uniformly on primitive p: position, normal; its area from the light's entry.
+struct LightPoint {
+    p: vec3<f32>,
+    n: vec3<f32>,
+}
+
+fn sample_primitive(p: u32, u: vec2<f32>) -> LightPoint {
+    let base = prim_base(p);
+    let kind = prim_kind(p);
+    if kind == 0u {
+        let p0 = prim_data[base].xyz;
+        let p1 = prim_data[base + 1u].xyz;
+        let p2 = prim_data[base + 2u].xyz;
+        // `square_to_triangle` (Heitz 2019's low-distortion map), as the CPU.
+        var b0: f32;
+        var b1: f32;
+        if u.x < u.y {
+            b0 = u.x / 2.0;
+            b1 = u.y - b0;
+        } else {
+            b1 = u.y / 2.0;
+            b0 = u.x - b1;
+        }
+        return LightPoint(p0 * b0 + p1 * b1 + p2 * (1.0 - b0 - b1), normalize(cross(p1 - p0, p2 - p0)));
+    }
+    if kind == 1u {
+        let c = prim_data[base];
+        let n = square_to_uniform_sphere(u);
+        return LightPoint(c.xyz + n * c.w, n);
+    }
+    if kind == 2u {
+        return LightPoint(prim_data[base].xyz + prim_data[base + 1u].xyz * u.x + prim_data[base + 2u].xyz * u.y, prim_data[base + 3u].xyz);
+    }
+    let c = prim_data[base];
+    let n = prim_data[base + 1u].xyz;
+    let d = square_to_disc_concentric(u);
+    return LightPoint(c.xyz + (frame_s(n) * d.x + frame_t(n) * d.y) * c.w, n);
+}
+
+// The single sphere of area light l, if that is what it is (as the CPU, such a light is
+// sampled by the cone it subtends rather than by area).
+fn light_sphere(l: u32) -> u32 {
+    let l2 = lights[5u * l + 2u];
+    if bitcast<u32>(l2.y) != 1u {
+        return EMPTY;
+    }
+    let prim = bitcast<u32>(area_entry(bitcast<u32>(l2.x)).x);
+    if prim_kind(prim) == 1u {
+        return prim;
+    }
+    return EMPTY;
+}
+
+// Whether `reference` is inside the sphere (c, r) or on it (`Sphere::sample_solid_angle`).
+fn inside_sphere(c: vec4<f32>, reference: vec3<f32>) -> bool {
+    let to_center = c.xyz - reference;
+    return dot(to_center, to_center) <= c.w * c.w * 1.0001;
+}
+
+// The cone the sphere (c, r) subtends from outside: cos of its half-angle.
+fn cone_cos_max(c: vec4<f32>, reference: vec3<f32>) -> f32 {
+    let to_center = c.xyz - reference;
+    return sqrt(max(1.0 - c.w * c.w / dot(to_center, to_center), 0.0));
+}
+
+// The pdf per solid angle at `reference` of next-event estimation choosing light l and, on it,
+// the point `g` (normal ng): its selection probability × d² / (|cos| × the light's area), or for
+// a sphere seen from outside × the cone's uniform density.
+fn area_light_pdf(l: u32, reference: vec3<f32>, p: vec3<f32>, ng: vec3<f32>) -> f32 {
+    let sphere = light_sphere(l);
+    if sphere != EMPTY {
+        let c = prim_data[prim_base(sphere)];
+        if !inside_sphere(c, reference) {
+            return selection(l).y / (2.0 * PI * (1.0 - cone_cos_max(c, reference)));
+        }
+    }
+    let to = p - reference;
+    let d2 = dot(to, to);
+    let cos = abs(dot(ng, to)) / sqrt(d2);
+    if !(cos > 0.0) {
+        return 0.0;
+    }
+    return selection(l).y * d2 / (cos * lights[5u * l + 2u].z);
+}
+
+// A point of area light l seen from `reference` (`AreaLight::sample`): one of its primitives
+// by area and a point on it uniformly, or for a single sphere seen from outside a direction in
+// the cone it subtends. `pdf` is per solid angle at `reference` (the light's selection apart).
+struct AreaLightSample {
+    p: vec3<f32>,
+    n: vec3<f32>,
+    pdf: f32,
+    ok: bool,
+}
+
+fn sample_area_light(l: u32, reference: vec3<f32>, u_select: f32, u: vec2<f32>) -> AreaLightSample {
+    let none = AreaLightSample(vec3<f32>(0.0), vec3<f32>(0.0), 0.0, false);
+    let l1 = lights[5u * l + 1u];
+    let l2 = lights[5u * l + 2u];
+    let first = bitcast<u32>(l2.x);
+    let n_prims = bitcast<u32>(l2.y);
+    var k = first;
+    for (var i = first; i < first + n_prims; i++) {
+        k = i;
+        if u_select < area_entry(i).y {
+            break;
+        }
+    }
+    var lp = sample_primitive(bitcast<u32>(area_entry(k).x), u);
+    var pdf = 0.0;
+    let sphere = light_sphere(l);
+    var cone = false;
+    if sphere != EMPTY {
+        let c = prim_data[prim_base(sphere)];
+        if !inside_sphere(c, reference) {
+            let cos_max = cone_cos_max(c, reference);
+            let axis = normalize(c.xyz - reference);
+            let cos_t = (1.0 - u.x) + u.x * cos_max;
+            let sin_t = sqrt(max(1.0 - cos_t * cos_t, 0.0));
+            let phi = 2.0 * PI * u.y;
+            let w = frame_s(axis) * (sin_t * cos(phi)) + frame_t(axis) * (sin_t * sin(phi)) + axis * cos_t;
+            // Where the direction meets the sphere (its near side), reprojected onto it.
+            var t = intersect_sphere(Ray(reference, w), prim_base(sphere), 3.402823e38);
+            if t < 0.0 {
+                t = dot(w, c.xyz - reference);
+            }
+            let local = reference + w * t - c.xyz;
+            let n = local / length(local);
+            lp = LightPoint(c.xyz + n * c.w, n);
+            pdf = 1.0 / (2.0 * PI * (1.0 - cos_max));
+            cone = true;
+        }
+    }
+    let to = lp.p - reference;
+    let d2 = dot(to, to);
+    let cos = abs(dot(lp.n, to)) / sqrt(d2);
+    if !(cos > 0.0) {
+        return none;
+    }
+    if !cone {
+        // The point with pdf (1/area_k) · d²/cos, the primitive with area_k/area.
+        pdf = d2 / (cos * l2.z);
+    }
+    if !(l1.w != 0.0 || dot(lp.n, reference - lp.p) > 0.0) || !(pdf > 0.0) || pdf > 3.402823e38 {
+        return none;
+    }
+    return AreaLightSample(lp.p, lp.n, pdf, true);
+}
+
+// Kensler's hashed permutation of i within [0, n) (sampler.rs `permute`).
+fn permute(i0: u32, n: u32, p: u32) -> u32 {
+    var w = n - 1u;
+    w = w | (w >> 1u);
+    w = w | (w >> 2u);
+    w = w | (w >> 4u);
+    w = w | (w >> 8u);
+    w = w | (w >> 16u);
+    var i = i0;
+    loop {
+        i = i ^ p;
+        i = i * 0xe170893du;
+        i = i ^ (p >> 16u);
+        i = i ^ ((i & w) >> 4u);
+        i = i ^ (p >> 8u);
+        i = i * 0x0929eb3fu;
+        i = i ^ (p >> 23u);
+        i = i ^ ((i & w) >> 1u);
+        i = i * (1u | (p >> 27u));
+        i = i * 0x6935fa69u;
+        i = i ^ ((i & w) >> 11u);
+        i = i * 0x74dcb303u;
+        i = i ^ ((i & w) >> 2u);
+        i = i * 0x9e501cc3u;
+        i = i ^ ((i & w) >> 2u);
+        i = i * 0xc860a3dfu;
+        i = i & w;
+        i = i ^ (i >> 5u);
+        if i < n {
+            break;
+        }
+    }
+    // (i + p) mod n without leaving 32 bits: i < n.
+    return (i + p % n) % n;
+}
+
+fn below_one(x: f32) -> f32 {
+    return min(x, 0.99999994);
+}

@@ -53,8 +53,11 @@ pub enum GpuError {
 /// The integrators the GPU renders.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub enum GpuIntegrator {
-    /// `local`.
-    Local,
+    /// `local`, with `light_samples` samples per area light per shading point.
+    Local {
+        /// As [`lumos_core::integrator::Local::light_samples`].
+        light_samples: u32,
+    },
     /// `path`, with at most `max_depth` scattering events (`None`: unbounded).
     Path {
         /// As [`lumos_core::integrator::Path::max_depth`].
@@ -137,9 +140,9 @@ impl Gpu {
         let (width, height) = (settings.width, settings.height);
         let data = upload::SceneData::new(scene);
         let buffers = data.buffers(&self.device);
-        let (pipeline, max_depth) = match integrator {
-            GpuIntegrator::Local => (&self.local, None),
-            GpuIntegrator::Path { max_depth } => (&self.path, max_depth),
+        let (pipeline, max_depth, light_samples) = match integrator {
+            GpuIntegrator::Local { light_samples } => (&self.local, None, light_samples),
+            GpuIntegrator::Path { max_depth } => (&self.path, max_depth, 1),
         };
         let film_bytes = (width * height * 16) as u64;
         let film = self.device.create_buffer(&wgpu::BufferDescriptor { label: Some("film"), size: film_bytes, usage: wgpu::BufferUsages::STORAGE | wgpu::BufferUsages::COPY_SRC, mapped_at_creation: false });
@@ -150,7 +153,7 @@ impl Gpu {
                 return Err(GpuError::Cancelled);
             }
             let rows = ROWS_PER_DISPATCH.min(height - row);
-            let params = upload::params(scene, &data, settings, max_depth, row as u32, rows as u32);
+            let params = upload::params(scene, &data, settings, max_depth, light_samples, row as u32, rows as u32);
             let params = upload::buffer(&self.device, "params", bytemuck::cast_slice(&params), wgpu::BufferUsages::UNIFORM);
             let layout = pipeline.get_bind_group_layout(0);
             let entries: Vec<wgpu::BindGroupEntry> = std::iter::once(&params).chain(buffers.iter()).chain(std::iter::once(&film)).enumerate().map(|(i, b)| wgpu::BindGroupEntry { binding: i as u32, resource: b.as_entire_binding() }).collect();

@@ -2,7 +2,7 @@
 // one invocation per pixel, its samples in turn.
 
 // The local illumination of the camera ray: I_E + K_A·I_A + Σ_i [diffuse + specular]·π·I_i.
-fn local_radiance(ray: Ray) -> vec3<f32> {
+fn local_radiance(ray: Ray, st: ptr<function, Stream>) -> vec3<f32> {
     let hit = closest_hit(ray);
     if hit.t < 0.0 {
         return params.background.xyz;
@@ -26,8 +26,41 @@ fn local_radiance(ray: Ray) -> vec3<f32> {
     var total = vec3<f32>(0.0);
     for (var i = 0u; i < params.rows.w; i++) {
         let l0 = lights[5u * i];
-        if l0.w >= 2.0 {
-            // Area lights are refused for now (lib.rs `check`); ambient ones are in I_A.
+        if l0.w == 3.0 {
+            // Ambient lights are in I_A.
+            continue;
+        }
+        if l0.w == 2.0 {
+            // An area light: `light_samples` points stratified over a grid in an order the
+            // stream picks (`Sampler::strata`), each with a primitive chosen by its own number.
+            let n_samples = params.strata.x;
+            let nx = params.strata.y;
+            let cells = nx * params.strata.z;
+            let key24 = u32(next_1d(st) * 16777216.0);
+            let strata_key = mix64(vec2<u32>(key24, 0u) ^ (*st).key).x;
+            let inv_nx = 1.0 / f32(nx);
+            let inv_ny = 1.0 / f32(params.strata.z);
+            let emission = lights[5u * i + 1u].xyz;
+            for (var k = 0u; k < n_samples; k++) {
+                let cell = permute(k % cells, cells, strata_key);
+                let jx = uniform_number(st);
+                let jy = uniform_number(st);
+                let u = vec2<f32>(below_one((f32(cell % nx) + jx) * inv_nx), below_one((f32(cell / nx) + jy) * inv_ny));
+                let u_select = next_1d(st);
+                let s = sample_area_light(i, g.p, u_select, u);
+                if !s.ok {
+                    continue;
+                }
+                let wi = normalize(s.p - g.p);
+                if !is_finite3(wi) {
+                    continue;
+                }
+                let weight = emission / (s.pdf * f32(n_samples));
+                var diffuse: vec3<f32>;
+                var specular: vec3<f32>;
+                phong_terms(m, n, wo, wi, &diffuse, &specular);
+                total += diffuse * weight + specular * weight;
+            }
             continue;
         }
         let l1 = lights[5u * i + 1u];
@@ -89,7 +122,8 @@ fn main(@builtin(global_invocation_id) id: vec3<u32>) {
         let px = f32(x) + f.x;
         let py = f32(y) + f.y;
         let ray = generate_ray(vec2<f32>(px * inv_width, py * inv_height));
-        var l = local_radiance(ray);
+        var st = stream(key, i);
+        var l = local_radiance(ray, &st);
         if params.seed.w != 0u {
             let m = max(l.x, max(l.y, l.z));
             if m > params.cam_up.w {

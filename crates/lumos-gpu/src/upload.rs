@@ -92,12 +92,8 @@ pub(crate) fn check_scene(scene: &Scene, path: bool) -> Result<(), String> {
     if scene.environment.is_some() {
         return Err("environment maps".into());
     }
-    for light in &scene.lights {
-        match light {
-            Light::Area(_) if !path => return Err("area lights and emissive objects' light on other surfaces in `local` (it samples them)".into()),
-            Light::Point(p) if p.profile.is_some() => return Err("photometric (goniometric) lights".into()),
-            _ => {}
-        }
+    if scene.lights.iter().any(|l| matches!(l, Light::Point(p) if p.profile.is_some())) {
+        return Err("photometric (goniometric) lights".into());
     }
     for (i, m) in scene.materials.iter().enumerate() {
         check_material(m).and_then(|()| if path { check_path_material(m) } else { Ok(()) }).map_err(|what| format!("{what} (material {i})"))?;
@@ -261,7 +257,7 @@ pub(crate) fn buffer(device: &wgpu::Device, label: &str, bytes: &[u8], usage: wg
 }
 
 /// The uniform `Params` of a dispatch over rows `first..first + rows`.
-pub(crate) fn params(scene: &Scene, data: &SceneData, settings: &RenderSettings, max_depth: Option<u32>, first: u32, rows: u32) -> Vec<u32> {
+pub(crate) fn params(scene: &Scene, data: &SceneData, settings: &RenderSettings, max_depth: Option<u32>, light_samples: u32, first: u32, rows: u32) -> Vec<u32> {
     let f = &scene.camera.frame;
     let (projection, half_width, half_height) = match scene.camera.projection {
         Projection::Perspective { half_width, half_height, .. } => (0.0, half_width, half_height),
@@ -278,5 +274,9 @@ pub(crate) fn params(scene: &Scene, data: &SceneData, settings: &RenderSettings,
     p.extend(bits(v4(rgb(scene.background.emission(rgb_mode)), 0.0)));
     p.extend(bits(v4(rgb(scene.ambient.emission(rgb_mode)), 0.0)));
     p.extend([first, rows, max_depth.unwrap_or(u32::MAX), data.light_count]);
+    // As `Grid::new`.
+    let n = light_samples.max(1);
+    let nx = (n as f64).sqrt().ceil() as u32;
+    p.extend([n, nx, n.div_ceil(nx), 0]);
     p
 }

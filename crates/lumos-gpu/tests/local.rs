@@ -25,6 +25,11 @@ fn gpu() -> &'static Gpu {
     GPU.get_or_init(|| Gpu::new().unwrap_or_else(|e| panic!("{e}")))
 }
 
+/// `local` as the scene configures it.
+fn local(loaded: &LoadedScene) -> GpuIntegrator {
+    GpuIntegrator::Local { light_samples: loaded.config.light_samples }
+}
+
 fn load(scene: &Value) -> LoadedScene {
     load_str(&scene.to_string(), None, Path::new("."), &Overrides::default()).unwrap_or_else(|e| panic!("{e}"))
 }
@@ -35,7 +40,7 @@ fn cpu(loaded: &LoadedScene) -> RenderOutput {
 }
 
 fn gpu_render(loaded: &LoadedScene) -> RenderOutput {
-    gpu().render(&loaded.scene, GpuIntegrator::Local, &loaded.config.settings(false)).unwrap_or_else(|e| panic!("{e}"))
+    gpu().render(&loaded.scene, local(&loaded), &loaded.config.settings(false)).unwrap_or_else(|e| panic!("{e}"))
 }
 
 /// Every channel of every pixel within `rel` relative (and 10⁻⁶ absolute, for black), but for
@@ -104,6 +109,36 @@ fn local_matches_the_cpu_through_an_orthographic_camera() {
     assert_close(&cpu(&loaded), &gpu_render(&loaded), 1e-4, 2);
 }
 
+/// Area lights in `local`: a quad, a disc, a sphere (sampled by the cone it subtends) and an
+/// emissive box (twelve triangles, chosen by area), 16 stratified samples each per shading
+/// point, the CPU's numbers: every pixel within 1e-4 relative of the CPU's.
+#[test]
+fn local_with_area_lights_matches_the_cpu() {
+    let scene = json!({
+        "film": {"width": 48, "height": 36},
+        "camera": {"type": "perspective", "position": [0, 2.5, 5], "look_at": [0, 0.4, 0], "fov": 45},
+        "render": {"integrator": "local", "spp": 2, "seed": 11, "light_samples": 16},
+        "materials": {
+            "floor": {"type": "diffuse", "reflectance": [0.7, 0.6, 0.5]},
+            "shiny": {"type": "phong", "kd": [0.2, 0.3, 0.6], "ks": [0.5, 0.5, 0.5], "shininess": 30}
+        },
+        "lights": [
+            {"type": "area", "shape": {"shape": "quad", "origin": [-1.5, 2.5, -0.5], "edge_u": [1, 0, 0], "edge_v": [0, 0, 1]}, "radiance": [3, 3, 3]},
+            {"type": "area", "shape": {"shape": "disc", "center": [1.5, 2, 0.5], "normal": [0, -1, 0], "radius": 0.4}, "radiance": [2, 1.5, 1]},
+            {"type": "area", "shape": {"shape": "sphere", "center": [0.5, 2.2, -1.5], "radius": 0.3}, "radiance": [4, 4, 5]}
+        ],
+        "objects": [
+            {"shape": "quad", "origin": [-3, 0, 3], "edge_u": [6, 0, 0], "edge_v": [0, 0, -6], "material": "floor"},
+            {"shape": "sphere", "center": [0.6, 0.7, -0.3], "radius": 0.7, "material": "shiny"},
+            {"shape": "box", "min": [-1.6, 0.1, 0.6], "max": [-1.2, 0.5, 1.0], "material": {"type": "emitter", "radiance": [1, 2, 1]}}
+        ]
+    });
+    let loaded = load(&scene);
+    let (c, g) = (cpu(&loaded), gpu_render(&loaded));
+    assert!(g.beauty.iter().any(|p| p.r > 0.2), "the lights reach the floor");
+    assert_close(&c, &g, 1e-4, 2);
+}
+
 /// The closed form itself: a white Lambertian floor under a directional light at 60° from the
 /// normal shows I·cos 60° everywhere (docs/scene-format.md, "Units": irradiance π·I).
 #[test]
@@ -136,7 +171,8 @@ fn unsupported_scenes_are_refused_with_their_reason() {
     let perspective = json!({"type": "perspective", "position": [0, 2.5, 5], "look_at": [0, 0.4, 0], "fov": 45});
     let base = showcase(perspective, 1);
     let cases: Vec<(Value, &str)> = vec![
-        ({ let mut s = base.clone(); s["render"]["integrator"] = json!("local"); s["lights"] = json!([{"type": "area", "shape": {"shape": "quad", "origin": [0, 3, 0], "edge_u": [1, 0, 0], "edge_v": [0, 0, 1]}, "radiance": 1}]); s }, "area lights"),
+        ({ let mut s = base.clone(); s["lights"] = json!([{"type": "photometric", "position": [0, 3, 0], "profile": "builtin:downlight"}]); s }, "photometric"),
+        ({ let mut s = base.clone(); s["materials"]["floor"] = json!({"type": "diffuse", "reflectance": {"checker": {"even": 0.2, "odd": 0.8, "scale": 4}}}); s }, "textured"),
         ({ let mut s = base.clone(); s["materials"]["floor"] = json!({"type": "pbr", "base_color": [0.5, 0.5, 0.5]}); s }, "`pbr`"),
         ({ let mut s = base.clone(); s["film"]["filter"] = json!("gaussian"); s }, "filters"),
         ({ let mut s = base.clone(); s["camera"]["aperture_radius"] = json!(0.1); s["camera"]["focus_distance"] = json!(5); s }, "thin-lens"),
@@ -144,13 +180,13 @@ fn unsupported_scenes_are_refused_with_their_reason() {
     ];
     for (scene, reason) in cases {
         let loaded = load(&scene);
-        match check(&loaded.scene, GpuIntegrator::Local, &loaded.config.settings(false)) {
+        match check(&loaded.scene, local(&loaded), &loaded.config.settings(false)) {
             Err(GpuError::Unsupported(what)) => assert!(what.contains(reason), "{what:?} should name {reason:?}"),
             other => panic!("expected a refusal naming {reason:?}, got {other:?}"),
         }
     }
     let loaded = load(&base);
-    assert!(matches!(check(&loaded.scene, GpuIntegrator::Local, &loaded.config.settings(true)), Err(GpuError::Unsupported(w)) if w.contains("AOV")));
+    assert!(matches!(check(&loaded.scene, local(&loaded), &loaded.config.settings(true)), Err(GpuError::Unsupported(w)) if w.contains("AOV")));
 }
 
 /// Every built-in scene either renders on the GPU with its own integrator (`local` and `path`
@@ -165,7 +201,7 @@ fn every_built_in_scene_renders_or_is_refused_with_its_reason() {
         let loaded = load_str(source, None, &scenes, &overrides).unwrap_or_else(|e| panic!("{name}: {e}"));
         let c = &loaded.config;
         let integrator = match c.integrator {
-            lumos_scene::desc::IntegratorDesc::Local => GpuIntegrator::Local,
+            lumos_scene::desc::IntegratorDesc::Local => GpuIntegrator::Local { light_samples: c.light_samples },
             lumos_scene::desc::IntegratorDesc::Path => GpuIntegrator::Path { max_depth: lumos_scene::build::path_max_depth(c) },
             other => {
                 refused.push((name, format!("the `{}` integrator", other.name())));
@@ -186,7 +222,7 @@ fn every_built_in_scene_renders_or_is_refused_with_its_reason() {
     }
     eprintln!("on the GPU: {rendered:?}; refused: {refused:?}");
     // The built-in scenes made for what the GPU has render.
-    for name in ["phong-grid", "phong-terms", "lambert-spheres", "point-light", "spotlight", "directional-ambient", "ambient-only", "cornell-box", "color-bleeding", "veach-mis", "furnace"] {
+    for name in ["phong-grid", "phong-terms", "lambert-spheres", "point-light", "spotlight", "directional-ambient", "ambient-only", "cornell-box", "color-bleeding", "veach-mis", "furnace", "area-light"] {
         assert!(rendered.contains(&name), "{name} should render on the GPU (rendered: {rendered:?}; refused: {refused:?})");
     }
 }
@@ -202,12 +238,12 @@ fn progress_reaches_the_total_and_cancel_stops() {
     let loaded = load(&scene);
     let settings = loaded.config.settings(false);
     let seen = Mutex::new(Vec::new());
-    gpu().render_with(&loaded.scene, GpuIntegrator::Local, &settings, &|done, total| seen.lock().unwrap().push((done, total)), &AtomicBool::new(false)).unwrap();
+    gpu().render_with(&loaded.scene, local(&loaded), &settings, &|done, total| seen.lock().unwrap().push((done, total)), &AtomicBool::new(false)).unwrap();
     let seen = seen.into_inner().unwrap();
     let total = 40 * 100 * 2;
     assert_eq!(seen.len(), 4, "one report per band of 32 rows: {seen:?}");
     assert!(seen.windows(2).all(|w| w[0].0 < w[1].0) && seen.iter().all(|&(_, t)| t == total), "{seen:?}");
     assert_eq!(seen.last().unwrap().0, total);
-    let r = gpu().render_with(&loaded.scene, GpuIntegrator::Local, &settings, &|_, _| {}, &AtomicBool::new(true));
+    let r = gpu().render_with(&loaded.scene, local(&loaded), &settings, &|_, _| {}, &AtomicBool::new(true));
     assert!(matches!(r, Err(GpuError::Cancelled)), "{:?}", r.map(|o| o.width));
 }

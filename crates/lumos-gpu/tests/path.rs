@@ -27,7 +27,7 @@ fn load(scene: &Value, seed: u64) -> LoadedScene {
 fn gpu_render(loaded: &LoadedScene) -> RenderOutput {
     let c = &loaded.config;
     let integrator = match c.integrator {
-        IntegratorDesc::Local => GpuIntegrator::Local,
+        IntegratorDesc::Local => GpuIntegrator::Local { light_samples: c.light_samples },
         IntegratorDesc::Path => GpuIntegrator::Path { max_depth: path_max_depth(c) },
         other => panic!("not on the GPU: {other:?}"),
     };
