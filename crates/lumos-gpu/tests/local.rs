@@ -40,7 +40,7 @@ fn cpu(loaded: &LoadedScene) -> RenderOutput {
 }
 
 fn gpu_render(loaded: &LoadedScene) -> RenderOutput {
-    gpu().render(&loaded.scene, local(&loaded), &loaded.config.settings(false)).unwrap_or_else(|e| panic!("{e}"))
+    gpu().render(&loaded.scene, local(loaded), &loaded.config.settings(false)).unwrap_or_else(|e| panic!("{e}"))
 }
 
 /// Every channel of every pixel within `rel` relative (and 10⁻⁶ absolute, for black), but for
