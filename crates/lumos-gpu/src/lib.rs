@@ -98,7 +98,8 @@ impl Gpu {
         });
         let adapter = adapters.into_iter().next().ok_or(GpuError::NoAdapter)?;
         let info = adapter.get_info();
-        let (device, queue) = pollster::block_on(adapter.request_device(&wgpu::DeviceDescriptor { label: Some("lumos"), ..Default::default() }))
+        // All the adapter allows: a big scene's buffers need more than WebGPU's default limits.
+        let (device, queue) = pollster::block_on(adapter.request_device(&wgpu::DeviceDescriptor { label: Some("lumos"), required_limits: adapter.limits(), ..Default::default() }))
             .map_err(|e| GpuError::NoDevice { adapter: info.name.clone(), reason: e.to_string() })?;
         // A shader the driver rejects is an error of this build, reported with the compiler's
         // messages rather than through wgpu's panicking default handler.
@@ -139,6 +140,18 @@ impl Gpu {
         let start = Instant::now();
         let (width, height) = (settings.width, settings.height);
         let data = upload::SceneData::new(scene);
+        // A buffer past the device's limits would fail in the driver: refused before upload.
+        let limits = self.device.limits();
+        let largest = data.largest_buffer().max((width * height * 16) as u64);
+        if largest > limits.max_storage_buffer_binding_size.min(limits.max_buffer_size) {
+            return Err(GpuError::Unsupported(format!(
+                "a scene this large on this device: {} MB in one buffer, where {} allows {} MB",
+                largest >> 20,
+                self.info.name,
+                limits.max_storage_buffer_binding_size.min(limits.max_buffer_size) >> 20
+            )));
+        }
+        let scope = self.device.push_error_scope(wgpu::ErrorFilter::Validation);
         let buffers = data.buffers(&self.device);
         let (pipeline, max_depth, light_samples) = match integrator {
             GpuIntegrator::Local { light_samples } => (&self.local, None, light_samples),
@@ -168,6 +181,9 @@ impl Gpu {
             self.queue.submit([encoder.finish()]);
             self.device.poll(wgpu::PollType::wait_indefinitely()).map_err(|e| GpuError::Device(e.to_string()))?;
             progress(total * (row + rows) as u64 / height as u64, total);
+        }
+        if let Some(e) = pollster::block_on(scope.pop()) {
+            return Err(GpuError::Device(e.to_string()));
         }
         let mut encoder = self.device.create_command_encoder(&Default::default());
         encoder.copy_buffer_to_buffer(&film, 0, &readback, 0, film_bytes);

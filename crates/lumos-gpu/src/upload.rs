@@ -235,6 +235,12 @@ impl SceneData {
         SceneData { root: bvh.root(), nodes, leaf_prims, info, prim_data, materials, lights, light_count, selection }
     }
 
+    /// Bytes of the largest array.
+    pub(crate) fn largest_buffer(&self) -> u64 {
+        let bytes = [self.nodes.len() * 4, self.leaf_prims.len() * 4, self.info.len() * 4, self.prim_data.len() * 16, self.materials.len() * 16, self.lights.len() * 16];
+        bytes.into_iter().max().unwrap_or(0) as u64
+    }
+
     /// The storage buffers of bindings 1 to 6.
     pub(crate) fn buffers(&self, device: &wgpu::Device) -> Vec<wgpu::Buffer> {
         let storage = wgpu::BufferUsages::STORAGE;
