@@ -807,7 +807,6 @@ fn render_on_gpu(args: &RenderArgs, loaded: &lumos_scene::LoadedScene, settings:
         (args.target_rmse.is_some(), "--target-rmse"),
         (args.checkpoint.is_some(), "--checkpoint"),
         (args.denoise, "--denoise"),
-        (!args.aov.is_empty(), "--aov"),
     ];
     if let Some((_, flag)) = unsupported.iter().find(|(on, _)| *on) {
         return Err(Failure::Usage(format!("{flag} is not available with --device gpu yet (docs/gpu.md)")));
@@ -826,7 +825,7 @@ fn render_on_gpu(args: &RenderArgs, loaded: &lumos_scene::LoadedScene, settings:
         Err(lumos_gpu::GpuError::Cancelled) => return Err(Failure::Interrupted),
         Err(e) => return Err(Failure::Runtime(e.to_string())),
     };
-    write_outputs(output, &out, &[], args.exposure)?;
+    write_outputs(output, &out, &args.aov, args.exposure)?;
     if !args.quiet {
         let s = &out.stats;
         eprintln!(

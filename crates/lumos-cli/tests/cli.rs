@@ -268,7 +268,15 @@ fn gpu_device_renders_local_and_refuses_the_rest_with_reasons() {
     let stderr = String::from_utf8_lossy(&r.stderr);
     assert!(stderr.contains("cannot render this yet") && stderr.contains("`whitted` integrator"), "{stderr}");
     assert!(!dir.join("c.png").exists(), "no output for a refused render");
-    let r = lumos(&[&args[..], &["--device", "gpu", "--aov", "diffuse", "-o", "a.pfm"]].concat(), &dir);
+    let r = lumos(&[&args[..], &["--device", "gpu", "--time", "5", "-o", "a.pfm"]].concat(), &dir);
     assert_eq!(r.status.code(), Some(2), "{}", String::from_utf8_lossy(&r.stderr));
-    assert!(String::from_utf8_lossy(&r.stderr).contains("--aov"));
+    assert!(String::from_utf8_lossy(&r.stderr).contains("--time"));
+    // The AOVs are written as on the CPU: the terms sum to the image.
+    lumos_ok(&[&args[..], &["--device", "gpu", "--aov", "emission,ambient,diffuse,specular", "-o", "t.pfm"]].concat(), &dir);
+    let (_, _, beauty) = read_pfm(&dir.join("t.pfm"));
+    let terms: Vec<Vec<f32>> = ["emission", "ambient", "diffuse", "specular"].iter().map(|t| read_pfm(&dir.join(format!("t.{t}.pfm"))).2).collect();
+    for (i, b) in beauty.iter().enumerate() {
+        let sum: f32 = terms.iter().map(|t| t[i]).sum();
+        assert!((sum - b).abs() <= 1e-5 * b.abs().max(1.0), "value {i}: terms {sum}, image {b}");
+    }
 }

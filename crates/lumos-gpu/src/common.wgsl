@@ -24,7 +24,8 @@ struct Params {
     ambient: vec4<f32>,
     // first row of this dispatch, rows, max depth (0xffffffff: none), light count (all kinds)
     rows: vec4<u32>,
-    // `local`'s samples per area light n, and the ⌈√n⌉-wide grid that stratifies them (nx, ny)
+    // `local`'s samples per area light n, the ⌈√n⌉-wide grid that stratifies them (nx, ny), and
+    // whether the AOVs are kept (1) or not (0)
     strata: vec4<u32>,
 }
 
@@ -40,9 +41,10 @@ struct Params {
 // first vec4 in `prim_data`, kind | material << 3, its area light (0xffffffff: none), 0.
 @group(0) @binding(3) var<storage, read> info: array<u32>;
 @group(0) @binding(4) var<storage, read> prim_data: array<vec4<f32>>;
-// Six vec4 per material: (K_A, kind: 1 Phong, 2 mirror, 3 dielectric, 0 none of them), (K_D,
+// Seven vec4 per material: (K_A, kind: 1 Phong, 2 mirror, 3 dielectric, 0 none of them), (K_D,
 // shininess), (K_S or a mirror's reflectance, normalised), (emission, two-sided), (K_R, index of
-// refraction), (K_T or a dielectric's tint, 0).
+// refraction), (K_T or a dielectric's tint, 0), (the denoiser's albedo, 1 where the features
+// look through it: a delta material that is not an emitter).
 @group(0) @binding(5) var<storage, read> materials: array<vec4<f32>>;
 // Five vec4 per light of the scene, in its order: (position or direction to the light, type
 // 0 directional / 1 point / 2 area / 3 ambient), then for a point light (intensity, range or 0),
@@ -52,7 +54,8 @@ struct Params {
 // one vec4 per light and one for the sky (its end in the CDF, its probability); then the area
 // lights' primitives, one vec4 each (primitive as u32 bits, end in the light's CDF by area, area).
 @group(0) @binding(6) var<storage, read> lights: array<vec4<f32>>;
-// One vec4 per pixel: the mean of its samples (rgb) and their count.
+// Per pixel the mean of its samples (rgb) and their count; with the AOVs (`strata.w`), seven more
+// vec4: the terms emission, ambient, diffuse, specular, indirect, then albedo and normal.
 @group(0) @binding(7) var<storage, read_write> film: array<vec4<f32>>;
 
 const LEAF: u32 = 0x80000000u;
@@ -513,10 +516,10 @@ fn phong_terms(m: u32, n: vec3<f32>, wo: vec3<f32>, wi: vec3<f32>, diffuse: ptr<
         *specular = vec3<f32>(0.0);
         return;
     }
-    let kd = materials[6u * m + 1u];
+    let kd = materials[7u * m + 1u];
     *diffuse = kd.xyz * (INV_PI * cos_i);
     let v_dot_r = 2.0 * cos_o * cos_i - dot(wo, wi);
-    let ks = materials[6u * m + 2u];
+    let ks = materials[7u * m + 2u];
     if v_dot_r > 0.0 && any(ks.xyz != vec3<f32>(0.0)) {
         let lobe = pow(v_dot_r, kd.w);
         if ks.w != 0.0 {
@@ -879,4 +882,116 @@ fn permute(i0: u32, n: u32, p: u32) -> u32 {
 
 fn below_one(x: f32) -> f32 {
     return min(x, 0.99999994);
+}
+
+// ---- one camera sample's layers besides its radiance (`RadianceSample`) ----
+
+// The terms of TERM_NAMES, summing to the radiance.
+var<private> terms: array<vec3<f32>, 5>;
+// The denoiser's features (`Features`): the first non-delta surface's albedo and shading
+// normal, the delta surfaces' albedos multiplied in on the way.
+var<private> feature_albedo: vec3<f32>;
+var<private> feature_normal: vec3<f32>;
+var<private> feature_tint: vec3<f32>;
+var<private> feature_done: bool;
+
+fn keeps_aovs() -> bool {
+    return params.strata.w != 0u;
+}
+
+// The camera path reached material m with facing shading normal n (`Features::hit`).
+fn feature_hit(m: u32, n: vec3<f32>) {
+    if feature_done {
+        return;
+    }
+    let a = materials[7u * m + 6u];
+    if a.w != 0.0 {
+        feature_tint *= a.xyz;
+    } else {
+        feature_albedo = feature_tint * a.xyz;
+        feature_normal = n;
+        feature_done = true;
+    }
+}
+
+// The camera path escaped toward a sky of radiance `sky` (`Features::escape`).
+fn feature_escape(sky: vec3<f32>) {
+    if !feature_done {
+        feature_albedo = feature_tint * clamp(sky, vec3<f32>(0.0), vec3<f32>(1.0));
+        feature_done = true;
+    }
+}
+
+// The pixels of a dispatch, each of its samples in turn, as the CPU's render loop: the sample
+// traced by the integrator's `radiance_of` (local.wgsl or path.wgsl), dropped if not finite,
+// clamped if asked, averaged with its layers.
+@compute @workgroup_size(8, 8, 1)
+fn main(@builtin(global_invocation_id) id: vec3<u32>) {
+    let x = id.x;
+    let y = params.rows.x + id.y;
+    if x >= params.size.x || y >= params.rows.x + params.rows.y || y >= params.size.y {
+        return;
+    }
+    let key = pixel_key(x, y);
+    let inv_width = 1.0 / f32(params.size.x);
+    let inv_height = 1.0 / f32(params.size.y);
+    let aovs = keeps_aovs();
+    var sum = vec3<f32>(0.0);
+    var layers: array<vec3<f32>, 7>;
+    for (var k = 0u; k < 7u; k++) {
+        layers[k] = vec3<f32>(0.0);
+    }
+    var count = 0u;
+    for (var i = 0u; i < params.size.z; i++) {
+        let f = pixel_position(key, i);
+        let px = f32(x) + f.x;
+        let py = f32(y) + f.y;
+        let ray = generate_ray(vec2<f32>(px * inv_width, py * inv_height));
+        var st = stream(key, i);
+        for (var k = 0u; k < 5u; k++) {
+            terms[k] = vec3<f32>(0.0);
+        }
+        feature_albedo = vec3<f32>(0.0);
+        feature_normal = vec3<f32>(0.0);
+        feature_tint = vec3<f32>(1.0);
+        feature_done = !aovs;
+        var l = radiance_of(ray, &st);
+        var finite = is_finite3(l);
+        if aovs {
+            for (var k = 0u; k < 5u; k++) {
+                finite = finite && is_finite3(terms[k]);
+            }
+        }
+        if !finite {
+            // Dropped, as the CPU drops a NaN or infinite sample.
+            continue;
+        }
+        var scale = 1.0;
+        if params.seed.w != 0u {
+            let m = max(l.x, max(l.y, l.z));
+            if m > params.cam_up.w {
+                // The terms shrink with the sample, so they still sum to it.
+                scale = params.cam_up.w / m;
+            }
+        }
+        sum += l * scale;
+        if aovs {
+            for (var k = 0u; k < 5u; k++) {
+                layers[k] += terms[k] * scale;
+            }
+            layers[5] += feature_albedo;
+            layers[6] += feature_normal;
+        }
+        count++;
+    }
+    let n = f32(max(count, 1u));
+    let pixel = y * params.size.x + x;
+    if !aovs {
+        film[pixel] = vec4<f32>(sum / n, f32(count));
+        return;
+    }
+    film[8u * pixel] = vec4<f32>(sum / n, f32(count));
+    for (var k = 0u; k < 7u; k++) {
+        film[8u * pixel + 1u + k] = vec4<f32>(layers[k] / n, 0.0);
+    }
 }

@@ -18,6 +18,7 @@
 mod upload;
 
 use lumos_core::film::Filter;
+use lumos_core::integrator::AOV_NAMES;
 use lumos_core::render::{RenderOutput, RenderSettings, RenderStats};
 use lumos_core::sampler::SamplerKind;
 use lumos_core::scene::Scene;
@@ -83,9 +84,9 @@ impl Gpu {
     /// one), or the one whose name contains `$LUMOS_GPU_ADAPTER`.
     pub fn new() -> Result<Gpu, GpuError> {
         let mut desc = wgpu::InstanceDescriptor::new_without_display_handle();
-        desc.backends = wgpu::Backends::VULKAN | wgpu::Backends::METAL | wgpu::Backends::DX12;
+        desc.backends = BACKENDS;
         let instance = wgpu::Instance::new(desc);
-        let mut adapters = pollster::block_on(instance.enumerate_adapters(desc_backends()));
+        let mut adapters = pollster::block_on(instance.enumerate_adapters(BACKENDS));
         if let Ok(name) = std::env::var("LUMOS_GPU_ADAPTER") {
             adapters.retain(|a| a.get_info().name.contains(&name));
         }
@@ -142,7 +143,7 @@ impl Gpu {
         let data = upload::SceneData::new(scene);
         // A buffer past the device's limits would fail in the driver: refused before upload.
         let limits = self.device.limits();
-        let largest = data.largest_buffer().max((width * height * 16) as u64);
+        let largest = data.largest_buffer().max((width * height * 16 * if settings.terms { 1 + AOV_NAMES.len() } else { 1 }) as u64);
         if largest > limits.max_storage_buffer_binding_size.min(limits.max_buffer_size) {
             return Err(GpuError::Unsupported(format!(
                 "a scene this large on this device: {} MB in one buffer, where {} allows {} MB",
@@ -157,7 +158,9 @@ impl Gpu {
             GpuIntegrator::Local { light_samples } => (&self.local, None, light_samples),
             GpuIntegrator::Path { max_depth } => (&self.path, max_depth, 1),
         };
-        let film_bytes = (width * height * 16) as u64;
+        // Per pixel the image, then with the AOVs the seven layers of AOV_NAMES.
+        let layers = if settings.terms { 1 + AOV_NAMES.len() } else { 1 };
+        let film_bytes = (width * height * 16 * layers) as u64;
         let film = self.device.create_buffer(&wgpu::BufferDescriptor { label: Some("film"), size: film_bytes, usage: wgpu::BufferUsages::STORAGE | wgpu::BufferUsages::COPY_SRC, mapped_at_creation: false });
         let readback = self.device.create_buffer(&wgpu::BufferDescriptor { label: Some("readback"), size: film_bytes, usage: wgpu::BufferUsages::MAP_READ | wgpu::BufferUsages::COPY_DST, mapped_at_creation: false });
         let total = (width * height) as u64 * settings.spp.max(1) as u64;
@@ -197,18 +200,20 @@ impl Gpu {
         receive.recv().map_err(|e| GpuError::Device(e.to_string()))?.map_err(|e| GpuError::Device(e.to_string()))?;
         let pixels: Vec<[f32; 4]> = bytemuck::cast_slice(&slice.get_mapped_range().map_err(|e| GpuError::Device(e.to_string()))?).to_vec();
         readback.unmap();
-        let beauty = pixels.iter().map(|p| Color::new(p[0], p[1], p[2])).collect();
-        // Each pixel's fourth channel counts its finite samples; the others were dropped, as the
-        // CPU drops them.
-        let samples: u64 = pixels.iter().map(|p| p[3] as u64).sum();
+        let color = |p: &[f32; 4]| Color::new(p[0], p[1], p[2]);
+        let beauty = pixels.iter().step_by(layers).map(color).collect();
+        let terms = settings.terms.then(|| (1..layers).map(|k| pixels.iter().skip(k).step_by(layers).map(color).collect()).collect());
+        // Each pixel's first vec4 counts its finite samples in its fourth channel; the others
+        // were dropped, as the CPU drops them.
+        let samples: u64 = pixels.iter().step_by(layers).map(|p| p[3] as u64).sum();
         let nonfinite = (width * height) as u64 * settings.spp.max(1) as u64 - samples;
-        Ok(RenderOutput { width, height, beauty, terms: None, stats: RenderStats { samples, rays: 0, nonfinite, seconds: start.elapsed().as_secs_f64() } })
+        Ok(RenderOutput { width, height, beauty, terms, stats: RenderStats { samples, rays: 0, nonfinite, seconds: start.elapsed().as_secs_f64() } })
     }
 }
 
-fn desc_backends() -> wgpu::Backends {
-    wgpu::Backends::VULKAN | wgpu::Backends::METAL | wgpu::Backends::DX12
-}
+/// The native APIs wgpu may use (not WebGPU in a browser, nor OpenGL: compute shaders of this
+/// size need one of these).
+const BACKENDS: wgpu::Backends = wgpu::Backends::VULKAN.union(wgpu::Backends::METAL).union(wgpu::Backends::DX12);
 
 /// Whether the GPU renders `scene` with `integrator` and `settings` as the CPU would: `Err`
 /// names the first thing it does not render yet.
@@ -216,9 +221,6 @@ pub fn check(scene: &Scene, integrator: GpuIntegrator, settings: &RenderSettings
     let no = |what: &str| Err(GpuError::Unsupported(what.to_string()));
     if settings.spectral {
         return no("spectral mode");
-    }
-    if settings.terms {
-        return no("the per-term images and features (AOVs)");
     }
     if settings.filter != Filter::Box {
         return no("pixel filters other than `box`");

@@ -2,9 +2,11 @@
 // one invocation per pixel, its samples in turn.
 
 // The local illumination of the camera ray: I_E + K_A·I_A + Σ_i [diffuse + specular]·π·I_i.
-fn local_radiance(ray: Ray, st: ptr<function, Stream>) -> vec3<f32> {
+fn radiance_of(ray: Ray, st: ptr<function, Stream>) -> vec3<f32> {
     let hit = closest_hit(ray);
     if hit.t < 0.0 {
+        feature_escape(params.background.xyz);
+        terms[0] = params.background.xyz;
         return params.background.xyz;
     }
     let m = prim_material(hit.prim);
@@ -12,18 +14,22 @@ fn local_radiance(ray: Ray, st: ptr<function, Stream>) -> vec3<f32> {
     let wo = -normalize(ray.d);
     var n = g.ns;
     if dot(n, wo) < 0.0 { n = -n; }
-    let mat_a = materials[6u * m];
-    let mat_e = materials[6u * m + 3u];
-    var radiance = vec3<f32>(0.0);
+    feature_hit(m, n);
+    let mat_a = materials[7u * m];
+    let mat_e = materials[7u * m + 3u];
+    var emission = vec3<f32>(0.0);
     if mat_e.w != 0.0 || dot(g.ng, wo) > 0.0 {
-        radiance = mat_e.xyz;
+        emission = mat_e.xyz;
     }
-    radiance += mat_a.xyz * params.ambient.xyz;
+    let ambient = mat_a.xyz * params.ambient.xyz;
+    terms[0] = emission;
+    terms[1] = ambient;
     if mat_a.w != 1.0 {
         // No local terms: mirrors, glass, emitters.
-        return radiance;
+        return emission + ambient;
     }
-    var total = vec3<f32>(0.0);
+    var total_diffuse = vec3<f32>(0.0);
+    var total_specular = vec3<f32>(0.0);
     for (var i = 0u; i < params.rows.w; i++) {
         let l0 = lights[5u * i];
         if l0.w == 3.0 {
@@ -59,7 +65,8 @@ fn local_radiance(ray: Ray, st: ptr<function, Stream>) -> vec3<f32> {
                 var diffuse: vec3<f32>;
                 var specular: vec3<f32>;
                 phong_terms(m, n, wo, wi, &diffuse, &specular);
-                total += diffuse * weight + specular * weight;
+                total_diffuse += diffuse * weight;
+                total_specular += specular * weight;
             }
             continue;
         }
@@ -100,38 +107,10 @@ fn local_radiance(ray: Ray, st: ptr<function, Stream>) -> vec3<f32> {
         var diffuse: vec3<f32>;
         var specular: vec3<f32>;
         phong_terms(m, n, wo, wi, &diffuse, &specular);
-        total += diffuse * weight + specular * weight;
+        total_diffuse += diffuse * weight;
+        total_specular += specular * weight;
     }
-    return radiance + total;
-}
-
-@compute @workgroup_size(8, 8, 1)
-fn main(@builtin(global_invocation_id) id: vec3<u32>) {
-    let x = id.x;
-    let y = params.rows.x + id.y;
-    if x >= params.size.x || y >= params.rows.x + params.rows.y || y >= params.size.y {
-        return;
-    }
-    let key = pixel_key(x, y);
-    let inv_width = 1.0 / f32(params.size.x);
-    let inv_height = 1.0 / f32(params.size.y);
-    var sum = vec3<f32>(0.0);
-    var count = 0u;
-    for (var i = 0u; i < params.size.z; i++) {
-        let f = pixel_position(key, i);
-        let px = f32(x) + f.x;
-        let py = f32(y) + f.y;
-        let ray = generate_ray(vec2<f32>(px * inv_width, py * inv_height));
-        var st = stream(key, i);
-        var l = local_radiance(ray, &st);
-        if params.seed.w != 0u {
-            let m = max(l.x, max(l.y, l.z));
-            if m > params.cam_up.w {
-                l = l * (params.cam_up.w / m);
-            }
-        }
-        sum += l;
-        count++;
-    }
-    film[y * params.size.x + x] = vec4<f32>(sum / f32(max(count, 1u)), f32(count));
+    terms[2] = total_diffuse;
+    terms[3] = total_specular;
+    return emission + ambient + total_diffuse + total_specular;
 }

@@ -15,7 +15,7 @@ const MIRROR: f32 = 2.0;
 const DIELECTRIC: f32 = 3.0;
 
 fn material_kind(m: u32) -> f32 {
-    return materials[6u * m].w;
+    return materials[7u * m].w;
 }
 
 fn average(c: vec3<f32>) -> f32 {
@@ -25,7 +25,7 @@ fn average(c: vec3<f32>) -> f32 {
 // The Phong material's lobe probabilities (diffuse, specular, mirror, transmission) in
 // proportion to the mean of K_D, K_S, K_R, K_T (scatter.rs `Phong::lobes`).
 fn phong_lobes(m: u32) -> vec4<f32> {
-    let l = vec4<f32>(average(materials[6u * m + 1u].xyz), average(materials[6u * m + 2u].xyz), average(materials[6u * m + 4u].xyz), average(materials[6u * m + 5u].xyz));
+    let l = vec4<f32>(average(materials[7u * m + 1u].xyz), average(materials[7u * m + 2u].xyz), average(materials[7u * m + 4u].xyz), average(materials[7u * m + 5u].xyz));
     let total = l.x + l.y + l.z + l.w;
     if total <= 0.0 {
         return vec4<f32>(0.0);
@@ -46,7 +46,7 @@ fn phong_pdf(m: u32, lobes: vec4<f32>, n: vec3<f32>, wo: vec3<f32>, wi: vec3<f32
     if lobes.y > 0.0 {
         let cos_a = dot(reflect_about(wo, n), wi);
         if cos_a > 0.0 {
-            let shininess = materials[6u * m + 1u].w;
+            let shininess = materials[7u * m + 1u].w;
             pdf += lobes.y * (shininess + 1.0) * 0.5 * INV_PI * pow(cos_a, shininess);
         }
     }
@@ -112,7 +112,7 @@ fn sample_bsdf(m: u32, n: vec3<f32>, wo: vec3<f32>, entering: bool, u_lobe: f32,
                 wi = frame_s(n) * d.x + frame_t(n) * d.y + n * sqrt(max(0.0, 1.0 - d.x * d.x - d.y * d.y));
             } else {
                 // cos α = u^(1/(n+1)) around R.
-                let shininess = materials[6u * m + 1u].w;
+                let shininess = materials[7u * m + 1u].w;
                 let cos_a = pow(u.x, 1.0 / (shininess + 1.0));
                 let sin_a = sqrt(max(1.0 - cos_a * cos_a, 0.0));
                 let phi = 2.0 * PI * u.y;
@@ -130,13 +130,13 @@ fn sample_bsdf(m: u32, n: vec3<f32>, wo: vec3<f32>, entering: bool, u_lobe: f32,
         }
         x -= lobes.x + lobes.y;
         if x < lobes.z {
-            return BsdfSample(reflect_about(wo, n), materials[6u * m + 4u].xyz / lobes.z, lobes.z, true, true);
+            return BsdfSample(reflect_about(wo, n), materials[7u * m + 4u].xyz / lobes.z, lobes.z, true, true);
         }
         if lobes.w <= 0.0 {
             return none;
         }
-        let kt = materials[6u * m + 5u].xyz / lobes.w;
-        let ior = materials[6u * m + 4u].w;
+        let kt = materials[7u * m + 5u].xyz / lobes.w;
+        let ior = materials[7u * m + 4u].w;
         let eta = select(1.0 / ior, ior, entering);
         let t = refract(wo, n, eta);
         if t.w == 0.0 {
@@ -146,10 +146,10 @@ fn sample_bsdf(m: u32, n: vec3<f32>, wo: vec3<f32>, entering: bool, u_lobe: f32,
         return BsdfSample(t.xyz, kt / (eta * eta), lobes.w, true, true);
     }
     if kind == MIRROR {
-        return BsdfSample(reflect_about(wo, n), materials[6u * m + 2u].xyz, 1.0, true, true);
+        return BsdfSample(reflect_about(wo, n), materials[7u * m + 2u].xyz, 1.0, true, true);
     }
     if kind == DIELECTRIC {
-        let ior = materials[6u * m + 4u].w;
+        let ior = materials[7u * m + 4u].w;
         let eta = select(1.0 / ior, ior, entering);
         let f = fresnel_dielectric(cos_o, eta);
         if u_lobe < f {
@@ -159,7 +159,7 @@ fn sample_bsdf(m: u32, n: vec3<f32>, wo: vec3<f32>, entering: bool, u_lobe: f32,
         if t.w == 0.0 {
             return none;
         }
-        return BsdfSample(t.xyz, materials[6u * m + 5u].xyz / (eta * eta), 1.0 - f, true, true);
+        return BsdfSample(t.xyz, materials[7u * m + 5u].xyz / (eta * eta), 1.0 - f, true, true);
     }
     return none;
 }
@@ -167,7 +167,7 @@ fn sample_bsdf(m: u32, n: vec3<f32>, wo: vec3<f32>, entering: bool, u_lobe: f32,
 // Whether light sampling is useless at material m (`Material::is_delta`).
 fn is_delta(m: u32) -> bool {
     if material_kind(m) == PHONG {
-        return all(materials[6u * m + 1u].xyz == vec3<f32>(0.0)) && all(materials[6u * m + 2u].xyz == vec3<f32>(0.0));
+        return all(materials[7u * m + 1u].xyz == vec3<f32>(0.0)) && all(materials[7u * m + 2u].xyz == vec3<f32>(0.0));
     }
     return true;
 }
@@ -280,7 +280,13 @@ fn light_sample(m: u32, p: vec3<f32>, p_err: vec3<f32>, ng: vec3<f32>, n: vec3<f
     return LightSample(o, end - o, 1.0 - SHADOW_EPSILON, f * li * w, true);
 }
 
-fn path_radiance(camera: Ray, st: ptr<function, Stream>) -> vec3<f32> {
+// Adds a contribution: at depth 0 (seen directly) to the emission term, else to `indirect`.
+fn add(radiance: ptr<function, vec3<f32>>, depth: u32, c: vec3<f32>) {
+    *radiance += c;
+    terms[select(4u, 0u, depth == 0u)] += c;
+}
+
+fn radiance_of(camera: Ray, st: ptr<function, Stream>) -> vec3<f32> {
     var radiance = vec3<f32>(0.0);
     var beta = vec3<f32>(1.0);
     var ray = camera;
@@ -293,12 +299,13 @@ fn path_radiance(camera: Ray, st: ptr<function, Stream>) -> vec3<f32> {
     loop {
         let hit = closest_hit(ray);
         if hit.t < 0.0 {
+            feature_escape(params.background.xyz);
             if has_sky {
                 var w = 1.0;
                 if has_previous && !previous_delta && has_selection() {
                     w = power_heuristic(previous_pdf, selection(light_count()).y / (4.0 * PI));
                 }
-                radiance += beta * params.background.xyz * w;
+                add(&radiance, depth, beta * params.background.xyz * w);
             }
             break;
         }
@@ -307,7 +314,8 @@ fn path_radiance(camera: Ray, st: ptr<function, Stream>) -> vec3<f32> {
         let wo = -normalize(ray.d);
         var n = g.ns;
         if dot(n, wo) < 0.0 { n = -n; }
-        let mat_e = materials[6u * m + 3u];
+        feature_hit(m, n);
+        let mat_e = materials[7u * m + 3u];
         if (mat_e.w != 0.0 || dot(g.ng, wo) > 0.0) && any(mat_e.xyz != vec3<f32>(0.0)) {
             var w = 1.0;
             let l = prim_light(hit.prim);
@@ -318,7 +326,7 @@ fn path_radiance(camera: Ray, st: ptr<function, Stream>) -> vec3<f32> {
                 }
                 w = power_heuristic(previous_pdf, pdf_light);
             }
-            radiance += beta * mat_e.xyz * w;
+            add(&radiance, depth, beta * mat_e.xyz * w);
         }
         if depth >= params.rows.z {
             break;
@@ -331,7 +339,8 @@ fn path_radiance(camera: Ray, st: ptr<function, Stream>) -> vec3<f32> {
         if !is_delta(m) {
             let ls = light_sample(m, g.p, p_err, g.ng, n, wo, u_light, u_select, u_point);
             if ls.ok && !occluded(Ray(ls.o, ls.d), ls.t_max) {
-                radiance += beta * ls.value;
+                // Drawn one bounce below: never the emission term.
+                add(&radiance, 1u, beta * ls.value);
             }
         }
         // Continue the path by sampling the BSDF.
@@ -361,39 +370,4 @@ fn path_radiance(camera: Ray, st: ptr<function, Stream>) -> vec3<f32> {
         }
     }
     return radiance;
-}
-
-@compute @workgroup_size(8, 8, 1)
-fn main(@builtin(global_invocation_id) id: vec3<u32>) {
-    let x = id.x;
-    let y = params.rows.x + id.y;
-    if x >= params.size.x || y >= params.rows.x + params.rows.y || y >= params.size.y {
-        return;
-    }
-    let key = pixel_key(x, y);
-    let inv_width = 1.0 / f32(params.size.x);
-    let inv_height = 1.0 / f32(params.size.y);
-    var sum = vec3<f32>(0.0);
-    var count = 0u;
-    for (var i = 0u; i < params.size.z; i++) {
-        let f = pixel_position(key, i);
-        let px = f32(x) + f.x;
-        let py = f32(y) + f.y;
-        let ray = generate_ray(vec2<f32>(px * inv_width, py * inv_height));
-        var st = stream(key, i);
-        var l = path_radiance(ray, &st);
-        if !is_finite3(l) {
-            // Dropped, as the CPU drops a NaN or infinite sample.
-            continue;
-        }
-        if params.seed.w != 0u {
-            let m = max(l.x, max(l.y, l.z));
-            if m > params.cam_up.w {
-                l = l * (params.cam_up.w / m);
-            }
-        }
-        sum += l;
-        count++;
-    }
-    film[y * params.size.x + x] = vec4<f32>(sum / f32(max(count, 1u)), f32(count));
 }

@@ -183,6 +183,9 @@ impl SceneData {
             materials.push(v4(emission, m.two_sided as u32 as f32));
             materials.push(v4(kr, ior));
             materials.push(v4(kt, 0.0));
+            // The denoiser's albedo, and whether the features look through the material.
+            let albedo = m.albedo([0.0; 2]);
+            materials.push(v4([albedo.r, albedo.g, albedo.b], (m.is_delta() && !matches!(m.bsdf, Bsdf::Black)) as u32 as f32));
         }
         // Every light in the scene's order (the light selection numbers them so), then the
         // selection, then the area lights' primitives.
@@ -283,6 +286,6 @@ pub(crate) fn params(scene: &Scene, data: &SceneData, settings: &RenderSettings,
     // As `Grid::new`.
     let n = light_samples.max(1);
     let nx = (n as f64).sqrt().ceil() as u32;
-    p.extend([n, nx, n.div_ceil(nx), 0]);
+    p.extend([n, nx, n.div_ceil(nx), settings.terms as u32]);
     p
 }

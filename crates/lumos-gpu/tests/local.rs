@@ -185,8 +185,29 @@ fn unsupported_scenes_are_refused_with_their_reason() {
             other => panic!("expected a refusal naming {reason:?}, got {other:?}"),
         }
     }
-    let loaded = load(&base);
-    assert!(matches!(check(&loaded.scene, local(&loaded), &loaded.config.settings(true)), Err(GpuError::Unsupported(w)) if w.contains("AOV")));
+}
+
+/// The AOVs: the terms of the local equation and the denoiser's features, each layer within
+/// 1e-4 of the CPU's (the features pixel by pixel too), and the terms summing to the image.
+#[test]
+fn local_aovs_match_the_cpu() {
+    let perspective = json!({"type": "perspective", "position": [0, 2.5, 5], "look_at": [0, 0.4, 0], "fov": 45});
+    let loaded = load(&showcase(perspective, 2));
+    let c = &loaded.config;
+    let cpu = render(&loaded.scene, integrator(c).as_ref(), &c.settings(true), &|_, _| {}, &AtomicBool::new(false)).unwrap();
+    let gpu = gpu().render(&loaded.scene, local(&loaded), &c.settings(true)).unwrap();
+    let (ct, gt) = (cpu.terms.as_ref().expect("CPU AOVs"), gpu.terms.as_ref().expect("GPU AOVs"));
+    assert_eq!(gt.len(), lumos_core::integrator::AOV_NAMES.len());
+    for (k, name) in lumos_core::integrator::AOV_NAMES.iter().enumerate() {
+        let as_output = |layer: &Vec<lumos_core::Color>| RenderOutput { width: cpu.width, height: cpu.height, beauty: layer.clone(), terms: None, stats: cpu.stats };
+        eprintln!("{name}");
+        assert_close(&as_output(&ct[k]), &as_output(&gt[k]), 1e-4, 2);
+    }
+    for (i, p) in gpu.beauty.iter().enumerate() {
+        let sum = (0..5).fold(lumos_core::Color::BLACK, |s, k| s + gt[k][i]);
+        assert!((sum - *p).map(f32::abs).max_channel() <= 1e-5 * p.max_channel().max(1.0), "pixel {i}: terms {sum:?}, image {p:?}");
+    }
+    assert!(gt[5].iter().any(|a| a.r > 0.1) && gt[6].iter().any(|n| n.g > 0.5), "albedo and normal are drawn");
 }
 
 /// Every built-in scene either renders on the GPU with its own integrator (`local` and `path`

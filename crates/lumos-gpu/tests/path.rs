@@ -235,3 +235,24 @@ fn phong_lobes_glass_and_sphere_lights_agree_with_the_cpu() {
     assert!((mc - mg).abs() < 5.0 * (sc * sc + sg * sg).sqrt(), "CPU {mc} ± {sc}, GPU {mg} ± {sg}");
     assert!(sg < 0.05 * mg, "GPU se {sg} of {mg}");
 }
+
+/// `path`'s AOVs on the GPU: emission (what is seen directly) and indirect sum to the image, the
+/// local terms are zero, and every layer's mean follows the CPU's (the same numbers) to 10⁻³.
+#[test]
+fn path_aovs_follow_the_cpu() {
+    let loaded = cornell(32, 8, 4);
+    let c = &loaded.config;
+    let cpu = render(&loaded.scene, integrator(c).as_ref(), &c.settings(true), &|_, _| {}, &AtomicBool::new(false)).unwrap();
+    let gpu = gpu().render(&loaded.scene, GpuIntegrator::Path { max_depth: path_max_depth(c) }, &c.settings(true)).unwrap();
+    let (ct, gt) = (cpu.terms.unwrap(), gpu.terms.unwrap());
+    for (i, p) in gpu.beauty.iter().enumerate() {
+        let sum = gt[0][i] + gt[4][i];
+        assert!((sum - *p).map(f32::abs).max_channel() <= 1e-5 * p.max_channel().max(1.0), "pixel {i}: emission + indirect {sum:?}, image {p:?}");
+        assert!(gt[1][i].max_channel() == 0.0 && gt[2][i].max_channel() == 0.0 && gt[3][i].max_channel() == 0.0);
+    }
+    for (k, name) in lumos_core::integrator::AOV_NAMES.iter().enumerate() {
+        let mean = |layer: &[lumos_core::Color]| layer.iter().map(|p| (p.r + p.g + p.b) as f64).sum::<f64>() / layer.len() as f64;
+        let (mc, mg) = (mean(&ct[k]), mean(&gt[k]));
+        assert!((mc - mg).abs() <= 1e-3 * mc.abs().max(1e-3), "{name}: CPU {mc}, GPU {mg}");
+    }
+}
