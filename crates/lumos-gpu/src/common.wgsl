@@ -995,3 +995,40 @@ fn main(@builtin(global_invocation_id) id: vec3<u32>) {
         film[8u * pixel + 1u + k] = vec4<f32>(layers[k] / n, 0.0);
     }
 }
+
+// Point (or spot) light i seen from p (`Point::arriving`, `intensity_at`): the unit direction
+// to it in xyz and w = 1, with the intensity arriving in `intensity`; w = 0 at the light's own
+// position.
+fn point_light_arriving(i: u32, p: vec3<f32>, intensity: ptr<function, vec3<f32>>) -> vec4<f32> {
+    let l0 = lights[5u * i];
+    let l1 = lights[5u * i + 1u];
+    let to = l0.xyz - p;
+    let dist = length(to);
+    if !(dist > 0.0) {
+        return vec4<f32>(0.0);
+    }
+    let wi = to / dist;
+    let l2 = lights[5u * i + 2u];
+    var angular = 1.0;
+    if l2.w != 0.0 {
+        let l3 = lights[5u * i + 3u];
+        let l4 = lights[5u * i + 4u];
+        let cos_a = dot(l3.xyz, -wi);
+        if cos_a < l3.w {
+            angular = 0.0;
+        } else {
+            let edge = smoothstep_edge(l3.w, l4.x, cos_a);
+            if l4.y == 0.0 { angular = edge; } else { angular = edge * pow(max(cos_a, 0.0), l4.y); }
+        }
+    }
+    var window = 1.0;
+    if l1.w > 0.0 {
+        let x = dist / l1.w;
+        let x2 = x * x;
+        let w = clamp(1.0 - x2 * x2, 0.0, 1.0);
+        window = w * w;
+    }
+    let polynomial = l2.x + l2.y * dist + l2.z * dist * dist;
+    *intensity = l1.xyz * (angular * window / polynomial);
+    return vec4<f32>(wi, 1.0);
+}

@@ -74,35 +74,13 @@ fn radiance_of(ray: Ray, st: ptr<function, Stream>) -> vec3<f32> {
         var wi = l0.xyz;
         var weight = l1.xyz * PI;
         if l0.w != 0.0 {
-            // A point or spot light (`Point::arriving`, `intensity_at`).
-            let to = l0.xyz - g.p;
-            let dist = length(to);
-            if !(dist > 0.0) {
+            var intensity: vec3<f32>;
+            let arriving = point_light_arriving(i, g.p, &intensity);
+            if arriving.w == 0.0 {
                 continue;
             }
-            wi = to / dist;
-            let l2 = lights[5u * i + 2u];
-            var angular = 1.0;
-            if l2.w != 0.0 {
-                let l3 = lights[5u * i + 3u];
-                let l4 = lights[5u * i + 4u];
-                let cos_a = dot(l3.xyz, -wi);
-                if cos_a < l3.w {
-                    angular = 0.0;
-                } else {
-                    let edge = smoothstep_edge(l3.w, l4.x, cos_a);
-                    if l4.y == 0.0 { angular = edge; } else { angular = edge * pow(max(cos_a, 0.0), l4.y); }
-                }
-            }
-            var window = 1.0;
-            if l1.w > 0.0 {
-                let x = dist / l1.w;
-                let x2 = x * x;
-                let w = clamp(1.0 - x2 * x2, 0.0, 1.0);
-                window = w * w;
-            }
-            let polynomial = l2.x + l2.y * dist + l2.z * dist * dist;
-            weight = l1.xyz * (angular * window / polynomial) * PI;
+            wi = arriving.xyz;
+            weight = intensity * PI;
         }
         var diffuse: vec3<f32>;
         var specular: vec3<f32>;

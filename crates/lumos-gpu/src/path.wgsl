@@ -219,34 +219,13 @@ fn light_sample(m: u32, p: vec3<f32>, p_err: vec3<f32>, ng: vec3<f32>, n: vec3<f
             li = l1.xyz * (PI / p_select);
             to_infinity = true;
         } else if l0.w == 1.0 {
-            let to = l0.xyz - p;
-            let dist = length(to);
-            if !(dist > 0.0) {
+            var intensity: vec3<f32>;
+            let arriving = point_light_arriving(index, p, &intensity);
+            if arriving.w == 0.0 {
                 return none;
             }
-            wi = to / dist;
-            let l2 = lights[5u * index + 2u];
-            var angular = 1.0;
-            if l2.w != 0.0 {
-                let l3 = lights[5u * index + 3u];
-                let l4 = lights[5u * index + 4u];
-                let cos_a = dot(l3.xyz, -wi);
-                if cos_a < l3.w {
-                    angular = 0.0;
-                } else {
-                    let edge = smoothstep_edge(l3.w, l4.x, cos_a);
-                    if l4.y == 0.0 { angular = edge; } else { angular = edge * pow(max(cos_a, 0.0), l4.y); }
-                }
-            }
-            var window = 1.0;
-            if l1.w > 0.0 {
-                let x = dist / l1.w;
-                let x2 = x * x;
-                let w = clamp(1.0 - x2 * x2, 0.0, 1.0);
-                window = w * w;
-            }
-            let polynomial = l2.x + l2.y * dist + l2.z * dist * dist;
-            li = l1.xyz * (angular * window / polynomial) * (PI / p_select);
+            wi = arriving.xyz;
+            li = intensity * (PI / p_select);
             end = l0.xyz;
         } else if l0.w == 2.0 {
             let s = sample_area_light(index, p, u_select, u_point);
