@@ -812,11 +812,7 @@ fn render_on_gpu(args: &RenderArgs, loaded: &lumos_scene::LoadedScene, settings:
         return Err(Failure::Usage(format!("{flag} is not available with --device gpu yet (docs/gpu.md)")));
     }
     let config = &loaded.config;
-    let integrator = match config.integrator {
-        IntegratorDesc::Local => lumos_gpu::GpuIntegrator::Local { light_samples: config.light_samples },
-        IntegratorDesc::Path => lumos_gpu::GpuIntegrator::Path { max_depth: lumos_scene::build::path_max_depth(config) },
-        other => return Err(Failure::Runtime(format!("the GPU back end cannot render this yet: the `{}` integrator (render it with --device cpu)", other.name()))),
-    };
+    let integrator = lumos_gpu::GpuIntegrator::of(config).map_err(|e| Failure::Runtime(e.to_string()))?;
     lumos_gpu::check(&loaded.scene, integrator, settings).map_err(|e| Failure::Runtime(e.to_string()))?;
     let gpu = lumos_gpu::Gpu::new().map_err(|e| Failure::Runtime(e.to_string()))?;
     // Ctrl-C (long::STOP) stops at the next band of rows; nothing is written then.

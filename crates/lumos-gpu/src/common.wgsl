@@ -140,15 +140,26 @@ fn pixel_key(x: u32, y: u32) -> vec2<u32> {
     return mix64(mix64(seed ^ GOLDEN) ^ vec2<u32>(x, y));
 }
 
+// A Sobol number of the sample whose bit-reversed index is `reversed`, scrambled by `seed`
+// (sobol.rs `sample_1d`: the sample's place among the pixel's shuffled, then Owen-scrambled).
+fn sobol_1d(reversed: u32, seed: vec2<u32>) -> f32 {
+    let j = reverseBits(laine_karras(reversed, seed.x));
+    return to_unit(reverseBits(laine_karras(j, seed.y)));
+}
+
+// A Sobol pair (sobol.rs `sample_2d`): the first two dimensions of the shuffled index, each
+// Owen-scrambled.
+fn sobol_2d(reversed: u32, seed: vec2<u32>) -> vec2<f32> {
+    let j = reverseBits(laine_karras(reversed, seed.x));
+    let x = reverseBits(laine_karras(j, seed.y));
+    let y = reverseBits(laine_karras(reverseBits(sobol1(j)), mix64(seed).x));
+    return vec2<f32>(to_unit(x), to_unit(y));
+}
+
 // Sample `index`'s position within its pixel: the first pair of its Sobol numbers
 // (`PixelSampler::sample`, then `Sampler::next_2d` at dimension 1).
 fn pixel_position(key: vec2<u32>, index: u32) -> vec2<f32> {
-    let seed = mix64(key ^ GOLDEN);
-    let seed_y = mix64(seed).x;
-    let j = reverseBits(laine_karras(reverseBits(index), seed.x));
-    let x = reverseBits(laine_karras(j, seed.y));
-    let y = reverseBits(laine_karras(reverseBits(sobol1(j)), seed_y));
-    return vec2<f32>(to_unit(x), to_unit(y));
+    return sobol_2d(reverseBits(index), dimension_seed(key, 1u));
 }
 
 // ---- rays and the hierarchy ----
@@ -469,6 +480,35 @@ fn occluded(ray: Ray, t_max: f32) -> bool {
 
 // ---- shading ----
 
+// A hit ready to shade (`ShadingPoint::new`): its material, geometry, the direction to the
+// viewer and the shading normal turned to face it; the camera path's features recorded.
+struct ShadingPoint {
+    m: u32,
+    g: Surface,
+    wo: vec3<f32>,
+    n: vec3<f32>,
+}
+
+fn shading_point(ray: Ray, hit: Hit) -> ShadingPoint {
+    let m = prim_material(hit.prim);
+    let g = surface(ray, hit);
+    let wo = -normalize(ray.d);
+    var n = g.ns;
+    if dot(n, wo) < 0.0 { n = -n; }
+    feature_hit(m, n);
+    return ShadingPoint(m, g, wo, n);
+}
+
+// The radiance the material emits toward the viewer (`Material::emitted`): on the side the
+// geometric normal points to, or both when two-sided.
+fn emitted(sp: ShadingPoint) -> vec3<f32> {
+    let e = materials[7u * sp.m + 3u];
+    if e.w != 0.0 || dot(sp.g.ng, sp.wo) > 0.0 {
+        return e.xyz;
+    }
+    return vec3<f32>(0.0);
+}
+
 struct Surface {
     p: vec3<f32>,
     ng: vec3<f32>,
@@ -567,15 +607,13 @@ fn dimension_seed(key: vec2<u32>, dimension: u32) -> vec2<u32> {
 // `Sampler::uniform`: the top 24 bits of a hash of (sample, dimension).
 fn uniform_number(s: ptr<function, Stream>) -> f32 {
     (*s).dimension += 1u;
-    return f32(dimension_seed((*s).key, (*s).dimension).y >> 8u) * (1.0 / 16777216.0);
+    return to_unit(dimension_seed((*s).key, (*s).dimension).y);
 }
 
 fn next_1d(s: ptr<function, Stream>) -> f32 {
     if (*s).dimension < SOBOL_DIMENSIONS {
         (*s).dimension += 1u;
-        let seed = dimension_seed((*s).pixel_key, (*s).dimension);
-        let j = reverseBits(laine_karras((*s).reversed, seed.x));
-        return to_unit(reverseBits(laine_karras(j, seed.y)));
+        return sobol_1d((*s).reversed, dimension_seed((*s).pixel_key, (*s).dimension));
     }
     return uniform_number(s);
 }
@@ -583,12 +621,7 @@ fn next_1d(s: ptr<function, Stream>) -> f32 {
 fn next_2d(s: ptr<function, Stream>) -> vec2<f32> {
     if (*s).dimension < SOBOL_DIMENSIONS {
         (*s).dimension += 1u;
-        let seed = dimension_seed((*s).pixel_key, (*s).dimension);
-        let seed_y = mix64(seed).x;
-        let j = reverseBits(laine_karras((*s).reversed, seed.x));
-        let x = reverseBits(laine_karras(j, seed.y));
-        let y = reverseBits(laine_karras(reverseBits(sobol1(j)), seed_y));
-        return vec2<f32>(to_unit(x), to_unit(y));
+        return sobol_2d((*s).reversed, dimension_seed((*s).pixel_key, (*s).dimension));
     }
     let u = uniform_number(s);
     return vec2<f32>(u, uniform_number(s));

@@ -66,6 +66,19 @@ pub enum GpuIntegrator {
     },
 }
 
+impl GpuIntegrator {
+    /// The GPU integrator of a scene's render settings (its integrator, `max_depth`,
+    /// `light_samples`), or what the GPU lacks for it.
+    pub fn of(config: &lumos_scene::RenderConfig) -> Result<GpuIntegrator, GpuError> {
+        use lumos_scene::desc::IntegratorDesc;
+        match config.integrator {
+            IntegratorDesc::Local => Ok(GpuIntegrator::Local { light_samples: config.light_samples }),
+            IntegratorDesc::Path => Ok(GpuIntegrator::Path { max_depth: lumos_scene::build::path_max_depth(config) }),
+            other => Err(GpuError::Unsupported(format!("the `{}` integrator", other.name()))),
+        }
+    }
+}
+
 /// A device to render on.
 pub struct Gpu {
     device: wgpu::Device,
@@ -141,9 +154,12 @@ impl Gpu {
         let start = Instant::now();
         let (width, height) = (settings.width, settings.height);
         let data = upload::SceneData::new(scene);
+        // Per pixel the image, then with the AOVs the seven layers of AOV_NAMES.
+        let layers = if settings.terms { 1 + AOV_NAMES.len() } else { 1 };
+        let film_bytes = (width * height * 16 * layers) as u64;
         // A buffer past the device's limits would fail in the driver: refused before upload.
         let limits = self.device.limits();
-        let largest = data.largest_buffer().max((width * height * 16 * if settings.terms { 1 + AOV_NAMES.len() } else { 1 }) as u64);
+        let largest = data.largest_buffer().max(film_bytes);
         if largest > limits.max_storage_buffer_binding_size.min(limits.max_buffer_size) {
             return Err(GpuError::Unsupported(format!(
                 "a scene this large on this device: {} MB in one buffer, where {} allows {} MB",
@@ -158,12 +174,10 @@ impl Gpu {
             GpuIntegrator::Local { light_samples } => (&self.local, None, light_samples),
             GpuIntegrator::Path { max_depth } => (&self.path, max_depth, 1),
         };
-        // Per pixel the image, then with the AOVs the seven layers of AOV_NAMES.
-        let layers = if settings.terms { 1 + AOV_NAMES.len() } else { 1 };
-        let film_bytes = (width * height * 16 * layers) as u64;
         let film = self.device.create_buffer(&wgpu::BufferDescriptor { label: Some("film"), size: film_bytes, usage: wgpu::BufferUsages::STORAGE | wgpu::BufferUsages::COPY_SRC, mapped_at_creation: false });
         let readback = self.device.create_buffer(&wgpu::BufferDescriptor { label: Some("readback"), size: film_bytes, usage: wgpu::BufferUsages::MAP_READ | wgpu::BufferUsages::COPY_DST, mapped_at_creation: false });
         let total = (width * height) as u64 * settings.spp.max(1) as u64;
+        let layout = pipeline.get_bind_group_layout(0);
         for row in (0..height).step_by(ROWS_PER_DISPATCH) {
             if cancel.load(Ordering::Relaxed) {
                 return Err(GpuError::Cancelled);
@@ -171,7 +185,6 @@ impl Gpu {
             let rows = ROWS_PER_DISPATCH.min(height - row);
             let params = upload::params(scene, &data, settings, max_depth, light_samples, row as u32, rows as u32);
             let params = upload::buffer(&self.device, "params", bytemuck::cast_slice(&params), wgpu::BufferUsages::UNIFORM);
-            let layout = pipeline.get_bind_group_layout(0);
             let entries: Vec<wgpu::BindGroupEntry> = std::iter::once(&params).chain(buffers.iter()).chain(std::iter::once(&film)).enumerate().map(|(i, b)| wgpu::BindGroupEntry { binding: i as u32, resource: b.as_entire_binding() }).collect();
             let group = self.device.create_bind_group(&wgpu::BindGroupDescriptor { label: None, layout: &layout, entries: &entries });
             let mut encoder = self.device.create_command_encoder(&Default::default());
@@ -206,7 +219,7 @@ impl Gpu {
         // Each pixel's first vec4 counts its finite samples in its fourth channel; the others
         // were dropped, as the CPU drops them.
         let samples: u64 = pixels.iter().step_by(layers).map(|p| p[3] as u64).sum();
-        let nonfinite = (width * height) as u64 * settings.spp.max(1) as u64 - samples;
+        let nonfinite = total - samples;
         Ok(RenderOutput { width, height, beauty, terms, stats: RenderStats { samples, rays: 0, nonfinite, seconds: start.elapsed().as_secs_f64() } })
     }
 }

@@ -9,18 +9,13 @@ fn radiance_of(ray: Ray, st: ptr<function, Stream>) -> vec3<f32> {
         terms[0] = params.background.xyz;
         return params.background.xyz;
     }
-    let m = prim_material(hit.prim);
-    let g = surface(ray, hit);
-    let wo = -normalize(ray.d);
-    var n = g.ns;
-    if dot(n, wo) < 0.0 { n = -n; }
-    feature_hit(m, n);
+    let sp = shading_point(ray, hit);
+    let m = sp.m;
+    let g = sp.g;
+    let wo = sp.wo;
+    let n = sp.n;
     let mat_a = materials[7u * m];
-    let mat_e = materials[7u * m + 3u];
-    var emission = vec3<f32>(0.0);
-    if mat_e.w != 0.0 || dot(g.ng, wo) > 0.0 {
-        emission = mat_e.xyz;
-    }
+    let emission = emitted(sp);
     let ambient = mat_a.xyz * params.ambient.xyz;
     terms[0] = emission;
     terms[1] = ambient;

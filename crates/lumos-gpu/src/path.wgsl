@@ -288,14 +288,13 @@ fn radiance_of(camera: Ray, st: ptr<function, Stream>) -> vec3<f32> {
             }
             break;
         }
-        let m = prim_material(hit.prim);
-        let g = surface(ray, hit);
-        let wo = -normalize(ray.d);
-        var n = g.ns;
-        if dot(n, wo) < 0.0 { n = -n; }
-        feature_hit(m, n);
-        let mat_e = materials[7u * m + 3u];
-        if (mat_e.w != 0.0 || dot(g.ng, wo) > 0.0) && any(mat_e.xyz != vec3<f32>(0.0)) {
+        let sp = shading_point(ray, hit);
+        let m = sp.m;
+        let g = sp.g;
+        let wo = sp.wo;
+        let n = sp.n;
+        let emission = emitted(sp);
+        if any(emission != vec3<f32>(0.0)) {
             var w = 1.0;
             let l = prim_light(hit.prim);
             if has_previous && !previous_delta {
@@ -305,7 +304,7 @@ fn radiance_of(camera: Ray, st: ptr<function, Stream>) -> vec3<f32> {
                 }
                 w = power_heuristic(previous_pdf, pdf_light);
             }
-            add(&radiance, depth, beta * mat_e.xyz * w);
+            add(&radiance, depth, beta * emission * w);
         }
         if depth >= params.rows.z {
             break;

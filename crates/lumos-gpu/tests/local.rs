@@ -27,7 +27,7 @@ fn gpu() -> &'static Gpu {
 
 /// `local` as the scene configures it.
 fn local(loaded: &LoadedScene) -> GpuIntegrator {
-    GpuIntegrator::Local { light_samples: loaded.config.light_samples }
+    GpuIntegrator::of(&loaded.config).expect("a `local` scene")
 }
 
 fn load(scene: &Value) -> LoadedScene {
@@ -221,13 +221,13 @@ fn every_built_in_scene_renders_or_is_refused_with_its_reason() {
         let scenes = Path::new(env!("CARGO_MANIFEST_DIR")).join("../../scenes");
         let loaded = load_str(source, None, &scenes, &overrides).unwrap_or_else(|e| panic!("{name}: {e}"));
         let c = &loaded.config;
-        let integrator = match c.integrator {
-            lumos_scene::desc::IntegratorDesc::Local => GpuIntegrator::Local { light_samples: c.light_samples },
-            lumos_scene::desc::IntegratorDesc::Path => GpuIntegrator::Path { max_depth: lumos_scene::build::path_max_depth(c) },
-            other => {
-                refused.push((name, format!("the `{}` integrator", other.name())));
+        let integrator = match GpuIntegrator::of(c) {
+            Ok(i) => i,
+            Err(GpuError::Unsupported(why)) => {
+                refused.push((name, why));
                 continue;
             }
+            Err(e) => panic!("{name}: {e}"),
         };
         match gpu().render(&loaded.scene, integrator, &c.settings(false)) {
             Ok(out) => {

@@ -5,7 +5,6 @@
 use lumos_core::render::{render, RenderOutput};
 use lumos_gpu::{Gpu, GpuIntegrator};
 use lumos_scene::build::{integrator, path_max_depth};
-use lumos_scene::desc::IntegratorDesc;
 use lumos_scene::image_io::read_image;
 use lumos_scene::{load_file, load_str, LoadedScene, Overrides};
 use serde_json::{json, Value};
@@ -26,11 +25,7 @@ fn load(scene: &Value, seed: u64) -> LoadedScene {
 /// be NaN or infinite.
 fn gpu_render(loaded: &LoadedScene) -> RenderOutput {
     let c = &loaded.config;
-    let integrator = match c.integrator {
-        IntegratorDesc::Local => GpuIntegrator::Local { light_samples: c.light_samples },
-        IntegratorDesc::Path => GpuIntegrator::Path { max_depth: path_max_depth(c) },
-        other => panic!("not on the GPU: {other:?}"),
-    };
+    let integrator = GpuIntegrator::of(c).unwrap_or_else(|e| panic!("{e}"));
     let out = gpu().render(&loaded.scene, integrator, &c.settings(false)).unwrap_or_else(|e| panic!("{e}"));
     assert_eq!(out.stats.nonfinite, 0, "no NaN or infinite sample");
     out

@@ -844,7 +844,7 @@ pub fn integrator(config: &RenderConfig) -> Box<dyn Integrator> {
             };
             Box::new(Whitted { max_depth, light_samples })
         }
-        IntegratorDesc::Path => Box::new(PathTracer { max_depth: scattering_depth(config.max_depth, PathTracer::default().max_depth) }),
+        IntegratorDesc::Path => Box::new(PathTracer { max_depth: path_max_depth(config) }),
         IntegratorDesc::Bdpt => Box::new(Bdpt { max_depth: scattering_depth(config.max_depth, Bdpt::default().max_depth), strategy: None }),
     }
 }
