@@ -1,5 +1,6 @@
-// What lumos's compute shaders share (src/lib.rs puts this file in front of local.wgsl and
-// path.wgsl): the bindings, the sampler, the camera, the BVH walk and the primitive tests.
+// What lumos's compute shaders share (src/lib.rs puts this file in front of local.wgsl,
+// whitted.wgsl and path.wgsl): the bindings, the sampler, the camera, the BVH walk, the
+// primitive tests, the material kinds and the direct lighting of `local` and `whitted`.
 // Every formula is the CPU's (crates/lumos-core), ported line for line where the result must
 // match it: the sampler's Sobol numbers, the camera, the watertight triangle test, the Phong
 // terms of the combined equation, the punctual lights. The layouts of the buffers are written
@@ -509,41 +510,62 @@ fn emitted(sp: ShadingPoint) -> vec3<f32> {
     return vec3<f32>(0.0);
 }
 
+// A hit's geometry (`SurfaceGeometry`): the point and the bound on its rounding error, the
+// geometric and shading normals, the texture coordinates; each as the CPU's shape computes it.
 struct Surface {
     p: vec3<f32>,
+    p_err: vec3<f32>,
     ng: vec3<f32>,
     ns: vec3<f32>,
+    uv: vec2<f32>,
 }
 
 fn surface(ray: Ray, hit: Hit) -> Surface {
     let base = prim_base(hit.prim);
     let kind = prim_kind(hit.prim);
     if kind == 0u {
-        // Mesh::geometry: the barycentric point, the normal of (p1 − p0) × (p2 − p0).
+        // Mesh::geometry: the barycentric point, the normal of (p1 − p0) × (p2 − p0), uv the
+        // barycentrics (b1, b2).
         let p0 = prim_data[base].xyz;
         let p1 = prim_data[base + 1u].xyz;
         let p2 = prim_data[base + 2u].xyz;
         let b0 = 1.0 - hit.b.x - hit.b.y;
-        let p = p0 * b0 + p1 * hit.b.x + p2 * hit.b.y;
+        let q0 = p0 * b0;
+        let q1 = p1 * hit.b.x;
+        let q2 = p2 * hit.b.y;
         let n = normalize(cross(p1 - p0, p2 - p0));
-        return Surface(p, n, n);
+        return Surface(q0 + q1 + q2, (abs(q0) + abs(q1) + abs(q2)) * gamma(7.0), n, n, hit.b);
     }
     if kind == 1u {
+        // Sphere::geometry: the hit projected onto the sphere; u = φ/2π, v = θ/π.
         let c = prim_data[base];
         let local = (ray.o + ray.d * hit.t) - c.xyz;
         let len = length(local);
         var l = vec3<f32>(0.0, c.w, 0.0);
         if len > 0.0 { l = local * (c.w / len); }
         let n = l / c.w;
-        return Surface(c.xyz + l, n, n);
+        var phi = atan2(n.z, n.x);
+        if phi < 0.0 { phi += 2.0 * PI; }
+        let theta = acos(clamp(n.y, -1.0, 1.0));
+        return Surface(c.xyz + l, (abs(l) + abs(c.xyz)) * gamma(5.0), n, n, vec2<f32>(phi / (2.0 * PI), theta / PI));
     }
     if kind == 2u {
+        // Quad::geometry at (s, t).
         let n = prim_data[base + 3u].xyz;
-        let p = prim_data[base].xyz + prim_data[base + 1u].xyz * hit.b.x + prim_data[base + 2u].xyz * hit.b.y;
-        return Surface(p, n, n);
+        let o = prim_data[base].xyz;
+        let su = prim_data[base + 1u].xyz * hit.b.x;
+        let tv = prim_data[base + 2u].xyz * hit.b.y;
+        return Surface(o + su + tv, (abs(o) + abs(su) + abs(tv)) * gamma(3.0), n, n, hit.b);
     }
+    // Disc::geometry: the hit projected onto the disc's plane; u = r/R, v = φ/2π in its frame.
+    let c = prim_data[base];
     let n = prim_data[base + 1u].xyz;
-    return Surface(ray.o + ray.d * hit.t, n, n);
+    var q = (ray.o + ray.d * hit.t) - c.xyz;
+    q -= n * dot(q, n);
+    var phi = atan2(dot(q, frame_t(n)), dot(q, frame_s(n)));
+    if phi < 0.0 { phi += 2.0 * PI; }
+    let uv = vec2<f32>(min(length(q) / c.w, 1.0), phi / (2.0 * PI));
+    return Surface(c.xyz + q, (abs(c.xyz) + abs(q)) * gamma(5.0), n, n, uv);
 }
 
 // Phong's f·cos θ_i split into the diffuse and specular terms (`Phong::eval_terms`), in world
@@ -1064,4 +1086,145 @@ fn point_light_arriving(i: u32, p: vec3<f32>, intensity: ptr<function, vec3<f32>
     let polynomial = l2.x + l2.y * dist + l2.z * dist * dist;
     *intensity = l1.xyz * (angular * window / polynomial);
     return vec4<f32>(wi, 1.0);
+}
+
+// ---- materials: their kinds, reflection and refraction (path and whitted) ----
+
+const PHONG: f32 = 1.0;
+const MIRROR: f32 = 2.0;
+const DIELECTRIC: f32 = 3.0;
+
+fn material_kind(m: u32) -> f32 {
+    return materials[7u * m].w;
+}
+
+fn reflect_about(wo: vec3<f32>, n: vec3<f32>) -> vec3<f32> {
+    return 2.0 * dot(wo, n) * n - wo;
+}
+
+// `fresnel_dielectric`.
+fn fresnel_dielectric(cos_i0: f32, eta: f32) -> f32 {
+    let cos_i = clamp(cos_i0, 0.0, 1.0);
+    let sin2_t = (1.0 - cos_i * cos_i) / (eta * eta);
+    if sin2_t >= 1.0 {
+        return 1.0;
+    }
+    let cos_t = sqrt(1.0 - sin2_t);
+    let rs = (cos_i - eta * cos_t) / (cos_i + eta * cos_t);
+    let rp = (eta * cos_i - cos_t) / (eta * cos_i + cos_t);
+    return 0.5 * (rs * rs + rp * rp);
+}
+
+// `refract` of wo through the boundary with normal n (on wo's side); w = 0 under total
+// internal reflection, else 1.
+fn refract(wo: vec3<f32>, n: vec3<f32>, eta: f32) -> vec4<f32> {
+    let cos_i = dot(wo, n);
+    let sin2_t = max(1.0 - cos_i * cos_i, 0.0) / (eta * eta);
+    if sin2_t >= 1.0 {
+        return vec4<f32>(0.0);
+    }
+    let cos_t = sqrt(1.0 - sin2_t);
+    return vec4<f32>(normalize(-wo / eta + n * (cos_i / eta - cos_t)), 1.0);
+}
+
+// ---- direct lighting, shared by `local` and `whitted` (direct.rs) ----
+
+// The diffuse and specular terms of the combined equation summed over the lights.
+struct Direct {
+    diffuse: vec3<f32>,
+    specular: vec3<f32>,
+}
+
+// Where a shadow ray ends (`ShadowTarget`): at infinity (a directional light), at a punctual
+// light's position, or at a point sampled on a light's surface (pulled off it along its normal).
+const TO_INFINITY: u32 = 0u;
+const TO_POINT: u32 = 1u;
+const TO_SURFACE: u32 = 2u;
+
+// One light sample arriving from wi with `weight` (π·I or L_e/pdf) added to `total`
+// (`add_light_sample`); with `shadows`, only if a shadow ray reaches the target.
+fn add_light_sample(sp: ShadingPoint, wi: vec3<f32>, weight: vec3<f32>, target_kind: u32, end_p: vec3<f32>, end_n: vec3<f32>, shadows: bool, total: ptr<function, Direct>) {
+    var diffuse: vec3<f32>;
+    var specular: vec3<f32>;
+    phong_terms(sp.m, sp.n, sp.wo, wi, &diffuse, &specular);
+    if all(diffuse == vec3<f32>(0.0)) && all(specular == vec3<f32>(0.0)) {
+        return;
+    }
+    if shadows {
+        // `shadow_ray`: off the surface outside its error bound, short of the light's end.
+        let o = offset_ray_origin(sp.g.p, sp.g.p_err, sp.g.ng, wi);
+        var blocked: bool;
+        if target_kind == TO_INFINITY {
+            blocked = occluded(Ray(o, wi), 3.402823e38);
+        } else {
+            var end = end_p;
+            if target_kind == TO_SURFACE {
+                end = offset_ray_origin(end_p, point_error(end_p), end_n, o - end_p);
+            }
+            blocked = occluded(Ray(o, end - o), 1.0 - SHADOW_EPSILON);
+        }
+        if blocked {
+            return;
+        }
+    }
+    (*total).diffuse += diffuse * weight;
+    (*total).specular += specular * weight;
+}
+
+// The diffuse and specular radiance from all lights at sp (`direct_lighting`): punctual lights
+// π·I_i·f·cos θ_i, area lights L_e·f·cos θ_i/pdf over `light_samples` stratified points; with
+// `shadows`, each sample only where a shadow ray reaches it. Materials without local terms
+// (mirrors, glass, emitters) get none and draw no numbers.
+fn direct_lighting(sp: ShadingPoint, st: ptr<function, Stream>, shadows: bool) -> Direct {
+    var total = Direct(vec3<f32>(0.0), vec3<f32>(0.0));
+    if material_kind(sp.m) != PHONG {
+        return total;
+    }
+    let p = sp.g.p;
+    for (var i = 0u; i < params.rows.w; i++) {
+        let l0 = lights[5u * i];
+        if l0.w == 3.0 {
+            // Ambient lights are in I_A.
+            continue;
+        }
+        if l0.w == 2.0 {
+            // An area light: `light_samples` points stratified over a grid in an order the
+            // stream picks (`Sampler::strata`), each with a primitive chosen by its own number.
+            let n_samples = params.strata.x;
+            let nx = params.strata.y;
+            let cells = nx * params.strata.z;
+            let key24 = u32(next_1d(st) * 16777216.0);
+            let strata_key = mix64(vec2<u32>(key24, 0u) ^ (*st).key).x;
+            let inv_nx = 1.0 / f32(nx);
+            let inv_ny = 1.0 / f32(params.strata.z);
+            let emission = lights[5u * i + 1u].xyz;
+            for (var k = 0u; k < n_samples; k++) {
+                let cell = permute(k % cells, cells, strata_key);
+                let jx = uniform_number(st);
+                let jy = uniform_number(st);
+                let u = vec2<f32>(below_one((f32(cell % nx) + jx) * inv_nx), below_one((f32(cell / nx) + jy) * inv_ny));
+                let u_select = next_1d(st);
+                let s = sample_area_light(i, p, u_select, u);
+                if !s.ok {
+                    continue;
+                }
+                let wi = normalize(s.p - p);
+                if !is_finite3(wi) {
+                    continue;
+                }
+                add_light_sample(sp, wi, emission / (s.pdf * f32(n_samples)), TO_SURFACE, s.p, s.n, shadows, &total);
+            }
+            continue;
+        }
+        if l0.w == 0.0 {
+            add_light_sample(sp, l0.xyz, lights[5u * i + 1u].xyz * PI, TO_INFINITY, vec3<f32>(0.0), vec3<f32>(0.0), shadows, &total);
+            continue;
+        }
+        var intensity: vec3<f32>;
+        let arriving = point_light_arriving(i, p, &intensity);
+        if arriving.w != 0.0 {
+            add_light_sample(sp, arriving.xyz, intensity * PI, TO_POINT, l0.xyz, vec3<f32>(0.0), shadows, &total);
+        }
+    }
+    return total;
 }

@@ -4,7 +4,7 @@
 //!
 //! What renders here so far (docs/gpu.md has the table): `local` (the combined equation of the
 //! lighting notes) with ambient, directional, point and spot lights and `diffuse` and `phong`
-//! materials; `path` (next-event estimation, MIS, Russian roulette) with area and punctual
+//! materials; `whitted` (shadows, perfect reflection and refraction); `path` (next-event estimation, MIS, Russian roulette) with area and punctual
 //! lights, `diffuse`, `phong`, mirrors and glass; constant colours, emission; spheres, quads, discs
 //! and triangle meshes with flat normals; pinhole and orthographic cameras; the Sobol sampler;
 //! the box filter. Anything else is refused by [`check`] with what is missing, never rendered
@@ -13,7 +13,7 @@
 //! The hierarchy is the CPU's own wide BVH ([`lumos_core::accel::Bvh`]), built over the
 //! scene's primitives in full precision and walked by the shader with a sorted stack; the
 //! sampler, the primitive tests and the shading are the CPU's formulas ported to WGSL
-//! (src/common.wgsl, local.wgsl, path.wgsl), so that `path` draws the CPU's numbers.
+//! (src/common.wgsl, local.wgsl, whitted.wgsl, path.wgsl), so that `path` draws the CPU's numbers.
 
 mod upload;
 
@@ -59,6 +59,14 @@ pub enum GpuIntegrator {
         /// As [`lumos_core::integrator::Local::light_samples`].
         light_samples: u32,
     },
+    /// `whitted`, with at most `max_depth` reflection and refraction bounces and
+    /// `light_samples` samples per area light per shading point.
+    Whitted {
+        /// As [`lumos_core::integrator::Whitted::max_depth`].
+        max_depth: u32,
+        /// As [`lumos_core::integrator::Whitted::light_samples`].
+        light_samples: u32,
+    },
     /// `path`, with at most `max_depth` scattering events (`None`: unbounded).
     Path {
         /// As [`lumos_core::integrator::Path::max_depth`].
@@ -73,6 +81,7 @@ impl GpuIntegrator {
         use lumos_scene::desc::IntegratorDesc;
         match config.integrator {
             IntegratorDesc::Local => Ok(GpuIntegrator::Local { light_samples: config.light_samples }),
+            IntegratorDesc::Whitted => Ok(GpuIntegrator::Whitted { max_depth: lumos_scene::build::whitted_max_depth(config), light_samples: config.light_samples }),
             IntegratorDesc::Path => Ok(GpuIntegrator::Path { max_depth: lumos_scene::build::path_max_depth(config) }),
             other => Err(GpuError::Unsupported(format!("the `{}` integrator", other.name()))),
         }
@@ -85,8 +94,13 @@ pub struct Gpu {
     queue: wgpu::Queue,
     info: wgpu::AdapterInfo,
     local: wgpu::ComputePipeline,
+    whitted: wgpu::ComputePipeline,
     path: wgpu::ComputePipeline,
 }
+
+/// The deepest `whitted` tree the shader's stack of pending branches holds (whitted.wgsl's
+/// `STACK` − 1).
+pub const WHITTED_MAX_DEPTH: u32 = 31;
 
 /// Rows rendered per dispatch: short enough that no dispatch runs long on a slow device (a
 /// driver may reset one that takes seconds).
@@ -131,8 +145,9 @@ impl Gpu {
             }
         };
         let local = pipeline("local", include_str!("local.wgsl"))?;
+        let whitted = pipeline("whitted", include_str!("whitted.wgsl"))?;
         let path = pipeline("path", include_str!("path.wgsl"))?;
-        Ok(Gpu { device, queue, info, local, path })
+        Ok(Gpu { device, queue, info, local, whitted, path })
     }
 
     /// The device's name and driver, for messages and reports.
@@ -172,6 +187,7 @@ impl Gpu {
         let buffers = data.buffers(&self.device);
         let (pipeline, max_depth, light_samples) = match integrator {
             GpuIntegrator::Local { light_samples } => (&self.local, None, light_samples),
+            GpuIntegrator::Whitted { max_depth, light_samples } => (&self.whitted, Some(max_depth), light_samples),
             GpuIntegrator::Path { max_depth } => (&self.path, max_depth, 1),
         };
         let film = self.device.create_buffer(&wgpu::BufferDescriptor { label: Some("film"), size: film_bytes, usage: wgpu::BufferUsages::STORAGE | wgpu::BufferUsages::COPY_SRC, mapped_at_creation: false });
@@ -244,5 +260,11 @@ pub fn check(scene: &Scene, integrator: GpuIntegrator, settings: &RenderSettings
     if scene.camera.has_lens() {
         return no("a thin-lens camera (aperture_radius > 0)");
     }
-    upload::check_scene(scene, matches!(integrator, GpuIntegrator::Path { .. })).map_err(GpuError::Unsupported)
+    let recursive = match integrator {
+        GpuIntegrator::Local { .. } => None,
+        GpuIntegrator::Whitted { max_depth, .. } if max_depth > WHITTED_MAX_DEPTH => return Err(GpuError::Unsupported(format!("`whitted` deeper than {WHITTED_MAX_DEPTH} bounces (max_depth {max_depth})"))),
+        GpuIntegrator::Whitted { .. } => Some("whitted"),
+        GpuIntegrator::Path { .. } => Some("path"),
+    };
+    upload::check_scene(scene, recursive).map_err(GpuError::Unsupported)
 }

@@ -8,15 +8,7 @@
 const ROULETTE_DEPTH: u32 = 3u;
 const ROULETTE_THROUGHPUT: f32 = 0.33333334;
 
-// ---- materials: Phong (with its mirror and refraction lobes), mirrors, dielectrics, emitters ----
-
-const PHONG: f32 = 1.0;
-const MIRROR: f32 = 2.0;
-const DIELECTRIC: f32 = 3.0;
-
-fn material_kind(m: u32) -> f32 {
-    return materials[7u * m].w;
-}
+// ---- sampling the materials: Phong (with its mirror and refraction lobes), mirrors, dielectrics ----
 
 fn average(c: vec3<f32>) -> f32 {
     return (c.x + c.y + c.z) / 3.0;
@@ -31,10 +23,6 @@ fn phong_lobes(m: u32) -> vec4<f32> {
         return vec4<f32>(0.0);
     }
     return l / total;
-}
-
-fn reflect_about(wo: vec3<f32>, n: vec3<f32>) -> vec3<f32> {
-    return 2.0 * dot(wo, n) * n - wo;
 }
 
 // The pdf of Phong's non-delta lobes for wi (`Phong::mixture_pdf`).
@@ -59,31 +47,6 @@ fn phong_f(m: u32, n: vec3<f32>, wo: vec3<f32>, wi: vec3<f32>) -> vec3<f32> {
     var specular: vec3<f32>;
     phong_terms(m, n, wo, wi, &diffuse, &specular);
     return diffuse + specular;
-}
-
-// `fresnel_dielectric`.
-fn fresnel_dielectric(cos_i0: f32, eta: f32) -> f32 {
-    let cos_i = clamp(cos_i0, 0.0, 1.0);
-    let sin2_t = (1.0 - cos_i * cos_i) / (eta * eta);
-    if sin2_t >= 1.0 {
-        return 1.0;
-    }
-    let cos_t = sqrt(1.0 - sin2_t);
-    let rs = (cos_i - eta * cos_t) / (cos_i + eta * cos_t);
-    let rp = (eta * cos_i - cos_t) / (eta * cos_i + cos_t);
-    return 0.5 * (rs * rs + rp * rp);
-}
-
-// `refract` of wo through the boundary with normal n (on wo's side); w = 0 under total
-// internal reflection, else 1.
-fn refract(wo: vec3<f32>, n: vec3<f32>, eta: f32) -> vec4<f32> {
-    let cos_i = dot(wo, n);
-    let sin2_t = max(1.0 - cos_i * cos_i, 0.0) / (eta * eta);
-    if sin2_t >= 1.0 {
-        return vec4<f32>(0.0);
-    }
-    let cos_t = sqrt(1.0 - sin2_t);
-    return vec4<f32>(normalize(-wo / eta + n * (cos_i / eta - cos_t)), 1.0);
 }
 
 // A BSDF sample (`Material::sample`): direction, weight f·cos/pdf, pdf, whether a delta lobe.
@@ -309,7 +272,7 @@ fn radiance_of(camera: Ray, st: ptr<function, Stream>) -> vec3<f32> {
         if depth >= params.rows.z {
             break;
         }
-        let p_err = point_error(g.p);
+        let p_err = g.p_err;
         // Next-event estimation (the dimensions are drawn whether used or not).
         let u_light = next_1d(st);
         let u_select = next_1d(st);

@@ -71,9 +71,9 @@ fn check_material(m: &Material) -> Result<(), String> {
     }
 }
 
-/// What the GPU's `path` cannot render of `m`, if anything: it samples `diffuse`, `phong` (all
-/// four lobes), mirrors and dielectrics with constant colours.
-fn check_path_material(m: &Material) -> Result<(), String> {
+/// What the GPU's `path` and `whitted` (`integrator`) cannot render of `m`, if anything: they
+/// follow `diffuse`, `phong` (all four lobes), mirrors and dielectrics with constant colours.
+fn check_recursive_material(m: &Material, integrator: &str) -> Result<(), String> {
     match &m.bsdf {
         Bsdf::Phong(p) if [&p.kr, &p.kt].iter().all(|t| constant(t).is_some()) => Ok(()),
         Bsdf::Phong(_) => Err("textured `phong` mirror or refraction weights (kr, kt)".into()),
@@ -82,13 +82,14 @@ fn check_path_material(m: &Material) -> Result<(), String> {
         Bsdf::Dielectric { tint, .. } if constant(tint).is_some() => Ok(()),
         Bsdf::Dielectric { .. } => Err("textured `dielectric` tints".into()),
         Bsdf::Black => Ok(()),
-        _ => Err("this material in `path`".into()),
+        _ => Err(format!("this material in `{integrator}`")),
     }
 }
 
 /// What the GPU cannot render of `scene`'s contents (lights, shapes, materials, sky) with
-/// `local` (`path` false) or `path`, if anything.
-pub(crate) fn check_scene(scene: &Scene, path: bool) -> Result<(), String> {
+/// `local` (`recursive` None) or the integrator `recursive` names (`path`, `whitted`), if
+/// anything.
+pub(crate) fn check_scene(scene: &Scene, recursive: Option<&str>) -> Result<(), String> {
     if scene.environment.is_some() {
         return Err("environment maps".into());
     }
@@ -96,7 +97,7 @@ pub(crate) fn check_scene(scene: &Scene, path: bool) -> Result<(), String> {
         return Err("photometric (goniometric) lights".into());
     }
     for (i, m) in scene.materials.iter().enumerate() {
-        check_material(m).and_then(|()| if path { check_path_material(m) } else { Ok(()) }).map_err(|what| format!("{what} (material {i})"))?;
+        check_material(m).and_then(|()| recursive.map_or(Ok(()), |integrator| check_recursive_material(m, integrator))).map_err(|what| format!("{what} (material {i})"))?;
     }
     for mesh in &scene.meshes {
         if !mesh.normals.is_empty() {

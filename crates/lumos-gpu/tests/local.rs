@@ -10,55 +10,26 @@
 //! far more; the watertight test on both sides makes that as rare as on the CPU alone, and the
 //! count of such pixels is bounded too.
 
-use lumos_core::render::{render, RenderOutput};
-use lumos_gpu::{check, Gpu, GpuError, GpuIntegrator};
-use lumos_scene::build::integrator;
+mod common;
+
+use common::{assert_aovs_match, assert_close, cpu_render, gpu, load};
+use lumos_core::render::RenderOutput;
+use lumos_gpu::{check, GpuError, GpuIntegrator};
 use lumos_scene::{load_str, LoadedScene, Overrides};
 use serde_json::{json, Value};
 use std::path::Path;
-use std::sync::atomic::AtomicBool;
-use std::sync::OnceLock;
-
-/// One device for the whole test binary (creating one compiles the shader).
-fn gpu() -> &'static Gpu {
-    static GPU: OnceLock<Gpu> = OnceLock::new();
-    GPU.get_or_init(|| Gpu::new().unwrap_or_else(|e| panic!("{e}")))
-}
 
 /// `local` as the scene configures it.
 fn local(loaded: &LoadedScene) -> GpuIntegrator {
     GpuIntegrator::of(&loaded.config).expect("a `local` scene")
 }
 
-fn load(scene: &Value) -> LoadedScene {
-    load_str(&scene.to_string(), None, Path::new("."), &Overrides::default()).unwrap_or_else(|e| panic!("{e}"))
-}
-
 fn cpu(loaded: &LoadedScene) -> RenderOutput {
-    let c = &loaded.config;
-    render(&loaded.scene, integrator(c).as_ref(), &c.settings(false), &|_, _| {}, &AtomicBool::new(false)).unwrap()
+    cpu_render(loaded, false)
 }
 
 fn gpu_render(loaded: &LoadedScene) -> RenderOutput {
-    gpu().render(&loaded.scene, local(loaded), &loaded.config.settings(false)).unwrap_or_else(|e| panic!("{e}"))
-}
-
-/// Every channel of every pixel within `rel` relative (and 10⁻⁶ absolute, for black), but for
-/// at most `edge_pixels` pixels.
-fn assert_close(a: &RenderOutput, b: &RenderOutput, rel: f32, edge_pixels: usize) {
-    assert_eq!((a.width, a.height), (b.width, b.height));
-    let mut off = Vec::new();
-    for (i, (p, q)) in a.beauty.iter().zip(&b.beauty).enumerate() {
-        for (x, y) in [(p.r, q.r), (p.g, q.g), (p.b, q.b)] {
-            // (A NaN on either side fails too.)
-            let close = (x - y).abs() <= rel * x.abs().max(y.abs()) + 1e-6;
-            if !close {
-                off.push((i % a.width, i / a.width, x, y));
-                break;
-            }
-        }
-    }
-    assert!(off.len() <= edge_pixels, "{} pixels differ (first: {:?})", off.len(), &off[..off.len().min(5)]);
+    common::gpu_render(loaded, false)
 }
 
 /// A room of every shape the GPU renders (a quad floor, a sphere, a disc, a box of triangles)
@@ -193,25 +164,14 @@ fn unsupported_scenes_are_refused_with_their_reason() {
 fn local_aovs_match_the_cpu() {
     let perspective = json!({"type": "perspective", "position": [0, 2.5, 5], "look_at": [0, 0.4, 0], "fov": 45});
     let loaded = load(&showcase(perspective, 2));
-    let c = &loaded.config;
-    let cpu = render(&loaded.scene, integrator(c).as_ref(), &c.settings(true), &|_, _| {}, &AtomicBool::new(false)).unwrap();
-    let gpu = gpu().render(&loaded.scene, local(&loaded), &c.settings(true)).unwrap();
-    let (ct, gt) = (cpu.terms.as_ref().expect("CPU AOVs"), gpu.terms.as_ref().expect("GPU AOVs"));
-    assert_eq!(gt.len(), lumos_core::integrator::AOV_NAMES.len());
-    for (k, name) in lumos_core::integrator::AOV_NAMES.iter().enumerate() {
-        let as_output = |layer: &Vec<lumos_core::Color>| RenderOutput { width: cpu.width, height: cpu.height, beauty: layer.clone(), terms: None, stats: cpu.stats };
-        eprintln!("{name}");
-        assert_close(&as_output(&ct[k]), &as_output(&gt[k]), 1e-4, 2);
-    }
-    for (i, p) in gpu.beauty.iter().enumerate() {
-        let sum = (0..5).fold(lumos_core::Color::BLACK, |s, k| s + gt[k][i]);
-        assert!((sum - *p).map(f32::abs).max_channel() <= 1e-5 * p.max_channel().max(1.0), "pixel {i}: terms {sum:?}, image {p:?}");
-    }
+    let (cpu, gpu) = (cpu_render(&loaded, true), common::gpu_render(&loaded, true));
+    assert_aovs_match(&cpu, &gpu, 2);
+    let gt = gpu.terms.as_ref().expect("GPU AOVs");
     assert!(gt[5].iter().any(|a| a.r > 0.1) && gt[6].iter().any(|n| n.g > 0.5), "albedo and normal are drawn");
 }
 
-/// Every built-in scene either renders on the GPU with its own integrator (`local` and `path`
-/// so far) or is refused with its reason; none fails otherwise.
+/// Every built-in scene either renders on the GPU with its own integrator (`local`, `whitted`
+/// and `path` so far) or is refused with its reason; none fails otherwise.
 #[test]
 fn every_built_in_scene_renders_or_is_refused_with_its_reason() {
     let (mut rendered, mut refused) = (Vec::new(), Vec::new());
@@ -243,7 +203,7 @@ fn every_built_in_scene_renders_or_is_refused_with_its_reason() {
     }
     eprintln!("on the GPU: {rendered:?}; refused: {refused:?}");
     // The built-in scenes made for what the GPU has render.
-    for name in ["phong-grid", "phong-terms", "lambert-spheres", "point-light", "spotlight", "directional-ambient", "ambient-only", "cornell-box", "color-bleeding", "veach-mis", "furnace", "area-light"] {
+    for name in ["phong-grid", "phong-terms", "lambert-spheres", "point-light", "spotlight", "directional-ambient", "ambient-only", "cornell-box", "color-bleeding", "veach-mis", "furnace", "area-light", "shadows", "soft-shadows"] {
         assert!(rendered.contains(&name), "{name} should render on the GPU (rendered: {rendered:?}; refused: {refused:?})");
     }
 }

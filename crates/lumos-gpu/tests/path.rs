@@ -2,20 +2,17 @@
 //! converged Cornell box (issue #21), on whatever adapter wgpu finds (lavapipe on the test
 //! machines, where a sample costs about 20 times the CPU's: the images are kept small).
 
+mod common;
+
+use common::gpu;
 use lumos_core::render::{render, RenderOutput};
-use lumos_gpu::{Gpu, GpuIntegrator};
+use lumos_gpu::GpuIntegrator;
 use lumos_scene::build::{integrator, path_max_depth};
 use lumos_scene::image_io::read_image;
 use lumos_scene::{load_file, load_str, LoadedScene, Overrides};
 use serde_json::{json, Value};
 use std::path::{Path, PathBuf};
 use std::sync::atomic::AtomicBool;
-use std::sync::OnceLock;
-
-fn gpu() -> &'static Gpu {
-    static GPU: OnceLock<Gpu> = OnceLock::new();
-    GPU.get_or_init(|| Gpu::new().unwrap_or_else(|e| panic!("{e}")))
-}
 
 fn load(scene: &Value, seed: u64) -> LoadedScene {
     load_str(&scene.to_string(), None, Path::new("."), &Overrides { seed: Some(seed), ..Default::default() }).unwrap_or_else(|e| panic!("{e}"))

@@ -836,14 +836,7 @@ pub fn integrator(config: &RenderConfig) -> Box<dyn Integrator> {
     let light_samples = config.light_samples;
     match config.integrator {
         IntegratorDesc::Local => Box::new(Local { light_samples }),
-        IntegratorDesc::Whitted => {
-            let max_depth = match config.max_depth {
-                None => Whitted::default().max_depth,
-                Some(-1) => UNBOUNDED_DEPTH,
-                Some(d) => (d as u64).min(UNBOUNDED_DEPTH as u64) as u32,
-            };
-            Box::new(Whitted { max_depth, light_samples })
-        }
+        IntegratorDesc::Whitted => Box::new(Whitted { max_depth: whitted_max_depth(config), light_samples }),
         IntegratorDesc::Path => Box::new(PathTracer { max_depth: path_max_depth(config) }),
         IntegratorDesc::Bdpt => Box::new(Bdpt { max_depth: scattering_depth(config.max_depth, Bdpt::default().max_depth), strategy: None }),
     }
@@ -853,6 +846,16 @@ pub fn integrator(config: &RenderConfig) -> Box<dyn Integrator> {
 /// builds it: for a back end of its own (the GPU's).
 pub fn path_max_depth(config: &RenderConfig) -> Option<u32> {
     scattering_depth(config.max_depth, PathTracer::default().max_depth)
+}
+
+/// The bounces `whitted` allows for `config`, as [`integrator`] builds it (−1, unbounded, is
+/// [`UNBOUNDED_DEPTH`]).
+pub fn whitted_max_depth(config: &RenderConfig) -> u32 {
+    match config.max_depth {
+        None => Whitted::default().max_depth,
+        Some(-1) => UNBOUNDED_DEPTH,
+        Some(d) => (d as u64).min(UNBOUNDED_DEPTH as u64) as u32,
+    }
 }
 
 /// `max_depth` of `path` and `bdpt` (scattering events): the default when absent, `None`
