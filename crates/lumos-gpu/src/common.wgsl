@@ -39,14 +39,19 @@ struct Params {
 // `scalar_base` (the first word of `info`).
 @group(0) @binding(2) var<storage, read> leaf_prims: array<u32>;
 // Word 0: where the scalar runs start in `leaf_prims`; from word 4, four words per primitive: its
-// first vec4 in `prim_data`, kind | material << 3, its area light (0xffffffff: none), 0.
+// first vec4 in `prim_data`, kind | material << 3, its area light (0xffffffff: none), and for a
+// triangle whether it has texture coordinates (1) and vertex normals (2). A triangle's data are
+// (p_k, u_k) for its three vertices, then where it has either (n_k, v_k).
 @group(0) @binding(3) var<storage, read> info: array<u32>;
 @group(0) @binding(4) var<storage, read> prim_data: array<vec4<f32>>;
-// Seven vec4 per material: (K_A, kind: 1 Phong, 2 mirror, 3 dielectric, 0 none of them), (K_D,
-// shininess), (K_S or a mirror's reflectance, normalised), (emission, two-sided), (K_R, index of
-// refraction), (K_T or a dielectric's tint, 0), (the denoiser's albedo, 1 where the features
-// look through it: a delta material that is not an emitter).
+// Nine vec4 per material (`MATERIAL`): (K_A, kind: 1 Phong, 2 mirror, 3 dielectric, 0 none of
+// them), (K_D, shininess), (K_S or a mirror's reflectance, normalised), (emission, two-sided),
+// (K_R, index of refraction), (K_T or a dielectric's tint, 0), (the denoiser's albedo, 1 where
+// the features look through it: a delta material that is not an emitter), then the textures of
+// K_A, K_D, K_S, K_R and of K_T, each an id in `textures` or −1 where the slot's colour is
+// constant, (after K_T's) 1 where the albedo varies with them, and the normal map's id or −1.
 @group(0) @binding(5) var<storage, read> materials: array<vec4<f32>>;
+const MATERIAL: u32 = 9u;
 // Five vec4 per light of the scene, in its order: (position or direction to the light, type
 // 0 directional / 1 point / 2 area / 3 ambient), then for a point light (intensity, range or 0),
 // (kc, kl, kq, spot 0/1), (axis, cos cutoff), (cos falloff start, exponent, 0, 0); for a
@@ -58,6 +63,11 @@ struct Params {
 // Per pixel the mean of its samples (rgb) and their count; with the AOVs (`strata.w`), seven more
 // vec4: the terms emission, ambient, diffuse, specular, indirect, then albedo and normal.
 @group(0) @binding(7) var<storage, read_write> film: array<vec4<f32>>;
+// The textures (src/upload.rs `TextureTable`): word 0 where the texels start, from word 4
+// sixteen words per texture (kind 1 checker / 2 image, wrap | filter << 1, width, height, scale
+// u and v as f32 bits, first texel relative to the texels' start, 0, even rgb, 0, odd rgb, 0),
+// then the texels, rgb as f32 bits, bottom row first.
+@group(0) @binding(8) var<storage, read> textures: array<u32>;
 
 const LEAF: u32 = 0x80000000u;
 const SCALAR_LEAF: u32 = 0x40000000u;
@@ -481,10 +491,66 @@ fn occluded(ray: Ray, t_max: f32) -> bool {
 
 // ---- shading ----
 
+// A material at a hit: its colours with their textures looked up at the hit's uv.
+struct Mat {
+    kind: f32,
+    ka: vec3<f32>,
+    kd: vec3<f32>,
+    shininess: f32,
+    // K_S, or a mirror's reflectance.
+    ks: vec3<f32>,
+    normalized: bool,
+    kr: vec3<f32>,
+    ior: f32,
+    // K_T, or a dielectric's tint.
+    kt: vec3<f32>,
+}
+
+// Colour slot `k` of material m at uv: its constant, or texture `id`'s value.
+fn slot(m: u32, k: u32, id: f32, uv: vec2<f32>) -> vec3<f32> {
+    if id < 0.0 {
+        return materials[MATERIAL * m + k].xyz;
+    }
+    return texture_value(u32(id), uv);
+}
+
+fn resolve(m: u32, uv: vec2<f32>) -> Mat {
+    let b = MATERIAL * m;
+    let ids = materials[b + 7u];
+    let kt_id = materials[b + 8u].x;
+    return Mat(materials[b].w, slot(m, 0u, ids.x, uv), slot(m, 1u, ids.y, uv), materials[b + 1u].w, slot(m, 2u, ids.z, uv), materials[b + 2u].w != 0.0, slot(m, 4u, ids.w, uv), materials[b + 4u].w, slot(m, 5u, kt_id, uv));
+}
+
+// The shading normal a normal map's texel c gives at g (`normal_map::perturb`): 2c − 1 in the
+// frame of the tangent along ∂p/∂u, the bitangent on ∂p/∂v's side and the shading normal.
+fn perturb(g: Surface, c: vec3<f32>) -> vec3<f32> {
+    let m = 2.0 * c - 1.0;
+    let n = g.ns;
+    if m.x == 0.0 && m.y == 0.0 && m.z > 0.0 {
+        return n;
+    }
+    var t = g.dpdu - n * dot(n, g.dpdu);
+    let len = length(t);
+    if len > 1e-12 * length(g.dpdu) && len > 0.0 && is_finite3(t / len) {
+        t = t / len;
+    } else {
+        t = frame_s(n);
+    }
+    var b = cross(n, t);
+    if dot(g.dpdv, b) < 0.0 { b = -b; }
+    let mapped = t * m.x + b * m.y + n * m.z;
+    let ml = length(mapped);
+    if ml > 0.0 && is_finite3(mapped / ml) {
+        return mapped / ml;
+    }
+    return n;
+}
+
 // A hit ready to shade (`ShadingPoint::new`): its material, geometry, the direction to the
 // viewer and the shading normal turned to face it; the camera path's features recorded.
 struct ShadingPoint {
     m: u32,
+    mat: Mat,
     g: Surface,
     wo: vec3<f32>,
     n: vec3<f32>,
@@ -493,17 +559,22 @@ struct ShadingPoint {
 fn shading_point(ray: Ray, hit: Hit) -> ShadingPoint {
     let m = prim_material(hit.prim);
     let g = surface(ray, hit);
+    let mat = resolve(m, g.uv);
     let wo = -normalize(ray.d);
     var n = g.ns;
+    let normal_map = materials[MATERIAL * m + 8u].z;
+    if normal_map >= 0.0 {
+        n = perturb(g, texture_value(u32(normal_map), g.uv));
+    }
     if dot(n, wo) < 0.0 { n = -n; }
-    feature_hit(m, n);
-    return ShadingPoint(m, g, wo, n);
+    feature_hit(m, mat, n);
+    return ShadingPoint(m, mat, g, wo, n);
 }
 
 // The radiance the material emits toward the viewer (`Material::emitted`): on the side the
 // geometric normal points to, or both when two-sided.
 fn emitted(sp: ShadingPoint) -> vec3<f32> {
-    let e = materials[7u * sp.m + 3u];
+    let e = materials[MATERIAL * sp.m + 3u];
     if e.w != 0.0 || dot(sp.g.ng, sp.wo) > 0.0 {
         return e.xyz;
     }
@@ -518,23 +589,70 @@ struct Surface {
     ng: vec3<f32>,
     ns: vec3<f32>,
     uv: vec2<f32>,
+    // ∂p/∂u and ∂p/∂v, for normal maps.
+    dpdu: vec3<f32>,
+    dpdv: vec3<f32>,
+}
+
+// ∂p/∂u and ∂p/∂v of a triangle from its vertices and their uvs (`uv_derivatives`); zero when
+// the uvs are degenerate.
+fn uv_derivatives(p0: vec3<f32>, p1: vec3<f32>, p2: vec3<f32>, uv0: vec2<f32>, uv1: vec2<f32>, uv2: vec2<f32>, dpdu: ptr<function, vec3<f32>>, dpdv: ptr<function, vec3<f32>>) {
+    let d02 = uv0 - uv2;
+    let d12 = uv1 - uv2;
+    let dp02 = p0 - p2;
+    let dp12 = p1 - p2;
+    let det = d02.x * d12.y - d02.y * d12.x;
+    let inv = 1.0 / det;
+    if det == 0.0 || !is_finite3(vec3<f32>(inv)) {
+        *dpdu = vec3<f32>(0.0);
+        *dpdv = vec3<f32>(0.0);
+        return;
+    }
+    *dpdu = (dp02 * d12.y - dp12 * d02.y) * inv;
+    *dpdv = (dp12 * d02.x - dp02 * d12.x) * inv;
 }
 
 fn surface(ray: Ray, hit: Hit) -> Surface {
     let base = prim_base(hit.prim);
     let kind = prim_kind(hit.prim);
     if kind == 0u {
-        // Mesh::geometry: the barycentric point, the normal of (p1 − p0) × (p2 − p0), uv the
-        // barycentrics (b1, b2).
-        let p0 = prim_data[base].xyz;
-        let p1 = prim_data[base + 1u].xyz;
-        let p2 = prim_data[base + 2u].xyz;
+        // Mesh::geometry: the barycentric point, the normal of (p1 − p0) × (p2 − p0); uv the
+        // vertices' interpolated, else the barycentrics (b1, b2); the interpolated vertex normal
+        // as the shading normal, the geometric one turned to its side.
+        let v0 = prim_data[base];
+        let v1 = prim_data[base + 1u];
+        let v2 = prim_data[base + 2u];
         let b0 = 1.0 - hit.b.x - hit.b.y;
-        let q0 = p0 * b0;
-        let q1 = p1 * hit.b.x;
-        let q2 = p2 * hit.b.y;
-        let n = normalize(cross(p1 - p0, p2 - p0));
-        return Surface(q0 + q1 + q2, (abs(q0) + abs(q1) + abs(q2)) * gamma(7.0), n, n, hit.b);
+        let q0 = v0.xyz * b0;
+        let q1 = v1.xyz * hit.b.x;
+        let q2 = v2.xyz * hit.b.y;
+        var ng = normalize(cross(v1.xyz - v0.xyz, v2.xyz - v0.xyz));
+        var ns = ng;
+        var uv = hit.b;
+        var dpdu = v1.xyz - v0.xyz;
+        var dpdv = v2.xyz - v0.xyz;
+        let flags = info[4u + 4u * hit.prim + 3u];
+        if flags != 0u {
+            let w0 = prim_data[base + 3u];
+            let w1 = prim_data[base + 4u];
+            let w2 = prim_data[base + 5u];
+            if (flags & 1u) != 0u {
+                let uv0 = vec2<f32>(v0.w, w0.w);
+                let uv1 = vec2<f32>(v1.w, w1.w);
+                let uv2 = vec2<f32>(v2.w, w2.w);
+                uv = vec2<f32>(uv0.x * b0 + uv1.x * hit.b.x + uv2.x * hit.b.y, uv0.y * b0 + uv1.y * hit.b.x + uv2.y * hit.b.y);
+                uv_derivatives(v0.xyz, v1.xyz, v2.xyz, uv0, uv1, uv2, &dpdu, &dpdv);
+            }
+            if (flags & 2u) != 0u {
+                let n = w0.xyz * b0 + w1.xyz * hit.b.x + w2.xyz * hit.b.y;
+                let len = length(n);
+                if len > 0.0 && is_finite3(n) {
+                    if dot(ng, n) < 0.0 { ng = -ng; }
+                    ns = n / len;
+                }
+            }
+        }
+        return Surface(q0 + q1 + q2, (abs(q0) + abs(q1) + abs(q2)) * gamma(7.0), ng, ns, uv, dpdu, dpdv);
     }
     if kind == 1u {
         // Sphere::geometry: the hit projected onto the sphere; u = φ/2π, v = θ/π.
@@ -547,7 +665,15 @@ fn surface(ray: Ray, hit: Hit) -> Surface {
         var phi = atan2(n.z, n.x);
         if phi < 0.0 { phi += 2.0 * PI; }
         let theta = acos(clamp(n.y, -1.0, 1.0));
-        return Surface(c.xyz + l, (abs(l) + abs(c.xyz)) * gamma(5.0), n, n, vec2<f32>(phi / (2.0 * PI), theta / PI));
+        // ∂p/∂φ = (−z, 0, x), ∂p/∂θ = (y cos φ, −ρ, y sin φ), scaled by 2π and π; zero at the poles.
+        let rho = sqrt(l.x * l.x + l.z * l.z);
+        var dpdu = vec3<f32>(0.0);
+        var dpdv = vec3<f32>(0.0);
+        if rho > 0.0 {
+            dpdu = vec3<f32>(-l.z, 0.0, l.x) * (2.0 * PI);
+            dpdv = vec3<f32>(l.y * (l.x / rho), -rho, l.y * (l.z / rho)) * PI;
+        }
+        return Surface(c.xyz + l, (abs(l) + abs(c.xyz)) * gamma(5.0), n, n, vec2<f32>(phi / (2.0 * PI), theta / PI), dpdu, dpdv);
     }
     if kind == 2u {
         // Quad::geometry at (s, t).
@@ -555,7 +681,7 @@ fn surface(ray: Ray, hit: Hit) -> Surface {
         let o = prim_data[base].xyz;
         let su = prim_data[base + 1u].xyz * hit.b.x;
         let tv = prim_data[base + 2u].xyz * hit.b.y;
-        return Surface(o + su + tv, (abs(o) + abs(su) + abs(tv)) * gamma(3.0), n, n, hit.b);
+        return Surface(o + su + tv, (abs(o) + abs(su) + abs(tv)) * gamma(3.0), n, n, hit.b, prim_data[base + 1u].xyz, prim_data[base + 2u].xyz);
     }
     // Disc::geometry: the hit projected onto the disc's plane; u = r/R, v = φ/2π in its frame.
     let c = prim_data[base];
@@ -564,13 +690,17 @@ fn surface(ray: Ray, hit: Hit) -> Surface {
     q -= n * dot(q, n);
     var phi = atan2(dot(q, frame_t(n)), dot(q, frame_s(n)));
     if phi < 0.0 { phi += 2.0 * PI; }
-    let uv = vec2<f32>(min(length(q) / c.w, 1.0), phi / (2.0 * PI));
-    return Surface(c.xyz + q, (abs(c.xyz) + abs(q)) * gamma(5.0), n, n, uv);
+    let r = length(q);
+    let uv = vec2<f32>(min(r / c.w, 1.0), phi / (2.0 * PI));
+    // ∂p/∂u = R·q/|q|, ∂p/∂v = 2π·(n × q).
+    var dpdu = vec3<f32>(0.0);
+    if r > 0.0 { dpdu = q * (c.w / r); }
+    return Surface(c.xyz + q, (abs(c.xyz) + abs(q)) * gamma(5.0), n, n, uv, dpdu, cross(n, q) * (2.0 * PI));
 }
 
 // Phong's f·cos θ_i split into the diffuse and specular terms (`Phong::eval_terms`), in world
 // space: n the shading normal facing the viewer, wo toward the viewer, wi toward the light.
-fn phong_terms(m: u32, n: vec3<f32>, wo: vec3<f32>, wi: vec3<f32>, diffuse: ptr<function, vec3<f32>>, specular: ptr<function, vec3<f32>>) {
+fn phong_terms(mat: Mat, n: vec3<f32>, wo: vec3<f32>, wi: vec3<f32>, diffuse: ptr<function, vec3<f32>>, specular: ptr<function, vec3<f32>>) {
     let cos_i = dot(wi, n);
     let cos_o = dot(wo, n);
     if cos_i <= 0.0 || cos_o <= 0.0 {
@@ -578,16 +708,14 @@ fn phong_terms(m: u32, n: vec3<f32>, wo: vec3<f32>, wi: vec3<f32>, diffuse: ptr<
         *specular = vec3<f32>(0.0);
         return;
     }
-    let kd = materials[7u * m + 1u];
-    *diffuse = kd.xyz * (INV_PI * cos_i);
+    *diffuse = mat.kd * (INV_PI * cos_i);
     let v_dot_r = 2.0 * cos_o * cos_i - dot(wo, wi);
-    let ks = materials[7u * m + 2u];
-    if v_dot_r > 0.0 && any(ks.xyz != vec3<f32>(0.0)) {
-        let lobe = pow(v_dot_r, kd.w);
-        if ks.w != 0.0 {
-            *specular = ks.xyz * ((kd.w + 2.0) * 0.5 * INV_PI * lobe * cos_i);
+    if v_dot_r > 0.0 && any(mat.ks != vec3<f32>(0.0)) {
+        let lobe = pow(v_dot_r, mat.shininess);
+        if mat.normalized {
+            *specular = mat.ks * ((mat.shininess + 2.0) * 0.5 * INV_PI * lobe * cos_i);
         } else {
-            *specular = ks.xyz * (INV_PI * lobe);
+            *specular = mat.ks * (INV_PI * lobe);
         }
     } else {
         *specular = vec3<f32>(0.0);
@@ -954,16 +1082,28 @@ fn keeps_aovs() -> bool {
     return params.strata.w != 0u;
 }
 
-// The camera path reached material m with facing shading normal n (`Features::hit`).
-fn feature_hit(m: u32, n: vec3<f32>) {
+// The camera path reached material m (resolved at the hit: `mat`) with facing shading normal n
+// (`Features::hit`).
+fn feature_hit(m: u32, mat: Mat, n: vec3<f32>) {
     if feature_done {
         return;
     }
-    let a = materials[7u * m + 6u];
+    let a = materials[MATERIAL * m + 6u];
+    var albedo = a.xyz;
+    if materials[MATERIAL * m + 8u].y != 0.0 {
+        // `Material::albedo` of the textured colours.
+        if mat.kind == PHONG {
+            albedo = clamp(mat.kd + mat.ks, vec3<f32>(0.0), vec3<f32>(1.0));
+        } else if mat.kind == MIRROR {
+            albedo = clamp(mat.ks, vec3<f32>(0.0), vec3<f32>(1.0));
+        } else {
+            albedo = clamp(mat.kt, vec3<f32>(0.0), vec3<f32>(1.0));
+        }
+    }
     if a.w != 0.0 {
-        feature_tint *= a.xyz;
+        feature_tint *= albedo;
     } else {
-        feature_albedo = feature_tint * a.xyz;
+        feature_albedo = feature_tint * albedo;
         feature_normal = n;
         feature_done = true;
     }
@@ -1094,10 +1234,6 @@ const PHONG: f32 = 1.0;
 const MIRROR: f32 = 2.0;
 const DIELECTRIC: f32 = 3.0;
 
-fn material_kind(m: u32) -> f32 {
-    return materials[7u * m].w;
-}
-
 fn reflect_about(wo: vec3<f32>, n: vec3<f32>) -> vec3<f32> {
     return 2.0 * dot(wo, n) * n - wo;
 }
@@ -1127,6 +1263,75 @@ fn refract(wo: vec3<f32>, n: vec3<f32>, eta: f32) -> vec4<f32> {
     return vec4<f32>(normalize(-wo / eta + n * (cos_i / eta - cos_t)), 1.0);
 }
 
+// ---- textures (texture.rs, texture/image.rs) ----
+
+fn texture_word_f32(i: u32) -> f32 {
+    return bitcast<f32>(textures[i]);
+}
+
+fn texture_rgb(i: u32) -> vec3<f32> {
+    return vec3<f32>(bitcast<f32>(textures[i]), bitcast<f32>(textures[i + 1u]), bitcast<f32>(textures[i + 2u]));
+}
+
+// The parity (0 or 1) of an integral f32, exact at any magnitude.
+fn parity(x: f32) -> f32 {
+    return x - 2.0 * floor(x * 0.5);
+}
+
+// A texel index mapped onto n texels (`ImageTexture::wrap_index`): modulo n, or clamped.
+fn wrap_index(i: i32, n: u32, clamped: bool) -> u32 {
+    if clamped {
+        return u32(clamp(i, 0, i32(n) - 1));
+    }
+    let r = i % i32(n);
+    return u32(select(r, r + i32(n), r < 0));
+}
+
+// A continuous texel coordinate kept where i32 arithmetic cannot overflow, NaN as 0 (`bounded`).
+fn bounded(x: f32) -> f32 {
+    if (bitcast<u32>(x) & 0x7fffffffu) > 0x7f800000u {
+        return 0.0;
+    }
+    return clamp(x, -1.0e9, 1.0e9);
+}
+
+// Texture `id` at uv (`Texture::eval`): a checkerboard's even colour where ⌊u·su⌋ + ⌊v·sv⌋ is
+// even, else its odd one; an image's texel the point falls in, or the bilinear blend of the four
+// nearest texel centres.
+fn texture_value(id: u32, uv: vec2<f32>) -> vec3<f32> {
+    let h = 4u + 16u * id;
+    let scale = vec2<f32>(texture_word_f32(h + 4u), texture_word_f32(h + 5u));
+    if textures[h] == 1u {
+        let even = parity(floor(uv.x * scale.x)) == parity(floor(uv.y * scale.y));
+        return select(texture_rgb(h + 12u), texture_rgb(h + 8u), even);
+    }
+    let flags = textures[h + 1u];
+    let clamped = (flags & 1u) != 0u;
+    let w = textures[h + 2u];
+    let ht = textures[h + 3u];
+    let texels = textures[0] + textures[h + 6u];
+    let x = bounded(uv.x * scale.x * f32(w));
+    let y = bounded(uv.y * scale.y * f32(ht));
+    if (flags & 2u) != 0u {
+        let i = wrap_index(i32(floor(x)), w, clamped);
+        let j = wrap_index(i32(floor(y)), ht, clamped);
+        return texture_rgb(texels + 3u * (j * w + i));
+    }
+    let xc = x - 0.5;
+    let yc = y - 0.5;
+    let x0 = floor(xc);
+    let y0 = floor(yc);
+    let fx = xc - x0;
+    let fy = yc - y0;
+    let i0 = wrap_index(i32(x0), w, clamped);
+    let i1 = wrap_index(i32(x0) + 1, w, clamped);
+    let j0 = wrap_index(i32(y0), ht, clamped);
+    let j1 = wrap_index(i32(y0) + 1, ht, clamped);
+    let bottom = texture_rgb(texels + 3u * (j0 * w + i0)) * (1.0 - fx) + texture_rgb(texels + 3u * (j0 * w + i1)) * fx;
+    let top = texture_rgb(texels + 3u * (j1 * w + i0)) * (1.0 - fx) + texture_rgb(texels + 3u * (j1 * w + i1)) * fx;
+    return bottom * (1.0 - fy) + top * fy;
+}
+
 // ---- direct lighting, shared by `local` and `whitted` (direct.rs) ----
 
 // The diffuse and specular terms of the combined equation summed over the lights.
@@ -1146,7 +1351,7 @@ const TO_SURFACE: u32 = 2u;
 fn add_light_sample(sp: ShadingPoint, wi: vec3<f32>, weight: vec3<f32>, target_kind: u32, end_p: vec3<f32>, end_n: vec3<f32>, shadows: bool, total: ptr<function, Direct>) {
     var diffuse: vec3<f32>;
     var specular: vec3<f32>;
-    phong_terms(sp.m, sp.n, sp.wo, wi, &diffuse, &specular);
+    phong_terms(sp.mat, sp.n, sp.wo, wi, &diffuse, &specular);
     if all(diffuse == vec3<f32>(0.0)) && all(specular == vec3<f32>(0.0)) {
         return;
     }
@@ -1177,7 +1382,7 @@ fn add_light_sample(sp: ShadingPoint, wi: vec3<f32>, weight: vec3<f32>, target_k
 // (mirrors, glass, emitters) get none and draw no numbers.
 fn direct_lighting(sp: ShadingPoint, st: ptr<function, Stream>, shadows: bool) -> Direct {
     var total = Direct(vec3<f32>(0.0), vec3<f32>(0.0));
-    if material_kind(sp.m) != PHONG {
+    if sp.mat.kind != PHONG {
         return total;
     }
     let p = sp.g.p;

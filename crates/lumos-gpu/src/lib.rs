@@ -201,7 +201,9 @@ impl Gpu {
             let rows = ROWS_PER_DISPATCH.min(height - row);
             let params = upload::params(scene, &data, settings, max_depth, light_samples, row as u32, rows as u32);
             let params = upload::buffer(&self.device, "params", bytemuck::cast_slice(&params), wgpu::BufferUsages::UNIFORM);
-            let entries: Vec<wgpu::BindGroupEntry> = std::iter::once(&params).chain(buffers.iter()).chain(std::iter::once(&film)).enumerate().map(|(i, b)| wgpu::BindGroupEntry { binding: i as u32, resource: b.as_entire_binding() }).collect();
+            // Bindings 0 to 8: the parameters, the scene's arrays 1 to 6, the film, the textures.
+            let (scene_arrays, textures) = buffers.split_at(6);
+            let entries: Vec<wgpu::BindGroupEntry> = std::iter::once(&params).chain(scene_arrays).chain([&film]).chain(textures).enumerate().map(|(i, b)| wgpu::BindGroupEntry { binding: i as u32, resource: b.as_entire_binding() }).collect();
             let group = self.device.create_bind_group(&wgpu::BindGroupDescriptor { label: None, layout: &layout, entries: &entries });
             let mut encoder = self.device.create_command_encoder(&Default::default());
             {

@@ -11,7 +11,7 @@ fn radiance_of(ray: Ray, st: ptr<function, Stream>) -> vec3<f32> {
     }
     let sp = shading_point(ray, hit);
     let emission = emitted(sp);
-    let ambient = materials[7u * sp.m].xyz * params.ambient.xyz;
+    let ambient = sp.mat.ka * params.ambient.xyz;
     let direct = direct_lighting(sp, st, false);
     terms[0] = emission;
     terms[1] = ambient;

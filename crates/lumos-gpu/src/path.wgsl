@@ -16,8 +16,8 @@ fn average(c: vec3<f32>) -> f32 {
 
 // The Phong material's lobe probabilities (diffuse, specular, mirror, transmission) in
 // proportion to the mean of K_D, K_S, K_R, K_T (scatter.rs `Phong::lobes`).
-fn phong_lobes(m: u32) -> vec4<f32> {
-    let l = vec4<f32>(average(materials[7u * m + 1u].xyz), average(materials[7u * m + 2u].xyz), average(materials[7u * m + 4u].xyz), average(materials[7u * m + 5u].xyz));
+fn phong_lobes(mat: Mat) -> vec4<f32> {
+    let l = vec4<f32>(average(mat.kd), average(mat.ks), average(mat.kr), average(mat.kt));
     let total = l.x + l.y + l.z + l.w;
     if total <= 0.0 {
         return vec4<f32>(0.0);
@@ -26,7 +26,7 @@ fn phong_lobes(m: u32) -> vec4<f32> {
 }
 
 // The pdf of Phong's non-delta lobes for wi (`Phong::mixture_pdf`).
-fn phong_pdf(m: u32, lobes: vec4<f32>, n: vec3<f32>, wo: vec3<f32>, wi: vec3<f32>) -> f32 {
+fn phong_pdf(mat: Mat, lobes: vec4<f32>, n: vec3<f32>, wo: vec3<f32>, wi: vec3<f32>) -> f32 {
     var pdf = 0.0;
     if lobes.x > 0.0 {
         pdf += lobes.x * max(dot(wi, n), 0.0) * INV_PI;
@@ -34,18 +34,17 @@ fn phong_pdf(m: u32, lobes: vec4<f32>, n: vec3<f32>, wo: vec3<f32>, wi: vec3<f32
     if lobes.y > 0.0 {
         let cos_a = dot(reflect_about(wo, n), wi);
         if cos_a > 0.0 {
-            let shininess = materials[7u * m + 1u].w;
-            pdf += lobes.y * (shininess + 1.0) * 0.5 * INV_PI * pow(cos_a, shininess);
+            pdf += lobes.y * (mat.shininess + 1.0) * 0.5 * INV_PI * pow(cos_a, mat.shininess);
         }
     }
     return pdf;
 }
 
 // Phong's f·cos θ_i (diffuse plus specular term).
-fn phong_f(m: u32, n: vec3<f32>, wo: vec3<f32>, wi: vec3<f32>) -> vec3<f32> {
+fn phong_f(mat: Mat, n: vec3<f32>, wo: vec3<f32>, wi: vec3<f32>) -> vec3<f32> {
     var diffuse: vec3<f32>;
     var specular: vec3<f32>;
-    phong_terms(m, n, wo, wi, &diffuse, &specular);
+    phong_terms(mat, n, wo, wi, &diffuse, &specular);
     return diffuse + specular;
 }
 
@@ -58,15 +57,15 @@ struct BsdfSample {
     ok: bool,
 }
 
-fn sample_bsdf(m: u32, n: vec3<f32>, wo: vec3<f32>, entering: bool, u_lobe: f32, u: vec2<f32>) -> BsdfSample {
+fn sample_bsdf(mat: Mat, n: vec3<f32>, wo: vec3<f32>, entering: bool, u_lobe: f32, u: vec2<f32>) -> BsdfSample {
     let none = BsdfSample(vec3<f32>(0.0), vec3<f32>(0.0), 0.0, false, false);
     let cos_o = dot(wo, n);
     if cos_o <= 0.0 {
         return none;
     }
-    let kind = material_kind(m);
+    let kind = mat.kind;
     if kind == PHONG {
-        let lobes = phong_lobes(m);
+        let lobes = phong_lobes(mat);
         var x = u_lobe;
         if x < lobes.x + lobes.y {
             var wi: vec3<f32>;
@@ -75,8 +74,7 @@ fn sample_bsdf(m: u32, n: vec3<f32>, wo: vec3<f32>, entering: bool, u_lobe: f32,
                 wi = frame_s(n) * d.x + frame_t(n) * d.y + n * sqrt(max(0.0, 1.0 - d.x * d.x - d.y * d.y));
             } else {
                 // cos α = u^(1/(n+1)) around R.
-                let shininess = materials[7u * m + 1u].w;
-                let cos_a = pow(u.x, 1.0 / (shininess + 1.0));
+                let cos_a = pow(u.x, 1.0 / (mat.shininess + 1.0));
                 let sin_a = sqrt(max(1.0 - cos_a * cos_a, 0.0));
                 let phi = 2.0 * PI * u.y;
                 let r = reflect_about(wo, n);
@@ -85,21 +83,21 @@ fn sample_bsdf(m: u32, n: vec3<f32>, wo: vec3<f32>, entering: bool, u_lobe: f32,
             if dot(wi, n) <= 0.0 {
                 return none;
             }
-            let pdf = phong_pdf(m, lobes, n, wo, wi);
+            let pdf = phong_pdf(mat, lobes, n, wo, wi);
             if !(pdf > 0.0) {
                 return none;
             }
-            return BsdfSample(wi, phong_f(m, n, wo, wi) / pdf, pdf, false, true);
+            return BsdfSample(wi, phong_f(mat, n, wo, wi) / pdf, pdf, false, true);
         }
         x -= lobes.x + lobes.y;
         if x < lobes.z {
-            return BsdfSample(reflect_about(wo, n), materials[7u * m + 4u].xyz / lobes.z, lobes.z, true, true);
+            return BsdfSample(reflect_about(wo, n), mat.kr / lobes.z, lobes.z, true, true);
         }
         if lobes.w <= 0.0 {
             return none;
         }
-        let kt = materials[7u * m + 5u].xyz / lobes.w;
-        let ior = materials[7u * m + 4u].w;
+        let kt = mat.kt / lobes.w;
+        let ior = mat.ior;
         let eta = select(1.0 / ior, ior, entering);
         let t = refract(wo, n, eta);
         if t.w == 0.0 {
@@ -109,11 +107,10 @@ fn sample_bsdf(m: u32, n: vec3<f32>, wo: vec3<f32>, entering: bool, u_lobe: f32,
         return BsdfSample(t.xyz, kt / (eta * eta), lobes.w, true, true);
     }
     if kind == MIRROR {
-        return BsdfSample(reflect_about(wo, n), materials[7u * m + 2u].xyz, 1.0, true, true);
+        return BsdfSample(reflect_about(wo, n), mat.ks, 1.0, true, true);
     }
     if kind == DIELECTRIC {
-        let ior = materials[7u * m + 4u].w;
-        let eta = select(1.0 / ior, ior, entering);
+        let eta = select(1.0 / mat.ior, mat.ior, entering);
         let f = fresnel_dielectric(cos_o, eta);
         if u_lobe < f {
             return BsdfSample(reflect_about(wo, n), vec3<f32>(1.0), f, true, true);
@@ -122,15 +119,15 @@ fn sample_bsdf(m: u32, n: vec3<f32>, wo: vec3<f32>, entering: bool, u_lobe: f32,
         if t.w == 0.0 {
             return none;
         }
-        return BsdfSample(t.xyz, materials[7u * m + 5u].xyz / (eta * eta), 1.0 - f, true, true);
+        return BsdfSample(t.xyz, mat.kt / (eta * eta), 1.0 - f, true, true);
     }
     return none;
 }
 
 // Whether light sampling is useless at material m (`Material::is_delta`).
-fn is_delta(m: u32) -> bool {
-    if material_kind(m) == PHONG {
-        return all(materials[7u * m + 1u].xyz == vec3<f32>(0.0)) && all(materials[7u * m + 2u].xyz == vec3<f32>(0.0));
+fn is_delta(mat: Mat) -> bool {
+    if mat.kind == PHONG {
+        return all(mat.kd == vec3<f32>(0.0)) && all(mat.ks == vec3<f32>(0.0));
     }
     return true;
 }
@@ -146,7 +143,7 @@ struct LightSample {
 
 // `light_sample` of path.rs at the surface point (p, p_error, ng) of Phong material m, with
 // facing shading normal n, seen from wo.
-fn light_sample(m: u32, p: vec3<f32>, p_err: vec3<f32>, ng: vec3<f32>, n: vec3<f32>, wo: vec3<f32>, u_light: f32, u_select: f32, u_point: vec2<f32>) -> LightSample {
+fn light_sample(mat: Mat, p: vec3<f32>, p_err: vec3<f32>, ng: vec3<f32>, n: vec3<f32>, wo: vec3<f32>, u_light: f32, u_select: f32, u_point: vec2<f32>) -> LightSample {
     var none = LightSample(vec3<f32>(0.0), vec3<f32>(0.0), 0.0, vec3<f32>(0.0), false);
     if !has_selection() {
         return none;
@@ -207,13 +204,13 @@ fn light_sample(m: u32, p: vec3<f32>, p_err: vec3<f32>, ng: vec3<f32>, n: vec3<f
         }
     }
     // The BSDF's f·cos θ_i and its sampling pdf (`Material::eval_pdf`).
-    let f = phong_f(m, n, wo, wi);
+    let f = phong_f(mat, n, wo, wi);
     if all(f == vec3<f32>(0.0)) || !is_finite3(wi) {
         return none;
     }
     var w = 1.0;
     if pdf > 0.0 {
-        w = power_heuristic(pdf, phong_pdf(m, phong_lobes(m), n, wo, wi));
+        w = power_heuristic(pdf, phong_pdf(mat, phong_lobes(mat), n, wo, wi));
     }
     let o = offset_ray_origin(p, p_err, ng, wi);
     if to_infinity {
@@ -252,7 +249,6 @@ fn radiance_of(camera: Ray, st: ptr<function, Stream>) -> vec3<f32> {
             break;
         }
         let sp = shading_point(ray, hit);
-        let m = sp.m;
         let g = sp.g;
         let wo = sp.wo;
         let n = sp.n;
@@ -277,8 +273,8 @@ fn radiance_of(camera: Ray, st: ptr<function, Stream>) -> vec3<f32> {
         let u_light = next_1d(st);
         let u_select = next_1d(st);
         let u_point = next_2d(st);
-        if !is_delta(m) {
-            let ls = light_sample(m, g.p, p_err, g.ng, n, wo, u_light, u_select, u_point);
+        if !is_delta(sp.mat) {
+            let ls = light_sample(sp.mat, g.p, p_err, g.ng, n, wo, u_light, u_select, u_point);
             if ls.ok && !occluded(Ray(ls.o, ls.d), ls.t_max) {
                 // Drawn one bounce below: never the emission term.
                 add(&radiance, 1u, beta * ls.value);
@@ -287,7 +283,7 @@ fn radiance_of(camera: Ray, st: ptr<function, Stream>) -> vec3<f32> {
         // Continue the path by sampling the BSDF.
         let u_lobe = next_1d(st);
         let u_dir = next_2d(st);
-        let s = sample_bsdf(m, n, wo, dot(wo, g.ng) > 0.0, u_lobe, u_dir);
+        let s = sample_bsdf(sp.mat, n, wo, dot(wo, g.ng) > 0.0, u_lobe, u_dir);
         if !s.ok {
             break;
         }

@@ -9,7 +9,8 @@ use lumos_core::render::RenderSettings;
 use lumos_core::scene::Scene;
 use lumos_core::shape::Shape;
 use lumos_core::spectrum::{Sampled, Wavelengths};
-use lumos_core::texture::Texture;
+use lumos_core::texture::{TexelFilter, Texture, Wrap};
+use std::sync::Arc;
 use wgpu::util::DeviceExt;
 
 /// Primitive kinds, as the shader numbers them.
@@ -18,7 +19,91 @@ const SPHERE: u32 = 1;
 const QUAD: u32 = 2;
 const DISC: u32 = 3;
 
-/// The uploaded arrays, in binding order 1 to 6 (their layouts: src/common.wgsl).
+/// A triangle's flags in the fourth word of its `info` entry: it has texture coordinates, it
+/// has vertex normals (then its `prim_data` has three more vec4s).
+const HAS_UV: u32 = 1;
+const HAS_NORMALS: u32 = 2;
+
+/// The materials' textures as the shader reads them (binding 8, `textures`): words 0 and 1 the
+/// word where the texels start and the number of textures, then from word 4 sixteen words per
+/// texture (kind 1 checker / 2 image, wrap | filter << 1, width, height, scale u, scale v, first
+/// texel relative to the texels' start, 0, the even colour rgb, 0, the odd colour rgb, 0), then
+/// the images' texels, three words (rgb) each, bottom row first.
+#[derive(Default)]
+struct TextureTable {
+    headers: Vec<u32>,
+    texels: Vec<u32>,
+    /// The textures already in the table, with their ids.
+    known: Vec<(Texture, u32)>,
+    /// The images whose texels are in the table (by their shared texels), with their offsets.
+    images: Vec<(*const lumos_core::texture::TextureImage, u32)>,
+}
+
+impl TextureTable {
+    /// The id of `t` in the table as an f32 (exact: ids stay far below 2²⁴), added on first
+    /// use; −1 for a constant, which the material's own colour slot holds.
+    fn id(&mut self, t: &Texture) -> f32 {
+        if let Texture::Constant(_) = t {
+            return -1.0;
+        }
+        if let Some((_, id)) = self.known.iter().find(|(k, _)| k == t) {
+            return *id as f32;
+        }
+        let id = (self.headers.len() / 16) as u32;
+        let bits = |c: lumos_core::Color| [c.r.to_bits(), c.g.to_bits(), c.b.to_bits(), 0];
+        match t {
+            Texture::Checker { even, odd, scale } => {
+                self.headers.extend([1, 0, 0, 0, scale[0].to_bits(), scale[1].to_bits(), 0, 0]);
+                self.headers.extend(bits(even.rgb));
+                self.headers.extend(bits(odd.rgb));
+            }
+            Texture::Image(image) => {
+                let img = &*image.image;
+                let key = Arc::as_ptr(&image.image);
+                let offset = match self.images.iter().find(|(k, _)| *k == key) {
+                    Some((_, offset)) => *offset,
+                    None => {
+                        let offset = self.texels.len() as u32;
+                        for j in 0..img.height() {
+                            for i in 0..img.width() {
+                                let c = img.texel(i, j);
+                                self.texels.extend([c.r.to_bits(), c.g.to_bits(), c.b.to_bits()]);
+                            }
+                        }
+                        self.images.push((key, offset));
+                        offset
+                    }
+                };
+                let flags = (image.wrap == Wrap::Clamp) as u32 | ((image.filter == TexelFilter::Nearest) as u32) << 1;
+                self.headers.extend([2, flags, img.width() as u32, img.height() as u32, image.scale[0].to_bits(), image.scale[1].to_bits(), offset, 0]);
+                self.headers.extend([0; 8]);
+            }
+            Texture::Constant(_) => unreachable!("constants have no entry"),
+        }
+        self.known.push((t.clone(), id));
+        id as f32
+    }
+
+    /// [`TextureTable::id`], a constant given an entry too (a checker of one colour): for a
+    /// normal map, which has no colour slot of its own.
+    fn id_of_any(&mut self, t: &Texture) -> f32 {
+        match t {
+            Texture::Constant(c) => self.id(&Texture::Checker { even: c.clone(), odd: c.clone(), scale: [1.0, 1.0] }),
+            _ => self.id(t),
+        }
+    }
+
+    /// The table's words.
+    fn words(self) -> Vec<u32> {
+        let start = 4 + self.headers.len() as u32;
+        let mut words = vec![start, (self.headers.len() / 16) as u32, 0, 0];
+        words.extend(self.headers);
+        words.extend(self.texels);
+        words
+    }
+}
+
+/// The uploaded arrays, in binding order 1 to 6, then 8 (their layouts: src/common.wgsl).
 pub(crate) struct SceneData {
     root: u32,
     nodes: Vec<u32>,
@@ -27,6 +112,7 @@ pub(crate) struct SceneData {
     prim_data: Vec<[f32; 4]>,
     materials: Vec<[f32; 4]>,
     lights: Vec<[f32; 4]>,
+    textures: Vec<u32>,
     light_count: u32,
     /// Whether anything emits (the scene has a light selection).
     selection: bool,
@@ -50,19 +136,11 @@ fn constant(t: &Texture) -> Option<[f32; 3]> {
 
 /// What the GPU cannot render of `material`, if anything.
 fn check_material(m: &Material) -> Result<(), String> {
-    if m.normal_map.is_some() {
-        return Err("normal maps".into());
-    }
     if m.emission.as_ref().is_some_and(|e| constant(e).is_none()) {
         return Err("textured emission".into());
     }
     match &m.bsdf {
-        Bsdf::Phong(p) => {
-            if [&p.ka, &p.kd, &p.ks].iter().any(|t| constant(t).is_none()) {
-                return Err("textured `diffuse` or `phong` colours".into());
-            }
-            Ok(())
-        }
+        Bsdf::Phong(_) => Ok(()),
         _ if !m.has_local_terms() => Ok(()),
         Bsdf::Pbr(_) => Err("the `pbr` material".into()),
         Bsdf::Conductor(_) => Err("rough `conductor` materials".into()),
@@ -72,16 +150,10 @@ fn check_material(m: &Material) -> Result<(), String> {
 }
 
 /// What the GPU's `path` and `whitted` (`integrator`) cannot render of `m`, if anything: they
-/// follow `diffuse`, `phong` (all four lobes), mirrors and dielectrics with constant colours.
+/// follow `diffuse`, `phong` (all four lobes), mirrors and dielectrics.
 fn check_recursive_material(m: &Material, integrator: &str) -> Result<(), String> {
     match &m.bsdf {
-        Bsdf::Phong(p) if [&p.kr, &p.kt].iter().all(|t| constant(t).is_some()) => Ok(()),
-        Bsdf::Phong(_) => Err("textured `phong` mirror or refraction weights (kr, kt)".into()),
-        Bsdf::Mirror { reflectance } if constant(reflectance).is_some() => Ok(()),
-        Bsdf::Mirror { .. } => Err("textured mirrors".into()),
-        Bsdf::Dielectric { tint, .. } if constant(tint).is_some() => Ok(()),
-        Bsdf::Dielectric { .. } => Err("textured `dielectric` tints".into()),
-        Bsdf::Black => Ok(()),
+        Bsdf::Phong(_) | Bsdf::Mirror { .. } | Bsdf::Dielectric { .. } | Bsdf::Black => Ok(()),
         _ => Err(format!("this material in `{integrator}`")),
     }
 }
@@ -98,11 +170,6 @@ pub(crate) fn check_scene(scene: &Scene, recursive: Option<&str>) -> Result<(), 
     }
     for (i, m) in scene.materials.iter().enumerate() {
         check_material(m).and_then(|()| recursive.map_or(Ok(()), |integrator| check_recursive_material(m, integrator))).map_err(|what| format!("{what} (material {i})"))?;
-    }
-    for mesh in &scene.meshes {
-        if !mesh.normals.is_empty() {
-            return Err("meshes with vertex normals (smooth shading)".into());
-        }
     }
     Ok(())
 }
@@ -132,9 +199,17 @@ impl SceneData {
             let material = object.material;
             let kind = match shape {
                 Shape::Triangle { mesh, index } => {
+                    // (p_k, u_k) for the three vertices, then with vertex normals (n_k, v_k).
                     let m = &scene.meshes[*mesh as usize];
+                    let vertices = m.indices[*index as usize];
+                    let uv = |v: u32| m.uvs.get(v as usize).copied().unwrap_or_default();
                     info.push(prim_data.len() as u32);
-                    prim_data.extend(m.indices[*index as usize].map(|v| v4(m.positions[v as usize].to_array(), 0.0)));
+                    prim_data.extend(vertices.map(|v| v4(m.positions[v as usize].to_array(), uv(v)[0])));
+                    if !m.normals.is_empty() {
+                        prim_data.extend(vertices.map(|v| v4(m.normals[v as usize].to_array(), uv(v)[1])));
+                    } else if !m.uvs.is_empty() {
+                        prim_data.extend(vertices.map(|v| [0.0, 0.0, 0.0, uv(v)[1]]));
+                    }
                     TRIANGLE
                 }
                 Shape::Sphere(s) => {
@@ -160,10 +235,18 @@ impl SceneData {
                     DISC
                 }
             };
-            info.extend([kind | material << 3, object.light, 0]);
+            let flags = match shape {
+                Shape::Triangle { mesh, .. } => {
+                    let m = &scene.meshes[*mesh as usize];
+                    (!m.uvs.is_empty()) as u32 * HAS_UV | (!m.normals.is_empty()) as u32 * HAS_NORMALS
+                }
+                _ => 0,
+            };
+            info.extend([kind | material << 3, object.light, flags]);
         }
         let rgb_mode = &Wavelengths::RGB;
         let mut materials = Vec::new();
+        let mut textures = TextureTable::default();
         for m in &scene.materials {
             let (ka, kd, ks, shininess, normalized) = match &m.bsdf {
                 Bsdf::Phong(p) => (constant(&p.ka).unwrap_or_default(), constant(&p.kd).unwrap_or_default(), constant(&p.ks).unwrap_or_default(), p.shininess, p.normalized),
@@ -187,6 +270,19 @@ impl SceneData {
             // The denoiser's albedo, and whether the features look through the material.
             let albedo = m.albedo([0.0; 2]);
             materials.push(v4([albedo.r, albedo.g, albedo.b], (m.is_delta() && !matches!(m.bsdf, Bsdf::Black)) as u32 as f32));
+            // The textures of K_A, K_D, K_S (a mirror's reflectance), K_R, K_T (a dielectric's
+            // tint), whether the albedo varies with them, the normal map.
+            let none = Texture::constant(lumos_core::Color::BLACK);
+            let (ka, kd, ks, kr, kt) = match &m.bsdf {
+                Bsdf::Phong(p) => (&p.ka, &p.kd, &p.ks, &p.kr, &p.kt),
+                Bsdf::Mirror { reflectance } => (&none, &none, reflectance, &none, &none),
+                Bsdf::Dielectric { tint, .. } => (&none, &none, &none, &none, tint),
+                _ => (&none, &none, &none, &none, &none),
+            };
+            let varies = [kd, ks, kt].iter().any(|t| t.varies());
+            materials.push([textures.id(ka), textures.id(kd), textures.id(ks), textures.id(kr)]);
+            let normal_map = m.normal_map.as_ref().map_or(-1.0, |t| textures.id_of_any(t));
+            materials.push([textures.id(kt), varies as u32 as f32, normal_map, 0.0]);
         }
         // Every light in the scene's order (the light selection numbers them so), then the
         // selection, then the area lights' primitives.
@@ -236,16 +332,16 @@ impl SceneData {
         }
         lights.extend(area_entries);
         let selection = scene.light_selection.is_some();
-        SceneData { root: bvh.root(), nodes, leaf_prims, info, prim_data, materials, lights, light_count, selection }
+        SceneData { root: bvh.root(), nodes, leaf_prims, info, prim_data, materials, lights, textures: textures.words(), light_count, selection }
     }
 
     /// Bytes of the largest array.
     pub(crate) fn largest_buffer(&self) -> u64 {
-        let bytes = [self.nodes.len() * 4, self.leaf_prims.len() * 4, self.info.len() * 4, self.prim_data.len() * 16, self.materials.len() * 16, self.lights.len() * 16];
+        let bytes = [self.nodes.len() * 4, self.leaf_prims.len() * 4, self.info.len() * 4, self.prim_data.len() * 16, self.materials.len() * 16, self.lights.len() * 16, self.textures.len() * 4];
         bytes.into_iter().max().unwrap_or(0) as u64
     }
 
-    /// The storage buffers of bindings 1 to 6.
+    /// The storage buffers of bindings 1 to 6, then of binding 8.
     pub(crate) fn buffers(&self, device: &wgpu::Device) -> Vec<wgpu::Buffer> {
         let storage = wgpu::BufferUsages::STORAGE;
         vec![
@@ -255,6 +351,7 @@ impl SceneData {
             buffer(device, "primitive data", bytemuck::cast_slice(&self.prim_data), storage),
             buffer(device, "materials", bytemuck::cast_slice(&self.materials), storage),
             buffer(device, "lights", bytemuck::cast_slice(&self.lights), storage),
+            buffer(device, "textures", bytemuck::cast_slice(&self.textures), storage),
         ]
     }
 }

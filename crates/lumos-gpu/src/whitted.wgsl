@@ -47,9 +47,8 @@ fn radiance_of(camera: Ray, st: ptr<function, Stream>) -> vec3<f32> {
             continue;
         }
         let sp = shading_point(ray, hit);
-        let m = sp.m;
         let emission = emitted(sp);
-        let ambient = materials[7u * m].xyz * params.ambient.xyz;
+        let ambient = sp.mat.ka * params.ambient.xyz;
         let direct = direct_lighting(sp, st, true);
         if b.depth == 0u {
             terms[0] += emission;
@@ -68,31 +67,30 @@ fn radiance_of(camera: Ray, st: ptr<function, Stream>) -> vec3<f32> {
         let reflected = reflect_about(wo, n);
         let entering = dot(wo, sp.g.ng) > 0.0;
         let next = b.depth + 1u;
-        let kind = material_kind(m);
+        let kind = sp.mat.kind;
         if kind == PHONG {
             // kr·L(reflected) + kt·L(refracted with `ior`, no Fresnel); under total internal
             // reflection the kt share is reflected.
-            let kr = materials[7u * m + 4u];
-            let kt = materials[7u * m + 5u].xyz;
+            let kr = sp.mat.kr;
+            let kt = sp.mat.kt;
             if any(kt != vec3<f32>(0.0)) {
-                let eta = select(1.0 / kr.w, kr.w, entering);
+                let eta = select(1.0 / sp.mat.ior, sp.mat.ior, entering);
                 let t = refract(wo, n, eta);
                 push(sp.g, select(reflected, t.xyz, t.w != 0.0), b.weight * kt, next);
             }
-            if any(kr.xyz != vec3<f32>(0.0)) {
-                push(sp.g, reflected, b.weight * kr.xyz, next);
+            if any(kr != vec3<f32>(0.0)) {
+                push(sp.g, reflected, b.weight * kr, next);
             }
         } else if kind == MIRROR {
-            push(sp.g, reflected, b.weight * materials[7u * m + 2u].xyz, next);
+            push(sp.g, reflected, b.weight * sp.mat.ks, next);
         } else if kind == DIELECTRIC {
             // F·L(reflected) + (1 − F)·tint·L(refracted)·(η_wo/η_t)²; TIR reflects everything.
-            let ior = materials[7u * m + 4u].w;
-            let eta = select(1.0 / ior, ior, entering);
+            let eta = select(1.0 / sp.mat.ior, sp.mat.ior, entering);
             let f = fresnel_dielectric(max(dot(wo, n), 0.0), eta);
             if f < 1.0 {
                 let t = refract(wo, n, eta);
                 if t.w != 0.0 {
-                    push(sp.g, t.xyz, b.weight * materials[7u * m + 5u].xyz * ((1.0 - f) / (eta * eta)), next);
+                    push(sp.g, t.xyz, b.weight * sp.mat.kt * ((1.0 - f) / (eta * eta)), next);
                 }
             }
             push(sp.g, reflected, b.weight * f, next);

@@ -248,3 +248,20 @@ fn path_aovs_follow_the_cpu() {
         assert!((mc - mg).abs() <= 1e-3 * mc.abs().max(1e-3), "{name}: CPU {mc}, GPU {mg}");
     }
 }
+
+/// Textures, normal maps and smooth meshes under `path` (the scene of the `local` tests, with a
+/// textured mirror and K_T): the GPU's image mean equals the CPU's within 5 standard errors of
+/// their difference, 8 seeds each (t with 14 dof: two-sided p ≈ 2·10⁻⁴).
+#[test]
+fn textures_under_path_agree_with_the_cpu() {
+    let mut scene = common::textured_scene("path", 8);
+    scene["film"] = json!({"width": 32, "height": 24});
+    let seeds = |render: &dyn Fn(&LoadedScene) -> RenderOutput, first: u64| -> (f64, f64) {
+        let means: Vec<f64> = (0..8).map(|s| mean_red(&render(&load(&scene, first + s)))).collect();
+        mean_and_se(&means)
+    };
+    let (mc, sc) = seeds(&cpu_render, 100);
+    let (mg, sg) = seeds(&gpu_render, 200);
+    assert!((mc - mg).abs() < 5.0 * (sc * sc + sg * sg).sqrt(), "CPU {mc} ± {sc}, GPU {mg} ± {sg}");
+    assert!(sg < 0.05 * mg, "GPU se {sg} of {mg}");
+}

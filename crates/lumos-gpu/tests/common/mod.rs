@@ -78,3 +78,66 @@ pub fn assert_aovs_match(cpu: &RenderOutput, gpu: &RenderOutput, edge_pixels: us
         assert!((sum - *p).map(f32::abs).max_channel() <= 1e-5 * p.max_channel().max(1.0), "pixel {i}: terms {sum:?}, image {p:?}");
     }
 }
+
+/// The repository's scenes folder (for the images the texture scenes use).
+pub fn scenes_dir() -> std::path::PathBuf {
+    Path::new(env!("CARGO_MANIFEST_DIR")).join("../../scenes")
+}
+
+/// Every kind of texture on every shape, rendered with `integrator`: checkerboards on K_A and
+/// K_D of a quad floor, which also has a normal map; an image (bilinear, repeated, mirrored by a
+/// negative scale) on a sphere's K_D; an image (nearest, clamped) on a disc; a smooth mesh (vertex
+/// normals and uvs) with a checker K_D, a textured K_S and a normal map; a mirror and a see-through
+/// Phong with checkered reflectance and K_T; point, spot and area lights.
+pub fn textured_scene(integrator: &str, spp: u64) -> Value {
+    let image = |name: &str| scenes_dir().join("textures").join(name).to_string_lossy().into_owned();
+    // A bumped square of 2 × 2 quads, its normals tilted outward, its uvs twice around.
+    let (mut positions, mut normals, mut uvs) = (Vec::new(), Vec::new(), Vec::new());
+    for j in 0..3 {
+        for i in 0..3 {
+            let (x, z) = (i as f64 - 1.0, j as f64 - 1.0);
+            positions.extend([x * 0.5, 0.2 * (1.0 - x * x) * (1.0 - z * z), z * 0.5]);
+            let n = [0.4 * x, 1.0, 0.4 * z];
+            let len = (n[0] * n[0] + n[1] * n[1] + n[2] * n[2]).sqrt();
+            normals.extend(n.map(|c| c / len));
+            uvs.extend([i as f64, j as f64]);
+        }
+    }
+    let mut indices = Vec::new();
+    for j in 0..2 {
+        for i in 0..2 {
+            let k = j * 3 + i;
+            indices.extend([k, k + 3, k + 1, k + 1, k + 3, k + 4]);
+        }
+    }
+    serde_json::json!({
+        "film": {"width": 64, "height": 48},
+        "camera": {"type": "perspective", "position": [0, 2.5, 5], "look_at": [0, 0.4, 0], "fov": 45},
+        "render": {"integrator": integrator, "spp": spp, "seed": 3, "max_depth": 4, "light_samples": 4},
+        "background": [0.05, 0.1, 0.2],
+        "materials": {
+            "floor": {"type": "phong", "ka": {"checker": {"even": 0.8, "odd": 0.2, "scale": 6}}, "kd": {"checker": {"even": [0.8, 0.7, 0.6], "odd": [0.2, 0.3, 0.4], "scale": 6}},
+                      "ks": 0.2, "shininess": 30, "normal_map": {"image": image("bumps.png"), "scale": 3}},
+            "ball": {"type": "phong", "kd": {"image": image("arrow.png"), "scale": [-2, -1]}, "ks": 0.3, "shininess": 50},
+            "badge": {"type": "diffuse", "reflectance": {"image": image("arrow.png"), "wrap": "clamp", "filter": "nearest", "scale": 1.5}},
+            "bump": {"type": "phong", "kd": {"checker": {"even": [0.9, 0.2, 0.1], "odd": [0.1, 0.2, 0.9], "scale": 2}}, "ks": {"image": image("arrow.png")}, "shininess": 20,
+                     "normal_map": {"image": image("bumps.png")}},
+            "mirror": {"type": "mirror", "reflectance": {"checker": {"even": 0.9, "odd": 0.5, "scale": 4}}},
+            "clear": {"type": "phong", "kd": 0.05, "kt": {"checker": {"even": [0.8, 0.8, 0.6], "odd": [0.3, 0.6, 0.8], "scale": 3}}, "ior": 1.2}
+        },
+        "lights": [
+            {"type": "ambient", "intensity": 0.1},
+            {"type": "point", "position": [1.5, 2, 1], "intensity": 2.5},
+            {"type": "spot", "position": [-1, 3, 0.5], "direction": [0.2, -1, -0.1], "cutoff": 35, "falloff_start": 20, "intensity": [4, 4, 3]},
+            {"type": "area", "shape": {"shape": "quad", "origin": [-0.5, 2.8, -1.5], "edge_u": [1, 0, 0], "edge_v": [0, 0, 1]}, "radiance": 2}
+        ],
+        "objects": [
+            {"shape": "quad", "origin": [-3, 0, 3], "edge_u": [6, 0, 0], "edge_v": [0, 0, -6], "material": "floor"},
+            {"shape": "sphere", "center": [0.9, 0.6, -0.4], "radius": 0.6, "material": "ball"},
+            {"shape": "disc", "center": [-1.5, 0.6, -1.2], "normal": [0.3, 0.2, 1], "radius": 0.5, "material": "badge"},
+            {"shape": "mesh", "positions": positions, "normals": normals, "uvs": uvs, "indices": indices, "transform": {"translate": [-0.2, 0.01, 1.0]}, "material": "bump"},
+            {"shape": "quad", "origin": [1.6, 0, 0.4], "edge_u": [0, 0, 1], "edge_v": [0, 1, 0], "material": "mirror"},
+            {"shape": "sphere", "center": [-1.6, 0.4, 0.6], "radius": 0.4, "material": "clear"}
+        ]
+    })
+}
