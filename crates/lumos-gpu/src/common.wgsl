@@ -494,16 +494,22 @@ fn occluded(ray: Ray, t_max: f32) -> bool {
 // A material at a hit: its colours with their textures looked up at the hit's uv.
 struct Mat {
     kind: f32,
+    // K_A (`pbr`: its base colour times its opaque dielectric share).
     ka: vec3<f32>,
+    // K_D, `pbr`'s base colour, a conductor's η.
     kd: vec3<f32>,
+    // The Phong exponent; the GGX α of `pbr` and of a rough conductor (0: a smooth one).
     shininess: f32,
-    // K_S, or a mirror's reflectance.
+    // K_S, a mirror's reflectance, a conductor's k.
     ks: vec3<f32>,
     normalized: bool,
     kr: vec3<f32>,
     ior: f32,
     // K_T, or a dielectric's tint.
     kt: vec3<f32>,
+    // `pbr`'s metallic and transmission factors.
+    metallic: f32,
+    transmission: f32,
 }
 
 // Colour slot `k` of material m at uv: its constant, or texture `id`'s value.
@@ -517,8 +523,26 @@ fn slot(m: u32, k: u32, id: f32, uv: vec2<f32>) -> vec3<f32> {
 fn resolve(m: u32, uv: vec2<f32>) -> Mat {
     let b = MATERIAL * m;
     let ids = materials[b + 7u];
-    let kt_id = materials[b + 8u].x;
-    return Mat(materials[b].w, slot(m, 0u, ids.x, uv), slot(m, 1u, ids.y, uv), materials[b + 1u].w, slot(m, 2u, ids.z, uv), materials[b + 2u].w != 0.0, slot(m, 4u, ids.w, uv), materials[b + 4u].w, slot(m, 5u, kt_id, uv));
+    let more = materials[b + 8u];
+    var mat = Mat(materials[b].w, slot(m, 0u, ids.x, uv), slot(m, 1u, ids.y, uv), materials[b + 1u].w, slot(m, 2u, ids.z, uv), materials[b + 2u].w != 0.0, slot(m, 4u, ids.w, uv), materials[b + 4u].w, slot(m, 5u, more.x, uv), 0.0, 0.0);
+    if mat.kind == PBR {
+        // `Pbr::at`: the metallic-roughness texture scales roughness by its green and metallic
+        // by its blue; α = roughness², at least 10⁻³.
+        let f = materials[b + 2u];
+        var metallic = f.x;
+        var roughness = f.y;
+        if more.w >= 0.0 {
+            let mr = texture_value(u32(more.w), uv);
+            roughness *= mr.y;
+            metallic *= mr.z;
+        }
+        mat.metallic = clamp(metallic, 0.0, 1.0);
+        mat.transmission = f.z;
+        let r = clamp(roughness, 0.0, 1.0);
+        mat.shininess = max(r * r, 1e-3);
+        mat.ka = mat.kd * ((1.0 - mat.metallic) * (1.0 - mat.transmission));
+    }
+    return mat;
 }
 
 // The shading normal a normal map's texel c gives at g (`normal_map::perturb`): 2c − 1 in the
@@ -1094,6 +1118,8 @@ fn feature_hit(m: u32, mat: Mat, n: vec3<f32>) {
         // `Material::albedo` of the textured colours.
         if mat.kind == PHONG {
             albedo = clamp(mat.kd + mat.ks, vec3<f32>(0.0), vec3<f32>(1.0));
+        } else if mat.kind == PBR {
+            albedo = clamp(mat.kd, vec3<f32>(0.0), vec3<f32>(1.0));
         } else if mat.kind == MIRROR {
             albedo = clamp(mat.ks, vec3<f32>(0.0), vec3<f32>(1.0));
         } else {
@@ -1233,6 +1259,40 @@ fn point_light_arriving(i: u32, p: vec3<f32>, intensity: ptr<function, vec3<f32>
 const PHONG: f32 = 1.0;
 const MIRROR: f32 = 2.0;
 const DIELECTRIC: f32 = 3.0;
+const PBR: f32 = 4.0;
+const CONDUCTOR: f32 = 5.0;
+
+fn average(c: vec3<f32>) -> f32 {
+    return (c.x + c.y + c.z) / 3.0;
+}
+
+// A BSDF sample (`Material::sample`): direction, weight f·cos/pdf, pdf, whether a delta lobe.
+struct BsdfSample {
+    wi: vec3<f32>,
+    weight: vec3<f32>,
+    pdf: f32,
+    delta: bool,
+    ok: bool,
+}
+
+// Whether the material has terms the lights can light (`Material::has_local_terms`).
+fn has_local_terms(mat: Mat) -> bool {
+    return mat.kind == PHONG || mat.kind == PBR || (mat.kind == CONDUCTOR && mat.shininess > 0.0);
+}
+
+// f·cos θ_i of the non-delta lobes split into the diffuse and specular terms
+// (`Material::local_terms`), and the pdf with which the material samples wi; world space, n
+// the facing shading normal, `entering` whether wo is outside.
+fn local_terms(mat: Mat, n: vec3<f32>, wo: vec3<f32>, wi: vec3<f32>, entering: bool, diffuse: ptr<function, vec3<f32>>, specular: ptr<function, vec3<f32>>) {
+    if mat.kind == PHONG {
+        phong_terms(mat, n, wo, wi, diffuse, specular);
+    } else if has_local_terms(mat) {
+        microfacet_eval(mat, n, wo, wi, entering, diffuse, specular);
+    } else {
+        *diffuse = vec3<f32>(0.0);
+        *specular = vec3<f32>(0.0);
+    }
+}
 
 fn reflect_about(wo: vec3<f32>, n: vec3<f32>) -> vec3<f32> {
     return 2.0 * dot(wo, n) * n - wo;
@@ -1351,7 +1411,7 @@ const TO_SURFACE: u32 = 2u;
 fn add_light_sample(sp: ShadingPoint, wi: vec3<f32>, weight: vec3<f32>, target_kind: u32, end_p: vec3<f32>, end_n: vec3<f32>, shadows: bool, total: ptr<function, Direct>) {
     var diffuse: vec3<f32>;
     var specular: vec3<f32>;
-    phong_terms(sp.mat, sp.n, sp.wo, wi, &diffuse, &specular);
+    local_terms(sp.mat, sp.n, sp.wo, wi, dot(sp.wo, sp.g.ng) > 0.0, &diffuse, &specular);
     if all(diffuse == vec3<f32>(0.0)) && all(specular == vec3<f32>(0.0)) {
         return;
     }
@@ -1382,7 +1442,7 @@ fn add_light_sample(sp: ShadingPoint, wi: vec3<f32>, weight: vec3<f32>, target_k
 // (mirrors, glass, emitters) get none and draw no numbers.
 fn direct_lighting(sp: ShadingPoint, st: ptr<function, Stream>, shadows: bool) -> Direct {
     var total = Direct(vec3<f32>(0.0), vec3<f32>(0.0));
-    if sp.mat.kind != PHONG {
+    if !has_local_terms(sp.mat) {
         return total;
     }
     let p = sp.g.p;

@@ -132,7 +132,7 @@ impl Gpu {
         // A shader the driver rejects is an error of this build, reported with the compiler's
         // messages rather than through wgpu's panicking default handler.
         let pipeline = |name: &str, source: &str| -> Result<wgpu::ComputePipeline, GpuError> {
-            let source = format!("{}\n{source}", include_str!("common.wgsl"));
+            let source = format!("{}\n{}\n{source}", include_str!("common.wgsl"), include_str!("microfacet.wgsl"));
             let scope = device.push_error_scope(wgpu::ErrorFilter::Validation);
             let module = device.create_shader_module(wgpu::ShaderModuleDescriptor { label: Some(name), source: wgpu::ShaderSource::Wgsl(source.into()) });
             let pipeline = device.create_compute_pipeline(&wgpu::ComputePipelineDescriptor { label: Some(name), layout: None, module: &module, entry_point: Some("main"), compilation_options: Default::default(), cache: None });

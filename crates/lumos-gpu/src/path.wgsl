@@ -10,10 +10,6 @@ const ROULETTE_THROUGHPUT: f32 = 0.33333334;
 
 // ---- sampling the materials: Phong (with its mirror and refraction lobes), mirrors, dielectrics ----
 
-fn average(c: vec3<f32>) -> f32 {
-    return (c.x + c.y + c.z) / 3.0;
-}
-
 // The Phong material's lobe probabilities (diffuse, specular, mirror, transmission) in
 // proportion to the mean of K_D, K_S, K_R, K_T (scatter.rs `Phong::lobes`).
 fn phong_lobes(mat: Mat) -> vec4<f32> {
@@ -48,15 +44,6 @@ fn phong_f(mat: Mat, n: vec3<f32>, wo: vec3<f32>, wi: vec3<f32>) -> vec3<f32> {
     return diffuse + specular;
 }
 
-// A BSDF sample (`Material::sample`): direction, weight f·cos/pdf, pdf, whether a delta lobe.
-struct BsdfSample {
-    wi: vec3<f32>,
-    weight: vec3<f32>,
-    pdf: f32,
-    delta: bool,
-    ok: bool,
-}
-
 fn sample_bsdf(mat: Mat, n: vec3<f32>, wo: vec3<f32>, entering: bool, u_lobe: f32, u: vec2<f32>) -> BsdfSample {
     let none = BsdfSample(vec3<f32>(0.0), vec3<f32>(0.0), 0.0, false, false);
     let cos_o = dot(wo, n);
@@ -64,6 +51,9 @@ fn sample_bsdf(mat: Mat, n: vec3<f32>, wo: vec3<f32>, entering: bool, u_lobe: f3
         return none;
     }
     let kind = mat.kind;
+    if kind == PBR || kind == CONDUCTOR {
+        return sample_microfacet(mat, n, wo, entering, u_lobe, u);
+    }
     if kind == PHONG {
         let lobes = phong_lobes(mat);
         var x = u_lobe;
@@ -129,7 +119,7 @@ fn is_delta(mat: Mat) -> bool {
     if mat.kind == PHONG {
         return all(mat.kd == vec3<f32>(0.0)) && all(mat.ks == vec3<f32>(0.0));
     }
-    return true;
+    return !has_local_terms(mat);
 }
 
 // A light sample: the shadow ray (origin, direction, t_max) and what it adds unless blocked.
@@ -143,7 +133,7 @@ struct LightSample {
 
 // `light_sample` of path.rs at the surface point (p, p_error, ng) of Phong material m, with
 // facing shading normal n, seen from wo.
-fn light_sample(mat: Mat, p: vec3<f32>, p_err: vec3<f32>, ng: vec3<f32>, n: vec3<f32>, wo: vec3<f32>, u_light: f32, u_select: f32, u_point: vec2<f32>) -> LightSample {
+fn light_sample(mat: Mat, p: vec3<f32>, p_err: vec3<f32>, ng: vec3<f32>, n: vec3<f32>, wo: vec3<f32>, entering: bool, u_light: f32, u_select: f32, u_point: vec2<f32>) -> LightSample {
     var none = LightSample(vec3<f32>(0.0), vec3<f32>(0.0), 0.0, vec3<f32>(0.0), false);
     if !has_selection() {
         return none;
@@ -204,13 +194,23 @@ fn light_sample(mat: Mat, p: vec3<f32>, p_err: vec3<f32>, ng: vec3<f32>, n: vec3
         }
     }
     // The BSDF's f·cos θ_i and its sampling pdf (`Material::eval_pdf`).
-    let f = phong_f(mat, n, wo, wi);
+    var f: vec3<f32>;
+    var bsdf_pdf: f32;
+    if mat.kind == PHONG {
+        f = phong_f(mat, n, wo, wi);
+        bsdf_pdf = phong_pdf(mat, phong_lobes(mat), n, wo, wi);
+    } else {
+        var diffuse: vec3<f32>;
+        var specular: vec3<f32>;
+        bsdf_pdf = microfacet_eval(mat, n, wo, wi, entering, &diffuse, &specular);
+        f = diffuse + specular;
+    }
     if all(f == vec3<f32>(0.0)) || !is_finite3(wi) {
         return none;
     }
     var w = 1.0;
     if pdf > 0.0 {
-        w = power_heuristic(pdf, phong_pdf(mat, phong_lobes(mat), n, wo, wi));
+        w = power_heuristic(pdf, bsdf_pdf);
     }
     let o = offset_ray_origin(p, p_err, ng, wi);
     if to_infinity {
@@ -274,7 +274,7 @@ fn radiance_of(camera: Ray, st: ptr<function, Stream>) -> vec3<f32> {
         let u_select = next_1d(st);
         let u_point = next_2d(st);
         if !is_delta(sp.mat) {
-            let ls = light_sample(sp.mat, g.p, p_err, g.ng, n, wo, u_light, u_select, u_point);
+            let ls = light_sample(sp.mat, g.p, p_err, g.ng, n, wo, dot(wo, g.ng) > 0.0, u_light, u_select, u_point);
             if ls.ok && !occluded(Ray(ls.o, ls.d), ls.t_max) {
                 // Drawn one bounce below: never the emission term.
                 add(&radiance, 1u, beta * ls.value);

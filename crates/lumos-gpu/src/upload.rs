@@ -103,6 +103,65 @@ impl TextureTable {
     }
 }
 
+/// The nine vec4s of material `m` (their layout: common.wgsl, `materials`), its textures added to
+/// `textures`.
+fn material_record(m: &Material, textures: &mut TextureTable) -> [[f32; 4]; 9] {
+    let rgb_mode = &Wavelengths::RGB;
+    let c = |t: &Texture| constant(t).unwrap_or_default();
+    let none = Texture::constant(lumos_core::Color::BLACK);
+    // The kind, the constant colours and factors, and the textures of the colour slots K_A,
+    // K_D, K_S, K_R, K_T (−1 where constant) and of the metallic-roughness map.
+    let mut r = [[0.0f32; 4]; 9];
+    let (ka, kd, ks, kr, kt, mr) = match &m.bsdf {
+        Bsdf::Phong(p) => {
+            r[0] = v4(c(&p.ka), 1.0);
+            r[1] = v4(c(&p.kd), p.shininess);
+            r[2] = v4(c(&p.ks), p.normalized as u32 as f32);
+            r[4] = v4(c(&p.kr), p.ior.at(rgb_mode));
+            r[5] = v4(c(&p.kt), 0.0);
+            (&p.ka, &p.kd, &p.ks, &p.kr, &p.kt, None)
+        }
+        Bsdf::Mirror { reflectance } => {
+            r[0][3] = 2.0;
+            r[2] = v4(c(reflectance), 0.0);
+            (&none, &none, reflectance, &none, &none, None)
+        }
+        Bsdf::Dielectric { ior, tint } => {
+            r[0][3] = 3.0;
+            r[4] = v4([0.0; 3], ior.at(rgb_mode));
+            r[5] = v4(c(tint), 0.0);
+            (&none, &none, &none, &none, tint, None)
+        }
+        Bsdf::Pbr(p) => {
+            // The base colour in K_D's slot; metallic, roughness, transmission in K_S's.
+            r[0][3] = 4.0;
+            r[1] = v4(c(&p.base_color), 0.0);
+            r[2] = [p.metallic, p.roughness, p.transmission, 0.0];
+            r[4] = v4([0.0; 3], p.ior.at(rgb_mode));
+            (&none, &p.base_color, &none, &none, &none, p.metallic_roughness.as_ref())
+        }
+        Bsdf::Conductor(cd) => {
+            // η in K_D's slot with the GGX α (0: smooth), k in K_S's.
+            r[0][3] = 5.0;
+            r[1] = v4(rgb(cd.eta.value(rgb_mode)), cd.ggx.map_or(0.0, |g| g.alpha));
+            r[2] = v4(rgb(cd.k.value(rgb_mode)), 0.0);
+            (&none, &none, &none, &none, &none, None)
+        }
+        // An emitter (`check` refuses the rest).
+        _ => (&none, &none, &none, &none, &none, None),
+    };
+    r[3] = v4(m.emission.as_ref().map_or([0.0; 3], |e| rgb(e.emission([0.0; 2], rgb_mode))), m.two_sided as u32 as f32);
+    // The denoiser's albedo, and whether the features look through the material.
+    let albedo = m.albedo([0.0; 2]);
+    r[6] = v4([albedo.r, albedo.g, albedo.b], (m.is_delta() && !matches!(m.bsdf, Bsdf::Black)) as u32 as f32);
+    // Whether the albedo varies with the textures.
+    let varies = [kd, ks, kt].iter().any(|t| t.varies());
+    r[7] = [textures.id(ka), textures.id(kd), textures.id(ks), textures.id(kr)];
+    let normal_map = m.normal_map.as_ref().map_or(-1.0, |t| textures.id_of_any(t));
+    r[8] = [textures.id(kt), varies as u32 as f32, normal_map, mr.map_or(-1.0, |t| textures.id_of_any(t))];
+    r
+}
+
 /// The uploaded arrays, in binding order 1 to 6, then 8 (their layouts: src/common.wgsl).
 pub(crate) struct SceneData {
     root: u32,
@@ -140,20 +199,16 @@ fn check_material(m: &Material) -> Result<(), String> {
         return Err("textured emission".into());
     }
     match &m.bsdf {
-        Bsdf::Phong(_) => Ok(()),
-        _ if !m.has_local_terms() => Ok(()),
-        Bsdf::Pbr(_) => Err("the `pbr` material".into()),
-        Bsdf::Conductor(_) => Err("rough `conductor` materials".into()),
         Bsdf::Measured(_) => Err("measured BRDFs".into()),
-        _ => Err("this material".into()),
+        _ => Ok(()),
     }
 }
 
 /// What the GPU's `path` and `whitted` (`integrator`) cannot render of `m`, if anything: they
-/// follow `diffuse`, `phong` (all four lobes), mirrors and dielectrics.
+/// follow `diffuse`, `phong` (all four lobes), mirrors, dielectrics, `pbr` and conductors.
 fn check_recursive_material(m: &Material, integrator: &str) -> Result<(), String> {
     match &m.bsdf {
-        Bsdf::Phong(_) | Bsdf::Mirror { .. } | Bsdf::Dielectric { .. } | Bsdf::Black => Ok(()),
+        Bsdf::Phong(_) | Bsdf::Mirror { .. } | Bsdf::Dielectric { .. } | Bsdf::Pbr(_) | Bsdf::Conductor(_) | Bsdf::Black => Ok(()),
         _ => Err(format!("this material in `{integrator}`")),
     }
 }
@@ -248,41 +303,7 @@ impl SceneData {
         let mut materials = Vec::new();
         let mut textures = TextureTable::default();
         for m in &scene.materials {
-            let (ka, kd, ks, shininess, normalized) = match &m.bsdf {
-                Bsdf::Phong(p) => (constant(&p.ka).unwrap_or_default(), constant(&p.kd).unwrap_or_default(), constant(&p.ks).unwrap_or_default(), p.shininess, p.normalized),
-                _ => ([0.0; 3], [0.0; 3], [0.0; 3], 0.0, false),
-            };
-            // 1: Phong, 2: a mirror (its reflectance where K_S goes), 3: a dielectric (its tint
-            // where K_T goes), 0: none of them (an emitter; `check` refuses the rest).
-            let (kind, ks, kr, kt, ior) = match &m.bsdf {
-                Bsdf::Phong(p) => (1.0, ks, constant(&p.kr).unwrap_or_default(), constant(&p.kt).unwrap_or_default(), p.ior.at(rgb_mode)),
-                Bsdf::Mirror { reflectance } => (2.0, constant(reflectance).unwrap_or_default(), [0.0; 3], [0.0; 3], 1.0),
-                Bsdf::Dielectric { ior, tint } => (3.0, ks, [0.0; 3], constant(tint).unwrap_or_default(), ior.at(rgb_mode)),
-                _ => (0.0, ks, [0.0; 3], [0.0; 3], 1.0),
-            };
-            let emission = m.emission.as_ref().map_or([0.0; 3], |e| rgb(e.emission([0.0; 2], rgb_mode)));
-            materials.push(v4(ka, kind));
-            materials.push(v4(kd, shininess));
-            materials.push(v4(ks, normalized as u32 as f32));
-            materials.push(v4(emission, m.two_sided as u32 as f32));
-            materials.push(v4(kr, ior));
-            materials.push(v4(kt, 0.0));
-            // The denoiser's albedo, and whether the features look through the material.
-            let albedo = m.albedo([0.0; 2]);
-            materials.push(v4([albedo.r, albedo.g, albedo.b], (m.is_delta() && !matches!(m.bsdf, Bsdf::Black)) as u32 as f32));
-            // The textures of K_A, K_D, K_S (a mirror's reflectance), K_R, K_T (a dielectric's
-            // tint), whether the albedo varies with them, the normal map.
-            let none = Texture::constant(lumos_core::Color::BLACK);
-            let (ka, kd, ks, kr, kt) = match &m.bsdf {
-                Bsdf::Phong(p) => (&p.ka, &p.kd, &p.ks, &p.kr, &p.kt),
-                Bsdf::Mirror { reflectance } => (&none, &none, reflectance, &none, &none),
-                Bsdf::Dielectric { tint, .. } => (&none, &none, &none, &none, tint),
-                _ => (&none, &none, &none, &none, &none),
-            };
-            let varies = [kd, ks, kt].iter().any(|t| t.varies());
-            materials.push([textures.id(ka), textures.id(kd), textures.id(ks), textures.id(kr)]);
-            let normal_map = m.normal_map.as_ref().map_or(-1.0, |t| textures.id_of_any(t));
-            materials.push([textures.id(kt), varies as u32 as f32, normal_map, 0.0]);
+            materials.extend(material_record(m, &mut textures));
         }
         // Every light in the scene's order (the light selection numbers them so), then the
         // selection, then the area lights' primitives.

@@ -81,6 +81,9 @@ fn radiance_of(camera: Ray, st: ptr<function, Stream>) -> vec3<f32> {
             if any(kr != vec3<f32>(0.0)) {
                 push(sp.g, reflected, b.weight * kr, next);
             }
+        } else if kind == CONDUCTOR && sp.mat.shininess == 0.0 {
+            // A smooth conductor: a mirror with the conductor's Fresnel reflectance.
+            push(sp.g, reflected, b.weight * conductor_fresnel(sp.mat, max(dot(wo, n), 0.0)), next);
         } else if kind == MIRROR {
             push(sp.g, reflected, b.weight * sp.mat.ks, next);
         } else if kind == DIELECTRIC {

@@ -144,7 +144,7 @@ fn unsupported_scenes_are_refused_with_their_reason() {
     let cases: Vec<(Value, &str)> = vec![
         ({ let mut s = base.clone(); s["lights"] = json!([{"type": "photometric", "position": [0, 3, 0], "profile": "builtin:downlight"}]); s }, "photometric"),
         ({ let mut s = base.clone(); s["materials"]["floor"] = json!({"type": "emitter", "radiance": {"checker": {"even": 0.2, "odd": 0.8, "scale": 4}}}); s }, "textured emission"),
-        ({ let mut s = base.clone(); s["materials"]["floor"] = json!({"type": "pbr", "base_color": [0.5, 0.5, 0.5]}); s }, "`pbr`"),
+        ({ let mut s = base.clone(); s["materials"]["floor"] = json!({"type": "measured", "tabulate": {"type": "diffuse", "reflectance": 0.5}}); s }, "measured"),
         ({ let mut s = base.clone(); s["film"]["filter"] = json!("gaussian"); s }, "filters"),
         ({ let mut s = base.clone(); s["camera"]["aperture_radius"] = json!(0.1); s["camera"]["focus_distance"] = json!(5); s }, "thin-lens"),
         ({ let mut s = base.clone(); s["render"]["sampler"] = json!("stratified"); s }, "samplers"),
@@ -203,7 +203,7 @@ fn every_built_in_scene_renders_or_is_refused_with_its_reason() {
     }
     eprintln!("on the GPU: {rendered:?}; refused: {refused:?}");
     // The built-in scenes made for what the GPU has render.
-    for name in ["phong-grid", "phong-terms", "lambert-spheres", "point-light", "spotlight", "directional-ambient", "ambient-only", "cornell-box", "color-bleeding", "veach-mis", "furnace", "area-light", "shadows", "soft-shadows", "whitted", "refraction", "mirrors"] {
+    for name in ["phong-grid", "phong-terms", "lambert-spheres", "point-light", "spotlight", "directional-ambient", "ambient-only", "cornell-box", "color-bleeding", "veach-mis", "furnace", "area-light", "shadows", "soft-shadows", "whitted", "refraction", "mirrors", "pbr-spheres"] {
         assert!(rendered.contains(&name), "{name} should render on the GPU (rendered: {rendered:?}; refused: {refused:?})");
     }
 }
@@ -241,4 +241,15 @@ fn textures_normal_maps_and_smooth_meshes_match_the_cpu() {
     assert_close(&c, &g, 1e-2, 0);
     assert_close(&c, &g, 1e-4, 30);
     assert_aovs_match(&c, &g, 30);
+}
+
+/// `pbr` (dielectric, metal, a metallic-roughness map, rough glass lit through) and rough and
+/// smooth conductors in `local`: every pixel within 1e-4 of the CPU's, the AOVs too.
+#[test]
+fn pbr_and_conductors_match_the_cpu() {
+    let loaded = load(&common::microfacet_scene("local", 2));
+    let (c, g) = (cpu_render(&loaded, true), common::gpu_render(&loaded, true));
+    assert!(g.beauty.iter().any(|p| p.max_channel() > 0.3), "the spheres are lit");
+    assert_close(&c, &g, 1e-4, 2);
+    assert_aovs_match(&c, &g, 2);
 }

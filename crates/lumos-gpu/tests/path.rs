@@ -265,3 +265,20 @@ fn textures_under_path_agree_with_the_cpu() {
     assert!((mc - mg).abs() < 5.0 * (sc * sc + sg * sg).sqrt(), "CPU {mc} ± {sc}, GPU {mg} ± {sg}");
     assert!(sg < 0.05 * mg, "GPU se {sg} of {mg}");
 }
+
+/// The microfacet materials under `path` (GGX sampling of visible normals, rough transmission,
+/// the conductor Fresnel, MIS with the lights): the GPU's image mean equals the CPU's within 5
+/// standard errors of their difference, 8 seeds each (two-sided p ≈ 2·10⁻⁴).
+#[test]
+fn pbr_and_conductors_under_path_agree_with_the_cpu() {
+    let mut scene = common::microfacet_scene("path", 8);
+    scene["film"] = json!({"width": 32, "height": 20});
+    let seeds = |render: &dyn Fn(&LoadedScene) -> RenderOutput, first: u64| -> (f64, f64) {
+        let means: Vec<f64> = (0..8).map(|s| mean_red(&render(&load(&scene, first + s)))).collect();
+        mean_and_se(&means)
+    };
+    let (mc, sc) = seeds(&cpu_render, 100);
+    let (mg, sg) = seeds(&gpu_render, 200);
+    assert!((mc - mg).abs() < 5.0 * (sc * sc + sg * sg).sqrt(), "CPU {mc} ± {sc}, GPU {mg} ± {sg}");
+    assert!(sg < 0.05 * mg, "GPU se {sg} of {mg}");
+}

@@ -140,3 +140,13 @@ fn whitted_with_textures_matches_the_cpu() {
     assert_close(&c, &g, 1e-4, 30);
     assert_aovs_match(&c, &g, 30);
 }
+
+/// The microfacet materials under `whitted`: the smooth conductor reflects (with the conductor
+/// Fresnel), `pbr` and the rough conductor are lit by the lights only; every pixel within 1e-4.
+#[test]
+fn whitted_with_pbr_and_conductors_matches_the_cpu() {
+    let loaded = load(&common::microfacet_scene("whitted", 2));
+    let (c, g) = (cpu_render(&loaded, true), gpu_render(&loaded, true));
+    assert_close(&c, &g, 1e-4, 2);
+    assert_aovs_match(&c, &g, 2);
+}

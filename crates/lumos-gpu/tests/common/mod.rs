@@ -141,3 +141,40 @@ pub fn textured_scene(integrator: &str, spp: u64) -> Value {
         ]
     })
 }
+
+/// The microfacet materials rendered with `integrator`: `pbr` (spheres of a rough dielectric, a
+/// metal with a checkered base colour and rough glass, a box whose metallic-roughness map is an
+/// image) and conductors (rough gold, smooth copper) under point, spot and area lights. The
+/// mapped material is on a box, whose uvs (barycentrics) are exact on both sides (a sphere's
+/// come from atan2, whose last bits differ).
+pub fn microfacet_scene(integrator: &str, spp: u64) -> Value {
+    let bumps = scenes_dir().join("textures/bumps.png").to_string_lossy().into_owned();
+    let sphere = |x: f64, z: f64, material: &str| serde_json::json!({"shape": "sphere", "center": [x, 0.45, z], "radius": 0.45, "material": material});
+    serde_json::json!({
+        "film": {"width": 64, "height": 40},
+        "camera": {"type": "perspective", "position": [0, 2.2, 5], "look_at": [0, 0.4, 0], "fov": 42},
+        "render": {"integrator": integrator, "spp": spp, "seed": 9, "max_depth": 5, "light_samples": 4},
+        "background": [0.1, 0.1, 0.12],
+        "materials": {
+            "floor": {"type": "diffuse", "reflectance": {"checker": {"even": 0.7, "odd": 0.3, "scale": 4}}},
+            "plastic": {"type": "pbr", "base_color": [0.8, 0.2, 0.1], "roughness": 0.4},
+            "metal": {"type": "pbr", "base_color": {"checker": {"even": [0.95, 0.8, 0.4], "odd": [0.6, 0.6, 0.65], "scale": 6}}, "metallic": 1, "roughness": 0.3},
+            "mapped": {"type": "pbr", "base_color": [0.3, 0.6, 0.9], "metallic": 1, "roughness": 1, "metallic_roughness": {"image": bumps, "scale": 2}},
+            "frosted": {"type": "pbr", "base_color": [0.95, 0.95, 1.0], "roughness": 0.25, "transmission": 1, "ior": 1.5},
+            "gold": {"type": "conductor", "metal": "Au", "roughness": 0.25},
+            "copper": {"type": "conductor", "metal": "Cu"}
+        },
+        "lights": [
+            {"type": "ambient", "intensity": 0.1},
+            {"type": "point", "position": [1.5, 2.5, 2], "intensity": 4},
+            {"type": "spot", "position": [-2, 3, 1], "direction": [0.5, -1, -0.3], "cutoff": 40, "intensity": [5, 4, 3]},
+            {"type": "area", "shape": {"shape": "quad", "origin": [-0.5, 2.8, -1.5], "edge_u": [1, 0, 0], "edge_v": [0, 0, 1]}, "radiance": 3}
+        ],
+        "objects": [
+            {"shape": "quad", "origin": [-4, 0, 4], "edge_u": [8, 0, 0], "edge_v": [0, 0, -8], "material": "floor"},
+            sphere(-2.0, 0.0, "plastic"), sphere(-1.0, -0.5, "metal"),
+            {"shape": "box", "min": [-0.4, 0, -0.4], "max": [0.4, 0.8, 0.4], "transform": {"rotate": {"axis": [0, 1, 0], "angle": 25}}, "material": "mapped"},
+            sphere(1.0, 0.6, "frosted"), sphere(2.0, 0.0, "gold"), sphere(0.4, -1.2, "copper")
+        ]
+    })
+}
