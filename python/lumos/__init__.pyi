@@ -170,6 +170,7 @@ def render(
     samples: None = None,
     region: None = None,
     sampler: Optional[str] = None,
+    device: Optional[str] = None,
 ) -> Image:
     """Renders a scene: the image of ``lumos render`` with the same scene, seed and spp, bit for bit.
 
@@ -191,7 +192,11 @@ def render(
     renders only those pixels (a tile, for films too large for one machine) and returns their
     partial film too; tiles side by side with the same samples merge into the whole image.
     ``sampler``: ``'sobol'``, ``'stratified'`` or ``'independent'`` replaces the scene's
-    ``render.sampler`` (as ``--sampler``).
+    ``render.sampler`` (as ``--sampler``). ``device``: ``'cpu'`` (the default) or ``'gpu'``, the
+    GPU back end (as ``--device gpu``: any Vulkan, Metal or DX12 device, ``$LUMOS_GPU_ADAPTER``
+    picking one): the same image statistically, not bit for bit; it renders whole films only
+    (no ``samples``, ``region`` or ``threads``) and raises ValueError, naming it, for what it
+    does not render yet.
 
     The GIL is released while rendering, so other Python threads run. Ctrl-C
     (KeyboardInterrupt) stops the render within a fraction of a second and raises. ``scene``
@@ -213,6 +218,7 @@ def render(
     samples: None = None,
     region: None = None,
     sampler: Optional[str] = None,
+    device: Optional[str] = None,
 ) -> Dict[str, Image]: ...
 @overload
 def render(
@@ -229,6 +235,7 @@ def render(
     samples: Optional[tuple[int, int]] = None,
     region: Optional[tuple[int, int, int, int]] = None,
     sampler: Optional[str] = None,
+    device: None = None,
 ) -> Partial: ...
 
 class Partial:

@@ -62,6 +62,7 @@ def render_scene(
     samples: Optional[tuple[int, int]] = None,
     region: Optional[tuple[int, int, int, int]] = None,
     sampler: Optional[str] = None,
+    device: Optional[str] = None,
 ) -> tuple[np.ndarray, dict[str, np.ndarray], dict[str, Any], Optional[NativePartial]]:
     """Renders `scene` with its settings, `spp`, `integrator`, `seed` and `max_depth` replacing
     the scene's as the CLI's flags do, on `threads` threads (None: all cores). Returns
@@ -70,7 +71,10 @@ def render_scene(
     `spectral` replaces the scene's `render.spectral`. `samples` = (start, end) renders only
     those sample indices of every pixel, `region` = (x0, y0, x1, y1) only those pixels (a
     tile); with either, `partial` is their partial film (else None). `sampler` ('sobol',
-    'stratified' or 'independent') replaces the scene's `render.sampler`.
+    'stratified' or 'independent') replaces the scene's `render.sampler`. `device`: 'cpu' (the
+    default) or 'gpu' (lumos_gpu: the first adapter wgpu finds, or `$LUMOS_GPU_ADAPTER`'s), which
+    renders whole films only (no `samples`, `region` or `threads`) and refuses, with a ValueError
+    naming it, what it does not render yet.
     """
 
 class NativePartial:

@@ -65,6 +65,7 @@ def render(
     samples: Optional[Tuple[int, int]] = None,
     region: Optional[Tuple[int, int, int, int]] = None,
     sampler: Optional[str] = None,
+    device: Optional[str] = None,
 ) -> Union[Image, Dict[str, Image], Partial]:
     """Renders a scene: the image of ``lumos render`` with the same scene, seed and spp, bit for bit.
 
@@ -86,7 +87,11 @@ def render(
     renders only those pixels (a tile, for films too large for one machine) and returns their
     partial film too; tiles side by side with the same samples merge into the whole image.
     ``sampler``: ``'sobol'``, ``'stratified'`` or ``'independent'`` replaces the scene's
-    ``render.sampler`` (as ``--sampler``).
+    ``render.sampler`` (as ``--sampler``). ``device``: ``'cpu'`` (the default) or ``'gpu'``, the
+    GPU back end (as ``--device gpu``: any Vulkan, Metal or DX12 device, ``$LUMOS_GPU_ADAPTER``
+    picking one): the same image statistically, not bit for bit; it renders whole films only
+    (no ``samples``, ``region`` or ``threads``) and raises ValueError, naming it, for what it
+    does not render yet.
 
     The GIL is released while rendering, so other Python threads run. Ctrl-C
     (KeyboardInterrupt) stops the render within a fraction of a second and raises. ``scene``
@@ -117,6 +122,7 @@ def render(
         scene._native, spp=spp, integrator=integrator, seed=seed, max_depth=max_depth,
         threads=threads, aovs=names, progress=callback, cancel=cancel, spectral=spectral,
         samples=samples, region=None if region is None else tuple(int(v) for v in region), sampler=sampler,
+        device=device,
     )
     if partial is not None:
         return Partial(partial)

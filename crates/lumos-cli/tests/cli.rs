@@ -263,10 +263,10 @@ fn gpu_device_renders_local_and_refuses_the_rest_with_reasons() {
     let (_, _, cpu) = read_pfm(&dir.join("cpu.pfm"));
     let worst = gpu.iter().zip(&cpu).map(|(a, b)| (a - b).abs() / a.abs().max(b.abs()).max(1e-3)).fold(0.0f32, f32::max);
     assert!(worst < 1e-4, "GPU and CPU differ by {worst} relative");
-    let r = lumos(&["render", "whitted", "--device", "gpu", "--spp", "1", "-o", "c.png"], &dir);
+    let r = lumos(&["render", "caustic", "--device", "gpu", "--spp", "1", "-o", "c.png"], &dir);
     assert_eq!(r.status.code(), Some(1));
     let stderr = String::from_utf8_lossy(&r.stderr);
-    assert!(stderr.contains("cannot render this yet") && stderr.contains("`whitted` integrator"), "{stderr}");
+    assert!(stderr.contains("cannot render this yet") && stderr.contains("`bdpt` integrator"), "{stderr}");
     assert!(!dir.join("c.png").exists(), "no output for a refused render");
     let r = lumos(&[&args[..], &["--device", "gpu", "--time", "5", "-o", "a.pfm"]].concat(), &dir);
     assert_eq!(r.status.code(), Some(2), "{}", String::from_utf8_lossy(&r.stderr));

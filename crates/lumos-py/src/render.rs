@@ -30,6 +30,25 @@ use std::time::Duration;
 /// How often a waiting render looks at Python (signals, the cancel event, progress).
 const POLL: Duration = Duration::from_millis(50);
 
+/// Why a render stopped short: the CPU's render or the GPU's.
+enum Stopped {
+    Render(RenderError),
+    Gpu(lumos_gpu::GpuError),
+}
+
+impl<E: Into<RenderError>> From<E> for Stopped {
+    fn from(e: E) -> Stopped {
+        Stopped::Render(e.into())
+    }
+}
+
+/// The process's GPU device, created on first use (creating one compiles the shaders) and kept:
+/// every later GPU render reuses it.
+fn shared_gpu() -> Result<&'static lumos_gpu::Gpu, lumos_gpu::GpuError> {
+    static GPU: std::sync::OnceLock<Result<lumos_gpu::Gpu, lumos_gpu::GpuError>> = std::sync::OnceLock::new();
+    GPU.get_or_init(lumos_gpu::Gpu::new).as_ref().map_err(Clone::clone)
+}
+
 /// What `render_scene` returns: the image, its AOVs by name, the counters, the partial film.
 type Rendered<'py> = (Bound<'py, PyAny>, Bound<'py, PyDict>, Bound<'py, PyDict>, Option<NativePartial>);
 
@@ -60,9 +79,12 @@ fn poll(py: Python<'_>, cancel: Option<&Py<PyAny>>, progress: Option<&Py<PyAny>>
 /// `spectral` replaces the scene's `render.spectral`. `samples` = (start, end) renders only
 /// those sample indices of every pixel, `region` = (x0, y0, x1, y1) only those pixels (a
 /// tile); with either, `partial` is their partial film (else None). `sampler` ('sobol',
-/// 'stratified' or 'independent') replaces the scene's `render.sampler`.
+/// 'stratified' or 'independent') replaces the scene's `render.sampler`. `device`: 'cpu' (the
+/// default) or 'gpu' (lumos_gpu: the first adapter wgpu finds, or `$LUMOS_GPU_ADAPTER`'s), which
+/// renders whole films only (no `samples`, `region` or `threads`) and refuses, with a ValueError
+/// naming it, what it does not render yet.
 #[pyfunction]
-#[pyo3(signature = (scene, spp = None, integrator = None, seed = None, max_depth = None, threads = None, aovs = Vec::new(), progress = None, cancel = None, spectral = None, samples = None, region = None, sampler = None))]
+#[pyo3(signature = (scene, spp = None, integrator = None, seed = None, max_depth = None, threads = None, aovs = Vec::new(), progress = None, cancel = None, spectral = None, samples = None, region = None, sampler = None, device = None))]
 #[allow(clippy::too_many_arguments)]
 pub fn render_scene<'py>(
     py: Python<'py>,
@@ -79,7 +101,20 @@ pub fn render_scene<'py>(
     samples: Option<(u32, u32)>,
     region: Option<(usize, usize, usize, usize)>,
     sampler: Option<&str>,
+    device: Option<&str>,
 ) -> PyResult<Rendered<'py>> {
+    let gpu = match device {
+        None | Some("cpu") => false,
+        Some("gpu") => true,
+        Some(other) => return Err(PyValueError::new_err(format!("device: expected 'cpu' or 'gpu', found {other:?}"))),
+    };
+    if gpu {
+        for (given, name) in [(samples.is_some(), "samples"), (region.is_some(), "region"), (threads.is_some(), "threads")] {
+            if given {
+                return Err(PyValueError::new_err(format!("{name}: not with device='gpu' (the GPU renders whole films on its own cores); render with device='cpu'")));
+            }
+        }
+    }
     // The arguments, checked as the CLI checks its flags.
     let integrator_desc = match integrator {
         None => None,
@@ -137,6 +172,21 @@ pub fn render_scene<'py>(
     if region.is_some() && integrator.splats() {
         return Err(PyValueError::new_err("region: bdpt's light tracing reaches every pixel; render the whole film (or another integrator) in tiles"));
     }
+    // The GPU's integrator and its refusals, before anything renders.
+    let gpu_integrator = if gpu {
+        let unsupported = |e: lumos_gpu::GpuError| match e {
+            lumos_gpu::GpuError::Unsupported(what) => PyValueError::new_err(format!("device='gpu': the GPU back end cannot render this yet: {what} (render it with device='cpu')")),
+            other => PyRuntimeError::new_err(format!("device='gpu': {other}")),
+        };
+        let i = lumos_gpu::GpuIntegrator::of(&config).map_err(unsupported)?;
+        lumos_gpu::check(&scene.loaded.scene, i, &settings).map_err(unsupported)?;
+        Some((shared_gpu().map_err(|e| PyRuntimeError::new_err(format!("device='gpu': {e}")))?, i))
+    } else {
+        None
+    };
+    // An event already set stops the render before it starts (a short one could finish
+    // before the first poll).
+    poll(py, cancel.as_ref(), None, 0, 0)?;
     let render_id = lumos_scene::partial::render_id(&scene.scene_key, &config, None);
     let scene_label = scene.info_label();
     let total = (settings.width * settings.height) as u64 * u64::from(range.end - range.start);
@@ -149,18 +199,21 @@ pub fn render_scene<'py>(
     let (result, stopped) = py.detach(|| {
         let (sender, receiver) = mpsc::channel();
         std::thread::scope(|s| {
-            let (done, cancel_flag, settings, pool, integrator) = (&done, &cancel_flag, &settings, &pool, &integrator);
+            let (done, cancel_flag, settings, pool, integrator, gpu_integrator) = (&done, &cancel_flag, &settings, &pool, &integrator, &gpu_integrator);
             s.spawn(move || {
                 let report = |d: u64, _: u64| {
                     done.fetch_max(d, Ordering::Relaxed);
                 };
-                let run = || -> Result<(RenderOutput, lumos_core::film::Film), RenderError> {
+                let run = || -> Result<(RenderOutput, Option<lumos_core::film::Film>), Stopped> {
+                    if let Some((gpu, i)) = gpu_integrator {
+                        return Ok((gpu.render_with(scene, *i, settings, &report, cancel_flag).map_err(Stopped::Gpu)?, None));
+                    }
                     let mut film = match region {
                         Some(r) => film_for_region(settings, integrator.as_ref(), false, r)?,
                         None => film_for(settings, integrator.as_ref(), false)?,
                     };
                     let stats = render_samples(&mut film, scene, integrator.as_ref(), settings, range.clone(), &report, cancel_flag)?;
-                    Ok((develop(&film, stats)?, film))
+                    Ok((develop(&film, stats)?, Some(film)))
                 };
                 let result = catch_quietly(|| match pool {
                     Some(pool) => pool.install(run),
@@ -192,10 +245,12 @@ pub fn render_scene<'py>(
     if let Some(e) = stopped {
         return Err(e);
     }
-    let (out, film): (RenderOutput, lumos_core::film::Film) = match result {
+    let (out, film): (RenderOutput, Option<lumos_core::film::Film>) = match result {
         Some(Ok(Ok(out))) => out,
-        Some(Ok(Err(e @ RenderError::Cancelled))) => return Err(RenderCancelled::new_err(e.to_string())),
-        Some(Ok(Err(e @ RenderError::OutOfMemory(_)))) => return Err(PyMemoryError::new_err(e.to_string())),
+        Some(Ok(Err(Stopped::Render(e @ RenderError::Cancelled)))) => return Err(RenderCancelled::new_err(e.to_string())),
+        Some(Ok(Err(Stopped::Gpu(e @ lumos_gpu::GpuError::Cancelled)))) => return Err(RenderCancelled::new_err(e.to_string())),
+        Some(Ok(Err(Stopped::Render(e @ RenderError::OutOfMemory(_))))) => return Err(PyMemoryError::new_err(e.to_string())),
+        Some(Ok(Err(Stopped::Gpu(e)))) => return Err(PyRuntimeError::new_err(format!("device='gpu': {e}"))),
         Some(Err(internal)) => return Err(internal),
         None => return Err(PyRuntimeError::new_err("render failed: the worker thread stopped without a result")),
     };
@@ -215,6 +270,6 @@ pub fn render_scene<'py>(
     stats.set_item("samples", out.stats.samples)?;
     stats.set_item("rays", out.stats.rays)?;
     stats.set_item("nonfinite", out.stats.nonfinite)?;
-    let partial = (samples.is_some() || region.is_some()).then_some(NativePartial { partial: lumos_scene::partial::Partial { film, render: render_id, scene: scene_label } });
+    let partial = film.filter(|_| samples.is_some() || region.is_some()).map(|film| NativePartial { partial: lumos_scene::partial::Partial { film, render: render_id, scene: scene_label } });
     Ok((image, layers, stats, partial))
 }
