@@ -293,7 +293,8 @@ impl SceneData {
             let flags = match shape {
                 Shape::Triangle { mesh, .. } => {
                     let m = &scene.meshes[*mesh as usize];
-                    (!m.uvs.is_empty()) as u32 * HAS_UV | (!m.normals.is_empty()) as u32 * HAS_NORMALS
+                    let uv = if m.uvs.is_empty() { 0 } else { HAS_UV };
+                    uv | if m.normals.is_empty() { 0 } else { HAS_NORMALS }
                 }
                 _ => 0,
             };

@@ -91,8 +91,9 @@ fn directional_shadow_is_ambient_only() {
             assert!(p.r < 1e-6, "a pixel neither lit, shadowed nor the blocker: {p:?}");
         }
     }
-    // The shadow falls h·tan 60° = 1.73 toward −z of the blocker: a 1 × 1 square, 64 pixels.
-    assert!(n_shadow >= 48 && n_shadow <= 80 && n_lit > 800, "lit {n_lit}, shadowed {n_shadow}");
+    // The shadow falls h·tan 60° = 1.73 toward −z of the blocker: a 1 × 1 square, 8 × 8 pixel
+    // centres (8 pixels per unit) and at most a row more along its edges; the blocker covers 64.
+    assert!((64..=72).contains(&n_shadow) && n_lit + n_shadow == 32 * 32 - 64, "lit {n_lit}, shadowed {n_shadow}");
 }
 
 /// A mirror of reflectance r in front of an emitter of radiance L_e shows r·L_e, and nothing at
