@@ -52,14 +52,17 @@ struct Params {
 // constant, (after K_T's) 1 where the albedo varies with them, and the normal map's id or −1.
 @group(0) @binding(5) var<storage, read> materials: array<vec4<f32>>;
 const MATERIAL: u32 = 9u;
-// Five vec4 per light of the scene, in its order: (position or direction to the light, type
-// 0 directional / 1 point / 2 area / 3 ambient), then for a point light (intensity, range or 0),
-// (kc, kl, kq, spot 0/1), (axis, cos cutoff), (cos falloff start, exponent, 0, 0); for a
-// directional light (intensity, 0); for an area light (emission, two-sided), (first entry of its
-// primitives, their count, total area, 0) as u32 bits where integers. Then the light selection,
+// Seven vec4 per light of the scene (`LIGHT`), in its order: (position or direction to the
+// light, type 0 directional / 1 point / 2 area / 3 ambient), then for a point light (intensity,
+// range or 0), (kc, kl, kq, spot 0/1), (axis, cos cutoff), (cos falloff start, exponent, 0, 0),
+// (the photometric profile's nadir, where its table starts among the textures' texels or −1),
+// (its C = 0° direction, 0); for a directional light (intensity, 0); for an area light (emission,
+// two-sided), (first entry of its primitives, their count, total area, 0) as u32 bits where
+// integers. Then the light selection,
 // one vec4 per light and one for the sky (its end in the CDF, its probability); then the area
 // lights' primitives, one vec4 each (primitive as u32 bits, end in the light's CDF by area, area).
 @group(0) @binding(6) var<storage, read> lights: array<vec4<f32>>;
+const LIGHT: u32 = 7u;
 // Per pixel the mean of its samples (rgb) and their count; with the AOVs (`strata.w`), seven more
 // vec4: the terms emission, ambient, diffuse, specular, indirect, then albedo and normal.
 @group(0) @binding(7) var<storage, read_write> film: array<vec4<f32>>;
@@ -686,9 +689,9 @@ fn surface(ray: Ray, hit: Hit) -> Surface {
         var l = vec3<f32>(0.0, c.w, 0.0);
         if len > 0.0 { l = local * (c.w / len); }
         let n = l / c.w;
-        var phi = atan2(n.z, n.x);
+        var phi = atan2_accurate(n.z, n.x);
         if phi < 0.0 { phi += 2.0 * PI; }
-        let theta = acos(clamp(n.y, -1.0, 1.0));
+        let theta = acos_accurate(n.y);
         // ∂p/∂φ = (−z, 0, x), ∂p/∂θ = (y cos φ, −ρ, y sin φ), scaled by 2π and π; zero at the poles.
         let rho = sqrt(l.x * l.x + l.z * l.z);
         var dpdu = vec3<f32>(0.0);
@@ -712,7 +715,7 @@ fn surface(ray: Ray, hit: Hit) -> Surface {
     let n = prim_data[base + 1u].xyz;
     var q = (ray.o + ray.d * hit.t) - c.xyz;
     q -= n * dot(q, n);
-    var phi = atan2(dot(q, frame_t(n)), dot(q, frame_s(n)));
+    var phi = atan2_accurate(dot(q, frame_t(n)), dot(q, frame_s(n)));
     if phi < 0.0 { phi += 2.0 * PI; }
     let r = length(q);
     let uv = vec2<f32>(min(r / c.w, 1.0), phi / (2.0 * PI));
@@ -816,6 +819,43 @@ fn frame_t(n: vec3<f32>) -> vec3<f32> {
     return vec3<f32>(n.x * n.y * a, sign + n.y * n.y * a, -n.y);
 }
 
+// atan2 and acos to a few ulps (Cephes' atanf): the shading language allows its own thousands of
+// ulps (Vulkan: 4096), which would move texture coordinates and photometric angles by more
+// than the CPU's rounding and differently on every device.
+fn atan_unit(x: f32) -> f32 {
+    // x ≥ 0: reduced to |t| ≤ tan(π/8), then the minimax polynomial.
+    var offset = 0.0;
+    var t = x;
+    if x > 2.414213562373095 {
+        offset = PI / 2.0;
+        t = -1.0 / x;
+    } else if x > 0.4142135623730950 {
+        offset = PI / 4.0;
+        t = (x - 1.0) / (x + 1.0);
+    }
+    let z = t * t;
+    return offset + ((((8.05374449538e-2 * z - 1.38776856032e-1) * z + 1.99777106478e-1) * z - 3.33329491539e-1) * z * t + t);
+}
+
+fn atan2_accurate(y: f32, x: f32) -> f32 {
+    if x == 0.0 {
+        if y > 0.0 { return PI / 2.0; }
+        if y < 0.0 { return -PI / 2.0; }
+        return 0.0;
+    }
+    let a = atan_unit(abs(y / x));
+    if x > 0.0 {
+        return select(a, -a, y < 0.0);
+    }
+    return select(PI - a, a - PI, y < 0.0);
+}
+
+fn acos_accurate(x0: f32) -> f32 {
+    let x = clamp(x0, -1.0, 1.0);
+    // √(1 − x²) as √((1 − x)(1 + x)): exact factors near ±1.
+    return atan2_accurate(sqrt((1.0 - x) * (1.0 + x)), x);
+}
+
 fn square_to_disc_concentric(u: vec2<f32>) -> vec2<f32> {
     let o = 2.0 * u - vec2<f32>(1.0);
     if o.x == 0.0 && o.y == 0.0 {
@@ -891,7 +931,7 @@ fn light_count() -> u32 {
 
 // The light selection's entry i (i = light_count(): the sky): (end in the CDF, probability).
 fn selection(i: u32) -> vec2<f32> {
-    return lights[5u * light_count() + i].xy;
+    return lights[LIGHT * light_count() + i].xy;
 }
 
 fn has_selection() -> bool {
@@ -899,7 +939,7 @@ fn has_selection() -> bool {
 }
 
 fn area_entry(i: u32) -> vec4<f32> {
-    return lights[6u * light_count() + 1u + i];
+    return lights[(LIGHT + 1u) * light_count() + 1u + i];
 }
 
 // A point sampled uniformly on primitive p: position, normal; its area from the light's entry.
@@ -944,7 +984,7 @@ fn sample_primitive(p: u32, u: vec2<f32>) -> LightPoint {
 // The single sphere of area light l, if that is what it is (as the CPU, such a light is
 // sampled by the cone it subtends rather than by area).
 fn light_sphere(l: u32) -> u32 {
-    let l2 = lights[5u * l + 2u];
+    let l2 = lights[LIGHT * l + 2u];
     if bitcast<u32>(l2.y) != 1u {
         return EMPTY;
     }
@@ -984,7 +1024,7 @@ fn area_light_pdf(l: u32, reference: vec3<f32>, p: vec3<f32>, ng: vec3<f32>) -> 
     if !(cos > 0.0) {
         return 0.0;
     }
-    return selection(l).y * d2 / (cos * lights[5u * l + 2u].z);
+    return selection(l).y * d2 / (cos * lights[LIGHT * l + 2u].z);
 }
 
 // A point of area light l seen from `reference` (`AreaLight::sample`): one of its primitives
@@ -999,8 +1039,8 @@ struct AreaLightSample {
 
 fn sample_area_light(l: u32, reference: vec3<f32>, u_select: f32, u: vec2<f32>) -> AreaLightSample {
     let none = AreaLightSample(vec3<f32>(0.0), vec3<f32>(0.0), 0.0, false);
-    let l1 = lights[5u * l + 1u];
-    let l2 = lights[5u * l + 2u];
+    let l1 = lights[LIGHT * l + 1u];
+    let l2 = lights[LIGHT * l + 2u];
     let first = bitcast<u32>(l2.x);
     let n_prims = bitcast<u32>(l2.y);
     var k = first;
@@ -1221,19 +1261,19 @@ fn main(@builtin(global_invocation_id) id: vec3<u32>) {
 // to it in xyz and w = 1, with the intensity arriving in `intensity`; w = 0 at the light's own
 // position.
 fn point_light_arriving(i: u32, p: vec3<f32>, intensity: ptr<function, vec3<f32>>) -> vec4<f32> {
-    let l0 = lights[5u * i];
-    let l1 = lights[5u * i + 1u];
+    let l0 = lights[LIGHT * i];
+    let l1 = lights[LIGHT * i + 1u];
     let to = l0.xyz - p;
     let dist = length(to);
     if !(dist > 0.0) {
         return vec4<f32>(0.0);
     }
     let wi = to / dist;
-    let l2 = lights[5u * i + 2u];
+    let l2 = lights[LIGHT * i + 2u];
     var angular = 1.0;
     if l2.w != 0.0 {
-        let l3 = lights[5u * i + 3u];
-        let l4 = lights[5u * i + 4u];
+        let l3 = lights[LIGHT * i + 3u];
+        let l4 = lights[LIGHT * i + 4u];
         let cos_a = dot(l3.xyz, -wi);
         if cos_a < l3.w {
             angular = 0.0;
@@ -1248,6 +1288,10 @@ fn point_light_arriving(i: u32, p: vec3<f32>, intensity: ptr<function, vec3<f32>
         let x2 = x * x;
         let w = clamp(1.0 - x2 * x2, 0.0, 1.0);
         window = w * w;
+    }
+    let l5 = lights[LIGHT * i + 5u];
+    if l5.w >= 0.0 {
+        angular *= candela(u32(l5.w), l5.xyz, lights[LIGHT * i + 6u].xyz, -wi);
     }
     let polynomial = l2.x + l2.y * dist + l2.z * dist * dist;
     *intensity = l1.xyz * (angular * window / polynomial);
@@ -1392,6 +1436,69 @@ fn texture_value(id: u32, uv: vec2<f32>) -> vec3<f32> {
     return bottom * (1.0 - fy) + top * fy;
 }
 
+// ---- photometric profiles (light/goniometric.rs) ----
+
+// Where x falls among the n sorted angles from word `at` (`locate`): the interval's first index
+// and the fraction across it.
+fn locate(at: u32, n: u32, x: f32) -> vec2<f32> {
+    if n == 1u || x <= texture_word_f32(at) {
+        return vec2<f32>(0.0);
+    }
+    // The number of angles ≤ x (a binary search), at most n − 1.
+    var lo = 0u;
+    var hi = n;
+    while lo < hi {
+        let mid = (lo + hi) / 2u;
+        if texture_word_f32(at + mid) <= x { lo = mid + 1u; } else { hi = mid; }
+    }
+    let i = min(lo, n - 1u);
+    let a = texture_word_f32(at + i - 1u);
+    let b = texture_word_f32(at + i);
+    var f = 0.0;
+    if b > a { f = clamp((x - a) / (b - a), 0.0, 1.0); }
+    return vec2<f32>(f32(i - 1u), f);
+}
+
+// Row c of a profile's table at γ interval j with fraction fg.
+fn candela_row(rows: u32, ng: u32, c: u32, j: u32, fg: f32) -> f32 {
+    let r = rows + c * ng;
+    if j + 1u < ng {
+        return texture_word_f32(r + j) * (1.0 - fg) + texture_word_f32(r + j + 1u) * fg;
+    }
+    return texture_word_f32(r + j);
+}
+
+// The candela of the profile whose table starts at texel word `table` toward unit w
+// (`Profile::candela`), its frame the nadir and the C = 0° direction: bilinear in (C, γ), zero
+// outside the measured γ range. The table: nc, ng, the C angles, the γ angles (degrees), then nc
+// rows of ng candela values.
+fn candela(table: u32, nadir: vec3<f32>, c0: vec3<f32>, w: vec3<f32>) -> f32 {
+    let t = textures[0] + table;
+    let nc = textures[t];
+    let ng = textures[t + 1u];
+    let cs = t + 2u;
+    let gs = cs + nc;
+    let rows = gs + ng;
+    let c90 = cross(c0, nadir);
+    let gamma = acos_accurate(dot(w, nadir)) * (180.0 / PI);
+    var c = atan2_accurate(dot(w, c90), dot(w, c0)) * (180.0 / PI);
+    c = c - 360.0 * floor(c / 360.0);
+    if gamma < texture_word_f32(gs) || gamma > texture_word_f32(gs + ng - 1u) {
+        return 0.0;
+    }
+    let jg = locate(gs, ng, gamma);
+    let j = u32(jg.x);
+    if nc == 1u {
+        return candela_row(rows, ng, 0u, j, jg.y);
+    }
+    let ic = locate(cs, nc, c);
+    let i = u32(ic.x);
+    if i + 1u < nc {
+        return candela_row(rows, ng, i, j, jg.y) * (1.0 - ic.y) + candela_row(rows, ng, i + 1u, j, jg.y) * ic.y;
+    }
+    return candela_row(rows, ng, i, j, jg.y);
+}
+
 // ---- direct lighting, shared by `local` and `whitted` (direct.rs) ----
 
 // The diffuse and specular terms of the combined equation summed over the lights.
@@ -1447,7 +1554,7 @@ fn direct_lighting(sp: ShadingPoint, st: ptr<function, Stream>, shadows: bool) -
     }
     let p = sp.g.p;
     for (var i = 0u; i < params.rows.w; i++) {
-        let l0 = lights[5u * i];
+        let l0 = lights[LIGHT * i];
         if l0.w == 3.0 {
             // Ambient lights are in I_A.
             continue;
@@ -1462,7 +1569,7 @@ fn direct_lighting(sp: ShadingPoint, st: ptr<function, Stream>, shadows: bool) -
             let strata_key = mix64(vec2<u32>(key24, 0u) ^ (*st).key).x;
             let inv_nx = 1.0 / f32(nx);
             let inv_ny = 1.0 / f32(params.strata.z);
-            let emission = lights[5u * i + 1u].xyz;
+            let emission = lights[LIGHT * i + 1u].xyz;
             for (var k = 0u; k < n_samples; k++) {
                 let cell = permute(k % cells, cells, strata_key);
                 let jx = uniform_number(st);
@@ -1482,7 +1589,7 @@ fn direct_lighting(sp: ShadingPoint, st: ptr<function, Stream>, shadows: bool) -
             continue;
         }
         if l0.w == 0.0 {
-            add_light_sample(sp, l0.xyz, lights[5u * i + 1u].xyz * PI, TO_INFINITY, vec3<f32>(0.0), vec3<f32>(0.0), shadows, &total);
+            add_light_sample(sp, l0.xyz, lights[LIGHT * i + 1u].xyz * PI, TO_INFINITY, vec3<f32>(0.0), vec3<f32>(0.0), shadows, &total);
             continue;
         }
         var intensity: vec3<f32>;

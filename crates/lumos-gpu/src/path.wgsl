@@ -162,8 +162,8 @@ fn light_sample(mat: Mat, p: vec3<f32>, p_err: vec3<f32>, ng: vec3<f32>, n: vec3
         li = params.background.xyz / pdf;
         to_infinity = true;
     } else {
-        let l0 = lights[5u * index];
-        let l1 = lights[5u * index + 1u];
+        let l0 = lights[LIGHT * index];
+        let l1 = lights[LIGHT * index + 1u];
         if l0.w == 0.0 {
             wi = l0.xyz;
             li = l1.xyz * (PI / p_select);

@@ -93,6 +93,15 @@ impl TextureTable {
         }
     }
 
+    /// Where photometric table `p` starts among the texels (words; an f32, exact below 2²⁴):
+    /// nc, ng, the C angles, the γ angles, then nc rows of ng candela values (f32 bits).
+    fn profile(&mut self, p: &lumos_core::light::Photometry) -> f32 {
+        let at = self.texels.len();
+        self.texels.extend([p.c.len() as u32, p.gamma.len() as u32]);
+        self.texels.extend(p.c.iter().chain(&p.gamma).chain(p.candela.iter().flatten()).map(|&v| (v as f32).to_bits()));
+        at as f32
+    }
+
     /// The table's words.
     fn words(self) -> Vec<u32> {
         let start = 4 + self.headers.len() as u32;
@@ -220,8 +229,9 @@ pub(crate) fn check_scene(scene: &Scene, recursive: Option<&str>) -> Result<(), 
     if scene.environment.is_some() {
         return Err("environment maps".into());
     }
-    if scene.lights.iter().any(|l| matches!(l, Light::Point(p) if p.profile.is_some())) {
-        return Err("photometric (goniometric) lights".into());
+    // A table whose rows are not all as long as its γ angles would be read past its end.
+    if scene.lights.iter().any(|l| matches!(l, Light::Point(p) if p.profile.as_ref().is_some_and(|f| f.photometry.candela.iter().any(|r| r.len() != f.photometry.gamma.len())))) {
+        return Err("photometric profiles with rows of unequal length".into());
     }
     for (i, m) in scene.materials.iter().enumerate() {
         check_material(m).and_then(|()| recursive.map_or(Ok(()), |integrator| check_recursive_material(m, integrator))).map_err(|what| format!("{what} (material {i})"))?;
@@ -314,12 +324,16 @@ impl SceneData {
         for (i, light) in scene.lights.iter().enumerate() {
             match light {
                 Light::Directional(d) => {
-                    lights.extend([v4(d.to_light.to_array(), 0.0), v4(rgb(d.intensity.emission(rgb_mode)), 0.0), [0.0; 4], [0.0; 4], [0.0; 4]]);
+                    lights.extend([v4(d.to_light.to_array(), 0.0), v4(rgb(d.intensity.emission(rgb_mode)), 0.0), [0.0; 4], [0.0; 4], [0.0; 4], [0.0, 0.0, 0.0, -1.0], [0.0; 4]]);
                 }
                 Light::Point(p) => {
                     let [kc, kl, kq] = p.attenuation;
                     let (axis, cos_cutoff, cos_start, exponent) = p.spot.map_or(([0.0; 3], 0.0, 0.0, 0.0), |s| (s.axis.to_array(), s.cos_cutoff, s.cos_falloff_start, s.exponent));
-                    lights.extend([v4(p.position.to_array(), 1.0), v4(rgb(p.intensity.emission(rgb_mode)), p.range.unwrap_or(0.0)), [kc, kl, kq, p.spot.is_some() as u32 as f32], v4(axis, cos_cutoff), [cos_start, exponent, 0.0, 0.0]]);
+                    let (nadir, table, c0) = match &p.profile {
+                        Some(profile) => (profile.nadir.to_array(), textures.profile(&profile.photometry), profile.c0.to_array()),
+                        None => ([0.0; 3], -1.0, [0.0; 3]),
+                    };
+                    lights.extend([v4(p.position.to_array(), 1.0), v4(rgb(p.intensity.emission(rgb_mode)), p.range.unwrap_or(0.0)), [kc, kl, kq, p.spot.is_some() as u32 as f32], v4(axis, cos_cutoff), [cos_start, exponent, 0.0, 0.0], v4(nadir, table), v4(c0, 0.0)]);
                 }
                 Light::Area(a) => {
                     // The object whose primitives the light is made of, in their order.
@@ -336,9 +350,9 @@ impl SceneData {
                         last[1] = 1.0;
                     }
                     let emission = a.emission.emission([0.0; 2], rgb_mode);
-                    lights.extend([[0.0, 0.0, 0.0, 2.0], v4(rgb(emission), a.two_sided as u32 as f32), [bits(first), bits(areas.len() as u32), a.area, 0.0], [0.0; 4], [0.0; 4]]);
+                    lights.extend([[0.0, 0.0, 0.0, 2.0], v4(rgb(emission), a.two_sided as u32 as f32), [bits(first), bits(areas.len() as u32), a.area, 0.0], [0.0; 4], [0.0; 4], [0.0, 0.0, 0.0, -1.0], [0.0; 4]]);
                 }
-                Light::Ambient(_) => lights.extend([[0.0, 0.0, 0.0, 3.0], [0.0; 4], [0.0; 4], [0.0; 4], [0.0; 4]]),
+                Light::Ambient(_) => lights.extend([[0.0, 0.0, 0.0, 3.0], [0.0; 4], [0.0; 4], [0.0; 4], [0.0; 4], [0.0, 0.0, 0.0, -1.0], [0.0; 4]]),
             }
         }
         let light_count = scene.lights.len() as u32;

@@ -142,7 +142,7 @@ fn unsupported_scenes_are_refused_with_their_reason() {
     let perspective = json!({"type": "perspective", "position": [0, 2.5, 5], "look_at": [0, 0.4, 0], "fov": 45});
     let base = showcase(perspective, 1);
     let cases: Vec<(Value, &str)> = vec![
-        ({ let mut s = base.clone(); s["lights"] = json!([{"type": "photometric", "position": [0, 3, 0], "profile": "builtin:downlight"}]); s }, "photometric"),
+        ({ let mut s = base.clone(); s["background"] = json!({"image": common::scenes_dir().join("textures/bumps.png").to_string_lossy()}); s }, "environment"),
         ({ let mut s = base.clone(); s["materials"]["floor"] = json!({"type": "emitter", "radiance": {"checker": {"even": 0.2, "odd": 0.8, "scale": 4}}}); s }, "textured emission"),
         ({ let mut s = base.clone(); s["materials"]["floor"] = json!({"type": "measured", "tabulate": {"type": "diffuse", "reflectance": 0.5}}); s }, "measured"),
         ({ let mut s = base.clone(); s["film"]["filter"] = json!("gaussian"); s }, "filters"),
@@ -203,7 +203,7 @@ fn every_built_in_scene_renders_or_is_refused_with_its_reason() {
     }
     eprintln!("on the GPU: {rendered:?}; refused: {refused:?}");
     // The built-in scenes made for what the GPU has render.
-    for name in ["phong-grid", "phong-terms", "lambert-spheres", "point-light", "spotlight", "directional-ambient", "ambient-only", "cornell-box", "color-bleeding", "veach-mis", "furnace", "area-light", "shadows", "soft-shadows", "whitted", "refraction", "mirrors", "pbr-spheres"] {
+    for name in ["phong-grid", "phong-terms", "lambert-spheres", "point-light", "spotlight", "directional-ambient", "ambient-only", "cornell-box", "color-bleeding", "veach-mis", "furnace", "area-light", "shadows", "soft-shadows", "whitted", "refraction", "mirrors", "pbr-spheres", "photometric"] {
         assert!(rendered.contains(&name), "{name} should render on the GPU (rendered: {rendered:?}; refused: {refused:?})");
     }
 }
@@ -235,12 +235,12 @@ fn progress_reaches_the_total_and_cancel_stops() {
 fn textures_normal_maps_and_smooth_meshes_match_the_cpu() {
     let loaded = load(&common::textured_scene("local", 2));
     let (c, g) = (cpu_render(&loaded, true), common::gpu_render(&loaded, true));
-    // The sphere's and disc's uv come from atan2 and acos, whose last bits the GPU computes
-    // differently: at an image's sharp edges that moves a lookup by ~10⁻³ texel (measured: 125
-    // pixels of 76 800 beyond 10⁻³ relative at 320 × 240, all on the arrow's edges).
-    assert_close(&c, &g, 1e-2, 0);
-    assert_close(&c, &g, 1e-4, 30);
-    assert_aovs_match(&c, &g, 30);
+    // A normal map tilts the normal through normalisations whose rounding the Phong lobe
+    // amplifies: a few pixels of the bumped mesh differ by up to 2·10⁻⁴ (measured: 3 of 3072;
+    // in the normal layer, whose components pass through zero, 12).
+    assert_close(&c, &g, 1e-3, 0);
+    assert_close(&c, &g, 1e-4, 8);
+    assert_aovs_match(&c, &g, 16);
 }
 
 /// `pbr` (dielectric, metal, a metallic-roughness map, rough glass lit through) and rough and
@@ -252,4 +252,32 @@ fn pbr_and_conductors_match_the_cpu() {
     assert!(g.beauty.iter().any(|p| p.max_channel() > 0.3), "the spheres are lit");
     assert_close(&c, &g, 1e-4, 2);
     assert_aovs_match(&c, &g, 2);
+}
+
+/// Photometric lights (the built-in profiles: a rotationally symmetric downlight, an asymmetric
+/// one and a wall pack aimed sideways): every pixel within 1e-4 of the CPU's `local`, which
+/// looks the candela up in f64 (the GPU in f32: its angles differ in the last bits).
+#[test]
+fn photometric_lights_match_the_cpu() {
+    let scene = json!({
+        "film": {"width": 48, "height": 36},
+        "camera": {"type": "perspective", "position": [0, 1.5, 3.8], "look_at": [0, 1.0, -2], "fov": 70},
+        "render": {"integrator": "local", "spp": 1},
+        "materials": {"white": {"type": "phong", "kd": 0.75, "ks": 0.2, "shininess": 20}},
+        "lights": [
+            {"type": "photometric", "position": [-1.5, 2.9, -1.2], "profile": "builtin:downlight", "intensity": 0.01},
+            {"type": "photometric", "position": [0.6, 2.9, -2.2], "profile": "builtin:asymmetric", "intensity": 0.001},
+            {"type": "photometric", "position": [2.8, 2.0, -2.4], "direction": [-1, -0.3, 0], "c0": [0, 1, 0], "profile": "builtin:wallpack", "intensity": 0.02}
+        ],
+        "objects": [
+            {"shape": "quad", "origin": [-3, 0, 4], "edge_u": [6, 0, 0], "edge_v": [0, 0, -8], "material": "white"},
+            {"shape": "quad", "origin": [-3, 0, -4], "edge_u": [6, 0, 0], "edge_v": [0, 3, 0], "material": "white"},
+            {"shape": "quad", "origin": [-3, 0, 4], "edge_u": [0, 0, -8], "edge_v": [0, 3, 0], "material": "white"},
+            {"shape": "sphere", "center": [0.3, 0.5, -1.5], "radius": 0.5, "material": "white"}
+        ]
+    });
+    let loaded = load(&scene);
+    let (c, g) = (cpu(&loaded), gpu_render(&loaded));
+    assert!(g.beauty.iter().any(|p| p.r > 0.2), "the lights reach the room");
+    assert_close(&c, &g, 1e-4, 2);
 }

@@ -133,13 +133,12 @@ fn whitted_deeper_than_the_stack_is_refused() {
 fn whitted_with_textures_matches_the_cpu() {
     let loaded = load(&common::textured_scene("whitted", 2));
     let (c, g) = (cpu_render(&loaded, true), gpu_render(&loaded, true));
-    // The sphere's and disc's uv come from atan2 and acos, whose last bits the GPU computes
-    // differently: at an image's sharp edges that moves a lookup by ~10⁻³ texel (measured: 125
-    // pixels of 76 800 beyond 10⁻³ relative at 320 × 240, all on the arrow's edges).
-    // (A reflected or refracted ray through a shared edge may meet the other primitive.)
-    assert_close(&c, &g, 1e-2, 2);
-    assert_close(&c, &g, 1e-4, 30);
-    assert_aovs_match(&c, &g, 30);
+    // A normal map tilts the normal through normalisations whose rounding the Phong lobe
+    // amplifies: a few pixels of the bumped mesh differ by up to 2·10⁻⁴ (measured: 3 of 3072;
+    // in the normal layer, whose components pass through zero, 12).
+    assert_close(&c, &g, 1e-3, 0);
+    assert_close(&c, &g, 1e-4, 8);
+    assert_aovs_match(&c, &g, 16);
 }
 
 /// The microfacet materials under `whitted`: the smooth conductor reflects (with the conductor
