@@ -19,7 +19,8 @@ struct Params {
     cam_right: vec4<f32>,
     // up, clamp limit
     cam_up: vec4<f32>,
-    // background radiance (rgb)
+    // background radiance (rgb), where the environment map starts among the textures' texels (−1:
+    // none)
     background: vec4<f32>,
     // the ambient lights' summed intensity I_A (rgb)
     ambient: vec4<f32>,
@@ -1497,6 +1498,128 @@ fn candela(table: u32, nadir: vec3<f32>, c0: vec3<f32>, w: vec3<f32>) -> f32 {
         return candela_row(rows, ng, i, j, jg.y) * (1.0 - ic.y) + candela_row(rows, ng, i + 1u, j, jg.y) * ic.y;
     }
     return candela_row(rows, ng, i, j, jg.y);
+}
+
+// ---- the sky: a uniform background or an environment map (light/environment.rs) ----
+
+fn has_environment() -> bool {
+    return params.background.w >= 0.0;
+}
+
+// The map's first word.
+fn environment_at() -> u32 {
+    return textures[0] + u32(params.background.w);
+}
+
+// The map's texel toward unit d (`Environment::uv`, `texel`), as (x, y).
+fn environment_texel(d: vec3<f32>) -> vec2<u32> {
+    let e = environment_at();
+    let w = textures[e];
+    let h = textures[e + 1u];
+    var phi = atan2_accurate(d.z, d.x) - texture_word_f32(e + 2u);
+    phi = phi - 2.0 * PI * floor(phi / (2.0 * PI));
+    let u = phi / (2.0 * PI);
+    let v = acos_accurate(d.y) / PI;
+    return vec2<u32>(min(u32(u * f32(w)), w - 1u), min(u32(v * f32(h)), h - 1u));
+}
+
+fn environment_pixel(x: u32, y: u32) -> vec3<f32> {
+    let e = environment_at();
+    let w = textures[e];
+    let h = textures[e + 1u];
+    return texture_rgb(e + 4u + h + h * (w + 1u) + 3u * (y * w + x));
+}
+
+// The radiance of rays escaping in direction d (`Scene::escaped`).
+fn sky(d: vec3<f32>) -> vec3<f32> {
+    if !has_environment() {
+        return params.background.xyz;
+    }
+    let t = environment_texel(normalize(d));
+    return environment_pixel(t.x, t.y);
+}
+
+// Whether escaping rays carry light.
+fn has_sky() -> bool {
+    return has_environment() || any(params.background.xyz != vec3<f32>(0.0));
+}
+
+// A discrete distribution's item for u (`Distribution1d::sample`): its index, probability and
+// the remapped u within it; n running sums from word `cdf`, summing to `total`.
+fn sample_distribution(cdf: u32, n: u32, total: f32, u: f32) -> vec3<f32> {
+    let goal = u * total;
+    var lo = 0u;
+    var hi = n;
+    while lo < hi {
+        let mid = (lo + hi) / 2u;
+        if texture_word_f32(cdf + mid) <= goal { lo = mid + 1u; } else { hi = mid; }
+    }
+    let i = min(lo, n - 1u);
+    var start = 0.0;
+    if i > 0u { start = texture_word_f32(cdf + i - 1u); }
+    let w = texture_word_f32(cdf + i) - start;
+    var remapped = 0.0;
+    if w > 0.0 { remapped = clamp((goal - start) / w, 0.0, 1.0 - 5.96046448e-8); }
+    return vec3<f32>(f32(i), w / total, remapped);
+}
+
+// The probability of item i of a distribution (`Distribution1d::probability`).
+fn distribution_probability(cdf: u32, total: f32, i: u32) -> f32 {
+    var start = 0.0;
+    if i > 0u { start = texture_word_f32(cdf + i - 1u); }
+    return (texture_word_f32(cdf + i) - start) / total;
+}
+
+// The pdf per solid angle with which `sample_sky` returns unit d (`Scene::sky_pdf`).
+fn sky_pdf(d: vec3<f32>) -> f32 {
+    if !has_environment() {
+        return 1.0 / (4.0 * PI);
+    }
+    let e = environment_at();
+    let w = textures[e];
+    let h = textures[e + 1u];
+    let t = environment_texel(d);
+    let n = normalize(d);
+    let sin_theta = sqrt(n.x * n.x + n.z * n.z);
+    let column = e + 4u + h + t.y * (w + 1u);
+    let column_total = texture_word_f32(column);
+    if column_total == 0.0 || sin_theta <= 0.0 {
+        return 0.0;
+    }
+    let p_uv = distribution_probability(e + 4u, texture_word_f32(e + 3u), t.y) * distribution_probability(column + 1u, column_total, t.x) * f32(w * h);
+    return p_uv / (2.0 * PI * PI * sin_theta);
+}
+
+// A direction toward the sky for u, with its radiance in xyz of `radiance` and its pdf in w
+// (`Scene::sample_sky`); pdf 0: none.
+fn sample_sky(u: vec2<f32>, radiance: ptr<function, vec4<f32>>) -> vec3<f32> {
+    if !has_environment() {
+        *radiance = vec4<f32>(params.background.xyz, 1.0 / (4.0 * PI));
+        return square_to_uniform_sphere(u);
+    }
+    let e = environment_at();
+    let w = textures[e];
+    let h = textures[e + 1u];
+    let row = sample_distribution(e + 4u, h, texture_word_f32(e + 3u), u.x);
+    let y = u32(row.x);
+    let column = e + 4u + h + y * (w + 1u);
+    let column_total = texture_word_f32(column);
+    *radiance = vec4<f32>(0.0);
+    if column_total == 0.0 {
+        return vec3<f32>(0.0);
+    }
+    let col = sample_distribution(column + 1u, w, column_total, u.y);
+    let x = u32(col.x);
+    let uu = (f32(x) + col.z) / f32(w);
+    let vv = (f32(y) + row.z) / f32(h);
+    let theta = vv * PI;
+    let phi = uu * 2.0 * PI + texture_word_f32(e + 2u);
+    let sin_theta = sin(theta);
+    if sin_theta <= 0.0 {
+        return vec3<f32>(0.0);
+    }
+    *radiance = vec4<f32>(environment_pixel(x, y), row.y * col.y * f32(w * h) / (2.0 * PI * PI * sin_theta));
+    return vec3<f32>(sin_theta * cos(phi), cos(theta), sin_theta * sin(phi));
 }
 
 // ---- direct lighting, shared by `local` and `whitted` (direct.rs) ----

@@ -5,9 +5,10 @@
 fn radiance_of(ray: Ray, st: ptr<function, Stream>) -> vec3<f32> {
     let hit = closest_hit(ray);
     if hit.t < 0.0 {
-        feature_escape(params.background.xyz);
-        terms[0] = params.background.xyz;
-        return params.background.xyz;
+        let l = sky(ray.d);
+        feature_escape(l);
+        terms[0] = l;
+        return l;
     }
     let sp = shading_point(ray, hit);
     let emission = emitted(sp);

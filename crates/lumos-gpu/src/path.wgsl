@@ -157,9 +157,13 @@ fn light_sample(mat: Mat, p: vec3<f32>, p_err: vec3<f32>, ng: vec3<f32>, n: vec3
     var end = vec3<f32>(0.0);
     var to_infinity = false;
     if index == count {
-        wi = square_to_uniform_sphere(u_point);
-        pdf = p_select / (4.0 * PI);
-        li = params.background.xyz / pdf;
+        var s: vec4<f32>;
+        wi = sample_sky(u_point, &s);
+        if !(s.w > 0.0) {
+            return none;
+        }
+        pdf = p_select * s.w;
+        li = s.xyz / pdf;
         to_infinity = true;
     } else {
         let l0 = lights[LIGHT * index];
@@ -234,17 +238,18 @@ fn radiance_of(camera: Ray, st: ptr<function, Stream>) -> vec3<f32> {
     var previous_pdf = 0.0;
     var previous_delta = false;
     var depth = 0u;
-    let has_sky = any(params.background.xyz != vec3<f32>(0.0));
+    let lit_by_sky = has_sky();
     loop {
         let hit = closest_hit(ray);
         if hit.t < 0.0 {
-            feature_escape(params.background.xyz);
-            if has_sky {
+            let l = sky(ray.d);
+            feature_escape(l);
+            if lit_by_sky {
                 var w = 1.0;
                 if has_previous && !previous_delta && has_selection() {
-                    w = power_heuristic(previous_pdf, selection(light_count()).y / (4.0 * PI));
+                    w = power_heuristic(previous_pdf, selection(light_count()).y * sky_pdf(normalize(ray.d)));
                 }
-                add(&radiance, depth, beta * params.background.xyz * w);
+                add(&radiance, depth, beta * l * w);
             }
             break;
         }

@@ -102,6 +102,34 @@ impl TextureTable {
         at as f32
     }
 
+    /// Where environment map `env` starts among the texels (words, as an f32): width, height,
+    /// the rotation, the row distribution's total and running sums (height of them), per row its
+    /// column distribution's total (0: a black row) and running sums (width), then the pixels,
+    /// rgb, top row first (f32 bits).
+    fn environment(&mut self, env: &lumos_core::light::Environment) -> f32 {
+        let at = self.texels.len();
+        let (w, h) = env.size();
+        let (rows, columns) = env.distributions();
+        self.texels.extend([w as u32, h as u32, env.rotation().to_bits(), rows.total().to_bits()]);
+        self.texels.extend(rows.cdf().iter().map(|c| c.to_bits()));
+        for column in columns {
+            match column {
+                Some(d) => {
+                    self.texels.push(d.total().to_bits());
+                    self.texels.extend(d.cdf().iter().map(|c| c.to_bits()));
+                }
+                None => self.texels.extend(std::iter::repeat_n(0, w + 1)),
+            }
+        }
+        for y in 0..h {
+            for x in 0..w {
+                let c = env.pixel(x, y);
+                self.texels.extend([c.r.to_bits(), c.g.to_bits(), c.b.to_bits()]);
+            }
+        }
+        at as f32
+    }
+
     /// The table's words.
     fn words(self) -> Vec<u32> {
         let start = 4 + self.headers.len() as u32;
@@ -184,6 +212,8 @@ pub(crate) struct SceneData {
     light_count: u32,
     /// Whether anything emits (the scene has a light selection).
     selection: bool,
+    /// Where the environment map starts among the texels, or −1.
+    environment: f32,
 }
 
 fn rgb(s: Sampled) -> [f32; 3] {
@@ -226,9 +256,6 @@ fn check_recursive_material(m: &Material, integrator: &str) -> Result<(), String
 /// `local` (`recursive` None) or the integrator `recursive` names (`path`, `whitted`), if
 /// anything.
 pub(crate) fn check_scene(scene: &Scene, recursive: Option<&str>) -> Result<(), String> {
-    if scene.environment.is_some() {
-        return Err("environment maps".into());
-    }
     // A table whose rows are not all as long as its γ angles would be read past its end.
     if scene.lights.iter().any(|l| matches!(l, Light::Point(p) if p.profile.as_ref().is_some_and(|f| f.photometry.candela.iter().any(|r| r.len() != f.photometry.gamma.len())))) {
         return Err("photometric profiles with rows of unequal length".into());
@@ -368,7 +395,8 @@ impl SceneData {
         }
         lights.extend(area_entries);
         let selection = scene.light_selection.is_some();
-        SceneData { root: bvh.root(), nodes, leaf_prims, info, prim_data, materials, lights, textures: textures.words(), light_count, selection }
+        let environment = scene.environment.as_ref().map_or(-1.0, |env| textures.environment(env));
+        SceneData { root: bvh.root(), nodes, leaf_prims, info, prim_data, materials, lights, textures: textures.words(), light_count, selection, environment }
     }
 
     /// Bytes of the largest array.
@@ -414,7 +442,7 @@ pub(crate) fn params(scene: &Scene, data: &SceneData, settings: &RenderSettings,
     p.extend(bits(v4(f.forward.to_array(), half_width)));
     p.extend(bits(v4(f.right.to_array(), half_height)));
     p.extend(bits(v4(f.up.to_array(), settings.clamp.unwrap_or(0.0))));
-    p.extend(bits(v4(rgb(scene.background.emission(rgb_mode)), 0.0)));
+    p.extend(bits(v4(rgb(scene.background.emission(rgb_mode)), data.environment)));
     p.extend(bits(v4(rgb(scene.ambient.emission(rgb_mode)), 0.0)));
     p.extend([first, rows, max_depth.unwrap_or(u32::MAX), data.light_count]);
     // As `Grid::new`.

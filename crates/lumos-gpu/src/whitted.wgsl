@@ -40,10 +40,10 @@ fn radiance_of(camera: Ray, st: ptr<function, Stream>) -> vec3<f32> {
         let ray = Ray(b.o, b.d);
         let hit = closest_hit(ray);
         if hit.t < 0.0 {
-            feature_escape(params.background.xyz);
-            let sky = b.weight * params.background.xyz;
-            terms[select(4u, 0u, b.depth == 0u)] += sky;
-            radiance += sky;
+            let l = sky(b.d);
+            feature_escape(l);
+            terms[select(4u, 0u, b.depth == 0u)] += b.weight * l;
+            radiance += b.weight * l;
             continue;
         }
         let sp = shading_point(ray, hit);

@@ -142,7 +142,6 @@ fn unsupported_scenes_are_refused_with_their_reason() {
     let perspective = json!({"type": "perspective", "position": [0, 2.5, 5], "look_at": [0, 0.4, 0], "fov": 45});
     let base = showcase(perspective, 1);
     let cases: Vec<(Value, &str)> = vec![
-        ({ let mut s = base.clone(); s["background"] = json!({"image": common::scenes_dir().join("textures/bumps.png").to_string_lossy()}); s }, "environment"),
         ({ let mut s = base.clone(); s["materials"]["floor"] = json!({"type": "emitter", "radiance": {"checker": {"even": 0.2, "odd": 0.8, "scale": 4}}}); s }, "textured emission"),
         ({ let mut s = base.clone(); s["materials"]["floor"] = json!({"type": "measured", "tabulate": {"type": "diffuse", "reflectance": 0.5}}); s }, "measured"),
         ({ let mut s = base.clone(); s["film"]["filter"] = json!("gaussian"); s }, "filters"),
@@ -280,4 +279,23 @@ fn photometric_lights_match_the_cpu() {
     let (c, g) = (cpu(&loaded), gpu_render(&loaded));
     assert!(g.beauty.iter().any(|p| p.r > 0.2), "the lights reach the room");
     assert_close(&c, &g, 1e-4, 2);
+}
+
+/// An environment map seen directly (and through nothing else: `local` does not light by it):
+/// every pixel within 1e-4 of the CPU's, the sphere in front lit by a point light.
+#[test]
+fn environment_map_seen_directly_matches_the_cpu() {
+    let scene = json!({
+        "film": {"width": 48, "height": 24},
+        "camera": {"type": "perspective", "position": [0, 0.5, 0], "look_at": [0, 0.6, -1], "fov": 120},
+        "render": {"integrator": "local", "spp": 2},
+        "background": {"image": common::sky_map(), "rotate": 30},
+        "lights": [{"type": "point", "position": [1, 2, 0], "intensity": 2}],
+        "objects": [{"shape": "sphere", "center": [0, 0.3, -2], "radius": 0.5, "material": {"type": "diffuse", "reflectance": 0.6}}]
+    });
+    let loaded = load(&scene);
+    let (c, g) = (cpu_render(&loaded, true), common::gpu_render(&loaded, true));
+    assert!(g.beauty.iter().any(|p| p.b > 0.5), "the sky is seen");
+    assert_close(&c, &g, 1e-4, 2);
+    assert_aovs_match(&c, &g, 2);
 }

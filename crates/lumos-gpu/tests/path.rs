@@ -282,3 +282,54 @@ fn pbr_and_conductors_under_path_agree_with_the_cpu() {
     assert!((mc - mg).abs() < 5.0 * (sc * sc + sg * sg).sqrt(), "CPU {mc} ± {sc}, GPU {mg} ± {sg}");
     assert!(sg < 0.05 * mg, "GPU se {sg} of {mg}");
 }
+
+/// Lit by an environment map (importance-sampled as a light, MIS with BSDF sampling): a diffuse
+/// and a glossy sphere on a floor; the GPU's image mean equals the CPU's within 5 standard
+/// errors, 8 seeds each (two-sided p ≈ 2·10⁻⁴).
+#[test]
+fn environment_lighting_agrees_with_the_cpu() {
+    let scene = json!({
+        "film": {"width": 32, "height": 20},
+        "camera": {"type": "perspective", "position": [0, 1.2, 3.5], "look_at": [0, 0.5, 0], "fov": 45},
+        "render": {"integrator": "path", "spp": 8, "max_depth": 5},
+        "background": {"image": common::sky_map(), "rotate": 30},
+        "materials": {
+            "floor": {"type": "diffuse", "reflectance": 0.5},
+            "matte": {"type": "diffuse", "reflectance": [0.8, 0.6, 0.4]},
+            "gloss": {"type": "pbr", "base_color": [0.9, 0.9, 0.9], "metallic": 1, "roughness": 0.3}
+        },
+        "objects": [
+            {"shape": "quad", "origin": [-4, 0, 4], "edge_u": [8, 0, 0], "edge_v": [0, 0, -8], "material": "floor"},
+            {"shape": "sphere", "center": [-0.6, 0.5, 0], "radius": 0.5, "material": "matte"},
+            {"shape": "sphere", "center": [0.6, 0.5, 0], "radius": 0.5, "material": "gloss"}
+        ]
+    });
+    let seeds = |render: &dyn Fn(&LoadedScene) -> RenderOutput, first: u64| -> (f64, f64) {
+        let means: Vec<f64> = (0..8).map(|s| mean_red(&render(&load(&scene, first + s)))).collect();
+        mean_and_se(&means)
+    };
+    let (mc, sc) = seeds(&cpu_render, 100);
+    let (mg, sg) = seeds(&gpu_render, 200);
+    assert!((mc - mg).abs() < 5.0 * (sc * sc + sg * sg).sqrt(), "CPU {mc} ± {sc}, GPU {mg} ± {sg}");
+    assert!(sg < 0.05 * mg, "GPU se {sg} of {mg}");
+}
+
+/// A white diffuse sphere under a uniform environment map of radiance 1 (a white furnace lit by
+/// an image, importance-sampled): it vanishes, the image 1 within 5 standard errors.
+#[test]
+fn white_sphere_vanishes_under_a_uniform_environment_map() {
+    let scene = json!({
+        "film": {"width": 16, "height": 16},
+        "camera": {"type": "perspective", "position": [0, 0, 3], "look_at": [0, 0, 0], "fov": 40},
+        "render": {"integrator": "path", "spp": 64, "max_depth": -1},
+        "background": {"image": common::environment_map("uniform", 8, 4, |_, _| [1.0, 1.0, 1.0])},
+        "objects": [{"shape": "sphere", "center": [0, 0, 0], "radius": 0.8, "material": {"type": "diffuse", "reflectance": 1}}]
+    });
+    let loaded = load(&scene, 1);
+    let out = gpu_render(&loaded);
+    // The pixels are independent estimates of 1: their mean within 5 of its standard errors
+    // (estimated from their spread).
+    let pixels: Vec<f64> = out.beauty.iter().map(|c| c.r as f64).collect();
+    let (mean, se) = mean_and_se(&pixels);
+    assert!((mean - 1.0).abs() < 5.0 * se && se < 0.01, "mean {mean} ± {se}");
+}

@@ -70,6 +70,27 @@ impl Environment {
         Some(Environment { width, height, pixels, rotation: rotate_degrees.to_radians(), rows, columns, average: sum / wsum })
     }
 
+    /// Width and height in pixels (a back end of its own uploads the map: the GPU's).
+    pub fn size(&self) -> (usize, usize) {
+        (self.width, self.height)
+    }
+
+    /// Pixel (x, y), row 0 at the top (θ = 0, straight up).
+    pub fn pixel(&self, x: usize, y: usize) -> Color {
+        self.pixels[y * self.width + x]
+    }
+
+    /// The turn about +y, in radians.
+    pub fn rotation(&self) -> f32 {
+        self.rotation
+    }
+
+    /// The distribution [`Environment::sample`] picks rows by, and row y's over its columns
+    /// (`None`: the row is black).
+    pub fn distributions(&self) -> (&Distribution1d, &[Option<Distribution1d>]) {
+        (&self.rows, &self.columns)
+    }
+
     /// Mean radiance over all directions.
     pub fn average(&self) -> Color {
         self.average

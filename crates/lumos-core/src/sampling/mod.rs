@@ -102,6 +102,11 @@ impl Distribution1d {
         }
         (acc > 0.0).then_some(Distribution1d { cdf, total: acc as f32 })
     }
+    /// The running sums of the weights (the last is [`Distribution1d::total`]).
+    pub fn cdf(&self) -> &[f32] {
+        &self.cdf
+    }
+
     /// Sum of the weights.
     pub fn total(&self) -> f32 {
         self.total

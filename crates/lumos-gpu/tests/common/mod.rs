@@ -178,3 +178,31 @@ pub fn microfacet_scene(integrator: &str, spp: u64) -> Value {
         ]
     })
 }
+
+/// Writes a `width` × `height` PFM environment map (rows top first in `texel(x, y)`) to a file of
+/// its own under the system's temporary folder and returns its path.
+pub fn environment_map(name: &str, width: usize, height: usize, texel: impl Fn(usize, usize) -> [f32; 3]) -> String {
+    let path = std::env::temp_dir().join(format!("lumos-gpu-{}-{name}.pfm", std::process::id()));
+    let mut bytes = format!("PF\n{width} {height}\n-1.0\n").into_bytes();
+    // PFM stores the bottom row first.
+    for y in (0..height).rev() {
+        for x in 0..width {
+            bytes.extend(texel(x, y).iter().flat_map(|c| c.to_le_bytes()));
+        }
+    }
+    std::fs::write(&path, bytes).expect("a temporary file");
+    path.to_string_lossy().into_owned()
+}
+
+/// A sky of a bright sun-like patch, a blue gradient and a darker ground, turned 30° about up.
+pub fn sky_map() -> String {
+    environment_map("sky", 32, 16, |x, y| {
+        if (x, y) == (5, 4) || (x, y) == (6, 4) {
+            [40.0, 35.0, 30.0]
+        } else if y < 8 {
+            [0.3 + 0.02 * y as f32, 0.5, 0.9 - 0.01 * x as f32]
+        } else {
+            [0.2, 0.15, 0.1]
+        }
+    })
+}
