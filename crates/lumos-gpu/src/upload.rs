@@ -118,7 +118,7 @@ impl TextureTable {
                     self.texels.push(d.total().to_bits());
                     self.texels.extend(d.cdf().iter().map(|c| c.to_bits()));
                 }
-                None => self.texels.extend(std::iter::repeat_n(0, w + 1)),
+                None => self.texels.resize(self.texels.len() + w + 1, 0),
             }
         }
         for y in 0..h {
