@@ -29,6 +29,8 @@ struct Params {
     // `local`'s samples per area light n, the ⌈√n⌉-wide grid that stratifies them (nx, ny), and
     // whether the AOVs are kept (1) or not (0)
     strata: vec4<u32>,
+    // the thin lens: aperture radius (0: a pinhole), focus distance
+    lens: vec4<f32>,
 }
 
 @group(0) @binding(0) var<uniform> params: Params;
@@ -191,7 +193,7 @@ struct Hit {
     b: vec2<f32>,
 }
 
-fn generate_ray(film: vec2<f32>) -> Ray {
+fn generate_ray(film: vec2<f32>, lens: vec2<f32>) -> Ray {
     let sx = 2.0 * film.x - 1.0;
     let sy = 1.0 - 2.0 * film.y;
     let f = params.cam_forward.xyz;
@@ -201,6 +203,14 @@ fn generate_ray(film: vec2<f32>) -> Ray {
     let hh = params.cam_right.w;
     if params.cam_pos.w == 0.0 {
         let d = f + r * (sx * hw) + u * (sy * hh);
+        if params.lens.x > 0.0 {
+            // A thin lens (`Camera::generate_ray`): points at the focus distance along the view
+            // axis stay sharp.
+            let focus = params.cam_pos.xyz + d * params.lens.y;
+            let l = square_to_disc_concentric(lens);
+            let o = params.cam_pos.xyz + (r * l.x + u * l.y) * params.lens.x;
+            return Ray(o, normalize(focus - o));
+        }
         return Ray(params.cam_pos.xyz, normalize(d));
     }
     return Ray(params.cam_pos.xyz + r * (sx * hw) + u * (sy * hh), f);
@@ -1208,8 +1218,13 @@ fn main(@builtin(global_invocation_id) id: vec3<u32>) {
         let f = pixel_position(key, i);
         let px = f32(x) + f.x;
         let py = f32(y) + f.y;
-        let ray = generate_ray(vec2<f32>(px * inv_width, py * inv_height));
         var st = stream(key, i);
+        // A pinhole draws no lens sample, as on the CPU.
+        var lens = vec2<f32>(0.5);
+        if params.lens.x > 0.0 {
+            lens = next_2d(&st);
+        }
+        let ray = generate_ray(vec2<f32>(px * inv_width, py * inv_height), lens);
         for (var k = 0u; k < 5u; k++) {
             terms[k] = vec3<f32>(0.0);
         }

@@ -3,17 +3,18 @@
 //! (Mesa's lavapipe, a CPU implementation of Vulkan, in the tests).
 //!
 //! What renders here so far (docs/gpu.md has the table): `local` (the combined equation of the
-//! lighting notes) with ambient, directional, point and spot lights and `diffuse` and `phong`
-//! materials; `whitted` (shadows, perfect reflection and refraction); `path` (next-event estimation, MIS, Russian roulette) with area and punctual
-//! lights, `diffuse`, `phong`, mirrors and glass; constant colours, emission; spheres, quads, discs
-//! and triangle meshes with flat normals; pinhole and orthographic cameras; the Sobol sampler;
-//! the box filter. Anything else is refused by [`check`] with what is missing, never rendered
+//! lighting notes), `whitted` (shadows, perfect reflection and refraction) and `path`
+//! (next-event estimation, MIS, Russian roulette); ambient, directional, point, spot,
+//! photometric and area lights and environment maps; `diffuse`, `phong`, mirrors, glass, `pbr`
+//! and conductors, with textures and normal maps; spheres, quads, discs and triangle meshes
+//! (vertex normals and uvs); pinhole, thin-lens and orthographic cameras; the Sobol sampler; the
+//! box filter. Anything else is refused by [`check`] with what is missing, never rendered
 //! differently.
 //!
 //! The hierarchy is the CPU's own wide BVH ([`lumos_core::accel::Bvh`]), built over the
 //! scene's primitives in full precision and walked by the shader with a sorted stack; the
 //! sampler, the primitive tests and the shading are the CPU's formulas ported to WGSL
-//! (src/common.wgsl, local.wgsl, whitted.wgsl, path.wgsl), so that `path` draws the CPU's numbers.
+//! (src/common.wgsl, microfacet.wgsl, local.wgsl, whitted.wgsl, path.wgsl), so that `path` draws the CPU's numbers.
 
 mod upload;
 
@@ -258,9 +259,6 @@ pub fn check(scene: &Scene, integrator: GpuIntegrator, settings: &RenderSettings
     }
     if settings.sampler != SamplerKind::Sobol {
         return no("samplers other than `sobol`");
-    }
-    if scene.camera.has_lens() {
-        return no("a thin-lens camera (aperture_radius > 0)");
     }
     let recursive = match integrator {
         GpuIntegrator::Local { .. } => None,

@@ -430,9 +430,9 @@ pub(crate) fn buffer(device: &wgpu::Device, label: &str, bytes: &[u8], usage: wg
 /// The uniform `Params` of a dispatch over rows `first..first + rows`.
 pub(crate) fn params(scene: &Scene, data: &SceneData, settings: &RenderSettings, max_depth: Option<u32>, light_samples: u32, first: u32, rows: u32) -> Vec<u32> {
     let f = &scene.camera.frame;
-    let (projection, half_width, half_height) = match scene.camera.projection {
-        Projection::Perspective { half_width, half_height, .. } => (0.0, half_width, half_height),
-        Projection::Orthographic { half_width, half_height } => (1.0, half_width, half_height),
+    let (projection, half_width, half_height, aperture, focus) = match scene.camera.projection {
+        Projection::Perspective { half_width, half_height, aperture_radius, focus_distance } => (0.0, half_width, half_height, aperture_radius, focus_distance),
+        Projection::Orthographic { half_width, half_height } => (1.0, half_width, half_height, 0.0, 1.0),
     };
     let bits = |v: [f32; 4]| v.map(f32::to_bits);
     let rgb_mode = &Wavelengths::RGB;
@@ -449,5 +449,6 @@ pub(crate) fn params(scene: &Scene, data: &SceneData, settings: &RenderSettings,
     let n = light_samples.max(1);
     let nx = (n as f64).sqrt().ceil() as u32;
     p.extend([n, nx, n.div_ceil(nx), settings.terms as u32]);
+    p.extend(bits([aperture, focus, 0.0, 0.0]));
     p
 }

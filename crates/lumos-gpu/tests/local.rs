@@ -145,7 +145,6 @@ fn unsupported_scenes_are_refused_with_their_reason() {
         ({ let mut s = base.clone(); s["materials"]["floor"] = json!({"type": "emitter", "radiance": {"checker": {"even": 0.2, "odd": 0.8, "scale": 4}}}); s }, "textured emission"),
         ({ let mut s = base.clone(); s["materials"]["floor"] = json!({"type": "measured", "tabulate": {"type": "diffuse", "reflectance": 0.5}}); s }, "measured"),
         ({ let mut s = base.clone(); s["film"]["filter"] = json!("gaussian"); s }, "filters"),
-        ({ let mut s = base.clone(); s["camera"]["aperture_radius"] = json!(0.1); s["camera"]["focus_distance"] = json!(5); s }, "thin-lens"),
         ({ let mut s = base.clone(); s["render"]["sampler"] = json!("stratified"); s }, "samplers"),
     ];
     for (scene, reason) in cases {
@@ -298,4 +297,14 @@ fn environment_map_seen_directly_matches_the_cpu() {
     assert!(g.beauty.iter().any(|p| p.b > 0.5), "the sky is seen");
     assert_close(&c, &g, 1e-4, 2);
     assert_aovs_match(&c, &g, 2);
+}
+
+/// A thin-lens camera (the lens point drawn first from the stream, as on the CPU): every pixel
+/// of the defocused showcase within 1e-4 of the CPU's.
+#[test]
+fn thin_lens_matches_the_cpu() {
+    let lens = json!({"type": "perspective", "position": [0, 2.5, 5], "look_at": [0, 0.4, 0], "fov": 45, "aperture_radius": 0.15, "focus_distance": 5.4});
+    let loaded = load(&showcase(lens, 4));
+    let (c, g) = (cpu(&loaded), gpu_render(&loaded));
+    assert_close(&c, &g, 1e-4, 2);
 }
