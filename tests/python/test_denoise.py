@@ -103,3 +103,21 @@ def test_the_cli_says_how_to_get_the_denoiser(cli, tmp_path):
         env = {k: v for k, v in os.environ.items() if k != "LUMOS_OIDN_LIBRARY"} | {"PATH": str(tmp_path)}
         r = subprocess.run(args, env=env, capture_output=True, text=True)
         assert r.returncode == 1 and "pip install pyoidn" in r.stderr, r.stderr
+
+
+def test_the_cli_denoises_a_gpu_render(cli, tmp_path):
+    """`--device gpu --denoise`: the GPU renders the image and its features, the CPU denoises
+    them; the result is at least 3× closer to Mitsuba's reference than the noisy GPU image."""
+    import os
+    import subprocess
+
+    reference = np.asarray(lumos.read(ROOT / "tests" / "data" / "cornell-box-mitsuba.pfm"), np.float64)
+    scene = ROOT / "tests" / "data" / "cornell-box.json"
+    args = [cli.path, "render", str(scene), "--integrator", "path", "--spp", "16", "--max-depth", "7", "--device", "gpu", "--quiet"]
+    env = dict(os.environ, LUMOS_OIDN_LIBRARY=_oidn_library(), XDG_RUNTIME_DIR=os.environ.get("XDG_RUNTIME_DIR", str(tmp_path)))
+    subprocess.run(args + ["--denoise", "-o", str(tmp_path / "clean.pfm")], env=env, check=True)
+    subprocess.run(args + ["-o", str(tmp_path / "noisy.pfm")], env=env, check=True)
+    m = away_from_the_lamp(reference)
+    clean = np.asarray(lumos.read(tmp_path / "clean.pfm"), np.float64)
+    noisy = np.asarray(lumos.read(tmp_path / "noisy.pfm"), np.float64)
+    assert rmse(clean[m], reference[m]) <= rmse(noisy[m], reference[m]) / 3

@@ -622,7 +622,7 @@ fn render_in_pool(args: &RenderArgs, scene: Option<String>, output: Option<PathB
     config.check_memory(layers, variance).map_err(Failure::Scene)?;
     let settings = lumos_core::render::RenderSettings { clamp: args.clamp, ..config.settings(layers) };
     if args.device == DeviceArg::Gpu {
-        return render_on_gpu(args, &loaded, &settings, &output, load_seconds);
+        return render_on_gpu(args, &loaded, &settings, &output, load_seconds, denoiser.as_ref());
     }
     let mut film = match resumed {
         Some(f) => f,
@@ -798,15 +798,15 @@ fn term_path(output: &Path, term: &str) -> PathBuf {
     output.with_file_name(format!("{stem}.{term}.{ext}"))
 }
 
-/// `--device gpu`: the whole image in one go (no passes, checkpoints or budgets yet).
-fn render_on_gpu(args: &RenderArgs, loaded: &lumos_scene::LoadedScene, settings: &lumos_core::render::RenderSettings, output: &Path, load_seconds: f64) -> Result<(), Failure> {
+/// `--device gpu`: the whole image in one go (no passes, checkpoints or budgets yet), denoised
+/// on the CPU when asked (the GPU renders the features).
+fn render_on_gpu(args: &RenderArgs, loaded: &lumos_scene::LoadedScene, settings: &lumos_core::render::RenderSettings, output: &Path, load_seconds: f64, denoiser: Option<&oidn::Oidn>) -> Result<(), Failure> {
     let unsupported = [
         (args.resume.is_some(), "--resume"),
         (args.samples.is_some(), "--samples"),
         (args.time.is_some(), "--time"),
         (args.target_rmse.is_some(), "--target-rmse"),
         (args.checkpoint.is_some(), "--checkpoint"),
-        (args.denoise, "--denoise"),
     ];
     if let Some((_, flag)) = unsupported.iter().find(|(on, _)| *on) {
         return Err(Failure::Usage(format!("{flag} is not available with --device gpu yet (docs/gpu.md)")));
@@ -816,11 +816,14 @@ fn render_on_gpu(args: &RenderArgs, loaded: &lumos_scene::LoadedScene, settings:
     lumos_gpu::check(&loaded.scene, integrator, settings).map_err(|e| Failure::Runtime(e.to_string()))?;
     let gpu = lumos_gpu::Gpu::new().map_err(|e| Failure::Runtime(e.to_string()))?;
     // Ctrl-C (long::STOP) stops at the next band of rows; nothing is written then.
-    let out = match gpu.render_with(&loaded.scene, integrator, settings, &|_, _| {}, &long::STOP) {
+    let mut out = match gpu.render_with(&loaded.scene, integrator, settings, &|_, _| {}, &long::STOP) {
         Ok(out) => out,
         Err(lumos_gpu::GpuError::Cancelled) => return Err(Failure::Interrupted),
         Err(e) => return Err(Failure::Runtime(e.to_string())),
     };
+    if let Some(d) = denoiser {
+        out.beauty = denoised(d, &out).map_err(Failure::Runtime)?;
+    }
     write_outputs(output, &out, &args.aov, args.exposure)?;
     if !args.quiet {
         let s = &out.stats;
@@ -837,6 +840,9 @@ fn render_on_gpu(args: &RenderArgs, loaded: &lumos_scene::LoadedScene, settings:
             s.seconds,
             s.samples as f64 / s.seconds.max(1e-9) / 1e6
         );
+        if let Some(d) = denoiser {
+            eprintln!("{}: denoised with Intel Open Image Denoise ({})", output.display(), d.path);
+        }
     }
     Ok(())
 }
