@@ -47,21 +47,22 @@ struct Params {
 // (p_k, u_k) for its three vertices, then where it has either (n_k, v_k).
 @group(0) @binding(3) var<storage, read> info: array<u32>;
 @group(0) @binding(4) var<storage, read> prim_data: array<vec4<f32>>;
-// Nine vec4 per material (`MATERIAL`): (K_A, kind: 1 Phong, 2 mirror, 3 dielectric, 0 none of
+// Ten vec4 per material (`MATERIAL`): (K_A, kind: 1 Phong, 2 mirror, 3 dielectric, 0 none of
 // them), (K_D, shininess), (K_S or a mirror's reflectance, normalised), (emission, two-sided),
 // (K_R, index of refraction), (K_T or a dielectric's tint, 0), (the denoiser's albedo, 1 where
 // the features look through it: a delta material that is not an emitter), then the textures of
 // K_A, K_D, K_S, K_R and of K_T, each an id in `textures` or −1 where the slot's colour is
-// constant, (after K_T's) 1 where the albedo varies with them, and the normal map's id or −1.
+// constant, (after K_T's) 1 where the albedo varies with them, the normal map's id or −1, the
+// metallic-roughness map's id or −1; then (the emission's texture id or −1, 0, 0, 0).
 @group(0) @binding(5) var<storage, read> materials: array<vec4<f32>>;
-const MATERIAL: u32 = 9u;
+const MATERIAL: u32 = 10u;
 // Seven vec4 per light of the scene (`LIGHT`), in its order: (position or direction to the
 // light, type 0 directional / 1 point / 2 area / 3 ambient), then for a point light (intensity,
 // range or 0), (kc, kl, kq, spot 0/1), (axis, cos cutoff), (cos falloff start, exponent, 0, 0),
 // (the photometric profile's nadir, where its table starts among the textures' texels or −1),
 // (its C = 0° direction, 0); for a directional light (intensity, 0); for an area light (emission,
-// two-sided), (first entry of its primitives, their count, total area, 0) as u32 bits where
-// integers. Then the light selection,
+// two-sided), (first entry of its primitives and their count as u32 bits, total area, the
+// emission's texture id or −1). Then the light selection,
 // one vec4 per light and one for the sky (its end in the CDF, its probability); then the area
 // lights' primitives, one vec4 each (primitive as u32 bits, end in the light's CDF by area, area).
 @group(0) @binding(6) var<storage, read> lights: array<vec4<f32>>;
@@ -605,7 +606,7 @@ fn shading_point(ray: Ray, hit: Hit) -> ShadingPoint {
         n = perturb(g, texture_value(u32(normal_map), g.uv));
     }
     if dot(n, wo) < 0.0 { n = -n; }
-    feature_hit(m, mat, n);
+    feature_hit(m, mat, g.uv, n);
     return ShadingPoint(m, mat, g, wo, n);
 }
 
@@ -614,7 +615,7 @@ fn shading_point(ray: Ray, hit: Hit) -> ShadingPoint {
 fn emitted(sp: ShadingPoint) -> vec3<f32> {
     let e = materials[MATERIAL * sp.m + 3u];
     if e.w != 0.0 || dot(sp.g.ng, sp.wo) > 0.0 {
-        return e.xyz;
+        return slot(sp.m, 3u, materials[MATERIAL * sp.m + 9u].x, sp.g.uv);
     }
     return vec3<f32>(0.0);
 }
@@ -915,11 +916,6 @@ fn offset_ray_origin(p: vec3<f32>, p_error: vec3<f32>, n: vec3<f32>, w: vec3<f32
     return po;
 }
 
-// A conservative bound on the rounding error of a computed surface point p.
-fn point_error(p: vec3<f32>) -> vec3<f32> {
-    return abs(p) * gamma(7.0);
-}
-
 fn power_heuristic(a: f32, b: f32) -> f32 {
     let a2 = a * a;
     let b2 = b * b;
@@ -954,18 +950,18 @@ fn area_entry(i: u32) -> vec4<f32> {
 }
 
 // A point sampled uniformly on primitive p: position, normal; its area from the light's entry.
-struct LightPoint {
-    p: vec3<f32>,
-    n: vec3<f32>,
+// The geometry of primitive p at a point on it, as a hit there gives it (`geometry`,
+// `geometry_at`): from `point` for spheres and discs, from b for triangles (b1, b2) and quads
+// (s, t).
+fn geometry_on(p: u32, point: vec3<f32>, b: vec2<f32>) -> Surface {
+    return surface(Ray(point, vec3<f32>(0.0)), Hit(0.0, p, b));
 }
 
-fn sample_primitive(p: u32, u: vec2<f32>) -> LightPoint {
+// A point sampled uniformly on primitive p (`Shape::sample_area`), with its geometry.
+fn sample_primitive(p: u32, u: vec2<f32>) -> Surface {
     let base = prim_base(p);
     let kind = prim_kind(p);
     if kind == 0u {
-        let p0 = prim_data[base].xyz;
-        let p1 = prim_data[base + 1u].xyz;
-        let p2 = prim_data[base + 2u].xyz;
         // `square_to_triangle` (Heitz 2019's low-distortion map), as the CPU.
         var b0: f32;
         var b1: f32;
@@ -976,20 +972,19 @@ fn sample_primitive(p: u32, u: vec2<f32>) -> LightPoint {
             b1 = u.y / 2.0;
             b0 = u.x - b1;
         }
-        return LightPoint(p0 * b0 + p1 * b1 + p2 * (1.0 - b0 - b1), normalize(cross(p1 - p0, p2 - p0)));
+        return geometry_on(p, vec3<f32>(0.0), vec2<f32>(b1, 1.0 - b0 - b1));
     }
     if kind == 1u {
         let c = prim_data[base];
-        let n = square_to_uniform_sphere(u);
-        return LightPoint(c.xyz + n * c.w, n);
+        return geometry_on(p, c.xyz + square_to_uniform_sphere(u) * c.w, vec2<f32>(0.0));
     }
     if kind == 2u {
-        return LightPoint(prim_data[base].xyz + prim_data[base + 1u].xyz * u.x + prim_data[base + 2u].xyz * u.y, prim_data[base + 3u].xyz);
+        return geometry_on(p, vec3<f32>(0.0), u);
     }
     let c = prim_data[base];
     let n = prim_data[base + 1u].xyz;
     let d = square_to_disc_concentric(u);
-    return LightPoint(c.xyz + (frame_s(n) * d.x + frame_t(n) * d.y) * c.w, n);
+    return geometry_on(p, c.xyz + frame_s(n) * (d.x * c.w) + frame_t(n) * (d.y * c.w), vec2<f32>(0.0));
 }
 
 // The single sphere of area light l, if that is what it is (as the CPU, such a light is
@@ -1044,12 +1039,23 @@ fn area_light_pdf(l: u32, reference: vec3<f32>, p: vec3<f32>, ng: vec3<f32>) -> 
 struct AreaLightSample {
     p: vec3<f32>,
     n: vec3<f32>,
+    p_err: vec3<f32>,
+    uv: vec2<f32>,
     pdf: f32,
     ok: bool,
 }
 
+// The radiance area light l emits at texture coordinates uv: its constant, or its texture's.
+fn area_emission(l: u32, uv: vec2<f32>) -> vec3<f32> {
+    let id = lights[LIGHT * l + 2u].w;
+    if id < 0.0 {
+        return lights[LIGHT * l + 1u].xyz;
+    }
+    return texture_value(u32(id), uv);
+}
+
 fn sample_area_light(l: u32, reference: vec3<f32>, u_select: f32, u: vec2<f32>) -> AreaLightSample {
-    let none = AreaLightSample(vec3<f32>(0.0), vec3<f32>(0.0), 0.0, false);
+    let none = AreaLightSample(vec3<f32>(0.0), vec3<f32>(0.0), vec3<f32>(0.0), vec2<f32>(0.0), 0.0, false);
     let l1 = lights[LIGHT * l + 1u];
     let l2 = lights[LIGHT * l + 2u];
     let first = bitcast<u32>(l2.x);
@@ -1079,16 +1085,14 @@ fn sample_area_light(l: u32, reference: vec3<f32>, u_select: f32, u: vec2<f32>) 
             if t < 0.0 {
                 t = dot(w, c.xyz - reference);
             }
-            let local = reference + w * t - c.xyz;
-            let n = local / length(local);
-            lp = LightPoint(c.xyz + n * c.w, n);
+            lp = geometry_on(sphere, reference + w * t, vec2<f32>(0.0));
             pdf = 1.0 / (2.0 * PI * (1.0 - cos_max));
             cone = true;
         }
     }
     let to = lp.p - reference;
     let d2 = dot(to, to);
-    let cos = abs(dot(lp.n, to)) / sqrt(d2);
+    let cos = abs(dot(lp.ng, to)) / sqrt(d2);
     if !(cos > 0.0) {
         return none;
     }
@@ -1096,10 +1100,10 @@ fn sample_area_light(l: u32, reference: vec3<f32>, u_select: f32, u: vec2<f32>) 
         // The point with pdf (1/area_k) · d²/cos, the primitive with area_k/area.
         pdf = d2 / (cos * l2.z);
     }
-    if !(l1.w != 0.0 || dot(lp.n, reference - lp.p) > 0.0) || !(pdf > 0.0) || pdf > 3.402823e38 {
+    if !(l1.w != 0.0 || dot(lp.ng, reference - lp.p) > 0.0) || !(pdf > 0.0) || pdf > 3.402823e38 {
         return none;
     }
-    return AreaLightSample(lp.p, lp.n, pdf, true);
+    return AreaLightSample(lp.p, lp.ng, lp.p_err, lp.uv, pdf, true);
 }
 
 // Kensler's hashed permutation of i within [0, n) (sampler.rs `permute`).
@@ -1157,9 +1161,9 @@ fn keeps_aovs() -> bool {
     return params.strata.w != 0u;
 }
 
-// The camera path reached material m (resolved at the hit: `mat`) with facing shading normal n
-// (`Features::hit`).
-fn feature_hit(m: u32, mat: Mat, n: vec3<f32>) {
+// The camera path reached material m (resolved at the hit: `mat`) at uv with facing shading
+// normal n (`Features::hit`).
+fn feature_hit(m: u32, mat: Mat, uv: vec2<f32>, n: vec3<f32>) {
     if feature_done {
         return;
     }
@@ -1173,6 +1177,9 @@ fn feature_hit(m: u32, mat: Mat, n: vec3<f32>) {
             albedo = clamp(mat.kd, vec3<f32>(0.0), vec3<f32>(1.0));
         } else if mat.kind == MIRROR {
             albedo = clamp(mat.ks, vec3<f32>(0.0), vec3<f32>(1.0));
+        } else if mat.kind == 0.0 {
+            // An emitter: its emission.
+            albedo = clamp(slot(m, 3u, materials[MATERIAL * m + 9u].x, uv), vec3<f32>(0.0), vec3<f32>(1.0));
         } else {
             albedo = clamp(mat.kt, vec3<f32>(0.0), vec3<f32>(1.0));
         }
@@ -1653,7 +1660,7 @@ const TO_SURFACE: u32 = 2u;
 
 // One light sample arriving from wi with `weight` (π·I or L_e/pdf) added to `total`
 // (`add_light_sample`); with `shadows`, only if a shadow ray reaches the target.
-fn add_light_sample(sp: ShadingPoint, wi: vec3<f32>, weight: vec3<f32>, target_kind: u32, end_p: vec3<f32>, end_n: vec3<f32>, shadows: bool, total: ptr<function, Direct>) {
+fn add_light_sample(sp: ShadingPoint, wi: vec3<f32>, weight: vec3<f32>, target_kind: u32, end_p: vec3<f32>, end_n: vec3<f32>, end_err: vec3<f32>, shadows: bool, total: ptr<function, Direct>) {
     var diffuse: vec3<f32>;
     var specular: vec3<f32>;
     local_terms(sp.mat, sp.n, sp.wo, wi, dot(sp.wo, sp.g.ng) > 0.0, &diffuse, &specular);
@@ -1669,7 +1676,7 @@ fn add_light_sample(sp: ShadingPoint, wi: vec3<f32>, weight: vec3<f32>, target_k
         } else {
             var end = end_p;
             if target_kind == TO_SURFACE {
-                end = offset_ray_origin(end_p, point_error(end_p), end_n, o - end_p);
+                end = offset_ray_origin(end_p, end_err, end_n, o - end_p);
             }
             blocked = occluded(Ray(o, end - o), 1.0 - SHADOW_EPSILON);
         }
@@ -1707,7 +1714,6 @@ fn direct_lighting(sp: ShadingPoint, st: ptr<function, Stream>, shadows: bool) -
             let strata_key = mix64(vec2<u32>(key24, 0u) ^ (*st).key).x;
             let inv_nx = 1.0 / f32(nx);
             let inv_ny = 1.0 / f32(params.strata.z);
-            let emission = lights[LIGHT * i + 1u].xyz;
             for (var k = 0u; k < n_samples; k++) {
                 let cell = permute(k % cells, cells, strata_key);
                 let jx = uniform_number(st);
@@ -1722,18 +1728,18 @@ fn direct_lighting(sp: ShadingPoint, st: ptr<function, Stream>, shadows: bool) -
                 if !is_finite3(wi) {
                     continue;
                 }
-                add_light_sample(sp, wi, emission / (s.pdf * f32(n_samples)), TO_SURFACE, s.p, s.n, shadows, &total);
+                add_light_sample(sp, wi, area_emission(i, s.uv) / (s.pdf * f32(n_samples)), TO_SURFACE, s.p, s.n, s.p_err, shadows, &total);
             }
             continue;
         }
         if l0.w == 0.0 {
-            add_light_sample(sp, l0.xyz, lights[LIGHT * i + 1u].xyz * PI, TO_INFINITY, vec3<f32>(0.0), vec3<f32>(0.0), shadows, &total);
+            add_light_sample(sp, l0.xyz, lights[LIGHT * i + 1u].xyz * PI, TO_INFINITY, vec3<f32>(0.0), vec3<f32>(0.0), vec3<f32>(0.0), shadows, &total);
             continue;
         }
         var intensity: vec3<f32>;
         let arriving = point_light_arriving(i, p, &intensity);
         if arriving.w != 0.0 {
-            add_light_sample(sp, arriving.xyz, intensity * PI, TO_POINT, l0.xyz, vec3<f32>(0.0), shadows, &total);
+            add_light_sample(sp, arriving.xyz, intensity * PI, TO_POINT, l0.xyz, vec3<f32>(0.0), vec3<f32>(0.0), shadows, &total);
         }
     }
     return total;

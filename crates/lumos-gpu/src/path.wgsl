@@ -188,11 +188,9 @@ fn light_sample(mat: Mat, p: vec3<f32>, p_err: vec3<f32>, ng: vec3<f32>, n: vec3
             }
             pdf = s.pdf * p_select;
             let to = s.p - p;
-            let d2 = dot(to, to);
-            let lp = LightPoint(s.p, s.n);
-            wi = to / sqrt(d2);
-            li = l1.xyz / pdf;
-            end = offset_ray_origin(lp.p, point_error(lp.p), lp.n, p - lp.p);
+            wi = to / sqrt(dot(to, to));
+            li = area_emission(index, s.uv) / pdf;
+            end = offset_ray_origin(s.p, s.p_err, s.n, p - s.p);
         } else {
             return none;
         }

@@ -140,15 +140,15 @@ impl TextureTable {
     }
 }
 
-/// The nine vec4s of material `m` (their layout: common.wgsl, `materials`), its textures added to
+/// The ten vec4s of material `m` (their layout: common.wgsl, `materials`), its textures added to
 /// `textures`.
-fn material_record(m: &Material, textures: &mut TextureTable) -> [[f32; 4]; 9] {
+fn material_record(m: &Material, textures: &mut TextureTable) -> [[f32; 4]; 10] {
     let rgb_mode = &Wavelengths::RGB;
     let c = |t: &Texture| constant(t).unwrap_or_default();
     let none = Texture::constant(lumos_core::Color::BLACK);
     // The kind, the constant colours and factors, and the textures of the colour slots K_A,
     // K_D, K_S, K_R, K_T (−1 where constant) and of the metallic-roughness map.
-    let mut r = [[0.0f32; 4]; 9];
+    let mut r = [[0.0f32; 4]; 10];
     let (ka, kd, ks, kr, kt, mr) = match &m.bsdf {
         Bsdf::Phong(p) => {
             r[0] = v4(c(&p.ka), 1.0);
@@ -187,12 +187,14 @@ fn material_record(m: &Material, textures: &mut TextureTable) -> [[f32; 4]; 9] {
         // An emitter (`check` refuses the rest).
         _ => (&none, &none, &none, &none, &none, None),
     };
-    r[3] = v4(m.emission.as_ref().map_or([0.0; 3], |e| rgb(e.emission([0.0; 2], rgb_mode))), m.two_sided as u32 as f32);
+    r[3] = v4(m.emission.as_ref().map_or([0.0; 3], |e| constant(e).unwrap_or_default()), m.two_sided as u32 as f32);
+    r[9] = [m.emission.as_ref().map_or(-1.0, |e| textures.id(e)), 0.0, 0.0, 0.0];
     // The denoiser's albedo, and whether the features look through the material.
     let albedo = m.albedo([0.0; 2]);
     r[6] = v4([albedo.r, albedo.g, albedo.b], (m.is_delta() && !matches!(m.bsdf, Bsdf::Black)) as u32 as f32);
     // Whether the albedo varies with the textures.
-    let varies = [kd, ks, kt].iter().any(|t| t.varies());
+    let emitter_varies = matches!(m.bsdf, Bsdf::Black) && m.emission.as_ref().is_some_and(Texture::varies);
+    let varies = emitter_varies || [kd, ks, kt].iter().any(|t| t.varies());
     r[7] = [textures.id(ka), textures.id(kd), textures.id(ks), textures.id(kr)];
     let normal_map = m.normal_map.as_ref().map_or(-1.0, |t| textures.id_of_any(t));
     r[8] = [textures.id(kt), varies as u32 as f32, normal_map, mr.map_or(-1.0, |t| textures.id_of_any(t))];
@@ -234,9 +236,6 @@ fn constant(t: &Texture) -> Option<[f32; 3]> {
 
 /// What the GPU cannot render of `material`, if anything.
 fn check_material(m: &Material) -> Result<(), String> {
-    if m.emission.as_ref().is_some_and(|e| constant(e).is_none()) {
-        return Err("textured emission".into());
-    }
     match &m.bsdf {
         Bsdf::Measured(_) => Err("measured BRDFs".into()),
         _ => Ok(()),
@@ -376,8 +375,9 @@ impl SceneData {
                     if let Some(last) = area_entries.last_mut() {
                         last[1] = 1.0;
                     }
-                    let emission = a.emission.emission([0.0; 2], rgb_mode);
-                    lights.extend([[0.0, 0.0, 0.0, 2.0], v4(rgb(emission), a.two_sided as u32 as f32), [bits(first), bits(areas.len() as u32), a.area, 0.0], [0.0; 4], [0.0; 4], [0.0, 0.0, 0.0, -1.0], [0.0; 4]]);
+                    // The emission's constant, or its texture's id.
+                    let emission = constant(&a.emission).unwrap_or_default();
+                    lights.extend([[0.0, 0.0, 0.0, 2.0], v4(emission, a.two_sided as u32 as f32), [bits(first), bits(areas.len() as u32), a.area, textures.id(&a.emission)], [0.0; 4], [0.0; 4], [0.0, 0.0, 0.0, -1.0], [0.0; 4]]);
                 }
                 Light::Ambient(_) => lights.extend([[0.0, 0.0, 0.0, 3.0], [0.0; 4], [0.0; 4], [0.0; 4], [0.0; 4], [0.0, 0.0, 0.0, -1.0], [0.0; 4]]),
             }

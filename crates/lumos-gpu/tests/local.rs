@@ -142,7 +142,6 @@ fn unsupported_scenes_are_refused_with_their_reason() {
     let perspective = json!({"type": "perspective", "position": [0, 2.5, 5], "look_at": [0, 0.4, 0], "fov": 45});
     let base = showcase(perspective, 1);
     let cases: Vec<(Value, &str)> = vec![
-        ({ let mut s = base.clone(); s["materials"]["floor"] = json!({"type": "emitter", "radiance": {"checker": {"even": 0.2, "odd": 0.8, "scale": 4}}}); s }, "textured emission"),
         ({ let mut s = base.clone(); s["materials"]["floor"] = json!({"type": "measured", "tabulate": {"type": "diffuse", "reflectance": 0.5}}); s }, "measured"),
         ({ let mut s = base.clone(); s["film"]["filter"] = json!("gaussian"); s }, "filters"),
         ({ let mut s = base.clone(); s["render"]["sampler"] = json!("stratified"); s }, "samplers"),
@@ -307,4 +306,17 @@ fn thin_lens_matches_the_cpu() {
     let loaded = load(&showcase(lens, 4));
     let (c, g) = (cpu(&loaded), gpu_render(&loaded));
     assert_close(&c, &g, 1e-4, 2);
+}
+
+/// Textured emitters (a checkered quad lamp, an image on an emissive sphere, an emissive
+/// textured mesh) seen directly and lighting the room through their sampled points' textures:
+/// every pixel within 1e-4 of the CPU's `local`, the AOVs too.
+#[test]
+fn textured_emitters_match_the_cpu() {
+    let scene = common::emitters_scene("local");
+    let loaded = load(&scene);
+    let (c, g) = (cpu_render(&loaded, true), common::gpu_render(&loaded, true));
+    assert!(g.beauty.iter().any(|p| p.r > 0.2), "the lamps light the floor");
+    assert_close(&c, &g, 1e-4, 2);
+    assert_aovs_match(&c, &g, 2);
 }

@@ -333,3 +333,21 @@ fn white_sphere_vanishes_under_a_uniform_environment_map() {
     let (mean, se) = mean_and_se(&pixels);
     assert!((mean - 1.0).abs() < 5.0 * se && se < 0.01, "mean {mean} ± {se}");
 }
+
+/// Textured emitters under `path` (their texture at every sampled point and at every hit, MIS
+/// between the two): the GPU's image mean equals the CPU's within 5 standard errors, 8 seeds
+/// each (two-sided p ≈ 2·10⁻⁴).
+#[test]
+fn textured_emitters_under_path_agree_with_the_cpu() {
+    let mut scene = common::emitters_scene("path");
+    scene["film"] = json!({"width": 32, "height": 24});
+    scene["render"]["spp"] = json!(8);
+    let seeds = |render: &dyn Fn(&LoadedScene) -> RenderOutput, first: u64| -> (f64, f64) {
+        let means: Vec<f64> = (0..8).map(|s| mean_red(&render(&load(&scene, first + s)))).collect();
+        mean_and_se(&means)
+    };
+    let (mc, sc) = seeds(&cpu_render, 100);
+    let (mg, sg) = seeds(&gpu_render, 200);
+    assert!((mc - mg).abs() < 5.0 * (sc * sc + sg * sg).sqrt(), "CPU {mc} ± {sc}, GPU {mg} ± {sg}");
+    assert!(sg < 0.05 * mg, "GPU se {sg} of {mg}");
+}

@@ -206,3 +206,21 @@ pub fn sky_map() -> String {
         }
     })
 }
+
+/// Textured emitters rendered with `integrator`: a checkered two-sided quad lamp, an image on an
+/// emissive sphere, an emissive box with a checkered emission, over a Phong floor.
+pub fn emitters_scene(integrator: &str) -> Value {
+    let arrow = scenes_dir().join("textures/arrow.png").to_string_lossy().into_owned();
+    serde_json::json!({
+        "film": {"width": 48, "height": 36},
+        "camera": {"type": "perspective", "position": [0, 2.5, 5], "look_at": [0, 0.8, 0], "fov": 50},
+        "render": {"integrator": integrator, "spp": 2, "max_depth": 4, "light_samples": 4},
+        "materials": {"floor": {"type": "phong", "kd": 0.7, "ks": 0.2, "shininess": 10}},
+        "objects": [
+            {"shape": "quad", "origin": [-3, 0, 3], "edge_u": [6, 0, 0], "edge_v": [0, 0, -6], "material": "floor"},
+            {"shape": "quad", "origin": [-1.5, 2.0, -1], "edge_u": [1.2, 0, 0], "edge_v": [0, 0.3, 0.8], "material": {"type": "emitter", "radiance": {"checker": {"even": [4, 3, 2], "odd": [0.5, 1, 2], "scale": 3}}, "two_sided": true}},
+            {"shape": "sphere", "center": [1.0, 1.2, -0.5], "radius": 0.4, "material": {"type": "emitter", "radiance": {"image": arrow, "scale": [2, 1]}}},
+            {"shape": "box", "min": [-0.3, 0, 0.5], "max": [0.3, 0.6, 1.1], "material": {"type": "diffuse", "reflectance": 0.2, "emission": {"checker": {"even": 1.5, "odd": 0.1, "scale": 2}}}}
+        ]
+    })
+}
