@@ -31,6 +31,11 @@ struct Params {
     strata: vec4<u32>,
     // the thin lens: aperture radius (0: a pinhole), focus distance
     lens: vec4<f32>,
+    // the sampler (0 sobol, 1 stratified, 2 independent), the ⌈√spp⌉-wide grid of its pixel
+    // positions (nx, ny)
+    sampler: vec4<u32>,
+    // 1/spp, 1/nx, 1/ny as the CPU rounds them
+    inverse: vec4<f32>,
 }
 
 @group(0) @binding(0) var<uniform> params: Params;
@@ -172,12 +177,6 @@ fn sobol_2d(reversed: u32, seed: vec2<u32>) -> vec2<f32> {
     let x = reverseBits(laine_karras(j, seed.y));
     let y = reverseBits(laine_karras(reverseBits(sobol1(j)), mix64(seed).x));
     return vec2<f32>(to_unit(x), to_unit(y));
-}
-
-// Sample `index`'s position within its pixel: the first pair of its Sobol numbers
-// (`PixelSampler::sample`, then `Sampler::next_2d` at dimension 1).
-fn pixel_position(key: vec2<u32>, index: u32) -> vec2<f32> {
-    return sobol_2d(reverseBits(index), dimension_seed(key, 1u));
 }
 
 // ---- rays and the hierarchy ----
@@ -776,17 +775,67 @@ const SOBOL_DIMENSIONS: u32 = 12u;
 const SHADOW_EPSILON: f32 = 1e-4;
 const SAMPLE_KEY: vec2<u32> = vec2<u32>(0xd192ed03u, 0xd1b54a32u);
 
-// A camera sample's numbers after its pixel position.
+const STRATIFIED_DIMENSIONS: u32 = 12u;
+const SOBOL: u32 = 0u;
+const STRATIFIED: u32 = 1u;
+
+// A camera sample's numbers (`Sampler`): its pixel's key, its own, its bit-reversed index, its
+// index among the pixel's samples, the dimension drawn last.
 struct Stream {
     pixel_key: vec2<u32>,
     key: vec2<u32>,
     reversed: u32,
+    index: u32,
     dimension: u32,
 }
 
-fn stream(pixel_key: vec2<u32>, index: u32) -> Stream {
-    // The pixel position was dimension 1.
-    return Stream(pixel_key, mix64(pixel_key ^ mul64(vec2<u32>(index, 0u), SAMPLE_KEY)), reverseBits(index), 1u);
+// Sample `index`'s stream, with its position within the pixel drawn (`PixelSampler::sample`):
+// Sobol, its first pair; stratified, jittered in the cell of the ⌈√spp⌉-wide grid a per-pixel
+// shuffle gives it; independent, two uniform numbers.
+fn stream(pixel_key: vec2<u32>, index: u32, position: ptr<function, vec2<f32>>) -> Stream {
+    var s = Stream(pixel_key, mix64(pixel_key ^ mul64(vec2<u32>(index, 0u), SAMPLE_KEY)), reverseBits(index), index % params.size.z, 0u);
+    if params.sampler.x == STRATIFIED {
+        let nx = params.sampler.y;
+        let cells = nx * params.sampler.z;
+        let cell = shuffle(index % cells, cells, pixel_key.y ^ 0x2545f491u);
+        let jx = uniform_number(&s);
+        let jy = uniform_number(&s);
+        *position = vec2<f32>(below_one((f32(cell % nx) + jx) * params.inverse.y), below_one((f32(cell / nx) + jy) * params.inverse.z));
+    } else {
+        *position = next_2d(&s);
+    }
+    return s;
+}
+
+// A permutation of 0..n chosen by key (`shuffle`): a hash on the next power of two, walked
+// until it lands below n.
+fn shuffle(i0: u32, n: u32, key: u32) -> u32 {
+    if n <= 1u {
+        return 0u;
+    }
+    let bits = 32u - countLeadingZeros(n - 1u);
+    let w = 0xffffffffu >> (32u - bits);
+    let half = (bits + 1u) / 2u;
+    var i = i0;
+    loop {
+        i = (((i ^ key) & w) * 0x2c1b3c6du) & w;
+        i ^= i >> half;
+        i = (((i ^ (key >> 11u)) & w) * 0x297a2d39u) & w;
+        i ^= i >> half;
+        i = (((i ^ (key >> 21u)) & w) * 0x1b873593u) & w;
+        i ^= i >> half;
+        if i < n {
+            return i;
+        }
+    }
+    return 0u;
+}
+
+// The order of the pixel's samples over the cells of the dimension just drawn
+// (`Sampler::dimension_key`, first stream).
+fn dimension_key(s: ptr<function, Stream>) -> u32 {
+    let k = ((*s).pixel_key.x ^ ((*s).dimension * 0x9e3779b9u)) * 0x85ebca6bu;
+    return k ^ (k >> 15u);
 }
 
 fn dimension_seed(key: vec2<u32>, dimension: u32) -> vec2<u32> {
@@ -799,21 +848,37 @@ fn uniform_number(s: ptr<function, Stream>) -> f32 {
     return to_unit(dimension_seed((*s).key, (*s).dimension).y);
 }
 
+// `Sampler::next_1d`: Sobol's first dimensions; the stratified sampler's jittered in this
+// sample's interval of the pixel's spp for its first dimensions; otherwise uniform.
 fn next_1d(s: ptr<function, Stream>) -> f32 {
-    if (*s).dimension < SOBOL_DIMENSIONS {
+    if params.sampler.x == SOBOL && (*s).dimension < SOBOL_DIMENSIONS {
         (*s).dimension += 1u;
         return sobol_1d((*s).reversed, dimension_seed((*s).pixel_key, (*s).dimension));
     }
-    return uniform_number(s);
+    let u = uniform_number(s);
+    let count = params.size.z;
+    if params.sampler.x != STRATIFIED || count == 1u || (*s).dimension > STRATIFIED_DIMENSIONS {
+        return u;
+    }
+    let cell = shuffle((*s).index, count, dimension_key(s));
+    return below_one((f32(cell) + u) * params.inverse.x);
 }
 
+// `Sampler::next_2d`: as `next_1d`, over the cells of the ⌈√spp⌉-wide grid.
 fn next_2d(s: ptr<function, Stream>) -> vec2<f32> {
-    if (*s).dimension < SOBOL_DIMENSIONS {
+    if params.sampler.x == SOBOL && (*s).dimension < SOBOL_DIMENSIONS {
         (*s).dimension += 1u;
         return sobol_2d((*s).reversed, dimension_seed((*s).pixel_key, (*s).dimension));
     }
     let u = uniform_number(s);
-    return vec2<f32>(u, uniform_number(s));
+    let v = uniform_number(s);
+    let nx = params.sampler.y;
+    let cells = nx * params.sampler.z;
+    if params.sampler.x != STRATIFIED || cells == 1u || (*s).dimension > STRATIFIED_DIMENSIONS {
+        return vec2<f32>(u, v);
+    }
+    let cell = shuffle((*s).index, cells, dimension_key(s));
+    return vec2<f32>(below_one((f32(cell % nx) + u) * params.inverse.y), below_one((f32(cell / nx) + v) * params.inverse.z));
 }
 
 // ---- geometry helpers ----
@@ -1222,10 +1287,10 @@ fn main(@builtin(global_invocation_id) id: vec3<u32>) {
     }
     var count = 0u;
     for (var i = 0u; i < params.size.z; i++) {
-        let f = pixel_position(key, i);
+        var f: vec2<f32>;
+        var st = stream(key, i, &f);
         let px = f32(x) + f.x;
         let py = f32(y) + f.y;
-        var st = stream(key, i);
         // A pinhole draws no lens sample, as on the CPU.
         var lens = vec2<f32>(0.5);
         if params.lens.x > 0.0 {

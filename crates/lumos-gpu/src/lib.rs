@@ -7,9 +7,9 @@
 //! (next-event estimation, MIS, Russian roulette); ambient, directional, point, spot,
 //! photometric and area lights and environment maps; `diffuse`, `phong`, mirrors, glass, `pbr`
 //! and conductors, with textures and normal maps; spheres, quads, discs and triangle meshes
-//! (vertex normals and uvs); pinhole, thin-lens and orthographic cameras; the Sobol sampler; the
-//! box filter. Anything else is refused by [`check`] with what is missing, never rendered
-//! differently.
+//! (vertex normals and uvs); pinhole, thin-lens and orthographic cameras; the Sobol,
+//! stratified and independent samplers; the box filter. Anything else is refused by [`check`]
+//! with what is missing, never rendered differently.
 //!
 //! The hierarchy is the CPU's own wide BVH ([`lumos_core::accel::Bvh`]), built over the
 //! scene's primitives in full precision and walked by the shader with a sorted stack; the
@@ -21,7 +21,6 @@ mod upload;
 use lumos_core::film::Filter;
 use lumos_core::integrator::AOV_NAMES;
 use lumos_core::render::{RenderOutput, RenderSettings, RenderStats};
-use lumos_core::sampler::SamplerKind;
 use lumos_core::scene::Scene;
 use lumos_core::Color;
 use std::sync::atomic::{AtomicBool, Ordering};
@@ -256,9 +255,6 @@ pub fn check(scene: &Scene, integrator: GpuIntegrator, settings: &RenderSettings
     }
     if settings.filter != Filter::Box {
         return no("pixel filters other than `box`");
-    }
-    if settings.sampler != SamplerKind::Sobol {
-        return no("samplers other than `sobol`");
     }
     let recursive = match integrator {
         GpuIntegrator::Local { .. } => None,

@@ -6,6 +6,7 @@ use lumos_core::bsdf::{Bsdf, Material};
 use lumos_core::camera::Projection;
 use lumos_core::light::Light;
 use lumos_core::render::RenderSettings;
+use lumos_core::sampler::SamplerKind;
 use lumos_core::scene::Scene;
 use lumos_core::shape::Shape;
 use lumos_core::spectrum::{Sampled, Wavelengths};
@@ -450,5 +451,16 @@ pub(crate) fn params(scene: &Scene, data: &SceneData, settings: &RenderSettings,
     let nx = (n as f64).sqrt().ceil() as u32;
     p.extend([n, nx, n.div_ceil(nx), settings.terms as u32]);
     p.extend(bits([aperture, focus, 0.0, 0.0]));
+    // As `PixelSampler::with` and `Grid::new`.
+    let kind = match settings.sampler {
+        SamplerKind::Sobol => 0,
+        SamplerKind::Stratified => 1,
+        SamplerKind::Independent => 2,
+    };
+    let spp = settings.spp.max(1);
+    let nx = (spp as f64).sqrt().ceil() as u32;
+    let ny = spp.div_ceil(nx);
+    p.extend([kind, nx, ny, 0]);
+    p.extend(bits([1.0 / spp as f32, 1.0 / nx as f32, 1.0 / ny as f32, 0.0]));
     p
 }

@@ -144,7 +144,6 @@ fn unsupported_scenes_are_refused_with_their_reason() {
     let cases: Vec<(Value, &str)> = vec![
         ({ let mut s = base.clone(); s["materials"]["floor"] = json!({"type": "measured", "tabulate": {"type": "diffuse", "reflectance": 0.5}}); s }, "measured"),
         ({ let mut s = base.clone(); s["film"]["filter"] = json!("gaussian"); s }, "filters"),
-        ({ let mut s = base.clone(); s["render"]["sampler"] = json!("stratified"); s }, "samplers"),
     ];
     for (scene, reason) in cases {
         let loaded = load(&scene);
@@ -319,4 +318,26 @@ fn textured_emitters_match_the_cpu() {
     assert!(g.beauty.iter().any(|p| p.r > 0.2), "the lamps light the floor");
     assert_close(&c, &g, 1e-4, 2);
     assert_aovs_match(&c, &g, 2);
+}
+
+/// The stratified and independent samplers (`render.sampler`): the CPU's numbers, so every
+/// pixel of `local` with area lights (whose stratified light samples draw them) within 1e-4 of
+/// the CPU's, at a square and a non-square spp.
+#[test]
+fn stratified_and_independent_samplers_match_the_cpu() {
+    for (sampler, spp) in [("stratified", 4), ("stratified", 6), ("independent", 3)] {
+        let scene = json!({
+            "film": {"width": 32, "height": 24},
+            "camera": {"type": "perspective", "position": [0, 2.5, 5], "look_at": [0, 0.4, 0], "fov": 45, "aperture_radius": 0.05, "focus_distance": 5.4},
+            "render": {"integrator": "local", "spp": spp, "seed": 2, "light_samples": 3, "sampler": sampler},
+            "lights": [{"type": "area", "shape": {"shape": "quad", "origin": [-1, 2.5, -0.5], "edge_u": [2, 0, 0], "edge_v": [0, 0, 1]}, "radiance": 3}],
+            "objects": [
+                {"shape": "quad", "origin": [-3, 0, 3], "edge_u": [6, 0, 0], "edge_v": [0, 0, -6], "material": {"type": "phong", "kd": 0.7, "ks": 0.3, "shininess": 20}},
+                {"shape": "sphere", "center": [0.3, 0.6, 0], "radius": 0.6, "material": {"type": "diffuse", "reflectance": [0.2, 0.5, 0.8]}}
+            ]
+        });
+        let loaded = load(&scene);
+        eprintln!("{sampler}, {spp} spp");
+        assert_close(&cpu(&loaded), &gpu_render(&loaded), 1e-4, 2);
+    }
 }
