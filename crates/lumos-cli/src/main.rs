@@ -813,7 +813,7 @@ fn render_on_gpu(args: &RenderArgs, loaded: &lumos_scene::LoadedScene, settings:
     }
     let config = &loaded.config;
     let integrator = lumos_gpu::GpuIntegrator::of(config).map_err(|e| Failure::Runtime(e.to_string()))?;
-    lumos_gpu::check(&loaded.scene, integrator, settings).map_err(|e| Failure::Runtime(e.to_string()))?;
+    lumos_gpu::check_loaded(loaded, integrator, settings).map_err(|e| Failure::Runtime(e.to_string()))?;
     let gpu = lumos_gpu::Gpu::new().map_err(|e| Failure::Runtime(e.to_string()))?;
     // Ctrl-C (long::STOP) stops at the next band of rows; nothing is written then.
     let mut out = match gpu.render_with(&loaded.scene, integrator, settings, &|_, _| {}, &long::STOP) {

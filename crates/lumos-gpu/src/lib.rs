@@ -249,6 +249,16 @@ const BACKENDS: wgpu::Backends = wgpu::Backends::VULKAN.union(wgpu::Backends::ME
 /// Whether the GPU renders `scene` with `integrator` and `settings` as the CPU would: `Err`
 /// names the first thing it does not render yet.
 pub fn check(scene: &Scene, integrator: GpuIntegrator, settings: &RenderSettings) -> Result<(), GpuError> {
+    check_with(scene, integrator, settings, &|i| format!("material {i}"))
+}
+
+/// [`check`] of a loaded scene, naming a material it refuses by where the description has it
+/// (`materials.paint`).
+pub fn check_loaded(loaded: &lumos_scene::LoadedScene, integrator: GpuIntegrator, settings: &RenderSettings) -> Result<(), GpuError> {
+    check_with(&loaded.scene, integrator, settings, &|i| loaded.material_paths.get(i).cloned().unwrap_or_else(|| format!("material {i}")))
+}
+
+fn check_with(scene: &Scene, integrator: GpuIntegrator, settings: &RenderSettings, material: &dyn Fn(usize) -> String) -> Result<(), GpuError> {
     let no = |what: &str| Err(GpuError::Unsupported(what.to_string()));
     if settings.spectral {
         return no("spectral mode");
@@ -262,5 +272,5 @@ pub fn check(scene: &Scene, integrator: GpuIntegrator, settings: &RenderSettings
         GpuIntegrator::Whitted { .. } => Some("whitted"),
         GpuIntegrator::Path { .. } => Some("path"),
     };
-    upload::check_scene(scene, recursive).map_err(GpuError::Unsupported)
+    upload::check_scene(scene, recursive, material).map_err(GpuError::Unsupported)
 }

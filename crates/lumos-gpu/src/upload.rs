@@ -254,14 +254,14 @@ fn check_recursive_material(m: &Material, integrator: &str) -> Result<(), String
 
 /// What the GPU cannot render of `scene`'s contents (lights, shapes, materials, sky) with
 /// `local` (`recursive` None) or the integrator `recursive` names (`path`, `whitted`), if
-/// anything.
-pub(crate) fn check_scene(scene: &Scene, recursive: Option<&str>) -> Result<(), String> {
+/// anything; `material(i)` names material i in the message.
+pub(crate) fn check_scene(scene: &Scene, recursive: Option<&str>, material: &dyn Fn(usize) -> String) -> Result<(), String> {
     // A table whose rows are not all as long as its γ angles would be read past its end.
     if scene.lights.iter().any(|l| matches!(l, Light::Point(p) if p.profile.as_ref().is_some_and(|f| f.photometry.candela.iter().any(|r| r.len() != f.photometry.gamma.len())))) {
         return Err("photometric profiles with rows of unequal length".into());
     }
     for (i, m) in scene.materials.iter().enumerate() {
-        check_material(m).and_then(|()| recursive.map_or(Ok(()), |integrator| check_recursive_material(m, integrator))).map_err(|what| format!("{what} (material {i})"))?;
+        check_material(m).and_then(|()| recursive.map_or(Ok(()), |integrator| check_recursive_material(m, integrator))).map_err(|what| format!("{what} ({})", material(i)))?;
     }
     Ok(())
 }

@@ -21,7 +21,8 @@ var<private> stack: array<Branch, STACK>;
 var<private> top: u32;
 
 // Pushes the branch from surface point g in direction dir with `weight`, unless its weight is
-// negligible or its direction not finite.
+// negligible or its direction not finite. (A full stack cannot happen: `check` bounds max_depth
+// by it; the test only keeps the write inside the array.)
 fn push(g: Surface, dir: vec3<f32>, weight: vec3<f32>, depth: u32) {
     if max(weight.x, max(weight.y, weight.z)) < MIN_WEIGHT || !is_finite3(dir) || top >= STACK {
         return;

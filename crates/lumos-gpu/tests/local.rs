@@ -14,7 +14,7 @@ mod common;
 
 use common::{assert_aovs_match, assert_close, cpu_render, gpu, load};
 use lumos_core::render::RenderOutput;
-use lumos_gpu::{check, GpuError, GpuIntegrator};
+use lumos_gpu::{check_loaded, GpuError, GpuIntegrator};
 use lumos_scene::{load_str, LoadedScene, Overrides};
 use serde_json::{json, Value};
 use std::path::Path;
@@ -142,12 +142,12 @@ fn unsupported_scenes_are_refused_with_their_reason() {
     let perspective = json!({"type": "perspective", "position": [0, 2.5, 5], "look_at": [0, 0.4, 0], "fov": 45});
     let base = showcase(perspective, 1);
     let cases: Vec<(Value, &str)> = vec![
-        ({ let mut s = base.clone(); s["materials"]["floor"] = json!({"type": "measured", "tabulate": {"type": "diffuse", "reflectance": 0.5}}); s }, "measured"),
+        ({ let mut s = base.clone(); s["materials"]["floor"] = json!({"type": "measured", "tabulate": {"type": "diffuse", "reflectance": 0.5}}); s }, "measured BRDFs (materials.floor)"),
         ({ let mut s = base.clone(); s["film"]["filter"] = json!("gaussian"); s }, "filters"),
     ];
     for (scene, reason) in cases {
         let loaded = load(&scene);
-        match check(&loaded.scene, local(&loaded), &loaded.config.settings(false)) {
+        match check_loaded(&loaded, local(&loaded), &loaded.config.settings(false)) {
             Err(GpuError::Unsupported(what)) => assert!(what.contains(reason), "{what:?} should name {reason:?}"),
             other => panic!("expected a refusal naming {reason:?}, got {other:?}"),
         }

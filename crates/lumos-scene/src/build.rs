@@ -122,6 +122,9 @@ pub struct LoadedScene {
     pub config: RenderConfig,
     /// What an importer converted approximately or added (the CLI prints them).
     pub notes: Vec<String>,
+    /// Where each of the scene's materials comes from in the description (`materials.floor`,
+    /// or an object's own `objects[2].material`), in the scene's order: for messages.
+    pub material_paths: Vec<String>,
 }
 
 /// Default samples per pixel when the scene says nothing.
@@ -888,7 +891,7 @@ impl Prepared {
 
     /// Builds the scene (the BVH included).
     pub fn build(self) -> LoadedScene {
-        LoadedScene { scene: self.builder.build(self.camera), config: self.config, notes: Vec::new() }
+        LoadedScene { scene: self.builder.build(self.camera), config: self.config, notes: Vec::new(), material_paths: self.origins.materials }
     }
 
     /// Makes `loaded` the scene [`Prepared::build`] would give, keeping its BVH when every
