@@ -36,6 +36,8 @@ struct Params {
     sampler: vec4<u32>,
     // 1/spp, 1/nx, 1/ny as the CPU rounds them
     inverse: vec4<f32>,
+    // this dispatch's sample indices: the first, how many
+    samples: vec4<u32>,
 }
 
 @group(0) @binding(0) var<uniform> params: Params;
@@ -72,8 +74,8 @@ const MATERIAL: u32 = 10u;
 // lights' primitives, one vec4 each (primitive as u32 bits, end in the light's CDF by area, area).
 @group(0) @binding(6) var<storage, read> lights: array<vec4<f32>>;
 const LIGHT: u32 = 7u;
-// Per pixel the mean of its samples (rgb) and their count; with the AOVs (`strata.w`), seven more
-// vec4: the terms emission, ambient, diffuse, specular, indirect, then albedo and normal.
+// Per pixel the sum of its samples (rgb) and their count; with the AOVs (`strata.w`), seven more
+// vec4 of sums: the terms emission, ambient, diffuse, specular, indirect, then albedo and normal.
 @group(0) @binding(7) var<storage, read_write> film: array<vec4<f32>>;
 // The textures (src/upload.rs `TextureTable`): word 0 where the texels start, from word 4
 // sixteen words per texture (kind 1 checker / 2 image, wrap | filter << 1, width, height, scale
@@ -1267,8 +1269,9 @@ fn feature_escape(sky: vec3<f32>) {
 }
 
 // The pixels of a dispatch, each of its samples in turn, as the CPU's render loop: the sample
-// traced by the integrator's `radiance_of` (local.wgsl or path.wgsl), dropped if not finite,
-// clamped if asked, averaged with its layers.
+// traced by the integrator's `radiance_of` (local.wgsl, whitted.wgsl or path.wgsl), dropped if
+// not finite, clamped if asked, added with its layers to the pixel's sums (a render's sample
+// indices come in several dispatches; the host divides by the count).
 @compute @workgroup_size(8, 8, 1)
 fn main(@builtin(global_invocation_id) id: vec3<u32>) {
     let x = id.x;
@@ -1286,7 +1289,7 @@ fn main(@builtin(global_invocation_id) id: vec3<u32>) {
         layers[k] = vec3<f32>(0.0);
     }
     var count = 0u;
-    for (var i = 0u; i < params.size.z; i++) {
+    for (var i = params.samples.x; i < params.samples.x + params.samples.y; i++) {
         var f: vec2<f32>;
         var st = stream(key, i, &f);
         let px = f32(x) + f.x;
@@ -1333,15 +1336,14 @@ fn main(@builtin(global_invocation_id) id: vec3<u32>) {
         }
         count++;
     }
-    let n = f32(max(count, 1u));
     let pixel = y * params.size.x + x;
     if !aovs {
-        film[pixel] = vec4<f32>(sum / n, f32(count));
+        film[pixel] += vec4<f32>(sum, f32(count));
         return;
     }
-    film[8u * pixel] = vec4<f32>(sum / n, f32(count));
+    film[8u * pixel] += vec4<f32>(sum, f32(count));
     for (var k = 0u; k < 7u; k++) {
-        film[8u * pixel + 1u + k] = vec4<f32>(layers[k] / n, 0.0);
+        film[8u * pixel + 1u + k] += vec4<f32>(layers[k], 0.0);
     }
 }
 

@@ -96,15 +96,19 @@ pub struct Gpu {
     local: wgpu::ComputePipeline,
     whitted: wgpu::ComputePipeline,
     path: wgpu::ComputePipeline,
+    samples_per_dispatch: u64,
 }
 
 /// The deepest `whitted` tree the shader's stack of pending branches holds (whitted.wgsl's
 /// `STACK` − 1).
 pub const WHITTED_MAX_DEPTH: u32 = 31;
 
-/// Rows rendered per dispatch: short enough that no dispatch runs long on a slow device (a
-/// driver may reset one that takes seconds).
+/// Rows rendered per dispatch, and at most about this many samples (a band's pixels times the
+/// sample indices it takes at once): short enough that no dispatch runs long on a slow device
+/// (a driver may reset one that takes seconds) and that progress and cancel come often.
 const ROWS_PER_DISPATCH: usize = 32;
+/// The default of [`Gpu::set_samples_per_dispatch`].
+pub const SAMPLES_PER_DISPATCH: u64 = 1 << 22;
 
 impl Gpu {
     /// The first adapter wgpu offers (a discrete GPU before an integrated one before a software
@@ -147,7 +151,14 @@ impl Gpu {
         let local = pipeline("local", include_str!("local.wgsl"))?;
         let whitted = pipeline("whitted", include_str!("whitted.wgsl"))?;
         let path = pipeline("path", include_str!("path.wgsl"))?;
-        Ok(Gpu { device, queue, info, local, whitted, path })
+        Ok(Gpu { device, queue, info, local, whitted, path, samples_per_dispatch: SAMPLES_PER_DISPATCH })
+    }
+
+    /// About how many samples one dispatch takes ([`SAMPLES_PER_DISPATCH`] by default; at least
+    /// a band's pixels once): fewer for a slow device whose driver resets long dispatches, or for
+    /// progress and cancel more often. The image does not depend on it beyond float rounding.
+    pub fn set_samples_per_dispatch(&mut self, samples: u64) {
+        self.samples_per_dispatch = samples.max(1);
     }
 
     /// The device's name and driver, for messages and reports.
@@ -192,14 +203,23 @@ impl Gpu {
         };
         let film = self.device.create_buffer(&wgpu::BufferDescriptor { label: Some("film"), size: film_bytes, usage: wgpu::BufferUsages::STORAGE | wgpu::BufferUsages::COPY_SRC, mapped_at_creation: false });
         let readback = self.device.create_buffer(&wgpu::BufferDescriptor { label: Some("readback"), size: film_bytes, usage: wgpu::BufferUsages::MAP_READ | wgpu::BufferUsages::COPY_DST, mapped_at_creation: false });
-        let total = (width * height) as u64 * settings.spp.max(1) as u64;
+        let spp = settings.spp.max(1);
+        let total = (width * height) as u64 * spp as u64;
         let layout = pipeline.get_bind_group_layout(0);
+        // Bands of rows, each in chunks of its sample indices (the film adds them up).
+        let mut dispatches = Vec::new();
         for row in (0..height).step_by(ROWS_PER_DISPATCH) {
+            let rows = ROWS_PER_DISPATCH.min(height - row);
+            let chunk = (self.samples_per_dispatch / (rows * width) as u64).clamp(1, spp as u64) as u32;
+            dispatches.extend((0..spp).step_by(chunk as usize).map(|first| (row, rows, first..(first + chunk).min(spp))));
+        }
+        let mut done = 0;
+        for (row, rows, samples) in dispatches {
             if cancel.load(Ordering::Relaxed) {
                 return Err(GpuError::Cancelled);
             }
-            let rows = ROWS_PER_DISPATCH.min(height - row);
-            let params = upload::params(scene, &data, settings, max_depth, light_samples, row as u32, rows as u32);
+            done += (rows * width) as u64 * (samples.end - samples.start) as u64;
+            let params = upload::params(scene, &data, settings, max_depth, light_samples, row as u32, rows as u32, samples);
             let params = upload::buffer(&self.device, "params", bytemuck::cast_slice(&params), wgpu::BufferUsages::UNIFORM);
             // Bindings 0 to 8: the parameters, the scene's arrays 1 to 6, the film, the textures.
             let (scene_arrays, textures) = buffers.split_at(6);
@@ -214,7 +234,7 @@ impl Gpu {
             }
             self.queue.submit([encoder.finish()]);
             self.device.poll(wgpu::PollType::wait_indefinitely()).map_err(|e| GpuError::Device(e.to_string()))?;
-            progress(total * (row + rows) as u64 / height as u64, total);
+            progress(done, total);
         }
         if let Some(e) = pollster::block_on(scope.pop()) {
             return Err(GpuError::Device(e.to_string()));
@@ -231,9 +251,10 @@ impl Gpu {
         receive.recv().map_err(|e| GpuError::Device(e.to_string()))?.map_err(|e| GpuError::Device(e.to_string()))?;
         let pixels: Vec<[f32; 4]> = bytemuck::cast_slice(&slice.get_mapped_range().map_err(|e| GpuError::Device(e.to_string()))?).to_vec();
         readback.unmap();
-        let color = |p: &[f32; 4]| Color::new(p[0], p[1], p[2]);
-        let beauty = pixels.iter().step_by(layers).map(color).collect();
-        let terms = settings.terms.then(|| (1..layers).map(|k| pixels.iter().skip(k).step_by(layers).map(color).collect()).collect());
+        // Sums over each pixel's finite samples, their count in the first vec4's fourth channel.
+        let mean = |k: usize| pixels.chunks_exact(layers).map(move |p| Color::new(p[k][0], p[k][1], p[k][2]) / p[0][3].max(1.0));
+        let beauty = mean(0).collect();
+        let terms = settings.terms.then(|| (1..layers).map(|k| mean(k).collect()).collect());
         // Each pixel's first vec4 counts its finite samples in its fourth channel; the others
         // were dropped, as the CPU drops them.
         let samples: u64 = pixels.iter().step_by(layers).map(|p| p[3] as u64).sum();

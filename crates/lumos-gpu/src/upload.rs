@@ -428,8 +428,10 @@ pub(crate) fn buffer(device: &wgpu::Device, label: &str, bytes: &[u8], usage: wg
     device.create_buffer_init(&wgpu::util::BufferInitDescriptor { label: Some(label), contents: &contents, usage })
 }
 
-/// The uniform `Params` of a dispatch over rows `first..first + rows`.
-pub(crate) fn params(scene: &Scene, data: &SceneData, settings: &RenderSettings, max_depth: Option<u32>, light_samples: u32, first: u32, rows: u32) -> Vec<u32> {
+/// The uniform `Params` of a dispatch over rows `first..first + rows` and sample indices
+/// `samples`.
+#[allow(clippy::too_many_arguments)]
+pub(crate) fn params(scene: &Scene, data: &SceneData, settings: &RenderSettings, max_depth: Option<u32>, light_samples: u32, first: u32, rows: u32, samples: std::ops::Range<u32>) -> Vec<u32> {
     let f = &scene.camera.frame;
     let (projection, half_width, half_height, aperture, focus) = match scene.camera.projection {
         Projection::Perspective { half_width, half_height, aperture_radius, focus_distance } => (0.0, half_width, half_height, aperture_radius, focus_distance),
@@ -462,5 +464,6 @@ pub(crate) fn params(scene: &Scene, data: &SceneData, settings: &RenderSettings,
     let ny = spp.div_ceil(nx);
     p.extend([kind, nx, ny, 0]);
     p.extend(bits([1.0 / spp as f32, 1.0 / nx as f32, 1.0 / ny as f32, 0.0]));
+    p.extend([samples.start, samples.end - samples.start, 0, 0]);
     p
 }

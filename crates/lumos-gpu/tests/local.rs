@@ -341,3 +341,25 @@ fn stratified_and_independent_samplers_match_the_cpu() {
         assert_close(&cpu(&loaded), &gpu_render(&loaded), 1e-4, 2);
     }
 }
+
+/// A render split into many dispatches of a few sample indices each (the film adds them up)
+/// gives the image of one dispatch per band, to float rounding, and reports progress after each.
+#[test]
+fn samples_split_over_dispatches_add_up_to_the_same_image() {
+    use std::sync::Mutex;
+    let perspective = json!({"type": "perspective", "position": [0, 2.5, 5], "look_at": [0, 0.4, 0], "fov": 45});
+    let loaded = load(&showcase(perspective, 6));
+    let settings = loaded.config.settings(false);
+    let mut split = lumos_gpu::Gpu::new().unwrap();
+    // 64 × 48 pixels in bands of 32 and 16 rows: two sample indices per dispatch in the first
+    // (three dispatches), four in the second (two).
+    split.set_samples_per_dispatch(2 * 64 * 32);
+    let seen = Mutex::new(Vec::new());
+    let a = split.render_with(&loaded.scene, local(&loaded), &settings, &|done, _| seen.lock().unwrap().push(done), &std::sync::atomic::AtomicBool::new(false)).unwrap();
+    let b = gpu_render(&loaded);
+    let seen = seen.into_inner().unwrap();
+    assert_eq!(seen.len(), 3 + 2, "{seen:?}");
+    assert!(seen.windows(2).all(|w| w[0] < w[1]) && *seen.last().unwrap() == 64 * 48 * 6, "{seen:?}");
+    assert_eq!(a.stats.samples, b.stats.samples);
+    assert_close(&a, &b, 1e-5, 0);
+}
