@@ -60,7 +60,8 @@ struct Params {
 // the features look through it: a delta material that is not an emitter), then the textures of
 // K_A, K_D, K_S, K_R and of K_T, each an id in `textures` or −1 where the slot's colour is
 // constant, (after K_T's) 1 where the albedo varies with them, the normal map's id or −1, the
-// metallic-roughness map's id or −1; then (the emission's texture id or −1, 0, 0, 0).
+// metallic-roughness map's id or −1; then (the emission's texture id or −1, 1 where any of these
+// is a texture: the hit's uv is read, 0, 0).
 @group(0) @binding(5) var<storage, read> materials: array<vec4<f32>>;
 const MATERIAL: u32 = 10u;
 // Seven vec4 per light of the scene (`LIGHT`), in its order: (position or direction to the
@@ -598,7 +599,7 @@ struct ShadingPoint {
 
 fn shading_point(ray: Ray, hit: Hit) -> ShadingPoint {
     let m = prim_material(hit.prim);
-    let g = surface(ray, hit);
+    let g = surface(ray, hit, materials[MATERIAL * m + 9u].y != 0.0);
     let mat = resolve(m, g.uv);
     let wo = -normalize(ray.d);
     var n = g.ns;
@@ -652,7 +653,9 @@ fn uv_derivatives(p0: vec3<f32>, p1: vec3<f32>, p2: vec3<f32>, uv0: vec2<f32>, u
     *dpdv = (dp12 * d02.x - dp02 * d12.x) * inv;
 }
 
-fn surface(ray: Ray, hit: Hit) -> Surface {
+// `with_uv`: the material (or the light's emission) reads the texture coordinates and ∂p/∂u;
+// without, they are skipped as the CPU skips them (a sphere's and a disc's cost an atan2).
+fn surface(ray: Ray, hit: Hit, with_uv: bool) -> Surface {
     let base = prim_base(hit.prim);
     let kind = prim_kind(hit.prim);
     if kind == 0u {
@@ -676,7 +679,7 @@ fn surface(ray: Ray, hit: Hit) -> Surface {
             let w0 = prim_data[base + 3u];
             let w1 = prim_data[base + 4u];
             let w2 = prim_data[base + 5u];
-            if (flags & 1u) != 0u {
+            if with_uv && (flags & 1u) != 0u {
                 let uv0 = vec2<f32>(v0.w, w0.w);
                 let uv1 = vec2<f32>(v1.w, w1.w);
                 let uv2 = vec2<f32>(v2.w, w2.w);
@@ -702,18 +705,20 @@ fn surface(ray: Ray, hit: Hit) -> Surface {
         var l = vec3<f32>(0.0, c.w, 0.0);
         if len > 0.0 { l = local * (c.w / len); }
         let n = l / c.w;
-        var phi = atan2_accurate(n.z, n.x);
-        if phi < 0.0 { phi += 2.0 * PI; }
-        let theta = acos_accurate(n.y);
-        // ∂p/∂φ = (−z, 0, x), ∂p/∂θ = (y cos φ, −ρ, y sin φ), scaled by 2π and π; zero at the poles.
-        let rho = sqrt(l.x * l.x + l.z * l.z);
-        var dpdu = vec3<f32>(0.0);
-        var dpdv = vec3<f32>(0.0);
-        if rho > 0.0 {
-            dpdu = vec3<f32>(-l.z, 0.0, l.x) * (2.0 * PI);
-            dpdv = vec3<f32>(l.y * (l.x / rho), -rho, l.y * (l.z / rho)) * PI;
+        var g = Surface(c.xyz + l, (abs(l) + abs(c.xyz)) * gamma(5.0), n, n, vec2<f32>(0.0), vec3<f32>(0.0), vec3<f32>(0.0));
+        if with_uv {
+            var phi = atan2_accurate(n.z, n.x);
+            if phi < 0.0 { phi += 2.0 * PI; }
+            g.uv = vec2<f32>(phi / (2.0 * PI), acos_accurate(n.y) / PI);
+            // ∂p/∂φ = (−z, 0, x), ∂p/∂θ = (y cos φ, −ρ, y sin φ), scaled by 2π and π; zero at
+            // the poles.
+            let rho = sqrt(l.x * l.x + l.z * l.z);
+            if rho > 0.0 {
+                g.dpdu = vec3<f32>(-l.z, 0.0, l.x) * (2.0 * PI);
+                g.dpdv = vec3<f32>(l.y * (l.x / rho), -rho, l.y * (l.z / rho)) * PI;
+            }
         }
-        return Surface(c.xyz + l, (abs(l) + abs(c.xyz)) * gamma(5.0), n, n, vec2<f32>(phi / (2.0 * PI), theta / PI), dpdu, dpdv);
+        return g;
     }
     if kind == 2u {
         // Quad::geometry at (s, t).
@@ -728,14 +733,17 @@ fn surface(ray: Ray, hit: Hit) -> Surface {
     let n = prim_data[base + 1u].xyz;
     var q = (ray.o + ray.d * hit.t) - c.xyz;
     q -= n * dot(q, n);
-    var phi = atan2_accurate(dot(q, frame_t(n)), dot(q, frame_s(n)));
-    if phi < 0.0 { phi += 2.0 * PI; }
-    let r = length(q);
-    let uv = vec2<f32>(min(r / c.w, 1.0), phi / (2.0 * PI));
-    // ∂p/∂u = R·q/|q|, ∂p/∂v = 2π·(n × q).
-    var dpdu = vec3<f32>(0.0);
-    if r > 0.0 { dpdu = q * (c.w / r); }
-    return Surface(c.xyz + q, (abs(c.xyz) + abs(q)) * gamma(5.0), n, n, uv, dpdu, cross(n, q) * (2.0 * PI));
+    var g = Surface(c.xyz + q, (abs(c.xyz) + abs(q)) * gamma(5.0), n, n, vec2<f32>(0.0), vec3<f32>(0.0), vec3<f32>(0.0));
+    if with_uv {
+        var phi = atan2_accurate(dot(q, frame_t(n)), dot(q, frame_s(n)));
+        if phi < 0.0 { phi += 2.0 * PI; }
+        let r = length(q);
+        g.uv = vec2<f32>(min(r / c.w, 1.0), phi / (2.0 * PI));
+        // ∂p/∂u = R·q/|q|, ∂p/∂v = 2π·(n × q).
+        if r > 0.0 { g.dpdu = q * (c.w / r); }
+        g.dpdv = cross(n, q) * (2.0 * PI);
+    }
+    return g;
 }
 
 // Phong's f·cos θ_i split into the diffuse and specular terms (`Phong::eval_terms`), in world
@@ -802,11 +810,17 @@ fn stream(pixel_key: vec2<u32>, index: u32, position: ptr<function, vec2<f32>>) 
         let cell = shuffle(index % cells, cells, pixel_key.y ^ 0x2545f491u);
         let jx = uniform_number(&s);
         let jy = uniform_number(&s);
-        *position = vec2<f32>(below_one((f32(cell % nx) + jx) * params.inverse.y), below_one((f32(cell / nx) + jy) * params.inverse.z));
+        *position = grid_point(cell, nx, params.inverse.yz, vec2<f32>(jx, jy));
     } else {
         *position = next_2d(&s);
     }
     return s;
+}
+
+// The point at offset u ∈ [0,1)² within cell `cell` of a grid nx cells wide whose cells measure
+// `inv` (`Grid::point`).
+fn grid_point(cell: u32, nx: u32, inv: vec2<f32>, u: vec2<f32>) -> vec2<f32> {
+    return vec2<f32>(below_one((f32(cell % nx) + u.x) * inv.x), below_one((f32(cell / nx) + u.y) * inv.y));
 }
 
 // A permutation of 0..n chosen by key (`shuffle`): a hash on the next power of two, walked
@@ -880,7 +894,7 @@ fn next_2d(s: ptr<function, Stream>) -> vec2<f32> {
         return vec2<f32>(u, v);
     }
     let cell = shuffle((*s).index, cells, dimension_key(s));
-    return vec2<f32>(below_one((f32(cell % nx) + u) * params.inverse.y), below_one((f32(cell / nx) + v) * params.inverse.z));
+    return grid_point(cell, nx, params.inverse.yz, vec2<f32>(u, v));
 }
 
 // ---- geometry helpers ----
@@ -1020,12 +1034,12 @@ fn area_entry(i: u32) -> vec4<f32> {
 // The geometry of primitive p at a point on it, as a hit there gives it (`geometry`,
 // `geometry_at`): from `point` for spheres and discs, from b for triangles (b1, b2) and quads
 // (s, t).
-fn geometry_on(p: u32, point: vec3<f32>, b: vec2<f32>) -> Surface {
-    return surface(Ray(point, vec3<f32>(0.0)), Hit(0.0, p, b));
+fn geometry_on(p: u32, point: vec3<f32>, b: vec2<f32>, with_uv: bool) -> Surface {
+    return surface(Ray(point, vec3<f32>(0.0)), Hit(0.0, p, b), with_uv);
 }
 
 // A point sampled uniformly on primitive p (`Shape::sample_area`), with its geometry.
-fn sample_primitive(p: u32, u: vec2<f32>) -> Surface {
+fn sample_primitive(p: u32, u: vec2<f32>, with_uv: bool) -> Surface {
     let base = prim_base(p);
     let kind = prim_kind(p);
     if kind == 0u {
@@ -1039,19 +1053,19 @@ fn sample_primitive(p: u32, u: vec2<f32>) -> Surface {
             b1 = u.y / 2.0;
             b0 = u.x - b1;
         }
-        return geometry_on(p, vec3<f32>(0.0), vec2<f32>(b1, 1.0 - b0 - b1));
+        return geometry_on(p, vec3<f32>(0.0), vec2<f32>(b1, 1.0 - b0 - b1), with_uv);
     }
     if kind == 1u {
         let c = prim_data[base];
-        return geometry_on(p, c.xyz + square_to_uniform_sphere(u) * c.w, vec2<f32>(0.0));
+        return geometry_on(p, c.xyz + square_to_uniform_sphere(u) * c.w, vec2<f32>(0.0), with_uv);
     }
     if kind == 2u {
-        return geometry_on(p, vec3<f32>(0.0), u);
+        return geometry_on(p, vec3<f32>(0.0), u, with_uv);
     }
     let c = prim_data[base];
     let n = prim_data[base + 1u].xyz;
     let d = square_to_disc_concentric(u);
-    return geometry_on(p, c.xyz + frame_s(n) * (d.x * c.w) + frame_t(n) * (d.y * c.w), vec2<f32>(0.0));
+    return geometry_on(p, c.xyz + frame_s(n) * (d.x * c.w) + frame_t(n) * (d.y * c.w), vec2<f32>(0.0), with_uv);
 }
 
 // The single sphere of area light l, if that is what it is (as the CPU, such a light is
@@ -1134,7 +1148,9 @@ fn sample_area_light(l: u32, reference: vec3<f32>, u_select: f32, u: vec2<f32>) 
             break;
         }
     }
-    var lp = sample_primitive(bitcast<u32>(area_entry(k).x), u);
+    // The point's uv only where the emission is textured.
+    let with_uv = l2.w >= 0.0;
+    var lp = sample_primitive(bitcast<u32>(area_entry(k).x), u, with_uv);
     var pdf = 0.0;
     let sphere = light_sphere(l);
     var cone = false;
@@ -1152,7 +1168,7 @@ fn sample_area_light(l: u32, reference: vec3<f32>, u_select: f32, u: vec2<f32>) 
             if t < 0.0 {
                 t = dot(w, c.xyz - reference);
             }
-            lp = geometry_on(sphere, reference + w * t, vec2<f32>(0.0));
+            lp = geometry_on(sphere, reference + w * t, vec2<f32>(0.0), with_uv);
             pdf = 1.0 / (2.0 * PI * (1.0 - cos_max));
             cone = true;
         }
@@ -1528,20 +1544,25 @@ fn texture_value(id: u32, uv: vec2<f32>) -> vec3<f32> {
 
 // ---- photometric profiles (light/goniometric.rs) ----
 
-// Where x falls among the n sorted angles from word `at` (`locate`): the interval's first index
-// and the fraction across it.
-fn locate(at: u32, n: u32, x: f32) -> vec2<f32> {
-    if n == 1u || x <= texture_word_f32(at) {
-        return vec2<f32>(0.0);
-    }
-    // The number of angles ≤ x (a binary search), at most n − 1.
+// How many of the n sorted values from word `at` are ≤ x, at most n − 1 (`partition_point`,
+// clamped): a binary search.
+fn count_at_most(at: u32, n: u32, x: f32) -> u32 {
     var lo = 0u;
     var hi = n;
     while lo < hi {
         let mid = (lo + hi) / 2u;
         if texture_word_f32(at + mid) <= x { lo = mid + 1u; } else { hi = mid; }
     }
-    let i = min(lo, n - 1u);
+    return min(lo, n - 1u);
+}
+
+// Where x falls among the n sorted angles from word `at` (`locate`): the interval's first index
+// and the fraction across it.
+fn locate(at: u32, n: u32, x: f32) -> vec2<f32> {
+    if n == 1u || x <= texture_word_f32(at) {
+        return vec2<f32>(0.0);
+    }
+    let i = count_at_most(at, n, x);
     let a = texture_word_f32(at + i - 1u);
     let b = texture_word_f32(at + i);
     var f = 0.0;
@@ -1612,11 +1633,15 @@ fn environment_texel(d: vec3<f32>) -> vec2<u32> {
     return vec2<u32>(min(u32(u * f32(w)), w - 1u), min(u32(v * f32(h)), h - 1u));
 }
 
+// Where row y's column distribution starts (its total, then its w running sums).
+fn environment_column(y: u32) -> u32 {
+    let e = environment_at();
+    return e + 4u + textures[e + 1u] + y * (textures[e] + 1u);
+}
+
 fn environment_pixel(x: u32, y: u32) -> vec3<f32> {
     let e = environment_at();
-    let w = textures[e];
-    let h = textures[e + 1u];
-    return texture_rgb(e + 4u + h + h * (w + 1u) + 3u * (y * w + x));
+    return texture_rgb(environment_column(textures[e + 1u]) + 3u * (y * textures[e] + x));
 }
 
 // The radiance of rays escaping in direction d (`Scene::escaped`).
@@ -1637,13 +1662,7 @@ fn has_sky() -> bool {
 // the remapped u within it; n running sums from word `cdf`, summing to `total`.
 fn sample_distribution(cdf: u32, n: u32, total: f32, u: f32) -> vec3<f32> {
     let goal = u * total;
-    var lo = 0u;
-    var hi = n;
-    while lo < hi {
-        let mid = (lo + hi) / 2u;
-        if texture_word_f32(cdf + mid) <= goal { lo = mid + 1u; } else { hi = mid; }
-    }
-    let i = min(lo, n - 1u);
+    let i = count_at_most(cdf, n, goal);
     var start = 0.0;
     if i > 0u { start = texture_word_f32(cdf + i - 1u); }
     let w = texture_word_f32(cdf + i) - start;
@@ -1670,7 +1689,7 @@ fn sky_pdf(d: vec3<f32>) -> f32 {
     let t = environment_texel(d);
     let n = normalize(d);
     let sin_theta = sqrt(n.x * n.x + n.z * n.z);
-    let column = e + 4u + h + t.y * (w + 1u);
+    let column = environment_column(t.y);
     let column_total = texture_word_f32(column);
     if column_total == 0.0 || sin_theta <= 0.0 {
         return 0.0;
@@ -1691,7 +1710,7 @@ fn sample_sky(u: vec2<f32>, radiance: ptr<function, vec4<f32>>) -> vec3<f32> {
     let h = textures[e + 1u];
     let row = sample_distribution(e + 4u, h, texture_word_f32(e + 3u), u.x);
     let y = u32(row.x);
-    let column = e + 4u + h + y * (w + 1u);
+    let column = environment_column(y);
     let column_total = texture_word_f32(column);
     *radiance = vec4<f32>(0.0);
     if column_total == 0.0 {
@@ -1779,13 +1798,12 @@ fn direct_lighting(sp: ShadingPoint, st: ptr<function, Stream>, shadows: bool) -
             let cells = nx * params.strata.z;
             let key24 = u32(next_1d(st) * 16777216.0);
             let strata_key = mix64(vec2<u32>(key24, 0u) ^ (*st).key).x;
-            let inv_nx = 1.0 / f32(nx);
-            let inv_ny = 1.0 / f32(params.strata.z);
+            let inv = vec2<f32>(1.0 / f32(nx), 1.0 / f32(params.strata.z));
             for (var k = 0u; k < n_samples; k++) {
                 let cell = permute(k % cells, cells, strata_key);
                 let jx = uniform_number(st);
                 let jy = uniform_number(st);
-                let u = vec2<f32>(below_one((f32(cell % nx) + jx) * inv_nx), below_one((f32(cell / nx) + jy) * inv_ny));
+                let u = grid_point(cell, nx, inv, vec2<f32>(jx, jy));
                 let u_select = next_1d(st);
                 let s = sample_area_light(i, p, u_select, u);
                 if !s.ok {

@@ -206,6 +206,8 @@ impl Gpu {
         let spp = settings.spp.max(1);
         let total = (width * height) as u64 * spp as u64;
         let layout = pipeline.get_bind_group_layout(0);
+        // Bindings 0 to 8: the parameters, the scene's arrays 1 to 6, the film, the textures.
+        let (scene_arrays, textures) = buffers.split_at(6);
         // Bands of rows, each in chunks of its sample indices (the film adds them up).
         let mut dispatches = Vec::new();
         for row in (0..height).step_by(ROWS_PER_DISPATCH) {
@@ -221,8 +223,6 @@ impl Gpu {
             done += (rows * width) as u64 * (samples.end - samples.start) as u64;
             let params = upload::params(scene, &data, settings, max_depth, light_samples, row as u32, rows as u32, samples);
             let params = upload::buffer(&self.device, "params", bytemuck::cast_slice(&params), wgpu::BufferUsages::UNIFORM);
-            // Bindings 0 to 8: the parameters, the scene's arrays 1 to 6, the film, the textures.
-            let (scene_arrays, textures) = buffers.split_at(6);
             let entries: Vec<wgpu::BindGroupEntry> = std::iter::once(&params).chain(scene_arrays).chain([&film]).chain(textures).enumerate().map(|(i, b)| wgpu::BindGroupEntry { binding: i as u32, resource: b.as_entire_binding() }).collect();
             let group = self.device.create_bind_group(&wgpu::BindGroupDescriptor { label: None, layout: &layout, entries: &entries });
             let mut encoder = self.device.create_command_encoder(&Default::default());
@@ -251,12 +251,11 @@ impl Gpu {
         receive.recv().map_err(|e| GpuError::Device(e.to_string()))?.map_err(|e| GpuError::Device(e.to_string()))?;
         let pixels: Vec<[f32; 4]> = bytemuck::cast_slice(&slice.get_mapped_range().map_err(|e| GpuError::Device(e.to_string()))?).to_vec();
         readback.unmap();
-        // Sums over each pixel's finite samples, their count in the first vec4's fourth channel.
+        // Sums over each pixel's finite samples, their count in the first vec4's fourth channel
+        // (the others were dropped, as the CPU drops them).
         let mean = |k: usize| pixels.chunks_exact(layers).map(move |p| Color::new(p[k][0], p[k][1], p[k][2]) / p[0][3].max(1.0));
         let beauty = mean(0).collect();
         let terms = settings.terms.then(|| (1..layers).map(|k| mean(k).collect()).collect());
-        // Each pixel's first vec4 counts its finite samples in its fourth channel; the others
-        // were dropped, as the CPU drops them.
         let samples: u64 = pixels.iter().step_by(layers).map(|p| p[3] as u64).sum();
         let nonfinite = total - samples;
         Ok(RenderOutput { width, height, beauty, terms, stats: RenderStats { samples, rays: 0, nonfinite, seconds: start.elapsed().as_secs_f64() } })

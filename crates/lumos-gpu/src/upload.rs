@@ -189,7 +189,7 @@ fn material_record(m: &Material, textures: &mut TextureTable) -> [[f32; 4]; 10] 
         _ => (&none, &none, &none, &none, &none, None),
     };
     r[3] = v4(m.emission.as_ref().map_or([0.0; 3], |e| constant(e).unwrap_or_default()), m.two_sided as u32 as f32);
-    r[9] = [m.emission.as_ref().map_or(-1.0, |e| textures.id(e)), 0.0, 0.0, 0.0];
+
     // The denoiser's albedo, and whether the features look through the material.
     let albedo = m.albedo([0.0; 2]);
     r[6] = v4([albedo.r, albedo.g, albedo.b], (m.is_delta() && !matches!(m.bsdf, Bsdf::Black)) as u32 as f32);
@@ -199,6 +199,10 @@ fn material_record(m: &Material, textures: &mut TextureTable) -> [[f32; 4]; 10] 
     r[7] = [textures.id(ka), textures.id(kd), textures.id(ks), textures.id(kr)];
     let normal_map = m.normal_map.as_ref().map_or(-1.0, |t| textures.id_of_any(t));
     r[8] = [textures.id(kt), varies as u32 as f32, normal_map, mr.map_or(-1.0, |t| textures.id_of_any(t))];
+    let emission = m.emission.as_ref().map_or(-1.0, |e| textures.id(e));
+    // Whether anything reads the hit's texture coordinates.
+    let with_uv = r[7].iter().chain(&[r[8][0], r[8][2], r[8][3], emission]).any(|&id| id >= 0.0);
+    r[9] = [emission, with_uv as u32 as f32, 0.0, 0.0];
     r
 }
 

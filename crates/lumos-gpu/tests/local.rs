@@ -229,14 +229,7 @@ fn progress_reaches_the_total_and_cancel_stops() {
 /// with their own uvs: every pixel within 1e-4 of the CPU's `local`, the AOVs too.
 #[test]
 fn textures_normal_maps_and_smooth_meshes_match_the_cpu() {
-    let loaded = load(&common::textured_scene("local", 2));
-    let (c, g) = (cpu_render(&loaded, true), common::gpu_render(&loaded, true));
-    // A normal map tilts the normal through normalisations whose rounding the Phong lobe
-    // amplifies: a few pixels of the bumped mesh differ by up to 2·10⁻⁴ (measured: 3 of 3072;
-    // in the normal layer, whose components pass through zero, 12).
-    assert_close(&c, &g, 1e-3, 0);
-    assert_close(&c, &g, 1e-4, 8);
-    assert_aovs_match(&c, &g, 16);
+    common::assert_textured_scene_matches_the_cpu("local");
 }
 
 /// `pbr` (dielectric, metal, a metallic-roughness map, rough glass lit through) and rough and

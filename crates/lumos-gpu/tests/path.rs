@@ -193,6 +193,20 @@ fn path_renders_are_deterministic() {
     assert!(gpu_render(&loaded).beauty == gpu_render(&loaded).beauty, "two renders of one seed differ");
 }
 
+/// The GPU's image mean (red) equals the CPU's within 5 standard errors of their difference, 8
+/// seeds each (t with 14 dof: two-sided p ≈ 2·10⁻⁴), and the GPU's standard error is below 5 %
+/// of its mean.
+fn assert_mean_agrees_with_the_cpu(scene: &Value) {
+    let seeds = |render: &dyn Fn(&LoadedScene) -> RenderOutput, first: u64| -> (f64, f64) {
+        let means: Vec<f64> = (0..8).map(|s| mean_red(&render(&load(scene, first + s)))).collect();
+        mean_and_se(&means)
+    };
+    let (mc, sc) = seeds(&cpu_render, 100);
+    let (mg, sg) = seeds(&gpu_render, 200);
+    assert!((mc - mg).abs() < 5.0 * (sc * sc + sg * sg).sqrt(), "CPU {mc} ± {sc}, GPU {mg} ± {sg}");
+    assert!(sg < 0.05 * mg, "GPU se {sg} of {mg}");
+}
+
 /// Glossy and textured-free `phong` (all four lobes: diffuse, specular, mirror, refraction),
 /// glass and spherical and quad lights of several sizes: the GPU's image mean equals the CPU's
 /// within 5 standard errors of their difference (8 seeds each; the two sample the specular
@@ -218,14 +232,7 @@ fn phong_lobes_glass_and_sphere_lights_agree_with_the_cpu() {
             {"shape": "quad", "origin": [-1, 3, -1], "edge_u": [0.8, 0, 0], "edge_v": [0, 0, 0.8], "material": {"type": "emitter", "radiance": [5, 5, 6]}}
         ]
     });
-    let seeds = |render: &dyn Fn(&LoadedScene) -> RenderOutput, first: u64| -> (f64, f64) {
-        let means: Vec<f64> = (0..8).map(|s| mean_red(&render(&load(&scene, first + s)))).collect();
-        mean_and_se(&means)
-    };
-    let (mc, sc) = seeds(&cpu_render, 100);
-    let (mg, sg) = seeds(&gpu_render, 200);
-    assert!((mc - mg).abs() < 5.0 * (sc * sc + sg * sg).sqrt(), "CPU {mc} ± {sc}, GPU {mg} ± {sg}");
-    assert!(sg < 0.05 * mg, "GPU se {sg} of {mg}");
+    assert_mean_agrees_with_the_cpu(&scene);
 }
 
 /// `path`'s AOVs on the GPU: emission (what is seen directly) and indirect sum to the image, the
@@ -256,14 +263,7 @@ fn path_aovs_follow_the_cpu() {
 fn textures_under_path_agree_with_the_cpu() {
     let mut scene = common::textured_scene("path", 8);
     scene["film"] = json!({"width": 32, "height": 24});
-    let seeds = |render: &dyn Fn(&LoadedScene) -> RenderOutput, first: u64| -> (f64, f64) {
-        let means: Vec<f64> = (0..8).map(|s| mean_red(&render(&load(&scene, first + s)))).collect();
-        mean_and_se(&means)
-    };
-    let (mc, sc) = seeds(&cpu_render, 100);
-    let (mg, sg) = seeds(&gpu_render, 200);
-    assert!((mc - mg).abs() < 5.0 * (sc * sc + sg * sg).sqrt(), "CPU {mc} ± {sc}, GPU {mg} ± {sg}");
-    assert!(sg < 0.05 * mg, "GPU se {sg} of {mg}");
+    assert_mean_agrees_with_the_cpu(&scene);
 }
 
 /// The microfacet materials under `path` (GGX sampling of visible normals, rough transmission,
@@ -273,14 +273,7 @@ fn textures_under_path_agree_with_the_cpu() {
 fn pbr_and_conductors_under_path_agree_with_the_cpu() {
     let mut scene = common::microfacet_scene("path", 8);
     scene["film"] = json!({"width": 32, "height": 20});
-    let seeds = |render: &dyn Fn(&LoadedScene) -> RenderOutput, first: u64| -> (f64, f64) {
-        let means: Vec<f64> = (0..8).map(|s| mean_red(&render(&load(&scene, first + s)))).collect();
-        mean_and_se(&means)
-    };
-    let (mc, sc) = seeds(&cpu_render, 100);
-    let (mg, sg) = seeds(&gpu_render, 200);
-    assert!((mc - mg).abs() < 5.0 * (sc * sc + sg * sg).sqrt(), "CPU {mc} ± {sc}, GPU {mg} ± {sg}");
-    assert!(sg < 0.05 * mg, "GPU se {sg} of {mg}");
+    assert_mean_agrees_with_the_cpu(&scene);
 }
 
 /// Lit by an environment map (importance-sampled as a light, MIS with BSDF sampling): a diffuse
@@ -304,14 +297,7 @@ fn environment_lighting_agrees_with_the_cpu() {
             {"shape": "sphere", "center": [0.6, 0.5, 0], "radius": 0.5, "material": "gloss"}
         ]
     });
-    let seeds = |render: &dyn Fn(&LoadedScene) -> RenderOutput, first: u64| -> (f64, f64) {
-        let means: Vec<f64> = (0..8).map(|s| mean_red(&render(&load(&scene, first + s)))).collect();
-        mean_and_se(&means)
-    };
-    let (mc, sc) = seeds(&cpu_render, 100);
-    let (mg, sg) = seeds(&gpu_render, 200);
-    assert!((mc - mg).abs() < 5.0 * (sc * sc + sg * sg).sqrt(), "CPU {mc} ± {sc}, GPU {mg} ± {sg}");
-    assert!(sg < 0.05 * mg, "GPU se {sg} of {mg}");
+    assert_mean_agrees_with_the_cpu(&scene);
 }
 
 /// A white diffuse sphere under a uniform environment map of radiance 1 (a white furnace lit by
@@ -342,12 +328,5 @@ fn textured_emitters_under_path_agree_with_the_cpu() {
     let mut scene = common::emitters_scene("path");
     scene["film"] = json!({"width": 32, "height": 24});
     scene["render"]["spp"] = json!(8);
-    let seeds = |render: &dyn Fn(&LoadedScene) -> RenderOutput, first: u64| -> (f64, f64) {
-        let means: Vec<f64> = (0..8).map(|s| mean_red(&render(&load(&scene, first + s)))).collect();
-        mean_and_se(&means)
-    };
-    let (mc, sc) = seeds(&cpu_render, 100);
-    let (mg, sg) = seeds(&gpu_render, 200);
-    assert!((mc - mg).abs() < 5.0 * (sc * sc + sg * sg).sqrt(), "CPU {mc} ± {sc}, GPU {mg} ± {sg}");
-    assert!(sg < 0.05 * mg, "GPU se {sg} of {mg}");
+    assert_mean_agrees_with_the_cpu(&scene);
 }

@@ -131,14 +131,7 @@ fn whitted_deeper_than_the_stack_is_refused() {
 /// and smooth meshes met by reflected and refracted rays; every pixel within 1e-4 of the CPU's.
 #[test]
 fn whitted_with_textures_matches_the_cpu() {
-    let loaded = load(&common::textured_scene("whitted", 2));
-    let (c, g) = (cpu_render(&loaded, true), gpu_render(&loaded, true));
-    // A normal map tilts the normal through normalisations whose rounding the Phong lobe
-    // amplifies: a few pixels of the bumped mesh differ by up to 2·10⁻⁴ (measured: 3 of 3072;
-    // in the normal layer, whose components pass through zero, 12).
-    assert_close(&c, &g, 1e-3, 0);
-    assert_close(&c, &g, 1e-4, 8);
-    assert_aovs_match(&c, &g, 16);
+    common::assert_textured_scene_matches_the_cpu("whitted");
 }
 
 /// The microfacet materials under `whitted`: the smooth conductor reflects (with the conductor

@@ -142,6 +142,19 @@ pub fn textured_scene(integrator: &str, spp: u64) -> Value {
     })
 }
 
+/// [`textured_scene`] rendered with `integrator` on both sides: every pixel within 10⁻³ of the
+/// CPU's and all but 8 within 10⁻⁴, the AOVs too. A normal map tilts the normal through
+/// normalisations whose rounding the Phong lobe amplifies: a few pixels of the bumped mesh differ
+/// by up to 2·10⁻⁴ (measured: 3 of 3072; in the normal layer, whose components pass through zero,
+/// 12).
+pub fn assert_textured_scene_matches_the_cpu(integrator: &str) {
+    let loaded = load(&textured_scene(integrator, 2));
+    let (c, g) = (cpu_render(&loaded, true), gpu_render(&loaded, true));
+    assert_close(&c, &g, 1e-3, 0);
+    assert_close(&c, &g, 1e-4, 8);
+    assert_aovs_match(&c, &g, 16);
+}
+
 /// The microfacet materials rendered with `integrator`: `pbr` (spheres of a rough dielectric, a
 /// metal with a checkered base colour and rough glass, a box whose metallic-roughness map is an
 /// image) and conductors (rough gold, smooth copper) under point, spot and area lights. The
