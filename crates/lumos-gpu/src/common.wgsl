@@ -19,8 +19,7 @@ struct Params {
     cam_right: vec4<f32>,
     // up, clamp limit
     cam_up: vec4<f32>,
-    // background radiance (rgb), where the environment map starts among the textures' texels (−1:
-    // none)
+    // background radiance (rgb), the environment map's id among the textures (−1: none)
     background: vec4<f32>,
     // the ambient lights' summed intensity I_A (rgb)
     ambient: vec4<f32>,
@@ -67,7 +66,7 @@ const MATERIAL: u32 = 10u;
 // Seven vec4 per light of the scene (`LIGHT`), in its order: (position or direction to the
 // light, type 0 directional / 1 point / 2 area / 3 ambient), then for a point light (intensity,
 // range or 0), (kc, kl, kq, spot 0/1), (axis, cos cutoff), (cos falloff start, exponent, 0, 0),
-// (the photometric profile's nadir, where its table starts among the textures' texels or −1),
+// (the photometric profile's nadir, its table's id among the textures or −1),
 // (its C = 0° direction, 0); for a directional light (intensity, 0); for an area light (emission,
 // two-sided), (first entry of its primitives and their count as u32 bits, total area, the
 // emission's texture id or −1). Then the light selection,
@@ -81,7 +80,8 @@ const LIGHT: u32 = 7u;
 // The textures (src/upload.rs `TextureTable`): word 0 where the texels start, from word 4
 // sixteen words per texture (kind 1 checker / 2 image, wrap | filter << 1, width, height, scale
 // u and v as f32 bits, first texel relative to the texels' start, 0, even rgb, 0, odd rgb, 0),
-// then the texels, rgb as f32 bits, bottom row first.
+// then the texels, rgb as f32 bits, bottom row first. Kinds 3 (a photometric table) and 4 (an
+// environment map) have headers too, word 6 where their data start among the texels.
 @group(0) @binding(8) var<storage, read> textures: array<u32>;
 
 const LEAF: u32 = 0x80000000u;
@@ -1542,6 +1542,11 @@ fn texture_value(id: u32, uv: vec2<f32>) -> vec3<f32> {
     return bottom * (1.0 - fy) + top * fy;
 }
 
+// The first word of the data (a photometric table, an environment map) whose header is `id`.
+fn data_start(id: u32) -> u32 {
+    return textures[0] + textures[4u + 16u * id + 6u];
+}
+
 // ---- photometric profiles (light/goniometric.rs) ----
 
 // How many of the n sorted values from word `at` are ≤ x, at most n − 1 (`partition_point`,
@@ -1579,12 +1584,12 @@ fn candela_row(rows: u32, ng: u32, c: u32, j: u32, fg: f32) -> f32 {
     return texture_word_f32(r + j);
 }
 
-// The candela of the profile whose table starts at texel word `table` toward unit w
+// The candela of the profile whose table's header is `table` toward unit w
 // (`Profile::candela`), its frame the nadir and the C = 0° direction: bilinear in (C, γ), zero
 // outside the measured γ range. The table: nc, ng, the C angles, the γ angles (degrees), then nc
 // rows of ng candela values.
 fn candela(table: u32, nadir: vec3<f32>, c0: vec3<f32>, w: vec3<f32>) -> f32 {
-    let t = textures[0] + table;
+    let t = data_start(table);
     let nc = textures[t];
     let ng = textures[t + 1u];
     let cs = t + 2u;
@@ -1618,7 +1623,7 @@ fn has_environment() -> bool {
 
 // The map's first word.
 fn environment_at() -> u32 {
-    return textures[0] + u32(params.background.w);
+    return data_start(u32(params.background.w));
 }
 
 // The map's texel toward unit d (`Environment::uv`, `texel`), as (x, y).

@@ -29,7 +29,8 @@ const HAS_NORMALS: u32 = 2;
 /// word where the texels start and the number of textures, then from word 4 sixteen words per
 /// texture (kind 1 checker / 2 image, wrap | filter << 1, width, height, scale u, scale v, first
 /// texel relative to the texels' start, 0, the even colour rgb, 0, the odd colour rgb, 0), then
-/// the images' texels, three words (rgb) each, bottom row first.
+/// the images' texels, three words (rgb) each, bottom row first. A photometric table (kind 3)
+/// and an environment map (kind 4) have headers too, word 6 where their data start.
 #[derive(Default)]
 struct TextureTable {
     headers: Vec<u32>,
@@ -94,17 +95,25 @@ impl TextureTable {
         }
     }
 
-    /// Where photometric table `p` starts among the texels (words; an f32, exact below 2²⁴):
-    /// nc, ng, the C angles, the γ angles, then nc rows of ng candela values (f32 bits).
+    /// A header of `kind` pointing at texel word `at` (for data other than textures, whose
+    /// offset an f32 could not hold exactly past 2²⁴ words): its id, as an f32 (exact).
+    fn data_header(&mut self, kind: u32, at: usize) -> f32 {
+        let id = self.headers.len() / 16;
+        self.headers.extend([kind, 0, 0, 0, 0, 0, at as u32, 0]);
+        self.headers.extend([0; 8]);
+        id as f32
+    }
+
+    /// The id of photometric table `p` (kind 3; its data: nc, ng, the C angles, the γ angles,
+    /// then nc rows of ng candela values, f32 bits).
     fn profile(&mut self, p: &lumos_core::light::Photometry) -> f32 {
         let at = self.texels.len();
         self.texels.extend([p.c.len() as u32, p.gamma.len() as u32]);
         self.texels.extend(p.c.iter().chain(&p.gamma).chain(p.candela.iter().flatten()).map(|&v| (v as f32).to_bits()));
-        at as f32
+        self.data_header(3, at)
     }
 
-    /// Where environment map `env` starts among the texels (words, as an f32): width, height,
-    /// the rotation, the row distribution's total and running sums (height of them), per row its
+    /// The id of environment map `env` (kind 4; its data: width, height, the rotation, the row distribution's total and running sums (height of them), per row its
     /// column distribution's total (0: a black row) and running sums (width), then the pixels,
     /// rgb, top row first (f32 bits).
     fn environment(&mut self, env: &lumos_core::light::Environment) -> f32 {
@@ -128,7 +137,7 @@ impl TextureTable {
                 self.texels.extend([c.r.to_bits(), c.g.to_bits(), c.b.to_bits()]);
             }
         }
-        at as f32
+        self.data_header(4, at)
     }
 
     /// The table's words.
@@ -219,7 +228,7 @@ pub(crate) struct SceneData {
     light_count: u32,
     /// Whether anything emits (the scene has a light selection).
     selection: bool,
-    /// Where the environment map starts among the texels, or −1.
+    /// The environment map's id in the texture table, or −1.
     environment: f32,
 }
 
@@ -470,4 +479,26 @@ pub(crate) fn params(scene: &Scene, data: &SceneData, settings: &RenderSettings,
     p.extend(bits([1.0 / spp as f32, 1.0 / nx as f32, 1.0 / ny as f32, 0.0]));
     p.extend([samples.start, samples.end - samples.start, 0, 0]);
     p
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// Data past 2²⁴ words (an f32 would round its offset) is found through its header, whose
+    /// offset is a u32, by an id an f32 holds exactly.
+    #[test]
+    fn data_far_into_the_table_keeps_its_exact_offset() {
+        let mut table = TextureTable::default();
+        table.texels.resize((1 << 24) + 3, 0);
+        let p = lumos_core::light::Photometry { c: vec![0.0], gamma: vec![0.0, 90.0], candela: vec![vec![7.0, 5.0]] };
+        let id = table.profile(&p);
+        assert_eq!(id, 0.0);
+        let words = table.words();
+        let start = words[0] as usize + words[4 + 6] as usize;
+        assert_eq!(words[4 + 6], (1 << 24) + 3);
+        assert_eq!(&words[start..start + 2], &[1, 2]);
+        // nc, ng, C 0°, γ 0° and 90°, then the row 7, 5.
+        assert_eq!([f32::from_bits(words[start + 5]), f32::from_bits(words[start + 6])], [7.0, 5.0]);
+    }
 }
