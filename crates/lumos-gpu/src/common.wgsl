@@ -527,6 +527,8 @@ struct Mat {
     // `pbr`'s metallic and transmission factors.
     metallic: f32,
     transmission: f32,
+    // A measured BRDF's first data word in the texture table.
+    table: u32,
 }
 
 // Colour slot `k` of material m at uv: its constant, or texture `id`'s value.
@@ -541,7 +543,10 @@ fn resolve(m: u32, uv: vec2<f32>) -> Mat {
     let b = MATERIAL * m;
     let ids = materials[b + 7u];
     let more = materials[b + 8u];
-    var mat = Mat(materials[b].w, slot(m, 0u, ids.x, uv), slot(m, 1u, ids.y, uv), materials[b + 1u].w, slot(m, 2u, ids.z, uv), materials[b + 2u].w != 0.0, slot(m, 4u, ids.w, uv), materials[b + 4u].w, slot(m, 5u, more.x, uv), 0.0, 0.0);
+    var mat = Mat(materials[b].w, slot(m, 0u, ids.x, uv), slot(m, 1u, ids.y, uv), materials[b + 1u].w, slot(m, 2u, ids.z, uv), materials[b + 2u].w != 0.0, slot(m, 4u, ids.w, uv), materials[b + 4u].w, slot(m, 5u, more.x, uv), 0.0, 0.0, 0u);
+    if mat.kind == MEASURED {
+        mat.table = data_start(u32(materials[b + 2u].x));
+    }
     if mat.kind == PBR {
         // `Pbr::at`: the metallic-roughness texture scales roughness by its green and metallic
         // by its blue; α = roughness², at least 10⁻³.
@@ -1411,6 +1416,7 @@ const MIRROR: f32 = 2.0;
 const DIELECTRIC: f32 = 3.0;
 const PBR: f32 = 4.0;
 const CONDUCTOR: f32 = 5.0;
+const MEASURED: f32 = 6.0;
 
 fn average(c: vec3<f32>) -> f32 {
     return (c.x + c.y + c.z) / 3.0;
@@ -1427,7 +1433,7 @@ struct BsdfSample {
 
 // Whether the material has terms the lights can light (`Material::has_local_terms`).
 fn has_local_terms(mat: Mat) -> bool {
-    return mat.kind == PHONG || mat.kind == PBR || (mat.kind == CONDUCTOR && mat.shininess > 0.0);
+    return mat.kind == PHONG || mat.kind == PBR || (mat.kind == CONDUCTOR && mat.shininess > 0.0) || mat.kind == MEASURED;
 }
 
 // f·cos θ_i of the non-delta lobes split into the diffuse and specular terms

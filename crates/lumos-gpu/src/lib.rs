@@ -5,8 +5,8 @@
 //! What renders here so far (docs/gpu.md has the table): `local` (the combined equation of the
 //! lighting notes), `whitted` (shadows, perfect reflection and refraction) and `path`
 //! (next-event estimation, MIS, Russian roulette); ambient, directional, point, spot,
-//! photometric and area lights and environment maps; `diffuse`, `phong`, mirrors, glass, `pbr`
-//! and conductors, with textures and normal maps; spheres, quads, discs and triangle meshes
+//! photometric and area lights and environment maps; `diffuse`, `phong`, mirrors, glass, `pbr`,
+//! conductors and measured BRDFs, with textures and normal maps; spheres, quads, discs and triangle meshes
 //! (vertex normals and uvs); pinhole, thin-lens and orthographic cameras; the Sobol,
 //! stratified and independent samplers; the box filter. Anything else is refused by [`check`]
 //! with what is missing, never rendered differently.
@@ -14,7 +14,7 @@
 //! The hierarchy is the CPU's own wide BVH ([`lumos_core::accel::Bvh`]), built over the
 //! scene's primitives in full precision and walked by the shader with a sorted stack; the
 //! sampler, the primitive tests and the shading are the CPU's formulas ported to WGSL
-//! (src/common.wgsl, microfacet.wgsl, local.wgsl, whitted.wgsl, path.wgsl), so that `path` draws the CPU's numbers.
+//! (src/common.wgsl, microfacet.wgsl, measured.wgsl, local.wgsl, whitted.wgsl, path.wgsl), so that `path` draws the CPU's numbers.
 
 mod upload;
 
@@ -136,7 +136,7 @@ impl Gpu {
         // A shader the driver rejects is an error of this build, reported with the compiler's
         // messages rather than through wgpu's panicking default handler.
         let pipeline = |name: &str, source: &str| -> Result<wgpu::ComputePipeline, GpuError> {
-            let source = format!("{}\n{}\n{source}", include_str!("common.wgsl"), include_str!("microfacet.wgsl"));
+            let source = format!("{}\n{}\n{}\n{source}", include_str!("common.wgsl"), include_str!("microfacet.wgsl"), include_str!("measured.wgsl"));
             let scope = device.push_error_scope(wgpu::ErrorFilter::Validation);
             let module = device.create_shader_module(wgpu::ShaderModuleDescriptor { label: Some(name), source: wgpu::ShaderSource::Wgsl(source.into()) });
             let pipeline = device.create_compute_pipeline(&wgpu::ComputePipelineDescriptor { label: Some(name), layout: None, module: &module, entry_point: Some("main"), compilation_options: Default::default(), cache: None });
@@ -286,11 +286,10 @@ fn check_with(scene: &Scene, integrator: GpuIntegrator, settings: &RenderSetting
     if settings.filter != Filter::Box {
         return no("pixel filters other than `box`");
     }
-    let recursive = match integrator {
-        GpuIntegrator::Local { .. } => None,
-        GpuIntegrator::Whitted { max_depth, .. } if max_depth > WHITTED_MAX_DEPTH => return Err(GpuError::Unsupported(format!("`whitted` deeper than {WHITTED_MAX_DEPTH} bounces (max_depth {max_depth})"))),
-        GpuIntegrator::Whitted { .. } => Some("whitted"),
-        GpuIntegrator::Path { .. } => Some("path"),
-    };
-    upload::check_scene(scene, recursive, material).map_err(GpuError::Unsupported)
+    if let GpuIntegrator::Whitted { max_depth, .. } = integrator {
+        if max_depth > WHITTED_MAX_DEPTH {
+            return Err(GpuError::Unsupported(format!("`whitted` deeper than {WHITTED_MAX_DEPTH} bounces (max_depth {max_depth})")));
+        }
+    }
+    upload::check_scene(scene, material).map_err(GpuError::Unsupported)
 }

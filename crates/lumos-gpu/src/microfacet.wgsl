@@ -241,10 +241,16 @@ fn to_world(n: vec3<f32>, l: vec3<f32>) -> vec3<f32> {
 }
 
 // f·|cos θ_i| (split as `Material::local_terms`) and the sampling pdf of wi, for the
-// microfacet kinds; n the facing shading normal, `entering` whether wo is outside.
+// microfacet kinds and measured BRDFs; n the facing shading normal, `entering` whether wo is outside.
 fn microfacet_eval(mat: Mat, n: vec3<f32>, wo_world: vec3<f32>, wi_world: vec3<f32>, entering: bool, diffuse: ptr<function, vec3<f32>>, specular: ptr<function, vec3<f32>>) -> f32 {
     let wo = to_local(n, wo_world);
     let wi = to_local(n, wi_world);
+    if mat.kind == MEASURED {
+        // A measurement does not split into terms: all of it counts as `diffuse`.
+        *diffuse = measured_brdf(mat.table, wo, wi) * wi.z;
+        *specular = vec3<f32>(0.0);
+        return measured_pdf(mat.table, wo, wi);
+    }
     if mat.kind == PBR {
         let eta = select(1.0 / mat.ior, mat.ior, entering);
         return pbr_eval(mat, eta, pbr_lobes(mat, wo), wo, wi, diffuse, specular);
@@ -253,12 +259,15 @@ fn microfacet_eval(mat: Mat, n: vec3<f32>, wo_world: vec3<f32>, wi_world: vec3<f
     return conductor_eval(mat, wo, wi, specular);
 }
 
-// A direction sampled for wo from the microfacet kinds (`Material::sample`).
+// A direction sampled for wo from the microfacet kinds or a measured BRDF (`Material::sample`).
 fn sample_microfacet(mat: Mat, n: vec3<f32>, wo_world: vec3<f32>, entering: bool, u_lobe: f32, u: vec2<f32>) -> BsdfSample {
     let none = BsdfSample(vec3<f32>(0.0), vec3<f32>(0.0), 0.0, false, false);
     let wo = to_local(n, wo_world);
     if wo.z <= 0.0 {
         return none;
+    }
+    if mat.kind == MEASURED {
+        return sample_measured(mat.table, n, wo, u_lobe, u);
     }
     let alpha = mat.shininess;
     if mat.kind == CONDUCTOR {

@@ -51,7 +51,7 @@ fn sample_bsdf(mat: Mat, n: vec3<f32>, wo: vec3<f32>, entering: bool, u_lobe: f3
         return none;
     }
     let kind = mat.kind;
-    if kind == PBR || kind == CONDUCTOR {
+    if kind == PBR || kind == CONDUCTOR || kind == MEASURED {
         return sample_microfacet(mat, n, wo, entering, u_lobe, u);
     }
     if kind == PHONG {

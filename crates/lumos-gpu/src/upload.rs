@@ -2,7 +2,9 @@
 //! src/local.wgsl documents at its bindings.
 
 use lumos_core::accel::{Bvh, NodeFormat, WIDTH};
-use lumos_core::bsdf::{Bsdf, Material};
+use lumos_core::bsdf::measured::{HALF_COLUMNS, HALF_ROWS, THETA_O_BINS};
+use lumos_core::bsdf::{Bsdf, Material, Measured};
+use lumos_core::sampling::Distribution1d;
 use lumos_core::camera::Projection;
 use lumos_core::light::Light;
 use lumos_core::render::RenderSettings;
@@ -39,7 +41,18 @@ struct TextureTable {
     known: Vec<(Texture, u32)>,
     /// The images whose texels are in the table (by their shared texels), with their offsets.
     images: Vec<(*const lumos_core::texture::TextureImage, u32)>,
+    /// The measured BRDFs in the table (by their shared tables), with their ids.
+    measured: Vec<(*const Measured, f32)>,
 }
+
+/// Words of a measured BRDF's data before its first θ_o bin: the dims, the rows' edges, the
+/// rows' cells (measured.wgsl's `MEASURED_HEAD`).
+const MEASURED_HEAD: usize = 4 + (HALF_ROWS + 1) + HALF_ROWS;
+/// Words per θ_o bin: the rows' total and running sums, then per row the columns' total and
+/// running sums (measured.wgsl's `MEASURED_BIN`).
+const MEASURED_BIN: usize = 1 + HALF_ROWS + HALF_ROWS * (1 + HALF_COLUMNS);
+// The shader's constants.
+const _: () = assert!(THETA_O_BINS == 32 && HALF_ROWS == 64 && HALF_COLUMNS == 32 && MEASURED_HEAD == 133 && MEASURED_BIN == 2177);
 
 impl TextureTable {
     /// The id of `t` in the table as an f32 (exact: ids stay far below 2²⁴), added on first
@@ -140,6 +153,46 @@ impl TextureTable {
         self.data_header(4, at)
     }
 
+    /// The id of measured BRDF `m` (kind 5; its data: n_h, n_d, n_p, 0, the rows' edges
+    /// (1 − cos θ_h) and cells (`Measured::rows`), then per θ_o bin the rows' total (0: the
+    /// cosine lobe alone) and running sums, and per row the columns' total (0: no weight) and
+    /// running sums, then the table's values, rgb per bin, in the table's order (f32 bits).
+    fn measured(&mut self, m: &Arc<Measured>) -> f32 {
+        let key = Arc::as_ptr(m);
+        if let Some((_, id)) = self.measured.iter().find(|(k, _)| *k == key) {
+            return *id;
+        }
+        let at = self.texels.len();
+        let table = m.table();
+        let [nh, nd, np] = table.dims();
+        self.texels.extend([nh as u32, nd as u32, np as u32, 0]);
+        let (edges, cells) = m.rows();
+        self.texels.extend(edges.iter().chain(cells).map(|v| v.to_bits()));
+        let distribution = |words: &mut Vec<u32>, d: Option<&Distribution1d>, n: usize| match d {
+            Some(d) => {
+                words.push(d.total().to_bits());
+                words.extend(d.cdf().iter().map(|c| c.to_bits()));
+            }
+            None => words.resize(words.len() + 1 + n, 0),
+        };
+        for bin in m.half_distributions() {
+            match bin {
+                Some((rows, columns)) => {
+                    distribution(&mut self.texels, Some(rows), HALF_ROWS);
+                    for c in columns {
+                        distribution(&mut self.texels, c.as_ref(), HALF_COLUMNS);
+                    }
+                }
+                None => self.texels.resize(self.texels.len() + MEASURED_BIN, 0),
+            }
+        }
+        debug_assert_eq!(self.texels.len(), at + MEASURED_HEAD + THETA_O_BINS * MEASURED_BIN);
+        self.texels.extend(table.values().iter().flatten().map(|v| v.to_bits()));
+        let id = self.data_header(5, at);
+        self.measured.push((key, id));
+        id
+    }
+
     /// The table's words.
     fn words(self) -> Vec<u32> {
         let start = 4 + self.headers.len() as u32;
@@ -194,7 +247,13 @@ fn material_record(m: &Material, textures: &mut TextureTable) -> [[f32; 4]; 10] 
             r[2] = v4(rgb(cd.k.value(rgb_mode)), 0.0);
             (&none, &none, &none, &none, &none, None)
         }
-        // An emitter (`check` refuses the rest).
+        Bsdf::Measured(measured) => {
+            // Its data's id in K_S's slot.
+            r[0][3] = 6.0;
+            r[2][0] = textures.measured(measured);
+            (&none, &none, &none, &none, &none, None)
+        }
+        // An emitter.
         _ => (&none, &none, &none, &none, &none, None),
     };
     r[3] = v4(m.emission.as_ref().map_or([0.0; 3], |e| constant(e).unwrap_or_default()), m.two_sided as u32 as f32);
@@ -248,33 +307,23 @@ fn constant(t: &Texture) -> Option<[f32; 3]> {
     }
 }
 
-/// What the GPU cannot render of `material`, if anything.
-fn check_material(m: &Material) -> Result<(), String> {
-    match &m.bsdf {
-        Bsdf::Measured(_) => Err("measured BRDFs".into()),
-        _ => Ok(()),
-    }
-}
 
-/// What the GPU's `path` and `whitted` (`integrator`) cannot render of `m`, if anything: they
-/// follow `diffuse`, `phong` (all four lobes), mirrors, dielectrics, `pbr` and conductors.
-fn check_recursive_material(m: &Material, integrator: &str) -> Result<(), String> {
-    match &m.bsdf {
-        Bsdf::Phong(_) | Bsdf::Mirror { .. } | Bsdf::Dielectric { .. } | Bsdf::Pbr(_) | Bsdf::Conductor(_) | Bsdf::Black => Ok(()),
-        _ => Err(format!("this material in `{integrator}`")),
-    }
-}
-
-/// What the GPU cannot render of `scene`'s contents (lights, shapes, materials, sky) with
-/// `local` (`recursive` None) or the integrator `recursive` names (`path`, `whitted`), if
+/// What the GPU cannot render of `scene`'s contents (lights, shapes, materials, sky), if
 /// anything; `material(i)` names material i in the message.
-pub(crate) fn check_scene(scene: &Scene, recursive: Option<&str>, material: &dyn Fn(usize) -> String) -> Result<(), String> {
+pub(crate) fn check_scene(scene: &Scene, material: &dyn Fn(usize) -> String) -> Result<(), String> {
     // A table whose rows are not all as long as its γ angles would be read past its end.
     if scene.lights.iter().any(|l| matches!(l, Light::Point(p) if p.profile.as_ref().is_some_and(|f| f.photometry.candela.iter().any(|r| r.len() != f.photometry.gamma.len())))) {
         return Err("photometric profiles with rows of unequal length".into());
     }
     for (i, m) in scene.materials.iter().enumerate() {
-        check_material(m).and_then(|()| recursive.map_or(Ok(()), |integrator| check_recursive_material(m, integrator))).map_err(|what| format!("{what} ({})", material(i)))?;
+        // Every kind of material renders; a new kind is decided on here (refused, named by
+        // `material(i)`, until the shaders have it).
+        let refused: Option<&str> = match &m.bsdf {
+            Bsdf::Phong(_) | Bsdf::Mirror { .. } | Bsdf::Dielectric { .. } | Bsdf::Pbr(_) | Bsdf::Conductor(_) | Bsdf::Measured(_) | Bsdf::Black => None,
+        };
+        if let Some(what) = refused {
+            return Err(format!("{what} ({})", material(i)));
+        }
     }
     Ok(())
 }

@@ -142,7 +142,6 @@ fn unsupported_scenes_are_refused_with_their_reason() {
     let perspective = json!({"type": "perspective", "position": [0, 2.5, 5], "look_at": [0, 0.4, 0], "fov": 45});
     let base = showcase(perspective, 1);
     let cases: Vec<(Value, &str)> = vec![
-        ({ let mut s = base.clone(); s["materials"]["floor"] = json!({"type": "measured", "tabulate": {"type": "diffuse", "reflectance": 0.5}}); s }, "measured BRDFs (materials.floor)"),
         ({ let mut s = base.clone(); s["film"]["filter"] = json!("gaussian"); s }, "filters"),
     ];
     for (scene, reason) in cases {
@@ -152,6 +151,17 @@ fn unsupported_scenes_are_refused_with_their_reason() {
             other => panic!("expected a refusal naming {reason:?}, got {other:?}"),
         }
     }
+}
+
+/// Measured BRDFs in `local` (the Rusinkiewicz angles, the table's trilinear lookup, all of it
+/// the `diffuse` term): every pixel within 1e-4 relative of the CPU's, the AOVs too.
+#[test]
+fn measured_brdfs_match_the_cpu() {
+    let loaded = load(&common::measured_scene("local", 2));
+    let (c, g) = (cpu_render(&loaded, true), common::gpu_render(&loaded, true));
+    assert!(g.beauty.iter().any(|p| p.r > 0.3), "the image is lit");
+    assert_close(&c, &g, 1e-4, 2);
+    assert_aovs_match(&c, &g, 2);
 }
 
 /// The AOVs: the terms of the local equation and the denoiser's features, each layer within
@@ -199,7 +209,7 @@ fn every_built_in_scene_renders_or_is_refused_with_its_reason() {
     }
     eprintln!("on the GPU: {rendered:?}; refused: {refused:?}");
     // The built-in scenes made for what the GPU has render.
-    for name in ["phong-grid", "phong-terms", "lambert-spheres", "point-light", "spotlight", "directional-ambient", "ambient-only", "cornell-box", "color-bleeding", "veach-mis", "furnace", "area-light", "shadows", "soft-shadows", "whitted", "refraction", "mirrors", "pbr-spheres", "photometric"] {
+    for name in ["phong-grid", "phong-terms", "lambert-spheres", "point-light", "spotlight", "directional-ambient", "ambient-only", "cornell-box", "color-bleeding", "veach-mis", "furnace", "area-light", "shadows", "soft-shadows", "whitted", "refraction", "mirrors", "pbr-spheres", "photometric", "measured"] {
         assert!(rendered.contains(&name), "{name} should render on the GPU (rendered: {rendered:?}; refused: {refused:?})");
     }
 }

@@ -63,6 +63,36 @@ fn emitting_sphere_is_le_over_one_minus_albedo() {
     assert!(se < 0.02 * expected, "se {se}");
 }
 
+/// The closed form with a measured BRDF: the sphere's inside a Lambertian of albedo a tabulated
+/// as a MERL table (a constant table, exact), sampled by its tabulated half-vector lobe and the
+/// cosine lobe: L = Le/(1 − a) only if each sample's weight f·cos/pdf matches the density it
+/// was drawn from. 8 seeds, 5 SE.
+#[test]
+fn emitting_sphere_of_a_measured_lambertian_is_le_over_one_minus_albedo() {
+    let (le, a) = (1.0, 0.6);
+    let scene = json!({
+        "film": {"width": 8, "height": 8},
+        "camera": {"type": "perspective", "position": [0.1, 0.2, 0.3], "look_at": [0, 0, -1], "fov": 90},
+        "render": {"integrator": "path", "spp": 64, "max_depth": -1},
+        "objects": [{"shape": "sphere", "center": [0, 0, 0], "radius": 1, "material": {"type": "measured", "tabulate": {"type": "diffuse", "reflectance": a}, "emission": le, "two_sided": true}}]
+    });
+    let means: Vec<f64> = (0..8).map(|s| mean_red(&gpu_render(&load(&scene, 700 + s)))).collect();
+    let (mean, se) = mean_and_se(&means);
+    let expected = le / (1.0 - a);
+    assert!((mean - expected).abs() < 5.0 * se + 1e-3, "{mean} ± {se}, expected {expected}");
+    assert!(se < 0.02 * expected, "se {se}");
+}
+
+/// Measured BRDFs under `path` (the tabulated half-vector sampling, MIS with the lights): the
+/// GPU's image mean equals the CPU's within 5 standard errors of their difference, 8 seeds each
+/// (two-sided p ≈ 2·10⁻⁴).
+#[test]
+fn measured_brdfs_under_path_agree_with_the_cpu() {
+    let mut scene = common::measured_scene("path", 8);
+    scene["film"] = json!({"width": 32, "height": 20});
+    assert_mean_agrees_with_the_cpu(&scene);
+}
+
 /// A white furnace: under a uniform sky of radiance 1, a diffuse sphere of reflectance 1, a
 /// perfect mirror sphere and a clear glass sphere vanish (every pixel's expectation is 1). 8
 /// seeds, 5 SE.

@@ -246,6 +246,20 @@ impl Measured {
         &self.table
     }
 
+    /// The sampling distributions, for a back end that samples as this one does (the GPU's):
+    /// per θ_o bin ([`THETA_O_BINS`] of them), `None` where the bin samples the cosine lobe
+    /// alone, else the distribution of the rows of θ_h and per row that of its columns of
+    /// |φ_h − φ_o| (`None` for a row of no weight).
+    pub fn half_distributions(&self) -> impl Iterator<Item = Option<(&Distribution1d, &[Option<Distribution1d>])>> {
+        self.half.iter().map(|d| d.as_ref().map(|d| (&d.rows, d.columns.as_slice())))
+    }
+
+    /// 1 − cos θ_h at the rows' edges θ_h = 90°·(r/[`HALF_ROWS`])², r = 0..=[`HALF_ROWS`], and
+    /// the solid angle of one cell of each row (of one sign of φ_h − φ_o).
+    pub fn rows(&self) -> (&[f32; HALF_ROWS + 1], &[f32; HALF_ROWS]) {
+        (&self.edges, &self.cell)
+    }
+
     /// The distribution of θ_o bin `b`, built at the bin's central θ_o.
     fn half_distribution(&self, b: usize, edges: &[f64; HALF_ROWS + 1]) -> Option<HalfDistribution> {
         let theta_o = (b as f64 + 0.5) / THETA_O_BINS as f64 * FRAC_PI_2;

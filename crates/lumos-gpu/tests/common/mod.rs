@@ -237,3 +237,32 @@ pub fn emitters_scene(integrator: &str) -> Value {
         ]
     })
 }
+
+/// Measured BRDFs (materials tabulated as MERL tables: a Lambertian floor, a GGX-over-Lambert
+/// paint, a rough satin and a GGX metal, so a specular peak, a broad lobe and a flat table)
+/// under a point, a spot and a quad light, with `integrator` and `spp`.
+pub fn measured_scene(integrator: &str, spp: u64) -> Value {
+    let tabulate = |m: Value| serde_json::json!({"type": "measured", "tabulate": m});
+    let sphere = |x: f64, z: f64, material: &str| serde_json::json!({"shape": "sphere", "center": [x, 0.45, z], "radius": 0.45, "material": material});
+    serde_json::json!({
+        "film": {"width": 48, "height": 30},
+        "camera": {"type": "perspective", "position": [0, 2.0, 4.5], "look_at": [0, 0.4, 0], "fov": 40},
+        "render": {"integrator": integrator, "spp": spp, "seed": 5, "max_depth": 5, "light_samples": 4},
+        "background": [0.1, 0.1, 0.12],
+        "materials": {
+            "floor": tabulate(serde_json::json!({"type": "diffuse", "reflectance": 0.6})),
+            "paint": tabulate(serde_json::json!({"type": "pbr", "base_color": [0.75, 0.06, 0.04], "roughness": 0.25})),
+            "satin": tabulate(serde_json::json!({"type": "pbr", "base_color": [0.08, 0.2, 0.6], "roughness": 0.6})),
+            "gold": tabulate(serde_json::json!({"type": "pbr", "base_color": [1.0, 0.78, 0.34], "metallic": 1, "roughness": 0.3}))
+        },
+        "lights": [
+            {"type": "point", "position": [1.5, 2.5, 2], "intensity": 4},
+            {"type": "spot", "position": [-2, 3, 1], "direction": [0.5, -1, -0.3], "cutoff": 40, "intensity": [5, 4, 3]},
+            {"type": "area", "shape": {"shape": "quad", "origin": [-0.5, 2.8, -1.0], "edge_u": [1, 0, 0], "edge_v": [0, 0, 1]}, "radiance": 3}
+        ],
+        "objects": [
+            {"shape": "quad", "origin": [-4, 0, 4], "edge_u": [8, 0, 0], "edge_v": [0, 0, -8], "material": "floor"},
+            sphere(-1.5, 0.0, "paint"), sphere(-0.5, -0.5, "satin"), sphere(0.6, 0.0, "gold")
+        ]
+    })
+}
