@@ -37,6 +37,9 @@ struct Params {
     inverse: vec4<f32>,
     // this dispatch's sample indices: the first, how many
     samples: vec4<u32>,
+    // the wavefront's (wavefront.wgsl): the paths its state has room for, the paths of this
+    // dispatch (its pixels times its sample indices), its pixels
+    wave: vec4<u32>,
 }
 
 @group(0) @binding(0) var<uniform> params: Params;
@@ -1289,10 +1292,97 @@ fn feature_escape(sky: vec3<f32>) {
     }
 }
 
+// Sample i of pixel (x, y): its stream (the pixel position drawn), and its camera ray.
+fn camera_sample(x: u32, y: u32, i: u32, st: ptr<function, Stream>) -> Ray {
+    var f: vec2<f32>;
+    *st = stream(pixel_key(x, y), i, &f);
+    let px = f32(x) + f.x;
+    let py = f32(y) + f.y;
+    // A pinhole draws no lens sample, as on the CPU.
+    var lens = vec2<f32>(0.5);
+    if params.lens.x > 0.0 {
+        lens = next_2d(st);
+    }
+    return generate_ray(vec2<f32>(px * (1.0 / f32(params.size.x)), py * (1.0 / f32(params.size.y))), lens);
+}
+
+// The AOV state of a new sample: no terms, no features yet.
+fn begin_sample() {
+    for (var k = 0u; k < 5u; k++) {
+        terms[k] = vec3<f32>(0.0);
+    }
+    feature_albedo = vec3<f32>(0.0);
+    feature_normal = vec3<f32>(0.0);
+    feature_tint = vec3<f32>(1.0);
+    feature_done = !keeps_aovs();
+}
+
+// A pixel's sums over the samples it has taken so far: the image, the seven AOV layers, the
+// count of finite samples.
+struct PixelSums {
+    sum: vec3<f32>,
+    layers: array<vec3<f32>, 7>,
+    count: u32,
+}
+
+fn no_sums() -> PixelSums {
+    var s: PixelSums;
+    s.sum = vec3<f32>(0.0);
+    for (var k = 0u; k < 7u; k++) {
+        s.layers[k] = vec3<f32>(0.0);
+    }
+    s.count = 0u;
+    return s;
+}
+
+// Adds a sample of radiance l (its terms and features in the private AOV state) to `sums`:
+// dropped if not finite, as the CPU drops a NaN or infinite sample; clamped if asked.
+fn add_sample(sums: ptr<function, PixelSums>, l: vec3<f32>) {
+    let aovs = keeps_aovs();
+    var finite = is_finite3(l);
+    if aovs {
+        for (var k = 0u; k < 5u; k++) {
+            finite = finite && is_finite3(terms[k]);
+        }
+    }
+    if !finite {
+        return;
+    }
+    var scale = 1.0;
+    if params.seed.w != 0u {
+        let m = max(l.x, max(l.y, l.z));
+        if m > params.cam_up.w {
+            // The terms shrink with the sample, so they still sum to it.
+            scale = params.cam_up.w / m;
+        }
+    }
+    (*sums).sum += l * scale;
+    if aovs {
+        for (var k = 0u; k < 5u; k++) {
+            (*sums).layers[k] += terms[k] * scale;
+        }
+        (*sums).layers[5] += feature_albedo;
+        (*sums).layers[6] += feature_normal;
+    }
+    (*sums).count++;
+}
+
+// Adds a pixel's sums to the film (a render's sample indices come in several dispatches; the
+// host divides by the count).
+fn add_to_film(pixel: u32, sums: PixelSums) {
+    if !keeps_aovs() {
+        film[pixel] += vec4<f32>(sums.sum, f32(sums.count));
+        return;
+    }
+    film[8u * pixel] += vec4<f32>(sums.sum, f32(sums.count));
+    for (var k = 0u; k < 7u; k++) {
+        film[8u * pixel + 1u + k] += vec4<f32>(sums.layers[k], 0.0);
+    }
+}
+
 // The pixels of a dispatch, each of its samples in turn, as the CPU's render loop: the sample
-// traced by the integrator's `radiance_of` (local.wgsl, whitted.wgsl or path.wgsl), dropped if
-// not finite, clamped if asked, added with its layers to the pixel's sums (a render's sample
-// indices come in several dispatches; the host divides by the count).
+// traced by the integrator's `radiance_of` (local.wgsl, whitted.wgsl or path.wgsl) and added
+// with its layers to the pixel's sums.
 @compute @workgroup_size(8, 8, 1)
 fn main(@builtin(global_invocation_id) id: vec3<u32>) {
     let x = id.x;
@@ -1300,72 +1390,14 @@ fn main(@builtin(global_invocation_id) id: vec3<u32>) {
     if x >= params.size.x || y >= params.rows.x + params.rows.y || y >= params.size.y {
         return;
     }
-    let key = pixel_key(x, y);
-    let inv_width = 1.0 / f32(params.size.x);
-    let inv_height = 1.0 / f32(params.size.y);
-    let aovs = keeps_aovs();
-    var sum = vec3<f32>(0.0);
-    var layers: array<vec3<f32>, 7>;
-    for (var k = 0u; k < 7u; k++) {
-        layers[k] = vec3<f32>(0.0);
-    }
-    var count = 0u;
+    var sums = no_sums();
     for (var i = params.samples.x; i < params.samples.x + params.samples.y; i++) {
-        var f: vec2<f32>;
-        var st = stream(key, i, &f);
-        let px = f32(x) + f.x;
-        let py = f32(y) + f.y;
-        // A pinhole draws no lens sample, as on the CPU.
-        var lens = vec2<f32>(0.5);
-        if params.lens.x > 0.0 {
-            lens = next_2d(&st);
-        }
-        let ray = generate_ray(vec2<f32>(px * inv_width, py * inv_height), lens);
-        for (var k = 0u; k < 5u; k++) {
-            terms[k] = vec3<f32>(0.0);
-        }
-        feature_albedo = vec3<f32>(0.0);
-        feature_normal = vec3<f32>(0.0);
-        feature_tint = vec3<f32>(1.0);
-        feature_done = !aovs;
-        var l = radiance_of(ray, &st);
-        var finite = is_finite3(l);
-        if aovs {
-            for (var k = 0u; k < 5u; k++) {
-                finite = finite && is_finite3(terms[k]);
-            }
-        }
-        if !finite {
-            // Dropped, as the CPU drops a NaN or infinite sample.
-            continue;
-        }
-        var scale = 1.0;
-        if params.seed.w != 0u {
-            let m = max(l.x, max(l.y, l.z));
-            if m > params.cam_up.w {
-                // The terms shrink with the sample, so they still sum to it.
-                scale = params.cam_up.w / m;
-            }
-        }
-        sum += l * scale;
-        if aovs {
-            for (var k = 0u; k < 5u; k++) {
-                layers[k] += terms[k] * scale;
-            }
-            layers[5] += feature_albedo;
-            layers[6] += feature_normal;
-        }
-        count++;
+        var st: Stream;
+        let ray = camera_sample(x, y, i, &st);
+        begin_sample();
+        add_sample(&sums, radiance_of(ray, &st));
     }
-    let pixel = y * params.size.x + x;
-    if !aovs {
-        film[pixel] += vec4<f32>(sum, f32(count));
-        return;
-    }
-    film[8u * pixel] += vec4<f32>(sum, f32(count));
-    for (var k = 0u; k < 7u; k++) {
-        film[8u * pixel + 1u + k] += vec4<f32>(layers[k], 0.0);
-    }
+    add_to_film(y * params.size.x + x, sums);
 }
 
 // Point (or spot) light i seen from p (`Point::arriving`, `intensity_at`): the unit direction

@@ -221,7 +221,7 @@ impl Gpu {
                 return Err(GpuError::Cancelled);
             }
             done += (rows * width) as u64 * (samples.end - samples.start) as u64;
-            let params = upload::params(scene, &data, settings, max_depth, light_samples, row as u32, rows as u32, samples);
+            let params = upload::params(scene, &data, settings, max_depth, light_samples, row as u32, rows as u32, samples, 0);
             let params = upload::buffer(&self.device, "params", bytemuck::cast_slice(&params), wgpu::BufferUsages::UNIFORM);
             let entries: Vec<wgpu::BindGroupEntry> = std::iter::once(&params).chain(scene_arrays).chain([&film]).chain(textures).enumerate().map(|(i, b)| wgpu::BindGroupEntry { binding: i as u32, resource: b.as_entire_binding() }).collect();
             let group = self.device.create_bind_group(&wgpu::BindGroupDescriptor { label: None, layout: &layout, entries: &entries });

@@ -222,92 +222,132 @@ fn light_sample(mat: Mat, p: vec3<f32>, p_err: vec3<f32>, ng: vec3<f32>, n: vec3
 }
 
 // Adds a contribution: at depth 0 (seen directly) to the emission term, else to `indirect`.
-fn add(radiance: ptr<function, vec3<f32>>, depth: u32, c: vec3<f32>) {
-    *radiance += c;
+fn add(ps: ptr<function, PathState>, depth: u32, c: vec3<f32>) {
+    (*ps).radiance += c;
     terms[select(4u, 0u, depth == 0u)] += c;
 }
 
-fn radiance_of(camera: Ray, st: ptr<function, Stream>) -> vec3<f32> {
-    var radiance = vec3<f32>(0.0);
-    var beta = vec3<f32>(1.0);
-    var ray = camera;
-    var has_previous = false;
-    var previous_p = vec3<f32>(0.0);
-    var previous_pdf = 0.0;
-    var previous_delta = false;
-    var depth = 0u;
-    let lit_by_sky = has_sky();
-    loop {
-        let hit = closest_hit(ray);
-        if hit.t < 0.0 {
-            let l = sky(ray.d);
-            feature_escape(l);
-            if lit_by_sky {
-                var w = 1.0;
-                if has_previous && !previous_delta && has_selection() {
-                    w = power_heuristic(previous_pdf, selection(light_count()).y * sky_pdf(normalize(ray.d)));
-                }
-                add(&radiance, depth, beta * l * w);
-            }
-            break;
-        }
-        let sp = shading_point(ray, hit);
-        let g = sp.g;
-        let wo = sp.wo;
-        let n = sp.n;
-        let emission = emitted(sp);
-        if any(emission != vec3<f32>(0.0)) {
+// A path between bounces (`Path::li`'s locals): the ray to trace next, the throughput, the
+// radiance gathered, and what MIS needs of the last scattering (its point, pdf, whether delta).
+struct PathState {
+    ray: Ray,
+    beta: vec3<f32>,
+    radiance: vec3<f32>,
+    has_previous: bool,
+    previous_delta: bool,
+    previous_pdf: f32,
+    previous_p: vec3<f32>,
+    depth: u32,
+}
+
+fn start_path(camera: Ray) -> PathState {
+    return PathState(camera, vec3<f32>(1.0), vec3<f32>(0.0), false, false, 0.0, vec3<f32>(0.0), 0u);
+}
+
+// What a bounce leaves to do: its shadow ray (`ok` false: none; `value` what it adds to the
+// radiance unless blocked, the throughput included), and whether the path goes on.
+struct Bounce {
+    shadow: LightSample,
+    goes_on: bool,
+}
+
+// One bounce of the path at `hit` of its ray (t < 0: it escaped): the light it sees there
+// (the sky, or the surface's emission, MIS-weighted against the last scattering's light
+// sample), then at a surface below the depth limit the light sample (next-event estimation;
+// its dimensions drawn whether used or not), the BSDF's sample of the next ray, and Russian
+// roulette.
+fn bounce(ps: ptr<function, PathState>, hit: Hit, st: ptr<function, Stream>) -> Bounce {
+    var out = Bounce(LightSample(vec3<f32>(0.0), vec3<f32>(0.0), 0.0, vec3<f32>(0.0), false), false);
+    let ray = (*ps).ray;
+    let depth = (*ps).depth;
+    if hit.t < 0.0 {
+        let l = sky(ray.d);
+        feature_escape(l);
+        if has_sky() {
             var w = 1.0;
-            let l = prim_light(hit.prim);
-            if has_previous && !previous_delta {
-                var pdf_light = 0.0;
-                if l != EMPTY && has_selection() {
-                    pdf_light = area_light_pdf(l, previous_p, g.p, g.ng);
-                }
-                w = power_heuristic(previous_pdf, pdf_light);
+            if (*ps).has_previous && !(*ps).previous_delta && has_selection() {
+                w = power_heuristic((*ps).previous_pdf, selection(light_count()).y * sky_pdf(normalize(ray.d)));
             }
-            add(&radiance, depth, beta * emission * w);
+            add(ps, depth, (*ps).beta * l * w);
         }
-        if depth >= params.rows.z {
-            break;
-        }
-        let p_err = g.p_err;
-        // Next-event estimation (the dimensions are drawn whether used or not).
-        let u_light = next_1d(st);
-        let u_select = next_1d(st);
-        let u_point = next_2d(st);
-        if !is_delta(sp.mat) {
-            let ls = light_sample(sp.mat, g.p, p_err, g.ng, n, wo, dot(wo, g.ng) > 0.0, u_light, u_select, u_point);
-            if ls.ok && !occluded(Ray(ls.o, ls.d), ls.t_max) {
-                // Drawn one bounce below: never the emission term.
-                add(&radiance, 1u, beta * ls.value);
+        return out;
+    }
+    let sp = shading_point(ray, hit);
+    let g = sp.g;
+    let wo = sp.wo;
+    let n = sp.n;
+    let emission = emitted(sp);
+    if any(emission != vec3<f32>(0.0)) {
+        var w = 1.0;
+        let l = prim_light(hit.prim);
+        if (*ps).has_previous && !(*ps).previous_delta {
+            var pdf_light = 0.0;
+            if l != EMPTY && has_selection() {
+                pdf_light = area_light_pdf(l, (*ps).previous_p, g.p, g.ng);
             }
+            w = power_heuristic((*ps).previous_pdf, pdf_light);
         }
-        // Continue the path by sampling the BSDF.
-        let u_lobe = next_1d(st);
-        let u_dir = next_2d(st);
-        let s = sample_bsdf(sp.mat, n, wo, dot(wo, g.ng) > 0.0, u_lobe, u_dir);
-        if !s.ok {
+        add(ps, depth, (*ps).beta * emission * w);
+    }
+    if depth >= params.rows.z {
+        return out;
+    }
+    let p_err = g.p_err;
+    // Next-event estimation (the dimensions are drawn whether used or not).
+    let u_light = next_1d(st);
+    let u_select = next_1d(st);
+    let u_point = next_2d(st);
+    if !is_delta(sp.mat) {
+        out.shadow = light_sample(sp.mat, g.p, p_err, g.ng, n, wo, dot(wo, g.ng) > 0.0, u_light, u_select, u_point);
+        out.shadow.value = (*ps).beta * out.shadow.value;
+    }
+    // Continue the path by sampling the BSDF.
+    let u_lobe = next_1d(st);
+    let u_dir = next_2d(st);
+    let s = sample_bsdf(sp.mat, n, wo, dot(wo, g.ng) > 0.0, u_lobe, u_dir);
+    if !s.ok {
+        return out;
+    }
+    let wi = s.wi;
+    var beta = (*ps).beta * s.weight;
+    (*ps).previous_pdf = s.pdf;
+    (*ps).previous_delta = s.delta;
+    if all(beta == vec3<f32>(0.0)) || !is_finite3(beta) || !is_finite3(wi) {
+        return out;
+    }
+    (*ps).has_previous = true;
+    (*ps).previous_p = g.p;
+    (*ps).ray = Ray(offset_ray_origin(g.p, p_err, g.ng, wi), wi);
+    (*ps).depth = depth + 1u;
+    if depth + 1u >= ROULETTE_DEPTH {
+        let q = clamp(1.0 - max(beta.x, max(beta.y, beta.z)) / ROULETTE_THROUGHPUT, 0.0, 0.95);
+        if next_1d(st) < q {
+            return out;
+        }
+        beta = beta / (1.0 - q);
+    }
+    (*ps).beta = beta;
+    out.goes_on = true;
+    return out;
+}
+
+// The shadow ray's light, added unless blocked; drawn one bounce below: never the emission
+// term.
+fn connect(ps: ptr<function, PathState>, shadow: LightSample) {
+    if shadow.ok && !occluded(Ray(shadow.o, shadow.d), shadow.t_max) {
+        add(ps, 1u, shadow.value);
+    }
+}
+
+// The megakernel: the path's bounces in turn.
+fn radiance_of(camera: Ray, st: ptr<function, Stream>) -> vec3<f32> {
+    var ps = start_path(camera);
+    loop {
+        let b = bounce(&ps, closest_hit(ps.ray), st);
+        connect(&ps, b.shadow);
+        if !b.goes_on {
             break;
-        }
-        let wi = s.wi;
-        beta *= s.weight;
-        previous_pdf = s.pdf;
-        previous_delta = s.delta;
-        if all(beta == vec3<f32>(0.0)) || !is_finite3(beta) || !is_finite3(wi) {
-            break;
-        }
-        has_previous = true;
-        previous_p = g.p;
-        ray = Ray(offset_ray_origin(g.p, p_err, g.ng, wi), wi);
-        depth++;
-        if depth >= ROULETTE_DEPTH {
-            let q = clamp(1.0 - max(beta.x, max(beta.y, beta.z)) / ROULETTE_THROUGHPUT, 0.0, 0.95);
-            if next_1d(st) < q {
-                break;
-            }
-            beta = beta / (1.0 - q);
         }
     }
-    return radiance;
+    return ps.radiance;
 }

@@ -491,9 +491,9 @@ pub(crate) fn buffer(device: &wgpu::Device, label: &str, bytes: &[u8], usage: wg
 }
 
 /// The uniform `Params` of a dispatch over rows `first..first + rows` and sample indices
-/// `samples`.
+/// `samples`; `wave_capacity`: the paths the wavefront's state holds (0 for the megakernels).
 #[allow(clippy::too_many_arguments)]
-pub(crate) fn params(scene: &Scene, data: &SceneData, settings: &RenderSettings, max_depth: Option<u32>, light_samples: u32, first: u32, rows: u32, samples: std::ops::Range<u32>) -> Vec<u32> {
+pub(crate) fn params(scene: &Scene, data: &SceneData, settings: &RenderSettings, max_depth: Option<u32>, light_samples: u32, first: u32, rows: u32, samples: std::ops::Range<u32>, wave_capacity: u32) -> Vec<u32> {
     let f = &scene.camera.frame;
     let (projection, half_width, half_height, aperture, focus) = match scene.camera.projection {
         Projection::Perspective { half_width, half_height, aperture_radius, focus_distance } => (0.0, half_width, half_height, aperture_radius, focus_distance),
@@ -527,6 +527,8 @@ pub(crate) fn params(scene: &Scene, data: &SceneData, settings: &RenderSettings,
     p.extend([kind, nx, ny, 0]);
     p.extend(bits([1.0 / spp as f32, 1.0 / nx as f32, 1.0 / ny as f32, 0.0]));
     p.extend([samples.start, samples.end - samples.start, 0, 0]);
+    let pixels = rows * settings.width as u32;
+    p.extend([wave_capacity, pixels * (samples.end - samples.start), pixels, 0]);
     p
 }
 
