@@ -3,7 +3,8 @@
 
 Renders the Cornell box (and the 1M-triangle mesh scene when its data is in
 target/bench/mesh-scene and the GPU accepts it) at --spp samples per pixel with
-  - lumos `--device gpu`,
+  - lumos `--device gpu`, its `path` as a megakernel (the default) and as a wavefront
+    (LUMOS_GPU_KERNEL=wavefront),
   - lumos on the CPU (the machine's cores),
   - Mitsuba 3 `cuda_ad_rgb` when `import mitsuba` works and the variant loads (skipped otherwise,
     with the reason),
@@ -57,8 +58,11 @@ def main():
             def mse(img):
                 return float((((img - ref) ** 2).mean(axis=2)[mask]).mean() - ref_var.mean(axis=2)[mask].mean())
 
-            for label, extra in (("lumos GPU", "--device gpu"), ("lumos CPU", "")):
+            # The GPU's `path` both ways (issue #21 asks which design, measured): one kernel per
+            # pixel, and kernels over queues of paths sorted by material.
+            for label, extra, kernel in (("lumos GPU", "--device gpu", "megakernel"), ("lumos GPU wavefront", "--device gpu", "wavefront"), ("lumos CPU", "", "")):
                 a.lumos_args = extra
+                os.environ["LUMOS_GPU_KERNEL"] = kernel
                 try:
                     img, wall = ef.render_lumos(a, scene_file, a.spp, a.seed, os.path.join(tmp, f"{name}.pfm"))
                 except SystemExit as e:

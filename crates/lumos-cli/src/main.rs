@@ -828,12 +828,13 @@ fn render_on_gpu(args: &RenderArgs, loaded: &lumos_scene::LoadedScene, settings:
     if !args.quiet {
         let s = &out.stats;
         eprintln!(
-            "{}: {}×{}, {} spp, {} on {}, scene {:.2} s ({} primitives), render {:.2} s, {:.2} M samples/s",
+            "{}: {}×{}, {} spp, {}{} on {}, scene {:.2} s ({} primitives), render {:.2} s, {:.2} M samples/s",
             output.display(),
             config.width,
             config.height,
             config.spp,
             config.integrator.name(),
+            if integrator_is_path(config) && gpu.path_kernel() == lumos_gpu::PathKernel::Wavefront { " (wavefront)" } else { "" },
             gpu.name(),
             load_seconds,
             loaded.scene.primitive_count(),
@@ -845,6 +846,11 @@ fn render_on_gpu(args: &RenderArgs, loaded: &lumos_scene::LoadedScene, settings:
         }
     }
     Ok(())
+}
+
+/// Whether the scene renders with `path`.
+fn integrator_is_path(config: &lumos_scene::RenderConfig) -> bool {
+    matches!(config.integrator, IntegratorDesc::Path)
 }
 
 fn write_outputs(output: &Path, out: &RenderOutput, aovs: &[String], exposure: f32) -> Result<(), Failure> {

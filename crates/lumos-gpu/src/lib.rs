@@ -88,6 +88,28 @@ impl GpuIntegrator {
     }
 }
 
+/// How the GPU runs `path` (bench/profile.md has the measurements behind the default).
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum PathKernel {
+    /// One kernel: an invocation per pixel follows each of its samples' paths to its end
+    /// (src/path.wgsl).
+    Megakernel,
+    /// Kernels over queues of paths, bounce by bounce: extend (closest hits), sort by material,
+    /// shade, connect (shadow rays); the same image (src/wavefront.wgsl).
+    Wavefront,
+}
+
+impl PathKernel {
+    /// The kernel `$LUMOS_GPU_KERNEL` names (`megakernel` or `wavefront`), else the megakernel.
+    pub fn from_env() -> Result<PathKernel, GpuError> {
+        match std::env::var("LUMOS_GPU_KERNEL").as_deref() {
+            Err(_) | Ok("") | Ok("megakernel") => Ok(PathKernel::Megakernel),
+            Ok("wavefront") => Ok(PathKernel::Wavefront),
+            Ok(other) => Err(GpuError::Unsupported(format!("LUMOS_GPU_KERNEL={other}: expected `megakernel` or `wavefront`"))),
+        }
+    }
+}
+
 /// A device to render on.
 pub struct Gpu {
     device: wgpu::Device,
@@ -96,8 +118,27 @@ pub struct Gpu {
     local: wgpu::ComputePipeline,
     whitted: wgpu::ComputePipeline,
     path: wgpu::ComputePipeline,
+    /// The wavefront's pipelines, compiled on first use.
+    wavefront: std::sync::OnceLock<Result<Wavefront, GpuError>>,
+    path_kernel: PathKernel,
     samples_per_dispatch: u64,
 }
+
+/// The kernels of the wavefront `path` (src/wavefront.wgsl), in the order a bounce runs them,
+/// and their bind group's layout (all eleven bindings).
+struct Wavefront {
+    layout: wgpu::BindGroupLayout,
+    generate: wgpu::ComputePipeline,
+    bounce: [wgpu::ComputePipeline; 6],
+    accumulate: wgpu::ComputePipeline,
+}
+
+/// Words of state per path of the wavefront (wavefront.wgsl's `WAVE_WORDS`).
+const WAVE_WORDS: u64 = 58;
+/// The most paths the wavefront keeps in flight (its state: 232 bytes each).
+const WAVE_PATHS: u64 = 1 << 20;
+/// Bounces the wavefront runs between looks at whether any path is left (unbounded depth).
+const WAVE_BOUNCES_PER_CHECK: u32 = 8;
 
 /// The deepest `whitted` tree the shader's stack of pending branches holds (whitted.wgsl's
 /// `STACK` − 1).
@@ -133,25 +174,47 @@ impl Gpu {
         // All the adapter allows: a big scene's buffers need more than WebGPU's default limits.
         let (device, queue) = pollster::block_on(adapter.request_device(&wgpu::DeviceDescriptor { label: Some("lumos"), required_limits: adapter.limits(), ..Default::default() }))
             .map_err(|e| GpuError::NoDevice { adapter: info.name.clone(), reason: e.to_string() })?;
-        // A shader the driver rejects is an error of this build, reported with the compiler's
-        // messages rather than through wgpu's panicking default handler.
-        let pipeline = |name: &str, source: &str| -> Result<wgpu::ComputePipeline, GpuError> {
-            let source = format!("{}\n{}\n{}\n{source}", include_str!("common.wgsl"), include_str!("microfacet.wgsl"), include_str!("measured.wgsl"));
-            let scope = device.push_error_scope(wgpu::ErrorFilter::Validation);
-            let module = device.create_shader_module(wgpu::ShaderModuleDescriptor { label: Some(name), source: wgpu::ShaderSource::Wgsl(source.into()) });
-            let pipeline = device.create_compute_pipeline(&wgpu::ComputePipelineDescriptor { label: Some(name), layout: None, module: &module, entry_point: Some("main"), compilation_options: Default::default(), cache: None });
-            match pollster::block_on(scope.pop()) {
-                None => Ok(pipeline),
-                Some(e) => {
-                    let messages: Vec<String> = pollster::block_on(module.get_compilation_info()).messages.iter().map(|m| format!("{:?}: {}", m.location, m.message)).collect();
-                    Err(GpuError::Device(format!("the {name} shader: {e}; {}", messages.join("; "))))
-                }
-            }
-        };
+        let pipeline = |name: &str, source: &str| Ok(compile(&device, name, source, None, &["main"])?.remove(0));
         let local = pipeline("local", include_str!("local.wgsl"))?;
         let whitted = pipeline("whitted", include_str!("whitted.wgsl"))?;
         let path = pipeline("path", include_str!("path.wgsl"))?;
-        Ok(Gpu { device, queue, info, local, whitted, path, samples_per_dispatch: SAMPLES_PER_DISPATCH })
+        Ok(Gpu { device, queue, info, local, whitted, path, wavefront: Default::default(), path_kernel: PathKernel::from_env()?, samples_per_dispatch: SAMPLES_PER_DISPATCH })
+    }
+
+    /// Runs `path` with `kernel` from now on (the default: `$LUMOS_GPU_KERNEL`, else the
+    /// megakernel). The image does not depend on it beyond float rounding.
+    pub fn set_path_kernel(&mut self, kernel: PathKernel) {
+        self.path_kernel = kernel;
+    }
+
+    /// The kernel `path` runs with.
+    pub fn path_kernel(&self) -> PathKernel {
+        self.path_kernel
+    }
+
+    /// The wavefront's pipelines, compiled on first use (or why the device cannot run them: it
+    /// needs ten storage buffers in one shader).
+    fn wavefront(&self) -> Result<&Wavefront, GpuError> {
+        self.wavefront
+            .get_or_init(|| {
+                let storage = |binding: u32, read_only: bool| wgpu::BindGroupLayoutEntry { binding, visibility: wgpu::ShaderStages::COMPUTE, ty: wgpu::BindingType::Buffer { ty: wgpu::BufferBindingType::Storage { read_only }, has_dynamic_offset: false, min_binding_size: None }, count: None };
+                let mut entries = vec![wgpu::BindGroupLayoutEntry { binding: 0, visibility: wgpu::ShaderStages::COMPUTE, ty: wgpu::BindingType::Buffer { ty: wgpu::BufferBindingType::Uniform, has_dynamic_offset: false, min_binding_size: None }, count: None }];
+                entries.extend((1..=10).map(|b| storage(b, !matches!(b, 7 | 9 | 10))));
+                if self.device.limits().max_storage_buffers_per_shader_stage < 10 {
+                    return Err(GpuError::Unsupported(format!("the wavefront kernel on {}: it allows {} storage buffers per shader, the wavefront needs 10", self.info.name, self.device.limits().max_storage_buffers_per_shader_stage)));
+                }
+                let layout = self.device.create_bind_group_layout(&wgpu::BindGroupLayoutDescriptor { label: Some("wavefront"), entries: &entries });
+                let source = format!("{}\n{}", include_str!("path.wgsl"), include_str!("wavefront.wgsl"));
+                let stages = ["generate", "extend", "sort_setup", "sort", "shade", "connect_shadows", "next", "accumulate"];
+                let mut pipelines = compile(&self.device, "wavefront", &source, Some(&layout), &stages)?.into_iter();
+                let mut take = || pipelines.next().expect("one pipeline per stage");
+                let generate = take();
+                let bounce = std::array::from_fn(|_| take());
+                let accumulate = take();
+                Ok(Wavefront { layout, generate, bounce, accumulate })
+            })
+            .as_ref()
+            .map_err(Clone::clone)
     }
 
     /// About how many samples one dispatch takes ([`SAMPLES_PER_DISPATCH`] by default; at least
@@ -202,55 +265,73 @@ impl Gpu {
             GpuIntegrator::Path { max_depth } => (&self.path, max_depth, 1),
         };
         let film = self.device.create_buffer(&wgpu::BufferDescriptor { label: Some("film"), size: film_bytes, usage: wgpu::BufferUsages::STORAGE | wgpu::BufferUsages::COPY_SRC, mapped_at_creation: false });
-        let readback = self.device.create_buffer(&wgpu::BufferDescriptor { label: Some("readback"), size: film_bytes, usage: wgpu::BufferUsages::MAP_READ | wgpu::BufferUsages::COPY_DST, mapped_at_creation: false });
         let spp = settings.spp.max(1);
         let total = (width * height) as u64 * spp as u64;
-        let layout = pipeline.get_bind_group_layout(0);
-        // Bindings 0 to 8: the parameters, the scene's arrays 1 to 6, the film, the textures.
-        let (scene_arrays, textures) = buffers.split_at(6);
+        // The wavefront's kernels, for `path` when asked; its paths in flight bound a dispatch.
+        let wavefront = match integrator {
+            GpuIntegrator::Path { .. } if self.path_kernel == PathKernel::Wavefront => Some(self.wavefront()?),
+            _ => None,
+        };
+        let per_dispatch = if wavefront.is_some() { self.samples_per_dispatch.min(WAVE_PATHS) } else { self.samples_per_dispatch };
         // Bands of rows, each in chunks of its sample indices (the film adds them up).
         let mut dispatches = Vec::new();
         for row in (0..height).step_by(ROWS_PER_DISPATCH) {
             let rows = ROWS_PER_DISPATCH.min(height - row);
-            let chunk = (self.samples_per_dispatch / (rows * width) as u64).clamp(1, spp as u64) as u32;
+            let chunk = (per_dispatch / (rows * width) as u64).clamp(1, spp as u64) as u32;
             dispatches.extend((0..spp).step_by(chunk as usize).map(|first| (row, rows, first..(first + chunk).min(spp))));
         }
+        // The wavefront's state and counters, for the largest dispatch's paths.
+        let capacity = dispatches.iter().map(|(_, rows, samples)| (rows * width) as u64 * (samples.end - samples.start) as u64).max().unwrap_or(0);
+        let wave = match wavefront {
+            Some(_) if capacity * WAVE_WORDS * 4 > limits.max_storage_buffer_binding_size.min(limits.max_buffer_size) => {
+                return Err(GpuError::Unsupported(format!("the wavefront kernel for an image {width} pixels wide on {}: its state exceeds the device's largest buffer", self.info.name)));
+            }
+            Some(_) => {
+                let state = self.device.create_buffer(&wgpu::BufferDescriptor { label: Some("wavefront"), size: capacity * WAVE_WORDS * 4, usage: wgpu::BufferUsages::STORAGE, mapped_at_creation: false });
+                let counters = self.device.create_buffer(&wgpu::BufferDescriptor { label: Some("wavefront counters"), size: 4 * COUNTERS, usage: wgpu::BufferUsages::STORAGE | wgpu::BufferUsages::COPY_DST | wgpu::BufferUsages::COPY_SRC, mapped_at_creation: false });
+                Some((state, counters))
+            }
+            None => None,
+        };
+        // Bindings 0 to 8: the parameters, the scene's arrays 1 to 6, the film, the textures;
+        // the wavefront's 9 and 10: its paths' state, its counters.
+        let (scene_arrays, textures) = buffers.split_at(6);
+        let layout = match wavefront {
+            Some(w) => w.layout.clone(),
+            None => pipeline.get_bind_group_layout(0),
+        };
         let mut done = 0;
         for (row, rows, samples) in dispatches {
             if cancel.load(Ordering::Relaxed) {
                 return Err(GpuError::Cancelled);
             }
-            done += (rows * width) as u64 * (samples.end - samples.start) as u64;
-            let params = upload::params(scene, &data, settings, max_depth, light_samples, row as u32, rows as u32, samples, 0);
+            let paths = (rows * width) as u32 * (samples.end - samples.start);
+            done += paths as u64;
+            let params = upload::params(scene, &data, settings, max_depth, light_samples, row as u32, rows as u32, samples, capacity as u32);
             let params = upload::buffer(&self.device, "params", bytemuck::cast_slice(&params), wgpu::BufferUsages::UNIFORM);
-            let entries: Vec<wgpu::BindGroupEntry> = std::iter::once(&params).chain(scene_arrays).chain([&film]).chain(textures).enumerate().map(|(i, b)| wgpu::BindGroupEntry { binding: i as u32, resource: b.as_entire_binding() }).collect();
+            let wave_buffers = wave.iter().flat_map(|(state, counters)| [state, counters]);
+            let entries: Vec<wgpu::BindGroupEntry> = std::iter::once(&params).chain(scene_arrays).chain([&film]).chain(textures).chain(wave_buffers).enumerate().map(|(i, b)| wgpu::BindGroupEntry { binding: i as u32, resource: b.as_entire_binding() }).collect();
             let group = self.device.create_bind_group(&wgpu::BindGroupDescriptor { label: None, layout: &layout, entries: &entries });
-            let mut encoder = self.device.create_command_encoder(&Default::default());
-            {
-                let mut pass = encoder.begin_compute_pass(&Default::default());
-                pass.set_pipeline(pipeline);
-                pass.set_bind_group(0, &group, &[]);
-                pass.dispatch_workgroups(width.div_ceil(8) as u32, rows.div_ceil(8) as u32, 1);
+            match (wavefront, &wave) {
+                (Some(w), Some((_, counters))) => self.run_wavefront(w, &group, counters, paths, (rows * width) as u32, max_depth)?,
+                _ => {
+                    let mut encoder = self.device.create_command_encoder(&Default::default());
+                    {
+                        let mut pass = encoder.begin_compute_pass(&Default::default());
+                        pass.set_pipeline(pipeline);
+                        pass.set_bind_group(0, &group, &[]);
+                        pass.dispatch_workgroups(width.div_ceil(8) as u32, rows.div_ceil(8) as u32, 1);
+                    }
+                    self.queue.submit([encoder.finish()]);
+                    self.wait()?;
+                }
             }
-            self.queue.submit([encoder.finish()]);
-            self.device.poll(wgpu::PollType::wait_indefinitely()).map_err(|e| GpuError::Device(e.to_string()))?;
             progress(done, total);
         }
         if let Some(e) = pollster::block_on(scope.pop()) {
             return Err(GpuError::Device(e.to_string()));
         }
-        let mut encoder = self.device.create_command_encoder(&Default::default());
-        encoder.copy_buffer_to_buffer(&film, 0, &readback, 0, film_bytes);
-        self.queue.submit([encoder.finish()]);
-        let slice = readback.slice(..);
-        let (send, receive) = std::sync::mpsc::channel();
-        slice.map_async(wgpu::MapMode::Read, move |r| {
-            let _ = send.send(r);
-        });
-        self.device.poll(wgpu::PollType::wait_indefinitely()).map_err(|e| GpuError::Device(e.to_string()))?;
-        receive.recv().map_err(|e| GpuError::Device(e.to_string()))?.map_err(|e| GpuError::Device(e.to_string()))?;
-        let pixels: Vec<[f32; 4]> = bytemuck::cast_slice(&slice.get_mapped_range().map_err(|e| GpuError::Device(e.to_string()))?).to_vec();
-        readback.unmap();
+        let pixels: Vec<[f32; 4]> = bytemuck::cast_slice(&self.read_back(&film, film_bytes)?).to_vec();
         // Sums over each pixel's finite samples, their count in the first vec4's fourth channel
         // (the others were dropped, as the CPU drops them).
         let mean = |k: usize| pixels.chunks_exact(layers).map(move |p| Color::new(p[k][0], p[k][1], p[k][2]) / p[0][3].max(1.0));
@@ -259,6 +340,104 @@ impl Gpu {
         let samples: u64 = pixels.iter().step_by(layers).map(|p| p[3] as u64).sum();
         let nonfinite = total - samples;
         Ok(RenderOutput { width, height, beauty, terms, stats: RenderStats { samples, rays: 0, nonfinite, seconds: start.elapsed().as_secs_f64() } })
+    }
+}
+
+/// Words of the wavefront's counters (wavefront.wgsl: `C_QUEUED` … `C_PLACES` + 8).
+const COUNTERS: u64 = 20;
+
+impl Gpu {
+    /// Waits for the work submitted so far.
+    fn wait(&self) -> Result<(), GpuError> {
+        self.device.poll(wgpu::PollType::wait_indefinitely()).map(drop).map_err(|e| GpuError::Device(e.to_string()))
+    }
+
+    /// The first `bytes` of `buffer` (made with COPY_SRC), once the work submitted so far is done.
+    fn read_back(&self, buffer: &wgpu::Buffer, bytes: u64) -> Result<Vec<u8>, GpuError> {
+        let readback = self.device.create_buffer(&wgpu::BufferDescriptor { label: Some("readback"), size: bytes, usage: wgpu::BufferUsages::MAP_READ | wgpu::BufferUsages::COPY_DST, mapped_at_creation: false });
+        let mut encoder = self.device.create_command_encoder(&Default::default());
+        encoder.copy_buffer_to_buffer(buffer, 0, &readback, 0, bytes);
+        self.queue.submit([encoder.finish()]);
+        let slice = readback.slice(..);
+        let (send, receive) = std::sync::mpsc::channel();
+        slice.map_async(wgpu::MapMode::Read, move |r| {
+            let _ = send.send(r);
+        });
+        self.wait()?;
+        receive.recv().map_err(|e| GpuError::Device(e.to_string()))?.map_err(|e| GpuError::Device(e.to_string()))?;
+        let data = slice.get_mapped_range().map_err(|e| GpuError::Device(e.to_string()))?.to_vec();
+        readback.unmap();
+        Ok(data)
+    }
+
+    /// One dispatch of the wavefront `path` (wavefront.wgsl): its `paths` generated, bounced
+    /// until none is left (or `max_depth` is reached; a look at the queue every
+    /// [`WAVE_BOUNCES_PER_CHECK`] bounces), then its `pixels` accumulated.
+    fn run_wavefront(&self, w: &Wavefront, group: &wgpu::BindGroup, counters: &wgpu::Buffer, paths: u32, pixels: u32, max_depth: Option<u32>) -> Result<(), GpuError> {
+        let mut init = [0u32; COUNTERS as usize];
+        init[0] = paths;
+        self.queue.write_buffer(counters, 0, bytemuck::cast_slice(&init));
+        // Extends left: one per bounce up to max_depth (a path at max_depth still sees its hit's
+        // emission).
+        let mut left = max_depth.map_or(u32::MAX, |d| d.saturating_add(1));
+        let mut first = true;
+        while left > 0 {
+            let bounces = left.min(WAVE_BOUNCES_PER_CHECK);
+            left -= bounces;
+            let mut encoder = self.device.create_command_encoder(&Default::default());
+            {
+                let mut pass = encoder.begin_compute_pass(&Default::default());
+                pass.set_bind_group(0, group, &[]);
+                if first {
+                    pass.set_pipeline(&w.generate);
+                    pass.dispatch_workgroups(paths.div_ceil(64), 1, 1);
+                }
+                for _ in 0..bounces {
+                    // extend, sort_setup, sort, shade, connect_shadows, next: the one-invocation
+                    // kernels are sort_setup and next.
+                    for (k, stage) in w.bounce.iter().enumerate() {
+                        pass.set_pipeline(stage);
+                        pass.dispatch_workgroups(if k == 1 || k == 5 { 1 } else { paths.div_ceil(64) }, 1, 1);
+                    }
+                }
+            }
+            self.queue.submit([encoder.finish()]);
+            first = false;
+            if left > 0 && bytemuck::cast_slice::<u8, u32>(&self.read_back(counters, 4)?)[0] == 0 {
+                break;
+            }
+        }
+        let mut encoder = self.device.create_command_encoder(&Default::default());
+        {
+            let mut pass = encoder.begin_compute_pass(&Default::default());
+            pass.set_bind_group(0, group, &[]);
+            pass.set_pipeline(&w.accumulate);
+            pass.dispatch_workgroups(pixels.div_ceil(64), 1, 1);
+        }
+        self.queue.submit([encoder.finish()]);
+        self.wait()
+    }
+}
+
+/// The pipelines of `entry_points` in the shader `source` (common.wgsl, microfacet.wgsl and
+/// measured.wgsl put in front of it), with bind group `layout` (None: each its own, from what it
+/// uses). A shader the driver rejects is an error of this build, reported with the compiler's
+/// messages rather than through wgpu's panicking default handler.
+fn compile(device: &wgpu::Device, name: &str, source: &str, layout: Option<&wgpu::BindGroupLayout>, entry_points: &[&str]) -> Result<Vec<wgpu::ComputePipeline>, GpuError> {
+    let source = format!("{}\n{}\n{}\n{source}", include_str!("common.wgsl"), include_str!("microfacet.wgsl"), include_str!("measured.wgsl"));
+    let scope = device.push_error_scope(wgpu::ErrorFilter::Validation);
+    let module = device.create_shader_module(wgpu::ShaderModuleDescriptor { label: Some(name), source: wgpu::ShaderSource::Wgsl(source.into()) });
+    let pipeline_layout = layout.map(|l| device.create_pipeline_layout(&wgpu::PipelineLayoutDescriptor { label: Some(name), bind_group_layouts: &[Some(l)], immediate_size: 0 }));
+    let pipelines = entry_points
+        .iter()
+        .map(|entry| device.create_compute_pipeline(&wgpu::ComputePipelineDescriptor { label: Some(entry), layout: pipeline_layout.as_ref(), module: &module, entry_point: Some(entry), compilation_options: Default::default(), cache: None }))
+        .collect();
+    match pollster::block_on(scope.pop()) {
+        None => Ok(pipelines),
+        Some(e) => {
+            let messages: Vec<String> = pollster::block_on(module.get_compilation_info()).messages.iter().map(|m| format!("{:?}: {}", m.location, m.message)).collect();
+            Err(GpuError::Device(format!("the {name} shader: {e}; {}", messages.join("; "))))
+        }
     }
 }
 

@@ -93,6 +93,65 @@ fn measured_brdfs_under_path_agree_with_the_cpu() {
     assert_mean_agrees_with_the_cpu(&scene);
 }
 
+/// The wavefront (kernels over queues of paths, sorted by material) against the megakernel:
+/// each path draws the same numbers and adds its light in the same order, so the images are the
+/// same but for float rounding (the kernels are compiled apart, and the dispatches sum different
+/// runs of samples), which can tip a branch in a rare path: every pixel within 10⁻⁴ relative
+/// but 1 %. On the Cornell box, on every material and texture kind with area, point and spot
+/// lights, and under an environment map; the AOVs too.
+#[test]
+fn wavefront_gives_the_megakernels_image() {
+    let mut scenes = vec![common::textured_scene("path", 4), common::microfacet_scene("path", 4), common::measured_scene("path", 4)];
+    scenes.push(json!({
+        "film": {"width": 32, "height": 20},
+        "camera": {"type": "perspective", "position": [0, 1.2, 3.5], "look_at": [0, 0.5, 0], "fov": 45},
+        "render": {"integrator": "path", "spp": 8, "max_depth": 5},
+        "background": {"image": common::sky_map(), "rotate": 30},
+        "objects": [
+            {"shape": "quad", "origin": [-4, 0, 4], "edge_u": [8, 0, 0], "edge_v": [0, 0, -8], "material": {"type": "diffuse", "reflectance": 0.5}},
+            {"shape": "sphere", "center": [0, 0.5, 0], "radius": 0.5, "material": {"type": "pbr", "base_color": [0.9, 0.9, 0.9], "metallic": 1, "roughness": 0.3}}
+        ]
+    }));
+    let mut loaded: Vec<LoadedScene> = scenes.iter().map(|s| load(s, 3)).collect();
+    loaded.push(cornell(48, 16, 2));
+    for (k, scene) in loaded.iter().enumerate() {
+        let c = &scene.config;
+        let integrator = GpuIntegrator::Path { max_depth: path_max_depth(c) };
+        let mega = gpu().render(&scene.scene, integrator, &c.settings(true)).unwrap();
+        let wave = common::wavefront_gpu().render(&scene.scene, integrator, &c.settings(true)).unwrap();
+        assert!(wave.beauty.iter().any(|p| p.max_channel() > 0.05), "scene {k}: the image is lit");
+        let allowed = mega.beauty.len() / 100;
+        common::assert_close(&mega, &wave, 1e-4, allowed);
+        for layer in 0..lumos_core::integrator::AOV_NAMES.len() {
+            common::assert_close(&common::layer(&mega, layer), &common::layer(&wave, layer), 1e-4, allowed);
+        }
+    }
+}
+
+/// The wavefront with unbounded depth (its queue looked at every few bounces until Russian
+/// roulette has ended every path): inside an emitting sphere L = Le/(1 − a). 8 seeds, 5 SE.
+#[test]
+fn wavefront_with_unbounded_depth_is_le_over_one_minus_albedo() {
+    let (le, a) = (1.0, 0.8);
+    let scene = json!({
+        "film": {"width": 8, "height": 8},
+        "camera": {"type": "perspective", "position": [0.1, 0.2, 0.3], "look_at": [0, 0, -1], "fov": 90},
+        "render": {"integrator": "path", "spp": 64, "max_depth": -1},
+        "objects": [{"shape": "sphere", "center": [0, 0, 0], "radius": 1, "material": {"type": "diffuse", "reflectance": a, "emission": le, "two_sided": true}}]
+    });
+    let means: Vec<f64> = (0..8)
+        .map(|s| {
+            let loaded = load(&scene, 900 + s);
+            let c = &loaded.config;
+            mean_red(&common::wavefront_gpu().render(&loaded.scene, GpuIntegrator::Path { max_depth: None }, &c.settings(false)).unwrap())
+        })
+        .collect();
+    let (mean, se) = mean_and_se(&means);
+    let expected = le / (1.0 - a);
+    assert!((mean - expected).abs() < 5.0 * se + 1e-3, "{mean} ± {se}, expected {expected}");
+    assert!(se < 0.02 * expected, "se {se}");
+}
+
 /// A white furnace: under a uniform sky of radiance 1, a diffuse sphere of reflectance 1, a
 /// perfect mirror sphere and a clear glass sphere vanish (every pixel's expectation is 1). 8
 /// seeds, 5 SE.

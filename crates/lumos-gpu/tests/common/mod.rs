@@ -18,6 +18,18 @@ pub fn gpu() -> &'static Gpu {
     GPU.get_or_init(|| Gpu::new().unwrap_or_else(|e| panic!("{e}")))
 }
 
+/// A second device running `path` as a wavefront (`PathKernel::Wavefront`), in waves of at
+/// most 2¹⁴ paths so that a test's image takes several.
+pub fn wavefront_gpu() -> &'static Gpu {
+    static GPU: OnceLock<Gpu> = OnceLock::new();
+    GPU.get_or_init(|| {
+        let mut gpu = Gpu::new().unwrap_or_else(|e| panic!("{e}"));
+        gpu.set_path_kernel(lumos_gpu::PathKernel::Wavefront);
+        gpu.set_samples_per_dispatch(1 << 14);
+        gpu
+    })
+}
+
 /// `scene` loaded, with `overrides`.
 pub fn load_with(scene: &Value, overrides: &Overrides) -> LoadedScene {
     load_str(&scene.to_string(), None, Path::new("."), overrides).unwrap_or_else(|e| panic!("{e}"))
