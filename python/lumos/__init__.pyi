@@ -280,7 +280,7 @@ class Partial:
     @property
     def image(self) -> Image:
         """The image of the samples it holds: float32 (height, width, 3), linear (for a tile, the
-        tile grown by the filter's border).
+        tile's pixels).
         """
     def aovs(self) -> Dict[str, Image]:
         """The AOV layers it holds (rendered with ``aovs=``), by name."""

@@ -79,7 +79,7 @@ class Partial:
     @property
     def image(self) -> Image:
         """The image of the samples it holds: float32 (height, width, 3), linear (for a tile, the
-        tile grown by the filter's border)."""
+        tile's pixels)."""
         return self._native.layer("image").view(Image)
 
     def aovs(self) -> Dict[str, Image]:

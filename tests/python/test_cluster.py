@@ -41,9 +41,9 @@ def test_a_local_cluster_renders_the_cli_image(local_ray, cli_render):
 
 
 def test_tiles_assemble_into_the_cli_image(local_ray, cli_render):
-    """Row bands × sample ranges, with a Gaussian filter whose border crosses the bands."""
+    """Row bands × sample ranges, with a Lanczos filter (samples of signed weights)."""
     d = cornell(40, 30)
-    d["film"]["filter"] = "gaussian"
+    d["film"]["filter"] = "lanczos"
     image = lumos.cluster.render(d, spp=8, tasks=6, tiles=3)
     assert_same_bits(image, cli_render(d, "--spp", "8"))
     with pytest.raises(ValueError, match="bdpt"):

@@ -83,13 +83,13 @@ def test_mismatches_are_refused(tmp_path):
 
 def test_tiles_merge_into_the_whole_image():
     d = lumos.builtin("cornell-box")
-    d["film"].update(width=30, height=20, filter="gaussian")
+    d["film"].update(width=30, height=20, filter="lanczos")
     scene = lumos.load_dict(d)
     whole = lumos.render(scene, spp=4)
     left = lumos.render(scene, spp=4, region=(0, 0, 12, 20))
     right = lumos.render(scene, spp=4, region=(12, 0, 30, 20), samples=(0, 1)) + lumos.render(scene, spp=4, region=(12, 0, 30, 20), samples=(1, 4))
     assert left.region == (0, 0, 12, 20) and not left.complete and "tile 0,0,12,20" in repr(left)
-    assert left.image.shape == (20, 14, 3), "the tile grown by the Gaussian's 2-pixel border"
+    assert left.image.shape == (20, 12, 3), "the tile's pixels (a filter's samples land in their own pixel)"
     merged = left + right
     assert merged.complete
     assert_same_bits(merged.image, whole)

@@ -1,10 +1,16 @@
 //! The film: pixel filtering and the accumulation of samples into an image with layers
 //! (the beauty image and the per-term AOVs).
 //!
-//! `"film": {"width": 640, "height": 480, "filter": "gaussian"}`. The box filter puts each sample
-//! in the pixel it was drawn in with weight 1; the Gaussian (radius 1.5 px, σ = 0.5 px, as pbrt's
-//! default, minus its value at the radius) splats it onto the pixels within its radius, and each
-//! pixel is the weighted mean.
+//! `"film": {"width": 640, "height": 480, "filter": "mitchell"}`. A pixel's value is the
+//! radiance filtered about its centre. The filters (box, triangle, Gaussian, Mitchell–Netravali,
+//! Lanczos) are sampled, not splatted (*filter importance sampling*, as pbrt-v4): each camera
+//! sample lands in one pixel only, at an offset from its centre drawn in proportion to |f|, and
+//! carries the weight f/p (1 for a filter that is never negative, ±c for one with negative lobes;
+//! [`FilterTable`]). A pixel is its samples' weighted mean Σw·v / Σw: for weights of 1 the plain
+//! mean (unbiased); for signed ones a ratio, as pbrt-v4's and Mitsuba's films, which is exact
+//! wherever the radiance is uniform (the unbiased Σw·v / n would turn a flat wall's sign noise
+//! into grain: variance (c² − 1)/n relative). The same whatever the tiles, and no sample needs
+//! a neighbour's pixel.
 //!
 //! **Exact, order-free sums.** Every accumulator is an integer in fixed point: a sample's
 //! weighted colour is rounded to a multiple of 2⁻²⁴ ([`COLOR_ONE`]), its filter weight to a
@@ -27,43 +33,158 @@
 
 use crate::alloc::{try_filled, try_with_capacity, OutOfMemory};
 use crate::color::Color;
+use crate::sampling::Distribution1d;
 use std::ops::Range;
+use std::sync::OnceLock;
 
-/// Reconstruction filter.
-#[derive(Clone, Copy, Debug, PartialEq, Default)]
+/// Reconstruction filter: separable, f(x, y) = f₁(x)·f₁(y), with offsets in pixels from the
+/// pixel's centre.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Default)]
 pub enum Filter {
-    /// Weight 1 within the pixel the sample was drawn in.
+    /// f₁ = 1 on [−½, ½]: the pixel's own square.
     #[default]
     Box,
-    /// Truncated Gaussian of radius 1.5 pixels and standard deviation 0.5 pixels.
+    /// The tent 1 − |x| on [−1, 1].
+    Triangle,
+    /// A Gaussian of σ = 0.5 truncated at radius 1.5, its value there subtracted (pbrt's).
     Gaussian,
+    /// Mitchell & Netravali's cubic with B = C = ⅓ on [−2, 2] (negative lobes).
+    Mitchell,
+    /// Lanczos: sinc(x)·sinc(x/τ) with τ = 3 on [−3, 3] (negative lobes).
+    Lanczos,
 }
 
-const GAUSSIAN_RADIUS: f32 = 1.5;
-const GAUSSIAN_SIGMA: f32 = 0.5;
+const GAUSSIAN_SIGMA: f64 = 0.5;
+
+/// Bins per pixel of a filter's tabulation.
+const FILTER_BINS_PER_PIXEL: usize = 64;
 
 impl Filter {
-    /// Radius in pixels beyond the sample's own pixel that a splat may reach.
-    pub fn border(&self) -> usize {
+    /// Every filter, in the order of their names.
+    pub const ALL: [Filter; 5] = [Filter::Box, Filter::Triangle, Filter::Gaussian, Filter::Mitchell, Filter::Lanczos];
+
+    /// The name scene files use.
+    pub fn name(&self) -> &'static str {
         match self {
-            Filter::Box => 0,
-            Filter::Gaussian => GAUSSIAN_RADIUS.ceil() as usize,
+            Filter::Box => "box",
+            Filter::Triangle => "triangle",
+            Filter::Gaussian => "gaussian",
+            Filter::Mitchell => "mitchell",
+            Filter::Lanczos => "lanczos",
         }
     }
 
-    /// Weight at offset (dx, dy) pixels from the sample.
-    #[inline]
-    pub fn weight(&self, dx: f32, dy: f32) -> f32 {
+    /// The filter of `name`.
+    pub fn from_name(name: &str) -> Option<Filter> {
+        Filter::ALL.into_iter().find(|f| f.name() == name)
+    }
+
+    /// Half the width of the filter's support, in pixels.
+    pub fn radius(&self) -> f64 {
+        match self {
+            Filter::Box => 0.5,
+            Filter::Triangle => 1.0,
+            Filter::Gaussian => 1.5,
+            Filter::Mitchell => 2.0,
+            Filter::Lanczos => 3.0,
+        }
+    }
+
+    /// f₁(x), not normalised (0 outside the radius).
+    pub fn profile(&self, x: f64) -> f64 {
+        let x = x.abs();
+        if x > self.radius() {
+            return 0.0;
+        }
         match self {
             Filter::Box => 1.0,
+            Filter::Triangle => 1.0 - x,
             Filter::Gaussian => {
-                let g = |d: f32| {
-                    let edge = (-GAUSSIAN_RADIUS * GAUSSIAN_RADIUS / (2.0 * GAUSSIAN_SIGMA * GAUSSIAN_SIGMA)).exp();
-                    if d.abs() >= GAUSSIAN_RADIUS { 0.0 } else { ((-d * d / (2.0 * GAUSSIAN_SIGMA * GAUSSIAN_SIGMA)).exp() - edge).max(0.0) }
+                let g = |d: f64| (-d * d / (2.0 * GAUSSIAN_SIGMA * GAUSSIAN_SIGMA)).exp();
+                g(x) - g(1.5)
+            }
+            Filter::Mitchell => {
+                // Mitchell & Netravali 1988, with B = C = 1/3, over |x| < 2.
+                let (b, c) = (1.0 / 3.0, 1.0 / 3.0);
+                let v = if x < 1.0 {
+                    (12.0 - 9.0 * b - 6.0 * c) * x * x * x + (-18.0 + 12.0 * b + 6.0 * c) * x * x + (6.0 - 2.0 * b)
+                } else {
+                    (-b - 6.0 * c) * x * x * x + (6.0 * b + 30.0 * c) * x * x + (-12.0 * b - 48.0 * c) * x + (8.0 * b + 24.0 * c)
                 };
-                g(dx) * g(dy)
+                v / 6.0
+            }
+            Filter::Lanczos => {
+                let sinc = |t: f64| if t.abs() < 1e-9 { 1.0 } else { (std::f64::consts::PI * t).sin() / (std::f64::consts::PI * t) };
+                sinc(x) * sinc(x / 3.0)
             }
         }
+    }
+
+    /// Whether f₁ is negative somewhere (Mitchell, Lanczos): samples then weigh ±c.
+    pub fn has_negative_lobes(&self) -> bool {
+        matches!(self, Filter::Mitchell | Filter::Lanczos)
+    }
+
+    /// The filter's tabulation, built once per process.
+    pub fn table(&self) -> &'static FilterTable {
+        static TABLES: [OnceLock<FilterTable>; 5] = [OnceLock::new(), OnceLock::new(), OnceLock::new(), OnceLock::new(), OnceLock::new()];
+        let i = Filter::ALL.iter().position(|f| f == self).expect("listed");
+        TABLES[i].get_or_init(|| FilterTable::new(*self))
+    }
+}
+
+/// A filter as it is sampled: f₁ tabulated over [−r, r] in bins of 1/64 pixel, each bin's value
+/// its mean of f₁ (by Simpson's rule), drawn with probability ∝ |value| and uniformly within the
+/// bin. The filter applied is this tabulation: a sample's weight f/p is then exactly
+/// sign(x)·sign(y)·c, with c = (Σ|v| / Σv)², which is 1 for filters that are never negative;
+/// the expected weight is 1: the filter, normalised, integrates to 1.
+#[derive(Clone, Debug)]
+pub struct FilterTable {
+    /// The radius r.
+    pub radius: f32,
+    /// The bins' |value| as a distribution.
+    pub bins: Distribution1d,
+    /// Which bins are negative.
+    pub negative: Vec<bool>,
+    /// The weight of a sample where f > 0 (−c where f < 0).
+    pub weight: f32,
+}
+
+impl FilterTable {
+    fn new(filter: Filter) -> FilterTable {
+        let r = filter.radius();
+        let n = (2.0 * r * FILTER_BINS_PER_PIXEL as f64).round() as usize;
+        let h = 2.0 * r / n as f64;
+        let values: Vec<f64> = (0..n)
+            .map(|i| {
+                let a = -r + i as f64 * h;
+                (filter.profile(a) + 4.0 * filter.profile(a + h / 2.0) + filter.profile(a + h)) / 6.0
+            })
+            .collect();
+        let (abs, signed) = values.iter().fold((0.0f64, 0.0f64), |(a, s), v| (a + v.abs(), s + v));
+        let weights: Vec<f32> = values.iter().map(|v| v.abs() as f32).collect();
+        let negative: Vec<bool> = values.iter().map(|v| *v < 0.0).collect();
+        let weight = if negative.iter().any(|&b| b) { ((abs / signed) * (abs / signed)) as f32 } else { 1.0 };
+        FilterTable { radius: r as f32, bins: Distribution1d::new(&weights).expect("a filter has weight"), negative, weight }
+    }
+
+    /// The offset from the pixel's centre (in pixels) for u ∈ [0, 1) on one axis, and whether f₁
+    /// is negative there.
+    #[inline]
+    pub fn sample(&self, u: f32) -> (f32, bool) {
+        let (i, _, t) = self.bins.sample(u);
+        let n = self.negative.len() as f32;
+        ((2.0 * (i as f32 + t) / n - 1.0) * self.radius, self.negative[i])
+    }
+
+    /// The film position of a sample of pixel (x, y) whose first two numbers are `u`, and its
+    /// weight.
+    #[inline]
+    pub fn position(&self, x: usize, y: usize, u: [f32; 2]) -> ([f32; 2], f32) {
+        let (dx, nx) = self.sample(u[0]);
+        let (dy, ny) = self.sample(u[1]);
+        let w = if nx != ny { -self.weight } else { self.weight };
+        ([x as f32 + 0.5 + dx, y as f32 + 0.5 + dy], w)
     }
 }
 
@@ -92,7 +213,7 @@ fn round_i128(v: f64) -> i128 {
 /// the film holds.
 #[inline]
 fn develop(w: i64, s: FixedColor, splats: Option<FixedColor>, n: u64) -> [f64; 3] {
-    let mut v = if w > 0 { s.map(|c| c as f64 / COLOR_ONE * (WEIGHT_ONE / w as f64)) } else { [0.0; 3] };
+    let mut v = if w != 0 { s.map(|c| c as f64 / COLOR_ONE * (WEIGHT_ONE / w as f64)) } else { [0.0; 3] };
     if let Some(t) = splats.filter(|_| n > 0) {
         for (v, t) in v.iter_mut().zip(t) {
             *v += t as f64 / COLOR_ONE / n as f64;
@@ -178,8 +299,7 @@ impl Accumulators {
     }
 }
 
-/// A rectangle of pixels `[x0, x1) × [y0, y1)` being rendered, with accumulators for the
-/// rectangle grown by the filter border.
+/// A rectangle of pixels `[x0, x1) × [y0, y1)` being rendered, with its accumulators.
 #[derive(Clone, Debug)]
 pub struct Tile {
     /// Left edge (inclusive).
@@ -190,38 +310,20 @@ pub struct Tile {
     pub x1: usize,
     /// Bottom edge (exclusive).
     pub y1: usize,
-    border: usize,
-    stride: usize,
     acc: Accumulators,
 }
 
 impl Tile {
     /// An empty tile, or the error when its memory cannot be allocated.
-    pub fn new(x0: usize, y0: usize, x1: usize, y1: usize, filter: Filter, layers: usize, variance: bool) -> Result<Tile, OutOfMemory> {
-        let border = filter.border();
-        let stride = x1 - x0 + 2 * border;
-        let rows = y1 - y0 + 2 * border;
-        Ok(Tile { x0, y0, x1, y1, border, stride, acc: Accumulators::new(stride * rows, layers, variance)? })
+    pub fn new(x0: usize, y0: usize, x1: usize, y1: usize, layers: usize, variance: bool) -> Result<Tile, OutOfMemory> {
+        Ok(Tile { x0, y0, x1, y1, acc: Accumulators::new((x1 - x0) * (y1 - y0), layers, variance)? })
     }
 
-    /// Adds a sample at film position (`px`, `py`) in pixels (inside pixel (x, y)) carrying one colour per layer.
+    /// Adds a sample of pixel (x, y) with filter weight `weight` ([`FilterTable::position`];
+    /// 1 for the box) carrying one colour per layer.
     #[inline]
-    pub fn add_sample(&mut self, filter: Filter, x: usize, y: usize, px: f32, py: f32, values: &[Color]) {
-        let b = self.border;
-        if filter == Filter::Box {
-            self.acc.add((y - self.y0) * self.stride + (x - self.x0), 1.0, values);
-            return;
-        }
-        // The pixels (tx, ty) within the border of (x, y), at local (tx − x0 + b, ty − y0 + b).
-        for ly in y - self.y0..=y - self.y0 + 2 * b {
-            for lx in x - self.x0..=x - self.x0 + 2 * b {
-                let (tx, ty) = ((self.x0 + lx) as isize - b as isize, (self.y0 + ly) as isize - b as isize);
-                let w = filter.weight(tx as f32 + 0.5 - px, ty as f32 + 0.5 - py);
-                if w != 0.0 {
-                    self.acc.add(ly * self.stride + lx, w, values);
-                }
-            }
-        }
+    pub fn add_sample(&mut self, x: usize, y: usize, weight: f32, values: &[Color]) {
+        self.acc.add((y - self.y0) * (self.x1 - self.x0) + (x - self.x0), weight, values);
     }
 }
 
@@ -415,10 +517,6 @@ impl Window {
         (stacked || beside).then(|| self.hull(other))
     }
 
-    /// Grown by `border` pixels on every side, clipped to a `width` × `height` image.
-    pub fn grown(&self, border: usize, width: usize, height: usize) -> Window {
-        Window { x0: self.x0.saturating_sub(border), y0: self.y0.saturating_sub(border), x1: (self.x1 + border).min(width), y1: (self.y1 + border).min(height) }
-    }
 }
 
 impl std::fmt::Display for Window {
@@ -444,8 +542,8 @@ impl std::str::FromStr for Window {
 
 /// The accumulation buffer of a render's samples `samples` (out of `spp`) of the pixels of
 /// `region`: the whole image, or a tile of it (a cluster's task for a film too large for one
-/// worker). Its accumulators cover `window`, the region grown by the filter border (clipped to
-/// the image), which the region's samples reach.
+/// worker). Its accumulators cover `window`: the region, or for a film of splats the whole
+/// image, which light tracing reaches.
 #[derive(Clone, Debug, PartialEq)]
 pub struct Film {
     /// Width of the image in pixels.
@@ -478,11 +576,14 @@ impl Film {
     }
 
     /// An empty film of the pixels of `region` (inside the image; the whole image when
-    /// `splats`: light tracing reaches every pixel).
+    /// `splats`: light tracing reaches every pixel). The variance sums are kept only for a
+    /// filter without negative lobes (signed weights would make them meaningless: such a
+    /// film's error is estimated from two halves of its samples instead).
     #[allow(clippy::too_many_arguments)]
     pub fn new_in(width: usize, height: usize, filter: Filter, layers: usize, spp: u32, variance: bool, splats: bool, region: Window) -> Result<Film, OutOfMemory> {
         assert!(Window::full(width, height).contains(&region), "the region {region} lies outside the {width}×{height} image");
-        let window = if splats { Window::full(width, height) } else { region.grown(filter.border(), width, height) };
+        let window = if splats { Window::full(width, height) } else { region };
+        let variance = variance && !filter.has_negative_lobes();
         let pixels = window.width().checked_mul(window.height()).ok_or(OutOfMemory { bytes: u64::MAX })?;
         let splats = if splats { try_filled(pixels.checked_mul(layers).ok_or(OutOfMemory { bytes: u64::MAX })?, [0; 3])? } else { Vec::new() };
         Ok(Film { width, height, filter, spp, samples: SampleSet::default(), region, window, acc: Accumulators::new(pixels, layers, variance)?, splats })
@@ -536,18 +637,16 @@ impl Film {
 
     /// An empty tile of this film, or the error when its memory cannot be allocated.
     pub fn tile(&self, x0: usize, y0: usize, x1: usize, y1: usize) -> Result<Tile, OutOfMemory> {
-        Tile::new(x0, y0, x1, y1, self.filter, self.layers(), self.has_variance())
+        Tile::new(x0, y0, x1, y1, self.layers(), self.has_variance())
     }
 
     /// Adds a finished tile (what falls outside the window is dropped).
     pub fn add_tile(&mut self, tile: &Tile) {
-        let b = tile.border as isize;
-        let rows = (tile.y1 - tile.y0) as isize + 2 * b;
-        for ly in 0..rows {
-            let y = tile.y0 as isize + ly - b;
-            for lx in 0..tile.stride as isize {
-                if let Some(dst) = self.index(tile.x0 as isize + lx - b, y) {
-                    self.acc.add_pixel(dst, &tile.acc, ly as usize * tile.stride + lx as usize);
+        let stride = tile.x1 - tile.x0;
+        for y in tile.y0..tile.y1 {
+            for x in tile.x0..tile.x1 {
+                if let Some(dst) = self.index(x as isize, y as isize) {
+                    self.acc.add_pixel(dst, &tile.acc, (y - tile.y0) * stride + (x - tile.x0));
                 }
             }
         }
@@ -707,9 +806,9 @@ mod tests {
     fn box_filter_averages_within_the_pixel() {
         let mut film = film(2, 1, Filter::Box, 1);
         let mut t = film.tile(0, 0, 2, 1).unwrap();
-        t.add_sample(Filter::Box, 0, 0, 0.2, 0.5, &[Color::grey(1.0)]);
-        t.add_sample(Filter::Box, 0, 0, 0.8, 0.5, &[Color::grey(3.0)]);
-        t.add_sample(Filter::Box, 1, 0, 1.5, 0.5, &[Color::grey(5.0)]);
+        t.add_sample(0, 0, 1.0, &[Color::grey(1.0)]);
+        t.add_sample(0, 0, 1.0, &[Color::grey(3.0)]);
+        t.add_sample(1, 0, 1.0, &[Color::grey(5.0)]);
         film.add_tile(&t);
         let l = film.layer(0).unwrap();
         assert_eq!((l[0].r, l[1].r), (2.0, 5.0));
@@ -723,7 +822,7 @@ mod tests {
         film.samples = SampleSet::of(0..4);
         let mut t = film.tile(0, 0, 2, 2).unwrap();
         for (x, y) in [(0, 0), (1, 0), (0, 1), (1, 1)] {
-            t.add_sample(Filter::Gaussian, x, y, x as f32 + 0.5, y as f32 + 0.5, &[Color::grey(1.0), Color::grey(0.5)]);
+            t.add_sample(x, y, 1.0, &[Color::grey(1.0), Color::grey(0.5)]);
         }
         film.add_tile(&t);
         let s = |pixel, layer, v| Splat { pixel, layer, value: Color::grey(v) };
@@ -733,31 +832,84 @@ mod tests {
         assert!((term[1].r - 1.5).abs() < 1e-6 && (term[3].r - 0.5).abs() < 1e-6, "{term:?}");
     }
 
+    /// The filters' profiles at their published values: each normalised to integrate to 1
+    /// (box, tent and Mitchell–Netravali integrate to exactly 1 as defined; Simpson's rule on
+    /// 6000 intervals), Mitchell's k(0) = (6 − 2B)/6 = 8/9, k(1) = 1/18, k(2) = 0, Lanczos 1 at 0
+    /// and 0 at the integers, the Gaussian e^(−x²/2σ²) less its value at the radius.
     #[test]
-    fn gaussian_preserves_a_constant_image() {
-        let mut film = film(4, 4, Filter::Gaussian, 1);
-        for (x0, x1) in [(0, 2), (2, 4)] {
-            let mut t = film.tile(x0, 0, x1, 4).unwrap();
-            for y in 0..4 {
-                for x in x0..x1 {
-                    t.add_sample(Filter::Gaussian, x, y, x as f32 + 0.3, y as f32 + 0.6, &[Color::grey(0.7)]);
-                }
-            }
-            film.add_tile(&t);
+    fn filter_profiles_match_their_definitions() {
+        let integral = |f: Filter| {
+            let (r, n) = (f.radius(), 6000);
+            let h = 2.0 * r / n as f64;
+            (0..n).map(|i| -r + i as f64 * h).map(|a| (f.profile(a) + 4.0 * f.profile(a + h / 2.0) + f.profile(a + h)) * h / 6.0).sum::<f64>()
+        };
+        for f in [Filter::Box, Filter::Triangle, Filter::Mitchell] {
+            assert!((integral(f) - 1.0).abs() < 1e-9, "{f:?}: {}", integral(f));
         }
-        assert!(film.layer(0).unwrap().iter().all(|c| (c.r - 0.7).abs() < 1e-6));
-        assert_eq!(Filter::Gaussian.weight(1.5, 0.0), 0.0);
+        let m = |x| Filter::Mitchell.profile(x);
+        assert!((m(0.0) - 8.0 / 9.0).abs() < 1e-12 && (m(1.0) - 1.0 / 18.0).abs() < 1e-12 && m(2.0).abs() < 1e-12 && m(1.5) < 0.0);
+        let l = |x| Filter::Lanczos.profile(x);
+        assert!((l(0.0) - 1.0).abs() < 1e-12 && l(1.0).abs() < 1e-12 && l(2.0).abs() < 1e-12 && l(1.5) < 0.0 && l(3.5) == 0.0);
+        assert!((Filter::Gaussian.profile(0.7) - ((-0.98f64).exp() - (-4.5f64).exp())).abs() < 1e-12);
+        assert_eq!(Filter::Gaussian.profile(1.5), 0.0);
+        for f in Filter::ALL {
+            assert_eq!(Filter::from_name(f.name()), Some(f));
+        }
+    }
+
+    /// Sampling draws the normalised filter: over 2·10⁵ evenly spaced numbers u, the offsets'
+    /// histogram in bins of 1/8 pixel, each offset counted with its sign and weight, is the
+    /// filter's integral over the bin (to 10⁻⁴: the tabulation's bins are 1/64 pixel); the
+    /// expected weight is 1 (the filter integrates to 1); positive filters weigh every sample 1.
+    #[test]
+    fn filter_sampling_draws_the_normalised_filter() {
+        for f in Filter::ALL.into_iter().filter(|f| *f != Filter::Box) {
+            let t = f.table();
+            let r = f.radius();
+            let total = {
+                let (n, h) = (6000, 2.0 * r / 6000.0);
+                (0..n).map(|i| -r + i as f64 * h).map(|a| (f.profile(a) + 4.0 * f.profile(a + h / 2.0) + f.profile(a + h)) * h / 6.0).sum::<f64>()
+            };
+            let bins = (16.0 * r) as usize;
+            let mut histogram = vec![0.0f64; bins];
+            let n = 200_000;
+            // One axis: a 1D sample's weight is its sign times √c.
+            let w1 = (t.weight as f64).sqrt();
+            let mut mean = 0.0;
+            for k in 0..n {
+                let (x, negative) = t.sample((k as f32 + 0.5) / n as f32);
+                assert!(x.abs() <= t.radius, "{f:?}: {x}");
+                let w = if negative { -w1 } else { w1 };
+                mean += w / n as f64;
+                histogram[(((x as f64 + r) * 8.0) as usize).min(bins - 1)] += w / n as f64;
+            }
+            assert!((mean - 1.0).abs() < 1e-4, "{f:?}: expected weight {mean}");
+            for (b, v) in histogram.iter().enumerate() {
+                let a = -r + b as f64 / 8.0;
+                let m = 64;
+                let exact: f64 = (0..m).map(|i| f.profile(a + (i as f64 + 0.5) / (8.0 * m as f64)) / (8.0 * m as f64)).sum::<f64>() / total;
+                assert!((v - exact).abs() < 1e-4, "{f:?} bin {b}: {v} vs {exact}");
+            }
+            if matches!(f, Filter::Triangle | Filter::Gaussian) {
+                assert_eq!(t.weight, 1.0);
+                assert!(t.negative.iter().all(|n| !n));
+            } else {
+                assert!(t.weight > 1.0 && t.negative.iter().any(|&n| n), "{f:?} has negative lobes");
+            }
+        }
     }
 
     /// Sums in any grouping give the same film bit for bit (f32 sums would not: 1e8 + 1 − 1e8).
     #[test]
     fn fixed_point_sums_do_not_depend_on_the_grouping() {
         let values = [1.0e4f32, 0.3, -1.0e4, 0.7, 2.5e-3, 1.0 / 3.0, 17.0];
+        // Filter weights, signed ones too (Lanczos's).
+        let weights = [1.0f32, 0.5, -0.25, 1.0, 2.0, -1.0, 0.75];
         let one = |range: Range<usize>| {
             let mut f = Film::new(3, 1, Filter::Gaussian, 1, 7, true, false).unwrap();
             let mut t = f.tile(0, 0, 3, 1).unwrap();
-            for (i, v) in values.iter().enumerate().take(range.end).skip(range.start) {
-                t.add_sample(Filter::Gaussian, 1, 0, 1.1 + 0.1 * i as f32, 0.4, &[Color::grey(*v)]);
+            for k in range.clone() {
+                t.add_sample(1, 0, weights[k], &[Color::grey(values[k])]);
             }
             f.add_tile(&t);
             f.samples = SampleSet::of(range.start as u32..range.end as u32);
@@ -790,7 +942,7 @@ mod tests {
             let mut t = f.tile(0, 0, 2, 2).unwrap();
             for (x, y) in [(0, 0), (1, 0), (0, 1), (1, 1)] {
                 for _ in samples.clone() {
-                    t.add_sample(Filter::Box, x, y, x as f32 + 0.5, y as f32 + 0.5, &[Color::grey(v)]);
+                    t.add_sample(x, y, 1.0, &[Color::grey(v)]);
                 }
             }
             f.add_tile(&t);
@@ -852,7 +1004,7 @@ mod tests {
         let mut t = film.tile(0, 0, 2, 1).unwrap();
         for x in 0..2 {
             for k in 0..n {
-                t.add_sample(Filter::Box, x, 0, x as f32 + 0.5, 0.5, &[Color::grey(k as f32 / n as f32)]);
+                t.add_sample(x, 0, 1.0, &[Color::grey(k as f32 / n as f32)]);
             }
         }
         assert_eq!(film.error_estimate(), None, "no samples yet");

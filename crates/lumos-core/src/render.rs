@@ -116,15 +116,13 @@ pub fn layer_count(terms: bool) -> usize {
 }
 
 /// The most bytes [`render`] allocates for `settings` (with the variance sums when
-/// `variance`): the film's accumulators, the finished tiles (with their filter borders) held
-/// until they are added, and the developed layers returned. Saturates instead of overflowing.
+/// `variance`): the film's accumulators, the finished tiles held until they are added, and the developed layers returned. Saturates instead of overflowing.
 /// The scene itself is not counted.
 pub fn memory_needed(settings: &RenderSettings, variance: bool) -> u64 {
     let layers = layer_count(settings.terms);
     let pixels = (settings.width as u64).saturating_mul(settings.height as u64);
     let tiles = (settings.width.div_ceil(TILE) as u64).saturating_mul(settings.height.div_ceil(TILE) as u64);
-    let edge = (TILE + 2 * settings.filter.border()) as u64;
-    let per_tile = edge * edge * Film::bytes_per_pixel(layers, variance) + std::mem::size_of::<TileResult>() as u64 + std::mem::size_of::<(usize, usize)>() as u64;
+    let per_tile = (TILE * TILE) as u64 * Film::bytes_per_pixel(layers, variance) + std::mem::size_of::<TileResult>() as u64 + std::mem::size_of::<(usize, usize)>() as u64;
     let developed = (layers * std::mem::size_of::<Color>()) as u64;
     pixels.saturating_mul(Film::bytes_per_pixel(layers, variance) + developed).saturating_add(tiles.saturating_mul(per_tile))
 }
@@ -146,8 +144,8 @@ pub fn film_for<I: Integrator + ?Sized>(settings: &RenderSettings, integrator: &
     Film::new(settings.width, settings.height, settings.filter, layer_count(settings.terms), settings.spp.max(1), variance, integrator.splats())
 }
 
-/// An empty film of the pixels of `region` only (a tile; its accumulators cover the region
-/// grown by the filter border), for an integrator that does not splat.
+/// An empty film of the pixels of `region` only (a tile), for an integrator that does not
+/// splat.
 pub fn film_for_region<I: Integrator + ?Sized>(settings: &RenderSettings, integrator: &I, variance: bool, region: Window) -> Result<Film, OutOfMemory> {
     assert!(!integrator.splats(), "light tracing reaches every pixel: render the whole film");
     Film::new_in(settings.width, settings.height, settings.filter, layer_count(settings.terms), settings.spp.max(1), variance, false, region)
@@ -201,13 +199,14 @@ pub fn render_samples<I: Integrator + ?Sized>(film: &mut Film, scene: &Scene, in
     let nonfinite = AtomicU64::new(0);
     let (inv_width, inv_height) = (1.0 / width as f32, 1.0 / height as f32);
     let has_lens = scene.camera.has_lens();
+    let filter_table = (filter != Filter::Box).then(|| filter.table());
     let variance = film.has_variance();
     let render_tile = |&(x0, y0): &(usize, usize)| -> TileResult {
         if cancel.load(Ordering::Relaxed) {
             return Err(RenderError::Cancelled);
         }
         let (x1, y1) = ((x0 + TILE).min(region.x1), (y0 + TILE).min(region.y1));
-        let mut tile = Tile::new(x0, y0, x1, y1, filter, layers, variance)?;
+        let mut tile = Tile::new(x0, y0, x1, y1, layers, variance)?;
         let mut splat_list = Vec::new();
         let mut splats = Splats::new(width, height, xyz, terms, &mut splat_list).with_clamp(clamp);
         let (mut tile_rays, mut tile_bad) = (0u64, 0u64);
@@ -224,8 +223,13 @@ pub fn render_samples<I: Integrator + ?Sized>(film: &mut Film, scene: &Scene, in
                     if i % CANCEL_CHECK == 0 && cancel.load(Ordering::Relaxed) {
                         return Err(RenderError::Cancelled);
                     }
-                    let (mut sampler, [fx, fy]) = pixel.sample(i);
-                    let (px, py) = (x as f32 + fx, y as f32 + fy);
+                    // The film position: the sampler's first pair, through the filter (a box's
+                    // is the pair itself, inside the pixel), and the sample's filter weight.
+                    let (mut sampler, u) = pixel.sample(i);
+                    let ([px, py], weight) = match filter_table {
+                        None => ([x as f32 + u[0], y as f32 + u[1]], 1.0),
+                        Some(t) => t.position(x, y, u),
+                    };
                     // A pinhole camera draws no lens sample, which leaves the stratified
                     // dimensions to the integrator.
                     let lens = if has_lens { sampler.next_2d() } else { [0.5; 2] };
@@ -269,7 +273,7 @@ pub fn render_samples<I: Integrator + ?Sized>(film: &mut Film, scene: &Scene, in
                         values[radiance_layers] = f.albedo;
                         values[radiance_layers + 1] = Color::new(f.normal.x, f.normal.y, f.normal.z);
                     }
-                    tile.add_sample(filter, x, y, px, py, &values[..layers]);
+                    tile.add_sample(x, y, weight, &values[..layers]);
                 }
             }
         }

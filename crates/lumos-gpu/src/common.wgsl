@@ -28,7 +28,9 @@ struct Params {
     // `local`'s samples per area light n, the ⌈√n⌉-wide grid that stratifies them (nx, ny), and
     // whether the AOVs are kept (1) or not (0)
     strata: vec4<u32>,
-    // the thin lens: aperture radius (0: a pinhole), focus distance
+    // the thin lens: aperture radius (0: a pinhole), focus distance; the pixel filter's table's
+    // id among the textures (−1: the box), and whether its weights are signed (1: the film keeps
+    // each pixel's weight sum, which divides it) or all 1 (0: the sample count divides it)
     lens: vec4<f32>,
     // the sampler (0 sobol, 1 stratified, 2 independent), the ⌈√spp⌉-wide grid of its pixel
     // positions (nx, ny)
@@ -1292,12 +1294,35 @@ fn feature_escape(sky: vec3<f32>) {
     }
 }
 
-// Sample i of pixel (x, y): its stream (the pixel position drawn), and its camera ray.
+// The weight of the sample being traced: its pixel filter's f/p (1, or ±c for a filter with
+// negative lobes).
+var<private> sample_weight: f32;
+
+// A filter offset from the pixel's centre for u on one axis (`FilterTable::sample`) in x, and
+// in y whether the filter is negative there (1) or not (0); the table's data from word t.
+fn filter_offset(t: u32, u: f32) -> vec2<f32> {
+    let n = textures[t];
+    let s = sample_distribution(t + 4u, n, texture_word_f32(t + 3u), u);
+    let i = u32(s.x);
+    return vec2<f32>((2.0 * (f32(i) + s.z) / f32(n) - 1.0) * texture_word_f32(t + 1u), f32(textures[t + 4u + n + i]));
+}
+
+// Sample i of pixel (x, y): its stream (the film position drawn: the sampler's first pair
+// through the pixel filter, whose weight goes to `sample_weight`), and its camera ray.
 fn camera_sample(x: u32, y: u32, i: u32, st: ptr<function, Stream>) -> Ray {
     var f: vec2<f32>;
     *st = stream(pixel_key(x, y), i, &f);
-    let px = f32(x) + f.x;
-    let py = f32(y) + f.y;
+    var px = f32(x) + f.x;
+    var py = f32(y) + f.y;
+    sample_weight = 1.0;
+    if params.lens.z >= 0.0 {
+        let t = data_start(u32(params.lens.z));
+        let ox = filter_offset(t, f.x);
+        let oy = filter_offset(t, f.y);
+        px = f32(x) + 0.5 + ox.x;
+        py = f32(y) + 0.5 + oy.x;
+        sample_weight = select(1.0, -1.0, ox.y != oy.y) * texture_word_f32(t + 2u);
+    }
     // A pinhole draws no lens sample, as on the CPU.
     var lens = vec2<f32>(0.5);
     if params.lens.x > 0.0 {
@@ -1323,6 +1348,8 @@ struct PixelSums {
     sum: vec3<f32>,
     layers: array<vec3<f32>, 7>,
     count: u32,
+    // Σ of the samples' filter weights.
+    weight: f32,
 }
 
 fn no_sums() -> PixelSums {
@@ -1332,6 +1359,7 @@ fn no_sums() -> PixelSums {
         s.layers[k] = vec3<f32>(0.0);
     }
     s.count = 0u;
+    s.weight = 0.0;
     return s;
 }
 
@@ -1356,27 +1384,36 @@ fn add_sample(sums: ptr<function, PixelSums>, l: vec3<f32>) {
             scale = params.cam_up.w / m;
         }
     }
-    (*sums).sum += l * scale;
+    // Clamped first, then weighted by the filter, as on the CPU.
+    let w = sample_weight;
+    (*sums).sum += l * scale * w;
     if aovs {
         for (var k = 0u; k < 5u; k++) {
-            (*sums).layers[k] += terms[k] * scale;
+            (*sums).layers[k] += terms[k] * scale * w;
         }
-        (*sums).layers[5] += feature_albedo;
-        (*sums).layers[6] += feature_normal;
+        (*sums).layers[5] += feature_albedo * w;
+        (*sums).layers[6] += feature_normal * w;
     }
     (*sums).count++;
+    (*sums).weight += w;
 }
 
 // Adds a pixel's sums to the film (a render's sample indices come in several dispatches; the
-// host divides by the count).
+// host divides by the count, or with signed filter weights by their sum): per pixel the image
+// and the count, then with the AOVs their seven layers, then with signed weights their sum.
 fn add_to_film(pixel: u32, sums: PixelSums) {
-    if !keeps_aovs() {
-        film[pixel] += vec4<f32>(sums.sum, f32(sums.count));
-        return;
+    let aovs = keeps_aovs();
+    let signed = params.lens.w != 0.0;
+    let stride = select(1u, 8u, aovs) + select(0u, 1u, signed);
+    let b = stride * pixel;
+    film[b] += vec4<f32>(sums.sum, f32(sums.count));
+    if aovs {
+        for (var k = 0u; k < 7u; k++) {
+            film[b + 1u + k] += vec4<f32>(sums.layers[k], 0.0);
+        }
     }
-    film[8u * pixel] += vec4<f32>(sums.sum, f32(sums.count));
-    for (var k = 0u; k < 7u; k++) {
-        film[8u * pixel + 1u + k] += vec4<f32>(sums.layers[k], 0.0);
+    if signed {
+        film[b + stride - 1u].x += sums.weight;
     }
 }
 

@@ -8,7 +8,7 @@
 //! photometric and area lights and environment maps; `diffuse`, `phong`, mirrors, glass, `pbr`,
 //! conductors and measured BRDFs, with textures and normal maps; spheres, quads, discs and triangle meshes
 //! (vertex normals and uvs); pinhole, thin-lens and orthographic cameras; the Sobol,
-//! stratified and independent samplers; the box filter. Anything else is refused by [`check`]
+//! stratified and independent samplers; every pixel filter. Anything else is refused by [`check`]
 //! with what is missing, never rendered differently.
 //!
 //! The hierarchy is the CPU's own wide BVH ([`lumos_core::accel::Bvh`]), built over the
@@ -18,7 +18,6 @@
 
 mod upload;
 
-use lumos_core::film::Filter;
 use lumos_core::integrator::AOV_NAMES;
 use lumos_core::render::{RenderOutput, RenderSettings, RenderStats};
 use lumos_core::scene::Scene;
@@ -134,8 +133,8 @@ struct Wavefront {
 }
 
 /// Words of state per path of the wavefront (wavefront.wgsl's `WAVE_WORDS`).
-const WAVE_WORDS: u64 = 58;
-/// The most paths the wavefront keeps in flight (its state: 232 bytes each).
+const WAVE_WORDS: u64 = 59;
+/// The most paths the wavefront keeps in flight (its state: 236 bytes each).
 const WAVE_PATHS: u64 = 1 << 20;
 /// Bounces the wavefront runs between looks at whether any path is left (unbounded depth).
 const WAVE_BOUNCES_PER_CHECK: u32 = 8;
@@ -242,10 +241,13 @@ impl Gpu {
         check(scene, integrator, settings)?;
         let start = Instant::now();
         let (width, height) = (settings.width, settings.height);
-        let data = upload::SceneData::new(scene);
-        // Per pixel the image, then with the AOVs the seven layers of AOV_NAMES.
+        let data = upload::SceneData::new(scene, settings.filter);
+        // Per pixel the image, then with the AOVs the seven layers of AOV_NAMES, then with a
+        // filter of signed weights their sum.
         let layers = if settings.terms { 1 + AOV_NAMES.len() } else { 1 };
-        let film_bytes = (width * height * 16 * layers) as u64;
+        let signed = settings.filter.has_negative_lobes();
+        let stride = layers + signed as usize;
+        let film_bytes = (width * height * 16 * stride) as u64;
         // A buffer past the device's limits would fail in the driver: refused before upload.
         let limits = self.device.limits();
         let largest = data.largest_buffer().max(film_bytes);
@@ -333,11 +335,18 @@ impl Gpu {
         }
         let pixels: Vec<[f32; 4]> = bytemuck::cast_slice(&self.read_back(&film, film_bytes)?).to_vec();
         // Sums over each pixel's finite samples, their count in the first vec4's fourth channel
-        // (the others were dropped, as the CPU drops them).
-        let mean = |k: usize| pixels.chunks_exact(layers).map(move |p| Color::new(p[k][0], p[k][1], p[k][2]) / p[0][3].max(1.0));
+        // (the others were dropped, as the CPU drops them); each divided by the count, or by
+        // the weights' sum (0 where it is 0, as on the CPU).
+        let divisor = |p: &[[f32; 4]]| if signed { p[stride - 1][0] } else { p[0][3].max(1.0) };
+        let mean = |k: usize| {
+            pixels.chunks_exact(stride).map(move |p| match divisor(p) {
+                d if d != 0.0 => Color::new(p[k][0], p[k][1], p[k][2]) / d,
+                _ => Color::BLACK,
+            })
+        };
         let beauty = mean(0).collect();
         let terms = settings.terms.then(|| (1..layers).map(|k| mean(k).collect()).collect());
-        let samples: u64 = pixels.iter().step_by(layers).map(|p| p[3] as u64).sum();
+        let samples: u64 = pixels.iter().step_by(stride).map(|p| p[3] as u64).sum();
         let nonfinite = total - samples;
         Ok(RenderOutput { width, height, beauty, terms, stats: RenderStats { samples, rays: 0, nonfinite, seconds: start.elapsed().as_secs_f64() } })
     }
@@ -461,9 +470,6 @@ fn check_with(scene: &Scene, integrator: GpuIntegrator, settings: &RenderSetting
     let no = |what: &str| Err(GpuError::Unsupported(what.to_string()));
     if settings.spectral {
         return no("spectral mode");
-    }
-    if settings.filter != Filter::Box {
-        return no("pixel filters other than `box`");
     }
     if let GpuIntegrator::Whitted { max_depth, .. } = integrator {
         if max_depth > WHITTED_MAX_DEPTH {

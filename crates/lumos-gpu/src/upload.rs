@@ -6,6 +6,7 @@ use lumos_core::bsdf::measured::{HALF_COLUMNS, HALF_ROWS, THETA_O_BINS};
 use lumos_core::bsdf::{Bsdf, Material, Measured};
 use lumos_core::sampling::Distribution1d;
 use lumos_core::camera::Projection;
+use lumos_core::film::Filter;
 use lumos_core::light::Light;
 use lumos_core::render::RenderSettings;
 use lumos_core::sampler::SamplerKind;
@@ -193,6 +194,18 @@ impl TextureTable {
         id
     }
 
+    /// The id of the filter table `t` (kind 6; its data: the bins n, the radius, the weight
+    /// c, the bins' total, their running sums (n), then per bin 1 where the filter is
+    /// negative).
+    fn filter(&mut self, t: &lumos_core::film::FilterTable) -> f32 {
+        let at = self.texels.len();
+        let n = t.negative.len();
+        self.texels.extend([n as u32, t.radius.to_bits(), t.weight.to_bits(), t.bins.total().to_bits()]);
+        self.texels.extend(t.bins.cdf().iter().map(|c| c.to_bits()));
+        self.texels.extend(t.negative.iter().map(|&b| b as u32));
+        self.data_header(6, at)
+    }
+
     /// The table's words.
     fn words(self) -> Vec<u32> {
         let start = 4 + self.headers.len() as u32;
@@ -289,6 +302,8 @@ pub(crate) struct SceneData {
     selection: bool,
     /// The environment map's id in the texture table, or −1.
     environment: f32,
+    /// The pixel filter's table's id in the texture table, or −1 for the box.
+    filter: f32,
 }
 
 fn rgb(s: Sampled) -> [f32; 3] {
@@ -329,8 +344,8 @@ pub(crate) fn check_scene(scene: &Scene, material: &dyn Fn(usize) -> String) -> 
 }
 
 impl SceneData {
-    /// The arrays of `scene` (which [`check_scene`] accepted).
-    pub(crate) fn new(scene: &Scene) -> SceneData {
+    /// The arrays of `scene` (which [`check_scene`] accepted), with the table of `filter`.
+    pub(crate) fn new(scene: &Scene, filter: Filter) -> SceneData {
         let count = scene.primitive_count();
         let shapes: Vec<Shape> = (0..count as u32).map(|p| scene.shape(p).into_owned()).collect();
         let bounds: Vec<_> = shapes.iter().map(|s| s.bounds(&scene.meshes)).collect();
@@ -459,7 +474,8 @@ impl SceneData {
         lights.extend(area_entries);
         let selection = scene.light_selection.is_some();
         let environment = scene.environment.as_ref().map_or(-1.0, |env| textures.environment(env));
-        SceneData { root: bvh.root(), nodes, leaf_prims, info, prim_data, materials, lights, textures: textures.words(), light_count, selection, environment }
+        let filter = if filter == Filter::Box { -1.0 } else { textures.filter(filter.table()) };
+        SceneData { root: bvh.root(), nodes, leaf_prims, info, prim_data, materials, lights, textures: textures.words(), light_count, selection, environment, filter }
     }
 
     /// Bytes of the largest array.
@@ -514,7 +530,7 @@ pub(crate) fn params(scene: &Scene, data: &SceneData, settings: &RenderSettings,
     let n = light_samples.max(1);
     let nx = (n as f64).sqrt().ceil() as u32;
     p.extend([n, nx, n.div_ceil(nx), settings.terms as u32]);
-    p.extend(bits([aperture, focus, 0.0, 0.0]));
+    p.extend(bits([aperture, focus, data.filter, settings.filter.has_negative_lobes() as u32 as f32]));
     // As `PixelSampler::with` and `Grid::new`.
     let kind = match settings.sampler {
         SamplerKind::Sobol => 0,

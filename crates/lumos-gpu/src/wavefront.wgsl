@@ -42,14 +42,14 @@ const W_TERMS: u32 = 28u;     // the emission and indirect terms (6)
 const W_FEATURES: u32 = 34u;  // albedo, normal, tint (9)
 const W_SHADOW: u32 = 43u;    // origin, direction, t_max, value (10)
 const W_KIND: u32 = 53u;      // what the ray hit: 0 nothing, 1 + the material's kind
-const W_FIELDS: u32 = 54u;
+const W_WEIGHT: u32 = 54u;    // the sample's filter weight
 // The queues after the fields (capacity words each): two of paths (this bounce's and the
 // next's, swapped by parity), the sorted one, the shadow rays'.
-const Q_PATHS: u32 = 54u;
-const Q_SORTED: u32 = 56u;
-const Q_SHADOW: u32 = 57u;
+const Q_PATHS: u32 = 55u;
+const Q_SORTED: u32 = 57u;
+const Q_SHADOW: u32 = 58u;
 // Words of state per path (src/lib.rs sizes the buffer by it).
-const WAVE_WORDS: u32 = 58u;
+const WAVE_WORDS: u32 = 59u;
 
 // Counters.
 const C_QUEUED: u32 = 0u;   // paths in this bounce's queue
@@ -152,6 +152,7 @@ fn generate(@builtin(global_invocation_id) id: vec3<u32>) {
     wave[at(W_KEY, j)] = st.key.x;
     wave[at(W_KEY + 1u, j)] = st.key.y;
     wave[at(W_DIMENSION, j)] = st.dimension;
+    store_f(W_WEIGHT, j, sample_weight);
     store_path(j, start_path(ray));
     store_aovs(j);
     wave[queue(Q_PATHS, j)] = j;
@@ -259,6 +260,7 @@ fn accumulate(@builtin(global_invocation_id) id: vec3<u32>) {
             terms[k] = vec3<f32>(0.0);
         }
         load_aovs(j);
+        sample_weight = load_f(W_WEIGHT, j);
         add_sample(&sums, load3(W_L, j));
     }
     add_to_film(params.rows.x * params.size.x + p, sums);

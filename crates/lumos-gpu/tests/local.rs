@@ -142,7 +142,7 @@ fn unsupported_scenes_are_refused_with_their_reason() {
     let perspective = json!({"type": "perspective", "position": [0, 2.5, 5], "look_at": [0, 0.4, 0], "fov": 45});
     let base = showcase(perspective, 1);
     let cases: Vec<(Value, &str)> = vec![
-        ({ let mut s = base.clone(); s["film"]["filter"] = json!("gaussian"); s }, "filters"),
+        ({ let mut s = base.clone(); s["render"]["spectral"] = json!(true); s }, "spectral mode"),
     ];
     for (scene, reason) in cases {
         let loaded = load(&scene);
@@ -150,6 +150,20 @@ fn unsupported_scenes_are_refused_with_their_reason() {
             Err(GpuError::Unsupported(what)) => assert!(what.contains(reason), "{what:?} should name {reason:?}"),
             other => panic!("expected a refusal naming {reason:?}, got {other:?}"),
         }
+    }
+}
+
+/// The pixel filters (sampled: the sampler's first pair through the filter's table, each
+/// sample weighted by sign): every pixel within 1e-4 relative of the CPU's, with each filter.
+#[test]
+fn pixel_filters_match_the_cpu() {
+    let perspective = json!({"type": "perspective", "position": [0, 2.5, 5], "look_at": [0, 0.4, 0], "fov": 45});
+    for filter in ["triangle", "gaussian", "mitchell", "lanczos"] {
+        let mut scene = showcase(perspective.clone(), 4);
+        scene["film"]["filter"] = json!(filter);
+        let loaded = load(&scene);
+        eprintln!("{filter}");
+        assert_close(&cpu(&loaded), &gpu_render(&loaded), 1e-4, 2);
     }
 }
 

@@ -98,12 +98,13 @@ fn measured_brdfs_under_path_agree_with_the_cpu() {
 /// same but for float rounding (the kernels are compiled apart, and the dispatches sum different
 /// runs of samples), which can tip a branch in a rare path: every pixel within 10⁻⁴ relative
 /// but 1 %. On the Cornell box, on every material and texture kind with area, point and spot
-/// lights, and under an environment map; the AOVs too.
+/// lights, and under an environment map (with the Lanczos filter's signed weights); the AOVs
+/// too.
 #[test]
 fn wavefront_gives_the_megakernels_image() {
     let mut scenes = vec![common::textured_scene("path", 4), common::microfacet_scene("path", 4), common::measured_scene("path", 4)];
     scenes.push(json!({
-        "film": {"width": 32, "height": 20},
+        "film": {"width": 32, "height": 20, "filter": "lanczos"},
         "camera": {"type": "perspective", "position": [0, 1.2, 3.5], "look_at": [0, 0.5, 0], "fov": 45},
         "render": {"integrator": "path", "spp": 8, "max_depth": 5},
         "background": {"image": common::sky_map(), "rotate": 30},

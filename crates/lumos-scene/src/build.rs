@@ -818,7 +818,10 @@ pub fn render_config(desc: &SceneDesc, o: &Overrides) -> Result<RenderConfig> {
         height,
         filter: match desc.film.filter {
             FilterDesc::Box => Filter::Box,
+            FilterDesc::Triangle => Filter::Triangle,
             FilterDesc::Gaussian => Filter::Gaussian,
+            FilterDesc::Mitchell => Filter::Mitchell,
+            FilterDesc::Lanczos => Filter::Lanczos,
         },
         spp: spp as u32,
         seed: o.seed.or(r.seed).unwrap_or(0),

@@ -75,8 +75,14 @@ pub enum FilterDesc {
     /// Box filter.
     #[default]
     Box,
+    /// Tent of radius 1.
+    Triangle,
     /// Gaussian filter.
     Gaussian,
+    /// Mitchell–Netravali, B = C = 1/3.
+    Mitchell,
+    /// Lanczos, τ = 3.
+    Lanczos,
 }
 
 /// `render`.

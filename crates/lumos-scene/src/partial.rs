@@ -19,7 +19,7 @@
 //! `lumos.samples` (the indices held, `0..16,32..48`), `lumos.filter`, `lumos.layers`,
 //! `lumos.size` (the image, `640x480`), `lumos.region` (the pixels whose samples it holds,
 //! `x0,y0,x1,y1`: the image, or a tile) and `lumos.window` (the pixels its channels cover: the
-//! region grown by the filter border),
+//! region, or the whole image for a film of splats),
 //! `lumos.scene` (its name) and `lumos.render` (a hash of the scene and every setting that
 //! changes a sample: films of different renders are never merged).
 
@@ -84,13 +84,6 @@ fn layer_names(layers: usize) -> Vec<&'static str> {
 
 const CHANNELS: [&str; 3] = ["R", "G", "B"];
 
-fn filter_name(f: Filter) -> &'static str {
-    match f {
-        Filter::Box => "box",
-        Filter::Gaussian => "gaussian",
-    }
-}
-
 /// The bytes of the OpenEXR file of `film`, of the render `render` ([`render_id`]) of the scene
 /// named `scene`. Errors name the file `path`.
 pub fn partial_bytes(path: &Path, film: &Film, render: &str, scene: &str) -> Result<Vec<u8>, ImageError> {
@@ -150,7 +143,7 @@ pub fn partial_bytes(path: &Path, film: &Film, render: &str, scene: &str) -> Res
     text("lumos.partial", VERSION);
     text("lumos.spp", &film.spp.to_string());
     text("lumos.samples", &film.samples.to_string());
-    text("lumos.filter", filter_name(film.filter));
+    text("lumos.filter", Filter::name(&film.filter));
     text("lumos.size", &format!("{}x{}", film.width, film.height));
     text("lumos.window", &film.window.to_string());
     text("lumos.region", &film.region.to_string());
@@ -204,10 +197,9 @@ pub fn partial_from_bytes(path: &Path, bytes: Vec<u8>) -> Result<Partial, ImageE
     }
     let spp: u32 = attribute("lumos.spp")?.parse().ok().filter(|&n| n > 0).ok_or_else(|| bad("`lumos.spp` is not a positive sample count".into()))?;
     let samples: SampleSet = attribute("lumos.samples")?.parse().map_err(|e| bad(format!("`lumos.samples`: {e}")))?;
-    let filter = match attribute("lumos.filter")?.as_str() {
-        "box" => Filter::Box,
-        "gaussian" => Filter::Gaussian,
-        other => return Err(bad(format!("`lumos.filter` is `{other}`; expected box or gaussian"))),
+    let filter_text = attribute("lumos.filter")?;
+    let Some(filter) = Filter::from_name(&filter_text) else {
+        return Err(bad(format!("`lumos.filter` is `{filter_text}`; expected one of {}", Filter::ALL.map(|f| f.name()).join(", "))));
     };
     let names_text = attribute("lumos.layers")?;
     let names: Vec<&str> = names_text.split(',').collect();
@@ -307,7 +299,7 @@ mod tests {
         let mut t = film.tile(0, 0, 5, 3).unwrap();
         for (k, (x, y)) in [(0, 0), (4, 2), (2, 1), (2, 1)].into_iter().enumerate() {
             let v = [Color::new(1.0e6, -0.25, 3.0e-7 * k as f32); 8];
-            t.add_sample(Filter::Gaussian, x, y, x as f32 + 0.25, y as f32 + 0.75, &v[..layers]);
+            t.add_sample(x, y, 1.0, &v[..layers]);
         }
         film.add_tile(&t);
         if splats {
@@ -323,10 +315,10 @@ mod tests {
         let path = Path::new("part.exr");
         let mut tile = Film::new_in(7, 6, Filter::Gaussian, 8, 16, true, false, Window { x0: 2, y0: 1, x1: 5, y1: 3 }).unwrap();
         let mut t = tile.tile(2, 1, 5, 3).unwrap();
-        t.add_sample(Filter::Gaussian, 3, 2, 3.6, 2.1, &[Color::new(0.5, 2.0, 1.0e-3); 8]);
+        t.add_sample(3, 2, 1.0, &[Color::new(0.5, 2.0, 1.0e-3); 8]);
         tile.add_tile(&t);
         tile.samples = SampleSet::of(3..9);
-        assert_eq!(tile.window, Window { x0: 0, y0: 0, x1: 7, y1: 5 });
+        assert_eq!(tile.window, tile.region);
         let p = Partial { film: tile, render: "r".into(), scene: "s".into() };
         assert_eq!(partial_from_bytes(path, partial_bytes(path, &p.film, &p.render, &p.scene).unwrap()).unwrap(), p, "a tile");
         for (variance, splats, layers) in [(false, false, 1), (true, false, 1), (true, true, 8), (false, true, 8)] {

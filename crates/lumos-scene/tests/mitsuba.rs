@@ -382,6 +382,11 @@ fn integrator_depths_and_environment() {
     let s = import(&format!("\u{feff}{}", scene(r#"<integrator type="direct"/>"#))).scene;
     assert_eq!((s["render"]["integrator"].as_str(), s["render"]["max_depth"].as_i64()), (Some("whitted"), Some(0)));
     // The particle tracer renders the image from the lights: lumos's bdpt, depth counted alike.
+    // Mitsuba's filters with their defaults are lumos's own.
+    for (mitsuba, lumos) in [("tent", "triangle"), ("gaussian", "gaussian"), ("mitchell", "mitchell"), ("lanczos", "lanczos")] {
+        let xml = scene("").replace("</film>", &format!("<rfilter type=\"{mitsuba}\"/></film>"));
+        assert_eq!(import(&xml).scene["film"]["filter"], lumos, "{mitsuba}");
+    }
     let s = import(&scene(r#"<integrator type="ptracer"><integer name="max_depth" value="5"/><integer name="samples_per_pass" value="4"/></integrator>"#)).scene;
     assert_eq!((s["render"]["integrator"].as_str(), s["render"]["max_depth"].as_i64()), (Some("bdpt"), Some(4)));
 }
@@ -409,6 +414,7 @@ fn broken_files_name_the_place_and_the_problem() {
         ("spectrum file", format!("{head}<emitter type=\"constant\"><spectrum name=\"radiance\" filename=\"sky.spd\"/></emitter></scene>"), ":3:", "spectra from files"),
         ("spectrum plugin", format!("{head}<emitter type=\"constant\"><spectrum name=\"radiance\" type=\"d65\"/></emitter></scene>"), ":3:", "spectrum plugin `d65`"),
         ("ref cycle", format!("{head}<bsdf type=\"twosided\" id=\"a\"><ref id=\"b\"/></bsdf>\n<bsdf type=\"twosided\" id=\"b\"><ref id=\"a\"/></bsdf></scene>"), ":", "a <ref> cycle"),
+        ("filter parameter", "<scene version=\"3.0.0\">\n<sensor type=\"perspective\"><film type=\"hdrfilm\">\n<rfilter type=\"mitchell\"><float name=\"B\" value=\"0.5\"/></rfilter></film></sensor></scene>".to_string(), ":3:1:", "a `mitchell` rfilter with `B` other than Mitsuba's default"),
         ("max_depth 0", format!("{head}<integrator type=\"path\"><integer name=\"max_depth\" value=\"0\"/></integrator></scene>"), ":3:", "max_depth"),
         ("not a scene", "<sceme/>".to_string(), ":1:1:", "expected a Mitsuba `<scene>`"),
         ("no sensor", "<scene>\n</scene>".to_string(), ":1:1:", "no <sensor>"),
@@ -501,7 +507,7 @@ fn mitsubas_own_cornell_box_layout_loads() {
     let s = &imported.scene;
     assert_eq!(s["render"]["max_depth"], 5);
     assert_eq!(s["render"]["spp"], 128);
-    assert_eq!(s["film"]["filter"], "gaussian");
+    assert_eq!(s["film"]["filter"], "triangle");
     assert_eq!(s["objects"][1]["material"], "white");
     assert_eq!(s["objects"][0]["material"]["emission"], serde_json::json!([18.387, 13.9873, 6.75357]));
     assert_eq!(s["objects"][0]["material"]["reflectance"], serde_json::json!([0.885809, 0.698859, 0.666422]));

@@ -257,15 +257,22 @@ fn film(ctx: &Ctx<'_>, el: &Element, out: &mut Out) -> Result<(u64, u64)> {
         };
         filter = match f.ty.as_str() {
             "box" => "box",
-            // The nearest lumos filter: a tent of radius 1 px has σ = 0.41 px, lumos's Gaussian 0.5 px.
-            "tent" => "gaussian",
-            "gaussian" => {
-                if f.float(ctx, "stddev")?.is_some_and(|s| (s - 0.5).abs() > 1e-9) {
-                    return Err(ctx.err(c.offset, "a Gaussian `stddev` other than Mitsuba's default 0.5 is not supported"));
+            // Mitsuba's filters with their default parameters are lumos's (docs/mitsuba.md).
+            "tent" | "gaussian" | "mitchell" | "lanczos" => {
+                let (name, defaults): (&str, &[(&str, f64)]) = match f.ty.as_str() {
+                    "tent" => ("triangle", &[("radius", 1.0)]),
+                    "gaussian" => ("gaussian", &[("stddev", 0.5)]),
+                    "mitchell" => ("mitchell", &[("B", 1.0 / 3.0), ("C", 1.0 / 3.0)]),
+                    _ => ("lanczos", &[("lobes", 3.0)]),
+                };
+                for (key, default) in defaults {
+                    if f.float(ctx, key)?.is_some_and(|v| (v - default).abs() > 1e-6) {
+                        return Err(ctx.err(c.offset, format!("a `{}` rfilter with `{key}` other than Mitsuba's default {default:.4} is not supported", f.ty)));
+                    }
                 }
-                "gaussian"
+                name
             }
-            other => return Err(ctx.err(c.offset, format!("unsupported rfilter plugin `{other}`: expected box, tent or gaussian"))),
+            other => return Err(ctx.err(c.offset, format!("unsupported rfilter plugin `{other}`: expected box, tent, gaussian, mitchell or lanczos"))),
         };
         f.finish(ctx, &[])?;
     }
