@@ -26,7 +26,7 @@ use lumos_core::render::RenderOutput;
 use lumos_core::sampler::SamplerKind;
 use lumos_core::Color;
 use lumos_scene::desc::IntegratorDesc;
-use lumos_scene::image_io::{write_image, Image, ImageFormat};
+use lumos_scene::image_io::{write_image, Display, Image, ImageFormat, Tonemap};
 use lumos_scene::{builtin, LoadedScene, Overrides, SceneError};
 use std::io::IsTerminal;
 use std::path::{Path, PathBuf};
@@ -69,6 +69,33 @@ enum SamplerArg {
     Stratified,
     /// Independent uniform numbers.
     Independent,
+}
+
+/// `--tonemap` (docs/scene-format.md, "Output").
+#[derive(Clone, Copy, ValueEnum)]
+enum TonemapArg {
+    /// Each channel clamped to [0, 1] (the default).
+    Clamp,
+    /// x/(1 + x) per channel.
+    Reinhard,
+    /// The ACES filmic fit three.js uses.
+    Aces,
+    /// AgX, as three.js implements it.
+    Agx,
+    /// The Khronos PBR Neutral tone mapper.
+    PbrNeutral,
+}
+
+impl From<TonemapArg> for Tonemap {
+    fn from(t: TonemapArg) -> Tonemap {
+        match t {
+            TonemapArg::Clamp => Tonemap::Clamp,
+            TonemapArg::Reinhard => Tonemap::Reinhard,
+            TonemapArg::Aces => Tonemap::Aces,
+            TonemapArg::Agx => Tonemap::Agx,
+            TonemapArg::PbrNeutral => Tonemap::PbrNeutral,
+        }
+    }
 }
 
 #[derive(Subcommand)]
@@ -127,6 +154,9 @@ enum Command {
         /// Exposure in stops applied to 8-bit output (PNG).
         #[arg(long, default_value_t = 0.0, allow_negative_numbers = true)]
         exposure: f32,
+        /// The display transform of 8-bit output (PNG), after the exposure.
+        #[arg(long, value_enum, default_value = "clamp")]
+        tonemap: TonemapArg,
         /// Print nothing but errors.
         #[arg(short, long)]
         quiet: bool,
@@ -194,6 +224,10 @@ struct RenderArgs {
     /// Exposure in stops applied to 8-bit output (PNG).
     #[arg(long, default_value_t = 0.0, allow_negative_numbers = true)]
     exposure: f32,
+    /// The display transform of 8-bit output (PNG), after the exposure (default: the scene's
+    /// `film.tonemap`, else clamp).
+    #[arg(long, value_enum)]
+    tonemap: Option<TonemapArg>,
     /// Also write per-term images and the denoiser's features: any of emission, ambient, diffuse, specular, indirect, albedo, normal (comma-separated), as <out>.<name>.<ext>.
     #[arg(long, value_delimiter = ',')]
     aov: Vec<String>,
@@ -282,7 +316,7 @@ fn run() -> ExitCode {
         }
         Command::Convert { input, output, quiet } => run_convert(&input, &output, quiet),
         Command::Plot { profile, output, size, quiet } => run_plot(&profile, output, size, quiet),
-        Command::Merge { output, partials, partial, aov, exposure, quiet } => run_merge(&output, &partials, partial, &aov, exposure, quiet),
+        Command::Merge { output, partials, partial, aov, exposure, tonemap, quiet } => run_merge(&output, &partials, partial, &aov, Display { exposure, tonemap: tonemap.into() }, quiet),
         Command::Serve { scene, port, host, token, open } => run_serve(scene, port, host, token, open),
         Command::Scenes => {
             for name in builtin::names() {
@@ -666,7 +700,7 @@ fn render_in_pool(args: &RenderArgs, scene: Option<String>, output: Option<PathB
         if let Some(d) = &denoiser {
             out.beauty = denoised(d, &out).map_err(Failure::Runtime)?;
         }
-        write_outputs(&output, &out, &args.aov, args.exposure)?;
+        write_outputs(&output, &out, &args.aov, display(args, config))?;
     }
     if !args.quiet {
         let s = &outcome.stats;
@@ -741,7 +775,7 @@ fn resume_film(path: &Path, render_id: &str) -> Result<lumos_core::film::Film, F
 
 /// `lumos merge OUT PARTIAL...`: the partial films summed (exactly) and written as an image, or
 /// with `partial` as a partial film.
-fn run_merge(output: &Path, partials: &[PathBuf], partial: bool, aov: &[String], exposure: f32, quiet: bool) -> Result<(), Failure> {
+fn run_merge(output: &Path, partials: &[PathBuf], partial: bool, aov: &[String], display: Display, quiet: bool) -> Result<(), Failure> {
     if partial && !is_exr(output) {
         return Err(Failure::Usage(format!("{}: --partial writes a partial film, an OpenEXR file (.exr)", output.display())));
     }
@@ -764,7 +798,7 @@ fn run_merge(output: &Path, partials: &[PathBuf], partial: bool, aov: &[String],
         lumos_scene::partial::write_partial(output, film, &merged.render, &merged.scene).map_err(|e| Failure::Runtime(e.to_string()))?;
     } else {
         let out = lumos_core::render::develop(film, Default::default()).map_err(|e| Failure::Runtime(e.to_string()))?;
-        write_outputs(output, &out, aov, exposure)?;
+        write_outputs(output, &out, aov, display)?;
     }
     if !quiet {
         let complete = film.samples.is_whole(film.spp) && film.is_full();
@@ -824,7 +858,7 @@ fn render_on_gpu(args: &RenderArgs, loaded: &lumos_scene::LoadedScene, settings:
     if let Some(d) = denoiser {
         out.beauty = denoised(d, &out).map_err(Failure::Runtime)?;
     }
-    write_outputs(output, &out, &args.aov, args.exposure)?;
+    write_outputs(output, &out, &args.aov, display(args, config))?;
     if !args.quiet {
         let s = &out.stats;
         eprintln!(
@@ -853,12 +887,18 @@ fn integrator_is_path(config: &lumos_scene::RenderConfig) -> bool {
     matches!(config.integrator, IntegratorDesc::Path)
 }
 
-fn write_outputs(output: &Path, out: &RenderOutput, aovs: &[String], exposure: f32) -> Result<(), Failure> {
-    write_image(output, &to_image(out.width, out.height, &out.beauty), exposure).map_err(|e| Failure::Runtime(e.to_string()))?;
+/// How the render's 8-bit outputs are shown: `--exposure`, and `--tonemap` or the scene's
+/// `film.tonemap`.
+fn display(args: &RenderArgs, config: &lumos_scene::RenderConfig) -> Display {
+    Display { exposure: args.exposure, tonemap: args.tonemap.map_or(config.tonemap, Tonemap::from) }
+}
+
+fn write_outputs(output: &Path, out: &RenderOutput, aovs: &[String], display: Display) -> Result<(), Failure> {
+    write_image(output, &to_image(out.width, out.height, &out.beauty), display).map_err(|e| Failure::Runtime(e.to_string()))?;
     if let Some(terms) = &out.terms {
         for a in aovs {
             let i = AOV_NAMES.iter().position(|t| t == a).expect("validated AOV name");
-            write_image(&term_path(output, a), &to_image(out.width, out.height, &terms[i]), exposure).map_err(|e| Failure::Runtime(e.to_string()))?;
+            write_image(&term_path(output, a), &to_image(out.width, out.height, &terms[i]), display).map_err(|e| Failure::Runtime(e.to_string()))?;
         }
     }
     Ok(())

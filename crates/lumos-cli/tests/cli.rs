@@ -280,3 +280,36 @@ fn gpu_device_renders_local_and_refuses_the_rest_with_reasons() {
         assert!((sum - b).abs() <= 1e-5 * b.abs().max(1.0), "value {i}: terms {sum}, image {b}");
     }
 }
+
+/// `--tonemap` and `film.tonemap`: a PNG of an emitter of radiance 3 (one stop of exposure
+/// more: 6) shows each transform's value of it (read back through the sRGB decoding, within
+/// an 8-bit step); the scene's `film.tonemap` is the default; the float output keeps the
+/// radiance.
+#[test]
+fn tonemaps_shape_png_output_only() {
+    use lumos_scene::image_io::{read_image, Tonemap};
+    let dir = temp_dir("tonemap");
+    let scene = r#"{"film": {"width": 4, "height": 4, "tonemap": "aces"}, "camera": {"type": "orthographic", "position": [0, 0, 5], "look_at": [0, 0, 0], "height": 2},
+        "render": {"integrator": "local", "spp": 1}, "objects": [{"shape": "quad", "origin": [-5, -5, 0], "edge_u": [10, 0, 0], "edge_v": [0, 10, 0], "material": {"type": "emitter", "radiance": [3, 1.5, 0.3]}}]}"#;
+    std::fs::write(dir.join("e.json"), scene).unwrap();
+    let step = 1.0 / 255.0;
+    let shown = |png: &str| read_image(&dir.join(png)).unwrap().data[..3].to_vec();
+    let close = |got: &[f32], want: [f64; 3], what: &str| {
+        // Compared in sRGB code values, where the 8-bit step is uniform.
+        let srgb = |v: f64| lumos_scene::image_io::srgb_from_linear(v as f32) as f64;
+        for k in 0..3 {
+            assert!((srgb(got[k] as f64) - srgb(want[k])).abs() <= step, "{what}: {got:?}, expected {want:?}");
+        }
+    };
+    for t in Tonemap::ALL {
+        lumos_ok(&["render", "e.json", "--tonemap", t.name(), "--exposure", "1", "-o", "t.png", "--quiet"], &dir);
+        close(&shown("t.png"), t.apply([6.0, 3.0, 0.6]), t.name());
+    }
+    lumos_ok(&["render", "e.json", "-o", "d.png", "--quiet"], &dir);
+    close(&shown("d.png"), Tonemap::Aces.apply([3.0, 1.5, 0.3]), "the scene's aces");
+    assert_ne!(Tonemap::Aces.apply([3.0, 1.5, 0.3]), Tonemap::Clamp.apply([3.0, 1.5, 0.3]));
+    lumos_ok(&["render", "e.json", "--tonemap", "agx", "-o", "f.pfm", "--quiet"], &dir);
+    assert_eq!(&read_pfm(&dir.join("f.pfm")).2[..3], &[3.0, 1.5, 0.3]);
+    let r = lumos(&["render", "e.json", "--tonemap", "filmic", "-o", "x.png"], &dir);
+    assert_eq!(r.status.code(), Some(2), "an unknown tone mapper is a usage error");
+}

@@ -3,7 +3,7 @@
 
 use crate::desc::*;
 use crate::error::{Result, SceneError};
-use crate::image_io::{read_image, TexelEncoding};
+use crate::image_io::{read_image, TexelEncoding, Tonemap};
 use crate::memory;
 use crate::mesh_io::{self, MeshCache};
 use crate::textures::ImageCache;
@@ -73,6 +73,8 @@ pub struct RenderConfig {
     pub xyz: bool,
     /// Sampler (`render.sampler`, `--sampler`).
     pub sampler: lumos_core::sampler::SamplerKind,
+    /// The display transform of 8-bit output (`film.tonemap`).
+    pub tonemap: crate::image_io::Tonemap,
 }
 
 /// Bytes per primitive the BVH build takes at its peak: bounds and build records (about 100)
@@ -831,6 +833,13 @@ pub fn render_config(desc: &SceneDesc, o: &Overrides) -> Result<RenderConfig> {
         film_key: if o.width.is_some() { "--width" } else if o.height.is_some() { "--height" } else { "film.width" },
         spectral: o.spectral.or(r.spectral).unwrap_or(false),
         xyz: desc.film.color_space == ColorSpaceDesc::Xyz,
+        tonemap: match desc.film.tonemap {
+            TonemapDesc::Clamp => Tonemap::Clamp,
+            TonemapDesc::Reinhard => Tonemap::Reinhard,
+            TonemapDesc::Aces => Tonemap::Aces,
+            TonemapDesc::Agx => Tonemap::Agx,
+            TonemapDesc::PbrNeutral => Tonemap::PbrNeutral,
+        },
         sampler: o.sampler.or(r.sampler.map(|s| s.kind())).unwrap_or_default(),
     };
     config.check_memory(false, false)?;

@@ -55,6 +55,27 @@ pub struct FilmDesc {
     /// The colour space of the written image: linear sRGB (default) or CIE XYZ.
     #[serde(default)]
     pub color_space: ColorSpaceDesc,
+    /// The display transform of 8-bit output (`clamp`, `reinhard`, `aces`, `agx`,
+    /// `pbr-neutral`).
+    #[serde(default)]
+    pub tonemap: TonemapDesc,
+}
+
+/// `film.tonemap`.
+#[derive(Debug, Clone, Copy, Default, Deserialize, PartialEq, Eq)]
+#[serde(rename_all = "kebab-case")]
+pub enum TonemapDesc {
+    /// Each channel clamped to [0, 1].
+    #[default]
+    Clamp,
+    /// x/(1 + x).
+    Reinhard,
+    /// The ACES filmic fit of three.js.
+    Aces,
+    /// AgX.
+    Agx,
+    /// Khronos PBR Neutral.
+    PbrNeutral,
 }
 
 /// `film.color_space`.

@@ -243,8 +243,9 @@ pub fn partial_from_bytes(path: &Path, bytes: Vec<u8>) -> Result<Partial, ImageE
         Ok(out)
     };
     let weights = read64("lumos.weight")?;
-    if weights.iter().any(|&w| w < 0) {
-        return Err(bad("`lumos.weight` holds a negative weight".into()));
+    // A pixel's weight sum is negative only under a filter with negative lobes.
+    if !filter.has_negative_lobes() && weights.iter().any(|&w| w < 0) {
+        return Err(bad(format!("`lumos.weight` holds a negative weight, which the {} filter never gives", filter.name())));
     }
     let sums = read_layers("lumos.sum")?;
     let splats = if has("lumos.splat.image.R.lo") { read_layers("lumos.splat")? } else { Vec::new() };
@@ -321,6 +322,14 @@ mod tests {
         assert_eq!(tile.window, tile.region);
         let p = Partial { film: tile, render: "r".into(), scene: "s".into() };
         assert_eq!(partial_from_bytes(path, partial_bytes(path, &p.film, &p.render, &p.scene).unwrap()).unwrap(), p, "a tile");
+        // A signed filter's pixel may hold a negative weight sum.
+        let mut signed = Film::new(3, 2, Filter::Lanczos, 1, 4, false, false).unwrap();
+        let mut t = signed.tile(0, 0, 3, 2).unwrap();
+        t.add_sample(1, 1, -1.845, &[Color::new(0.5, 2.0, 1.0e-3)]);
+        signed.add_tile(&t);
+        signed.samples = SampleSet::of(0..1);
+        let p = Partial { film: signed, render: "r".into(), scene: "s".into() };
+        assert_eq!(partial_from_bytes(path, partial_bytes(path, &p.film, &p.render, &p.scene).unwrap()).unwrap(), p, "a signed weight");
         for (variance, splats, layers) in [(false, false, 1), (true, false, 1), (true, true, 8), (false, true, 8)] {
             let p = Partial { film: film_with(variance, splats, layers), render: "0123456789abcdef".into(), scene: "cornell-box".into() };
             let back = partial_from_bytes(path, partial_bytes(path, &p.film, &p.render, &p.scene).unwrap()).unwrap();

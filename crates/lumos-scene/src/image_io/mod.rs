@@ -339,32 +339,49 @@ pub fn png_byte(linear: f32, exposure: f32) -> u8 {
 // Public entry points
 // ---------------------------------------------------------------------------
 
+/// How an image is shown in 8-bit output: its exposure in stops, then its display transform
+/// (PNG only; EXR, PFM and HDR store the linear values unchanged). A bare `f32` is an exposure
+/// with the default `clamp`.
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct Display {
+    /// Stops: the values are multiplied by 2^exposure.
+    pub exposure: f32,
+    /// The display transform after the exposure, before the sRGB encoding.
+    pub tonemap: Tonemap,
+}
+
+impl From<f32> for Display {
+    fn from(exposure: f32) -> Display {
+        Display { exposure, tonemap: Tonemap::Clamp }
+    }
+}
+
 /// Writes `image` to `path`, in the format given by its extension.
 ///
-/// `exposure` is in stops and applies only to PNG (see [`png_byte`]); EXR,
-/// PFM and HDR store the linear values unchanged. The write is atomic: the
+/// `display` (the exposure in stops, the tone mapper) applies only to PNG (see [`png_byte`]
+/// and [`Tonemap`]); EXR, PFM and HDR store the linear values unchanged. The write is atomic: the
 /// file is written to a temporary file in the same directory, synced and
 /// renamed over the target; on error the temporary is removed and the target
 /// is untouched. Zero-size images and images whose `data` length is not
 /// `width * height * 3` are refused.
-pub fn write_image(path: &Path, image: &Image, exposure: f32) -> Result<(), ImageError> {
+pub fn write_image(path: &Path, image: &Image, display: impl Into<Display>) -> Result<(), ImageError> {
     let format = ImageFormat::detect(path, Operation::Write)?;
     check_size(path, image)?;
     let bytes = match format {
         ImageFormat::Pfm => encode_pfm(image),
         ImageFormat::Hdr => encode_hdr(image),
         ImageFormat::Exr => encode_exr(path, image)?,
-        ImageFormat::Png => encode_png(path, image, exposure)?,
+        ImageFormat::Png => encode_png(path, image, display.into())?,
     };
     write_atomically(path, &bytes)
 }
 
-/// The bytes of the PNG file [`write_image`] writes for `image` with `exposure` (to show an
+/// The bytes of the PNG file [`write_image`] writes for `image` with `display` (to show an
 /// image in a notebook without a file). Errors name the file `<memory>.png`.
-pub fn png_bytes(image: &Image, exposure: f32) -> Result<Vec<u8>, ImageError> {
+pub fn png_bytes(image: &Image, display: impl Into<Display>) -> Result<Vec<u8>, ImageError> {
     let path = Path::new("<memory>.png");
     check_size(path, image)?;
-    encode_png(path, image, exposure)
+    encode_png(path, image, display.into())
 }
 
 /// The bytes of the OpenEXR file [`write_image`] writes for `image` (to send a render over
@@ -565,9 +582,11 @@ mod png;
 mod texture;
 #[cfg(test)]
 mod tests;
+mod tonemap;
 
 use self::hdr::*;
 use self::openexr::*;
 use self::pfm::*;
 use self::png::*;
 pub use self::texture::{decode_texture, read_texture, TexelEncoding, TEXTURE_EXTENSIONS};
+pub use self::tonemap::Tonemap;

@@ -1,15 +1,25 @@
-//! 8-bit sRGB PNG through the `image` crate; exposure and the sRGB curve on write.
+//! 8-bit sRGB PNG through the `image` crate; exposure, the display transform and the sRGB
+//! curve on write.
 
 #[allow(unused_imports)]
 use super::*;
 
-pub(super) fn encode_png(path: &Path, image: &Image, exposure: f32) -> Result<Vec<u8>, ImageError> {
+pub(super) fn encode_png(path: &Path, image: &Image, display: Display) -> Result<Vec<u8>, ImageError> {
     use image::ImageEncoder;
     let (Ok(w), Ok(h)) = (u32::try_from(image.width), u32::try_from(image.height)) else {
         return Err(invalid(path, "image is too large for PNG"));
     };
-    let quantizer = PngQuantizer::new(exposure);
-    let bytes: Vec<u8> = image.data.iter().map(|&v| quantizer.byte(v)).collect();
+    let bytes: Vec<u8> = match display.tonemap {
+        // Clamping is per channel: the quantizer's thresholds, no power function per value.
+        Tonemap::Clamp => {
+            let quantizer = PngQuantizer::new(display.exposure);
+            image.data.iter().map(|&v| quantizer.byte(v)).collect()
+        }
+        t => {
+            let scale = f64::from(display.exposure).exp2();
+            image.data.chunks_exact(3).flat_map(|c| t.apply([0, 1, 2].map(|k| f64::from(c[k]) * scale)).map(|v| (encode_srgb(v) * 255.0).round() as u8)).collect()
+        }
+    };
     let mut out = Vec::new();
     image::codecs::png::PngEncoder::new(&mut out)
         .write_image(&bytes, w, h, image::ExtendedColorType::Rgb8)
