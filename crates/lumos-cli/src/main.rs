@@ -71,31 +71,10 @@ enum SamplerArg {
     Independent,
 }
 
-/// `--tonemap` (docs/scene-format.md, "Output").
-#[derive(Clone, Copy, ValueEnum)]
-enum TonemapArg {
-    /// Each channel clamped to [0, 1] (the default).
-    Clamp,
-    /// x/(1 + x) per channel.
-    Reinhard,
-    /// The ACES filmic fit three.js uses.
-    Aces,
-    /// AgX, as three.js implements it.
-    Agx,
-    /// The Khronos PBR Neutral tone mapper.
-    PbrNeutral,
-}
-
-impl From<TonemapArg> for Tonemap {
-    fn from(t: TonemapArg) -> Tonemap {
-        match t {
-            TonemapArg::Clamp => Tonemap::Clamp,
-            TonemapArg::Reinhard => Tonemap::Reinhard,
-            TonemapArg::Aces => Tonemap::Aces,
-            TonemapArg::Agx => Tonemap::Agx,
-            TonemapArg::PbrNeutral => Tonemap::PbrNeutral,
-        }
-    }
+/// `--tonemap` (docs/scene-format.md, "Render settings and output"): a tone mapper by name.
+fn tonemap_parser() -> impl clap::builder::TypedValueParser<Value = Tonemap> {
+    use clap::builder::TypedValueParser;
+    clap::builder::PossibleValuesParser::new(Tonemap::ALL.map(|t| t.name())).map(|name| Tonemap::from_name(&name).expect("a listed name"))
 }
 
 #[derive(Subcommand)]
@@ -155,8 +134,8 @@ enum Command {
         #[arg(long, default_value_t = 0.0, allow_negative_numbers = true)]
         exposure: f32,
         /// The display transform of 8-bit output (PNG), after the exposure.
-        #[arg(long, value_enum, default_value = "clamp")]
-        tonemap: TonemapArg,
+        #[arg(long, value_parser = tonemap_parser(), default_value = "clamp")]
+        tonemap: Tonemap,
         /// Print nothing but errors.
         #[arg(short, long)]
         quiet: bool,
@@ -226,8 +205,8 @@ struct RenderArgs {
     exposure: f32,
     /// The display transform of 8-bit output (PNG), after the exposure (default: the scene's
     /// `film.tonemap`, else clamp).
-    #[arg(long, value_enum)]
-    tonemap: Option<TonemapArg>,
+    #[arg(long, value_parser = tonemap_parser())]
+    tonemap: Option<Tonemap>,
     /// Also write per-term images and the denoiser's features: any of emission, ambient, diffuse, specular, indirect, albedo, normal (comma-separated), as <out>.<name>.<ext>.
     #[arg(long, value_delimiter = ',')]
     aov: Vec<String>,
@@ -316,7 +295,7 @@ fn run() -> ExitCode {
         }
         Command::Convert { input, output, quiet } => run_convert(&input, &output, quiet),
         Command::Plot { profile, output, size, quiet } => run_plot(&profile, output, size, quiet),
-        Command::Merge { output, partials, partial, aov, exposure, tonemap, quiet } => run_merge(&output, &partials, partial, &aov, Display { exposure, tonemap: tonemap.into() }, quiet),
+        Command::Merge { output, partials, partial, aov, exposure, tonemap, quiet } => run_merge(&output, &partials, partial, &aov, Display { exposure, tonemap }, quiet),
         Command::Serve { scene, port, host, token, open } => run_serve(scene, port, host, token, open),
         Command::Scenes => {
             for name in builtin::names() {
@@ -847,7 +826,7 @@ fn render_on_gpu(args: &RenderArgs, loaded: &lumos_scene::LoadedScene, settings:
     }
     let config = &loaded.config;
     let integrator = lumos_gpu::GpuIntegrator::of(config).map_err(|e| Failure::Runtime(e.to_string()))?;
-    lumos_gpu::check_loaded(loaded, integrator, settings).map_err(|e| Failure::Runtime(e.to_string()))?;
+    lumos_gpu::check(&loaded.scene, integrator, settings).map_err(|e| Failure::Runtime(e.to_string()))?;
     let gpu = lumos_gpu::Gpu::new().map_err(|e| Failure::Runtime(e.to_string()))?;
     // Ctrl-C (long::STOP) stops at the next band of rows; nothing is written then.
     let mut out = match gpu.render_with(&loaded.scene, integrator, settings, &|_, _| {}, &long::STOP) {
@@ -868,7 +847,7 @@ fn render_on_gpu(args: &RenderArgs, loaded: &lumos_scene::LoadedScene, settings:
             config.height,
             config.spp,
             config.integrator.name(),
-            if integrator_is_path(config) && gpu.path_kernel() == lumos_gpu::PathKernel::Wavefront { " (wavefront)" } else { "" },
+            if matches!(config.integrator, IntegratorDesc::Path) && gpu.path_kernel() == lumos_gpu::PathKernel::Wavefront { " (wavefront)" } else { "" },
             gpu.name(),
             load_seconds,
             loaded.scene.primitive_count(),
@@ -882,15 +861,10 @@ fn render_on_gpu(args: &RenderArgs, loaded: &lumos_scene::LoadedScene, settings:
     Ok(())
 }
 
-/// Whether the scene renders with `path`.
-fn integrator_is_path(config: &lumos_scene::RenderConfig) -> bool {
-    matches!(config.integrator, IntegratorDesc::Path)
-}
-
 /// How the render's 8-bit outputs are shown: `--exposure`, and `--tonemap` or the scene's
 /// `film.tonemap`.
 fn display(args: &RenderArgs, config: &lumos_scene::RenderConfig) -> Display {
-    Display { exposure: args.exposure, tonemap: args.tonemap.map_or(config.tonemap, Tonemap::from) }
+    Display { exposure: args.exposure, tonemap: args.tonemap.unwrap_or(config.tonemap) }
 }
 
 fn write_outputs(output: &Path, out: &RenderOutput, aovs: &[String], display: Display) -> Result<(), Failure> {

@@ -836,13 +836,15 @@ mod tests {
     /// (box, tent and Mitchell–Netravali integrate to exactly 1 as defined; Simpson's rule on
     /// 6000 intervals), Mitchell's k(0) = (6 − 2B)/6 = 8/9, k(1) = 1/18, k(2) = 0, Lanczos 1 at 0
     /// and 0 at the integers, the Gaussian e^(−x²/2σ²) less its value at the radius.
+    /// ∫ f₁ over its support by Simpson's rule on 6000 intervals.
+    fn integral(f: Filter) -> f64 {
+        let (r, n) = (f.radius(), 6000);
+        let h = 2.0 * r / n as f64;
+        (0..n).map(|i| -r + i as f64 * h).map(|a| (f.profile(a) + 4.0 * f.profile(a + h / 2.0) + f.profile(a + h)) * h / 6.0).sum::<f64>()
+    }
+
     #[test]
     fn filter_profiles_match_their_definitions() {
-        let integral = |f: Filter| {
-            let (r, n) = (f.radius(), 6000);
-            let h = 2.0 * r / n as f64;
-            (0..n).map(|i| -r + i as f64 * h).map(|a| (f.profile(a) + 4.0 * f.profile(a + h / 2.0) + f.profile(a + h)) * h / 6.0).sum::<f64>()
-        };
         for f in [Filter::Box, Filter::Triangle, Filter::Mitchell] {
             assert!((integral(f) - 1.0).abs() < 1e-9, "{f:?}: {}", integral(f));
         }
@@ -866,10 +868,7 @@ mod tests {
         for f in Filter::ALL.into_iter().filter(|f| *f != Filter::Box) {
             let t = f.table();
             let r = f.radius();
-            let total = {
-                let (n, h) = (6000, 2.0 * r / 6000.0);
-                (0..n).map(|i| -r + i as f64 * h).map(|a| (f.profile(a) + 4.0 * f.profile(a + h / 2.0) + f.profile(a + h)) * h / 6.0).sum::<f64>()
-            };
+            let total = integral(f);
             let bins = (16.0 * r) as usize;
             let mut histogram = vec![0.0f64; bins];
             let n = 200_000;

@@ -116,8 +116,9 @@ pub fn layer_count(terms: bool) -> usize {
 }
 
 /// The most bytes [`render`] allocates for `settings` (with the variance sums when
-/// `variance`): the film's accumulators, the finished tiles held until they are added, and the developed layers returned. Saturates instead of overflowing.
-/// The scene itself is not counted.
+/// `variance`): the film's accumulators, the finished tiles held until they are added, and
+/// the developed layers returned. Saturates instead of overflowing. The scene itself is not
+/// counted.
 pub fn memory_needed(settings: &RenderSettings, variance: bool) -> u64 {
     let layers = layer_count(settings.terms);
     let pixels = (settings.width as u64).saturating_mul(settings.height as u64);

@@ -123,17 +123,21 @@ pub struct Gpu {
     samples_per_dispatch: u64,
 }
 
-/// The kernels of the wavefront `path` (src/wavefront.wgsl), in the order a bounce runs them,
-/// and their bind group's layout (all eleven bindings).
+/// The kernels of the wavefront `path` (src/wavefront.wgsl): those of a bounce in the order
+/// [`BOUNCE_STAGES`] runs them, and their bind group's layout (all eleven bindings).
 struct Wavefront {
     layout: wgpu::BindGroupLayout,
     generate: wgpu::ComputePipeline,
-    bounce: [wgpu::ComputePipeline; 6],
+    bounce: Vec<wgpu::ComputePipeline>,
     accumulate: wgpu::ComputePipeline,
 }
 
+/// The wavefront's kernels of one bounce, in order, and whether each is one invocation.
+const BOUNCE_STAGES: [(&str, bool); 6] = [("extend", false), ("sort_setup", true), ("sort", false), ("shade", false), ("connect_shadows", false), ("next", true)];
 /// Words of state per path of the wavefront (wavefront.wgsl's `WAVE_WORDS`).
 const WAVE_WORDS: u64 = 59;
+/// Words of the wavefront's counters (wavefront.wgsl: `C_QUEUED` … `C_PLACES` + 8).
+const COUNTERS: u64 = 20;
 /// The most paths the wavefront keeps in flight (its state: 236 bytes each).
 const WAVE_PATHS: u64 = 1 << 20;
 /// Bounces the wavefront runs between looks at whether any path is left (unbounded depth).
@@ -204,12 +208,10 @@ impl Gpu {
                 }
                 let layout = self.device.create_bind_group_layout(&wgpu::BindGroupLayoutDescriptor { label: Some("wavefront"), entries: &entries });
                 let source = format!("{}\n{}", include_str!("path.wgsl"), include_str!("wavefront.wgsl"));
-                let stages = ["generate", "extend", "sort_setup", "sort", "shade", "connect_shadows", "next", "accumulate"];
-                let mut pipelines = compile(&self.device, "wavefront", &source, Some(&layout), &stages)?.into_iter();
-                let mut take = || pipelines.next().expect("one pipeline per stage");
-                let generate = take();
-                let bounce = std::array::from_fn(|_| take());
-                let accumulate = take();
+                let stages: Vec<&str> = std::iter::once("generate").chain(BOUNCE_STAGES.map(|(name, _)| name)).chain(["accumulate"]).collect();
+                let mut bounce = compile(&self.device, "wavefront", &source, Some(&layout), &stages)?;
+                let accumulate = bounce.pop().expect("one pipeline per stage");
+                let generate = bounce.remove(0);
                 Ok(Wavefront { layout, generate, bounce, accumulate })
             })
             .as_ref()
@@ -259,14 +261,11 @@ impl Gpu {
                 limits.max_storage_buffer_binding_size.min(limits.max_buffer_size) >> 20
             )));
         }
-        let scope = self.device.push_error_scope(wgpu::ErrorFilter::Validation);
-        let buffers = data.buffers(&self.device);
         let (pipeline, max_depth, light_samples) = match integrator {
             GpuIntegrator::Local { light_samples } => (&self.local, None, light_samples),
             GpuIntegrator::Whitted { max_depth, light_samples } => (&self.whitted, Some(max_depth), light_samples),
             GpuIntegrator::Path { max_depth } => (&self.path, max_depth, 1),
         };
-        let film = self.device.create_buffer(&wgpu::BufferDescriptor { label: Some("film"), size: film_bytes, usage: wgpu::BufferUsages::STORAGE | wgpu::BufferUsages::COPY_SRC, mapped_at_creation: false });
         let spp = settings.spp.max(1);
         let total = (width * height) as u64 * spp as u64;
         // The wavefront's kernels, for `path` when asked; its paths in flight bound a dispatch.
@@ -282,19 +281,22 @@ impl Gpu {
             let chunk = (per_dispatch / (rows * width) as u64).clamp(1, spp as u64) as u32;
             dispatches.extend((0..spp).step_by(chunk as usize).map(|first| (row, rows, first..(first + chunk).min(spp))));
         }
-        // The wavefront's state and counters, for the largest dispatch's paths.
-        let capacity = dispatches.iter().map(|(_, rows, samples)| (rows * width) as u64 * (samples.end - samples.start) as u64).max().unwrap_or(0);
-        let wave = match wavefront {
-            Some(_) if capacity * WAVE_WORDS * 4 > limits.max_storage_buffer_binding_size.min(limits.max_buffer_size) => {
-                return Err(GpuError::Unsupported(format!("the wavefront kernel for an image {width} pixels wide on {}: its state exceeds the device's largest buffer", self.info.name)));
-            }
-            Some(_) => {
-                let state = self.device.create_buffer(&wgpu::BufferDescriptor { label: Some("wavefront"), size: capacity * WAVE_WORDS * 4, usage: wgpu::BufferUsages::STORAGE, mapped_at_creation: false });
-                let counters = self.device.create_buffer(&wgpu::BufferDescriptor { label: Some("wavefront counters"), size: 4 * COUNTERS, usage: wgpu::BufferUsages::STORAGE | wgpu::BufferUsages::COPY_DST | wgpu::BufferUsages::COPY_SRC, mapped_at_creation: false });
-                Some((state, counters))
-            }
-            None => None,
+        // The wavefront's state, for the largest dispatch's paths (0: none).
+        let capacity = match wavefront {
+            Some(_) => dispatches.iter().map(|(_, rows, samples)| (rows * width) as u64 * (samples.end - samples.start) as u64).max().unwrap_or(0),
+            None => 0,
         };
+        if capacity * WAVE_WORDS * 4 > limits.max_storage_buffer_binding_size.min(limits.max_buffer_size) {
+            return Err(GpuError::Unsupported(format!("the wavefront kernel for an image {width} pixels wide on {}: its state exceeds the device's largest buffer", self.info.name)));
+        }
+        let scope = self.device.push_error_scope(wgpu::ErrorFilter::Validation);
+        let buffers = data.buffers(&self.device);
+        let film = self.device.create_buffer(&wgpu::BufferDescriptor { label: Some("film"), size: film_bytes, usage: wgpu::BufferUsages::STORAGE | wgpu::BufferUsages::COPY_SRC, mapped_at_creation: false });
+        let wave = wavefront.map(|_| {
+            let state = self.device.create_buffer(&wgpu::BufferDescriptor { label: Some("wavefront"), size: capacity * WAVE_WORDS * 4, usage: wgpu::BufferUsages::STORAGE, mapped_at_creation: false });
+            let counters = self.device.create_buffer(&wgpu::BufferDescriptor { label: Some("wavefront counters"), size: 4 * COUNTERS, usage: wgpu::BufferUsages::STORAGE | wgpu::BufferUsages::COPY_DST | wgpu::BufferUsages::COPY_SRC, mapped_at_creation: false });
+            (state, counters)
+        });
         // Bindings 0 to 8: the parameters, the scene's arrays 1 to 6, the film, the textures;
         // the wavefront's 9 and 10: its paths' state, its counters.
         let (scene_arrays, textures) = buffers.split_at(6);
@@ -352,9 +354,6 @@ impl Gpu {
     }
 }
 
-/// Words of the wavefront's counters (wavefront.wgsl: `C_QUEUED` … `C_PLACES` + 8).
-const COUNTERS: u64 = 20;
-
 impl Gpu {
     /// Waits for the work submitted so far.
     fn wait(&self) -> Result<(), GpuError> {
@@ -402,11 +401,9 @@ impl Gpu {
                     pass.dispatch_workgroups(paths.div_ceil(64), 1, 1);
                 }
                 for _ in 0..bounces {
-                    // extend, sort_setup, sort, shade, connect_shadows, next: the one-invocation
-                    // kernels are sort_setup and next.
-                    for (k, stage) in w.bounce.iter().enumerate() {
+                    for (stage, (_, single)) in w.bounce.iter().zip(BOUNCE_STAGES) {
                         pass.set_pipeline(stage);
-                        pass.dispatch_workgroups(if k == 1 || k == 5 { 1 } else { paths.div_ceil(64) }, 1, 1);
+                        pass.dispatch_workgroups(if single { 1 } else { paths.div_ceil(64) }, 1, 1);
                     }
                 }
             }
@@ -457,16 +454,6 @@ const BACKENDS: wgpu::Backends = wgpu::Backends::VULKAN.union(wgpu::Backends::ME
 /// Whether the GPU renders `scene` with `integrator` and `settings` as the CPU would: `Err`
 /// names the first thing it does not render yet.
 pub fn check(scene: &Scene, integrator: GpuIntegrator, settings: &RenderSettings) -> Result<(), GpuError> {
-    check_with(scene, integrator, settings, &|i| format!("material {i}"))
-}
-
-/// [`check`] of a loaded scene, naming a material it refuses by where the description has it
-/// (`materials.paint`).
-pub fn check_loaded(loaded: &lumos_scene::LoadedScene, integrator: GpuIntegrator, settings: &RenderSettings) -> Result<(), GpuError> {
-    check_with(&loaded.scene, integrator, settings, &|i| loaded.material_paths.get(i).cloned().unwrap_or_else(|| format!("material {i}")))
-}
-
-fn check_with(scene: &Scene, integrator: GpuIntegrator, settings: &RenderSettings, material: &dyn Fn(usize) -> String) -> Result<(), GpuError> {
     let no = |what: &str| Err(GpuError::Unsupported(what.to_string()));
     if settings.spectral {
         return no("spectral mode");
@@ -476,5 +463,5 @@ fn check_with(scene: &Scene, integrator: GpuIntegrator, settings: &RenderSetting
             return Err(GpuError::Unsupported(format!("`whitted` deeper than {WHITTED_MAX_DEPTH} bounces (max_depth {max_depth})")));
         }
     }
-    upload::check_scene(scene, material).map_err(GpuError::Unsupported)
+    upload::check_scene(scene).map_err(GpuError::Unsupported)
 }

@@ -139,7 +139,11 @@ fn measured_pdf(at: u32, wo: vec3<f32>, wi: vec3<f32>) -> f32 {
     if !(wo.z > 0.0 && wi.z > 0.0) {
         return 0.0;
     }
-    let b = measured_bin(at, outgoing_bin(wo));
+    return measured_pdf_in(at, measured_bin(at, outgoing_bin(wo)), wo, wi);
+}
+
+// `measured_pdf` of directions above the surface, wo's θ_o bin's distributions from word b.
+fn measured_pdf_in(at: u32, b: u32, wo: vec3<f32>, wi: vec3<f32>) -> f32 {
     let cosine = wi.z * INV_PI;
     if texture_word_f32(b) == 0.0 {
         return cosine;
@@ -186,5 +190,5 @@ fn sample_measured(at: u32, n: vec3<f32>, wo: vec3<f32>, u_lobe: f32, u: vec2<f3
     if !(wi.z > 0.0) || !is_finite3(wi) {
         return none;
     }
-    return glossy(to_world(n, wi), measured_pdf(at, wo, wi), measured_brdf(at, wo, wi) * wi.z);
+    return glossy(to_world(n, wi), measured_pdf_in(at, b, wo, wi), measured_brdf(at, wo, wi) * wi.z);
 }

@@ -134,16 +134,10 @@ impl TextureTable {
         let at = self.texels.len();
         let (w, h) = env.size();
         let (rows, columns) = env.distributions();
-        self.texels.extend([w as u32, h as u32, env.rotation().to_bits(), rows.total().to_bits()]);
-        self.texels.extend(rows.cdf().iter().map(|c| c.to_bits()));
+        self.texels.extend([w as u32, h as u32, env.rotation().to_bits()]);
+        self.distribution(Some(rows), h);
         for column in columns {
-            match column {
-                Some(d) => {
-                    self.texels.push(d.total().to_bits());
-                    self.texels.extend(d.cdf().iter().map(|c| c.to_bits()));
-                }
-                None => self.texels.resize(self.texels.len() + w + 1, 0),
-            }
+            self.distribution(column.as_ref(), w);
         }
         for y in 0..h {
             for x in 0..w {
@@ -169,19 +163,12 @@ impl TextureTable {
         self.texels.extend([nh as u32, nd as u32, np as u32, 0]);
         let (edges, cells) = m.rows();
         self.texels.extend(edges.iter().chain(cells).map(|v| v.to_bits()));
-        let distribution = |words: &mut Vec<u32>, d: Option<&Distribution1d>, n: usize| match d {
-            Some(d) => {
-                words.push(d.total().to_bits());
-                words.extend(d.cdf().iter().map(|c| c.to_bits()));
-            }
-            None => words.resize(words.len() + 1 + n, 0),
-        };
         for bin in m.half_distributions() {
             match bin {
                 Some((rows, columns)) => {
-                    distribution(&mut self.texels, Some(rows), HALF_ROWS);
+                    self.distribution(Some(rows), HALF_ROWS);
                     for c in columns {
-                        distribution(&mut self.texels, c.as_ref(), HALF_COLUMNS);
+                        self.distribution(c.as_ref(), HALF_COLUMNS);
                     }
                 }
                 None => self.texels.resize(self.texels.len() + MEASURED_BIN, 0),
@@ -200,10 +187,22 @@ impl TextureTable {
     fn filter(&mut self, t: &lumos_core::film::FilterTable) -> f32 {
         let at = self.texels.len();
         let n = t.negative.len();
-        self.texels.extend([n as u32, t.radius.to_bits(), t.weight.to_bits(), t.bins.total().to_bits()]);
-        self.texels.extend(t.bins.cdf().iter().map(|c| c.to_bits()));
+        self.texels.extend([n as u32, t.radius.to_bits(), t.weight.to_bits()]);
+        self.distribution(Some(&t.bins), n);
         self.texels.extend(t.negative.iter().map(|&b| b as u32));
         self.data_header(6, at)
+    }
+
+    /// Distribution `d` of `n` items as the shaders read one: its total, then its running sums
+    /// (f32 bits); `None` (no weight) as n + 1 zeros.
+    fn distribution(&mut self, d: Option<&Distribution1d>, n: usize) {
+        match d {
+            Some(d) => {
+                self.texels.push(d.total().to_bits());
+                self.texels.extend(d.cdf().iter().map(|c| c.to_bits()));
+            }
+            None => self.texels.resize(self.texels.len() + 1 + n, 0),
+        }
     }
 
     /// The table's words.
@@ -267,7 +266,7 @@ fn material_record(m: &Material, textures: &mut TextureTable) -> [[f32; 4]; 10] 
             (&none, &none, &none, &none, &none, None)
         }
         // An emitter.
-        _ => (&none, &none, &none, &none, &none, None),
+        Bsdf::Black => (&none, &none, &none, &none, &none, None),
     };
     r[3] = v4(m.emission.as_ref().map_or([0.0; 3], |e| constant(e).unwrap_or_default()), m.two_sided as u32 as f32);
 
@@ -323,22 +322,13 @@ fn constant(t: &Texture) -> Option<[f32; 3]> {
 }
 
 
-/// What the GPU cannot render of `scene`'s contents (lights, shapes, materials, sky), if
-/// anything; `material(i)` names material i in the message.
-pub(crate) fn check_scene(scene: &Scene, material: &dyn Fn(usize) -> String) -> Result<(), String> {
+/// What the GPU cannot render of `scene`'s contents (lights, shapes, sky), if anything. Every
+/// kind of material renders: `material_record` matches them all, so that a new kind must be
+/// decided on there.
+pub(crate) fn check_scene(scene: &Scene) -> Result<(), String> {
     // A table whose rows are not all as long as its γ angles would be read past its end.
     if scene.lights.iter().any(|l| matches!(l, Light::Point(p) if p.profile.as_ref().is_some_and(|f| f.photometry.candela.iter().any(|r| r.len() != f.photometry.gamma.len())))) {
         return Err("photometric profiles with rows of unequal length".into());
-    }
-    for (i, m) in scene.materials.iter().enumerate() {
-        // Every kind of material renders; a new kind is decided on here (refused, named by
-        // `material(i)`, until the shaders have it).
-        let refused: Option<&str> = match &m.bsdf {
-            Bsdf::Phong(_) | Bsdf::Mirror { .. } | Bsdf::Dielectric { .. } | Bsdf::Pbr(_) | Bsdf::Conductor(_) | Bsdf::Measured(_) | Bsdf::Black => None,
-        };
-        if let Some(what) = refused {
-            return Err(format!("{what} ({})", material(i)));
-        }
     }
     Ok(())
 }
@@ -507,7 +497,7 @@ pub(crate) fn buffer(device: &wgpu::Device, label: &str, bytes: &[u8], usage: wg
 }
 
 /// The uniform `Params` of a dispatch over rows `first..first + rows` and sample indices
-/// `samples`; `wave_capacity`: the paths the wavefront's state holds (0 for the megakernels).
+/// `samples`; `wave_capacity`: the paths the wavefront's state holds (0 without it).
 #[allow(clippy::too_many_arguments)]
 pub(crate) fn params(scene: &Scene, data: &SceneData, settings: &RenderSettings, max_depth: Option<u32>, light_samples: u32, first: u32, rows: u32, samples: std::ops::Range<u32>, wave_capacity: u32) -> Vec<u32> {
     let f = &scene.camera.frame;

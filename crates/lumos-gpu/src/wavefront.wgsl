@@ -29,7 +29,7 @@
 const W_RAY: u32 = 0u;        // origin, direction (6)
 const W_BETA: u32 = 6u;       // throughput (3)
 const W_L: u32 = 9u;          // radiance (3)
-const W_PIXEL: u32 = 12u;     // x, y (2)
+const W_PIXEL_KEY: u32 = 12u; // the pixel's key (2)
 const W_SAMPLE: u32 = 14u;    // the sample index
 const W_KEY: u32 = 15u;       // the stream's key (2)
 const W_DIMENSION: u32 = 17u; // the stream's last dimension
@@ -128,7 +128,7 @@ fn store_aovs(j: u32) {
 // The stream of path j, where its last bounce left it.
 fn load_stream(j: u32) -> Stream {
     let i = wave[at(W_SAMPLE, j)];
-    let key = pixel_key(wave[at(W_PIXEL, j)], wave[at(W_PIXEL + 1u, j)]);
+    let key = vec2<u32>(wave[at(W_PIXEL_KEY, j)], wave[at(W_PIXEL_KEY + 1u, j)]);
     return Stream(key, vec2<u32>(wave[at(W_KEY, j)], wave[at(W_KEY + 1u, j)]), reverseBits(i), i % params.size.z, wave[at(W_DIMENSION, j)]);
 }
 
@@ -146,8 +146,8 @@ fn generate(@builtin(global_invocation_id) id: vec3<u32>) {
     var st: Stream;
     let ray = camera_sample(x, y, i, &st);
     begin_sample();
-    wave[at(W_PIXEL, j)] = x;
-    wave[at(W_PIXEL + 1u, j)] = y;
+    wave[at(W_PIXEL_KEY, j)] = st.pixel_key.x;
+    wave[at(W_PIXEL_KEY + 1u, j)] = st.pixel_key.y;
     wave[at(W_SAMPLE, j)] = i;
     wave[at(W_KEY, j)] = st.key.x;
     wave[at(W_KEY + 1u, j)] = st.key.y;

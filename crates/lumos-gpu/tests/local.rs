@@ -14,7 +14,7 @@ mod common;
 
 use common::{assert_aovs_match, assert_close, cpu_render, gpu, load};
 use lumos_core::render::RenderOutput;
-use lumos_gpu::{check_loaded, GpuError, GpuIntegrator};
+use lumos_gpu::{check, GpuError, GpuIntegrator};
 use lumos_scene::{load_str, LoadedScene, Overrides};
 use serde_json::{json, Value};
 use std::path::Path;
@@ -146,7 +146,7 @@ fn unsupported_scenes_are_refused_with_their_reason() {
     ];
     for (scene, reason) in cases {
         let loaded = load(&scene);
-        match check_loaded(&loaded, local(&loaded), &loaded.config.settings(false)) {
+        match check(&loaded.scene, local(&loaded), &loaded.config.settings(false)) {
             Err(GpuError::Unsupported(what)) => assert!(what.contains(reason), "{what:?} should name {reason:?}"),
             other => panic!("expected a refusal naming {reason:?}, got {other:?}"),
         }

@@ -179,7 +179,7 @@ pub fn render_scene<'py>(
             other => PyRuntimeError::new_err(format!("device='gpu': {other}")),
         };
         let i = lumos_gpu::GpuIntegrator::of(&config).map_err(unsupported)?;
-        lumos_gpu::check_loaded(&scene.loaded, i, &settings).map_err(unsupported)?;
+        lumos_gpu::check(&scene.loaded.scene, i, &settings).map_err(unsupported)?;
         Some((shared_gpu().map_err(|e| PyRuntimeError::new_err(format!("device='gpu': {e}")))?, i))
     } else {
         None

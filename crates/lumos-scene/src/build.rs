@@ -3,7 +3,7 @@
 
 use crate::desc::*;
 use crate::error::{Result, SceneError};
-use crate::image_io::{read_image, TexelEncoding, Tonemap};
+use crate::image_io::{read_image, TexelEncoding};
 use crate::memory;
 use crate::mesh_io::{self, MeshCache};
 use crate::textures::ImageCache;
@@ -124,9 +124,6 @@ pub struct LoadedScene {
     pub config: RenderConfig,
     /// What an importer converted approximately or added (the CLI prints them).
     pub notes: Vec<String>,
-    /// Where each of the scene's materials comes from in the description (`materials.floor`,
-    /// or an object's own `objects[2].material`), in the scene's order: for messages.
-    pub material_paths: Vec<String>,
 }
 
 /// Default samples per pixel when the scene says nothing.
@@ -833,13 +830,7 @@ pub fn render_config(desc: &SceneDesc, o: &Overrides) -> Result<RenderConfig> {
         film_key: if o.width.is_some() { "--width" } else if o.height.is_some() { "--height" } else { "film.width" },
         spectral: o.spectral.or(r.spectral).unwrap_or(false),
         xyz: desc.film.color_space == ColorSpaceDesc::Xyz,
-        tonemap: match desc.film.tonemap {
-            TonemapDesc::Clamp => Tonemap::Clamp,
-            TonemapDesc::Reinhard => Tonemap::Reinhard,
-            TonemapDesc::Aces => Tonemap::Aces,
-            TonemapDesc::Agx => Tonemap::Agx,
-            TonemapDesc::PbrNeutral => Tonemap::PbrNeutral,
-        },
+        tonemap: desc.film.tonemap,
         sampler: o.sampler.or(r.sampler.map(|s| s.kind())).unwrap_or_default(),
     };
     config.check_memory(false, false)?;
@@ -903,7 +894,7 @@ impl Prepared {
 
     /// Builds the scene (the BVH included).
     pub fn build(self) -> LoadedScene {
-        LoadedScene { scene: self.builder.build(self.camera), config: self.config, notes: Vec::new(), material_paths: self.origins.materials }
+        LoadedScene { scene: self.builder.build(self.camera), config: self.config, notes: Vec::new() }
     }
 
     /// Makes `loaded` the scene [`Prepared::build`] would give, keeping its BVH when every

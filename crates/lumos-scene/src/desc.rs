@@ -58,24 +58,7 @@ pub struct FilmDesc {
     /// The display transform of 8-bit output (`clamp`, `reinhard`, `aces`, `agx`,
     /// `pbr-neutral`).
     #[serde(default)]
-    pub tonemap: TonemapDesc,
-}
-
-/// `film.tonemap`.
-#[derive(Debug, Clone, Copy, Default, Deserialize, PartialEq, Eq)]
-#[serde(rename_all = "kebab-case")]
-pub enum TonemapDesc {
-    /// Each channel clamped to [0, 1].
-    #[default]
-    Clamp,
-    /// x/(1 + x).
-    Reinhard,
-    /// The ACES filmic fit of three.js.
-    Aces,
-    /// AgX.
-    Agx,
-    /// Khronos PBR Neutral.
-    PbrNeutral,
+    pub tonemap: crate::image_io::Tonemap,
 }
 
 /// `film.color_space`.

@@ -28,8 +28,9 @@ fn inverse(m: &Mat3) -> Mat3 {
     std::array::from_fn(|r| std::array::from_fn(|k| c(k, r) / det))
 }
 
-/// A display transform.
-#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+/// A display transform (`film.tonemap` names it as [`Tonemap::name`] does).
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, serde::Deserialize)]
+#[serde(rename_all = "kebab-case")]
 pub enum Tonemap {
     /// Each channel clamped to [0, 1].
     #[default]
@@ -59,6 +60,12 @@ const AGX_INSET: Mat3 = [[0.856627153315983, 0.0951212405381588, 0.0482516061458
 const AGX_OUTSET_INVERSE: Mat3 = [[0.899796955911611, 0.0871996192028351, 0.013003424885555], [0.11142098895748, 0.875575586156966, 0.0130034248855548], [0.11142098895748, 0.0871996192028349, 0.801379391839686]];
 const AGX_MIN_EV: f64 = -12.47393;
 const AGX_MAX_EV: f64 = 4.026069;
+
+/// The inverses AgX applies: sRGB → Rec. 2020, and its outset matrix.
+fn agx_inverses() -> &'static (Mat3, Mat3) {
+    static INVERSES: std::sync::OnceLock<(Mat3, Mat3)> = std::sync::OnceLock::new();
+    INVERSES.get_or_init(|| (inverse(&REC2020_TO_SRGB), inverse(&AGX_OUTSET_INVERSE)))
+}
 
 /// AgX's sigmoid: the 6th-order polynomial fit of its default contrast curve.
 pub fn agx_contrast(x: f64) -> f64 {
@@ -106,9 +113,10 @@ impl Tonemap {
             Tonemap::Reinhard => c.map(|v| v.max(0.0) / (1.0 + v.max(0.0))),
             Tonemap::Aces => mul(&ACES_OUTPUT, mul(&ACES_INPUT, c.map(|v| v / 0.6)).map(aces_fit)),
             Tonemap::Agx => {
-                let v = mul(&inverse(&REC2020_TO_SRGB), c).map(|v| v.max(0.0));
+                let (to_rec2020, outset) = agx_inverses();
+                let v = mul(to_rec2020, c).map(|v| v.max(0.0));
                 let v = mul(&AGX_INSET, v).map(|v| agx_contrast(agx_log(v)));
-                let v = mul(&inverse(&AGX_OUTSET_INVERSE), v).map(|v| v.max(0.0).powf(2.2));
+                let v = mul(outset, v).map(|v| v.max(0.0).powf(2.2));
                 mul(&REC2020_TO_SRGB, v)
             }
             Tonemap::PbrNeutral => pbr_neutral(c.map(|v| v.max(0.0))),
