@@ -19,6 +19,7 @@ pub mod integrator;
 pub mod light;
 pub mod math;
 pub mod render;
+pub mod response;
 pub mod sampler;
 pub mod sampling;
 pub mod scene;

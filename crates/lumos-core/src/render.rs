@@ -8,6 +8,7 @@
 
 use crate::alloc::{try_with_capacity, OutOfMemory};
 use crate::color::Color;
+use crate::response::Response;
 use crate::spectrum::Wavelengths;
 use crate::film::{Film, Filter, Splat, Tile, Window};
 use crate::integrator::{Features, Integrator, RadianceSample, Splats, AOV_NAMES, TERM_NAMES};
@@ -31,7 +32,7 @@ const SPLAT_BATCH_SAMPLES: usize = 1 << 20;
 type TileResult = Result<(Tile, Vec<Splat>), RenderError>;
 
 /// What to render.
-#[derive(Clone, Copy, Debug)]
+#[derive(Clone, Debug)]
 pub struct RenderSettings {
     /// Image width in pixels.
     pub width: usize,
@@ -51,8 +52,9 @@ pub struct RenderSettings {
     /// Spectral mode: four wavelengths per camera sample, the film in XYZ → linear sRGB
     /// (docs/spectral.md); otherwise RGB.
     pub spectral: bool,
-    /// In spectral mode, write CIE XYZ instead of linear sRGB (`film.color_space: "xyz"`).
-    pub xyz: bool,
+    /// How a sample's radiance becomes the film's value: exposure, white balance, sensor, and
+    /// CIE XYZ instead of linear sRGB (`film.color_space: "xyz"`) ([`Response`]).
+    pub response: Response,
     /// How the samples' numbers are drawn (`render.sampler`).
     pub sampler: SamplerKind,
 }
@@ -179,7 +181,7 @@ pub fn render<I: Integrator + ?Sized>(scene: &Scene, integrator: &I, settings: &
 pub fn render_samples<I: Integrator + ?Sized>(film: &mut Film, scene: &Scene, integrator: &I, settings: &RenderSettings, samples: Range<u32>, progress: &(dyn Fn(u64, u64) + Sync), cancel: &AtomicBool) -> Result<RenderStats, RenderError> {
     use rayon::prelude::*;
     let start = Instant::now();
-    let RenderSettings { width, height, filter, spp, seed, terms, clamp, spectral, xyz, sampler: sampler_kind } = *settings;
+    let RenderSettings { width, height, filter, spp, seed, terms, clamp, spectral, ref response, sampler: sampler_kind } = *settings;
     let spp = spp.max(1);
     let layers = layer_count(terms);
     assert!((film.width, film.height, film.filter, film.layers(), film.spp) == (width, height, filter, layers, spp), "the film was made for other settings");
@@ -209,7 +211,7 @@ pub fn render_samples<I: Integrator + ?Sized>(film: &mut Film, scene: &Scene, in
         let (x1, y1) = ((x0 + TILE).min(region.x1), (y0 + TILE).min(region.y1));
         let mut tile = Tile::new(x0, y0, x1, y1, layers, variance)?;
         let mut splat_list = Vec::new();
-        let mut splats = Splats::new(width, height, xyz, terms, &mut splat_list).with_clamp(clamp);
+        let mut splats = Splats::new(width, height, response, terms, &mut splat_list).with_clamp(clamp);
         let (mut tile_rays, mut tile_bad) = (0u64, 0u64);
         let mut values = [Color::BLACK; 1 + AOV_NAMES.len()];
         // The layers of radiance (the image and its terms), which clamping scales.
@@ -247,7 +249,7 @@ pub fn render_samples<I: Integrator + ?Sized>(film: &mut Film, scene: &Scene, in
                     if !terms {
                         sample.features = Features::skipped();
                     }
-                    let l = wl.to_film(integrator.li_splat(&ray, scene, &mut sampler, wl, &mut sample, &mut splats), xyz);
+                    let l = response.film(wl, integrator.li_splat(&ray, scene, &mut sampler, wl, &mut sample, &mut splats));
                     tile_rays += sample.rays;
                     // The terms sum to `l`, so a non-finite term makes `l` non-finite; they
                     // need their own check only when they are written.
@@ -258,7 +260,7 @@ pub fn render_samples<I: Integrator + ?Sized>(film: &mut Film, scene: &Scene, in
                     values[0] = l;
                     if terms {
                         for (v, t) in values[1..].iter_mut().zip(sample.terms) {
-                            *v = wl.to_film(t, xyz);
+                            *v = response.film(wl, t);
                         }
                     }
                     if let Some(limit) = clamp {
@@ -370,7 +372,7 @@ mod tests {
     fn splats_land_deterministically_whatever_the_threads() {
         let scene = one_sphere_scene();
         let run = |threads: usize, spp: u32| {
-            let settings = RenderSettings { width: 40, height: 24, filter: Filter::Gaussian, spp, seed: 3, terms: true, clamp: None, spectral: false, xyz: false, sampler: Default::default() };
+            let settings = RenderSettings { width: 40, height: 24, filter: Filter::Gaussian, spp, seed: 3, terms: true, clamp: None, spectral: false, response: Default::default(), sampler: Default::default() };
             let pool = rayon::ThreadPoolBuilder::new().num_threads(threads).build().unwrap();
             pool.install(|| render(&scene, &Scatter, &settings, &|_, _| {}, &AtomicBool::new(false))).unwrap()
         };
@@ -398,7 +400,7 @@ mod tests {
     #[test]
     fn tile_films_assemble_into_the_whole_film() {
         let scene = one_sphere_scene();
-        let settings = RenderSettings { width: 37, height: 29, filter: Filter::Gaussian, spp: 6, seed: 5, terms: false, clamp: None, spectral: false, xyz: false, sampler: Default::default() };
+        let settings = RenderSettings { width: 37, height: 29, filter: Filter::Gaussian, spp: 6, seed: 5, terms: false, clamp: None, spectral: false, response: Default::default(), sampler: Default::default() };
         let run = |film: &mut Film, samples: Range<u32>| {
             render_samples(film, &scene, &Noise, &settings, samples, &|_, _| {}, &AtomicBool::new(false)).unwrap();
         };
@@ -437,7 +439,7 @@ mod tests {
         let spp = 200;
         // Raised by the 70th sample of the 4th pixel.
         let integrator = CancelAt { stop_at: 3 * spp as usize + 70, calls: AtomicUsize::new(0), cancel: &cancel };
-        let settings = RenderSettings { width: 32, height: 32, filter: Filter::Box, spp, seed: 0, terms: false, clamp: None, spectral: false, xyz: false, sampler: Default::default() };
+        let settings = RenderSettings { width: 32, height: 32, filter: Filter::Box, spp, seed: 0, terms: false, clamp: None, spectral: false, response: Default::default(), sampler: Default::default() };
         let pool = rayon::ThreadPoolBuilder::new().num_threads(1).build().unwrap();
         let result = pool.install(|| render(&scene, &integrator, &settings, &|_, _| {}, &cancel));
         assert_eq!(result.unwrap_err(), RenderError::Cancelled);

@@ -735,7 +735,7 @@ mod kernel_tests {
         let frame = CameraFrame::look_at(vec3(0.0, 2.0, 6.0), vec3(0.0, 0.8, 0.0), vec3(0.0, 1.0, 0.0)).unwrap();
         let mut scene = b.build(Camera { frame, projection: Projection::Perspective { half_width: 0.5, half_height: 0.5, aperture_radius: 0.0, focus_distance: 6.0 } });
         assert!(scene.bvh_node_count() >= 64, "a hierarchy the AVX2 walk serves by default ({} nodes)", scene.bvh_node_count());
-        let settings = RenderSettings { width: 32, height: 32, filter: crate::film::Filter::Box, spp: 4, seed: 1, terms: false, clamp: None, spectral: false, xyz: false, sampler: Default::default() };
+        let settings = RenderSettings { width: 32, height: 32, filter: crate::film::Filter::Box, spp: 4, seed: 1, terms: false, clamp: None, spectral: false, response: Default::default(), sampler: Default::default() };
         let mut images = Vec::new();
         // With full-precision nodes, then with quantised ones.
         for quantised in [false, true] {

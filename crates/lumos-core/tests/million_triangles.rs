@@ -43,7 +43,7 @@ fn a_million_triangle_grid_renders_the_closed_form() {
     b.add_light(Light::Directional(Directional { to_light: vec3(theta.sin(), theta.cos(), 0.0), intensity: Color::grey(2.0).into() }));
     let frame = CameraFrame::look_at(vec3(0.0, 5.0, 0.0), vec3(0.0, 0.0, 0.0), vec3(0.0, 0.0, -1.0)).unwrap();
     let scene = b.build(Camera { frame, projection: Projection::Orthographic { half_width: 1.5, half_height: 1.5 } });
-    let settings = RenderSettings { width: 64, height: 64, filter: Filter::Box, spp: 2, seed: 0, terms: false, clamp: None, spectral: false, xyz: false, sampler: Default::default() };
+    let settings = RenderSettings { width: 64, height: 64, filter: Filter::Box, spp: 2, seed: 0, terms: false, clamp: None, spectral: false, response: Default::default(), sampler: Default::default() };
     let out = render(&scene, &Local::default(), &settings, &|_, _| {}, &AtomicBool::new(false)).unwrap();
     let expected = 0.7 * theta.cos() * 2.0;
     for (i, c) in out.beauty.iter().enumerate() {

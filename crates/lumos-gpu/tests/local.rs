@@ -167,6 +167,26 @@ fn pixel_filters_match_the_cpu() {
     }
 }
 
+/// The camera's response (an exposure in stops with the photographic settings, and a white
+/// balance from illuminant A): every pixel within 1e-4 relative of the CPU's, which applies it
+/// per sample (the GPU to the means), the AOVs too.
+#[test]
+fn exposure_and_white_balance_match_the_cpu() {
+    let camera = json!({"type": "perspective", "position": [0, 2.5, 5], "look_at": [0, 0.4, 0], "fov": 45, "exposure": {"iso": 400, "shutter": 0.25, "f_number": 2.8}});
+    let mut scene = showcase(camera, 2);
+    scene["film"]["white_balance"] = json!("A");
+    let loaded = load(&scene);
+    let (c, g) = (cpu_render(&loaded, true), common::gpu_render(&loaded, true));
+    assert_close(&c, &g, 1e-4, 2);
+    assert_aovs_match(&c, &g, 2);
+    let plain = cpu(&load(&showcase(json!({"type": "perspective", "position": [0, 2.5, 5], "look_at": [0, 0.4, 0], "fov": 45}), 2)));
+    // π/4 · 0.25/2.8² · 400/K = 0.184; the balance keeps the luminance of greys, near enough
+    // that of these colours.
+    let y = |o: &RenderOutput| o.beauty.iter().map(|p| 0.2126 * p.r + 0.7152 * p.g + 0.0722 * p.b).sum::<f32>();
+    let ratio = y(&g) / y(&plain);
+    assert!((ratio - 0.184).abs() < 0.02, "the exposure scales the luminance by {ratio}");
+}
+
 /// Measured BRDFs in `local` (the Rusinkiewicz angles, the table's trilinear lookup, all of it
 /// the `diffuse` term): every pixel within 1e-4 relative of the CPU's, the AOVs too.
 #[test]

@@ -69,8 +69,9 @@ pub struct RenderConfig {
     pub film_key: &'static str,
     /// Spectral mode (`render.spectral`, `--spectral`).
     pub spectral: bool,
-    /// Write CIE XYZ (`film.color_space: "xyz"`) rather than linear sRGB.
-    pub xyz: bool,
+    /// Reception at the camera: `camera.exposure`, `film.white_balance`, and CIE XYZ
+    /// (`film.color_space: "xyz"`) rather than linear sRGB (docs/camera.md).
+    pub response: lumos_core::response::Response,
     /// Sampler (`render.sampler`, `--sampler`).
     pub sampler: lumos_core::sampler::SamplerKind,
     /// The display transform of 8-bit output (`film.tonemap`).
@@ -88,7 +89,7 @@ const OUTPUT_BYTES_PER_PIXEL: u64 = 24;
 impl RenderConfig {
     /// The pixel-loop settings of this configuration; `terms` also accumulates the per-term images.
     pub fn settings(&self, terms: bool) -> lumos_core::render::RenderSettings {
-        lumos_core::render::RenderSettings { width: self.width, height: self.height, filter: self.filter, spp: self.spp, seed: self.seed, terms, clamp: None, spectral: self.spectral, xyz: self.xyz, sampler: self.sampler }
+        lumos_core::render::RenderSettings { width: self.width, height: self.height, filter: self.filter, spp: self.spp, seed: self.seed, terms, clamp: None, spectral: self.spectral, response: self.response.clone(), sampler: self.sampler }
     }
 
     /// The bytes a render of this configuration takes for its image buffers (with the per-term
@@ -773,6 +774,69 @@ fn camera(c: &CameraDesc, width: usize, height: usize) -> Result<Camera> {
     Ok(Camera { frame, projection })
 }
 
+/// The calibration K of `camera.exposure`'s camera equation, pixel = L · π/4 · t/N² · S/K
+/// (docs/camera.md): the reflected-light meter constant 12.5 cd·s/m² (ISO 2720) scaled so that
+/// the luminance a meter reads renders as middle grey, 0.18: K = 12.5 · π / (4 · 0.18).
+pub const EXPOSURE_K: f64 = 12.5 * std::f64::consts::PI / (4.0 * 0.18);
+
+/// The largest exposure `camera.exposure.stops` takes, either way.
+const MAX_STOPS: f64 = 64.0;
+
+/// The factor `camera.exposure` multiplies the image by: 2^stops, or π/4 · t/N² · S/K.
+fn exposure_scale(c: &CameraDesc) -> Result<f64> {
+    let e = match c {
+        CameraDesc::Perspective(p) => &p.exposure,
+        CameraDesc::Orthographic(o) => &o.exposure,
+    };
+    let Some(e) = e else { return Ok(1.0) };
+    let positive_f64 = |v: f64, key: &str, what: &str| -> Result<f64> {
+        if v.is_finite() && v > 0.0 && v < 1e12 { Ok(v) } else { err(format!("camera.exposure.{key}"), format!("expected {what}, found {v}")) }
+    };
+    let scale = match (e.stops, e.iso, e.shutter, e.f_number) {
+        (Some(s), None, None, None) => {
+            if !(s.is_finite() && s.abs() <= MAX_STOPS) {
+                return err("camera.exposure.stops", format!("expected a number of stops in [-{MAX_STOPS}, {MAX_STOPS}], found {s}"));
+            }
+            s.exp2()
+        }
+        (None, Some(iso), Some(t), Some(n)) => {
+            let iso = positive_f64(iso, "iso", "an ISO speed > 0")?;
+            let t = positive_f64(t, "shutter", "an exposure time in seconds > 0")?;
+            let n = positive_f64(n, "f_number", "an f-number > 0")?;
+            std::f64::consts::FRAC_PI_4 * t / (n * n) * iso / EXPOSURE_K
+        }
+        (Some(_), ..) => return err("camera.exposure", "expected either `stops` or `iso`, `shutter` and `f_number`, not both"),
+        _ => {
+            let missing: Vec<&str> = [("iso", e.iso), ("shutter", e.shutter), ("f_number", e.f_number)].iter().filter(|(_, v)| v.is_none()).map(|(k, _)| *k).collect();
+            return err("camera.exposure", format!("expected `stops`, or all of `iso`, `shutter` and `f_number` (missing `{}`)", missing.join("`, `")));
+        }
+    };
+    if !(scale.is_finite() && scale > 0.0 && scale < 1e30 && (scale as f32) > 0.0) {
+        return err("camera.exposure", format!("the exposure multiplies the image by {scale:e}, beyond what the film holds"));
+    }
+    Ok(scale)
+}
+
+/// The colour temperatures `film.white_balance` takes, kelvin.
+const WHITE_BALANCE_KELVIN: std::ops::RangeInclusive<f64> = 1000.0..=40000.0;
+
+/// The white (CIE XYZ, luminance 1) that `film.white_balance` makes neutral, or `None`.
+fn white_point(w: &WhiteBalanceDesc) -> Result<Option<[f64; 3]>> {
+    let spectrum = match w {
+        WhiteBalanceDesc::None => return Ok(None),
+        WhiteBalanceDesc::Illuminant(name) => lumos_core::spectrum::illuminant(name).ok_or_else(|| {
+            SceneError::at("film.white_balance", format!("unknown illuminant {name:?}; expected \"none\", a temperature in kelvin, or one of {}", lumos_core::spectrum::ILLUMINANTS.join(", ")))
+        })?,
+        WhiteBalanceDesc::Kelvin(k) => {
+            if !WHITE_BALANCE_KELVIN.contains(k) {
+                return err("film.white_balance", format!("expected a colour temperature in {}..={} kelvin, found {k}", WHITE_BALANCE_KELVIN.start(), WHITE_BALANCE_KELVIN.end()));
+            }
+            Dense::blackbody(*k).normalized()
+        }
+    };
+    Ok(Some(spectrum.xyz().map(f64::from)))
+}
+
 fn film_size(v: u64, path: &str) -> Result<usize> {
     if v == 0 || v > MAX_FILM {
         err(path, format!("expected a number of pixels in 1..={MAX_FILM}, found {v}"))
@@ -829,7 +893,7 @@ pub fn render_config(desc: &SceneDesc, o: &Overrides) -> Result<RenderConfig> {
         light_samples: light_samples as u32,
         film_key: if o.width.is_some() { "--width" } else if o.height.is_some() { "--height" } else { "film.width" },
         spectral: o.spectral.or(r.spectral).unwrap_or(false),
-        xyz: desc.film.color_space == ColorSpaceDesc::Xyz,
+        response: lumos_core::response::Response::new(exposure_scale(&desc.camera)?, white_point(&desc.film.white_balance)?, desc.film.color_space == ColorSpaceDesc::Xyz, None),
         tonemap: desc.film.tonemap,
         sampler: o.sampler.or(r.sampler.map(|s| s.kind())).unwrap_or_default(),
     };

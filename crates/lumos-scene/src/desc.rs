@@ -59,6 +59,61 @@ pub struct FilmDesc {
     /// `pbr-neutral`).
     #[serde(default)]
     pub tonemap: crate::image_io::Tonemap,
+    /// The white balance: the white that renders neutral (docs/camera.md).
+    #[serde(default)]
+    pub white_balance: WhiteBalanceDesc,
+}
+
+/// `film.white_balance`: `"none"`, a CIE illuminant's name, or a colour temperature in kelvin.
+#[derive(Debug, Clone, Default, PartialEq)]
+pub enum WhiteBalanceDesc {
+    /// No white balance (the default).
+    #[default]
+    None,
+    /// A CIE standard illuminant by name (`"A"`, `"D50"`, ...).
+    Illuminant(String),
+    /// A blackbody at this temperature.
+    Kelvin(f64),
+}
+
+impl<'de> Deserialize<'de> for WhiteBalanceDesc {
+    fn deserialize<D: Deserializer<'de>>(d: D) -> Result<Self, D::Error> {
+        struct V;
+        impl<'de> Visitor<'de> for V {
+            type Value = WhiteBalanceDesc;
+            fn expecting(&self, f: &mut fmt::Formatter) -> fmt::Result {
+                f.write_str("\"none\", a CIE illuminant's name (such as \"A\" or \"D50\") or a colour temperature in kelvin")
+            }
+            fn visit_str<E: de::Error>(self, v: &str) -> Result<WhiteBalanceDesc, E> {
+                Ok(if v == "none" { WhiteBalanceDesc::None } else { WhiteBalanceDesc::Illuminant(v.to_string()) })
+            }
+            fn visit_f64<E: de::Error>(self, v: f64) -> Result<WhiteBalanceDesc, E> {
+                Ok(WhiteBalanceDesc::Kelvin(v))
+            }
+            fn visit_u64<E: de::Error>(self, v: u64) -> Result<WhiteBalanceDesc, E> {
+                Ok(WhiteBalanceDesc::Kelvin(v as f64))
+            }
+            fn visit_i64<E: de::Error>(self, v: i64) -> Result<WhiteBalanceDesc, E> {
+                Ok(WhiteBalanceDesc::Kelvin(v as f64))
+            }
+        }
+        d.deserialize_any(V)
+    }
+}
+
+/// `camera.exposure`: `{"stops": s}`, or the photographic `{"iso": S, "shutter": t,
+/// "f_number": N}` (docs/camera.md).
+#[derive(Debug, Clone, Default, PartialEq, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct ExposureDesc {
+    /// Stops: the image is multiplied by 2^stops.
+    pub stops: Option<f64>,
+    /// ISO speed S.
+    pub iso: Option<f64>,
+    /// Exposure time t, seconds.
+    pub shutter: Option<f64>,
+    /// Relative aperture N.
+    pub f_number: Option<f64>,
 }
 
 /// `film.color_space`.
@@ -184,6 +239,8 @@ pub struct PerspectiveDesc {
     pub aperture_radius: Option<f64>,
     /// Distance in focus.
     pub focus_distance: Option<f64>,
+    /// The exposure (docs/camera.md).
+    pub exposure: Option<ExposureDesc>,
 }
 
 /// An orthographic camera.
@@ -198,6 +255,8 @@ pub struct OrthographicDesc {
     pub up: Option<[f64; 3]>,
     /// Visible height in scene units.
     pub height: f64,
+    /// The exposure (docs/camera.md).
+    pub exposure: Option<ExposureDesc>,
 }
 
 /// `background`: a colour, or an equirectangular environment image.

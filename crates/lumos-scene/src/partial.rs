@@ -67,7 +67,7 @@ pub fn render_id(scene_key: &str, config: &crate::RenderConfig, clamp: Option<f3
     let c = config;
     let settings = format!(
         "{}x{} {:?} spp {} seed {} {:?} depth {:?} light_samples {} spectral {} xyz {} clamp {:?} sampler {}",
-        c.width, c.height, c.filter, c.spp, c.seed, c.integrator, c.max_depth, c.light_samples, c.spectral, c.xyz, clamp.map(f32::to_bits), c.sampler.name()
+        c.width, c.height, c.filter, c.spp, c.seed, c.integrator, c.max_depth, c.light_samples, c.spectral, c.response.xyz, clamp.map(f32::to_bits), c.sampler.name()
     );
     fnv(&[scene_key.as_bytes(), settings.as_bytes()])
 }

@@ -316,7 +316,7 @@ fn remap0(f: f32) -> f32 {
 impl Integrator for Bdpt {
     fn li(&self, ray: &Ray, scene: &Scene, sampler: &mut Sampler, wl: &Wavelengths, sample: &mut RadianceSample) -> Sampled {
         let mut list = Vec::new();
-        let mut none = Splats::new(0, 0, false, false, &mut list);
+        let mut none = Splats::new(0, 0, crate::response::Response::plain(), false, &mut list);
         self.li_splat(ray, scene, sampler, wl, sample, &mut none)
     }
 

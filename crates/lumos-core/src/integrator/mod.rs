@@ -14,6 +14,7 @@ pub use local::Local;
 pub use path::Path;
 pub use whitted::{Whitted, UNBOUNDED_DEPTH};
 
+use crate::response::Response;
 use crate::film::Splat;
 use crate::math::Ray;
 use crate::sampler::Sampler;
@@ -116,16 +117,16 @@ pub struct RadianceSample {
 pub struct Splats<'a> {
     width: usize,
     height: usize,
-    xyz: bool,
+    response: &'a Response,
     terms: bool,
     clamp: Option<f32>,
     list: &'a mut Vec<Splat>,
 }
 
 impl<'a> Splats<'a> {
-    /// A sink for a `width` × `height` film; `xyz`: the film is CIE XYZ; `terms`: keep terms.
-    pub fn new(width: usize, height: usize, xyz: bool, terms: bool, list: &'a mut Vec<Splat>) -> Splats<'a> {
-        Splats { width, height, xyz, terms, clamp: None, list }
+    /// A sink for a `width` × `height` film whose values `response` makes; `terms`: keep terms.
+    pub fn new(width: usize, height: usize, response: &'a Response, terms: bool, list: &'a mut Vec<Splat>) -> Splats<'a> {
+        Splats { width, height, response, terms, clamp: None, list }
     }
 
     /// Scales down every splat whose largest channel exceeds `clamp` to it, as the render does
@@ -148,7 +149,7 @@ impl<'a> Splats<'a> {
             return;
         }
         let pixel = (y as usize * self.width + x as usize) as u32;
-        let mut value = wl.to_film(value, self.xyz);
+        let mut value = self.response.film(wl, value);
         if let Some(limit) = self.clamp {
             let m = value.max_channel();
             if m > limit {

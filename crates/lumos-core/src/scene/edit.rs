@@ -153,7 +153,7 @@ mod tests {
     }
 
     fn image(scene: &Scene) -> Vec<[u32; 3]> {
-        let settings = RenderSettings { width: 24, height: 24, filter: crate::film::Filter::Box, spp: 4, seed: 7, terms: false, clamp: None, spectral: false, xyz: false, sampler: Default::default() };
+        let settings = RenderSettings { width: 24, height: 24, filter: crate::film::Filter::Box, spp: 4, seed: 7, terms: false, clamp: None, spectral: false, response: Default::default(), sampler: Default::default() };
         let out = render(scene, &Path::default() as &dyn Integrator, &settings, &|_, _| {}, &AtomicBool::new(false)).unwrap();
         out.beauty.iter().map(|c| c.to_array().map(f32::to_bits)).collect()
     }

@@ -1,0 +1,166 @@
+//! Reception at the camera (issue #22): `camera.exposure` (stops, and the camera equation
+//! pixel = L · π/4 · t/N² · S/K), `film.white_balance` (Bradford, to D65), in RGB and spectral
+//! mode (docs/camera.md).
+
+mod common;
+
+use common::render_json;
+use lumos_scene::build::EXPOSURE_K;
+use serde_json::{json, Value};
+use std::f64::consts::{FRAC_PI_4, PI};
+
+/// An orthographic view filled by an emitter of radiance `radiance`, with `exposure`.
+fn emitter_scene(radiance: f64, exposure: Value) -> Value {
+    json!({
+        "film": {"width": 8, "height": 6},
+        "camera": {"type": "orthographic", "position": [0, 0, 5], "look_at": [0, 0, 0], "height": 2, "exposure": exposure},
+        "render": {"integrator": "local", "spp": 1},
+        "objects": [{"shape": "quad", "origin": [-10, -10, 0], "edge_u": [20, 0, 0], "edge_v": [0, 20, 0], "material": {"type": "emitter", "radiance": radiance}}]
+    })
+}
+
+/// Every pixel's red channel (the image is grey), checked to be one value.
+fn uniform_value(scene: &Value) -> f64 {
+    let out = render_json(scene, 0, false);
+    let v = out.beauty[0].r;
+    assert!(out.beauty.iter().all(|p| p.r == v && p.g == v && p.b == v), "not uniform: {:?}", &out.beauty[..3]);
+    v as f64
+}
+
+/// The camera equation on a uniform emitter filling the view: pixel = L·π/4·t/N²·S/K to f32
+/// rounding, at several settings; and `stops` doubles the value per stop.
+#[test]
+fn the_camera_equation_on_a_uniform_emitter() {
+    let l = 1234.5;
+    for (iso, t, n) in [(100.0, 0.01, 16.0), (400.0, 1.0 / 60.0, 2.8), (3200.0, 0.5, 1.4), (50.0, 30.0, 22.0)] {
+        let v = uniform_value(&emitter_scene(l, json!({"iso": iso, "shutter": t, "f_number": n})));
+        let expected = l * FRAC_PI_4 * t / (n * n) * iso / EXPOSURE_K;
+        assert!((v - expected).abs() <= 2e-6 * expected, "ISO {iso}, {t} s, f/{n}: {v} vs {expected}");
+    }
+    let base = uniform_value(&emitter_scene(0.75, json!({"stops": 0})));
+    assert_eq!(base, 0.75);
+    for stops in [-3i32, -1, 1, 2, 5] {
+        let v = uniform_value(&emitter_scene(0.75, json!({"stops": stops})));
+        assert!((v - 0.75 * 2f64.powi(stops)).abs() <= 1e-6 * v, "{stops} stops: {v}");
+    }
+    // The calibration: the luminance a reflected-light meter (K_m = 12.5) reads at an EV is
+    // middle grey at that EV's settings (ISO 100, f/8, 2^-EV·64 s for EV 10).
+    let (iso, n, ev) = (100.0, 8.0, 10.0);
+    let t = n * n / 2f64.powf(ev);
+    let metered = 2f64.powf(ev) * 12.5 / iso;
+    let v = uniform_value(&emitter_scene(metered, json!({"iso": iso, "shutter": t, "f_number": n})));
+    assert!((v - 0.18).abs() < 1e-6, "metered grey renders as {v}");
+}
+
+/// "Sunny 16": in direct sun (luminance 1.6·10⁹ cd/m² over its 0.2666°-radius disc, here a
+/// directional light of that solid angle's illuminance, 45° high), an 18 % grey card lying on
+/// the ground shot at ISO 100, 1/100 s, f/16 renders as the camera equation says, and within a
+/// stop of middle grey (0.18); the rule's exposure is that of a meter reading EV 14.6, a
+/// little under what the card meters at (EV 15.1), so the card comes out 0.46 stop bright.
+#[test]
+fn sunny_16_gives_middle_grey() {
+    let sun_radiance = 1.6e9;
+    let solid_angle = 2.0 * PI * (1.0 - 0.2666f64.to_radians().cos());
+    let illuminance = sun_radiance * solid_angle; // lux at normal incidence, ≈ 1.09·10⁵
+    assert!((illuminance - 1.09e5).abs() < 1e3, "{illuminance}");
+    // lumos's intensity I: a white Lambertian surface facing it shows radiance I = E/π.
+    let intensity = illuminance / PI;
+    let scene = json!({
+        "film": {"width": 4, "height": 4},
+        "camera": {"type": "perspective", "position": [0, 3, 0.001], "look_at": [0, 0, 0], "fov": 10,
+                   "exposure": {"iso": 100, "shutter": 0.01, "f_number": 16}},
+        "render": {"integrator": "local", "spp": 1},
+        "lights": [{"type": "directional", "direction": [0, -1, -1], "intensity": intensity}],
+        "objects": [{"shape": "quad", "origin": [-5, 0, 5], "edge_u": [10, 0, 0], "edge_v": [0, 0, -10], "material": {"type": "phong", "kd": 0.18}}]
+    });
+    let out = render_json(&scene, 0, false);
+    let card = 0.18 * intensity * (PI / 4.0).cos(); // kd · I · cos 45°
+    let expected = card * FRAC_PI_4 * 0.01 / 256.0 * 100.0 / EXPOSURE_K;
+    for p in &out.beauty {
+        assert!((p.g as f64 - expected).abs() < 1e-4 * expected, "{p:?} vs {expected}");
+    }
+    let stops = (expected / 0.18).log2();
+    assert!(stops.abs() < 1.0, "sunny 16 gives {expected} ({stops:+.2} stops from middle grey)");
+}
+
+/// A white Lambertian card lit only by a blackbody at 2856 K (CIE illuminant A: Planck's law
+/// with c₂ = 1.435·10⁷ nm·K at 2848 K is the same curve), `white_balance`, and the render's mode.
+fn card_under_a(white_balance: Value, spectral: bool, spp: u64) -> [f64; 3] {
+    let scene = json!({
+        "film": {"width": 32, "height": 32, "white_balance": white_balance},
+        "camera": {"type": "orthographic", "position": [0, 0, 5], "look_at": [0, 0, 0], "height": 2},
+        "render": {"integrator": "local", "spp": spp, "spectral": spectral},
+        "lights": [{"type": "directional", "direction": [0, 0, -1], "intensity": {"blackbody": 2856}}],
+        "objects": [{"shape": "quad", "origin": [-10, -10, 0], "edge_u": [20, 0, 0], "edge_v": [0, 20, 0], "material": {"type": "phong", "kd": 1}}]
+    });
+    let out = render_json(&scene, 0, false);
+    let n = out.beauty.len() as f64;
+    [0, 1, 2].map(|c| out.beauty.iter().map(|p| p.to_array()[c] as f64).sum::<f64>() / n)
+}
+
+/// White balance: the white card under illuminant A renders R = G = B within 1 % with
+/// `white_balance: "A"` (and with `2856`, the blackbody itself), in RGB mode and in spectral
+/// mode, and orange without (R/B > 4). Spectral mode's estimate: 32² pixels × 64 samples × 4
+/// wavelengths, stratified; its error on the image mean is well under 0.1 %.
+#[test]
+fn white_balance_neutralises_illuminant_a() {
+    for spectral in [false, true] {
+        let spp = if spectral { 64 } else { 1 };
+        let raw = card_under_a(json!("none"), spectral, spp);
+        assert!(raw[0] / raw[2] > 4.0, "spectral {spectral}: unbalanced A should be orange: {raw:?}");
+        for wb in [json!("A"), json!(2856)] {
+            let c = card_under_a(wb.clone(), spectral, spp);
+            let mean = (c[0] + c[1] + c[2]) / 3.0;
+            assert!(c.iter().all(|v| (v - mean).abs() < 0.01 * mean), "spectral {spectral}, white_balance {wb}: {c:?}");
+            // Adaptation keeps the luminance of the white (both whites have Y = 1).
+            let luminance = |c: [f64; 3]| 0.2126729 * c[0] + 0.7151522 * c[1] + 0.072175 * c[2];
+            assert!((luminance(c) - luminance(raw)).abs() < 1e-3 * luminance(raw), "{c:?} vs {raw:?}");
+        }
+    }
+}
+
+/// A card under D65 is already neutral; balancing it for D65 leaves it so, and balancing it for
+/// A turns it blue (the correction of A's orange).
+#[test]
+fn white_balance_for_another_light_shifts_the_colour() {
+    let scene = |wb: &str| {
+        json!({
+            "film": {"width": 4, "height": 4, "white_balance": wb},
+            "camera": {"type": "orthographic", "position": [0, 0, 5], "look_at": [0, 0, 0], "height": 2},
+            "render": {"integrator": "local", "spp": 1},
+            "objects": [{"shape": "quad", "origin": [-10, -10, 0], "edge_u": [20, 0, 0], "edge_v": [0, 20, 0], "material": {"type": "emitter", "radiance": 1}}]
+        })
+    };
+    let d65 = render_json(&scene("D65"), 0, false).beauty[0];
+    assert!(d65.to_array().iter().all(|v| (v - 1.0).abs() < 2e-3), "{d65:?}");
+    let a = render_json(&scene("A"), 0, false).beauty[0];
+    assert!(a.b > 2.0 * a.r, "{a:?}");
+}
+
+/// Bad exposure and white-balance values are refused, naming the key.
+#[test]
+fn bad_values_name_their_key() {
+    let load = |film: Value, exposure: Value| {
+        let scene = json!({
+            "film": film,
+            "camera": {"type": "perspective", "position": [0, 0, 5], "look_at": [0, 0, 0], "fov": 40, "exposure": exposure},
+        });
+        lumos_scene::load_str(&scene.to_string(), None, std::path::Path::new("."), &Default::default()).map(|_| ()).unwrap_err().to_string()
+    };
+    let film = json!({"width": 4, "height": 4});
+    for (exposure, path, what) in [
+        (json!({"iso": 100, "shutter": 0.01}), "camera.exposure", "f_number"),
+        (json!({"stops": 1, "iso": 100}), "camera.exposure", "not both"),
+        (json!({"iso": -100, "shutter": 0.01, "f_number": 2}), "camera.exposure.iso", "ISO"),
+        (json!({"iso": 100, "shutter": 0, "f_number": 2}), "camera.exposure.shutter", "> 0"),
+        (json!({"stops": 1000}), "camera.exposure.stops", "[-64, 64]"),
+        (json!({"stop": 1}), "camera.exposure", "unknown field `stop`"),
+    ] {
+        let e = load(film.clone(), exposure.clone());
+        assert!(e.contains(path) && e.contains(what), "{exposure}: {e}");
+    }
+    for (wb, what) in [(json!("D66"), "D65"), (json!(100), "1000..=40000"), (json!([1, 2]), "kelvin")] {
+        let e = load(json!({"width": 4, "height": 4, "white_balance": wb}), json!({"stops": 0}));
+        assert!(e.contains("film.white_balance") && e.contains(what), "{wb}: {e}");
+    }
+}
