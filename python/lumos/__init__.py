@@ -15,7 +15,7 @@ the renders are the CLI's, bit for bit. See docs/python.md for a tour.
 """
 
 from ._lumos import InternalError, Profile, RenderCancelled, SceneError, __version__, set_max_memory
-from ._image import Image, read, show, tonemap, write
+from ._image import TONE_MAPPINGS, Image, read, show, tonemap, write
 from ._denoise import denoise
 from ._partial import Partial, merge
 from ._render import AOV_NAMES, render
@@ -33,6 +33,7 @@ __all__ = [
     "RenderCancelled",
     "Scene",
     "SceneError",
+    "TONE_MAPPINGS",
     "builtin",
     "builtins",
     "denoise",

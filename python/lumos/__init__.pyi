@@ -26,6 +26,9 @@ __version__: str
 #: The per-term images a render can return (emission, ambient, diffuse, specular, indirect) and the denoiser's features (albedo, normal).
 AOV_NAMES: tuple[str, ...]
 
+#: The display transforms of 8-bit output, as ``film.tonemap`` and ``--tonemap`` name them.
+TONE_MAPPINGS: tuple[str, ...]
+
 _Path = Union[str, "os.PathLike[str]"]
 
 class _Cancel(Protocol):
@@ -116,17 +119,19 @@ class Scene:
 
 class Image(np.ndarray):
     """A rendered image: a float32 numpy array of shape (height, width, 3), linear RGB, top row
-    first, which Jupyter shows as a picture tone mapped as the PNG writer does (``exposure``
-    stops, the sRGB curve, 8 bits). Everything numpy does works on it; ``stats`` holds the
-    render's counters (seconds, samples, rays, nonfinite) when it came from :func:`lumos.render`.
+    first, which Jupyter shows as a picture as the PNG writer makes it (``exposure`` stops, the
+    display transform ``tone_mapping``, the sRGB curve, 8 bits; a render's image has its scene's
+    ``film.tonemap``). Everything numpy does works on it; ``stats`` holds the render's counters
+    (seconds, samples, rays, nonfinite) when it came from :func:`lumos.render`.
     """
 
     exposure: float
+    tone_mapping: str
     stats: Optional[dict]
-    def __new__(cls, data: Any, exposure: float = 0.0) -> Image: ...
+    def __new__(cls, data: Any, exposure: float = 0.0, tone_mapping: str = "clamp") -> Image: ...
     def _repr_png_(self) -> Optional[bytes]:
         """The PNG Jupyter shows (None for arrays that are not images)."""
-    def tonemap(self, exposure: Optional[float] = None) -> np.ndarray:
+    def tonemap(self, exposure: Optional[float] = None, tone_mapping: Optional[str] = None) -> np.ndarray:
         """The 8-bit sRGB values a PNG of this image holds: uint8 (height, width, 3)."""
 
 def load(path: _Path, **overrides: Any) -> Scene:
@@ -305,11 +310,11 @@ def denoise(image: Any, albedo: Any = None, normal: Any = None, *, emission: Any
     ``"balanced"`` or ``"fast"``. Returns a new float32 image; raises ImportError, saying how to
     install it, when pyoidn is missing."""
 
-def write(path: _Path, image: Any, exposure: Optional[float] = None) -> None:
+def write(path: _Path, image: Any, exposure: Optional[float] = None, tone_mapping: Optional[str] = None) -> None:
     """Writes an image file, the format by the extension: ``.exr`` and ``.pfm`` (float32, exact),
-    ``.hdr`` (RGBE), ``.png`` (8-bit sRGB after ``exposure`` stops; default: the image's own
-    ``exposure``, else 0). ``image`` is linear RGB, (H, W, 3) or (H, W). The write is atomic:
-    a failed write leaves no partial file.
+    ``.hdr`` (RGBE), ``.png`` (8-bit sRGB after ``exposure`` stops and the display transform
+    ``tone_mapping``; defaults: the image's own, else 0 and ``'clamp'``). ``image`` is linear
+    RGB, (H, W, 3) or (H, W). The write is atomic: a failed write leaves no partial file.
     """
 
 def read(path: _Path) -> Image:
@@ -317,14 +322,17 @@ def read(path: _Path) -> Image:
     float32 (height, width, 3), top row first (PNG decoded from sRGB).
     """
 
-def show(image: Any, exposure: float = 0.0) -> Image:
-    """``image`` as a :class:`Image` that Jupyter shows with ``exposure`` stops (the last
-    expression of a cell is shown; elsewhere ``IPython.display.display(lumos.show(img))``).
+def show(image: Any, exposure: float = 0.0, tone_mapping: str = "clamp") -> Image:
+    """``image`` as a :class:`Image` that Jupyter shows with ``exposure`` stops and the display
+    transform ``tone_mapping`` (the last expression of a cell is shown; elsewhere
+    ``IPython.display.display(lumos.show(img))``).
     """
 
-def tonemap(image: Any, exposure: float = 0.0) -> np.ndarray:
+def tonemap(image: Any, exposure: float = 0.0, tone_mapping: str = "clamp") -> np.ndarray:
     """The 8-bit sRGB values the PNG writer stores for ``image`` (linear RGB, (H, W, 3) or
-    (H, W)): value·2^exposure, clamped to [0, 1], the sRGB curve, rounded; uint8 (H, W, 3).
+    (H, W)): value·2^exposure, the display transform ``tone_mapping`` (one of
+    :data:`TONE_MAPPINGS`; ``'clamp'`` clamps to [0, 1]), the sRGB curve, rounded; uint8
+    (H, W, 3).
     """
 
 class Profile:

@@ -144,15 +144,15 @@ def read_image(path: _Path) -> np.ndarray:
     array of shape (H, W, 3), top row first.
     """
 
-def write_image(path: _Path, image: np.ndarray, exposure: float) -> None:
+def write_image(path: _Path, image: np.ndarray, exposure: float, tonemap: str = "clamp") -> None:
     """Writes a C-contiguous float32 (H, W, 3) array atomically, the format by the extension;
-    `exposure` (stops) applies to PNG only.
+    `exposure` (stops) and the display transform `tonemap` apply to PNG only.
     """
 
-def png_bytes(image: np.ndarray, exposure: float) -> bytes:
+def png_bytes(image: np.ndarray, exposure: float, tonemap: str = "clamp") -> bytes:
     """The bytes of the PNG file `write_image` would write for the array."""
 
-def srgb8(image: np.ndarray, exposure: float) -> np.ndarray:
+def srgb8(image: np.ndarray, exposure: float, tonemap: str = "clamp") -> np.ndarray:
     """The 8-bit sRGB values the PNG writer stores for the array, as a uint8 (H, W, 3) array."""
 
 def builtin_names() -> list[str]:

@@ -126,10 +126,10 @@ def render(
     )
     if partial is not None:
         return Partial(partial)
-    result = image.view(Image)
+    result = Image(image, tone_mapping=info["tonemap"])
     result.stats = stats
     if not names:
         return result
     out = {"image": result}
-    out.update((name, layers[name].view(Image)) for name in names)
+    out.update((name, Image(layers[name], tone_mapping=info["tonemap"])) for name in names)
     return out

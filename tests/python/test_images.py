@@ -1,5 +1,7 @@
 """Images: lumos.write / lumos.read through the CLI's image code, and lumos.Image in Jupyter."""
 
+import json
+
 import numpy as np
 import pytest
 
@@ -55,6 +57,32 @@ def test_jupyter_shows_the_png_the_writer_and_the_cli_make(cli, tmp_path):
     assert (tmp_path / "cli2.png").read_bytes() == brighter._repr_png_()
     assert lumos.Image(np.zeros((4, 5, 4)))._repr_png_() is None, "not an RGB image"
     assert image[..., 0]._repr_png_().startswith(b"\x89PNG"), "a grey (H, W) slice shows too"
+
+
+def test_tone_mappings_follow_their_formulas_and_the_scene(cli, tmp_path):
+    """Each display transform on greys from 1e-3 to 1e3: reinhard against x/(1 + x), every one
+    monotonic from 0 to 255; the image a render returns carries its scene's film.tonemap, which
+    Jupyter and lumos.write show as the CLI's PNG does."""
+    greys = np.geomspace(1e-3, 1e3, 20, dtype=np.float32)
+    row = np.repeat(greys[None, :, None], 3, axis=2)
+    srgb = lambda v: np.where(v < 0.0031308, 12.92 * v, 1.055 * v ** (1 / 2.4) - 0.055)
+    assert np.array_equal(lumos.tonemap(row, tone_mapping="reinhard")[0, :, 0], np.round(255 * srgb(greys.astype(np.float64) / (1 + greys))).astype(np.uint8))
+    for t in lumos.TONE_MAPPINGS:
+        codes = lumos.tonemap(row, tone_mapping=t)[0, :, 1].astype(int)
+        assert np.all(np.diff(codes) >= 0) and lumos.tonemap(np.zeros((1, 1, 3)), tone_mapping=t)[0, 0, 0] == 0, t
+        assert codes[-1] >= 240, f"{t}: 1000 shows near white, {codes[-1]}"
+    scene = lumos.load("spotlight", width=32, height=24, spp=2)
+    scene.film.tonemap = "aces"
+    image = lumos.render(scene)
+    assert image.tone_mapping == "aces" and np.array_equal(image.tonemap(), lumos.tonemap(image, tone_mapping="aces"))
+    (tmp_path / "s.json").write_text(json.dumps(scene.to_dict()))
+    cli("render", "s.json", "-o", "cli.png", "--quiet", cwd=tmp_path)
+    assert (tmp_path / "cli.png").read_bytes() == image._repr_png_()
+    lumos.write(tmp_path / "py.png", image)
+    assert (tmp_path / "py.png").read_bytes() == image._repr_png_()
+    assert lumos.show(image, tone_mapping="agx")._repr_png_() != image._repr_png_()
+    with pytest.raises(ValueError, match="tone_mapping: expected one of 'clamp', 'reinhard', 'aces', 'agx', 'pbr-neutral', found 'filmic'"):
+        lumos.tonemap(row, tone_mapping="filmic")
 
 
 def test_bad_images_and_files_raise_clear_errors(image, tmp_path):

@@ -3,7 +3,7 @@
 
 use crate::errors::{guard, image_error};
 use lumos_core::Color;
-use lumos_scene::image_io::{self, Image, PngQuantizer};
+use lumos_scene::image_io::{self, Display, Image, Tonemap};
 use numpy::{PyArray1, PyArray3, PyArrayMethods, PyReadonlyArrayDyn, PyUntypedArrayMethods};
 use pyo3::exceptions::PyValueError;
 use pyo3::prelude::*;
@@ -30,9 +30,14 @@ fn image_from_array(array: &PyReadonlyArrayDyn<'_, f32>) -> PyResult<Image> {
     Ok(Image { width, height, data })
 }
 
-/// Refuses an exposure that is not a finite number of stops (as the CLI's `--exposure`).
-fn finite_exposure(exposure: f32) -> PyResult<f32> {
-    if exposure.is_finite() { Ok(exposure) } else { Err(PyValueError::new_err(format!("exposure: expected a finite number of stops, found {exposure}"))) }
+/// How 8-bit output shows the image: `exposure` stops (refused unless finite, as the CLI's
+/// `--exposure`) and the display transform named `tonemap` (as `--tonemap`).
+fn display(exposure: f32, tonemap: &str) -> PyResult<Display> {
+    if !exposure.is_finite() {
+        return Err(PyValueError::new_err(format!("exposure: expected a finite number of stops, found {exposure}")));
+    }
+    let tonemap = Tonemap::from_name(tonemap).ok_or_else(|| PyValueError::new_err(format!("tone_mapping: expected one of {}, found {tonemap:?}", Tonemap::ALL.map(|t| format!("'{}'", t.name())).join(", "))))?;
+    Ok(Display { exposure, tonemap })
 }
 
 /// Reads an image file (.exr, .pfm, .hdr, .png; PNG decoded from sRGB to linear) as a float32
@@ -44,29 +49,31 @@ pub fn read_image(py: Python<'_>, path: PathBuf) -> PyResult<Bound<'_, PyArray3<
 }
 
 /// Writes a C-contiguous float32 (H, W, 3) array atomically, the format by the extension;
-/// `exposure` (stops) applies to PNG only.
+/// `exposure` (stops) and the display transform `tonemap` apply to PNG only.
 #[pyfunction]
-pub fn write_image(py: Python<'_>, path: PathBuf, image: PyReadonlyArrayDyn<'_, f32>, exposure: f32) -> PyResult<()> {
-    let exposure = finite_exposure(exposure)?;
+#[pyo3(signature = (path, image, exposure, tonemap = "clamp"))]
+pub fn write_image(py: Python<'_>, path: PathBuf, image: PyReadonlyArrayDyn<'_, f32>, exposure: f32, tonemap: &str) -> PyResult<()> {
+    let display = display(exposure, tonemap)?;
     let image = image_from_array(&image)?;
-    guard(|| py.detach(|| image_io::write_image(&path, &image, exposure)).map_err(image_error))
+    guard(|| py.detach(|| image_io::write_image(&path, &image, display)).map_err(image_error))
 }
 
 /// The bytes of the PNG file `write_image` would write for the array.
 #[pyfunction]
-pub fn png_bytes<'py>(py: Python<'py>, image: PyReadonlyArrayDyn<'py, f32>, exposure: f32) -> PyResult<Bound<'py, PyBytes>> {
-    let exposure = finite_exposure(exposure)?;
+#[pyo3(signature = (image, exposure, tonemap = "clamp"))]
+pub fn png_bytes<'py>(py: Python<'py>, image: PyReadonlyArrayDyn<'py, f32>, exposure: f32, tonemap: &str) -> PyResult<Bound<'py, PyBytes>> {
+    let display = display(exposure, tonemap)?;
     let image = image_from_array(&image)?;
-    let bytes = py.detach(|| image_io::png_bytes(&image, exposure)).map_err(image_error)?;
+    let bytes = py.detach(|| image_io::png_bytes(&image, display)).map_err(image_error)?;
     Ok(PyBytes::new(py, &bytes))
 }
 
 /// The 8-bit sRGB values the PNG writer stores for the array, as a uint8 (H, W, 3) array.
 #[pyfunction]
-pub fn srgb8<'py>(py: Python<'py>, image: PyReadonlyArrayDyn<'py, f32>, exposure: f32) -> PyResult<Bound<'py, PyArray3<u8>>> {
-    let exposure = finite_exposure(exposure)?;
+#[pyo3(signature = (image, exposure, tonemap = "clamp"))]
+pub fn srgb8<'py>(py: Python<'py>, image: PyReadonlyArrayDyn<'py, f32>, exposure: f32, tonemap: &str) -> PyResult<Bound<'py, PyArray3<u8>>> {
+    let display = display(exposure, tonemap)?;
     let image = image_from_array(&image)?;
-    let quantizer = PngQuantizer::new(exposure);
-    let bytes: Vec<u8> = py.detach(|| image.data.iter().map(|&v| quantizer.byte(v)).collect());
+    let bytes: Vec<u8> = py.detach(|| image_io::srgb8(&image, display));
     PyArray1::from_vec(py, bytes).reshape([image.height, image.width, 3])
 }

@@ -124,6 +124,7 @@ impl NativeScene {
         d.set_item("integrator", c.integrator.name())?;
         d.set_item("spectral", c.spectral)?;
         d.set_item("max_depth", c.max_depth)?;
+        d.set_item("tonemap", c.tonemap.name())?;
         d.set_item("primitives", s.primitive_count())?;
         d.set_item("lights", s.lights.len())?;
         d.set_item("bvh_nodes", s.bvh_node_count())?;

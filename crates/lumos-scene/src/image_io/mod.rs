@@ -589,4 +589,5 @@ use self::openexr::*;
 use self::pfm::*;
 use self::png::*;
 pub use self::texture::{decode_texture, read_texture, TexelEncoding, TEXTURE_EXTENSIONS};
+pub use self::png::srgb8;
 pub use self::tonemap::Tonemap;
