@@ -40,13 +40,17 @@ lint:
 
 # Renders every built-in scene to docs/gallery/<name>.png.
 gallery: build
-	mkdir -p docs/gallery
+	mkdir -p docs/gallery/exposure-bracket
 	for s in $$(./target/release/lumos scenes); do \
 	  flags=""; \
 	  ./target/release/lumos render $$s $$flags -o docs/gallery/$$s.png --quiet || exit 1; \
 	done
 	./target/release/lumos render scenes/textures/textured.json -o docs/gallery/textured.png --quiet
 	./target/release/lumos render cornell-box --spectral --spp 1024 -o docs/gallery/cornell-box-spectral.png --quiet
+	for e in -2 0 2; do for t in clamp reinhard aces agx pbr-neutral; do \
+	  ./target/release/lumos render exposure-bracket --exposure $$e --tonemap $$t -o docs/gallery/exposure-bracket/$${t}_ev$$e.png --quiet || exit 1; \
+	done; done
+	./target/release/lumos render white-balance --white-balance none -o docs/gallery/white-balance-none.png --quiet
 	./target/release/lumos plot builtin:wallpack -o docs/gallery/polar-wallpack.png --quiet
 	./target/release/lumos plot tests/data/photometric/ledvance-fl-max-lum-900w-asym.ldt -o docs/gallery/polar-floodlight-asymmetric.png --quiet
 

@@ -2,7 +2,8 @@
 //!
 //! ```text
 //! lumos render [SCENE...] [-o OUT] [--integrator local|whitted|path|bdpt] [--spp N] [--max-depth N]
-//!              [--seed N] [--threads N] [--width W] [--height H] [--exposure E] [--aov ...] [--quiet]
+//!              [--seed N] [--threads N] [--width W] [--height H] [--exposure E] [--tonemap T]
+//!              [--white-balance W] [--aov ...] [--quiet]
 //!              [--samples A..B] [--checkpoint FILE [--checkpoint-every S]] [--resume FILE]
 //!              [--time SECONDS] [--target-rmse E] [--denoise]
 //! lumos merge OUT PARTIAL... [--partial] [--aov ...]
@@ -207,6 +208,10 @@ struct RenderArgs {
     /// `film.tonemap`, else clamp).
     #[arg(long, value_parser = tonemap_parser())]
     tonemap: Option<Tonemap>,
+    /// The white that renders neutral, replacing the scene's `film.white_balance`: none, a CIE
+    /// illuminant (A, D50, D65, F2, F7, F11, E) or a colour temperature in kelvin (docs/camera.md).
+    #[arg(long, value_name = "WHITE")]
+    white_balance: Option<String>,
     /// Also write per-term images and the denoiser's features: any of emission, ambient, diffuse, specular, indirect, albedo, normal (comma-separated), as <out>.<name>.<ext>.
     #[arg(long, value_delimiter = ',')]
     aov: Vec<String>,
@@ -591,6 +596,7 @@ fn render_in_pool(args: &RenderArgs, scene: Option<String>, output: Option<PathB
             SamplerArg::Stratified => SamplerKind::Stratified,
             SamplerArg::Independent => SamplerKind::Independent,
         }),
+        white_balance: args.white_balance.as_deref().map(lumos_scene::desc::WhiteBalanceDesc::parse),
     };
     let explicit_output = output.is_some();
     let output = output.unwrap_or_else(|| PathBuf::from(format!("{}.png", if default_scene { DEFAULT_SCENE } else { "" })));

@@ -281,6 +281,30 @@ fn gpu_device_renders_local_and_refuses_the_rest_with_reasons() {
     }
 }
 
+/// `--white-balance` replaces the scene's `film.white_balance`: the scene balanced for A turns
+/// an illuminant-A emitter white; `--white-balance none` shows it orange; a bad value is an
+/// error naming the flag, and no file is written.
+#[test]
+fn white_balance_flag_replaces_the_scenes() {
+    let dir = temp_dir("white-balance");
+    let scene = r#"{"film": {"width": 2, "height": 2, "white_balance": "A"}, "camera": {"type": "orthographic", "position": [0, 0, 5], "look_at": [0, 0, 0], "height": 2},
+        "render": {"integrator": "local", "spp": 1}, "objects": [{"shape": "quad", "origin": [-5, -5, 0], "edge_u": [10, 0, 0], "edge_v": [0, 10, 0], "material": {"type": "emitter", "radiance": {"illuminant": "A"}}}]}"#;
+    std::fs::write(dir.join("a.json"), scene).unwrap();
+    lumos_ok(&["render", "a.json", "-o", "b.pfm", "--quiet"], &dir);
+    let b = read_pfm(&dir.join("b.pfm")).2;
+    assert!(b[..3].iter().all(|v| (v - 1.0).abs() < 1e-3), "{b:?}");
+    lumos_ok(&["render", "a.json", "--white-balance", "none", "-o", "n.pfm", "--quiet"], &dir);
+    let n = read_pfm(&dir.join("n.pfm")).2;
+    assert!(n[0] > 5.0 * n[2], "{n:?}");
+    lumos_ok(&["render", "a.json", "--white-balance", "2856", "-o", "k.pfm", "--quiet"], &dir);
+    let k = read_pfm(&dir.join("k.pfm")).2;
+    assert!(k[..3].iter().all(|v| (v - 1.0).abs() < 2e-3), "{k:?}");
+    let r = lumos(&["render", "a.json", "--white-balance", "tungsten", "-o", "x.pfm"], &dir);
+    let err = String::from_utf8_lossy(&r.stderr);
+    assert!(!r.status.success() && err.contains("--white-balance") && err.contains("\"tungsten\"") && err.contains("D65"), "{err}");
+    assert!(!dir.join("x.pfm").exists());
+}
+
 /// `--tonemap` and `film.tonemap`: a PNG of an emitter of radiance 3 (one stop of exposure
 /// more: 6) shows each transform's value of it (read back through the sRGB decoding, within
 /// an 8-bit step); the scene's `film.tonemap` is the default; the float output keeps the

@@ -44,6 +44,8 @@ pub struct Overrides {
     pub spectral: Option<bool>,
     /// Sampler.
     pub sampler: Option<lumos_core::sampler::SamplerKind>,
+    /// White balance (`--white-balance`).
+    pub white_balance: Option<WhiteBalanceDesc>,
 }
 
 /// The validated render settings of a scene.
@@ -821,15 +823,15 @@ fn exposure_scale(c: &CameraDesc) -> Result<f64> {
 const WHITE_BALANCE_KELVIN: std::ops::RangeInclusive<f64> = 1000.0..=40000.0;
 
 /// The white (CIE XYZ, luminance 1) that `film.white_balance` makes neutral, or `None`.
-fn white_point(w: &WhiteBalanceDesc) -> Result<Option<[f64; 3]>> {
+fn white_point(w: &WhiteBalanceDesc, key: &str) -> Result<Option<[f64; 3]>> {
     let spectrum = match w {
         WhiteBalanceDesc::None => return Ok(None),
         WhiteBalanceDesc::Illuminant(name) => lumos_core::spectrum::illuminant(name).ok_or_else(|| {
-            SceneError::at("film.white_balance", format!("unknown illuminant {name:?}; expected \"none\", a temperature in kelvin, or one of {}", lumos_core::spectrum::ILLUMINANTS.join(", ")))
+            SceneError::at(key, format!("unknown illuminant {name:?}; expected \"none\", a temperature in kelvin, or one of {}", lumos_core::spectrum::ILLUMINANTS.join(", ")))
         })?,
         WhiteBalanceDesc::Kelvin(k) => {
             if !WHITE_BALANCE_KELVIN.contains(k) {
-                return err("film.white_balance", format!("expected a colour temperature in {}..={} kelvin, found {k}", WHITE_BALANCE_KELVIN.start(), WHITE_BALANCE_KELVIN.end()));
+                return err(key, format!("expected a colour temperature in {}..={} kelvin, found {k}", WHITE_BALANCE_KELVIN.start(), WHITE_BALANCE_KELVIN.end()));
             }
             Dense::blackbody(*k).normalized()
         }
@@ -893,7 +895,7 @@ pub fn render_config(desc: &SceneDesc, o: &Overrides) -> Result<RenderConfig> {
         light_samples: light_samples as u32,
         film_key: if o.width.is_some() { "--width" } else if o.height.is_some() { "--height" } else { "film.width" },
         spectral: o.spectral.or(r.spectral).unwrap_or(false),
-        response: lumos_core::response::Response::new(exposure_scale(&desc.camera)?, white_point(&desc.film.white_balance)?, desc.film.color_space == ColorSpaceDesc::Xyz, None),
+        response: lumos_core::response::Response::new(exposure_scale(&desc.camera)?, white_point(o.white_balance.as_ref().unwrap_or(&desc.film.white_balance), if o.white_balance.is_some() { "--white-balance" } else { "film.white_balance" })?, desc.film.color_space == ColorSpaceDesc::Xyz, None),
         tonemap: desc.film.tonemap,
         sampler: o.sampler.or(r.sampler.map(|s| s.kind())).unwrap_or_default(),
     };

@@ -29,6 +29,8 @@ pub const SCENES: &[(&str, &str)] = &[
     ("dispersion", include_str!("../../../scenes/dispersion.json")),
     ("metals", include_str!("../../../scenes/metals.json")),
     ("photometric", include_str!("../../../scenes/photometric.json")),
+    ("exposure-bracket", include_str!("../../../scenes/exposure-bracket.json")),
+    ("white-balance", include_str!("../../../scenes/white-balance.json")),
 ];
 
 /// The JSON text of built-in scene `name`.

@@ -76,6 +76,17 @@ pub enum WhiteBalanceDesc {
     Kelvin(f64),
 }
 
+impl WhiteBalanceDesc {
+    /// The value of a command-line argument: `none`, a number (kelvin), or a name.
+    pub fn parse(text: &str) -> WhiteBalanceDesc {
+        match text.trim().parse::<f64>() {
+            Ok(k) => WhiteBalanceDesc::Kelvin(k),
+            Err(_) if text == "none" => WhiteBalanceDesc::None,
+            Err(_) => WhiteBalanceDesc::Illuminant(text.to_string()),
+        }
+    }
+}
+
 impl<'de> Deserialize<'de> for WhiteBalanceDesc {
     fn deserialize<D: Deserializer<'de>>(d: D) -> Result<Self, D::Error> {
         struct V;

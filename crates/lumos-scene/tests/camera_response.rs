@@ -164,3 +164,42 @@ fn bad_values_name_their_key() {
         assert!(e.contains("film.white_balance") && e.contains(what), "{wb}: {e}");
     }
 }
+
+/// The built-in `white-balance` room (white walls under an illuminant-A panel). With its
+/// coloured objects made white, the upper back wall (a 24×6-pixel mean at 16 spp) renders
+/// R = G = B within 0.1 % balanced for A (in RGB mode every channel follows the same paths, so
+/// the noise cancels), and R/B > 3 with `--white-balance none`. As built, the objects' colour
+/// bleeding (light reflected by the red and yellow boxes, warm under tungsten) leaves the wall
+/// within 6 % of neutral.
+#[test]
+fn the_white_balance_scene_is_neutral_when_balanced() {
+    let wall = |white_objects: bool, white_balance: Option<lumos_scene::desc::WhiteBalanceDesc>| {
+        let mut scene: serde_json::Value = serde_json::from_str(lumos_scene::builtin::get("white-balance").unwrap()).unwrap();
+        if white_objects {
+            for m in ["grey", "red", "green", "blue", "yellow"] {
+                scene["materials"][m] = json!({"type": "diffuse", "reflectance": 0.8});
+            }
+        }
+        let overrides = lumos_scene::Overrides { width: Some(48), height: Some(36), spp: Some(16), white_balance, ..Default::default() };
+        let loaded = lumos_scene::load_str(&scene.to_string(), None, std::path::Path::new("."), &overrides).unwrap();
+        let out = common::render_loaded(&loaded, false);
+        let mut sum = [0.0f64; 3];
+        for y in 6..12 {
+            for x in 12..36 {
+                let p = out.beauty[y * 48 + x];
+                (0..3).for_each(|c| sum[c] += p.to_array()[c] as f64);
+            }
+        }
+        sum
+    };
+    let neutral = |c: [f64; 3], tol: f64| {
+        let mean = (c[0] + c[1] + c[2]) / 3.0;
+        c.iter().all(|v| (v - mean).abs() < tol * mean)
+    };
+    let c = wall(true, None);
+    assert!(neutral(c, 1e-3), "balanced, white objects: {c:?}");
+    let raw = wall(true, Some(lumos_scene::desc::WhiteBalanceDesc::None));
+    assert!(raw[0] / raw[2] > 3.0, "unbalanced: {raw:?}");
+    let built = wall(false, None);
+    assert!(neutral(built, 0.06), "balanced, as built: {built:?}");
+}

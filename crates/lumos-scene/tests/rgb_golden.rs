@@ -6,6 +6,8 @@
 //! rgb_golden` rewrites it; do that only for a change meant to alter RGB images, and say so).
 //! Blessed again for issue #17: the `bdpt` lines, the new `mirrored-lamp` and `pool`, and
 //! `caustic`, whose area light became a point light; every other line is unchanged.
+//! Blessed again for issue #22: the lines of the new `exposure-bracket` and `white-balance`
+//! only (the camera's response at its defaults leaves every image bit for bit).
 
 mod common;
 
