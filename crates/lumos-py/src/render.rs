@@ -145,7 +145,7 @@ pub fn render_scene<'py>(
         sampler,
         ..Overrides::default()
     };
-    let config = render_config(&scene.desc, &overrides).map_err(|e| {
+    let config = render_config(&scene.desc, &scene.base_dir, &overrides).map_err(|e| {
         // Overrides are named as the CLI names its flags (`--max-depth`); here they are arguments.
         match e.path.strip_prefix("--") {
             Some(flag) => PyValueError::new_err(format!("{}: {}", flag.replace('-', "_"), e.message)),

@@ -22,7 +22,7 @@ pub struct NativeScene {
     /// The built scene and its render settings.
     pub loaded: LoadedScene,
     /// Where mesh and environment files are looked up.
-    base_dir: PathBuf,
+    pub base_dir: PathBuf,
     /// What errors call the scene: a file name, `<dict>`, `<built-in cornell-box>`.
     label: String,
     /// Mesh files read so far, so that edits don't read them again.

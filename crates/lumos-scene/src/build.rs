@@ -860,7 +860,7 @@ fn environment(e: &EnvironmentDesc, base_dir: &Path) -> Result<Environment> {
 }
 
 /// Validates the render settings of `desc` with `overrides` applied.
-pub fn render_config(desc: &SceneDesc, o: &Overrides) -> Result<RenderConfig> {
+pub fn render_config(desc: &SceneDesc, base_dir: &Path, o: &Overrides) -> Result<RenderConfig> {
     let r = &desc.render;
     let width = film_size(o.width.unwrap_or(desc.film.width), if o.width.is_some() { "--width" } else { "film.width" })?;
     let height = film_size(o.height.unwrap_or(desc.film.height), if o.height.is_some() { "--height" } else { "film.height" })?;
@@ -895,7 +895,7 @@ pub fn render_config(desc: &SceneDesc, o: &Overrides) -> Result<RenderConfig> {
         light_samples: light_samples as u32,
         film_key: if o.width.is_some() { "--width" } else if o.height.is_some() { "--height" } else { "film.width" },
         spectral: o.spectral.or(r.spectral).unwrap_or(false),
-        response: lumos_core::response::Response::new(exposure_scale(&desc.camera)?, white_point(o.white_balance.as_ref().unwrap_or(&desc.film.white_balance), if o.white_balance.is_some() { "--white-balance" } else { "film.white_balance" })?, desc.film.color_space == ColorSpaceDesc::Xyz, None),
+        response: lumos_core::response::Response::new(exposure_scale(&desc.camera)?, white_point(o.white_balance.as_ref().unwrap_or(&desc.film.white_balance), if o.white_balance.is_some() { "--white-balance" } else { "film.white_balance" })?, desc.film.color_space == ColorSpaceDesc::Xyz, crate::sensor::sensor_of(&desc.film.sensor, base_dir, "film.sensor")?),
         tonemap: desc.film.tonemap,
         sampler: o.sampler.or(r.sampler.map(|s| s.kind())).unwrap_or_default(),
     };
@@ -975,7 +975,7 @@ impl Prepared {
 /// building the BVH; `base_dir` resolves mesh files, read through `cache` when one is given
 /// (so that preparing an edited description again does not read them again).
 pub fn prepare(desc: &SceneDesc, base_dir: &Path, overrides: &Overrides, cache: Option<&mut MeshCache>) -> Result<Prepared> {
-    let config = render_config(desc, overrides)?;
+    let config = render_config(desc, base_dir, overrides)?;
     let camera = camera(&desc.camera, config.width, config.height)?;
     crate::merl::limit_tabulated(desc)?;
     let mut b = Builder { sb: SceneBuilder::new(), named: BTreeMap::new(), base_dir, cache, images: ImageCache::default(), origins: Origins::default() };

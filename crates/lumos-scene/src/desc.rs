@@ -62,6 +62,66 @@ pub struct FilmDesc {
     /// The white balance: the white that renders neutral (docs/camera.md).
     #[serde(default)]
     pub white_balance: WhiteBalanceDesc,
+    /// Spectral mode's sensor: the CIE 1931 observer or tabulated curves (docs/camera.md).
+    #[serde(default)]
+    pub sensor: SensorDesc,
+}
+
+/// `film.sensor`: `"cie1931"` (the default), a sensor file (`builtin:NAME` or a path relative to
+/// the scene), or a sensor inline.
+#[derive(Debug, Clone, Default, PartialEq)]
+pub enum SensorDesc {
+    /// The CIE 1931 2° observer: the film is XYZ.
+    #[default]
+    Cie1931,
+    /// A sensor file.
+    File(String),
+    /// A sensor given in the scene.
+    Inline(SensorFile),
+}
+
+/// A sensor file (docs/camera.md): three spectral response curves at `wavelengths` (nm,
+/// increasing; linear between them, 0 outside) and the matrix from their raw values,
+/// ∫ L·s dλ / ∫ ȳ dλ, to CIE XYZ.
+#[derive(Debug, Clone, PartialEq, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct SensorFile {
+    /// What the sensor is.
+    #[serde(default)]
+    pub name: Option<String>,
+    /// Where the data come from.
+    #[serde(default)]
+    pub source: Option<String>,
+    /// nm, increasing.
+    pub wavelengths: Vec<f64>,
+    /// The first curve.
+    pub r: Vec<f64>,
+    /// The second curve.
+    pub g: Vec<f64>,
+    /// The third curve.
+    pub b: Vec<f64>,
+    /// Raw (r, g, b) → XYZ, rows.
+    pub to_xyz: [[f64; 3]; 3],
+}
+
+impl<'de> Deserialize<'de> for SensorDesc {
+    fn deserialize<D: Deserializer<'de>>(d: D) -> Result<Self, D::Error> {
+        struct V;
+        impl<'de> Visitor<'de> for V {
+            type Value = SensorDesc;
+            fn expecting(&self, f: &mut fmt::Formatter) -> fmt::Result {
+                f.write_str("\"cie1931\", a sensor file (\"builtin:NAME\" or a path) or a sensor object")
+            }
+            fn visit_str<E: de::Error>(self, v: &str) -> Result<SensorDesc, E> {
+                Ok(if v == "cie1931" { SensorDesc::Cie1931 } else { SensorDesc::File(v.to_string()) })
+            }
+            fn visit_map<A: MapAccess<'de>>(self, map: A) -> Result<SensorDesc, A::Error> {
+                let object = Map::<String, Value>::deserialize(de::value::MapAccessDeserializer::new(map))?;
+                from_value_nested::<SensorFile, A::Error>(Value::Object(object)).map(SensorDesc::Inline)
+            }
+        }
+        d.deserialize_any(V)
+    }
 }
 
 /// `film.white_balance`: `"none"`, a CIE illuminant's name, or a colour temperature in kelvin.

@@ -25,6 +25,7 @@ pub mod ply;
 pub mod photometric;
 pub mod polar_plot;
 pub mod report;
+pub mod sensor;
 
 pub use build::{build, prepare, LoadedScene, Origins, Overrides, Prepared, RenderConfig};
 pub use desc::SceneDesc;

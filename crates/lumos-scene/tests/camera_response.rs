@@ -203,3 +203,90 @@ fn the_white_balance_scene_is_neutral_when_balanced() {
     let built = wall(false, None);
     assert!(neutral(built, 0.06), "balanced, as built: {built:?}");
 }
+
+/// Four coloured Lambertian patches and a white one under a white (D65) emitter filling the
+/// view, in spectral mode, seen through `sensor`; the mean colour of each patch (8×8 pixels).
+fn patches_through(sensor: Value, spp: u64) -> Vec<[f64; 3]> {
+    let colours = [[0.8, 0.8, 0.8], [0.7, 0.15, 0.1], [0.15, 0.6, 0.2], [0.1, 0.2, 0.7], [0.8, 0.7, 0.1]];
+    let objects: Vec<Value> = colours
+        .iter()
+        .enumerate()
+        .map(|(i, c)| json!({"shape": "quad", "origin": [i as f64 * 2.0 - 5.0, -1, 0], "edge_u": [2, 0, 0], "edge_v": [0, 2, 0], "material": {"type": "diffuse", "reflectance": c}}))
+        .collect();
+    let scene = json!({
+        "film": {"width": 40, "height": 8, "sensor": sensor},
+        "camera": {"type": "orthographic", "position": [0, 0, 5], "look_at": [0, 0, 0], "height": 2},
+        "render": {"integrator": "local", "spp": spp, "spectral": true},
+        "lights": [{"type": "directional", "direction": [0, 0, -1], "intensity": 1}],
+        "objects": objects
+    });
+    let out = render_json(&scene, 0, false);
+    (0..colours.len())
+        .map(|p| {
+            let mut s = [0.0f64; 3];
+            for y in 0..8 {
+                for x in p * 8..p * 8 + 8 {
+                    (0..3).for_each(|c| s[c] += out.beauty[y * 40 + x].to_array()[c] as f64 / 64.0);
+                }
+            }
+            s
+        })
+        .collect()
+}
+
+/// `film.sensor`: a sensor whose curves are the CIE functions themselves, tabulated at 5 nm, with
+/// the identity matrix, renders what the CIE observer renders (the same samples: within the
+/// 5 nm tabulation's 0.5 %); the shipped Canon EOS 5D Mark II keeps white white (its matrix's
+/// white condition; within 1 %, measured 0.05 % at 64 spp over 64 pixels) and, not being colorimetric, renders the coloured patches
+/// differently from the observer, by more than 1 % in some channel and less than 25 % in every one.
+#[test]
+fn sensors_replace_the_cie_observer() {
+    let cie = patches_through(json!("cie1931"), 64);
+    let grid: Vec<f64> = (0..=94).map(|i| 360.0 + 5.0 * i as f64).collect();
+    let curve = |k: usize| grid.iter().map(|&l| (lumos_core::spectrum::cmf(l as f32)[k] as f64).max(0.0)).collect::<Vec<_>>();
+    let tabulated = json!({"wavelengths": grid, "r": curve(0), "g": curve(1), "b": curve(2), "to_xyz": [[1, 0, 0], [0, 1, 0], [0, 0, 1]]});
+    for (a, b) in patches_through(tabulated, 64).iter().zip(&cie) {
+        for k in 0..3 {
+            assert!((a[k] - b[k]).abs() < 5e-3 * b[k].max(0.05), "{a:?} vs {b:?}");
+        }
+    }
+    let canon = patches_through(json!("builtin:canon-eos-5d-mark-ii"), 64);
+    let white = canon[0];
+    let mean = (white[0] + white[1] + white[2]) / 3.0;
+    assert!(white.iter().all(|v| (v - mean).abs() < 0.01 * mean) && (mean - 0.8).abs() < 0.01, "white through the Canon: {white:?}");
+    let mut largest = 0.0f64;
+    for (a, b) in canon.iter().zip(&cie).skip(1) {
+        for k in 0..3 {
+            let d = (a[k] - b[k]).abs() / b.iter().cloned().fold(0.0, f64::max);
+            assert!(d < 0.25, "{a:?} vs {b:?}");
+            largest = largest.max(d);
+        }
+    }
+    assert!(largest > 0.01, "the Canon's colours differ from the observer's: {canon:?} vs {cie:?}");
+}
+
+/// Bad sensors are refused, naming the key or the file and what was expected.
+#[test]
+fn bad_sensors_are_located_errors() {
+    let dir = std::env::temp_dir().join(format!("lumos-sensor-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    std::fs::write(dir.join("broken.json"), "{\n \"wavelengths\": [400, 500],\n \"r\": [1, 1],\n \"g\": [1, 1],\n \"b\": [1, 1],\n \"to_xyz\": [[1, 0, 0], [0, 1, 0]]\n}\n").unwrap();
+    let load = |sensor: Value| {
+        let scene = json!({"film": {"width": 4, "height": 4, "sensor": sensor}, "camera": {"type": "perspective", "position": [0, 0, 5], "look_at": [0, 0, 0], "fov": 40}});
+        lumos_scene::load_str(&scene.to_string(), None, &dir, &Default::default()).map(|_| ()).unwrap_err().to_string()
+    };
+    let ok = |n: usize, v: f64| vec![v; n];
+    for (sensor, want) in [
+        (json!("builtin:nikon"), vec!["film.sensor", "builtin:canon-eos-5d-mark-ii"]),
+        (json!("nowhere.json"), vec!["film.sensor", "cannot read the sensor file", "nowhere.json"]),
+        (json!("broken.json"), vec!["film.sensor", "broken.json:6:", "to_xyz"]),
+        (json!({"wavelengths": [400, 500, 600], "r": ok(3, 1.0), "g": ok(2, 1.0), "b": ok(3, 1.0), "to_xyz": [[1, 0, 0], [0, 1, 0], [0, 0, 1]]}), vec!["film.sensor.g", "3 values"]),
+        (json!({"wavelengths": [400, 500, 450], "r": ok(3, 1.0), "g": ok(3, 1.0), "b": ok(3, 1.0), "to_xyz": [[1, 0, 0], [0, 1, 0], [0, 0, 1]]}), vec!["film.sensor.wavelengths[2]", "increasing"]),
+        (json!({"wavelengths": [400, 500], "r": [1, -1], "g": ok(2, 1.0), "b": ok(2, 1.0), "to_xyz": [[1, 0, 0], [0, 1, 0], [0, 0, 1]]}), vec!["film.sensor.r[1]", ">= 0"]),
+        (json!({"wavelengths": [400, 500], "r": ok(2, 1.0), "g": ok(2, 1.0), "b": ok(2, 1.0), "to_xyz": [[1, 0, 0], [2, 0, 0], [0, 0, 1]]}), vec!["film.sensor.to_xyz", "invertible"]),
+        (json!({"wavelengths": [400, 500], "r": ok(2, 1.0), "g": ok(2, 1.0), "b": ok(2, 1.0)}), vec!["film.sensor", "missing field `to_xyz`"]),
+    ] {
+        let e = load(sensor.clone());
+        assert!(want.iter().all(|w| e.contains(w)), "{sensor}: {e}");
+    }
+}
