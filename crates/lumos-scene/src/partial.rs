@@ -65,10 +65,15 @@ pub fn scene_key(value: &serde_json::Value) -> String {
 /// texture files are not hashed: changing one between the parts of a render is not detected.
 pub fn render_id(scene_key: &str, config: &crate::RenderConfig, clamp: Option<f32>) -> String {
     let c = config;
-    let settings = format!(
+    let mut settings = format!(
         "{}x{} {:?} spp {} seed {} {:?} depth {:?} light_samples {} spectral {} xyz {} clamp {:?} sampler {}",
         c.width, c.height, c.filter, c.spp, c.seed, c.integrator, c.max_depth, c.light_samples, c.spectral, c.response.xyz, clamp.map(f32::to_bits), c.sampler.name()
     );
+    // `--white-balance` changes every sample without changing the scene's text (added only when
+    // there is one, so that the ids of renders without stay what they were).
+    if let Some(w) = c.response.white {
+        settings += &format!(" white {:?}", w.map(f64::to_bits));
+    }
     fnv(&[scene_key.as_bytes(), settings.as_bytes()])
 }
 

@@ -290,3 +290,20 @@ fn bad_sensors_are_located_errors() {
         assert!(want.iter().all(|w| e.contains(w)), "{sensor}: {e}");
     }
 }
+
+/// A render's identity (which partial films may merge) changes with `--white-balance`, which
+/// changes every sample but not the scene's text; without one it is what it was.
+#[test]
+fn the_white_balance_override_changes_the_render_id() {
+    let text = lumos_scene::builtin::get("white-balance").unwrap();
+    let key = lumos_scene::partial::scene_key(&serde_json::from_str(text).unwrap());
+    let id = |white_balance: Option<lumos_scene::desc::WhiteBalanceDesc>| {
+        let overrides = lumos_scene::Overrides { white_balance, ..Default::default() };
+        let loaded = lumos_scene::load_str(text, None, std::path::Path::new("."), &overrides).unwrap();
+        lumos_scene::partial::render_id(&key, &loaded.config, None)
+    };
+    use lumos_scene::desc::WhiteBalanceDesc::{Illuminant, None as Unbalanced};
+    assert_eq!(id(None), id(Some(Illuminant("A".into()))), "the scene's own balance");
+    assert_ne!(id(None), id(Some(Unbalanced)));
+    assert_ne!(id(Some(Illuminant("D50".into()))), id(Some(Illuminant("A".into()))));
+}
