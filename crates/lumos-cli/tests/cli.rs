@@ -20,9 +20,12 @@ fn every_builtin_scene_loads_and_renders_at_one_spp_with_its_own_integrator() {
         let (w, h, px) = read_pfm(&dir.join(&out));
         assert_eq!((w, h), (64, 48));
         // Spectral mode's estimate of a colour outside the sRGB gamut (a prism's spectrum, or a
-        // single wavelength at 1 spp) has negative components: non-negative only in RGB mode.
+        // single wavelength at 1 spp) has negative components, and so may a saturated colour
+        // after a white balance (the adaptation can move it out of the gamut): non-negative
+        // only in RGB mode without one.
         let source = std::fs::read_to_string(Path::new(env!("CARGO_MANIFEST_DIR")).join("../../scenes").join(format!("{name}.json"))).unwrap();
-        let spectral = serde_json::from_str::<serde_json::Value>(&source).unwrap()["render"]["spectral"] == true;
+        let value = serde_json::from_str::<serde_json::Value>(&source).unwrap();
+        let spectral = value["render"]["spectral"] == true || value["film"].get("white_balance").is_some();
         assert!(px.iter().all(|v| v.is_finite() && (spectral || *v >= 0.0)), "{name}: finite{} pixels", if spectral { "" } else { ", non-negative" });
         assert!(px.iter().any(|v| *v > 0.0), "{name}: not black");
     }
