@@ -182,6 +182,17 @@ fn check_json_describes_the_scene_and_its_lights() {
     let v: serde_json::Value = serde_json::from_slice(&r.stdout).unwrap();
     assert_eq!(v["ok"], true);
     assert_eq!((v["film"]["width"].as_u64(), v["film"]["height"].as_u64()), (Some(40), Some(30)));
+    assert_eq!((v["film"]["exposure"].as_f64(), v["film"]["stops"].as_f64(), v["film"]["sensor"].as_str(), v["film"]["tonemap"].as_str()), (Some(1.0), Some(0.0), Some("cie1931"), Some("clamp")));
+    assert!(v["film"]["white"].is_null());
+    // The camera's settings as the report gives them: sunny 16 is 2^-14.1 of the radiance.
+    let exposed = scene.replace(r#""fov": 40}"#, r#""fov": 40, "exposure": {"iso": 100, "shutter": 0.01, "f_number": 16}}"#).replace(r#""height": 30}"#, r#""height": 30, "white_balance": "A", "sensor": "builtin:canon-eos-5d-mark-ii"}"#);
+    std::fs::write(dir.join("e.json"), exposed).unwrap();
+    let e: serde_json::Value = serde_json::from_slice(&lumos_ok(&["check", "--json", "e.json"], &dir).stdout).unwrap();
+    let k = lumos_scene::build::EXPOSURE_K;
+    assert!((e["film"]["exposure"].as_f64().unwrap() - std::f64::consts::FRAC_PI_4 * 0.01 / 256.0 * 100.0 / k).abs() < 1e-12, "{e}");
+    assert!((e["film"]["stops"].as_f64().unwrap() + 14.12).abs() < 0.01, "{e}");
+    assert_eq!(e["film"]["sensor"], "Canon EOS 5D Mark II");
+    assert!((e["film"]["white"][1].as_f64().unwrap() - 1.0).abs() < 1e-6 && e["film"]["white"][0].as_f64().unwrap() > 1.05, "{e}");
     assert_eq!((v["primitives"].as_u64(), v["light_count"].as_u64()), (Some(1), Some(3)));
     let lights = v["lights"].as_array().unwrap();
     let types: Vec<&str> = lights.iter().map(|l| l["type"].as_str().unwrap()).collect();

@@ -74,6 +74,8 @@ pub fn bradford(from: [f64; 3], to: [f64; 3]) -> Mat3 {
 /// the identity matrix).
 #[derive(Clone, Debug, PartialEq)]
 pub struct Sensor {
+    /// What it is (a sensor file's `name`).
+    pub name: Option<String>,
     /// (s₁, s₂, s₃) per nm from 360 nm.
     pub curves: Box<[[f32; 3]; DENSE]>,
     /// Raw (s₁, s₂, s₃) → XYZ.
@@ -251,7 +253,7 @@ mod tests {
     #[test]
     fn a_cie_sensor_is_the_observer() {
         let curves = Box::new(std::array::from_fn(|i| crate::spectrum::cmf(LAMBDA_MIN + i as f32)));
-        let sensor = Arc::new(Sensor { curves, to_xyz: IDENTITY });
+        let sensor = Arc::new(Sensor { name: None, curves, to_xyz: IDENTITY });
         let r = Response::new(1.0, None, false, Some(sensor));
         for u in [0.05f32, 0.4, 0.77] {
             let wl = Wavelengths::sample(u);

@@ -17,7 +17,9 @@ pub fn photometric_flux(light: &Light) -> Option<f64> {
 }
 
 /// The description of `loaded`, named `name`: `{"ok": true, "scene", "film": {"width",
-/// "height"}, "spp", "integrator", "spectral", "primitives", "bvh_nodes", "light_count",
+/// "height", "exposure" (the factor `camera.exposure` multiplies the image by), "stops" (its
+/// log2), "white" (the white balance's XYZ, or null), "sensor" (a sensor's name, "cie1931", or
+/// "custom"), "tonemap"}, "spp", "integrator", "spectral", "primitives", "bvh_nodes", "light_count",
 /// "lights": [{"type", "power", "flux_lm"?}]}`.
 pub fn describe(name: &str, loaded: &LoadedScene) -> Value {
     let (c, s) = (&loaded.config, &loaded.scene);
@@ -36,7 +38,12 @@ pub fn describe(name: &str, loaded: &LoadedScene) -> Value {
     json!({
         "ok": true,
         "scene": name,
-        "film": {"width": c.width, "height": c.height},
+        "film": {
+            "width": c.width, "height": c.height,
+            "exposure": c.response.scale, "stops": c.response.scale.log2(), "white": c.response.white,
+            "sensor": match &loaded_sensor_name(loaded) { Some(n) => n.as_str(), None => "cie1931" },
+            "tonemap": c.tonemap.name(),
+        },
         "spp": c.spp,
         "integrator": c.integrator.name(),
         "spectral": c.spectral,
@@ -45,4 +52,9 @@ pub fn describe(name: &str, loaded: &LoadedScene) -> Value {
         "light_count": s.lights.len(),
         "lights": lights,
     })
+}
+
+/// What the scene's sensor is called: its file's `name`, or "custom"; `None` for the observer.
+fn loaded_sensor_name(loaded: &LoadedScene) -> Option<String> {
+    loaded.config.response.sensor.as_ref().map(|s| s.name.clone().unwrap_or_else(|| "custom".into()))
 }

@@ -88,7 +88,7 @@ fn curves(f: &SensorFile, prefix: &str) -> Result<Sensor, (String, String)> {
         let l = LAMBDA_MIN as f64 + i as f64;
         *row = [at(&f.r, l), at(&f.g, l), at(&f.b, l)];
     }
-    Ok(Sensor { curves: table, to_xyz: m })
+    Ok(Sensor { name: f.name.clone(), curves: table, to_xyz: m })
 }
 
 #[cfg(test)]
