@@ -16,7 +16,7 @@ import urllib.request
 import numpy as np
 import pytest
 
-from conftest import ROOT, SCREENSHOTS, cli_path, cli_render, open_studio, preview_pixels
+from conftest import ROOT, SCREENSHOTS, cli_path, cli_render, open_studio, preview_pixels, render_pixels
 
 # Scenes of every light the preview shades exactly (point, spot, photometric, directional and
 # ambient lights; phong, diffuse and pbr materials), and one area light (its 16 stand-in points).
@@ -102,3 +102,85 @@ def test_screenshots_of_the_studio(studio, page):
     assert page.evaluate("() => [...document.querySelectorAll('#toolbar input[id^=term-]')].map(i => i.checked)") == [False, False, False, True]
     page.evaluate("() => window.lumos.previewPixels()")
     page.screenshot(path=str(SCREENSHOTS / "studio-specular-term.png"))
+
+
+# The display transforms of crates/lumos-scene/src/image_io/tonemap.rs (Tonemap::apply), ported
+# from their published formulas with the same constants and matrices (rows), in f64.
+ACES_INPUT = np.array([[0.59719, 0.35458, 0.04823], [0.07600, 0.90834, 0.01566], [0.02840, 0.13383, 0.83777]])
+ACES_OUTPUT = np.array([[1.60475, -0.53108, -0.07367], [-0.10208, 1.10813, -0.00605], [-0.00327, -0.07276, 1.07602]])
+REC2020_TO_SRGB = np.array([[1.6605, -0.5876, -0.0728], [-0.1246, 1.1329, -0.0083], [-0.0182, -0.1006, 1.1187]])
+AGX_INSET = np.array([[0.856627153315983, 0.0951212405381588, 0.0482516061458583], [0.137318972929847, 0.761241990602591, 0.101439036467562], [0.11189821299995, 0.0767994186031903, 0.811302368396859]])
+AGX_OUTSET_INVERSE = np.array([[0.899796955911611, 0.0871996192028351, 0.013003424885555], [0.11142098895748, 0.875575586156966, 0.0130034248855548], [0.11142098895748, 0.0871996192028349, 0.801379391839686]])
+
+
+def tonemap(name, c):
+    """Tonemap::apply of a scene-linear colour (exposure applied): display-linear, in [0, 1]."""
+    c = np.asarray(c, dtype=np.float64)
+    if name == "clamp":
+        out = c
+    elif name == "reinhard":  # Reinhard et al. 2002
+        out = np.maximum(c, 0) / (1 + np.maximum(c, 0))
+    elif name == "aces":  # Stephen Hill's fit between three.js's input and output matrices
+        v = ACES_INPUT @ (c / 0.6)
+        out = ACES_OUTPUT @ ((v * (v + 0.0245786) - 0.000090537) / (v * (0.983729 * v + 0.4329510) + 0.238081))
+    elif name == "agx":  # three.js's AgX: Rec. 2020, inset, log2 over [-12.47393, 4.026069] EV, sigmoid, outset, 2.2
+        v = AGX_INSET @ np.maximum(np.linalg.inv(REC2020_TO_SRGB) @ c, 0)
+        x = np.clip((np.log2(np.maximum(v, 1e-10)) + 12.47393) / (4.026069 + 12.47393), 0, 1)
+        v = 15.5 * x**6 - 40.14 * x**5 + 31.96 * x**4 - 6.868 * x**3 + 0.4298 * x**2 + 0.1191 * x - 0.00232
+        out = REC2020_TO_SRGB @ np.maximum(np.linalg.inv(AGX_OUTSET_INVERSE) @ v, 0) ** 2.2
+    else:  # Khronos PBR Neutral: F90 = 0.04, Ks = 0.76, Kd = 0.15
+        c = np.maximum(c, 0)
+        x = c.min()
+        f = x - x * x / 0.16 if x <= 0.08 else 0.04
+        p = (c - f).max()
+        if p <= 0.76:
+            out = c - f
+        else:
+            pn = 1 - 0.24 * 0.24 / (p + 1 - 1.52)
+            g = 1 / (0.15 * (p - pn) + 1)
+            out = (c - f) * pn / p * g + pn * (1 - g)
+    return np.clip(out, 0, 1)
+
+
+def srgb_code(v):
+    """round(255·srgb(v)) of a display-linear value in [0, 1]."""
+    return int(round(255 * (12.92 * v if v < 0.0031308 else 1.055 * v ** (1 / 2.4) - 0.055)))
+
+
+def test_the_tonemap_select_changes_the_preview_and_the_render(studio, page, tmp_path):
+    """A view filled by an emitter of radiance 1.5 seen with camera.exposure +1 stop: radiance 3
+    at the film. Each transform of the #tonemap select shows the centre pixel as the PNG writer
+    shows 3 (the formulas above), the preview applying the camera's response; the server's render
+    and its PNG use the chosen transform too (the CLI's PNG of the edited scene, byte for byte)."""
+    desc = {
+        "film": {"width": 32, "height": 24},
+        "camera": {"type": "perspective", "position": [0, 0, 5], "look_at": [0, 0, 0], "fov": 40, "exposure": {"stops": 1}},
+        "render": {"integrator": "local", "spp": 1},
+        "objects": [{"shape": "quad", "origin": [-10, -10, 0], "edge_u": [20, 0, 0], "edge_v": [0, 20, 0], "material": {"type": "emitter", "radiance": 1.5}}],
+    }
+    scene = tmp_path / "emitter.json"
+    scene.write_text(json.dumps(desc))
+    s = studio(str(scene))
+    open_studio(page, s.url)
+    film = page.evaluate("() => window.lumos.model.film")
+    assert film["tonemap"] == "clamp" and film["response"] == [2, 0, 0, 0, 2, 0, 0, 0, 2], film
+    assert page.eval_on_selector("#tonemap", "e => e.value") == "clamp", "the select shows the scene's transform"
+    codes = {}
+    for name in ("clamp", "reinhard", "aces", "agx", "pbr-neutral"):
+        page.select_option("#tonemap", name)
+        page.evaluate("() => window.lumos.idle()")
+        edited = page.evaluate("() => window.lumos.desc.film")
+        assert edited.get("tonemap") == (None if name == "clamp" else name), edited
+        assert page.evaluate("() => window.lumos.model.film.tonemap") == name, "the server's model has it"
+        preview = preview_pixels(page)
+        expected = srgb_code(tonemap(name, [3.0, 3.0, 3.0])[1])
+        centre = preview[preview.shape[0] // 2, preview.shape[1] // 2, :3].astype(int)
+        assert np.abs(centre - expected).max() <= 1, f"{name}: the preview shows {centre}, the PNG writer {expected}"
+        codes[name] = expected
+    assert len(set(codes.values())) == 5, f"each transform shows 3 differently: {codes}"
+    # The server's render of the scene as edited (pbr-neutral): its frames and /api/render.png.
+    final = page.evaluate("() => window.lumos.render('local', 1)")
+    assert final["done"]
+    image = render_pixels(page)
+    assert np.abs(image[12, 16, :3].astype(int) - codes["pbr-neutral"]).max() <= 1, image[12, 16]
+    assert_render_is_the_clis(s.url, page.evaluate("() => window.lumos.desc"), "local", 1, "the studio's PNG uses the scene's tonemap")

@@ -223,6 +223,108 @@ function decodeTexture(buffer) {
 }
 
 // ============================================================================================
+// Display: the camera's response, the exposure and the 8-bit view's display transform
+// ============================================================================================
+
+/** The display transforms of `film.tonemap`, in the order of Tonemap::ALL (uTonemap's values). */
+const TONEMAPS = ['clamp', 'reinhard', 'aces', 'agx', 'pbr-neutral'];
+
+// crates/lumos-scene/src/image_io/tonemap.rs, its constants and its matrices (as rows) as they
+// are there. ACES: three.js's ACESFilmicToneMapping.
+const ACES_INPUT = [[0.59719, 0.35458, 0.04823], [0.07600, 0.90834, 0.01566], [0.02840, 0.13383, 0.83777]];
+const ACES_OUTPUT = [[1.60475, -0.53108, -0.07367], [-0.10208, 1.10813, -0.00605], [-0.00327, -0.07276, 1.07602]];
+// AgX: three.js's AgXToneMapping.
+const REC2020_TO_SRGB = [[1.6605, -0.5876, -0.0728], [-0.1246, 1.1329, -0.0083], [-0.0182, -0.1006, 1.1187]];
+const AGX_INSET = [[0.856627153315983, 0.0951212405381588, 0.0482516061458583], [0.137318972929847, 0.761241990602591, 0.101439036467562], [0.11189821299995, 0.0767994186031903, 0.811302368396859]];
+const AGX_OUTSET_INVERSE = [[0.899796955911611, 0.0871996192028351, 0.013003424885555], [0.11142098895748, 0.875575586156966, 0.0130034248855548], [0.11142098895748, 0.0871996192028349, 0.801379391839686]];
+const AGX_MIN_EV = -12.47393, AGX_MAX_EV = 4.026069;
+// Khronos PBR Neutral.
+const PBR_F90 = 0.04, PBR_KS = 0.8 - PBR_F90, PBR_KD = 0.15;
+
+/** m · v for a matrix of rows. */
+function mat3Apply(m, v) {
+  return m.map((r) => r[0] * v[0] + r[1] * v[1] + r[2] * v[2]);
+}
+
+/** The inverse of a matrix of rows (tonemap.rs `inverse`: cofactors over the determinant). */
+function mat3Inverse(m) {
+  const c = (r, k) => m[(r + 1) % 3][(k + 1) % 3] * m[(r + 2) % 3][(k + 2) % 3] - m[(r + 1) % 3][(k + 2) % 3] * m[(r + 2) % 3][(k + 1) % 3];
+  const det = m[0][0] * c(0, 0) + m[0][1] * c(0, 1) + m[0][2] * c(0, 2);
+  return [0, 1, 2].map((r) => [0, 1, 2].map((k) => c(k, r) / det));
+}
+
+// The inverses AgX applies (tonemap.rs agx_inverses): sRGB → Rec. 2020, and its outset matrix.
+const SRGB_TO_REC2020 = mat3Inverse(REC2020_TO_SRGB);
+const AGX_OUTSET = mat3Inverse(AGX_OUTSET_INVERSE);
+
+/** tonemap.rs aces_fit: Stephen Hill's fit of the ACES RRT and ODT. */
+function acesFit(v) {
+  return (v * (v + 0.0245786) - 0.000090537) / (v * (0.983729 * v + 0.4329510) + 0.238081);
+}
+
+/** tonemap.rs agx_contrast: AgX's sigmoid, the 6th-order polynomial fit. */
+function agxContrast(x) {
+  const x2 = x * x, x4 = x2 * x2;
+  return 15.5 * x4 * x2 - 40.14 * x4 * x + 31.96 * x4 - 6.868 * x2 * x + 0.4298 * x2 + 0.1191 * x - 0.00232;
+}
+
+/** tonemap.rs agx_log: the log2 encoding normalised to [0, 1]. */
+function agxLog(v) {
+  return clamp((Math.log2(Math.max(v, 1e-10)) - AGX_MIN_EV) / (AGX_MAX_EV - AGX_MIN_EV), 0, 1);
+}
+
+/** tonemap.rs pbr_neutral, of a non-negative colour. */
+function pbrNeutral(c) {
+  const x = Math.min(c[0], c[1], c[2]);
+  const f = x <= 2 * PBR_F90 ? x - x * x / (4 * PBR_F90) : PBR_F90;
+  const p = Math.max(c[0] - f, c[1] - f, c[2] - f);
+  if (p <= PBR_KS) return c.map((v) => v - f);
+  const pn = 1 - (1 - PBR_KS) * (1 - PBR_KS) / (p + 1 - 2 * PBR_KS);
+  const g = 1 / (PBR_KD * (p - pn) + 1);
+  return c.map((v) => (v - f) * pn / p * g + pn * (1 - g));
+}
+
+/** Tonemap::apply of transform `index` (TONEMAPS): the display-linear colour, each channel in
+ * [0, 1], of a scene-linear colour with the exposure applied. NaN shows as 0. */
+function tonemapColor(index, c) {
+  c = c.map((v) => (Number.isNaN(v) ? 0 : clamp(v, -1e18, 1e18)));
+  let out = c;
+  if (index === 1) out = c.map((v) => Math.max(v, 0) / (1 + Math.max(v, 0)));
+  else if (index === 2) out = mat3Apply(ACES_OUTPUT, mat3Apply(ACES_INPUT, c.map((v) => v / 0.6)).map(acesFit));
+  else if (index === 3) {
+    let v = mat3Apply(SRGB_TO_REC2020, c).map((x) => Math.max(x, 0));
+    v = mat3Apply(AGX_INSET, v).map((x) => agxContrast(agxLog(x)));
+    v = mat3Apply(AGX_OUTSET, v).map((x) => Math.pow(Math.max(x, 0), 2.2));
+    out = mat3Apply(REC2020_TO_SRGB, v);
+  } else if (index === 4) out = pbrNeutral(c.map((v) => Math.max(v, 0)));
+  return out.map((v) => (Number.isNaN(v) ? 0 : clamp(v, 0, 1)));
+}
+
+/** The index in TONEMAPS of the model's film.tonemap (clamp when absent or unknown). */
+function tonemapIndex(film) {
+  return Math.max(0, TONEMAPS.indexOf(film && film.tonemap));
+}
+
+/** The model's film.response (the camera's exposure and white balance: film = M · linear RGB,
+ * 9 numbers row-major) as rows; the identity when absent. */
+function responseRows(film) {
+  const m = film && film.response;
+  if (!Array.isArray(m) || m.length !== 9 || !m.every(Number.isFinite)) return [[1, 0, 0], [0, 1, 0], [0, 0, 1]];
+  return [m.slice(0, 3), m.slice(3, 6), m.slice(6, 9)];
+}
+
+/** A matrix of rows as uniformMatrix3fv takes it (untransposed): column-major. */
+function columnMajor(rows) {
+  return new Float32Array([0, 1, 2].flatMap((c) => rows.map((r) => r[c])));
+}
+
+/** A matrix of rows as a GLSL mat3 constructor, whose arguments are the columns. */
+function glslMat3(rows) {
+  const f = (x) => (/[.e]/.test(String(x)) ? String(x) : String(x) + '.0');
+  return `mat3(${[0, 1, 2].map((c) => rows.map((r) => f(r[c])).join(', ')).join(',\n  ')})`;
+}
+
+// ============================================================================================
 // GLSL
 // ============================================================================================
 
@@ -243,6 +345,87 @@ precision highp float;
 precision highp int;
 precision highp sampler2D;
 precision highp usampler2D;
+`;
+
+/**
+ * From radiance to the 8-bit view's display-linear colour, as the server's PNG frames show it:
+ * the camera's response (film.response: camera.exposure and film.white_balance, the matrix every
+ * sample goes through in RGB mode), the view's exposure, then the display transform of
+ * film.tonemap (crates/lumos-scene/src/image_io/tonemap.rs, Tonemap::apply), before the sRGB
+ * encoding. The matrices are tonemap.rs's rows, turned into GLSL's column-major constructors.
+ */
+const GLSL_DISPLAY = `
+uniform mat3 uResponse;   // film = uResponse · linear RGB (the identity by default)
+uniform int uTonemap;     // film.tonemap: 0 clamp, 1 reinhard, 2 aces, 3 agx, 4 pbr-neutral
+
+const mat3 ACES_INPUT = ${glslMat3(ACES_INPUT)};
+const mat3 ACES_OUTPUT = ${glslMat3(ACES_OUTPUT)};
+const mat3 SRGB_TO_REC2020 = ${glslMat3(SRGB_TO_REC2020)};
+const mat3 REC2020_TO_SRGB = ${glslMat3(REC2020_TO_SRGB)};
+const mat3 AGX_INSET = ${glslMat3(AGX_INSET)};
+const mat3 AGX_OUTSET = ${glslMat3(AGX_OUTSET)};
+const float AGX_MIN_EV = ${AGX_MIN_EV}, AGX_MAX_EV = ${AGX_MAX_EV};
+const float PBR_F90 = ${PBR_F90}, PBR_KS = 0.8 - PBR_F90, PBR_KD = ${PBR_KD};
+
+// aces_fit, agx_contrast, agx_log.
+vec3 acesFit(vec3 v) {
+  return (v * (v + 0.0245786) - 0.000090537) / (v * (0.983729 * v + 0.4329510) + 0.238081);
+}
+vec3 agxContrast(vec3 x) {
+  vec3 x2 = x * x, x4 = x2 * x2;
+  return 15.5 * x4 * x2 - 40.14 * x4 * x + 31.96 * x4 - 6.868 * x2 * x + 0.4298 * x2 + 0.1191 * x - 0.00232;
+}
+vec3 agxLog(vec3 v) {
+  return clamp((log2(max(v, vec3(1e-10))) - AGX_MIN_EV) / (AGX_MAX_EV - AGX_MIN_EV), 0.0, 1.0);
+}
+
+// pbr_neutral, of a non-negative colour.
+vec3 pbrNeutral(vec3 c) {
+  float x = min(c.r, min(c.g, c.b));
+  float f = x <= 2.0 * PBR_F90 ? x - x * x / (4.0 * PBR_F90) : PBR_F90;
+  float p = max(c.r - f, max(c.g - f, c.b - f));
+  if (p <= PBR_KS) return c - f;
+  float pn = 1.0 - (1.0 - PBR_KS) * (1.0 - PBR_KS) / (p + 1.0 - 2.0 * PBR_KS);
+  float g = 1.0 / (PBR_KD * (p - pn) + 1.0);
+  return (c - f) * pn / p * g + pn * (1.0 - g);
+}
+
+// NaN → 0 (comparisons with NaN are false); beyond ±1e18 as ±1e18.
+float tonemapInput(float x) { return x > -1e18 ? min(x, 1e18) : (x <= -1e18 ? -1e18 : 0.0); }
+// NaN → 0, then clamped to [0, 1].
+vec3 unitRange(vec3 v) {
+  return vec3(v.r > 0.0 ? min(v.r, 1.0) : 0.0, v.g > 0.0 ? min(v.g, 1.0) : 0.0, v.b > 0.0 ? min(v.b, 1.0) : 0.0);
+}
+
+// Tonemap::apply of the transforms other than clamp.
+vec3 tonemap(vec3 c) {
+  c = vec3(tonemapInput(c.r), tonemapInput(c.g), tonemapInput(c.b));
+  vec3 o = c;
+  if (uTonemap == 1) {
+    c = max(c, 0.0);
+    o = c / (1.0 + c);
+  } else if (uTonemap == 2) {
+    o = ACES_OUTPUT * acesFit(ACES_INPUT * (c / 0.6));
+  } else if (uTonemap == 3) {
+    vec3 v = max(SRGB_TO_REC2020 * c, 0.0);
+    v = agxContrast(agxLog(AGX_INSET * v));
+    v = pow(max(AGX_OUTSET * v, 0.0), vec3(2.2));
+    o = REC2020_TO_SRGB * v;
+  } else if (uTonemap == 4) {
+    o = pbrNeutral(max(c, 0.0));
+  }
+  return unitRange(o);
+}
+
+// The display-linear colour in [0, 1] of radiance (exposureScale = 2^exposure). clamp is
+// png_byte's: v·2^exposure, NaN → 0, clamped to [0, 1].
+vec3 displayed(vec3 radiance, float exposureScale) {
+  vec3 v = uResponse * radiance;
+  v *= exposureScale;
+  if (uTonemap != 0) return tonemap(v);
+  v = vec3(v.r > 0.0 ? v.r : 0.0, v.g > 0.0 ? v.g : 0.0, v.b > 0.0 ? v.b : 0.0);
+  return min(v, vec3(1.0));
+}
 `;
 
 /** Camera uniforms and the projection, shared by every vertex and fragment shader. */
@@ -277,8 +460,8 @@ float depthOf(vec3 p) {
 }
 `;
 
-/** Textures, materials, lights and the combined equation. */
-const GLSL_SHADE = `
+/** Textures, materials, lights and the combined equation (and the display, for writeSample). */
+const GLSL_SHADE = GLSL_DISPLAY + `
 const float PI = 3.14159265358979;
 const float INV_PI = 0.318309886183791;
 const float BIG = 1.0e30;
@@ -289,7 +472,7 @@ uniform int uNumPunctual;       // point, spot and directional records first
 uniform int uNumAreaPoints;     // then the stand-in points of area lights
 uniform vec3 uAmbient;          // I_A
 uniform vec4 uTerms;            // emission, ambient, diffuse, specular: 1 shown, 0 hidden
-uniform bool uEncodeSamples;    // no float targets: store sRGB-encoded, clamped samples
+uniform bool uEncodeSamples;    // no float targets: store sRGB-encoded samples in [0, 1] (displayed())
 uniform float uExposureScale;   // 2^exposure (for uEncodeSamples)
 uniform uint uObjectId;         // object index + 1, 0 for none (the pick buffer)
 
@@ -681,9 +864,8 @@ vec3 srgbEncode(vec3 x) {
 
 void writeSample(vec3 radiance) {
   if (uEncodeSamples) {
-    vec3 v = radiance * uExposureScale;
-    v = vec3(v.r > 0.0 ? v.r : 0.0, v.g > 0.0 ? v.g : 0.0, v.b > 0.0 ? v.b : 0.0);
-    oColor = vec4(srgbEncode(min(v, vec3(1.0))), 1.0);
+    // Each sample through the response, the exposure and the display transform, encoded.
+    oColor = vec4(srgbEncode(displayed(radiance, uExposureScale)), 1.0);
   } else {
     oColor = vec4(radiance, 1.0);
   }
@@ -854,7 +1036,7 @@ void main() {
 }
 `;
 
-const RESOLVE_FS = GLSL_HEADER + `
+const RESOLVE_FS = GLSL_HEADER + GLSL_DISPLAY + `
 uniform sampler2D uColor;
 uniform usampler2D uIds;
 uniform int uK;
@@ -890,10 +1072,9 @@ void main() {
   if (uDecodeSamples) {
     encoded = srgbEncode(v);
   } else {
-    // png_byte: v·2^exposure, NaN → 0, clamp to [0, 1], sRGB, round.
-    v *= uExposureScale;
-    v = vec3(v.r > 0.0 ? v.r : 0.0, v.g > 0.0 ? v.g : 0.0, v.b > 0.0 ? v.b : 0.0);
-    encoded = srgbEncode(min(v, vec3(1.0)));
+    // png_byte: the response, v·2^exposure, the display transform (clamp: NaN → 0, clamp to
+    // [0, 1]), sRGB, round.
+    encoded = srgbEncode(displayed(v, uExposureScale));
   }
   encoded = floor(encoded * 255.0 + 0.5) / 255.0;
   if (uSelected != 0u && uOutline > 0) {
@@ -1275,13 +1456,13 @@ class PreviewRenderer {
     return { vao, buffer };
   }
 
-  /** A local edit changed `what` of the model: 'camera' (read at each frame), 'lights',
-   * 'materials', or anything else (everything but meshes and images). */
+  /** A local edit changed `what` of the model: 'camera' or 'film' (read at each frame),
+   * 'lights', 'materials', or anything else (everything but meshes and images). */
   update(model, what) {
     this.model = model;
     if (what === 'lights') this.uploadLights();
     else if (what === 'materials') this.materials = model.materials.map((m) => this.materialPack(m));
-    else if (what !== 'camera') this.setModel(model);
+    else if (what !== 'camera' && what !== 'film') this.setModel(model);
   }
 
   /** The model changed (materials, lights, camera, quads…) but not the meshes or images. */
@@ -1477,10 +1658,13 @@ class PreviewRenderer {
     gl.depthFunc(gl.LESS);
     gl.depthMask(true);
     const exposureScale = Math.pow(2, model.film.exposure || 0);
+    const response = responseRows(model.film), tonemap = tonemapIndex(model.film);
     // Escaped rays show the background; local.rs counts it with the emission term.
     const bg = toRgb(model.background).map((c) => c * view.terms[0]);
     if (this.format.encoded) {
-      gl.clearBufferfv(gl.COLOR, 0, [...bg.map((c) => srgbEncode(clamp(c * exposureScale, 0, 1))), 1]);
+      // As writeSample stores a sample: the response, the exposure, the display transform.
+      const shown = tonemapColor(tonemap, mat3Apply(response, bg).map((c) => c * exposureScale));
+      gl.clearBufferfv(gl.COLOR, 0, [...shown.map(srgbEncode), 1]);
     } else {
       gl.clearBufferfv(gl.COLOR, 0, [...bg, 1]);
     }
@@ -1510,6 +1694,8 @@ class PreviewRenderer {
       setUniform(gl, prog, 'uTerms', '4fv', view.terms);
       setUniform(gl, prog, 'uEncodeSamples', '1i', this.format.encoded ? 1 : 0);
       setUniform(gl, prog, 'uExposureScale', '1f', exposureScale);
+      setUniform(gl, prog, 'uResponse', 'Matrix3fv', false, columnMajor(response));
+      setUniform(gl, prog, 'uTonemap', '1i', tonemap);
     };
 
     // Objects grouped by program: (kind, material model).
@@ -1616,6 +1802,8 @@ class PreviewRenderer {
     gl.bindTexture(gl.TEXTURE_2D, target.ids);
     setUniform(gl, prog, 'uK', '1i', target.k);
     setUniform(gl, prog, 'uExposureScale', '1f', Math.pow(2, this.model.film.exposure || 0));
+    setUniform(gl, prog, 'uResponse', 'Matrix3fv', false, columnMajor(responseRows(this.model.film)));
+    setUniform(gl, prog, 'uTonemap', '1i', tonemapIndex(this.model.film));
     setUniform(gl, prog, 'uDecodeSamples', '1i', this.format.encoded ? 1 : 0);
     setUniform(gl, prog, 'uSelected', '1ui', view.selected >= 0 ? view.selected + 1 : 0);
     setUniform(gl, prog, 'uOutline', '1i', view.outline || 0);
@@ -1829,6 +2017,7 @@ class Studio {
       this.resetRenderView();
       this.layout();
       this.buildPanels();
+      this.showTonemap();
       this.setStatus('st-scene', this.label);
       const builtin = /^<built-in (.*)>$/.exec(this.label);
       const select = this.$('scene-select');
@@ -1921,6 +2110,7 @@ class Studio {
     if (this.selectedLight >= this.model.lights.length) this.selectedLight = -1;
     this.setStatus('st-tris', `${this.renderer.triangleCount().toLocaleString()} triangles`);
     this.refreshPanels();
+    this.showTonemap();
     this.requestDraw();
     return true;
   }
@@ -2019,6 +2209,23 @@ class Studio {
       if (vec.finite(axis)) light.spot.axis = axis;
     }
     this.edited('lights');
+  }
+
+  // ------------------------------------------------------------------------ display
+
+  /** The toolbar's display transform: film.tonemap in desc (left out for clamp, the default)
+   * and in the model; the preview shows it at once and the server's PNGs once the edit is in. */
+  setTonemap(name) {
+    if (!this.model || !this.desc || !TONEMAPS.includes(name)) return;
+    if (!this.desc.film || typeof this.desc.film !== 'object') this.desc.film = {};
+    if (name === 'clamp') delete this.desc.film.tonemap; else this.desc.film.tonemap = name;
+    this.model.film.tonemap = name;
+    this.edited('film');
+  }
+
+  /** The toolbar's select shows the model's display transform. */
+  showTonemap() {
+    this.$('tonemap').value = TONEMAPS[tonemapIndex(this.model && this.model.film)];
   }
 
   // ------------------------------------------------------------------------ camera
@@ -2426,6 +2633,7 @@ class Studio {
       this.startRender($('integrator').value, spp).catch(() => {});
     });
     $('stop-btn').addEventListener('click', () => this.stopRender());
+    $('tonemap').addEventListener('change', (e) => this.setTonemap(e.target.value));
     for (const [i, id] of ['term-emission', 'term-ambient', 'term-diffuse', 'term-specular'].entries()) {
       $(id).addEventListener('change', (e) => { this.terms[i] = e.target.checked ? 1 : 0; this.requestDraw(); });
     }

@@ -10,7 +10,7 @@
 use lumos_core::render::{develop, film_for, render_samples, RenderError};
 use lumos_core::Color;
 use lumos_scene::desc::IntegratorDesc;
-use lumos_scene::image_io::{png_bytes, Image};
+use lumos_scene::image_io::{png_bytes, Display, Image};
 use lumos_scene::LoadedScene;
 use serde_json::{json, Value};
 use crate::{lock, read};
@@ -165,7 +165,7 @@ impl Jobs {
             drop(session);
             done_before = u64::from(pass);
             let frame = Frame { width: out.width, height: out.height, pixels: out.beauty, spp: pass };
-            let image = match png_bytes(&frame.image(), 0.0) {
+            let image = match png_bytes(&frame.image(), Display { exposure: 0.0, tonemap: config.tonemap }) {
                 Ok(bytes) => format!("data:image/png;base64,{}", base64_encode(&bytes)),
                 Err(e) => return fail(e.to_string()),
             };

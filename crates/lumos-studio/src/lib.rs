@@ -357,11 +357,13 @@ async fn events(State(state): State<Shared>) -> impl IntoResponse {
 async fn render_image(State(state): State<Shared>, format: &'static str) -> Result<Response, Fail> {
     let frame = lock(&state.jobs.latest).clone();
     let frame = frame.ok_or_else(|| Fail(StatusCode::NOT_FOUND, "nothing rendered yet: press Render".into()))?;
+    // The PNG shows it with the scene's display transform (film.tonemap), as `lumos render` does.
+    let tonemap = read(&state.session).loaded.config.tonemap;
     let bytes = blocking(move || -> Result<Vec<u8>, Fail> {
         let image = frame.image();
         let fail = |e: lumos_scene::image_io::ImageError| Fail(StatusCode::INTERNAL_SERVER_ERROR, e.to_string());
         match format {
-            "png" => lumos_scene::image_io::png_bytes(&image, 0.0).map_err(fail),
+            "png" => lumos_scene::image_io::png_bytes(&image, lumos_scene::image_io::Display { exposure: 0.0, tonemap }).map_err(fail),
             _ => lumos_scene::image_io::exr_bytes(&image).map_err(fail),
         }
     })

@@ -154,7 +154,11 @@ pub fn preview(session: &Session) -> (Value, Vec<Arc<TextureImage>>) {
     };
     let dcam = &session.desc["camera"];
     let model = json!({
-        "film": {"width": config.width, "height": config.height, "exposure": 0.0},
+        "film": {
+            "width": config.width, "height": config.height, "exposure": 0.0,
+            "tonemap": config.tonemap.name(),
+            "response": config.response.rgb_matrix().iter().flatten().copied().collect::<Vec<f32>>(),
+        },
         "camera": {
             "type": kind, "position": v3(f.position), "forward": v3(f.forward), "right": v3(f.right), "up": v3(f.up),
             "half_width": half_width, "half_height": half_height,
@@ -310,4 +314,40 @@ pub fn texture_bytes(image: &TextureImage) -> Vec<u8> {
         }
     }
     out
+}
+
+#[cfg(test)]
+mod tests {
+    use super::preview;
+    use crate::session::Session;
+    use serde_json::json;
+
+    /// The model's film carries the scene's display transform (`film.tonemap`) and the camera's
+    /// response as its RGB matrix, row-major: the identity by default, 2^stops times it for
+    /// `camera.exposure: {"stops": s}`.
+    #[test]
+    fn the_film_carries_the_tonemap_and_the_response_matrix() {
+        let mut session = Session::builtin("point-light").expect("a built-in scene");
+        let film = preview(&session).0["film"].clone();
+        assert_eq!(film["tonemap"], "clamp");
+        assert_eq!(film["response"], json!([1.0, 0.0, 0.0, 0.0, 1.0, 0.0, 0.0, 0.0, 1.0]));
+        assert_eq!(film["exposure"], 0.0);
+        let mut desc = session.desc.clone();
+        desc["camera"]["exposure"] = json!({"stops": 1});
+        desc["film"]["tonemap"] = json!("agx");
+        let edit = session.prepare_edit(desc).expect("a valid edit");
+        session.apply(edit);
+        let film = preview(&session).0["film"].clone();
+        assert_eq!(film["tonemap"], "agx");
+        assert_eq!(film["response"], json!([2.0, 0.0, 0.0, 0.0, 2.0, 0.0, 0.0, 0.0, 2.0]));
+        assert_eq!(film["exposure"], 0.0, "the exposure is in the response, not the display");
+        // A white balance is a full matrix: the one the renderer applies, row by row.
+        let mut desc = session.desc.clone();
+        desc["film"]["white_balance"] = json!("A");
+        session.apply(session.prepare_edit(desc).expect("a valid edit"));
+        let m = session.loaded.config.response.rgb_matrix();
+        let film = preview(&session).0["film"].clone();
+        assert_eq!(film["response"], json!(m.iter().flatten().collect::<Vec<_>>()));
+        assert!(m[0][1] != 0.0 && (m[2][2] / m[0][0]) > 1.5, "A → D65 boosts blue over red: {m:?}");
+    }
 }
