@@ -20,6 +20,7 @@
 
 mod long;
 mod oidn;
+mod validate;
 
 use clap::{Parser, Subcommand, ValueEnum};
 use lumos_core::integrator::AOV_NAMES;
@@ -143,6 +144,22 @@ enum Command {
     },
     /// List the built-in scenes.
     Scenes,
+    /// Check every law of the lighting models on this machine: render scenes whose answers are
+    /// known in closed form, compare, and write a report with plots (docs/validation.md).
+    Validate {
+        /// Every case at reduced sample counts (tolerances widened as the variance says).
+        #[arg(long)]
+        quick: bool,
+        /// Where to write the report (index.html).
+        #[arg(long, default_value = "lumos-validation")]
+        out: PathBuf,
+        /// Print the results as one JSON object on stdout.
+        #[arg(long)]
+        json: bool,
+        /// Only the cases whose name contains this.
+        #[arg(long)]
+        only: Option<String>,
+    },
     /// Open the studio: the scene previewed live in the browser (WebGL2) and rendered progressively.
     Serve {
         /// Scene file or built-in scene name; default: cornell-box.
@@ -302,6 +319,11 @@ fn run() -> ExitCode {
         Command::Plot { profile, output, size, quiet } => run_plot(&profile, output, size, quiet),
         Command::Merge { output, partials, partial, aov, exposure, tonemap, quiet } => run_merge(&output, &partials, partial, &aov, Display { exposure, tonemap }, quiet),
         Command::Serve { scene, port, host, token, open } => run_serve(scene, port, host, token, open),
+        Command::Validate { quick, out, json, only } => match validate::run(quick, &out, json, only.as_deref()) {
+            Ok(true) => Ok(()),
+            Ok(false) => return ExitCode::from(1),
+            Err(e) => Err(Failure::Runtime(e)),
+        },
         Command::Scenes => {
             for name in builtin::names() {
                 println!("{name}");
