@@ -1,6 +1,6 @@
 //! The cases of `lumos validate`, by family (docs/validation.md).
 
-use super::{image_of, region, render_scene, render_with, Budget, Case, Measured, Point};
+use super::{image_of, region, render_scene, render_with, Budget, Case, Measured, Point, SIGMAS};
 use serde_json::{json, Value};
 
 /// Every case, in report order.
@@ -85,6 +85,87 @@ pub static ALL: &[Case] = &[
         formula: "I = I_E + I_ambient + I_diffuse + I_specular",
         axes: ("pixel (every 64th)", "Σ terms − I"),
         run: terms_sum,
+    },
+    Case {
+        id: "point-source-plane",
+        family: "Lighting cases (CIE 171:2006 style)",
+        title: "Point source on a plane",
+        checks: "Under a point source at height h, a Lambertian plane's illuminance falls as cos θ/d² = h/d³ away from the foot of the source (path tracer).",
+        formula: "L = ρ/π · E,  E = π·I · h / (h² + x²)^(3/2)",
+        axes: ("distance x from the foot of the source", "pixel value"),
+        run: point_source_plane,
+    },
+    Case {
+        id: "rectangle-source",
+        family: "Lighting cases (CIE 171:2006 style)",
+        title: "Rectangular area source",
+        checks: "A uniform rectangular source parallel to a Lambertian plane gives the illuminance of its point-to-rectangle form factor, at points under its centre, its edge and beyond (path tracer, the source sampled by area).",
+        formula: "L = ρ · L_s · F,  F = Σ corners ± (1/2π)[A/√(1+A²)·atan(B/√(1+A²)) + B/√(1+B²)·atan(A/√(1+B²))],  A = X/h, B = Z/h",
+        axes: ("x of the receiving point (the source spans −1 to 1)", "pixel value"),
+        run: rectangle_source,
+    },
+    Case {
+        id: "disc-source",
+        family: "Lighting cases (CIE 171:2006 style)",
+        title: "Disc area source",
+        checks: "A uniform disc source of radius R lights the point on its axis at distance h with the form factor R²/(R² + h²) (path tracer).",
+        formula: "L = ρ · L_s · R² / (R² + h²)",
+        axes: ("distance h", "pixel value"),
+        run: disc_source,
+    },
+    Case {
+        id: "penumbra",
+        family: "Lighting cases (CIE 171:2006 style)",
+        title: "An obstruction's shadow and penumbra",
+        checks: "An opaque half-plane between a rectangular source and the floor casts an umbra, a penumbra whose profile is the form factor of the source's visible part, and full light beyond (path tracer).",
+        formula: "L = ρ · L_s · F(visible part of the source),  visible: x_s > x·(1 − H/h_o)",
+        axes: ("x on the floor (the occluder's edge is above x = 0)", "pixel value"),
+        run: penumbra,
+    },
+    Case {
+        id: "sphere-interreflection",
+        family: "Lighting cases (CIE 171:2006 style)",
+        title: "Interreflection in a closed diffuse sphere",
+        checks: "A point source at the centre of a closed Lambertian sphere of reflectance ρ: the wall's illuminance is the direct Φ/A times 1/(1 − ρ), the sum of every bounce (path tracer, unbounded depth).",
+        formula: "E = Φ/A + ρ·Φ/(A·(1 − ρ)) = Φ/(A·(1 − ρ)),  L = ρ·E/π = ρ·I/(R²·(1 − ρ))",
+        axes: ("reflectance ρ", "pixel value"),
+        run: sphere_interreflection,
+    },
+    Case {
+        id: "furnace",
+        family: "Global illumination",
+        title: "The white furnace: Le/(1 − ρ)",
+        checks: "Inside a closed sphere that emits Le and reflects ρ, every point shows Le·(1 + ρ + ρ² + …) = Le/(1 − ρ) (path tracer, unbounded depth).",
+        formula: "L = Le / (1 − ρ)",
+        axes: ("reflectance ρ", "pixel value"),
+        run: furnace,
+    },
+    Case {
+        id: "fresnel",
+        family: "Global illumination",
+        title: "Fresnel reflection of glass",
+        checks: "A smooth glass surface (n = 1.5) under a uniform sky reflects the unpolarised Fresnel fraction of it at each angle, from 4 % at normal incidence to 1 at grazing (whitted).",
+        formula: "F = (r_s² + r_p²)/2,  r_s = (cos θ_i − n cos θ_t)/(cos θ_i + n cos θ_t),  r_p = (n cos θ_i − cos θ_t)/(n cos θ_i + cos θ_t)",
+        axes: ("angle of incidence (degrees)", "pixel value"),
+        run: fresnel,
+    },
+    Case {
+        id: "slab-series",
+        family: "Global illumination",
+        title: "A glass slab's reflections in series",
+        checks: "A thick glass slab reflects the sum of its infinitely many internal reflections, R + T²R·(1 + R² + R⁴ + …) = 2F/(1 + F), not the single surface's F (whitted, deep recursion). lumos carries no polarisation, so F is the unpolarised average at every interface; optics that track s and p apart give ½ Σ 2F_s,p/(1 + F_s,p), the grey curve, up to 3 % lower at grazing angles.",
+        formula: "R = 2F/(1 + F),  F = (F_s + F_p)/2",
+        axes: ("angle of incidence (degrees)", "pixel value"),
+        run: slab_series,
+    },
+    Case {
+        id: "path-equals-local",
+        family: "Global illumination",
+        title: "path = local where the physics agree",
+        checks: "On a convex object under one area light (no shadows, no interreflection), the path tracer's image is the local equation's, pixel group by pixel group (both Monte Carlo).",
+        formula: "L_path = L_local",
+        axes: ("pixel row band", "mean pixel value"),
+        run: path_equals_local,
     },
 ];
 
@@ -402,4 +483,272 @@ fn terms_sum(_: &Budget) -> Result<Measured, String> {
         points.push(exact("", k as f64, 0.0, sum - image, ROUNDING * image.abs()));
     }
     Ok(deterministic(points, Vec::new(), Some(image_of(&out)), "deterministic: float rounding of the sum, 10⁻⁵ of the value"))
+}
+
+// ------------------------------------------------------------------------------------------
+// Monte Carlo cases
+// ------------------------------------------------------------------------------------------
+
+/// The mean and standard error a probe of `pixels`² pixels sees from `distance` above `point`
+/// along `normal`, 10⁻³ units wide, at `spp` with the scene's integrator.
+fn probe_mc(base: &Value, point: [f64; 3], normal: [f64; 3], distance: f64, pixels: u64, spp: u64) -> Result<(f64, f64), String> {
+    let mut scene = base.clone();
+    let eye = [point[0] + distance * normal[0], point[1] + distance * normal[1], point[2] + distance * normal[2]];
+    let up = if normal[1].abs() > 0.9 { [0.0, 0.0, -1.0] } else { [0.0, 1.0, 0.0] };
+    scene["film"] = json!({"width": pixels, "height": pixels});
+    scene["camera"] = json!({"type": "orthographic", "position": eye, "look_at": point, "up": up, "height": 1e-3});
+    scene["render"]["spp"] = json!(spp);
+    let out = render_scene(&scene)?;
+    let (m, se) = region(&out, (0, 0, out.width, out.height));
+    Ok((m[1], se[1]))
+}
+
+/// A Monte Carlo point: tolerance SIGMAS standard errors plus `bias`.
+fn mc(series: &str, x: f64, expected: f64, (measured, se): (f64, f64), bias: f64) -> Point {
+    Point { series: series.into(), x, expected, measured, tolerance: SIGMAS * se + bias }
+}
+
+fn monte_carlo(points: Vec<Point>, curves: Vec<(String, Vec<(f64, f64)>)>, image: Option<lumos_scene::image_io::Image>, source: &str) -> Measured {
+    Measured { points, tolerance_source: source.into(), monte_carlo: true, curves, image }
+}
+
+const MC_SOURCE: &str = "Monte Carlo: 5 standard errors of the probe's mean, estimated from its 64 pixels' spread (a false failure once in 1.7 million points)";
+
+/// The corner form factor: from a point to the rectangle [0, X] × [0, Z] in a parallel plane
+/// at height h (odd in X and in Z, so that rectangles add by their corners).
+fn corner(x: f64, z: f64, h: f64) -> f64 {
+    let (a, b) = (x / h, z / h);
+    let (sa, sb) = ((1.0 + a * a).sqrt(), (1.0 + b * b).sqrt());
+    (a / sa * (b / sa).atan() + b / sb * (a / sb).atan()) / (2.0 * std::f64::consts::PI)
+}
+
+/// The form factor from point (px, pz) to the rectangle [x1, x2] × [z1, z2] at height h above it.
+fn rectangle_factor(px: f64, pz: f64, (x1, x2, z1, z2): (f64, f64, f64, f64), h: f64) -> f64 {
+    let f = |x: f64, z: f64| corner(x - px, z - pz, h);
+    f(x2, z2) - f(x1, z2) - f(x2, z1) + f(x1, z1)
+}
+
+fn point_source_plane(budget: &Budget) -> Result<Measured, String> {
+    let (rho, i, h) = (0.5, 8.0, 2.0);
+    let base = json!({"render": {"integrator": "path", "max_depth": 1}, "lights": [{"type": "point", "position": [0, h, 0], "intensity": i}], "objects": [floor(json!({"type": "diffuse", "reflectance": rho}))]});
+    let expected = |x: f64| rho * i * h / (h * h + x * x).powf(1.5);
+    let mut points = Vec::new();
+    for k in 0..=10 {
+        let x = 0.5 * k as f64;
+        let m = probe_mc(&base, [x, 0.0, 0.0], [0.0, 1.0, 0.0], 1.0, 4, budget.spp(4))?;
+        // A point light's shadow ray is one sample: the estimate's only spread is the pixel
+        // positions', 10⁻³ units; the irradiance's slope over that bounds it.
+        points.push(mc("", x, expected(x), m, 2e-4 * expected(x)));
+    }
+    let image = overview(&base, json!({"type": "perspective", "position": [0, 3, 5], "look_at": [0, 0, 0], "fov": 60}), 16);
+    Ok(monte_carlo(points, vec![("".into(), curve(0.0, 5.0, 100, expected))], image, "the path tracer's one shadow ray per point light: 5 standard errors of the probe's mean plus the irradiance's change across the probe's 10⁻³-unit footprint (2·10⁻⁴ of the value)"))
+}
+
+/// A one-sided rectangular emitter facing down, x in [−1, 1], z in [−0.5, 0.5] at height h.
+fn rectangle_light(h: f64, radiance: f64) -> Value {
+    json!({"type": "area", "shape": {"shape": "quad", "origin": [-1, h, -0.5], "edge_u": [2, 0, 0], "edge_v": [0, 0, 1]}, "radiance": radiance})
+}
+
+fn rectangle_source(budget: &Budget) -> Result<Measured, String> {
+    let (rho, l, h) = (0.7, 3.0, 1.0);
+    let base = json!({"render": {"integrator": "path", "max_depth": 1}, "lights": [rectangle_light(h, l)], "objects": [floor(json!({"type": "diffuse", "reflectance": rho}))]});
+    let expected = |x: f64| rho * l * rectangle_factor(x, 0.0, (-1.0, 1.0, -0.5, 0.5), h);
+    let mut points = Vec::new();
+    for k in 0..=8 {
+        let x = 0.375 * k as f64;
+        points.push(mc("", x, expected(x), probe_mc(&base, [x, 0.0, 0.0], [0.0, 1.0, 0.0], 0.5, 8, budget.spp(64))?, 0.0));
+    }
+    let image = overview(&base, json!({"type": "perspective", "position": [0, 2.5, 4], "look_at": [0, 0, 0], "fov": 60}), 64);
+    Ok(monte_carlo(points, vec![("".into(), curve(0.0, 3.0, 120, expected))], image, MC_SOURCE))
+}
+
+fn disc_source(budget: &Budget) -> Result<Measured, String> {
+    let (rho, l, r) = (0.6, 2.0, 0.5);
+    let mut points = Vec::new();
+    let mut image = None;
+    for h in [0.25, 0.5, 1.0, 2.0, 4.0] {
+        let base = json!({
+            "render": {"integrator": "path", "max_depth": 1},
+            "lights": [{"type": "area", "shape": {"shape": "disc", "center": [0, h, 0], "normal": [0, -1, 0], "radius": r}, "radiance": l}],
+            "objects": [floor(json!({"type": "diffuse", "reflectance": rho}))]
+        });
+        points.push(mc("", h, rho * l * r * r / (r * r + h * h), probe_mc(&base, [0.0, 0.0, 0.0], [0.0, 1.0, 0.0], 0.1, 8, budget.spp(64))?, 0.0));
+        if h == 1.0 {
+            image = overview(&base, json!({"type": "perspective", "position": [0, 2.5, 4], "look_at": [0, 0, 0], "fov": 60}), 64);
+        }
+    }
+    Ok(monte_carlo(points, vec![("".into(), curve(0.25, 4.0, 150, |h| rho * l * r * r / (r * r + h * h)))], image, MC_SOURCE))
+}
+
+fn penumbra(budget: &Budget) -> Result<Measured, String> {
+    let (rho, l, big_h, h_o) = (0.8, 2.0, 2.0, 1.0);
+    let base = json!({
+        "render": {"integrator": "path", "max_depth": 1},
+        "lights": [rectangle_light(big_h, l)],
+        "objects": [
+            floor(json!({"type": "diffuse", "reflectance": rho})),
+            {"shape": "quad", "origin": [-20, h_o, 20], "edge_u": [20, 0, 0], "edge_v": [0, 0, -40], "material": {"type": "diffuse", "reflectance": 0}}
+        ]
+    });
+    let expected = |x: f64| {
+        let c = (x * (1.0 - big_h / h_o)).max(-1.0);
+        if c >= 1.0 { 0.0 } else { rho * l * rectangle_factor(x, 0.0, (c, 1.0, -0.5, 0.5), big_h) }
+    };
+    let mut points = Vec::new();
+    for k in -4..=8 {
+        let x = 0.25 * k as f64;
+        points.push(mc("", x, expected(x), probe_mc(&base, [x, 0.0, 0.0], [0.0, 1.0, 0.0], 0.5, 8, budget.spp(64))?, 0.0));
+    }
+    let image = overview(&base, json!({"type": "perspective", "position": [0.5, 0.9, 3], "look_at": [0.5, 0, 0], "fov": 70}), 64);
+    Ok(monte_carlo(points, vec![("".into(), curve(-1.0, 2.0, 240, expected))], image, &format!("{MC_SOURCE}; in the umbra the value is exactly 0 and so is its spread")))
+}
+
+/// The whole image of a camera inside a sphere of radius 1 at the origin.
+fn inside_sphere(material: Value, lights: Value, spp: u64) -> Result<(f64, f64, lumos_scene::image_io::Image), String> {
+    let scene = json!({
+        "film": {"width": 16, "height": 16},
+        "camera": {"type": "perspective", "position": [0, 0, 0.3], "look_at": [0, 0, -1], "fov": 90},
+        "render": {"integrator": "path", "max_depth": -1, "spp": spp},
+        "lights": lights,
+        "objects": [{"shape": "sphere", "center": [0, 0, 0], "radius": 1, "material": material}]
+    });
+    let out = render_scene(&scene)?;
+    let (m, se) = region(&out, (0, 0, 16, 16));
+    Ok((m[1], se[1], image_of(&out)))
+}
+
+fn sphere_interreflection(budget: &Budget) -> Result<Measured, String> {
+    let i = 2.0;
+    let mut points = Vec::new();
+    let mut image = None;
+    for rho in [0.2, 0.5, 0.8] {
+        let (m, se, img) = inside_sphere(json!({"type": "diffuse", "reflectance": rho}), json!([{"type": "point", "position": [0, 0, 0], "intensity": i}]), budget.spp(256))?;
+        points.push(mc("", rho, rho * i / (1.0 - rho), (m, se), 0.0));
+        image.get_or_insert(img);
+    }
+    Ok(monte_carlo(points, vec![("".into(), curve(0.2, 0.8, 60, |r| r * i / (1.0 - r)))], image, "Monte Carlo: 5 standard errors of the image mean, estimated from its 256 pixels' spread"))
+}
+
+fn furnace(budget: &Budget) -> Result<Measured, String> {
+    let le = 0.5;
+    let mut points = Vec::new();
+    let mut image = None;
+    for rho in [0.3, 0.6, 0.9] {
+        let (m, se, img) = inside_sphere(json!({"type": "diffuse", "reflectance": rho, "emission": le, "two_sided": true}), json!([]), budget.spp(64))?;
+        points.push(mc("", rho, le / (1.0 - rho), (m, se), 0.0));
+        image.get_or_insert(img);
+    }
+    Ok(monte_carlo(points, vec![("".into(), curve(0.3, 0.9, 60, |r| le / (1.0 - r)))], image, "Monte Carlo: 5 standard errors of the image mean, estimated from its 256 pixels' spread"))
+}
+
+/// Unpolarised Fresnel reflectance (s, p) at incidence `theta` from air into index `n`.
+fn fresnel_sp(theta: f64, n: f64) -> (f64, f64) {
+    let ci = theta.cos();
+    let st = theta.sin() / n;
+    let ct = (1.0 - st * st).sqrt();
+    let rs = (ci - n * ct) / (ci + n * ct);
+    let rp = (n * ci - ct) / (n * ci + ct);
+    (rs * rs, rp * rp)
+}
+
+/// A probe looking at the top of glass (a quad, or a slab `thickness` thick) at `angle` from
+/// its normal, under a uniform sky of 1, over a black floor.
+fn glass_view(angle: f64, slab: Option<f64>) -> Value {
+    let glass = json!({"type": "dielectric", "ior": 1.5});
+    let mut objects = vec![{
+        let mut f = floor(json!({"type": "diffuse", "reflectance": 0}));
+        f["origin"] = json!([-50, -3, 50]);
+        f
+    }];
+    objects.push(match slab {
+        None => floor(glass),
+        Some(t) => json!({"shape": "box", "min": [-40, -t, -40], "max": [40, 0, 40], "material": glass}),
+    });
+    let v = [deg(angle).sin(), deg(angle).cos(), 0.0];
+    let mut scene = probe(&json!({"background": 1, "render": {"integrator": "whitted", "max_depth": 24, "spp": 1}, "objects": objects}), [0.0, 0.0, 0.0], v);
+    scene["camera"]["up"] = json!([0, 0, -1]);
+    scene
+}
+
+fn fresnel(_: &Budget) -> Result<Measured, String> {
+    let mut points = Vec::new();
+    for k in 0..=17 {
+        let a = 5.0 * k as f64;
+        let (s, p) = fresnel_sp(deg(a), 1.5);
+        let m = probe_value(&glass_view(a, None))?;
+        points.push(exact("", a, (s + p) / 2.0, m[1], 1e-6));
+    }
+    let curves = vec![("".into(), curve(0.0, 89.0, 178, |a| {
+        let (s, p) = fresnel_sp(deg(a), 1.5);
+        (s + p) / 2.0
+    }))];
+    Ok(deterministic(points, curves, None, &format!("{FLOAT_SOURCE}, plus 10⁻⁶ absolute")))
+}
+
+fn slab_series(_: &Budget) -> Result<Measured, String> {
+    let series = |a: f64| {
+        let (s, p) = fresnel_sp(deg(a), 1.5);
+        let f = (s + p) / 2.0;
+        2.0 * f / (1.0 + f)
+    };
+    let polarised = |a: f64| {
+        let (s, p) = fresnel_sp(deg(a), 1.5);
+        (2.0 * s / (1.0 + s) + 2.0 * p / (1.0 + p)) / 2.0
+    };
+    // whitted traces a branch only while its weight is at least 10⁻⁴, a weight that inside the
+    // glass carries radiance's 1/n² (given back on the way out): the series as it sums it (at
+    // normal incidence it stops after two internal reflections, 6·10⁻⁵ short of the infinite
+    // sum).
+    let truncated = |a: f64| {
+        let (s, p) = fresnel_sp(deg(a), 1.5);
+        let f = (s + p) / 2.0;
+        let (t, min, n2) = (1.0 - f, 1e-4, 1.5f64 * 1.5);
+        let mut sum = f;
+        let mut inside = t / n2;
+        loop {
+            let reflected = inside * f;
+            if reflected < min {
+                break;
+            }
+            if reflected * t * n2 >= min {
+                sum += reflected * t * n2;
+            }
+            inside = reflected * f;
+            if inside < min {
+                break;
+            }
+        }
+        sum
+    };
+    let mut points = Vec::new();
+    for k in 0..=16 {
+        let a = 5.0 * k as f64;
+        let m = probe_value(&glass_view(a, Some(0.5)))?;
+        points.push(exact("", a, truncated(a), m[1], 1e-6));
+    }
+    let curves = vec![("".into(), curve(0.0, 80.0, 160, series)), ("polarised optics (not modelled)".into(), curve(0.0, 80.0, 160, polarised))];
+    Ok(deterministic(points, curves, None, &format!("{FLOAT_SOURCE}, plus 10⁻⁶ absolute; expected is the series as whitted sums it, each branch traced while its weight is at least 10⁻⁴ (under 2·10⁻⁴ short of the infinite sum drawn)")))
+}
+
+fn path_equals_local(budget: &Budget) -> Result<Measured, String> {
+    let scene = |integrator: &str, spp: u64| {
+        json!({
+            "film": {"width": 48, "height": 48},
+            "camera": {"type": "perspective", "position": [0, 0, 4], "look_at": [0, 0, 0], "fov": 32},
+            "render": {"integrator": integrator, "spp": spp, "max_depth": 8, "light_samples": 4},
+            "lights": [{"type": "area", "shape": {"shape": "quad", "origin": [-0.5, 2.5, -0.5], "edge_u": [1, 0, 0], "edge_v": [0, 0, 1]}, "radiance": 6}],
+            "objects": [{"shape": "sphere", "center": [0, 0, 0], "radius": 1, "material": {"type": "diffuse", "reflectance": [0.7, 0.6, 0.5]}}]
+        })
+    };
+    let path = render_scene(&scene("path", budget.spp(64)))?;
+    let local = render_scene(&scene("local", budget.spp(64)))?;
+    let mut points = Vec::new();
+    for band in 0..6 {
+        let rows = (8 + band * 4, 12 + band * 4);
+        let (p, sp) = region(&path, (12, rows.0, 36, rows.1));
+        let (l, sl) = region(&local, (12, rows.0, 36, rows.1));
+        let se = (sp[1] * sp[1] + sl[1] * sl[1]).sqrt();
+        points.push(Point { series: "".into(), x: band as f64, expected: l[1], measured: p[1], tolerance: SIGMAS * se });
+    }
+    Ok(monte_carlo(points, Vec::new(), Some(image_of(&path)), "Monte Carlo, both sides: 5 standard errors of the difference of the two means (each from its 96 pixels' spread)"))
 }

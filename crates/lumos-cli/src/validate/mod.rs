@@ -23,7 +23,6 @@ use std::time::Instant;
 /// Standard errors a Monte Carlo case allows: a false failure once in 1.7 million points
 /// (two-sided normal tail at 5σ), so a full run of a few hundred points fails by chance about
 /// once in several thousand runs.
-#[allow(dead_code)] // the Monte Carlo cases are next
 pub const SIGMAS: f64 = 5.0;
 
 /// One compared value.
