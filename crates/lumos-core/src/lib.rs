@@ -18,6 +18,7 @@ pub mod film;
 pub mod integrator;
 pub mod light;
 pub mod math;
+pub mod perturb;
 pub mod render;
 pub mod response;
 pub mod sampler;

@@ -209,9 +209,12 @@ fn overview(base: &Value, camera: Value, spp: u64) -> Option<lumos_scene::image_
     render_scene(&scene).ok().map(|o| image_of(&o))
 }
 
-/// A deterministic point: tolerance ROUNDING relative plus `abs`.
+/// The absolute floor of every tolerance: f32's rounding of values near 0.
+const FLOOR: f64 = 1e-7;
+
+/// A deterministic point: tolerance ROUNDING relative plus `abs` (and FLOOR).
 fn exact(series: &str, x: f64, expected: f64, measured: f64, abs: f64) -> Point {
-    Point { series: series.into(), x, expected, measured, tolerance: ROUNDING * expected.abs() + abs }
+    Point { series: series.into(), x, expected, measured, tolerance: ROUNDING * expected.abs() + abs + FLOOR }
 }
 
 /// `f` at `n` + 1 points over [a, b].
@@ -503,9 +506,9 @@ fn probe_mc(base: &Value, point: [f64; 3], normal: [f64; 3], distance: f64, pixe
     Ok((m[1], se[1]))
 }
 
-/// A Monte Carlo point: tolerance SIGMAS standard errors plus `bias`.
+/// A Monte Carlo point: tolerance SIGMAS standard errors plus `bias` (and FLOOR).
 fn mc(series: &str, x: f64, expected: f64, (measured, se): (f64, f64), bias: f64) -> Point {
-    Point { series: series.into(), x, expected, measured, tolerance: SIGMAS * se + bias }
+    Point { series: series.into(), x, expected, measured, tolerance: SIGMAS * se + bias + FLOOR }
 }
 
 fn monte_carlo(points: Vec<Point>, curves: Vec<(String, Vec<(f64, f64)>)>, image: Option<lumos_scene::image_io::Image>, source: &str) -> Measured {
@@ -541,7 +544,9 @@ fn point_source_plane(budget: &Budget) -> Result<Measured, String> {
         points.push(mc("", x, expected(x), m, 2e-4 * expected(x)));
     }
     let image = overview(&base, json!({"type": "perspective", "position": [0, 3, 5], "look_at": [0, 0, 0], "fov": 60}), 16);
-    Ok(monte_carlo(points, vec![("".into(), curve(0.0, 5.0, 100, expected))], image, "the path tracer's one shadow ray per point light: 5 standard errors of the probe's mean plus the irradiance's change across the probe's 10⁻³-unit footprint (2·10⁻⁴ of the value)"))
+    // The path tracer's one shadow ray toward a point light leaves no noise but the pixels'
+    // positions: deterministic but for the footprint.
+    Ok(deterministic(points, vec![("".into(), curve(0.0, 5.0, 100, expected))], image, "deterministic (`path`'s one shadow ray per point light; its escaping bounces see black): 5 standard errors of the probe's 16 pixels, over its 10⁻³-unit footprint, plus 2·10⁻⁴ of the value, the irradiance's change across it"))
 }
 
 /// A one-sided rectangular emitter facing down, x in [−1, 1], z in [−0.5, 0.5] at height h.
@@ -748,7 +753,7 @@ fn path_equals_local(budget: &Budget) -> Result<Measured, String> {
         let (p, sp) = region(&path, (12, rows.0, 36, rows.1));
         let (l, sl) = region(&local, (12, rows.0, 36, rows.1));
         let se = (sp[1] * sp[1] + sl[1] * sl[1]).sqrt();
-        points.push(Point { series: "".into(), x: band as f64, expected: l[1], measured: p[1], tolerance: SIGMAS * se });
+        points.push(Point { series: "".into(), x: band as f64, expected: l[1], measured: p[1], tolerance: SIGMAS * se + FLOOR });
     }
     Ok(monte_carlo(points, Vec::new(), Some(image_of(&path)), "Monte Carlo, both sides: 5 standard errors of the difference of the two means (each from its 96 pixels' spread)"))
 }

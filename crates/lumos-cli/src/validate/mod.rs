@@ -181,6 +181,7 @@ pub fn to_json(outcomes: &[Outcome], seconds: f64, quick: bool) -> Value {
         "ok": outcomes.iter().all(Outcome::passes),
         "version": env!("CARGO_PKG_VERSION"),
         "quick": quick,
+        "perturbation": lumos_core::perturb::perturbation().name(),
         "machine": machine(),
         "seconds": seconds,
         "passed": outcomes.iter().filter(|o| o.passes()).count(),
@@ -193,6 +194,10 @@ pub fn to_json(outcomes: &[Outcome], seconds: f64, quick: bool) -> Value {
 /// case (or, with `json`, the JSON object); Ok(true) when every case passes.
 pub fn run(quick: bool, out: &Path, json_output: bool, filter: Option<&str>) -> Result<bool, String> {
     let budget = Budget { quick };
+    let perturbation = lumos_core::perturb::perturbation();
+    if perturbation != lumos_core::perturb::Perturbation::None && !json_output {
+        eprintln!("LUMOS_PERTURB={}: this run's models are wrong on purpose (a test of the tests)", perturbation.name());
+    }
     let (outcomes, seconds) = run_suite(&budget, filter, &|o| {
         if !json_output {
             let status = if o.passes() { "ok  " } else { "FAIL" };

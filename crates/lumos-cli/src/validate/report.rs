@@ -133,7 +133,7 @@ details td {{ font-family: monospace; }}
 <body>
 <h1>lumos validation</h1>
 <p>lumos {version}{quick} on {cpu} ({cores} cores, {threads} threads, {os}/{arch}): <span class="{cls}">{passed} of {total} cases pass</span> in {seconds:.1} s.
-Each case renders scenes whose answer is known in closed form and compares; docs/validation.md explains them.</p>
+Each case renders scenes whose answer is known in closed form and compares; docs/validation.md explains them.</p>{perturbed}
 <table>
 <tr><th>case</th><th>family</th><th>what it checks</th><th>points</th><th>worst |measured − expected| / tolerance</th><th>result</th></tr>
 "#,
@@ -148,6 +148,10 @@ Each case renders scenes whose answer is known in closed form and compares; docs
         passed = summary["passed"],
         total = outcomes.len(),
         seconds = summary["seconds"].as_f64().unwrap_or(0.0),
+        perturbed = match summary["perturbation"].as_str() {
+            Some("none") | None => String::new(),
+            Some(p) => format!(r#"<p class="fail">LUMOS_PERTURB={}: this run's models were made wrong on purpose, to test the tests.</p>"#, esc(p)),
+        },
     );
     for o in outcomes {
         let (n, worst) = match &o.result {

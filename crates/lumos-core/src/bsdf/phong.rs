@@ -51,14 +51,17 @@ impl Phong {
         if cos_i <= 0.0 || wo.z <= 0.0 {
             return PhongTerms::default();
         }
-        let diffuse = self.kd.reflectance(uv, w) * (INV_PI * cos_i);
+        use crate::perturb::{is, Perturbation};
+        let cosine = if is(Perturbation::LambertCosine) { 1.0 } else { cos_i };
+        let diffuse = self.kd.reflectance(uv, w) * (INV_PI * cosine);
         // R = reflection of L about N; in the local frame that negates x and y.
         let v_dot_r = wo.x * -wi.x + wo.y * -wi.y + wo.z * wi.z;
         let ks = if v_dot_r > 0.0 { self.ks.reflectance(uv, w) } else { Sampled::BLACK };
         let specular = if ks.is_black() {
             Sampled::BLACK
         } else {
-            let lobe = v_dot_r.powf(self.shininess);
+            let n = if is(Perturbation::PhongExponent) { self.shininess + 1.0 } else { self.shininess };
+            let lobe = v_dot_r.powf(n);
             if self.normalized {
                 ks * ((self.shininess + 2.0) * 0.5 * INV_PI * lobe * cos_i)
             } else {

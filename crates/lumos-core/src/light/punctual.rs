@@ -111,7 +111,8 @@ impl Point {
     #[inline]
     pub fn falloff(&self, d: f32) -> (f32, f32) {
         let [kc, kl, kq] = self.attenuation;
-        (self.range.map_or(1.0, |r| range_window(d, r)), kc + kl * d + kq * d * d)
+        let d2 = if crate::perturb::is(crate::perturb::Perturbation::InverseDistance) { d } else { d * d };
+        (self.range.map_or(1.0, |r| range_window(d, r)), kc + kl * d + kq * d2)
     }
 
     /// The factor of direction alone on the intensity toward unit `dir`: the spot factor times
