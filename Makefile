@@ -28,7 +28,7 @@ test-python: $(VENV)/bin/python
 # references.
 test-browser: $(VENV)/bin/python
 	scripts/install-chromium.sh
-	$(VENV)/bin/python -m pip install --quiet --disable-pip-version-check pytest numpy playwright
+	$(VENV)/bin/python -m pip install --quiet --disable-pip-version-check pytest numpy playwright html5lib
 	cargo test --workspace --locked --no-run
 	LUMOS_CLI=target/debug/lumos $(VENV)/bin/python -m pytest tests/browser -q
 

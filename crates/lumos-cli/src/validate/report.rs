@@ -155,7 +155,7 @@ Each case renders scenes whose answer is known in closed form and compares; docs
     );
     for o in outcomes {
         let (n, worst) = match &o.result {
-            Ok(m) => (m.points.len().to_string(), num(m.points.iter().map(|p| (p.measured - p.expected).abs() / p.tolerance.max(f64::MIN_POSITIVE)).fold(0.0, f64::max))),
+            Ok(m) => (m.points.len().to_string(), format!("{:.3}", m.points.iter().map(|p| (p.measured - p.expected).abs() / p.tolerance.max(f64::MIN_POSITIVE)).fold(0.0, f64::max))),
             Err(_) => ("–".into(), "–".into()),
         };
         let (cls, word) = if o.passes() { ("pass", "pass") } else { ("fail", "FAIL") };
