@@ -159,6 +159,33 @@ pub static ALL: &[Case] = &[
         run: slab_series,
     },
     Case {
+        id: "mirror-series",
+        family: "Global illumination",
+        title: "Mirrors in series",
+        checks: "A ray reflected by k mirrors of reflectance r in a periscope staircase carries r^k of the emitter it reaches (whitted).",
+        formula: "I = r^k · I_E",
+        axes: ("number of mirrors k", "pixel value"),
+        run: mirror_series,
+    },
+    Case {
+        id: "mirrored-lamp",
+        family: "Global illumination",
+        title: "A lamp seen in a mirror lights the floor (bdpt)",
+        checks: "Under a point light and a mirror ceiling, the floor receives the light directly and from the lamp's mirror image, r·I from the reflected position; bdpt finds both, the path tracer only the direct part (a point light via a perfect mirror is a path it cannot sample).",
+        formula: "L = ρ·I·[h/d₁³ + r·h'/d₂³],  h' = 2H − h (the image's height)",
+        axes: ("x of the band of columns (the lamp is above x = 0)", "mean pixel value"),
+        run: mirrored_lamp,
+    },
+    Case {
+        id: "blackbody-locus",
+        family: "Spectral",
+        title: "Blackbody colours",
+        checks: "In spectral mode, an emitter of a blackbody spectrum (normalised to Y = 1) renders the CIE XYZ of Planck's law integrated against the CIE 1931 functions, from 1500 K to 15000 K (four hero wavelengths per sample).",
+        formula: "(X, Y, Z) = ∫ B(λ, T)·(x̄, ȳ, z̄)(λ) dλ / ∫ B(λ, T)·ȳ(λ) dλ",
+        axes: ("temperature (K)", "X and Z (Y = 1)"),
+        run: blackbody_locus,
+    },
+    Case {
         id: "path-equals-local",
         family: "Global illumination",
         title: "path = local where the physics agree",
@@ -226,7 +253,7 @@ fn deterministic(points: Vec<Point>, curves: Vec<(String, Vec<(f64, f64)>)>, ima
     Measured { points, tolerance_source: source.into(), monte_carlo: false, curves, image }
 }
 
-const FLOAT_SOURCE: &str = "deterministic (`local`, one sample on a uniform region): float rounding, 10⁻⁵ relative";
+const FLOAT_SOURCE: &str = "deterministic (one sample on a uniform region): float rounding, 10⁻⁵ relative";
 
 /// A big quad through the origin facing +z, of `material`.
 fn wall(material: Value) -> Value {
@@ -756,4 +783,128 @@ fn path_equals_local(budget: &Budget) -> Result<Measured, String> {
         points.push(Point { series: "".into(), x: band as f64, expected: l[1], measured: p[1], tolerance: SIGMAS * se + FLOOR });
     }
     Ok(monte_carlo(points, Vec::new(), Some(image_of(&path)), "Monte Carlo, both sides: 5 standard errors of the difference of the two means (each from its 96 pixels' spread)"))
+}
+
+fn mirror_series(_: &Budget) -> Result<Measured, String> {
+    let (r, e) = (0.9f64, 2.0);
+    let mut points = Vec::new();
+    let mut image = None;
+    // Mirror i of the staircase at (⌈i/2⌉, ⌊i/2⌋): the first turns the camera's ray (down)
+    // toward +x, then they alternate +x → +y → +x …; each a 0.6-wide square at 45°.
+    let at = |i: usize| (i.div_ceil(2) as f64, (i / 2) as f64);
+    for k in 1..=6usize {
+        let mut objects = Vec::new();
+        for i in 0..k {
+            let (cx, cy) = at(i);
+            let u = if i == 0 { [0.3, -0.3] } else { [0.3, 0.3] };
+            objects.push(json!({"shape": "quad", "origin": [cx - u[0], cy - u[1], -0.3], "edge_u": [2.0 * u[0], 2.0 * u[1], 0], "edge_v": [0, 0, 0.6], "material": {"type": "mirror", "reflectance": r}}));
+        }
+        // After k mirrors the ray leaves the last one along +x (k odd) or +y (k even), to an
+        // emitter facing it (out of the camera ray's way).
+        let (px, py) = at(k - 1);
+        let emitter = if k % 2 == 1 {
+            json!({"shape": "quad", "origin": [px + 0.5, py - 0.4, -0.4], "edge_u": [0, 0.8, 0], "edge_v": [0, 0, 0.8], "material": {"type": "emitter", "radiance": e, "two_sided": true}})
+        } else {
+            json!({"shape": "quad", "origin": [px - 0.4, py + 0.5, -0.4], "edge_u": [0.8, 0, 0], "edge_v": [0, 0, 0.8], "material": {"type": "emitter", "radiance": e, "two_sided": true}})
+        };
+        objects.push(emitter);
+        let base = json!({"render": {"integrator": "whitted", "max_depth": 10, "spp": 1}, "objects": objects});
+        let m = probe_value(&probe(&base, [0.0, 0.0, 0.0], [0.0, 1.0, 0.0]))?;
+        points.push(exact("", k as f64, r.powi(k as i32) * e, m[1], 0.0));
+        if k == 6 {
+            image = overview(&base, json!({"type": "perspective", "position": [1.5, 1.5, 6], "look_at": [1.5, 1.2, 0], "fov": 50}), 4);
+        }
+    }
+    Ok(deterministic(points, vec![("".into(), curve(1.0, 6.0, 50, |k| r.powf(k) * e))], image, FLOAT_SOURCE))
+}
+
+fn mirrored_lamp(budget: &Budget) -> Result<Measured, String> {
+    let (rho, i, h, big_h, r) = (0.6, 5.0, 1.0, 2.0, 0.8);
+    let hi = 2.0 * big_h - h;
+    let direct = |d2: f64| rho * i * h / (h * h + d2).powf(1.5);
+    let both = |d2: f64| direct(d2) + rho * r * i * hi / (hi * hi + d2).powf(1.5);
+    let (size, cx, height) = (64usize, 1.8, 1.5);
+    let scene = |integrator: &str, spp: u64| {
+        json!({
+            "film": {"width": size, "height": size},
+            // Looking straight down from between the floor and the mirror: 90° shows x in
+            // [0.3, 3.3], z in [−1.5, 1.5].
+            "camera": {"type": "perspective", "position": [cx, height, 0], "look_at": [cx, 0, 0], "up": [0, 0, -1], "fov": 90},
+            // Two scattering events: the mirror and the floor. (A third would add the floor's own
+            // light seen in the mirror, which has no closed form here.)
+            "render": {"integrator": integrator, "max_depth": 2, "spp": spp},
+            "lights": [{"type": "point", "position": [0, h, 0], "intensity": i}],
+            "objects": [
+                floor(json!({"type": "diffuse", "reflectance": rho})),
+                {"shape": "quad", "origin": [-30, big_h, -30], "edge_u": [60, 0, 0], "edge_v": [0, 0, 60], "material": {"type": "mirror", "reflectance": r}}
+            ]
+        })
+    };
+    // Each pixel's expected value: the closed form averaged over its floor footprint (4×4).
+    let expected = |f: &dyn Fn(f64) -> f64| -> Vec<f64> {
+        (0..size * size)
+            .map(|k| {
+                let (c, row) = ((k % size) as f64, (k / size) as f64);
+                let mut sum = 0.0;
+                for a in 0..4 {
+                    for b in 0..4 {
+                        // tan 45° · height: the half-width seen on the floor.
+                        let x = cx + height * (2.0 * (c + (a as f64 + 0.5) / 4.0) / size as f64 - 1.0);
+                        let z = height * (2.0 * (row + (b as f64 + 0.5) / 4.0) / size as f64 - 1.0);
+                        sum += f(x * x + z * z);
+                    }
+                }
+                sum / 16.0
+            })
+            .collect()
+    };
+    let (e_both, e_direct) = (expected(&both), expected(&direct));
+    let bdpt = render_scene(&scene("bdpt", budget.spp(64)))?;
+    let path = render_scene(&scene("path", budget.spp(16)))?;
+    let mut points = Vec::new();
+    let bands = 8;
+    for (name, out, e) in [("bdpt", &bdpt, &e_both), ("path", &path, &e_direct)] {
+        for band in 0..bands {
+            // The band's columns: its residuals' mean and standard error.
+            let ks: Vec<usize> = (0..size * size).filter(|k| (k % size) / (size / bands) == band).collect();
+            let n = ks.len() as f64;
+            let residual: Vec<f64> = ks.iter().map(|&k| out.beauty[k].g as f64 - e[k]).collect();
+            let mean_r = residual.iter().sum::<f64>() / n;
+            let se = (residual.iter().map(|v| (v - mean_r).powi(2)).sum::<f64>() / (n - 1.0) / n).sqrt();
+            let mean_e = ks.iter().map(|&k| e[k]).sum::<f64>() / n;
+            let x = cx + height * (2.0 * (band as f64 + 0.5) / bands as f64 - 1.0);
+            points.push(Point { series: name.into(), x, expected: mean_e, measured: mean_e + mean_r, tolerance: SIGMAS * se + FLOOR });
+        }
+    }
+    Ok(monte_carlo(points, Vec::new(), Some(image_of(&bdpt)), "Monte Carlo: 5 standard errors of each band's mean residual (measured − the closed form averaged over each pixel's footprint), from its 512 pixels' spread"))
+}
+
+/// XYZ of Planck's law at `t` kelvin against the CIE 1931 functions (1 nm, f64), at Y = 1.
+fn blackbody_xyz(t: f64) -> [f64; 3] {
+    let mut xyz = [0.0f64; 3];
+    for l in 360..=830 {
+        let b = lumos_core::spectrum::planck(l as f64, t);
+        let c = lumos_core::spectrum::cmf(l as f32);
+        (0..3).for_each(|k| xyz[k] += b * c[k] as f64);
+    }
+    xyz.map(|v| v / xyz[1])
+}
+
+fn blackbody_locus(budget: &Budget) -> Result<Measured, String> {
+    let mut points = Vec::new();
+    for t in [1500.0, 2000.0, 2856.0, 4000.0, 5500.0, 6500.0, 9000.0, 15000.0] {
+        let scene = json!({
+            "film": {"width": 16, "height": 16, "color_space": "xyz"},
+            "camera": {"type": "orthographic", "position": [0, 0, 2], "look_at": [0, 0, 0], "height": 1},
+            "render": {"integrator": "local", "spp": budget.spp(64), "spectral": true},
+            "objects": [wall(json!({"type": "emitter", "radiance": {"blackbody": t}}))]
+        });
+        let out = render_scene(&scene)?;
+        let (m, se) = region(&out, (0, 0, 16, 16));
+        let e = blackbody_xyz(t);
+        points.push(mc("X", t, e[0], (m[0], se[0]), 0.0));
+        points.push(mc("Z", t, e[2], (m[2], se[2]), 0.0));
+    }
+    let curves = vec![("X".into(), curve(1500.0, 15000.0, 135, |t| blackbody_xyz(t)[0])), ("Z".into(), curve(1500.0, 15000.0, 135, |t| blackbody_xyz(t)[2]))];
+    Ok(monte_carlo(points, curves, None, "Monte Carlo over wavelengths: 5 standard errors of the image mean, from its 256 pixels' spread"))
 }

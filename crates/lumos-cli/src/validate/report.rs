@@ -97,10 +97,14 @@ fn plot(m: &Measured, axes: (&str, &str)) -> String {
         }
         let _ = write!(s, r##"<circle cx="{:.1}" cy="{:.1}" r="3" fill="{}" stroke="{c}"><title>{}: measured {}, expected {}, tolerance {}</title></circle>"##, sx(x), sy(y), if p.passes() { "white" } else { "#000" }, esc(&num(p.x)), esc(&num(p.measured)), esc(&num(p.expected)), esc(&num(p.tolerance)));
     }
-    if series.len() > 1 {
-        for (k, name) in series.iter().enumerate() {
-            let _ = write!(s, r##"<text x="{:.1}" y="{:.1}" font-size="11" fill="{}">{}</text>"##, left + 8.0 + 90.0 * k as f64, top + 14.0, colour(name), esc(name));
-        }
+    // The legend: the points' series (when there are several), then curves drawn for reference
+    // only (grey).
+    let mut legend: Vec<(&str, &str)> = if series.len() > 1 { series.iter().map(|n| (*n, colour(n))).collect() } else { Vec::new() };
+    legend.extend(m.curves.iter().filter(|(n, _)| !n.is_empty() && !series.contains(&n.as_str())).map(|(n, _)| (n.as_str(), "#888")));
+    let mut at = left + 8.0;
+    for (name, fill) in legend {
+        let _ = write!(s, r##"<text x="{at:.1}" y="{:.1}" font-size="11" fill="{fill}">{}</text>"##, top + 14.0, esc(name));
+        at += 16.0 + 6.5 * name.chars().count() as f64;
     }
     s.push_str("</svg>");
     s
