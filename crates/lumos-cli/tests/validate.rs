@@ -24,9 +24,9 @@ fn validate(perturb: Option<&str>, out: &std::path::Path) -> (i32, serde_json::V
 }
 
 /// The cases every run lists (the suite may grow; these may not disappear).
-const CASES: [&str; 21] = [
+const CASES: [&str; 23] = [
     "ambient", "lambert-cosine", "inverse-square", "spot-factor", "phong-lobe", "emission", "combined-equation", "linearity", "terms-sum",
-    "point-source-plane", "rectangle-source", "disc-source", "penumbra", "sphere-interreflection", "furnace", "fresnel", "slab-series", "mirror-series", "mirrored-lamp", "blackbody-locus", "path-equals-local",
+    "point-source-plane", "rectangle-source", "disc-source", "penumbra", "sphere-interreflection", "furnace", "fresnel", "slab-series", "mirror-series", "mirrored-lamp", "cornell-box", "photometric-flux", "blackbody-locus", "path-equals-local",
 ];
 
 #[test]

@@ -177,6 +177,24 @@ pub static ALL: &[Case] = &[
         run: mirrored_lamp,
     },
     Case {
+        id: "cornell-box",
+        family: "Global illumination",
+        title: "The Cornell box against Mitsuba 3",
+        checks: "The Cornell box rendered by the path tracer matches Mitsuba 3's converged render (16 384 spp) block by block: 64 blocks of a 8×8 grid, three channels each.",
+        formula: "mean of each block = Mitsuba 3's (tests/data: llvm_ad_rgb, path, max_depth 8 = lumos's 7)",
+        axes: ("block (row-major) and channel", "block mean"),
+        run: cornell_box,
+    },
+    Case {
+        id: "photometric-flux",
+        family: "Photometric",
+        title: "A luminaire's flux from its rendered illuminance",
+        checks: "The illuminance a shipped IES profile (the built-in downlight, RAB's LED downlight) renders on a white sphere around it, summed over the sphere, is the luminous flux the manufacturer's data give: 531.98 lm (Photometric Toolbox).",
+        formula: "Φ = ∮ E dA = Σ over six 90° views of E · R² · dω,  dω = (2/n)² / (1 + u² + v²)^(3/2)",
+        axes: ("intensity multiplier", "flux (lm)"),
+        run: photometric_flux,
+    },
+    Case {
         id: "blackbody-locus",
         family: "Spectral",
         title: "Blackbody colours",
@@ -907,4 +925,88 @@ fn blackbody_locus(budget: &Budget) -> Result<Measured, String> {
     }
     let curves = vec![("X".into(), curve(1500.0, 15000.0, 135, |t| blackbody_xyz(t)[0])), ("Z".into(), curve(1500.0, 15000.0, 135, |t| blackbody_xyz(t)[2]))];
     Ok(monte_carlo(points, curves, None, "Monte Carlo over wavelengths: 5 standard errors of the image mean, from its 256 pixels' spread"))
+}
+
+/// The Cornell box and Mitsuba 3's render of it (tests/data/README.md), built into the binary.
+const CORNELL_SCENE: &str = include_str!("../../../../tests/data/cornell-box.json");
+const CORNELL_REFERENCE: &[u8] = include_bytes!("../../../../tests/data/cornell-box-mitsuba.pfm");
+const CORNELL_VARIANCE: &[u8] = include_bytes!("../../../../tests/data/cornell-box-mitsuba-var1024.pfm");
+
+/// Standard errors a Cornell block allows: |t| < 7 with 15 degrees of freedom has a two-sided
+/// tail of 4·10⁻⁶, so the 192 blocks and channels fail together by chance once in 1200 runs.
+const CORNELL_T: f64 = 7.0;
+
+fn cornell_box(budget: &Budget) -> Result<Measured, String> {
+    let decode = |name: &str, bytes: &[u8]| lumos_scene::image_io::decode_image(std::path::Path::new(name), bytes.to_vec()).map_err(|e| e.to_string());
+    let reference = decode("cornell-box-mitsuba.pfm", CORNELL_REFERENCE)?;
+    let variance = decode("cornell-box-mitsuba-var1024.pfm", CORNELL_VARIANCE)?;
+    // 16 independent batches (seeds); --quick renders them at half the resolution, where each
+    // block covers the same part of the picture.
+    let (k, grid) = (16usize, 8usize);
+    let size = if budget.quick { 128 } else { 256 };
+    let spp = if budget.quick { 1 } else { 4 };
+    let mut batches = Vec::new();
+    for seed in 0..k {
+        let mut scene: Value = serde_json::from_str(CORNELL_SCENE).map_err(|e| e.to_string())?;
+        scene["film"]["width"] = json!(size);
+        scene["film"]["height"] = json!(size);
+        scene["render"]["spp"] = json!(spp);
+        scene["render"]["seed"] = json!(7000 + seed);
+        batches.push(render_scene(&scene)?);
+    }
+    let (w, rb, lb) = (reference.width, reference.width / grid, size / grid);
+    let mut points = Vec::new();
+    for by in 0..grid {
+        for bx in 0..grid {
+            for ch in 0..3 {
+                let block = |x0: usize, y0: usize, b: usize, stride: usize| (0..b).flat_map(move |y| (0..b).map(move |x| (y0 + y) * stride + x0 + x));
+                let n = (rb * rb) as f64;
+                let ref_mean = block(bx * rb, by * rb, rb, w).map(|i| reference.data[3 * i + ch] as f64).sum::<f64>() / n;
+                // The reference's own noise: 1/16 of a 1024-spp render's variance.
+                let ref_var = block(bx * rb, by * rb, rb, w).map(|i| variance.data[3 * i + ch] as f64).sum::<f64>() / (n * n) / 16.0;
+                let means: Vec<f64> = batches.iter().map(|b| block(bx * lb, by * lb, lb, size).map(|i| b.beauty[i].to_array()[ch] as f64).sum::<f64>() / (lb * lb) as f64).collect();
+                let mean = means.iter().sum::<f64>() / k as f64;
+                let var = means.iter().map(|m| (m - mean).powi(2)).sum::<f64>() / ((k - 1) * k) as f64;
+                let channel = ["R", "G", "B"][ch];
+                points.push(Point { series: channel.into(), x: ((by * grid + bx) * 3 + ch) as f64, expected: ref_mean, measured: mean, tolerance: CORNELL_T * (var + ref_var).sqrt() + FLOOR });
+            }
+        }
+    }
+    Ok(monte_carlo(points, Vec::new(), Some(image_of(&batches[0])), &format!("Monte Carlo, both sides: 7 standard errors of the difference ({k} independent batches for lumos, t with 15 degrees of freedom; Mitsuba's variance from its 1024-spp variance image), all 192 together failing by chance once in 1200 runs")))
+}
+
+fn photometric_flux(budget: &Budget) -> Result<Measured, String> {
+    // The published flux of tests/data/photometric/rab-7.ies (docs/photometric.md): 531.98 lm
+    // by Photometric Toolbox; the exact integral of lumos's bilinear interpolant is 531.8 lm.
+    let published = 531.98;
+    let n = if budget.quick { 24usize } else { 64 };
+    let mut points = Vec::new();
+    for scale in [0.5, 1.0, 2.0] {
+        let (mut sum, mut sum_sq, mut count) = (0.0f64, 0.0f64, 0usize);
+        for (forward, up) in [([1, 0, 0], [0, 1, 0]), ([-1, 0, 0], [0, 1, 0]), ([0, 0, 1], [0, 1, 0]), ([0, 0, -1], [0, 1, 0]), ([0, 1, 0], [0, 0, 1]), ([0, -1, 0], [0, 0, 1])] {
+            let scene = json!({
+                "film": {"width": n, "height": n},
+                "camera": {"type": "perspective", "position": [0, 0, 0], "look_at": forward, "up": up, "fov": 90},
+                "render": {"integrator": "local", "spp": 1},
+                "lights": [{"type": "photometric", "position": [0, 0, 0], "profile": "builtin:downlight", "intensity": scale}],
+                "objects": [{"shape": "sphere", "center": [0, 0, 0], "radius": 1, "material": {"type": "diffuse", "reflectance": 1}}]
+            });
+            let out = render_scene(&scene)?;
+            for (k, p) in out.beauty.iter().enumerate() {
+                let (u, v) = ((2.0 * ((k % n) as f64 + 0.5) / n as f64) - 1.0, (2.0 * ((k / n) as f64 + 0.5) / n as f64) - 1.0);
+                let d_omega = (2.0 / n as f64).powi(2) / (1.0 + u * u + v * v).powf(1.5);
+                let term = p.g as f64 * d_omega; // E · R² · dω with R = 1
+                sum += term;
+                sum_sq += term * term;
+                count += 1;
+            }
+        }
+        // The spread of the 6n² terms as if independent (conservative for a jittered grid).
+        let c = count as f64;
+        let se = (sum_sq - sum * sum / c).max(0.0).sqrt() / c.sqrt() * (c / (c - 1.0)).sqrt();
+        // Beyond the noise: the published figure against the exact integral (0.18 lm) and the
+        // pixel-centre solid angles against the jittered sample points (under 10⁻³).
+        points.push(mc("", scale, published * scale, (sum, se), (0.2 + 1e-3 * published) * scale));
+    }
+    Ok(monte_carlo(points, vec![("".into(), curve(0.5, 2.0, 2, |s| published * s))], None, "Monte Carlo over the jittered pixels: 5 standard errors of the sum from its terms' spread, plus the published figure's 0.2 lm from the exact integral and 10⁻³ for the views' pixel-centre solid angles"))
 }

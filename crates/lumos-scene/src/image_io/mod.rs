@@ -422,8 +422,14 @@ fn check_size(path: &Path, image: &Image) -> Result<(), ImageError> {
 /// Reads a `.pfm`, `.exr`, `.hdr` or `.png` file (chosen by extension).
 /// PNG is sRGB-decoded to linear. The result is top row first.
 pub fn read_image(path: &Path) -> Result<Image, ImageError> {
-    let format = ImageFormat::detect(path, Operation::Read)?;
     let bytes = fs::read(path).map_err(|e| io_error(path, Operation::Read, e))?;
+    decode_image(path, bytes)
+}
+
+/// The image in `bytes`, of the format `path`'s extension names (as [`read_image`] reads the
+/// file at `path`; for data embedded in a program). Errors name `path`.
+pub fn decode_image(path: &Path, bytes: Vec<u8>) -> Result<Image, ImageError> {
+    let format = ImageFormat::detect(path, Operation::Read)?;
     match format {
         ImageFormat::Pfm => decode_pfm(path, &bytes),
         ImageFormat::Hdr => decode_hdr(path, &bytes),
