@@ -178,7 +178,9 @@ Each case renders scenes whose answer is known in closed form and compares; docs
                 let _ = write!(s, "<p>Tolerance: {}. Rendered in {:.2} s.</p><div class=\"row\">{}", esc(&m.tolerance_source), o.seconds, plot(m, c.axes));
                 if let Some(image) = &m.image {
                     if let Ok(png) = lumos_scene::image_io::png_bytes(image, 0.0) {
-                        let _ = write!(s, r#"<img alt="the rendered scene of {}" width="{}" height="{}" src="data:image/png;base64,{}">"#, c.id, image.width * 2, image.height * 2, base64(&png));
+                        // Small renders doubled (pixelated), larger ones as they are.
+                        let zoom = if image.width < 128 { 2 } else { 1 };
+                        let _ = write!(s, r#"<img alt="the rendered scene of {}" width="{}" height="{}" src="data:image/png;base64,{}">"#, c.id, image.width * zoom, image.height * zoom, base64(&png));
                     }
                 }
                 s.push_str("</div><details><summary>Every point</summary><table><tr><th>series</th><th>x</th><th>expected</th><th>measured</th><th>tolerance</th><th>result</th></tr>");
