@@ -422,6 +422,8 @@ fn check_size(path: &Path, image: &Image) -> Result<(), ImageError> {
 /// Reads a `.pfm`, `.exr`, `.hdr` or `.png` file (chosen by extension).
 /// PNG is sRGB-decoded to linear. The result is top row first.
 pub fn read_image(path: &Path) -> Result<Image, ImageError> {
+    // An extension no reader knows is refused before the file is looked for.
+    ImageFormat::detect(path, Operation::Read)?;
     let bytes = fs::read(path).map_err(|e| io_error(path, Operation::Read, e))?;
     decode_image(path, bytes)
 }
