@@ -27,10 +27,11 @@ pub const IDENTITY: Mat3 = [[1.0, 0.0, 0.0], [0.0, 1.0, 0.0], [0.0, 0.0, 1.0]];
 /// The Bradford cone response matrix (Lam 1985, as in CIECAM97s and ICC profiles): XYZ → ρ, γ, β.
 pub const BRADFORD: Mat3 = [[0.8951, 0.2664, -0.1614], [-0.7502, 1.7135, 0.0367], [0.0389, -0.0685, 1.0296]];
 
-/// Linear sRGB → XYZ, in f64, the matrix [`crate::spectrum::srgb_to_xyz`] uses.
+/// Linear sRGB → XYZ, in f64: the decimal numbers of [`crate::spectrum::srgb_to_xyz`] (read
+/// in f64, not through f32, so that balanced images keep their bits).
 const SRGB_TO_XYZ: Mat3 = [[0.412_456_4, 0.357_576_1, 0.180_437_5], [0.212_672_9, 0.715_152_2, 0.072_175], [0.019_333_9, 0.119_192, 0.950_304_1]];
 
-/// XYZ → linear sRGB, the matrix [`crate::spectrum::xyz_to_srgb`] uses.
+/// XYZ → linear sRGB, in f64: the numbers of [`crate::spectrum::xyz_to_srgb`].
 const XYZ_TO_SRGB: Mat3 = [[3.240_454_2, -1.537_138_5, -0.498_531_4], [-0.969_266, 1.876_010_8, 0.041_556], [0.055_643_4, -0.204_025_9, 1.057_225_2]];
 
 /// The product `a · b`.
@@ -111,7 +112,8 @@ pub struct Response {
     pub sensor: Option<Arc<Sensor>>,
     /// RGB mode: film = this · (r, g, b).
     rgb: [[f32; 3]; 3],
-    /// Spectral mode: film = this · (X, Y, Z), or · the sensor's raw values.
+    /// Spectral mode: film = this · (X, Y, Z), or · the sensor's curves weighted by the lanes
+    /// over their pdfs (the raw values' 1/(N·∫ȳ) is in the matrix).
     spectral: [[f32; 3]; 3],
     /// The defaults: the conversion of [`Wavelengths::to_film`], untouched.
     plain: bool,
@@ -136,7 +138,8 @@ impl Response {
             (None, false) => IDENTITY,
             _ => mat_mul(&output, &mat_mul(&adapt, &SRGB_TO_XYZ)),
         });
-        let sensor_matrix = sensor.as_ref().map_or(IDENTITY, |s| s.to_xyz);
+        // A sensor's raw value is Σ L·s/pdf over the lanes, times 1/(N·∫ȳ): that factor once, here.
+        let sensor_matrix = sensor.as_ref().map_or(IDENTITY, |s| s.to_xyz.map(|row| row.map(|v| v / (N as f64 * f64::from(cie_y_integral())))));
         let spectral = scaled(mat_mul(&output, &mat_mul(&adapt, &sensor_matrix)));
         let plain = scale == 1.0 && white.is_none() && sensor.is_none();
         Response { scale, white, xyz, sensor, rgb, spectral, plain }
@@ -158,9 +161,15 @@ impl Response {
         self.plain
     }
 
-    /// The RGB-mode matrix (film = M · linear sRGB), exposure included.
+    /// The RGB-mode matrix (film = M · linear sRGB), exposure included (for the studio's preview).
     pub fn rgb_matrix(&self) -> [[f32; 3]; 3] {
         self.rgb
+    }
+
+    /// RGB mode's film value of the linear sRGB colour `c` (the GPU's means go through this too).
+    #[inline]
+    pub fn film_rgb(&self, c: [f32; 3]) -> Rgb {
+        apply(&self.rgb, c)
     }
 
     /// The film value of radiance `s` at the wavelengths `wl`.
@@ -169,19 +178,17 @@ impl Response {
         if self.plain {
             return wl.to_film(s, self.xyz);
         }
-        let apply = |m: &[[f32; 3]; 3], v: [f32; 3]| Rgb::new(m[0][0] * v[0] + m[0][1] * v[1] + m[0][2] * v[2], m[1][0] * v[0] + m[1][1] * v[1] + m[1][2] * v[2], m[2][0] * v[0] + m[2][1] * v[1] + m[2][2] * v[2]);
         if !wl.spectral {
-            return apply(&self.rgb, [s.0[0], s.0[1], s.0[2]]);
+            return self.film_rgb([s.0[0], s.0[1], s.0[2]]);
         }
         let raw = match &self.sensor {
             None => wl.to_xyz(s),
             Some(sensor) => {
-                let k = 1.0 / (N as f32 * cie_y_integral());
                 let mut raw = [0.0f32; 3];
                 for i in 0..N {
                     if wl.pdf[i] > 0.0 {
                         let c = sensor.eval(wl.lambda[i]);
-                        let w = s.0[i] * k / wl.pdf[i];
+                        let w = s.0[i] / wl.pdf[i];
                         (0..3).for_each(|j| raw[j] += w * c[j]);
                     }
                 }
@@ -190,6 +197,12 @@ impl Response {
         };
         apply(&self.spectral, raw)
     }
+}
+
+/// `m · v` in f32.
+#[inline]
+fn apply(m: &[[f32; 3]; 3], v: [f32; 3]) -> Rgb {
+    Rgb::new(m[0][0] * v[0] + m[0][1] * v[1] + m[0][2] * v[2], m[1][0] * v[0] + m[1][1] * v[1] + m[1][2] * v[2], m[2][0] * v[0] + m[2][1] * v[1] + m[2][2] * v[2])
 }
 
 #[cfg(test)]

@@ -343,14 +343,14 @@ impl Gpu {
         // The camera's response (exposure, white balance) is linear, so it applies to the means
         // of the radiance layers (not the albedo and normal features) as the CPU applies it to
         // each sample.
-        let response = (!settings.response.is_plain()).then(|| settings.response.rgb_matrix());
+        let response = (!settings.response.is_plain()).then_some(&settings.response);
         let radiance_layers = if settings.terms { 1 + lumos_core::integrator::TERM_NAMES.len() } else { 1 };
         let mean = |k: usize| {
             pixels.chunks_exact(stride).map(move |p| match divisor(p) {
                 d if d != 0.0 => {
                     let c = [p[k][0] / d, p[k][1] / d, p[k][2] / d];
                     match response {
-                        Some(m) if k < radiance_layers => Color::new(m[0][0] * c[0] + m[0][1] * c[1] + m[0][2] * c[2], m[1][0] * c[0] + m[1][1] * c[1] + m[1][2] * c[2], m[2][0] * c[0] + m[2][1] * c[1] + m[2][2] * c[2]),
+                        Some(r) if k < radiance_layers => r.film_rgb(c),
                         _ => Color::new(c[0], c[1], c[2]),
                     }
                 }

@@ -227,14 +227,21 @@ const ROUNDING: f64 = 1e-5;
 /// that footprint the light varies by its gradient × 5·10⁻⁶ at most: a relative 10⁻⁵ where it
 /// changes by its own value over a twentieth of a unit.)
 fn probe(base: &Value, point: [f64; 3], normal: [f64; 3]) -> Value {
-    let mut scene = base.clone();
-    let eye = [point[0] + 2.0 * normal[0], point[1] + 2.0 * normal[1], point[2] + 2.0 * normal[2]];
-    let up = if normal[1].abs() > 0.9 { [0.0, 0.0, -1.0] } else { [0.0, 1.0, 0.0] };
-    scene["film"] = json!({"width": 2, "height": 2});
-    scene["camera"] = json!({"type": "orthographic", "position": eye, "look_at": point, "up": up, "height": 1e-5});
+    let mut scene = view(base, point, normal, 2.0, 1e-5, 2);
     if scene.get("render").is_none() {
         scene["render"] = json!({"integrator": "local", "spp": 1});
     }
+    scene
+}
+
+/// `base` seen by an orthographic camera `width` units wide, `pixels`² pixels, `distance` from
+/// `point` along `normal`, looking at it.
+fn view(base: &Value, point: [f64; 3], normal: [f64; 3], distance: f64, width: f64, pixels: u64) -> Value {
+    let mut scene = base.clone();
+    let eye = [point[0] + distance * normal[0], point[1] + distance * normal[1], point[2] + distance * normal[2]];
+    let up = if normal[1].abs() > 0.9 { [0.0, 0.0, -1.0] } else { [0.0, 1.0, 0.0] };
+    scene["film"] = json!({"width": pixels, "height": pixels});
+    scene["camera"] = json!({"type": "orthographic", "position": eye, "look_at": point, "up": up, "height": width});
     scene
 }
 
@@ -540,11 +547,7 @@ fn terms_sum(_: &Budget) -> Result<Measured, String> {
 /// The mean and standard error a probe of `pixels`² pixels sees from `distance` above `point`
 /// along `normal`, 10⁻³ units wide, at `spp` with the scene's integrator.
 fn probe_mc(base: &Value, point: [f64; 3], normal: [f64; 3], distance: f64, pixels: u64, spp: u64) -> Result<(f64, f64), String> {
-    let mut scene = base.clone();
-    let eye = [point[0] + distance * normal[0], point[1] + distance * normal[1], point[2] + distance * normal[2]];
-    let up = if normal[1].abs() > 0.9 { [0.0, 0.0, -1.0] } else { [0.0, 1.0, 0.0] };
-    scene["film"] = json!({"width": pixels, "height": pixels});
-    scene["camera"] = json!({"type": "orthographic", "position": eye, "look_at": point, "up": up, "height": 1e-3});
+    let mut scene = view(base, point, normal, distance, 1e-3, pixels);
     scene["render"]["spp"] = json!(spp);
     let out = render_scene(&scene)?;
     let (m, se) = region(&out, (0, 0, out.width, out.height));

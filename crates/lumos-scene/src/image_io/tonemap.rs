@@ -15,18 +15,7 @@
 //!   F₉₀ = 0.04, highlights compressed above K_s = 0.76 and desaturated toward white, no hue
 //!   shift.
 
-/// A 3×3 matrix, rows.
-type Mat3 = [[f64; 3]; 3];
-
-fn mul(m: &Mat3, v: [f64; 3]) -> [f64; 3] {
-    std::array::from_fn(|r| m[r][0] * v[0] + m[r][1] * v[1] + m[r][2] * v[2])
-}
-
-fn inverse(m: &Mat3) -> Mat3 {
-    let c = |r: usize, k: usize| m[(r + 1) % 3][(k + 1) % 3] * m[(r + 2) % 3][(k + 2) % 3] - m[(r + 1) % 3][(k + 2) % 3] * m[(r + 2) % 3][(k + 1) % 3];
-    let det = m[0][0] * c(0, 0) + m[0][1] * c(0, 1) + m[0][2] * c(0, 2);
-    std::array::from_fn(|r| std::array::from_fn(|k| c(k, r) / det))
-}
+use lumos_core::response::{mat_apply as mul, mat_inverse, Mat3};
 
 /// A display transform (`film.tonemap` names it as [`Tonemap::name`] does).
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq, serde::Deserialize)]
@@ -64,7 +53,10 @@ const AGX_MAX_EV: f64 = 4.026069;
 /// The inverses AgX applies: sRGB → Rec. 2020, and its outset matrix.
 fn agx_inverses() -> &'static (Mat3, Mat3) {
     static INVERSES: std::sync::OnceLock<(Mat3, Mat3)> = std::sync::OnceLock::new();
-    INVERSES.get_or_init(|| (inverse(&REC2020_TO_SRGB), inverse(&AGX_OUTSET_INVERSE)))
+    INVERSES.get_or_init(|| {
+        let inverse = |m: &Mat3| mat_inverse(m).expect("AgX's matrices are invertible");
+        (inverse(&REC2020_TO_SRGB), inverse(&AGX_OUTSET_INVERSE))
+    })
 }
 
 /// AgX's sigmoid: the 6th-order polynomial fit of its default contrast curve.
