@@ -13,14 +13,20 @@ pub fn square_to_disc_concentric(u: [f32; 2]) -> [f32; 2] {
         return [0.0, 0.0];
     }
     // θ = π/4 · oy/ox, or π/2 − π/4 · ox/oy: both from the sine and cosine of an angle in
-    // [−π/4, π/4], where short polynomials are exact to the float.
-    if ox.abs() > oy.abs() {
-        let (s, c) = sin_cos_quarter((PI / 4.0) * (oy / ox));
-        [ox * c, ox * s]
-    } else {
-        let (s, c) = sin_cos_quarter((PI / 4.0) * (ox / oy));
-        [oy * s, oy * c]
-    }
+    // [−π/4, π/4], where short polynomials are exact to the float. Which of the two is a
+    // coin toss per sample, so it is chosen by selects, not a branch (a mispredicted branch
+    // cost more than the whole map).
+    // All ones when |ox| > |oy|: the bits of non-negative floats order as integers do.
+    let wide = ((oy.abs().to_bits() as i32).wrapping_sub(ox.abs().to_bits() as i32) >> 31) as u32;
+    let (r, other) = (select(wide, ox, oy), select(wide, oy, ox));
+    let (s, c) = sin_cos_quarter((PI / 4.0) * (other / r));
+    [r * select(wide, c, s), r * select(wide, s, c)]
+}
+
+/// `a` where `mask` is all ones, `b` where it is zero, by bit operations (no branch).
+#[inline(always)]
+fn select(mask: u32, a: f32, b: f32) -> f32 {
+    f32::from_bits((a.to_bits() & mask) | (b.to_bits() & !mask))
 }
 
 /// (sin x, cos x) for |x| ≤ π/4, by their Taylor polynomials to x⁹ and x¹⁰ (truncation error
