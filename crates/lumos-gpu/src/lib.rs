@@ -340,10 +340,10 @@ impl Gpu {
         // (the others were dropped, as the CPU drops them); each divided by the count, or by
         // the weights' sum (0 where it is 0, as on the CPU).
         let divisor = |p: &[[f32; 4]]| if signed { p[stride - 1][0] } else { p[0][3].max(1.0) };
-        // The camera's response (exposure, white balance) is linear, so it applies to the means
-        // of the radiance layers (not the albedo and normal features) as the CPU applies it to
-        // each sample.
-        let response = (!settings.response.is_plain()).then_some(&settings.response);
+        // The camera's response (exposure, white balance, a film in XYZ) is linear, so it
+        // applies to the means of the radiance layers (not the albedo and normal features) as
+        // the CPU applies it to each sample.
+        let response = (!settings.response.is_plain() || settings.response.xyz).then_some(&settings.response);
         let radiance_layers = if settings.terms { 1 + lumos_core::integrator::TERM_NAMES.len() } else { 1 };
         let mean = |k: usize| {
             pixels.chunks_exact(stride).map(move |p| match divisor(p) {

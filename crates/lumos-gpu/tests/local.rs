@@ -187,6 +187,29 @@ fn exposure_and_white_balance_match_the_cpu() {
     assert!((ratio - 0.184).abs() < 0.02, "the exposure scales the luminance by {ratio}");
 }
 
+/// A film in XYZ (`film.color_space: "xyz"`): the GPU's means go through the same map as the
+/// CPU's samples, every pixel within 1e-4 relative; and it is XYZ, not sRGB: the luminance
+/// channel Y is the sRGB image's 0.2126 R + 0.7152 G + 0.0722 B.
+#[test]
+fn an_xyz_film_matches_the_cpu() {
+    let camera = json!({"type": "perspective", "position": [0, 2.5, 5], "look_at": [0, 0.4, 0], "fov": 45});
+    let mut scene = showcase(camera.clone(), 2);
+    scene["film"]["color_space"] = json!("xyz");
+    let loaded = load(&scene);
+    let (c, g) = (cpu_render(&loaded, true), common::gpu_render(&loaded, true));
+    assert_close(&c, &g, 1e-4, 2);
+    assert_aovs_match(&c, &g, 2);
+    let srgb = common::gpu_render(&load(&showcase(camera, 2)), false);
+    let (mut y, mut luminance) = (0.0f64, 0.0f64);
+    for (x, s) in g.beauty.iter().zip(&srgb.beauty) {
+        y += f64::from(x.g);
+        luminance += f64::from(0.2126 * s.r + 0.7152 * s.g + 0.0722 * s.b);
+    }
+    assert!((y / luminance - 1.0).abs() < 1e-3, "Y sums to {y}, the sRGB image's luminance to {luminance}");
+    let differs = g.beauty.iter().zip(&srgb.beauty).any(|(x, s)| (x.r - s.r).abs() > 1e-3 * s.r.abs().max(0.1));
+    assert!(differs, "the XYZ film is not the sRGB one");
+}
+
 /// Measured BRDFs in `local` (the Rusinkiewicz angles, the table's trilinear lookup, all of it
 /// the `diffuse` term): every pixel within 1e-4 relative of the CPU's, the AOVs too.
 #[test]
