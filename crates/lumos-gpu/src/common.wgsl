@@ -42,6 +42,12 @@ struct Params {
     // the wavefront's (wavefront.wgsl): the paths its state has room for, the paths of this
     // dispatch (its pixels times its sample indices), its pixels
     wave: vec4<u32>,
+    // the camera's response in RGB mode, film = M · linear sRGB (exposure, white balance, an
+    // XYZ film), by rows: the clamp compares the largest channel of the film's value, as the
+    // CPU's does (the host applies M itself to the means)
+    response_x: vec4<f32>,
+    response_y: vec4<f32>,
+    response_z: vec4<f32>,
 }
 
 @group(0) @binding(0) var<uniform> params: Params;
@@ -1378,7 +1384,8 @@ fn add_sample(sums: ptr<function, PixelSums>, l: vec3<f32>) {
     }
     var scale = 1.0;
     if params.seed.w != 0u {
-        let m = max(l.x, max(l.y, l.z));
+        let film = vec3<f32>(dot(params.response_x.xyz, l), dot(params.response_y.xyz, l), dot(params.response_z.xyz, l));
+        let m = max(film.x, max(film.y, film.z));
         if m > params.cam_up.w {
             // The terms shrink with the sample, so they still sum to it.
             scale = params.cam_up.w / m;

@@ -535,6 +535,9 @@ pub(crate) fn params(scene: &Scene, data: &SceneData, settings: &RenderSettings,
     p.extend([samples.start, samples.end - samples.start, 0, 0]);
     let pixels = rows * settings.width as u32;
     p.extend([wave_capacity, pixels * (samples.end - samples.start), pixels, 0]);
+    for row in settings.response.rgb_matrix() {
+        p.extend(bits(v4(row, 0.0)));
+    }
     p
 }
 

@@ -187,6 +187,35 @@ fn exposure_and_white_balance_match_the_cpu() {
     assert!((ratio - 0.184).abs() < 0.02, "the exposure scales the luminance by {ratio}");
 }
 
+/// `--clamp` under a camera response (an exposure and a white balance): the limit applies to
+/// the film's value, after the response, on both sides (the GPU compares the largest channel
+/// of M·L, M the response's matrix, where the CPU compares that of its film value): every
+/// pixel within 1e-4 relative of the CPU's, the AOVs too, with a limit that clamps a good part
+/// of the image.
+#[test]
+fn clamping_under_a_camera_response_matches_the_cpu() {
+    let camera = json!({"type": "perspective", "position": [0, 2.5, 5], "look_at": [0, 0.4, 0], "fov": 45, "exposure": {"stops": 2}});
+    let mut scene = showcase(camera, 2);
+    scene["film"]["white_balance"] = json!(4000);
+    let loaded = load(&scene);
+    let c = &loaded.config;
+    let integrator = lumos_scene::build::integrator(c);
+    let render = |clamp: Option<f32>| {
+        let mut settings = c.settings(true);
+        settings.clamp = clamp;
+        let cpu = lumos_core::render::render(&loaded.scene, integrator.as_ref(), &settings, &|_, _| {}, &std::sync::atomic::AtomicBool::new(false)).unwrap();
+        let gpu = common::gpu().render(&loaded.scene, local(&loaded), &settings).unwrap_or_else(|e| panic!("{e}"));
+        (cpu, gpu)
+    };
+    let (free, _) = render(None);
+    let (c, g) = render(Some(1.0));
+    assert_close(&c, &g, 1e-4, 2);
+    assert_aovs_match(&c, &g, 2);
+    let clamped = free.beauty.iter().filter(|p| p.r.max(p.g).max(p.b) > 1.0 + 1e-3).count();
+    assert!(clamped * 10 > free.beauty.len(), "{clamped} of {} pixels brighter than the limit", free.beauty.len());
+    assert!(g.beauty.iter().all(|p| p.r.max(p.g).max(p.b) <= 1.0 + 1e-4), "a GPU pixel above the limit");
+}
+
 /// A film in XYZ (`film.color_space: "xyz"`): the GPU's means go through the same map as the
 /// CPU's samples, every pixel within 1e-4 relative; and it is XYZ, not sRGB: the luminance
 /// channel Y is the sRGB image's 0.2126 R + 0.7152 G + 0.0722 B.
