@@ -652,6 +652,25 @@ impl Film {
         }
     }
 
+    /// Adds sums accumulated elsewhere in this film's fixed point (the GPU's film) to pixel `i`
+    /// of the window (row-major): Σw in units of 1/[`WEIGHT_ONE`], and Σw·v per layer in units
+    /// of 1/[`COLOR_ONE`] (`sums`: one per layer).
+    pub fn add_sums(&mut self, i: usize, weight: i64, sums: &[FixedColor]) {
+        assert_eq!(sums.len(), self.layers(), "one sum per layer");
+        self.acc.weights[i] = self.acc.weights[i].saturating_add(weight);
+        let l = self.layers();
+        for (a, b) in self.acc.sums[i * l..(i + 1) * l].iter_mut().zip(sums) {
+            add3(a, b);
+        }
+    }
+
+    /// Drops the variance sums (a film resumed by a renderer that does not keep them: its error
+    /// is estimated from two halves of its samples instead).
+    pub fn drop_variance(&mut self) {
+        self.acc.squares = Vec::new();
+        self.acc.weights2 = Vec::new();
+    }
+
     /// The film's accumulators over `window` (which holds its own), the new pixels zero.
     fn widened(&self, window: Window) -> Result<Film, OutOfMemory> {
         let mut wide = Film { window, acc: Accumulators::new(window.pixels(), self.layers(), self.has_variance())?, ..self.clone_empty() };

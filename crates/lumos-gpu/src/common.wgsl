@@ -85,9 +85,14 @@ const MATERIAL: u32 = 10u;
 // lights' primitives, one vec4 each (primitive as u32 bits, end in the light's CDF by area, area).
 @group(0) @binding(6) var<storage, read> lights: array<vec4<f32>>;
 const LIGHT: u32 = 7u;
-// Per pixel the sum of its samples (rgb) and their count; with the AOVs (`strata.w`), seven more
-// vec4 of sums: the terms emission, ambient, diffuse, specular, indirect, then albedo and normal.
-@group(0) @binding(7) var<storage, read_write> film: array<vec4<f32>>;
+// The film in the CPU's fixed point (lumos_core::film): per pixel FILM_HEAD words (the count of
+// finite samples, then Σ w in units of 2⁻³² as a 64-bit integer, low word first), then per
+// layer and channel Σ w·v in units of 2⁻²⁴ (64 bits each): the image, and with the AOVs
+// (`strata.w`) the terms emission, ambient, diffuse, specular, indirect, then albedo and normal.
+// Integers add associatively, so the film is the same bit for bit however the samples are split
+// among dispatches and passes.
+@group(0) @binding(7) var<storage, read_write> film: array<u32>;
+const FILM_HEAD: u32 = 3u;
 // The textures (src/upload.rs `TextureTable`): word 0 where the texels start, from word 4
 // sixteen words per texture (kind 1 checker / 2 image, wrap | filter << 1, width, height, scale
 // u and v as f32 bits, first texel relative to the texels' start, 0, even rgb, 0, odd rgb, 0),
@@ -1348,29 +1353,65 @@ fn begin_sample() {
     feature_done = !keeps_aovs();
 }
 
-// A pixel's sums over the samples it has taken so far: the image, the seven AOV layers, the
-// count of finite samples.
+// A pixel's sums over the samples it has taken so far, in the film's fixed point: Σ w·v per
+// layer (the image, then the seven AOV layers) and channel, the count of finite samples, Σ w.
 struct PixelSums {
-    sum: vec3<f32>,
-    layers: array<vec3<f32>, 7>,
+    layers: array<array<vec2<u32>, 3>, 8>,
     count: u32,
-    // Σ of the samples' filter weights.
-    weight: f32,
+    weight: vec2<u32>,
 }
 
 fn no_sums() -> PixelSums {
     var s: PixelSums;
-    s.sum = vec3<f32>(0.0);
-    for (var k = 0u; k < 7u; k++) {
-        s.layers[k] = vec3<f32>(0.0);
+    for (var k = 0u; k < 8u; k++) {
+        for (var c = 0u; c < 3u; c++) {
+            s.layers[k][c] = vec2<u32>(0u);
+        }
     }
     s.count = 0u;
-    s.weight = 0.0;
+    s.weight = vec2<u32>(0u);
     return s;
 }
 
-// Adds a sample of radiance l (its terms and features in the private AOV state) to `sums`:
-// dropped if not finite, as the CPU drops a NaN or infinite sample; clamped if asked.
+// The sum of two 64-bit two's-complement integers (low word first), wrapping.
+fn add64(a: vec2<u32>, b: vec2<u32>) -> vec2<u32> {
+    let lo = a.x + b.x;
+    return vec2<u32>(lo, a.y + b.y + select(0u, 1u, lo < a.x));
+}
+
+// x rounded to the nearest integer, halves away from zero (film.rs's round_i64), as a 64-bit
+// integer; |x| is held below 2⁶² (a sample of 2.7·10¹¹ units, far past any radiance). Exact in
+// f32: below 2²³ adding ½ rounds nothing, above it x is an integer already, and its high and low
+// words are its own bits.
+fn fixed64(x: f32) -> vec2<u32> {
+    var a = min(abs(x), 4.6e18);
+    if a < 8388608.0 {
+        a = trunc(a + 0.5);
+    }
+    let hi = floor(a / 4294967296.0);
+    var v = vec2<u32>(u32(a - hi * 4294967296.0), u32(hi));
+    if x < 0.0 {
+        v = vec2<u32>(~v.x + 1u, ~v.y + select(0u, 1u, v.x == 0u));
+    }
+    return v;
+}
+
+// Adds colour c with scale k (the filter weight times 2²⁴) to layer `layer` of `sums`.
+fn add_fixed(sums: ptr<function, PixelSums>, layer: u32, c: vec3<f32>, k: f32) {
+    for (var i = 0u; i < 3u; i++) {
+        (*sums).layers[layer][i] = add64((*sums).layers[layer][i], fixed64(c[i] * k));
+    }
+}
+
+// The camera's response (Params' response rows): the film's value of linear sRGB radiance c.
+fn film_value(c: vec3<f32>) -> vec3<f32> {
+    return vec3<f32>(dot(params.response_x.xyz, c), dot(params.response_y.xyz, c), dot(params.response_z.xyz, c));
+}
+
+// Adds a sample of radiance l (its terms and features in the private AOV state) to `sums`, as
+// the CPU's render loop adds it: dropped if not finite; the image and the terms through the
+// camera's response; clamped if asked (the largest channel of the film's value at most the
+// limit, the terms scaled with it, so that they still sum to the image); weighted by the filter.
 fn add_sample(sums: ptr<function, PixelSums>, l: vec3<f32>) {
     let aovs = keeps_aovs();
     var finite = is_finite3(l);
@@ -1382,45 +1423,44 @@ fn add_sample(sums: ptr<function, PixelSums>, l: vec3<f32>) {
     if !finite {
         return;
     }
+    let v = film_value(l);
     var scale = 1.0;
     if params.seed.w != 0u {
-        let film = vec3<f32>(dot(params.response_x.xyz, l), dot(params.response_y.xyz, l), dot(params.response_z.xyz, l));
-        let m = max(film.x, max(film.y, film.z));
+        let m = max(v.x, max(v.y, v.z));
         if m > params.cam_up.w {
-            // The terms shrink with the sample, so they still sum to it.
             scale = params.cam_up.w / m;
         }
     }
-    // Clamped first, then weighted by the filter, as on the CPU.
     let w = sample_weight;
-    (*sums).sum += l * scale * w;
+    let k = w * 16777216.0;
+    add_fixed(sums, 0u, v * scale, k);
     if aovs {
-        for (var k = 0u; k < 5u; k++) {
-            (*sums).layers[k] += terms[k] * scale * w;
+        for (var t = 0u; t < 5u; t++) {
+            add_fixed(sums, 1u + t, film_value(terms[t]) * scale, k);
         }
-        (*sums).layers[5] += feature_albedo * w;
-        (*sums).layers[6] += feature_normal * w;
+        // The features are not radiance: neither converted nor clamped.
+        add_fixed(sums, 6u, feature_albedo, k);
+        add_fixed(sums, 7u, feature_normal, k);
     }
     (*sums).count++;
-    (*sums).weight += w;
+    (*sums).weight = add64((*sums).weight, fixed64(w * 4294967296.0));
 }
 
-// Adds a pixel's sums to the film (a render's sample indices come in several dispatches; the
-// host divides by the count, or with signed filter weights by their sum): per pixel the image
-// and the count, then with the AOVs their seven layers, then with signed weights their sum.
+// Adds a pixel's sums to the film (a render's sample indices come in several dispatches).
 fn add_to_film(pixel: u32, sums: PixelSums) {
-    let aovs = keeps_aovs();
-    let signed = params.lens.w != 0.0;
-    let stride = select(1u, 8u, aovs) + select(0u, 1u, signed);
-    let b = stride * pixel;
-    film[b] += vec4<f32>(sums.sum, f32(sums.count));
-    if aovs {
-        for (var k = 0u; k < 7u; k++) {
-            film[b + 1u + k] += vec4<f32>(sums.layers[k], 0.0);
+    let layers = select(1u, 8u, keeps_aovs());
+    let b = (FILM_HEAD + 6u * layers) * pixel;
+    film[b] += sums.count;
+    let w = add64(vec2<u32>(film[b + 1u], film[b + 2u]), sums.weight);
+    film[b + 1u] = w.x;
+    film[b + 2u] = w.y;
+    for (var k = 0u; k < layers; k++) {
+        for (var c = 0u; c < 3u; c++) {
+            let i = b + FILM_HEAD + 6u * k + 2u * c;
+            let s = add64(vec2<u32>(film[i], film[i + 1u]), sums.layers[k][c]);
+            film[i] = s.x;
+            film[i + 1u] = s.y;
         }
-    }
-    if signed {
-        film[b + stride - 1u].x += sums.weight;
     }
 }
 

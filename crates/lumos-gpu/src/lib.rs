@@ -19,9 +19,10 @@
 mod upload;
 
 use lumos_core::integrator::AOV_NAMES;
+use lumos_core::film::Film;
 use lumos_core::render::{RenderOutput, RenderSettings, RenderStats};
 use lumos_core::scene::Scene;
-use lumos_core::Color;
+use std::ops::Range;
 use std::sync::atomic::{AtomicBool, Ordering};
 use std::time::Instant;
 
@@ -240,16 +241,41 @@ impl Gpu {
     /// device finishes, and stopping with [`GpuError::Cancelled`] at the first band boundary
     /// after `cancel` is raised.
     pub fn render_with(&self, scene: &Scene, integrator: GpuIntegrator, settings: &RenderSettings, progress: &dyn Fn(u64, u64), cancel: &AtomicBool) -> Result<RenderOutput, GpuError> {
+        let mut film = film_for(settings)?;
+        let stats = self.render_into(&mut film, scene, integrator, settings, 0..settings.spp.max(1), progress, cancel)?;
+        lumos_core::render::develop(&film, stats).map_err(|e| GpuError::Device(e.to_string()))
+    }
+
+    /// Adds the sample indices `samples` of every pixel to `film`, as
+    /// [`lumos_core::render::render_samples`] adds them on the CPU: a film of the whole image
+    /// made by [`film_for`] for these settings (or a partial film of the same render), without
+    /// variance sums, not holding any of `samples` yet. The device accumulates in the film's
+    /// own fixed point, each sample rounded once, so the film is the same bit for bit however a
+    /// render's samples are split into calls (passes, a render resumed). `progress(done, total)`
+    /// counts this call's pixel samples; `cancel` stops it at the next band boundary, the film
+    /// unchanged.
+    #[allow(clippy::too_many_arguments)]
+    pub fn render_into(&self, film: &mut Film, scene: &Scene, integrator: GpuIntegrator, settings: &RenderSettings, samples: Range<u32>, progress: &dyn Fn(u64, u64), cancel: &AtomicBool) -> Result<RenderStats, GpuError> {
         check(scene, integrator, settings)?;
         let start = Instant::now();
         let (width, height) = (settings.width, settings.height);
-        let data = upload::SceneData::new(scene, settings.filter);
-        // Per pixel the image, then with the AOVs the seven layers of AOV_NAMES, then with a
-        // filter of signed weights their sum.
+        let spp = settings.spp.max(1);
         let layers = if settings.terms { 1 + AOV_NAMES.len() } else { 1 };
-        let signed = settings.filter.has_negative_lobes();
-        let stride = layers + signed as usize;
-        let film_bytes = (width * height * 16 * stride) as u64;
+        assert!((film.width, film.height, film.filter, film.layers(), film.spp) == (width, height, settings.filter, layers, spp), "the film was made for other settings");
+        if !film.is_full() {
+            return Err(GpuError::Unsupported(format!("a film of the pixels {} only (the GPU renders whole images)", film.region)));
+        }
+        if film.has_variance() {
+            return Err(GpuError::Unsupported("a film with variance sums (the GPU does not compute them: drop them first)".into()));
+        }
+        if let Some(r) = film.samples.ranges().iter().find(|r| r.start < samples.end && samples.start < r.end) {
+            panic!("the film holds samples {r:?} already");
+        }
+        let data = upload::SceneData::new(scene, settings.filter);
+        // Per pixel the count of finite samples, Σw (two words), then two words per channel of
+        // each layer (common.wgsl's `film`).
+        let stride = 3 + 6 * layers;
+        let film_bytes = (width * height * 4 * stride) as u64;
         // A buffer past the device's limits would fail in the driver: refused before upload.
         let limits = self.device.limits();
         let largest = data.largest_buffer().max(film_bytes);
@@ -266,8 +292,8 @@ impl Gpu {
             GpuIntegrator::Whitted { max_depth, light_samples } => (&self.whitted, Some(max_depth), light_samples),
             GpuIntegrator::Path { max_depth } => (&self.path, max_depth, 1),
         };
-        let spp = settings.spp.max(1);
-        let total = (width * height) as u64 * spp as u64;
+        let count = samples.end.saturating_sub(samples.start);
+        let total = (width * height) as u64 * count as u64;
         // The wavefront's kernels, for `path` when asked; its paths in flight bound a dispatch.
         let wavefront = match integrator {
             GpuIntegrator::Path { .. } if self.path_kernel == PathKernel::Wavefront => Some(self.wavefront()?),
@@ -278,8 +304,8 @@ impl Gpu {
         let mut dispatches = Vec::new();
         for row in (0..height).step_by(ROWS_PER_DISPATCH) {
             let rows = ROWS_PER_DISPATCH.min(height - row);
-            let chunk = (per_dispatch / (rows * width) as u64).clamp(1, spp as u64) as u32;
-            dispatches.extend((0..spp).step_by(chunk as usize).map(|first| (row, rows, first..(first + chunk).min(spp))));
+            let chunk = (per_dispatch / (rows * width) as u64).clamp(1, count.max(1) as u64) as u32;
+            dispatches.extend(samples.clone().step_by(chunk as usize).map(|first| (row, rows, first..(first + chunk).min(samples.end))));
         }
         // The wavefront's state, for the largest dispatch's paths (0: none).
         let capacity = match wavefront {
@@ -291,7 +317,7 @@ impl Gpu {
         }
         let scope = self.device.push_error_scope(wgpu::ErrorFilter::Validation);
         let buffers = data.buffers(&self.device);
-        let film = self.device.create_buffer(&wgpu::BufferDescriptor { label: Some("film"), size: film_bytes, usage: wgpu::BufferUsages::STORAGE | wgpu::BufferUsages::COPY_SRC, mapped_at_creation: false });
+        let device_film = self.device.create_buffer(&wgpu::BufferDescriptor { label: Some("film"), size: film_bytes, usage: wgpu::BufferUsages::STORAGE | wgpu::BufferUsages::COPY_SRC, mapped_at_creation: false });
         let wave = wavefront.map(|_| {
             let state = self.device.create_buffer(&wgpu::BufferDescriptor { label: Some("wavefront"), size: capacity * WAVE_WORDS * 4, usage: wgpu::BufferUsages::STORAGE, mapped_at_creation: false });
             let counters = self.device.create_buffer(&wgpu::BufferDescriptor { label: Some("wavefront counters"), size: 4 * COUNTERS, usage: wgpu::BufferUsages::STORAGE | wgpu::BufferUsages::COPY_DST | wgpu::BufferUsages::COPY_SRC, mapped_at_creation: false });
@@ -314,7 +340,7 @@ impl Gpu {
             let params = upload::params(scene, &data, settings, max_depth, light_samples, row as u32, rows as u32, samples, capacity as u32);
             let params = upload::buffer(&self.device, "params", bytemuck::cast_slice(&params), wgpu::BufferUsages::UNIFORM);
             let wave_buffers = wave.iter().flat_map(|(state, counters)| [state, counters]);
-            let entries: Vec<wgpu::BindGroupEntry> = std::iter::once(&params).chain(scene_arrays).chain([&film]).chain(textures).chain(wave_buffers).enumerate().map(|(i, b)| wgpu::BindGroupEntry { binding: i as u32, resource: b.as_entire_binding() }).collect();
+            let entries: Vec<wgpu::BindGroupEntry> = std::iter::once(&params).chain(scene_arrays).chain([&device_film]).chain(textures).chain(wave_buffers).enumerate().map(|(i, b)| wgpu::BindGroupEntry { binding: i as u32, resource: b.as_entire_binding() }).collect();
             let group = self.device.create_bind_group(&wgpu::BindGroupDescriptor { label: None, layout: &layout, entries: &entries });
             match (wavefront, &wave) {
                 (Some(w), Some((_, counters))) => self.run_wavefront(w, &group, counters, paths, (rows * width) as u32, max_depth)?,
@@ -335,34 +361,28 @@ impl Gpu {
         if let Some(e) = pollster::block_on(scope.pop()) {
             return Err(GpuError::Device(e.to_string()));
         }
-        let pixels: Vec<[f32; 4]> = bytemuck::cast_slice(&self.read_back(&film, film_bytes)?).to_vec();
-        // Sums over each pixel's finite samples, their count in the first vec4's fourth channel
-        // (the others were dropped, as the CPU drops them); each divided by the count, or by
-        // the weights' sum (0 where it is 0, as on the CPU).
-        let divisor = |p: &[[f32; 4]]| if signed { p[stride - 1][0] } else { p[0][3].max(1.0) };
-        // The camera's response (exposure, white balance, a film in XYZ) is linear, so it
-        // applies to the means of the radiance layers (not the albedo and normal features) as
-        // the CPU applies it to each sample.
-        let response = (!settings.response.is_plain() || settings.response.xyz).then_some(&settings.response);
-        let radiance_layers = if settings.terms { 1 + lumos_core::integrator::TERM_NAMES.len() } else { 1 };
-        let mean = |k: usize| {
-            pixels.chunks_exact(stride).map(move |p| match divisor(p) {
-                d if d != 0.0 => {
-                    let c = [p[k][0] / d, p[k][1] / d, p[k][2] / d];
-                    match response {
-                        Some(r) if k < radiance_layers => r.film_rgb(c),
-                        _ => Color::new(c[0], c[1], c[2]),
-                    }
-                }
-                _ => Color::BLACK,
-            })
-        };
-        let beauty = mean(0).collect();
-        let terms = settings.terms.then(|| (1..layers).map(|k| mean(k).collect()).collect());
-        let samples: u64 = pixels.iter().step_by(stride).map(|p| p[3] as u64).sum();
-        let nonfinite = total - samples;
-        Ok(RenderOutput { width, height, beauty, terms, stats: RenderStats { samples, rays: 0, nonfinite, seconds: start.elapsed().as_secs_f64() } })
+        let words: Vec<u32> = bytemuck::cast_slice(&self.read_back(&device_film, film_bytes)?).to_vec();
+        let wide = |lo: u32, hi: u32| ((u64::from(hi) << 32) | u64::from(lo)) as i64;
+        let mut sums = vec![[0i64; 3]; layers];
+        let mut finite = 0u64;
+        for (i, p) in words.chunks_exact(stride).enumerate() {
+            finite += u64::from(p[0]);
+            for (k, s) in sums.iter_mut().enumerate() {
+                let c = &p[3 + 6 * k..9 + 6 * k];
+                *s = [wide(c[0], c[1]), wide(c[2], c[3]), wide(c[4], c[5])];
+            }
+            film.add_sums(i, wide(p[1], p[2]), &sums);
+        }
+        film.samples.insert(samples).expect("checked above");
+        Ok(RenderStats { samples: finite, rays: 0, nonfinite: total - finite, seconds: start.elapsed().as_secs_f64() })
     }
+}
+
+/// An empty film for renders of `settings` on the GPU: the whole image, no variance sums, no
+/// splats ([`Gpu::render_into`]).
+pub fn film_for(settings: &RenderSettings) -> Result<Film, GpuError> {
+    let layers = if settings.terms { 1 + AOV_NAMES.len() } else { 1 };
+    Film::new(settings.width, settings.height, settings.filter, layers, settings.spp.max(1), false, false).map_err(|e| GpuError::Device(e.to_string()))
 }
 
 impl Gpu {
