@@ -8,9 +8,7 @@
 //! uninterrupted render bit for bit.
 
 use lumos_core::film::Film;
-use lumos_core::integrator::Integrator;
-use lumos_core::render::{render_samples, RenderSettings, RenderStats};
-use lumos_core::scene::Scene;
+use lumos_core::render::RenderStats;
 use std::collections::VecDeque;
 use std::ops::Range;
 use std::sync::atomic::{AtomicBool, Ordering};
@@ -80,7 +78,13 @@ pub struct Outcome {
 /// The passes' length aimed at, in seconds.
 const PASS_SECONDS: f64 = 1.0;
 
-/// Renders `todo` into `film` in passes until it is done, a budget is met or [`STOP`] is raised.
+/// What renders a pass: adds the sample indices of a range to a film (the CPU's
+/// `render_samples`, or the GPU's `render_into`), calling `progress(done, total)` with its pixel
+/// samples.
+pub type PassRenderer<'a> = dyn FnMut(&mut Film, Range<u32>, &(dyn Fn(u64, u64) + Sync)) -> Result<RenderStats, String> + 'a;
+
+/// Renders `todo` into `film` in passes (each by `render`) until it is done, a budget is met or
+/// [`STOP`] is raised; `empty()` makes an empty film of the render (the halves estimate's).
 /// `progress(samples)` gets the pixel samples done so far; `checkpoint(film)` is called every
 /// `budget.checkpoint_every` seconds (between passes). The error that `--target-rmse` aims at is
 /// estimated from the film's per-pixel variance; for a film without it (bdpt, whose light
@@ -88,11 +92,10 @@ const PASS_SECONDS: f64 = 1.0;
 /// each pass is rendered into a film of its own and added to the film, and every other pass to
 /// a second film ([`Film::halves_error_estimate`]).
 #[allow(clippy::too_many_arguments)]
-pub fn render_passes<I: Integrator + ?Sized>(
+pub fn render_passes(
     film: &mut Film,
-    scene: &Scene,
-    integrator: &I,
-    settings: &RenderSettings,
+    render: &mut PassRenderer,
+    empty: &dyn Fn() -> Result<Film, String>,
     todo: Vec<Range<u32>>,
     budget: Budget,
     progress: &(dyn Fn(u64) + Sync),
@@ -106,10 +109,8 @@ pub fn render_passes<I: Integrator + ?Sized>(
     // Seconds per sample index (one sample of every pixel), once measured.
     let mut per_index: Option<f64> = None;
     let mut size = 1u32;
-    let never = AtomicBool::new(false);
     let estimating = budget.estimate || budget.target_rmse.is_some();
     let halves = estimating && !film.has_variance();
-    let empty = || lumos_core::render::film_for(settings, integrator, false).map_err(|e| e.to_string());
     let mut half = if halves { Some(empty()?) } else { None };
     // Whether the next pass goes into the half film too (every other pass).
     let mut into_half = true;
@@ -148,18 +149,17 @@ pub fn render_passes<I: Integrator + ?Sized>(
         let before = stats.samples + stats.nonfinite;
         let pass_progress = |done: u64, _total: u64| progress(before + done);
         let pass = match &mut half {
-            None => render_samples(film, scene, integrator, settings, range.clone(), &pass_progress, &never),
+            None => render(film, range.clone(), &pass_progress)?,
             Some(half) => {
                 let mut own = empty()?;
-                let stats = render_samples(&mut own, scene, integrator, settings, range.clone(), &pass_progress, &never);
+                let stats = render(&mut own, range.clone(), &pass_progress)?;
                 film.add_film(&own).map_err(|e| e.to_string())?;
                 if into_half {
                     half.add_film(&own).map_err(|e| e.to_string())?;
                 }
                 stats
             }
-        }
-        .map_err(|e| e.to_string())?;
+        };
         into_half = !into_half;
         stats.samples += pass.samples;
         stats.nonfinite += pass.nonfinite;

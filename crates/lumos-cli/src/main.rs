@@ -657,16 +657,30 @@ fn render_in_pool(args: &RenderArgs, scene: Option<String>, output: Option<PathB
     // per-pixel variance, which the film then keeps; bdpt's light tracing lands in other pixels,
     // which that does not see, so bdpt's is estimated from two halves of its samples (long.rs).
     let budgeted = args.target_rmse.is_some() || args.time.is_some();
-    let variance = budgeted && !integrator.splats();
+    let on_gpu = args.device == DeviceArg::Gpu;
+    // The GPU keeps no variance sums: its error is estimated from two halves too.
+    let variance = budgeted && !integrator.splats() && !on_gpu;
     // A resumed film without the variance sums falls back to the halves estimate too.
     // Loading checked the film alone; the per-term layers and the scene now in memory count too.
     config.check_memory(layers, variance).map_err(Failure::Scene)?;
     let settings = lumos_core::render::RenderSettings { clamp: args.clamp, ..config.settings(layers) };
-    if args.device == DeviceArg::Gpu {
-        return render_on_gpu(args, &loaded, &settings, &output, load_seconds, denoiser.as_ref());
-    }
+    // `--device gpu`: the scene checked and uploaded once, each pass rendered by the device
+    // into the same film (docs/gpu.md).
+    let gpu = if on_gpu { Some(lumos_gpu::Gpu::new().map_err(|e| Failure::Runtime(e.to_string()))?) } else { None };
+    let uploaded = match &gpu {
+        Some(g) => {
+            let gi = lumos_gpu::GpuIntegrator::of(config).map_err(|e| Failure::Runtime(e.to_string()))?;
+            Some((g.upload(&loaded.scene, gi, &settings).map_err(|e| Failure::Runtime(e.to_string()))?, g))
+        }
+        None => None,
+    };
     let mut film = match resumed {
-        Some(f) => f,
+        Some(mut f) => {
+            if on_gpu {
+                f.drop_variance();
+            }
+            f
+        }
         None => lumos_core::render::film_for(&settings, integrator.as_ref(), variance).map_err(|e| Failure::Runtime(e.to_string()))?,
     };
     let want = args.samples.clone().unwrap_or(0..config.spp);
@@ -686,7 +700,14 @@ fn render_in_pool(args: &RenderArgs, scene: Option<String>, output: Option<PathB
     let save = |path: &Path, film: &lumos_core::film::Film| lumos_scene::partial::write_partial(path, film, &render_id, &scene_name).map_err(|e| e.to_string());
     let mut checkpoint = |film: &lumos_core::film::Film| args.checkpoint.as_deref().map_or(Ok(()), |p| save(p, film));
     let budget = long::Budget { seconds: args.time, target_rmse: args.target_rmse, checkpoint_every: args.checkpoint.is_some().then_some(args.checkpoint_every), estimate: budgeted };
-    let outcome = long::render_passes(&mut film, &loaded.scene, integrator.as_ref(), &settings, todo, budget, &progress, &mut checkpoint).map_err(Failure::Runtime)?;
+    let never = std::sync::atomic::AtomicBool::new(false);
+    let mut render: Box<long::PassRenderer> = match &uploaded {
+        Some((u, _)) => Box::new(|f: &mut lumos_core::film::Film, r: std::ops::Range<u32>, p: &(dyn Fn(u64, u64) + Sync)| u.render_into(f, r, p, &never).map_err(|e| e.to_string())),
+        None => Box::new(|f: &mut lumos_core::film::Film, r: std::ops::Range<u32>, p: &(dyn Fn(u64, u64) + Sync)| lumos_core::render::render_samples(f, &loaded.scene, integrator.as_ref(), &settings, r, p, &never).map_err(|e| e.to_string())),
+    };
+    let empty = || lumos_core::render::film_for(&settings, integrator.as_ref(), false).map_err(|e| e.to_string());
+    let outcome = long::render_passes(&mut film, &mut render, &empty, todo, budget, &progress, &mut checkpoint).map_err(Failure::Runtime)?;
+    drop(render);
     if let Some(b) = &bar {
         b.finish_and_clear();
     }
@@ -721,8 +742,17 @@ fn render_in_pool(args: &RenderArgs, scene: Option<String>, output: Option<PathB
             long::Stop::Target => ", stopped: target RMSE reached",
             long::Stop::Interrupted => ", stopped: interrupted",
         };
+        // The GPU counts no rays; it names its device and `path`'s kernel instead.
+        let speed = match &uploaded {
+            Some((_, g)) => format!(
+                "{}on {}",
+                if matches!(config.integrator, IntegratorDesc::Path) && g.path_kernel() == lumos_gpu::PathKernel::Wavefront { "(wavefront) " } else { "" },
+                g.name()
+            ),
+            None => format!("{:.2} M rays/s", s.rays as f64 / s.seconds.max(1e-9) / 1e6),
+        };
         eprintln!(
-            "{}: {}×{}, {spp}, {}, scene {:.2} s ({} primitives), render {:.2} s, {:.2} M samples/s, {:.2} M rays/s{dropped}{error}{why}",
+            "{}: {}×{}, {spp}, {}, scene {:.2} s ({} primitives), render {:.2} s, {:.2} M samples/s, {speed}{dropped}{error}{why}",
             output.display(),
             config.width,
             config.height,
@@ -731,7 +761,6 @@ fn render_in_pool(args: &RenderArgs, scene: Option<String>, output: Option<PathB
             loaded.scene.primitive_count(),
             s.seconds,
             s.samples as f64 / s.seconds.max(1e-9) / 1e6,
-            s.rays as f64 / s.seconds.max(1e-9) / 1e6
         );
         if let Some(d) = &denoiser {
             eprintln!("{}: denoised with Intel Open Image Denoise ({})", output.display(), d.path);
@@ -837,56 +866,6 @@ fn term_path(output: &Path, term: &str) -> PathBuf {
     let stem = output.file_stem().map_or_else(|| "image".into(), |s| s.to_string_lossy().into_owned());
     let ext = output.extension().map_or_else(String::new, |e| e.to_string_lossy().into_owned());
     output.with_file_name(format!("{stem}.{term}.{ext}"))
-}
-
-/// `--device gpu`: the whole image in one go (no passes, checkpoints or budgets yet), denoised
-/// on the CPU when asked (the GPU renders the features).
-fn render_on_gpu(args: &RenderArgs, loaded: &lumos_scene::LoadedScene, settings: &lumos_core::render::RenderSettings, output: &Path, load_seconds: f64, denoiser: Option<&oidn::Oidn>) -> Result<(), Failure> {
-    let unsupported = [
-        (args.resume.is_some(), "--resume"),
-        (args.samples.is_some(), "--samples"),
-        (args.time.is_some(), "--time"),
-        (args.target_rmse.is_some(), "--target-rmse"),
-        (args.checkpoint.is_some(), "--checkpoint"),
-    ];
-    if let Some((_, flag)) = unsupported.iter().find(|(on, _)| *on) {
-        return Err(Failure::Usage(format!("{flag} is not available with --device gpu yet (docs/gpu.md)")));
-    }
-    let config = &loaded.config;
-    let integrator = lumos_gpu::GpuIntegrator::of(config).map_err(|e| Failure::Runtime(e.to_string()))?;
-    lumos_gpu::check(&loaded.scene, integrator, settings).map_err(|e| Failure::Runtime(e.to_string()))?;
-    let gpu = lumos_gpu::Gpu::new().map_err(|e| Failure::Runtime(e.to_string()))?;
-    // Ctrl-C (long::STOP) stops at the next band of rows; nothing is written then.
-    let mut out = match gpu.render_with(&loaded.scene, integrator, settings, &|_, _| {}, &long::STOP) {
-        Ok(out) => out,
-        Err(lumos_gpu::GpuError::Cancelled) => return Err(Failure::Interrupted),
-        Err(e) => return Err(Failure::Runtime(e.to_string())),
-    };
-    if let Some(d) = denoiser {
-        out.beauty = denoised(d, &out).map_err(Failure::Runtime)?;
-    }
-    write_outputs(output, &out, &args.aov, display(args, config))?;
-    if !args.quiet {
-        let s = &out.stats;
-        eprintln!(
-            "{}: {}×{}, {} spp, {}{} on {}, scene {:.2} s ({} primitives), render {:.2} s, {:.2} M samples/s",
-            output.display(),
-            config.width,
-            config.height,
-            config.spp,
-            config.integrator.name(),
-            if matches!(config.integrator, IntegratorDesc::Path) && gpu.path_kernel() == lumos_gpu::PathKernel::Wavefront { " (wavefront)" } else { "" },
-            gpu.name(),
-            load_seconds,
-            loaded.scene.primitive_count(),
-            s.seconds,
-            s.samples as f64 / s.seconds.max(1e-9) / 1e6
-        );
-        if let Some(d) = denoiser {
-            eprintln!("{}: denoised with Intel Open Image Denoise ({})", output.display(), d.path);
-        }
-    }
-    Ok(())
 }
 
 /// How the render's 8-bit outputs are shown: `--exposure`, and `--tonemap` or the scene's

@@ -264,9 +264,8 @@ fn a_batch_renders_every_scene_to_its_own_output() {
     assert!(!dir.join("x").exists() && !dir.join("one.png").exists());
 }
 
-/// `--device gpu`: a scene it renders gives the CPU's image (within float rounding), one it
-/// does not is refused with its reason, exit status 1 and no output, and options it lacks are
-/// usage errors.
+/// `--device gpu`: a scene it renders gives the CPU's image (within float rounding), and one it
+/// does not is refused with its reason, exit status 1 and no output.
 #[test]
 fn gpu_device_renders_local_and_refuses_the_rest_with_reasons() {
     let dir = temp_dir("gpu");
@@ -282,9 +281,6 @@ fn gpu_device_renders_local_and_refuses_the_rest_with_reasons() {
     let stderr = String::from_utf8_lossy(&r.stderr);
     assert!(stderr.contains("cannot render this yet") && stderr.contains("`bdpt` integrator"), "{stderr}");
     assert!(!dir.join("c.png").exists(), "no output for a refused render");
-    let r = lumos(&[&args[..], &["--device", "gpu", "--time", "5", "-o", "a.pfm"]].concat(), &dir);
-    assert_eq!(r.status.code(), Some(2), "{}", String::from_utf8_lossy(&r.stderr));
-    assert!(String::from_utf8_lossy(&r.stderr).contains("--time"));
     // The AOVs are written as on the CPU: the terms sum to the image.
     lumos_ok(&[&args[..], &["--device", "gpu", "--aov", "emission,ambient,diffuse,specular", "-o", "t.pfm"]].concat(), &dir);
     let (_, _, beauty) = read_pfm(&dir.join("t.pfm"));
@@ -293,6 +289,42 @@ fn gpu_device_renders_local_and_refuses_the_rest_with_reasons() {
         let sum: f32 = terms.iter().map(|t| t[i]).sum();
         assert!((sum - b).abs() <= 1e-5 * b.abs().max(1.0), "value {i}: terms {sum}, image {b}");
     }
+}
+
+/// Long renders on the GPU, as on the CPU: the device adds each pass to the film in its fixed
+/// point, so a render stopped after some samples (`--samples`) and resumed (`--resume`), or
+/// two partial films merged (`lumos merge`), give the uninterrupted render's file byte for
+/// byte; a film started on the CPU finishes on the GPU (the same numbers, within float
+/// rounding); `--time` and `--target-rmse` stop as they say, and `--checkpoint` keeps a film.
+#[test]
+fn gpu_long_renders_resume_and_merge_byte_for_byte() {
+    let dir = temp_dir("gpu-long");
+    let args = ["render", "cornell-box", "--spp", "8", "--width", "32", "--height", "24", "--device", "gpu", "--quiet"];
+    lumos_ok(&[&args[..], &["-o", "whole.pfm"]].concat(), &dir);
+    lumos_ok(&[&args[..], &["--samples", "0..3", "-o", "a.exr"]].concat(), &dir);
+    lumos_ok(&[&args[..], &["--resume", "a.exr", "-o", "resumed.pfm"]].concat(), &dir);
+    lumos_ok(&[&args[..], &["--samples", "3..8", "-o", "b.exr"]].concat(), &dir);
+    lumos_ok(&["merge", "merged.pfm", "a.exr", "b.exr", "--quiet"], &dir);
+    let whole = std::fs::read(dir.join("whole.pfm")).unwrap();
+    assert_eq!(whole, std::fs::read(dir.join("resumed.pfm")).unwrap(), "resumed on the GPU");
+    assert_eq!(whole, std::fs::read(dir.join("merged.pfm")).unwrap(), "merged GPU films");
+    // Started on the CPU, finished on the GPU.
+    let cpu: Vec<&str> = args.iter().copied().filter(|a| *a != "--device" && *a != "gpu").collect();
+    lumos_ok(&[&cpu[..], &["--samples", "0..3", "-o", "c.exr"]].concat(), &dir);
+    lumos_ok(&[&args[..], &["--resume", "c.exr", "-o", "mixed.pfm"]].concat(), &dir);
+    let (_, _, a) = read_pfm(&dir.join("whole.pfm"));
+    let (_, _, b) = read_pfm(&dir.join("mixed.pfm"));
+    let worst = a.iter().zip(&b).map(|(x, y)| (x - y).abs() / x.abs().max(y.abs()).max(1e-3)).fold(0.0f32, f32::max);
+    assert!(worst < 1e-4, "a CPU start finished on the GPU differs by {worst} relative");
+    // Budgets: a second of a render too long to finish; an error target a few passes reach.
+    let budget = ["render", "cornell-box", "--spp", "100000", "--width", "16", "--height", "12", "--device", "gpu"];
+    let r = lumos(&[&budget[..], &["--time", "1", "--checkpoint", "k.exr", "-o", "t.pfm"]].concat(), &dir);
+    let stderr = String::from_utf8_lossy(&r.stderr);
+    assert!(r.status.success() && stderr.contains("stopped: time budget spent") && stderr.contains("estimated RMSE"), "{stderr}");
+    assert!(dir.join("t.pfm").is_file() && dir.join("k.exr").is_file());
+    let r = lumos(&[&budget[..], &["--target-rmse", "0.2", "-o", "r.pfm"]].concat(), &dir);
+    let stderr = String::from_utf8_lossy(&r.stderr);
+    assert!(r.status.success() && stderr.contains("stopped: target RMSE reached"), "{stderr}");
 }
 
 /// `--white-balance` replaces the scene's `film.white_balance`: the scene balanced for A turns
