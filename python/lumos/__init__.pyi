@@ -199,9 +199,10 @@ def render(
     ``sampler``: ``'sobol'``, ``'stratified'`` or ``'independent'`` replaces the scene's
     ``render.sampler`` (as ``--sampler``). ``device``: ``'cpu'`` (the default) or ``'gpu'``, the
     GPU back end (as ``--device gpu``: any Vulkan, Metal or DX12 device, ``$LUMOS_GPU_ADAPTER``
-    picking one): the same image statistically, not bit for bit; it renders whole films only
-    (no ``samples``, ``region`` or ``threads``) and raises ValueError, naming it, for what it
-    does not render yet.
+    picking one): the same image statistically, not bit for bit; it renders whole images only
+    (no ``region`` or ``threads``; ``samples`` makes a partial film, which merges with the
+    GPU's others bit for bit) and raises ValueError, naming it, for what it does not render
+    yet.
 
     The GIL is released while rendering, so other Python threads run. Ctrl-C
     (KeyboardInterrupt) stops the render within a fraction of a second and raises. ``scene``

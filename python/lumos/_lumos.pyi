@@ -73,8 +73,8 @@ def render_scene(
     tile); with either, `partial` is their partial film (else None). `sampler` ('sobol',
     'stratified' or 'independent') replaces the scene's `render.sampler`. `device`: 'cpu' (the
     default) or 'gpu' (lumos_gpu: the first adapter wgpu finds, or `$LUMOS_GPU_ADAPTER`'s), which
-    renders whole films only (no `samples`, `region` or `threads`) and refuses, with a ValueError
-    naming it, what it does not render yet.
+    renders whole images only (no `region` or `threads`; `samples` makes a partial film as on
+    the CPU) and refuses, with a ValueError naming it, what it does not render yet.
     """
 
 class NativePartial:

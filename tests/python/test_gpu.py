@@ -66,7 +66,25 @@ def test_what_the_gpu_lacks_is_refused_with_its_name():
         lumos.render(lumos.load("caustic", width=8, height=8, spp=1), device="gpu")
     with pytest.raises(ValueError, match="spectral mode"):
         lumos.render(lambert_floor(), device="gpu", spectral=True)
-    with pytest.raises(ValueError, match="samples: not with device='gpu'"):
-        lumos.render(lambert_floor(), device="gpu", samples=(0, 1))
+    with pytest.raises(ValueError, match="region: not with device='gpu'"):
+        lumos.render(lambert_floor(), device="gpu", region=(0, 0, 2, 2))
     with pytest.raises(ValueError, match="device: expected 'cpu' or 'gpu'"):
         lumos.render(lambert_floor(), device="tpu")
+
+
+def test_gpu_partial_films_merge_into_its_whole_render_bit_for_bit():
+    """The GPU adds samples to the film in its fixed point, as the CPU does: partial films of a
+    split merge into the whole GPU render, image and AOVs, bit for bit; and a film started on
+    the CPU merges with one finished on the GPU (the same numbers, within float rounding)."""
+    scene = lumos.load("cornell-box", width=16, height=12)
+    whole = lumos.render(scene, spp=6, aovs=["albedo"], device="gpu")
+    a = lumos.render(scene, spp=6, samples=(0, 2), aovs=["albedo"], device="gpu")
+    b = lumos.render(scene, spp=6, samples=(2, 6), aovs=["albedo"], device="gpu")
+    assert isinstance(a, lumos.Partial) and a.samples == [(0, 2)] and not a.complete
+    merged = a + b
+    assert merged.complete
+    assert np.array_equal(merged.image.view(np.uint32), whole["image"].view(np.uint32))
+    assert np.array_equal(merged.aovs()["albedo"].view(np.uint32), whole["albedo"].view(np.uint32))
+    cpu_start = lumos.render(scene, spp=6, samples=(0, 2), aovs=["albedo"], device="cpu")
+    mixed = (cpu_start + b).image
+    assert np.allclose(mixed, whole["image"], rtol=1e-4, atol=1e-6)

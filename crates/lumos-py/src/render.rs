@@ -81,8 +81,8 @@ fn poll(py: Python<'_>, cancel: Option<&Py<PyAny>>, progress: Option<&Py<PyAny>>
 /// tile); with either, `partial` is their partial film (else None). `sampler` ('sobol',
 /// 'stratified' or 'independent') replaces the scene's `render.sampler`. `device`: 'cpu' (the
 /// default) or 'gpu' (lumos_gpu: the first adapter wgpu finds, or `$LUMOS_GPU_ADAPTER`'s), which
-/// renders whole films only (no `samples`, `region` or `threads`) and refuses, with a ValueError
-/// naming it, what it does not render yet.
+/// renders whole images only (no `region` or `threads`; `samples` makes a partial film as on
+/// the CPU) and refuses, with a ValueError naming it, what it does not render yet.
 #[pyfunction]
 #[pyo3(signature = (scene, spp = None, integrator = None, seed = None, max_depth = None, threads = None, aovs = Vec::new(), progress = None, cancel = None, spectral = None, samples = None, region = None, sampler = None, device = None))]
 #[allow(clippy::too_many_arguments)]
@@ -109,9 +109,9 @@ pub fn render_scene<'py>(
         Some(other) => return Err(PyValueError::new_err(format!("device: expected 'cpu' or 'gpu', found {other:?}"))),
     };
     if gpu {
-        for (given, name) in [(samples.is_some(), "samples"), (region.is_some(), "region"), (threads.is_some(), "threads")] {
+        for (given, name) in [(region.is_some(), "region"), (threads.is_some(), "threads")] {
             if given {
-                return Err(PyValueError::new_err(format!("{name}: not with device='gpu' (the GPU renders whole films on its own cores); render with device='cpu'")));
+                return Err(PyValueError::new_err(format!("{name}: not with device='gpu' (the GPU renders whole images on its own cores); render with device='cpu'")));
             }
         }
     }
@@ -206,7 +206,9 @@ pub fn render_scene<'py>(
                 };
                 let run = || -> Result<(RenderOutput, Option<lumos_core::film::Film>), Stopped> {
                     if let Some((gpu, i)) = gpu_integrator {
-                        return Ok((gpu.render_with(scene, *i, settings, &report, cancel_flag).map_err(Stopped::Gpu)?, None));
+                        let mut film = lumos_gpu::film_for(settings).map_err(Stopped::Gpu)?;
+                        let stats = gpu.render_into(&mut film, scene, *i, settings, range.clone(), &report, cancel_flag).map_err(Stopped::Gpu)?;
+                        return Ok((develop(&film, stats)?, Some(film)));
                     }
                     let mut film = match region {
                         Some(r) => film_for_region(settings, integrator.as_ref(), false, r)?,
