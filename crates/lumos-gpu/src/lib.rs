@@ -256,7 +256,53 @@ impl Gpu {
     /// unchanged.
     #[allow(clippy::too_many_arguments)]
     pub fn render_into(&self, film: &mut Film, scene: &Scene, integrator: GpuIntegrator, settings: &RenderSettings, samples: Range<u32>, progress: &dyn Fn(u64, u64), cancel: &AtomicBool) -> Result<RenderStats, GpuError> {
+        self.upload(scene, integrator, settings)?.render_into(film, samples, progress, cancel)
+    }
+
+    /// `scene` checked ([`check`]) and uploaded for renders with `integrator` and `settings`:
+    /// [`Uploaded::render_into`] then renders ranges of its samples without uploading it again
+    /// (a long render's passes).
+    pub fn upload<'a>(&'a self, scene: &'a Scene, integrator: GpuIntegrator, settings: &RenderSettings) -> Result<Uploaded<'a>, GpuError> {
         check(scene, integrator, settings)?;
+        let data = upload::SceneData::new(scene, settings.filter);
+        let layers = if settings.terms { 1 + AOV_NAMES.len() } else { 1 };
+        let film_bytes = (settings.width * settings.height * 4 * film_words(layers)) as u64;
+        // A buffer past the device's limits would fail in the driver: refused before upload.
+        let limits = self.device.limits();
+        let largest = data.largest_buffer().max(film_bytes);
+        if largest > limits.max_storage_buffer_binding_size.min(limits.max_buffer_size) {
+            return Err(GpuError::Unsupported(format!(
+                "a scene this large on this device: {} MB in one buffer, where {} allows {} MB",
+                largest >> 20,
+                self.info.name,
+                limits.max_storage_buffer_binding_size.min(limits.max_buffer_size) >> 20
+            )));
+        }
+        let buffers = data.buffers(&self.device);
+        Ok(Uploaded { gpu: self, scene, integrator, settings: settings.clone(), data, buffers })
+    }
+}
+
+/// Words per pixel of the device's film (common.wgsl's `film`): the count of finite samples,
+/// Σw (two words), then two words per channel of each of `layers` layers.
+fn film_words(layers: usize) -> usize {
+    3 + 6 * layers
+}
+
+/// A scene uploaded to a device for renders with one integrator and settings ([`Gpu::upload`]).
+pub struct Uploaded<'a> {
+    gpu: &'a Gpu,
+    scene: &'a Scene,
+    integrator: GpuIntegrator,
+    settings: RenderSettings,
+    data: upload::SceneData,
+    buffers: Vec<wgpu::Buffer>,
+}
+
+impl Uploaded<'_> {
+    /// [`Gpu::render_into`] of the uploaded scene.
+    pub fn render_into(&self, film: &mut Film, samples: Range<u32>, progress: &dyn Fn(u64, u64), cancel: &AtomicBool) -> Result<RenderStats, GpuError> {
+        let Uploaded { gpu, scene, integrator, ref settings, ref data, ref buffers } = *self;
         let start = Instant::now();
         let (width, height) = (settings.width, settings.height);
         let spp = settings.spp.max(1);
@@ -271,35 +317,22 @@ impl Gpu {
         if let Some(r) = film.samples.ranges().iter().find(|r| r.start < samples.end && samples.start < r.end) {
             panic!("the film holds samples {r:?} already");
         }
-        let data = upload::SceneData::new(scene, settings.filter);
-        // Per pixel the count of finite samples, Σw (two words), then two words per channel of
-        // each layer (common.wgsl's `film`).
-        let stride = 3 + 6 * layers;
+        let stride = film_words(layers);
         let film_bytes = (width * height * 4 * stride) as u64;
-        // A buffer past the device's limits would fail in the driver: refused before upload.
-        let limits = self.device.limits();
-        let largest = data.largest_buffer().max(film_bytes);
-        if largest > limits.max_storage_buffer_binding_size.min(limits.max_buffer_size) {
-            return Err(GpuError::Unsupported(format!(
-                "a scene this large on this device: {} MB in one buffer, where {} allows {} MB",
-                largest >> 20,
-                self.info.name,
-                limits.max_storage_buffer_binding_size.min(limits.max_buffer_size) >> 20
-            )));
-        }
+        let limits = gpu.device.limits();
         let (pipeline, max_depth, light_samples) = match integrator {
-            GpuIntegrator::Local { light_samples } => (&self.local, None, light_samples),
-            GpuIntegrator::Whitted { max_depth, light_samples } => (&self.whitted, Some(max_depth), light_samples),
-            GpuIntegrator::Path { max_depth } => (&self.path, max_depth, 1),
+            GpuIntegrator::Local { light_samples } => (&gpu.local, None, light_samples),
+            GpuIntegrator::Whitted { max_depth, light_samples } => (&gpu.whitted, Some(max_depth), light_samples),
+            GpuIntegrator::Path { max_depth } => (&gpu.path, max_depth, 1),
         };
         let count = samples.end.saturating_sub(samples.start);
         let total = (width * height) as u64 * count as u64;
         // The wavefront's kernels, for `path` when asked; its paths in flight bound a dispatch.
         let wavefront = match integrator {
-            GpuIntegrator::Path { .. } if self.path_kernel == PathKernel::Wavefront => Some(self.wavefront()?),
+            GpuIntegrator::Path { .. } if gpu.path_kernel == PathKernel::Wavefront => Some(gpu.wavefront()?),
             _ => None,
         };
-        let per_dispatch = if wavefront.is_some() { self.samples_per_dispatch.min(WAVE_PATHS) } else { self.samples_per_dispatch };
+        let per_dispatch = if wavefront.is_some() { gpu.samples_per_dispatch.min(WAVE_PATHS) } else { gpu.samples_per_dispatch };
         // Bands of rows, each in chunks of its sample indices (the film adds them up).
         let mut dispatches = Vec::new();
         for row in (0..height).step_by(ROWS_PER_DISPATCH) {
@@ -313,14 +346,13 @@ impl Gpu {
             None => 0,
         };
         if capacity * WAVE_WORDS * 4 > limits.max_storage_buffer_binding_size.min(limits.max_buffer_size) {
-            return Err(GpuError::Unsupported(format!("the wavefront kernel for an image {width} pixels wide on {}: its state exceeds the device's largest buffer", self.info.name)));
+            return Err(GpuError::Unsupported(format!("the wavefront kernel for an image {width} pixels wide on {}: its state exceeds the device's largest buffer", gpu.info.name)));
         }
-        let scope = self.device.push_error_scope(wgpu::ErrorFilter::Validation);
-        let buffers = data.buffers(&self.device);
-        let device_film = self.device.create_buffer(&wgpu::BufferDescriptor { label: Some("film"), size: film_bytes, usage: wgpu::BufferUsages::STORAGE | wgpu::BufferUsages::COPY_SRC, mapped_at_creation: false });
+        let scope = gpu.device.push_error_scope(wgpu::ErrorFilter::Validation);
+        let device_film = gpu.device.create_buffer(&wgpu::BufferDescriptor { label: Some("film"), size: film_bytes, usage: wgpu::BufferUsages::STORAGE | wgpu::BufferUsages::COPY_SRC, mapped_at_creation: false });
         let wave = wavefront.map(|_| {
-            let state = self.device.create_buffer(&wgpu::BufferDescriptor { label: Some("wavefront"), size: capacity * WAVE_WORDS * 4, usage: wgpu::BufferUsages::STORAGE, mapped_at_creation: false });
-            let counters = self.device.create_buffer(&wgpu::BufferDescriptor { label: Some("wavefront counters"), size: 4 * COUNTERS, usage: wgpu::BufferUsages::STORAGE | wgpu::BufferUsages::COPY_DST | wgpu::BufferUsages::COPY_SRC, mapped_at_creation: false });
+            let state = gpu.device.create_buffer(&wgpu::BufferDescriptor { label: Some("wavefront"), size: capacity * WAVE_WORDS * 4, usage: wgpu::BufferUsages::STORAGE, mapped_at_creation: false });
+            let counters = gpu.device.create_buffer(&wgpu::BufferDescriptor { label: Some("wavefront counters"), size: 4 * COUNTERS, usage: wgpu::BufferUsages::STORAGE | wgpu::BufferUsages::COPY_DST | wgpu::BufferUsages::COPY_SRC, mapped_at_creation: false });
             (state, counters)
         });
         // Bindings 0 to 8: the parameters, the scene's arrays 1 to 6, the film, the textures;
@@ -337,23 +369,23 @@ impl Gpu {
             }
             let paths = (rows * width) as u32 * (samples.end - samples.start);
             done += paths as u64;
-            let params = upload::params(scene, &data, settings, max_depth, light_samples, row as u32, rows as u32, samples, capacity as u32);
-            let params = upload::buffer(&self.device, "params", bytemuck::cast_slice(&params), wgpu::BufferUsages::UNIFORM);
+            let params = upload::params(scene, data, settings, max_depth, light_samples, row as u32, rows as u32, samples, capacity as u32);
+            let params = upload::buffer(&gpu.device, "params", bytemuck::cast_slice(&params), wgpu::BufferUsages::UNIFORM);
             let wave_buffers = wave.iter().flat_map(|(state, counters)| [state, counters]);
             let entries: Vec<wgpu::BindGroupEntry> = std::iter::once(&params).chain(scene_arrays).chain([&device_film]).chain(textures).chain(wave_buffers).enumerate().map(|(i, b)| wgpu::BindGroupEntry { binding: i as u32, resource: b.as_entire_binding() }).collect();
-            let group = self.device.create_bind_group(&wgpu::BindGroupDescriptor { label: None, layout: &layout, entries: &entries });
+            let group = gpu.device.create_bind_group(&wgpu::BindGroupDescriptor { label: None, layout: &layout, entries: &entries });
             match (wavefront, &wave) {
-                (Some(w), Some((_, counters))) => self.run_wavefront(w, &group, counters, paths, (rows * width) as u32, max_depth)?,
+                (Some(w), Some((_, counters))) => gpu.run_wavefront(w, &group, counters, paths, (rows * width) as u32, max_depth)?,
                 _ => {
-                    let mut encoder = self.device.create_command_encoder(&Default::default());
+                    let mut encoder = gpu.device.create_command_encoder(&Default::default());
                     {
                         let mut pass = encoder.begin_compute_pass(&Default::default());
                         pass.set_pipeline(pipeline);
                         pass.set_bind_group(0, &group, &[]);
                         pass.dispatch_workgroups(width.div_ceil(8) as u32, rows.div_ceil(8) as u32, 1);
                     }
-                    self.queue.submit([encoder.finish()]);
-                    self.wait()?;
+                    gpu.queue.submit([encoder.finish()]);
+                    gpu.wait()?;
                 }
             }
             progress(done, total);
@@ -361,7 +393,7 @@ impl Gpu {
         if let Some(e) = pollster::block_on(scope.pop()) {
             return Err(GpuError::Device(e.to_string()));
         }
-        let words: Vec<u32> = bytemuck::cast_slice(&self.read_back(&device_film, film_bytes)?).to_vec();
+        let words: Vec<u32> = bytemuck::cast_slice(&gpu.read_back(&device_film, film_bytes)?).to_vec();
         let wide = |lo: u32, hi: u32| ((u64::from(hi) << 32) | u64::from(lo)) as i64;
         let mut sums = vec![[0i64; 3]; layers];
         let mut finite = 0u64;
