@@ -666,13 +666,18 @@ fn render_in_pool(args: &RenderArgs, scene: Option<String>, output: Option<PathB
     let settings = lumos_core::render::RenderSettings { clamp: args.clamp, ..config.settings(layers) };
     // `--device gpu`: the scene checked and uploaded once, each pass rendered by the device
     // into the same film (docs/gpu.md).
+    // What it cannot render is refused before a device is looked for.
+    let gpu_integrator = if on_gpu {
+        let gi = lumos_gpu::GpuIntegrator::of(config).map_err(|e| Failure::Runtime(e.to_string()))?;
+        lumos_gpu::check(&loaded.scene, gi, &settings).map_err(|e| Failure::Runtime(e.to_string()))?;
+        Some(gi)
+    } else {
+        None
+    };
     let gpu = if on_gpu { Some(lumos_gpu::Gpu::new().map_err(|e| Failure::Runtime(e.to_string()))?) } else { None };
-    let uploaded = match &gpu {
-        Some(g) => {
-            let gi = lumos_gpu::GpuIntegrator::of(config).map_err(|e| Failure::Runtime(e.to_string()))?;
-            Some((g.upload(&loaded.scene, gi, &settings).map_err(|e| Failure::Runtime(e.to_string()))?, g))
-        }
-        None => None,
+    let uploaded = match (&gpu, gpu_integrator) {
+        (Some(g), Some(gi)) => Some((g.upload(&loaded.scene, gi, &settings).map_err(|e| Failure::Runtime(e.to_string()))?, g)),
+        _ => None,
     };
     let mut film = match resumed {
         Some(mut f) => {
