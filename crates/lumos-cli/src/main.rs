@@ -676,7 +676,7 @@ fn render_in_pool(args: &RenderArgs, scene: Option<String>, output: Option<PathB
     };
     let gpu = if on_gpu { Some(lumos_gpu::Gpu::new().map_err(|e| Failure::Runtime(e.to_string()))?) } else { None };
     let uploaded = match (&gpu, gpu_integrator) {
-        (Some(g), Some(gi)) => Some((g.upload(&loaded.scene, gi, &settings).map_err(|e| Failure::Runtime(e.to_string()))?, g)),
+        (Some(g), Some(gi)) => Some(g.upload(&loaded.scene, gi, &settings).map_err(|e| Failure::Runtime(e.to_string()))?),
         _ => None,
     };
     let mut film = match resumed {
@@ -707,7 +707,7 @@ fn render_in_pool(args: &RenderArgs, scene: Option<String>, output: Option<PathB
     let budget = long::Budget { seconds: args.time, target_rmse: args.target_rmse, checkpoint_every: args.checkpoint.is_some().then_some(args.checkpoint_every), estimate: budgeted };
     let never = std::sync::atomic::AtomicBool::new(false);
     let mut render: Box<long::PassRenderer> = match &uploaded {
-        Some((u, _)) => Box::new(|f: &mut lumos_core::film::Film, r: std::ops::Range<u32>, p: &(dyn Fn(u64, u64) + Sync)| u.render_into(f, r, p, &never).map_err(|e| e.to_string())),
+        Some(u) => Box::new(|f: &mut lumos_core::film::Film, r: std::ops::Range<u32>, p: &(dyn Fn(u64, u64) + Sync)| u.render_into(f, r, p, &never).map_err(|e| e.to_string())),
         None => Box::new(|f: &mut lumos_core::film::Film, r: std::ops::Range<u32>, p: &(dyn Fn(u64, u64) + Sync)| lumos_core::render::render_samples(f, &loaded.scene, integrator.as_ref(), &settings, r, p, &never).map_err(|e| e.to_string())),
     };
     let empty = || lumos_core::render::film_for(&settings, integrator.as_ref(), false).map_err(|e| e.to_string());
@@ -748,8 +748,8 @@ fn render_in_pool(args: &RenderArgs, scene: Option<String>, output: Option<PathB
             long::Stop::Interrupted => ", stopped: interrupted",
         };
         // The GPU counts no rays; it names its device and `path`'s kernel instead.
-        let speed = match &uploaded {
-            Some((_, g)) => format!(
+        let speed = match uploaded.as_ref().map(|u| u.gpu()) {
+            Some(g) => format!(
                 "{}on {}",
                 if matches!(config.integrator, IntegratorDesc::Path) && g.path_kernel() == lumos_gpu::PathKernel::Wavefront { "(wavefront) " } else { "" },
                 g.name()

@@ -299,7 +299,12 @@ pub struct Uploaded<'a> {
     buffers: Vec<wgpu::Buffer>,
 }
 
-impl Uploaded<'_> {
+impl<'a> Uploaded<'a> {
+    /// The device it is uploaded to.
+    pub fn gpu(&self) -> &'a Gpu {
+        self.gpu
+    }
+
     /// [`Gpu::render_into`] of the uploaded scene.
     pub fn render_into(&self, film: &mut Film, samples: Range<u32>, progress: &dyn Fn(u64, u64), cancel: &AtomicBool) -> Result<RenderStats, GpuError> {
         let Uploaded { gpu, scene, integrator, ref settings, ref data, ref buffers } = *self;
