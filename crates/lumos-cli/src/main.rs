@@ -712,7 +712,6 @@ fn render_in_pool(args: &RenderArgs, scene: Option<String>, output: Option<PathB
     };
     let empty = || lumos_core::render::film_for(&settings, integrator.as_ref(), false).map_err(|e| e.to_string());
     let outcome = long::render_passes(&mut film, &mut render, &empty, todo, budget, &progress, &mut checkpoint).map_err(Failure::Runtime)?;
-    drop(render);
     if let Some(b) = &bar {
         b.finish_and_clear();
     }

@@ -161,15 +161,10 @@ impl Response {
         self.plain
     }
 
-    /// The RGB-mode matrix (film = M · linear sRGB), exposure included (for the studio's preview).
+    /// The RGB-mode matrix (film = M · linear sRGB), exposure included (for the studio's preview
+    /// and the GPU's shaders, which apply it themselves).
     pub fn rgb_matrix(&self) -> [[f32; 3]; 3] {
         self.rgb
-    }
-
-    /// RGB mode's film value of the linear sRGB colour `c` (the GPU's means go through this too).
-    #[inline]
-    pub fn film_rgb(&self, c: [f32; 3]) -> Rgb {
-        apply(&self.rgb, c)
     }
 
     /// The film value of radiance `s` at the wavelengths `wl`.
@@ -179,7 +174,7 @@ impl Response {
             return wl.to_film(s, self.xyz);
         }
         if !wl.spectral {
-            return self.film_rgb([s.0[0], s.0[1], s.0[2]]);
+            return apply(&self.rgb, [s.0[0], s.0[1], s.0[2]]);
         }
         let raw = match &self.sensor {
             None => wl.to_xyz(s),

@@ -43,8 +43,8 @@ struct Params {
     // dispatch (its pixels times its sample indices), its pixels
     wave: vec4<u32>,
     // the camera's response in RGB mode, film = M · linear sRGB (exposure, white balance, an
-    // XYZ film), by rows: the clamp compares the largest channel of the film's value, as the
-    // CPU's does (the host applies M itself to the means)
+    // XYZ film), by rows: applied to each sample before the clamp compares the largest channel
+    // of its film value, as on the CPU
     response_x: vec4<f32>,
     response_y: vec4<f32>,
     response_z: vec4<f32>,

@@ -18,9 +18,8 @@
 
 mod upload;
 
-use lumos_core::integrator::AOV_NAMES;
 use lumos_core::film::Film;
-use lumos_core::render::{RenderOutput, RenderSettings, RenderStats};
+use lumos_core::render::{layer_count, RenderOutput, RenderSettings, RenderStats};
 use lumos_core::scene::Scene;
 use std::ops::Range;
 use std::sync::atomic::{AtomicBool, Ordering};
@@ -265,7 +264,7 @@ impl Gpu {
     pub fn upload<'a>(&'a self, scene: &'a Scene, integrator: GpuIntegrator, settings: &RenderSettings) -> Result<Uploaded<'a>, GpuError> {
         check(scene, integrator, settings)?;
         let data = upload::SceneData::new(scene, settings.filter);
-        let layers = if settings.terms { 1 + AOV_NAMES.len() } else { 1 };
+        let layers = layer_count(settings.terms);
         let film_bytes = (settings.width * settings.height * 4 * film_words(layers)) as u64;
         // A buffer past the device's limits would fail in the driver: refused before upload.
         let limits = self.device.limits();
@@ -311,7 +310,7 @@ impl<'a> Uploaded<'a> {
         let start = Instant::now();
         let (width, height) = (settings.width, settings.height);
         let spp = settings.spp.max(1);
-        let layers = if settings.terms { 1 + AOV_NAMES.len() } else { 1 };
+        let layers = layer_count(settings.terms);
         assert!((film.width, film.height, film.filter, film.layers(), film.spp) == (width, height, settings.filter, layers, spp), "the film was made for other settings");
         if !film.is_full() {
             return Err(GpuError::Unsupported(format!("a film of the pixels {} only (the GPU renders whole images)", film.region)));
@@ -418,7 +417,7 @@ impl<'a> Uploaded<'a> {
 /// An empty film for renders of `settings` on the GPU: the whole image, no variance sums, no
 /// splats ([`Gpu::render_into`]).
 pub fn film_for(settings: &RenderSettings) -> Result<Film, GpuError> {
-    let layers = if settings.terms { 1 + AOV_NAMES.len() } else { 1 };
+    let layers = layer_count(settings.terms);
     Film::new(settings.width, settings.height, settings.filter, layers, settings.spp.max(1), false, false).map_err(|e| GpuError::Device(e.to_string()))
 }
 
