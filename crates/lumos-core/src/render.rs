@@ -12,7 +12,8 @@ use crate::response::Response;
 use crate::spectrum::Wavelengths;
 use crate::film::{Film, Filter, Splat, Tile, Window};
 use crate::integrator::{Features, Integrator, RadianceSample, Splats, AOV_NAMES, TERM_NAMES};
-use crate::sampler::{PixelSampler, SamplerKind};
+use crate::math::{Ray, Vec3};
+use crate::sampler::{PixelSampler, Sampler, SamplerKind, SamplerLanes, LANES};
 use crate::scene::Scene;
 use std::ops::Range;
 use std::sync::atomic::{AtomicBool, AtomicU64, Ordering};
@@ -204,6 +205,8 @@ pub fn render_samples<I: Integrator + ?Sized>(film: &mut Film, scene: &Scene, in
     let has_lens = scene.camera.has_lens();
     let filter_table = (filter != Filter::Box).then(|| filter.table());
     let variance = film.has_variance();
+    // The packet kernel, where the integrator has one for this scene (RGB, no terms).
+    let packet = if spectral || terms { None } else { integrator.packet(scene) };
     let render_tile = |&(x0, y0): &(usize, usize)| -> TileResult {
         if cancel.load(Ordering::Relaxed) {
             return Err(RenderError::Cancelled);
@@ -219,6 +222,48 @@ pub fn render_samples<I: Integrator + ?Sized>(film: &mut Film, scene: &Scene, in
         for y in y0..y1 {
             for x in x0..x1 {
                 let pixel = PixelSampler::with(sampler_kind, seed, x as u32, y as u32, spp);
+                if let Some(kernel) = &packet {
+                    // Eight samples at a time, the same numbers as one by one below.
+                    let mut start = samples.start;
+                    while start < samples.end {
+                        if cancel.load(Ordering::Relaxed) {
+                            return Err(RenderError::Cancelled);
+                        }
+                        let n = ((samples.end - start) as usize).min(LANES);
+                        let mut weights = [1.0f32; LANES];
+                        let mut rays = [Ray::new(Vec3::ZERO, Vec3::ZERO); LANES];
+                        // Idle lanes (past `n`) repeat the last sample and are not traced.
+                        let streams: [Sampler; LANES] = std::array::from_fn(|k| {
+                            let (mut sampler, u) = pixel.sample(start + k.min(n - 1) as u32);
+                            let ([px, py], weight) = match filter_table {
+                                None => ([x as f32 + u[0], y as f32 + u[1]], 1.0),
+                                Some(t) => t.position(x, y, u),
+                            };
+                            let lens = if has_lens { sampler.next_2d() } else { [0.5; 2] };
+                            rays[k] = scene.camera.generate_ray([px * inv_width, py * inv_height], lens);
+                            weights[k] = weight;
+                            sampler
+                        });
+                        let radiance = kernel.li(&rays, n, &mut SamplerLanes::new(streams), &mut tile_rays);
+                        for (&l, &weight) in radiance[..n].iter().zip(&weights) {
+                            let l = response.film(&Wavelengths::RGB, l);
+                            if !l.is_finite() {
+                                tile_bad += 1;
+                                continue;
+                            }
+                            values[0] = l;
+                            if let Some(limit) = clamp {
+                                let m = l.max_channel();
+                                if m > limit {
+                                    values[0] *= limit / m;
+                                }
+                            }
+                            tile.add_sample(x, y, weight, &values[..1]);
+                        }
+                        start += n as u32;
+                    }
+                    continue;
+                }
                 for i in samples.clone() {
                     // Checked every CANCEL_CHECK samples too, so that a render stops within
                     // that many samples per thread whatever its spp (an uncontended relaxed

@@ -370,6 +370,84 @@ impl Sampler {
     }
 }
 
+/// The streams of up to [`LANES`] samples of one pixel drawn in lockstep, for the packet path
+/// tracer ([`crate::integrator::packet`]): each lane's numbers are those its own [`Sampler`]
+/// would draw, bit for bit. Under `sobol` the scrambles and shuffle of a dimension depend on the
+/// pixel and the dimension only, so one hash serves the lanes, and the per-sample part (the
+/// scrambled point of the lane's index) runs over the lanes at once. The other samplers, and
+/// `sobol` past its first dimensions, draw lane by lane.
+#[derive(Clone, Debug)]
+pub struct SamplerLanes {
+    lanes: [Sampler; LANES],
+    reversed: [u32; LANES],
+}
+
+/// Lanes of a packet: eight, an AVX register of floats.
+pub const LANES: usize = 8;
+
+impl SamplerLanes {
+    /// The streams `lanes` (of one pixel's samples, each having drawn as many numbers).
+    pub fn new(lanes: [Sampler; LANES]) -> SamplerLanes {
+        debug_assert!(lanes.iter().all(|s| s.pixel_key == lanes[0].pixel_key && s.dimension == lanes[0].dimension && s.kind == lanes[0].kind));
+        SamplerLanes { reversed: std::array::from_fn(|i| lanes[i].reversed_sample), lanes }
+    }
+
+    /// Whether the next draw is one of the shared-hash Sobol dimensions.
+    #[inline(always)]
+    fn sobol_now(&self) -> bool {
+        let first = &self.lanes[0];
+        first.kind == SamplerKind::Sobol && first.stream_dimension() < SOBOL_DIMENSIONS
+    }
+
+    /// [`Sampler::next_1d`] of every lane; a lane not `alive` gets 0 where drawing costs.
+    #[inline(always)]
+    pub fn next_1d(&mut self, alive: &[bool; LANES]) -> [f32; LANES] {
+        if self.sobol_now() {
+            self.lanes.iter_mut().for_each(|s| s.dimension += 1);
+            let seed = self.lanes[0].sobol_seed();
+            let mut u = [0.0; LANES];
+            for (u, &r) in u.iter_mut().zip(&self.reversed) {
+                *u = sobol::sample_1d(r, seed);
+            }
+            return u;
+        }
+        let mut u = [0.0; LANES];
+        for ((u, s), &live) in u.iter_mut().zip(&mut self.lanes).zip(alive) {
+            if live {
+                *u = s.next_1d_strata();
+            } else {
+                s.dimension += 1;
+            }
+        }
+        u
+    }
+
+    /// [`Sampler::next_2d`] of every lane, as the lanes' first and second numbers; a lane not
+    /// `alive` gets 0 where drawing costs.
+    #[inline(always)]
+    pub fn next_2d(&mut self, alive: &[bool; LANES]) -> [[f32; LANES]; 2] {
+        if self.sobol_now() {
+            self.lanes.iter_mut().for_each(|s| s.dimension += 1);
+            let seed = self.lanes[0].sobol_seed();
+            let seed_y = mix64(seed) as u32;
+            let (mut x, mut y) = ([0.0; LANES], [0.0; LANES]);
+            for i in 0..LANES {
+                [x[i], y[i]] = sobol::sample_2d(self.reversed[i], seed, seed_y);
+            }
+            return [x, y];
+        }
+        let mut u = [[0.0; LANES]; 2];
+        for (i, s) in self.lanes.iter_mut().enumerate() {
+            if alive[i] {
+                [u[0][i], u[1][i]] = s.next_2d_strata();
+            } else {
+                s.dimension += 2;
+            }
+        }
+        u
+    }
+}
+
 /// `n` 2D samples stratified over the unit square: a ⌈√n⌉-wide grid whose cells are drawn
 /// without replacement in a random order, each jittered. Unbiased for any `n`.
 #[derive(Clone, Copy, Debug)]

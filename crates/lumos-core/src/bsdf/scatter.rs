@@ -64,7 +64,7 @@ impl Phong {
     /// True when only the diffuse lobe can scatter (the `diffuse` material): ks, kr and kt are
     /// constant black.
     #[inline]
-    fn is_lambertian(&self) -> bool {
+    pub(crate) fn is_lambertian(&self) -> bool {
         let black = |t: &crate::texture::Texture| matches!(t, crate::texture::Texture::Constant(c) if c.is_black());
         black(&self.ks) && black(&self.kr) && black(&self.kt)
     }

@@ -16,7 +16,7 @@ use crate::shape::SurfaceGeometry;
 use crate::spectrum::{Sampled, Wavelengths};
 
 /// Fraction of a shadow ray's length left unexamined at the light's end.
-const SHADOW_EPSILON: f32 = 1e-4;
+pub(crate) const SHADOW_EPSILON: f32 = 1e-4;
 
 /// A surface point ready to be shaded.
 pub struct ShadingPoint<'a> {

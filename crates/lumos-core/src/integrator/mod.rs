@@ -6,11 +6,13 @@
 mod bdpt;
 pub mod direct;
 mod local;
+mod packet;
 mod path;
 mod whitted;
 
 pub use bdpt::{Bdpt, UNBOUNDED_VERTICES};
 pub use local::Local;
+pub use packet::PathPacket;
 pub use path::Path;
 pub use whitted::{Whitted, UNBOUNDED_DEPTH};
 
@@ -168,6 +170,13 @@ pub trait Integrator: Send + Sync {
     /// The radiance arriving at the camera along `ray`, at the camera sample's wavelengths `wl`
     /// (r, g, b in RGB mode).
     fn li(&self, ray: &Ray, scene: &Scene, sampler: &mut Sampler, wl: &Wavelengths, sample: &mut RadianceSample) -> Sampled;
+
+    /// A kernel that renders eight of a pixel's samples at once with the same numbers as
+    /// [`Integrator::li`], where the integrator has one for `scene` (`path` on the scenes
+    /// [`PathPacket::new`] admits); used in RGB mode without terms. The default has none.
+    fn packet<'a>(&self, _scene: &'a Scene) -> Option<PathPacket<'a>> {
+        None
+    }
 
     /// True when the integrator also contributes from the light side ([`Integrator::li_splat`]):
     /// the render then keeps a splat buffer.

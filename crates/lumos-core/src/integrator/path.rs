@@ -18,6 +18,7 @@ use crate::math::{offset_ray_origin, Ray, Vec3, PI};
 use crate::sampler::Sampler;
 use crate::sampling::square_to_uniform_sphere;
 use crate::scene::{Scene, NO_LIGHT};
+use crate::shape::SurfaceGeometry;
 use crate::spectrum::{Sampled, Wavelengths};
 
 /// Bounces after which Russian roulette starts.
@@ -45,7 +46,7 @@ impl Default for Path {
 
 /// Power heuristic with β = 2 for a sample of pdf `a` against a competing strategy of pdf `b`.
 #[inline]
-fn power_heuristic(a: f32, b: f32) -> f32 {
+pub(super) fn power_heuristic(a: f32, b: f32) -> f32 {
     let (a2, b2) = (a * a, b * b);
     if a2 + b2 > 0.0 { a2 / (a2 + b2) } else { 0.0 }
 }
@@ -58,6 +59,10 @@ struct Previous {
 }
 
 impl Integrator for Path {
+    fn packet<'a>(&self, scene: &'a Scene) -> Option<super::PathPacket<'a>> {
+        super::PathPacket::new(self, scene)
+    }
+
     fn li(&self, camera_ray: &Ray, scene: &Scene, sampler: &mut Sampler, wl: &Wavelengths, sample: &mut RadianceSample) -> Sampled {
         let mut radiance = Sampled::BLACK;
         let mut beta = wl.one();
@@ -86,17 +91,7 @@ impl Integrator for Path {
             let emitted = material.emitted(g.uv, wl, g.ng, sp.wo_world);
             if !emitted.is_black() {
                 let w = match &previous {
-                    Some(pr) if !pr.delta => {
-                        let light = scene.object(hit.primitive).light;
-                        let pdf_light = match (light, &scene.light_selection) {
-                            (NO_LIGHT, _) | (_, None) => 0.0,
-                            (l, Some(sel)) => match &scene.lights[l as usize] {
-                                Light::Area(a) => sel.probability(l as usize) * a.pdf(pr.p, &scene.shape(hit.primitive), g),
-                                _ => 0.0,
-                            },
-                        };
-                        power_heuristic(pr.pdf, pdf_light)
-                    }
+                    Some(pr) if !pr.delta => power_heuristic(pr.pdf, emitter_pdf(scene, hit.primitive, pr.p, g)),
                     _ => 1.0,
                 };
                 add(&mut radiance, sample, depth, beta * emitted * w);
@@ -135,6 +130,20 @@ impl Integrator for Path {
             }
         }
         radiance
+    }
+}
+
+/// Pdf per solid angle with which next-event estimation from `reference` picks the point `g`
+/// of emitting primitive `primitive` (its light's selection probability times the light's pdf).
+#[inline]
+pub(super) fn emitter_pdf(scene: &Scene, primitive: u32, reference: Vec3, g: &SurfaceGeometry) -> f32 {
+    let light = scene.object(primitive).light;
+    match (light, &scene.light_selection) {
+        (NO_LIGHT, _) | (_, None) => 0.0,
+        (l, Some(sel)) => match &scene.lights[l as usize] {
+            Light::Area(a) => sel.probability(l as usize) * a.pdf(reference, &scene.shape(primitive), g),
+            _ => 0.0,
+        },
     }
 }
 

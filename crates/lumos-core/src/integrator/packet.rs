@@ -1,0 +1,317 @@
+//! `path` eight camera samples at a time: the packet kernel.
+//!
+//! The scalar path loop ([`Path::li`]) is one long chain of dependent arithmetic per sample
+//! (normalisations, the shading frame, the concentric map's division and polynomials, the
+//! light's pdf, the Sobol scrambles), which a core cannot overlap with the next sample's. This
+//! kernel walks [`LANES`] samples of one pixel in lockstep instead, bounce by bounce: the rays
+//! are traced lane by lane (the BVH walk is scalar), and the arithmetic between the traces runs
+//! over arrays of lanes, in loops the compiler vectorises (eight floats per AVX instruction, or
+//! two SSE halves). Every lane computes exactly what `li` computes for its sample, in the same
+//! order with the same roundings, so the image is the same bit for bit (tested against `li`).
+//! The lanes stay in step because every live path draws the same numbers per bounce; a lane
+//! whose path has ended is masked until the last one ends.
+//!
+//! It serves the scenes it can render that way ([`PathPacket::new`]): RGB mode without terms,
+//! Lambertian (`diffuse`) and pure emitting materials, area lights only, no sky. Any other scene
+//! renders with `li`. `LUMOS_PATH_KERNEL=scalar` turns the kernel off, for comparisons.
+
+// One `unsafe`: the call of the AVX2 build of the kernel once the CPU is known to have it.
+#![allow(unsafe_code)]
+
+use super::path::{emitter_pdf, power_heuristic, Path, ROULETTE_DEPTH, ROULETTE_THROUGHPUT};
+use crate::bsdf::Bsdf;
+use crate::light::Light;
+use crate::math::{offset_ray_origin, vec3, Frame, Ray, Vec3, INV_PI, PI};
+use crate::sampler::{SamplerLanes, LANES};
+use crate::sampling::{square_to_cosine_hemisphere, square_to_uniform_sphere};
+use crate::scene::Scene;
+use crate::spectrum::{Sampled, Wavelengths};
+use std::sync::OnceLock;
+
+type F = [f32; LANES];
+
+/// Three coordinates of eight lanes.
+#[derive(Clone, Copy, Default)]
+struct V3 {
+    x: F,
+    y: F,
+    z: F,
+}
+
+impl V3 {
+    #[inline(always)]
+    fn get(&self, i: usize) -> Vec3 {
+        vec3(self.x[i], self.y[i], self.z[i])
+    }
+    #[inline(always)]
+    fn set(&mut self, i: usize, v: Vec3) {
+        (self.x[i], self.y[i], self.z[i]) = (v.x, v.y, v.z);
+    }
+}
+
+/// Whether `LUMOS_PATH_KERNEL=scalar` turned the packet kernel off (read once).
+fn packets_disabled() -> bool {
+    static OFF: OnceLock<bool> = OnceLock::new();
+    *OFF.get_or_init(|| std::env::var("LUMOS_PATH_KERNEL").is_ok_and(|v| v == "scalar"))
+}
+
+/// Whether the CPU has AVX2 (detected once).
+#[cfg(target_arch = "x86_64")]
+fn avx2() -> bool {
+    static AVX2: OnceLock<bool> = OnceLock::new();
+    *AVX2.get_or_init(|| is_x86_feature_detected!("avx2"))
+}
+
+/// The packet kernel of `path` for one scene.
+pub struct PathPacket<'a> {
+    scene: &'a Scene,
+    max_depth: Option<u32>,
+}
+
+impl<'a> PathPacket<'a> {
+    /// The kernel for `scene`, if the scene is one it renders exactly as [`Path::li`] does (the
+    /// module documentation); the caller checks RGB mode and the absence of terms.
+    pub fn new(path: &Path, scene: &'a Scene) -> Option<PathPacket<'a>> {
+        if packets_disabled() || scene.has_sky() {
+            return None;
+        }
+        if !scene.lights.iter().all(|l| matches!(l, Light::Area(_))) {
+            return None;
+        }
+        let supported = |m: &crate::bsdf::Material| match &m.bsdf {
+            Bsdf::Phong(p) => p.is_lambertian(),
+            Bsdf::Black => true,
+            _ => false,
+        };
+        scene.materials.iter().all(supported).then_some(PathPacket { scene, max_depth: path.max_depth })
+    }
+
+    /// The radiance along each of the first `n` of `rays` (camera rays of the lanes' samples)
+    /// as [`Path::li`] gives it, drawing from `sampler`; `traced` counts the rays.
+    pub fn li(&self, rays: &[Ray; LANES], n: usize, sampler: &mut SamplerLanes, traced: &mut u64) -> [Sampled; LANES] {
+        #[cfg(target_arch = "x86_64")]
+        if avx2() {
+            // SAFETY: the CPU has AVX2 (checked at run time).
+            return unsafe { self.li_avx2(rays, n, sampler, traced) };
+        }
+        self.li_lanes(rays, n, sampler, traced)
+    }
+
+    /// [`PathPacket::li`] compiled for AVX2: the lane loops become eight-wide instructions (and
+    /// the hashes' 32-bit multiplications and bit reversals vector ones, which SSE2 lacks).
+    /// Only the instructions differ: IEEE arithmetic rounds the same in either.
+    #[cfg(target_arch = "x86_64")]
+    #[target_feature(enable = "avx2")]
+    fn li_avx2(&self, rays: &[Ray; LANES], n: usize, sampler: &mut SamplerLanes, traced: &mut u64) -> [Sampled; LANES] {
+        self.li_lanes(rays, n, sampler, traced)
+    }
+
+    #[inline(always)]
+    fn li_lanes(&self, rays: &[Ray; LANES], n: usize, sampler: &mut SamplerLanes, traced: &mut u64) -> [Sampled; LANES] {
+        let scene = self.scene;
+        let wl = &Wavelengths::RGB;
+        let mut alive = [false; LANES];
+        alive[..n].iter_mut().for_each(|a| *a = true);
+        let (mut o, mut d) = (V3::default(), V3::default());
+        for (i, r) in rays.iter().enumerate() {
+            o.set(i, r.o);
+            d.set(i, r.d);
+        }
+        // Throughput and radiance, r, g, b (RGB mode's fourth lane is 0 throughout).
+        let mut beta = [[1.0f32; LANES]; 3];
+        let mut radiance = [[0.0f32; LANES]; 3];
+        let (mut prev_p, mut prev_pdf) = (V3::default(), [0.0f32; LANES]);
+        // The hit of each lane: geometry, its material's reflectance, and whether it is a delta.
+        let (mut p, mut p_error, mut ng, mut ns) = (V3::default(), V3::default(), V3::default(), V3::default());
+        let mut kd = [[0.0f32; LANES]; 3];
+        let mut delta = [false; LANES];
+        let mut hit_info = [(0u32, 0u32, [0.0f32; 2]); LANES];
+        let mut depth = 0u32;
+        loop {
+            // Extend: the closest hit of each live lane.
+            for i in 0..LANES {
+                if !alive[i] {
+                    continue;
+                }
+                *traced += 1;
+                let Some(hit) = scene.intersect(&Ray::new(o.get(i), d.get(i))) else {
+                    alive[i] = false;
+                    continue;
+                };
+                let g = &hit.geometry;
+                let material = &scene.materials[hit.material as usize];
+                p.set(i, g.p);
+                p_error.set(i, g.p_error);
+                ng.set(i, g.ng);
+                ns.set(i, material.shading_normal(g));
+                let k = match &material.bsdf {
+                    Bsdf::Phong(ph) => ph.kd.reflectance(g.uv, wl),
+                    _ => Sampled::BLACK,
+                };
+                (kd[0][i], kd[1][i], kd[2][i]) = (k.0[0], k.0[1], k.0[2]);
+                delta[i] = material.is_delta();
+                hit_info[i] = (hit.primitive, hit.material, g.uv);
+            }
+            if !alive.iter().any(|&a| a) {
+                break;
+            }
+            // The shading point (ShadingPoint::new), lane by lane in one vectorised loop.
+            let (mut wo_world, mut wo) = (V3::default(), V3::default());
+            let mut frame = [V3::default(); 3];
+            for i in 0..LANES {
+                let w = -d.get(i).normalize();
+                let f = Frame::from_normal(ns.get(i).face_forward(w));
+                wo_world.set(i, w);
+                frame[0].set(i, f.s);
+                frame[1].set(i, f.t);
+                frame[2].set(i, f.n);
+                wo.set(i, f.to_local(w));
+            }
+            let frame_of = |i: usize| Frame { s: frame[0].get(i), t: frame[1].get(i), n: frame[2].get(i) };
+            // Emission, weighted against next-event estimation past the camera.
+            for i in 0..LANES {
+                if !alive[i] {
+                    continue;
+                }
+                let (primitive, material, uv) = hit_info[i];
+                let emitted = scene.materials[material as usize].emitted(uv, wl, ng.get(i), wo_world.get(i));
+                if !emitted.is_black() {
+                    let w = if depth == 0 {
+                        1.0
+                    } else {
+                        let g = scene_geometry(p.get(i), ng.get(i), uv);
+                        power_heuristic(prev_pdf[i], emitter_pdf(scene, primitive, prev_p.get(i), &g))
+                    };
+                    let c = beta_of(&beta, i) * emitted * w;
+                    add_to(&mut radiance, i, c);
+                }
+            }
+            if self.max_depth.is_some_and(|m| depth >= m) {
+                break;
+            }
+            // Next-event estimation: the light and its point, lane by lane (scalar), then the
+            // BSDF's value and the MIS weight over the lanes.
+            let (u_light, u_select, u_point) = (sampler.next_1d(&alive), sampler.next_1d(&alive), sampler.next_2d(&alive));
+            let mut light = [false; LANES];
+            // A point on an area light (`surface`), or the (black) background's direction.
+            let mut surface = [false; LANES];
+            let (mut wi, mut lp, mut lp_error, mut lng) = (V3::default(), V3::default(), V3::default(), V3::default());
+            let mut li = [[0.0f32; LANES]; 3];
+            let mut light_pdf = [0.0f32; LANES];
+            if let Some(selection) = &scene.light_selection {
+                for i in 0..LANES {
+                    if !alive[i] || delta[i] {
+                        continue;
+                    }
+                    let (index, p_select) = selection.sample_discrete(u_light[i]);
+                    let u = [u_point[0][i], u_point[1][i]];
+                    let (w, l, pdf) = if index == scene.lights.len() {
+                        // The sky's entry (of weight zero: PathPacket::new admits no sky), as
+                        // the scalar loop takes it.
+                        let pdf = p_select / (4.0 * PI);
+                        (square_to_uniform_sphere(u), scene.background.emission(wl) / pdf, pdf)
+                    } else {
+                        let Light::Area(a) = &scene.lights[index] else { unreachable!("PathPacket::new admits area lights only") };
+                        let Some(s) = a.sample(p.get(i), u_select[i], u, &scene.meshes, wl) else { continue };
+                        let pdf = s.pdf * p_select;
+                        surface[i] = true;
+                        lp.set(i, s.geometry.p);
+                        lp_error.set(i, s.geometry.p_error);
+                        lng.set(i, s.geometry.ng);
+                        ((s.geometry.p - p.get(i)).normalize(), s.radiance / pdf, pdf)
+                    };
+                    light[i] = true;
+                    wi.set(i, w);
+                    (li[0][i], li[1][i], li[2][i]) = (l.0[0], l.0[1], l.0[2]);
+                    light_pdf[i] = pdf;
+                }
+            }
+            let mut shadow = [Ray::new(Vec3::ZERO, Vec3::ZERO); LANES];
+            let mut f = [[0.0f32; LANES]; 3];
+            let mut bsdf_pdf = [0.0f32; LANES];
+            for i in 0..LANES {
+                let wi = wi.get(i);
+                let wi_local = frame_of(i).to_local(wi);
+                let k = vec3(kd[0][i], kd[1][i], kd[2][i]);
+                // Material::eval_pdf of a Lambertian surface.
+                let lit = wi_local.z > 0.0 && wo.z[i] > 0.0 && !(k.x == 0.0 && k.y == 0.0 && k.z == 0.0);
+                let fk = k * (INV_PI * wi_local.z);
+                let nonzero = !(fk.x == 0.0 && fk.y == 0.0 && fk.z == 0.0);
+                light[i] &= lit && nonzero && wi.is_finite();
+                (f[0][i], f[1][i], f[2][i]) = (fk.x, fk.y, fk.z);
+                bsdf_pdf[i] = wi_local.z.max(0.0) * INV_PI;
+                // The shadow ray (direct::shadow_ray to a surface point, or to infinity).
+                let origin = offset_ray_origin(p.get(i), p_error.get(i), ng.get(i), wi);
+                let end = offset_ray_origin(lp.get(i), lp_error.get(i), lng.get(i), origin - lp.get(i));
+                shadow[i] = if surface[i] { Ray { o: origin, d: end - origin, t_max: 1.0 - super::direct::SHADOW_EPSILON } } else { Ray::new(origin, wi) };
+            }
+            for i in 0..LANES {
+                if !light[i] {
+                    continue;
+                }
+                *traced += 1;
+                if scene.occluded(&shadow[i]) {
+                    continue;
+                }
+                let w = power_heuristic(light_pdf[i], bsdf_pdf[i]);
+                let direct = Sampled::from_rgb(crate::Rgb::new(f[0][i], f[1][i], f[2][i])) * Sampled::from_rgb(crate::Rgb::new(li[0][i], li[1][i], li[2][i])) * w;
+                add_to(&mut radiance, i, beta_of(&beta, i) * direct);
+            }
+            // Continue by sampling the BSDF (Material::sample of a Lambertian surface).
+            let (_u_lobe, u_dir) = (sampler.next_1d(&alive), sampler.next_2d(&alive));
+            let mut next = [false; LANES];
+            for i in 0..LANES {
+                let wi_local = square_to_cosine_hemisphere([u_dir[0][i], u_dir[1][i]]);
+                let pdf = wi_local.z.max(0.0) * INV_PI;
+                let k = [kd[0][i], kd[1][i], kd[2][i]];
+                let sampled = wo.z[i] > 0.0 && pdf > 0.0 && !(k[0] == 0.0 && k[1] == 0.0 && k[2] == 0.0);
+                let b = [beta[0][i] * k[0], beta[1][i] * k[1], beta[2][i] * k[2]];
+                let wi = frame_of(i).to_world(wi_local);
+                let black = b[0] == 0.0 && b[1] == 0.0 && b[2] == 0.0;
+                let finite = b.iter().all(|c| c.is_finite());
+                next[i] = alive[i] && !delta[i] && sampled && !black && finite && wi.is_finite();
+                (beta[0][i], beta[1][i], beta[2][i]) = (b[0], b[1], b[2]);
+                prev_pdf[i] = pdf;
+                o.set(i, offset_ray_origin(p.get(i), p_error.get(i), ng.get(i), wi));
+                d.set(i, wi);
+            }
+            alive = next;
+            prev_p = p;
+            depth += 1;
+            if depth >= ROULETTE_DEPTH {
+                if !alive.iter().any(|&a| a) {
+                    break;
+                }
+                let u = sampler.next_1d(&alive);
+                for i in 0..LANES {
+                    let m = beta[0][i].max(beta[1][i]).max(beta[2][i]).max(0.0);
+                    let q = (1.0 - m / ROULETTE_THROUGHPUT).clamp(0.0, 0.95);
+                    alive[i] &= !(u[i] < q);
+                    let s = 1.0 / (1.0 - q);
+                    for c in &mut beta {
+                        c[i] *= s;
+                    }
+                }
+            }
+        }
+        std::array::from_fn(|i| Sampled::from_rgb(crate::Rgb::new(radiance[0][i], radiance[1][i], radiance[2][i])))
+    }
+}
+
+/// Lane `i` of the throughput, as the scalar loop holds it.
+#[inline(always)]
+fn beta_of(beta: &[F; 3], i: usize) -> Sampled {
+    Sampled::from_rgb(crate::Rgb::new(beta[0][i], beta[1][i], beta[2][i]))
+}
+
+/// Adds `c` to lane `i` of the radiance.
+#[inline(always)]
+fn add_to(radiance: &mut [F; 3], i: usize, c: Sampled) {
+    let r = Sampled::from_rgb(crate::Rgb::new(radiance[0][i], radiance[1][i], radiance[2][i])) + c;
+    (radiance[0][i], radiance[1][i], radiance[2][i]) = (r.0[0], r.0[1], r.0[2]);
+}
+
+/// The parts of a hit's geometry that an emitter's pdf reads.
+fn scene_geometry(p: Vec3, ng: Vec3, uv: [f32; 2]) -> crate::shape::SurfaceGeometry {
+    crate::shape::SurfaceGeometry { p, p_error: Vec3::ZERO, ng, ns: ng, uv, dpdu: Vec3::ZERO, dpdv: Vec3::ZERO }
+}
