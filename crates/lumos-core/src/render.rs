@@ -219,51 +219,65 @@ pub fn render_samples<I: Integrator + ?Sized>(film: &mut Film, scene: &Scene, in
         let mut values = [Color::BLACK; 1 + AOV_NAMES.len()];
         // The layers of radiance (the image and its terms), which clamping scales.
         let radiance_layers = if terms { 1 + TERM_NAMES.len() } else { 1 };
-        for y in y0..y1 {
+        if let Some(kernel) = &packet {
+            // The tile's samples pixel by pixel, eight at a time (a packet may span pixels, so
+            // that a pass of few samples per pixel still fills its lanes); the same numbers as
+            // one by one below.
+            let width = x1 - x0;
+            let pairs = width * (y1 - y0) * count as usize;
+            let mut pixel: Option<(usize, PixelSampler)> = None;
+            let mut next = 0;
+            while next < pairs {
+                if cancel.load(Ordering::Relaxed) {
+                    return Err(RenderError::Cancelled);
+                }
+                let n = (pairs - next).min(LANES);
+                let mut weights = [1.0f32; LANES];
+                let mut rays = [Ray::new(Vec3::ZERO, Vec3::ZERO); LANES];
+                let mut at = [(0, 0); LANES];
+                // Idle lanes (past `n`) repeat the last sample and are not traced.
+                let streams: [Sampler; LANES] = std::array::from_fn(|k| {
+                    let pair = next + k.min(n - 1);
+                    let (index, i) = (pair / count as usize, samples.start + (pair % count as usize) as u32);
+                    let (x, y) = (x0 + index % width, y0 + index / width);
+                    let p = match pixel {
+                        Some((j, p)) if j == index => p,
+                        _ => pixel.insert((index, PixelSampler::with(sampler_kind, seed, x as u32, y as u32, spp))).1,
+                    };
+                    let (mut sampler, u) = p.sample(i);
+                    let ([px, py], weight) = match filter_table {
+                        None => ([x as f32 + u[0], y as f32 + u[1]], 1.0),
+                        Some(t) => t.position(x, y, u),
+                    };
+                    let lens = if has_lens { sampler.next_2d() } else { [0.5; 2] };
+                    rays[k] = scene.camera.generate_ray([px * inv_width, py * inv_height], lens);
+                    (weights[k], at[k]) = (weight, (x, y));
+                    sampler
+                });
+                let radiance = kernel.li(&rays, n, &mut SamplerLanes::new(streams), &mut tile_rays);
+                for k in 0..n {
+                    let l = response.film(&Wavelengths::RGB, radiance[k]);
+                    if !l.is_finite() {
+                        tile_bad += 1;
+                        continue;
+                    }
+                    values[0] = l;
+                    if let Some(limit) = clamp {
+                        let m = l.max_channel();
+                        if m > limit {
+                            values[0] *= limit / m;
+                        }
+                    }
+                    tile.add_sample(at[k].0, at[k].1, weights[k], &values[..1]);
+                }
+                next += n;
+            }
+        }
+        // One sample at a time, where no packet kernel took the tile.
+        let rows = if packet.is_some() { y0..y0 } else { y0..y1 };
+        for y in rows {
             for x in x0..x1 {
                 let pixel = PixelSampler::with(sampler_kind, seed, x as u32, y as u32, spp);
-                if let Some(kernel) = &packet {
-                    // Eight samples at a time, the same numbers as one by one below.
-                    let mut start = samples.start;
-                    while start < samples.end {
-                        if cancel.load(Ordering::Relaxed) {
-                            return Err(RenderError::Cancelled);
-                        }
-                        let n = ((samples.end - start) as usize).min(LANES);
-                        let mut weights = [1.0f32; LANES];
-                        let mut rays = [Ray::new(Vec3::ZERO, Vec3::ZERO); LANES];
-                        // Idle lanes (past `n`) repeat the last sample and are not traced.
-                        let streams: [Sampler; LANES] = std::array::from_fn(|k| {
-                            let (mut sampler, u) = pixel.sample(start + k.min(n - 1) as u32);
-                            let ([px, py], weight) = match filter_table {
-                                None => ([x as f32 + u[0], y as f32 + u[1]], 1.0),
-                                Some(t) => t.position(x, y, u),
-                            };
-                            let lens = if has_lens { sampler.next_2d() } else { [0.5; 2] };
-                            rays[k] = scene.camera.generate_ray([px * inv_width, py * inv_height], lens);
-                            weights[k] = weight;
-                            sampler
-                        });
-                        let radiance = kernel.li(&rays, n, &mut SamplerLanes::new(streams), &mut tile_rays);
-                        for (&l, &weight) in radiance[..n].iter().zip(&weights) {
-                            let l = response.film(&Wavelengths::RGB, l);
-                            if !l.is_finite() {
-                                tile_bad += 1;
-                                continue;
-                            }
-                            values[0] = l;
-                            if let Some(limit) = clamp {
-                                let m = l.max_channel();
-                                if m > limit {
-                                    values[0] *= limit / m;
-                                }
-                            }
-                            tile.add_sample(x, y, weight, &values[..1]);
-                        }
-                        start += n as u32;
-                    }
-                    continue;
-                }
                 for i in samples.clone() {
                     // Checked every CANCEL_CHECK samples too, so that a render stops within
                     // that many samples per thread whatever its spp (an uncontended relaxed

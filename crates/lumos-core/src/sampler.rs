@@ -370,26 +370,40 @@ impl Sampler {
     }
 }
 
-/// The streams of up to [`LANES`] samples of one pixel drawn in lockstep, for the packet path
-/// tracer ([`crate::integrator::packet`]): each lane's numbers are those its own [`Sampler`]
-/// would draw, bit for bit. Under `sobol` the scrambles and shuffle of a dimension depend on the
-/// pixel and the dimension only, so one hash serves the lanes, and the per-sample part (the
-/// scrambled point of the lane's index) runs over the lanes at once. The other samplers, and
-/// `sobol` past its first dimensions, draw lane by lane.
+/// The streams of [`LANES`] samples drawn in lockstep, for the packet path tracer
+/// ([`crate::integrator::PathPacket`]): each lane's numbers are those its own [`Sampler`] would
+/// draw, bit for bit. Under `sobol` the scrambles and shuffle of a dimension depend on the pixel
+/// and the dimension only, so where the lanes are samples of one pixel one hash serves them all
+/// (else each lane hashes its own), and the per-sample part (the scrambled point of the lane's
+/// index) runs over the lanes at once. The other samplers, and `sobol` past its first
+/// dimensions, draw lane by lane.
 #[derive(Clone, Debug)]
 pub struct SamplerLanes {
     lanes: [Sampler; LANES],
     reversed: [u32; LANES],
+    /// The lanes are samples of one pixel.
+    one_pixel: bool,
 }
 
 /// Lanes of a packet: eight, an AVX register of floats.
 pub const LANES: usize = 8;
 
 impl SamplerLanes {
-    /// The streams `lanes` (of one pixel's samples, each having drawn as many numbers).
+    /// The streams `lanes` (of one render's samples, each having drawn as many numbers).
     pub fn new(lanes: [Sampler; LANES]) -> SamplerLanes {
-        debug_assert!(lanes.iter().all(|s| s.pixel_key == lanes[0].pixel_key && s.dimension == lanes[0].dimension && s.kind == lanes[0].kind));
-        SamplerLanes { reversed: std::array::from_fn(|i| lanes[i].reversed_sample), lanes }
+        debug_assert!(lanes.iter().all(|s| s.dimension == lanes[0].dimension && s.kind == lanes[0].kind));
+        let one_pixel = lanes.iter().all(|s| s.pixel_key == lanes[0].pixel_key);
+        SamplerLanes { reversed: std::array::from_fn(|i| lanes[i].reversed_sample), lanes, one_pixel }
+    }
+
+    /// The Sobol hash of the dimension just drawn, of each lane.
+    #[inline(always)]
+    fn sobol_seeds(&self) -> [u64; LANES] {
+        if self.one_pixel {
+            [self.lanes[0].sobol_seed(); LANES]
+        } else {
+            std::array::from_fn(|i| self.lanes[i].sobol_seed())
+        }
     }
 
     /// Whether the next draw is one of the shared-hash Sobol dimensions.
@@ -404,10 +418,10 @@ impl SamplerLanes {
     pub fn next_1d(&mut self, alive: &[bool; LANES]) -> [f32; LANES] {
         if self.sobol_now() {
             self.lanes.iter_mut().for_each(|s| s.dimension += 1);
-            let seed = self.lanes[0].sobol_seed();
+            let seeds = self.sobol_seeds();
             let mut u = [0.0; LANES];
-            for (u, &r) in u.iter_mut().zip(&self.reversed) {
-                *u = sobol::sample_1d(r, seed);
+            for i in 0..LANES {
+                u[i] = sobol::sample_1d(self.reversed[i], seeds[i]);
             }
             return u;
         }
@@ -428,11 +442,11 @@ impl SamplerLanes {
     pub fn next_2d(&mut self, alive: &[bool; LANES]) -> [[f32; LANES]; 2] {
         if self.sobol_now() {
             self.lanes.iter_mut().for_each(|s| s.dimension += 1);
-            let seed = self.lanes[0].sobol_seed();
-            let seed_y = mix64(seed) as u32;
+            let seeds = self.sobol_seeds();
+            let seeds_y: [u32; LANES] = if self.one_pixel { [mix64(seeds[0]) as u32; LANES] } else { std::array::from_fn(|i| mix64(seeds[i]) as u32) };
             let (mut x, mut y) = ([0.0; LANES], [0.0; LANES]);
             for i in 0..LANES {
-                [x[i], y[i]] = sobol::sample_2d(self.reversed[i], seed, seed_y);
+                [x[i], y[i]] = sobol::sample_2d(self.reversed[i], seeds[i], seeds_y[i]);
             }
             return [x, y];
         }

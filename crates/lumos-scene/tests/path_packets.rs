@@ -2,7 +2,7 @@
 //! `integrator::packet`) gives the image of the scalar loop bit for bit: on the Cornell box,
 //! on every scene of scenes/ it admits, on scenes made to reach its edge cases (a textured floor;
 //! box (triangles), sphere and two-sided disc lamps, so several lights; a pure emitter; unbounded
-//! depth), at sample counts that leave packets part empty, over sample ranges, and
+//! depth), at sample counts whose packets span pixels or leave lanes idle, over sample ranges, and
 //! under every sampler.
 // One range per render, passed as a slice of ranges like the split ones.
 #![allow(clippy::single_range_in_vec_init)]

@@ -3,7 +3,8 @@
 //! The scalar path loop ([`Path::li`]) is one long chain of dependent arithmetic per sample
 //! (normalisations, the shading frame, the concentric map's division and polynomials, the
 //! light's pdf, the Sobol scrambles), which a core cannot overlap with the next sample's. This
-//! kernel walks [`LANES`] samples of one pixel in lockstep instead, bounce by bounce: the rays
+//! kernel walks [`LANES`] samples in lockstep instead (a tile's samples pixel by pixel, eight
+//! at a time, so a packet may span pixels), bounce by bounce: the rays
 //! are traced lane by lane (the BVH walk is scalar), and the arithmetic between the traces runs
 //! over arrays of lanes, in loops the compiler vectorises (eight floats per AVX instruction, or
 //! two SSE halves). Every lane computes exactly what `li` computes for its sample, in the same
