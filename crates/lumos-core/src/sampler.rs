@@ -110,6 +110,12 @@ pub fn mix64(mut z: u64) -> u64 {
     z ^ (z >> 31)
 }
 
+/// The top 24 bits of `bits` as a number in [0, 1).
+#[inline(always)]
+fn unit_24(bits: u64) -> f32 {
+    ((bits >> 40) as i32) as f32 * (1.0 / (1u64 << 24) as f32)
+}
+
 /// Kensler's hashed permutation of `i` within `[0, n)` (Kensler 2013, "Correlated multi-jittered sampling").
 fn permute(mut i: u32, n: u32, p: u32) -> u32 {
     let mut w = n - 1;
@@ -263,8 +269,7 @@ impl Sampler {
     #[inline(always)]
     fn uniform(&mut self) -> f32 {
         self.dimension += 1;
-        let bits = mix64(self.key ^ self.dimension.wrapping_mul(0x9e37_79b9_7f4a_7c15));
-        ((bits >> 40) as i32) as f32 * (1.0 / (1u64 << 24) as f32)
+        unit_24(mix64(self.key ^ self.dimension.wrapping_mul(0x9e37_79b9_7f4a_7c15)))
     }
 
     /// The dimension just drawn, counted within its stream.
@@ -381,6 +386,8 @@ impl Sampler {
 pub struct SamplerLanes {
     lanes: [Sampler; LANES],
     reversed: [u32; LANES],
+    /// The lanes' hashes of (pixel, sample).
+    keys: [u64; LANES],
     /// The lanes are samples of one pixel.
     one_pixel: bool,
 }
@@ -393,7 +400,20 @@ impl SamplerLanes {
     pub fn new(lanes: [Sampler; LANES]) -> SamplerLanes {
         debug_assert!(lanes.iter().all(|s| s.dimension == lanes[0].dimension && s.kind == lanes[0].kind));
         let one_pixel = lanes.iter().all(|s| s.pixel_key == lanes[0].pixel_key);
-        SamplerLanes { reversed: std::array::from_fn(|i| lanes[i].reversed_sample), lanes, one_pixel }
+        SamplerLanes { reversed: std::array::from_fn(|i| lanes[i].reversed_sample), keys: std::array::from_fn(|i| lanes[i].key), lanes, one_pixel }
+    }
+
+    /// [`Sampler::uniform`] of every lane (the lanes' dimensions are equal), in one loop over
+    /// the lanes that vectorises.
+    #[inline(always)]
+    fn independent(&mut self) -> [f32; LANES] {
+        self.lanes.iter_mut().for_each(|s| s.dimension += 1);
+        let d = self.lanes[0].dimension.wrapping_mul(0x9e37_79b9_7f4a_7c15);
+        let mut u = [0.0; LANES];
+        for i in 0..LANES {
+            u[i] = unit_24(mix64(self.keys[i] ^ d));
+        }
+        u
     }
 
     /// The Sobol hash of the dimension just drawn, of each lane.
@@ -425,6 +445,9 @@ impl SamplerLanes {
             }
             return u;
         }
+        if self.lanes[0].kind != SamplerKind::Stratified {
+            return self.independent();
+        }
         let mut u = [0.0; LANES];
         for ((u, s), &live) in u.iter_mut().zip(&mut self.lanes).zip(alive) {
             if live {
@@ -449,6 +472,9 @@ impl SamplerLanes {
                 [x[i], y[i]] = sobol::sample_2d(self.reversed[i], seeds[i], seeds_y[i]);
             }
             return [x, y];
+        }
+        if self.lanes[0].kind != SamplerKind::Stratified {
+            return [self.independent(), self.independent()];
         }
         let mut u = [[0.0; LANES]; 2];
         for (i, s) in self.lanes.iter_mut().enumerate() {
