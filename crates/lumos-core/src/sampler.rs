@@ -410,8 +410,8 @@ impl SamplerLanes {
         self.lanes.iter_mut().for_each(|s| s.dimension += 1);
         let d = self.lanes[0].dimension.wrapping_mul(0x9e37_79b9_7f4a_7c15);
         let mut u = [0.0; LANES];
-        for i in 0..LANES {
-            u[i] = unit_24(mix64(self.keys[i] ^ d));
+        for (u, &key) in u.iter_mut().zip(&self.keys) {
+            *u = unit_24(mix64(key ^ d));
         }
         u
     }
@@ -440,8 +440,8 @@ impl SamplerLanes {
             self.lanes.iter_mut().for_each(|s| s.dimension += 1);
             let seeds = self.sobol_seeds();
             let mut u = [0.0; LANES];
-            for i in 0..LANES {
-                u[i] = sobol::sample_1d(self.reversed[i], seeds[i]);
+            for ((u, &r), &seed) in u.iter_mut().zip(&self.reversed).zip(&seeds) {
+                *u = sobol::sample_1d(r, seed);
             }
             return u;
         }

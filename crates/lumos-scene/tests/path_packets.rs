@@ -1,7 +1,8 @@
-//! The packet kernel of `path` (eight samples of a pixel at a time, lumos_core's
+//! The packet kernel of `path` (eight samples at a time, lumos_core's
 //! `integrator::packet`) gives the image of the scalar loop bit for bit: on the Cornell box,
 //! on every scene of scenes/ it admits, on scenes made to reach its edge cases (a textured floor;
-//! box (triangles), sphere and two-sided disc lamps, so several lights; a pure emitter; unbounded
+//! box (triangles), sphere, quad, two-sided quad and two-sided disc lamps, some lanes' lights
+//! sampled over the lanes and some lane by lane; a pure emitter; unbounded
 //! depth), at sample counts whose packets span pixels or leave lanes idle, over sample ranges, and
 //! under every sampler.
 // One range per render, passed as a slice of ranges like the split ones.
@@ -104,6 +105,8 @@ fn edge_cases_are_the_same_bit_for_bit() {
             {"shape": "sphere", "center": [-1, 1.6, -0.5], "radius": 0.2, "material": "lamp"},
             {"shape": "disc", "center": [1, 2, -1], "normal": [0.3, -1, 0.2], "radius": 0.3, "material": "both"},
             {"shape": "box", "min": [1.2, 0, -1.6], "max": [1.5, 0.3, -1.3], "material": "lamp"},
+            {"shape": "quad", "origin": [-1.5, 2.2, 0.5], "edge_u": [0.6, 0, 0], "edge_v": [0, 0, -0.6], "material": "lamp"},
+            {"shape": "quad", "origin": [1.2, 1.2, -1.8], "edge_u": [0.5, 0, 0], "edge_v": [0, 0.5, 0.1], "material": "both"},
             {"shape": "box", "min": [-0.9, 0, -0.3], "max": [-0.3, 0.7, 0.3], "material": "white"}
         ]
     });

@@ -22,10 +22,12 @@
 use super::path::{emitter_pdf, power_heuristic, Path, ROULETTE_DEPTH, ROULETTE_THROUGHPUT};
 use crate::bsdf::Bsdf;
 use crate::light::Light;
-use crate::math::{offset_ray_origin, vec3, Frame, Ray, Vec3, INV_PI, PI};
+use crate::math::{gamma, offset_ray_origin, vec3, Frame, Ray, Vec3, INV_PI, PI};
 use crate::sampler::{SamplerLanes, LANES};
 use crate::sampling::{square_to_cosine_hemisphere, square_to_uniform_sphere};
 use crate::scene::Scene;
+use crate::shape::{Quad, Shape};
+use crate::texture::Texture;
 use crate::spectrum::{Sampled, Wavelengths};
 use std::sync::OnceLock;
 
@@ -67,6 +69,17 @@ fn avx2() -> bool {
 pub struct PathPacket<'a> {
     scene: &'a Scene,
     max_depth: Option<u32>,
+    /// Per light: its quad, where the light is one quad of constant radiance (its point is
+    /// then sampled over the lanes), else `None` (lane by lane, by `AreaLight::sample`).
+    quads: Vec<Option<QuadLight>>,
+}
+
+/// A light that is one quad of constant radiance.
+#[derive(Clone, Copy)]
+struct QuadLight {
+    quad: Quad,
+    radiance: [f32; 3],
+    two_sided: bool,
 }
 
 impl<'a> PathPacket<'a> {
@@ -84,7 +97,21 @@ impl<'a> PathPacket<'a> {
             Bsdf::Black => true,
             _ => false,
         };
-        scene.materials.iter().all(supported).then_some(PathPacket { scene, max_depth: path.max_depth })
+        if !scene.materials.iter().all(supported) {
+            return None;
+        }
+        let quads = scene
+            .lights
+            .iter()
+            .map(|l| match l {
+                Light::Area(a) => match (a.shapes.as_slice(), &a.emission) {
+                    ([Shape::Quad(q)], Texture::Constant(c)) if a.by_area.is_none() => Some(QuadLight { quad: **q, radiance: c.rgb.to_array(), two_sided: a.two_sided }),
+                    _ => None,
+                },
+                _ => None,
+            })
+            .collect();
+        Some(PathPacket { scene, max_depth: path.max_depth, quads })
     }
 
     /// The radiance along each of the first `n` of `rays` (camera rays of the lanes' samples)
@@ -199,6 +226,7 @@ impl<'a> PathPacket<'a> {
             let (mut wi, mut lp, mut lp_error, mut lng) = (V3::default(), V3::default(), V3::default(), V3::default());
             let mut li = [[0.0f32; LANES]; 3];
             let mut light_pdf = [0.0f32; LANES];
+            let mut quad_lanes: [Option<(&QuadLight, f32)>; LANES] = [None; LANES];
             if let Some(selection) = &scene.light_selection {
                 for i in 0..LANES {
                     if !alive[i] || delta[i] {
@@ -211,6 +239,10 @@ impl<'a> PathPacket<'a> {
                         // the scalar loop takes it.
                         let pdf = p_select / (4.0 * PI);
                         (square_to_uniform_sphere(u), scene.background.emission(wl) / pdf, pdf)
+                    } else if let Some(q) = &self.quads[index] {
+                        // Sampled over the lanes below.
+                        quad_lanes[i] = Some((q, p_select));
+                        continue;
                     } else {
                         let Light::Area(a) = &scene.lights[index] else { unreachable!("PathPacket::new admits area lights only") };
                         let Some(s) = a.sample(p.get(i), u_select[i], u, &scene.meshes, wl) else { continue };
@@ -226,6 +258,9 @@ impl<'a> PathPacket<'a> {
                     (li[0][i], li[1][i], li[2][i]) = (l.0[0], l.0[1], l.0[2]);
                     light_pdf[i] = pdf;
                 }
+            }
+            if quad_lanes.iter().any(Option::is_some) {
+                self.sample_quads(&quad_lanes, &p, u_point, &mut light, &mut surface, &mut wi, [&mut lp, &mut lp_error, &mut lng], &mut li, &mut light_pdf);
             }
             let mut shadow = [Ray::new(Vec3::ZERO, Vec3::ZERO); LANES];
             let mut f = [[0.0f32; LANES]; 3];
@@ -296,6 +331,70 @@ impl<'a> PathPacket<'a> {
             }
         }
         std::array::from_fn(|i| Sampled::from_rgb(crate::Rgb::new(radiance[0][i], radiance[1][i], radiance[2][i])))
+    }
+}
+
+impl PathPacket<'_> {
+    /// `AreaLight::sample` of a quad light (`Quad::sample_area`, the pdf per solid angle) and
+    /// next-event estimation's use of it (`path::sample_light`), for the lanes of `lanes` that
+    /// chose one (with its selection probability), over the lanes at once: the light's point,
+    /// its error bound and normal, the direction to it, radiance / pdf and the pdf.
+    #[inline(always)]
+    #[allow(clippy::too_many_arguments)]
+    fn sample_quads(&self, lanes: &[Option<(&QuadLight, f32)>; LANES], reference: &V3, u: [F; 2], light: &mut [bool; LANES], surface: &mut [bool; LANES], wi: &mut V3, point: [&mut V3; 3], li: &mut [F; 3], light_pdf: &mut F) {
+        let [lp, lp_error, lng] = point;
+        // Gathered lane by lane (lanes without a quad keep zeros, and their results are dropped).
+        let (mut origin, mut edge_u, mut edge_v, mut normal) = (V3::default(), V3::default(), V3::default(), V3::default());
+        let (mut inv_area, mut p_select, mut two_sided) = ([0.0f32; LANES], [0.0f32; LANES], [false; LANES]);
+        let mut radiance = [[0.0f32; LANES]; 3];
+        for i in 0..LANES {
+            if let Some((q, ps)) = lanes[i] {
+                origin.set(i, q.quad.origin);
+                edge_u.set(i, q.quad.edge_u);
+                edge_v.set(i, q.quad.edge_v);
+                normal.set(i, q.quad.normal());
+                inv_area[i] = 1.0 / q.quad.area();
+                (p_select[i], two_sided[i]) = (ps, q.two_sided);
+                (radiance[0][i], radiance[1][i], radiance[2][i]) = (q.radiance[0], q.radiance[1], q.radiance[2]);
+            }
+        }
+        // Over the lanes: into locals, kept below where a lane took a quad.
+        let (mut p, mut p_error, mut w) = (V3::default(), V3::default(), V3::default());
+        let (mut pdf, mut sampled) = ([0.0f32; LANES], [false; LANES]);
+        for i in 0..LANES {
+            // Quad::geometry at (u, v).
+            let o = origin.get(i);
+            let (su, tv) = (edge_u.get(i) * u[0][i], edge_v.get(i) * u[1][i]);
+            let point = o + su + tv;
+            p.set(i, point);
+            p_error.set(i, (o.abs() + su.abs() + tv.abs()) * gamma(3));
+            // AreaLight::sample: the pdf per solid angle, and facing.
+            let ng = normal.get(i);
+            let to = point - reference.get(i);
+            let d2 = to.length_squared();
+            let cos = ng.dot(to).abs() / d2.sqrt();
+            let solid = inv_area[i] * d2 / cos * 1.0;
+            let facing = two_sided[i] || ng.dot(reference.get(i) - point) > 0.0;
+            sampled[i] = cos > 0.0 && facing && solid > 0.0 && solid.is_finite();
+            // path::sample_light: with the light's selection probability.
+            pdf[i] = solid * p_select[i];
+            w.set(i, (point - reference.get(i)).normalize());
+        }
+        for i in 0..LANES {
+            if lanes[i].is_none() || !sampled[i] {
+                continue;
+            }
+            (light[i], surface[i]) = (true, true);
+            lp.set(i, p.get(i));
+            lp_error.set(i, p_error.get(i));
+            lng.set(i, normal.get(i));
+            wi.set(i, w.get(i));
+            let inv = 1.0 / pdf[i];
+            for c in 0..3 {
+                li[c][i] = radiance[c][i] * inv;
+            }
+            light_pdf[i] = pdf[i];
+        }
     }
 }
 
