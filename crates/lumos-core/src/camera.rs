@@ -160,7 +160,7 @@ impl Camera {
     }
 
     /// The ray through film point `film` (in [0,1]², y down), with `lens` in [0,1]² for the thin lens.
-    #[inline]
+    #[inline(always)]
     pub fn generate_ray(&self, film: [f32; 2], lens: [f32; 2]) -> Ray {
         let f = &self.frame;
         let sx = 2.0 * film[0] - 1.0;

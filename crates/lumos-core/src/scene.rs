@@ -227,6 +227,7 @@ struct Closest<'a> {
 }
 
 impl<'a> Closest<'a> {
+    #[inline(always)]
     fn new(scene: &'a Scene, ray: &Ray) -> Self {
         Closest { scene, triangle_ray: scene.triangle_ray(ray), best: None }
     }
