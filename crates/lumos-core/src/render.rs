@@ -207,6 +207,19 @@ pub fn render_samples<I: Integrator + ?Sized>(film: &mut Film, scene: &Scene, in
     let variance = film.has_variance();
     // The packet kernel, where the integrator has one for this scene (RGB, no terms).
     let packet = if spectral || terms { None } else { integrator.packet(scene) };
+    // Sample `i` of pixel (x, y): its stream, camera ray and filter weight. The film position
+    // is the sampler's first pair, through the filter (a box's is the pair itself, inside the
+    // pixel); a pinhole camera draws no lens sample, which leaves the stratified dimensions to
+    // the integrator.
+    let camera_sample = |pixel: &PixelSampler, x: usize, y: usize, i: u32| -> (Sampler, Ray, f32) {
+        let (mut sampler, u) = pixel.sample(i);
+        let ([px, py], weight) = match filter_table {
+            None => ([x as f32 + u[0], y as f32 + u[1]], 1.0),
+            Some(t) => t.position(x, y, u),
+        };
+        let lens = if has_lens { sampler.next_2d() } else { [0.5; 2] };
+        (sampler, scene.camera.generate_ray([px * inv_width, py * inv_height], lens), weight)
+    };
     let render_tile = |&(x0, y0): &(usize, usize)| -> TileResult {
         if cancel.load(Ordering::Relaxed) {
             return Err(RenderError::Cancelled);
@@ -244,14 +257,8 @@ pub fn render_samples<I: Integrator + ?Sized>(film: &mut Film, scene: &Scene, in
                         Some((j, p)) if j == index => p,
                         _ => pixel.insert((index, PixelSampler::with(sampler_kind, seed, x as u32, y as u32, spp))).1,
                     };
-                    let (mut sampler, u) = p.sample(i);
-                    let ([px, py], weight) = match filter_table {
-                        None => ([x as f32 + u[0], y as f32 + u[1]], 1.0),
-                        Some(t) => t.position(x, y, u),
-                    };
-                    let lens = if has_lens { sampler.next_2d() } else { [0.5; 2] };
-                    rays[k] = scene.camera.generate_ray([px * inv_width, py * inv_height], lens);
-                    (weights[k], at[k]) = (weight, (x, y));
+                    let (sampler, ray, weight) = camera_sample(&p, x, y, i);
+                    (rays[k], weights[k], at[k]) = (ray, weight, (x, y));
                     sampler
                 });
                 let radiance = kernel.li(&rays, n, &mut SamplerLanes::new(streams), &mut tile_rays);
@@ -262,12 +269,7 @@ pub fn render_samples<I: Integrator + ?Sized>(film: &mut Film, scene: &Scene, in
                         continue;
                     }
                     values[0] = l;
-                    if let Some(limit) = clamp {
-                        let m = l.max_channel();
-                        if m > limit {
-                            values[0] *= limit / m;
-                        }
-                    }
+                    clamp_sample(&mut values[..1], l, clamp);
                     tile.add_sample(at[k].0, at[k].1, weights[k], &values[..1]);
                 }
                 next += n;
@@ -285,17 +287,7 @@ pub fn render_samples<I: Integrator + ?Sized>(film: &mut Film, scene: &Scene, in
                     if i % CANCEL_CHECK == 0 && cancel.load(Ordering::Relaxed) {
                         return Err(RenderError::Cancelled);
                     }
-                    // The film position: the sampler's first pair, through the filter (a box's
-                    // is the pair itself, inside the pixel), and the sample's filter weight.
-                    let (mut sampler, u) = pixel.sample(i);
-                    let ([px, py], weight) = match filter_table {
-                        None => ([x as f32 + u[0], y as f32 + u[1]], 1.0),
-                        Some(t) => t.position(x, y, u),
-                    };
-                    // A pinhole camera draws no lens sample, which leaves the stratified
-                    // dimensions to the integrator.
-                    let lens = if has_lens { sampler.next_2d() } else { [0.5; 2] };
-                    let ray = scene.camera.generate_ray([px * inv_width, py * inv_height], lens);
+                    let (mut sampler, ray, weight) = camera_sample(&pixel, x, y, i);
                     // RGB mode borrows the constant; spectral mode draws this sample's wavelengths.
                     let drawn;
                     let wl = if spectral {
@@ -322,13 +314,8 @@ pub fn render_samples<I: Integrator + ?Sized>(film: &mut Film, scene: &Scene, in
                             *v = response.film(wl, t);
                         }
                     }
-                    if let Some(limit) = clamp {
-                        let m = l.max_channel();
-                        if m > limit {
-                            // The terms shrink with the sample, so they still sum to it.
-                            values[..radiance_layers].iter_mut().for_each(|v| *v *= limit / m);
-                        }
-                    }
+                    // The terms shrink with the sample, so they still sum to it.
+                    clamp_sample(&mut values[..radiance_layers], l, clamp);
                     if terms {
                         // The features are not radiance: neither converted nor clamped.
                         let f = sample.features;
@@ -363,6 +350,18 @@ pub fn render_samples<I: Integrator + ?Sized>(film: &mut Film, scene: &Scene, in
     film.samples.insert(samples).expect("checked above");
     let bad = nonfinite.load(Ordering::Relaxed);
     Ok(RenderStats { samples: total - bad, rays: rays.load(Ordering::Relaxed), nonfinite: bad, seconds: start.elapsed().as_secs_f64() })
+}
+
+/// `--clamp`: scales a sample's radiance `layers` (the image and its terms) by limit / max,
+/// where the image's value `l` has a channel above `limit`.
+#[inline]
+fn clamp_sample(layers: &mut [Color], l: Color, clamp: Option<f32>) {
+    if let Some(limit) = clamp {
+        let m = l.max_channel();
+        if m > limit {
+            layers.iter_mut().for_each(|v| *v *= limit / m);
+        }
+    }
 }
 
 #[cfg(test)]

@@ -110,6 +110,13 @@ pub fn mix64(mut z: u64) -> u64 {
     z ^ (z >> 31)
 }
 
+/// The hash of dimension `dimension` of the stream keyed `key` (a sample's, or a pixel's for
+/// the Sobol scrambles).
+#[inline(always)]
+fn dimension_hash(key: u64, dimension: u64) -> u64 {
+    mix64(key ^ dimension.wrapping_mul(0x9e37_79b9_7f4a_7c15))
+}
+
 /// The top 24 bits of `bits` as a number in [0, 1).
 #[inline(always)]
 fn unit_24(bits: u64) -> f32 {
@@ -269,7 +276,7 @@ impl Sampler {
     #[inline(always)]
     fn uniform(&mut self) -> f32 {
         self.dimension += 1;
-        unit_24(mix64(self.key ^ self.dimension.wrapping_mul(0x9e37_79b9_7f4a_7c15)))
+        unit_24(dimension_hash(self.key, self.dimension))
     }
 
     /// The dimension just drawn, counted within its stream.
@@ -290,7 +297,7 @@ impl Sampler {
     /// stream, dimension).
     #[inline(always)]
     fn sobol_seed(&self) -> u64 {
-        mix64(self.pixel_key ^ self.dimension.wrapping_mul(0x9e37_79b9_7f4a_7c15))
+        dimension_hash(self.pixel_key, self.dimension)
     }
 
     /// The order of the pixel's samples over the cells of the dimension just drawn.
@@ -408,10 +415,10 @@ impl SamplerLanes {
     #[inline(always)]
     fn independent(&mut self) -> [f32; LANES] {
         self.lanes.iter_mut().for_each(|s| s.dimension += 1);
-        let d = self.lanes[0].dimension.wrapping_mul(0x9e37_79b9_7f4a_7c15);
+        let d = self.lanes[0].dimension;
         let mut u = [0.0; LANES];
         for (u, &key) in u.iter_mut().zip(&self.keys) {
-            *u = unit_24(mix64(key ^ d));
+            *u = unit_24(dimension_hash(key, d));
         }
         u
     }

@@ -78,6 +78,8 @@ pub struct PathPacket<'a> {
 #[derive(Clone, Copy)]
 struct QuadLight {
     quad: Quad,
+    /// The area pdf of its points, 1 / area (`Quad::sample_area`'s).
+    inv_area: f32,
     radiance: [f32; 3],
     two_sided: bool,
 }
@@ -105,7 +107,7 @@ impl<'a> PathPacket<'a> {
             .iter()
             .map(|l| match l {
                 Light::Area(a) => match (a.shapes.as_slice(), &a.emission) {
-                    ([Shape::Quad(q)], Texture::Constant(c)) if a.by_area.is_none() => Some(QuadLight { quad: **q, radiance: c.rgb.to_array(), two_sided: a.two_sided }),
+                    ([Shape::Quad(q)], Texture::Constant(c)) if a.by_area.is_none() => Some(QuadLight { quad: **q, inv_area: 1.0 / q.area(), radiance: c.rgb.to_array(), two_sided: a.two_sided }),
                     _ => None,
                 },
                 _ => None,
@@ -353,7 +355,7 @@ impl PathPacket<'_> {
                 edge_u.set(i, q.quad.edge_u);
                 edge_v.set(i, q.quad.edge_v);
                 normal.set(i, q.quad.normal());
-                inv_area[i] = 1.0 / q.quad.area();
+                inv_area[i] = q.inv_area;
                 (p_select[i], two_sided[i]) = (ps, q.two_sided);
                 (radiance[0][i], radiance[1][i], radiance[2][i]) = (q.radiance[0], q.radiance[1], q.radiance[2]);
             }
@@ -373,7 +375,8 @@ impl PathPacket<'_> {
             let to = point - reference.get(i);
             let d2 = to.length_squared();
             let cos = ng.dot(to).abs() / d2.sqrt();
-            let solid = inv_area[i] * d2 / cos * 1.0;
+            // (The light's selection of its shape, by area, is certain: one quad.)
+            let solid = inv_area[i] * d2 / cos;
             let facing = two_sided[i] || ng.dot(reference.get(i) - point) > 0.0;
             sampled[i] = cos > 0.0 && facing && solid > 0.0 && solid.is_finite();
             // path::sample_light: with the light's selection probability.
