@@ -171,9 +171,9 @@ pub trait Integrator: Send + Sync {
     /// (r, g, b in RGB mode).
     fn li(&self, ray: &Ray, scene: &Scene, sampler: &mut Sampler, wl: &Wavelengths, sample: &mut RadianceSample) -> Sampled;
 
-    /// A kernel that renders eight of a pixel's samples at once with the same numbers as
-    /// [`Integrator::li`], where the integrator has one for `scene` (`path` on the scenes
-    /// [`PathPacket::new`] admits); used in RGB mode without terms. The default has none.
+    /// A kernel that renders eight samples at once (a tile's, pixel by pixel) with the same
+    /// numbers as [`Integrator::li`], where the integrator has one for `scene` (`path` on the
+    /// scenes [`PathPacket::new`] admits); used in RGB mode without terms. The default has none.
     fn packet<'a>(&self, _scene: &'a Scene) -> Option<PathPacket<'a>> {
         None
     }
