@@ -180,7 +180,8 @@ impl SceneBuilder {
         let ambient = edit::ambient_intensity(&lights);
         let light_selection = edit::select_lights_by_power(&lights, environment.as_ref(), background.rgb, edit::scene_radius(bvh.bounds()));
         let material_uses_uv = materials.iter().map(Material::uses_uv).collect();
-        Scene { meshes, shapes, shape_primitive, objects, material_uses_uv, materials, lights, camera, background, environment, ambient, light_selection, bvh, blocks }
+        let flat = blocks.is_empty() && (1..=FLAT_MAX_SHAPES).contains(&shapes.len());
+        Scene { meshes, shapes, shape_primitive, objects, material_uses_uv, materials, lights, camera, background, environment, ambient, light_selection, bvh, blocks, flat }
     }
 }
 
@@ -217,7 +218,15 @@ pub struct Scene {
     /// inline (one contiguous read per four triangle tests instead of primitive → shape → mesh
     /// indices → vertices); other shapes are tested through `shapes`.
     blocks: Vec<TriangleBlock>,
+    /// Every primitive is a shape and there are at most [`FLAT_MAX_SHAPES`]: single rays test
+    /// them all in order instead of walking the BVH.
+    flat: bool,
 }
+
+/// Scenes of at most this many shapes (no triangles) are traced without their BVH by single
+/// rays: a ray then pays no reciprocal direction, root box test or stack (POV-Ray, too, bounds
+/// nothing below three objects). The hits are the same.
+const FLAT_MAX_SHAPES: usize = 4;
 
 /// The leaf test of [`Scene::hit`]: keeps the nearest hit's primitive and shape parameters.
 struct Closest<'a> {
@@ -362,6 +371,16 @@ impl Scene {
     #[inline(always)]
     pub fn hit(&self, ray: &Ray) -> Option<Hit> {
         let mut r = *ray;
+        if self.flat {
+            let mut best = None;
+            for (s, shape) in self.shapes.iter().enumerate() {
+                if let Some((t, params)) = shape.intersect(&r, &self.meshes) {
+                    r.t_max = t;
+                    best = Some((s, params));
+                }
+            }
+            return best.map(|(s, params)| Hit { t: r.t_max, primitive: self.shape_primitive[s], params });
+        }
         let mut leaves = Closest::new(self, ray);
         self.bvh.traverse(&mut r, false, &mut leaves);
         leaves.hit(&r)
@@ -434,6 +453,9 @@ impl Scene {
     /// True when something blocks `ray` within (0, t_max).
     #[inline(always)]
     pub fn occluded(&self, ray: &Ray) -> bool {
+        if self.flat {
+            return self.shapes.iter().any(|shape| shape.intersect(ray, &self.meshes).is_some());
+        }
         let mut r = *ray;
         self.bvh.traverse(&mut r, true, Any { scene: self, triangle_ray: self.triangle_ray(ray) })
     }
@@ -615,6 +637,49 @@ mod tests {
             }
         }
         assert!(hits > 600, "the rays hit often enough to test ({hits})");
+    }
+
+    /// A scene of at most FLAT_MAX_SHAPES shapes is traced by single rays without its BVH: the
+    /// same hits, bit for bit, as the BVH's walk (`hit_batch`, `occluded_batch`), and the
+    /// brute-force nearest hit, for touching and overlapping shapes.
+    #[test]
+    fn flat_scenes_hit_as_their_bvh_does() {
+        let mut s = Sampler::new(13, 0, 0, 0, 1);
+        let m = |b: &mut SceneBuilder| b.add_material(Material { bsdf: Bsdf::Black, emission: None, two_sided: false, normal_map: None });
+        for count in 1..=FLAT_MAX_SHAPES + 1 {
+            let mut b = SceneBuilder::new();
+            let mat = m(&mut b);
+            // A floor quad, then spheres resting on it and overlapping one another.
+            b.add_shape(Shape::Quad(Box::new(Quad::new(vec3(-3.0, -1.0, 3.0), vec3(6.0, 0.0, 0.0), vec3(0.0, 0.0, -6.0)).unwrap())), mat);
+            for k in 1..count {
+                b.add_shape(Shape::Sphere(Sphere { center: vec3(k as f32 * 0.7 - 1.5, -0.2, 0.0), radius: 0.8 }), mat);
+            }
+            let frame = CameraFrame::look_at(vec3(0.0, 0.0, 5.0), Vec3::ZERO, vec3(0.0, 1.0, 0.0)).unwrap();
+            let scene = b.build(Camera { frame, projection: Projection::Orthographic { half_width: 1.0, half_height: 1.0 } });
+            assert_eq!(scene.flat, count <= FLAT_MAX_SHAPES);
+            let rays: Vec<Ray> = (0..3000)
+                .map(|_| {
+                    let mut ray = Ray::new(vec3(s.next_1d(), s.next_1d(), s.next_1d()) * 6.0 - Vec3::splat(3.0), square_to_uniform_sphere(s.next_2d()));
+                    ray.t_max = if s.next_1d() < 0.5 { 0.5 + 4.0 * s.next_1d() } else { f32::INFINITY };
+                    ray
+                })
+                .collect();
+            let bits = |h: Option<Hit>| h.map(|h| (h.t.to_bits(), h.primitive, h.params.map(f32::to_bits)));
+            let mut walked = vec![None; rays.len()];
+            scene.hit_batch(&rays, &mut walked);
+            let mut blocked = vec![false; rays.len()];
+            scene.occluded_batch(&rays, &mut blocked);
+            let mut found = 0;
+            for (i, ray) in rays.iter().enumerate() {
+                let hit = scene.hit(ray);
+                assert_eq!(bits(hit), bits(walked[i]), "{count} shapes, ray {i}");
+                assert_eq!(scene.occluded(ray), blocked[i], "{count} shapes, ray {i}");
+                let brute = (0..scene.primitive_count() as u32).filter_map(|p| scene.shape(p).intersect(ray, &scene.meshes).map(|h| h.0)).min_by(f32::total_cmp);
+                assert_eq!(hit.map(|h| h.t), brute, "{count} shapes, ray {i}");
+                found += hit.is_some() as u32;
+            }
+            assert!(found > 300 && found < 2700, "hits and misses both occur ({found})");
+        }
     }
 
     /// `hit_batch` and `occluded_batch` (several rays in flight) and `hit_packets` and
