@@ -223,6 +223,7 @@ pub struct PixelSampler {
     grid: Grid,
     cell_key: u32,
     count: u32,
+    inv_count: f32,
 }
 
 impl PixelSampler {
@@ -236,7 +237,7 @@ impl PixelSampler {
         let count = count.max(1);
         let pixel_key = mix64(mix64(seed ^ 0x9e37_79b9_7f4a_7c15) ^ (((y as u64) << 32) | x as u64));
         let grid = Grid::new(count);
-        PixelSampler { kind, pixel_key, grid, cell_key: (pixel_key >> 32) as u32 ^ 0x2545_f491, count }
+        PixelSampler { kind, pixel_key, grid, cell_key: (pixel_key >> 32) as u32 ^ 0x2545_f491, count, inv_count: 1.0 / count as f32 }
     }
 
     /// The stream of sample `index`, and its position within the pixel in [0,1)²: jittered in
@@ -249,7 +250,9 @@ impl PixelSampler {
     #[inline]
     pub fn sample(&self, index: u32) -> (Sampler, [f32; 2]) {
         let key = mix64(self.pixel_key ^ (index as u64).wrapping_mul(0xd1b5_4a32_d192_ed03));
-        let mut sampler = Sampler { kind: self.kind, reversed_sample: index.reverse_bits(), key, pixel_key: self.pixel_key, dimension: 0, index: index % self.count, count: self.count, inv_count: 1.0 / self.count as f32, grid: self.grid };
+        // The index's remainder (an integer division) only past the pixel's count.
+        let index_mod = if index < self.count { index } else { index % self.count };
+        let mut sampler = Sampler { kind: self.kind, reversed_sample: index.reverse_bits(), key, pixel_key: self.pixel_key, dimension: 0, index: index_mod, count: self.count, inv_count: self.inv_count, grid: self.grid };
         if self.kind != SamplerKind::Stratified {
             let position = sampler.next_2d();
             return (sampler, position);

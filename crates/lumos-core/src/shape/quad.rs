@@ -54,12 +54,19 @@ impl Quad {
     }
 
     /// Nearest hit in (0, t_max), with the (s, t) coordinates of the hit.
+    #[inline]
     pub fn intersect(&self, ray: &Ray) -> Option<(f32, f32, f32)> {
         let denom = self.normal.dot(ray.d);
         if denom == 0.0 {
             return None;
         }
-        let t = self.normal.dot(self.origin - ray.o) / denom;
+        let num = self.normal.dot(self.origin - ray.o);
+        // t = num / denom is not positive (or is NaN) where they are not both positive or both
+        // negative: known before the division.
+        if (num > 0.0) != (denom > 0.0) || num == 0.0 {
+            return None;
+        }
+        let t = num / denom;
         if !(t > 0.0 && t < ray.t_max) {
             return None;
         }

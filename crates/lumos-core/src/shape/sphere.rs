@@ -33,6 +33,7 @@ impl Sphere {
     }
 
     /// Nearest hit in (ε, t_max), where ε bounds the rounding error of the root.
+    #[inline]
     pub fn intersect(&self, ray: &Ray) -> Option<f32> {
         let f = ray.o - self.center;
         let a = ray.d.length_squared();
