@@ -268,10 +268,18 @@ impl Accumulators {
     #[inline]
     fn add(&mut self, i: usize, w: f32, values: &[Color]) {
         let w = w as f64;
-        self.weights[i] = self.weights[i].saturating_add(round_i64(w * WEIGHT_ONE));
+        // A box filter's weight is 1: its fixed point is a constant.
+        let fixed_w = if w == 1.0 { WEIGHT_ONE as i64 } else { round_i64(w * WEIGHT_ONE) };
+        self.weights[i] = self.weights[i].saturating_add(fixed_w);
         let scale = w * COLOR_ONE;
-        for (sum, v) in self.sums[i * self.layers..(i + 1) * self.layers].iter_mut().zip(values) {
-            add3(sum, &v.to_array().map(|c| round_i64(c as f64 * scale)));
+        let fixed = |v: &Color| v.to_array().map(|c| round_i64(c as f64 * scale));
+        if let (1, [v, ..]) = (self.layers, values) {
+            // The image alone (the common case): no slice of layers to walk.
+            add3(&mut self.sums[i], &fixed(v));
+        } else {
+            for (sum, v) in self.sums[i * self.layers..(i + 1) * self.layers].iter_mut().zip(values) {
+                add3(sum, &fixed(v));
+            }
         }
         if !self.squares.is_empty() {
             let scale = w * SQUARE_ONE;

@@ -224,6 +224,9 @@ pub struct PixelSampler {
     cell_key: u32,
     count: u32,
     inv_count: f32,
+    /// `sobol`: the shuffle and scrambles of the pixel position (dimension 1), the same for
+    /// all of the pixel's samples.
+    position_seeds: (u64, u32),
 }
 
 impl PixelSampler {
@@ -237,7 +240,8 @@ impl PixelSampler {
         let count = count.max(1);
         let pixel_key = mix64(mix64(seed ^ 0x9e37_79b9_7f4a_7c15) ^ (((y as u64) << 32) | x as u64));
         let grid = Grid::new(count);
-        PixelSampler { kind, pixel_key, grid, cell_key: (pixel_key >> 32) as u32 ^ 0x2545_f491, count, inv_count: 1.0 / count as f32 }
+        let seed = dimension_hash(pixel_key, 1);
+        PixelSampler { kind, pixel_key, grid, cell_key: (pixel_key >> 32) as u32 ^ 0x2545_f491, count, inv_count: 1.0 / count as f32, position_seeds: (seed, mix64(seed) as u32) }
     }
 
     /// The stream of sample `index`, and its position within the pixel in [0,1)²: jittered in
@@ -253,6 +257,12 @@ impl PixelSampler {
         // The index's remainder (an integer division) only past the pixel's count.
         let index_mod = if index < self.count { index } else { index % self.count };
         let mut sampler = Sampler { kind: self.kind, reversed_sample: index.reverse_bits(), key, pixel_key: self.pixel_key, dimension: 0, index: index_mod, count: self.count, inv_count: self.inv_count, grid: self.grid };
+        if self.kind == SamplerKind::Sobol {
+            // `next_2d`, its seeds computed once for the pixel.
+            sampler.dimension = 1;
+            let position = sobol::sample_2d(sampler.reversed_sample, self.position_seeds.0, self.position_seeds.1);
+            return (sampler, position);
+        }
         if self.kind != SamplerKind::Stratified {
             let position = sampler.next_2d();
             return (sampler, position);

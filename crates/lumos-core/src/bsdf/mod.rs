@@ -16,7 +16,7 @@ mod scatter;
 pub use conductor::{fresnel_conductor, k_for_reflectance, Conductor};
 pub use fresnel::{fresnel_dielectric, refract};
 pub use measured::{Measured, MeasuredTable};
-pub use pbr::Pbr;
+pub use pbr::{LocalPbr, Pbr};
 pub use phong::{Phong, PhongTerms};
 pub use scatter::BsdfSample;
 
@@ -165,7 +165,29 @@ impl Material {
     /// The diffuse and specular terms of f·cos θ_i for the local illumination model; specular
     /// and refractive materials scatter nothing here (docs/scene-format.md: `local`). `pbr` gives its whole
     /// f·|cos θ_i| (Lambert as `diffuse`, the rest as `specular`); `entering` (wo on the true
-    /// normal's side) picks the side of its transmission.
+    /// normal's side) picks the side of its transmission; `lobes` are [`Material::local_lobes`]
+    /// of this point.
+    #[inline(always)]
+    pub fn local_terms_at(&self, lobes: &LocalLobes, uv: [f32; 2], w: &Wavelengths, wo: Vec3, wi: Vec3, entering: bool) -> PhongTerms {
+        match (&self.bsdf, lobes) {
+            (Bsdf::Phong(p), LocalLobes::Phong(kd_ks)) => p.eval_terms_at(*kd_ks, wo, wi),
+            (Bsdf::Pbr(_), LocalLobes::Pbr(point)) => Pbr::eval_terms_at(point, wo, wi),
+            _ => self.local_terms(uv, w, wo, wi, entering),
+        }
+    }
+
+    /// What [`Material::local_terms_at`] needs of the textures at a shading point, looked up
+    /// once for all the lights there.
+    #[inline(always)]
+    pub fn local_lobes(&self, uv: [f32; 2], w: &Wavelengths, entering: bool) -> LocalLobes {
+        match &self.bsdf {
+            Bsdf::Phong(p) => LocalLobes::Phong(p.reflectances(uv, w)),
+            Bsdf::Pbr(p) => LocalLobes::Pbr(p.point(uv, w, entering)),
+            _ => LocalLobes::Other,
+        }
+    }
+
+    /// [`Material::local_terms_at`] with the textures looked up for this one direction.
     #[inline(always)]
     pub fn local_terms(&self, uv: [f32; 2], w: &Wavelengths, wo: Vec3, wi: Vec3, entering: bool) -> PhongTerms {
         match &self.bsdf {
@@ -178,3 +200,14 @@ impl Material {
         }
     }
 }
+/// A material's textures at one shading point ([`Material::local_lobes`]).
+#[derive(Clone, Copy, Debug)]
+pub enum LocalLobes {
+    /// K_D and K_S.
+    Phong([Sampled; 2]),
+    /// The `pbr` parameters.
+    Pbr(LocalPbr),
+    /// Looked up per light.
+    Other,
+}
+

@@ -76,6 +76,10 @@ pub(super) struct PbrPoint {
     eta: f32,
 }
 
+/// A `pbr` material's parameters looked up at one shading point ([`Pbr::point`]).
+#[derive(Clone, Copy, Debug)]
+pub struct LocalPbr(PbrPoint);
+
 /// Probabilities of choosing each lobe in `sample` (they sum to 1, or are all 0).
 #[derive(Clone, Copy, Debug)]
 pub(super) struct PbrLobes {
@@ -154,6 +158,18 @@ impl Pbr {
     #[inline(never)]
     pub fn eval_terms(&self, uv: [f32; 2], w: &Wavelengths, wo: Vec3, wi: Vec3, entering: bool) -> PhongTerms {
         self.at(uv, w, entering).eval_terms(wo, wi)
+    }
+
+    /// The material's parameters at a shading point, for [`Pbr::eval_terms_at`].
+    #[inline]
+    pub fn point(&self, uv: [f32; 2], w: &Wavelengths, entering: bool) -> LocalPbr {
+        LocalPbr(self.at(uv, w, entering))
+    }
+
+    /// [`Pbr::eval_terms`] with the textures looked up once for every light of a shading point.
+    #[inline]
+    pub fn eval_terms_at(point: &LocalPbr, wo: Vec3, wi: Vec3) -> PhongTerms {
+        point.0.eval_terms(wo, wi)
     }
 }
 

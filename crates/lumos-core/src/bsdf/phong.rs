@@ -47,16 +47,35 @@ impl Phong {
     /// `wi` toward the light), both terms zero unless both directions are above the surface.
     #[inline(always)]
     pub fn eval_terms(&self, uv: [f32; 2], w: &Wavelengths, wo: Vec3, wi: Vec3) -> PhongTerms {
+        self.eval_terms_with(|| self.kd.reflectance(uv, w), || self.ks.reflectance(uv, w), wo, wi)
+    }
+
+    /// [`Phong::eval_terms`] with K_D and K_S looked up once for every light of a shading
+    /// point ([`Phong::reflectances`]).
+    #[inline(always)]
+    pub fn eval_terms_at(&self, kd_ks: [Sampled; 2], wo: Vec3, wi: Vec3) -> PhongTerms {
+        self.eval_terms_with(|| kd_ks[0], || kd_ks[1], wo, wi)
+    }
+
+    /// K_D and K_S at `uv`.
+    #[inline(always)]
+    pub fn reflectances(&self, uv: [f32; 2], w: &Wavelengths) -> [Sampled; 2] {
+        [self.kd.reflectance(uv, w), self.ks.reflectance(uv, w)]
+    }
+
+    /// The terms, K_D and K_S given by `kd` and `ks` (called only where needed).
+    #[inline(always)]
+    fn eval_terms_with(&self, kd: impl FnOnce() -> Sampled, ks: impl FnOnce() -> Sampled, wo: Vec3, wi: Vec3) -> PhongTerms {
         let cos_i = wi.z;
         if cos_i <= 0.0 || wo.z <= 0.0 {
             return PhongTerms::default();
         }
         use crate::perturb::{is, Perturbation};
         let cosine = if is(Perturbation::LambertCosine) { 1.0 } else { cos_i };
-        let diffuse = self.kd.reflectance(uv, w) * (INV_PI * cosine);
+        let diffuse = kd() * (INV_PI * cosine);
         // R = reflection of L about N; in the local frame that negates x and y.
         let v_dot_r = wo.x * -wi.x + wo.y * -wi.y + wo.z * wi.z;
-        let ks = if v_dot_r > 0.0 { self.ks.reflectance(uv, w) } else { Sampled::BLACK };
+        let ks = if v_dot_r > 0.0 { ks() } else { Sampled::BLACK };
         let specular = if ks.is_black() {
             Sampled::BLACK
         } else {

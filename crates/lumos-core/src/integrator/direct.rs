@@ -7,7 +7,7 @@
 //! Shadow rays leave the surface outside its error bound and stop short of the light by a
 //! relative 10⁻⁴ (pbrt's ShadowEpsilon), so neither end can shadow itself.
 
-use crate::bsdf::{Material, PhongTerms};
+use crate::bsdf::{LocalLobes, Material, PhongTerms};
 use crate::light::Light;
 use crate::math::{offset_ray_origin, Frame, Ray, Vec3, PI};
 use crate::sampler::Sampler;
@@ -74,9 +74,9 @@ pub fn shadow_ray(g: &SurfaceGeometry, wi: Vec3, target: ShadowTarget) -> Ray {
 /// `shadows`, the sample counts only if a shadow ray reaches `target`.
 #[inline(always)]
 #[allow(clippy::too_many_arguments)]
-fn add_light_sample(scene: &Scene, sp: &ShadingPoint, wi: Vec3, weight: Sampled, target: ShadowTarget, shadows: bool, total: &mut PhongTerms, rays: &mut u64) {
+fn add_light_sample(scene: &Scene, sp: &ShadingPoint, lobes: &LocalLobes, wi: Vec3, weight: Sampled, target: ShadowTarget, shadows: bool, total: &mut PhongTerms, rays: &mut u64) {
     let g = sp.geometry;
-    let t = sp.material.local_terms(g.uv, sp.wl, sp.wo, sp.frame.to_local(wi), sp.entering);
+    let t = sp.material.local_terms_at(lobes, g.uv, sp.wl, sp.wo, sp.frame.to_local(wi), sp.entering);
     if t.diffuse.is_black() && t.specular.is_black() {
         return;
     }
@@ -98,13 +98,15 @@ pub fn direct_lighting(scene: &Scene, sp: &ShadingPoint, sampler: &mut Sampler, 
     if !sp.material.has_local_terms() {
         return total;
     }
+    // The textures once for all the lights (the same values as per light).
+    let lobes = sp.material.local_lobes(g.uv, sp.wl, sp.entering);
     for light in &scene.lights {
         match light {
             Light::Ambient(_) => {}
-            Light::Directional(d) => add_light_sample(scene, sp, d.to_light, d.intensity.emission(sp.wl) * PI, ShadowTarget::Infinity, shadows, &mut total, rays),
+            Light::Directional(d) => add_light_sample(scene, sp, &lobes, d.to_light, d.intensity.emission(sp.wl) * PI, ShadowTarget::Infinity, shadows, &mut total, rays),
             Light::Point(p) => {
                 if let Some((wi, intensity)) = p.arriving(g.p, sp.wl) {
-                    add_light_sample(scene, sp, wi, intensity * PI, ShadowTarget::Point(p.position), shadows, &mut total, rays);
+                    add_light_sample(scene, sp, &lobes, wi, intensity * PI, ShadowTarget::Point(p.position), shadows, &mut total, rays);
                 }
             }
             Light::Area(a) => {
@@ -116,7 +118,7 @@ pub fn direct_lighting(scene: &Scene, sp: &ShadingPoint, sampler: &mut Sampler, 
                     if let Some(s) = a.sample(g.p, u_select, u, &scene.meshes, sp.wl) {
                         let wi = (s.geometry.p - g.p).normalize();
                         if wi.is_finite() {
-                            add_light_sample(scene, sp, wi, s.radiance / (s.pdf * n as f32), ShadowTarget::Surface(&s.geometry), shadows, &mut total, rays);
+                            add_light_sample(scene, sp, &lobes, wi, s.radiance / (s.pdf * n as f32), ShadowTarget::Surface(&s.geometry), shadows, &mut total, rays);
                         }
                     }
                 }
