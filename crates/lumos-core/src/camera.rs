@@ -159,6 +159,34 @@ impl Camera {
         Some(CameraConnection { wi, dist, lens_point, film, importance, pdf: dist * dist / (cos * lens_area), pdf_dir: importance * lens_area * cos })
     }
 
+    /// A perspective camera without a lens: [`Camera::generate_pinhole_rays`] makes its rays.
+    pub fn is_pinhole(&self) -> bool {
+        matches!(self.projection, Projection::Perspective { aperture_radius, .. } if aperture_radius <= 0.0)
+    }
+
+    /// [`Camera::generate_ray`] through the film points (`x[k]`, `y[k]`) of a pinhole camera,
+    /// in loops over the points that vectorise (the same rays); `None` for a lens or an
+    /// orthographic camera.
+    #[inline(always)]
+    pub fn generate_pinhole_rays<const L: usize>(&self, x: &[f32; L], y: &[f32; L]) -> Option<[Ray; L]> {
+        let Projection::Perspective { half_width, half_height, aperture_radius, .. } = self.projection else { return None };
+        if aperture_radius > 0.0 {
+            return None;
+        }
+        let f = &self.frame;
+        let mut d = [[0.0f32; L]; 3];
+        for k in 0..L {
+            // generate_ray's operations, in its order.
+            let (a, b) = ((2.0 * x[k] - 1.0) * half_width, (1.0 - 2.0 * y[k]) * half_height);
+            let v = [f.forward.x + f.right.x * a + f.up.x * b, f.forward.y + f.right.y * a + f.up.y * b, f.forward.z + f.right.z * a + f.up.z * b];
+            let inv = 1.0 / (v[0] * v[0] + v[1] * v[1] + v[2] * v[2]).sqrt();
+            for (c, v) in d.iter_mut().zip(v) {
+                c[k] = v * inv;
+            }
+        }
+        Some(std::array::from_fn(|k| Ray::new(f.position, Vec3 { x: d[0][k], y: d[1][k], z: d[2][k] })))
+    }
+
     /// The ray through film point `film` (in [0,1]², y down), with `lens` in [0,1]² for the thin lens.
     #[inline(always)]
     pub fn generate_ray(&self, film: [f32; 2], lens: [f32; 2]) -> Ray {

@@ -22,9 +22,6 @@ use std::time::Instant;
 /// Tile edge in pixels.
 const TILE: usize = 16;
 
-/// Samples between two looks at the cancel flag within a pixel.
-const CANCEL_CHECK: u32 = 64;
-
 /// Camera samples per batch of tiles for an integrator that splats: bounds the splats held at
 /// once (a few per sample) to tens of megabytes.
 const SPLAT_BATCH_SAMPLES: usize = 1 << 20;
@@ -164,7 +161,7 @@ pub fn develop(film: &Film, stats: RenderStats) -> Result<RenderOutput, OutOfMem
 }
 
 /// Renders on the current rayon pool. `progress(done, total)` is called with pixel-sample counts
-/// as tiles finish; raising `cancel` stops the render within [`CANCEL_CHECK`] samples on every
+/// as tiles finish; raising `cancel` stops the render within [`LANES`] samples on every
 /// thread and returns [`RenderError::Cancelled`].
 pub fn render<I: Integrator + ?Sized>(scene: &Scene, integrator: &I, settings: &RenderSettings, progress: &(dyn Fn(u64, u64) + Sync), cancel: &AtomicBool) -> Result<RenderOutput, RenderError> {
     let mut film = film_for(settings, integrator, false)?;
@@ -203,6 +200,7 @@ pub fn render_samples<I: Integrator + ?Sized>(film: &mut Film, scene: &Scene, in
     let nonfinite = AtomicU64::new(0);
     let (inv_width, inv_height) = (1.0 / width as f32, 1.0 / height as f32);
     let has_lens = scene.camera.has_lens();
+    let pinhole = scene.camera.is_pinhole();
     let filter_table = (filter != Filter::Box).then(|| filter.table());
     let variance = film.has_variance();
     // The packet kernel, where the integrator has one for this scene (RGB, no terms).
@@ -220,6 +218,31 @@ pub fn render_samples<I: Integrator + ?Sized>(film: &mut Film, scene: &Scene, in
         let lens = if has_lens { sampler.next_2d() } else { [0.5; 2] };
         (sampler, scene.camera.generate_ray([px * inv_width, py * inv_height], lens), weight)
     };
+    // The camera samples of eight (pixel, index) pairs: with a box filter and a pinhole camera
+    // under `sobol`, their positions and rays in loops over the eight that vectorise (the same
+    // numbers as `camera_sample`'s).
+    let camera_lanes = |pixels: &[PixelSampler; LANES], at: &[(usize, usize); LANES], indices: &[u32; LANES]| -> ([Sampler; LANES], [Ray; LANES], [f32; LANES]) {
+        if filter_table.is_none() && pinhole && sampler_kind == SamplerKind::Sobol {
+            let lanes = PinholeLanes { camera: &scene.camera, pixels, at, indices, inv_size: [inv_width, inv_height] };
+            #[cfg(target_arch = "x86_64")]
+            if crate::sampler::avx2() {
+                // SAFETY: the CPU has AVX2 (checked at run time).
+                #[allow(unsafe_code)]
+                let (streams, rays) = unsafe { lanes.generate_avx2() };
+                return (streams, rays, [1.0; LANES]);
+            }
+            let (streams, rays) = lanes.generate();
+            return (streams, rays, [1.0; LANES]);
+        }
+        let mut rays = [Ray::new(Vec3::ZERO, Vec3::ZERO); LANES];
+        let mut weights = [1.0f32; LANES];
+        let streams = std::array::from_fn(|k| {
+            let (stream, ray, weight) = camera_sample(&pixels[k], at[k].0, at[k].1, indices[k]);
+            (rays[k], weights[k]) = (ray, weight);
+            stream
+        });
+        (streams, rays, weights)
+    };
     let render_tile = |&(x0, y0): &(usize, usize)| -> TileResult {
         if cancel.load(Ordering::Relaxed) {
             return Err(RenderError::Cancelled);
@@ -232,35 +255,51 @@ pub fn render_samples<I: Integrator + ?Sized>(film: &mut Film, scene: &Scene, in
         let mut values = [Color::BLACK; 1 + AOV_NAMES.len()];
         // The layers of radiance (the image and its terms), which clamping scales.
         let radiance_layers = if terms { 1 + TERM_NAMES.len() } else { 1 };
-        if let Some(kernel) = &packet {
-            // The tile's samples pixel by pixel, eight at a time (a packet may span pixels, so
-            // that a pass of few samples per pixel still fills its lanes); the same numbers as
-            // one by one below.
-            let width = x1 - x0;
-            let pairs = width * (y1 - y0) * count as usize;
-            let mut pixel: Option<(usize, PixelSampler)> = None;
-            let mut next = 0;
-            while next < pairs {
-                if cancel.load(Ordering::Relaxed) {
-                    return Err(RenderError::Cancelled);
+        // The tile's samples pixel by pixel, eight at a time (a run of eight may span pixels, so
+        // that a pass of few samples per pixel still fills it): their camera samples at once,
+        // then the packet kernel over them, or the integrator sample by sample. The same numbers,
+        // and the same order into the film, as one sample after another.
+        let pairs = (x1 - x0) * (y1 - y0) * count as usize;
+        let mut pixel: Option<(usize, PixelSampler)> = None;
+        // The next (pixel of the tile, sample index) pair: the pixel's number in the tile, its
+        // position, the index.
+        let (mut cursor, mut index) = (0usize, samples.start);
+        let (mut cx, mut cy) = (x0, y0);
+        let advance = |cursor: &mut usize, cx: &mut usize, cy: &mut usize, index: &mut u32| {
+            *index += 1;
+            if *index == samples.end {
+                *index = samples.start;
+                *cursor += 1;
+                *cx += 1;
+                if *cx == x1 {
+                    (*cx, *cy) = (x0, *cy + 1);
                 }
-                let n = (pairs - next).min(LANES);
-                let mut weights = [1.0f32; LANES];
-                let mut rays = [Ray::new(Vec3::ZERO, Vec3::ZERO); LANES];
-                let mut at = [(0, 0); LANES];
-                // Idle lanes (past `n`) repeat the last sample and are not traced.
-                let streams: [Sampler; LANES] = std::array::from_fn(|k| {
-                    let pair = next + k.min(n - 1);
-                    let (index, i) = (pair / count as usize, samples.start + (pair % count as usize) as u32);
-                    let (x, y) = (x0 + index % width, y0 + index / width);
-                    let p = match pixel {
-                        Some((j, p)) if j == index => p,
-                        _ => pixel.insert((index, PixelSampler::with(sampler_kind, seed, x as u32, y as u32, spp))).1,
-                    };
-                    let (sampler, ray, weight) = camera_sample(&p, x, y, i);
-                    (rays[k], weights[k], at[k]) = (ray, weight, (x, y));
-                    sampler
-                });
+            }
+        };
+        let mut next = 0;
+        while next < pairs {
+            if cancel.load(Ordering::Relaxed) {
+                return Err(RenderError::Cancelled);
+            }
+            let n = (pairs - next).min(LANES);
+            let mut at = [(0, 0); LANES];
+            let mut indices = [0u32; LANES];
+            // Idle lanes (past `n`) repeat the last sample and are not traced.
+            let pixels: [PixelSampler; LANES] = std::array::from_fn(|k| {
+                (at[k], indices[k]) = ((cx, cy), index);
+                let p = match pixel {
+                    Some((j, p)) if j == cursor => p,
+                    _ => pixel.insert((cursor, PixelSampler::with(sampler_kind, seed, cx as u32, cy as u32, spp))).1,
+                };
+                if k + 1 < n {
+                    advance(&mut cursor, &mut cx, &mut cy, &mut index);
+                }
+                p
+            });
+            // Past the chunk's last pair.
+            advance(&mut cursor, &mut cx, &mut cy, &mut index);
+            let (streams, rays, weights) = camera_lanes(&pixels, &at, &indices);
+            if let Some(kernel) = &packet {
                 let radiance = kernel.li(&rays, n, &mut SamplerLanes::new(streams), &mut tile_rays);
                 for k in 0..n {
                     let l = response.film(&Wavelengths::RGB, radiance[k]);
@@ -273,58 +312,47 @@ pub fn render_samples<I: Integrator + ?Sized>(film: &mut Film, scene: &Scene, in
                     tile.add_sample(at[k].0, at[k].1, weights[k], &values[..1]);
                 }
                 next += n;
+                continue;
             }
-        }
-        // One sample at a time, where no packet kernel took the tile.
-        let rows = if packet.is_some() { y0..y0 } else { y0..y1 };
-        for y in rows {
-            for x in x0..x1 {
-                let pixel = PixelSampler::with(sampler_kind, seed, x as u32, y as u32, spp);
-                for i in samples.clone() {
-                    // Checked every CANCEL_CHECK samples too, so that a render stops within
-                    // that many samples per thread whatever its spp (an uncontended relaxed
-                    // load: free beside the samples).
-                    if i % CANCEL_CHECK == 0 && cancel.load(Ordering::Relaxed) {
-                        return Err(RenderError::Cancelled);
-                    }
-                    let (mut sampler, ray, weight) = camera_sample(&pixel, x, y, i);
-                    // RGB mode borrows the constant; spectral mode draws this sample's wavelengths.
-                    let drawn;
-                    let wl = if spectral {
-                        drawn = Wavelengths::sample(sampler.wavelength_sample());
-                        &drawn
-                    } else {
-                        &Wavelengths::RGB
-                    };
-                    let mut sample = RadianceSample::default();
-                    if !terms {
-                        sample.features = Features::skipped();
-                    }
-                    let l = response.film(wl, integrator.li_splat(&ray, scene, &mut sampler, wl, &mut sample, &mut splats));
-                    tile_rays += sample.rays;
-                    // The terms sum to `l`, so a non-finite term makes `l` non-finite; they
-                    // need their own check only when they are written.
-                    if !l.is_finite() || (terms && sample.terms.iter().any(|t| !t.is_finite())) {
-                        tile_bad += 1;
-                        continue;
-                    }
-                    values[0] = l;
-                    if terms {
-                        for (v, t) in values[1..].iter_mut().zip(sample.terms) {
-                            *v = response.film(wl, t);
-                        }
-                    }
-                    // The terms shrink with the sample, so they still sum to it.
-                    clamp_sample(&mut values[..radiance_layers], l, clamp);
-                    if terms {
-                        // The features are not radiance: neither converted nor clamped.
-                        let f = sample.features;
-                        values[radiance_layers] = f.albedo;
-                        values[radiance_layers + 1] = Color::new(f.normal.x, f.normal.y, f.normal.z);
-                    }
-                    tile.add_sample(x, y, weight, &values[..layers]);
+            for (k, mut sampler) in streams.into_iter().enumerate().take(n) {
+                let (ray, weight, (x, y)) = (rays[k], weights[k], at[k]);
+                // RGB mode borrows the constant; spectral mode draws this sample's wavelengths.
+                let drawn;
+                let wl = if spectral {
+                    drawn = Wavelengths::sample(sampler.wavelength_sample());
+                    &drawn
+                } else {
+                    &Wavelengths::RGB
+                };
+                let mut sample = RadianceSample::default();
+                if !terms {
+                    sample.features = Features::skipped();
                 }
+                let l = response.film(wl, integrator.li_splat(&ray, scene, &mut sampler, wl, &mut sample, &mut splats));
+                tile_rays += sample.rays;
+                // The terms sum to `l`, so a non-finite term makes `l` non-finite; they
+                // need their own check only when they are written.
+                if !l.is_finite() || (terms && sample.terms.iter().any(|t| !t.is_finite())) {
+                    tile_bad += 1;
+                    continue;
+                }
+                values[0] = l;
+                if terms {
+                    for (v, t) in values[1..].iter_mut().zip(sample.terms) {
+                        *v = response.film(wl, t);
+                    }
+                }
+                // The terms shrink with the sample, so they still sum to it.
+                clamp_sample(&mut values[..radiance_layers], l, clamp);
+                if terms {
+                    // The features are not radiance: neither converted nor clamped.
+                    let f = sample.features;
+                    values[radiance_layers] = f.albedo;
+                    values[radiance_layers + 1] = Color::new(f.normal.x, f.normal.y, f.normal.z);
+                }
+                tile.add_sample(x, y, weight, &values[..layers]);
             }
+            next += n;
         }
         rays.fetch_add(tile_rays, Ordering::Relaxed);
         nonfinite.fetch_add(tile_bad, Ordering::Relaxed);
@@ -350,6 +378,36 @@ pub fn render_samples<I: Integrator + ?Sized>(film: &mut Film, scene: &Scene, in
     film.samples.insert(samples).expect("checked above");
     let bad = nonfinite.load(Ordering::Relaxed);
     Ok(RenderStats { samples: total - bad, rays: rays.load(Ordering::Relaxed), nonfinite: bad, seconds: start.elapsed().as_secs_f64() })
+}
+
+/// The camera samples of eight (pixel, index) pairs of a render with a box filter, a pinhole
+/// camera and the `sobol` sampler: their positions and rays computed in loops over the eight
+/// (the same numbers as one by one).
+struct PinholeLanes<'a> {
+    camera: &'a crate::camera::Camera,
+    pixels: &'a [PixelSampler; LANES],
+    at: &'a [(usize, usize); LANES],
+    indices: &'a [u32; LANES],
+    inv_size: [f32; 2],
+}
+
+impl PinholeLanes<'_> {
+    /// The streams (past the position) and camera rays.
+    #[inline(always)]
+    fn generate(&self) -> ([Sampler; LANES], [Ray; LANES]) {
+        let (streams, [u, v]) = PixelSampler::sample_lanes(self.pixels, self.indices);
+        let px: [f32; LANES] = std::array::from_fn(|k| (self.at[k].0 as f32 + u[k]) * self.inv_size[0]);
+        let py: [f32; LANES] = std::array::from_fn(|k| (self.at[k].1 as f32 + v[k]) * self.inv_size[1]);
+        (streams, self.camera.generate_pinhole_rays(&px, &py).expect("a pinhole camera"))
+    }
+
+    /// [`PinholeLanes::generate`] compiled for AVX2 (the hashes' 32-bit multiplications, the
+    /// bit reversals, square roots and divisions eight-wide); IEEE arithmetic rounds the same.
+    #[cfg(target_arch = "x86_64")]
+    #[target_feature(enable = "avx2")]
+    fn generate_avx2(&self) -> ([Sampler; LANES], [Ray; LANES]) {
+        self.generate()
+    }
 }
 
 /// `--clamp`: scales a sample's radiance `layers` (the image and its terms) by limit / max,
@@ -485,7 +543,8 @@ mod tests {
         assert_eq!(develop(&top, RenderStats::default()).unwrap().beauty, develop(&whole, RenderStats::default()).unwrap().beauty);
     }
 
-    /// A raised flag stops the render within 64 samples, not at the end of the pixel or tile.
+    /// A raised flag stops the render within eight samples (LANES), not at the end of the pixel
+    /// or tile.
     #[test]
     fn cancel_stops_within_a_few_samples() {
         let mut b = SceneBuilder::new();
@@ -501,7 +560,7 @@ mod tests {
         let pool = rayon::ThreadPoolBuilder::new().num_threads(1).build().unwrap();
         let result = pool.install(|| render(&scene, &integrator, &settings, &|_, _| {}, &cancel));
         assert_eq!(result.unwrap_err(), RenderError::Cancelled);
-        // Samples 70..128 of that pixel still run; the look at sample 128 stops it.
-        assert_eq!(integrator.calls.load(Ordering::Relaxed), 3 * spp as usize + 2 * CANCEL_CHECK as usize);
+        // The rest of its run of eight samples still runs; the look before the next run stops it.
+        assert_eq!(integrator.calls.load(Ordering::Relaxed), (3 * spp as usize + 70).next_multiple_of(LANES));
     }
 }

@@ -253,10 +253,7 @@ impl PixelSampler {
     /// numbers; independent: two uniform numbers.)
     #[inline]
     pub fn sample(&self, index: u32) -> (Sampler, [f32; 2]) {
-        let key = mix64(self.pixel_key ^ (index as u64).wrapping_mul(0xd1b5_4a32_d192_ed03));
-        // The index's remainder (an integer division) only past the pixel's count.
-        let index_mod = if index < self.count { index } else { index % self.count };
-        let mut sampler = Sampler { kind: self.kind, reversed_sample: index.reverse_bits(), key, pixel_key: self.pixel_key, dimension: 0, index: index_mod, count: self.count, inv_count: self.inv_count, grid: self.grid };
+        let mut sampler = self.stream(index, index.reverse_bits());
         if self.kind == SamplerKind::Sobol {
             // `next_2d`, its seeds computed once for the pixel.
             sampler.dimension = 1;
@@ -271,6 +268,39 @@ impl PixelSampler {
         let cell = shuffle(index % cells, cells, self.cell_key);
         let position = self.grid.jitter(cell, &mut sampler);
         (sampler, position)
+    }
+
+    /// The stream of sample `index` (`reversed` its bit reversal) before its first number.
+    #[inline(always)]
+    fn stream(&self, index: u32, reversed: u32) -> Sampler {
+        let key = mix64(self.pixel_key ^ (index as u64).wrapping_mul(0xd1b5_4a32_d192_ed03));
+        // The index's remainder (an integer division) only past the pixel's count.
+        let index_mod = if index < self.count { index } else { index % self.count };
+        Sampler { kind: self.kind, reversed_sample: reversed, key, pixel_key: self.pixel_key, dimension: 0, index: index_mod, count: self.count, inv_count: self.inv_count, grid: self.grid }
+    }
+
+    /// [`PixelSampler::sample`] of sample `indices[k]` of pixel `pixels[k]` for each lane `k`
+    /// (pixels of one sampler kind), the positions as rows of x and y: under `sobol` the points
+    /// of all lanes in one loop that vectorises (the same numbers).
+    #[inline(always)]
+    pub fn sample_lanes(pixels: &[PixelSampler; LANES], indices: &[u32; LANES]) -> ([Sampler; LANES], [[f32; LANES]; 2]) {
+        let mut position = [[0.0; LANES]; 2];
+        if pixels[0].kind != SamplerKind::Sobol {
+            let streams = std::array::from_fn(|k| {
+                let (stream, [x, y]) = pixels[k].sample(indices[k]);
+                (position[0][k], position[1][k]) = (x, y);
+                stream
+            });
+            return (streams, position);
+        }
+        let reversed = indices.map(u32::reverse_bits);
+        let seeds: [(u64, u32); LANES] = std::array::from_fn(|k| pixels[k].position_seeds);
+        for k in 0..LANES {
+            [position[0][k], position[1][k]] = sobol::sample_2d(reversed[k], seeds[k].0, seeds[k].1);
+        }
+        // As `sample`: the position was the stream's first draw.
+        let streams = std::array::from_fn(|k| Sampler { dimension: 1, ..pixels[k].stream(indices[k], reversed[k]) });
+        (streams, position)
     }
 
     /// Samples per pixel.
@@ -414,6 +444,14 @@ pub struct SamplerLanes {
 
 /// Lanes of a packet: eight, an AVX register of floats.
 pub const LANES: usize = 8;
+
+/// Whether the CPU has AVX2 (detected once): the lane loops then run in functions compiled
+/// for it.
+#[cfg(target_arch = "x86_64")]
+pub(crate) fn avx2() -> bool {
+    static AVX2: std::sync::OnceLock<bool> = std::sync::OnceLock::new();
+    *AVX2.get_or_init(|| is_x86_feature_detected!("avx2"))
+}
 
 impl SamplerLanes {
     /// The streams `lanes` (of one render's samples, each having drawn as many numbers).

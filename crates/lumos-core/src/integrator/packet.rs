@@ -23,6 +23,8 @@ use super::path::{emitter_pdf, power_heuristic, Path, ROULETTE_DEPTH, ROULETTE_T
 use crate::bsdf::Bsdf;
 use crate::light::Light;
 use crate::math::{gamma, offset_ray_origin, vec3, Frame, Ray, Vec3, INV_PI, PI};
+#[cfg(target_arch = "x86_64")]
+use crate::sampler::avx2;
 use crate::sampler::{SamplerLanes, LANES};
 use crate::sampling::{square_to_cosine_hemisphere, square_to_uniform_sphere};
 use crate::scene::Scene;
@@ -56,13 +58,6 @@ impl V3 {
 fn packets_disabled() -> bool {
     static OFF: OnceLock<bool> = OnceLock::new();
     *OFF.get_or_init(|| std::env::var("LUMOS_PATH_KERNEL").is_ok_and(|v| v == "scalar"))
-}
-
-/// Whether the CPU has AVX2 (detected once).
-#[cfg(target_arch = "x86_64")]
-fn avx2() -> bool {
-    static AVX2: OnceLock<bool> = OnceLock::new();
-    *AVX2.get_or_init(|| is_x86_feature_detected!("avx2"))
 }
 
 /// The packet kernel of `path` for one scene.
