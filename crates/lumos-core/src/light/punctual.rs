@@ -89,7 +89,7 @@ impl Spot {
 impl Point {
     /// The unit direction from `p` to the light and the intensity arriving at `p`; `None` at the
     /// light's own position.
-    #[inline]
+    #[inline(always)]
     pub fn arriving(&self, p: Vec3, w: &Wavelengths) -> Option<(Vec3, Sampled)> {
         let to = self.position - p;
         let dist = to.length();
@@ -100,8 +100,20 @@ impl Point {
     }
 
     /// Intensity arriving at distance `d` in unit direction `w` from the light.
-    #[inline]
+    #[inline(always)]
     pub fn intensity_at(&self, d: f32, dir: Vec3, w: &Wavelengths) -> Sampled {
+        // A plain point light (no cone, profile or range, 1/d²): the general expression's
+        // factors are then exactly 1, 1 and d², so this is its value bit for bit.
+        let plain = self.spot.is_none() && self.profile.is_none() && self.range.is_none() && self.attenuation == [0.0, 0.0, 1.0];
+        if plain && d.is_finite() && !crate::perturb::is(crate::perturb::Perturbation::InverseDistance) {
+            return self.intensity.emission(w) * (1.0 / (d * d));
+        }
+        self.intensity_general(d, dir, w)
+    }
+
+    /// [`Point::intensity_at`] of any point light.
+    #[inline(never)]
+    fn intensity_general(&self, d: f32, dir: Vec3, w: &Wavelengths) -> Sampled {
         let (window, polynomial) = self.falloff(d);
         self.intensity.emission(w) * (self.angular(dir) * window / polynomial)
     }
@@ -152,6 +164,24 @@ mod tests {
     fn attenuation_divides() {
         let p = Point { position: Vec3::ZERO, intensity: Color::grey(8.0).into(), attenuation: [1.0, 0.5, 0.25], spot: None, range: None, profile: None };
         assert_eq!(p.intensity_at(2.0, vec3(1.0, 0.0, 0.0), &Wavelengths::RGB).0[0], 8.0 / 3.0);
+    }
+
+    /// A plain point light's short path gives the general expression's bits, from distances that
+    /// underflow d² to ones that overflow it, in RGB and spectral mode.
+    #[test]
+    fn plain_point_lights_give_the_general_value() {
+        let p = Point { position: Vec3::ZERO, intensity: Color::new(8.0, 3.0, 0.5).into(), attenuation: [0.0, 0.0, 1.0], spot: None, range: None, profile: None };
+        let spectral = Wavelengths::sample(0.37);
+        let w = vec3(0.0, 1.0, 0.0);
+        let mut d = 1e-30f32;
+        while d < 1e30 {
+            for wl in [&Wavelengths::RGB, &spectral] {
+                let (short, general) = (p.intensity_at(d, w, wl), p.intensity_general(d, w, wl));
+                assert_eq!(short.0.map(f32::to_bits), general.0.map(f32::to_bits), "d = {d}");
+            }
+            d *= 1.37;
+        }
+        assert_eq!(p.intensity_at(2.0, w, &Wavelengths::RGB).0[0], 2.0);
     }
 
     /// The range window: (1 − (d/r)⁴)² inside the range (r = 2), zero from the range on.
