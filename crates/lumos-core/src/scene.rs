@@ -454,7 +454,14 @@ impl Scene {
     #[inline(always)]
     pub fn occluded(&self, ray: &Ray) -> bool {
         if self.flat {
-            return self.shapes.iter().any(|shape| shape.intersect(ray, &self.meshes).is_some());
+            // A loop, not `Iterator::any`: that stayed a call, the shadow ray passed through
+            // memory just after it was written (a stalled load at every shadow ray).
+            for shape in &self.shapes {
+                if shape.intersect(ray, &self.meshes).is_some() {
+                    return true;
+                }
+            }
+            return false;
         }
         let mut r = *ray;
         self.bvh.traverse(&mut r, true, Any { scene: self, triangle_ray: self.triangle_ray(ray) })
