@@ -201,6 +201,8 @@ pub fn render_samples<I: Integrator + ?Sized>(film: &mut Film, scene: &Scene, in
     let (inv_width, inv_height) = (1.0 / width as f32, 1.0 / height as f32);
     let has_lens = scene.camera.has_lens();
     let pinhole = scene.camera.is_pinhole();
+    #[cfg(target_arch = "x86_64")]
+    let avx2 = crate::sampler::avx2();
     let filter_table = (filter != Filter::Box).then(|| filter.table());
     let variance = film.has_variance();
     // The packet kernel, where the integrator has one for this scene (RGB, no terms).
@@ -225,7 +227,7 @@ pub fn render_samples<I: Integrator + ?Sized>(film: &mut Film, scene: &Scene, in
         if filter_table.is_none() && pinhole && sampler_kind == SamplerKind::Sobol {
             let lanes = PinholeLanes { camera: &scene.camera, pixels, at, indices, inv_size: [inv_width, inv_height] };
             #[cfg(target_arch = "x86_64")]
-            if crate::sampler::avx2() {
+            if avx2 {
                 // SAFETY: the CPU has AVX2 (checked at run time).
                 #[allow(unsafe_code)]
                 let (streams, rays) = unsafe { lanes.generate_avx2() };
@@ -260,16 +262,13 @@ pub fn render_samples<I: Integrator + ?Sized>(film: &mut Film, scene: &Scene, in
         // then the packet kernel over them, or the integrator sample by sample. The same numbers,
         // and the same order into the film, as one sample after another.
         let pairs = (x1 - x0) * (y1 - y0) * count as usize;
-        let mut pixel: Option<(usize, PixelSampler)> = None;
-        // The next (pixel of the tile, sample index) pair: the pixel's number in the tile, its
-        // position, the index.
-        let (mut cursor, mut index) = (0usize, samples.start);
-        let (mut cx, mut cy) = (x0, y0);
-        let advance = |cursor: &mut usize, cx: &mut usize, cy: &mut usize, index: &mut u32| {
+        let mut pixel: Option<((usize, usize), PixelSampler)> = None;
+        // The next (pixel, sample index) pair.
+        let (mut cx, mut cy, mut index) = (x0, y0, samples.start);
+        let advance = |cx: &mut usize, cy: &mut usize, index: &mut u32| {
             *index += 1;
             if *index == samples.end {
                 *index = samples.start;
-                *cursor += 1;
                 *cx += 1;
                 if *cx == x1 {
                     (*cx, *cy) = (x0, *cy + 1);
@@ -288,16 +287,16 @@ pub fn render_samples<I: Integrator + ?Sized>(film: &mut Film, scene: &Scene, in
             let pixels: [PixelSampler; LANES] = std::array::from_fn(|k| {
                 (at[k], indices[k]) = ((cx, cy), index);
                 let p = match pixel {
-                    Some((j, p)) if j == cursor => p,
-                    _ => pixel.insert((cursor, PixelSampler::with(sampler_kind, seed, cx as u32, cy as u32, spp))).1,
+                    Some((at, p)) if at == (cx, cy) => p,
+                    _ => pixel.insert(((cx, cy), PixelSampler::with(sampler_kind, seed, cx as u32, cy as u32, spp))).1,
                 };
                 if k + 1 < n {
-                    advance(&mut cursor, &mut cx, &mut cy, &mut index);
+                    advance(&mut cx, &mut cy, &mut index);
                 }
                 p
             });
             // Past the chunk's last pair.
-            advance(&mut cursor, &mut cx, &mut cy, &mut index);
+            advance(&mut cx, &mut cy, &mut index);
             let (streams, rays, weights) = camera_lanes(&pixels, &at, &indices);
             if let Some(kernel) = &packet {
                 let radiance = kernel.li(&rays, n, &mut SamplerLanes::new(streams), &mut tile_rays);

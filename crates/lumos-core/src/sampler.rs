@@ -279,20 +279,13 @@ impl PixelSampler {
         Sampler { kind: self.kind, reversed_sample: reversed, key, pixel_key: self.pixel_key, dimension: 0, index: index_mod, count: self.count, inv_count: self.inv_count, grid: self.grid }
     }
 
-    /// [`PixelSampler::sample`] of sample `indices[k]` of pixel `pixels[k]` for each lane `k`
-    /// (pixels of one sampler kind), the positions as rows of x and y: under `sobol` the points
-    /// of all lanes in one loop that vectorises (the same numbers).
+    /// [`PixelSampler::sample`] of sample `indices[k]` of pixel `pixels[k]` for each lane `k`,
+    /// pixels of the `sobol` sampler (the others draw one by one, `sample`), the positions as
+    /// rows of x and y: the points of all lanes in one loop that vectorises (the same numbers).
     #[inline(always)]
     pub fn sample_lanes(pixels: &[PixelSampler; LANES], indices: &[u32; LANES]) -> ([Sampler; LANES], [[f32; LANES]; 2]) {
+        debug_assert!(pixels.iter().all(|p| p.kind == SamplerKind::Sobol), "sample_lanes draws Sobol positions");
         let mut position = [[0.0; LANES]; 2];
-        if pixels[0].kind != SamplerKind::Sobol {
-            let streams = std::array::from_fn(|k| {
-                let (stream, [x, y]) = pixels[k].sample(indices[k]);
-                (position[0][k], position[1][k]) = (x, y);
-                stream
-            });
-            return (streams, position);
-        }
         let reversed = indices.map(u32::reverse_bits);
         let seeds: [(u64, u32); LANES] = std::array::from_fn(|k| pixels[k].position_seeds);
         for k in 0..LANES {
