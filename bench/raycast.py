@@ -96,6 +96,19 @@ def section(threads, data, repeat):
             rows.append((kind, name, build, mrays, mrays / results[best_embree][1], lumos[0] / build if not name.startswith("lumos") else None))
         mem = lumos[2]
     tris = mem["triangles"]
+    # The builds once more, lumos's and Embree 3's alternating in pairs (processes that read the
+    # mesh and 1,024 rays, build, trace them): a drift of the shared machine's speed between the
+    # blocks of runs above then falls on both sides alike.
+    few = os.path.join(data, "few.rays")
+    with open(os.path.join(data, "coherent.rays"), "rb") as f:
+        head = f.read(8 + 24 * 1024)
+    with open(few, "wb") as f:
+        f.write(b"LRAY" + struct.pack("<I", 1024) + head[8:])
+    pairs = []
+    for _ in range(2 * repeat + 6):
+        lumos_build = run_json([RAYCAST, "trace", data, few, os.path.join(data, "few.0.hits"), str(threads)], {"LUMOS_TRACE": "single"})["build_s"]
+        embree_build = run_json([embree, data, few, os.path.join(data, "few.1.hits"), str(threads), "1"])["build_s"]
+        pairs.append((lumos_build, embree_build))
     s = ["## Ray casting vs Embree (issue #5)\n",
          "Rerun with `python3 bench/raycast.py` (also part of `python3 bench/run.py`). A bumpy UV sphere of %s triangles; 4M incoherent rays (origins uniform in [−1.5, 1.5]³, uniform directions) and 4M coherent pinhole-camera rays in 4×4-pixel tiles; the same ray files for every side; closest hit, %d threads, median of %d runs. lumos traces with `Scene::hit` (no surface geometry), one ray per call, or with `Scene::hit_batch`, which keeps 8 rays of each 1024-ray share in flight and switches between them at every node or leaf visit, so that one ray's wait for memory overlaps the others' work (the same hits; it pays for incoherent rays, not for coherent ones, whose nodes are in the cache), or with `Scene::hit_packets`, which traverses 32 consecutive rays (two tiles of coherent rays) together: each node is loaded and its children ordered and pushed once for the packet, its boxes tested by every ray that entered it (the same hits; it pays where the rays travel alike), Embree 3 with `rtcIntersect1` or packets of 8/16 (`RTCRayHit8/16`), Embree 4 through embreex (numpy arrays in, one `rtcIntersect1` per ray, Python threads over shares of the rays; its build time includes the scene's lazy commit); all build with their defaults.\n" % (format(tris, ","), threads, repeat),
          "| rays | tracer | build (s) | M rays/s | vs fastest Embree | lumos build / this build |",
@@ -108,6 +121,8 @@ def section(threads, data, repeat):
     s.append("\nlumos memory per triangle: BVH + triangle data (the nodes, and the leaf blocks with each triangle's vertices and index, the data traversal reads) %.1f bytes (target of issue #5: ≤ 64); besides, the indexed mesh the scene keeps for shading %.1f bytes and the object and shape tables %.1f bytes (%d bytes for the whole scene: nothing is stored per triangle): %.1f in all." % (mem["bvh_bytes"] / tris, mem["mesh_bytes"] / tris, mem["table_bytes"] / tris, mem["table_bytes"], (mem["bvh_bytes"] + mem["mesh_bytes"] + mem["table_bytes"]) / tris))
     lb, eb = statistics.median(builds["lumos"]), statistics.median(builds["Embree 3"])
     s.append("Build time over all runs (each run of a tracer makes the same build, so the per-row figures above differ by noise alone): lumos median %.3f s (%d runs), Embree 3 median %.3f s (%d runs): **%.2f×**." % (lb, len(builds["lumos"]), eb, len(builds["Embree 3"]), lb / eb))
+    pl, pe = statistics.median(p[0] for p in pairs), statistics.median(p[1] for p in pairs)
+    s.append("Builds alternating in pairs (%d pairs, each process reading the mesh and 1,024 rays): lumos median %.3f s, Embree 3 median %.3f s: **%.2f×** (the pairs' own ratios %.2f–%.2f×, median %.2f×)." % (len(pairs), pl, pe, pl / pe, min(a / b for a, b in pairs), max(a / b for a, b in pairs), statistics.median(a / b for a, b in pairs)))
     s.append("Targets of issue #5 against the faster Embree: throughput ≥ 0.8× on both ray sets, build time ≤ 1.5×.\n")
     return "\n".join(s)
 
