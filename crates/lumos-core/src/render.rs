@@ -205,8 +205,8 @@ pub fn render_samples<I: Integrator + ?Sized>(film: &mut Film, scene: &Scene, in
     let avx2 = crate::sampler::avx2();
     let filter_table = (filter != Filter::Box).then(|| filter.table());
     let variance = film.has_variance();
-    // The packet kernel, where the integrator has one for this scene (RGB, no terms).
-    let packet = if spectral || terms { None } else { integrator.packet(scene) };
+    // The packet kernel, where the integrator has one for this scene (no terms).
+    let packet = if terms { None } else { integrator.packet(scene) };
     // Sample `i` of pixel (x, y): its stream, camera ray and filter weight. The film position
     // is the sampler's first pair, through the filter (a box's is the pair itself, inside the
     // pixel); a pinhole camera draws no lens sample, which leaves the stratified dimensions to
@@ -299,9 +299,15 @@ pub fn render_samples<I: Integrator + ?Sized>(film: &mut Film, scene: &Scene, in
             advance(&mut cx, &mut cy, &mut index);
             let (streams, rays, weights) = camera_lanes(&pixels, &at, &indices);
             if let Some(kernel) = &packet {
-                let radiance = kernel.li(&rays, n, &mut SamplerLanes::new(streams), &mut tile_rays);
+                // Spectral mode: each sample's wavelengths, drawn as the scalar loop draws them.
+                let wls: Option<[Wavelengths; LANES]> = spectral.then(|| std::array::from_fn(|k| Wavelengths::sample(streams[k].wavelength_sample())));
+                let mut lanes = SamplerLanes::new(streams);
+                let radiance = match &wls {
+                    None => kernel.li(&rays, n, &mut lanes, &mut tile_rays),
+                    Some(w) => kernel.li_spectral(&rays, w, n, &mut lanes, &mut tile_rays),
+                };
                 for k in 0..n {
-                    let l = response.film(&Wavelengths::RGB, radiance[k]);
+                    let l = response.film(wls.as_ref().map_or(&Wavelengths::RGB, |w| &w[k]), radiance[k]);
                     if !l.is_finite() {
                         tile_bad += 1;
                         continue;

@@ -3,8 +3,8 @@
 //! on every scene of scenes/ it admits, on scenes made to reach its edge cases (a textured floor;
 //! box (triangles), sphere, quad, two-sided quad and two-sided disc lamps, some lanes' lights
 //! sampled over the lanes and some lane by lane; a pure emitter; unbounded
-//! depth), at sample counts whose packets span pixels or leave lanes idle, over sample ranges, and
-//! under every sampler.
+//! depth), at sample counts whose packets span pixels or leave lanes idle, over sample ranges,
+//! under every sampler, in RGB and in spectral mode.
 // One range per render, passed as a slice of ranges like the split ones.
 #![allow(clippy::single_range_in_vec_init)]
 
@@ -53,23 +53,26 @@ fn same_both_ways(name: &str, loaded: &LoadedScene, ranges: &[std::ops::Range<u3
     assert!(scalar.iter().any(|&b| f32::from_bits(b) > 0.0), "{name}: the image is not black");
 }
 
-fn small(spp: u32, sampler: Option<SamplerKind>) -> Overrides {
-    Overrides { width: Some(24), height: Some(20), spp: Some(spp as u64), seed: Some(5), integrator: Some(lumos_scene::desc::IntegratorDesc::Path), spectral: Some(false), sampler, ..Default::default() }
+fn small(spp: u32, sampler: Option<SamplerKind>, spectral: bool) -> Overrides {
+    Overrides { width: Some(24), height: Some(20), spp: Some(spp as u64), seed: Some(5), integrator: Some(lumos_scene::desc::IntegratorDesc::Path), spectral: Some(spectral), sampler, ..Default::default() }
 }
 
 #[test]
 fn the_cornell_box_is_the_same_bit_for_bit_under_every_sampler_and_sample_count() {
     let file = root().join("tests/data/cornell-box.json");
-    for kind in [SamplerKind::Sobol, SamplerKind::Stratified, SamplerKind::Independent] {
-        // 13: a packet of eight and one of five; 1: seven idle lanes.
-        for spp in [13, 1] {
-            let loaded = load_file(&file, &small(spp, Some(kind))).unwrap();
-            same_both_ways(&format!("cornell-box, {} at {spp} spp", kind.name()), &loaded, &[0..spp]);
+    for spectral in [false, true] {
+        let mode = if spectral { "spectral" } else { "RGB" };
+        for kind in [SamplerKind::Sobol, SamplerKind::Stratified, SamplerKind::Independent] {
+            // 13: a packet of eight and one of five; 1: seven idle lanes.
+            for spp in [13, 1] {
+                let loaded = load_file(&file, &small(spp, Some(kind), spectral)).unwrap();
+                same_both_ways(&format!("cornell-box, {mode}, {} at {spp} spp", kind.name()), &loaded, &[0..spp]);
+            }
         }
+        // Sample ranges that split packets, then samples past the spp.
+        let loaded = load_file(&file, &small(16, None, spectral)).unwrap();
+        same_both_ways(&format!("cornell-box, {mode}, in ranges"), &loaded, &[0..3, 3..11, 11..16, 16..21]);
     }
-    // Sample ranges that split packets, then samples past the spp.
-    let loaded = load_file(&file, &small(16, None)).unwrap();
-    same_both_ways("cornell-box in ranges", &loaded, &[0..3, 3..11, 11..16, 16..21]);
 }
 
 #[test]
@@ -78,10 +81,12 @@ fn every_admitted_gallery_scene_is_the_same_bit_for_bit() {
     scenes.sort();
     let mut admitted = 0;
     for scene in &scenes {
-        let loaded = load_file(scene, &small(9, None)).unwrap_or_else(|e| panic!("{e}"));
-        if integrator(&loaded.config).packet(&loaded.scene).is_some() {
-            same_both_ways(&scene.display().to_string(), &loaded, &[0..9]);
-            admitted += 1;
+        for spectral in [false, true] {
+            let loaded = load_file(scene, &small(9, None, spectral)).unwrap_or_else(|e| panic!("{e}"));
+            if integrator(&loaded.config).packet(&loaded.scene).is_some() {
+                same_both_ways(&format!("{}{}", scene.display(), if spectral { ", spectral" } else { "" }), &loaded, &[0..9]);
+                admitted += 1;
+            }
         }
     }
     assert!(admitted >= 1, "some gallery scene is one the kernel admits");
@@ -110,12 +115,16 @@ fn edge_cases_are_the_same_bit_for_bit() {
             {"shape": "box", "min": [-0.9, 0, -0.3], "max": [-0.3, 0.7, 0.3], "material": "white"}
         ]
     });
-    let loaded = load_str(&scene.to_string(), None, Path::new("."), &Overrides::default()).unwrap_or_else(|e| panic!("{e}"));
-    same_both_ways("edge cases, unbounded depth", &loaded, &[0..11]);
-    for depth in [0, 1, 2, 4] {
-        let overrides = Overrides { max_depth: Some(depth), ..Default::default() };
-        let loaded = load_str(&scene.to_string(), None, Path::new("."), &overrides).unwrap();
-        same_both_ways(&format!("edge cases, max depth {depth}"), &loaded, &[0..11]);
+    for spectral in [false, true] {
+        let mode = if spectral { "spectral" } else { "RGB" };
+        let overrides = Overrides { spectral: Some(spectral), ..Default::default() };
+        let loaded = load_str(&scene.to_string(), None, Path::new("."), &overrides).unwrap_or_else(|e| panic!("{e}"));
+        same_both_ways(&format!("edge cases, {mode}, unbounded depth"), &loaded, &[0..11]);
+        for depth in [0, 1, 2, 4] {
+            let overrides = Overrides { max_depth: Some(depth), spectral: Some(spectral), ..Default::default() };
+            let loaded = load_str(&scene.to_string(), None, Path::new("."), &overrides).unwrap();
+            same_both_ways(&format!("edge cases, {mode}, max depth {depth}"), &loaded, &[0..11]);
+        }
     }
 }
 

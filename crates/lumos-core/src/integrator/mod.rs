@@ -173,7 +173,8 @@ pub trait Integrator: Send + Sync {
 
     /// A kernel that renders eight samples at once (a tile's, pixel by pixel) with the same
     /// numbers as [`Integrator::li`], where the integrator has one for `scene` (`path` on the
-    /// scenes [`PathPacket::new`] admits); used in RGB mode without terms. The default has none.
+    /// scenes [`PathPacket::new`] admits); used in RGB and spectral mode without terms. The
+    /// default has none.
     fn packet<'a>(&self, _scene: &'a Scene) -> Option<PathPacket<'a>> {
         None
     }

@@ -12,11 +12,13 @@
 //! The lanes stay in step because every live path draws the same numbers per bounce; a lane
 //! whose path has ended is masked until the last one ends.
 //!
-//! It serves the scenes it can render that way ([`PathPacket::new`]): RGB mode without terms,
+//! It serves the scenes it can render that way ([`PathPacket::new`]): RGB or spectral mode
+//! (each lane at its own sample's four wavelengths, [`PathPacket::li_spectral`]) without terms,
 //! Lambertian (`diffuse`) and pure emitting materials, area lights only, no sky. Any other scene
 //! renders with `li`. `LUMOS_PATH_KERNEL=scalar` turns the kernel off, for comparisons.
 
-// One `unsafe`: the call of the AVX2 build of the kernel once the CPU is known to have it.
+// Two `unsafe`s: the calls of the AVX2 builds of the kernel (RGB, spectral) once the CPU is
+// known to have it.
 #![allow(unsafe_code)]
 
 use super::path::{emitter_pdf, power_heuristic, Path, ROULETTE_DEPTH, ROULETTE_THROUGHPUT};
@@ -66,22 +68,24 @@ pub struct PathPacket<'a> {
     max_depth: Option<u32>,
     /// Per light: its quad, where the light is one quad of constant radiance (its point is
     /// then sampled over the lanes), else `None` (lane by lane, by `AreaLight::sample`).
-    quads: Vec<Option<QuadLight>>,
+    quads: Vec<Option<QuadLight<'a>>>,
 }
 
 /// A light that is one quad of constant radiance.
 #[derive(Clone, Copy)]
-struct QuadLight {
+struct QuadLight<'a> {
     quad: Quad,
     /// The area pdf of its points, 1 / area (`Quad::sample_area`'s).
     inv_area: f32,
+    /// Its radiance in RGB mode, and its texture (spectral mode evaluates it per lane).
     radiance: [f32; 3],
+    emission: &'a Texture,
     two_sided: bool,
 }
 
 impl<'a> PathPacket<'a> {
     /// The kernel for `scene`, if the scene is one it renders exactly as [`Path::li`] does (the
-    /// module documentation); the caller checks RGB mode and the absence of terms.
+    /// module documentation); the caller checks the absence of terms.
     pub fn new(path: &Path, scene: &'a Scene) -> Option<PathPacket<'a>> {
         if packets_disabled() || scene.has_sky() {
             return None;
@@ -102,7 +106,7 @@ impl<'a> PathPacket<'a> {
             .iter()
             .map(|l| match l {
                 Light::Area(a) => match (a.shapes.as_slice(), &a.emission) {
-                    ([Shape::Quad(q)], Texture::Constant(c)) if a.by_area.is_none() => Some(QuadLight { quad: **q, inv_area: 1.0 / q.area(), radiance: c.rgb.to_array(), two_sided: a.two_sided }),
+                    ([Shape::Quad(q)], Texture::Constant(c)) if a.by_area.is_none() => Some(QuadLight { quad: **q, inv_area: 1.0 / q.area(), radiance: c.rgb.to_array(), emission: &a.emission, two_sided: a.two_sided }),
                     _ => None,
                 },
                 _ => None,
@@ -119,7 +123,25 @@ impl<'a> PathPacket<'a> {
             // SAFETY: the CPU has AVX2 (checked at run time).
             return unsafe { self.li_avx2(rays, n, sampler, traced) };
         }
-        self.li_lanes(rays, n, sampler, traced)
+        self.li_lanes::<3>(rays, None, n, sampler, traced)
+    }
+
+    /// [`PathPacket::li`] in spectral mode, each lane at its sample's wavelengths `wls` (as
+    /// [`Path::li`] gives it at those wavelengths).
+    pub fn li_spectral(&self, rays: &[Ray; LANES], wls: &[Wavelengths; LANES], n: usize, sampler: &mut SamplerLanes, traced: &mut u64) -> [Sampled; LANES] {
+        #[cfg(target_arch = "x86_64")]
+        if avx2() {
+            // SAFETY: the CPU has AVX2 (checked at run time).
+            return unsafe { self.li_spectral_avx2(rays, wls, n, sampler, traced) };
+        }
+        self.li_lanes::<{ crate::spectrum::N }>(rays, Some(wls), n, sampler, traced)
+    }
+
+    /// [`PathPacket::li_spectral`] compiled for AVX2.
+    #[cfg(target_arch = "x86_64")]
+    #[target_feature(enable = "avx2")]
+    fn li_spectral_avx2(&self, rays: &[Ray; LANES], wls: &[Wavelengths; LANES], n: usize, sampler: &mut SamplerLanes, traced: &mut u64) -> [Sampled; LANES] {
+        self.li_lanes::<{ crate::spectrum::N }>(rays, Some(wls), n, sampler, traced)
     }
 
     /// [`PathPacket::li`] compiled for AVX2: the lane loops become eight-wide instructions (and
@@ -128,13 +150,15 @@ impl<'a> PathPacket<'a> {
     #[cfg(target_arch = "x86_64")]
     #[target_feature(enable = "avx2")]
     fn li_avx2(&self, rays: &[Ray; LANES], n: usize, sampler: &mut SamplerLanes, traced: &mut u64) -> [Sampled; LANES] {
-        self.li_lanes(rays, n, sampler, traced)
+        self.li_lanes::<3>(rays, None, n, sampler, traced)
     }
 
+    /// The kernel over `C` channels: RGB mode's three (its fourth is 0 throughout), or the
+    /// four wavelengths of each lane's `wls` in spectral mode.
     #[inline(always)]
-    fn li_lanes(&self, rays: &[Ray; LANES], n: usize, sampler: &mut SamplerLanes, traced: &mut u64) -> [Sampled; LANES] {
+    fn li_lanes<const C: usize>(&self, rays: &[Ray; LANES], wls: Option<&[Wavelengths; LANES]>, n: usize, sampler: &mut SamplerLanes, traced: &mut u64) -> [Sampled; LANES] {
         let scene = self.scene;
-        let wl = &Wavelengths::RGB;
+        let wl_of = |i: usize| wls.map_or(&Wavelengths::RGB, |w| &w[i]);
         let mut alive = [false; LANES];
         alive[..n].iter_mut().for_each(|a| *a = true);
         let (mut o, mut d) = (V3::default(), V3::default());
@@ -142,13 +166,13 @@ impl<'a> PathPacket<'a> {
             o.set(i, r.o);
             d.set(i, r.d);
         }
-        // Throughput and radiance, r, g, b (RGB mode's fourth lane is 0 throughout).
-        let mut beta = [[1.0f32; LANES]; 3];
-        let mut radiance = [[0.0f32; LANES]; 3];
+        // Throughput and radiance by channel.
+        let mut beta = [[1.0f32; LANES]; C];
+        let mut radiance = [[0.0f32; LANES]; C];
         let (mut prev_p, mut prev_pdf) = (V3::default(), [0.0f32; LANES]);
         // The hit of each lane: geometry, its material's reflectance, and whether it is a delta.
         let (mut p, mut p_error, mut ng, mut ns) = (V3::default(), V3::default(), V3::default(), V3::default());
-        let mut kd = [[0.0f32; LANES]; 3];
+        let mut kd = [[0.0f32; LANES]; C];
         let mut delta = [false; LANES];
         let mut hit_info = [(0u32, 0u32, [0.0f32; 2]); LANES];
         let mut depth = 0u32;
@@ -170,10 +194,12 @@ impl<'a> PathPacket<'a> {
                 ng.set(i, g.ng);
                 ns.set(i, material.shading_normal(g));
                 let k = match &material.bsdf {
-                    Bsdf::Phong(ph) => ph.kd.reflectance(g.uv, wl),
+                    Bsdf::Phong(ph) => ph.kd.reflectance(g.uv, wl_of(i)),
                     _ => Sampled::BLACK,
                 };
-                (kd[0][i], kd[1][i], kd[2][i]) = (k.0[0], k.0[1], k.0[2]);
+                for (channel, &v) in kd.iter_mut().zip(&k.0) {
+                    channel[i] = v;
+                }
                 delta[i] = material.is_delta();
                 hit_info[i] = (hit.primitive, hit.material, g.uv);
             }
@@ -199,7 +225,7 @@ impl<'a> PathPacket<'a> {
                     continue;
                 }
                 let (primitive, material, uv) = hit_info[i];
-                let emitted = scene.materials[material as usize].emitted(uv, wl, ng.get(i), wo_world.get(i));
+                let emitted = scene.materials[material as usize].emitted(uv, wl_of(i), ng.get(i), wo_world.get(i));
                 if !emitted.is_black() {
                     let w = if depth == 0 {
                         1.0
@@ -207,7 +233,7 @@ impl<'a> PathPacket<'a> {
                         let g = scene_geometry(p.get(i), ng.get(i), uv);
                         power_heuristic(prev_pdf[i], emitter_pdf(scene, primitive, prev_p.get(i), &g))
                     };
-                    let c = beta_of(&beta, i) * emitted * w;
+                    let c = lane(&beta, i) * emitted * w;
                     add_to(&mut radiance, i, c);
                 }
             }
@@ -221,7 +247,7 @@ impl<'a> PathPacket<'a> {
             // A point on an area light (`surface`), or the (black) background's direction.
             let mut surface = [false; LANES];
             let (mut wi, mut lp, mut lp_error, mut lng) = (V3::default(), V3::default(), V3::default(), V3::default());
-            let mut li = [[0.0f32; LANES]; 3];
+            let mut li = [[0.0f32; LANES]; C];
             let mut light_pdf = [0.0f32; LANES];
             let mut quad_lanes: [Option<(&QuadLight, f32)>; LANES] = [None; LANES];
             if let Some(selection) = &scene.light_selection {
@@ -235,14 +261,14 @@ impl<'a> PathPacket<'a> {
                         // The sky's entry (of weight zero: PathPacket::new admits no sky), as
                         // the scalar loop takes it.
                         let pdf = p_select / (4.0 * PI);
-                        (square_to_uniform_sphere(u), scene.background.emission(wl) / pdf, pdf)
+                        (square_to_uniform_sphere(u), scene.background.emission(wl_of(i)) / pdf, pdf)
                     } else if let Some(q) = &self.quads[index] {
                         // Sampled over the lanes below.
                         quad_lanes[i] = Some((q, p_select));
                         continue;
                     } else {
                         let Light::Area(a) = &scene.lights[index] else { unreachable!("PathPacket::new admits area lights only") };
-                        let Some(s) = a.sample(p.get(i), u_select[i], u, &scene.meshes, wl) else { continue };
+                        let Some(s) = a.sample(p.get(i), u_select[i], u, &scene.meshes, wl_of(i)) else { continue };
                         let pdf = s.pdf * p_select;
                         surface[i] = true;
                         lp.set(i, s.geometry.p);
@@ -252,26 +278,33 @@ impl<'a> PathPacket<'a> {
                     };
                     light[i] = true;
                     wi.set(i, w);
-                    (li[0][i], li[1][i], li[2][i]) = (l.0[0], l.0[1], l.0[2]);
+                    for (channel, &v) in li.iter_mut().zip(&l.0) {
+                        channel[i] = v;
+                    }
                     light_pdf[i] = pdf;
                 }
             }
             if quad_lanes.iter().any(Option::is_some) {
-                self.sample_quads(&quad_lanes, &p, u_point, &mut light, &mut surface, &mut wi, [&mut lp, &mut lp_error, &mut lng], &mut li, &mut light_pdf);
+                self.sample_quads(&quad_lanes, wls, &p, u_point, &mut light, &mut surface, &mut wi, [&mut lp, &mut lp_error, &mut lng], &mut li, &mut light_pdf);
             }
             let mut shadow = [Ray::new(Vec3::ZERO, Vec3::ZERO); LANES];
-            let mut f = [[0.0f32; LANES]; 3];
+            let mut f = [[0.0f32; LANES]; C];
             let mut bsdf_pdf = [0.0f32; LANES];
             for i in 0..LANES {
                 let wi = wi.get(i);
                 let wi_local = frame_of(i).to_local(wi);
-                let k = vec3(kd[0][i], kd[1][i], kd[2][i]);
-                // Material::eval_pdf of a Lambertian surface.
-                let lit = wi_local.z > 0.0 && wo.z[i] > 0.0 && !(k.x == 0.0 && k.y == 0.0 && k.z == 0.0);
-                let fk = k * (INV_PI * wi_local.z);
-                let nonzero = !(fk.x == 0.0 && fk.y == 0.0 && fk.z == 0.0);
-                light[i] &= lit && nonzero && wi.is_finite();
-                (f[0][i], f[1][i], f[2][i]) = (fk.x, fk.y, fk.z);
+                // Material::eval_pdf of a Lambertian surface: K_D·cos θ/π, none where K_D or it
+                // is black.
+                let cos_pi = INV_PI * wi_local.z;
+                let (mut k_black, mut f_black) = (true, true);
+                for c in 0..C {
+                    let fk = kd[c][i] * cos_pi;
+                    k_black &= kd[c][i] == 0.0;
+                    f_black &= fk == 0.0;
+                    f[c][i] = fk;
+                }
+                let lit = wi_local.z > 0.0 && wo.z[i] > 0.0 && !k_black;
+                light[i] &= lit && !f_black && wi.is_finite();
                 bsdf_pdf[i] = wi_local.z.max(0.0) * INV_PI;
                 // The shadow ray (direct::shadow_ray to a surface point, or to infinity).
                 let origin = offset_ray_origin(p.get(i), p_error.get(i), ng.get(i), wi);
@@ -287,8 +320,8 @@ impl<'a> PathPacket<'a> {
                     continue;
                 }
                 let w = power_heuristic(light_pdf[i], bsdf_pdf[i]);
-                let direct = Sampled::from_rgb(crate::Rgb::new(f[0][i], f[1][i], f[2][i])) * Sampled::from_rgb(crate::Rgb::new(li[0][i], li[1][i], li[2][i])) * w;
-                add_to(&mut radiance, i, beta_of(&beta, i) * direct);
+                let direct = lane(&f, i) * lane(&li, i) * w;
+                add_to(&mut radiance, i, lane(&beta, i) * direct);
             }
             // Continue by sampling the BSDF (Material::sample of a Lambertian surface).
             let (_u_lobe, u_dir) = (sampler.next_1d(&alive), sampler.next_2d(&alive));
@@ -296,14 +329,17 @@ impl<'a> PathPacket<'a> {
             for i in 0..LANES {
                 let wi_local = square_to_cosine_hemisphere([u_dir[0][i], u_dir[1][i]]);
                 let pdf = wi_local.z.max(0.0) * INV_PI;
-                let k = [kd[0][i], kd[1][i], kd[2][i]];
-                let sampled = wo.z[i] > 0.0 && pdf > 0.0 && !(k[0] == 0.0 && k[1] == 0.0 && k[2] == 0.0);
-                let b = [beta[0][i] * k[0], beta[1][i] * k[1], beta[2][i] * k[2]];
+                let (mut k_black, mut black, mut finite) = (true, true, true);
+                for c in 0..C {
+                    let b = beta[c][i] * kd[c][i];
+                    k_black &= kd[c][i] == 0.0;
+                    black &= b == 0.0;
+                    finite &= b.is_finite();
+                    beta[c][i] = b;
+                }
+                let sampled = wo.z[i] > 0.0 && pdf > 0.0 && !k_black;
                 let wi = frame_of(i).to_world(wi_local);
-                let black = b[0] == 0.0 && b[1] == 0.0 && b[2] == 0.0;
-                let finite = b.iter().all(|c| c.is_finite());
                 next[i] = alive[i] && !delta[i] && sampled && !black && finite && wi.is_finite();
-                (beta[0][i], beta[1][i], beta[2][i]) = (b[0], b[1], b[2]);
                 prev_pdf[i] = pdf;
                 o.set(i, offset_ray_origin(p.get(i), p_error.get(i), ng.get(i), wi));
                 d.set(i, wi);
@@ -317,7 +353,9 @@ impl<'a> PathPacket<'a> {
                 }
                 let u = sampler.next_1d(&alive);
                 for i in 0..LANES {
-                    let m = beta[0][i].max(beta[1][i]).max(beta[2][i]).max(0.0);
+                    // Sampled::max_lane (RGB mode's fourth channel is 0).
+                    let m = (1..C).fold(beta[0][i], |m, c| m.max(beta[c][i]));
+                    let m = if C < crate::spectrum::N { m.max(0.0) } else { m };
                     let q = (1.0 - m / ROULETTE_THROUGHPUT).clamp(0.0, 0.95);
                     alive[i] &= !(u[i] < q);
                     let s = 1.0 / (1.0 - q);
@@ -327,7 +365,7 @@ impl<'a> PathPacket<'a> {
                 }
             }
         }
-        std::array::from_fn(|i| Sampled::from_rgb(crate::Rgb::new(radiance[0][i], radiance[1][i], radiance[2][i])))
+        std::array::from_fn(|i| lane(&radiance, i))
     }
 }
 
@@ -338,21 +376,28 @@ impl PathPacket<'_> {
     /// its error bound and normal, the direction to it, radiance / pdf and the pdf.
     #[inline(always)]
     #[allow(clippy::too_many_arguments)]
-    fn sample_quads(&self, lanes: &[Option<(&QuadLight, f32)>; LANES], reference: &V3, u: [F; 2], light: &mut [bool; LANES], surface: &mut [bool; LANES], wi: &mut V3, point: [&mut V3; 3], li: &mut [F; 3], light_pdf: &mut F) {
+    fn sample_quads<const C: usize>(&self, lanes: &[Option<(&QuadLight, f32)>; LANES], wls: Option<&[Wavelengths; LANES]>, reference: &V3, u: [F; 2], light: &mut [bool; LANES], surface: &mut [bool; LANES], wi: &mut V3, point: [&mut V3; 3], li: &mut [F; C], light_pdf: &mut F) {
         let [lp, lp_error, lng] = point;
         // Gathered lane by lane (lanes without a quad keep zeros, and their results are dropped).
         let (mut origin, mut edge_u, mut edge_v, mut normal) = (V3::default(), V3::default(), V3::default(), V3::default());
         let (mut inv_area, mut p_select, mut two_sided) = ([0.0f32; LANES], [0.0f32; LANES], [false; LANES]);
-        let mut radiance = [[0.0f32; LANES]; 3];
+        let mut radiance = [[0.0f32; LANES]; C];
         for i in 0..LANES {
             if let Some((q, ps)) = lanes[i] {
+                match wls {
+                    None => (0..C).for_each(|c| radiance[c][i] = q.radiance[c]),
+                    // AreaLight::sample's radiance at the point (u, v) of the quad.
+                    Some(w) => {
+                        let e = q.emission.emission([u[0][i], u[1][i]], &w[i]);
+                        (0..C).for_each(|c| radiance[c][i] = e.0[c]);
+                    }
+                }
                 origin.set(i, q.quad.origin);
                 edge_u.set(i, q.quad.edge_u);
                 edge_v.set(i, q.quad.edge_v);
                 normal.set(i, q.quad.normal());
                 inv_area[i] = q.inv_area;
                 (p_select[i], two_sided[i]) = (ps, q.two_sided);
-                (radiance[0][i], radiance[1][i], radiance[2][i]) = (q.radiance[0], q.radiance[1], q.radiance[2]);
             }
         }
         // Over the lanes: into locals, kept below where a lane took a quad.
@@ -388,7 +433,7 @@ impl PathPacket<'_> {
             lng.set(i, normal.get(i));
             wi.set(i, w.get(i));
             let inv = 1.0 / pdf[i];
-            for c in 0..3 {
+            for c in 0..C {
                 li[c][i] = radiance[c][i] * inv;
             }
             light_pdf[i] = pdf[i];
@@ -396,17 +441,23 @@ impl PathPacket<'_> {
     }
 }
 
-/// Lane `i` of the throughput, as the scalar loop holds it.
+/// Lane `i` of channels `v` as the scalar loop holds it (channels past `C` are 0).
 #[inline(always)]
-fn beta_of(beta: &[F; 3], i: usize) -> Sampled {
-    Sampled::from_rgb(crate::Rgb::new(beta[0][i], beta[1][i], beta[2][i]))
+fn lane<const C: usize>(v: &[F; C], i: usize) -> Sampled {
+    let mut s = [0.0; crate::spectrum::N];
+    for c in 0..C {
+        s[c] = v[c][i];
+    }
+    Sampled(s)
 }
 
 /// Adds `c` to lane `i` of the radiance.
 #[inline(always)]
-fn add_to(radiance: &mut [F; 3], i: usize, c: Sampled) {
-    let r = Sampled::from_rgb(crate::Rgb::new(radiance[0][i], radiance[1][i], radiance[2][i])) + c;
-    (radiance[0][i], radiance[1][i], radiance[2][i]) = (r.0[0], r.0[1], r.0[2]);
+fn add_to<const C: usize>(radiance: &mut [F; C], i: usize, c: Sampled) {
+    let r = lane(radiance, i) + c;
+    for (channel, &v) in radiance.iter_mut().zip(&r.0) {
+        channel[i] = v;
+    }
 }
 
 /// The parts of a hit's geometry that an emitter's pdf reads.
