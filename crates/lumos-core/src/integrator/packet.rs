@@ -176,6 +176,9 @@ impl<'a> PathPacket<'a> {
         let mut delta = [false; LANES];
         let mut hit_info = [(0u32, 0u32, [0.0f32; 2]); LANES];
         let mut depth = 0u32;
+        // Spectral mode: each lane's last quad lamp and its radiance at the lane's wavelengths,
+        // which stay the same all along the path.
+        let mut emission_cache = [(std::ptr::null::<()>(), Sampled::BLACK); LANES];
         loop {
             // Extend: the closest hit of each live lane.
             for i in 0..LANES {
@@ -285,7 +288,7 @@ impl<'a> PathPacket<'a> {
                 }
             }
             if quad_lanes.iter().any(Option::is_some) {
-                self.sample_quads(&quad_lanes, wls, &p, u_point, &mut light, &mut surface, &mut wi, [&mut lp, &mut lp_error, &mut lng], &mut li, &mut light_pdf);
+                self.sample_quads(&quad_lanes, wls.map(|w| (w, &mut emission_cache)), &p, u_point, &mut light, &mut surface, &mut wi, [&mut lp, &mut lp_error, &mut lng], &mut li, &mut light_pdf);
             }
             let mut shadow = [Ray::new(Vec3::ZERO, Vec3::ZERO); LANES];
             let mut f = [[0.0f32; LANES]; C];
@@ -376,20 +379,25 @@ impl PathPacket<'_> {
     /// its error bound and normal, the direction to it, radiance / pdf and the pdf.
     #[inline(always)]
     #[allow(clippy::too_many_arguments)]
-    fn sample_quads<const C: usize>(&self, lanes: &[Option<(&QuadLight, f32)>; LANES], wls: Option<&[Wavelengths; LANES]>, reference: &V3, u: [F; 2], light: &mut [bool; LANES], surface: &mut [bool; LANES], wi: &mut V3, point: [&mut V3; 3], li: &mut [F; C], light_pdf: &mut F) {
+    fn sample_quads<const C: usize>(&self, lanes: &[Option<(&QuadLight, f32)>; LANES], wls: Option<(&[Wavelengths; LANES], &mut [(*const (), Sampled); LANES])>, reference: &V3, u: [F; 2], light: &mut [bool; LANES], surface: &mut [bool; LANES], wi: &mut V3, point: [&mut V3; 3], li: &mut [F; C], light_pdf: &mut F) {
         let [lp, lp_error, lng] = point;
         // Gathered lane by lane (lanes without a quad keep zeros, and their results are dropped).
         let (mut origin, mut edge_u, mut edge_v, mut normal) = (V3::default(), V3::default(), V3::default(), V3::default());
         let (mut inv_area, mut p_select, mut two_sided) = ([0.0f32; LANES], [0.0f32; LANES], [false; LANES]);
         let mut radiance = [[0.0f32; LANES]; C];
+        let mut wls = wls;
         for i in 0..LANES {
             if let Some((q, ps)) = lanes[i] {
-                match wls {
+                match &mut wls {
                     None => (0..C).for_each(|c| radiance[c][i] = q.radiance[c]),
-                    // AreaLight::sample's radiance at the point (u, v) of the quad.
-                    Some(w) => {
-                        let e = q.emission.emission([u[0][i], u[1][i]], &w[i]);
-                        (0..C).for_each(|c| radiance[c][i] = e.0[c]);
+                    // AreaLight::sample's radiance at the point (u, v) of the quad (a constant
+                    // texture's, the same at every point: kept for the lane's next bounces).
+                    Some((w, cache)) => {
+                        let key = (q as *const QuadLight).cast::<()>();
+                        if cache[i].0 != key {
+                            cache[i] = (key, q.emission.emission([u[0][i], u[1][i]], &w[i]));
+                        }
+                        (0..C).for_each(|c| radiance[c][i] = cache[i].1 .0[c]);
                     }
                 }
                 origin.set(i, q.quad.origin);
