@@ -71,6 +71,10 @@ pub struct PathPacket<'a> {
     quads: Vec<Option<QuadLight<'a>>>,
 }
 
+/// Per lane, the quad lamp last sampled (its address) and its radiance at the lane's
+/// wavelengths (spectral mode).
+type EmissionCache = [(*const (), Sampled); LANES];
+
 /// A light that is one quad of constant radiance.
 #[derive(Clone, Copy)]
 struct QuadLight<'a> {
@@ -178,7 +182,7 @@ impl<'a> PathPacket<'a> {
         let mut depth = 0u32;
         // Spectral mode: each lane's last quad lamp and its radiance at the lane's wavelengths,
         // which stay the same all along the path.
-        let mut emission_cache = [(std::ptr::null::<()>(), Sampled::BLACK); LANES];
+        let mut emission_cache: EmissionCache = [(std::ptr::null::<()>(), Sampled::BLACK); LANES];
         loop {
             // Extend: the closest hit of each live lane.
             for i in 0..LANES {
@@ -379,7 +383,7 @@ impl PathPacket<'_> {
     /// its error bound and normal, the direction to it, radiance / pdf and the pdf.
     #[inline(always)]
     #[allow(clippy::too_many_arguments)]
-    fn sample_quads<const C: usize>(&self, lanes: &[Option<(&QuadLight, f32)>; LANES], wls: Option<(&[Wavelengths; LANES], &mut [(*const (), Sampled); LANES])>, reference: &V3, u: [F; 2], light: &mut [bool; LANES], surface: &mut [bool; LANES], wi: &mut V3, point: [&mut V3; 3], li: &mut [F; C], light_pdf: &mut F) {
+    fn sample_quads<const C: usize>(&self, lanes: &[Option<(&QuadLight, f32)>; LANES], wls: Option<(&[Wavelengths; LANES], &mut EmissionCache)>, reference: &V3, u: [F; 2], light: &mut [bool; LANES], surface: &mut [bool; LANES], wi: &mut V3, point: [&mut V3; 3], li: &mut [F; C], light_pdf: &mut F) {
         let [lp, lp_error, lng] = point;
         // Gathered lane by lane (lanes without a quad keep zeros, and their results are dropped).
         let (mut origin, mut edge_u, mut edge_v, mut normal) = (V3::default(), V3::default(), V3::default(), V3::default());
