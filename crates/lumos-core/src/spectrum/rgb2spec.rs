@@ -69,8 +69,10 @@ impl SigmoidPoly {
 pub struct Table {
     res: usize,
     scale: Vec<f32>,
-    /// [max channel][z][y][x][3].
-    data: Vec<f32>,
+    /// [max channel][z][y][x][3], as f32 LE: the committed table is read in place from the
+    /// binary (4 MB that a spectral render would otherwise decode and copy twice at its start,
+    /// most of it never looked up), a fitted one owns its bytes.
+    data: std::borrow::Cow<'static, [u8]>,
 }
 
 /// The magic number at the start of a table file: "L2SP".
@@ -81,20 +83,34 @@ impl Table {
     pub fn new(res: usize, scale: Vec<f32>, data: Vec<f32>) -> Table {
         assert_eq!(scale.len(), res);
         assert_eq!(data.len(), 3 * res * res * res * 3);
-        Table { res, scale, data }
+        Table { res, scale, data: data.iter().flat_map(|v| v.to_le_bytes()).collect::<Vec<u8>>().into() }
     }
     /// The file form: "L2SP", res (u32 LE), the z scale, the coefficients (f32 LE).
     pub fn to_bytes(&self) -> Vec<u8> {
-        let mut out = Vec::with_capacity(8 + 4 * (self.scale.len() + self.data.len()));
+        let mut out = Vec::with_capacity(8 + 4 * self.scale.len() + self.data.len());
         out.extend_from_slice(MAGIC);
         out.extend_from_slice(&(self.res as u32).to_le_bytes());
-        for v in self.scale.iter().chain(self.data.iter()) {
+        for v in &self.scale {
             out.extend_from_slice(&v.to_le_bytes());
         }
+        out.extend_from_slice(&self.data);
         out
     }
     /// Reads [`Table::to_bytes`]; `None` when malformed.
     pub fn from_bytes(bytes: &[u8]) -> Option<Table> {
+        let (res, scale, data) = Table::parts(bytes)?;
+        Some(Table { res, scale, data: data.to_vec().into() })
+    }
+
+    /// [`Table::from_bytes`] of bytes that live for the whole run (the committed table, in the
+    /// binary), which the table then reads in place.
+    pub fn from_static_bytes(bytes: &'static [u8]) -> Option<Table> {
+        let (res, scale, data) = Table::parts(bytes)?;
+        Some(Table { res, scale, data: data.into() })
+    }
+
+    /// The resolution, the decoded z scale and the coefficients' bytes of a table file.
+    fn parts(bytes: &[u8]) -> Option<(usize, Vec<f32>, &[u8])> {
         if bytes.len() < 8 || &bytes[..4] != MAGIC {
             return None;
         }
@@ -103,8 +119,15 @@ impl Table {
         if res < 2 || bytes.len() != 8 + 4 * n {
             return None;
         }
-        let floats: Vec<f32> = bytes[8..].chunks_exact(4).map(|c| f32::from_le_bytes([c[0], c[1], c[2], c[3]])).collect();
-        Some(Table { res, scale: floats[..res].to_vec(), data: floats[res..].to_vec() })
+        let (scale, data) = bytes[8..].split_at(4 * res);
+        Some((res, scale.chunks_exact(4).map(|c| f32::from_le_bytes([c[0], c[1], c[2], c[3]])).collect(), data))
+    }
+
+    /// Coefficient `i` of the [max channel][z][y][x][3] array.
+    #[inline(always)]
+    fn coefficient(&self, i: usize) -> f32 {
+        let b = &self.data[4 * i..4 * i + 4];
+        f32::from_le_bytes([b[0], b[1], b[2], b[3]])
     }
     /// Grid resolution.
     pub fn res(&self) -> usize {
@@ -127,7 +150,7 @@ impl Table {
         let (dx, dy) = (x - xi as f32, y - yi as f32);
         let dz = ((z - self.scale[zi]) / (self.scale[zi + 1] - self.scale[zi])).clamp(0.0, 1.0);
         let res = self.res;
-        let at = |zz: usize, yy: usize, xx: usize, k: usize| self.data[((((m * res + zz) * res + yy) * res + xx) * 3) + k];
+        let at = |zz: usize, yy: usize, xx: usize, k: usize| self.coefficient((((m * res + zz) * res + yy) * res + xx) * 3 + k);
         let mut out = [0.0f32; 3];
         for (k, o) in out.iter_mut().enumerate() {
             let lerp = |a: f32, b: f32, t: f32| a + (b - a) * t;
@@ -143,7 +166,7 @@ impl Table {
 /// The committed sRGB table (fitted by `examples/rgb2spec_fit.rs`).
 pub fn srgb() -> &'static Table {
     static T: OnceLock<Table> = OnceLock::new();
-    T.get_or_init(|| Table::from_bytes(include_bytes!("srgb.coeff")).expect("the committed sRGB coefficient table is well formed"))
+    T.get_or_init(|| Table::from_static_bytes(include_bytes!("srgb.coeff")).expect("the committed sRGB coefficient table is well formed"))
 }
 
 /// A reflectance colour upsampled: a bounded smooth spectrum (see the module documentation).
