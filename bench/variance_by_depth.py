@@ -15,11 +15,11 @@ target/bench/mitsuba-venv/bin/python, or this script re-runs itself there) and
 
     python3 bench/variance_by_depth.py [--spp 16] [--seeds 12] [--depths 1,2,3,4,7]
 """
-import argparse, os, shlex, subprocess, sys, tempfile
+import argparse, os, sys, tempfile
 
 sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
 import mitsuba_cornell as mc  # noqa: E402
-from efficiency import away_mask  # noqa: E402
+from efficiency import away_mask, render_lumos  # noqa: E402
 
 
 def main():
@@ -49,15 +49,8 @@ def main():
     with tempfile.TemporaryDirectory(prefix="lumos-var-") as tmp:
         out = os.path.join(tmp, "v.pfm")
         for depth in [int(d) for d in a.depths.split(",")]:
-            images = []
-            for seed in range(a.seeds):
-                cmd = [mc.LUMOS, "render", mc.SCENE, "--spp", str(a.spp), "--max-depth", str(depth), "--threads", str(a.threads),
-                       "--seed", str(seed), "--quiet", "-o", out] + shlex.split(a.lumos_args)
-                p = subprocess.run(cmd, capture_output=True, text=True)
-                if p.returncode != 0:
-                    sys.exit(f"lumos failed ({p.returncode}): {' '.join(cmd)}\n{p.stderr}")
-                images.append(mc.read_pfm(out))
-            stack = np.stack(images)
+            a.mitsuba_depth = depth + 1  # render_lumos passes --max-depth mitsuba_depth - 1
+            stack = np.stack([render_lumos(a, mc.SCENE, a.spp, seed, out)[0] for seed in range(a.seeds)])
             rows.append((depth, float(stack.mean(axis=0)[away].mean()), float(stack.var(axis=0, ddof=1)[away].mean())))
     deepest = rows[-1][2]
     before = 0.0

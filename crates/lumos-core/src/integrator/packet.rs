@@ -204,9 +204,7 @@ impl<'a> PathPacket<'a> {
                     Bsdf::Phong(ph) => ph.kd.reflectance(g.uv, wl_of(i)),
                     _ => Sampled::BLACK,
                 };
-                for (channel, &v) in kd.iter_mut().zip(&k.0) {
-                    channel[i] = v;
-                }
+                set_lane(&mut kd, i, k);
                 delta[i] = material.is_delta();
                 hit_info[i] = (hit.primitive, hit.material, g.uv);
             }
@@ -285,9 +283,7 @@ impl<'a> PathPacket<'a> {
                     };
                     light[i] = true;
                     wi.set(i, w);
-                    for (channel, &v) in li.iter_mut().zip(&l.0) {
-                        channel[i] = v;
-                    }
+                    set_lane(&mut li, i, l);
                     light_pdf[i] = pdf;
                 }
             }
@@ -383,13 +379,12 @@ impl PathPacket<'_> {
     /// its error bound and normal, the direction to it, radiance / pdf and the pdf.
     #[inline(always)]
     #[allow(clippy::too_many_arguments)]
-    fn sample_quads<const C: usize>(&self, lanes: &[Option<(&QuadLight, f32)>; LANES], wls: Option<(&[Wavelengths; LANES], &mut EmissionCache)>, reference: &V3, u: [F; 2], light: &mut [bool; LANES], surface: &mut [bool; LANES], wi: &mut V3, point: [&mut V3; 3], li: &mut [F; C], light_pdf: &mut F) {
+    fn sample_quads<const C: usize>(&self, lanes: &[Option<(&QuadLight, f32)>; LANES], mut wls: Option<(&[Wavelengths; LANES], &mut EmissionCache)>, reference: &V3, u: [F; 2], light: &mut [bool; LANES], surface: &mut [bool; LANES], wi: &mut V3, point: [&mut V3; 3], li: &mut [F; C], light_pdf: &mut F) {
         let [lp, lp_error, lng] = point;
         // Gathered lane by lane (lanes without a quad keep zeros, and their results are dropped).
         let (mut origin, mut edge_u, mut edge_v, mut normal) = (V3::default(), V3::default(), V3::default(), V3::default());
         let (mut inv_area, mut p_select, mut two_sided) = ([0.0f32; LANES], [0.0f32; LANES], [false; LANES]);
         let mut radiance = [[0.0f32; LANES]; C];
-        let mut wls = wls;
         for i in 0..LANES {
             if let Some((q, ps)) = lanes[i] {
                 match &mut wls {
@@ -401,7 +396,7 @@ impl PathPacket<'_> {
                         if cache[i].0 != key {
                             cache[i] = (key, q.emission.emission([u[0][i], u[1][i]], &w[i]));
                         }
-                        (0..C).for_each(|c| radiance[c][i] = cache[i].1 .0[c]);
+                        set_lane(&mut radiance, i, cache[i].1);
                     }
                 }
                 origin.set(i, q.quad.origin);
@@ -467,8 +462,14 @@ fn lane<const C: usize>(v: &[F; C], i: usize) -> Sampled {
 #[inline(always)]
 fn add_to<const C: usize>(radiance: &mut [F; C], i: usize, c: Sampled) {
     let r = lane(radiance, i) + c;
-    for (channel, &v) in radiance.iter_mut().zip(&r.0) {
-        channel[i] = v;
+    set_lane(radiance, i, r);
+}
+
+/// Sets lane `i` of channels `v` to the first `C` channels of `s` ([`lane`]'s inverse).
+#[inline(always)]
+fn set_lane<const C: usize>(v: &mut [F; C], i: usize, s: Sampled) {
+    for (channel, &x) in v.iter_mut().zip(&s.0) {
+        channel[i] = x;
     }
 }
 
