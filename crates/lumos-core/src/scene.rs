@@ -4,7 +4,7 @@
 //! shared read-only by all render threads. An object is a run of primitives with one material;
 //! every object whose material emits becomes an [`AreaLight`].
 
-use crate::accel::{intersect4, Aabb, BoxKernel, Bvh, LeafTest, NodeFormat, TriangleBlock, EMPTY_LANE, NOT_TRIANGLE, PACKET};
+use crate::accel::{intersect4, Aabb, BoxKernel, Bvh, LeafTest, NodeFormat, TriangleBlock, EMPTY_LANE, NOT_TRIANGLE, PACKET, SmallPrimitive, SmallScene, SMALL_MAX_OTHERS, SMALL_MAX_ROWS};
 use crate::bsdf::Material;
 use crate::camera::Camera;
 use crate::spectrum::{Sampled, Spectral, Wavelengths};
@@ -181,7 +181,8 @@ impl SceneBuilder {
         let light_selection = edit::select_lights_by_power(&lights, environment.as_ref(), background.rgb, edit::scene_radius(bvh.bounds()));
         let material_uses_uv = materials.iter().map(Material::uses_uv).collect();
         let flat = blocks.is_empty() && (1..=FLAT_MAX_SHAPES).contains(&shapes.len());
-        Scene { meshes, shapes, shape_primitive, objects, material_uses_uv, materials, lights, camera, background, environment, ambient, light_selection, bvh, blocks, flat }
+        let small = if flat { None } else { small_scene(&objects, &shapes, &meshes) };
+        Scene { meshes, shapes, shape_primitive, objects, material_uses_uv, materials, lights, camera, background, environment, ambient, light_selection, bvh, blocks, flat, small }
     }
 }
 
@@ -221,6 +222,31 @@ pub struct Scene {
     /// Every primitive is a shape and there are at most [`FLAT_MAX_SHAPES`]: single rays test
     /// them all in order instead of walking the BVH.
     flat: bool,
+    /// A scene of a few dozen quads and triangles: single rays test them all, eight at a time,
+    /// instead of walking the BVH ([`SmallScene`]).
+    small: Option<Box<SmallScene>>,
+}
+
+/// The rows of [`SmallScene`] over `objects`, where the scene is small enough.
+pub(crate) fn small_scene(objects: &[Object], shapes: &[Shape], meshes: &[Mesh]) -> Option<Box<SmallScene>> {
+    let count: u32 = objects.iter().map(|o| o.end - o.start).sum();
+    if count as usize > SMALL_MAX_ROWS * 8 + SMALL_MAX_OTHERS {
+        return None;
+    }
+    let mut primitives = Vec::with_capacity(count as usize);
+    for o in objects {
+        match o.kind {
+            ObjectKind::Shape(i) => primitives.push(match &shapes[i as usize] {
+                Shape::Quad(q) => SmallPrimitive::Quad(q, o.start),
+                _ => SmallPrimitive::Other(i, o.start),
+            }),
+            ObjectKind::Mesh(m) => {
+                let mesh = &meshes[m as usize];
+                primitives.extend((o.start..o.end).map(|p| SmallPrimitive::Triangle(mesh.vertices(p - o.start).map(Vec3::to_array), p, m)));
+            }
+        }
+    }
+    SmallScene::new(&primitives).map(Box::new)
 }
 
 /// Scenes of at most this many shapes (no triangles) are traced without their BVH by single
@@ -381,6 +407,9 @@ impl Scene {
             }
             return best.map(|(s, params)| Hit { t: r.t_max, primitive: self.shape_primitive[s], params });
         }
+        if let Some(small) = &self.small {
+            return small.hit(ray, &self.shapes, &self.meshes).map(|(t, primitive, params)| Hit { t, primitive, params });
+        }
         let mut leaves = Closest::new(self, ray);
         self.bvh.traverse(&mut r, false, &mut leaves);
         leaves.hit(&r)
@@ -462,6 +491,9 @@ impl Scene {
                 }
             }
             return false;
+        }
+        if let Some(small) = &self.small {
+            return small.occluded(ray, &self.shapes, &self.meshes);
         }
         let mut r = *ray;
         self.bvh.traverse(&mut r, true, Any { scene: self, triangle_ray: self.triangle_ray(ray) })
@@ -686,6 +718,59 @@ mod tests {
                 found += hit.is_some() as u32;
             }
             assert!(found > 300 && found < 2700, "hits and misses both occur ({found})");
+        }
+    }
+
+    /// A small scene (a room of quads with two boxes of triangles and a sphere in it, as the
+    /// Cornell box) traced without its BVH finds the hits of the BVH's walk, bit for bit, and
+    /// larger ones keep the walk; rays from inside and outside, some ending short.
+    #[test]
+    fn small_scenes_hit_as_their_bvh_does() {
+        let mut s = Sampler::new(14, 0, 0, 0, 1);
+        for boxes in [2, 6] {
+            let mut b = SceneBuilder::new();
+            let m = b.add_material(Material { bsdf: Bsdf::Black, emission: None, two_sided: false, normal_map: None });
+            let walls = [(vec3(-1.0, -1.0, 1.0), vec3(2.0, 0.0, 0.0), vec3(0.0, 0.0, -2.0)), (vec3(-1.0, 1.0, -1.0), vec3(2.0, 0.0, 0.0), vec3(0.0, 0.0, 2.0)), (vec3(-1.0, -1.0, -1.0), vec3(2.0, 0.0, 0.0), vec3(0.0, 2.0, 0.0)), (vec3(1.0, -1.0, -1.0), vec3(0.0, 0.0, 2.0), vec3(0.0, 2.0, 0.0)), (vec3(-1.0, -1.0, 1.0), vec3(0.0, 0.0, -2.0), vec3(0.0, 2.0, 0.0)), (vec3(-0.2, 0.99, -0.2), vec3(0.4, 0.0, 0.0), vec3(0.0, 0.0, 0.4))];
+            for (o, u, v) in walls {
+                b.add_shape(Shape::Quad(Box::new(Quad::new(o, u, v).unwrap())), m);
+            }
+            for k in 0..boxes {
+                // A box of twelve triangles, turned about y.
+                let (c, h, a) = (vec3(k as f32 * 0.3 - 0.6, -0.6, (k % 2) as f32 * 0.5 - 0.25), 0.2 + 0.05 * k as f32, 0.3 * k as f32);
+                let corner = |i: u32| {
+                    let p = vec3(if i & 1 != 0 { h } else { -h }, if i & 2 != 0 { h } else { -h }, if i & 4 != 0 { h } else { -h });
+                    c + vec3(p.x * a.cos() - p.z * a.sin(), p.y, p.x * a.sin() + p.z * a.cos())
+                };
+                let positions = (0..8).map(corner).collect();
+                let faces = [[0, 1, 3, 2], [4, 6, 7, 5], [0, 4, 5, 1], [2, 3, 7, 6], [0, 2, 6, 4], [1, 5, 7, 3]];
+                let indices = faces.iter().flat_map(|f| [[f[0], f[1], f[2]], [f[0], f[2], f[3]]]).collect();
+                b.add_mesh(Mesh { positions, indices, ..Default::default() }, m);
+            }
+            b.add_shape(Shape::Sphere(Sphere { center: vec3(0.4, 0.3, 0.2), radius: 0.25 }), m);
+            let frame = CameraFrame::look_at(vec3(0.0, 0.0, 5.0), Vec3::ZERO, vec3(0.0, 1.0, 0.0)).unwrap();
+            let scene = b.build(Camera { frame, projection: Projection::Orthographic { half_width: 1.0, half_height: 1.0 } });
+            assert_eq!(scene.small.is_some(), boxes == 2 && SmallScene::supported(), "{boxes} boxes");
+            let rays: Vec<Ray> = (0..20_000)
+                .map(|i| {
+                    let o = vec3(s.next_1d(), s.next_1d(), s.next_1d()) * if i % 4 == 0 { 4.0 } else { 1.9 } - Vec3::splat(if i % 4 == 0 { 2.0 } else { 0.95 });
+                    let mut ray = Ray::new(o, square_to_uniform_sphere(s.next_2d()));
+                    ray.t_max = if s.next_1d() < 0.5 { 0.1 + 2.0 * s.next_1d() } else { f32::INFINITY };
+                    ray
+                })
+                .collect();
+            let bits = |h: Option<Hit>| h.map(|h| (h.t.to_bits(), h.primitive, h.params.map(f32::to_bits)));
+            let mut walked = vec![None; rays.len()];
+            scene.hit_batch(&rays, &mut walked);
+            let mut blocked = vec![false; rays.len()];
+            scene.occluded_batch(&rays, &mut blocked);
+            let mut found = 0;
+            for (i, ray) in rays.iter().enumerate() {
+                let hit = scene.hit(ray);
+                assert_eq!(bits(hit), bits(walked[i]), "{boxes} boxes, ray {i}");
+                assert_eq!(scene.occluded(ray), blocked[i], "{boxes} boxes, ray {i}");
+                found += hit.is_some_and(|h| h.primitive >= 6) as u32;
+            }
+            assert!(found > 1_000, "the boxes and the sphere are hit ({found})");
         }
     }
 

@@ -8,6 +8,11 @@
 //! `caustic`, whose area light became a point light; every other line is unchanged.
 //! Blessed again for issue #22: the lines of the new `exposure-bracket` and `white-balance`
 //! only (the camera's response at its defaults leaves every image bit for bit).
+//! Blessed again for issue #20: `refraction whitted` only, where small scenes began to be traced
+//! without their BVH (`SmallScene`). The glass slab's bottom face lies in the floor's plane, and
+//! rays that meet both there (3 of its 432 pixels) take the other of the two coincident hits: the
+//! two surfaces are tested in another order, and equal or one-ulp-apart hits go to the one tested
+//! first or last, as in a BVH whose leaves are ordered otherwise.
 
 mod common;
 

@@ -37,7 +37,7 @@ impl SceneBuilder {
         let SceneBuilder { meshes: new_meshes, shapes: new_shapes, materials: new_materials, lights: mut new_lights, objects: mut new_objects, primitives: _, background: new_background, environment: new_environment, node_format: _ } = self;
         // Every field is named (the kept BVH keeps its node format), so that a field added to `Scene` cannot be forgotten here. The
         // objects cover the same primitives with the same shapes, so `shape_primitive` holds.
-        let Scene { meshes, shapes, shape_primitive: _, objects, materials, lights, camera: scene_camera, background, environment, ambient, material_uses_uv, light_selection, bvh: _, blocks: _, flat: _ } = scene;
+        let Scene { meshes, shapes, shape_primitive: _, objects, materials, lights, camera: scene_camera, background, environment, ambient, material_uses_uv, light_selection, bvh: _, blocks: _, flat, small } = scene;
         add_area_lights(&mut new_objects, &new_shapes, &new_meshes, &new_materials, &mut new_lights);
         *light_selection = select_lights_by_power(&new_lights, new_environment.as_ref(), new_background.rgb, radius);
         *ambient = ambient_intensity(&new_lights);
@@ -50,6 +50,8 @@ impl SceneBuilder {
         *scene_camera = camera;
         *background = new_background;
         *environment = new_environment;
+        // The rows copy the quads (a quad of the same bounds may have other edges).
+        *small = if *flat { None } else { super::small_scene(objects, shapes, meshes) };
         true
     }
 }

@@ -42,6 +42,12 @@ impl Quad {
         self.normal
     }
 
+    /// What [`Quad::intersect`] reads: the corner, the unit normal and the vectors whose dot
+    /// products with the hit point give (s, t).
+    pub fn lanes(&self) -> [[f32; 3]; 4] {
+        [self.origin, self.normal, self.to_s, self.to_t].map(Vec3::to_array)
+    }
+
     /// Surface area.
     pub fn area(&self) -> f32 {
         self.area
