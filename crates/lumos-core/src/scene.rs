@@ -396,6 +396,13 @@ impl Scene {
     /// part of [`Scene::intersect`] (what a ray-casting benchmark or a visibility query needs).
     #[inline(always)]
     pub fn hit(&self, ray: &Ray) -> Option<Hit> {
+        self.hit_with::<false>(ray)
+    }
+
+    /// [`Scene::hit`]; with `INLINE` a small scene's kernels are inlined into the caller (for
+    /// code compiled for AVX2: [`SmallScene::hit_inline`]). The same results either way.
+    #[inline(always)]
+    pub fn hit_with<const INLINE: bool>(&self, ray: &Ray) -> Option<Hit> {
         let mut r = *ray;
         if self.flat {
             let mut best = None;
@@ -408,7 +415,8 @@ impl Scene {
             return best.map(|(s, params)| Hit { t: r.t_max, primitive: self.shape_primitive[s], params });
         }
         if let Some(small) = &self.small {
-            return small.hit(ray, &self.shapes, &self.meshes).map(|(t, primitive, params)| Hit { t, primitive, params });
+            let hit = if INLINE { small.hit_inline(ray, &self.shapes, &self.meshes) } else { small.hit(ray, &self.shapes, &self.meshes) };
+            return hit.map(|(t, primitive, params)| Hit { t, primitive, params });
         }
         let mut leaves = Closest::new(self, ray);
         self.bvh.traverse(&mut r, false, &mut leaves);
@@ -468,7 +476,13 @@ impl Scene {
     /// The closest hit along `ray` within (0, t_max), with its surface geometry.
     #[inline(always)]
     pub fn intersect(&self, ray: &Ray) -> Option<Intersection> {
-        let Hit { t, primitive: p, params } = self.hit(ray)?;
+        self.intersect_with::<false>(ray)
+    }
+
+    /// [`Scene::intersect`], with `INLINE` as in [`Scene::hit_with`].
+    #[inline(always)]
+    pub fn intersect_with<const INLINE: bool>(&self, ray: &Ray) -> Option<Intersection> {
+        let Hit { t, primitive: p, params } = self.hit_with::<INLINE>(ray)?;
         let object = self.object(p);
         let material = object.material;
         let uses_uv = self.material_uses_uv[material as usize];
@@ -482,6 +496,12 @@ impl Scene {
     /// True when something blocks `ray` within (0, t_max).
     #[inline(always)]
     pub fn occluded(&self, ray: &Ray) -> bool {
+        self.occluded_with::<false>(ray)
+    }
+
+    /// [`Scene::occluded`], with `INLINE` as in [`Scene::hit_with`].
+    #[inline(always)]
+    pub fn occluded_with<const INLINE: bool>(&self, ray: &Ray) -> bool {
         if self.flat {
             // A loop, not `Iterator::any`: that stayed a call, the shadow ray passed through
             // memory just after it was written (a stalled load at every shadow ray).
@@ -493,7 +513,7 @@ impl Scene {
             return false;
         }
         if let Some(small) = &self.small {
-            return small.occluded(ray, &self.shapes, &self.meshes);
+            return if INLINE { small.occluded_inline(ray, &self.shapes, &self.meshes) } else { small.occluded(ray, &self.shapes, &self.meshes) };
         }
         let mut r = *ray;
         self.bvh.traverse(&mut r, true, Any { scene: self, triangle_ray: self.triangle_ray(ray) })

@@ -202,6 +202,32 @@ impl SmallScene {
         self.hit_scalar(ray, shapes, meshes).is_some()
     }
 
+    /// [`SmallScene::hit`] inlined into the caller, for code compiled for AVX2 (the packet
+    /// kernel of `path`): no call, and the ray stays in registers. Elsewhere it gives the same
+    /// results, but every vector instruction becomes a call.
+    #[inline(always)]
+    pub fn hit_inline(&self, ray: &Ray, shapes: &[Shape], meshes: &[Mesh]) -> Option<SmallHit> {
+        // SAFETY: a SmallScene is built only where the CPU has AVX2.
+        #[cfg(target_arch = "x86_64")]
+        unsafe {
+            avx2::hit_inline(self, ray, shapes, meshes)
+        }
+        #[cfg(not(target_arch = "x86_64"))]
+        self.hit_scalar(ray, shapes, meshes)
+    }
+
+    /// [`SmallScene::occluded`] inlined into the caller, as [`SmallScene::hit_inline`].
+    #[inline(always)]
+    pub fn occluded_inline(&self, ray: &Ray, shapes: &[Shape], meshes: &[Mesh]) -> bool {
+        // SAFETY: as in `hit_inline`.
+        #[cfg(target_arch = "x86_64")]
+        unsafe {
+            avx2::occluded_inline(self, ray, shapes, meshes)
+        }
+        #[cfg(not(target_arch = "x86_64"))]
+        self.hit_scalar(ray, shapes, meshes).is_some()
+    }
+
     /// The reference: [`Quad::intersect`] and [`TriangleRay::intersect`] lane by lane, each row
     /// on the t found before it (skipped where its box is missed or entered beyond that t, as a
     /// BVH skips a child), the lowest lane of a row among equal t.
@@ -297,9 +323,11 @@ mod avx2 {
     }
 
     /// The quads of `row` hit on (0, t_max): mask, t, s, t-coordinate.
-    #[inline]
-    #[target_feature(enable = "avx2")]
-    fn quads(row: &QuadRow, o: [__m256; 3], d: [__m256; 3], t_max: f32) -> (u32, [__m256; 3]) {
+    ///
+    /// Safety: the CPU must have AVX2 (inlined into code compiled for it, or each intrinsic
+    /// stays a call).
+    #[inline(always)]
+    unsafe fn quads(row: &QuadRow, o: [__m256; 3], d: [__m256; 3], t_max: f32) -> (u32, [__m256; 3]) {
         let load = |r: &[f32; LANES]| unsafe { _mm256_load_ps(r.as_ptr()) };
         let dot = |a: [__m256; 3], b: [__m256; 3]| _mm256_add_ps(_mm256_add_ps(_mm256_mul_ps(a[0], b[0]), _mm256_mul_ps(a[1], b[1])), _mm256_mul_ps(a[2], b[2]));
         let zero = _mm256_setzero_ps();
@@ -333,9 +361,11 @@ mod avx2 {
 
     /// The triangles of `row` hit on (0, t_max): mask, t, b1, b2 (the SSE2 block kernel's
     /// operations, eight lanes wide).
-    #[inline]
-    #[target_feature(enable = "avx2")]
-    fn triangles(row: &TriangleRow, ray: &TriangleRay, t_max: f32) -> (u32, [__m256; 3]) {
+    ///
+    /// Safety: the CPU must have AVX2 (inlined into code compiled for it, or each intrinsic
+    /// stays a call).
+    #[inline(always)]
+    unsafe fn triangles(row: &TriangleRow, ray: &TriangleRay, t_max: f32) -> (u32, [__m256; 3]) {
         let load = |r: &[f32; LANES]| unsafe { _mm256_load_ps(r.as_ptr()) };
         let [kx, ky, kz] = ray.k;
         let (ox, oy, oz) = (_mm256_set1_ps(ray.o[kx]), _mm256_set1_ps(ray.o[ky]), _mm256_set1_ps(ray.o[kz]));
@@ -407,9 +437,11 @@ mod avx2 {
     }
 
     /// The ray's origin and direction broadcast over the lanes.
-    #[inline]
-    #[target_feature(enable = "avx2")]
-    fn broadcast(ray: &Ray) -> ([__m256; 3], [__m256; 3]) {
+    ///
+    /// Safety: the CPU must have AVX2 (inlined into code compiled for it, or each intrinsic
+    /// stays a call).
+    #[inline(always)]
+    unsafe fn broadcast(ray: &Ray) -> ([__m256; 3], [__m256; 3]) {
         let (o, d) = (ray.o.to_array(), ray.d.to_array());
         (o.map(|c| _mm256_set1_ps(c)), d.map(|c| _mm256_set1_ps(c)))
     }
@@ -421,9 +453,27 @@ mod avx2 {
         Avx2Boxes::hit8(&scene.bounds, &box_ray, ray.t_max, false)
     }
 
+    /// [`SmallScene::hit`] compiled for AVX2, for callers that are not.
     #[inline]
     #[target_feature(enable = "avx2")]
     pub(super) fn hit(scene: &SmallScene, ray: &Ray, shapes: &[Shape], meshes: &[Mesh]) -> Option<SmallHit> {
+        // SAFETY: this function runs only where the CPU has AVX2.
+        unsafe { hit_inline(scene, ray, shapes, meshes) }
+    }
+
+    /// [`SmallScene::occluded`] compiled for AVX2, for callers that are not.
+    #[inline]
+    #[target_feature(enable = "avx2")]
+    pub(super) fn occluded(scene: &SmallScene, ray: &Ray, shapes: &[Shape], meshes: &[Mesh]) -> bool {
+        // SAFETY: as in `hit`.
+        unsafe { occluded_inline(scene, ray, shapes, meshes) }
+    }
+
+    /// The closest hit, inlined into the caller.
+    ///
+    /// Safety: as for `quads`.
+    #[inline(always)]
+    pub(super) unsafe fn hit_inline(scene: &SmallScene, ray: &Ray, shapes: &[Shape], meshes: &[Mesh]) -> Option<SmallHit> {
         let (entered, entry) = rows(scene, ray);
         let mut t_max = ray.t_max;
         let mut best = None;
@@ -466,9 +516,11 @@ mod avx2 {
         others(&scene.others, ray, t_max, shapes, meshes).or(best)
     }
 
-    #[inline]
-    #[target_feature(enable = "avx2")]
-    pub(super) fn occluded(scene: &SmallScene, ray: &Ray, shapes: &[Shape], meshes: &[Mesh]) -> bool {
+    /// Whether anything blocks `ray`, inlined into the caller.
+    ///
+    /// Safety: as for `quads`.
+    #[inline(always)]
+    pub(super) unsafe fn occluded_inline(scene: &SmallScene, ray: &Ray, shapes: &[Shape], meshes: &[Mesh]) -> bool {
         let (entered, _) = rows(scene, ray);
         let quad_rows = scene.quads.len();
         let quads_entered = entered & ((1 << quad_rows) - 1);

@@ -127,7 +127,7 @@ impl<'a> PathPacket<'a> {
             // SAFETY: the CPU has AVX2 (checked at run time).
             return unsafe { self.li_avx2(rays, n, sampler, traced) };
         }
-        self.li_lanes::<3>(rays, None, n, sampler, traced)
+        self.li_lanes::<3, false>(rays, None, n, sampler, traced)
     }
 
     /// [`PathPacket::li`] in spectral mode, each lane at its sample's wavelengths `wls` (as
@@ -138,14 +138,14 @@ impl<'a> PathPacket<'a> {
             // SAFETY: the CPU has AVX2 (checked at run time).
             return unsafe { self.li_spectral_avx2(rays, wls, n, sampler, traced) };
         }
-        self.li_lanes::<{ crate::spectrum::N }>(rays, Some(wls), n, sampler, traced)
+        self.li_lanes::<{ crate::spectrum::N }, false>(rays, Some(wls), n, sampler, traced)
     }
 
     /// [`PathPacket::li_spectral`] compiled for AVX2.
     #[cfg(target_arch = "x86_64")]
     #[target_feature(enable = "avx2")]
     fn li_spectral_avx2(&self, rays: &[Ray; LANES], wls: &[Wavelengths; LANES], n: usize, sampler: &mut SamplerLanes, traced: &mut u64) -> [Sampled; LANES] {
-        self.li_lanes::<{ crate::spectrum::N }>(rays, Some(wls), n, sampler, traced)
+        self.li_lanes::<{ crate::spectrum::N }, true>(rays, Some(wls), n, sampler, traced)
     }
 
     /// [`PathPacket::li`] compiled for AVX2: the lane loops become eight-wide instructions (and
@@ -154,13 +154,14 @@ impl<'a> PathPacket<'a> {
     #[cfg(target_arch = "x86_64")]
     #[target_feature(enable = "avx2")]
     fn li_avx2(&self, rays: &[Ray; LANES], n: usize, sampler: &mut SamplerLanes, traced: &mut u64) -> [Sampled; LANES] {
-        self.li_lanes::<3>(rays, None, n, sampler, traced)
+        self.li_lanes::<3, true>(rays, None, n, sampler, traced)
     }
 
     /// The kernel over `C` channels: RGB mode's three (its fourth is 0 throughout), or the
-    /// four wavelengths of each lane's `wls` in spectral mode.
+    /// four wavelengths of each lane's `wls` in spectral mode; `AVX2` where it is compiled for
+    /// AVX2, whose small-scene ray tests it then inlines ([`Scene::hit_with`]).
     #[inline(always)]
-    fn li_lanes<const C: usize>(&self, rays: &[Ray; LANES], wls: Option<&[Wavelengths; LANES]>, n: usize, sampler: &mut SamplerLanes, traced: &mut u64) -> [Sampled; LANES] {
+    fn li_lanes<const C: usize, const AVX2: bool>(&self, rays: &[Ray; LANES], wls: Option<&[Wavelengths; LANES]>, n: usize, sampler: &mut SamplerLanes, traced: &mut u64) -> [Sampled; LANES] {
         let scene = self.scene;
         let wl_of = |i: usize| wls.map_or(&Wavelengths::RGB, |w| &w[i]);
         let mut alive = [false; LANES];
@@ -190,7 +191,7 @@ impl<'a> PathPacket<'a> {
                     continue;
                 }
                 *traced += 1;
-                let Some(hit) = scene.intersect(&Ray::new(o.get(i), d.get(i))) else {
+                let Some(hit) = scene.intersect_with::<AVX2>(&Ray::new(o.get(i), d.get(i))) else {
                     alive[i] = false;
                     continue;
                 };
@@ -319,7 +320,7 @@ impl<'a> PathPacket<'a> {
                     continue;
                 }
                 *traced += 1;
-                if scene.occluded(&shadow[i]) {
+                if scene.occluded_with::<AVX2>(&shadow[i]) {
                     continue;
                 }
                 let w = power_heuristic(light_pdf[i], bsdf_pdf[i]);
