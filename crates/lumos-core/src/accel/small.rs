@@ -24,7 +24,8 @@ use crate::math::{Ray, Vec3};
 use crate::shape::{Mesh, Quad, Shape, TriangleRay};
 
 /// Scenes of at most this many rows of eight primitives (quads or triangles) are traced
-/// without their BVH (measured on the Cornell box and on boxes in a row: bench/profile.md).
+/// without their BVH: the rows' boxes fill one 8-box test. At seven rows (the Cornell room with
+/// four boxes) the rows still beat the BVH's walk by 10 % (bench/profile.md).
 pub const SMALL_MAX_ROWS: usize = 8;
 /// ... and of at most this many other shapes, each a scalar test per ray.
 pub const SMALL_MAX_OTHERS: usize = 4;
