@@ -181,7 +181,7 @@ impl SceneBuilder {
         let light_selection = edit::select_lights_by_power(&lights, environment.as_ref(), background.rgb, edit::scene_radius(bvh.bounds()));
         let material_uses_uv = materials.iter().map(Material::uses_uv).collect();
         let flat = blocks.is_empty() && (1..=FLAT_MAX_SHAPES).contains(&shapes.len());
-        let small = if flat { None } else { small_scene(&objects, &shapes, &meshes) };
+        let small = small_scene(flat, &objects, &shapes, &meshes);
         Scene { meshes, shapes, shape_primitive, objects, material_uses_uv, materials, lights, camera, background, environment, ambient, light_selection, bvh, blocks, flat, small }
     }
 }
@@ -227,10 +227,11 @@ pub struct Scene {
     small: Option<Box<SmallScene>>,
 }
 
-/// The rows of [`SmallScene`] over `objects`, where the scene is small enough.
-pub(crate) fn small_scene(objects: &[Object], shapes: &[Shape], meshes: &[Mesh]) -> Option<Box<SmallScene>> {
+/// The rows of [`SmallScene`] over `objects`, where the scene is small enough and not flat
+/// (a flat scene's shapes are tested one by one).
+pub(crate) fn small_scene(flat: bool, objects: &[Object], shapes: &[Shape], meshes: &[Mesh]) -> Option<Box<SmallScene>> {
     let count: u32 = objects.iter().map(|o| o.end - o.start).sum();
-    if count as usize > SMALL_MAX_ROWS * 8 + SMALL_MAX_OTHERS {
+    if flat || count as usize > SMALL_MAX_ROWS * 8 + SMALL_MAX_OTHERS {
         return None;
     }
     let mut primitives = Vec::with_capacity(count as usize);
@@ -400,7 +401,7 @@ impl Scene {
     }
 
     /// [`Scene::hit`]; with `INLINE` a small scene's kernels are inlined into the caller (for
-    /// code compiled for AVX2: [`SmallScene::hit_inline`]). The same results either way.
+    /// code compiled for AVX2: [`SmallScene::hit`]). The same results either way.
     #[inline(always)]
     pub fn hit_with<const INLINE: bool>(&self, ray: &Ray) -> Option<Hit> {
         let mut r = *ray;
@@ -415,8 +416,7 @@ impl Scene {
             return best.map(|(s, params)| Hit { t: r.t_max, primitive: self.shape_primitive[s], params });
         }
         if let Some(small) = &self.small {
-            let hit = if INLINE { small.hit_inline(ray, &self.shapes, &self.meshes) } else { small.hit(ray, &self.shapes, &self.meshes) };
-            return hit.map(|(t, primitive, params)| Hit { t, primitive, params });
+            return small.hit::<INLINE>(ray, &self.shapes, &self.meshes).map(|(t, primitive, params)| Hit { t, primitive, params });
         }
         let mut leaves = Closest::new(self, ray);
         self.bvh.traverse(&mut r, false, &mut leaves);
@@ -513,7 +513,7 @@ impl Scene {
             return false;
         }
         if let Some(small) = &self.small {
-            return if INLINE { small.occluded_inline(ray, &self.shapes, &self.meshes) } else { small.occluded(ray, &self.shapes, &self.meshes) };
+            return small.occluded::<INLINE>(ray, &self.shapes, &self.meshes);
         }
         let mut r = *ray;
         self.bvh.traverse(&mut r, true, Any { scene: self, triangle_ray: self.triangle_ray(ray) })
@@ -698,6 +698,25 @@ mod tests {
         assert!(hits > 600, "the rays hit often enough to test ({hits})");
     }
 
+    /// Asserts that `scene.hit` and `scene.occluded` give, ray by ray, the results of the BVH's
+    /// walk (`hit_batch`, `occluded_batch`) bit for bit; returns the hits.
+    fn assert_hits_as_the_walk(scene: &Scene, rays: &[Ray], what: &str) -> Vec<Option<Hit>> {
+        let bits = |h: Option<Hit>| h.map(|h| (h.t.to_bits(), h.primitive, h.params.map(f32::to_bits)));
+        let mut walked = vec![None; rays.len()];
+        scene.hit_batch(rays, &mut walked);
+        let mut blocked = vec![false; rays.len()];
+        scene.occluded_batch(rays, &mut blocked);
+        rays.iter()
+            .enumerate()
+            .map(|(i, ray)| {
+                let hit = scene.hit(ray);
+                assert_eq!(bits(hit), bits(walked[i]), "{what}, ray {i}");
+                assert_eq!(scene.occluded(ray), blocked[i], "{what}, ray {i}");
+                hit
+            })
+            .collect()
+    }
+
     /// A scene of at most FLAT_MAX_SHAPES shapes is traced by single rays without its BVH: the
     /// same hits, bit for bit, as the BVH's walk (`hit_batch`, `occluded_batch`), and the
     /// brute-force nearest hit, for touching and overlapping shapes.
@@ -723,16 +742,9 @@ mod tests {
                     ray
                 })
                 .collect();
-            let bits = |h: Option<Hit>| h.map(|h| (h.t.to_bits(), h.primitive, h.params.map(f32::to_bits)));
-            let mut walked = vec![None; rays.len()];
-            scene.hit_batch(&rays, &mut walked);
-            let mut blocked = vec![false; rays.len()];
-            scene.occluded_batch(&rays, &mut blocked);
+            let hits = assert_hits_as_the_walk(&scene, &rays, &format!("{count} shapes"));
             let mut found = 0;
-            for (i, ray) in rays.iter().enumerate() {
-                let hit = scene.hit(ray);
-                assert_eq!(bits(hit), bits(walked[i]), "{count} shapes, ray {i}");
-                assert_eq!(scene.occluded(ray), blocked[i], "{count} shapes, ray {i}");
+            for (i, (ray, &hit)) in rays.iter().zip(&hits).enumerate() {
                 let brute = (0..scene.primitive_count() as u32).filter_map(|p| scene.shape(p).intersect(ray, &scene.meshes).map(|h| h.0)).min_by(f32::total_cmp);
                 assert_eq!(hit.map(|h| h.t), brute, "{count} shapes, ray {i}");
                 found += hit.is_some() as u32;
@@ -778,18 +790,8 @@ mod tests {
                     ray
                 })
                 .collect();
-            let bits = |h: Option<Hit>| h.map(|h| (h.t.to_bits(), h.primitive, h.params.map(f32::to_bits)));
-            let mut walked = vec![None; rays.len()];
-            scene.hit_batch(&rays, &mut walked);
-            let mut blocked = vec![false; rays.len()];
-            scene.occluded_batch(&rays, &mut blocked);
-            let mut found = 0;
-            for (i, ray) in rays.iter().enumerate() {
-                let hit = scene.hit(ray);
-                assert_eq!(bits(hit), bits(walked[i]), "{boxes} boxes, ray {i}");
-                assert_eq!(scene.occluded(ray), blocked[i], "{boxes} boxes, ray {i}");
-                found += hit.is_some_and(|h| h.primitive >= 6) as u32;
-            }
+            let hits = assert_hits_as_the_walk(&scene, &rays, &format!("{boxes} boxes"));
+            let found = hits.iter().filter(|h| h.is_some_and(|h| h.primitive >= 6)).count();
             assert!(found > 1_000, "the boxes and the sphere are hit ({found})");
         }
     }

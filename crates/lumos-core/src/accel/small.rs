@@ -179,51 +179,28 @@ impl SmallScene {
         }
     }
 
-    /// The closest hit along `ray` within (0, t_max).
+    /// The closest hit along `ray` within (0, t_max). With `INLINE` the row tests are inlined
+    /// into the caller, for code compiled for AVX2 (the packet kernel of `path`): no call, and
+    /// the ray stays in registers; elsewhere that gives the same results, but every vector
+    /// instruction becomes a call, so other callers make one AVX2 call per ray.
     #[inline(always)]
-    pub fn hit(&self, ray: &Ray, shapes: &[Shape], meshes: &[Mesh]) -> Option<SmallHit> {
+    pub fn hit<const INLINE: bool>(&self, ray: &Ray, shapes: &[Shape], meshes: &[Mesh]) -> Option<SmallHit> {
         // SAFETY: a SmallScene is built only where the CPU has AVX2.
         #[cfg(target_arch = "x86_64")]
         unsafe {
-            avx2::hit(self, ray, shapes, meshes)
+            if INLINE { avx2::hit_inline(self, ray, shapes, meshes) } else { avx2::hit(self, ray, shapes, meshes) }
         }
         #[cfg(not(target_arch = "x86_64"))]
         self.hit_scalar(ray, shapes, meshes)
     }
 
-    /// True when something blocks `ray` within (0, t_max).
+    /// True when something blocks `ray` within (0, t_max); `INLINE` as in [`SmallScene::hit`].
     #[inline(always)]
-    pub fn occluded(&self, ray: &Ray, shapes: &[Shape], meshes: &[Mesh]) -> bool {
+    pub fn occluded<const INLINE: bool>(&self, ray: &Ray, shapes: &[Shape], meshes: &[Mesh]) -> bool {
         // SAFETY: as in `hit`.
         #[cfg(target_arch = "x86_64")]
         unsafe {
-            avx2::occluded(self, ray, shapes, meshes)
-        }
-        #[cfg(not(target_arch = "x86_64"))]
-        self.hit_scalar(ray, shapes, meshes).is_some()
-    }
-
-    /// [`SmallScene::hit`] inlined into the caller, for code compiled for AVX2 (the packet
-    /// kernel of `path`): no call, and the ray stays in registers. Elsewhere it gives the same
-    /// results, but every vector instruction becomes a call.
-    #[inline(always)]
-    pub fn hit_inline(&self, ray: &Ray, shapes: &[Shape], meshes: &[Mesh]) -> Option<SmallHit> {
-        // SAFETY: a SmallScene is built only where the CPU has AVX2.
-        #[cfg(target_arch = "x86_64")]
-        unsafe {
-            avx2::hit_inline(self, ray, shapes, meshes)
-        }
-        #[cfg(not(target_arch = "x86_64"))]
-        self.hit_scalar(ray, shapes, meshes)
-    }
-
-    /// [`SmallScene::occluded`] inlined into the caller, as [`SmallScene::hit_inline`].
-    #[inline(always)]
-    pub fn occluded_inline(&self, ray: &Ray, shapes: &[Shape], meshes: &[Mesh]) -> bool {
-        // SAFETY: as in `hit_inline`.
-        #[cfg(target_arch = "x86_64")]
-        unsafe {
-            avx2::occluded_inline(self, ray, shapes, meshes)
+            if INLINE { avx2::occluded_inline(self, ray, shapes, meshes) } else { avx2::occluded(self, ray, shapes, meshes) }
         }
         #[cfg(not(target_arch = "x86_64"))]
         self.hit_scalar(ray, shapes, meshes).is_some()
@@ -511,9 +488,6 @@ mod avx2 {
                 }
             }
         }
-        if scene.others.is_empty() {
-            return best;
-        }
         others(&scene.others, ray, t_max, shapes, meshes).or(best)
     }
 
@@ -599,10 +573,10 @@ mod tests {
             };
             let mut ray = Ray::new(o, d);
             ray.t_max = if i % 3 == 0 { f32::INFINITY } else { u() * 6.0 };
-            let (a, b) = (scene.hit(&ray, &[], &[]), scene.hit_scalar(&ray, &[], &[]));
+            let (a, b) = (scene.hit::<false>(&ray, &[], &[]), scene.hit_scalar(&ray, &[], &[]));
             let bits = |h: Option<SmallHit>| h.map(|(t, p, [s, v])| (t.to_bits(), p, s.to_bits(), v.to_bits()));
             assert_eq!(bits(a), bits(b), "case {i}");
-            assert_eq!(scene.occluded(&ray, &[], &[]), b.is_some(), "occlusion, case {i}");
+            assert_eq!(scene.occluded::<false>(&ray, &[], &[]), b.is_some(), "occlusion, case {i}");
             hits += a.is_some() as u32;
         }
         assert!(hits > 5_000, "the cases exercise hits ({hits})");

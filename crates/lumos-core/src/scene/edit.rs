@@ -51,7 +51,7 @@ impl SceneBuilder {
         *background = new_background;
         *environment = new_environment;
         // The rows copy the quads (a quad of the same bounds may have other edges).
-        *small = if *flat { None } else { super::small_scene(objects, shapes, meshes) };
+        *small = super::small_scene(*flat, objects, shapes, meshes);
         true
     }
 }
